@@ -5,25 +5,60 @@ arrays; the arm layer turns a robot and a pose into Jacobians. The meshcat viewe
 :mod:`ftarm.viewer` and is not imported here, so the maths loads without it.
 """
 
+from ftarm.arm import Arm, load_arm
+from ftarm.audit import (
+    PoseAudit,
+    TrajectoryAudit,
+    WorkspaceAudit,
+    audit_pose,
+    audit_trajectory,
+    audit_workspace,
+)
 from ftarm.exceptions import (
     ConvergenceError,
+    FrameNotFoundError,
     FtarmError,
     InvalidInputError,
+    JointNotFoundError,
+    ModelError,
     NotOrthogonalError,
+    OutputError,
+    RobotNotFoundError,
     TooManySubsetsError,
 )
+from ftarm.givens import GivensDesign, givens_design
 from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
+from ftarm.registry import robot_names
+from ftarm.tasks import TaskSpace, resolve_task
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Arm",
     "ConvergenceError",
     "FaultTolerance",
+    "FrameNotFoundError",
     "FtarmError",
+    "GivensDesign",
     "InvalidInputError",
+    "JointNotFoundError",
+    "ModelError",
     "NotOrthogonalError",
+    "OutputError",
+    "PoseAudit",
+    "RobotNotFoundError",
+    "TaskSpace",
     "TooManySubsetsError",
+    "TrajectoryAudit",
+    "WorkspaceAudit",
     "__version__",
+    "audit_pose",
+    "audit_trajectory",
+    "audit_workspace",
     "fault_tolerance",
+    "givens_design",
     "ideal_worst_case",
+    "load_arm",
+    "resolve_task",
+    "robot_names",
 ]

@@ -1,0 +1,409 @@
+"""Audits of an arm's fault tolerance: at one pose, along a trajectory, over the workspace.
+
+The arm layer gives Jacobians, :func:`ftarm.fault_tolerance` measures them; this module
+adds what an engineer asks of a real arm: which joint is critical where, how the worst case is
+distributed over the reachable joint space, and where along a motion the arm is weakest.
+Workspace audits run in chunks, so memory stays bounded whatever the number of samples.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ftarm.arm import Arm
+from ftarm.exceptions import InvalidInputError
+from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
+
+#: Percentiles reported by a workspace audit.
+PERCENTILES = (0, 5, 25, 50, 75, 95, 100)
+
+#: Poses measured per chunk in workspace audits (bounds memory).
+DEFAULT_CHUNK = 16_384
+
+#: Names accepted for the time column of a trajectory file.
+TIME_COLUMNS = ("time", "t", "time_s", "timestamp")
+
+ProgressCallback = Callable[[int], None]
+
+
+@dataclass(frozen=True)
+class PoseAudit:
+    """Fault tolerance of an arm at one pose.
+
+    Attributes:
+        info: Identity keys (robot, tip, task, length, joint_names).
+        q: The configuration [rad or m].
+        measures: The measures of the task Jacobian at ``q``.
+        jacobian: The task Jacobian (unitless), ``(m, n)``.
+    """
+
+    info: dict[str, Any]
+    q: NDArray[np.float64]
+    measures: FaultTolerance
+    jacobian: NDArray[np.float64]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the identity keys, ``q``, ``jacobian`` and the measures' keys."""
+        return {
+            **self.info,
+            "q": self.q.tolist(),
+            "jacobian": self.jacobian.tolist(),
+            **self.measures.to_dict(),
+        }
+
+
+def audit_pose(
+    arm: Arm,
+    q: ArrayLike,
+    *,
+    failures: int = 1,
+    within_limits: bool = True,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+) -> PoseAudit:
+    """Measure an arm's fault tolerance at one configuration.
+
+    Args:
+        arm: The arm and its task space.
+        q: Configuration, one value per arm joint [rad or m].
+        failures: Number of joints locked at once.
+        within_limits: Refuse a configuration outside the joint limits.
+        max_subsets: Cap on ``C(n, failures)``.
+
+    Returns:
+        The :class:`PoseAudit`.
+    """
+    qv = arm.check_q(q, within_limits=within_limits)
+    J = arm.jacobian(qv)
+    return PoseAudit(
+        info=arm.info(),
+        q=qv,
+        measures=fault_tolerance(J, failures, max_subsets=max_subsets),
+        jacobian=J,
+    )
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """Percentiles of a sampled quantity.
+
+    Attributes:
+        percentiles: ``{p: value}`` for each of :data:`PERCENTILES`.
+        mean: The mean.
+    """
+
+    percentiles: dict[int, float]
+    mean: float
+
+    @classmethod
+    def of(cls, values: NDArray[np.float64]) -> Distribution:
+        """Percentiles and mean of ``values``."""
+        p = np.percentile(values, PERCENTILES)
+        return cls({k: float(v) for k, v in zip(PERCENTILES, p, strict=True)}, float(values.mean()))
+
+    @property
+    def median(self) -> float:
+        """The 50th percentile."""
+        return self.percentiles[50]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: ``{"p0": ..., "p5": ..., ..., "mean": ...}``."""
+        return {**{f"p{k}": v for k, v in self.percentiles.items()}, "mean": self.mean}
+
+
+@dataclass(frozen=True)
+class WorkspaceAudit:
+    """Fault tolerance over quasi-random poses within the joint limits.
+
+    Attributes:
+        info: Identity keys of the arm.
+        samples: Number of poses measured.
+        seed: Seed of the scrambled Sobol sequence.
+        failures: Joints locked at once.
+        threshold: Worst-case value (unitless) counted as acceptable.
+        ideal: ``ideal_worst_case(m, n, failures)``.
+        subsets: Locked subsets (joint indices), the order of ``critical_counts``.
+        worst_case: Worst case at each pose, ``(samples,)``.
+        index: Index at each pose, ``(samples,)``.
+        critical: Index into ``subsets`` of the critical subset at each pose.
+    """
+
+    info: dict[str, Any]
+    samples: int
+    seed: int
+    failures: int
+    threshold: float
+    ideal: float
+    subsets: tuple[tuple[int, ...], ...]
+    worst_case: NDArray[np.float64] = field(repr=False)
+    index: NDArray[np.float64] = field(repr=False)
+    critical: NDArray[np.int64] = field(repr=False)
+
+    @property
+    def worst_case_distribution(self) -> Distribution:
+        """Percentiles of the worst case."""
+        return Distribution.of(self.worst_case)
+
+    @property
+    def index_distribution(self) -> Distribution:
+        """Percentiles of the index."""
+        return Distribution.of(self.index)
+
+    @property
+    def critical_counts(self) -> NDArray[np.int64]:
+        """How many poses have each subset as the critical one."""
+        return np.bincount(self.critical, minlength=len(self.subsets))
+
+    @property
+    def above_threshold(self) -> float:
+        """Share of poses whose worst case exceeds the threshold, in [0, 1]."""
+        return float(np.mean(self.worst_case > self.threshold))
+
+    def subset_label(self, i: int) -> str:
+        """Joint names of subset ``i``, joined with ``+``."""
+        names = self.info["joint_names"]
+        return "+".join(names[j] for j in self.subsets[i])
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (summary only; the per-pose values go to the CSV)."""
+        counts = self.critical_counts
+        return {
+            **self.info,
+            "samples": self.samples,
+            "seed": self.seed,
+            "failures": self.failures,
+            "threshold": self.threshold,
+            "ideal": self.ideal,
+            "worst_case": self.worst_case_distribution.to_dict(),
+            "index": self.index_distribution.to_dict(),
+            "efficiency_median": self.index_distribution.median / self.ideal if self.ideal else 0.0,
+            "above_threshold": self.above_threshold,
+            "critical_counts": {
+                self.subset_label(i): int(c) for i, c in enumerate(counts)
+            },
+            "critical_share": {
+                self.subset_label(i): float(c) / self.samples for i, c in enumerate(counts)
+            },
+        }
+
+
+SampleSink = Callable[[NDArray[np.float64], FaultTolerance], None]
+
+
+def audit_workspace(
+    arm: Arm,
+    samples: int,
+    *,
+    seed: int = 0,
+    threshold: float = 0.1,
+    failures: int = 1,
+    chunk: int = DEFAULT_CHUNK,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+    progress: ProgressCallback | None = None,
+    sink: SampleSink | None = None,
+) -> WorkspaceAudit:
+    """Measure fault tolerance over quasi-random (scrambled Sobol) poses within the limits.
+
+    Args:
+        arm: The arm and its task space.
+        samples: Number of poses, at least 1.
+        seed: Seed of the Sobol scrambling.
+        threshold: Worst-case value (unitless) counted as acceptable.
+        failures: Joints locked at once.
+        chunk: Poses measured at a time; memory grows with it, not with ``samples``.
+        max_subsets: Cap on ``C(n, failures)``.
+        progress: Called with the number of poses done after each chunk.
+        sink: Called with each chunk's configurations and measures (e.g. to write a CSV).
+
+    Returns:
+        The :class:`WorkspaceAudit`.
+    """
+    from scipy.stats import qmc
+
+    if samples < 1:
+        raise InvalidInputError(f"--samples must be at least 1, got {samples}")
+    if not math.isfinite(threshold):
+        raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
+    sobol = qmc.Sobol(d=arm.n, scramble=True, seed=seed)
+    lower, span = arm.kin.lower, arm.kin.upper - arm.kin.lower
+    worst = np.empty(samples)
+    index = np.empty(samples)
+    critical = np.empty(samples, dtype=np.int64)
+    ft: FaultTolerance | None = None
+    done = 0
+    while done < samples:
+        size = min(chunk, samples - done)
+        Q = lower + sobol.random(size) * span
+        ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+        worst[done : done + size] = ft.worst_case
+        index[done : done + size] = ft.index
+        codes = np.argmin(ft.locked_sigma_min, axis=-1)
+        critical[done : done + size] = codes
+        if sink is not None:
+            sink(Q, ft)
+        done += size
+        if progress is not None:
+            progress(size)
+    assert ft is not None
+    return WorkspaceAudit(
+        info=arm.info(),
+        samples=samples,
+        seed=seed,
+        failures=failures,
+        threshold=threshold,
+        ideal=ft.ideal,
+        subsets=ft.subsets,
+        worst_case=worst,
+        index=index,
+        critical=critical,
+    )
+
+
+@dataclass(frozen=True)
+class TrajectoryAudit:
+    """Fault tolerance along a joint-space trajectory.
+
+    Attributes:
+        info: Identity keys of the arm.
+        time: Time of each step [s] (the step number when the file has no time column).
+        has_time: Whether ``time`` came from the file.
+        Q: Configurations ``(steps, n)``.
+        measures: Measures at every step (batch shape ``(steps,)``).
+    """
+
+    info: dict[str, Any]
+    time: NDArray[np.float64]
+    has_time: bool
+    Q: NDArray[np.float64]
+    measures: FaultTolerance
+
+    @property
+    def weakest_step(self) -> int:
+        """Index of the step with the smallest worst case."""
+        return int(np.argmin(self.measures.worst_case))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: per-step worst case and critical joint, and the weakest step."""
+        ft = self.measures
+        names = self.info["joint_names"]
+        crit = np.argmin(ft.locked_sigma_min, axis=-1)
+        labels = ["+".join(names[j] for j in ft.subsets[c]) for c in crit]
+        w = self.weakest_step
+        return {
+            **self.info,
+            "steps": len(self.time),
+            "time": self.time.tolist(),
+            "worst_case": ft.worst_case.tolist(),
+            "index": ft.index.tolist(),
+            "critical_joint": labels,
+            "weakest_step": w,
+            "weakest_time": float(self.time[w]),
+            "weakest_worst_case": float(ft.worst_case[w]),
+            "weakest_critical_joint": labels[w],
+            "weakest_q": self.Q[w].tolist(),
+            "ideal": ft.ideal,
+        }
+
+
+def read_trajectory(
+    path: str | os.PathLike[str], joint_names: tuple[str, ...]
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Read a trajectory CSV: a header of joint names (any order), one row per time step.
+
+    An optional time column (named one of :data:`TIME_COLUMNS`) gives the time [s].
+
+    Returns:
+        ``(Q (steps, n) in joint_names order, time (steps,) or None)``.
+
+    Raises:
+        InvalidInputError: for a missing file, missing or unknown columns, non-numeric or
+            non-finite cells, or no rows.
+    """
+    file = Path(path)
+    try:
+        with file.open(newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle))
+    except OSError as exc:
+        raise InvalidInputError(f"cannot read trajectory {file}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InvalidInputError(f"trajectory {file} is not UTF-8 text") from None
+    rows = [r for r in rows if any(cell.strip() for cell in r)]
+    if not rows:
+        raise InvalidInputError(f"trajectory {file} is empty; it needs a header of joint names")
+    header = [h.strip() for h in rows[0]]
+    time_cols = [h for h in header if h.lower() in TIME_COLUMNS]
+    unknown = [h for h in header if h not in joint_names and h not in time_cols]
+    if unknown:
+        raise InvalidInputError(
+            f"trajectory {file} has unknown column {unknown[0]!r}; columns must be the arm's "
+            f"joints ({', '.join(joint_names)}) and optionally a time column ('time')"
+        )
+    missing = [j for j in joint_names if j not in header]
+    if missing:
+        raise InvalidInputError(
+            f"trajectory {file} has no column for joint {missing[0]!r}; "
+            f"the header must name every joint: {', '.join(joint_names)}"
+        )
+    if len(set(header)) != len(header) or len(time_cols) > 1:
+        raise InvalidInputError(f"trajectory {file} names a column twice")
+    if len(rows) < 2:
+        raise InvalidInputError(f"trajectory {file} has a header but no rows")
+    data = np.empty((len(rows) - 1, len(header)))
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise InvalidInputError(
+                f"trajectory {file}, line {line}: {len(row)} cells, the header has {len(header)}"
+            )
+        for col, cell in enumerate(row):
+            try:
+                data[line - 2, col] = float(cell)
+            except ValueError:
+                raise InvalidInputError(
+                    f"trajectory {file}, line {line}, column {header[col]!r}: {cell!r} is not a "
+                    "number"
+                ) from None
+    if not np.all(np.isfinite(data)):
+        raise InvalidInputError(f"trajectory {file} contains NaN or inf")
+    Q = data[:, [header.index(j) for j in joint_names]]
+    time = data[:, header.index(time_cols[0])] if time_cols else None
+    return Q, time
+
+
+def audit_trajectory(
+    arm: Arm,
+    Q: ArrayLike,
+    time: ArrayLike | None = None,
+    *,
+    failures: int = 1,
+    within_limits: bool = True,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+) -> TrajectoryAudit:
+    """Measure fault tolerance at every step of a trajectory.
+
+    Args:
+        arm: The arm and its task space.
+        Q: Configurations ``(steps, n)`` [rad or m].
+        time: Time of each step [s]; default the step number.
+        failures: Joints locked at once.
+        within_limits: Refuse steps outside the joint limits.
+        max_subsets: Cap on ``C(n, failures)``.
+
+    Returns:
+        The :class:`TrajectoryAudit`.
+    """
+    Qa = arm.check_trajectory(Q, within_limits=within_limits)
+    t = np.arange(len(Qa), dtype=float) if time is None else np.asarray(time, dtype=float)
+    if t.shape != (len(Qa),):
+        raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")
+    ft = fault_tolerance(arm.jacobians(Qa), failures, max_subsets=max_subsets)
+    return TrajectoryAudit(
+        info=arm.info(), time=t, has_time=time is not None, Q=Qa, measures=ft
+    )
