@@ -80,7 +80,9 @@ def locked_sigma_min_single(
     values = np.sqrt(lam)
 
     den = d - lam[..., None]
-    tiny = 4.0 * _EPS * d[..., :1]
+    # A pole counts as hit only within rounding of that pole itself, not of sigma_1^2: a tiny
+    # sigma_m^2 - lambda is still an accurate difference and carries the direction.
+    tiny = 4.0 * _EPS * d
     sw = np.sqrt(d) * W
     near = den <= tiny
     # At a pole the eigenvector lives on the tied singular directions with weight sigma_i w_i;

@@ -92,7 +92,7 @@ class Arm:
         self.kin = kin
         self.task = task
         self._data = kin.model.createData()
-        self._tip_id = kin.model.getFrameId(kin.tip)
+        self._tip_id = frame_id(kin.model, kin.tip)
         joints = [kin.model.joints[i] for i in range(1, kin.model.njoints)]
         self._idx_q = np.array([j.idx_q for j in joints])
         self._nq = np.array([j.nq for j in joints])
@@ -147,7 +147,10 @@ class Arm:
         """The same arm with another task space (the model is shared)."""
         return Arm(
             self.kin,
-            resolve_task(task or self.task.name, self.task.length if length is None else length),
+            resolve_task(
+                self.task.name if task is None else task,
+                self.task.length if length is None else length,
+            ),
         )
 
     def info(self) -> dict[str, Any]:
@@ -215,11 +218,7 @@ class Arm:
 
     def check_trajectory(self, Q: ArrayLike, *, within_limits: bool = True) -> NDArray[np.float64]:
         """Validate configurations of shape ``(N, n)``; same rules as :meth:`check_q`."""
-        arr = np.asarray(Q, dtype=float)
-        if arr.ndim != 2 or arr.shape[1] != self.n:
-            raise InvalidInputError(
-                f"configurations must have shape (N, {self.n}), got {arr.shape}"
-            )
+        arr = self._shape_Q(Q)
         for row in arr:
             self.check_q(row, within_limits=within_limits)
         return arr
@@ -254,16 +253,32 @@ class Arm:
         Returns:
             Array of shape ``(count, n)`` [rad or m].
         """
-        from scipy.stats import qmc
-
-        sobol = qmc.Sobol(d=self.n, scramble=True, seed=seed)
-        u = sobol.random(count) if count & (count - 1) else sobol.random_base2(int(count).bit_length() - 1)
-        return self.kin.lower + u * (self.kin.upper - self.kin.lower)
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+            raise InvalidInputError(
+                f"the number of samples must be a positive integer, got {count!r}"
+            )
+        return SobolPoints(self.n, seed).draw(int(count), self.kin.lower, self.kin.upper)
 
     # -- kinematics --------------------------------------------------------------------------
+    def _shape_q(self, q: ArrayLike) -> NDArray[np.float64]:
+        arr = np.asarray(q, dtype=float)
+        if arr.shape != (self.n,):
+            raise InvalidInputError(
+                f"q must have {self.n} values, one per joint of {self.name}, got shape {arr.shape}"
+            )
+        return arr
+
+    def _shape_Q(self, Q: ArrayLike) -> NDArray[np.float64]:
+        arr = np.asarray(Q, dtype=float)
+        if arr.ndim != 2 or arr.shape[1] != self.n:
+            raise InvalidInputError(
+                f"configurations must have shape (N, {self.n}) for {self.name}, got {arr.shape}"
+            )
+        return arr
+
     def spatial_jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """Tip frame Jacobian, ``(6, n)``, in ``LOCAL_WORLD_ALIGNED`` ([m/s], [rad/s] per unit)."""
-        qp = self.to_pinocchio(np.asarray(q, dtype=float))
+        qp = self.to_pinocchio(self._shape_q(q))
         return np.asarray(
             pin.computeFrameJacobian(
                 self.kin.model, self._data, qp, self._tip_id, pin.LOCAL_WORLD_ALIGNED
@@ -276,7 +291,7 @@ class Arm:
 
     def spatial_jacobians(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Tip frame Jacobians for configurations ``(N, n)``, shape ``(N, 6, n)``."""
-        Q = np.asarray(Q, dtype=float)
+        Q = self._shape_Q(Q)
         out = np.empty((Q.shape[0], 6, self.n))
         model, data, tip = self.kin.model, self._data, self._tip_id
         frame = pin.LOCAL_WORLD_ALIGNED
@@ -292,7 +307,7 @@ class Arm:
 
     def tip_pose(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tip frame rotation ``(3, 3)`` and position ``(3,)`` [m] in the world frame."""
-        qp = self.to_pinocchio(np.asarray(q, dtype=float))
+        qp = self.to_pinocchio(self._shape_q(q))
         pin.framesForwardKinematics(self.kin.model, self._data, qp)
         placement = self._data.oMf[self._tip_id]
         return np.array(placement.rotation), np.array(placement.translation)
@@ -302,6 +317,43 @@ class Arm:
             f"Arm({self.name!r}, n={self.n}, tip={self.tip!r}, task={self.task.name!r}, "
             f"m={self.m}, length={self.task.length} m)"
         )
+
+
+class SobolPoints:
+    """A scrambled Sobol sequence in a box, drawn in chunks (the sequence continues)."""
+
+    def __init__(self, dim: int, seed: int | None) -> None:
+        from scipy.stats import qmc
+
+        self._sobol = qmc.Sobol(d=dim, scramble=True, seed=seed)
+
+    def draw(
+        self, count: int, lower: NDArray[np.float64], upper: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The next ``count`` points, scaled to ``[lower, upper]``."""
+        import warnings
+
+        with warnings.catch_warnings():
+            # Balance is only exact for powers of two; partial chunks are fine for audits.
+            warnings.simplefilter("ignore", UserWarning)
+            u = self._sobol.random(count)
+        return lower + u * (upper - lower)
+
+
+def frame_id(model: Any, name: str) -> int:
+    """Id of the frame ``name``, preferring a body frame when a link and a joint share it.
+
+    Raises:
+        FrameNotFoundError: if no frame has that name.
+    """
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    if not matches:
+        raise FrameNotFoundError(
+            f"frame {name!r} does not exist; "
+            f"{suggest(name, [f.name for f in model.frames], limit=15)}"
+        )
+    rank = {pin.FrameType.BODY: 0, pin.FrameType.OP_FRAME: 1, pin.FrameType.FIXED_JOINT: 2}
+    return min(matches, key=lambda i: rank.get(model.frames[i].type, 3))
 
 
 def _looks_like_path(value: str) -> bool:
@@ -363,7 +415,7 @@ def _build(
             f"frame {tip!r} does not exist in {urdf.name}; "
             f"{suggest(tip, [f.name for f in full.frames], limit=15)}"
         )
-    chain = _chain(full, full.getFrameId(tip))
+    chain = _chain(full, frame_id(full, tip))
     chain_names = [full.names[j] for j in chain]
     if joints is None:
         arm_joints = [n for n in chain_names if n not in text.mimic]
@@ -425,12 +477,9 @@ def _build(
             raise ModelError(f"joint {name!r} ({kind}) has {joint.nv} degrees of freedom")
     prismatic = np.array(["Prismatic" in k or k.startswith("JointModelP") for k in kinds])
     continuous = np.array([j.nq == 2 for j in joints_r])
-    lower = np.array(
-        [-math.pi if c else model.lowerPositionLimit[j.idx_q] for j, c in zip(joints_r, continuous)]
-    )
-    upper = np.array(
-        [math.pi if c else model.upperPositionLimit[j.idx_q] for j, c in zip(joints_r, continuous)]
-    )
+    idx_q = [j.idx_q for j in joints_r]
+    lower = np.where(continuous, -math.pi, model.lowerPositionLimit[idx_q])
+    upper = np.where(continuous, math.pi, model.upperPositionLimit[idx_q])
     # URDFs without limits give +-1.79e308; sample such joints over one turn (or +-L metres).
     huge = np.abs(lower) > 1e6
     lower[huge] = np.where(prismatic[huge], -length, -math.pi)

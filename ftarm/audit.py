@@ -186,9 +186,7 @@ class WorkspaceAudit:
             "index": self.index_distribution.to_dict(),
             "efficiency_median": self.index_distribution.median / self.ideal if self.ideal else 0.0,
             "above_threshold": self.above_threshold,
-            "critical_counts": {
-                self.subset_label(i): int(c) for i, c in enumerate(counts)
-            },
+            "critical_counts": {self.subset_label(i): int(c) for i, c in enumerate(counts)},
             "critical_share": {
                 self.subset_label(i): float(c) / self.samples for i, c in enumerate(counts)
             },
@@ -226,14 +224,13 @@ def audit_workspace(
     Returns:
         The :class:`WorkspaceAudit`.
     """
-    from scipy.stats import qmc
+    from ftarm.arm import SobolPoints
 
     if samples < 1:
         raise InvalidInputError(f"--samples must be at least 1, got {samples}")
     if not math.isfinite(threshold):
         raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
-    sobol = qmc.Sobol(d=arm.n, scramble=True, seed=seed)
-    lower, span = arm.kin.lower, arm.kin.upper - arm.kin.lower
+    points = SobolPoints(arm.n, seed)
     worst = np.empty(samples)
     index = np.empty(samples)
     critical = np.empty(samples, dtype=np.int64)
@@ -241,7 +238,7 @@ def audit_workspace(
     done = 0
     while done < samples:
         size = min(chunk, samples - done)
-        Q = lower + sobol.random(size) * span
+        Q = points.draw(size, arm.kin.lower, arm.kin.upper)
         ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
         worst[done : done + size] = ft.worst_case
         index[done : done + size] = ft.index
@@ -404,6 +401,4 @@ def audit_trajectory(
     if t.shape != (len(Qa),):
         raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")
     ft = fault_tolerance(arm.jacobians(Qa), failures, max_subsets=max_subsets)
-    return TrajectoryAudit(
-        info=arm.info(), time=t, has_time=time is not None, Q=Qa, measures=ft
-    )
+    return TrajectoryAudit(info=arm.info(), time=t, has_time=time is not None, Q=Qa, measures=ft)

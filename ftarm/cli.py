@@ -46,7 +46,10 @@ def cli(debug: bool) -> None:
 @cli.command("paper", context_settings=CONTEXT)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 @click.option(
-    "--max-n", default=8, show_default=True, type=click.IntRange(2, 100),
+    "--max-n",
+    default=8,
+    show_default=True,
+    type=click.IntRange(2, 100),
     help="Largest number of joints n in the table of the bound.",
 )
 def paper_cmd(as_json: bool, max_n: int) -> None:
@@ -118,11 +121,17 @@ def paper_cmd(as_json: bool, max_n: int) -> None:
 @click.argument("n", type=int)
 @click.option("--seed", default=0, show_default=True, type=int, help="Seed of the random start.")
 @click.option(
-    "--failures", default=1, show_default=True, type=int,
+    "--failures",
+    default=1,
+    show_default=True,
+    type=int,
     help="Number of joints locked at once when measuring the design.",
 )
 @click.option(
-    "--tol", default=1e-14, show_default=True, type=float,
+    "--tol",
+    default=1e-14,
+    show_default=True,
+    type=float,
     help="Squared column norms equal within this are not rotated (unitless).",
 )
 @click.option("--max-sweeps", default=100, show_default=True, type=int, help="Give up after this.")
@@ -144,9 +153,11 @@ def design_cmd(
         emit_json({**design.to_dict(), **ft.to_dict(), "seed": seed})
         return
     np.set_printoptions(precision=6, suppress=True, linewidth=160)
-    click.echo(f"Givens design, m = {m}, n = {n}, seed {seed}: {design.sweeps} sweeps, "
-               f"{design.rotations} rotations, orthogonality error "
-               f"{design.orthogonality_error:.1e}\n")
+    click.echo(
+        f"Givens design, m = {m}, n = {n}, seed {seed}: {design.sweeps} sweeps, "
+        f"{design.rotations} rotations, orthogonality error "
+        f"{design.orthogonality_error:.1e}\n"
+    )
     click.echo(f"V^T (top {m} rows = J):\n{design.vt}\n")
     labels = [", ".join(str(j + 1) for j in s) for s in ft.subsets]
     rows = [[lab, v] for lab, v in zip(labels, ft.locked_sigma_min, strict=True)]
@@ -178,10 +189,13 @@ def robot_options(func: Any) -> Any:
     """The options every command that takes ROBOT shares."""
     options = [
         click.argument("robot", required=False),
-        click.option("--urdf", type=click.Path(dir_okay=False), help="Any URDF file instead of ROBOT."),
+        click.option(
+            "--urdf", type=click.Path(dir_okay=False), help="Any URDF file instead of ROBOT."
+        ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
         click.option(
-            "--joints", help="Comma-separated arm joints (default: the chain from the root to the tip)."
+            "--joints",
+            help="Comma-separated arm joints (default: the chain from the root to the tip).",
         ),
         click.option(
             "--task",
@@ -189,7 +203,8 @@ def robot_options(func: Any) -> Any:
             "x,y,wz (default: the robot's).",
         ),
         click.option(
-            "--length", type=float,
+            "--length",
+            type=float,
             help="Characteristic length L [m] dividing linear rows (default: the robot's).",
         ),
     ]
@@ -199,8 +214,12 @@ def robot_options(func: Any) -> Any:
 
 
 def load_robot(
-    robot: str | None, urdf: str | None, tip: str | None, joints: str | None,
-    task: str | None, length: float | None,
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
 ) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm import load_arm
@@ -208,7 +227,10 @@ def load_robot(
     if (robot is None) == (urdf is None):
         raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH, not both")
     return load_arm(
-        urdf if urdf is not None else robot, tip=tip, joints=_split(joints), task=task,
+        urdf if urdf is not None else robot,
+        tip=tip,
+        joints=_split(joints),
+        task=task,
         length=length,
     )
 
@@ -274,7 +296,10 @@ def robots_cmd(as_json: bool) -> None:
     click.echo(
         format_table(
             ["name", "n", "tip", "task", "L [m]", "description"],
-            [[e["name"], e["n"], e["tip"], e["task"], e["length"], e["description"]] for e in entries],
+            [
+                [e["name"], e["n"], e["tip"], e["task"], e["length"], e["description"]]
+                for e in entries
+            ],
         )
     )
 
@@ -282,29 +307,54 @@ def robots_cmd(as_json: bool) -> None:
 @cli.command("audit", context_settings=CONTEXT)
 @robot_options
 @pose_options
-@click.option("--failures", default=1, show_default=True, type=int, help="Joints locked at once (k).")
 @click.option(
-    "--max-subsets", default=10_000, show_default=True, type=int,
+    "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."
+)
+@click.option(
+    "--max-subsets",
+    default=10_000,
+    show_default=True,
+    type=int,
     help="Refuse more than this many locked subsets C(n, k) per pose.",
 )
-@click.option("--samples", type=int, help="Workspace audit: number of Sobol poses within the limits.")
+@click.option(
+    "--samples", type=int, help="Workspace audit: number of Sobol poses within the limits."
+)
 @click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol sequence.")
 @click.option(
-    "--threshold", default=0.1, show_default=True, type=float,
+    "--threshold",
+    default=0.1,
+    show_default=True,
+    type=float,
     help="Workspace audit: worst case (unitless) counted as acceptable.",
 )
 @click.option(
-    "--trajectory", type=click.Path(dir_okay=False),
+    "--trajectory",
+    type=click.Path(dir_okay=False),
     help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
 )
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the CSV and PNG outputs.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def audit_cmd(
-    robot: str | None, urdf: str | None, tip: str | None, joints: str | None, task: str | None,
-    length: float | None, pose_name: str | None, q_text: str | None, allow_outside_limits: bool,
-    failures: int, max_subsets: int, samples: int | None, seed: int, threshold: float,
-    trajectory: str | None, out: str | None, force: bool, as_json: bool,
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+    pose_name: str | None,
+    q_text: str | None,
+    allow_outside_limits: bool,
+    failures: int,
+    max_subsets: int,
+    samples: int | None,
+    seed: int,
+    threshold: float,
+    trajectory: str | None,
+    out: str | None,
+    force: bool,
+    as_json: bool,
 ) -> None:
     """Audit ROBOT's fault tolerance at a pose, along a trajectory, or over its workspace.
 
@@ -322,8 +372,9 @@ def audit_cmd(
         _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
         return
     if trajectory is not None:
-        _audit_trajectory(arm, trajectory, failures, max_subsets, allow_outside_limits, out, force,
-                          as_json)
+        _audit_trajectory(
+            arm, trajectory, failures, max_subsets, allow_outside_limits, out, force, as_json
+        )
         return
     if out is not None:
         raise click.UsageError("--out goes with --samples or --trajectory")
@@ -346,8 +397,12 @@ def audit_cmd(
     if failures == 1:
         rows = [
             [
-                name, ft.locked_sigma_min[i], f"{100 * share[i]:.1f} %", ft.range_share[i],
-                ft.null_share[i], ft.relative_manipulability[i],
+                name,
+                ft.locked_sigma_min[i],
+                f"{100 * share[i]:.1f} %",
+                ft.range_share[i],
+                ft.null_share[i],
+                ft.relative_manipulability[i],
                 _direction(ft.worst_direction[i], rows_names),
             ]
             for i, name in enumerate(arm.joint_names)
@@ -357,8 +412,10 @@ def audit_cmd(
         order = np.argsort(ft.locked_sigma_min)[:15]
         rows = [
             [
-                "+".join(arm.joint_names[j] for j in ft.subsets[i]), ft.locked_sigma_min[i],
-                f"{100 * share[i]:.1f} %", _direction(ft.worst_direction[i], rows_names),
+                "+".join(arm.joint_names[j] for j in ft.subsets[i]),
+                ft.locked_sigma_min[i],
+                f"{100 * share[i]:.1f} %",
+                _direction(ft.worst_direction[i], rows_names),
             ]
             for i in order
         ]
@@ -377,8 +434,15 @@ def audit_cmd(
 
 
 def _audit_workspace(
-    arm: Any, samples: int, seed: int, threshold: float, failures: int, max_subsets: int,
-    out: str | None, force: bool, as_json: bool,
+    arm: Any,
+    samples: int,
+    seed: int,
+    threshold: float,
+    failures: int,
+    max_subsets: int,
+    out: str | None,
+    force: bool,
+    as_json: bool,
 ) -> None:
     from ftarm.audit import audit_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
@@ -403,8 +467,14 @@ def _audit_workspace(
 
         bar = stack.enter_context(_progress(samples, f"{arm.name}: auditing {samples} poses"))
         result = audit_workspace(
-            arm, samples, seed=seed, threshold=threshold, failures=failures,
-            max_subsets=max_subsets, progress=bar.update, sink=sink,
+            arm,
+            samples,
+            seed=seed,
+            threshold=threshold,
+            failures=failures,
+            max_subsets=max_subsets,
+            progress=bar.update,
+            sink=sink,
         )
     if png_path is not None:
         from ftarm.plots import workspace_figure
@@ -423,22 +493,40 @@ def _audit_workspace(
         f"n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)\n"
     )
     head = ["", *[f"p{p}" for p in wc.percentiles]]
-    click.echo(format_table(head, [
-        ["worst case", *wc.percentiles.values()],
-        ["index", *ix.percentiles.values()],
-    ], digits=4))
-    click.echo(f"\nideal {result.ideal:.4f}; median efficiency {payload['efficiency_median']:.3f}; "
-               f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}\n")
+    click.echo(
+        format_table(
+            head,
+            [
+                ["worst case", *wc.percentiles.values()],
+                ["index", *ix.percentiles.values()],
+            ],
+            digits=4,
+        )
+    )
+    click.echo(
+        f"\nideal {result.ideal:.4f}; median efficiency {payload['efficiency_median']:.3f}; "
+        f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}\n"
+    )
     shares = payload["critical_share"]
-    click.echo(format_table(["critical joint", "share of poses"],
-                            [[k, f"{100 * v:.1f} %"] for k, v in shares.items()]))
+    click.echo(
+        format_table(
+            ["critical joint", "share of poses"],
+            [[k, f"{100 * v:.1f} %"] for k, v in shares.items()],
+        )
+    )
     if out is not None:
         click.echo(f"\nwrote {csv_path} and {png_path}")
 
 
 def _audit_trajectory(
-    arm: Any, trajectory: str, failures: int, max_subsets: int, allow: bool, out: str | None,
-    force: bool, as_json: bool,
+    arm: Any,
+    trajectory: str,
+    failures: int,
+    max_subsets: int,
+    allow: bool,
+    out: str | None,
+    force: bool,
+    as_json: bool,
 ) -> None:
     from ftarm.audit import audit_trajectory, read_trajectory
     from ftarm.files import check_writable, prepare_folder
@@ -463,8 +551,9 @@ def _audit_trajectory(
     unit = "s" if result.has_time else "step"
     rows = [
         [f"{t:g}", w, c]
-        for t, w, c in zip(payload["time"], payload["worst_case"], payload["critical_joint"],
-                           strict=True)
+        for t, w, c in zip(
+            payload["time"], payload["worst_case"], payload["critical_joint"], strict=True
+        )
     ]
     if len(rows) > 40:
         stride = int(np.ceil(len(rows) / 40))
@@ -487,8 +576,16 @@ def _audit_trajectory(
 @click.option("--out", required=True, type=click.Path(dir_okay=False), help="Output URDF file.")
 @click.option("--force", is_flag=True, help="Replace an existing output file.")
 def lock_cmd(
-    robot: str | None, urdf: str | None, tip: str | None, joints: str | None, task: str | None,
-    length: float | None, joint: str, value: float, out: str, force: bool,
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+    joint: str,
+    value: float,
+    out: str,
+    force: bool,
 ) -> None:
     """Write ROBOT's URDF with one joint fixed at a value, for planners and simulators.
 

@@ -107,7 +107,8 @@ def atomic_open(
     dest = check_writable(path, force=force)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".part", dir=dest.parent or ".")
     try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as handle:
+        handle: IO[Any] = os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8")
+        with handle:
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
@@ -118,9 +119,7 @@ def atomic_open(
         raise
 
 
-def atomic_write(
-    path: str | os.PathLike[str], content: str | bytes, *, force: bool = True
-) -> Path:
+def atomic_write(path: str | os.PathLike[str], content: str | bytes, *, force: bool = True) -> Path:
     """Write ``content`` to ``path`` atomically.
 
     Args:
@@ -138,7 +137,10 @@ def atomic_write(
 
 
 def atomic_save(
-    path: str | os.PathLike[str], writer: Callable[[IO[Any]], None], *, binary: bool = False,
+    path: str | os.PathLike[str],
+    writer: Callable[[IO[Any]], None],
+    *,
+    binary: bool = False,
     force: bool = True,
 ) -> Path:
     """Let ``writer`` fill a temporary file, then move it to ``path`` (e.g. ``fig.savefig``).

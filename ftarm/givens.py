@@ -61,7 +61,7 @@ class GivensDesign:
     orthogonality_error: float
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the JSON-ready dictionary (``m``, ``n``, ``vt``, ``jacobian``, ``sweeps``, ...)."""
+        """Return the JSON-ready dictionary (``m``, ``n``, ``vt``, ``jacobian``, ``sweeps``...)."""
         return {
             "m": self.m,
             "n": self.n,
@@ -84,7 +84,8 @@ def rotation_angle(a: float, b: float, p: float) -> float:
 
     Returns:
         :math:`\theta` in ``[-pi/4, pi/4]`` [rad] such that the columns
-        :math:`j_i' = j_i\cos\theta + j_k\sin\theta` and :math:`j_k' = j_k\cos\theta - j_i\sin\theta`
+        :math:`j_i' = j_i\cos\theta + j_k\sin\theta` and
+        :math:`j_k' = j_k\cos\theta - j_i\sin\theta`
         (eqs. 11-12) have equal norms.
     """
     sign = 1.0 if p >= 0 else -1.0

@@ -74,14 +74,19 @@ def locked_urdf(arm: Arm, joint: str, value: float) -> str:
     arm.check_q(q)
     text = read_urdf(arm.kin.urdf)
     urdf = yourdfpy.URDF.load(
-        io.StringIO(text.xml), build_scene_graph=False, load_meshes=False,
-        load_collision_meshes=False, filename_handler=lambda name: name,
+        io.StringIO(text.xml),
+        build_scene_graph=False,
+        load_meshes=False,
+        load_collision_meshes=False,
+        filename_handler=lambda name: name,
     )
     by_name = {j.name: j for j in urdf.robot.joints}
     frozen = {joint: value}
     for other in urdf.robot.joints:
         if other.mimic is not None and other.mimic.joint == joint:
-            frozen[other.name] = (other.mimic.multiplier or 1.0) * value + (other.mimic.offset or 0.0)
+            frozen[other.name] = (other.mimic.multiplier or 1.0) * value + (
+                other.mimic.offset or 0.0
+            )
     for name, v in frozen.items():
         j = by_name[name]
         origin = np.eye(4) if j.origin is None else np.asarray(j.origin)

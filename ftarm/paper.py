@@ -178,7 +178,9 @@ def examples() -> list[Example]:
             null_share=ft16.null_share.tolist(),
             eq19_direction_ok=bool(np.allclose(ft16.worst_direction, columns.T, atol=1e-10)),
         ),
-        _example("20-21", "planar 4-joint arm, joints in duplicated pairs", eq20_vt(), 2, _R(1 / 2)),
+        _example(
+            "20-21", "planar 4-joint arm, joints in duplicated pairs", eq20_vt(), 2, _R(1 / 2)
+        ),
     ]
     for alpha in ALPHAS:
         out.append(
@@ -199,7 +201,7 @@ def _eq13_residuals(seed: int = 0) -> tuple[float, float]:
     """Norm mismatch left by the printed and by the corrected root of eq. (13)."""
     rng = np.random.default_rng(seed)
     ji, jk = rng.standard_normal(3), rng.standard_normal(3)
-    a, b, p = ji @ ji, jk @ jk, ji @ jk
+    a, b, p = float(ji @ ji), float(jk @ jk), float(ji @ jk)
 
     def mismatch(theta: float) -> float:
         c, s = math.cos(theta), math.sin(theta)
@@ -283,7 +285,7 @@ def errata() -> list[dict[str, Any]]:
         {
             "equation": "25",
             "printed": "f_sigma_m <= sqrt((n - m) / m)",
-            "corrected": "f_sigma_m <= sigma_1 sqrt((n - m) / n), equality at optimal configurations",
+            "corrected": "f_sigma_m <= sigma_1 sqrt((n - m) / n), with equality at the optima",
             "check": "max |bound - stated optimum| over eqs. (18), (21), (24)",
             "printed_value": printed_gap,
             "corrected_value": corrected_gap,

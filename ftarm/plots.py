@@ -21,12 +21,14 @@ def _pyplot() -> Any:
 
 
 def _save(fig: Any, path: str | os.PathLike[str], force: bool) -> None:
-    atomic_save(path, lambda handle: fig.savefig(handle, format="png", dpi=130), binary=True,
-                force=force)
+    atomic_save(
+        path, lambda handle: fig.savefig(handle, format="png", dpi=130), binary=True, force=force
+    )
 
 
-def workspace_figure(audit: WorkspaceAudit, path: str | os.PathLike[str], *,
-                     force: bool = False) -> None:
+def workspace_figure(
+    audit: WorkspaceAudit, path: str | os.PathLike[str], *, force: bool = False
+) -> None:
     """Write a PNG: distribution of the worst case and efficiency, and per-joint criticality.
 
     Args:
@@ -47,12 +49,23 @@ def workspace_figure(audit: WorkspaceAudit, path: str | os.PathLike[str], *,
     ax.hist(np.clip(wc, lo, None), bins=np.geomspace(lo, hi, 80), color="#4c72b0", alpha=0.85)
     ax.set_xscale("log")
     if zeros:
-        ax.text(0.02, 0.95, f"{zeros} poses at 0 (singular after a failure)",
-                transform=ax.transAxes, fontsize=8, va="top")
+        ax.text(
+            0.02,
+            0.95,
+            f"{zeros} poses at 0 (singular after a failure)",
+            transform=ax.transAxes,
+            fontsize=8,
+            va="top",
+        )
     ax.axvline(dist.median, color="k", lw=1.5, label=f"median {dist.median:.3f}")
     ax.axvline(dist.percentiles[5], color="k", lw=1, ls=":", label=f"5 % {dist.percentiles[5]:.3f}")
-    ax.axvline(audit.threshold, color="#c44e52", lw=1.5, ls="--",
-               label=f"threshold {audit.threshold:g} ({100 * audit.above_threshold:.0f} % above)")
+    ax.axvline(
+        audit.threshold,
+        color="#c44e52",
+        lw=1.5,
+        ls="--",
+        label=f"threshold {audit.threshold:g} ({100 * audit.above_threshold:.0f} % above)",
+    )
     ax.set_xlabel("worst-case locked dexterity  min_f  fσ_m  (unitless)")
     ax.set_ylabel("poses")
     ax.set_title("What is left after the worst single failure")
@@ -68,8 +81,15 @@ def workspace_figure(audit: WorkspaceAudit, path: str | os.PathLike[str], *,
     if top >= 0.8:
         ax.axvline(1.0, color="#8172b2", lw=2, label="ideal design (Givens) = 1")
     else:
-        ax.text(0.98, 0.5, "ideal design (Givens) = 1\n(off the chart)", ha="right",
-                transform=ax.transAxes, fontsize=8, color="#8172b2")
+        ax.text(
+            0.98,
+            0.5,
+            "ideal design (Givens) = 1\n(off the chart)",
+            ha="right",
+            transform=ax.transAxes,
+            fontsize=8,
+            color="#8172b2",
+        )
     ax.set_xlabel("efficiency = (worst case / σ_1) / sqrt((n-m)/n)")
     ax.set_title("How close to an ideal fault-tolerant design")
     ax.legend(fontsize=8)
@@ -83,8 +103,13 @@ def workspace_figure(audit: WorkspaceAudit, path: str | os.PathLike[str], *,
     ax.set_yticks(order, labels, fontsize=8)
     ax.invert_yaxis()
     for bar, value in zip(bars, share, strict=True):
-        ax.text(bar.get_width() + 0.5, bar.get_y() + bar.get_height() / 2, f"{value:.1f} %",
-                va="center", fontsize=8)
+        ax.text(
+            bar.get_width() + 0.5,
+            bar.get_y() + bar.get_height() / 2,
+            f"{value:.1f} %",
+            va="center",
+            fontsize=8,
+        )
     ax.set_xlim(0, max(10.0, float(share.max()) * 1.18))
     ax.set_xlabel("share of poses where this failure is the worst (%)")
     ax.set_title("Which joint's failure hurts most")
@@ -100,8 +125,9 @@ def workspace_figure(audit: WorkspaceAudit, path: str | os.PathLike[str], *,
     plt.close(fig)
 
 
-def trajectory_figure(audit: TrajectoryAudit, path: str | os.PathLike[str], *,
-                      force: bool = False) -> None:
+def trajectory_figure(
+    audit: TrajectoryAudit, path: str | os.PathLike[str], *, force: bool = False
+) -> None:
     """Write a PNG of the worst case against time, coloured by the critical joint.
 
     Args:
@@ -119,11 +145,22 @@ def trajectory_figure(audit: TrajectoryAudit, path: str | os.PathLike[str], *,
     for c in np.unique(crit):
         sel = crit == c
         label = "+".join(names[j] for j in ft.subsets[c])
-        ax.scatter(audit.time[sel], ft.worst_case[sel], s=12, color=cmap(int(c) % 10),
-                   label=f"critical: {label}", zorder=2)
+        ax.scatter(
+            audit.time[sel],
+            ft.worst_case[sel],
+            s=12,
+            color=cmap(int(c) % 10),
+            label=f"critical: {label}",
+            zorder=2,
+        )
     w = audit.weakest_step
-    ax.annotate(f"weakest: {ft.worst_case[w]:.3f}", (audit.time[w], ft.worst_case[w]),
-                xytext=(10, 20), textcoords="offset points", arrowprops={"arrowstyle": "->"})
+    ax.annotate(
+        f"weakest: {ft.worst_case[w]:.3f}",
+        (audit.time[w], ft.worst_case[w]),
+        xytext=(10, 20),
+        textcoords="offset points",
+        arrowprops={"arrowstyle": "->"},
+    )
     ax.set_xlabel("time (s)" if audit.has_time else "step")
     ax.set_ylabel("worst-case locked dexterity (unitless)")
     ax.set_ylim(bottom=0)

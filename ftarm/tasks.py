@@ -103,7 +103,9 @@ def resolve_task(task: str, length: float) -> TaskSpace:
     try:
         L = float(length)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"the characteristic length must be a number, got {length!r}")
+        raise InvalidInputError(
+            f"the characteristic length must be a number, got {length!r}"
+        ) from None
     if not np.isfinite(L) or L <= 0:
         raise InvalidInputError(
             f"the characteristic length must be a positive number of metres, got {length!r}"
