@@ -226,8 +226,10 @@ def load_robot(
 
     if (robot is None) == (urdf is None):
         raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH, not both")
+    source = urdf if urdf is not None else robot
+    assert source is not None
     return load_arm(
-        urdf if urdf is not None else robot,
+        source,
         tip=tip,
         joints=_split(joints),
         task=task,
