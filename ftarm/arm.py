@@ -305,6 +305,21 @@ class Arm:
         """Task Jacobians for configurations ``(N, n)``, shape ``(N, m, n)``."""
         return self.task.apply(self.spatial_jacobians(Q), self.kin.prismatic)
 
+    def jacobian_derivatives(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Task Jacobian at ``q`` and its derivatives with respect to each joint.
+
+        Returns:
+            ``(J (m, n), dJ (n, m, n))`` with ``dJ[j] = dJ/dq_j`` (per rad or m of joint j).
+        """
+        from ftarm.kinematics import spatial_jacobian_derivatives
+
+        J6 = self.spatial_jacobian(q)
+        dJ6 = spatial_jacobian_derivatives(J6)
+        return (
+            self.task.apply(J6, self.kin.prismatic),
+            self.task.apply(dJ6, self.kin.prismatic),
+        )
+
     def tip_pose(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tip frame rotation ``(3, 3)`` and position ``(3,)`` [m] in the world frame."""
         qp = self.to_pinocchio(self._shape_q(q))

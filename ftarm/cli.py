@@ -601,6 +601,275 @@ def lock_cmd(
     click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g}")
 
 
+# -- the best pose -----------------------------------------------------------------------
+
+
+def _search(
+    arm: Any,
+    objective: str,
+    failures: int,
+    target: str | None,
+    seed: int,
+    budget: float,
+    max_subsets: int,
+) -> Any:
+    from ftarm.optimize import optimize_pose
+
+    target_values = None if target is None else _floats(target, "--target")
+    bars: dict[str, Any] = {}
+
+    def progress(stage: str, done: int, total: int) -> None:
+        if stage not in bars:
+            label = f"{arm.name}: {'global samples' if stage == 'global' else 'local searches'}"
+            bars[stage] = _progress(total, label)
+            bars[stage].__enter__()
+            bars[stage]._done = 0
+        bar = bars[stage]
+        bar.update(done - bar._done)
+        bar._done = done
+        if done >= total:
+            bar.__exit__(None, None, None)
+
+    return optimize_pose(
+        arm,
+        objective=objective,
+        failures=failures,
+        target=target_values,
+        seed=seed,
+        budget=budget,
+        max_subsets=max_subsets,
+        progress=progress,
+    )
+
+
+def search_options(func: Any) -> Any:
+    """Options of the pose search."""
+    from ftarm.optimize import DEFAULT_BUDGET, OBJECTIVES
+
+    options = [
+        click.option(
+            "--objective",
+            default="worst-case",
+            show_default=True,
+            type=click.Choice(OBJECTIVES),
+            help="Maximise the minimum over failures of: the locked dexterity (worst-case), the "
+            "same over sigma_1 (index), or sqrt(N_f) (relative-manipulability).",
+        ),
+        click.option(
+            "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."
+        ),
+        click.option(
+            "--target",
+            help="Tip target x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad] in the world frame: the "
+            "best pose among those that put the tip there.",
+        ),
+        click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search."),
+        click.option(
+            "--budget",
+            default=DEFAULT_BUDGET,
+            show_default=True,
+            type=float,
+            help="Nominal work budget [s] (samples and local searches scale with it).",
+        ),
+        click.option(
+            "--max-subsets",
+            default=10_000,
+            show_default=True,
+            type=int,
+            help="Refuse more than this many locked subsets C(n, k) per pose.",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+@cli.command("optimize", context_settings=CONTEXT)
+@robot_options
+@search_options
+@click.option("--out", type=click.Path(file_okay=False), help="Folder for the result JSON.")
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def optimize_cmd(
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+    objective: str,
+    failures: int,
+    target: str | None,
+    seed: int,
+    budget: float,
+    max_subsets: int,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Find the pose of ROBOT that best survives its worst joint failure.
+
+    Quasi-random global sampling within the joint limits, then local refinement of the best
+    seeds in epigraph form (maximise t subject to f_sigma_m(q) >= t for every joint f) with
+    analytic gradients. Deterministic for a seed and budget.
+    """
+    from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
+
+    arm = load_robot(robot, urdf, tip, joints, task, length)
+    path = None
+    if out is not None:
+        path = check_writable(prepare_folder(out) / f"{arm.name}_best_pose.json", force=force)
+    result = _search(arm, objective, failures, target, seed, budget, max_subsets)
+    payload = result.to_dict()
+    if path is not None:
+        atomic_write(path, dumps(payload) + "\n", force=force)
+        payload["file"] = str(path)
+    if as_json:
+        emit_json(payload)
+        return
+    c = result.convergence
+    ft = result.measures
+    click.echo(
+        f"{arm.name}: best pose for {objective} with {failures} locked joint(s), task "
+        f"{arm.task.name} (m = {arm.m}), n = {arm.n}, L = {arm.length} m, seed {seed}, "
+        f"budget {budget:g} s\n"
+    )
+    click.echo(
+        format_table(
+            ["joint", "q [rad or m]", "lower", "upper"],
+            [
+                [name, result.q[i], arm.kin.lower[i], arm.kin.upper[i]]
+                for i, name in enumerate(arm.joint_names)
+            ],
+            digits=4,
+        )
+    )
+    click.echo("\nq = [" + ", ".join(f"{v:.6f}" for v in result.q) + "]")
+    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    click.echo(
+        f"\n{objective} {result.value:.6f} (confirmed from scratch: {result.confirmed_value:.6f}); "
+        f"worst case {float(ft.worst_case):.6f}, index {float(ft.index):.6f}, ideal {ft.ideal:.6f}, "
+        f"efficiency {float(ft.efficiency):.4f}; critical: {crit}"
+    )
+    active = ", ".join("+".join(arm.joint_names[j] for j in a) for a in c.active)
+    click.echo(
+        f"converged: {c.message} (status {c.status}, {c.iterations} iterations); constraint "
+        f"residual {c.constraint_residual:.1e}, optimality residual {c.optimality_residual:.1e}; "
+        f"active: {active}"
+    )
+    click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
+    if result.tip_error is not None:
+        parts = [f"{result.tip_error[0]:.2e} m"]
+        if len(result.tip_error) > 1:
+            parts.append(f"{result.tip_error[1]:.2e} rad")
+        click.echo("tip error at the result: " + ", ".join(parts))
+    if path is not None:
+        click.echo(f"wrote {path}")
+
+
+@cli.command("compare", context_settings=CONTEXT)
+@robot_options
+@click.option(
+    "--pose",
+    "pose_name",
+    help="'best' (search it first), a named pose (default: ready, else middle).",
+)
+@click.option("--q", "q_text", help="Configuration, one value per joint [rad or m].")
+@click.option("--allow-outside-limits", is_flag=True, help="Accept a pose outside the limits.")
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search (best).")
+@click.option(
+    "--budget",
+    default=3.0,
+    show_default=True,
+    type=float,
+    help="Budget of the search for --pose best [s].",
+)
+@click.option("--out", type=click.Path(file_okay=False), help="Folder for the PNG figure.")
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def compare_cmd(
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+    pose_name: str | None,
+    q_text: str | None,
+    allow_outside_limits: bool,
+    seed: int,
+    budget: float,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Compare ROBOT at a pose with the ideal fault-tolerant designs of the Givens algorithm.
+
+    Reports the index against the ideal sqrt((n-m)/n), each joint's f_sigma_m / sigma_1 against
+    that line and its R_i against m/n; then runs the Givens algorithm from the arm's own V^T and
+    gives, per joint, the angle and norm ratio between the arm's normalised Jacobian column and
+    its ideal counterpart (ratio above 1: the joint carries too much).
+    """
+    from ftarm.compare import compare_with_ideal
+    from ftarm.files import check_writable, prepare_folder
+
+    arm = load_robot(robot, urdf, tip, joints, task, length)
+    png = None
+    if out is not None:
+        png = check_writable(prepare_folder(out) / f"{arm.name}_compare.png", force=force)
+    if pose_name == "best":
+        if q_text is not None:
+            raise click.UsageError("give --pose or --q, not both")
+        q = _search(arm, "worst-case", 1, None, seed, budget, 10_000).q
+        label = "its best pose"
+    else:
+        q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
+    comp = compare_with_ideal(arm, q, within_limits=not allow_outside_limits)
+    if png is not None:
+        from ftarm.plots import comparison_figure
+
+        comparison_figure(comp, png, force=force)
+    payload = comp.to_dict()
+    if png is not None:
+        payload["figure"] = str(png)
+    if as_json:
+        emit_json(payload)
+        return
+    ft = comp.measures
+    click.echo(
+        f"{arm.name} at {label} against the ideal design, task {arm.task.name} (m = {arm.m}), "
+        f"n = {arm.n}\n"
+    )
+    rows = [
+        [
+            name,
+            comp.locked_ratio[i],
+            ft.range_share[i],
+            np.degrees(comp.column_angle[i]),
+            comp.norm_ratio[i],
+        ]
+        for i, name in enumerate(arm.joint_names)
+    ]
+    click.echo(
+        format_table(
+            ["joint", "f_sigma_m / sigma_1", "R_i", "angle to ideal [deg]", "norm ratio"],
+            rows,
+            digits=4,
+        )
+    )
+    click.echo(
+        f"\nideal f_sigma_m / sigma_1 = {ft.ideal:.4f} for every joint, ideal R_i = m/n = "
+        f"{comp.target_share:.4f}; index {float(ft.index):.4f}, efficiency "
+        f"{float(ft.efficiency):.4f}"
+    )
+    click.echo(
+        f"nearest ideal design: Givens from the arm's V^T, {comp.design.sweeps} sweeps, "
+        f"{comp.design.rotations} rotations"
+    )
+    if png is not None:
+        click.echo(f"wrote {png}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0, 1 or 2).
 

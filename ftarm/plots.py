@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ftarm.audit import TrajectoryAudit, WorkspaceAudit
+from ftarm.compare import Comparison
 from ftarm.files import atomic_save
 
 
@@ -166,6 +167,56 @@ def trajectory_figure(
     ax.set_ylim(bottom=0)
     ax.set_title(f"{audit.info['robot']} along the trajectory, task {audit.info['task']}")
     ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    _save(fig, path, force)
+    plt.close(fig)
+
+
+def comparison_figure(
+    comparison: Comparison, path: str | os.PathLike[str], *, force: bool = False
+) -> None:
+    """Write a PNG of an arm against the ideal design, joint by joint.
+
+    Args:
+        comparison: The comparison.
+        path: Destination PNG.
+        force: Replace an existing file.
+    """
+    plt = _pyplot()
+    c = comparison
+    names = c.info["joint_names"]
+    x = np.arange(len(names))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    ax = axes[0]
+    ax.bar(x, c.locked_ratio, color="#4c72b0")
+    ax.axhline(c.measures.ideal, color="#8172b2", lw=2, label=f"ideal {c.measures.ideal:.3f}")
+    ax.set_title("Dexterity left after each failure, fσ_m / σ_1")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    ax.bar(x, c.measures.range_share, color="#dd8452")
+    ax.axhline(c.target_share, color="#8172b2", lw=2, label=f"ideal m/n = {c.target_share:.3f}")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("Range share R_i (too high: the joint is indispensable)")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    bars = ax.bar(x, np.degrees(c.column_angle), color="#55a868")
+    for bar, ratio in zip(bars, c.norm_ratio, strict=True):
+        ax.text(
+            bar.get_x() + bar.get_width() / 2,
+            bar.get_height(),
+            f"×{ratio:.2f}",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+        )
+    ax.set_title("Distance to the nearest ideal design: angle (deg), norm ratio")
+    for ax in axes:
+        ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
+    fig.suptitle(
+        f"{c.info['robot']} vs the ideal fault-tolerant design, task {c.info['task']}: "
+        f"efficiency {float(c.measures.efficiency):.3f}",
+        fontsize=11,
+    )
     fig.tight_layout()
     _save(fig, path, force)
     plt.close(fig)
