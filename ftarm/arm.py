@@ -371,6 +371,14 @@ def frame_id(model: Any, name: str) -> int:
     return min(matches, key=lambda i: rank.get(model.frames[i].type, 3))
 
 
+def _joint_value(model: Any, q: NDArray[np.float64], jid: int) -> float:
+    """Value [rad or m] of joint ``jid`` in a Pinocchio configuration (angle of (cos, sin))."""
+    joint = model.joints[jid]
+    if joint.nq == 2:
+        return math.atan2(q[joint.idx_q + 1], q[joint.idx_q])
+    return float(q[joint.idx_q])
+
+
 def _looks_like_path(value: str) -> bool:
     return value.endswith((".urdf", ".xml")) or os.sep in value or Path(value).exists()
 
@@ -520,7 +528,7 @@ def _build(
         full_q=q_ref,
         tip=tip,
         joint_names=tuple(arm_joints),
-        locked={full.names[j]: float(q_ref[full.joints[j].idx_q]) for j in lock_ids},
+        locked={full.names[j]: _joint_value(full, q_ref, j) for j in lock_ids},
         prismatic=prismatic,
         continuous=continuous,
         lower=lower,

@@ -747,9 +747,10 @@ def optimize_cmd(
     click.echo("\nq = [" + ", ".join(f"{v:.6f}" for v in result.q) + "]")
     crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
     click.echo(
-        f"\n{objective} {result.value:.6f} (confirmed from scratch: {result.confirmed_value:.6f}); "
-        f"worst case {float(ft.worst_case):.6f}, index {float(ft.index):.6f}, ideal {ft.ideal:.6f}, "
-        f"efficiency {float(ft.efficiency):.4f}; critical: {crit}"
+        f"\n{objective} {result.value:.6f} (confirmed from scratch: "
+        f"{result.confirmed_value:.6f}); worst case {float(ft.worst_case):.6f}, index "
+        f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
+        f"critical: {crit}"
     )
     active = ", ".join("+".join(arm.joint_names[j] for j in a) for a in c.active)
     click.echo(

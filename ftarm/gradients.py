@@ -58,8 +58,8 @@ def relative_manipulability_gradients(
     Returns:
         ``(values (n,), gradients (n, n))`` with ``gradients[f, j] = d sqrt(N_f) / d q_j``.
     """
-    m, n = J.shape
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
+    m = J.shape[0]
+    _, _, Vt = np.linalg.svd(J, full_matrices=True)
     null = Vt[m:]
     N = np.sum(null**2, axis=0)
     pinv = np.linalg.pinv(J)  # (n, m)

@@ -74,7 +74,7 @@ def locked_urdf(arm: Arm, joint: str, value: float) -> str:
     arm.check_q(q)
     text = read_urdf(arm.kin.urdf)
     urdf = yourdfpy.URDF.load(
-        io.StringIO(text.xml),
+        io.BytesIO(text.xml.encode("utf-8")),
         build_scene_graph=False,
         load_meshes=False,
         load_collision_meshes=False,
@@ -99,7 +99,8 @@ def locked_urdf(arm: Arm, joint: str, value: float) -> str:
         j.dynamics = None
         j.safety_controller = None
         j.calibration = None
-    return str(urdf.write_xml_string())
+    out = urdf.write_xml_string()
+    return out.decode("utf-8") if isinstance(out, bytes) else str(out)
 
 
 def write_locked_urdf(

@@ -459,7 +459,7 @@ def optimize_pose(
         0.0,
         float(np.max(np.maximum(arm.kin.lower - q, 0)) + np.max(np.maximum(q - arm.kin.upper, 0))),
     ]
-    tip_error = None
+    tip_error: tuple[float, ...] | None = None
     if target_arr is not None:
         r = problem.tip_residual(q)
         violation.append(float(np.max(np.abs(r))))
