@@ -871,6 +871,64 @@ def compare_cmd(
         click.echo(f"wrote {png}")
 
 
+@cli.command("atlas", context_settings=CONTEXT)
+@click.option(
+    "--out",
+    default="docs",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Folder for atlas.md and atlas.json.",
+)
+@click.option("--robots", "names", help="Comma-separated registry arms (default: all).")
+@click.option(
+    "--check",
+    is_flag=True,
+    help="Recompute and fail (exit 1) if OUT/atlas.md is stale; write nothing.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def atlas_cmd(out: str, names: str | None, check: bool, as_json: bool) -> None:
+    """Audit and search every registry arm in each task that makes sense for it.
+
+    Writes a markdown table (ideal, best worst case and its pose, best index, efficiency,
+    critical joint, workspace median) that anyone can regenerate: all runs are seeded.
+    """
+    from pathlib import Path
+
+    from ftarm import atlas
+    from ftarm.files import atomic_write, dumps, prepare_folder
+    from ftarm.registry import get_spec
+
+    chosen = _split(names)
+    for name in chosen or ():
+        get_spec(name)
+    folder = Path(out)
+    if not check:
+        prepare_folder(folder)
+    rows = atlas.atlas_rows(chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True))
+    summary = atlas.best_pose_summary(rows)
+    if check:
+        page = folder / "atlas.md"
+        committed = page.read_text(encoding="utf-8") if page.exists() else ""
+        missing = atlas.stale_lines(committed, rows)
+        if as_json:
+            emit_json({**summary, "stale": missing, "file": str(page)})
+        if missing:
+            if not as_json:
+                click.echo(
+                    f"{page} is stale: {len(missing)} line(s) differ, first:\n  {missing[0]}"
+                )
+            raise click.exceptions.Exit(1)
+        if not as_json:
+            click.echo(f"{page} is up to date ({len(rows)} rows)")
+        return
+    md = atomic_write(folder / "atlas.md", atlas.render(rows))
+    js = atomic_write(folder / "atlas.json", dumps(summary) + "\n")
+    if as_json:
+        emit_json({**summary, "markdown": str(md), "file": str(js)})
+        return
+    click.echo(f"wrote {md} and {js} ({len(rows)} rows)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0, 1 or 2).
 

@@ -1,0 +1,219 @@
+"""The fault-tolerance atlas: every registry arm, in every task space that makes sense for it.
+
+For each arm and task: the ideal bound, the best worst case found by the pose search and the
+pose, the best index, the efficiency, the critical joint at the best pose, and the workspace
+median. ``ftarm atlas`` writes ``docs/atlas.md``; ``ftarm atlas --check`` (and a test)
+fails when the committed file is stale. Everything is seeded, so the table is reproducible.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ftarm import __version__
+from ftarm.arm import load_arm
+from ftarm.audit import audit_workspace
+from ftarm.optimize import optimize_pose
+from ftarm.registry import registry, robots_dir
+
+#: Work per arm and task: search budget [s] per objective, and workspace samples.
+ATLAS_BUDGET = 0.5
+ATLAS_SAMPLES = 4096
+ATLAS_SEED = 0
+
+
+@dataclass(frozen=True)
+class AtlasRow:
+    """One arm in one task space.
+
+    Attributes:
+        robot: Registry name.
+        task: Task space name.
+        m: Task dimension.
+        n: Joints.
+        length: Characteristic length [m].
+        ideal: ``sqrt((n - m) / n)``.
+        best_worst_case: Best worst-case locked dexterity found (unitless).
+        best_q: The pose of ``best_worst_case`` [rad or m].
+        critical_joint: The critical joint at that pose.
+        efficiency: Index at that pose over ``ideal``.
+        best_index: Best index found by a search on the index itself.
+        workspace_median: Median worst case over Sobol samples within the limits.
+    """
+
+    robot: str
+    task: str
+    m: int
+    n: int
+    length: float
+    ideal: float
+    best_worst_case: float
+    best_q: tuple[float, ...]
+    critical_joint: str
+    efficiency: float
+    best_index: float
+    workspace_median: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def tasks_for(name: str) -> tuple[str, ...]:
+    """The task spaces that make sense for a registry arm."""
+    spec = registry()[name]
+    if spec.task.startswith("planar"):
+        return ("planar",)
+    if len(spec.joints) >= 6:
+        return ("pose", "position")
+    return ("position",)
+
+
+def atlas_row(name: str, task: str) -> AtlasRow:
+    """Compute one row (search on worst case and on index, and a workspace audit)."""
+    arm = load_arm(name, task=task)
+    ws = audit_workspace(arm, ATLAS_SAMPLES, seed=ATLAS_SEED)
+    if ws.ideal == 0:  # not redundant: every pose has worst case 0, no pose is better
+        return AtlasRow(
+            robot=name,
+            task=task,
+            m=arm.m,
+            n=arm.n,
+            length=arm.length,
+            ideal=0.0,
+            best_worst_case=0.0,
+            best_q=(),
+            critical_joint="any (not redundant)",
+            efficiency=0.0,
+            best_index=0.0,
+            workspace_median=0.0,
+        )
+    best = optimize_pose(arm, objective="worst-case", budget=ATLAS_BUDGET, seed=ATLAS_SEED)
+    ft = best.measures
+    best_index = optimize_pose(arm, objective="index", budget=ATLAS_BUDGET, seed=ATLAS_SEED).value
+    return AtlasRow(
+        robot=name,
+        task=task,
+        m=arm.m,
+        n=arm.n,
+        length=arm.length,
+        ideal=ft.ideal,
+        best_worst_case=best.value,
+        best_q=tuple(float(v) for v in best.q),
+        critical_joint="+".join(arm.joint_names[j] for j in ft.critical_subset),
+        efficiency=float(ft.efficiency),
+        best_index=float(best_index),
+        workspace_median=ws.worst_case_distribution.median,
+    )
+
+
+def atlas_rows(
+    names: Iterable[str] | None = None, progress: Callable[[str], None] | None = None
+) -> list[AtlasRow]:
+    """All rows, in registry order (or for the given arms only)."""
+    rows = []
+    for name in names if names is not None else registry():
+        for task in tasks_for(name):
+            if progress is not None:
+                progress(f"{name} {task}")
+            rows.append(atlas_row(name, task))
+    return rows
+
+
+def registry_digest() -> str:
+    """Hash of the registry files and the atlas parameters: the atlas is stale if it changes."""
+    h = hashlib.sha256()
+    for path in sorted(robots_dir().rglob("*")):
+        if path.is_file() and path.suffix in (".toml", ".urdf"):
+            h.update(path.relative_to(robots_dir()).as_posix().encode())
+            h.update(path.read_bytes())
+    h.update(f"{ATLAS_BUDGET} {ATLAS_SAMPLES} {ATLAS_SEED}".encode())
+    return h.hexdigest()[:16]
+
+
+def _g(value: float) -> str:
+    return "0" if value == 0 else f"{value:.4g}"
+
+
+def row_line(r: AtlasRow) -> str:
+    """The row of the main table."""
+    return (
+        f"| {r.robot} | {r.task} | {r.m} | {r.n} | {_g(r.length)} | {_g(r.ideal)} | "
+        f"{_g(r.best_worst_case)} | {_g(r.best_index)} | {r.efficiency:.3f} | "
+        f"{r.critical_joint} | {_g(r.workspace_median)} |"
+    )
+
+
+def pose_line(r: AtlasRow) -> str:
+    """The row of the table of best poses."""
+    if not r.best_q:
+        return f"| {r.robot} | {r.task} | any pose: not redundant for this task |"
+    q = ", ".join(f"{v:.3f}" for v in r.best_q)
+    return f"| {r.robot} | {r.task} | [{q}] |"
+
+
+def render(rows: list[AtlasRow]) -> str:
+    """The markdown page."""
+    lines = [
+        "# The fault-tolerance atlas",
+        "",
+        "Every arm of the registry, in each task space that makes sense for it: how much",
+        "dexterity survives the worst single joint failure at the best pose ftarm finds, and",
+        "how that compares with an ideal fault-tolerant design of the same size.",
+        "",
+        "- **ideal**: `sqrt((n - m) / n)`, the best index any arm of n joints can reach in an",
+        "  m-dimensional task (docs/theory.md);",
+        "- **best worst case**: the largest `min_f ᶠσ_m` found by `ftarm optimize` (unitless:",
+        "  linear rows divided by L);",
+        "- **best index**: the largest `min_f ᶠσ_m / σ_1` found by `ftarm optimize --objective",
+        "  index`;",
+        "- **efficiency**: the index at the best-worst-case pose over the ideal (1 = ideal);",
+        "- **critical joint**: the joint whose failure is the worst at that pose;",
+        "- **workspace median**: the median worst case over Sobol poses within the limits.",
+        "",
+        "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
+        "unable to move in some direction.",
+        "",
+        f"Reproduce: `ftarm atlas` (ftarm {__version__}; search budget {ATLAS_BUDGET} s per",
+        f"objective, {ATLAS_SAMPLES} workspace samples, seed {ATLAS_SEED}). "
+        f"Registry digest `{registry_digest()}`.",
+        "",
+        "| robot | task | m | n | L [m] | ideal | best worst case | best index | efficiency | "
+        "critical joint | workspace median |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        *[row_line(r) for r in rows],
+        "",
+        "## Best poses",
+        "",
+        "Joint values [rad, or m for prismatic joints] in the arm's joint order "
+        "(`ftarm robots`, `ftarm audit ROBOT --q ...`).",
+        "",
+        "| robot | task | q |",
+        "| --- | --- | --- |",
+        *[pose_line(r) for r in rows],
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def stale_lines(committed: str, rows: list[AtlasRow]) -> list[str]:
+    """Lines of ``rows`` (and the digest) missing from the committed page."""
+    missing = [line for r in rows for line in (row_line(r), pose_line(r)) if line not in committed]
+    if registry_digest() not in committed:
+        missing.insert(0, f"registry digest {registry_digest()}")
+    return missing
+
+
+def best_pose_summary(rows: list[AtlasRow]) -> dict[str, Any]:
+    """JSON form of the whole atlas."""
+    return {
+        "version": __version__,
+        "digest": registry_digest(),
+        "rows": [r.to_dict() for r in rows],
+        "median_efficiency": float(np.median([r.efficiency for r in rows])) if rows else 0.0,
+    }
