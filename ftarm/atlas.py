@@ -40,8 +40,9 @@ class AtlasRow:
         ideal: ``sqrt((n - m) / n)``.
         best_worst_case: Best worst-case locked dexterity found (unitless).
         best_q: The pose of ``best_worst_case`` [rad or m].
-        critical_joint: The critical joint at that pose.
-        efficiency: Index at that pose over ``ideal``.
+        critical_joint: The joints whose failure is worst at that pose (at a max-min optimum
+            several usually tie; ``+``-joined, within 1e-6 of the minimum).
+        efficiency: ``best_index / ideal``.
         best_index: Best index found by a search on the index itself.
         workspace_median: Median worst case over Sobol samples within the limits.
     """
@@ -96,6 +97,7 @@ def atlas_row(name: str, task: str) -> AtlasRow:
     best = optimize_pose(arm, objective="worst-case", budget=ATLAS_BUDGET, seed=ATLAS_SEED)
     ft = best.measures
     best_index = optimize_pose(arm, objective="index", budget=ATLAS_BUDGET, seed=ATLAS_SEED).value
+    tied = np.flatnonzero(ft.locked_sigma_min <= best.value + 1e-6 * max(1.0, best.value))
     return AtlasRow(
         robot=name,
         task=task,
@@ -105,8 +107,8 @@ def atlas_row(name: str, task: str) -> AtlasRow:
         ideal=ft.ideal,
         best_worst_case=best.value,
         best_q=tuple(float(v) for v in best.q),
-        critical_joint="+".join(arm.joint_names[j] for j in ft.critical_subset),
-        efficiency=float(ft.efficiency),
+        critical_joint=" ".join(arm.joint_names[j] for j in tied),
+        efficiency=float(best_index) / ft.ideal,
         best_index=float(best_index),
         workspace_median=ws.worst_case_distribution.median,
     )
@@ -172,8 +174,9 @@ def render(rows: list[AtlasRow]) -> str:
         "  linear rows divided by L);",
         "- **best index**: the largest `min_f ᶠσ_m / σ_1` found by `ftarm optimize --objective",
         "  index`;",
-        "- **efficiency**: the index at the best-worst-case pose over the ideal (1 = ideal);",
-        "- **critical joint**: the joint whose failure is the worst at that pose;",
+        "- **efficiency**: best index over the ideal (1 = as good as an ideal design);",
+        "- **critical joints**: the joints whose failure is the worst at the best pose (at a",
+        "  max-min optimum several tie);",
         "- **workspace median**: the median worst case over Sobol poses within the limits.",
         "",
         "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
@@ -184,11 +187,14 @@ def render(rows: list[AtlasRow]) -> str:
         f"Registry digest `{registry_digest()}`.",
         "",
         "| robot | task | m | n | L [m] | ideal | best worst case | best index | efficiency | "
-        "critical joint | workspace median |",
+        "critical joints | workspace median |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *[row_line(r) for r in rows],
         "",
         "## Best poses",
+        "",
+        "One best pose per row: at a max-min optimum other poses often do as well (symmetries,",
+        "self-motion), so `--check` compares the values above, not these poses.",
         "",
         "Joint values [rad, or m for prismatic joints] in the arm's joint order "
         "(`ftarm robots`, `ftarm audit ROBOT --q ...`).",
@@ -201,11 +207,38 @@ def render(rows: list[AtlasRow]) -> str:
     return "\n".join(lines)
 
 
+#: Relative tolerance when checking a committed atlas (the search is seeded, but its last
+#: digits follow the machine's rounding; the poses themselves are not unique at a max-min
+#: optimum, so they are not compared).
+CHECK_RTOL = 2e-3
+
+
+def _committed_values(committed: str) -> dict[tuple[str, str], list[float]]:
+    out = {}
+    for line in committed.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 11:
+            continue
+        try:
+            values = [float(cells[i]) for i in (5, 6, 7, 8, 10)]
+        except ValueError:
+            continue
+        out[(cells[0], cells[1])] = values
+    return out
+
+
 def stale_lines(committed: str, rows: list[AtlasRow]) -> list[str]:
-    """Lines of ``rows`` (and the digest) missing from the committed page."""
-    missing = [line for r in rows for line in (row_line(r), pose_line(r)) if line not in committed]
+    """What in ``committed`` disagrees with ``rows``: missing rows, values off by more than
+    :data:`CHECK_RTOL`, or a different registry digest."""
+    table = _committed_values(committed)
+    missing = []
     if registry_digest() not in committed:
-        missing.insert(0, f"registry digest {registry_digest()}")
+        missing.append(f"registry digest {registry_digest()} (the registry changed)")
+    for r in rows:
+        new = [r.ideal, r.best_worst_case, r.best_index, r.efficiency, r.workspace_median]
+        old = table.get((r.robot, r.task))
+        if old is None or not np.allclose(old, new, rtol=CHECK_RTOL, atol=1e-4):
+            missing.append(row_line(r))
     return missing
 
 

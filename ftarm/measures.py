@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm._secular import locked_sigma_min_single
+from ftarm._kernel import single_failure_measures
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
 
 #: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
@@ -232,14 +232,31 @@ def _locked_svd(
     return values, dirs
 
 
+def _shares_svd(
+    J: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], ...]:
+    """sigma (zero-padded to m), range and null shares, rank tolerance and full-rank flags."""
+    B, m, n = J.shape
+    _, s, Vt = np.linalg.svd(J, full_matrices=True)
+    sigma = np.zeros((B, m))
+    sigma[:, : s.shape[1]] = s
+    tol = max(m, n) * _EPS * sigma[:, 0]
+    rank = np.sum(s > tol[:, None], axis=1)
+    in_range = np.arange(n)[None, :, None] < rank[:, None, None]  # rows of Vt
+    V2 = Vt**2
+    range_share = np.sum(np.where(in_range, V2, 0.0), axis=1)
+    null_share = np.sum(np.where(in_range, 0.0, V2), axis=1)
+    return sigma, range_share, null_share, tol, rank == m
+
+
 def fault_tolerance(
     jacobian: ArrayLike, failures: int = 1, *, max_subsets: int = DEFAULT_MAX_SUBSETS
 ) -> FaultTolerance:
     r"""Measure how much dexterity is left when joints lock, for one Jacobian or a batch.
 
-    Single failures use one SVD of J per pose and solve, for every joint at once, the secular
-    equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
-    (:mod:`ftarm._secular`); multiple failures take one SVD per locked subset.
+    Single failures use one QR and one Jacobi SVD of J per pose and solve, for every joint at
+    once, the secular equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
+    (compiled, :mod:`ftarm._kernel`); multiple failures take one SVD per locked subset.
 
     Args:
         jacobian: Jacobian(s), shape ``(..., m, n)``, finite.
@@ -278,31 +295,19 @@ def fault_tolerance(
     subsets = tuple(combinations(range(n), failures))
     k = failures
 
-    Jb = J.reshape(-1, m, n)
-    U, s, Vt = np.linalg.svd(Jb, full_matrices=True)
+    Jb = np.ascontiguousarray(J.reshape(-1, m, n))
     B = Jb.shape[0]
-    sigma = np.zeros((B, m))
-    sigma[:, : s.shape[1]] = s
-    tol = max(m, n) * _EPS * sigma[:, 0]
-    rank = np.sum(s > tol[:, None], axis=1)
-
-    in_range = np.arange(n)[None, :, None] < rank[:, None, None]  # rows of Vt
-    V2 = Vt**2
-    range_share = np.sum(np.where(in_range, V2, 0.0), axis=1)
-    null_share = np.sum(np.where(in_range, 0.0, V2), axis=1)
-    full_rank = rank == m
-    relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
-
     if k == 1 and n > m:
-        values, dirs = locked_sigma_min_single(U, s, Vt)
-        values = np.where(full_rank[:, None] & (values > tol[:, None]), values, 0.0)
-        # A rank-deficient J keeps its lost direction u_m after any failure (interlacing).
-        dirs = np.where(full_rank[:, None, None], dirs, U[:, None, :, m - 1])
+        # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
+        sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
+        tol = max(m, n) * _EPS * sigma[:, 0]
+        full_rank = sigma[:, m - 1] > tol
     else:
+        sigma, range_share, null_share, tol, full_rank = _shares_svd(Jb)
         values, dirs = _locked_svd(Jb, subsets, tol)
-
-    cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
-    dirs = _orient(dirs, cols)
+        cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
+        dirs = _orient(dirs, cols)
+    relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
 
     crit = np.argmin(values, axis=1)
     worst = values[np.arange(B), crit]

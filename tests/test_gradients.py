@@ -91,10 +91,6 @@ def affine_family(m: int, n: int, seed: int) -> tuple[Jfun, np.ndarray, np.ndarr
     return J, A, q
 
 
-def arm_family(arm: Arm) -> Jfun:
-    return arm.jacobian
-
-
 ARMS = [("panda", "pose"), ("ur5", "position"), ("planar_4r", None), ("spatial_4r", None)]
 SIZES = [(2, 3), (2, 4), (3, 5), (3, 6), (6, 7), (6, 8)]
 
@@ -106,7 +102,7 @@ def arm_cases() -> list[tuple[str, str | None, int]]:
 def _check_locked(J_of_q: Jfun, dJ: np.ndarray, q: np.ndarray, failures: int) -> int:
     """Compare locked_sigma_gradients with FD at q; return how many subsets were compared."""
     J = J_of_q(q)
-    m, n = J.shape
+    _m, n = J.shape
     ft = fault_tolerance(J, failures)
     subsets = list(combinations(range(n), failures))
     assert list(ft.subsets) == subsets
@@ -211,7 +207,7 @@ def _arm(name: str, task: str | None) -> Arm:
 def test_locked_sigma_gradients_arm(name: str, task: str | None, seed: int) -> None:
     arm = _arm(name, task)
     q = np.random.default_rng(seed).uniform(arm.lower, arm.upper)
-    J, dJ = arm.jacobian_derivatives(q)
+    _J, dJ = arm.jacobian_derivatives(q)
     assert _check_locked(arm.jacobian, dJ, q, 1) >= 1
 
 

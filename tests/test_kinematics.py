@@ -115,7 +115,7 @@ def test_tiago_torso_task_derivatives_scale_the_prismatic_column(task: str, leng
     arm = load_arm("tiago_torso_arm", task=task, length=length)
     assert arm.kin.prismatic[0]
     for q in random_poses(arm, 2, seed=41):
-        J, dJ = arm.jacobian_derivatives(q)
+        _J, dJ = arm.jacobian_derivatives(q)
         ref = fd_task_derivatives(arm, q)
         tol = FD_TOL * max(1.0, float(np.max(np.abs(ref))))
         assert float(np.max(np.abs(dJ - ref))) < tol

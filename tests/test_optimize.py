@@ -234,7 +234,7 @@ def test_two_failures_on_planar_4r() -> None:
 def test_target_position(panda: Arm) -> None:
     ready = panda.pose("ready")
     _, p_ready = fresh_tip(panda, ready)
-    R_ready, p = panda.tip_pose(ready)
+    _R_ready, p = panda.tip_pose(ready)
     np.testing.assert_allclose(p, p_ready, atol=1e-14)
     r = optimize_pose(panda, target=p, budget=0.1)
     assert_within_limits(panda, r.q)
