@@ -36,7 +36,7 @@ def _sign(x: float) -> float:
 
 
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):  # noqa: ANN001
+def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
     """Measures of one m x n Jacobian (n > m); workspace arrays are passed in."""
     m, n = J.shape
     # -- 1. Householder QR of J^T (n x m): W holds J^T, Q accumulates the reflectors.
@@ -69,13 +69,13 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):  # noqa
             s *= 2.0 / vv
             for i in range(k, n):
                 W[i, j] -= s * wv[i]
-        for r in range(n):
+        for row in range(n):
             s = 0.0
             for i in range(k, n):
-                s += Q[r, i] * wv[i]
+                s += Q[row, i] * wv[i]
             s *= 2.0 / vv
             for i in range(k, n):
-                Q[r, i] -= s * wv[i]
+                Q[row, i] -= s * wv[i]
     # -- 2. One-sided Jacobi on the columns of R (upper m x m of W).
     for i in range(m):
         for j in range(m):
@@ -256,7 +256,7 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):  # noqa
 
 
 @nb.njit(cache=True, parallel=True)
-def single_failure_measures(J):  # noqa: ANN001, ANN201
+def single_failure_measures(J):
     """Single-failure measures of a batch of Jacobians ``(B, m, n)`` with ``n > m``.
 
     Returns:
@@ -285,7 +285,7 @@ def single_failure_measures(J):  # noqa: ANN001, ANN201
 
 
 @nb.njit(cache=True, parallel=True)
-def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):  # noqa: ANN001, ANN201
+def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
     """Spatial Jacobians ``(B, 6, n)`` of a serial chain in ``LOCAL_WORLD_ALIGNED``.
 
     Args:
