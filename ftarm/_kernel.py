@@ -29,6 +29,9 @@ import numpy as np
 
 _EPS = float(np.finfo(np.float64).eps)
 
+#: Poses processed in lockstep by the Jacobi sweeps (one SIMD register of doubles and more).
+_LANES = 8
+
 
 @nb.njit(cache=True, inline="always")
 def _sign(x: float) -> float:
@@ -36,10 +39,9 @@ def _sign(x: float) -> float:
 
 
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
-    """Measures of one m x n Jacobian (n > m); workspace arrays are passed in."""
+def _qr_pose(J, Q, W, wv):
+    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors."""
     m, n = J.shape
-    # -- 1. Householder QR of J^T (n x m): W holds J^T, Q accumulates the reflectors.
     for i in range(n):
         for j in range(m):
             W[i, j] = J[j, i]
@@ -76,40 +78,70 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
             s *= 2.0 / vv
             for i in range(k, n):
                 Q[row, i] -= s * wv[i]
-    # -- 2. One-sided Jacobi on the columns of R (upper m x m of W).
-    for i in range(m):
-        for j in range(m):
-            B[i, j] = W[i, j] if i <= j else 0.0
-            G[i, j] = 1.0 if i == j else 0.0
+
+
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
+def _jacobi_lanes(B, G, lanes):
+    """One-sided Jacobi on the columns of ``lanes`` m x m matrices at once.
+
+    ``B`` and ``G`` have shape ``(m, m, L)``, the pose index last, so that every update is a
+    loop over poses the compiler can vectorise; a lane whose pair is already orthogonal gets
+    the identity rotation. On return ``B_in G = B_out`` with orthogonal columns.
+    """
+    m = B.shape[0]
+    a = np.empty(lanes)
+    b = np.empty(lanes)
+    c = np.empty(lanes)
+    cs = np.empty(lanes)
+    sn = np.empty(lanes)
     for _sweep in range(60):
         rotated = False
         for p in range(m - 1):
             for q in range(p + 1, m):
-                a = 0.0
-                b = 0.0
-                c = 0.0
+                for lane in range(lanes):
+                    a[lane] = 0.0
+                    b[lane] = 0.0
+                    c[lane] = 0.0
                 for i in range(m):
-                    a += B[i, p] * B[i, p]
-                    b += B[i, q] * B[i, q]
-                    c += B[i, p] * B[i, q]
-                if c == 0.0 or abs(c) <= _EPS * math.sqrt(a * b):
-                    continue
-                rotated = True
-                zeta = (b - a) / (2.0 * c)
-                t = _sign(zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                cs = 1.0 / math.sqrt(1.0 + t * t)
-                sn = cs * t
+                    for lane in range(lanes):
+                        bp = B[i, p, lane]
+                        bq = B[i, q, lane]
+                        a[lane] += bp * bp
+                        b[lane] += bq * bq
+                        c[lane] += bp * bq
+                for lane in range(lanes):
+                    cl = c[lane]
+                    if cl == 0.0 or abs(cl) <= _EPS * math.sqrt(a[lane] * b[lane]):
+                        cs[lane] = 1.0
+                        sn[lane] = 0.0
+                    else:
+                        rotated = True
+                        zeta = (b[lane] - a[lane]) / (2.0 * cl)
+                        tt = _sign(zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                        cs[lane] = 1.0 / math.sqrt(1.0 + tt * tt)
+                        sn[lane] = cs[lane] * tt
                 for i in range(m):
-                    bp = B[i, p]
-                    bq = B[i, q]
-                    B[i, p] = cs * bp - sn * bq
-                    B[i, q] = sn * bp + cs * bq
-                    gp = G[i, p]
-                    gq = G[i, q]
-                    G[i, p] = cs * gp - sn * gq
-                    G[i, q] = sn * gp + cs * gq
+                    for lane in range(lanes):
+                        bp = B[i, p, lane]
+                        bq = B[i, q, lane]
+                        B[i, p, lane] = cs[lane] * bp - sn[lane] * bq
+                        B[i, q, lane] = sn[lane] * bp + cs[lane] * bq
+                        gp = G[i, p, lane]
+                        gq = G[i, q, lane]
+                        G[i, p, lane] = cs[lane] * gp - sn[lane] * gq
+                        G[i, q, lane] = sn[lane] * gp + cs[lane] * gq
         if not rotated:
             break
+
+
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
+def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order):
+    """Singular values, shares, secular solves and directions of one pose.
+
+    ``B`` (m x m) has orthogonal columns ``R G``, ``G`` is the accumulated rotation and ``Q``
+    the QR factor of J^T (see the module docstring).
+    """
+    m, n = J.shape
     # singular values and their order (largest first)
     for j in range(m):
         s = 0.0
@@ -134,16 +166,22 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
     for j in range(m):
         if sig[j] > tol:
             rank += 1
-    # V1[f, j] = sum_i Q[f, i] P[i, order j], P[:, j] = B[:, j] / sigma_j
+    # V1 = Q_1 P with P[:, jj] = B[:, order[jj]] / sigma_jj (columns in sorted order)
+    for jj in range(m):
+        dsq[jj] = sig[jj] * sig[jj]
+        inv = 1.0 / sig[jj] if sig[jj] > 0.0 else 0.0
+        j = order[jj]
+        for i in range(m):
+            ydir[i] = B[i, j] * inv
+        for f in range(n):
+            v = 0.0
+            for i in range(m):
+                v += Q[f, i] * ydir[i]
+            V1[f, jj] = v
     for f in range(n):
         r = 0.0
         for jj in range(rank):
-            j = order[jj]
-            v = 0.0
-            for i in range(m):
-                v += Q[f, i] * B[i, j]
-            v /= sig[jj]
-            r += v * v
+            r += V1[f, jj] * V1[f, jj]
         rng[f] = r
         if rank == m:
             s = 0.0
@@ -160,21 +198,14 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
                 dirs[f, i] = G[i, last]
         return
     # -- 3. Secular equation per joint.
-    d0 = sig[0] * sig[0]
+    d0 = dsq[0]
     for f in range(n):
         N = nul[f]
-        # w_f in sorted order
-        for jj in range(m):
-            j = order[jj]
-            v = 0.0
-            for i in range(m):
-                v += Q[f, i] * B[i, j]
-            wv[jj] = v / sig[jj]
         lam0 = 1e300
         for jj in range(m):
-            d = sig[jj] * sig[jj]
-            den = N + wv[jj] * wv[jj]
-            cand = d * N / den if den > 0.0 else 0.0
+            w2 = V1[f, jj] * V1[f, jj]
+            den = N + w2
+            cand = dsq[jj] * N / den if den > 0.0 else 0.0
             if cand < lam0:
                 lam0 = cand
         lam = lam0
@@ -182,16 +213,18 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
             A = 0.0
             A1 = 0.0
             for jj in range(m):
-                w2 = wv[jj] * wv[jj]
-                den = sig[jj] * sig[jj] - lam
+                w2 = V1[f, jj] * V1[f, jj]
+                den = dsq[jj] - lam
                 if w2 > 0.0 and den > 0.0:
-                    t = w2 / den
-                    A += t
-                    A1 += t / den
+                    inv = 1.0 / den
+                    tt = w2 * inv
+                    A += tt
+                    A1 += tt * inv
             if A <= 0.0:
                 break
-            H = N / A - lam
-            dH = -N * A1 / (A * A) - 1.0
+            invA = 1.0 / A
+            H = N * invA - lam
+            dH = -N * A1 * invA * invA - 1.0
             step = H / dH
             if step < 0.0:
                 step = 0.0
@@ -208,31 +241,29 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
         locked[f] = val if val > tol else 0.0
         # direction: y_i = sigma_i w_i / (sigma_i^2 - lam), at a pole, the pole's own direction
         any_near = False
-        nn = 0.0
         nf = 0.0
         best = 0
         best_den = 1e300
         for jj in range(m):
-            d = sig[jj] * sig[jj]
+            d = dsq[jj]
             den = d - lam
             if den < best_den:
                 best_den = den
                 best = jj
             if den <= 4.0 * _EPS * d:
                 any_near = True
-                nn += (sig[jj] * wv[jj]) ** 2
         for jj in range(m):
-            d = sig[jj] * sig[jj]
+            d = dsq[jj]
             den = d - lam
             near = den <= 4.0 * _EPS * d
             if any_near:
-                y[jj] = sig[jj] * wv[jj] if near else 0.0
+                ydir[jj] = sig[jj] * V1[f, jj] if near else 0.0
             else:
-                y[jj] = sig[jj] * wv[jj] / den
-            nf += y[jj] * y[jj]
+                ydir[jj] = sig[jj] * V1[f, jj] / den
+            nf += ydir[jj] * ydir[jj]
         if nf == 0.0:
             for jj in range(m):
-                y[jj] = 1.0 if jj == best else 0.0
+                ydir[jj] = 1.0 if jj == best else 0.0
             nf = 1.0
         nf = math.sqrt(nf)
         dot = 0.0
@@ -241,7 +272,7 @@ def _one_pose(J, sig, locked, dirs, rng, nul, Q, W, G, B, wv, y, order):
         for i in range(m):
             u = 0.0
             for jj in range(m):
-                u += G[i, order[jj]] * y[jj]
+                u += G[i, order[jj]] * ydir[jj]
             u /= nf
             dirs[f, i] = u
             dot += u * J[i, f]
@@ -272,15 +303,45 @@ def single_failure_measures(J):
     blocks = min(nb_, 64)
     for k in nb.prange(blocks):
         # one set of work arrays per block, not per pose
-        Q = np.empty((n, n))
+        Qs = np.empty((_LANES, n, n))
         W = np.empty((n, m))
-        G = np.empty((m, m))
-        Bm = np.empty((m, m))
+        BL = np.empty((m, m, _LANES))
+        GL = np.empty((m, m, _LANES))
         wv = np.empty(n)
         y = np.empty(m)
+        dsq = np.empty(m)
+        ydir = np.empty(m)
         order = np.empty(m, dtype=np.int64)
-        for b in range(k * nb_ // blocks, (k + 1) * nb_ // blocks):
-            _one_pose(J[b], sig[b], locked[b], dirs[b], rng[b], nul[b], Q, W, G, Bm, wv, y, order)
+        start = k * nb_ // blocks
+        stop = (k + 1) * nb_ // blocks
+        for first in range(start, stop, _LANES):
+            count = min(_LANES, stop - first)
+            for lane in range(_LANES):
+                b = first + min(lane, count - 1)  # pad a short group with its last pose
+                _qr_pose(J[b], Qs[lane], W, wv)
+                for i in range(m):
+                    for j in range(m):
+                        BL[i, j, lane] = W[i, j] if i <= j else 0.0
+                        GL[i, j, lane] = 1.0 if i == j else 0.0
+            _jacobi_lanes(BL, GL, _LANES)
+            for lane in range(count):
+                b = first + lane
+                _finish_pose(
+                    J[b],
+                    sig[b],
+                    locked[b],
+                    dirs[b],
+                    rng[b],
+                    nul[b],
+                    Qs[lane],
+                    BL[:, :, lane],
+                    GL[:, :, lane],
+                    W,
+                    dsq,
+                    ydir,
+                    y,
+                    order,
+                )
     return sig, locked, dirs, rng, nul
 
 
@@ -297,51 +358,82 @@ def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
     """
     nb_, n = Q.shape
     out = np.zeros((nb_, 6, n))
-    for b in nb.prange(nb_):
-        R = np.eye(3)
-        p = np.zeros(3)
+    blocks = min(nb_, 64)
+    for blk in nb.prange(blocks):
+        R = np.empty((3, 3))
+        T = np.empty((3, 3))
+        p = np.empty(3)
         origins = np.empty((n, 3))
         axes = np.empty((n, 3))
-        for i in range(n):
-            p = p + R @ place_p[i]
-            R = R @ place_R[i]
-            a = R @ axis[i]
-            origins[i] = p
-            axes[i] = a
-            th = Q[b, i]
-            if prismatic[i]:
-                p = p + a * th
-            else:
-                k = axis[i]
-                c = math.cos(th)
-                s = math.sin(th)
-                C = 1.0 - c
-                Rj = np.empty((3, 3))
-                Rj[0, 0] = c + k[0] * k[0] * C
-                Rj[0, 1] = k[0] * k[1] * C - k[2] * s
-                Rj[0, 2] = k[0] * k[2] * C + k[1] * s
-                Rj[1, 0] = k[1] * k[0] * C + k[2] * s
-                Rj[1, 1] = c + k[1] * k[1] * C
-                Rj[1, 2] = k[1] * k[2] * C - k[0] * s
-                Rj[2, 0] = k[2] * k[0] * C - k[1] * s
-                Rj[2, 1] = k[2] * k[1] * C + k[0] * s
-                Rj[2, 2] = c + k[2] * k[2] * C
-                R = R @ Rj
-        tip = p + R @ tip_p
-        for i in range(n):
-            a = axes[i]
-            if prismatic[i]:
-                out[b, 0, i] = a[0]
-                out[b, 1, i] = a[1]
-                out[b, 2, i] = a[2]
-            else:
-                r0 = tip[0] - origins[i, 0]
-                r1 = tip[1] - origins[i, 1]
-                r2 = tip[2] - origins[i, 2]
-                out[b, 0, i] = a[1] * r2 - a[2] * r1
-                out[b, 1, i] = a[2] * r0 - a[0] * r2
-                out[b, 2, i] = a[0] * r1 - a[1] * r0
-                out[b, 3, i] = a[0]
-                out[b, 4, i] = a[1]
-                out[b, 5, i] = a[2]
+        for b in range(blk * nb_ // blocks, (blk + 1) * nb_ // blocks):
+            for r in range(3):
+                p[r] = 0.0
+                for c in range(3):
+                    R[r, c] = 1.0 if r == c else 0.0
+            for i in range(n):
+                # placement: p += R pp; R = R Rp
+                for r in range(3):
+                    p[r] += (
+                        R[r, 0] * place_p[i, 0] + R[r, 1] * place_p[i, 1] + R[r, 2] * place_p[i, 2]
+                    )
+                for r in range(3):
+                    for c in range(3):
+                        T[r, c] = (
+                            R[r, 0] * place_R[i, 0, c]
+                            + R[r, 1] * place_R[i, 1, c]
+                            + R[r, 2] * place_R[i, 2, c]
+                        )
+                k0 = axis[i, 0]
+                k1 = axis[i, 1]
+                k2 = axis[i, 2]
+                for r in range(3):
+                    origins[i, r] = p[r]
+                    axes[i, r] = T[r, 0] * k0 + T[r, 1] * k1 + T[r, 2] * k2
+                th = Q[b, i]
+                if prismatic[i]:
+                    for r in range(3):
+                        p[r] += axes[i, r] * th
+                        for c in range(3):
+                            R[r, c] = T[r, c]
+                else:
+                    cs = math.cos(th)
+                    sn = math.sin(th)
+                    C = 1.0 - cs
+                    j00 = cs + k0 * k0 * C
+                    j01 = k0 * k1 * C - k2 * sn
+                    j02 = k0 * k2 * C + k1 * sn
+                    j10 = k1 * k0 * C + k2 * sn
+                    j11 = cs + k1 * k1 * C
+                    j12 = k1 * k2 * C - k0 * sn
+                    j20 = k2 * k0 * C - k1 * sn
+                    j21 = k2 * k1 * C + k0 * sn
+                    j22 = cs + k2 * k2 * C
+                    for r in range(3):
+                        t0 = T[r, 0]
+                        t1 = T[r, 1]
+                        t2 = T[r, 2]
+                        R[r, 0] = t0 * j00 + t1 * j10 + t2 * j20
+                        R[r, 1] = t0 * j01 + t1 * j11 + t2 * j21
+                        R[r, 2] = t0 * j02 + t1 * j12 + t2 * j22
+            tip0 = p[0] + R[0, 0] * tip_p[0] + R[0, 1] * tip_p[1] + R[0, 2] * tip_p[2]
+            tip1 = p[1] + R[1, 0] * tip_p[0] + R[1, 1] * tip_p[1] + R[1, 2] * tip_p[2]
+            tip2 = p[2] + R[2, 0] * tip_p[0] + R[2, 1] * tip_p[1] + R[2, 2] * tip_p[2]
+            for i in range(n):
+                a0 = axes[i, 0]
+                a1 = axes[i, 1]
+                a2 = axes[i, 2]
+                if prismatic[i]:
+                    out[b, 0, i] = a0
+                    out[b, 1, i] = a1
+                    out[b, 2, i] = a2
+                else:
+                    r0 = tip0 - origins[i, 0]
+                    r1 = tip1 - origins[i, 1]
+                    r2 = tip2 - origins[i, 2]
+                    out[b, 0, i] = a1 * r2 - a2 * r1
+                    out[b, 1, i] = a2 * r0 - a0 * r2
+                    out[b, 2, i] = a0 * r1 - a1 * r0
+                    out[b, 3, i] = a0
+                    out[b, 4, i] = a1
+                    out[b, 5, i] = a2
     return out

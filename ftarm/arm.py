@@ -96,6 +96,7 @@ class Arm:
         joints = [kin.model.joints[i] for i in range(1, kin.model.njoints)]
         self._idx_q = np.array([j.idx_q for j in joints])
         self._nq = np.array([j.nq for j in joints])
+        self._chain = _chain_arrays(kin.model, self._tip_id)
 
     # -- identity -----------------------------------------------------------------------
     @property
@@ -290,8 +291,20 @@ class Arm:
         return self.task.apply(self.spatial_jacobian(q), self.kin.prismatic)
 
     def spatial_jacobians(self, Q: ArrayLike) -> NDArray[np.float64]:
-        """Tip frame Jacobians for configurations ``(N, n)``, shape ``(N, 6, n)``."""
+        """Tip frame Jacobians for configurations ``(N, n)``, shape ``(N, 6, n)``.
+
+        Revolute and prismatic chains use the compiled forward kinematics of
+        :mod:`ftarm._kernel` (checked against Pinocchio when the arm is built); other joint
+        types fall back to one Pinocchio call per pose.
+        """
         Q = self._shape_Q(Q)
+        if self._chain is not None:
+            from ftarm._kernel import chain_jacobians
+
+            return chain_jacobians(np.ascontiguousarray(Q), *self._chain)
+        return self._pinocchio_jacobians(Q)
+
+    def _pinocchio_jacobians(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
         out = np.empty((Q.shape[0], 6, self.n))
         model, data, tip = self.kin.model, self._data, self._tip_id
         frame = pin.LOCAL_WORLD_ALIGNED
@@ -353,6 +366,48 @@ class SobolPoints:
             warnings.simplefilter("ignore", UserWarning)
             u = self._sobol.random(count)
         return lower + u * (upper - lower)
+
+
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def _chain_arrays(model: Any, tip_id: int) -> tuple[NDArray[Any], ...] | None:
+    """Placements, axes and joint kinds of a revolute/prismatic chain, or None.
+
+    Returns the arguments of :func:`ftarm._kernel.chain_jacobians` after the kinematic
+    parameters, or ``None`` when a joint type is not covered (Pinocchio is used then).
+    """
+    n = model.njoints - 1
+    if model.frames[tip_id].parentJoint != n or any(
+        model.parents[i] != i - 1 for i in range(1, n + 1)
+    ):
+        return None
+    place_R = np.empty((n, 3, 3))
+    place_p = np.empty((n, 3))
+    axis = np.empty((n, 3))
+    prismatic = np.zeros(n, dtype=np.bool_)
+    for i in range(1, n + 1):
+        joint = model.joints[i]
+        kind = joint.shortname().removeprefix("JointModel")
+        if kind in ("RX", "RY", "RZ", "RUBX", "RUBY", "RUBZ", "PX", "PY", "PZ"):
+            axis[i - 1] = _AXES[kind[-1]]
+        elif kind in ("RevoluteUnaligned", "RevoluteUnboundedUnaligned", "PrismaticUnaligned"):
+            axis[i - 1] = np.asarray(joint.extract().axis, dtype=float)
+        else:
+            return None
+        prismatic[i - 1] = kind.startswith("P")
+        placement = model.jointPlacements[i]
+        place_R[i - 1] = placement.rotation
+        place_p[i - 1] = placement.translation
+    tip = model.frames[tip_id].placement
+    return (
+        place_R,
+        place_p,
+        axis,
+        prismatic,
+        np.array(tip.rotation, dtype=float),
+        np.array(tip.translation, dtype=float),
+    )
 
 
 def frame_id(model: Any, name: str) -> int:

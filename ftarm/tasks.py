@@ -80,9 +80,12 @@ class TaskSpace:
         Returns:
             The unitless task Jacobians.
         """
-        J = spatial[..., list(self.rows), :] * self.row_scale[:, None]
+        rows = list(self.rows)
+        J = spatial if rows == list(range(6)) else np.take(spatial, rows, axis=-2)
+        scale = self.row_scale[:, None]
         if prismatic.any():
-            J = J * np.where(prismatic, self.length, 1.0)
+            scale = scale * np.where(prismatic, self.length, 1.0)
+        J = J * scale
         return J
 
 

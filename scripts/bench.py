@@ -1,0 +1,163 @@
+"""Speed benchmark (issue 6), side by side in one process on the same random Panda poses.
+
+Run: python scripts/bench.py [--poses 200000] [--naive 2000] [--audit 1000000] [--skip-audit]
+
+For the 6-D pose task and the 3-D position task it measures poses per second of:
+- ftarm's batched path: compiled chain Jacobians + the compiled single-failure kernel,
+  in chunks (``fault_tolerance(arm.jacobians(Q))``);
+- the naive loop: Pinocchio ``computeFrameJacobian`` and one ``numpy.linalg.svd`` per
+  locked column (``fJ``), pose by pose;
+- roboticstoolbox-python, when installed (``pip install ".[bench]"``): ``jacob0`` and the
+  same SVDs.
+Then: Givens designs for (6, 60) and (50, 100), ``ftarm optimize panda`` end to end, and a
+workspace audit of the Panda with ``--audit`` samples (time and peak memory).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+
+import ftarm
+from ftarm.givens import givens_design
+
+
+def naive_rate(arm: ftarm.Arm, Q: np.ndarray) -> tuple[float, np.ndarray]:
+    """Poses per second of the naive loop, and its worst cases."""
+    model = arm.kin.model
+    data = model.createData()
+    tip = model.getFrameId(arm.tip)
+    rows = list(arm.task.rows)
+    scale = arm.task.row_scale[:, None]
+    m = arm.m
+    worst = np.empty(len(Q))
+    t0 = time.perf_counter()
+    for i, q in enumerate(Q):
+        J = pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)[rows] * scale
+        worst[i] = min(
+            np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[m - 1]
+            for f in range(J.shape[1])
+        )
+    return len(Q) / (time.perf_counter() - t0), worst
+
+
+def rtb_rate(arm: ftarm.Arm, Q: np.ndarray) -> tuple[float, np.ndarray] | None:
+    """Poses per second with roboticstoolbox-python's Panda, or None if not installed."""
+    try:
+        import roboticstoolbox as rtb
+    except ImportError:
+        return None
+    robot = rtb.models.Panda()
+    rows = list(arm.task.rows)
+    scale = arm.task.row_scale[:, None]
+    m = arm.m
+    worst = np.empty(len(Q))
+    t0 = time.perf_counter()
+    for i, q in enumerate(Q):
+        J = robot.jacob0(q)[rows] * scale
+        worst[i] = min(
+            np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[m - 1]
+            for f in range(J.shape[1])
+        )
+    return len(Q) / (time.perf_counter() - t0), worst
+
+
+def ftarm_rate(arm: ftarm.Arm, Q: np.ndarray, chunk: int = 16384) -> tuple[float, np.ndarray]:
+    """Poses per second of ftarm's batched path, and its worst cases."""
+    ftarm.fault_tolerance(arm.jacobians(Q[:8]))  # load the compiled kernels first
+    worst = np.empty(len(Q))
+    t0 = time.perf_counter()
+    for i in range(0, len(Q), chunk):
+        worst[i : i + chunk] = ftarm.fault_tolerance(arm.jacobians(Q[i : i + chunk])).worst_case
+    return len(Q) / (time.perf_counter() - t0), worst
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--poses", type=int, default=200_000, help="Poses for ftarm's path.")
+    parser.add_argument("--naive", type=int, default=2_000, help="Poses for the loops.")
+    parser.add_argument("--audit", type=int, default=1_000_000, help="Workspace audit samples.")
+    parser.add_argument("--skip-audit", action="store_true")
+    args = parser.parse_args()
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}, numpy {np.__version__}, pinocchio {pin.__version__}"
+    )
+    ok = True
+    for task in ("pose", "position"):
+        arm = ftarm.load_arm("panda", task=task)
+        Q = arm.sample(args.poses, seed=1)
+        # best of three runs each: the machine is shared, the best run is the least disturbed
+        fast, fast_worst = max((ftarm_rate(arm, Q) for _ in range(3)), key=lambda r: r[0])
+        slow, slow_worst = max(
+            (naive_rate(arm, Q[: args.naive]) for _ in range(3)), key=lambda r: r[0]
+        )
+        err = float(np.max(np.abs(fast_worst[: args.naive] - slow_worst)))
+        print(f"\npanda, task {task} (m = {arm.m}):")
+        print(f"  {'path':<44} {'poses/s':>12} {'ratio':>8}")
+        print(f"  {'ftarm batched (compiled)':<44} {fast:>12,.0f} {1.0:>8.1f}")
+        print(
+            f"  {'naive loop (pinocchio + numpy SVD per fJ)':<44} {slow:>12,.0f} "
+            f"{fast / slow:>8.1f}"
+        )
+        runs = [rtb_rate(arm, Q[: args.naive]) for _ in range(3)]
+        rtb = None if runs[0] is None else max(runs, key=lambda r: r[0])  # type: ignore[arg-type, return-value]
+        if rtb is None:
+            print(f"  {'roboticstoolbox-python':<44} {'not installed (pip install .[bench])':>21}")
+        else:
+            print(
+                f"  {'roboticstoolbox-python (jacob0 + SVDs)':<44} {rtb[0]:>12,.0f} "
+                f"{fast / rtb[0]:>8.1f}"
+            )
+        print(f"  max |worst case ftarm - naive| = {err:.1e}")
+        if task == "pose":
+            ok &= fast / slow >= 20
+            print(f"  bar: >= 20x the naive loop: {'PASS' if fast / slow >= 20 else 'FAIL'}")
+            if rtb is not None:
+                ok &= fast / rtb[0] >= 25
+                print(f"  bar: >= 25x roboticstoolbox: {'PASS' if fast / rtb[0] >= 25 else 'FAIL'}")
+
+    print("\nGivens designs:")
+    for m, n, bar in ((6, 60, 1.0), (50, 100, None)):
+        t0 = time.perf_counter()
+        d = givens_design(m, n, seed=0)
+        dt = time.perf_counter() - t0
+        verdict = "" if bar is None else f" (bar: < {bar:g} s) {'PASS' if dt < bar else 'FAIL'}"
+        ok &= bar is None or dt < bar
+        print(f"  ({m}, {n}): {dt:.3f} s, {d.sweeps} sweeps{verdict}")
+
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "ftarm", "optimize", "panda", "--json"],
+        check=True,
+        capture_output=True,
+    )
+    print(f"\nftarm optimize panda (defaults), end to end: {time.perf_counter() - t0:.2f} s")
+
+    if not args.skip_audit:
+        arm = ftarm.load_arm("panda")
+        t0 = time.perf_counter()
+        ws = ftarm.audit_workspace(arm, args.audit, seed=0)
+        dt = time.perf_counter() - t0
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        good = dt < 30 if args.audit == 1_000_000 else True
+        ok &= good
+        print(
+            f"workspace audit, panda, {args.audit:,} samples: {dt:.1f} s, median worst case "
+            f"{ws.worst_case_distribution.median:.4f}; peak RSS of this process {rss:.0f} MB"
+            + (f" (bar: < 30 s) {'PASS' if good else 'FAIL'}" if args.audit == 1_000_000 else "")
+        )
+    print("\nall bars met" if ok else "\nSOME BARS MISSED")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
