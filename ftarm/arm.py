@@ -4,7 +4,10 @@ In ftarm a configuration ``q`` has one value per arm joint, in :attr:`Arm.joint_
 (root to tip): an angle [rad] for revolute and continuous joints, a displacement [m] for
 prismatic ones. Continuous joints, which Pinocchio stores as ``(cos, sin)``, are converted
 inside. Every other joint of the URDF is locked (``pin.buildReducedModel``) at a stated value.
-The base is fixed to the world: a URDF's root link never floats here.
+The base is fixed to the world: a URDF's root link never floats here, and a ``floating`` or
+``planar`` joint inside the URDF is locked at its neutral placement. ``<mimic>`` joints are
+never arm joints: they are locked with the other non-arm joints (Pinocchio reads them as
+independent joints).
 """
 
 from __future__ import annotations
@@ -495,8 +498,9 @@ def _build(
         )
     chain = _chain(full, frame_id(full, tip))
     chain_names = [full.names[j] for j in chain]
+    multi = {full.names[j] for j in chain if full.joints[j].nv != 1}  # floating, planar
     if joints is None:
-        arm_joints = [n for n in chain_names if n not in text.mimic]
+        arm_joints = [n for n in chain_names if n not in text.mimic and n not in multi]
     else:
         for name in joints:
             if name not in names:
@@ -507,6 +511,11 @@ def _build(
                 raise JointNotFoundError(
                     f"joint {name!r} is not on the chain from the root to {tip!r}; joints on "
                     f"that chain: {', '.join(chain_names) or 'none'}"
+                )
+            if name in multi:
+                raise ModelError(
+                    f"joint {name!r} is a floating or planar joint; ftarm measures arms on a "
+                    "fixed base and locks it at its neutral placement"
                 )
             if name in text.mimic:
                 raise ModelError(
@@ -542,8 +551,12 @@ def _build(
             q_ref[joint.idx_q] = value
         elif joint.nq == 2:
             q_ref[joint.idx_q : joint.idx_q + 2] = (math.cos(value), math.sin(value))
-        else:
-            raise ModelError(f"joint {name!r} has {joint.nq} coordinates; ftarm cannot lock it")
+        elif name in locked:
+            raise ModelError(
+                f"joint {name!r} has {joint.nq} coordinates (a floating or planar joint); it is "
+                "locked at its neutral placement and cannot take a value in [locked]"
+            )
+        # floating and planar joints stay at their neutral placement (pin.neutral)
         lock_ids.append(jid)
     model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
     if list(model.names)[1:] != arm_joints:

@@ -885,8 +885,9 @@ def compare_cmd(
     is_flag=True,
     help="Recompute and fail (exit 1) if OUT/atlas.md is stale; write nothing.",
 )
+@click.option("--force", is_flag=True, help="Replace an existing atlas.md and atlas.json.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def atlas_cmd(out: str, names: str | None, check: bool, as_json: bool) -> None:
+def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bool) -> None:
     """Audit and search every registry arm in each task that makes sense for it.
 
     Writes a markdown table (ideal, best worst case and its pose, best index, efficiency,
@@ -895,7 +896,7 @@ def atlas_cmd(out: str, names: str | None, check: bool, as_json: bool) -> None:
     from pathlib import Path
 
     from ftarm import atlas
-    from ftarm.files import atomic_write, dumps, prepare_folder
+    from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
     from ftarm.registry import get_spec
 
     chosen = _split(names)
@@ -904,6 +905,8 @@ def atlas_cmd(out: str, names: str | None, check: bool, as_json: bool) -> None:
     folder = Path(out)
     if not check:
         prepare_folder(folder)
+        for name in ("atlas.md", "atlas.json"):
+            check_writable(folder / name, force=force)
     rows = atlas.atlas_rows(chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True))
     summary = atlas.best_pose_summary(rows)
     if check:
@@ -921,8 +924,8 @@ def atlas_cmd(out: str, names: str | None, check: bool, as_json: bool) -> None:
         if not as_json:
             click.echo(f"{page} is up to date ({len(rows)} rows)")
         return
-    md = atomic_write(folder / "atlas.md", atlas.render(rows))
-    js = atomic_write(folder / "atlas.json", dumps(summary) + "\n")
+    md = atomic_write(folder / "atlas.md", atlas.render(rows), force=force)
+    js = atomic_write(folder / "atlas.json", dumps(summary) + "\n", force=force)
     if as_json:
         emit_json({**summary, "markdown": str(md), "file": str(js)})
         return

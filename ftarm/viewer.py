@@ -1046,7 +1046,7 @@ def _draw_failure(stage: _Stage, info: SceneInfo, placements: list[NDArray[np.fl
     group = f"ftarm/failure/{info.joint}"
     for i in stage.link_objects(info.index):
         path = f"{group}/link/{stage.objects[i].name}"
-        if stage.solid(path, i, LOCKED_LINK_COLOR, 1.0, emissive=0x660066):
+        if stage.solid(path, i, LOCKED_LINK_COLOR, 1.0):
             viz[path].set_transform(stage.solid_transform(i, placements[i]))
     _draw_ellipsoid(
         viz,
@@ -1072,12 +1072,14 @@ def _highlighted(stage: _Stage, f: int) -> tuple[str, ...]:
 
 
 def _frame_camera(viz: Any, points: NDArray[np.float64]) -> None:
-    """Aim the camera at the centre of ``points`` [m] from a three-quarter view that fits them."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.05)
-    spread = points - points.mean(axis=0)
-    _, _, vt = np.linalg.svd(spread, full_matrices=True)
+    """Aim the camera at ``points`` [m] from a three-quarter view that fits them.
+
+    The view looks at the points' best-fit plane from its normal, raised and turned a little;
+    the distance fits them (in perspective) in a 4:3 window, leaving its bottom quarter free
+    for the legend.
+    """
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    _, _, vt = np.linalg.svd(points - points.mean(axis=0), full_matrices=True)
     normal = vt[-1]
     if normal @ np.array([0.3, -1.0, 0.5]) < 0:
         normal = -normal
@@ -1086,9 +1088,32 @@ def _frame_camera(viz: Any, points: NDArray[np.float64]) -> None:
     side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-6 else np.eye(3)[0]
     view = normal + 0.45 * up + 0.35 * side
     view /= np.linalg.norm(view)
-    distance = 1.05 * radius / math.sin(math.radians(75.0) / 2)
+    right = np.cross(-view, up)
+    right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-6 else np.eye(3)[0]
+    cam_up = np.cross(right, -view)
+    rel = points - centre
+    x, y, z = rel @ right, rel @ cam_up, rel @ view
+    tan_v = math.tan(math.radians(75.0) / 2)
+    tan_h = tan_v * 4 / 3
+    top, bottom, half_width = 0.9, 0.45, 0.9  # shares of the half field of view
+    dx = 0.5 * float(x.max() + x.min())
+    best: tuple[float, float] | None = None
+    for dy in np.linspace(float(y.min()), float(y.max()), 41):
+        above = np.maximum(y - dy, 0.0) / (top * tan_v)
+        below = np.maximum(dy - y, 0.0) / (bottom * tan_v)
+        sideways = np.abs(x - dx) / (half_width * tan_h)
+        distance = float(np.max(z + np.maximum(np.maximum(above, below), sideways)))
+        if best is None or distance < best[0]:
+            best = (distance, float(dy))
+    assert best is not None
+    distance, dy = best
+    distance = max(distance, 1e-2)
+    target = centre + dx * right + dy * cam_up
     offset = distance * view
-    viz["/Cameras/default"].set_transform(_homogeneous(np.eye(3), centre))
+    # meshcat 0.3.2's orbit controls always look at the world origin, so the scene moves
+    # instead of the camera's target: the target goes to the origin.
+    viz.set_transform(_homogeneous(np.eye(3), -target))
+    viz["/Cameras/default"].set_transform(np.eye(4))
     # The camera sits in a frame turned +90 deg about x (three.js is y-up): (x, y, z) world
     # offsets are (x, z, -y) there.
     viz["/Cameras/default/rotated/<object>"].set_property(
@@ -1203,7 +1228,7 @@ def show_locked_joint(
         info.tip,
         info.scale,
         HEALTHY_COLOR,
-        0.22,
+        0.3,
     )
     _draw_failure(stage, info, placements)
     info = replace(info, highlighted=_highlighted(stage, info.index))
@@ -1250,10 +1275,10 @@ def animate_all_failures(
     """
     if not (math.isfinite(seconds) and seconds > 0):
         raise InvalidInputError(f"seconds per joint must be positive, got {seconds}")
-    first = failure_summary(arm, q, 0, scale=scale, label=label)
+    first = failure_summary(arm, q, arm.joint_names[0], scale=scale, label=label)
     infos = [first] + [
-        failure_summary(arm, first.q, f, scale=first.scale, label=first.label)
-        for f in range(1, arm.n)
+        failure_summary(arm, first.q, name, scale=first.scale, label=first.label)
+        for name in arm.joint_names[1:]
     ]
     _reset(viz)
     stage = _Stage(viz, arm)
@@ -1267,7 +1292,7 @@ def animate_all_failures(
         first.tip,
         first.scale,
         HEALTHY_COLOR,
-        0.22,
+        0.3,
     )
     groups = []
     for k, info in enumerate(infos):
@@ -1353,7 +1378,7 @@ def animate_circle(
     copies = {}
     for i in link:
         path = f"ftarm/failure/{info.joint}/link/{stage.objects[i].name}"
-        if stage.solid(path, i, LOCKED_LINK_COLOR, 1.0, emissive=0x660066):
+        if stage.solid(path, i, LOCKED_LINK_COLOR, 1.0):
             viz[path].set_transform(stage.solid_transform(i, start[i]))
             viz[stage.nodes[i]].set_property("visible", False)
             copies[i] = path
@@ -1425,10 +1450,10 @@ function ftarmBytes(text) {
 _LEGEND_PAGE = """
 <div id="ftarm-legend"></div>
 <style>
-#ftarm-legend { position: absolute; top: 10px; left: 10px; z-index: 10; display: none;
-  max-width: 60em; padding: 10px 14px; border-radius: 6px; pointer-events: none;
+#ftarm-legend { position: absolute; bottom: 10px; left: 10px; z-index: 10; display: none;
+  max-width: 52em; padding: 8px 12px; border-radius: 6px; pointer-events: none;
   background: rgba(255, 255, 255, 0.9); box-shadow: 0 1px 4px rgba(0, 0, 0, 0.25);
-  color: #111; font: 14px/1.5 "DejaVu Sans", Helvetica, Arial, sans-serif; }
+  color: #111; font: 13px/1.45 "DejaVu Sans", Helvetica, Arial, sans-serif; }
 #ftarm-legend .sw { display: inline-block; width: 0.9em; height: 0.9em; margin-right: 0.45em;
   vertical-align: -0.1em; border-radius: 2px; }
 </style>

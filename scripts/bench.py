@@ -95,11 +95,16 @@ def main() -> int:
     for task in ("pose", "position"):
         arm = ftarm.load_arm("panda", task=task)
         Q = arm.sample(args.poses, seed=1)
-        # best of three runs each: the machine is shared, the best run is the least disturbed
-        fast, fast_worst = max((ftarm_rate(arm, Q) for _ in range(3)), key=lambda r: r[0])
-        slow, slow_worst = max(
-            (naive_rate(arm, Q[: args.naive]) for _ in range(3)), key=lambda r: r[0]
-        )
+        # Interleaved rounds, best of three each: the machine is shared, and interleaving
+        # spreads any disturbance over both paths; the best run is the least disturbed.
+        fast_runs, slow_runs, rtb_runs = [], [], []
+        for _ in range(3):
+            fast_runs.append(ftarm_rate(arm, Q))
+            slow_runs.append(naive_rate(arm, Q[: args.naive]))
+            rtb_runs.append(rtb_rate(arm, Q[: args.naive]))
+        fast, fast_worst = max(fast_runs, key=lambda r: r[0])
+        slow, slow_worst = max(slow_runs, key=lambda r: r[0])
+        rtb = None if rtb_runs[0] is None else max(rtb_runs, key=lambda r: r[0])  # type: ignore[arg-type, return-value]
         err = float(np.max(np.abs(fast_worst[: args.naive] - slow_worst)))
         print(f"\npanda, task {task} (m = {arm.m}):")
         print(f"  {'path':<44} {'poses/s':>12} {'ratio':>8}")
@@ -108,8 +113,6 @@ def main() -> int:
             f"  {'naive loop (pinocchio + numpy SVD per fJ)':<44} {slow:>12,.0f} "
             f"{fast / slow:>8.1f}"
         )
-        runs = [rtb_rate(arm, Q[: args.naive]) for _ in range(3)]
-        rtb = None if runs[0] is None else max(runs, key=lambda r: r[0])  # type: ignore[arg-type, return-value]
         if rtb is None:
             print(f"  {'roboticstoolbox-python':<44} {'not installed (pip install .[bench])':>21}")
         else:
