@@ -182,7 +182,8 @@ def render(rows: list[AtlasRow]) -> str:
         "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
         "unable to move in some direction.",
         "",
-        f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search budget {ATLAS_BUDGET} s per",
+        f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search budget {ATLAS_BUDGET} s "
+        "per",
         f"objective, {ATLAS_SAMPLES} workspace samples, seed {ATLAS_SEED}). "
         f"Registry digest `{registry_digest()}`.",
         "",

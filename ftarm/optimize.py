@@ -508,16 +508,20 @@ def problem_subsets(ft: FaultTolerance, active: tuple[int, ...]) -> list[tuple[i
 def _confirm_values(
     J: NDArray[np.float64], ft: FaultTolerance, objective: str
 ) -> NDArray[np.float64]:
-    """The objective from scratch: one SVD per locked subset, determinants for N_f."""
+    """The objective from scratch: one SVD per locked subset.
+
+    Relative manipulability is recomputed as its definition, a ratio of volumes,
+    ``prod(sigma(fJ)) / prod(sigma(J))`` (singular values keep the digits a ratio of
+    determinants loses near singular poses).
+    """
     m, n = J.shape
     if objective == "relative-manipulability":
-        gram = J @ J.T
-        full = np.linalg.det(gram)
-        if full <= 0:
+        s = np.linalg.svd(J, compute_uv=False)
+        if s[-1] <= max(m, n) * np.finfo(float).eps * s[0]:
             return np.zeros(n)
         return np.array(
             [
-                math.sqrt(max(np.linalg.det(np.delete(J, f, 1) @ np.delete(J, f, 1).T), 0) / full)
+                float(np.prod(np.linalg.svd(np.delete(J, f, 1), compute_uv=False) / s))
                 for f in range(n)
             ]
         )

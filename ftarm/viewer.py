@@ -299,8 +299,8 @@ class CircleInfo:
             head,
             (
                 f"frozen: {s.joint} at {s.q[s.index]:.4f} "
-                f"{'m' if s.prismatic else 'rad'}; the others follow a circle of "
-                f"{1000 * self.radius:g} mm in {self.period:g} s (resolved rate, pinv of fJ)",
+                f"{'m' if s.prismatic else 'rad'}; the other joints follow a "
+                f"{1000 * self.radius:g} mm circle in {self.period:g} s (pinv of fJ)",
                 LOCKED_LINK_COLOR,
             ),
             (f"arm with the frozen joint: {errors(self.locked)}", LOCKED_COLOR),
@@ -444,9 +444,6 @@ def failure_summary(
         arrow, source = linear / np.linalg.norm(linear), "task"
     else:
         arrow, source = locked_axes[:, -1].copy(), "position ellipsoid"
-        if len(locked_radii) and locked_radii[0] > 0:
-            rank = int(np.sum(locked_radii > 1e-9 * locked_radii[0]))
-            arrow = locked_axes[:, min(rank, 2)].copy() if rank < 3 else arrow
     if label is None:
         label = next(
             (f"pose {k!r}" for k, v in arm.poses.items() if np.allclose(v, qv)), "the given q"
@@ -1159,11 +1156,17 @@ def _key_pose(frame: Any, T: NDArray[np.float64]) -> None:
     frame.set_property("quaternion", "quaternion", quaternion)
 
 
-def _tube(points: NDArray[np.float64], radius: float, sides: int = 10) -> Any:
-    """A closed tube [m] through ``points`` (k, 3), as a triangle mesh."""
+def _tube(
+    points: NDArray[np.float64], radius: float, *, closed: bool = True, sides: int = 10
+) -> Any:
+    """A tube [m] through ``points`` (k, 3), as a triangle mesh."""
     k = len(points)
     tangents = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
-    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
+    if not closed:
+        tangents[0] = points[1] - points[0]
+        tangents[-1] = points[-1] - points[-2]
+    norms = np.linalg.norm(tangents, axis=1, keepdims=True)
+    tangents = np.where(norms > 1e-12, tangents / np.maximum(norms, 1e-12), np.eye(3)[0])
     normal = np.cross(tangents[0], np.eye(3)[int(np.argmin(np.abs(tangents[0])))])
     vertices = []
     for p, t in zip(points, tangents, strict=True):
@@ -1173,7 +1176,7 @@ def _tube(points: NDArray[np.float64], radius: float, sides: int = 10) -> Any:
         for a in np.linspace(0, 2 * math.pi, sides, endpoint=False):
             vertices.append(p + radius * (math.cos(a) * n + math.sin(a) * b))
     faces = []
-    for i in range(k):
+    for i in range(k if closed else k - 1):
         j = (i + 1) % k
         for s in range(sides):
             t = (s + 1) % sides
@@ -1321,7 +1324,14 @@ def animate_all_failures(
     _set_legend(
         viz,
         [
-            (f * period, (f + 1) * period if f < n - 1 else _FOREVER, info.legend())
+            (
+                f * period,
+                (f + 1) * period if f < n - 1 else _FOREVER,
+                [
+                    *info.legend(),
+                    (f"animation: the failure of each joint in turn, {period:g} s each", None),
+                ],
+            )
             for f, info in enumerate(infos)
         ],
     )
@@ -1397,7 +1407,14 @@ def animate_circle(
     size = reach(arm, info.q)
     tube = max(0.06 * radius, 0.002 * size)
     viz["ftarm/target"].set_object(_tube(ring, tube), mg.MeshLambertMaterial(color=TARGET_COLOR))
-    marker = max(0.15 * radius, 0.006 * size)
+    trace = locked.tip[
+        np.r_[0, np.flatnonzero(np.linalg.norm(np.diff(locked.tip, axis=0), axis=1) > 1e-5) + 1]
+    ]
+    if len(trace) >= 2:
+        viz["ftarm/trace_locked"].set_object(
+            _tube(trace, 0.8 * tube, closed=False), mg.MeshLambertMaterial(color=LOCKED_COLOR)
+        )
+    marker = max(0.25 * radius, 0.01 * size)
     viz["ftarm/tip_locked"].set_object(
         mg.Sphere(marker), mg.MeshLambertMaterial(color=LOCKED_COLOR)
     )
@@ -1451,7 +1468,7 @@ _LEGEND_PAGE = """
 <div id="ftarm-legend"></div>
 <style>
 #ftarm-legend { position: absolute; bottom: 10px; left: 10px; z-index: 10; display: none;
-  max-width: 52em; padding: 8px 12px; border-radius: 6px; pointer-events: none;
+  max-width: 64em; padding: 8px 12px; border-radius: 6px; pointer-events: none;
   background: rgba(255, 255, 255, 0.9); box-shadow: 0 1px 4px rgba(0, 0, 0, 0.25);
   color: #111; font: 13px/1.45 "DejaVu Sans", Helvetica, Arial, sans-serif; }
 #ftarm-legend .sw { display: inline-block; width: 0.9em; height: 0.9em; margin-right: 0.45em;
@@ -1504,7 +1521,7 @@ def page_html(viz: Any, *, title: str = "ftarm") -> str:
             meshcat visualiser that can produce ``static_html()``).
         title: The page title.
     """
-    page = viz.static_html()
+    page = viz.static_html().lstrip()
     page, count = _FETCH.subn(r'viewer.handle_command_bytearray(ftarmBytes("\1"));', page)
     if count:
         page = page.replace(

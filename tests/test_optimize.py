@@ -42,13 +42,17 @@ def sigma_1(J: np.ndarray) -> float:
 
 
 def rel_manip(J: np.ndarray) -> np.ndarray:
-    full = np.linalg.det(J @ J.T)
-    return np.array(
-        [
-            math.sqrt(max(np.linalg.det(np.delete(J, f, 1) @ np.delete(J, f, 1).T), 0.0) / full)
-            for f in range(J.shape[1])
-        ]
-    )
+    """sqrt(det(fJ fJ^T) / det(J J^T)), as a product of singular-value ratios.
+
+    The relative-manipulability search can end at nearly singular poses, where the ratio of
+    determinants loses digits; products of singular values keep them.
+    """
+    s = np.linalg.svd(J, compute_uv=False)
+    out = []
+    for f in range(J.shape[1]):
+        sf = np.linalg.svd(np.delete(J, f, 1), compute_uv=False)
+        out.append(float(np.prod(sf / s)))
+    return np.array(out)
 
 
 def objective_value(J: np.ndarray, objective: str, k: int = 1) -> float:
