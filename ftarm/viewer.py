@@ -38,18 +38,16 @@ import subprocess
 import sys
 import tempfile
 import threading
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
-import meshcat
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 import umsgpack
-from meshcat.animation import Animation
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, ArmModel
@@ -57,6 +55,13 @@ from ftarm.exceptions import FtarmError, InvalidInputError, JointNotFoundError, 
 from ftarm.files import atomic_write
 from ftarm.measures import fault_tolerance
 from ftarm.tasks import ROW_NAMES
+
+with warnings.catch_warnings():
+    # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop; nothing to act on here.
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.geometry as mg
+    from meshcat.animation import Animation
 
 #: The only address the live server listens on.
 LOOPBACK = "127.0.0.1"
@@ -661,15 +666,23 @@ class SceneRecorder:
 
     def get_scene(self) -> str:
         """The static HTML page, in the format of meshcat's server."""
-        from meshcat.servers.zmqserver import VIEWER_ROOT, create_command
-
-        script = Path(VIEWER_ROOT, "main.min.js").read_text(encoding="utf-8")
-        commands = "".join(create_command(packed) for packed in self._packed())
-        return _STATIC_PAGE.format(mainminjs=script, commands=commands)
+        script = Path(meshcat.__file__).parent.joinpath("viewer", "dist", "main.min.js")
+        commands = "".join(
+            _FETCH_COMMAND.format(base64.b64encode(packed).decode("ascii"))
+            for packed in self._packed()
+        )
+        return _STATIC_PAGE.format(mainminjs=script.read_text(encoding="utf-8"), commands=commands)
 
     def close(self) -> None:
         """Nothing to close."""
 
+
+# The page and the command format of meshcat's server (meshcat/servers/zmqserver.py, 0.3.2).
+_FETCH_COMMAND = """
+fetch("data:application/octet-binary;base64,{}")
+    .then(res => res.arrayBuffer())
+    .then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer)));
+    """
 
 _STATIC_PAGE = """
 <!DOCTYPE html>
@@ -1022,19 +1035,24 @@ def _draw_arrow(
     length: float,
     color: int,
 ) -> None:
+    """A double-headed arrow [m] through ``origin`` along the axis ``direction``.
+
+    A direction that loses dexterity loses it both ways, so both heads are drawn (and at
+    least one is in sight whichever way the camera looks).
+    """
     head = 0.22 * length
     shaft = length - head
-    radius = 0.035 * length
+    radius = 0.03 * length
     material = mg.MeshLambertMaterial(color=color)
+    flip = np.diag([1.0, -1.0, -1.0])  # half a turn about x: y goes to -y
     viz[path].set_transform(_homogeneous(_rotation_to(direction), origin))
-    viz[f"{path}/shaft"].set_object(mg.Cylinder(shaft, radius), material)
-    viz[f"{path}/shaft"].set_transform(_homogeneous(np.eye(3), np.array([0.0, shaft / 2, 0.0])))
-    viz[f"{path}/head"].set_object(
-        mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.4 * radius), material
-    )
-    viz[f"{path}/head"].set_transform(
-        _homogeneous(np.eye(3), np.array([0.0, shaft + head / 2, 0.0]))
-    )
+    viz[f"{path}/shaft"].set_object(mg.Cylinder(2 * shaft, radius), material)
+    cone = mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.4 * radius)
+    for name, R, sign in (("head", np.eye(3), 1.0), ("tail", flip, -1.0)):
+        viz[f"{path}/{name}"].set_object(cone, material)
+        viz[f"{path}/{name}"].set_transform(
+            _homogeneous(R, np.array([0.0, sign * (shaft + head / 2), 0.0]))
+        )
 
 
 def _draw_failure(stage: _Stage, info: SceneInfo, placements: list[NDArray[np.float64]]) -> str:

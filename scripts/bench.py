@@ -107,8 +107,8 @@ def main() -> int:
         rtb = None if rtb_runs[0] is None else max(rtb_runs, key=lambda r: r[0])  # type: ignore[arg-type, return-value]
         err = float(np.max(np.abs(fast_worst[: args.naive] - slow_worst)))
         print(f"\npanda, task {task} (m = {arm.m}):")
-        print(f"  {'path':<44} {'poses/s':>12} {'ratio':>8}")
-        print(f"  {'ftarm batched (compiled)':<44} {fast:>12,.0f} {1.0:>8.1f}")
+        print(f"  {'path':<44} {'poses/s':>12} {'ftarm is':>9}")
+        print(f"  {'ftarm batched (compiled)':<44} {fast:>12,.0f} {'':>9}")
         print(
             f"  {'naive loop (pinocchio + numpy SVD per fJ)':<44} {slow:>12,.0f} "
             f"{fast / slow:>8.1f}"
