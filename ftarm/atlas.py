@@ -41,7 +41,7 @@ class AtlasRow:
         best_worst_case: Best worst-case locked dexterity found (unitless).
         best_q: The pose of ``best_worst_case`` [rad or m].
         critical_joint: The joints whose failure is worst at that pose (at a max-min optimum
-            several usually tie; ``+``-joined, within 1e-6 of the minimum).
+            several usually tie: every joint within 1e-6 of the minimum, space-separated).
         efficiency: ``best_index / ideal``.
         best_index: Best index found by a search on the index itself.
         workspace_median: Median worst case over Sobol samples within the limits.
@@ -249,5 +249,5 @@ def best_pose_summary(rows: list[AtlasRow]) -> dict[str, Any]:
         "version": __version__,
         "digest": registry_digest(),
         "rows": [r.to_dict() for r in rows],
-        "median_efficiency": float(np.median([r.efficiency for r in rows])) if rows else 0.0,
+        "efficiency_median": float(np.median([r.efficiency for r in rows])) if rows else 0.0,
     }

@@ -177,6 +177,8 @@ class WorkspaceAudit:
         counts = self.critical_counts
         return {
             **self.info,
+            "m": len(self.info["task_rows"]),
+            "n": len(self.info["joint_names"]),
             "samples": self.samples,
             "seed": self.seed,
             "failures": self.failures,
@@ -296,8 +298,12 @@ class TrajectoryAudit:
         w = self.weakest_step
         return {
             **self.info,
+            "m": ft.m,
+            "n": ft.n,
+            "failures": ft.failures,
             "steps": len(self.time),
             "time": self.time.tolist(),
+            "time_unit": "s" if self.has_time else "step",
             "worst_case": ft.worst_case.tolist(),
             "index": ft.index.tolist(),
             "critical_joint": labels,

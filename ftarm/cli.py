@@ -279,17 +279,22 @@ def robots_cmd(as_json: bool) -> None:
     from ftarm.registry import registry
 
     entries = []
+    from ftarm.arm import load_arm
+
     for spec in registry().values():
+        arm = load_arm(spec.name)
         entries.append(
             {
-                "name": spec.name,
-                "n": len(spec.joints),
+                "robot": spec.name,
+                "n": arm.n,
+                "joint_names": list(arm.joint_names),
                 "tip": spec.tip,
                 "task": spec.task,
                 "length": spec.length,
                 "description": spec.description,
                 "source": spec.source,
-                "poses": sorted(spec.poses),
+                "origin": spec.origin,
+                "poses": sorted(arm.poses),
             }
         )
     if as_json:
@@ -299,7 +304,7 @@ def robots_cmd(as_json: bool) -> None:
         format_table(
             ["name", "n", "tip", "task", "L [m]", "description"],
             [
-                [e["name"], e["n"], e["tip"], e["task"], e["length"], e["description"]]
+                [e["robot"], e["n"], e["tip"], e["task"], e["length"], e["description"]]
                 for e in entries
             ],
         )
@@ -577,6 +582,7 @@ def _audit_trajectory(
 @click.option("--at", "value", required=True, type=float, help="Its locked value [rad or m].")
 @click.option("--out", required=True, type=click.Path(dir_okay=False), help="Output URDF file.")
 @click.option("--force", is_flag=True, help="Replace an existing output file.")
+@click.option("--allow-outside-limits", is_flag=True, help="Accept a value outside the limits.")
 def lock_cmd(
     robot: str | None,
     urdf: str | None,
@@ -588,6 +594,7 @@ def lock_cmd(
     value: float,
     out: str,
     force: bool,
+    allow_outside_limits: bool,
 ) -> None:
     """Write ROBOT's URDF with one joint fixed at a value, for planners and simulators.
 
@@ -597,7 +604,9 @@ def lock_cmd(
     from ftarm.lock import write_locked_urdf
 
     arm = load_robot(robot, urdf, tip, joints, task, length)
-    path = write_locked_urdf(arm, joint, value, out, force=force)
+    path = write_locked_urdf(
+        arm, joint, value, out, force=force, within_limits=not allow_outside_limits
+    )
     click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g}")
 
 
@@ -940,6 +949,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
+    if debug:  # accepted anywhere on the line, not only before the command
+        args = ["--debug", *[a for a in args if a != "--debug"]]
+    if not [a for a in args if a != "--debug"]:
+        args.append("--help")
     try:
         result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
     except click.exceptions.Exit as exc:

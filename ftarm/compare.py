@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm
+from ftarm.exceptions import InvalidInputError
 from ftarm.givens import GivensDesign, givens_design
 from ftarm.measures import FaultTolerance, fault_tolerance
 
@@ -77,12 +78,15 @@ def compare_with_ideal(arm: Arm, q: ArrayLike, *, within_limits: bool = True) ->
     Returns:
         The :class:`Comparison`.
     """
-    from ftarm.givens import _check_sizes
-
     qv = arm.check_q(q, within_limits=within_limits)
     J = arm.jacobian(qv)
     m, n = J.shape
-    _check_sizes(m, n)
+    if n <= m:
+        raise InvalidInputError(
+            f"{arm.name} has n = {n} joints for an m = {m} task: it is not redundant, so every "
+            "failure leaves it singular and there is no ideal design to compare with; choose a "
+            "smaller task (e.g. --task position)"
+        )
     ft = fault_tolerance(J)
     _, s, Vt = np.linalg.svd(J, full_matrices=True)
     design = givens_design(m, n, start=Vt)

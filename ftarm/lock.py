@@ -45,13 +45,14 @@ def joint_motion(kind: str, axis: NDArray[np.float64], value: float) -> NDArray[
     return T
 
 
-def locked_urdf(arm: Arm, joint: str, value: float) -> str:
+def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = True) -> str:
     """URDF text of ``arm``'s file with ``joint`` fixed at ``value``.
 
     Args:
         arm: The arm (its URDF file is edited, all of it, not only the arm's chain).
         joint: One of the arm's joints.
-        value: The locked value [rad or m], within the joint's limits.
+        value: The locked value [rad or m].
+        within_limits: Refuse a value outside the joint's limits.
 
     Returns:
         The new URDF as text.
@@ -71,7 +72,7 @@ def locked_urdf(arm: Arm, joint: str, value: float) -> str:
         raise InvalidInputError(f"--at must be a finite number, got {value}")
     q = arm.pose("middle")
     q[i] = value
-    arm.check_q(q)
+    arm.check_q(q, within_limits=within_limits)
     text = read_urdf(arm.kin.urdf)
     urdf = yourdfpy.URDF.load(
         io.BytesIO(text.xml.encode("utf-8")),
@@ -104,7 +105,13 @@ def locked_urdf(arm: Arm, joint: str, value: float) -> str:
 
 
 def write_locked_urdf(
-    arm: Arm, joint: str, value: float, out: str | os.PathLike[str], *, force: bool = False
+    arm: Arm,
+    joint: str,
+    value: float,
+    out: str | os.PathLike[str],
+    *,
+    force: bool = False,
+    within_limits: bool = True,
 ) -> Path:
     """Write :func:`locked_urdf` to ``out`` atomically.
 
@@ -115,4 +122,5 @@ def write_locked_urdf(
         OutputError: if ``out`` exists (unless ``force``) or cannot be written.
     """
     check_writable(out, force=force)
-    return atomic_write(out, locked_urdf(arm, joint, value), force=force)
+    text = locked_urdf(arm, joint, value, within_limits=within_limits)
+    return atomic_write(out, text, force=force)

@@ -47,8 +47,8 @@ OBJECTIVES = ("worst-case", "index", "relative-manipulability")
 DEFAULT_BUDGET = 3.0
 
 #: Global samples and local seeds per second of budget.
-SAMPLES_PER_SECOND = 8192
-STARTS_PER_SECOND = 24
+SAMPLES_PER_SECOND = 65536
+STARTS_PER_SECOND = 96
 
 #: Maximum SLSQP iterations per local run.
 LOCAL_MAXITER = 200
@@ -395,8 +395,8 @@ def optimize_pose(
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
         seed: Seed of the Sobol sequences; the result is deterministic for a seed and budget.
-        budget: Nominal work budget [s]: ``8192 * budget`` global samples and
-            ``24 * budget`` local runs (at least 4). On this project's 2-core machines the run
+        budget: Nominal work budget [s]: ``65536 * budget`` global samples and
+            ``96 * budget`` local runs (at least 4). On this project's 2-core machines the run
             takes about that long for a 7-joint arm.
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called as ``progress(stage, done, total)``.
@@ -416,15 +416,24 @@ def optimize_pose(
     span = arm.kin.upper - arm.kin.lower
 
     if target_arr is None:
-        Q = points.draw(samples, arm.kin.lower, arm.kin.upper)
-        vals = np.empty(samples)
+        # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
+        # does not grow with the budget.
+        pool = max(64, 32 * starts)
+        best_Q = np.empty((0, arm.n))
+        best_v = np.empty(0)
         chunk = 4096
         for i in range(0, samples, chunk):
-            ft = fault_tolerance(arm.jacobians(Q[i : i + chunk]), failures, max_subsets=max_subsets)
-            vals[i : i + chunk] = np.min(_objective_values(ft, objective), axis=-1)
+            Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
+            ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+            v = np.min(_objective_values(ft, objective), axis=-1)
+            best_Q = np.concatenate((best_Q, Q))
+            best_v = np.concatenate((best_v, v))
+            if len(best_v) > pool:
+                keep = np.argsort(-best_v, kind="stable")[:pool]
+                best_Q, best_v = best_Q[keep], best_v[keep]
             if progress is not None:
                 progress("global", min(i + chunk, samples), samples)
-        seeds = _distinct_best(Q, vals, starts, span)
+        seeds = _distinct_best(best_Q, best_v, starts, span)
     else:
         tries = max(4 * starts, 32)
         Q = points.draw(tries, arm.kin.lower, arm.kin.upper)

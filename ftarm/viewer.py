@@ -25,6 +25,7 @@ They are drawn at one scale ``s`` [m per m/s], the same for both ellipsoids.
 
 from __future__ import annotations
 
+import atexit
 import base64
 import contextlib
 import html
@@ -721,7 +722,6 @@ def offline_visualizer() -> Any:
 
 
 _SERVER_CODE = f"""
-import sys
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
 class LoopbackBridge(ZMQWebSocketBridge):
@@ -788,8 +788,6 @@ def start_server(*, timeout: float = 30.0) -> Any:
     with contextlib.redirect_stdout(io.StringIO()):
         viz = meshcat.Visualizer(zmq_url=urls["zmq_url"])
     viz.window.server_proc = proc
-    import atexit
-
     atexit.register(_terminate, proc)
     return viz
 
@@ -927,19 +925,18 @@ class _Stage:
             return np.zeros((1, 3))
         return np.vstack(points)
 
-    def solid(
-        self, path: str, index: int, color: int, opacity: float, emissive: int | None = None
-    ) -> bool:
+    def solid(self, path: str, index: int, color: int, opacity: float) -> bool:
         """Draw geometry object ``index`` in one colour at ``path``; False if unsupported."""
         result = _solid_geometry(self.urdf, self.objects[index])
         if result is None:
             return False
         geometry, _ = result
         props: dict[str, Any] = {}
-        if emissive is not None:
-            props["emissive"] = emissive
         if opacity < 1:
-            props["depthWrite"] = False
+            # pushed back in depth, so that it never flickers where it overlaps an opaque mesh
+            props.update(
+                depthWrite=False, polygonOffset=True, polygonOffsetFactor=2, polygonOffsetUnits=2
+            )
         material = mg.MeshLambertMaterial(color=color, opacity=opacity, **props)
         self.viz[path].set_object(geometry, material)
         return True
@@ -1172,6 +1169,11 @@ def _key_pose(frame: Any, T: NDArray[np.float64]) -> None:
     position, quaternion = _threejs_trs(T)
     frame.set_property("position", "vector3", position)
     frame.set_property("quaternion", "quaternion", quaternion)
+
+
+def _overlay(color: int) -> Any:
+    """A material drawn over everything else (after the opaque objects, no depth test)."""
+    return mg.MeshLambertMaterial(color=color, opacity=0.95, depthTest=False, depthWrite=False)
 
 
 def _tube(
@@ -1424,21 +1426,18 @@ def animate_circle(
     )
     size = reach(arm, info.q)
     tube = max(0.06 * radius, 0.002 * size)
-    viz["ftarm/target"].set_object(_tube(ring, tube), mg.MeshLambertMaterial(color=TARGET_COLOR))
-    trace = locked.tip[
-        np.r_[0, np.flatnonzero(np.linalg.norm(np.diff(locked.tip, axis=0), axis=1) > 1e-5) + 1]
-    ]
+    # The circle, the failed arm's tip path and both tips are drawn over the arm (no depth
+    # test), so that the hand never hides them.
+    viz["ftarm/target"].set_object(_tube(ring, tube), _overlay(TARGET_COLOR))
+    moved = np.linalg.norm(np.diff(locked.tip, axis=0), axis=1) > 1e-5
+    trace = locked.tip[np.r_[0, np.flatnonzero(moved) + 1]]
     if len(trace) >= 2:
         viz["ftarm/trace_locked"].set_object(
-            _tube(trace, 0.8 * tube, closed=False), mg.MeshLambertMaterial(color=LOCKED_COLOR)
+            _tube(trace, 0.8 * tube, closed=False), _overlay(LOCKED_COLOR)
         )
-    marker = max(0.25 * radius, 0.01 * size)
-    viz["ftarm/tip_locked"].set_object(
-        mg.Sphere(marker), mg.MeshLambertMaterial(color=LOCKED_COLOR)
-    )
-    viz["ftarm/tip_healthy"].set_object(
-        mg.Sphere(marker), mg.MeshLambertMaterial(color=GHOST_COLOR, opacity=0.6)
-    )
+    marker = max(0.2 * radius, 0.008 * size)
+    viz["ftarm/tip_locked"].set_object(mg.Sphere(marker), _overlay(LOCKED_COLOR))
+    viz["ftarm/tip_healthy"].set_object(mg.Sphere(0.8 * marker), _overlay(GHOST_COLOR))
     anim = Animation(default_framerate=steps / period)
     for k in range(steps + 1):
         placed = stage.placements(locked.q[k])

@@ -83,13 +83,14 @@ def test_robots_json(capsys):
     payload = run_json(capsys, "robots", "--json")
     assert list(payload) == ["robots"]
     files = registry_files()
-    entries = {e["name"]: e for e in payload["robots"]}
+    entries = {e["robot"]: e for e in payload["robots"]}
     assert set(entries) == set(files)
     assert len(entries) == len(payload["robots"])
     for name, e in entries.items():
-        assert {"name", "n", "tip", "task", "description"} <= set(e)
+        assert {"robot", "n", "joint_names", "tip", "task", "description"} <= set(e)
         spec = files[name]
         assert e["n"] == len(spec["joints"])
+        assert e["joint_names"] == spec["joints"]
         assert e["tip"] == spec["tip"]
         assert e["task"] == spec["task"]
         assert e["description"] == spec["description"]

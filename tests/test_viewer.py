@@ -323,9 +323,12 @@ def test_show_all_and_circle_write_pages(tmp_path: Path) -> None:
         result = runner.invoke(show_cmd, ["planar_3r", *args, "--html", str(page)])
         assert result.exit_code == 0, result.output
         assert page.stat().st_size > 100_000
-    assert "joint3: f_sigma_m" in runner.invoke(
-        show_cmd, ["planar_3r", "--all", "--html", str(tmp_path / "b.html")]
-    ).output
+    assert (
+        "joint3: f_sigma_m"
+        in runner.invoke(
+            show_cmd, ["planar_3r", "--all", "--html", str(tmp_path / "b.html")]
+        ).output
+    )
 
 
 def test_live_mode_prints_a_loopback_url_and_stops_the_server(monkeypatch) -> None:
