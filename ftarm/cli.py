@@ -941,6 +941,12 @@ def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bo
     click.echo(f"wrote {md} and {js} ({len(rows)} rows)")
 
 
+# The viewer command lives in its own module; it imports the shared options defined above.
+from ftarm.cli_show import show_cmd  # noqa: E402
+
+cli.add_command(show_cmd)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0, 1 or 2).
 

@@ -20,6 +20,12 @@ import numpy as np
 from ftarm.exceptions import OutputError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def to_jsonable(value: Any) -> Any:
     """Convert numpy scalars and arrays (also nested in dicts, lists, tuples) to plain Python."""
     if isinstance(value, dict):
@@ -112,6 +118,8 @@ def atomic_open(
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
+        # mkstemp makes the file private (0600); give it the usual permissions of new files.
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, dest)
     except BaseException:
         with contextlib.suppress(OSError):
