@@ -47,8 +47,8 @@ OBJECTIVES = ("worst-case", "index", "relative-manipulability")
 DEFAULT_BUDGET = 3.0
 
 #: Global samples and local seeds per second of budget.
-SAMPLES_PER_SECOND = 65536
-STARTS_PER_SECOND = 96
+SAMPLES_PER_SECOND = 32768
+STARTS_PER_SECOND = 32
 
 #: Maximum SLSQP iterations per local run.
 LOCAL_MAXITER = 200
@@ -395,9 +395,10 @@ def optimize_pose(
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
         seed: Seed of the Sobol sequences; the result is deterministic for a seed and budget.
-        budget: Nominal work budget [s]: ``65536 * budget`` global samples and
-            ``96 * budget`` local runs (at least 4). On this project's 2-core machines the run
-            takes about that long for a 7-joint arm.
+        budget: Nominal work budget [s]: ``32768 * budget`` global samples and
+            ``32 * budget`` local runs (at least 4). The plan depends on the budget only, not
+            on a clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm
+            takes well under the budget (scripts/bench_optimize.py measures it).
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called as ``progress(stage, done, total)``.
 
