@@ -283,11 +283,10 @@ class Arm:
     def spatial_jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """Tip frame Jacobian, ``(6, n)``, in ``LOCAL_WORLD_ALIGNED`` ([m/s], [rad/s] per unit)."""
         qp = self.to_pinocchio(self._shape_q(q))
-        return np.asarray(
-            pin.computeFrameJacobian(
-                self.kin.model, self._data, qp, self._tip_id, pin.LOCAL_WORLD_ALIGNED
-            )
-        ).copy()
+        J = pin.computeFrameJacobian(
+            self.kin.model, self._data, qp, self._tip_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        return np.array(J, dtype=float).reshape(6, self.n)
 
     def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """Task Jacobian at ``q``, shape ``(m, n)``, unitless (see :mod:`ftarm.tasks`)."""
@@ -646,11 +645,13 @@ def load_arm(
     if spec is not None:
         kin = _cached_model(
             spec.name,
-            tip or spec.tip,
+            spec.tip if tip is None else tip,
             tuple(joints) if joints is not None else spec.joints,
             tuple(sorted({**spec.locked, **(locked or {})}.items())),
         )
-        task_space = resolve_task(task or spec.task, spec.length if length is None else length)
+        task_space = resolve_task(
+            spec.task if task is None else task, spec.length if length is None else length
+        )
         return Arm(kin, task_space)
     path = Path(key)
     kin = _build(
@@ -662,10 +663,15 @@ def load_arm(
         locked or {},
         {},
         f"URDF {path.name}",
-        task or "pose",
+        "pose" if task is None else task,
         DEFAULT_LENGTH if length is None else length,
     )
-    return Arm(kin, resolve_task(task or "pose", DEFAULT_LENGTH if length is None else length))
+    return Arm(
+        kin,
+        resolve_task(
+            "pose" if task is None else task, DEFAULT_LENGTH if length is None else length
+        ),
+    )
 
 
 _MODELS: dict[tuple[Any, ...], ArmModel] = {}

@@ -198,6 +198,22 @@ class WorkspaceAudit:
 SampleSink = Callable[[NDArray[np.float64], FaultTolerance], None]
 
 
+def check_workspace(
+    arm: Arm, samples: int, threshold: float, failures: int, max_subsets: int
+) -> None:
+    """Validate the arguments of :func:`audit_workspace` before any work (or progress bar).
+
+    Raises:
+        InvalidInputError: for a sample count below 1, a non-finite threshold, or a bad
+            ``failures`` (the message of :func:`fault_tolerance`).
+    """
+    if samples < 1:
+        raise InvalidInputError(f"--samples must be at least 1, got {samples}")
+    if not math.isfinite(threshold):
+        raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
+    fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
+
+
 def audit_workspace(
     arm: Arm,
     samples: int,
@@ -228,10 +244,7 @@ def audit_workspace(
     """
     from ftarm.arm import SobolPoints
 
-    if samples < 1:
-        raise InvalidInputError(f"--samples must be at least 1, got {samples}")
-    if not math.isfinite(threshold):
-        raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
+    check_workspace(arm, samples, threshold, failures, max_subsets)
     points = SobolPoints(arm.n, seed)
     worst = np.empty(samples)
     index = np.empty(samples)

@@ -224,8 +224,10 @@ def load_robot(
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm import load_arm
 
-    if (robot is None) == (urdf is None):
-        raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH, not both")
+    if robot is None and urdf is None:
+        raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH")
+    if robot is not None and urdf is not None:
+        raise click.UsageError("give a ROBOT name or --urdf PATH, not both")
     source = urdf if urdf is not None else robot
     assert source is not None
     return load_arm(
@@ -451,9 +453,10 @@ def _audit_workspace(
     force: bool,
     as_json: bool,
 ) -> None:
-    from ftarm.audit import audit_workspace
+    from ftarm.audit import audit_workspace, check_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
 
+    check_workspace(arm, samples, threshold, failures, max_subsets)
     csv_path = png_path = None
     if out is not None:
         folder = prepare_folder(out)
@@ -983,8 +986,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # the one place that turns a bug into a clean message
         if debug:
             raise
+        detail = " ".join(str(exc).split())
         click.echo(
-            f"ftarm: error: internal error ({type(exc).__name__}: {exc}); "
+            f"ftarm: error: internal error ({type(exc).__name__}: {detail}); "
             "rerun with --debug and report it",
             err=True,
         )

@@ -439,14 +439,14 @@ def optimize_pose(
         tries = max(4 * starts, 32)
         Q = points.draw(tries, arm.kin.lower, arm.kin.upper)
         found = _ik_seeds(problem, Q)
-        if progress is not None:
-            progress("global", tries, tries)
         if not found:
             raise InvalidInputError(
                 f"no pose of {arm.name} within its joint limits puts the tip at the target "
                 f"{target_arr.tolist()} (tried {tries} inverse-kinematics starts); check that it "
                 "is within reach and in the world frame [m, rad]"
             )
+        if progress is not None:
+            progress("global", tries, tries)
         Qf = np.array(found)
         vals = np.array([float(np.min(problem.values(q))) for q in Qf])
         seeds = _distinct_best(Qf, vals, starts, span)

@@ -196,9 +196,9 @@ class SceneInfo:
     def legend(self) -> list[tuple[str, int | None]]:
         """The legend: ``(text, swatch colour or None)`` per line."""
         arrow = (
-            "arrow: its x, y, z part"
+            "the arrow is its x, y, z part"
             if self.arrow_from == "task"
-            else "arrow: the least axis of the orange ellipsoid (the direction is mostly rotation)"
+            else "mostly rotation, so the arrow is the least axis of the orange ellipsoid"
         )
         return [
             (

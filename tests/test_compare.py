@@ -131,7 +131,7 @@ def test_unbalanced_planar_pose_is_not_ideal() -> None:
 def test_non_redundant_arm_is_refused() -> None:
     arm = load_arm("ur5", task="pose")
     assert (arm.m, arm.n) == (6, 6)
-    with pytest.raises(InvalidInputError, match="m < n"):
+    with pytest.raises(InvalidInputError, match="not redundant"):
         compare_with_ideal(arm, arm.pose("ready"))
 
 

@@ -316,6 +316,17 @@ def test_show_rejects_bad_combinations(tmp_path: Path) -> None:
     assert (tmp_path / "x.html").read_text() == "keep"
 
 
+def test_ftarm_show_reports_an_unknown_joint_on_one_line(tmp_path: Path, capsys) -> None:
+    from ftarm.cli import main
+
+    status = main(["show", "panda", "--lock", "elbow", "--html", str(tmp_path / "x.html")])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == ""
+    assert err.startswith("ftarm: error: 'elbow' is not a joint of panda")
+    assert err.count("\n") == 1 and "panda_joint7" in err
+    assert not list(tmp_path.iterdir())
+
+
 def test_show_all_and_circle_write_pages(tmp_path: Path) -> None:
     runner = CliRunner()
     for args in (["--all"], ["--lock", "2", "--motion", "circle", "--radius", "0.05"]):
