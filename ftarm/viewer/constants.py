@@ -1,0 +1,28 @@
+"""Constants shared by the viewer's modules: the scene's colours and the legend's node.
+
+The colours are those of the legend's swatches too, so the scenes (:mod:`ftarm.viewer.scenes`)
+and the results that describe them (:mod:`ftarm.viewer.failure`, :mod:`ftarm.viewer.motion`)
+take them from here. The legend is stored as a property of one scene node, which the page
+(:mod:`ftarm.viewer.page`) reads back.
+"""
+
+from __future__ import annotations
+
+#: Colour (RGBA in [0, 1]) of the locked joint's link: pure magenta, in no arm's own meshes.
+LOCKED_LINK_RGBA = (1.0, 0.0, 1.0, 1.0)
+
+#: Colours (0xRRGGBB) of the scene's parts.
+LOCKED_LINK_COLOR = 0xFF00FF
+HEALTHY_COLOR = 0x2CA02C
+LOCKED_COLOR = 0xFF7F0E
+ARROW_COLOR = 0x1F3FBF
+GHOST_COLOR = 0x5B8FD6
+TARGET_COLOR = 0x202020
+
+#: Background colour (RGB in [0, 1]), uniform so that screenshots are easy to check.
+BACKGROUND_RGB = (0.97, 0.97, 0.97)
+
+
+# The legend's entries are a property of this node; the page's script shows them.
+_LEGEND_NODE = "ftarm/legend"
+_LEGEND_PROPERTY = "ftarm_legend"

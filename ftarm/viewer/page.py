@@ -1,0 +1,136 @@
+"""The exported page: a scene as one self-contained HTML file that opens offline.
+
+:func:`page_html` takes meshcat's static page and runs the embedded commands inline (no
+``fetch``), adds the legend's box and lets ``#t=SECONDS`` pause an animation;
+:func:`export_html` writes it atomically.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import umsgpack
+
+from ftarm.files import atomic_write
+from ftarm.viewer.constants import _LEGEND_NODE, _LEGEND_PROPERTY
+
+_FETCH = re.compile(
+    r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]*)"\)\s*'
+    r"\.then\(res => res\.arrayBuffer\(\)\)\s*"
+    r"\.then\(buffer => viewer\.handle_command_bytearray\(new Uint8Array\(buffer\)\)\);"
+)
+
+_DECODER = """
+function ftarmBytes(text) {
+  var raw = atob(text), out = new Uint8Array(raw.length);
+  for (var i = 0; i < raw.length; i++) { out[i] = raw.charCodeAt(i); }
+  return out;
+}
+"""
+
+_LEGEND_PAGE = """
+<div id="ftarm-legend"></div>
+<style>
+#ftarm-legend { position: absolute; bottom: 10px; left: 10px; z-index: 10; display: none;
+  max-width: 64em; padding: 8px 12px; border-radius: 6px; pointer-events: none;
+  background: rgba(255, 255, 255, 0.9); box-shadow: 0 1px 4px rgba(0, 0, 0, 0.25);
+  color: #111; font: 13px/1.45 "DejaVu Sans", Helvetica, Arial, sans-serif; }
+#ftarm-legend .sw { display: inline-block; width: 0.9em; height: 0.9em; margin-right: 0.45em;
+  vertical-align: -0.1em; border-radius: 2px; }
+</style>
+<script>
+(function () {
+  var path = %PATH%, box = document.getElementById("ftarm-legend"), shown = null;
+  function entries() {
+    try { return viewer.scene_tree.find(path).object.%PROPERTY% || []; }
+    catch (e) { return []; }
+  }
+  var match = /(?:^#|&)t=([0-9.]+)/.exec(location.hash);
+  if (match && viewer.animator.actions.length) {
+    var t = parseFloat(match[1]);
+    viewer.animator.pause();
+    viewer.animator.seek(t);
+    viewer.animator.display_progress(t);
+  }
+  function update() {
+    var list = entries(), t = viewer.animator.time || 0, pick = null;
+    for (var i = 0; i < list.length; i++) {
+      if (t >= list[i].t0 && t < list[i].t1) { pick = i; break; }
+    }
+    if (pick === null && list.length) { pick = list.length - 1; }
+    if (pick !== shown) {
+      box.innerHTML = pick === null ? "" : list[pick].html;
+      box.style.display = pick === null ? "none" : "block";
+      shown = pick;
+    }
+    requestAnimationFrame(update);
+  }
+  update();
+})();
+</script>
+"""
+
+
+def page_html(viz: Any, *, title: str = "ftarm") -> str:
+    """The self-contained HTML page of ``viz``'s scene.
+
+    It is meshcat's static page (the viewer's JavaScript inlined, every command, meshes
+    included, embedded as base64 msgpack) with three changes: the commands are decoded and
+    run in order, synchronously, instead of through ``fetch`` of ``data:`` URLs; the
+    scene's legend is shown in a box at the top left; and ``#t=SECONDS`` in the address
+    pauses an animation at that time.
+
+    Args:
+        viz: A visualiser from :func:`offline_visualizer` or :func:`start_server` (any
+            meshcat visualiser that can produce ``static_html()``).
+        title: The page title.
+    """
+    page = viz.static_html().lstrip()
+    page, count = _FETCH.subn(r'viewer.handle_command_bytearray(ftarmBytes("\1"));', page)
+    if count:
+        page = page.replace(
+            "var viewer = new MeshCat.Viewer(", _DECODER + "var viewer = new MeshCat.Viewer(", 1
+        )
+    path = [*viz.path.entries, *_LEGEND_NODE.split("/")]
+    legend = _LEGEND_PAGE.replace("%PATH%", json.dumps(path)).replace(
+        "%PROPERTY%", _LEGEND_PROPERTY
+    )
+    page = page.replace("<title>MeshCat</title>", f"<title>{html.escape(title)}</title>", 1)
+    head, sep, tail = page.rpartition("</body>")
+    return (head + legend + sep + tail) if sep else page + legend
+
+
+def export_html(
+    viz: Any, path: str | os.PathLike[str], *, title: str = "ftarm", force: bool = True
+) -> Path:
+    """Write ``viz``'s scene as one self-contained HTML page (see :func:`page_html`).
+
+    The page needs no network: the viewer's JavaScript and every mesh are inside. The file
+    is written atomically (a temporary file beside it, then renamed).
+
+    Args:
+        viz: The visualiser.
+        path: Destination file.
+        title: The page title.
+        force: Replace an existing file.
+
+    Returns:
+        The destination path.
+
+    Raises:
+        OutputError: if the file exists (and ``force`` is false) or cannot be written.
+    """
+    return atomic_write(path, page_html(viz, title=title), force=force)
+
+
+def decode_page_commands(page: str) -> list[dict[str, Any]]:
+    """The meshcat commands embedded in a page written by :func:`export_html` (for tests)."""
+    found = re.findall(r'ftarmBytes\("([A-Za-z0-9+/=]*)"\)', page)
+    found += re.findall(r'base64,([A-Za-z0-9+/=]+)"\)', page)
+    return [umsgpack.unpackb(base64.b64decode(text)) for text in found]
