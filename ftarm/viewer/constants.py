@@ -9,7 +9,7 @@ take them from here. The legend is stored as a property of one scene node, which
 from __future__ import annotations
 
 #: Colour (RGBA in [0, 1]) of the locked joint's link: pure magenta, in no arm's own meshes.
-LOCKED_LINK_RGBA = (1.0, 0.0, 1.0, 1.0)
+LOCKED_LINK_RGBA = (1.0, 0.0, 1.0, 1.0)  # the same colour, RGBA in [0, 1]
 
 #: Colours (0xRRGGBB) of the scene's parts.
 LOCKED_LINK_COLOR = 0xFF00FF

@@ -155,8 +155,12 @@ def track_circle(
     Returns:
         The :class:`CircleTrack`.
     """
-    if frames < 2 or substeps < 1:
+    if frames < 2:
         raise InvalidInputError(f"a circle needs at least 2 frames, got {frames}")
+    if substeps < 1:
+        raise InvalidInputError(f"substeps must be at least 1, got {substeps}")
+    if not (math.isfinite(period) and period > 0):
+        raise InvalidInputError(f"the period must be a positive number of seconds: {period}")
     if not (math.isfinite(radius) and radius > 0):
         raise InvalidInputError(f"the circle radius must be a positive number of metres: {radius}")
     qk = arm.check_q(q, within_limits=False).copy()

@@ -83,7 +83,7 @@ def page_html(viz: Any, *, title: str = "ftarm") -> str:
     It is meshcat's static page (the viewer's JavaScript inlined, every command, meshes
     included, embedded as base64 msgpack) with three changes: the commands are decoded and
     run in order, synchronously, instead of through ``fetch`` of ``data:`` URLs; the
-    scene's legend is shown in a box at the top left; and ``#t=SECONDS`` in the address
+    scene's legend is shown in a box at the bottom left; and ``#t=SECONDS`` in the address
     pauses an animation at that time.
 
     Args:
