@@ -25,7 +25,7 @@ from PIL import Image
 
 from ftarm import viewer
 from ftarm.arm import load_arm
-from ftarm.cli_show import show_cmd
+from ftarm.cli.show import show_cmd
 from ftarm.exceptions import JointNotFoundError, OutputError
 from ftarm.measures import fault_tolerance
 
@@ -343,7 +343,7 @@ def test_show_all_and_circle_write_pages(tmp_path: Path) -> None:
 
 
 def test_live_mode_prints_a_loopback_url_and_stops_the_server(monkeypatch) -> None:
-    import ftarm.cli_show
+    import ftarm.cli.show
 
     seen = {}
 
@@ -352,7 +352,7 @@ def test_live_mode_prints_a_loopback_url_and_stops_the_server(monkeypatch) -> No
         seen["servers"] = viz_proc
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(ftarm.cli_show, "_wait", interrupted)
+    monkeypatch.setattr(ftarm.cli.show, "_wait", interrupted)
     result = CliRunner().invoke(show_cmd, ["planar_3r", "--lock", "joint1"])
     assert result.exit_code == 0, result.output
     assert re.search(r"http://127\.0\.0\.1:\d+/static/", result.output)

@@ -1,9 +1,6 @@
 """``ftarm show``: the arm in a 3-D scene with a joint locked, live or as one HTML page.
 
-The command parses and prints; :mod:`ftarm.viewer` draws. ``ftarm.cli`` registers it with
-``cli.add_command(show_cmd)`` near its end, and the command uses ``ftarm.cli``'s shared options.
-To keep that cycle harmless whichever module is imported first, ``show_cmd`` is built on first
-access (a module ``__getattr__``), by which time ``ftarm.cli`` has defined its helpers.
+The command parses and prints; :mod:`ftarm.viewer` draws.
 """
 
 from __future__ import annotations
@@ -14,6 +11,8 @@ import webbrowser
 from typing import Any
 
 import click
+
+from ftarm.cli.options import CONTEXT, load_robot, pose_options, resolve_q, robot_options
 
 #: Search budget [s] of ``--pose best``.
 BEST_POSE_BUDGET = 1.0
@@ -35,12 +34,54 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
             f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
         )
         return optimize_pose(arm, budget=BEST_POSE_BUDGET).q, "the best pose (ftarm optimize)"
-    from ftarm.cli import resolve_q
-
     return resolve_q(arm, pose_name, q_text, allow)
 
 
-def _show(
+@click.command("show", context_settings=CONTEXT)
+@robot_options
+@click.option(
+    "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
+)
+@pose_options(
+    best=f"the most fault-tolerant pose ftarm optimize finds in about {BEST_POSE_BUDGET:g} s"
+)
+@click.option(
+    "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
+)
+@click.option(
+    "--motion",
+    type=click.Choice(["circle"]),
+    help="circle: the arm, joint frozen, follows a small circle at the tip with the other "
+    "joints, beside a faint healthy copy; the legend gives the tracking errors.",
+)
+@click.option(
+    "--radius",
+    default=0.03,
+    show_default=True,
+    type=click.FloatRange(min=0, min_open=True),
+    help="Radius of the --motion circle [m].",
+)
+@click.option(
+    "--scale",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Ellipsoid drawing scale [m per m/s] (default: the healthy ellipsoid's largest "
+    "semi-axis is 15 % of the arm's reach).",
+)
+@click.option(
+    "--html",
+    "html_path",
+    type=click.Path(dir_okay=False),
+    help="Write one self-contained page (meshes embedded, opens offline) instead of serving.",
+)
+@click.option("--force", is_flag=True, help="Replace an existing --html file.")
+@click.option(
+    "--open/--no-open",
+    "open_browser",
+    default=False,
+    show_default=True,
+    help="Live mode: open the page in the default browser.",
+)
+def show_cmd(
     robot: str | None,
     urdf: str | None,
     tip: str | None,
@@ -71,7 +112,6 @@ def _show(
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
     """
     from ftarm import viewer
-    from ftarm.cli import load_robot
     from ftarm.files import check_writable
 
     if all_joints and motion is not None:
@@ -126,82 +166,3 @@ def _show(
     finally:
         viewer.stop_server(viz)
         sys.stdout.flush()
-
-
-def _build() -> click.Command:
-    """The ``show`` command: :func:`_show` with its options (``ftarm.cli``'s shared ones too)."""
-    from ftarm.cli import CONTEXT, robot_options
-
-    options = [
-        click.option(
-            "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
-        ),
-        click.option(
-            "--pose",
-            "pose_name",
-            help="Named pose, or 'best' for the most fault-tolerant pose ftarm optimize finds in "
-            "about 1 s (default: ready, else middle).",
-        ),
-        click.option(
-            "--q",
-            "q_text",
-            help="Configuration: one value per arm joint, comma-separated [rad or m].",
-        ),
-        click.option(
-            "--allow-outside-limits", is_flag=True, help="Accept configurations outside the limits."
-        ),
-        click.option(
-            "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
-        ),
-        click.option(
-            "--motion",
-            type=click.Choice(["circle"]),
-            help="circle: the arm, joint frozen, follows a small circle at the tip with the other "
-            "joints, beside a faint healthy copy; the legend gives the tracking errors.",
-        ),
-        click.option(
-            "--radius",
-            default=0.03,
-            show_default=True,
-            type=click.FloatRange(min=0, min_open=True),
-            help="Radius of the --motion circle [m].",
-        ),
-        click.option(
-            "--scale",
-            type=click.FloatRange(min=0, min_open=True),
-            help="Ellipsoid drawing scale [m per m/s] (default: the healthy ellipsoid's largest "
-            "semi-axis is 15 % of the arm's reach).",
-        ),
-        click.option(
-            "--html",
-            "html_path",
-            type=click.Path(dir_okay=False),
-            help="Write one self-contained page (meshes embedded, opens offline) instead of "
-            "serving.",
-        ),
-        click.option("--force", is_flag=True, help="Replace an existing --html file."),
-        click.option(
-            "--open/--no-open",
-            "open_browser",
-            default=False,
-            show_default=True,
-            help="Live mode: open the page in the default browser.",
-        ),
-    ]
-    func: Any = _show
-    for option in reversed(options):
-        func = option(func)
-    func = robot_options(func)
-    return click.command("show", context_settings=CONTEXT)(func)
-
-
-def __getattr__(name: str) -> Any:
-    """Build ``show_cmd`` on first access (see the module's docstring)."""
-    if name == "show_cmd":
-        command = globals().get("show_cmd")
-        if command is None:
-            command = _build()
-            # building imports ftarm.cli, which may have asked for (and built) it meanwhile
-            command = globals().setdefault("show_cmd", command)
-        return command
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

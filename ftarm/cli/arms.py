@@ -1,0 +1,360 @@
+"""The commands about one arm: ``ftarm robots``, ``ftarm audit`` and ``ftarm lock``."""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any
+
+import click
+import numpy as np
+
+from ftarm.cli.options import (
+    CONTEXT,
+    _direction,
+    _progress,
+    emit_json,
+    load_robot,
+    pose_options,
+    resolve_q,
+    robot_options,
+)
+from ftarm.report import format_table
+
+
+@click.command("robots", context_settings=CONTEXT)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
+def robots_cmd(as_json: bool) -> None:
+    """List the arms of the registry: name, joints n, tip frame, default task, description."""
+    from ftarm.registry import registry
+
+    entries = []
+    from ftarm.arm import load_arm
+
+    for spec in registry().values():
+        arm = load_arm(spec.name)
+        entries.append(
+            {
+                "robot": spec.name,
+                "n": arm.n,
+                "joint_names": list(arm.joint_names),
+                "tip": spec.tip,
+                "task": spec.task,
+                "length": spec.length,
+                "description": spec.description,
+                "source": spec.source,
+                "origin": spec.origin,
+                "poses": sorted(arm.poses),
+            }
+        )
+    if as_json:
+        emit_json({"robots": entries})
+        return
+    click.echo(
+        format_table(
+            ["name", "n", "tip", "task", "L [m]", "description"],
+            [
+                [e["robot"], e["n"], e["tip"], e["task"], e["length"], e["description"]]
+                for e in entries
+            ],
+        )
+    )
+
+
+@click.command("audit", context_settings=CONTEXT)
+@robot_options
+@pose_options()
+@click.option(
+    "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."
+)
+@click.option(
+    "--max-subsets",
+    default=10_000,
+    show_default=True,
+    type=int,
+    help="Refuse more than this many locked subsets C(n, k) per pose.",
+)
+@click.option(
+    "--samples", type=int, help="Workspace audit: number of Sobol poses within the limits."
+)
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol sequence.")
+@click.option(
+    "--threshold",
+    default=0.1,
+    show_default=True,
+    type=float,
+    help="Workspace audit: worst case (unitless) counted as acceptable.",
+)
+@click.option(
+    "--trajectory",
+    type=click.Path(dir_okay=False),
+    help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
+)
+@click.option("--out", type=click.Path(file_okay=False), help="Folder for the CSV and PNG outputs.")
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
+def audit_cmd(
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+    pose_name: str | None,
+    q_text: str | None,
+    allow_outside_limits: bool,
+    failures: int,
+    max_subsets: int,
+    samples: int | None,
+    seed: int,
+    threshold: float,
+    trajectory: str | None,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Audit ROBOT's fault tolerance at a pose, along a trajectory, or over its workspace.
+
+    At a pose: a row per joint with the dexterity left after its failure (f_sigma_m), its share
+    of the healthy sigma_m, the range and null-space shares R_i and N_i, the relative
+    manipulability and the task direction that loses most; then the worst case, the critical
+    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency.
+    """
+    from ftarm import audit as audit_mod
+
+    if samples is not None and trajectory is not None:
+        raise click.UsageError("give --samples or --trajectory, not both")
+    arm = load_robot(robot, urdf, tip, joints, task, length)
+    if samples is not None:
+        _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
+        return
+    if trajectory is not None:
+        _audit_trajectory(
+            arm, trajectory, failures, max_subsets, allow_outside_limits, out, force, as_json
+        )
+        return
+    if out is not None:
+        raise click.UsageError("--out goes with --samples or --trajectory")
+    q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
+    result = audit_mod.audit_pose(
+        arm, q, failures=failures, within_limits=not allow_outside_limits, max_subsets=max_subsets
+    )
+    if as_json:
+        emit_json(result.to_dict())
+        return
+    ft = result.measures
+    rows_names = arm.task.row_names
+    click.echo(
+        f"{arm.name} at {label}: task {arm.task.name} (m = {arm.m}: {' '.join(rows_names)}), "
+        f"n = {arm.n}, L = {arm.length} m, tip {arm.tip}"
+    )
+    click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
+    click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
+    share = ft.locked_share
+    if failures == 1:
+        rows = [
+            [
+                name,
+                ft.locked_sigma_min[i],
+                f"{100 * share[i]:.1f} %",
+                ft.range_share[i],
+                ft.null_share[i],
+                ft.relative_manipulability[i],
+                _direction(ft.worst_direction[i], rows_names),
+            ]
+            for i, name in enumerate(arm.joint_names)
+        ]
+        head = ["locked joint", "f_sigma_m", "left", "R_i", "N_i", "rel. manip.", "worst direction"]
+    else:
+        order = np.argsort(ft.locked_sigma_min)[:15]
+        rows = [
+            [
+                "+".join(arm.joint_names[j] for j in ft.subsets[i]),
+                ft.locked_sigma_min[i],
+                f"{100 * share[i]:.1f} %",
+                _direction(ft.worst_direction[i], rows_names),
+            ]
+            for i in order
+        ]
+        head = ["locked joints (15 weakest)", "f_sigma_m", "left", "worst direction"]
+    click.echo(format_table(head, rows, digits=4))
+    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    click.echo(
+        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
+        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    )
+    if ft.ideal == 0:
+        click.echo(
+            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
+            f"{failures} joint(s) leaves it unable to move in some direction"
+        )
+
+
+def _audit_workspace(
+    arm: Any,
+    samples: int,
+    seed: int,
+    threshold: float,
+    failures: int,
+    max_subsets: int,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    from ftarm.audit import audit_workspace, check_workspace
+    from ftarm.files import atomic_open, check_writable, prepare_folder
+
+    check_workspace(arm, samples, threshold, failures, max_subsets)
+    csv_path = png_path = None
+    if out is not None:
+        folder = prepare_folder(out)
+        csv_path = check_writable(folder / f"{arm.name}_workspace.csv", force=force)
+        png_path = check_writable(folder / f"{arm.name}_workspace.png", force=force)
+    with contextlib.ExitStack() as stack:
+        sink = None
+        if csv_path is not None:
+            handle = stack.enter_context(atomic_open(csv_path, "w", force=force))
+            names = list(arm.joint_names)
+            handle.write(",".join([*names, "worst_case", "index", "critical_joint"]) + "\n")
+
+            def sink(Q: Any, ft: Any) -> None:
+                crit = np.argmin(ft.locked_sigma_min, axis=-1)
+                labels = np.array(["+".join(names[j] for j in s) for s in ft.subsets])[crit]
+                for q, w, ix, lab in zip(Q, ft.worst_case, ft.index, labels, strict=True):
+                    handle.write(",".join(f"{v:.9g}" for v in q) + f",{w:.9g},{ix:.9g},{lab}\n")
+
+        bar = stack.enter_context(_progress(samples, f"{arm.name}: auditing {samples} poses"))
+        result = audit_workspace(
+            arm,
+            samples,
+            seed=seed,
+            threshold=threshold,
+            failures=failures,
+            max_subsets=max_subsets,
+            progress=bar.update,
+            sink=sink,
+        )
+    if png_path is not None:
+        from ftarm.plots import workspace_figure
+
+        workspace_figure(result, png_path, force=force)
+    payload = result.to_dict()
+    if out is not None:
+        payload["csv"] = str(csv_path)
+        payload["figure"] = str(png_path)
+    if as_json:
+        emit_json(payload)
+        return
+    wc, ix = result.worst_case_distribution, result.index_distribution
+    click.echo(
+        f"{arm.name}: {samples} Sobol poses (seed {seed}), task {arm.task.name} (m = {arm.m}), "
+        f"n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)\n"
+    )
+    head = ["", *[f"p{p}" for p in wc.percentiles]]
+    click.echo(
+        format_table(
+            head,
+            [
+                ["worst case", *wc.percentiles.values()],
+                ["index", *ix.percentiles.values()],
+            ],
+            digits=4,
+        )
+    )
+    click.echo(
+        f"\nideal {result.ideal:.4f}; median efficiency {payload['efficiency_median']:.3f}; "
+        f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}\n"
+    )
+    shares = payload["critical_share"]
+    click.echo(
+        format_table(
+            ["critical joint", "share of poses"],
+            [[k, f"{100 * v:.1f} %"] for k, v in shares.items()],
+        )
+    )
+    if out is not None:
+        click.echo(f"\nwrote {csv_path} and {png_path}")
+
+
+def _audit_trajectory(
+    arm: Any,
+    trajectory: str,
+    failures: int,
+    max_subsets: int,
+    allow: bool,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    from ftarm.audit import audit_trajectory, read_trajectory
+    from ftarm.files import check_writable, prepare_folder
+
+    png_path = None
+    if out is not None:
+        png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
+    Q, time = read_trajectory(trajectory, arm.joint_names)
+    result = audit_trajectory(
+        arm, Q, time, failures=failures, within_limits=not allow, max_subsets=max_subsets
+    )
+    if png_path is not None:
+        from ftarm.plots import trajectory_figure
+
+        trajectory_figure(result, png_path, force=force)
+    payload = result.to_dict()
+    if png_path is not None:
+        payload["figure"] = str(png_path)
+    if as_json:
+        emit_json(payload)
+        return
+    unit = "s" if result.has_time else "step"
+    rows = [
+        [f"{t:g}", w, c]
+        for t, w, c in zip(
+            payload["time"], payload["worst_case"], payload["critical_joint"], strict=True
+        )
+    ]
+    if len(rows) > 40:
+        stride = int(np.ceil(len(rows) / 40))
+        rows = rows[::stride]
+        click.echo(f"(every {stride}th of {payload['steps']} steps)")
+    click.echo(format_table([f"time [{unit}]", "worst case", "critical joint"], rows, digits=4))
+    click.echo(
+        f"\nweakest step {payload['weakest_step']} at {payload['weakest_time']:g} {unit}: "
+        f"worst case {payload['weakest_worst_case']:.4f} (critical: "
+        f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
+    )
+    if png_path is not None:
+        click.echo(f"wrote {png_path}")
+
+
+@click.command("lock", context_settings=CONTEXT)
+@robot_options
+@click.option("--joint", required=True, help="The arm joint that fails and is locked.")
+@click.option("--at", "value", required=True, type=float, help="Its locked value [rad or m].")
+@click.option("--out", required=True, type=click.Path(dir_okay=False), help="Output URDF file.")
+@click.option("--force", is_flag=True, help="Replace an existing output file.")
+@click.option("--allow-outside-limits", is_flag=True, help="Accept a value outside the limits.")
+def lock_cmd(
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+    joint: str,
+    value: float,
+    out: str,
+    force: bool,
+    allow_outside_limits: bool,
+) -> None:
+    """Write ROBOT's URDF with one joint fixed at a value, for planners and simulators.
+
+    The joint's motion at that value is folded into its origin, so the links stay where they
+    were; the rest of the file is unchanged.
+    """
+    from ftarm.lock import write_locked_urdf
+
+    arm = load_robot(robot, urdf, tip, joints, task, length)
+    path = write_locked_urdf(
+        arm, joint, value, out, force=force, within_limits=not allow_outside_limits
+    )
+    click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g}")

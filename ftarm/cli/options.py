@@ -1,0 +1,183 @@
+"""What the commands share: the context, ``--json`` output, and the ROBOT, pose and search options.
+
+Each command module imports its helpers from here; none of them imports another command.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import click
+import numpy as np
+
+from ftarm.files import dumps
+
+CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+
+
+def emit_json(payload: dict[str, Any]) -> None:
+    """Print the one JSON object of a ``--json`` run."""
+    click.echo(dumps(payload))
+
+
+def _split(value: str | None) -> list[str] | None:
+    if value is None:
+        return None
+    return [v.strip() for v in value.split(",") if v.strip()]
+
+
+def _floats(value: str, what: str) -> list[float]:
+    try:
+        return [float(v) for v in value.replace(" ", "").split(",") if v != ""]
+    except ValueError:
+        raise click.BadParameter(f"{what} must be comma-separated numbers, got {value!r}") from None
+
+
+def robot_options(func: Any) -> Any:
+    """The options every command that takes ROBOT shares."""
+    options = [
+        click.argument("robot", required=False),
+        click.option(
+            "--urdf", type=click.Path(dir_okay=False), help="Any URDF file instead of ROBOT."
+        ),
+        click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
+        click.option(
+            "--joints",
+            help="Comma-separated arm joints (default: the chain from the root to the tip).",
+        ),
+        click.option(
+            "--task",
+            help="Task space: position, orientation, pose, planar, planar-pose, or rows such as "
+            "x,y,wz (default: the robot's).",
+        ),
+        click.option(
+            "--length",
+            type=float,
+            help="Characteristic length L [m] dividing linear rows (default: the robot's).",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def load_robot(
+    robot: str | None,
+    urdf: str | None,
+    tip: str | None,
+    joints: str | None,
+    task: str | None,
+    length: float | None,
+) -> Any:
+    """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
+    from ftarm.arm import load_arm
+
+    if robot is None and urdf is None:
+        raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH")
+    if robot is not None and urdf is not None:
+        raise click.UsageError("give a ROBOT name or --urdf PATH, not both")
+    source = urdf if urdf is not None else robot
+    assert source is not None
+    return load_arm(
+        source,
+        tip=tip,
+        joints=_split(joints),
+        task=task,
+        length=length,
+    )
+
+
+def pose_options(best: str | None = None) -> Callable[[Any], Any]:
+    """--pose / --q / --allow-outside-limits.
+
+    Args:
+        best: What ``--pose best`` finds, for the help of --pose (the command then handles
+            'best' itself); None for a command without it.
+    """
+    if best is None:
+        pose_help = "Named pose of the robot (default: ready, else middle)."
+    else:
+        pose_help = f"Named pose, or 'best' for {best} (default: ready, else middle)."
+    options = [
+        click.option("--pose", "pose_name", help=pose_help),
+        click.option(
+            "--q",
+            "q_text",
+            help="Configuration: one value per arm joint, comma-separated [rad or m].",
+        ),
+        click.option(
+            "--allow-outside-limits", is_flag=True, help="Accept configurations outside the limits."
+        ),
+    ]
+
+    def decorate(func: Any) -> Any:
+        for option in reversed(options):
+            func = option(func)
+        return func
+
+    return decorate
+
+
+def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
+    """The configuration from --pose or --q, and a label for it."""
+    if pose_name is not None and q_text is not None:
+        raise click.UsageError("give --pose or --q, not both")
+    if q_text is not None:
+        q = arm.check_q(_floats(q_text, "--q"), within_limits=not allow)
+        return q, "given q"
+    name = pose_name or ("ready" if "ready" in arm.poses else "middle")
+    return arm.check_q(arm.pose(name), within_limits=not allow), f"pose {name!r}"
+
+
+def _direction(u: Any, rows: Sequence[str]) -> str:
+    order = np.argsort(-np.abs(u))
+    parts = [f"{u[i]:+.2f} {rows[i]}" for i in order if abs(u[i]) >= 0.15][:3]
+    return " ".join(parts)
+
+
+def _progress(total: int, label: str) -> Any:
+    return click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+
+
+def search_options(func: Any) -> Any:
+    """Options of the pose search."""
+    from ftarm.optimize import DEFAULT_BUDGET, OBJECTIVES
+
+    options = [
+        click.option(
+            "--objective",
+            default="worst-case",
+            show_default=True,
+            type=click.Choice(OBJECTIVES),
+            help="Maximise the minimum over failures of: the locked dexterity (worst-case), the "
+            "same over sigma_1 (index), or sqrt(N_f) (relative-manipulability).",
+        ),
+        click.option(
+            "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."
+        ),
+        click.option(
+            "--target",
+            help="Tip target x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad] in the world frame: the "
+            "best pose among those that put the tip there.",
+        ),
+        click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search."),
+        click.option(
+            "--budget",
+            default=DEFAULT_BUDGET,
+            show_default=True,
+            type=float,
+            help="Nominal work budget [s] (samples and local searches scale with it).",
+        ),
+        click.option(
+            "--max-subsets",
+            default=10_000,
+            show_default=True,
+            type=int,
+            help="Refuse more than this many locked subsets C(n, k) per pose.",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func

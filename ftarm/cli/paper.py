@@ -1,0 +1,135 @@
+"""``ftarm paper`` and ``ftarm design``: the seed paper's examples and the Givens designs."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from ftarm.cli.options import CONTEXT, emit_json
+from ftarm.report import format_table
+
+
+@click.command("paper", context_settings=CONTEXT)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
+@click.option(
+    "--max-n",
+    default=8,
+    show_default=True,
+    type=click.IntRange(2, 100),
+    help="Largest number of joints n in the table of the bound.",
+)
+def paper_cmd(as_json: bool, max_n: int) -> None:
+    """Reproduce every worked example of the seed paper's Section IV, and its errata.
+
+    For each example: m, n, the worst-case dexterity the paper states, the value computed
+    for each locked joint from the corrected matrix, the orthogonality error, and beside it
+    a Givens design of the same size and the ideal bound sqrt((n - m) / n).
+    """
+    from ftarm import paper
+
+    examples = paper.examples()
+    errata = paper.errata()
+    table = paper.bound_table(max_n)
+    ok = all(e.ok for e in examples) and all(e["holds"] for e in errata)
+    if as_json:
+        emit_json(
+            {
+                "examples": [e.to_dict() for e in examples],
+                "errata": errata,
+                "bound": table,
+                "ok": ok,
+            }
+        )
+    else:
+        click.echo("Section IV examples (values unitless; J has unit singular values)\n")
+        rows = [
+            [
+                e.equation,
+                e.m,
+                e.n,
+                e.stated,
+                " ".join(f"{v:.12f}" for v in e.computed),
+                e.orthogonality_error,
+                e.givens_worst_case,
+                e.ideal,
+                "pass" if e.ok else "FAIL",
+            ]
+            for e in examples
+        ]
+        head = ["eq.", "m", "n", "stated", "computed f=1..n", "orth. err", "Givens", "ideal", ""]
+        click.echo(format_table(head, rows))
+        click.echo("\nErrata (printed equation -> corrected form, checked numerically)\n")
+        for e in errata:
+            mark = "confirmed" if e["holds"] else "NOT CONFIRMED"
+            click.echo(f"  eq. {e['equation']}: {e['printed']}")
+            click.echo(f"      -> {e['corrected']}")
+            if e["printed_value"] is not None:
+                click.echo(
+                    f"      {e['check']}: printed {e['printed_value']:.3e}, "
+                    f"corrected {e['corrected_value']:.3e} ({mark})"
+                )
+            else:
+                click.echo(f"      {e['check']} ({mark})")
+        click.echo("\nBound sqrt((n - m) / n) against Givens designs (seed 0)\n")
+        click.echo(
+            format_table(
+                ["m", "n", "ideal", "Givens worst case", "sweeps"],
+                [[r["m"], r["n"], r["ideal"], r["givens_worst_case"], r["sweeps"]] for r in table],
+            )
+        )
+        click.echo(f"\n{'all checks pass' if ok else 'SOME CHECKS FAIL'}")
+    if not ok:
+        raise click.exceptions.Exit(1)
+
+
+@click.command("design", context_settings=CONTEXT)
+@click.argument("m", type=int)
+@click.argument("n", type=int)
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the random start.")
+@click.option(
+    "--failures",
+    default=1,
+    show_default=True,
+    type=int,
+    help="Number of joints locked at once when measuring the design.",
+)
+@click.option(
+    "--tol",
+    default=1e-14,
+    show_default=True,
+    type=float,
+    help="Squared column norms equal within this are not rotated (unitless).",
+)
+@click.option("--max-sweeps", default=100, show_default=True, type=int, help="Give up after this.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
+def design_cmd(
+    m: int, n: int, seed: int, failures: int, tol: float, max_sweeps: int, as_json: bool
+) -> None:
+    """Build an ideal fault-tolerant M x N Jacobian with the Givens sweep algorithm.
+
+    M is the task-space dimension and N the number of joints (1 <= M < N). Prints V^T, the
+    Jacobian (its top M rows), the per-joint locked dexterity and the sweep history.
+    """
+    from ftarm.givens import givens_design
+    from ftarm.measures import fault_tolerance
+
+    design = givens_design(m, n, seed=seed, tol=tol, max_sweeps=max_sweeps)
+    ft = fault_tolerance(design.jacobian, failures)
+    if as_json:
+        emit_json({**design.to_dict(), **ft.to_dict(), "seed": seed})
+        return
+    np.set_printoptions(precision=6, suppress=True, linewidth=160)
+    click.echo(
+        f"Givens design, m = {m}, n = {n}, seed {seed}: {design.sweeps} sweeps, "
+        f"{design.rotations} rotations, orthogonality error "
+        f"{design.orthogonality_error:.1e}\n"
+    )
+    click.echo(f"V^T (top {m} rows = J):\n{design.vt}\n")
+    labels = [", ".join(str(j + 1) for j in s) for s in ft.subsets]
+    rows = [[lab, v] for lab, v in zip(labels, ft.locked_sigma_min, strict=True)]
+    click.echo(format_table([f"locked joint{'s' if failures > 1 else ''}", "f_sigma_m"], rows))
+    click.echo(
+        f"\nworst case {float(ft.worst_case):.12f}, ideal {ft.ideal:.12f}, "
+        f"efficiency {float(ft.efficiency):.12f}"
+    )
+    click.echo("spread of R_i after each sweep: " + " ".join(f"{s:.1e}" for s in design.spread))
