@@ -14,6 +14,7 @@ from ftarm.audit import (
     audit_trajectory,
     audit_workspace,
 )
+from ftarm.compare import Comparison, compare_with_ideal
 from ftarm.exceptions import (
     ConvergenceError,
     FrameNotFoundError,
@@ -28,6 +29,7 @@ from ftarm.exceptions import (
 )
 from ftarm.givens import GivensDesign, givens_design
 from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
+from ftarm.optimize import PoseResult, optimize_pose
 from ftarm.registry import robot_names
 from ftarm.tasks import TaskSpace, resolve_task
 
@@ -35,6 +37,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Arm",
+    "Comparison",
     "ConvergenceError",
     "FaultTolerance",
     "FrameNotFoundError",
@@ -46,6 +49,7 @@ __all__ = [
     "NotOrthogonalError",
     "OutputError",
     "PoseAudit",
+    "PoseResult",
     "RobotNotFoundError",
     "TaskSpace",
     "TooManySubsetsError",
@@ -55,10 +59,12 @@ __all__ = [
     "audit_pose",
     "audit_trajectory",
     "audit_workspace",
+    "compare_with_ideal",
     "fault_tolerance",
     "givens_design",
     "ideal_worst_case",
     "load_arm",
+    "optimize_pose",
     "resolve_task",
     "robot_names",
 ]
