@@ -24,7 +24,7 @@ from ftarm.report import format_table
 @click.command("robots", context_settings=CONTEXT)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
 def robots_cmd(as_json: bool) -> None:
-    """List the arms of the registry: name, joints n, tip frame, default task, description."""
+    """List the arms of the registry: name, joints n, tip frame, default task, L, description."""
     from ftarm.registry import registry
 
     entries = []
@@ -51,7 +51,7 @@ def robots_cmd(as_json: bool) -> None:
         return
     click.echo(
         format_table(
-            ["name", "n", "tip", "task", "L [m]", "description"],
+            ["robot", "n", "tip", "task", "L [m]", "description"],
             [
                 [e["robot"], e["n"], e["tip"], e["task"], e["length"], e["description"]]
                 for e in entries
@@ -123,6 +123,12 @@ def audit_cmd(
 
     if samples is not None and trajectory is not None:
         raise click.UsageError("give --samples or --trajectory, not both")
+    if (samples is not None or trajectory is not None) and (
+        pose_name is not None or q_text is not None
+    ):
+        raise click.UsageError(
+            "--pose and --q are for one pose; not with --samples or --trajectory"
+        )
     arm = load_robot(robot, urdf, tip, joints, task, length)
     if samples is not None:
         _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
@@ -317,8 +323,11 @@ def _audit_trajectory(
         rows = rows[::stride]
         click.echo(f"(every {stride}th of {payload['steps']} steps)")
     click.echo(format_table([f"time [{unit}]", "worst case", "critical joint"], rows, digits=4))
+    when = (
+        f"at {payload['weakest_time']:g} s" if result.has_time else "(the file has no time column)"
+    )
     click.echo(
-        f"\nweakest step {payload['weakest_step']} at {payload['weakest_time']:g} {unit}: "
+        f"\nweakest step {payload['weakest_step']} {when}: "
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
