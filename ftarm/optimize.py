@@ -499,7 +499,7 @@ def optimize_pose(
             iterations=int(res.nit),
             constraint_residual=max(violation),
             optimality_residual=optimality,
-            active=tuple(problem_subsets(ft, active)),
+            active=tuple(_active_subsets(ft, active)),
             local_runs=len(seeds),
             samples=samples,
         ),
@@ -510,7 +510,7 @@ def optimize_pose(
     )
 
 
-def problem_subsets(ft: FaultTolerance, active: tuple[int, ...]) -> list[tuple[int, ...]]:
+def _active_subsets(ft: FaultTolerance, active: tuple[int, ...]) -> list[tuple[int, ...]]:
     """The joint subsets of active constraint indices."""
     return [ft.subsets[a] for a in active]
 
