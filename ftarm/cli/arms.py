@@ -10,6 +10,7 @@ import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
+    RobotRef,
     _direction,
     _progress,
     emit_json,
@@ -93,12 +94,7 @@ def robots_cmd(as_json: bool) -> None:
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def audit_cmd(
-    robot: str | None,
-    urdf: str | None,
-    tip: str | None,
-    joints: str | None,
-    task: str | None,
-    length: float | None,
+    ref: RobotRef,
     pose_name: str | None,
     q_text: str | None,
     allow_outside_limits: bool,
@@ -129,7 +125,7 @@ def audit_cmd(
         raise click.UsageError(
             "--pose and --q are for one pose; not with --samples or --trajectory"
         )
-    arm = load_robot(robot, urdf, tip, joints, task, length)
+    arm = load_robot(ref)
     if samples is not None:
         _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
         return
@@ -343,12 +339,7 @@ def _audit_trajectory(
 @click.option("--force", is_flag=True, help="Replace an existing output file.")
 @click.option("--allow-outside-limits", is_flag=True, help="Accept a value outside the limits.")
 def lock_cmd(
-    robot: str | None,
-    urdf: str | None,
-    tip: str | None,
-    joints: str | None,
-    task: str | None,
-    length: float | None,
+    ref: RobotRef,
     joint: str,
     value: float,
     out: str,
@@ -362,7 +353,7 @@ def lock_cmd(
     """
     from ftarm.lock import write_locked_urdf
 
-    arm = load_robot(robot, urdf, tip, joints, task, length)
+    arm = load_robot(ref)
     path = write_locked_urdf(
         arm, joint, value, out, force=force, within_limits=not allow_outside_limits
     )

@@ -5,8 +5,10 @@ Each command module imports its helpers from here; none of them imports another 
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import click
@@ -35,8 +37,43 @@ def _floats(value: str, what: str) -> list[float]:
         raise click.BadParameter(f"{what} must be comma-separated numbers, got {value!r}") from None
 
 
+@dataclass(frozen=True)
+class RobotRef:
+    """The arm a command names: ROBOT or ``--urdf``, with its chain and task options.
+
+    Attributes:
+        robot: Registry name (or a URDF path) given as ROBOT.
+        urdf: ``--urdf`` path.
+        tip: ``--tip`` frame.
+        joints: ``--joints``, comma-separated.
+        task: ``--task``.
+        length: ``--length`` [m].
+    """
+
+    robot: str | None
+    urdf: str | None
+    tip: str | None
+    joints: str | None
+    task: str | None
+    length: float | None
+
+
 def robot_options(func: Any) -> Any:
-    """The options every command that takes ROBOT shares."""
+    """The options every command that takes ROBOT shares, handed over as one ``ref``."""
+
+    @functools.wraps(func)
+    def with_ref(
+        *args: Any,
+        robot: str | None,
+        urdf: str | None,
+        tip: str | None,
+        joints: str | None,
+        task: str | None,
+        length: float | None,
+        **kwargs: Any,
+    ) -> Any:
+        return func(*args, ref=RobotRef(robot, urdf, tip, joints, task, length), **kwargs)
+
     options = [
         click.argument("robot", required=False),
         click.option(
@@ -58,34 +95,28 @@ def robot_options(func: Any) -> Any:
             help="Characteristic length L [m] dividing linear rows (default: the robot's).",
         ),
     ]
+    wrapped: Any = with_ref
     for option in reversed(options):
-        func = option(func)
-    return func
+        wrapped = option(wrapped)
+    return wrapped
 
 
-def load_robot(
-    robot: str | None,
-    urdf: str | None,
-    tip: str | None,
-    joints: str | None,
-    task: str | None,
-    length: float | None,
-) -> Any:
+def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm import load_arm
 
-    if robot is None and urdf is None:
+    if ref.robot is None and ref.urdf is None:
         raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH")
-    if robot is not None and urdf is not None:
+    if ref.robot is not None and ref.urdf is not None:
         raise click.UsageError("give a ROBOT name or --urdf PATH, not both")
-    source = urdf if urdf is not None else robot
+    source = ref.urdf if ref.urdf is not None else ref.robot
     assert source is not None
     return load_arm(
         source,
-        tip=tip,
-        joints=_split(joints),
-        task=task,
-        length=length,
+        tip=ref.tip,
+        joints=_split(ref.joints),
+        task=ref.task,
+        length=ref.length,
     )
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
+    RobotRef,
     _floats,
     _progress,
     _split,
@@ -67,12 +68,7 @@ def _search(
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def optimize_cmd(
-    robot: str | None,
-    urdf: str | None,
-    tip: str | None,
-    joints: str | None,
-    task: str | None,
-    length: float | None,
+    ref: RobotRef,
     objective: str,
     failures: int,
     target: str | None,
@@ -91,7 +87,7 @@ def optimize_cmd(
     """
     from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
 
-    arm = load_robot(robot, urdf, tip, joints, task, length)
+    arm = load_robot(ref)
     path = None
     if out is not None:
         path = check_writable(prepare_folder(out) / f"{arm.name}_best_pose.json", force=force)
@@ -159,12 +155,7 @@ def optimize_cmd(
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def compare_cmd(
-    robot: str | None,
-    urdf: str | None,
-    tip: str | None,
-    joints: str | None,
-    task: str | None,
-    length: float | None,
+    ref: RobotRef,
     pose_name: str | None,
     q_text: str | None,
     allow_outside_limits: bool,
@@ -184,7 +175,7 @@ def compare_cmd(
     from ftarm.compare import compare_with_ideal
     from ftarm.files import check_writable, prepare_folder
 
-    arm = load_robot(robot, urdf, tip, joints, task, length)
+    arm = load_robot(ref)
     png = None
     if out is not None:
         png = check_writable(prepare_folder(out) / f"{arm.name}_compare.png", force=force)

@@ -12,7 +12,7 @@ from typing import Any
 
 import click
 
-from ftarm.cli.options import CONTEXT, load_robot, pose_options, resolve_q, robot_options
+from ftarm.cli.options import CONTEXT, RobotRef, load_robot, pose_options, resolve_q, robot_options
 
 #: Search budget [s] of ``--pose best``.
 BEST_POSE_BUDGET = 1.0
@@ -82,12 +82,7 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     help="Live mode: open the page in the default browser.",
 )
 def show_cmd(
-    robot: str | None,
-    urdf: str | None,
-    tip: str | None,
-    joints: str | None,
-    task: str | None,
-    length: float | None,
+    ref: RobotRef,
     lock: str | None,
     pose_name: str | None,
     q_text: str | None,
@@ -124,7 +119,7 @@ def show_cmd(
         check_writable(html_path, force=force)
     elif force:
         raise click.UsageError("--force goes with --html")
-    arm = load_robot(robot, urdf, tip, joints, task, length)
+    arm = load_robot(ref)
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
     q, label = _pose(arm, pose_name, q_text, allow_outside_limits)
 
