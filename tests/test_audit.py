@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import csv
 import itertools
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from cli_helpers import CONTRACT_KEYS, IDENTITY_KEYS, assert_one_line_error, run, run_json
 
 from ftarm.arm import Arm, load_arm
 from ftarm.audit import (
@@ -29,55 +29,16 @@ from ftarm.audit import (
     audit_workspace,
     read_trajectory,
 )
-from ftarm.cli import main
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import ideal_worst_case
 
 TOL = 1e-10
 ZERO = 1e-12  # reference singular values below this count as 0 (ftarm clips rank deficiency)
 
-FOUNDATION_KEYS = {
-    "m",
-    "n",
-    "sigma",
-    "locked_sigma_min",
-    "worst_case",
-    "critical_joint",
-    "index",
-    "ideal",
-    "efficiency",
-    "range_share",
-    "null_share",
-    "relative_manipulability",
-}
-IDENTITY_KEYS = {"robot", "tip", "task", "length", "joint_names", "q"}
-
 
 # --------------------------------------------------------------------------------------------
 # Helpers
 # --------------------------------------------------------------------------------------------
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def run_json(capsys, *argv: str) -> dict:
-    status, out, err = run(capsys, *argv)
-    assert status == 0, err
-    payload = json.loads(out)  # exactly one JSON document, nothing else on stdout
-    assert isinstance(payload, dict)
-    assert "Traceback" not in err
-    return payload
-
-
-def assert_one_line_error(err: str) -> None:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("ftarm: error:"), err
-    assert "Traceback" not in err
 
 
 def reference_pose_jacobian(arm: Arm, q: np.ndarray) -> np.ndarray:
@@ -151,7 +112,7 @@ def test_audit_pose_panda_ready_matches_independent_svds() -> None:
 def test_cli_audit_panda_ready_json_matches_independent_svds(capsys) -> None:
     arm, q = panda_ready()
     payload = run_json(capsys, "audit", "panda", "--pose", "ready", "--json")
-    assert set(payload) >= IDENTITY_KEYS | FOUNDATION_KEYS, set(payload)
+    assert set(payload) >= IDENTITY_KEYS | CONTRACT_KEYS, set(payload)
     assert payload["robot"] == "panda"
     assert payload["tip"] == arm.tip == "panda_hand_tcp"
     assert payload["task"] == "pose"

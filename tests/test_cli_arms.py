@@ -6,14 +6,13 @@ JSON object on stdout; every error exactly one line ``ftarm: error: ...`` on std
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
+from cli_helpers import assert_one_line_error, run, run_json
 
 from ftarm.arm import load_arm
-from ftarm.cli import main
 from ftarm.registry import robots_dir
 
 try:
@@ -23,28 +22,6 @@ except ModuleNotFoundError:  # Python 3.10
 
 PANDA_READY = "0,-0.785398163397448,0,-2.35619449019234,0,1.5707963267949,0.785398163397448"
 PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def run_json(capsys, *argv: str) -> dict:
-    status, out, err = run(capsys, *argv)
-    assert status == 0, err
-    payload = json.loads(out)  # the whole of stdout is one JSON document
-    assert isinstance(payload, dict)
-    assert "Traceback" not in err
-    return payload
-
-
-def assert_one_line_error(err: str) -> None:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("ftarm: error:"), err
-    assert "Traceback" not in err
 
 
 def run_error(capsys, *argv: str, status: int = 2) -> str:

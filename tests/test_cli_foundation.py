@@ -10,23 +10,9 @@ import math
 
 import numpy as np
 import pytest
+from cli_helpers import assert_one_line_error, run
 
 import ftarm
-from ftarm.cli import main
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(err: str) -> None:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("ftarm: error:")
-    assert "Traceback" not in err
-
 
 # --------------------------------------------------------------------------------------------
 # paper

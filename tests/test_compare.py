@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 import pytest
+from cli_helpers import run
 
 from ftarm.arm import Arm, load_arm
-from ftarm.cli import main
 from ftarm.compare import Comparison, compare_with_ideal
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import fault_tolerance, ideal_worst_case
@@ -30,12 +30,6 @@ def locked(J: np.ndarray) -> np.ndarray:
 
 def range_share(J: np.ndarray) -> np.ndarray:
     return np.diag(np.linalg.pinv(J) @ J)
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 @pytest.fixture(scope="module")

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import assert_one_line_error, run
 
 import ftarm.lock
 from ftarm.arm import Arm, load_arm
-from ftarm.cli import main
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, OutputError
 from ftarm.lock import joint_motion, locked_urdf, write_locked_urdf
 from ftarm.urdf import read_urdf
@@ -31,19 +31,6 @@ CASES = [
     ("kinova", "j2s6s200_joint_1", 0.7),  # continuous
     ("tiago_torso_arm", "torso_lift_joint", 0.2),  # prismatic
 ]
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(err: str) -> None:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("ftarm: error:"), err
-    assert "Traceback" not in err
 
 
 def reload_locked(arm: Arm, path: Path, joint: str) -> Arm:

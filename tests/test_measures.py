@@ -12,6 +12,7 @@ from itertools import combinations
 
 import numpy as np
 import pytest
+from cli_helpers import CONTRACT_KEYS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -682,21 +683,6 @@ def test_ideal_worst_case_errors(args):
 # --------------------------------------------------------------------------------------------
 # to_dict
 # --------------------------------------------------------------------------------------------
-
-CONTRACT_KEYS = {
-    "m",
-    "n",
-    "sigma",
-    "locked_sigma_min",
-    "worst_case",
-    "critical_joint",
-    "index",
-    "ideal",
-    "efficiency",
-    "range_share",
-    "null_share",
-    "relative_manipulability",
-}
 
 
 def test_to_dict_single(rng):

@@ -15,9 +15,9 @@ from itertools import combinations
 import numpy as np
 import pinocchio as pin
 import pytest
+from cli_helpers import assert_one_line_error, run
 
 from ftarm.arm import Arm, load_arm
-from ftarm.cli import main
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import ideal_worst_case
 from ftarm.optimize import OBJECTIVES, Convergence, PoseResult, optimize_pose
@@ -80,19 +80,6 @@ def assert_within_limits(arm: Arm, q: np.ndarray) -> None:
     assert np.all(q[bounded] >= arm.lower[bounded] - 1e-12), q
     assert np.all(q[bounded] <= arm.upper[bounded] + 1e-12), q
     arm.check_q(q)
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(err: str) -> None:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("ftarm: error:")
-    assert "Traceback" not in err
 
 
 @pytest.fixture(scope="module")
