@@ -79,6 +79,9 @@ def test_interrupted_workspace_audit_leaves_no_half_csv(tmp_path: Path, sig: int
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        # A shell that starts jobs in the background (as a CI runner may) makes them ignore
+        # SIGINT, and Python then never turns it into KeyboardInterrupt: restore the default.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 60
