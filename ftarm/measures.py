@@ -29,6 +29,14 @@ DEFAULT_MAX_SUBSETS = 10_000
 
 _EPS = float(np.finfo(float).eps)
 
+#: Singular values at most ``ZERO_RTOL * sigma_1`` are reported as exactly 0: a locked
+#: ``f_sigma_m`` below it is a failure that leaves the task singular, and a healthy ``sigma_m``
+#: below it makes J rank deficient (``locked_share`` and ``relative_manipulability`` are then
+#: 0, not ratios of rounding noise). It is about 4500 ulps, far above the rounding of a
+#: Jacobian and its SVD (a few times ``max(m, n) * eps``) and far below any dexterity that
+#: moves a tip (1e-12 of sigma_1 is a picometre per radian on a 1 m arm).
+ZERO_RTOL = 1e-12
+
 
 def ideal_worst_case(m: int, n: int, failures: int = 1) -> float:
     r"""Best worst-case fault tolerance an arm with unit largest singular value can reach.
@@ -75,10 +83,11 @@ class FaultTolerance:
         failures: Number of joints locked at once, ``k``.
         subsets: The locked subsets, in the order of the per-subset arrays.
         sigma: Singular values of J, largest first, shape ``(..., m)`` (zero-padded when
-            ``n < m``), in the Jacobian's units.
+            ``n < m``), in the Jacobian's units; values at most :data:`ZERO_RTOL` times
+            ``sigma_1`` are exactly 0.
         locked_sigma_min: :math:`{}^f\sigma_m` for each subset, shape ``(..., S)``: the m-th
-            singular value of J with the subset's columns removed; 0 when fewer than m columns
-            are left or they are rank deficient.
+            singular value of J with the subset's columns removed; exactly 0 when fewer than m
+            columns are left or it is at most :data:`ZERO_RTOL` times ``sigma_1``.
         worst_direction: For each subset, the unit task-space direction that loses most
             (the output singular vector of :math:`{}^f\sigma_m`), shape ``(..., S, m)``. Its
             sign makes it point along the locked joint's own column where that is defined.
@@ -87,10 +96,12 @@ class FaultTolerance:
         range_share: :math:`R_i` (eq. 7), diagonal of the projector onto the row space of J,
             shape ``(..., n)``. It equals the paper's :math:`\|j_i\|^2` when :math:`JJ^T = I`.
         null_share: :math:`N_i = 1 - R_i` (eqs. 8-9), computed from the null-space rows of V
-            so that it stays accurate when it is tiny, shape ``(..., n)``.
+            so that it stays accurate when it is tiny, shape ``(..., n)``. Both shares lie in
+            ``[0, 1]``.
         relative_manipulability: For each joint,
             :math:`\sqrt{\det({}^fJ\,{}^fJ^T)/\det(JJ^T)} = \sqrt{N_f}` (Roberts and
-            Maciejewski), 0 where J itself is rank deficient, shape ``(..., n)``.
+            Maciejewski), shape ``(..., n)``; 0 where J itself is rank deficient, and values
+            at most :data:`ZERO_RTOL` are 0.
         index: ``worst_case / sigma_1``, scale-free, shape ``(...)`` (0 when J = 0).
         ideal: :func:`ideal_worst_case` for ``(m, n, failures)``.
         efficiency: ``index / ideal``, shape ``(...)``; 0 when ``ideal`` is 0.
@@ -240,7 +251,7 @@ def _shares_svd(
     _, s, Vt = np.linalg.svd(J, full_matrices=True)
     sigma = np.zeros((B, m))
     sigma[:, : s.shape[1]] = s
-    tol = max(m, n) * _EPS * sigma[:, 0]
+    tol = ZERO_RTOL * sigma[:, 0]
     rank = np.sum(s > tol[:, None], axis=1)
     in_range = np.arange(n)[None, :, None] < rank[:, None, None]  # rows of Vt
     V2 = Vt**2
@@ -300,14 +311,25 @@ def fault_tolerance(
     if k == 1 and n > m:
         # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
         sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
-        tol = max(m, n) * _EPS * sigma[:, 0]
+        tol = ZERO_RTOL * sigma[:, 0]
         full_rank = sigma[:, m - 1] > tol
+        # The kernel decides the rank at max(m, n) eps; where J is rank deficient only at
+        # ZERO_RTOL, take the shares of its numerical row space from one SVD.
+        redo = ~full_rank & (sigma[:, m - 1] > max(m, n) * _EPS * sigma[:, 0])
+        if np.any(redo):
+            _, range_share[redo], null_share[redo], _, _ = _shares_svd(Jb[redo])
+        values = np.where(values > tol[:, None], values, 0.0)
     else:
         sigma, range_share, null_share, tol, full_rank = _shares_svd(Jb)
         values, dirs = _locked_svd(Jb, subsets, tol)
         cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
         dirs = _orient(dirs, cols)
+    sigma = np.where(sigma > tol[:, None], sigma, 0.0)
+    # Shares are squared norms of rows of an orthogonal matrix: in [0, 1] up to rounding.
+    range_share = np.clip(range_share, 0.0, 1.0)
+    null_share = np.clip(null_share, 0.0, 1.0)
     relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
+    relative = np.where(relative > ZERO_RTOL, relative, 0.0)
 
     crit = np.argmin(values, axis=1)
     worst = values[np.arange(B), crit]

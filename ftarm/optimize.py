@@ -38,7 +38,13 @@ from ftarm.gradients import (
     relative_manipulability_gradients,
     sigma_max_gradient,
 )
-from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, _locked_svd, fault_tolerance
+from ftarm.measures import (
+    DEFAULT_MAX_SUBSETS,
+    ZERO_RTOL,
+    FaultTolerance,
+    _locked_svd,
+    fault_tolerance,
+)
 
 #: Objectives: the quantity whose minimum over locked joints is maximised.
 OBJECTIVES = ("worst-case", "index", "relative-manipulability")
@@ -524,18 +530,19 @@ def _confirm_values(
     ``prod(sigma(fJ)) / prod(sigma(J))`` (singular values keep the digits a ratio of
     determinants loses near singular poses).
     """
-    m, n = J.shape
+    n = J.shape[1]
     if objective == "relative-manipulability":
         s = np.linalg.svd(J, compute_uv=False)
-        if s[-1] <= max(m, n) * np.finfo(float).eps * s[0]:
+        if s[-1] <= ZERO_RTOL * s[0]:
             return np.zeros(n)
-        return np.array(
+        ratio = np.array(
             [
                 float(np.prod(np.linalg.svd(np.delete(J, f, 1), compute_uv=False) / s))
                 for f in range(n)
             ]
         )
-    tol = np.array([max(m, n) * np.finfo(float).eps * np.linalg.norm(J, 2)])
+        return np.where(ratio > ZERO_RTOL, ratio, 0.0)
+    tol = np.array([ZERO_RTOL * np.linalg.norm(J, 2)])
     values, _ = _locked_svd(J[None], ft.subsets, tol)
     values = values[0]
     if objective == "index":

@@ -637,6 +637,79 @@ def test_rank_deficient_no_nan(seed, m, extra, kind, log_scale):
     json.dumps(ft.to_dict(), allow_nan=False)
 
 
+@settings(max_examples=80, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    m=st.integers(1, 6),
+    extra=st.integers(0, 5),
+    kind=st.sampled_from(["zero_col", "equal_rows", "low_rank", "tiny_row", "repeated"]),
+    failures=st.integers(1, 2),
+)
+def test_shares_in_unit_interval_without_warnings(seed, m, extra, kind, failures):
+    """Shares stay in [0, 1] and no RuntimeWarning is raised, singular or not."""
+    import warnings
+
+    rng = np.random.default_rng(seed)
+    n = m + extra + failures
+    J = rng.standard_normal((m, n))
+    if kind == "zero_col":
+        J[:, rng.integers(n)] = 0.0
+    elif kind == "equal_rows" and m > 1:
+        J[m - 1] = J[0]
+    elif kind == "low_rank" and m > 1:
+        J = rng.standard_normal((m, m - 1)) @ rng.standard_normal((m - 1, n))
+    elif kind == "tiny_row":
+        J[m - 1] *= 1e-14
+    elif kind == "repeated":
+        J = np.tile(J[:, :1], (1, n)) + 1e-15 * rng.standard_normal((m, n))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ft = fault_tolerance(J, failures)
+        d = ft.to_dict()
+    for key in ("range_share", "null_share", "locked_share", "relative_manipulability"):
+        values = np.asarray(d[key])
+        assert np.all((values >= 0.0) & (values <= 1.0)), key
+
+
+def test_values_below_zero_rtol_are_exactly_zero():
+    """A locked value of 1e-13 sigma_1 is reported as 0, at any scale."""
+    from ftarm.measures import ZERO_RTOL
+
+    J = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1e-13]])
+    _, ref = brute_locked(J)
+    assert 0 < ref[1] < ZERO_RTOL  # SVD: locking joint 2 leaves sigma_2 = 1e-13
+    for scale in (1e-100, 1.0, 1e100):
+        ft = fault_tolerance(scale * J)
+        assert ft.locked_sigma_min.tolist() == [0.0, 0.0, scale * 1.0]
+        assert ft.worst_case == 0.0
+        assert ft.locked_share.tolist() == [0.0, 0.0, 1.0]
+        # N_f of joint 2 is ~1e-26: sqrt(N_f) ~ 1e-13 is below the tolerance too.
+        assert ft.relative_manipulability[1] == 0.0
+        assert ft.relative_manipulability[2] == pytest.approx(1.0)
+    # Just above the tolerance, the value is kept.
+    J[1, 2] = 1e-11
+    assert fault_tolerance(J).locked_sigma_min[1] == pytest.approx(1e-11, rel=1e-6)
+
+
+@pytest.mark.parametrize("failures", [1, 2])
+def test_nearly_rank_deficient_jacobian_reports_zero_ratios(failures):
+    """sigma_m of 4.5e-14 sigma_1 is rounding noise: sigma_m, the locked values, the shares of
+    what is left and the relative manipulability are 0, and the shares are those of the
+    numerical row space (they sum to the rank)."""
+    rng = np.random.default_rng(3)
+    U = random_orthogonal(rng, 3)
+    V = random_orthogonal(rng, 5)
+    J = U @ np.diag([2.0, 1.0, 4.5e-14]) @ V[:3]
+    ft = fault_tolerance(J, failures)
+    assert ft.sigma[-1] == 0.0
+    assert ft.sigma[0] == pytest.approx(2.0)
+    assert np.all(ft.locked_sigma_min == 0.0)
+    assert np.all(ft.locked_share == 0.0)
+    assert np.all(ft.relative_manipulability == 0.0)
+    assert float(np.sum(ft.range_share)) == pytest.approx(2.0, abs=1e-9)
+    np.testing.assert_allclose(ft.range_share, np.sum(V[:2] ** 2, axis=0), atol=1e-9)
+
+
 def test_many_joints_no_nan(rng):
     for m, n in [(6, 100), (1, 100), (3, 60)]:
         J = rng.standard_normal((m, n))
