@@ -449,6 +449,34 @@ def _chain(model: Any, frame_id: int) -> list[int]:
     return chain[::-1]
 
 
+#: Words in a frame name that mark a tool point, and words that mark something else on a hand.
+_EFFECTOR_WORDS = ("tcp", "tool", "hand", "gripper", "grasp", "eef", "end_effector", "endpoint")
+_NOT_EFFECTOR_WORDS = ("finger", "camera", "sensor", "accelerometer", "range", "motor", "optical")
+
+
+def _natural_end_effectors(model: Any, children: dict[int, int]) -> list[str]:
+    """Frames named like a tool point (hand, tcp, gripper, ...) on a joint at a branch end or
+    on a hand: a joint whose child joints are all branch ends (its fingers)."""
+    leaves = {j for j in range(1, model.njoints) if children.get(j, 0) == 0}
+    hands = {
+        j
+        for j in range(1, model.njoints)
+        if j not in leaves
+        and all(c in leaves for c in range(1, model.njoints) if model.parents[c] == j)
+    }
+    out = []
+    for f in model.frames:
+        name = f.name.lower()
+        if (
+            f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+            and f.parentJoint in leaves | hands
+            and any(w in name for w in _EFFECTOR_WORDS)
+            and not any(w in name for w in _NOT_EFFECTOR_WORDS)
+        ):
+            out.append(f.name)
+    return out
+
+
 def _default_tip(model: Any, path: Path) -> str:
     children: dict[int, int] = {}
     for jid in range(1, model.njoints):
@@ -459,9 +487,11 @@ def _default_tip(model: Any, path: Path) -> str:
             for f in model.frames
             if f.type == pin.FrameType.BODY and children.get(f.parentJoint, 0) == 0
         )
+        effectors = _natural_end_effectors(model, children)
+        likely = f"likely end effectors: {', '.join(effectors[:8])}; " if effectors else ""
         raise ModelError(
             f"{path.name} is a branched robot: give the tip frame with --tip FRAME "
-            f"(frames at the branch ends: {', '.join(ends[:12])})"
+            f"({likely}frames at the branch ends: {', '.join(ends[:12])})"
         )
     last = model.njoints - 1
     bodies = [f.name for f in model.frames if f.parentJoint == last]

@@ -596,6 +596,22 @@ def test_branched_without_tip(tmp_path: Path) -> None:
     assert "left_tip" in msg and "right_tip" in msg
 
 
+@pytest.mark.parametrize("name", ["panda", "baxter_left_arm", "talos_left_arm", "tiago_arm"])
+def test_branched_robot_suggests_its_natural_end_effectors(name: str) -> None:
+    """A whole robot's URDF without --tip: the suggestions name the hand and the tool point
+    (the registry's tip among them), not only the fingers at the branch ends."""
+    spec = get_spec(name)
+    with pytest.raises(ModelError) as exc:
+        load_arm(spec.urdf)
+    msg = str(exc.value)
+    assert "likely end effectors: " in msg
+    likely = msg.split("likely end effectors: ")[1].split(";")[0].split(", ")
+    assert spec.tip in likely
+    assert not any("finger" in frame for frame in likely)
+    if name == "panda":
+        assert likely == ["panda_hand", "panda_hand_tcp"]
+
+
 def test_tip_with_no_movable_joint_before_it(tmp_path: Path) -> None:
     path = _write(tmp_path, PLANAR_3R)
     with pytest.raises(ModelError, match="no movable joints"):
