@@ -29,8 +29,10 @@ from ftarm.exceptions import (
 )
 from ftarm.givens import GivensDesign, givens_design
 from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
+from ftarm.nearest import NearestDesign, nearest_ideal_design
 from ftarm.optimize import PoseResult, optimize_pose
 from ftarm.registry import robot_names
+from ftarm.structure import Structure, structural_check
 from ftarm.tasks import TaskSpace, resolve_task
 
 __version__ = "0.1.0"
@@ -46,11 +48,13 @@ __all__ = [
     "InvalidInputError",
     "JointNotFoundError",
     "ModelError",
+    "NearestDesign",
     "NotOrthogonalError",
     "OutputError",
     "PoseAudit",
     "PoseResult",
     "RobotNotFoundError",
+    "Structure",
     "TaskSpace",
     "TooManySubsetsError",
     "TrajectoryAudit",
@@ -64,7 +68,9 @@ __all__ = [
     "givens_design",
     "ideal_worst_case",
     "load_arm",
+    "nearest_ideal_design",
     "optimize_pose",
     "resolve_task",
     "robot_names",
+    "structural_check",
 ]

@@ -20,6 +20,7 @@ from ftarm.arm import load_arm
 from ftarm.audit import audit_workspace
 from ftarm.optimize import optimize_pose
 from ftarm.registry import registry, robots_dir
+from ftarm.structure import STRUCTURE_RTOL, STRUCTURE_SAMPLES, structural_check
 
 #: Work per arm and task: search budget [s] per objective, and workspace samples.
 ATLAS_BUDGET = 0.5
@@ -45,6 +46,9 @@ class AtlasRow:
         efficiency: ``best_index / ideal``.
         best_index: Best index found by a search on the index itself.
         workspace_median: Median worst case over Sobol samples within the limits.
+        structurally_intolerant: Joints whose failure leaves the task singular at every pose
+            (:mod:`ftarm.structure`).
+        structural_explanation: Why the worst case is 0 at every pose, or ``None``.
     """
 
     robot: str
@@ -59,6 +63,8 @@ class AtlasRow:
     efficiency: float
     best_index: float
     workspace_median: float
+    structurally_intolerant: tuple[str, ...] = ()
+    structural_explanation: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -79,20 +85,29 @@ def atlas_row(name: str, task: str) -> AtlasRow:
     """Compute one row (search on worst case and on index, and a workspace audit)."""
     arm = load_arm(name, task=task)
     ws = audit_workspace(arm, ATLAS_SAMPLES, seed=ATLAS_SEED)
-    if ws.ideal == 0:  # not redundant: every pose has worst case 0, no pose is better
+    structure = ws.structure if ws.structure is not None else structural_check(arm)
+    if structure.fatal:  # every pose has worst case 0: no pose is better, no search is run
+        if ws.ideal == 0:
+            critical = "any (not redundant)"
+        elif structure.intolerant:
+            critical = " ".join(structure.structurally_intolerant) + " (structural)"
+        else:
+            critical = "any (never spans the task)"
         return AtlasRow(
             robot=name,
             task=task,
             m=arm.m,
             n=arm.n,
             length=arm.length,
-            ideal=0.0,
+            ideal=ws.ideal,
             best_worst_case=0.0,
             best_q=(),
-            critical_joint="any (not redundant)",
+            critical_joint=critical,
             efficiency=0.0,
             best_index=0.0,
-            workspace_median=0.0,
+            workspace_median=ws.worst_case_distribution.median,
+            structurally_intolerant=structure.structurally_intolerant,
+            structural_explanation=structure.explanation if structure.intolerant else None,
         )
     best = optimize_pose(arm, objective="worst-case", budget=ATLAS_BUDGET, seed=ATLAS_SEED)
     ft = best.measures
@@ -153,6 +168,11 @@ def row_line(r: AtlasRow) -> str:
 
 def pose_line(r: AtlasRow) -> str:
     """The row of the table of best poses."""
+    if r.structurally_intolerant:
+        joints = ", ".join(r.structurally_intolerant)
+        return f"| {r.robot} | {r.task} | any pose: structurally intolerant to {joints} |"
+    if not r.best_q and r.ideal > 0:
+        return f"| {r.robot} | {r.task} | any pose: the arm never spans this task |"
     if not r.best_q:
         return f"| {r.robot} | {r.task} | any pose: not redundant for this task |"
     q = ", ".join(f"{v:.3f}" for v in r.best_q)
@@ -179,8 +199,9 @@ def render(rows: list[AtlasRow]) -> str:
         "  max-min optimum several tie);",
         "- **workspace median**: the median worst case over Sobol poses within the limits.",
         "",
-        "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
-        "unable to move in some direction.",
+        "A worst case of 0 means the arm is not redundant for that task, or that its",
+        "architecture cannot survive some failure (structurally intolerant joints, below): that",
+        "failure leaves it unable to move in some direction at every pose.",
         "",
         f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search budget {ATLAS_BUDGET} s "
         "per",
@@ -191,6 +212,15 @@ def render(rows: list[AtlasRow]) -> str:
         "critical joints | workspace median |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *[row_line(r) for r in rows],
+        "",
+        "## Structurally intolerant joints",
+        "",
+        "Joints whose failure leaves the task singular at every pose, whatever the redundancy",
+        f"(`ftarm.structure`: ᶠσ_m over {STRUCTURE_SAMPLES} Sobol poses stays at most "
+        f"{_g(STRUCTURE_RTOL).replace('e-0', 'e-')} σ_1).",
+        "No pose search can help them; the search reports 0 at once.",
+        "",
+        *_structural_lines(rows),
         "",
         "## Best poses",
         "",
@@ -206,6 +236,17 @@ def render(rows: list[AtlasRow]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _structural_lines(rows: list[AtlasRow]) -> list[str]:
+    found = [r for r in rows if r.structurally_intolerant]
+    if not found:
+        return ["None in this registry."]
+    out = ["| robot | task | joints | why |", "| --- | --- | --- | --- |"]
+    for r in found:
+        joints = ", ".join(r.structurally_intolerant)
+        out.append(f"| {r.robot} | {r.task} | {joints} | {r.structural_explanation} |")
+    return out
 
 
 #: Relative tolerance when checking a committed atlas (the search is seeded, but its last

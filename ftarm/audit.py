@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from ftarm.arm import Arm
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
+from ftarm.structure import Structure, structural_check
 
 #: Percentiles reported by a workspace audit.
 PERCENTILES = (0, 5, 25, 50, 75, 95, 100)
@@ -44,21 +45,29 @@ class PoseAudit:
         q: The configuration [rad or m].
         measures: The measures of the task Jacobian at ``q``.
         jacobian: The task Jacobian (unitless), ``(m, n)``.
+        structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
     """
 
     info: dict[str, Any]
     q: NDArray[np.float64]
     measures: FaultTolerance
     jacobian: NDArray[np.float64]
+    structure: Structure | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: the identity keys, ``q``, ``jacobian`` and the measures' keys."""
+        """JSON form: the identity keys, ``q``, ``jacobian``, the measures' keys and the
+        structural finding."""
         return {
             **self.info,
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
             **self.measures.to_dict(),
+            **_structure_keys(self.structure),
         }
+
+
+def _structure_keys(structure: Structure | None) -> dict[str, Any]:
+    return {} if structure is None else structure.to_dict()
 
 
 def audit_pose(
@@ -88,6 +97,7 @@ def audit_pose(
         q=qv,
         measures=fault_tolerance(J, failures, max_subsets=max_subsets),
         jacobian=J,
+        structure=structural_check(arm),
     )
 
 
@@ -134,6 +144,7 @@ class WorkspaceAudit:
         worst_case: Worst case at each pose, ``(samples,)``.
         index: Index at each pose, ``(samples,)``.
         critical: Index into ``subsets`` of the critical subset at each pose.
+        structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
     """
 
     info: dict[str, Any]
@@ -146,6 +157,7 @@ class WorkspaceAudit:
     worst_case: NDArray[np.float64] = field(repr=False)
     index: NDArray[np.float64] = field(repr=False)
     critical: NDArray[np.int64] = field(repr=False)
+    structure: Structure | None = None
 
     @property
     def worst_case_distribution(self) -> Distribution:
@@ -192,6 +204,7 @@ class WorkspaceAudit:
             "critical_share": {
                 self.subset_label(i): float(c) / self.samples for i, c in enumerate(counts)
             },
+            **_structure_keys(self.structure),
         }
 
 
@@ -276,6 +289,7 @@ def audit_workspace(
         worst_case=worst,
         index=index,
         critical=critical,
+        structure=structural_check(arm),
     )
 
 
@@ -289,6 +303,7 @@ class TrajectoryAudit:
         has_time: Whether ``time`` came from the file.
         Q: Configurations ``(steps, n)``.
         measures: Measures at every step (batch shape ``(steps,)``).
+        structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
     """
 
     info: dict[str, Any]
@@ -296,6 +311,7 @@ class TrajectoryAudit:
     has_time: bool
     Q: NDArray[np.float64]
     measures: FaultTolerance
+    structure: Structure | None = None
 
     @property
     def weakest_step(self) -> int:
@@ -326,6 +342,7 @@ class TrajectoryAudit:
             "weakest_critical_joint": labels[w],
             "weakest_q": self.Q[w].tolist(),
             "ideal": ft.ideal,
+            **_structure_keys(self.structure),
         }
 
 
@@ -420,4 +437,11 @@ def audit_trajectory(
     if t.shape != (len(Qa),):
         raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")
     ft = fault_tolerance(arm.jacobians(Qa), failures, max_subsets=max_subsets)
-    return TrajectoryAudit(info=arm.info(), time=t, has_time=time is not None, Q=Qa, measures=ft)
+    return TrajectoryAudit(
+        info=arm.info(),
+        time=t,
+        has_time=time is not None,
+        Q=Qa,
+        measures=ft,
+        structure=structural_check(arm),
+    )

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm._kernel import single_failure_measures
+from ftarm._threads import serial
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
 
 #: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
@@ -202,6 +203,12 @@ def _as_jacobian(jacobian: ArrayLike) -> NDArray[np.float64]:
     return J
 
 
+#: Batches smaller than this run the compiled kernel on one thread: waking the thread pool
+#: costs more than the work (0.05 ms for one 6 x 7 pose; 0.5 to 15 ms with two threads on a
+#: loaded machine), and the pose search measures one pose at a time.
+_PARALLEL_MIN = 64
+
+
 def _orient(u: NDArray[np.float64], cols: NDArray[np.float64]) -> NDArray[np.float64]:
     """Fix the sign of unit vectors ``u`` (..., m): along ``cols`` (..., m) where defined."""
     dot = np.sum(u * cols, axis=-1)
@@ -310,7 +317,8 @@ def fault_tolerance(
     B = Jb.shape[0]
     if k == 1 and n > m:
         # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
-        sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
+        with serial(B < _PARALLEL_MIN):
+            sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
         tol = ZERO_RTOL * sigma[:, 0]
         full_rank = sigma[:, m - 1] > tol
         # The kernel decides the rank at max(m, n) eps; where J is rank deficient only at

@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ftarm._threads import serial
 from ftarm.arm import Arm, SobolPoints
 from ftarm.exceptions import InvalidInputError
 from ftarm.gradients import (
@@ -44,7 +45,9 @@ from ftarm.measures import (
     FaultTolerance,
     _locked_svd,
     fault_tolerance,
+    ideal_worst_case,
 )
+from ftarm.structure import Structure, structural_check
 
 #: Objectives: the quantity whose minimum over locked joints is maximised.
 OBJECTIVES = ("worst-case", "index", "relative-manipulability")
@@ -52,12 +55,20 @@ OBJECTIVES = ("worst-case", "index", "relative-manipulability")
 #: Default nominal budget [s].
 DEFAULT_BUDGET = 3.0
 
-#: Global samples and local seeds per second of budget.
+#: Global samples and local seeds per second of budget (local seeds for an arm of up to
+#: :data:`REFERENCE_JOINTS` joints; see :func:`work_plan`).
 SAMPLES_PER_SECOND = 32768
 STARTS_PER_SECOND = 32
 
+#: Arms with more joints than this get proportionally fewer local runs per second of budget.
+REFERENCE_JOINTS = 7
+
 #: Maximum SLSQP iterations per local run.
 LOCAL_MAXITER = 200
+
+#: ``Convergence.status`` when no search was run: the objective is 0 at every pose (a
+#: structurally intolerant joint, no redundancy, or an arm that never spans the task).
+NO_SEARCH = -1
 
 ProgressCallback = Callable[[str, int, int], None]
 
@@ -67,8 +78,8 @@ class Convergence:
     """How the local search converged.
 
     Attributes:
-        status: SLSQP's exit mode (0 = converged).
-        message: SLSQP's message.
+        status: SLSQP's exit mode (0 = converged), or :data:`NO_SEARCH` (-1).
+        message: SLSQP's message, or why no search was run.
         iterations: SLSQP iterations of the winning run.
         constraint_residual: Largest violation of the joint limits, of the epigraph constraints
             and, with a target, of the tip constraints (unitless), at the returned pose.
@@ -109,6 +120,7 @@ class PoseResult:
         tip_error: Distance from the target position [m] and, with an orientation, the
             rotation angle to it [rad]; ``None`` without a target.
         start_values: The value reached from each local seed, best first.
+        structure: The structural test run before the search (:mod:`ftarm.structure`).
     """
 
     info: dict[str, Any]
@@ -124,6 +136,7 @@ class PoseResult:
     target: tuple[float, ...] | None
     tip_error: tuple[float, ...] | None
     start_values: tuple[float, ...]
+    structure: Structure | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form: identity keys, ``q``, ``objective``, ``value``, ``seconds``, the
@@ -153,8 +166,26 @@ class PoseResult:
             "tip_error": None if self.tip_error is None else list(self.tip_error),
             "start_values": list(self.start_values),
         }
+        if self.structure is not None:
+            out.update(self.structure.to_dict())
         out.update(self.measures.to_dict())
         return out
+
+
+def work_plan(budget: float, n: int) -> tuple[int, int]:
+    """Global samples and local runs for a budget [s] and an arm of ``n`` joints.
+
+    ``max(256, 32768 * budget)`` samples and ``max(4, round(32 * budget * min(1, 7 / n)))``
+    local runs. A sample costs little more with ``n`` (the compiled kernels: 10 us at n = 7,
+    34 us at n = 40), but a local run's SLSQP iterations grow about as ``n`` (about 20 at
+    n = 7, 190 at n = 40) and each costs more, so beyond 7 joints the runs shrink as ``7 / n``:
+    the local effort (runs times iterations) stays about constant and the search time grows
+    about linearly with ``n`` (``scripts/bench_optimize.py`` measures n = 7 to 40).
+    """
+    samples = int(max(256, SAMPLES_PER_SECOND * budget))
+    scale = min(1.0, REFERENCE_JOINTS / n)
+    starts = int(max(4, round(STARTS_PER_SECOND * budget * scale)))
+    return samples, starts
 
 
 def _objective_values(ft: FaultTolerance, objective: str) -> NDArray[np.float64]:
@@ -402,9 +433,10 @@ def optimize_pose(
             world frame; the pose must put the tip there.
         seed: Seed of the Sobol sequences; the result is deterministic for a seed and budget.
         budget: Nominal work budget [s]: ``32768 * budget`` global samples and
-            ``32 * budget`` local runs (at least 4). The plan depends on the budget only, not
-            on a clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm
-            takes well under the budget (scripts/bench_optimize.py measures it).
+            ``32 * budget`` local runs (at least 4; times ``7 / n`` for more than 7 joints,
+            see :func:`work_plan`). The plan depends on the budget and ``n`` only, not on a
+            clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm takes
+            well under the budget (scripts/bench_optimize.py measures it).
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called as ``progress(stage, done, total)``.
 
@@ -417,11 +449,15 @@ def optimize_pose(
     target_arr = _parse_target(arm, target)
     started = time.perf_counter()
     problem = _Problem(arm, objective, failures, target_arr, max_subsets)
-    samples = int(max(256, SAMPLES_PER_SECOND * budget))
-    starts = int(max(4, round(STARTS_PER_SECOND * budget)))
+    fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)  # validate
+    structure = structural_check(arm)
+    hopeless = _hopeless(arm, structure, failures)
+    samples, starts = work_plan(budget, arm.n)
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
 
+    if hopeless is not None and target_arr is None:
+        return _no_search(problem, _default_pose(arm), hopeless, structure, started, budget, seed)
     if target_arr is None:
         # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
         # does not grow with the budget.
@@ -453,6 +489,8 @@ def optimize_pose(
             )
         if progress is not None:
             progress("global", tries, tries)
+        if hopeless is not None:
+            return _no_search(problem, found[0], hopeless, structure, started, budget, seed, tries)
         Qf = np.array(found)
         vals = np.array([float(np.min(problem.values(q))) for q in Qf])
         seeds = _distinct_best(Qf, vals, starts, span)
@@ -460,13 +498,14 @@ def optimize_pose(
 
     best: tuple[NDArray[np.float64], float, Any] | None = None
     reached = []
-    for i, q0 in enumerate(seeds):
-        q, value, res = _local(problem, q0)
-        reached.append(value)
-        if best is None or value > best[1]:
-            best = (q, value, res)
-        if progress is not None:
-            progress("local", i + 1, len(seeds))
+    with serial():  # one pose at a time: thread pools cost more than they give
+        for i, q0 in enumerate(seeds):
+            q, value, res = _local(problem, q0)
+            reached.append(value)
+            if best is None or value > best[1]:
+                best = (q, value, res)
+            if progress is not None:
+                progress("local", i + 1, len(seeds))
     assert best is not None
     q, value, res = best
     vals_q = problem.values(q)
@@ -513,6 +552,77 @@ def optimize_pose(
         target=None if target_arr is None else tuple(float(v) for v in target_arr),
         tip_error=tip_error,
         start_values=tuple(sorted(reached, reverse=True)),
+        structure=structure,
+    )
+
+
+def _hopeless(arm: Arm, structure: Structure, failures: int) -> str | None:
+    """Why the objective is 0 at every pose (so no search can help), or ``None``."""
+    if structure.intolerant:
+        return f"structurally intolerant: {structure.explanation}"
+    if ideal_worst_case(arm.m, arm.n, failures) == 0:
+        return (
+            f"not redundant: locking {failures} of n = {arm.n} joints leaves at most "
+            f"{arm.n - failures} for an m = {arm.m} task, so any such failure leaves it singular"
+        )
+    return structure.explanation  # the healthy arm never spans the task, or None
+
+
+def _default_pose(arm: Arm) -> NDArray[np.float64]:
+    return arm.pose("ready" if "ready" in arm.poses else "middle")
+
+
+def _no_search(
+    problem: _Problem,
+    q: NDArray[np.float64],
+    why: str,
+    structure: Structure,
+    started: float,
+    budget: float,
+    seed: int,
+    samples: int = 0,
+) -> PoseResult:
+    """The result when the objective is 0 at every pose: no search, value exactly 0."""
+    arm = problem.arm
+    J = Arm(arm.kin, arm.task).jacobian(q)
+    ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets)
+    confirmed = float(np.min(_confirm_values(J, ft, problem.objective)))
+    tip_error: tuple[float, ...] | None = None
+    residual = 0.0
+    if problem.target is not None:
+        r = problem.tip_residual(q)
+        residual = float(np.max(np.abs(r)))
+        R, p = arm.tip_pose(q)
+        tip_error = (float(np.linalg.norm(p - problem.target[:3])),)
+        if problem.target_rotation is not None:
+            tip_error += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
+    return PoseResult(
+        info=arm.info(),
+        objective=problem.objective,
+        q=q,
+        value=0.0,
+        measures=ft,
+        seconds=time.perf_counter() - started,
+        budget=float(budget),
+        seed=seed,
+        convergence=Convergence(
+            status=NO_SEARCH,
+            message=f"no search: {why}",
+            iterations=0,
+            constraint_residual=residual,
+            optimality_residual=0.0,
+            active=tuple(
+                ft.subsets[int(a)]
+                for a in np.flatnonzero(_objective_values(ft, problem.objective) <= 1e-6)
+            ),
+            local_runs=0,
+            samples=samples + structure.samples,
+        ),
+        confirmed_value=confirmed,
+        target=None if problem.target is None else tuple(float(v) for v in problem.target),
+        tip_error=tip_error,
+        start_values=(),
+        structure=structure,
     )
 
 

@@ -199,17 +199,20 @@ def comparison_figure(
     ax.set_title("Range share R_i (too high: the joint is indispensable)")
     ax.legend(fontsize=8)
     ax = axes[2]
-    bars = ax.bar(x, np.degrees(c.column_angle), color="#55a868")
-    for bar, ratio in zip(bars, c.norm_ratio, strict=True):
+    undefined = np.isnan(c.column_angle)
+    bars = ax.bar(x, np.degrees(np.where(undefined, 0.0, c.column_angle)), color="#55a868")
+    for bar, ratio, none in zip(bars, c.norm_ratio, undefined, strict=True):
         ax.text(
             bar.get_x() + bar.get_width() / 2,
             bar.get_height(),
-            f"×{ratio:.2f}",
+            "no motion" if none else f"×{ratio:.2f}",
             ha="center",
             va="bottom",
             fontsize=8,
         )
-    ax.set_title("Distance to the nearest ideal design: angle (deg), norm ratio")
+    ax.set_title(
+        f"Nearest ideal design (distance {c.distance:.3f}): column angle (deg), norm ratio"
+    )
     for ax in axes:
         ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
     fig.suptitle(

@@ -9,13 +9,16 @@ import numpy as np
 
 
 def format_cell(value: Any, digits: int = 6) -> str:
-    """Format one table cell: floats with ``digits`` significant digits, the rest as text."""
+    """Format one table cell: floats with ``digits`` significant digits (NaN, a value that is
+    not defined, as ``-``), the rest as text."""
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     if isinstance(value, (int, np.integer)):
         return str(int(value))
     if isinstance(value, (float, np.floating)):
         v = float(value)
+        if np.isnan(v):
+            return "-"
         if v == 0.0:
             return "0"
         if 1e-4 <= abs(v) < 1e6:

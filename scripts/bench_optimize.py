@@ -1,6 +1,6 @@
 """Benchmark of the pose search (issue 4's numbers), side by side in one run.
 
-Run: python scripts/bench_optimize.py [--factor 100] [--skip-reference]
+Run: python scripts/bench_optimize.py [--factor 100] [--skip-reference] [--only-scaling]
 
 1. The planar 3R with sqrt(3) : sqrt(3) : 1 links reaches efficiency 1 (objective index).
 2. `ftarm optimize panda` with defaults, end to end (a subprocess, start-up included).
@@ -9,6 +9,9 @@ Run: python scripts/bench_optimize.py [--factor 100] [--skip-reference]
    ftarm must reach the same or a better value in at most a tenth of its time (the smallest
    budget of a ladder that does is reported). For information, also against
    differential_evolution vectorised over its population with ftarm's batched measures.
+5. The default search (budget 3 s) on synthetic chains of n = 7, 12, 20 and 40 revolute joints
+   (axes cycling z, y, x; 0.8 m of links): its time must grow at most about linearly with n,
+   n = 40 taking at most 8 times as long as n = 7, side by side in one run.
 """
 
 from __future__ import annotations
@@ -17,19 +20,97 @@ import argparse
 import json
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 import ftarm
 from ftarm.optimize import DEFAULT_BUDGET, optimize_pose
 
+#: Joint counts of the synthetic chains, and the bar on the time at the largest over the first.
+CHAINS = (7, 12, 20, 40)
+SCALING_BAR = 8.0
+
+
+def chain_urdf(n: int) -> str:
+    """A synthetic n-joint revolute chain: axes cycling z, y, x, links of 0.8 / n m, every
+    other joint offset 0.02 m sideways (so that no three axes meet), and a tip frame."""
+    axes = ("0 0 1", "0 1 0", "1 0 0")
+    step = 0.8 / n
+    parts = ['<?xml version="1.0"?>', f'<robot name="chain{n}">', '  <link name="link0"/>']
+    for i in range(n):
+        parts += [
+            f'  <joint name="joint{i + 1}" type="revolute">',
+            f'    <parent link="link{i}"/>',
+            f'    <child link="link{i + 1}"/>',
+            f'    <origin xyz="{0.02 * (i % 2):g} 0 {0.05 if i == 0 else step:.6g}" rpy="0 0 0"/>',
+            f'    <axis xyz="{axes[i % 3]}"/>',
+            '    <limit lower="-2.6" upper="2.6" effort="1" velocity="1"/>',
+            "  </joint>",
+            f'  <link name="link{i + 1}"/>',
+        ]
+    parts += [
+        '  <joint name="tip_joint" type="fixed">',
+        f'    <parent link="link{n}"/>',
+        '    <child link="tip"/>',
+        f'    <origin xyz="0 0 {step:.6g}" rpy="0 0 0"/>',
+        "  </joint>",
+        '  <link name="tip"/>',
+        "</robot>",
+        "",
+    ]
+    return "\n".join(parts)
+
+
+def scaling() -> bool:
+    """Item 5: the default search on chains of n joints, in one run."""
+    from ftarm.optimize import work_plan
+
+    print(f"5. default search (budget {DEFAULT_BUDGET:g} s, 6-D pose task) on synthetic chains:")
+    print(
+        f"   {'n':>3} {'samples':>8} {'local runs':>10} {'worst case':>11} {'seconds':>9} "
+        f"{'cpu [s]':>8} {'x n=' + str(CHAINS[0]):>7}"
+    )
+    seconds = {}
+    cpu = {}
+    with tempfile.TemporaryDirectory() as folder:
+        for n in CHAINS:
+            path = Path(folder) / f"chain{n}.urdf"
+            path.write_text(chain_urdf(n))
+            arm = ftarm.load_arm(path, tip="tip")
+            optimize_pose(arm, budget=0.01)  # compile and load every kernel first
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = optimize_pose(arm)
+            seconds[n] = time.perf_counter() - t0
+            cpu[n] = time.process_time() - c0
+            samples, runs = work_plan(DEFAULT_BUDGET, n)
+            print(
+                f"   {n:>3} {samples:>8} {runs:>10} {res.value:>11.6f} {seconds[n]:>9.2f} "
+                f"{cpu[n]:>8.2f} {seconds[n] / seconds[CHAINS[0]]:>7.2f}"
+            )
+    first, last = CHAINS[0], CHAINS[-1]
+    ratio = seconds[last] / seconds[first]
+    passed = ratio <= SCALING_BAR
+    print(
+        f"   n = {last} takes {ratio:.2f}x the time of n = {first} "
+        f"(bar: <= {SCALING_BAR:g}x) {'PASS' if passed else 'FAIL'}; "
+        f"CPU time {cpu[last] / cpu[first]:.2f}x (on a shared machine, the steadier figure)"
+    )
+    return passed
+
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--factor", type=float, default=100.0, help="Reference budget factor.")
     parser.add_argument("--skip-reference", action="store_true", help="Skip the long run.")
+    parser.add_argument("--only-scaling", action="store_true", help="Run item 5 only.")
     args = parser.parse_args()
+    if args.only_scaling:
+        ok = scaling()
+        print("all bars met" if ok else "SOME BARS MISSED")
+        return 0 if ok else 1
     ok = True
 
     iso = optimize_pose(ftarm.load_arm("planar_3r_isotropic"), objective="index", budget=0.5)
@@ -126,6 +207,7 @@ def main() -> int:
         )
         if label.endswith("defaults"):
             ok &= ratio >= 10
+    ok &= scaling()
     print("all bars met" if ok else "SOME BARS MISSED")
     return 0 if ok else 1
 

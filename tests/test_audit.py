@@ -513,3 +513,41 @@ def test_cli_trajectory_missing_file(capsys, tmp_path) -> None:
     assert out == ""
     assert_one_line_error(err)
     assert "nope.csv" in err
+
+
+# --------------------------------------------------------------------------------------------
+# Structural findings
+# --------------------------------------------------------------------------------------------
+
+
+def test_audits_report_the_structural_finding(tmp_path) -> None:
+    """Every audit of the S-R-S arm in the pose task names its elbow, with the reason."""
+    arm = load_arm("srs_7r")
+    q = arm.pose("ready")
+    results = [
+        audit_pose(arm, q),
+        audit_workspace(arm, 64),
+        audit_trajectory(arm, np.array([q, 0.9 * q])),
+    ]
+    for result in results:
+        d = result.to_dict()
+        assert d["structurally_intolerant"] == ["joint4"]
+        assert d["structural_explanation"].startswith("locking joint4 leaves the pose task")
+    # In the position task the same arm survives the elbow's failure.
+    d = audit_pose(arm.with_task("position"), q).to_dict()
+    assert d["structurally_intolerant"] == [] and d["structural_explanation"] is None
+    # A non-redundant arm: no joint singled out, and the reason.
+    d = audit_pose(load_arm("ur5"), load_arm("ur5").pose("ready")).to_dict()
+    assert d["structurally_intolerant"] == []
+    assert d["structural_explanation"].startswith("not redundant")
+
+
+def test_cli_audit_prints_the_structural_line(capsys) -> None:
+    status, out, err = run(capsys, "audit", "srs_7r")
+    assert status == 0, err
+    assert "structurally intolerant: joint4: locking joint4" in out
+    payload = run_json(capsys, "audit", "srs_7r", "--samples", "64", "--json")
+    assert payload["structurally_intolerant"] == ["joint4"]
+    status, out, err = run(capsys, "audit", "panda")
+    assert status == 0, err
+    assert "structurally intolerant" not in out

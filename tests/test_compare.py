@@ -55,6 +55,14 @@ def test_panda_design_is_ideal(panda_ready: Comparison) -> None:
     # Every column of the ideal design carries m/n of the task.
     np.testing.assert_allclose(np.sum(d.jacobian**2, axis=0), 6 / 7, atol=1e-10)
     np.testing.assert_allclose(locked(d.jacobian), ideal, atol=1e-10)
+    # The Givens design is ideal too, but farther away.
+    g = c.givens
+    np.testing.assert_allclose(np.sum(g.jacobian**2, axis=0), 6 / 7, atol=1e-10)
+    np.testing.assert_allclose(np.sum(c.givens_jacobian**2, axis=0), 6 / 7, atol=1e-10)
+    assert c.givens_distance == pytest.approx(
+        float(np.linalg.norm(d.normalised - c.givens_jacobian)), abs=1e-14
+    )
+    assert c.distance < c.givens_distance
 
 
 def test_panda_comparison_values(panda: Arm, panda_ready: Comparison) -> None:
@@ -69,10 +77,13 @@ def test_panda_comparison_values(panda: Arm, panda_ready: Comparison) -> None:
     np.testing.assert_allclose(c.norm_ratio**2 * c.target_share, c.measures.range_share, atol=1e-12)
     np.testing.assert_allclose(c.norm_ratio, np.sqrt(R / (6 / 7)), atol=1e-9)
     assert c.column_angle.shape == (7,)
-    assert np.all((c.column_angle >= 0) & (c.column_angle <= math.pi))
+    assert np.all((c.column_angle >= 0) & (c.column_angle <= math.pi / 2 + 1e-12))
     np.testing.assert_allclose(c.locked_ratio, c.measures.locked_sigma_min / s[0], atol=1e-12)
     np.testing.assert_allclose(c.locked_ratio, locked(J) / s[0], atol=1e-10)
     assert float(c.measures.worst_case) == pytest.approx(float(np.min(locked(J))), abs=1e-10)
+    # The issue's numbers: nearest 0.746 (the Givens design is at 1.93).
+    assert c.distance == pytest.approx(0.7462, abs=1e-4)
+    assert c.givens_distance == pytest.approx(1.929, abs=1e-3)
 
 
 def test_panda_angles_are_between_own_and_ideal_columns(
@@ -80,19 +91,21 @@ def test_panda_angles_are_between_own_and_ideal_columns(
 ) -> None:
     """The angle is that between the arm's normalised column and the design's column.
 
-    The normalised form V_1^T is defined up to a rotation of the task space: the Gram matrix
-    of its columns, V_1 V_1^T = J^+ J, is not. So it is rebuilt from J^+ J here and compared.
+    The normalised Jacobian is the polar factor (J J^T)^(-1/2) J, in the task axes: it is
+    rebuilt here from an eigendecomposition of J J^T, and its Gram matrix is J^+ J.
     """
     c = panda_ready
     J = panda.jacobian(panda.pose("ready"))
-    _, _, Vt = np.linalg.svd(J)
-    own = Vt[:6]
+    w, V = np.linalg.eigh(J @ J.T)
+    own = (V / np.sqrt(w)) @ V.T @ J
+    np.testing.assert_allclose(own, c.design.normalised, atol=1e-10)
     np.testing.assert_allclose(own.T @ own, np.linalg.pinv(J) @ J, atol=1e-10)
     ideal = c.design.jacobian
     cos = np.sum(own * ideal, axis=0) / (
         np.linalg.norm(own, axis=0) * np.linalg.norm(ideal, axis=0)
     )
     np.testing.assert_allclose(np.cos(c.column_angle), cos, atol=1e-9)
+    assert c.distance == pytest.approx(float(np.linalg.norm(own - ideal)), abs=1e-9)
 
 
 def test_already_ideal_arm() -> None:
@@ -100,10 +113,12 @@ def test_already_ideal_arm() -> None:
     c = compare_with_ideal(arm, arm.pose("isotropic"))
     assert c.target_share == pytest.approx(2 / 3)
     np.testing.assert_allclose(c.norm_ratio, 1.0, atol=1e-9)
-    # Already balanced (up to the 1e-14 rounding of the stored pose): at most a negligible
-    # rotation, so the design is the arm's own V^T and every column angle is ~0.
+    # Already balanced (up to the 1e-14 rounding of the stored pose): the nearest design is
+    # the arm's own normalised Jacobian, and the Givens sweeps barely rotate.
+    assert c.distance < 1e-6
+    np.testing.assert_allclose(c.design.jacobian, c.design.normalised, atol=1e-6)
     _, _, Vt = np.linalg.svd(arm.jacobian(arm.pose("isotropic")))
-    np.testing.assert_allclose(c.design.vt, Vt, atol=1e-6)
+    np.testing.assert_allclose(c.givens.vt, Vt, atol=1e-6)
     np.testing.assert_array_less(c.column_angle, 1e-6)
     assert float(fault_tolerance(c.design.jacobian).worst_case) == pytest.approx(
         ideal_worst_case(2, 3), abs=1e-10
@@ -116,7 +131,8 @@ def test_unbalanced_planar_pose_is_not_ideal() -> None:
     arm = load_arm("planar_3r_isotropic")
     c = compare_with_ideal(arm, arm.pose("ready"))
     assert float(np.max(np.abs(c.norm_ratio - 1.0))) > 1e-3
-    assert c.design.rotations > 0
+    assert c.givens.rotations > 0
+    assert c.distance > 1e-3
     assert float(np.max(c.column_angle)) > 1e-3
     # R_i sums to m, so the ratios**2 average to 1 at any full-rank pose.
     assert float(np.mean(c.norm_ratio**2)) == pytest.approx(1.0, abs=1e-12)
@@ -142,7 +158,32 @@ def test_to_dict_is_strict_json(panda_ready: Comparison) -> None:
     d = json.loads(json.dumps(panda_ready.to_dict(), allow_nan=False))
     assert d["robot"] == "panda"
     assert d["design"]["worst_case"] == pytest.approx(ideal_worst_case(6, 7), abs=1e-10)
+    assert d["givens"]["worst_case"] == pytest.approx(ideal_worst_case(6, 7), abs=1e-10)
     assert len(d["column_angle"]) == 7
+    assert d["distance"] == pytest.approx(panda_ready.distance)
+    assert d["design"]["distance"] == d["distance"]
+    assert d["design"]["start"] in {s["start"] for s in d["design"]["starts"]}
+    assert d["givens"]["distance"] == pytest.approx(panda_ready.givens_distance)
+    assert d["structurally_intolerant"] == [] and d["structural_explanation"] is None
+    assert d["notes"] == []
+
+
+def test_zero_column_has_a_null_angle_and_a_note() -> None:
+    arm = load_arm("panda", task="position")
+    c = compare_with_ideal(arm, arm.pose("ready"))
+    d = json.loads(json.dumps(c.to_dict(), allow_nan=False))
+    assert d["column_angle"][6] is None  # panda_joint7's axis passes through the TCP
+    assert all(a is not None for a in d["column_angle"][:6])
+    assert len(d["notes"]) == 1 and "panda_joint7" in d["notes"][0]
+    assert d["distance"] == pytest.approx(0.8966, abs=1e-4)
+    assert d["givens"]["distance"] == pytest.approx(1.553, abs=1e-3)
+
+
+def test_structurally_intolerant_arm_is_reported() -> None:
+    arm = load_arm("srs_7r")
+    d = compare_with_ideal(arm, arm.pose("ready")).to_dict()
+    assert d["structurally_intolerant"] == ["joint4"]
+    assert "joint4" in d["structural_explanation"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -154,7 +195,17 @@ def test_cli_compare_json(capsys) -> None:
     status, out, err = run(capsys, "compare", "panda", "--json")
     assert status == 0, err
     payload = json.loads(out)
-    for key in ("locked_ratio", "target_share", "column_angle", "norm_ratio", "design"):
+    for key in (
+        "locked_ratio",
+        "target_share",
+        "distance",
+        "column_angle",
+        "norm_ratio",
+        "design",
+        "givens",
+        "structurally_intolerant",
+        "structural_explanation",
+    ):
         assert key in payload, key
     assert payload["target_share"] == pytest.approx(6 / 7)
     arm = load_arm("panda")
@@ -163,6 +214,14 @@ def test_cli_compare_json(capsys) -> None:
     np.testing.assert_allclose(payload["locked_ratio"], ref.locked_ratio, atol=1e-12)
     vt = np.array(payload["design"]["vt"])
     np.testing.assert_allclose(vt @ vt.T, np.eye(7), atol=1e-12)
+    W = np.array(payload["design"]["jacobian"])
+    np.testing.assert_array_equal(W, vt[:6])
+    N = np.array(payload["normalised_jacobian"])
+    assert payload["distance"] == pytest.approx(float(np.linalg.norm(N - W)), abs=1e-12)
+    assert payload["distance"] == pytest.approx(ref.distance, abs=1e-12)
+    gvt = np.array(payload["givens"]["vt"])
+    np.testing.assert_allclose(gvt @ gvt.T, np.eye(7), atol=1e-12)
+    assert payload["givens"]["distance"] > payload["distance"]
 
 
 def test_cli_compare_png(capsys, tmp_path) -> None:

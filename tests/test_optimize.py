@@ -20,7 +20,14 @@ from cli_helpers import assert_one_line_error, run
 from ftarm.arm import Arm, load_arm
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import ideal_worst_case
-from ftarm.optimize import OBJECTIVES, Convergence, PoseResult, optimize_pose
+from ftarm.optimize import (
+    NO_SEARCH,
+    OBJECTIVES,
+    Convergence,
+    PoseResult,
+    optimize_pose,
+    work_plan,
+)
 
 # --------------------------------------------------------------------------------------------
 # Independent references
@@ -289,6 +296,68 @@ def test_relative_manipulability_is_for_single_failures() -> None:
 
 
 # --------------------------------------------------------------------------------------------
+# Structural zeros: no search
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_structurally_intolerant_arm_gets_no_search(objective: str) -> None:
+    """The S-R-S elbow leaves the pose task singular everywhere: value exactly 0, at once."""
+    arm = load_arm("srs_7r", task="pose")
+    r = optimize_pose(arm, objective=objective, budget=3.0)
+    assert r.value == 0.0
+    assert r.convergence.status == NO_SEARCH
+    assert r.convergence.local_runs == 0 and r.convergence.iterations == 0
+    assert r.convergence.message.startswith("no search: structurally intolerant: locking joint4")
+    assert r.structure is not None and r.structure.structurally_intolerant == ("joint4",)
+    np.testing.assert_array_equal(r.q, arm.pose("ready"))
+    J = arm.jacobian(r.q)
+    assert locked(J)[3] <= 1e-12 * sigma_1(J)  # the elbow's failure is fatal here too
+    assert r.confirmed_value == 0.0
+    d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
+    assert d["structurally_intolerant"] == ["joint4"]
+    assert "joint4" in d["structural_explanation"]
+    assert d["convergence"]["status"] == -1
+
+
+def test_structurally_intolerant_arm_with_a_target() -> None:
+    arm = load_arm("srs_7r", task="pose")
+    R, p = arm.tip_pose(arm.pose("ready"))
+    target = [*p, *pin.rpy.matrixToRpy(R)]
+    r = optimize_pose(arm, target=target, budget=0.1)
+    assert r.value == 0.0 and r.convergence.status == NO_SEARCH
+    assert r.tip_error is not None and max(r.tip_error) < 1e-6
+    assert r.convergence.constraint_residual < 1e-6
+
+
+def test_srs_arm_in_the_position_task_is_searched() -> None:
+    arm = load_arm("srs_7r", task="position")
+    r = optimize_pose(arm, budget=0.1)
+    assert r.convergence.status != NO_SEARCH
+    assert r.structure is not None and r.structure.structurally_intolerant == ()
+    assert r.value > 0.2
+    assert float(np.min(locked(arm.jacobian(r.q)))) == pytest.approx(r.value, abs=1e-9)
+    assert r.to_dict()["structural_explanation"] is None
+
+
+@pytest.mark.parametrize("name,task,failures", [("ur5", "pose", 1), ("spatial_4r", "position", 2)])
+def test_not_redundant_gets_no_search(name: str, task: str, failures: int) -> None:
+    r = optimize_pose(load_arm(name, task=task), failures=failures, budget=1.0)
+    assert r.value == 0.0 and r.convergence.status == NO_SEARCH
+    assert "not redundant" in r.convergence.message
+    assert r.structure is not None and r.structure.structurally_intolerant == ()
+
+
+def test_work_plan_shrinks_local_runs_beyond_seven_joints() -> None:
+    assert work_plan(3.0, 7) == (98304, 96)
+    assert work_plan(3.0, 3) == (98304, 96)
+    assert work_plan(3.0, 14) == (98304, 48)
+    assert work_plan(3.0, 40) == (98304, 17)
+    assert work_plan(0.01, 40) == (327, 4)
+    assert work_plan(0.001, 7) == (256, 4)
+
+
+# --------------------------------------------------------------------------------------------
 # JSON form
 # --------------------------------------------------------------------------------------------
 
@@ -315,6 +384,7 @@ def test_to_dict_is_strict_json(panda: Arm, panda_result: PoseResult) -> None:
         assert key in back, key
     for key in ("status", "iterations", "constraint_residual", "optimality_residual"):
         assert key in back["convergence"], key
+    assert back["structurally_intolerant"] == [] and back["structural_explanation"] is None
     assert back["robot"] == "panda"
     assert back["tip"] == panda.tip
     assert back["joint_names"] == list(panda.joint_names)
@@ -359,6 +429,18 @@ def test_cli_optimize_out(capsys, tmp_path) -> None:
         objective_value(arm.jacobian(q), "worst-case"), abs=1e-9
     )
     assert "panda_best_pose.json" in out
+
+
+def test_cli_optimize_structurally_intolerant(capsys) -> None:
+    status, out, err = run(capsys, "optimize", "srs_7r", "--json")
+    assert status == 0, err
+    payload = json.loads(out)
+    assert payload["value"] == 0.0
+    assert payload["structurally_intolerant"] == ["joint4"]
+    assert payload["convergence"]["status"] == -1
+    status, out, err = run(capsys, "optimize", "srs_7r")
+    assert status == 0, err
+    assert "no search was run" in out and "locking joint4" in out
 
 
 def test_cli_optimize_unknown_objective(capsys) -> None:

@@ -13,6 +13,7 @@ from ftarm.cli.options import (
     RobotRef,
     _direction,
     _progress,
+    echo_structure,
     emit_json,
     load_robot,
     pose_options,
@@ -189,6 +190,7 @@ def audit_cmd(
             f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
             f"{failures} joint(s) leaves it unable to move in some direction"
         )
+    echo_structure(result.structure)
 
 
 def _audit_workspace(
@@ -273,6 +275,9 @@ def _audit_workspace(
             [[k, f"{100 * v:.1f} %"] for k, v in shares.items()],
         )
     )
+    if result.structure is not None and result.structure.intolerant:
+        click.echo("")
+        echo_structure(result.structure)
     if out is not None:
         click.echo(f"\nwrote {csv_path} and {png_path}")
 
@@ -327,6 +332,7 @@ def _audit_trajectory(
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
+    echo_structure(result.structure)
     if png_path is not None:
         click.echo(f"wrote {png_path}")
 

@@ -162,6 +162,14 @@ def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) 
     return arm.check_q(arm.pose(name), within_limits=not allow), f"pose {name!r}"
 
 
+def echo_structure(structure: Any) -> None:
+    """Print the structural finding (:mod:`ftarm.structure`) when a joint's failure leaves
+    the task singular at every pose."""
+    if structure is not None and structure.intolerant:
+        names = ", ".join(structure.structurally_intolerant)
+        click.echo(f"structurally intolerant: {names}: {structure.explanation}")
+
+
 def _direction(u: Any, rows: Sequence[str]) -> str:
     order = np.argsort(-np.abs(u))
     parts = [f"{u[i]:+.2f} {rows[i]}" for i in order if abs(u[i]) >= 0.15][:3]

@@ -13,6 +13,7 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     _split,
+    echo_structure,
     emit_json,
     load_robot,
     pose_options,
@@ -86,6 +87,7 @@ def optimize_cmd(
     analytic gradients. Deterministic for a seed and budget.
     """
     from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
+    from ftarm.optimize import NO_SEARCH
 
     arm = load_robot(ref)
     path = None
@@ -101,6 +103,16 @@ def optimize_cmd(
         return
     c = result.convergence
     ft = result.measures
+    if c.status == NO_SEARCH:
+        click.echo(
+            f"{arm.name}: {objective} with {failures} locked joint(s), task {arm.task.name} "
+            f"(m = {arm.m}), n = {arm.n}: 0 at every pose, so no search was run"
+        )
+        click.echo(c.message.removeprefix("no search: "))
+        click.echo("q = [" + ", ".join(f"{v:.6f}" for v in result.q) + "] (the arm's default pose)")
+        if path is not None:
+            click.echo(f"wrote {path}")
+        return
     click.echo(
         f"{arm.name}: best pose for {objective} with {failures} locked joint(s), task "
         f"{arm.task.name} (m = {arm.m}), n = {arm.n}, L = {arm.length} m, seed {seed}, "
@@ -165,12 +177,16 @@ def compare_cmd(
     force: bool,
     as_json: bool,
 ) -> None:
-    """Compare ROBOT at a pose with the ideal fault-tolerant designs of the Givens algorithm.
+    """Compare ROBOT at a pose with the nearest ideal fault-tolerant design.
 
-    Reports the index against the ideal sqrt((n-m)/n), each joint's f_sigma_m / sigma_1 against
-    that line and its R_i against m/n; then runs the Givens algorithm from the arm's own V^T and
-    gives, per joint, the angle and norm ratio between the arm's normalised Jacobian column and
-    its ideal counterpart (ratio above 1: the joint carries too much).
+    The arm's normalised Jacobian N = (J J^T)^(-1/2) J is the arm with every singular value
+    set to 1. The ideal designs W have orthonormal rows and every column of squared norm m/n
+    (the optimal fault-tolerant configurations, worst case sqrt((n-m)/n)). The nearest ideal
+    design is the W that minimises the Frobenius distance ||N - W||; a column's sign does not
+    matter, since flipping it gives another ideal design. Reports that distance, each joint's
+    f_sigma_m / sigma_1 against the ideal and its R_i against m/n, and per joint the angle and
+    norm ratio between the arm's column and the design's (ratio above 1: the joint carries too
+    much). The Givens design from the arm's own V^T (the paper's algorithm) is given beside it.
     """
     from ftarm.compare import compare_with_ideal
     from ftarm.files import check_writable, prepare_folder
@@ -199,8 +215,8 @@ def compare_cmd(
         return
     ft = comp.measures
     click.echo(
-        f"{arm.name} at {label} against the ideal design, task {arm.task.name} (m = {arm.m}), "
-        f"n = {arm.n}\n"
+        f"{arm.name} at {label} against the nearest ideal design, task {arm.task.name} "
+        f"(m = {arm.m}), n = {arm.n}\n"
     )
     rows = [
         [
@@ -225,9 +241,13 @@ def compare_cmd(
         f"{float(ft.efficiency):.4f}"
     )
     click.echo(
-        f"nearest ideal design: Givens from the arm's V^T, {comp.design.sweeps} sweeps, "
-        f"{comp.design.rotations} rotations"
+        f"distance to the nearest ideal design ||N - W|| = {comp.distance:.4f} (found from the "
+        f"{comp.design.start} start); the Givens design from the arm's V^T is at "
+        f"{comp.givens_distance:.4f}"
     )
+    for note in comp.notes:
+        click.echo(f"note: {note}")
+    echo_structure(comp.structure)
     if png is not None:
         click.echo(f"wrote {png}")
 
