@@ -74,3 +74,45 @@ class JointNotFoundError(ModelError):
 
 class OutputError(FtarmError):
     """An output file cannot be written (exists, or its folder is not writable)."""
+
+
+class CellError(InvalidInputError):
+    """A cell (scene) description is wrong: unknown keys, bad values, an unreadable mesh.
+
+    Attributes:
+        source: Where the cell came from (a file path or a registry entry).
+        obstacle: The obstacle's name or number, or ``None`` for the file as a whole.
+    """
+
+    def __init__(self, message: str, *, source: str = "", obstacle: str | None = None) -> None:
+        super().__init__(message)
+        self.source = source
+        self.obstacle = obstacle
+
+
+class CollisionModelError(ModelError):
+    """The collision model cannot be built: an SRDF naming unknown links, no geometry, ...
+
+    Attributes:
+        source: The file at fault (an SRDF or a URDF), or ``""``.
+        names: The names at fault (e.g. unknown links).
+    """
+
+    def __init__(self, message: str, *, source: str = "", names: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.source = source
+        self.names = names
+
+
+class NoFeasiblePoseError(InvalidInputError):
+    """No sampled pose satisfies the clearance and joint-limit constraints.
+
+    Attributes:
+        tried: How many poses were tested.
+        clearance: The clearance asked for [m].
+    """
+
+    def __init__(self, message: str, *, tried: int, clearance: float) -> None:
+        super().__init__(message)
+        self.tried = tried
+        self.clearance = clearance

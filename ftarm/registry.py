@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -43,6 +43,10 @@ class RobotSpec:
         task: Default task space name.
         length: Default characteristic length [m].
         poses: Named poses, one value per arm joint [rad or m].
+        srdf: The SRDF whose disabled pairs are not tested for self-collision, or ``None``
+            (then MoveIt's rule is used, see :mod:`ftarm.srdf`).
+        cell: The default cell: the ``[cell]`` table, in the format of a cell file
+            (:mod:`ftarm.cell`), in the base frame.
     """
 
     name: str
@@ -57,6 +61,8 @@ class RobotSpec:
     task: str
     length: float
     poses: dict[str, tuple[float, ...]]
+    srdf: Path | None = None
+    cell: dict[str, Any] = field(default_factory=dict)
 
 
 def robots_dir() -> Path:
@@ -127,6 +133,8 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             task=raw["task"],
             length=float(raw["length"]),
             poses=poses,
+            srdf=(base / raw["srdf"]).resolve() if "srdf" in raw else None,
+            cell=dict(raw.get("cell", {})),
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None
