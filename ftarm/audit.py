@@ -20,7 +20,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm
-from ftarm.exceptions import InvalidInputError
+from ftarm.collision import Clearance, CollisionModel
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
 
 #: Percentiles reported by a workspace audit.
@@ -44,21 +45,27 @@ class PoseAudit:
         q: The configuration [rad or m].
         measures: The measures of the task Jacobian at ``q``.
         jacobian: The task Jacobian (unitless), ``(m, n)``.
+        clearance: The closest pair on the exact meshes, or ``None`` when not measured.
     """
 
     info: dict[str, Any]
     q: NDArray[np.float64]
     measures: FaultTolerance
     jacobian: NDArray[np.float64]
+    clearance: Clearance | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: the identity keys, ``q``, ``jacobian`` and the measures' keys."""
-        return {
+        """JSON form: the identity keys, ``q``, ``jacobian``, the measures' keys and, when
+        measured, the clearance keys (``min_distance``, ``closest_pair``, ...)."""
+        out = {
             **self.info,
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
             **self.measures.to_dict(),
         }
+        if self.clearance is not None:
+            out.update(self.clearance.to_dict())
+        return out
 
 
 def audit_pose(
@@ -68,6 +75,7 @@ def audit_pose(
     failures: int = 1,
     within_limits: bool = True,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    collisions: CollisionModel | None = None,
 ) -> PoseAudit:
     """Measure an arm's fault tolerance at one configuration.
 
@@ -77,6 +85,7 @@ def audit_pose(
         failures: Number of joints locked at once.
         within_limits: Refuse a configuration outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
+        collisions: Also report the closest pair of this collision model (exact meshes).
 
     Returns:
         The :class:`PoseAudit`.
@@ -88,6 +97,7 @@ def audit_pose(
         q=qv,
         measures=fault_tolerance(J, failures, max_subsets=max_subsets),
         jacobian=J,
+        clearance=None if collisions is None else collisions.check(qv),
     )
 
 
@@ -134,6 +144,8 @@ class WorkspaceAudit:
         worst_case: Worst case at each pose, ``(samples,)``.
         index: Index at each pose, ``(samples,)``.
         critical: Index into ``subsets`` of the critical subset at each pose.
+        drawn: Poses drawn; more than ``samples`` when only clear poses were measured.
+        clearance: The clearance [m] a pose had to pass to be measured, or ``None``.
     """
 
     info: dict[str, Any]
@@ -146,6 +158,8 @@ class WorkspaceAudit:
     worst_case: NDArray[np.float64] = field(repr=False)
     index: NDArray[np.float64] = field(repr=False)
     critical: NDArray[np.int64] = field(repr=False)
+    drawn: int = 0
+    clearance: float | None = None
 
     @property
     def worst_case_distribution(self) -> Distribution:
@@ -192,6 +206,14 @@ class WorkspaceAudit:
             "critical_share": {
                 self.subset_label(i): float(c) / self.samples for i, c in enumerate(counts)
             },
+            "collision_free": None
+            if self.clearance is None
+            else {
+                "clearance": self.clearance,
+                "drawn": self.drawn,
+                "rejected": self.drawn - self.samples,
+                "rejected_share": (self.drawn - self.samples) / self.drawn,
+            },
         }
 
 
@@ -225,6 +247,8 @@ def audit_workspace(
     max_subsets: int = DEFAULT_MAX_SUBSETS,
     progress: ProgressCallback | None = None,
     sink: SampleSink | None = None,
+    clear_of: CollisionModel | None = None,
+    clearance: float = 0.0,
 ) -> WorkspaceAudit:
     """Measure fault tolerance over quasi-random (scrambled Sobol) poses within the limits.
 
@@ -238,6 +262,12 @@ def audit_workspace(
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called with the number of poses done after each chunk.
         sink: Called with each chunk's configurations and measures (e.g. to write a CSV).
+        clear_of: Measure only the poses that this collision model finds ``clearance``
+            apart (convex hulls, conservative); the others count as rejected.
+        clearance: The clearance of ``clear_of`` [m].
+
+    Raises:
+        NoFeasiblePoseError: when ``clear_of`` rejects every pose.
 
     Returns:
         The :class:`WorkspaceAudit`.
@@ -250,24 +280,35 @@ def audit_workspace(
     index = np.empty(samples)
     critical = np.empty(samples, dtype=np.int64)
     ft: FaultTolerance | None = None
-    done = 0
-    while done < samples:
-        size = min(chunk, samples - done)
+    drawn = done = 0
+    while drawn < samples:
+        size = min(chunk, samples - drawn)
         Q = points.draw(size, arm.kin.lower, arm.kin.upper)
-        ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
-        worst[done : done + size] = ft.worst_case
-        index[done : done + size] = ft.index
-        codes = np.argmin(ft.locked_sigma_min, axis=-1)
-        critical[done : done + size] = codes
-        if sink is not None:
-            sink(Q, ft)
-        done += size
+        drawn += size
+        if clear_of is not None:
+            Q = Q[[clear_of.is_clear(q, clearance) for q in Q]]
+        if len(Q):
+            ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+            end = done + len(Q)
+            worst[done:end] = ft.worst_case
+            index[done:end] = ft.index
+            critical[done:end] = np.argmin(ft.locked_sigma_min, axis=-1)
+            if sink is not None:
+                sink(Q, ft)
+            done = end
         if progress is not None:
             progress(size)
-    assert ft is not None
+    if ft is None:
+        raise NoFeasiblePoseError(
+            f"none of the {samples} sampled poses of {arm.name} is {clearance:g} m clear of "
+            "itself and its cell; check the cell's obstacles against the arm's base",
+            tried=samples,
+            clearance=clearance,
+        )
+    worst, index, critical = worst[:done], index[:done], critical[:done]
     return WorkspaceAudit(
         info=arm.info(),
-        samples=samples,
+        samples=done,
         seed=seed,
         failures=failures,
         threshold=threshold,
@@ -276,6 +317,8 @@ def audit_workspace(
         worst_case=worst,
         index=index,
         critical=critical,
+        drawn=drawn,
+        clearance=None if clear_of is None else clearance,
     )
 
 
@@ -289,6 +332,7 @@ class TrajectoryAudit:
         has_time: Whether ``time`` came from the file.
         Q: Configurations ``(steps, n)``.
         measures: Measures at every step (batch shape ``(steps,)``).
+        clearances: The closest pair at every step (exact meshes), or ``None``.
     """
 
     info: dict[str, Any]
@@ -296,6 +340,7 @@ class TrajectoryAudit:
     has_time: bool
     Q: NDArray[np.float64]
     measures: FaultTolerance
+    clearances: tuple[Clearance, ...] | None = None
 
     @property
     def weakest_step(self) -> int:
@@ -326,6 +371,23 @@ class TrajectoryAudit:
             "weakest_critical_joint": labels[w],
             "weakest_q": self.Q[w].tolist(),
             "ideal": ft.ideal,
+            **self._clearance_dict(),
+        }
+
+    def _clearance_dict(self) -> dict[str, Any]:
+        if self.clearances is None or self.clearances[0].closest is None:
+            return {}
+        steps = [c.to_dict() for c in self.clearances]
+        d = np.array([c.min_distance for c in self.clearances])
+        k = int(np.argmin(d))
+        return {
+            "min_distance": [s["min_distance"] for s in steps],
+            "closest_pair": [s["closest_pair"] for s in steps],
+            "in_collision": [s["in_collision"] for s in steps],
+            "closest_step": k,
+            "closest_distance": float(d[k]),
+            "closest_step_pair": steps[k]["closest_pair"],
+            "colliding_steps": int(sum(s["in_collision"] for s in steps)),
         }
 
 
@@ -401,6 +463,7 @@ def audit_trajectory(
     failures: int = 1,
     within_limits: bool = True,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    collisions: CollisionModel | None = None,
 ) -> TrajectoryAudit:
     """Measure fault tolerance at every step of a trajectory.
 
@@ -411,6 +474,7 @@ def audit_trajectory(
         failures: Joints locked at once.
         within_limits: Refuse steps outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
+        collisions: Also report the closest pair of this collision model at every step.
 
     Returns:
         The :class:`TrajectoryAudit`.
@@ -420,4 +484,12 @@ def audit_trajectory(
     if t.shape != (len(Qa),):
         raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")
     ft = fault_tolerance(arm.jacobians(Qa), failures, max_subsets=max_subsets)
-    return TrajectoryAudit(info=arm.info(), time=t, has_time=time is not None, Q=Qa, measures=ft)
+    clearances = None if collisions is None else tuple(collisions.check(q) for q in Qa)
+    return TrajectoryAudit(
+        info=arm.info(),
+        time=t,
+        has_time=time is not None,
+        Q=Qa,
+        measures=ft,
+        clearances=clearances,
+    )

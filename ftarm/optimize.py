@@ -14,6 +14,12 @@ With a target, the tip must reach a position (or pose). The seeds then come from
 least-squares inverse kinematics started from Sobol poses, and the equality constraints join
 the local stage.
 
+A pose a real cell can use (:mod:`ftarm.constraints`): by default every joint keeps a margin
+from its limits (the bounds are narrowed), and every tested pair of the collision model
+(:mod:`ftarm.collision`: the arm itself and its cell) stays a clearance apart. The global
+stage keeps only seeds that pass the clearance test; the local stage adds one smooth
+inequality per pair, with analytic gradients. The result is re-checked on the exact meshes.
+
 The work plan (how many samples and seeds) follows from the budget alone, not from a clock,
 so a run is deterministic for a given seed and budget. The value is confirmed at the end by
 recomputing it from scratch, with a fresh arm and one SVD per locked joint.
@@ -32,7 +38,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
-from ftarm.exceptions import InvalidInputError
+from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
 from ftarm.gradients import (
     locked_sigma_gradients,
     relative_manipulability_gradients,
@@ -52,6 +59,13 @@ STARTS_PER_SECOND = 32
 
 #: Maximum SLSQP iterations per local run.
 LOCAL_MAXITER = 200
+
+#: With a clearance, the global pool holds this many candidates per local seed (they are
+#: tested best first until enough seeds pass).
+POOL_PER_START = 64
+
+#: Poses drawn to find a first clear seed when none of the pool is clear.
+FEASIBILITY_TRIES = 4096
 
 ProgressCallback = Callable[[str, int, int], None]
 
@@ -103,6 +117,10 @@ class PoseResult:
         tip_error: Distance from the target position [m] and, with an orientation, the
             rotation angle to it [rad]; ``None`` without a target.
         start_values: The value reached from each local seed, best first.
+        cell: What the pose means in its cell (:meth:`ftarm.constraints.ActiveConstraints.report`):
+            ``min_distance`` [m] and ``closest_pair`` on the exact meshes, ``witness_points``,
+            ``limit_margin`` (smallest joint margin) [rad or m], ``tip_position`` [m], the
+            ``clearance_check`` verdict and the ``constraints`` used.
     """
 
     info: dict[str, Any]
@@ -118,6 +136,7 @@ class PoseResult:
     target: tuple[float, ...] | None
     tip_error: tuple[float, ...] | None
     start_values: tuple[float, ...]
+    cell: dict[str, Any]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form: identity keys, ``q``, ``objective``, ``value``, ``seconds``, the
@@ -146,6 +165,7 @@ class PoseResult:
             "target": None if self.target is None else list(self.target),
             "tip_error": None if self.tip_error is None else list(self.tip_error),
             "start_values": list(self.start_values),
+            **self.cell,
         }
         out.update(self.measures.to_dict())
         return out
@@ -171,8 +191,13 @@ class _Problem:
         failures: int,
         target: NDArray[np.float64] | None,
         max_subsets: int,
+        active: ActiveConstraints,
     ) -> None:
         self.arm = arm
+        self.active = active
+        self.lower = active.lower
+        self.upper = active.upper
+        self.clearance = active.clearance
         self.objective = objective
         self.failures = failures
         self.target = target
@@ -255,7 +280,6 @@ def _ik_seeds(
     problem: _Problem, starts: NDArray[np.float64], iterations: int = 60
 ) -> list[NDArray[np.float64]]:
     """Damped least-squares IK from each start; keep those that reach the target."""
-    arm = problem.arm
     out = []
     for q0 in starts:
         q = q0.copy()
@@ -265,20 +289,27 @@ def _ik_seeds(
                 break
             A = problem.tip_residual_jacobian(q)
             step = A.T @ np.linalg.solve(A @ A.T + 1e-4 * np.eye(len(r)), r)
-            q = np.clip(q - step, arm.kin.lower, arm.kin.upper)
-        if np.linalg.norm(problem.tip_residual(q)) < 1e-6:
+            q = np.clip(q - step, problem.lower, problem.upper)
+        if np.linalg.norm(problem.tip_residual(q)) < 1e-6 and problem.active.passes(q):
             out.append(q)
     return out
 
 
 def _distinct_best(
-    Q: NDArray[np.float64], values: NDArray[np.float64], count: int, span: NDArray[np.float64]
+    Q: NDArray[np.float64],
+    values: NDArray[np.float64],
+    count: int,
+    span: NDArray[np.float64],
+    active: ActiveConstraints | None,
 ) -> list[NDArray[np.float64]]:
-    """The ``count`` best poses, skipping any within 5 % of the range of a better one."""
+    """The ``count`` best poses that pass the clearance test (with ``active``), skipping any
+    within 5 % of the range of a better one."""
     chosen: list[NDArray[np.float64]] = []
     for i in np.argsort(-values, kind="stable"):
         q = Q[i]
-        if all(np.max(np.abs(q - c) / span) > 0.05 for c in chosen):
+        if all(np.max(np.abs(q - c) / span) > 0.05 for c in chosen) and (
+            active is None or active.passes(q)
+        ):
             chosen.append(q)
             if len(chosen) == count:
                 break
@@ -293,7 +324,7 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
     n = arm.n
     t0 = float(np.min(problem.values(q0)))
     x0 = np.concatenate((q0, [t0]))
-    bounds = [(lo, hi) for lo, hi in zip(arm.kin.lower, arm.kin.upper, strict=True)]
+    bounds = [(lo, hi) for lo, hi in zip(problem.lower, problem.upper, strict=True)]
     bounds.append((0.0, None))
 
     def fun(x: NDArray[np.float64]) -> float:
@@ -312,6 +343,17 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
         return np.hstack((grad, -np.ones((grad.shape[0], 1))))
 
     constraints: list[dict[str, Any]] = [{"type": "ineq", "fun": cons, "jac": cons_jac}]
+    clearance = problem.clearance
+    if clearance is not None:
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda x: clearance.evaluate(x[:n])[0],
+                "jac": lambda x: np.hstack(
+                    (clearance.evaluate(x[:n])[1], np.zeros((clearance.size, 1)))
+                ),
+            }
+        )
     if problem.target is not None:
         constraints.append(
             {
@@ -334,8 +376,10 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
         constraints=constraints,
         options={"maxiter": LOCAL_MAXITER, "ftol": 1e-12},
     )
-    q = np.clip(res.x[:n], arm.kin.lower, arm.kin.upper)
+    q = np.clip(res.x[:n], problem.lower, problem.upper)
     if problem.target is not None and np.linalg.norm(problem.tip_residual(q)) > 1e-6:
+        return q0, t0, res
+    if clearance is not None and not clearance.passes(q):
         return q0, t0, res
     value = float(np.min(problem.values(q)))
     if value < t0:  # never return worse than the seed
@@ -355,22 +399,35 @@ def _optimality(
     G = grad[active]  # (a, n)
     arm = problem.arm
     span = arm.kin.upper - arm.kin.lower
-    at_bound = (q <= arm.kin.lower + 1e-7 * span) | (q >= arm.kin.upper - 1e-7 * span)
+    at_bound = (q <= problem.lower + 1e-7 * span) | (q >= problem.upper - 1e-7 * span)
     keep = ~at_bound
     G = G[:, keep]
+    C = np.zeros((0, int(keep.sum())))
+    if problem.clearance is not None:
+        c, dc = problem.clearance.evaluate(q)
+        C = dc[c <= 1e-7][:, keep]  # active clearance constraints (m per rad or m)
     if problem.target is not None and G.shape[1]:
         A = problem.tip_residual_jacobian(q)[:, keep]
         # Remove the components the target constraints can absorb.
         basis, _, _ = np.linalg.svd(A.T, full_matrices=False)
         G = G - (G @ basis) @ basis.T
+        C = C - (C @ basis) @ basis.T
     if G.shape[1] == 0:
         return 0.0, tuple(int(a) for a in active)
+    # KKT of max t s.t. g_f >= t, c_k >= 0: sum_f lam_f grad g_f + sum_k mu_k grad c_k = 0,
+    # lam, mu >= 0, sum lam = 1.
     w = 1e3 * max(1.0, float(np.max(np.abs(G))))
-    M = np.vstack((G.T, w * np.ones((1, len(active)))))
+    M = np.vstack(
+        (
+            np.hstack((G.T, C.T)),
+            np.concatenate((w * np.ones(len(active)), np.zeros(len(C))))[None, :],
+        )
+    )
     rhs = np.concatenate((np.zeros(G.shape[1]), [w]))
-    lam, _ = nnls(M, rhs)
-    lam = lam / max(lam.sum(), 1e-300)
-    return float(np.linalg.norm(G.T @ lam)), tuple(int(a) for a in active)
+    sol, _ = nnls(M, rhs)
+    scale = max(sol[: len(active)].sum(), 1e-300)
+    residual = (G.T @ sol[: len(active)] + C.T @ sol[len(active) :]) / scale
+    return float(np.linalg.norm(residual)), tuple(int(a) for a in active)
 
 
 def optimize_pose(
@@ -382,6 +439,7 @@ def optimize_pose(
     seed: int = 0,
     budget: float = DEFAULT_BUDGET,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    constraints: Constraints | None = None,
     progress: ProgressCallback | None = None,
 ) -> PoseResult:
     """Search the configuration that maximises the worst-case locked dexterity.
@@ -400,31 +458,39 @@ def optimize_pose(
             on a clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm
             takes well under the budget (scripts/bench_optimize.py measures it).
         max_subsets: Cap on ``C(n, failures)``.
+        constraints: What the pose must satisfy (:class:`ftarm.constraints.Constraints`);
+            ``None``: the defaults (10 mm clear of itself and of the default cell, 5 % of each
+            range inside the limits); :data:`ftarm.constraints.UNCONSTRAINED` for none.
         progress: Called as ``progress(stage, done, total)``.
 
     Returns:
         The :class:`PoseResult`.
+
+    Raises:
+        NoFeasiblePoseError: when no sampled pose is clear (or reaches the target clear).
     """
     objective = _parse_objective(objective, failures)
     if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
         raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
     target_arr = _parse_target(arm, target)
     started = time.perf_counter()
-    problem = _Problem(arm, objective, failures, target_arr, max_subsets)
+    active = resolve(arm, constraints)
+    problem = _Problem(arm, objective, failures, target_arr, max_subsets, active)
     samples = int(max(256, SAMPLES_PER_SECOND * budget))
     starts = int(max(4, round(STARTS_PER_SECOND * budget)))
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
+    lower, upper = problem.lower, problem.upper
 
     if target_arr is None:
         # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
         # does not grow with the budget.
-        pool = max(64, 32 * starts)
+        pool = max(64, (32 if active.clearance is None else POOL_PER_START) * starts)
         best_Q = np.empty((0, arm.n))
         best_v = np.empty(0)
         chunk = 4096
         for i in range(0, samples, chunk):
-            Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
+            Q = points.draw(min(chunk, samples - i), lower, upper)
             ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
             v = np.min(_objective_values(ft, objective), axis=-1)
             best_Q = np.concatenate((best_Q, Q))
@@ -434,22 +500,27 @@ def optimize_pose(
                 best_Q, best_v = best_Q[keep], best_v[keep]
             if progress is not None:
                 progress("global", min(i + chunk, samples), samples)
-        seeds = _distinct_best(best_Q, best_v, starts, span)
+        seeds = _distinct_best(best_Q, best_v, starts, span, active)
+        if not seeds:
+            seeds = _first_clear(problem, points)
     else:
         tries = max(4 * starts, 32)
-        Q = points.draw(tries, arm.kin.lower, arm.kin.upper)
+        Q = points.draw(tries, lower, upper)
         found = _ik_seeds(problem, Q)
         if not found:
-            raise InvalidInputError(
+            clear = "" if active.clearance is None else " and is clear of the arm and its cell"
+            raise NoFeasiblePoseError(
                 f"no pose of {arm.name} within its joint limits puts the tip at the target "
-                f"{target_arr.tolist()} (tried {tries} inverse-kinematics starts); check that it "
-                "is within reach and in the world frame [m, rad]"
+                f"{target_arr.tolist()}{clear} (tried {tries} inverse-kinematics starts); check "
+                "that it is within reach and in the world frame [m, rad]",
+                tried=tries,
+                clearance=active.options.clearance if active.clearance is not None else 0.0,
             )
         if progress is not None:
             progress("global", tries, tries)
         Qf = np.array(found)
         vals = np.array([float(np.min(problem.values(q))) for q in Qf])
-        seeds = _distinct_best(Qf, vals, starts, span)
+        seeds = _distinct_best(Qf, vals, starts, span, None)
         samples = tries
 
     best: tuple[NDArray[np.float64], float, Any] | None = None
@@ -467,8 +538,10 @@ def optimize_pose(
     value = float(np.min(vals_q))
     violation = [
         0.0,
-        float(np.max(np.maximum(arm.kin.lower - q, 0)) + np.max(np.maximum(q - arm.kin.upper, 0))),
+        float(np.max(np.maximum(lower - q, 0)) + np.max(np.maximum(q - upper, 0))),
     ]
+    if problem.clearance is not None:
+        violation.append(float(max(0.0, -np.min(problem.clearance.evaluate(q)[0]))))
     tip_error: tuple[float, ...] | None = None
     if target_arr is not None:
         r = problem.tip_residual(q)
@@ -477,10 +550,11 @@ def optimize_pose(
         tip_error = (float(np.linalg.norm(p - target_arr[:3])),)
         if problem.target_rotation is not None:
             tip_error += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
-    optimality, active = _optimality(problem, q, value)
+    optimality, active_subsets = _optimality(problem, q, value)
     seconds = time.perf_counter() - started
 
-    # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset.
+    # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset, and
+    # re-check the clearance on the exact meshes.
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, failures, max_subsets=max_subsets)
     confirmed = float(np.min(_confirm_values(J, ft, objective)))
@@ -499,7 +573,7 @@ def optimize_pose(
             iterations=int(res.nit),
             constraint_residual=max(violation),
             optimality_residual=optimality,
-            active=tuple(_active_subsets(ft, active)),
+            active=tuple(_active_subsets(ft, active_subsets)),
             local_runs=len(seeds),
             samples=samples,
         ),
@@ -507,6 +581,24 @@ def optimize_pose(
         target=None if target_arr is None else tuple(float(v) for v in target_arr),
         tip_error=tip_error,
         start_values=tuple(sorted(reached, reverse=True)),
+        cell=active.report(arm, q),
+    )
+
+
+def _first_clear(problem: _Problem, points: SobolPoints) -> list[NDArray[np.float64]]:
+    """The first clear pose of the Sobol stream (when none of the pool is), or an error."""
+    active = problem.active
+    Q = points.draw(FEASIBILITY_TRIES, problem.lower, problem.upper)
+    for q in Q:
+        if active.passes(q):
+            return [q]
+    clearance = active.options.clearance
+    raise NoFeasiblePoseError(
+        f"no sampled pose of {problem.arm.name} is {clearance:g} m clear of itself and its cell "
+        f"(tested the best of the global stage and {FEASIBILITY_TRIES} more poses); check the "
+        "cell's obstacles against the arm's base, or lower the clearance",
+        tried=FEASIBILITY_TRIES,
+        clearance=clearance,
     )
 
 

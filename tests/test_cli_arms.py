@@ -276,8 +276,10 @@ def test_audit_json_matches_library(capsys):
     arm = load_arm("kinova")
     payload = run_json(capsys, "audit", "kinova", "--json")
     from ftarm.audit import audit_pose
+    from ftarm.collision import arm_collision_model
 
-    expected = audit_pose(arm, arm.pose("ready")).to_dict()
+    expected = audit_pose(arm, arm.pose("ready"), collisions=arm_collision_model(arm)).to_dict()
     assert set(payload) == set(expected)
+    assert payload["closest_pair"] == expected["closest_pair"]
     assert payload["worst_case"] == pytest.approx(expected["worst_case"], abs=1e-14)
     assert payload["critical_joint"] == expected["critical_joint"]

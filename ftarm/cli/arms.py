@@ -13,7 +13,10 @@ from ftarm.cli.options import (
     RobotRef,
     _direction,
     _progress,
+    cell_options,
+    clearance_option,
     emit_json,
+    load_cell_choice,
     load_robot,
     pose_options,
     resolve_q,
@@ -90,6 +93,14 @@ def robots_cmd(as_json: bool) -> None:
     type=click.Path(dir_okay=False),
     help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
 )
+@cell_options
+@clearance_option
+@click.option(
+    "--collision-free",
+    is_flag=True,
+    help="Workspace audit: measure only the poses --clearance clear of the arm itself and its "
+    "cell (convex hulls), and report the share that fail.",
+)
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the CSV and PNG outputs.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
@@ -104,6 +115,11 @@ def audit_cmd(
     seed: int,
     threshold: float,
     trajectory: str | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    collision_free: bool,
     out: str | None,
     force: bool,
     as_json: bool,
@@ -113,9 +129,12 @@ def audit_cmd(
     At a pose: a row per joint with the dexterity left after its failure (f_sigma_m), its share
     of the healthy sigma_m, the range and null-space shares R_i and N_i, the relative
     manipulability and the task direction that loses most; then the worst case, the critical
-    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency.
+    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency; and
+    the closest pair of links (or link and obstacle of the cell) on the exact meshes. Along a
+    trajectory, the same clearance at every step.
     """
     from ftarm import audit as audit_mod
+    from ftarm.collision import arm_collision_model
 
     if samples is not None and trajectory is not None:
         raise click.UsageError("give --samples or --trajectory, not both")
@@ -125,20 +144,51 @@ def audit_cmd(
         raise click.UsageError(
             "--pose and --q are for one pose; not with --samples or --trajectory"
         )
+    if collision_free and samples is None:
+        raise click.UsageError("--collision-free goes with --samples")
+    if not clearance >= 0:
+        raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")
+    cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
+    model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    collisions = model if model.n_pairs else None
     if samples is not None:
-        _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
+        _audit_workspace(
+            arm,
+            samples,
+            seed,
+            threshold,
+            failures,
+            max_subsets,
+            out,
+            force,
+            as_json,
+            (collisions, clearance) if collision_free else None,
+        )
         return
     if trajectory is not None:
         _audit_trajectory(
-            arm, trajectory, failures, max_subsets, allow_outside_limits, out, force, as_json
+            arm,
+            trajectory,
+            failures,
+            max_subsets,
+            allow_outside_limits,
+            out,
+            force,
+            as_json,
+            collisions,
         )
         return
     if out is not None:
         raise click.UsageError("--out goes with --samples or --trajectory")
     q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
     result = audit_mod.audit_pose(
-        arm, q, failures=failures, within_limits=not allow_outside_limits, max_subsets=max_subsets
+        arm,
+        q,
+        failures=failures,
+        within_limits=not allow_outside_limits,
+        max_subsets=max_subsets,
+        collisions=collisions,
     )
     if as_json:
         emit_json(result.to_dict())
@@ -189,6 +239,25 @@ def audit_cmd(
             f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
             f"{failures} joint(s) leaves it unable to move in some direction"
         )
+    click.echo(_clearance_line(result.clearance, model))
+
+
+def _clearance_line(clearance: Any, model: Any) -> str:
+    """One line: the closest pair and its distance, or why there is none."""
+    if clearance is None or clearance.closest is None:
+        return "clearance: this arm has no collision geometry; nothing to test"
+    a, b = clearance.closest.pair
+    state = "IN CONTACT" if clearance.in_collision else "clear"
+    rule = (
+        ""
+        if model.pair_source != "inferred"
+        else " (no SRDF: adjacent links and pairs touching at every sampled pose are not tested;"
+        " pass --srdf FILE)"
+    )
+    return (
+        f"clearance {clearance.min_distance * 1e3:.1f} mm between {a} and {b} (exact meshes, "
+        f"cell: {model.cell.source}): {state}{rule}"
+    )
 
 
 def _audit_workspace(
@@ -201,6 +270,7 @@ def _audit_workspace(
     out: str | None,
     force: bool,
     as_json: bool,
+    clear_of: tuple[Any, float] | None,
 ) -> None:
     from ftarm.audit import audit_workspace, check_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
@@ -234,6 +304,8 @@ def _audit_workspace(
             max_subsets=max_subsets,
             progress=bar.update,
             sink=sink,
+            clear_of=None if clear_of is None else clear_of[0],
+            clearance=0.0 if clear_of is None else clear_of[1],
         )
     if png_path is not None:
         from ftarm.plots import workspace_figure
@@ -248,9 +320,17 @@ def _audit_workspace(
         return
     wc, ix = result.worst_case_distribution, result.index_distribution
     click.echo(
-        f"{arm.name}: {samples} Sobol poses (seed {seed}), task {arm.task.name} (m = {arm.m}), "
-        f"n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)\n"
+        f"{arm.name}: {result.samples} Sobol poses (seed {seed}), task {arm.task.name} "
+        f"(m = {arm.m}), n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)"
     )
+    free = payload["collision_free"]
+    if free is not None:
+        click.echo(
+            f"only poses {free['clearance'] * 1e3:g} mm clear of the arm and its cell: "
+            f"{free['rejected']} of {free['drawn']} drawn ({100 * free['rejected_share']:.1f} %) "
+            "failed and were not measured"
+        )
+    click.echo("")
     head = ["", *[f"p{p}" for p in wc.percentiles]]
     click.echo(
         format_table(
@@ -286,6 +366,7 @@ def _audit_trajectory(
     out: str | None,
     force: bool,
     as_json: bool,
+    collisions: Any,
 ) -> None:
     from ftarm.audit import audit_trajectory, read_trajectory
     from ftarm.files import check_writable, prepare_folder
@@ -295,7 +376,13 @@ def _audit_trajectory(
         png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
     Q, time = read_trajectory(trajectory, arm.joint_names)
     result = audit_trajectory(
-        arm, Q, time, failures=failures, within_limits=not allow, max_subsets=max_subsets
+        arm,
+        Q,
+        time,
+        failures=failures,
+        within_limits=not allow,
+        max_subsets=max_subsets,
+        collisions=collisions,
     )
     if png_path is not None:
         from ftarm.plots import trajectory_figure
@@ -308,17 +395,26 @@ def _audit_trajectory(
         emit_json(payload)
         return
     unit = "s" if result.has_time else "step"
+    distances = payload.get("min_distance", [None] * len(payload["time"]))
     rows = [
-        [f"{t:g}", w, c]
-        for t, w, c in zip(
-            payload["time"], payload["worst_case"], payload["critical_joint"], strict=True
+        [f"{t:g}", w, c, "-" if d is None else f"{d * 1e3:.1f}"]
+        for t, w, c, d in zip(
+            payload["time"],
+            payload["worst_case"],
+            payload["critical_joint"],
+            distances,
+            strict=True,
         )
     ]
     if len(rows) > 40:
         stride = int(np.ceil(len(rows) / 40))
         rows = rows[::stride]
         click.echo(f"(every {stride}th of {payload['steps']} steps)")
-    click.echo(format_table([f"time [{unit}]", "worst case", "critical joint"], rows, digits=4))
+    click.echo(
+        format_table(
+            [f"time [{unit}]", "worst case", "critical joint", "clearance [mm]"], rows, digits=4
+        )
+    )
     when = (
         f"at {payload['weakest_time']:g} s" if result.has_time else "(the file has no time column)"
     )
@@ -327,6 +423,12 @@ def _audit_trajectory(
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
+    if "closest_step" in payload:
+        a, b = payload["closest_step_pair"]
+        click.echo(
+            f"closest step {payload['closest_step']}: {payload['closest_distance'] * 1e3:.1f} mm "
+            f"between {a} and {b} (exact meshes); {payload['colliding_steps']} step(s) in contact"
+        )
     if png_path is not None:
         click.echo(f"wrote {png_path}")
 

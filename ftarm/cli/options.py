@@ -212,3 +212,101 @@ def search_options(func: Any) -> Any:
     for option in reversed(options):
         func = option(func)
     return func
+
+
+def cell_options(func: Any) -> Any:
+    """--cell / --no-cell / --srdf: the arm's surroundings and its self-collision pairs."""
+    options = [
+        click.option(
+            "--cell",
+            "cell_file",
+            type=click.Path(dir_okay=False),
+            help="Cell file (TOML: planes, boxes, spheres, cylinders, meshes in the base frame; "
+            "see docs/cli.md). Default: the registry arm's mounting plane.",
+        ),
+        click.option("--no-cell", is_flag=True, help="No obstacles (self-collision only)."),
+        click.option(
+            "--srdf",
+            type=click.Path(dir_okay=False),
+            help="SRDF whose disabled pairs are not tested (default: the registry's; without "
+            "one, adjacent links and pairs touching at every sampled pose).",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def clearance_option(func: Any) -> Any:
+    """--clearance METRES."""
+    from ftarm.constraints import DEFAULT_CLEARANCE
+
+    return click.option(
+        "--clearance",
+        default=DEFAULT_CLEARANCE,
+        show_default=True,
+        type=float,
+        help="Smallest distance [m] between the arm's links and from the cell.",
+    )(func)
+
+
+def constraint_options(func: Any) -> Any:
+    """The cell options, --clearance, --limit-margin and --no-collisions of the pose search."""
+    options = [
+        cell_options,
+        clearance_option,
+        click.option(
+            "--limit-margin",
+            type=float,
+            help="Distance [rad or m] every joint keeps from its limits (default: 5 % of each "
+            "joint's range, at most 0.1; continuous joints have none).",
+        ),
+        click.option(
+            "--no-collisions",
+            is_flag=True,
+            help="Ignore the arm's body and its cell, and the limit margin unless given "
+            "(the search of ftarm before clearances).",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def load_cell_choice(cell_file: str | None, no_cell: bool) -> Any:
+    """The cell of --cell / --no-cell: a Cell, or None for the default."""
+    from ftarm.cell import NO_CELL, load_cell
+
+    if cell_file is not None and no_cell:
+        raise click.UsageError("give --cell FILE or --no-cell, not both")
+    if no_cell:
+        return NO_CELL
+    return None if cell_file is None else load_cell(cell_file)
+
+
+def make_constraints(
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
+) -> Any:
+    """The :class:`ftarm.constraints.Constraints` of the options."""
+    from pathlib import Path
+
+    from ftarm.constraints import Constraints
+
+    if clearance < 0:
+        raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")
+    if limit_margin is not None and limit_margin < 0:
+        raise click.BadParameter(
+            f"must be >= 0 [rad or m], got {limit_margin:g}", param_hint="--limit-margin"
+        )
+    return Constraints(
+        collisions=not no_collisions,
+        clearance=clearance,
+        limit_margin=limit_margin,
+        cell=load_cell_choice(cell_file, no_cell),
+        srdf=None if srdf is None else Path(srdf),
+    )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import click
@@ -13,8 +14,10 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     _split,
+    constraint_options,
     emit_json,
     load_robot,
+    make_constraints,
     pose_options,
     resolve_q,
     robot_options,
@@ -31,6 +34,7 @@ def _search(
     seed: int,
     budget: float,
     max_subsets: int,
+    constraints: Any = None,
 ) -> Any:
     from ftarm.optimize import optimize_pose
 
@@ -57,6 +61,7 @@ def _search(
         seed=seed,
         budget=budget,
         max_subsets=max_subsets,
+        constraints=constraints,
         progress=progress,
     )
 
@@ -64,6 +69,7 @@ def _search(
 @click.command("optimize", context_settings=CONTEXT)
 @robot_options
 @search_options
+@constraint_options
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the result JSON.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
@@ -75,23 +81,33 @@ def optimize_cmd(
     seed: int,
     budget: float,
     max_subsets: int,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
     out: str | None,
     force: bool,
     as_json: bool,
 ) -> None:
     """Find the pose of ROBOT that best survives its worst joint failure.
 
-    Quasi-random global sampling within the joint limits, then local refinement of the best
-    seeds in epigraph form (maximise t subject to f_sigma_m(q) >= t for every joint f) with
-    analytic gradients. Deterministic for a seed and budget.
+    Only poses a real cell can use count: every pair of the arm's links (minus the SRDF's
+    disabled pairs) and every link and obstacle of the cell at least --clearance apart, every
+    joint --limit-margin inside its limits. Quasi-random global sampling within the limits keeps
+    the clear seeds; local refinement in epigraph form (maximise t subject to f_sigma_m(q) >= t
+    for every joint f, and the clearances) uses analytic gradients. The result is re-checked
+    on the exact collision meshes. Deterministic for a seed and budget.
     """
     from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
 
+    constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     path = None
     if out is not None:
         path = check_writable(prepare_folder(out) / f"{arm.name}_best_pose.json", force=force)
-    result = _search(arm, objective, failures, target, seed, budget, max_subsets)
+    result = _search(arm, objective, failures, target, seed, budget, max_subsets, constraints)
     payload = result.to_dict()
     if path is not None:
         atomic_write(path, dumps(payload) + "\n", force=force)
@@ -131,6 +147,8 @@ def optimize_cmd(
         f"active: {active}"
     )
     click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
+    for line in cell_lines(result.cell):
+        click.echo(line)
     if result.tip_error is not None:
         parts = [f"{result.tip_error[0]:.2e} m"]
         if len(result.tip_error) > 1:
@@ -138,6 +156,46 @@ def optimize_cmd(
         click.echo("tip error at the result: " + ", ".join(parts))
     if path is not None:
         click.echo(f"wrote {path}")
+
+
+def cell_lines(cell: dict[str, Any]) -> list[str]:
+    """What a result says about its cell: the closest pair, the margins, the tip, the check."""
+    info = cell["constraints"]
+    check = cell["clearance_check"]
+    lines = []
+    if cell["min_distance"] is None:
+        lines.append("clearance: this arm has no collision geometry; nothing to test")
+    else:
+        a, b = cell["closest_pair"]
+        verdict = "clear" if check["clear"] else "NOT clear"
+        lines.append(
+            f"clearance {cell['min_distance'] * 1e3:.1f} mm between {a} and {b} (exact meshes; "
+            f"convex hulls {check['hull_min_distance'] * 1e3:.1f} mm): {verdict} of "
+            f"{check['clearance'] * 1e3:g} mm"
+        )
+        source = {
+            "srdf": f"the SRDF {Path(info['srdf']).name}",
+            "inferred": "no SRDF: adjacent links and pairs touching at every one of 2048 sampled "
+            "poses are disabled (MoveIt's rule; pass --srdf FILE)",
+            "all": "every pair",
+            "none": "none",
+        }[info["pair_source"]]
+        obstacles = (
+            ", ".join(f"{o['name']} ({o['type']})" for o in info["cell"]["obstacles"])
+            or "no obstacles"
+        )
+        lines.append(
+            f"tested {info['self_pairs']} self pairs ({source}) and {info['cell_pairs']} pairs "
+            f"with the cell ({info['cell']['source']}: {obstacles})"
+        )
+    if not info["collisions"]:
+        lines.append("collisions were not constraints of this search (--no-collisions)")
+    margin = cell["limit_margin"]
+    if margin is not None:
+        lines.append(f"smallest joint margin {margin:.4f} rad or m")
+    x, y, z = cell["tip_position"]
+    lines.append(f"tip at [{x:.4f}, {y:.4f}, {z:.4f}] m (base frame)")
+    return lines
 
 
 @click.command("compare", context_settings=CONTEXT)

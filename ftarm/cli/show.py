@@ -12,7 +12,16 @@ from typing import Any
 
 import click
 
-from ftarm.cli.options import CONTEXT, RobotRef, load_robot, pose_options, resolve_q, robot_options
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    cell_options,
+    load_cell_choice,
+    load_robot,
+    pose_options,
+    resolve_q,
+    robot_options,
+)
 
 #: Search budget [s] of ``--pose best``.
 BEST_POSE_BUDGET = 1.0
@@ -24,7 +33,9 @@ def _wait() -> None:
         time.sleep(3600)
 
 
-def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
+def _pose(
+    arm: Any, pose_name: str | None, q_text: str | None, allow: bool, constraints: Any
+) -> tuple[Any, str]:
     if pose_name == "best":
         if q_text is not None:
             raise click.UsageError("give --pose or --q, not both")
@@ -33,7 +44,8 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
         click.echo(
             f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
         )
-        return optimize_pose(arm, budget=BEST_POSE_BUDGET).q, "the best pose (ftarm optimize)"
+        best = optimize_pose(arm, budget=BEST_POSE_BUDGET, constraints=constraints)
+        return best.q, "the best pose (ftarm optimize)"
     return resolve_q(arm, pose_name, q_text, allow)
 
 
@@ -73,6 +85,14 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     type=click.Path(dir_okay=False),
     help="Write one self-contained page (meshes embedded, opens offline) instead of serving.",
 )
+@cell_options
+@click.option(
+    "--clearance",
+    "show_clearance",
+    is_flag=True,
+    help="Draw the closest pair of links (or link and obstacle) as a red line between its "
+    "witness points (exact meshes), and print its distance.",
+)
 @click.option("--force", is_flag=True, help="Replace an existing --html file.")
 @click.option(
     "--open/--no-open",
@@ -92,6 +112,10 @@ def show_cmd(
     radius: float,
     scale: float | None,
     html_path: str | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    show_clearance: bool,
     force: bool,
     open_browser: bool,
 ) -> None:
@@ -101,7 +125,9 @@ def show_cmd(
     the tip: the healthy tip-velocity ellipsoid (green; position part, joint speeds of norm
     1) and the one left after the failure (orange), at one scale, and an arrow (blue) along
     the worst-case direction; a legend gives the numbers. --all steps through every joint;
-    --motion circle animates a small circle at the tip with the joint frozen.
+    --motion circle animates a small circle at the tip with the joint frozen. The cell's
+    obstacles are drawn in grey (the registry arm's mounting plane by default; --cell FILE,
+    --no-cell); --clearance draws the closest pair.
 
     Without --html, meshcat's server starts on 127.0.0.1 only and the command prints the URL
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
@@ -119,9 +145,17 @@ def show_cmd(
         check_writable(html_path, force=force)
     elif force:
         raise click.UsageError("--force goes with --html")
+    from pathlib import Path
+
+    from ftarm.collision import arm_collision_model
+    from ftarm.constraints import Constraints
+
+    cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    q, label = _pose(arm, pose_name, q_text, allow_outside_limits)
+    model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
+    q, label = _pose(arm, pose_name, q_text, allow_outside_limits, constraints)
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
@@ -142,6 +176,18 @@ def show_cmd(
             info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
             lines = info.legend_text()
             title = f"ftarm show {arm.name} --lock {joint}"
+        viewer.draw_cell(viz, model.cell, extent=max(0.5, viewer.reach(arm, q)))
+        if show_clearance:
+            report = model.check(q)
+            viewer.draw_closest_pair(viz, report)
+            if report.closest is None:
+                lines.append("clearance: this arm has no collision geometry; nothing to draw")
+            else:
+                a, b = report.closest.pair
+                lines.append(
+                    f"closest pair: {a} and {b}, {report.min_distance * 1e3:.1f} mm apart "
+                    "(exact meshes; the red line)"
+                )
         for line in lines:
             click.echo(line)
         if html_path is not None:

@@ -26,18 +26,23 @@ The modules, one concept each:
   :mod:`~ftarm.viewer.scenes`: the arm in a visualiser and what is drawn around it;
 * :mod:`~ftarm.viewer.recorder`, :mod:`~ftarm.viewer.page`, :mod:`~ftarm.viewer.server`,
   :mod:`~ftarm.viewer.browser`: where a scene goes (memory, an HTML file, a live server, a PNG);
+* :mod:`~ftarm.viewer.cell`: the cell's obstacles and the closest pair (:func:`draw_cell`,
+  :func:`draw_closest_pair`);
 * :mod:`~ftarm.viewer.constants`, :mod:`~ftarm.viewer.errors`: colours and the error type.
 """
 
 from ftarm.viewer.browser import CHROMIUM_FLAGS, chromium_binary, screenshot
+from ftarm.viewer.cell import draw_cell, draw_closest_pair
 from ftarm.viewer.constants import (
     ARROW_COLOR,
     BACKGROUND_RGB,
+    CLOSEST_COLOR,
     GHOST_COLOR,
     HEALTHY_COLOR,
     LOCKED_COLOR,
     LOCKED_LINK_COLOR,
     LOCKED_LINK_RGBA,
+    OBSTACLE_COLOR,
     TARGET_COLOR,
 )
 from ftarm.viewer.errors import ViewerError
@@ -55,6 +60,7 @@ __all__ = [
     "ARROW_COLOR",
     "BACKGROUND_RGB",
     "CHROMIUM_FLAGS",
+    "CLOSEST_COLOR",
     "ELLIPSOID_SHARE",
     "FPS",
     "GHOST_COLOR",
@@ -63,6 +69,7 @@ __all__ = [
     "LOCKED_LINK_COLOR",
     "LOCKED_LINK_RGBA",
     "LOOPBACK",
+    "OBSTACLE_COLOR",
     "PINV_RCOND",
     "ROBOT_NODE",
     "TARGET_COLOR",
@@ -76,6 +83,8 @@ __all__ = [
     "chromium_binary",
     "circle_axes",
     "decode_page_commands",
+    "draw_cell",
+    "draw_closest_pair",
     "export_html",
     "failure_summary",
     "full_configuration",

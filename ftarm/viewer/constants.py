@@ -18,6 +18,8 @@ LOCKED_COLOR = 0xFF7F0E
 ARROW_COLOR = 0x1F3FBF
 GHOST_COLOR = 0x5B8FD6
 TARGET_COLOR = 0x202020
+OBSTACLE_COLOR = 0x8C8C8C
+CLOSEST_COLOR = 0xD62728
 
 #: Background colour (RGB in [0, 1]), uniform so that screenshots are easy to check.
 BACKGROUND_RGB = (0.97, 0.97, 0.97)
