@@ -481,6 +481,7 @@ def optimize_pose(
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
     lower, upper = problem.lower, problem.upper
+    fallback = _first_clear(problem, seed) if target_arr is None else None
 
     if target_arr is None:
         # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
@@ -502,7 +503,8 @@ def optimize_pose(
                 progress("global", min(i + chunk, samples), samples)
         seeds = _distinct_best(best_Q, best_v, starts, span, active)
         if not seeds:
-            seeds = _first_clear(problem, points)
+            assert fallback is not None
+            seeds = [fallback]
     else:
         tries = max(4 * starts, 32)
         Q = points.draw(tries, lower, upper)
@@ -585,18 +587,24 @@ def optimize_pose(
     )
 
 
-def _first_clear(problem: _Problem, points: SobolPoints) -> list[NDArray[np.float64]]:
-    """The first clear pose of the Sobol stream (when none of the pool is), or an error."""
+def _first_clear(problem: _Problem, seed: int) -> NDArray[np.float64]:
+    """A clear pose, found before the search starts (a seed when no pool pose is clear).
+
+    Raises:
+        NoFeasiblePoseError: when none of :data:`FEASIBILITY_TRIES` Sobol poses is clear.
+    """
     active = problem.active
-    Q = points.draw(FEASIBILITY_TRIES, problem.lower, problem.upper)
-    for q in Q:
-        if active.passes(q):
-            return [q]
+    points = SobolPoints(problem.arm.n, seed + 1)
+    chunk = 64
+    for _ in range(0, FEASIBILITY_TRIES, chunk):
+        for q in points.draw(chunk, problem.lower, problem.upper):
+            if active.passes(q):
+                return q
     clearance = active.options.clearance
     raise NoFeasiblePoseError(
         f"no sampled pose of {problem.arm.name} is {clearance:g} m clear of itself and its cell "
-        f"(tested the best of the global stage and {FEASIBILITY_TRIES} more poses); check the "
-        "cell's obstacles against the arm's base, or lower the clearance",
+        f"(tested {FEASIBILITY_TRIES} poses within the limit margins); check the cell's "
+        "obstacles against the arm's base, or lower the clearance",
         tried=FEASIBILITY_TRIES,
         clearance=clearance,
     )

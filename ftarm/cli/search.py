@@ -104,6 +104,9 @@ def optimize_cmd(
 
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
+    from ftarm.constraints import resolve
+
+    resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
     path = None
     if out is not None:
         path = check_writable(prepare_folder(out) / f"{arm.name}_best_pose.json", force=force)

@@ -176,7 +176,7 @@ def show_cmd(
             info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
             lines = info.legend_text()
             title = f"ftarm show {arm.name} --lock {joint}"
-        viewer.draw_cell(viz, model.cell, extent=max(0.5, viewer.reach(arm, q)))
+        viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
         if show_clearance:
             report = model.check(q)
             viewer.draw_closest_pair(viz, report)

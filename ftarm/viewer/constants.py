@@ -18,7 +18,7 @@ LOCKED_COLOR = 0xFF7F0E
 ARROW_COLOR = 0x1F3FBF
 GHOST_COLOR = 0x5B8FD6
 TARGET_COLOR = 0x202020
-OBSTACLE_COLOR = 0x8C8C8C
+OBSTACLE_COLOR = 0xB4B4B4
 CLOSEST_COLOR = 0xD62728
 
 #: Background colour (RGB in [0, 1]), uniform so that screenshots are easy to check.

@@ -1,0 +1,118 @@
+"""The cell on the command line: optimize's clearance keys, audit and show, and bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from cli_helpers import assert_one_line_error, run, run_json
+
+SELF_COLLIDING = [0.737, -0.303, 1.314, -2.939, 0.172, 1.034, 1.145]  # link 1 meets a finger
+
+CELL_KEYS = {
+    "min_distance",
+    "closest_pair",
+    "witness_points",
+    "limit_margin",
+    "tip_position",
+    "clearance_check",
+    "constraints",
+}
+
+
+def test_optimize_reports_the_cell(capsys, tmp_path: Path) -> None:
+    payload = run_json(
+        capsys,
+        *("optimize", "panda", "--budget", "0.05", "--clearance", "0.02", "--limit-margin"),
+        *("0.1", "--out", str(tmp_path), "--json"),
+    )
+    assert set(payload) >= CELL_KEYS
+    assert {"q", "value", "confirmed_value", "convergence", "worst_case"} <= set(payload)
+    assert payload["min_distance"] >= 0.02 and payload["limit_margin"] >= 0.1 - 1e-12
+    assert payload["clearance_check"] == {
+        "geometry": "mesh",
+        "clearance": 0.02,
+        "min_distance": payload["min_distance"],
+        "hull_min_distance": payload["clearance_check"]["hull_min_distance"],
+        "clear": True,
+    }
+    info = payload["constraints"]
+    assert info["pair_source"] == "srdf" and info["cell"]["source"] == "panda default cell"
+    assert (tmp_path / "panda_best_pose.json").exists()
+
+
+def test_optimize_text_and_no_collisions(capsys) -> None:
+    status, out, err = run(capsys, "optimize", "panda", "--budget", "0.02", "--no-collisions")
+    assert status == 0, err
+    assert "clearance" in out and "not constraints of this search" in out
+    assert "tip at [" in out
+
+
+def test_audit_reports_clearance_at_a_pose_and_along_a_trajectory(capsys, tmp_path) -> None:
+    q = ",".join(str(v) for v in SELF_COLLIDING)
+    payload = run_json(capsys, "audit", "panda", "--q", q, "--json")
+    assert payload["in_collision"] and payload["min_distance"] < 0
+    status, out, _ = run(capsys, "audit", "panda", "--q", q)
+    assert "IN CONTACT" in out
+    path = tmp_path / "t.csv"
+    names = [f"panda_joint{i}" for i in range(1, 8)]
+    ready = "0,-0.785,0,-2.356,0,1.571,0.785"
+    path.write_text(",".join(names) + f"\n{ready}\n{q}\n", encoding="utf-8")
+    payload = run_json(capsys, "audit", "panda", "--trajectory", str(path), "--json")
+    assert payload["closest_step"] == 1 and payload["colliding_steps"] == 1
+    assert len(payload["min_distance"]) == 2 and payload["min_distance"][0] > 0.1
+
+
+def test_workspace_audit_collision_free(capsys) -> None:
+    payload = run_json(capsys, "audit", "panda", "--samples", "256", "--collision-free", "--json")
+    free = payload["collision_free"]
+    assert free["drawn"] == 256 and 0 < free["rejected"] < 256
+    assert payload["samples"] == 256 - free["rejected"]
+
+
+def test_planar_arm_has_nothing_to_test(capsys) -> None:
+    payload = run_json(capsys, "optimize", "planar_3r", "--budget", "0.02", "--json")
+    assert payload["min_distance"] is None and payload["closest_pair"] is None
+    assert payload["clearance_check"]["clear"]
+
+
+BAD_CELL = '[[obstacle]]\ntype = "box"\nsize = [1, 1, 1]\ncolor = "red"\n'
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--clearance", "-0.01"], "--clearance"),
+        (["--limit-margin", "2"], "leaves no room for panda_joint2"),
+        (["--limit-margin", "-1"], "--limit-margin"),
+        (["--cell", "CELL"], "unknown key 'color'"),
+        (["--cell", "MISSING"], "cannot read cell file"),
+        (["--srdf", "SRDF"], "names link 'nope'"),
+        (["--cell", "CELL", "--no-cell"], "not both"),
+        (["--cell", "BALL"], "no sampled pose of panda"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, needle) -> None:
+    (tmp_path / "cell.toml").write_text(BAD_CELL, encoding="utf-8")
+    (tmp_path / "ball.toml").write_text(
+        '[[obstacle]]\ntype = "sphere"\nradius = 3.0\n', encoding="utf-8"
+    )
+    (tmp_path / "bad.srdf").write_text(
+        '<robot name="p"><disable_collisions link1="nope" link2="panda_link1"/></robot>',
+        encoding="utf-8",
+    )
+    files = {
+        "CELL": tmp_path / "cell.toml",
+        "BALL": tmp_path / "ball.toml",
+        "MISSING": tmp_path / "missing.toml",
+        "SRDF": tmp_path / "bad.srdf",
+    }
+    args = [str(files.get(a, a)) for a in args]
+    out_dir = tmp_path / "out"
+    status, out, err = run(
+        capsys, "optimize", "panda", "--budget", "0.02", *args, "--out", str(out_dir)
+    )
+    assert status == 2, err
+    assert_one_line_error(err)
+    assert needle in err
+    assert not out_dir.exists() or not any(out_dir.iterdir())
