@@ -45,6 +45,9 @@ class AtlasRow:
         efficiency: ``best_index / ideal``.
         best_index: Best index found by a search on the index itself.
         workspace_median: Median worst case over Sobol samples within the limits.
+        min_distance: Clearance at the best pose on the exact meshes [m] (``None``: no
+            collision geometry).
+        closest_pair: The closest pair at the best pose, ``"a / b"`` (``""``: none).
     """
 
     robot: str
@@ -59,6 +62,8 @@ class AtlasRow:
     efficiency: float
     best_index: float
     workspace_median: float
+    min_distance: float | None = None
+    closest_pair: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -111,6 +116,8 @@ def atlas_row(name: str, task: str) -> AtlasRow:
         efficiency=float(best_index) / ft.ideal,
         best_index=float(best_index),
         workspace_median=ws.worst_case_distribution.median,
+        min_distance=best.cell["min_distance"],
+        closest_pair=" / ".join(best.cell["closest_pair"] or ()),
     )
 
 
@@ -134,8 +141,18 @@ def registry_digest() -> str:
         if path.is_file() and path.suffix in (".toml", ".urdf"):
             h.update(path.relative_to(robots_dir()).as_posix().encode())
             h.update(path.read_bytes())
-    h.update(f"{ATLAS_BUDGET} {ATLAS_SAMPLES} {ATLAS_SEED}".encode())
+    h.update(f"{ATLAS_BUDGET} {ATLAS_SAMPLES} {ATLAS_SEED} {_constraints_note()}".encode())
     return h.hexdigest()[:16]
+
+
+def _constraints_note() -> str:
+    from ftarm.constraints import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
+
+    return (
+        f"{DEFAULT_CLEARANCE * 1e3:g} mm clear of the arm itself and of its default cell, every "
+        f"joint {100 * LIMIT_MARGIN_SHARE:g} % of its range (at most {LIMIT_MARGIN_CAP:g} rad) "
+        "inside its limits"
+    )
 
 
 def _g(value: float) -> str:
@@ -156,7 +173,12 @@ def pose_line(r: AtlasRow) -> str:
     if not r.best_q:
         return f"| {r.robot} | {r.task} | any pose: not redundant for this task |"
     q = ", ".join(f"{v:.3f}" for v in r.best_q)
-    return f"| {r.robot} | {r.task} | [{q}] |"
+    clear = (
+        "no collision geometry"
+        if r.min_distance is None
+        else (f"{r.min_distance * 1e3:.1f} ({r.closest_pair})")
+    )
+    return f"| {r.robot} | {r.task} | [{q}] | {clear} |"
 
 
 def render(rows: list[AtlasRow]) -> str:
@@ -182,6 +204,11 @@ def render(rows: list[AtlasRow]) -> str:
         "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
         "unable to move in some direction.",
         "",
+        "Every search is the constrained one of `ftarm optimize`: only poses a real cell can use",
+        f"count ({_constraints_note()}).",
+        "The price of the cell for the Panda's pose task is in the README",
+        "(`ftarm optimize panda --no-collisions`).",
+        "",
         f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search budget {ATLAS_BUDGET} s "
         "per",
         f"objective, {ATLAS_SAMPLES} workspace samples, seed {ATLAS_SEED}). "
@@ -200,8 +227,11 @@ def render(rows: list[AtlasRow]) -> str:
         "Joint values [rad, or m for prismatic joints] in the arm's joint order "
         "(`ftarm robots`, `ftarm audit ROBOT --q ...`).",
         "",
-        "| robot | task | q |",
-        "| --- | --- | --- |",
+        "The clearance is the smallest distance at that pose on the exact collision meshes [mm],",
+        "and the pair it is between.",
+        "",
+        "| robot | task | q | clearance [mm] |",
+        "| --- | --- | --- | --- |",
         *[pose_line(r) for r in rows],
         "",
     ]
