@@ -3,11 +3,15 @@
 In ftarm a configuration ``q`` has one value per arm joint, in :attr:`Arm.joint_names` order
 (root to tip): an angle [rad] for revolute and continuous joints, a displacement [m] for
 prismatic ones. Continuous joints, which Pinocchio stores as ``(cos, sin)``, are converted
-inside. Every other joint of the URDF is locked (``pin.buildReducedModel``) at a stated value.
-The base is fixed to the world: a URDF's root link never floats here, and a ``floating`` or
-``planar`` joint inside the URDF is locked at its neutral placement. ``<mimic>`` joints are
-never arm joints: they are locked with the other non-arm joints (Pinocchio reads them as
+inside. Every other joint of the robot is held fixed (``pin.buildReducedModel``) at a stated
+value. The base is fixed to the world: a URDF's root link never floats here, and a ``floating``
+or ``planar`` joint inside the URDF is held at its neutral placement. ``<mimic>`` joints are
+never arm joints: they are held fixed with the other non-arm joints (Pinocchio reads them as
 independent joints).
+
+An arm comes from a registry name or a description file (:func:`load_arm`: URDF, xacro,
+MJCF), or from a Pinocchio model the caller already has (:meth:`Arm.from_pinocchio`). The
+steps that turn a whole robot into an arm are in :mod:`ftarm.model`.
 """
 
 from __future__ import annotations
@@ -15,7 +19,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,77 +26,64 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.exceptions import (
-    FrameNotFoundError,
-    InvalidInputError,
-    JointNotFoundError,
-    ModelError,
-    suggest,
+from ftarm.exceptions import InvalidInputError, suggest
+from ftarm.model import (
+    LIMIT_TOL,
+    ArmDefaults,
+    ArmModel,
+    build_arm_model,
+    frame_id,
+    named_poses,
 )
 from ftarm.registry import RobotSpec, get_spec, registry
+from ftarm.sampling import SobolPoints
+from ftarm.sources import read_description
 from ftarm.tasks import TaskSpace, resolve_task
-from ftarm.urdf import read_urdf
 
-#: Tolerance [rad or m] when checking a configuration against the joint limits.
-LIMIT_TOL = 1e-9
+__all__ = [
+    "DEFAULT_LENGTH",
+    "DEFAULT_TASK",
+    "LIMIT_TOL",
+    "Arm",
+    "ArmDefaults",
+    "ArmModel",
+    "SobolPoints",
+    "frame_id",
+    "load_arm",
+]
 
-#: Default characteristic length [m] for a URDF that is not in the registry.
+#: Default characteristic length [m] for an arm that is not in the registry.
 DEFAULT_LENGTH = 0.5
 
-
-@dataclass(frozen=True)
-class ArmModel:
-    """The kinematic model of an arm, independent of the task space.
-
-    Attributes:
-        name: Registry name, or the URDF's file stem.
-        urdf: Path of the URDF file.
-        package_dirs: Folders that resolve ``package://`` mesh URIs.
-        model: The reduced Pinocchio model (arm joints only).
-        full_model: The Pinocchio model of the whole URDF.
-        full_q: Configuration of ``full_model`` holding the locked joints' values.
-        tip: Tip frame name.
-        joint_names: Arm joints, root to tip.
-        locked: Values of the locked joints [rad or m].
-        prismatic: Which arm joints are prismatic.
-        continuous: Which arm joints are continuous (no limits; two Pinocchio coordinates).
-        lower: Lower limits [rad or m]; ``-pi`` for continuous joints.
-        upper: Upper limits [rad or m]; ``pi`` for continuous joints.
-        poses: Named poses.
-        description: One line.
-        default_task: Task used when none is given.
-        default_length: Characteristic length used when none is given [m].
-    """
-
-    name: str
-    urdf: Path
-    package_dirs: tuple[Path, ...]
-    model: Any
-    full_model: Any
-    full_q: NDArray[np.float64]
-    tip: str
-    joint_names: tuple[str, ...]
-    locked: Mapping[str, float]
-    prismatic: NDArray[np.bool_]
-    continuous: NDArray[np.bool_]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    poses: Mapping[str, tuple[float, ...]]
-    description: str
-    default_task: str
-    default_length: float
+#: Default task for an arm that is not in the registry.
+DEFAULT_TASK = "pose"
 
 
 class Arm:
     """An arm with a task space: Jacobians, forward kinematics and configuration checks.
 
-    Build one with :func:`load_arm`. An ``Arm`` owns a Pinocchio ``Data`` and is not
-    thread-safe; use one per thread.
+    Build one with :func:`load_arm` (a registry name or a description file) or
+    :meth:`Arm.from_pinocchio` (a model you hold). An ``Arm`` owns a Pinocchio ``Data`` and
+    is not thread-safe; use one per thread.
+
+    Args:
+        kin: The kinematic model.
+        task: The task space.
+        defaults: Named poses and defaults (default: only the derived ``zero`` and
+            ``middle`` poses).
     """
 
-    def __init__(self, kin: ArmModel, task: TaskSpace) -> None:
+    def __init__(self, kin: ArmModel, task: TaskSpace, defaults: ArmDefaults | None = None) -> None:
         self.kin = kin
         self.task = task
+        if defaults is None:
+            defaults = ArmDefaults(
+                poses=named_poses({}, kin.lower, kin.upper, kin.name),
+                description=kin.name,
+                task=task.name,
+                length=task.length,
+            )
+        self.defaults = defaults
         self._data = kin.model.createData()
         self._tip_id = frame_id(kin.model, kin.tip)
         joints = [kin.model.joints[i] for i in range(1, kin.model.njoints)]
@@ -145,7 +135,7 @@ class Arm:
     @property
     def poses(self) -> dict[str, tuple[float, ...]]:
         """Named poses [rad or m]."""
-        return dict(self.kin.poses)
+        return dict(self.defaults.poses)
 
     def with_task(self, task: str | None = None, length: float | None = None) -> Arm:
         """The same arm with another task space (the model is shared)."""
@@ -155,7 +145,84 @@ class Arm:
                 self.task.name if task is None else task,
                 self.task.length if length is None else length,
             ),
+            self.defaults,
         )
+
+    @classmethod
+    def from_pinocchio(
+        cls,
+        model: Any,
+        tip: str | None = None,
+        *,
+        joints: Sequence[str] | None = None,
+        fixed: Mapping[str, float] | None = None,
+        geometry: Any = None,
+        task: str = DEFAULT_TASK,
+        length: float = DEFAULT_LENGTH,
+        name: str | None = None,
+        poses: Mapping[str, Sequence[float]] | None = None,
+    ) -> Arm:
+        """An arm from a Pinocchio model you already hold (pink, mink, pyroboplan users).
+
+        The model is copied, never changed; its root is fixed to the world as in a URDF.
+
+        Args:
+            model: A ``pin.Model`` of the whole robot, or a ``pin.RobotWrapper`` (its
+                ``visual_model`` then becomes the geometry).
+            tip: Tip frame name (default: the last body of an unbranched model).
+            joints: Arm joints (default: every 1-DOF joint on the chain to the tip).
+            fixed: Values [rad or m] the other joints are held at (default: 0 moved inside
+                the joint's limits).
+            geometry: The visual ``pin.GeometryModel``, for :mod:`ftarm.viewer`.
+            task: Task space name or row list.
+            length: Characteristic length ``L`` [m].
+            name: The arm's name (default: ``model.name``).
+            poses: Named poses, one value per arm joint [rad or m].
+
+        Returns:
+            The :class:`Arm`.
+
+        Raises:
+            ModelError, FrameNotFoundError, JointNotFoundError, InvalidInputError: as
+            :func:`load_arm`.
+
+        Example:
+            >>> import pinocchio as pin, ftarm
+            >>> from ftarm.registry import get_spec
+            >>> model = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+            >>> arm = ftarm.Arm.from_pinocchio(model, "panda_hand_tcp")
+            >>> arm.n, arm.m
+            (7, 6)
+        """
+        if hasattr(model, "model") and not isinstance(model, pin.Model):  # a RobotWrapper
+            if geometry is None:
+                geometry = getattr(model, "visual_model", None)
+            model = model.model
+        if not isinstance(model, pin.Model):
+            kind = type(model).__name__
+            raise InvalidInputError(
+                f"from_pinocchio needs a pin.Model or a pin.RobotWrapper, got {kind}"
+            )
+        label = name or model.name or "the model"
+        task_space = resolve_task(task, length)
+        kin = build_arm_model(
+            model,
+            name=label,
+            tip=tip,
+            joints=joints,
+            fixed=fixed,
+            length=task_space.length,
+            label=label,
+            geometry=geometry,
+            format="pinocchio",
+        )
+        defaults = ArmDefaults(
+            poses=named_poses(poses or {}, kin.lower, kin.upper, label),
+            description=f"Pinocchio model {label}",
+            task=task_space.name,
+            length=task_space.length,
+        )
+        return cls(kin, task_space, defaults)
 
     def info(self) -> dict[str, Any]:
         """The identity keys of every JSON output: robot, tip, task, length, joint names."""
@@ -175,11 +242,11 @@ class Arm:
         Raises:
             InvalidInputError: for an unknown pose name, listing the valid ones.
         """
-        if name not in self.kin.poses:
+        if name not in self.defaults.poses:
             raise InvalidInputError(
-                f"{self.name} has no pose {name!r}; {suggest(name, self.kin.poses)}"
+                f"{self.name} has no pose {name!r}; {suggest(name, self.defaults.poses)}"
             )
-        return np.array(self.kin.poses[name], dtype=float)
+        return np.array(self.defaults.poses[name], dtype=float)
 
     def check_q(self, q: ArrayLike, *, within_limits: bool = True) -> NDArray[np.float64]:
         """Validate a configuration.
@@ -238,8 +305,9 @@ class Arm:
                 out[iq + 1] = math.sin(value)
         return out
 
-    def from_pinocchio(self, q_pin: NDArray[np.float64]) -> NDArray[np.float64]:
-        """ftarm configuration ``(n,)`` of a Pinocchio configuration."""
+    def q_from_pinocchio(self, q_pin: NDArray[np.float64]) -> NDArray[np.float64]:
+        """ftarm configuration ``(n,)`` of a Pinocchio configuration (the inverse of
+        :meth:`to_pinocchio`)."""
         return np.array(
             [
                 q_pin[iq] if nq == 1 else math.atan2(q_pin[iq + 1], q_pin[iq])
@@ -349,27 +417,6 @@ class Arm:
         )
 
 
-class SobolPoints:
-    """A scrambled Sobol sequence in a box, drawn in chunks (the sequence continues)."""
-
-    def __init__(self, dim: int, seed: int | None) -> None:
-        from scipy.stats import qmc
-
-        self._sobol = qmc.Sobol(d=dim, scramble=True, seed=seed)
-
-    def draw(
-        self, count: int, lower: NDArray[np.float64], upper: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """The next ``count`` points, scaled to ``[lower, upper]``."""
-        import warnings
-
-        with warnings.catch_warnings():
-            # Balance is only exact for powers of two; partial chunks are fine for audits.
-            warnings.simplefilter("ignore", UserWarning)
-            u = self._sobol.random(count)
-        return lower + u * (upper - lower)
-
-
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
 
@@ -412,201 +459,6 @@ def _chain_arrays(model: Any, tip_id: int) -> tuple[NDArray[Any], ...] | None:
     )
 
 
-def frame_id(model: Any, name: str) -> int:
-    """Id of the frame ``name``, preferring a body frame when a link and a joint share it.
-
-    Raises:
-        FrameNotFoundError: if no frame has that name.
-    """
-    matches = [i for i, f in enumerate(model.frames) if f.name == name]
-    if not matches:
-        raise FrameNotFoundError(
-            f"frame {name!r} does not exist; "
-            f"{suggest(name, [f.name for f in model.frames], limit=15)}"
-        )
-    rank = {pin.FrameType.BODY: 0, pin.FrameType.OP_FRAME: 1, pin.FrameType.FIXED_JOINT: 2}
-    return min(matches, key=lambda i: rank.get(model.frames[i].type, 3))
-
-
-def _joint_value(model: Any, q: NDArray[np.float64], jid: int) -> float:
-    """Value [rad or m] of joint ``jid`` in a Pinocchio configuration (angle of (cos, sin))."""
-    joint = model.joints[jid]
-    if joint.nq == 2:
-        return math.atan2(q[joint.idx_q + 1], q[joint.idx_q])
-    return float(q[joint.idx_q])
-
-
-def _looks_like_path(value: str) -> bool:
-    return value.endswith((".urdf", ".xml")) or os.sep in value or Path(value).exists()
-
-
-def _chain(model: Any, frame_id: int) -> list[int]:
-    jid = model.frames[frame_id].parentJoint
-    chain = []
-    while jid > 0:
-        chain.append(jid)
-        jid = model.parents[jid]
-    return chain[::-1]
-
-
-def _default_tip(model: Any, path: Path) -> str:
-    children: dict[int, int] = {}
-    for jid in range(1, model.njoints):
-        children[model.parents[jid]] = children.get(model.parents[jid], 0) + 1
-    if any(count > 1 for count in children.values()):
-        ends = sorted(
-            f.name
-            for f in model.frames
-            if f.type == pin.FrameType.BODY and children.get(f.parentJoint, 0) == 0
-        )
-        raise ModelError(
-            f"{path.name} is a branched robot: give the tip frame with --tip FRAME "
-            f"(frames at the branch ends: {', '.join(ends[:12])})"
-        )
-    last = model.njoints - 1
-    bodies = [f.name for f in model.frames if f.parentJoint == last]
-    return bodies[-1]
-
-
-def _build(
-    spec_name: str,
-    urdf: Path,
-    package_dirs: tuple[Path, ...],
-    tip: str | None,
-    joints: Sequence[str] | None,
-    locked: Mapping[str, float],
-    poses: Mapping[str, Sequence[float]],
-    description: str,
-    task: str,
-    length: float,
-) -> ArmModel:
-    text = read_urdf(urdf)
-    try:
-        full = pin.buildModelFromXML(text.xml)
-    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
-        raise ModelError(f"Pinocchio cannot build a model from {urdf}: {exc}") from None
-    names = list(full.names)[1:]
-    if full.nv == 0:
-        raise ModelError(f"{urdf} has no movable joints; ftarm needs an arm")
-    if tip is None:
-        tip = _default_tip(full, urdf)
-    if not full.existFrame(tip):
-        raise FrameNotFoundError(
-            f"frame {tip!r} does not exist in {urdf.name}; "
-            f"{suggest(tip, [f.name for f in full.frames], limit=15)}"
-        )
-    chain = _chain(full, frame_id(full, tip))
-    chain_names = [full.names[j] for j in chain]
-    multi = {full.names[j] for j in chain if full.joints[j].nv != 1}  # floating, planar
-    if joints is None:
-        arm_joints = [n for n in chain_names if n not in text.mimic and n not in multi]
-    else:
-        for name in joints:
-            if name not in names:
-                raise JointNotFoundError(
-                    f"joint {name!r} is not a movable joint of {urdf.name}; {suggest(name, names)}"
-                )
-            if name not in chain_names:
-                raise JointNotFoundError(
-                    f"joint {name!r} is not on the chain from the root to {tip!r}; joints on "
-                    f"that chain: {', '.join(chain_names) or 'none'}"
-                )
-            if name in multi:
-                raise ModelError(
-                    f"joint {name!r} is a floating or planar joint; ftarm measures arms on a "
-                    "fixed base and locks it at its neutral placement"
-                )
-            if name in text.mimic:
-                raise ModelError(
-                    f"joint {name!r} mimics another joint and cannot be an arm joint; ftarm locks "
-                    "mimic joints with the other non-arm joints"
-                )
-        if len(set(joints)) != len(joints):
-            raise InvalidInputError("the joint list names a joint twice")
-        arm_joints = [n for n in chain_names if n in set(joints)]
-    if not arm_joints:
-        raise ModelError(f"there are no movable joints on the chain from the root to {tip!r}")
-    for name in locked:
-        if name not in names:
-            raise JointNotFoundError(
-                f"locked joint {name!r} is not a movable joint of {urdf.name}; "
-                f"{suggest(name, names)}"
-            )
-    q_ref = pin.neutral(full)
-    lock_ids = []
-    for jid in range(1, full.njoints):
-        name = full.names[jid]
-        if name in arm_joints:
-            continue
-        joint = full.joints[jid]
-        lo = full.lowerPositionLimit[joint.idx_q]
-        hi = full.upperPositionLimit[joint.idx_q]
-        value = float(locked.get(name, min(max(0.0, lo), hi) if joint.nq == 1 else 0.0))
-        if joint.nq == 1:
-            if not lo - LIMIT_TOL <= value <= hi + LIMIT_TOL:
-                raise InvalidInputError(
-                    f"locked joint {name!r} = {value} is outside its limits [{lo:.6g}, {hi:.6g}]"
-                )
-            q_ref[joint.idx_q] = value
-        elif joint.nq == 2:
-            q_ref[joint.idx_q : joint.idx_q + 2] = (math.cos(value), math.sin(value))
-        elif name in locked:
-            raise ModelError(
-                f"joint {name!r} has {joint.nq} coordinates (a floating or planar joint); it is "
-                "locked at its neutral placement and cannot take a value in [locked]"
-            )
-        # floating and planar joints stay at their neutral placement (pin.neutral)
-        lock_ids.append(jid)
-    model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
-    if list(model.names)[1:] != arm_joints:
-        raise ModelError(f"reducing {urdf.name} to {arm_joints} gave {list(model.names)[1:]}")
-    joints_r = [model.joints[i] for i in range(1, model.njoints)]
-    kinds = [j.shortname() for j in joints_r]
-    for name, kind, joint in zip(arm_joints, kinds, joints_r, strict=True):
-        if joint.nv != 1:
-            raise ModelError(f"joint {name!r} ({kind}) has {joint.nv} degrees of freedom")
-    prismatic = np.array(["Prismatic" in k or k.startswith("JointModelP") for k in kinds])
-    continuous = np.array([j.nq == 2 for j in joints_r])
-    idx_q = [j.idx_q for j in joints_r]
-    lower = np.where(continuous, -math.pi, model.lowerPositionLimit[idx_q])
-    upper = np.where(continuous, math.pi, model.upperPositionLimit[idx_q])
-    # URDFs without limits give +-1.79e308; sample such joints over one turn (or +-L metres).
-    huge = np.abs(lower) > 1e6
-    lower[huge] = np.where(prismatic[huge], -length, -math.pi)
-    huge = np.abs(upper) > 1e6
-    upper[huge] = np.where(prismatic[huge], length, math.pi)
-    n = len(arm_joints)
-    named: dict[str, tuple[float, ...]] = {}
-    for pose_name, values in poses.items():
-        if len(values) != n:
-            raise ModelError(f"pose {pose_name!r} of {spec_name} has {len(values)} values, not {n}")
-        named[pose_name] = tuple(float(v) for v in values)
-    zero = np.zeros(n)
-    if "zero" not in named and np.all((zero >= lower) & (zero <= upper)):
-        named["zero"] = tuple(zero)
-    named.setdefault("middle", tuple(0.5 * (lower + upper)))
-    resolve_task(task, length)  # fail early on a bad default
-    return ArmModel(
-        name=spec_name,
-        urdf=urdf,
-        package_dirs=package_dirs,
-        model=model,
-        full_model=full,
-        full_q=q_ref,
-        tip=tip,
-        joint_names=tuple(arm_joints),
-        locked={full.names[j]: _joint_value(full, q_ref, j) for j in lock_ids},
-        prismatic=prismatic,
-        continuous=continuous,
-        lower=lower,
-        upper=upper,
-        poses=named,
-        description=description,
-        default_task=task,
-        default_length=length,
-    )
-
-
 def load_arm(
     name_or_path: str | os.PathLike[str],
     *,
@@ -615,63 +467,99 @@ def load_arm(
     task: str | None = None,
     length: float | None = None,
     locked: Mapping[str, float] | None = None,
+    format: str = "auto",
+    xacro_args: Mapping[str, str] | None = None,
 ) -> Arm:
-    """Load an arm from the registry or from any URDF file.
+    """Load an arm from the registry or from a URDF, xacro or MJCF file.
 
     Args:
-        name_or_path: A registry name (``ftarm robots`` lists them) or a URDF file path.
-        tip: Tip frame (default: the registry's, or the end of an unbranched URDF).
+        name_or_path: A registry name (``ftarm robots`` lists them) or a file path.
+        tip: Tip frame (default: the registry's, or the end of an unbranched robot).
         joints: Arm joints (default: the registry's, or every movable joint on the chain
-            from the root to the tip). Other joints are locked.
+            from the root to the tip). Other joints are held fixed.
         task: Task space name or row list (default: the registry's, or ``"pose"``).
         length: Characteristic length ``L`` [m] (default: the registry's, or 0.5).
-        locked: Values [rad or m] for locked joints (default: the registry's, or 0 moved
-            inside the joint's limits).
+        locked: Values [rad or m] for the joints held fixed (default: the registry's, or 0
+            moved inside the joint's limits).
+        format: ``"auto"`` (``.xacro`` files are xacro, others URDF), ``"urdf"``,
+            ``"xacro"`` or ``"mjcf"``; only for files.
+        xacro_args: ``name -> value`` arguments of a xacro file.
 
     Returns:
         The :class:`Arm`.
 
     Raises:
         RobotNotFoundError: for an unknown name that is not a file.
-        ModelError: for a URDF ftarm cannot use (the message says why).
+        ModelError: for a description ftarm cannot use (the message says why).
         FrameNotFoundError: for an unknown tip frame.
         JointNotFoundError: for unknown joints or joints off the chain to the tip.
         InvalidInputError: for a bad task or length.
     """
     key = os.fspath(name_or_path)
-    spec: RobotSpec | None = registry().get(key)
-    if spec is None and not _looks_like_path(key):
+    spec: RobotSpec | None = registry().get(key) if format == "auto" else None
+    if spec is None and format == "auto" and not _looks_like_path(key):
         spec = get_spec(key)  # raises RobotNotFoundError with suggestions
     if spec is not None:
-        kin = _cached_model(
-            spec.name,
-            spec.tip if tip is None else tip,
-            tuple(joints) if joints is not None else spec.joints,
-            tuple(sorted({**spec.locked, **(locked or {})}.items())),
-        )
-        task_space = resolve_task(
-            spec.task if task is None else task, spec.length if length is None else length
-        )
-        return Arm(kin, task_space)
-    path = Path(key)
-    kin = _build(
-        path.stem,
-        path,
-        (path.resolve().parent,),
-        tip,
-        joints,
-        locked or {},
-        {},
-        f"URDF {path.name}",
-        "pose" if task is None else task,
-        DEFAULT_LENGTH if length is None else length,
+        return _registry_arm(spec, tip, joints, task, length, locked)
+    task_space = resolve_task(
+        DEFAULT_TASK if task is None else task, DEFAULT_LENGTH if length is None else length
     )
-    return Arm(
-        kin,
-        resolve_task(
-            "pose" if task is None else task, DEFAULT_LENGTH if length is None else length
+    source = read_description(key, format=format, xacro_args=xacro_args)
+    kin = build_arm_model(
+        source.full,
+        name=source.name,
+        tip=tip,
+        joints=joints,
+        fixed=locked,
+        mimic=source.mimic,
+        length=task_space.length,
+        label=source.path.name,
+        urdf=source.path,
+        package_dirs=(source.path.parent,),
+        xml=source.xml,
+        format=source.format,
+    )
+    defaults = ArmDefaults(
+        poses=named_poses({}, kin.lower, kin.upper, kin.name),
+        description=f"{source.format.upper()} {source.path.name}",
+        task=task_space.name,
+        length=task_space.length,
+    )
+    return Arm(kin, task_space, defaults)
+
+
+def _looks_like_path(value: str) -> bool:
+    return value.endswith((".urdf", ".xml", ".xacro")) or os.sep in value or Path(value).exists()
+
+
+def _registry_arm(
+    spec: RobotSpec,
+    tip: str | None,
+    joints: Sequence[str] | None,
+    task: str | None,
+    length: float | None,
+    locked: Mapping[str, float] | None,
+) -> Arm:
+    task_space = resolve_task(
+        spec.task if task is None else task, spec.length if length is None else length
+    )
+    chain = tuple(joints) if joints is not None else spec.joints
+    kin = _cached_model(
+        spec.name,
+        spec.tip if tip is None else tip,
+        chain,
+        tuple(sorted({**spec.locked, **(locked or {})}.items())),
+    )
+    resolve_task(spec.task, spec.length)  # fail early on a bad registry default
+    defaults = ArmDefaults(
+        poses=named_poses(
+            spec.poses if chain == spec.joints else {}, kin.lower, kin.upper, spec.name
         ),
+        description=spec.description,
+        task=spec.task,
+        length=spec.length,
     )
+    return Arm(kin, task_space, defaults)
 
 
 _MODELS: dict[tuple[Any, ...], ArmModel] = {}
@@ -683,16 +571,19 @@ def _cached_model(
     key = (name, tip, joints, locked)
     if key not in _MODELS:
         spec = get_spec(name)
-        _MODELS[key] = _build(
-            name,
-            spec.urdf,
-            spec.package_dirs,
-            tip,
-            joints,
-            dict(locked),
-            spec.poses if joints == spec.joints else {},
-            spec.description,
-            spec.task,
-            spec.length,
+        source = read_description(spec.urdf, format="urdf")
+        _MODELS[key] = build_arm_model(
+            source.full,
+            name=name,
+            tip=tip,
+            joints=joints,
+            fixed=dict(locked),
+            mimic=source.mimic,
+            length=spec.length,
+            label=spec.urdf.name,
+            urdf=spec.urdf,
+            package_dirs=spec.package_dirs,
+            xml=source.xml,
+            format="urdf",
         )
     return _MODELS[key]

@@ -18,9 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm import Arm
-from ftarm.exceptions import InvalidInputError, JointNotFoundError, suggest
+from ftarm.exceptions import InvalidInputError, JointNotFoundError, ModelError, suggest
 from ftarm.files import atomic_write, check_writable
-from ftarm.urdf import read_urdf
 
 
 def joint_motion(kind: str, axis: NDArray[np.float64], value: float) -> NDArray[np.float64]:
@@ -73,9 +72,13 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
     q = arm.pose("middle")
     q[i] = value
     arm.check_q(q, within_limits=within_limits)
-    text = read_urdf(arm.kin.urdf)
+    if arm.kin.xml is None:
+        raise ModelError(
+            f"{arm.name} was not loaded from a URDF or xacro file ({arm.kin.format}); "
+            "a locked URDF can only be written from one"
+        )
     urdf = yourdfpy.URDF.load(
-        io.BytesIO(text.xml.encode("utf-8")),
+        io.BytesIO(arm.kin.xml.encode("utf-8")),
         build_scene_graph=False,
         load_meshes=False,
         load_collision_meshes=False,

@@ -62,6 +62,15 @@ def read_urdf(path: str | os.PathLike[str]) -> UrdfText:
         data = file.read_bytes()
     except OSError as exc:
         raise ModelError(f"cannot read URDF file {file}: {exc.strerror}") from None
+    return parse_urdf(data, file)
+
+
+def parse_urdf(data: bytes, file: Path) -> UrdfText:
+    """Check URDF text read from ``file`` (or expanded from it, for xacro).
+
+    Raises:
+        ModelError: as :func:`read_urdf`, for everything but reading the file.
+    """
     if _DOCTYPE.search(data):
         raise ModelError(
             f"{file} declares a DOCTYPE or XML entities, which URDF does not use; ftarm refuses "

@@ -309,11 +309,11 @@ def test_kinova_pinocchio_round_trip() -> None:
                 )
             else:
                 assert qp[joint.idx_q] == q[i]
-        np.testing.assert_allclose(arm.from_pinocchio(qp), q, atol=1e-12)
+        np.testing.assert_allclose(arm.q_from_pinocchio(qp), q, atol=1e-12)
         # a shifted angle comes back wrapped into (-pi, pi]
         shifted = q + 2 * math.pi * cont
         np.testing.assert_allclose(arm.to_pinocchio(shifted), qp, atol=1e-12)
-        np.testing.assert_allclose(arm.from_pinocchio(arm.to_pinocchio(shifted)), q, atol=1e-12)
+        np.testing.assert_allclose(arm.q_from_pinocchio(arm.to_pinocchio(shifted)), q, atol=1e-12)
 
 
 def test_kinova_jacobian_periodic_in_continuous_joints() -> None:

@@ -54,8 +54,8 @@ def fd_spatial_derivatives(arm: Arm, q: np.ndarray, h: float = H) -> np.ndarray:
     for j in range(model.nv):
         e = np.zeros(model.nv)
         e[j] = h
-        q_plus = arm.from_pinocchio(pin.integrate(model, q_pin, e))
-        q_minus = arm.from_pinocchio(pin.integrate(model, q_pin, -e))
+        q_plus = arm.q_from_pinocchio(pin.integrate(model, q_pin, e))
+        q_minus = arm.q_from_pinocchio(pin.integrate(model, q_pin, -e))
         out[j] = (arm.spatial_jacobian(q_plus) - arm.spatial_jacobian(q_minus)) / (2 * h)
     return out
 

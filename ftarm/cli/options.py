@@ -43,11 +43,13 @@ class RobotRef:
 
     Attributes:
         robot: Registry name (or a URDF path) given as ROBOT.
-        urdf: ``--urdf`` path.
+        urdf: ``--urdf`` path (URDF or xacro).
         tip: ``--tip`` frame.
         joints: ``--joints``, comma-separated.
         task: ``--task``.
         length: ``--length`` [m].
+        mjcf: ``--mjcf`` path.
+        xacro_args: ``--xacro-arg`` values, each ``name:=value``.
     """
 
     robot: str | None
@@ -56,6 +58,8 @@ class RobotRef:
     joints: str | None
     task: str | None
     length: float | None
+    mjcf: str | None = None
+    xacro_args: tuple[str, ...] = ()
 
 
 def robot_options(func: Any) -> Any:
@@ -70,14 +74,31 @@ def robot_options(func: Any) -> Any:
         joints: str | None,
         task: str | None,
         length: float | None,
+        mjcf: str | None,
+        xacro_args: tuple[str, ...],
         **kwargs: Any,
     ) -> Any:
-        return func(*args, ref=RobotRef(robot, urdf, tip, joints, task, length), **kwargs)
+        ref = RobotRef(robot, urdf, tip, joints, task, length, mjcf, tuple(xacro_args))
+        return func(*args, ref=ref, **kwargs)
 
     options = [
         click.argument("robot", required=False),
         click.option(
-            "--urdf", type=click.Path(dir_okay=False), help="Any URDF file instead of ROBOT."
+            "--urdf",
+            type=click.Path(dir_okay=False),
+            help="Any URDF file instead of ROBOT (.xacro and .urdf.xacro files are expanded).",
+        ),
+        click.option(
+            "--mjcf",
+            type=click.Path(dir_okay=False),
+            help="A MuJoCo MJCF file instead of ROBOT (Pinocchio's MJCF parser).",
+        ),
+        click.option(
+            "--xacro-arg",
+            "xacro_args",
+            multiple=True,
+            metavar="NAME:=VALUE",
+            help="An argument of the xacro file given with --urdf (repeatable).",
         ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
         click.option(
@@ -105,19 +126,35 @@ def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm import load_arm
 
-    if ref.robot is None and ref.urdf is None:
+    given = [x for x in (ref.robot, ref.urdf, ref.mjcf) if x is not None]
+    if not given:
         raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH")
-    if ref.robot is not None and ref.urdf is not None:
-        raise click.UsageError("give a ROBOT name or --urdf PATH, not both")
-    source = ref.urdf if ref.urdf is not None else ref.robot
-    assert source is not None
+    if len(given) > 1:
+        raise click.UsageError("give a ROBOT name, --urdf PATH or --mjcf PATH, not both")
+    xacro_args = _xacro_args(ref.xacro_args)
+    if xacro_args and ref.urdf is None and not str(ref.robot).endswith(".xacro"):
+        raise click.UsageError("--xacro-arg goes with --urdf FILE.xacro")
     return load_arm(
-        source,
+        given[0],
         tip=ref.tip,
         joints=_split(ref.joints),
         task=ref.task,
         length=ref.length,
+        format="mjcf" if ref.mjcf is not None else "auto",
+        xacro_args=xacro_args,
     )
+
+
+def _xacro_args(values: Sequence[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for value in values:
+        name, sep, arg = value.partition(":=")
+        if not sep or not name.strip():
+            raise click.BadParameter(
+                f"expected NAME:=VALUE, got {value!r}", param_hint="'--xacro-arg'"
+            )
+        out[name.strip()] = arg
+    return out
 
 
 def pose_options(best: str | None = None) -> Callable[[Any], Any]:

@@ -27,10 +27,10 @@ _SOLIDS: dict[tuple[str, str], tuple[Any, bool]] = {}
 
 def _visual_geometry(kin: ArmModel) -> Any:
     key = (str(kin.urdf), tuple(str(p) for p in kin.package_dirs))
+    if kin.urdf is None or kin.format != "urdf":
+        return kin.visual_geometry()  # given with the model, or from xacro/MJCF text
     if key not in _GEOMETRY:
-        _GEOMETRY[key] = pin.buildGeomFromUrdf(
-            kin.full_model, str(kin.urdf), pin.GeometryType.VISUAL, package_dirs=list(key[1])
-        )
+        _GEOMETRY[key] = kin.visual_geometry()
     return _GEOMETRY[key]
 
 
