@@ -132,11 +132,18 @@ class CollisionModel:
         self.kin = kin
         self.cell = cell
         self.srdf = srdf
-        text = read_urdf(kin.urdf)
+        xml = kin.xml
+        if xml is None and kin.urdf is not None and kin.format == "urdf":
+            xml = read_urdf(kin.urdf).xml
+        if xml is None:
+            raise CollisionModelError(
+                f"{kin.name} was not loaded from a URDF ({kin.format}), so ftarm has no "
+                "collision geometry for it; load it from a URDF or skip the collision checks"
+            )
         full = kin.full_model
         geom = pin.buildGeomFromUrdfString(
             full,
-            text.xml,
+            xml,
             pin.GeometryType.COLLISION,
             package_dirs=[str(p) for p in kin.package_dirs],
         )
@@ -163,7 +170,7 @@ class CollisionModel:
         for obj in self.hull.geometryObjects:
             obj.geometry = _hull(obj.geometry.clone())
         links = [f.name for f in full.frames if f.type == pin.FrameType.BODY]
-        self._select_pairs(model, text.xml, links, infer)
+        self._select_pairs(model, xml, links, infer)
         self.mesh_data = pin.GeometryData(self.mesh)
         self.hull_data = pin.GeometryData(self.hull)
         for request in self.hull_data.distanceRequests:
