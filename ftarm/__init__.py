@@ -3,18 +3,18 @@
 The public API. The maths (:func:`fault_tolerance`, :func:`givens_design`) works on plain
 arrays; the arm layer turns a robot and a pose into Jacobians. The meshcat viewer lives in
 :mod:`ftarm.viewer` and is not imported here, so the maths loads without it.
+
+Names are imported on first use (PEP 562), so ``import ftarm`` and ``ftarm --help`` do not
+load Pinocchio or numba; the imports under ``TYPE_CHECKING`` below are the same names, for
+type checkers and editors.
 """
 
-from ftarm.arm import Arm, load_arm
-from ftarm.audit import (
-    PoseAudit,
-    TrajectoryAudit,
-    WorkspaceAudit,
-    audit_pose,
-    audit_trajectory,
-    audit_workspace,
-)
-from ftarm.compare import Comparison, compare_with_ideal
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from ftarm._version import __version__
 from ftarm.exceptions import (
     ConvergenceError,
     FrameNotFoundError,
@@ -27,13 +27,61 @@ from ftarm.exceptions import (
     RobotNotFoundError,
     TooManySubsetsError,
 )
-from ftarm.givens import GivensDesign, givens_design
-from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
-from ftarm.optimize import PoseResult, optimize_pose
-from ftarm.registry import robot_names
-from ftarm.tasks import TaskSpace, resolve_task
 
-__version__ = "0.1.0"
+if TYPE_CHECKING:
+    from ftarm.arm import Arm, load_arm
+    from ftarm.audit import (
+        PoseAudit,
+        TrajectoryAudit,
+        WorkspaceAudit,
+        audit_pose,
+        audit_trajectory,
+        audit_workspace,
+    )
+    from ftarm.compare import Comparison, compare_with_ideal
+    from ftarm.givens import GivensDesign, givens_design
+    from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
+    from ftarm.optimize import PoseResult, optimize_pose
+    from ftarm.registry import robot_names
+    from ftarm.tasks import TaskSpace, resolve_task
+
+#: Where each lazily imported public name lives.
+_LAZY = {
+    "Arm": "ftarm.arm",
+    "load_arm": "ftarm.arm",
+    "PoseAudit": "ftarm.audit",
+    "TrajectoryAudit": "ftarm.audit",
+    "WorkspaceAudit": "ftarm.audit",
+    "audit_pose": "ftarm.audit",
+    "audit_trajectory": "ftarm.audit",
+    "audit_workspace": "ftarm.audit",
+    "Comparison": "ftarm.compare",
+    "compare_with_ideal": "ftarm.compare",
+    "GivensDesign": "ftarm.givens",
+    "givens_design": "ftarm.givens",
+    "FaultTolerance": "ftarm.measures",
+    "fault_tolerance": "ftarm.measures",
+    "ideal_worst_case": "ftarm.measures",
+    "PoseResult": "ftarm.optimize",
+    "optimize_pose": "ftarm.optimize",
+    "robot_names": "ftarm.registry",
+    "TaskSpace": "ftarm.tasks",
+    "resolve_task": "ftarm.tasks",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'ftarm' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "Arm",

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ftarm._kernels import Method, use_compiled
 from ftarm.exceptions import InvalidInputError, suggest
 from ftarm.model import (
     LIMIT_TOL,
@@ -360,16 +361,18 @@ class Arm:
         """Task Jacobian at ``q``, shape ``(m, n)``, unitless (see :mod:`ftarm.tasks`)."""
         return self.task.apply(self.spatial_jacobian(q), self.kin.prismatic)
 
-    def spatial_jacobians(self, Q: ArrayLike) -> NDArray[np.float64]:
+    def spatial_jacobians(self, Q: ArrayLike, *, method: Method = "auto") -> NDArray[np.float64]:
         """Tip frame Jacobians for configurations ``(N, n)``, shape ``(N, 6, n)``.
 
-        Revolute and prismatic chains use the compiled forward kinematics of
-        :mod:`ftarm._kernel` (checked against Pinocchio when the arm is built); other joint
-        types fall back to one Pinocchio call per pose.
+        Batches of revolute and prismatic chains use the compiled forward kinematics of
+        :mod:`ftarm._kernels.chain` (tested against Pinocchio); small batches (below
+        :data:`ftarm._kernels.SMALL_BATCH` poses) and other joint types take one Pinocchio
+        call per pose. ``method`` is ``"auto"``, ``"compiled"`` or ``"direct"``
+        (:data:`ftarm._kernels.Method`).
         """
         Q = self._shape_Q(Q)
-        if self._chain is not None:
-            from ftarm._kernel import chain_jacobians
+        if self._chain is not None and use_compiled(method, Q.shape[0]):
+            from ftarm._kernels.chain import chain_jacobians
 
             return chain_jacobians(np.ascontiguousarray(Q), *self._chain)
         return self._pinocchio_jacobians(Q)
@@ -384,9 +387,10 @@ class Arm:
             out[i] = pin.computeFrameJacobian(model, data, qp, tip, frame)
         return out
 
-    def jacobians(self, Q: ArrayLike) -> NDArray[np.float64]:
-        """Task Jacobians for configurations ``(N, n)``, shape ``(N, m, n)``."""
-        return self.task.apply(self.spatial_jacobians(Q), self.kin.prismatic)
+    def jacobians(self, Q: ArrayLike, *, method: Method = "auto") -> NDArray[np.float64]:
+        """Task Jacobians for configurations ``(N, n)``, shape ``(N, m, n)`` (``method`` as
+        in :meth:`spatial_jacobians`)."""
+        return self.task.apply(self.spatial_jacobians(Q, method=method), self.kin.prismatic)
 
     def jacobian_derivatives(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Task Jacobian at ``q`` and its derivatives with respect to each joint.
@@ -423,7 +427,7 @@ _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 def _chain_arrays(model: Any, tip_id: int) -> tuple[NDArray[Any], ...] | None:
     """Placements, axes and joint kinds of a revolute/prismatic chain, or None.
 
-    Returns the arguments of :func:`ftarm._kernel.chain_jacobians` after the kinematic
+    Returns the arguments of :func:`ftarm._kernels.chain.chain_jacobians` after the kinematic
     parameters, or ``None`` when a joint type is not covered (Pinocchio is used then).
     """
     n = model.njoints - 1
@@ -454,8 +458,8 @@ def _chain_arrays(model: Any, tip_id: int) -> tuple[NDArray[Any], ...] | None:
         place_p,
         axis,
         prismatic,
-        np.array(tip.rotation, dtype=float),
-        np.array(tip.translation, dtype=float),
+        np.ascontiguousarray(tip.rotation, dtype=float),
+        np.ascontiguousarray(tip.translation, dtype=float),
     )
 
 

@@ -254,7 +254,12 @@ def audit_workspace(
     while done < samples:
         size = min(chunk, samples - done)
         Q = points.draw(size, arm.kin.lower, arm.kin.upper)
-        ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+        ft = fault_tolerance(
+            arm.jacobians(Q, method="compiled"),
+            failures,
+            max_subsets=max_subsets,
+            method="compiled",
+        )
         worst[done : done + size] = ft.worst_case
         index[done : done + size] = ft.index
         codes = np.argmin(ft.locked_sigma_min, axis=-1)

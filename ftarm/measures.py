@@ -21,11 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm._kernel import single_failure_measures
+from ftarm._kernels import Method, use_compiled
+from ftarm.defaults import DEFAULT_MAX_SUBSETS
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
-
-#: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
-DEFAULT_MAX_SUBSETS = 10_000
 
 _EPS = float(np.finfo(float).eps)
 
@@ -250,18 +248,25 @@ def _shares_svd(
 
 
 def fault_tolerance(
-    jacobian: ArrayLike, failures: int = 1, *, max_subsets: int = DEFAULT_MAX_SUBSETS
+    jacobian: ArrayLike,
+    failures: int = 1,
+    *,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+    method: Method = "auto",
 ) -> FaultTolerance:
     r"""Measure how much dexterity is left when joints lock, for one Jacobian or a batch.
 
     Single failures use one QR and one Jacobi SVD of J per pose and solve, for every joint at
     once, the secular equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
-    (compiled, :mod:`ftarm._kernel`); multiple failures take one SVD per locked subset.
+    (compiled, :mod:`ftarm._kernels.svd`); single poses, small batches and multiple failures
+    take one SVD per locked subset. The two agree to rounding (``tests/test_kernels.py``).
 
     Args:
         jacobian: Jacobian(s), shape ``(..., m, n)``, finite.
         failures: Number of joints locked at once, ``1 <= k < n``.
         max_subsets: Refuse to evaluate more than this many subsets ``C(n, k)`` per pose.
+        method: ``"auto"``, ``"compiled"`` or ``"direct"`` for single failures (see
+            :data:`ftarm._kernels.Method`); multiple failures are always direct.
 
     Returns:
         The :class:`FaultTolerance` measures.
@@ -297,8 +302,14 @@ def fault_tolerance(
 
     Jb = np.ascontiguousarray(J.reshape(-1, m, n))
     B = Jb.shape[0]
-    if k == 1 and n > m:
+    try:
+        compiled = use_compiled(method, B)
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from None
+    if k == 1 and n > m and compiled:
         # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
+        from ftarm._kernels.svd import single_failure_measures
+
         sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
         tol = max(m, n) * _EPS * sigma[:, 0]
         full_rank = sigma[:, m - 1] > tol

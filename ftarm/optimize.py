@@ -32,6 +32,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
+from ftarm.defaults import DEFAULT_BUDGET, OBJECTIVES
 from ftarm.exceptions import InvalidInputError
 from ftarm.gradients import (
     locked_sigma_gradients,
@@ -39,12 +40,6 @@ from ftarm.gradients import (
     sigma_max_gradient,
 )
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, _locked_svd, fault_tolerance
-
-#: Objectives: the quantity whose minimum over locked joints is maximised.
-OBJECTIVES = ("worst-case", "index", "relative-manipulability")
-
-#: Default nominal budget [s].
-DEFAULT_BUDGET = 3.0
 
 #: Global samples and local seeds per second of budget.
 SAMPLES_PER_SECOND = 32768
@@ -194,11 +189,11 @@ class _Problem:
         J, dJ = self.arm.jacobian_derivatives(q)
         if self.objective == "relative-manipulability":
             vals, grad = relative_manipulability_gradients(J, dJ)
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets)
+            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
             if ft.sigma[-1] <= 0:
                 vals, grad = np.zeros_like(vals), np.zeros_like(grad)
         else:
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets)
+            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
             grad = locked_sigma_gradients(J, dJ, ft)
             vals = ft.locked_sigma_min
             if self.objective == "index":
@@ -425,7 +420,12 @@ def optimize_pose(
         chunk = 4096
         for i in range(0, samples, chunk):
             Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
-            ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+            ft = fault_tolerance(
+                arm.jacobians(Q, method="compiled"),
+                failures,
+                max_subsets=max_subsets,
+                method="compiled",
+            )
             v = np.min(_objective_values(ft, objective), axis=-1)
             best_Q = np.concatenate((best_Q, Q))
             best_v = np.concatenate((best_v, v))
@@ -482,7 +482,7 @@ def optimize_pose(
 
     # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset.
     J = Arm(arm.kin, arm.task).jacobian(q)
-    ft = fault_tolerance(J, failures, max_subsets=max_subsets)
+    ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
     confirmed = float(np.min(_confirm_values(J, ft, objective)))
     return PoseResult(
         info=arm.info(),

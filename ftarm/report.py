@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 
 def format_cell(value: Any, digits: int = 6) -> str:
     """Format one table cell: floats with ``digits`` significant digits, the rest as text."""
+    import numpy as np  # not at import time: ``ftarm --help`` does not need NumPy
+
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     if isinstance(value, (int, np.integer)):
@@ -26,6 +26,8 @@ def format_cell(value: Any, digits: int = 6) -> str:
 
 def format_table(head: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 6) -> str:
     """Align ``rows`` under ``head``: text left-aligned, numbers right-aligned."""
+    import numpy as np
+
     cells = [[format_cell(v, digits) for v in row] for row in rows]
     numeric = [
         all(isinstance(row[i], (int, float, np.number)) for row in rows) if rows else False

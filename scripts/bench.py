@@ -1,6 +1,7 @@
 """Speed benchmark (issue 6), side by side in one process on the same random Panda poses.
 
 Run: python scripts/bench.py [--poses 200000] [--naive 2000] [--audit 1000000] [--skip-audit]
+                             [--against REV] [--skip-first-run]
 
 For the 6-D pose task and the 3-D position task it measures poses per second of:
 - ftarm's batched path: compiled chain Jacobians + the compiled single-failure kernel,
@@ -11,17 +12,28 @@ For the 6-D pose task and the 3-D position task it measures poses per second of:
   same SVDs.
 Then: Givens designs for (6, 60) and (50, 100), ``ftarm optimize panda`` end to end, and a
 workspace audit of the Panda with ``--audit`` samples (time and peak memory).
+
+``--against REV`` also times the compiled kernels of git revision REV against today's, on
+the same Jacobians, interleaved (a refactoring must not slow them). The first-run section
+times, in fresh processes with an empty numba cache: ``ftarm --help``, ``ftarm --version``,
+``ftarm audit panda`` (needs no compiled kernel), the one-off compilation of the kernels,
+and the same audit once they are cached.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import platform
 import resource
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pinocchio as pin
@@ -72,12 +84,132 @@ def rtb_rate(arm: ftarm.Arm, Q: np.ndarray) -> tuple[float, np.ndarray] | None:
 
 def ftarm_rate(arm: ftarm.Arm, Q: np.ndarray, chunk: int = 16384) -> tuple[float, np.ndarray]:
     """Poses per second of ftarm's batched path, and its worst cases."""
-    ftarm.fault_tolerance(arm.jacobians(Q[:8]))  # load the compiled kernels first
+    ftarm.fault_tolerance(arm.jacobians(Q[:8], method="compiled"), method="compiled")  # load
     worst = np.empty(len(Q))
     t0 = time.perf_counter()
     for i in range(0, len(Q), chunk):
         worst[i : i + chunk] = ftarm.fault_tolerance(arm.jacobians(Q[i : i + chunk])).worst_case
     return len(Q) / (time.perf_counter() - t0), worst
+
+
+def _load_module(name: str, path: Path) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def reference_kernels(rev: str, folder: Path) -> tuple[ModuleType, ModuleType]:
+    """The SVD and chain kernel modules of git revision ``rev`` (before or after the split)."""
+    root = Path(__file__).resolve().parent.parent
+
+    def show(path: str) -> str | None:
+        out = subprocess.run(
+            ["git", "-C", str(root), "show", f"{rev}:{path}"], capture_output=True, text=True
+        )
+        return out.stdout if out.returncode == 0 else None
+
+    old = show("ftarm/_kernel.py")
+    texts = (
+        (old, old)
+        if old is not None
+        else (show("ftarm/_kernels/svd.py"), show("ftarm/_kernels/chain.py"))
+    )
+    modules = []
+    for kind, text in zip(("svd", "chain"), texts, strict=True):
+        if text is None:
+            raise SystemExit(f"bench: revision {rev} has no ftarm kernels")
+        path = folder / f"ref_{kind}.py"
+        path.write_text(text, encoding="utf-8")
+        modules.append(_load_module(f"ref_{kind}", path))
+    return modules[0], modules[1]
+
+
+def timed(func: Callable[..., object], *args: object) -> float:
+    """Seconds [s] of one call."""
+    t0 = time.perf_counter()
+    func(*args)
+    return time.perf_counter() - t0
+
+
+def compare_kernels(rev: str, poses: int) -> None:
+    """Today's compiled kernels against revision ``rev``'s, same inputs, interleaved."""
+    from ftarm._kernels.chain import chain_jacobians
+    from ftarm._kernels.svd import single_failure_measures
+
+    with tempfile.TemporaryDirectory() as tmp:
+        ref_svd, ref_chain = reference_kernels(rev, Path(tmp))
+        arm = ftarm.load_arm("panda")
+        Q = np.ascontiguousarray(arm.sample(poses, seed=1))
+        chain = arm._chain
+        assert chain is not None
+        J = np.ascontiguousarray(arm.jacobians(Q, method="compiled"))
+        single_failure_measures(J[:8])
+        ref_svd.single_failure_measures(J[:8])
+        chain_jacobians(Q[:8], *chain)
+        ref_chain.chain_jacobians(Q[:8], *chain)
+        print(f"\ncompiled kernels against revision {rev} (panda, {poses:,} poses, best of 3):")
+        print(f"  {'kernel':<28} {'now [s]':>9} {rev[:12]:>12} {'now / then':>11}")
+        pairs = (
+            (
+                "single_failure_measures",
+                single_failure_measures,
+                ref_svd.single_failure_measures,
+                J,
+            ),
+            ("chain_jacobians", chain_jacobians, ref_chain.chain_jacobians, Q),
+        )
+        for label, new, old, x in pairs:
+            args = (x,) if label.startswith("single") else (x, *chain)
+            now, then = [], []
+            for _ in range(3):  # interleaved
+                now.append(timed(new, *args))
+                then.append(timed(old, *args))
+            a, b = new(*args), old(*args)
+            same = all(
+                np.array_equal(u, v)
+                for u, v in zip(
+                    a if isinstance(a, tuple) else (a,),
+                    b if isinstance(b, tuple) else (b,),
+                    strict=True,
+                )
+            )
+            print(
+                f"  {label:<28} {min(now):>9.3f} {min(then):>12.3f} {min(now) / min(then):>11.2f}"
+                f"  {'identical results' if same else 'results differ'}"
+            )
+
+
+def _seconds(argv: list[str], env: dict[str, str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(argv, check=True, capture_output=True, env=env)
+    return time.perf_counter() - t0
+
+
+def first_run() -> None:
+    """Fresh processes with an empty numba cache: what a user waits for after an install."""
+    exe = [sys.executable, "-m", "ftarm"]
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        rows = [
+            ("ftarm --help", _seconds([*exe, "--help"], env)),
+            ("ftarm --version", _seconds([*exe, "--version"], env)),
+            ("ftarm audit panda (empty numba cache)", _seconds([*exe, "audit", "panda"], env)),
+        ]
+        code = "import ftarm._kernels as k; print(k.warm_up())"
+        t0 = time.perf_counter()
+        out = subprocess.run(
+            [sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env
+        )
+        rows.append(("compiling the batch kernels (once)", time.perf_counter() - t0))
+        rows.append(("  of which numba compiling", float(out.stdout)))
+        rows.append(("loading them from the cache", _seconds([sys.executable, "-c", code], env)))
+        batch = [*exe, "audit", "panda", "--samples", "1000", "--json"]
+        rows.append(("ftarm audit panda --samples 1000 (cached)", _seconds(batch, env)))
+    print("\nfirst run (fresh processes, empty numba cache, wall time):")
+    for label, seconds in rows:
+        print(f"  {label:<44} {seconds:>7.2f} s")
 
 
 def main() -> int:
@@ -86,6 +218,8 @@ def main() -> int:
     parser.add_argument("--naive", type=int, default=2_000, help="Poses for the loops.")
     parser.add_argument("--audit", type=int, default=1_000_000, help="Workspace audit samples.")
     parser.add_argument("--skip-audit", action="store_true")
+    parser.add_argument("--against", metavar="REV", help="Also time REV's compiled kernels.")
+    parser.add_argument("--skip-first-run", action="store_true")
     args = parser.parse_args()
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
@@ -128,6 +262,9 @@ def main() -> int:
                 ok &= fast / rtb[0] >= 25
                 print(f"  bar: >= 25x roboticstoolbox: {'PASS' if fast / rtb[0] >= 25 else 'FAIL'}")
 
+    if args.against:
+        compare_kernels(args.against, args.poses)
+
     print("\nGivens designs:")
     for m, n, bar in ((6, 60, 1.0), (50, 100, None)):
         t0 = time.perf_counter()
@@ -158,6 +295,8 @@ def main() -> int:
             f"{ws.worst_case_distribution.median:.4f}; peak RSS of this process {rss:.0f} MB"
             + (f" (bar: < 30 s) {'PASS' if good else 'FAIL'}" if args.audit == 1_000_000 else "")
         )
+    if not args.skip_first_run:
+        first_run()
     print("\nall bars met" if ok else "\nSOME BARS MISSED")
     return 0 if ok else 1
 

@@ -1,4 +1,4 @@
-"""Tests of ftarm.measures (and its compiled single-failure kernel ftarm._kernel).
+"""Tests of ftarm.measures (and its compiled single-failure kernel ftarm._kernels.svd).
 
 Every value is checked against an independent computation written here: one SVD per locked
 joint (or subset), determinants, pseudo-inverses.

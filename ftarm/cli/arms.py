@@ -6,13 +6,14 @@ import contextlib
 from typing import Any
 
 import click
-import numpy as np
 
+from ftarm._kernels import SMALL_BATCH
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
     _direction,
     _progress,
+    compile_kernels_once,
     emit_json,
     load_robot,
     pose_options,
@@ -167,6 +168,8 @@ def audit_cmd(
         ]
         head = ["locked joint", "f_sigma_m", "left", "R_i", "N_i", "rel. manip.", "worst direction"]
     else:
+        import numpy as np
+
         order = np.argsort(ft.locked_sigma_min)[:15]
         rows = [
             [
@@ -202,10 +205,13 @@ def _audit_workspace(
     force: bool,
     as_json: bool,
 ) -> None:
+    import numpy as np
+
     from ftarm.audit import audit_workspace, check_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
 
     check_workspace(arm, samples, threshold, failures, max_subsets)
+    compile_kernels_once()
     csv_path = png_path = None
     if out is not None:
         folder = prepare_folder(out)
@@ -294,6 +300,8 @@ def _audit_trajectory(
     if out is not None:
         png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
     Q, time = read_trajectory(trajectory, arm.joint_names)
+    if len(Q) >= SMALL_BATCH:
+        compile_kernels_once()
     result = audit_trajectory(
         arm, Q, time, failures=failures, within_limits=not allow, max_subsets=max_subsets
     )
@@ -315,7 +323,7 @@ def _audit_trajectory(
         )
     ]
     if len(rows) > 40:
-        stride = int(np.ceil(len(rows) / 40))
+        stride = -(-len(rows) // 40)
         rows = rows[::stride]
         click.echo(f"(every {stride}th of {payload['steps']} steps)")
     click.echo(format_table([f"time [{unit}]", "worst case", "critical joint"], rows, digits=4))

@@ -12,15 +12,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import click
-import numpy as np
-
-from ftarm.files import dumps
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
 def emit_json(payload: dict[str, Any]) -> None:
     """Print the one JSON object of a ``--json`` run."""
+    from ftarm.files import dumps
+
     click.echo(dumps(payload))
 
 
@@ -200,9 +199,28 @@ def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) 
 
 
 def _direction(u: Any, rows: Sequence[str]) -> str:
+    import numpy as np
+
     order = np.argsort(-np.abs(u))
     parts = [f"{u[i]:+.2f} {rows[i]}" for i in order if abs(u[i]) >= 0.15][:3]
     return " ".join(parts)
+
+
+def compile_kernels_once() -> None:
+    """Before batch work: compile the numba kernels if their cache is empty, saying so.
+
+    Numba caches the compiled kernels, so only the first batch command after an install
+    waits; the notes go to stderr, so ``--json`` output stays one object.
+    """
+    from ftarm._kernels import kernels_cached, warm_up
+
+    if kernels_cached():
+        return
+    click.echo(
+        "ftarm: compiling the batch kernels (once after an install; about 15-40 s)...", err=True
+    )
+    seconds = warm_up()
+    click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 
 def _progress(total: int, label: str) -> Any:
@@ -211,7 +229,7 @@ def _progress(total: int, label: str) -> Any:
 
 def search_options(func: Any) -> Any:
     """Options of the pose search."""
-    from ftarm.optimize import DEFAULT_BUDGET, OBJECTIVES
+    from ftarm.defaults import DEFAULT_BUDGET, DEFAULT_MAX_SUBSETS, OBJECTIVES
 
     options = [
         click.option(
@@ -240,7 +258,7 @@ def search_options(func: Any) -> Any:
         ),
         click.option(
             "--max-subsets",
-            default=10_000,
+            default=DEFAULT_MAX_SUBSETS,
             show_default=True,
             type=int,
             help="Refuse more than this many locked subsets C(n, k) per pose.",

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import click
-import numpy as np
 
 from ftarm.cli.options import CONTEXT, emit_json
 from ftarm.report import format_table
@@ -110,6 +109,8 @@ def design_cmd(
     M is the task-space dimension and N the number of joints (1 <= M < N). Prints V^T, the
     Jacobian (its top M rows), the per-joint locked dexterity and the sweep history.
     """
+    import numpy as np
+
     from ftarm.givens import givens_design
     from ftarm.measures import fault_tolerance
 
@@ -118,13 +119,13 @@ def design_cmd(
     if as_json:
         emit_json({**design.to_dict(), **ft.to_dict(), "seed": seed})
         return
-    np.set_printoptions(precision=6, suppress=True, linewidth=160)
     click.echo(
         f"Givens design, m = {m}, n = {n}, seed {seed}: {design.sweeps} sweeps, "
         f"{design.rotations} rotations, orthogonality error "
         f"{design.orthogonality_error:.1e}\n"
     )
-    click.echo(f"V^T (top {m} rows = J):\n{design.vt}\n")
+    vt = np.array2string(design.vt, precision=6, suppress_small=True, max_line_width=160)
+    click.echo(f"V^T (top {m} rows = J):\n{vt}\n")
     labels = [", ".join(str(j + 1) for j in s) for s in ft.subsets]
     rows = [[lab, v] for lab, v in zip(labels, ft.locked_sigma_min, strict=True)]
     click.echo(format_table([f"locked joint{'s' if failures > 1 else ''}", "f_sigma_m"], rows))

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import click
-import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
@@ -13,6 +13,7 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     _split,
+    compile_kernels_once,
     emit_json,
     load_robot,
     pose_options,
@@ -35,6 +36,7 @@ def _search(
     from ftarm.optimize import optimize_pose
 
     target_values = None if target is None else _floats(target, "--target")
+    compile_kernels_once()
     bars: dict[str, Any] = {}
 
     def progress(stage: str, done: int, total: int) -> None:
@@ -207,7 +209,7 @@ def compare_cmd(
             name,
             comp.locked_ratio[i],
             ft.range_share[i],
-            np.degrees(comp.column_angle[i]),
+            math.degrees(comp.column_angle[i]),
             comp.norm_ratio[i],
         ]
         for i, name in enumerate(arm.joint_names)
@@ -268,6 +270,7 @@ def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bo
         prepare_folder(folder)
         for name in ("atlas.md", "atlas.json"):
             check_writable(folder / name, force=force)
+    compile_kernels_once()
     rows = atlas.atlas_rows(chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True))
     summary = atlas.best_pose_summary(rows)
     if check:

@@ -12,7 +12,15 @@ from typing import Any
 
 import click
 
-from ftarm.cli.options import CONTEXT, RobotRef, load_robot, pose_options, resolve_q, robot_options
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    compile_kernels_once,
+    load_robot,
+    pose_options,
+    resolve_q,
+    robot_options,
+)
 
 #: Search budget [s] of ``--pose best``.
 BEST_POSE_BUDGET = 1.0
@@ -30,6 +38,7 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
             raise click.UsageError("give --pose or --q, not both")
         from ftarm.optimize import optimize_pose
 
+        compile_kernels_once()
         click.echo(
             f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
         )

@@ -1,0 +1,126 @@
+r"""Compiled (numba) Jacobians of a batch of poses of a revolute/prismatic chain.
+
+Forward kinematics from Pinocchio's joint placements and axes, columns
+:math:`(\omega_i \times (p - o_i), \omega_i)` or :math:`(a_i, 0)` in
+``LOCAL_WORLD_ALIGNED``; tests compare them with Pinocchio's own.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True, inline="always")
+def _place_joint(R, p, T, place_R, place_p, axis, i, origins, axes):
+    """Joint ``i``'s frame: ``p += R pp``, ``T = R Rp``; its origin and world axis."""
+    for r in range(3):
+        p[r] += R[r, 0] * place_p[i, 0] + R[r, 1] * place_p[i, 1] + R[r, 2] * place_p[i, 2]
+    for r in range(3):
+        for c in range(3):
+            T[r, c] = (
+                R[r, 0] * place_R[i, 0, c] + R[r, 1] * place_R[i, 1, c] + R[r, 2] * place_R[i, 2, c]
+            )
+    k0 = axis[i, 0]
+    k1 = axis[i, 1]
+    k2 = axis[i, 2]
+    for r in range(3):
+        origins[i, r] = p[r]
+        axes[i, r] = T[r, 0] * k0 + T[r, 1] * k1 + T[r, 2] * k2
+
+
+@nb.njit(cache=True, inline="always")
+def _rotate(R, T, k0, k1, k2, th):
+    """``R = T Rot(k, th)`` (Rodrigues' formula, unit axis ``k``)."""
+    cs = math.cos(th)
+    sn = math.sin(th)
+    C = 1.0 - cs
+    j00 = cs + k0 * k0 * C
+    j01 = k0 * k1 * C - k2 * sn
+    j02 = k0 * k2 * C + k1 * sn
+    j10 = k1 * k0 * C + k2 * sn
+    j11 = cs + k1 * k1 * C
+    j12 = k1 * k2 * C - k0 * sn
+    j20 = k2 * k0 * C - k1 * sn
+    j21 = k2 * k1 * C + k0 * sn
+    j22 = cs + k2 * k2 * C
+    for r in range(3):
+        t0 = T[r, 0]
+        t1 = T[r, 1]
+        t2 = T[r, 2]
+        R[r, 0] = t0 * j00 + t1 * j10 + t2 * j20
+        R[r, 1] = t0 * j01 + t1 * j11 + t2 * j21
+        R[r, 2] = t0 * j02 + t1 * j12 + t2 * j22
+
+
+@nb.njit(cache=True, inline="always")
+def _move_joint(R, p, T, axes, axis, i, th, prismatic):
+    """Apply joint ``i``'s motion ``th`` [rad or m] to the frame ``(T, p)``, into ``R``."""
+    if prismatic:
+        for r in range(3):
+            p[r] += axes[i, r] * th
+            for c in range(3):
+                R[r, c] = T[r, c]
+    else:
+        _rotate(R, T, axis[i, 0], axis[i, 1], axis[i, 2], th)
+
+
+@nb.njit(cache=True, inline="always")
+def _columns(out, R, p, tip_p, origins, axes, prismatic):
+    """The Jacobian's columns ``(a x (tip - o), a)`` or ``(a, 0)`` into ``out (6, n)``."""
+    tip0 = p[0] + R[0, 0] * tip_p[0] + R[0, 1] * tip_p[1] + R[0, 2] * tip_p[2]
+    tip1 = p[1] + R[1, 0] * tip_p[0] + R[1, 1] * tip_p[1] + R[1, 2] * tip_p[2]
+    tip2 = p[2] + R[2, 0] * tip_p[0] + R[2, 1] * tip_p[1] + R[2, 2] * tip_p[2]
+    for i in range(axes.shape[0]):
+        a0 = axes[i, 0]
+        a1 = axes[i, 1]
+        a2 = axes[i, 2]
+        if prismatic[i]:
+            out[0, i] = a0
+            out[1, i] = a1
+            out[2, i] = a2
+        else:
+            r0 = tip0 - origins[i, 0]
+            r1 = tip1 - origins[i, 1]
+            r2 = tip2 - origins[i, 2]
+            out[0, i] = a1 * r2 - a2 * r1
+            out[1, i] = a2 * r0 - a0 * r2
+            out[2, i] = a0 * r1 - a1 * r0
+            out[3, i] = a0
+            out[4, i] = a1
+            out[5, i] = a2
+
+
+@nb.njit(cache=True, parallel=True)
+def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
+    """Spatial Jacobians ``(B, 6, n)`` of a serial chain in ``LOCAL_WORLD_ALIGNED``.
+
+    Args:
+        Q: Joint values ``(B, n)`` [rad or m].
+        place_R, place_p: Each joint's placement in its parent joint's frame.
+        axis: Each joint's unit axis in its own frame ``(n, 3)``.
+        prismatic: Whether each joint is prismatic ``(n,)``.
+        tip_R, tip_p: The tip frame's placement in the last joint's frame (the rotation
+            does not move the tip point, so only ``tip_p`` enters the columns).
+    """
+    nb_, n = Q.shape
+    out = np.zeros((nb_, 6, n))
+    blocks = min(nb_, 64)
+    for blk in nb.prange(blocks):
+        R = np.empty((3, 3))
+        T = np.empty((3, 3))
+        p = np.empty(3)
+        origins = np.empty((n, 3))
+        axes = np.empty((n, 3))
+        for b in range(blk * nb_ // blocks, (blk + 1) * nb_ // blocks):
+            for r in range(3):
+                p[r] = 0.0
+                for c in range(3):
+                    R[r, c] = 1.0 if r == c else 0.0
+            for i in range(n):
+                _place_joint(R, p, T, place_R, place_p, axis, i, origins, axes)
+                _move_joint(R, p, T, axes, axis, i, Q[b, i], prismatic[i])
+            _columns(out[b], R, p, tip_p, origins, axes, prismatic)
+    return out
