@@ -288,7 +288,12 @@ def audit_workspace(
         if clear_of is not None:
             Q = Q[[clear_of.is_clear(q, clearance) for q in Q]]
         if len(Q):
-            ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+            ft = fault_tolerance(
+                arm.jacobians(Q, method="compiled"),
+                failures,
+                max_subsets=max_subsets,
+                method="compiled",
+            )
             end = done + len(Q)
             worst[done:end] = ft.worst_case
             index[done:end] = ft.index

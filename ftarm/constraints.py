@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.cell import Cell
-from ftarm.collision import Clearance, CollisionModel, arm_collision_model
+from ftarm.collision import Clearance, CollisionModel, arm_collision_model, has_geometry_source
 from ftarm.exceptions import InvalidInputError
 
 #: Default clearance [m] between every tested pair.
@@ -249,17 +249,20 @@ def resolve(arm: Any, constraints: Constraints | None) -> ActiveConstraints:
     if margin is None and not options.collisions:
         margin = 0.0
     margins = limit_margins(arm, margin)
-    model = arm_collision_model(arm, cell=options.cell, srdf=options.srdf)
-    if model.n_pairs == 0:
-        clearance = None
-    else:
-        clearance = ClearanceConstraint(model, options.clearance) if options.collisions else None
+    model: CollisionModel | None = None
+    if has_geometry_source(arm.kin):  # an in-memory or MJCF model has no collision elements
+        model = arm_collision_model(arm, cell=options.cell, srdf=options.srdf)
+        if model.n_pairs == 0:
+            model = None
+    clearance = None
+    if model is not None and options.collisions:
+        clearance = ClearanceConstraint(model, options.clearance)
     return ActiveConstraints(
         options=options,
         margins=margins,
         lower=arm.kin.lower + margins,
         upper=arm.kin.upper - margins,
-        model=model if model.n_pairs else None,
+        model=model,
         clearance=clearance,
     )
 

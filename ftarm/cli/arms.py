@@ -6,8 +6,8 @@ import contextlib
 from typing import Any
 
 import click
-import numpy as np
 
+from ftarm._kernels import SMALL_BATCH
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
@@ -15,6 +15,7 @@ from ftarm.cli.options import (
     _progress,
     cell_options,
     clearance_option,
+    compile_kernels_once,
     emit_json,
     load_cell_choice,
     load_robot,
@@ -134,7 +135,7 @@ def audit_cmd(
     trajectory, the same clearance at every step.
     """
     from ftarm import audit as audit_mod
-    from ftarm.collision import arm_collision_model
+    from ftarm.collision import arm_collision_model, has_geometry_source
 
     if samples is not None and trajectory is not None:
         raise click.UsageError("give --samples or --trajectory, not both")
@@ -150,8 +151,10 @@ def audit_cmd(
         raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
-    model = arm_collision_model(arm, cell=cell, srdf=srdf)
-    collisions = model if model.n_pairs else None
+    model = None
+    if has_geometry_source(arm.kin):
+        model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    collisions = model if model is not None and model.n_pairs else None
     if samples is not None:
         _audit_workspace(
             arm,
@@ -217,6 +220,8 @@ def audit_cmd(
         ]
         head = ["locked joint", "f_sigma_m", "left", "R_i", "N_i", "rel. manip.", "worst direction"]
     else:
+        import numpy as np
+
         order = np.argsort(ft.locked_sigma_min)[:15]
         rows = [
             [
@@ -272,10 +277,13 @@ def _audit_workspace(
     as_json: bool,
     clear_of: tuple[Any, float] | None,
 ) -> None:
+    import numpy as np
+
     from ftarm.audit import audit_workspace, check_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
 
     check_workspace(arm, samples, threshold, failures, max_subsets)
+    compile_kernels_once()
     csv_path = png_path = None
     if out is not None:
         folder = prepare_folder(out)
@@ -375,6 +383,8 @@ def _audit_trajectory(
     if out is not None:
         png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
     Q, time = read_trajectory(trajectory, arm.joint_names)
+    if len(Q) >= SMALL_BATCH:
+        compile_kernels_once()
     result = audit_trajectory(
         arm,
         Q,
@@ -407,7 +417,7 @@ def _audit_trajectory(
         )
     ]
     if len(rows) > 40:
-        stride = int(np.ceil(len(rows) / 40))
+        stride = -(-len(rows) // 40)
         rows = rows[::stride]
         click.echo(f"(every {stride}th of {payload['steps']} steps)")
     click.echo(

@@ -16,6 +16,7 @@ from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
     cell_options,
+    compile_kernels_once,
     load_cell_choice,
     load_robot,
     pose_options,
@@ -41,6 +42,7 @@ def _pose(
             raise click.UsageError("give --pose or --q, not both")
         from ftarm.optimize import optimize_pose
 
+        compile_kernels_once()
         click.echo(
             f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
         )
@@ -147,13 +149,17 @@ def show_cmd(
         raise click.UsageError("--force goes with --html")
     from pathlib import Path
 
-    from ftarm.collision import arm_collision_model
+    import numpy as np
+
+    from ftarm.collision import Clearance, arm_collision_model, has_geometry_source
     from ftarm.constraints import Constraints
 
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    model = None
+    if has_geometry_source(arm.kin):
+        model = arm_collision_model(arm, cell=cell, srdf=srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
     q, label = _pose(arm, pose_name, q_text, allow_outside_limits, constraints)
 
@@ -176,9 +182,10 @@ def show_cmd(
             info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
             lines = info.legend_text()
             title = f"ftarm show {arm.name} --lock {joint}"
-        viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
+        if model is not None:
+            viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
         if show_clearance:
-            report = model.check(q)
+            report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
             viewer.draw_closest_pair(viz, report)
             if report.closest is None:
                 lines.append("clearance: this arm has no collision geometry; nothing to draw")
