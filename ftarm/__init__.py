@@ -16,12 +16,16 @@ from typing import TYPE_CHECKING, Any
 
 from ftarm._version import __version__
 from ftarm.exceptions import (
+    CellError,
+    CollisionModelError,
     ConvergenceError,
     FrameNotFoundError,
     FtarmError,
     InvalidInputError,
     JointNotFoundError,
+    LimitMarginError,
     ModelError,
+    NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
     RobotNotFoundError,
@@ -38,7 +42,10 @@ if TYPE_CHECKING:
         audit_trajectory,
         audit_workspace,
     )
+    from ftarm.cell import Cell, load_cell
+    from ftarm.collision import Clearance
     from ftarm.compare import Comparison, compare_with_ideal
+    from ftarm.constraints import UNCONSTRAINED, Constraints
     from ftarm.givens import GivensDesign, givens_design
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.optimize import PoseResult, optimize_pose
@@ -55,6 +62,11 @@ _LAZY = {
     "audit_pose": "ftarm.audit",
     "audit_trajectory": "ftarm.audit",
     "audit_workspace": "ftarm.audit",
+    "Cell": "ftarm.cell",
+    "load_cell": "ftarm.cell",
+    "Clearance": "ftarm.collision",
+    "Constraints": "ftarm.constraints",
+    "UNCONSTRAINED": "ftarm.constraints",
     "Comparison": "ftarm.compare",
     "compare_with_ideal": "ftarm.compare",
     "GivensDesign": "ftarm.givens",
@@ -84,8 +96,14 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "UNCONSTRAINED",
     "Arm",
+    "Cell",
+    "CellError",
+    "Clearance",
+    "CollisionModelError",
     "Comparison",
+    "Constraints",
     "ConvergenceError",
     "FaultTolerance",
     "FrameNotFoundError",
@@ -93,7 +111,9 @@ __all__ = [
     "GivensDesign",
     "InvalidInputError",
     "JointNotFoundError",
+    "LimitMarginError",
     "ModelError",
+    "NoFeasiblePoseError",
     "NotOrthogonalError",
     "OutputError",
     "PoseAudit",
@@ -112,6 +132,7 @@ __all__ = [
     "givens_design",
     "ideal_worst_case",
     "load_arm",
+    "load_cell",
     "optimize_pose",
     "resolve_task",
     "robot_names",

@@ -146,7 +146,7 @@ def registry_digest() -> str:
 
 
 def _constraints_note() -> str:
-    from ftarm.constraints import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
+    from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
 
     return (
         f"{DEFAULT_CLEARANCE * 1e3:g} mm clear of the arm itself and of its default cell, every "

@@ -37,16 +37,8 @@ from numpy.typing import NDArray
 
 from ftarm.cell import Cell
 from ftarm.collision import Clearance, CollisionModel, arm_collision_model, has_geometry_source
-from ftarm.exceptions import InvalidInputError
-
-#: Default clearance [m] between every tested pair.
-DEFAULT_CLEARANCE = 0.01
-
-#: Default limit margin: this share of each joint's range ...
-LIMIT_MARGIN_SHARE = 0.05
-
-#: ... capped at this many rad (or m).
-LIMIT_MARGIN_CAP = 0.1
+from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
+from ftarm.exceptions import InvalidInputError, LimitMarginError
 
 #: Width b [m] of the band in which a pair's distance is seen exactly (constant beyond 2b).
 BAND = 0.025
@@ -54,22 +46,6 @@ BAND = 0.025
 #: Numerical slack [m]: the search keeps this much beyond the clearance, so that the pose it
 #: returns is clear by the clearance itself despite SLSQP's tolerance.
 SLACK = 1e-6
-
-
-class LimitMarginError(InvalidInputError):
-    """A limit margin leaves no room for a joint.
-
-    Attributes:
-        joint: The joint's name.
-        margin: The margin asked for [rad or m].
-        half_range: Half of the joint's range [rad or m].
-    """
-
-    def __init__(self, message: str, *, joint: str, margin: float, half_range: float) -> None:
-        super().__init__(message)
-        self.joint = joint
-        self.margin = margin
-        self.half_range = half_range
 
 
 @dataclass(frozen=True)

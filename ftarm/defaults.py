@@ -21,3 +21,10 @@ DEFAULT_MAX_SUBSETS = 10_000
 
 #: Default worst case (unitless) a workspace audit counts as acceptable.
 DEFAULT_THRESHOLD = 0.1
+
+#: Default clearance [m] between every tested pair of the arm and its cell.
+DEFAULT_CLEARANCE = 0.01
+
+#: Default limit margin: this share of each joint's range, capped at LIMIT_MARGIN_CAP [rad or m].
+LIMIT_MARGIN_SHARE = 0.05
+LIMIT_MARGIN_CAP = 0.1

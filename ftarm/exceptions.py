@@ -116,3 +116,19 @@ class NoFeasiblePoseError(InvalidInputError):
         super().__init__(message)
         self.tried = tried
         self.clearance = clearance
+
+
+class LimitMarginError(InvalidInputError):
+    """A limit margin leaves no room for a joint.
+
+    Attributes:
+        joint: The joint's name.
+        margin: The margin asked for [rad or m].
+        half_range: Half of the joint's range [rad or m].
+    """
+
+    def __init__(self, message: str, *, joint: str, margin: float, half_range: float) -> None:
+        super().__init__(message)
+        self.joint = joint
+        self.margin = margin
+        self.half_range = half_range

@@ -1,14 +1,22 @@
 """Benchmark of the pose search (issue 4's numbers), side by side in one run.
 
-Run: python scripts/bench_optimize.py [--factor 100] [--skip-reference]
+Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-reference]
 
 1. The planar 3R with sqrt(3) : sqrt(3) : 1 links reaches efficiency 1 (objective index).
-2. `ftarm optimize panda` with defaults, end to end (a subprocess, start-up included).
-3. The same search with a budget `--factor` times larger: the default must be within 0.5 %.
-4. scipy's differential_evolution on the same objective and bounds, with scipy's defaults:
-   ftarm must reach the same or a better value in at most a tenth of its time (the smallest
-   budget of a ladder that does is reported). For information, also against
+2. `ftarm optimize panda` with defaults (the constrained search: 10 mm clear of itself and of
+   its table, 5 % limit margins) and `ftarm optimize panda --no-collisions`, end to end (each
+   a subprocess, start-up included), one after the other: the constrained one in <= 10 s.
+3. The unconstrained search with a budget `--factor` times larger: the default must be within
+   0.5 %.
+4. scipy's differential_evolution on the unconstrained objective and bounds, with scipy's
+   defaults: ftarm must reach the same or a better value in at most a tenth of its time (the
+   smallest budget of a ladder that does is reported). For information, also against
    differential_evolution vectorised over its population with ftarm's batched measures.
+5. Issue 10's "done when": `ftarm optimize panda --task pose|position --clearance 0.02
+   --limit-margin 0.1 --json`, each end to end in <= 10 s, checked independently by
+   scripts/verify_clearance.py (whole URDF, BVH meshes, SRDF, table: none of ftarm's collision
+   code), and within 0.5 % of the same constrained search with a budget `--cell-factor` times
+   larger and of the best over three more seeds.
 """
 
 from __future__ import annotations
@@ -18,17 +26,35 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import ftarm
+from ftarm.constraints import UNCONSTRAINED, Constraints
 from ftarm.optimize import DEFAULT_BUDGET, optimize_pose
+
+_VERIFY = str(Path(__file__).resolve().parent / "verify_clearance.py")
+
+
+def _cli(*args: str) -> tuple[dict, float]:
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "ftarm", "optimize", *args, "--json"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads(out.stdout), time.perf_counter() - t0
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--factor", type=float, default=100.0, help="Reference budget factor.")
-    parser.add_argument("--skip-reference", action="store_true", help="Skip the long run.")
+    parser.add_argument(
+        "--cell-factor", type=float, default=10.0, help="Constrained reference budget factor."
+    )
+    parser.add_argument("--skip-reference", action="store_true", help="Skip the long runs.")
     args = parser.parse_args()
     ok = True
 
@@ -40,27 +66,26 @@ def main() -> int:
     )
     ok &= eff >= 1 - 1e-6
 
-    t0 = time.perf_counter()
-    out = subprocess.run(
-        [sys.executable, "-m", "ftarm", "optimize", "panda", "--json"],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    cli_seconds = time.perf_counter() - t0
-    default = json.loads(out.stdout)
+    held, held_seconds = _cli("panda")
+    default, cli_seconds = _cli("panda", "--no-collisions")
     print(
-        f"2. ftarm optimize panda (defaults, budget {DEFAULT_BUDGET:g} s): worst case "
-        f"{default['value']:.6f} in {cli_seconds:.2f} s end to end "
-        f"(search {default['seconds']:.2f} s; bar: <= 10 s) "
-        f"{'PASS' if cli_seconds <= 10 else 'FAIL'}"
+        f"2. ftarm optimize panda (defaults, budget {DEFAULT_BUDGET:g} s), end to end:\n"
+        f"   constrained (default cell, 10 mm, 5 % margins): worst case {held['value']:.6f} in "
+        f"{held_seconds:.2f} s (search {held['seconds']:.2f} s; clearance "
+        f"{1e3 * held['min_distance']:.1f} mm, margin {held['limit_margin']:.3f} rad; bar: "
+        f"<= 10 s) {'PASS' if held_seconds <= 10 else 'FAIL'}\n"
+        f"   --no-collisions: worst case {default['value']:.6f} in {cli_seconds:.2f} s (search "
+        f"{default['seconds']:.2f} s; clearance {1e3 * default['min_distance']:.1f} mm, margin "
+        f"{default['limit_margin']:.3f} rad)\n"
+        f"   the price of the cell: {100 * (1 - held['value'] / default['value']):.2f} % of "
+        f"the worst case; time ratio {held_seconds / cli_seconds:.2f}"
     )
-    ok &= cli_seconds <= 10
+    ok &= held_seconds <= 10
 
     arm = ftarm.load_arm("panda")
     if not args.skip_reference:
         t0 = time.perf_counter()
-        ref = optimize_pose(arm, budget=DEFAULT_BUDGET * args.factor)
+        ref = optimize_pose(arm, budget=DEFAULT_BUDGET * args.factor, constraints=UNCONSTRAINED)
         ref_seconds = time.perf_counter() - t0
         gap = 1 - default["value"] / ref.value
         print(
@@ -71,6 +96,8 @@ def main() -> int:
         ok &= gap <= 0.005
 
     from scipy.optimize import differential_evolution
+
+    ok &= _done_when(args)
 
     def worst_case(q: np.ndarray) -> float:
         return -float(ftarm.fault_tolerance(arm.jacobian(q)).worst_case)
@@ -100,7 +127,7 @@ def main() -> int:
     runs = []
     for budget in ladder:
         t0 = time.perf_counter()
-        res = optimize_pose(arm, budget=budget)
+        res = optimize_pose(arm, budget=budget, constraints=UNCONSTRAINED)
         runs.append((budget, res.value, time.perf_counter() - t0))
         print(
             f"   {'ftarm optimize_pose, budget ' + format(budget, 'g') + ' s':<44} "
@@ -128,6 +155,47 @@ def main() -> int:
             ok &= ratio >= 10
     print("all bars met" if ok else "SOME BARS MISSED")
     return 0 if ok else 1
+
+
+def _done_when(args: argparse.Namespace) -> bool:
+    """Section 5: the constrained searches of issue 10, timed, verified and referenced."""
+    ok = True
+    print("5. ftarm optimize panda --clearance 0.02 --limit-margin 0.1 (end to end):")
+    options = Constraints(clearance=0.02, limit_margin=0.1)
+    for task in ("pose", "position"):
+        result, seconds = _cli(
+            "panda", "--task", task, "--clearance", "0.02", "--limit-margin", "0.1"
+        )
+        check = subprocess.run(
+            [sys.executable, _VERIFY, "-", "--clearance", "0.02", "--limit-margin", "0.1"],
+            input=json.dumps(result),
+            capture_output=True,
+            text=True,
+        )
+        report = json.loads(check.stdout)
+        verified = check.returncode == 0
+        print(
+            f"   {task}: worst case {result['value']:.6f} in {seconds:.2f} s (bar: <= 10 s) "
+            f"{'PASS' if seconds <= 10 else 'FAIL'}; independent check: "
+            f"{1e3 * report['min_distance']:.2f} mm ({' / '.join(report['closest_pair'])}), "
+            f"margin {report['limit_margin']:.4f} rad, {report['pairs']} pairs "
+            f"{'PASS' if verified else 'FAIL'}"
+        )
+        ok &= seconds <= 10 and verified
+        if args.skip_reference:
+            continue
+        arm = ftarm.load_arm("panda", task=task)
+        refs = [optimize_pose(arm, budget=DEFAULT_BUDGET * args.cell_factor, constraints=options)]
+        refs += [optimize_pose(arm, seed=s, constraints=options) for s in (1, 2, 3)]
+        best = max(r.value for r in refs)
+        gap = 1 - result["value"] / best
+        print(
+            f"   {task} reference (budget x{args.cell_factor:g} and seeds 1-3): best "
+            f"{best:.6f}; the default is {100 * gap:.3f} % below (bar: <= 0.5 %) "
+            f"{'PASS' if gap <= 0.005 else 'FAIL'}"
+        )
+        ok &= gap <= 0.005
+    return ok
 
 
 if __name__ == "__main__":

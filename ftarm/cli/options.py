@@ -294,7 +294,7 @@ def cell_options(func: Any) -> Any:
 
 def clearance_option(func: Any) -> Any:
     """--clearance METRES."""
-    from ftarm.constraints import DEFAULT_CLEARANCE
+    from ftarm.defaults import DEFAULT_CLEARANCE
 
     return click.option(
         "--clearance",
