@@ -236,6 +236,29 @@ def check_workspace(
     fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
 
 
+def check_collision_free(
+    arm: Arm, model: CollisionModel, clearance: float, tries: int = 4096
+) -> None:
+    """Check that some pose is ``clearance`` clear, before a ``clear_of`` workspace audit.
+
+    Raises:
+        NoFeasiblePoseError: when none of ``tries`` Sobol poses (seed 1) is clear.
+    """
+    from ftarm.arm import SobolPoints
+
+    points = SobolPoints(arm.n, 1)
+    for _ in range(0, tries, 64):
+        if any(model.is_clear(q, clearance) for q in points.draw(64, arm.kin.lower, arm.kin.upper)):
+            return
+    raise NoFeasiblePoseError(
+        f"no sampled pose of {arm.name} is {clearance:g} m clear of itself and its cell "
+        f"(tested {tries} poses); check the cell's obstacles against the arm's base, or lower "
+        "the clearance",
+        tried=tries,
+        clearance=clearance,
+    )
+
+
 def audit_workspace(
     arm: Arm,
     samples: int,

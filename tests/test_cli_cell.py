@@ -116,3 +116,14 @@ def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, needle
     assert_one_line_error(err)
     assert needle in err
     assert not out_dir.exists() or not any(out_dir.iterdir())
+
+
+def test_workspace_audit_in_a_cell_with_no_clear_pose(capsys, tmp_path) -> None:
+    ball = tmp_path / "ball.toml"
+    ball.write_text('[[obstacle]]\ntype = "sphere"\nradius = 3.0\n', encoding="utf-8")
+    status, out, err = run(
+        capsys, "audit", "panda", "--samples", "64", "--collision-free", "--cell", str(ball)
+    )
+    assert status == 2 and out == ""
+    assert_one_line_error(err)
+    assert "no sampled pose of panda" in err

@@ -279,10 +279,12 @@ def _audit_workspace(
 ) -> None:
     import numpy as np
 
-    from ftarm.audit import audit_workspace, check_workspace
+    from ftarm.audit import audit_workspace, check_collision_free, check_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
 
     check_workspace(arm, samples, threshold, failures, max_subsets)
+    if clear_of is not None and clear_of[0] is not None:
+        check_collision_free(arm, clear_of[0], clear_of[1])
     compile_kernels_once()
     csv_path = png_path = None
     if out is not None:
