@@ -324,8 +324,18 @@ class CollisionModel:
         )
 
     # -- the search's side: hulls, broad phase, gradients ------------------------------------
+    def lower_bounds(self, q: ArrayLike) -> NDArray[np.float64]:
+        """A lower bound on every pair's hull distance at ``q`` (bounding spheres) [m]."""
+        self._place(q, self.hull, self.hull_data)
+        return self._lower_bounds(self.hull_data)
+
     def distances(
-        self, q: ArrayLike, *, within: float = np.inf, gradients: bool = False
+        self,
+        q: ArrayLike,
+        *,
+        within: float = np.inf,
+        gradients: bool = False,
+        pairs: NDArray[np.int64] | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Hull distances of the pairs that may lie within ``within``, and their gradients.
 
@@ -334,6 +344,7 @@ class CollisionModel:
             within: Pairs whose bounding spheres are farther apart than this [m] are not
                 computed: their entry is ``inf`` and their gradient row 0.
             gradients: Also return ``d distance / dq``, shape ``(pairs, n)`` [m per rad or m].
+            pairs: Compute only these pairs (indices); the others read ``inf``.
 
         Returns:
             ``(distances (pairs,) [m], gradients or None)``.
@@ -342,6 +353,8 @@ class CollisionModel:
         d = np.full(self.n_pairs, np.inf)
         grad = np.zeros((self.n_pairs, self.model.nv)) if gradients else None
         near = np.flatnonzero(self._lower_bounds(self.hull_data) < within)
+        if pairs is not None:
+            near = np.intersect1d(near, pairs)
         cache: dict[int, NDArray[np.float64]] = {}
         for k in near:
             d[k], p1, p2, normal = self._pair(self.hull, self.hull_data, int(k))

@@ -43,6 +43,9 @@ from ftarm.exceptions import InvalidInputError, LimitMarginError
 #: Width b [m] of the band in which a pair's distance is seen exactly (constant beyond 2b).
 BAND = 0.025
 
+#: How far [m] beyond the band a pair may start and still be a constraint of a local run.
+FOCUS_REACH = 0.3
+
 #: Numerical slack [m]: the search keeps this much beyond the clearance, so that the pose it
 #: returns is clear by the clearance itself despite SLSQP's tolerance.
 SLACK = 1e-6
@@ -117,7 +120,14 @@ def soft_cap(
 
 
 class ClearanceConstraint:
-    """The clearance constraints of one arm, ``c(q) >= 0`` with one entry per tested pair."""
+    """The clearance constraints of one arm, ``c(q) >= 0`` with one entry per tested pair.
+
+    :meth:`focus` limits them, for one local run, to the pairs that start within
+    :data:`FOCUS_REACH` of the band: the run keeps a fixed set of constraints, and a pose it
+    returns is accepted only when every pair passes (:meth:`passes`); otherwise the run is
+    repeated with every pair. An arm with hundreds of pairs (a humanoid's arm against its body)
+    then gives SLSQP tens, not hundreds.
+    """
 
     def __init__(self, model: CollisionModel, clearance: float, band: float = BAND) -> None:
         self.model = model
@@ -125,27 +135,43 @@ class ClearanceConstraint:
         self.band = band
         self._key: bytes | None = None
         self._value: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._focus: NDArray[np.int64] | None = None
 
     @property
     def size(self) -> int:
-        """Number of constraints (tested pairs)."""
-        return self.model.n_pairs
+        """Number of constraints (the pairs in focus; every tested pair without one)."""
+        return self.model.n_pairs if self._focus is None else len(self._focus)
+
+    def focus(self, q0: NDArray[np.float64] | None) -> None:
+        """Keep the pairs whose bounding spheres at ``q0`` lie within the band plus
+        :data:`FOCUS_REACH`; ``None``: every pair."""
+        self._key = None
+        if q0 is None:
+            self._focus = None
+            return
+        reach = self.clearance + SLACK + 2 * self.band + FOCUS_REACH
+        self._focus = np.flatnonzero(self.model.lower_bounds(q0) < reach)
 
     def evaluate(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(c (pairs,), dc/dq (pairs, n))``; the last evaluation is cached."""
+        """``(c (size,), dc/dq (size, n))``; the last evaluation is cached."""
         key = np.ascontiguousarray(q).tobytes()
         if key != self._key or self._value is None:
             target = self.clearance + SLACK
-            d, grad = self.model.distances(q, within=target + 2 * self.band, gradients=True)
+            d, grad = self.model.distances(
+                q, within=target + 2 * self.band, gradients=True, pairs=self._focus
+            )
             assert grad is not None
+            if self._focus is not None:
+                d, grad = d[self._focus], grad[self._focus]
             value, slope = soft_cap(np.minimum(d, 1e6) - target, self.band)
             self._value = (value, grad * slope[:, None])
             self._key = key
         return self._value
 
     def passes(self, q: NDArray[np.float64]) -> bool:
-        """Whether ``q`` is clear by the clearance on the hulls (the global stage's test)."""
-        return self.model.is_clear(q, self.clearance + SLACK)
+        """Whether every pair of ``q`` is clear by the clearance on the hulls, with half the
+        slack (SLSQP may end a hair inside the slack, never inside the clearance)."""
+        return self.model.is_clear(q, self.clearance + 0.5 * SLACK)
 
 
 @dataclass

@@ -38,7 +38,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
-from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.constraints import SLACK, ActiveConstraints, Constraints, resolve
 from ftarm.defaults import DEFAULT_BUDGET, OBJECTIVES
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
 from ftarm.gradients import (
@@ -312,6 +312,25 @@ def _distinct_best(
 
 
 def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, Any]:
+    """SLSQP from ``q0`` with the clearance pairs near it; again with all pairs if a pair
+    outside them ends violated. Returns ``(q, value, scipy result)``."""
+    clearance = problem.clearance
+    if clearance is None:
+        return _slsqp(problem, q0)
+    clearance.focus(q0)
+    try:
+        q, value, res = _slsqp(problem, q0)
+        if not clearance.passes(q):  # a pair outside the focus came close: every pair
+            clearance.focus(None)
+            q, value, res = _slsqp(problem, q0)
+            if not clearance.passes(q):
+                return q0, float(np.min(problem.values(q0))), res
+    finally:
+        clearance.focus(None)
+    return q, value, res
+
+
+def _slsqp(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, Any]:
     """SLSQP on the epigraph form from ``q0``; returns ``(q, value, scipy result)``."""
     from scipy.optimize import minimize
 
@@ -374,8 +393,8 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
     q = np.clip(res.x[:n], problem.lower, problem.upper)
     if problem.target is not None and np.linalg.norm(problem.tip_residual(q)) > 1e-6:
         return q0, t0, res
-    if clearance is not None and not clearance.passes(q):
-        return q0, t0, res
+    if clearance is not None and np.min(clearance.evaluate(q)[0], initial=0.0) < -0.5 * SLACK:
+        return q0, t0, res  # the pairs in focus are violated: keep the seed
     value = float(np.min(problem.values(q)))
     if value < t0:  # never return worse than the seed
         return q0, t0, res
