@@ -70,7 +70,16 @@ def test_workspace_audit_collision_free(capsys) -> None:
     assert payload["samples"] == 256 - free["rejected"]
 
 
+def test_optimize_text_without_srdf_says_so(capsys) -> None:
+    status, out, err = run(capsys, "optimize", "ur10", "--budget", "0.02")
+    assert status == 0, err
+    assert "no SRDF" in out and "MoveIt's rule" in out and "pairs with the cell" in out
+
+
 def test_planar_arm_has_nothing_to_test(capsys) -> None:
+    status, out, err = run(capsys, "optimize", "planar_3r", "--budget", "0.02")
+    assert status == 0, err
+    assert "no collision geometry" in out
     payload = run_json(capsys, "optimize", "planar_3r", "--budget", "0.02", "--json")
     assert payload["min_distance"] is None and payload["closest_pair"] is None
     assert payload["clearance_check"]["clear"]

@@ -179,12 +179,13 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
             f"{check['clearance'] * 1e3:g} mm"
         )
         source = {
-            "srdf": f"the SRDF {Path(info['srdf']).name}",
             "inferred": "no SRDF: adjacent links and pairs touching at every one of 2048 sampled "
             "poses are disabled (MoveIt's rule; pass --srdf FILE)",
             "all": "every pair",
             "none": "none",
-        }[info["pair_source"]]
+        }.get(info["pair_source"], "")
+        if info["pair_source"] == "srdf":
+            source = f"the SRDF {Path(info['srdf']).name}"
         obstacles = (
             ", ".join(f"{o['name']} ({o['type']})" for o in info["cell"]["obstacles"])
             or "no obstacles"
