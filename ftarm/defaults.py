@@ -21,3 +21,8 @@ DEFAULT_MAX_SUBSETS = 10_000
 
 #: Default worst case (unitless) a workspace audit counts as acceptable.
 DEFAULT_THRESHOLD = 0.1
+
+#: Formats of per-pose result tables (:mod:`ftarm.tables`).
+TableFormat = Literal["csv", "parquet"]
+
+TABLE_FORMATS: tuple[str, ...] = ("csv", "parquet")

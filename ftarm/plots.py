@@ -1,8 +1,15 @@
-"""Figures of audits (matplotlib, headless). Kept apart from the maths; imported on demand."""
+"""Figures of audits (matplotlib). Kept apart from the maths; imported on demand.
+
+Each function draws into the axes it is given (``ax=``) or into a new figure, and returns the
+:class:`matplotlib.figure.Figure`; with ``path`` it also writes a PNG. New figures are made
+without pyplot, so nothing here picks a matplotlib backend or opens a window: notebooks
+show the returned figure, scripts save it.
+"""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -12,34 +19,64 @@ from ftarm.compare import Comparison
 from ftarm.files import atomic_save
 
 
-def _pyplot() -> Any:
-    import matplotlib
+def save_figure(fig: Any, path: str | os.PathLike[str], *, force: bool = False) -> None:
+    """Write ``fig`` as a PNG (130 dpi), atomically.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig: Any, path: str | os.PathLike[str], force: bool) -> None:
+    Raises:
+        OutputError: if ``path`` exists (unless ``force``) or cannot be written.
+    """
     atomic_save(
         path, lambda handle: fig.savefig(handle, format="png", dpi=130), binary=True, force=force
     )
 
 
+def _new_figure(figsize: tuple[float, float]) -> Any:
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize)
+
+
+def _axes(ax: Any, count: int, figsize: tuple[float, float], **grid: Any) -> tuple[Any, list[Any]]:
+    """The figure and ``count`` axes to draw in: the caller's, or a new figure's."""
+    if ax is None:
+        fig = _new_figure(figsize)
+        made = fig.subplots(1, count, gridspec_kw=grid or None)
+        return fig, list(np.atleast_1d(made))
+    axes = [ax] if count == 1 and not isinstance(ax, Sequence | np.ndarray) else list(ax)
+    if len(axes) != count:
+        raise ValueError(f"this figure needs {count} axes, got {len(axes)}")
+    return axes[0].figure, axes
+
+
+def _finish(fig: Any, made: bool, path: str | os.PathLike[str] | None, force: bool) -> Any:
+    if made:
+        fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, force=force)
+    return fig
+
+
 def workspace_figure(
-    audit: WorkspaceAudit, path: str | os.PathLike[str], *, force: bool = False
-) -> None:
-    """Write a PNG: distribution of the worst case and efficiency, and per-joint criticality.
+    audit: WorkspaceAudit,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    force: bool = False,
+    ax: Any = None,
+) -> Any:
+    """Distribution of the worst case and efficiency, and per-joint criticality.
 
     Args:
         audit: The workspace audit.
-        path: Destination PNG.
+        path: A PNG to write, or ``None``.
         force: Replace an existing file.
+        ax: Three matplotlib axes to draw in (default: a new 15 x 4.6 in figure).
+
+    Returns:
+        The matplotlib Figure.
     """
-    plt = _pyplot()
     info = audit.info
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), gridspec_kw={"width_ratios": [1, 1, 1.1]})
+    made = ax is None
+    fig, axes = _axes(ax, 3, (15, 4.6), width_ratios=[1, 1, 1.1])
     wc = audit.worst_case
     dist = audit.worst_case_distribution
     ax = axes[0]
@@ -121,28 +158,36 @@ def workspace_figure(
         f"{audit.failures} locked joint{'s' if audit.failures > 1 else ''}",
         fontsize=11,
     )
-    fig.tight_layout()
-    _save(fig, path, force)
-    plt.close(fig)
+    return _finish(fig, made, path, force)
 
 
 def trajectory_figure(
-    audit: TrajectoryAudit, path: str | os.PathLike[str], *, force: bool = False
-) -> None:
-    """Write a PNG of the worst case against time, coloured by the critical joint.
+    audit: TrajectoryAudit,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    force: bool = False,
+    ax: Any = None,
+) -> Any:
+    """The worst case against time, coloured by the critical joint.
 
     Args:
         audit: The trajectory audit.
-        path: Destination PNG.
+        path: A PNG to write, or ``None``.
         force: Replace an existing file.
+        ax: A matplotlib axes to draw in (default: a new 10 x 4.5 in figure).
+
+    Returns:
+        The matplotlib Figure.
     """
-    plt = _pyplot()
+    import matplotlib
+
+    made = ax is None
+    fig, (ax,) = _axes(ax, 1, (10, 4.5))
     ft = audit.measures
     names = audit.info["joint_names"]
     crit = np.argmin(ft.locked_sigma_min, axis=-1)
-    fig, ax = plt.subplots(figsize=(10, 4.5))
     ax.plot(audit.time, ft.worst_case, color="0.6", lw=1, zorder=1)
-    cmap = plt.get_cmap("tab10")
+    cmap = matplotlib.colormaps["tab10"]
     for c in np.unique(crit):
         sel = crit == c
         label = "+".join(names[j] for j in ft.subsets[c])
@@ -167,26 +212,32 @@ def trajectory_figure(
     ax.set_ylim(bottom=0)
     ax.set_title(f"{audit.info['robot']} along the trajectory, task {audit.info['task']}")
     ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    _save(fig, path, force)
-    plt.close(fig)
+    return _finish(fig, made, path, force)
 
 
 def comparison_figure(
-    comparison: Comparison, path: str | os.PathLike[str], *, force: bool = False
-) -> None:
-    """Write a PNG of an arm against the ideal design, joint by joint.
+    comparison: Comparison,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    force: bool = False,
+    ax: Any = None,
+) -> Any:
+    """An arm against the ideal design, joint by joint.
 
     Args:
         comparison: The comparison.
-        path: Destination PNG.
+        path: A PNG to write, or ``None``.
         force: Replace an existing file.
+        ax: Three matplotlib axes to draw in (default: a new 15 x 4.6 in figure).
+
+    Returns:
+        The matplotlib Figure.
     """
-    plt = _pyplot()
     c = comparison
     names = c.info["joint_names"]
     x = np.arange(len(names))
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    made = ax is None
+    fig, axes = _axes(ax, 3, (15, 4.6))
     ax = axes[0]
     ax.bar(x, c.locked_ratio, color="#4c72b0")
     ax.axhline(c.measures.ideal, color="#8172b2", lw=2, label=f"ideal {c.measures.ideal:.3f}")
@@ -217,6 +268,4 @@ def comparison_figure(
         f"efficiency {float(c.measures.efficiency):.3f}",
         fontsize=11,
     )
-    fig.tight_layout()
-    _save(fig, path, force)
-    plt.close(fig)
+    return _finish(fig, made, path, force)

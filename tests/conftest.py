@@ -1,7 +1,16 @@
 """Shared fixtures of the test suite."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+import ftarm
+
+
+def pytest_report_header() -> str:
+    """Which ftarm the suite tests: the checkout, or an installed wheel (as in CI)."""
+    return f"ftarm {ftarm.__version__} from {Path(ftarm.__file__).parent}"
 
 
 @pytest.fixture

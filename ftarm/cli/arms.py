@@ -20,6 +20,7 @@ from ftarm.cli.options import (
     resolve_q,
     robot_options,
 )
+from ftarm.defaults import TABLE_FORMATS
 from ftarm.report import format_table
 
 
@@ -91,7 +92,16 @@ def robots_cmd(as_json: bool) -> None:
     type=click.Path(dir_okay=False),
     help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
 )
-@click.option("--out", type=click.Path(file_okay=False), help="Folder for the CSV and PNG outputs.")
+@click.option(
+    "--out", type=click.Path(file_okay=False), help="Folder for the table and PNG outputs."
+)
+@click.option(
+    "--format",
+    "table_format",
+    type=click.Choice(TABLE_FORMATS),
+    help="Workspace audit: the per-pose table in --out as csv (default) or parquet (needs "
+    "pyarrow: pip install 'ftarm[parquet]').",
+)
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def audit_cmd(
@@ -106,6 +116,7 @@ def audit_cmd(
     threshold: float,
     trajectory: str | None,
     out: str | None,
+    table_format: str | None,
     force: bool,
     as_json: bool,
 ) -> None:
@@ -126,9 +137,22 @@ def audit_cmd(
         raise click.UsageError(
             "--pose and --q are for one pose; not with --samples or --trajectory"
         )
+    if table_format is not None and samples is None:
+        raise click.UsageError("--format goes with --samples (a workspace audit)")
     arm = load_robot(ref)
     if samples is not None:
-        _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
+        _audit_workspace(
+            arm,
+            samples,
+            seed,
+            threshold,
+            failures,
+            max_subsets,
+            out,
+            force,
+            as_json,
+            table_format or "csv",
+        )
         return
     if trajectory is not None:
         _audit_trajectory(
@@ -204,32 +228,35 @@ def _audit_workspace(
     out: str | None,
     force: bool,
     as_json: bool,
+    table_format: str = "csv",
 ) -> None:
-    import numpy as np
-
     from ftarm.audit import audit_workspace, check_workspace
-    from ftarm.files import atomic_open, check_writable, prepare_folder
+    from ftarm.files import check_writable, prepare_folder
+    from ftarm.tables import table_suffix, workspace_table
 
     check_workspace(arm, samples, threshold, failures, max_subsets)
+    suffix = table_suffix(table_format)
+    if table_format == "parquet":
+        from ftarm.tables import _pyarrow
+
+        _pyarrow()  # refuse before any work when pyarrow is missing
     compile_kernels_once()
-    csv_path = png_path = None
+    table_path = png_path = None
     if out is not None:
         folder = prepare_folder(out)
-        csv_path = check_writable(folder / f"{arm.name}_workspace.csv", force=force)
+        table_path = check_writable(folder / f"{arm.name}_workspace{suffix}", force=force)
         png_path = check_writable(folder / f"{arm.name}_workspace.png", force=force)
     with contextlib.ExitStack() as stack:
         sink = None
-        if csv_path is not None:
-            handle = stack.enter_context(atomic_open(csv_path, "w", force=force))
-            names = list(arm.joint_names)
-            handle.write(",".join([*names, "worst_case", "index", "critical_joint"]) + "\n")
-
-            def sink(Q: Any, ft: Any) -> None:
-                crit = np.argmin(ft.locked_sigma_min, axis=-1)
-                labels = np.array(["+".join(names[j] for j in s) for s in ft.subsets])[crit]
-                for q, w, ix, lab in zip(Q, ft.worst_case, ft.index, labels, strict=True):
-                    handle.write(",".join(f"{v:.9g}" for v in q) + f",{w:.9g},{ix:.9g},{lab}\n")
-
+        if table_path is not None:
+            sink = stack.enter_context(
+                workspace_table(
+                    table_path,
+                    arm.joint_names,
+                    format=table_format,  # type: ignore[arg-type]
+                    force=force,
+                )
+            )
         bar = stack.enter_context(_progress(samples, f"{arm.name}: auditing {samples} poses"))
         result = audit_workspace(
             arm,
@@ -247,7 +274,10 @@ def _audit_workspace(
         workspace_figure(result, png_path, force=force)
     payload = result.to_dict()
     if out is not None:
-        payload["csv"] = str(csv_path)
+        payload["table"] = str(table_path)
+        payload["table_format"] = table_format
+        if table_format == "csv":
+            payload["csv"] = str(table_path)
         payload["figure"] = str(png_path)
     if as_json:
         emit_json(payload)
@@ -280,7 +310,7 @@ def _audit_workspace(
         )
     )
     if out is not None:
-        click.echo(f"\nwrote {csv_path} and {png_path}")
+        click.echo(f"\nwrote {table_path} and {png_path}")
 
 
 def _audit_trajectory(

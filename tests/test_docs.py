@@ -1,0 +1,117 @@
+"""Every example in the README and docs/ runs.
+
+Python blocks are executed as they are written. Each ``ftarm ...`` line of a bash block runs
+in-process in a scratch folder that holds the files the examples name (``arm.urdf``,
+``motion.csv``); shell pipes and redirections are dropped. The few commands that cannot run
+here are listed in :data:`NOT_RUN` with the test that covers them instead, and a listed
+command that no document shows any more fails the suite. Paths under ``/tmp/`` are moved
+into the scratch folder.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ftarm.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "robots" / "README.md"]
+
+#: Commands shown in the docs that this test does not run, and why.
+NOT_RUN = {
+    "ftarm atlas --force": "rewrites the committed docs/atlas.md; test_atlas checks it",
+    "ftarm atlas --check": "all 15 arms in every task (minutes); test_atlas checks a subset",
+    "ftarm show panda --lock 4 --open": "a live server until Ctrl-C; test_viewer covers it",
+}
+
+#: A small arm with the frame and joint names the docs' URDF examples use.
+ARM_URDF = """<?xml version="1.0"?>
+<robot name="arm">
+  <link name="base"/><link name="upper"/><link name="fore"/><link name="hand"/><link name="tool0"/>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="elbow" type="revolute"><parent link="upper"/><child link="fore"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <joint name="wrist" type="revolute"><parent link="fore"/><child link="hand"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <joint name="roll" type="revolute"><parent link="hand"/><child link="tool0"/>
+    <origin xyz="0.1 0 0"/><axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def _blocks(lang: str) -> list[tuple[str, str]]:
+    out = []
+    for doc in DOCS:
+        for match in re.finditer(r"```(\w+)\n(.*?)```", doc.read_text(encoding="utf-8"), re.S):
+            if match.group(1) == lang:
+                out.append((doc.relative_to(ROOT).as_posix(), match.group(2)))
+    return out
+
+
+def _commands() -> list[tuple[str, str]]:
+    commands = []
+    for doc, body in _blocks("bash"):
+        for line in body.splitlines():
+            line = line.split(" #")[0].strip()
+            for part in line.split("&&"):
+                part = re.split(r"\s[|>]\s?", part.strip())[0].strip()
+                if part.startswith("ftarm ") or part == "ftarm":
+                    commands.append((doc, part))
+    return commands
+
+
+COMMANDS = _commands()
+RUN = [(doc, command) for doc, command in COMMANDS if command not in NOT_RUN]
+
+
+def test_the_docs_show_examples() -> None:
+    assert len(_blocks("python")) >= 2
+    assert len(COMMANDS) >= 25
+    shown = {command for _, command in COMMANDS}
+    assert set(NOT_RUN) <= shown, f"stale NOT_RUN entries: {set(NOT_RUN) - shown}"
+
+
+@pytest.mark.parametrize(
+    ("doc", "code"), _blocks("python"), ids=lambda v: v if v.endswith(".md") else ""
+)
+def test_python_example_runs(
+    doc: str, code: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, doc, "exec"), {"__name__": "__docs__"})
+
+
+@pytest.fixture
+def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A folder holding the files the docs' commands name."""
+    import ftarm
+
+    (tmp_path / "arm.urdf").write_text(ARM_URDF, encoding="utf-8")
+    arm = ftarm.load_arm("panda")
+    Q = arm.sample(40, seed=0)
+    rows = [",".join(["time", *arm.joint_names])]
+    rows += [",".join(f"{v:.6f}" for v in (0.1 * i, *q)) for i, q in enumerate(Q)]
+    (tmp_path / "motion.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.mark.parametrize(("doc", "command"), RUN, ids=[c for _, c in RUN])
+def test_command_example_runs(
+    doc: str, command: str, scratch: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = [a.replace("/tmp/", f"{scratch}/") for a in shlex.split(command)[1:]]
+    status = main(args)
+    out, err = capsys.readouterr()
+    assert status == 0, f"{doc}: {command!r} exited {status}: {err}"
+    assert out.strip() or err.strip()
+    assert np.isfinite(status)
