@@ -350,12 +350,18 @@ class Arm:
 
 
 class SobolPoints:
-    """A scrambled Sobol sequence in a box, drawn in chunks (the sequence continues)."""
+    """A scrambled Sobol sequence in a box, drawn in chunks (the sequence continues).
 
-    def __init__(self, dim: int, seed: int | None) -> None:
+    ``start`` begins the sequence at point ``start`` in O(bits) work, so any chunk of a sweep
+    can be drawn on its own (the points are the same, bit for bit, as drawing from 0).
+    """
+
+    def __init__(self, dim: int, seed: int | None, start: int = 0) -> None:
         from scipy.stats import qmc
 
         self._sobol = qmc.Sobol(d=dim, scramble=True, seed=seed)
+        if start > 0:
+            _sobol_jump(self._sobol, start)
 
     def draw(
         self, count: int, lower: NDArray[np.float64], upper: NDArray[np.float64]
@@ -368,6 +374,30 @@ class SobolPoints:
             warnings.simplefilter("ignore", UserWarning)
             u = self._sobol.random(count)
         return lower + u * (upper - lower)
+
+
+def _sobol_jump(sobol: Any, start: int) -> None:
+    """Move a fresh scipy ``Sobol`` engine to point ``start`` (``start >= 1``).
+
+    scipy's ``fast_forward`` steps through every skipped point (O(start)); in Gray-code order
+    the state after ``k`` points is the shift XOR the direction numbers of the set bits of
+    ``gray(k - 1)``, which is O(bits). Falls back to ``fast_forward`` if scipy's engine does
+    not have the attributes this relies on.
+    """
+    shift, sv = getattr(sobol, "_shift", None), getattr(sobol, "_sv", None)
+    if shift is None or sv is None or not hasattr(sobol, "_quasi"):  # pragma: no cover
+        sobol.fast_forward(start)
+        return
+    gray = (start - 1) ^ ((start - 1) >> 1)
+    quasi = shift.copy()
+    bit = 0
+    while gray:
+        if gray & 1:
+            quasi ^= sv[:, bit]
+        gray >>= 1
+        bit += 1
+    sobol._quasi = quasi
+    sobol.num_generated = start
 
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}

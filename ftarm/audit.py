@@ -3,7 +3,8 @@
 The arm layer gives Jacobians, :func:`ftarm.fault_tolerance` measures them; this module
 adds what an engineer asks of a real arm: which joint is critical where, how the worst case is
 distributed over the reachable joint space, and where along a motion the arm is weakest.
-Workspace audits run in chunks, so memory stays bounded whatever the number of samples.
+Workspace audits run in chunks, so memory stays bounded whatever the number of samples, and
+the chunks can run on a Dask cluster (:mod:`ftarm.executor`) with the same answer.
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm
 from ftarm.exceptions import InvalidInputError
+from ftarm.executor import Chunk, Executor, plan_chunks, resolve
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
+from ftarm.portable import PortableArm, as_arm, ship
 
 #: Percentiles reported by a workspace audit.
 PERCENTILES = (0, 5, 25, 50, 75, 95, 100)
@@ -195,7 +198,63 @@ class WorkspaceAudit:
         }
 
 
-SampleSink = Callable[[NDArray[np.float64], FaultTolerance], None]
+@dataclass(frozen=True)
+class WorkspaceChunk:
+    """What a workspace audit keeps of one chunk of poses (all that travels back from a worker).
+
+    Attributes:
+        worst_case: Worst case at each pose of the chunk (unitless).
+        index: Index at each pose (unitless).
+        critical: Index into the audit's ``subsets`` of the critical subset at each pose.
+    """
+
+    worst_case: NDArray[np.float64]
+    index: NDArray[np.float64]
+    critical: NDArray[np.integer[Any]]
+
+
+@dataclass(frozen=True)
+class WorkspaceTask:
+    """The inputs of one chunk of a workspace audit (besides the arm).
+
+    Attributes:
+        chunk: Which Sobol points: ``[chunk.start, chunk.stop)`` of the sequence.
+        seed: Seed of the Sobol scrambling.
+        failures: Joints locked at once.
+        max_subsets: Cap on ``C(n, failures)``.
+    """
+
+    chunk: Chunk
+    seed: int
+    failures: int
+    max_subsets: int
+
+    def describe(self) -> str:
+        """``"poses 0-16383"``."""
+        return self.chunk.describe("poses")
+
+
+def workspace_points(arm: Arm, seed: int, chunk: Chunk) -> NDArray[np.float64]:
+    """The Sobol configurations of one chunk ``(chunk.size, n)`` [rad or m]: points
+    ``chunk.start`` to ``chunk.stop - 1`` of the scrambled sequence, within the limits."""
+    from ftarm.arm import SobolPoints
+
+    return SobolPoints(arm.n, seed, chunk.start).draw(chunk.size, arm.kin.lower, arm.kin.upper)
+
+
+def workspace_chunk(arm: Arm | PortableArm, task: WorkspaceTask) -> WorkspaceChunk:
+    """Measure one chunk of a workspace audit: a pure function of the arm and the task."""
+    here = as_arm(arm)
+    Q = workspace_points(here, task.seed, task.chunk)
+    ft = fault_tolerance(here.jacobians(Q), task.failures, max_subsets=task.max_subsets)
+    codes = np.argmin(ft.locked_sigma_min, axis=-1)
+    return WorkspaceChunk(
+        ft.worst_case, ft.index, codes.astype(np.min_scalar_type(len(ft.subsets)))
+    )
+
+
+#: Called in pose order with each chunk's configurations and what the audit keeps of it.
+SampleSink = Callable[[NDArray[np.float64], WorkspaceChunk], None]
 
 
 def check_workspace(
@@ -225,8 +284,13 @@ def audit_workspace(
     max_subsets: int = DEFAULT_MAX_SUBSETS,
     progress: ProgressCallback | None = None,
     sink: SampleSink | None = None,
+    executor: Executor | None = None,
 ) -> WorkspaceAudit:
     """Measure fault tolerance over quasi-random (scrambled Sobol) poses within the limits.
+
+    The poses are cut into chunks of ``chunk`` (the plan depends on ``samples`` and ``chunk``
+    only); each chunk draws its own stretch of the Sobol sequence, so the answer is the same,
+    bit for bit, whichever executor runs the chunks and in whatever order.
 
     Args:
         arm: The arm and its task space.
@@ -237,42 +301,47 @@ def audit_workspace(
         chunk: Poses measured at a time; memory grows with it, not with ``samples``.
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called with the number of poses done after each chunk.
-        sink: Called with each chunk's configurations and measures (e.g. to write a CSV).
+        sink: Called in pose order with each chunk's configurations and measures (e.g. to
+            write a CSV).
+        executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
 
     Returns:
         The :class:`WorkspaceAudit`.
     """
-    from ftarm.arm import SobolPoints
-
     check_workspace(arm, samples, threshold, failures, max_subsets)
-    points = SobolPoints(arm.n, seed)
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InvalidInputError(f"the chunk size must be a positive integer, got {chunk!r}")
+    shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
+    plan = plan_chunks(samples, int(chunk))
     worst = np.empty(samples)
     index = np.empty(samples)
     critical = np.empty(samples, dtype=np.int64)
-    ft: FaultTolerance | None = None
-    done = 0
-    while done < samples:
-        size = min(chunk, samples - done)
-        Q = points.draw(size, arm.kin.lower, arm.kin.upper)
-        ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
-        worst[done : done + size] = ft.worst_case
-        index[done : done + size] = ft.index
-        codes = np.argmin(ft.locked_sigma_min, axis=-1)
-        critical[done : done + size] = codes
+
+    def merge(i: int, part: WorkspaceChunk) -> None:
+        c = plan[i]
+        worst[c.start : c.stop] = part.worst_case
+        index[c.start : c.stop] = part.index
+        critical[c.start : c.stop] = part.critical
         if sink is not None:
-            sink(Q, ft)
-        done += size
-        if progress is not None:
-            progress(size)
-    assert ft is not None
+            sink(workspace_points(arm, seed, c), part)
+
+    run = resolve(executor)
+    run.run(
+        workspace_chunk,
+        ship(arm, run.in_process),
+        [WorkspaceTask(c, seed, failures, max_subsets) for c in plan],
+        merge,
+        describe=WorkspaceTask.describe,
+        progress=None if progress is None else (lambda i: progress(plan[i].size)),
+    )
     return WorkspaceAudit(
         info=arm.info(),
         samples=samples,
         seed=seed,
         failures=failures,
         threshold=threshold,
-        ideal=ft.ideal,
-        subsets=ft.subsets,
+        ideal=shape.ideal,
+        subsets=shape.subsets,
         worst_case=worst,
         index=index,
         critical=critical,

@@ -74,3 +74,27 @@ class JointNotFoundError(ModelError):
 
 class OutputError(FtarmError):
     """An output file cannot be written (exists, or its folder is not writable)."""
+
+
+class ExecutorError(FtarmError):
+    """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
+    cannot be reached, or the cluster lost the work."""
+
+    exit_status = 1
+
+
+class ChunkError(ExecutorError):
+    """One chunk of a sweep raised; the error names the chunk and carries the original.
+
+    Attributes:
+        chunk: Index of the chunk in the sweep's plan.
+        what: What the chunk covers (for example ``"poses 16384-32767"``).
+    """
+
+    def __init__(self, chunk: int, what: str, cause: BaseException) -> None:
+        detail = " ".join(str(cause).split()) or "no message"
+        super().__init__(f"chunk {chunk} ({what}) failed: {type(cause).__name__}: {detail}")
+        self.chunk = chunk
+        self.what = what
+        if isinstance(cause, FtarmError):
+            self.exit_status = cause.exit_status

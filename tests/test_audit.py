@@ -30,7 +30,7 @@ from ftarm.audit import (
     read_trajectory,
 )
 from ftarm.exceptions import InvalidInputError
-from ftarm.measures import ideal_worst_case
+from ftarm.measures import fault_tolerance, ideal_worst_case
 
 TOL = 1e-10
 ZERO = 1e-12  # reference singular values below this count as 0 (ftarm clips rank deficiency)
@@ -180,12 +180,12 @@ class Collector:
     def __init__(self) -> None:
         self.Q: list[np.ndarray] = []
         self.worst: list[np.ndarray] = []
-        self.locked: list[np.ndarray] = []
+        self.critical: list[np.ndarray] = []
 
-    def __call__(self, Q, ft) -> None:
+    def __call__(self, Q, part) -> None:
         self.Q.append(np.array(Q, copy=True))
-        self.worst.append(np.array(ft.worst_case, copy=True))
-        self.locked.append(np.array(ft.locked_sigma_min, copy=True))
+        self.worst.append(np.array(part.worst_case, copy=True))
+        self.critical.append(np.array(part.critical, copy=True))
 
     @property
     def sizes(self) -> list[int]:
@@ -220,11 +220,14 @@ def test_audit_workspace_summary_is_consistent() -> None:
     np.testing.assert_array_equal(worst, result.worst_case)
     recount = sum(1 for w in worst if w > threshold) / 2000
     assert result.above_threshold == recount
-    locked = np.concatenate(sink.locked)
+    # The critical joints the sink saw are those of independent measures of its poses.
+    Q = np.concatenate(sink.Q)
+    locked = fault_tolerance(arm.jacobians(Q)).locked_sigma_min
     recounted = [0] * arm.n
     for row in locked:
         recounted[int(np.argmin(row))] += 1
     assert counts.tolist() == recounted
+    np.testing.assert_array_equal(np.concatenate(sink.critical), np.argmin(locked, axis=-1))
 
     d = result.to_dict()
     assert d["samples"] == 2000 and d["seed"] == 11 and d["threshold"] == threshold
@@ -290,7 +293,7 @@ def test_audit_workspace_memory_is_bounded_by_the_chunk() -> None:
     assert len(sink.sizes) == 5
     assert max(sink.sizes) <= 1000
     assert all(w.shape[0] <= 1000 for w in sink.worst)
-    assert all(v.shape[0] <= 1000 for v in sink.locked)
+    assert all(v.shape[0] <= 1000 for v in sink.critical)
     assert result.samples == 5000
 
 

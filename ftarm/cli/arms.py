@@ -10,11 +10,14 @@ import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _direction,
     _progress,
     emit_json,
+    executor_options,
     load_robot,
+    open_placement,
     pose_options,
     resolve_q,
     robot_options,
@@ -92,6 +95,7 @@ def robots_cmd(as_json: bool) -> None:
 )
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the CSV and PNG outputs.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def audit_cmd(
     ref: RobotRef,
@@ -106,6 +110,7 @@ def audit_cmd(
     trajectory: str | None,
     out: str | None,
     force: bool,
+    placement: Placement,
     as_json: bool,
 ) -> None:
     """Audit ROBOT's fault tolerance at a pose, along a trajectory, or over its workspace.
@@ -125,9 +130,13 @@ def audit_cmd(
         raise click.UsageError(
             "--pose and --q are for one pose; not with --samples or --trajectory"
         )
+    if placement.given and samples is None:
+        raise click.UsageError("--workers and --scheduler go with --samples")
     arm = load_robot(ref)
     if samples is not None:
-        _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
+        _audit_workspace(
+            arm, samples, seed, threshold, failures, max_subsets, out, force, placement, as_json
+        )
         return
     if trajectory is not None:
         _audit_trajectory(
@@ -200,10 +209,12 @@ def _audit_workspace(
     max_subsets: int,
     out: str | None,
     force: bool,
+    placement: Placement,
     as_json: bool,
 ) -> None:
     from ftarm.audit import audit_workspace, check_workspace
     from ftarm.files import atomic_open, check_writable, prepare_folder
+    from ftarm.measures import fault_tolerance
 
     check_workspace(arm, samples, threshold, failures, max_subsets)
     csv_path = png_path = None
@@ -218,12 +229,15 @@ def _audit_workspace(
             names = list(arm.joint_names)
             handle.write(",".join([*names, "worst_case", "index", "critical_joint"]) + "\n")
 
-            def sink(Q: Any, ft: Any) -> None:
-                crit = np.argmin(ft.locked_sigma_min, axis=-1)
-                labels = np.array(["+".join(names[j] for j in s) for s in ft.subsets])[crit]
-                for q, w, ix, lab in zip(Q, ft.worst_case, ft.index, labels, strict=True):
+            subsets = fault_tolerance(np.zeros((arm.m, arm.n)), failures).subsets
+            all_labels = np.array(["+".join(names[j] for j in s) for s in subsets])
+
+            def sink(Q: Any, part: Any) -> None:
+                labels = all_labels[part.critical]
+                for q, w, ix, lab in zip(Q, part.worst_case, part.index, labels, strict=True):
                     handle.write(",".join(f"{v:.9g}" for v in q) + f",{w:.9g},{ix:.9g},{lab}\n")
 
+        executor = stack.enter_context(open_placement(placement))
         bar = stack.enter_context(_progress(samples, f"{arm.name}: auditing {samples} poses"))
         result = audit_workspace(
             arm,
@@ -234,7 +248,11 @@ def _audit_workspace(
             max_subsets=max_subsets,
             progress=bar.update,
             sink=sink,
+            executor=executor,
         )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
     if png_path is not None:
         from ftarm.plots import workspace_figure
 

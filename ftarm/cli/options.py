@@ -212,3 +212,73 @@ def search_options(func: Any) -> Any:
     for option in reversed(options):
         func = option(func)
     return func
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a command's sweep runs: ``--workers`` and ``--scheduler`` (or FTARM_SCHEDULER).
+
+    Attributes:
+        workers: ``--workers``: start a local Dask cluster of this many processes.
+        scheduler: ``--scheduler``: address of a running Dask scheduler.
+    """
+
+    workers: int | None
+    scheduler: str | None
+
+    @property
+    def given(self) -> bool:
+        """Whether the user asked for anything but the embedded default."""
+        return self.workers is not None or self.scheduler is not None
+
+    def resolved(self) -> Placement:
+        """With FTARM_SCHEDULER applied (when neither option is given)."""
+        import os
+
+        if self.given:
+            return self
+        env = os.environ.get("FTARM_SCHEDULER", "").strip()
+        return Placement(None, env or None)
+
+
+def executor_options(func: Any) -> Any:
+    """--workers / --scheduler, handed over as one ``placement``."""
+    from ftarm.executor import CONNECT_TIMEOUT
+
+    @functools.wraps(func)
+    def with_placement(
+        *args: Any, workers: int | None, scheduler: str | None, **kwargs: Any
+    ) -> Any:
+        if workers is not None and scheduler is not None:
+            raise click.UsageError("give --workers or --scheduler, not both")
+        return func(*args, placement=Placement(workers, scheduler), **kwargs)
+
+    options = [
+        click.option(
+            "--workers",
+            type=click.IntRange(min=1),
+            help="Run the chunks on a local Dask cluster of this many worker processes "
+            "(listening on 127.0.0.1 only). Needs ftarm[distributed].",
+        ),
+        click.option(
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Run the chunks on the running Dask scheduler at ADDRESS (tcp://HOST:PORT, "
+            f"or tls://...); default $FTARM_SCHEDULER. Gives up after {CONNECT_TIMEOUT:g} s "
+            "without an answer. Needs ftarm[distributed].",
+        ),
+    ]
+    wrapped: Any = with_placement
+    for option in reversed(options):
+        wrapped = option(wrapped)
+    return wrapped
+
+
+def open_placement(placement: Placement) -> Any:
+    """The executor of ``placement`` (a context manager); its notes go to stderr."""
+    from ftarm.executor import open_executor
+
+    where = placement.resolved()
+    return open_executor(
+        where.workers, where.scheduler, notes=lambda text: click.echo(text, err=True)
+    )
