@@ -2,8 +2,10 @@
 
 For each arm and task: the ideal bound, the best worst case found by the pose search and the
 pose, the best index, the efficiency, the critical joint at the best pose, and the workspace
-median. ``ftarm atlas`` writes ``docs/atlas.md``; ``ftarm atlas --check`` (and a test)
-fails when the committed file is stale. Everything is seeded, so the table is reproducible.
+median. Each row is one chunk of :mod:`ftarm.executor`, so the atlas can be computed on a
+Dask cluster with the same answer. ``ftarm atlas`` writes ``docs/atlas.md``;
+``ftarm atlas --check`` (and a test) fails when the committed file is stale. Everything is
+seeded, so the table is reproducible.
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ from typing import Any
 import numpy as np
 
 from ftarm import __version__
-from ftarm.arm import load_arm
+from ftarm.arm import Arm, load_arm
 from ftarm.audit import audit_workspace
+from ftarm.executor import Executor, resolve
 from ftarm.optimize import optimize_pose
+from ftarm.portable import PortableArm, as_arm, ship
 from ftarm.registry import registry, robots_dir
 
 #: Work per arm and task: search budget [s] per objective, and workspace samples.
@@ -77,7 +81,35 @@ def tasks_for(name: str) -> tuple[str, ...]:
 
 def atlas_row(name: str, task: str) -> AtlasRow:
     """Compute one row (search on worst case and on index, and a workspace audit)."""
-    arm = load_arm(name, task=task)
+    return row_of(load_arm(name, task=task), name, task)
+
+
+@dataclass(frozen=True)
+class AtlasJob:
+    """One row to compute: the arm (itself, or portable for another process) and its names.
+
+    Attributes:
+        arm: The arm in the row's task space.
+        robot: Registry name.
+        task: Task space name.
+    """
+
+    arm: Arm | PortableArm
+    robot: str
+    task: str
+
+    def describe(self) -> str:
+        """``"panda pose"``."""
+        return f"{self.robot} {self.task}"
+
+
+def atlas_chunk(_: None, job: AtlasJob) -> AtlasRow:
+    """Compute one row where an executor placed it: a pure function of the job."""
+    return row_of(as_arm(job.arm), job.robot, job.task)
+
+
+def row_of(arm: Arm, name: str, task: str) -> AtlasRow:
+    """The row of ``arm`` (loaded in ``task``), named ``name``."""
     ws = audit_workspace(arm, ATLAS_SAMPLES, seed=ATLAS_SEED)
     if ws.ideal == 0:  # not redundant: every pose has worst case 0, no pose is better
         return AtlasRow(
@@ -115,15 +147,34 @@ def atlas_row(name: str, task: str) -> AtlasRow:
 
 
 def atlas_rows(
-    names: Iterable[str] | None = None, progress: Callable[[str], None] | None = None
+    names: Iterable[str] | None = None,
+    progress: Callable[[str], None] | None = None,
+    *,
+    executor: Executor | None = None,
 ) -> list[AtlasRow]:
-    """All rows, in registry order (or for the given arms only)."""
-    rows = []
-    for name in names if names is not None else registry():
-        for task in tasks_for(name):
-            if progress is not None:
-                progress(f"{name} {task}")
-            rows.append(atlas_row(name, task))
+    """All rows, in registry order (or for the given arms only).
+
+    Args:
+        names: Registry arms (default: all).
+        progress: Called with ``"NAME TASK"`` as each row is done (in any order).
+        executor: Where the rows are computed (:mod:`ftarm.executor`); default this process.
+            Each row is one chunk; the rows come back in registry order.
+    """
+    run = resolve(executor)
+    jobs = [
+        AtlasJob(ship(load_arm(name, task=task), run.in_process), name, task)
+        for name in (names if names is not None else registry())
+        for task in tasks_for(name)
+    ]
+    rows: list[AtlasRow] = []
+    run.run(
+        atlas_chunk,
+        None,
+        jobs,
+        lambda _, row: rows.append(row),
+        describe=AtlasJob.describe,
+        progress=None if progress is None else (lambda i: progress(jobs[i].describe())),
+    )
     return rows
 
 

@@ -21,13 +21,14 @@ asked for.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 import time
 import uuid
 from abc import ABC, abstractmethod
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, TypeVar
@@ -196,7 +197,8 @@ class EmbeddedExecutor(Executor):
         started = time.perf_counter()
         for i, task in enumerate(tasks):
             try:
-                result = func(shared, task)
+                with one_blas_thread():
+                    result = func(shared, task)
             except Exception as exc:
                 raise ChunkError(i, describe(task), exc) from exc
             if progress is not None:
@@ -204,6 +206,27 @@ class EmbeddedExecutor(Executor):
             merge(i, result)
         seconds = time.perf_counter() - started
         self.last_run = RunStats(len(tasks), seconds, seconds, {"embedded": len(tasks)})
+
+
+_CONTROLLER: list[Any] = []
+
+
+@contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """Run the block with one BLAS thread in numpy's and scipy's OpenBLAS (or MKL).
+
+    Some of LAPACK's and SLSQP's results differ in the last bits with the number of BLAS
+    threads, and that number differs between processes (Dask's nanny starts workers with
+    ``OPENBLAS_NUM_THREADS=1``). A chunk runs like this everywhere, so its answer does not
+    depend on the process it runs in. The matrices of a sweep are small: nothing is lost.
+    """
+    if not _CONTROLLER:
+        import scipy.linalg  # noqa: F401  (load scipy's BLAS, so the limit reaches it too)
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    with _CONTROLLER[0].limit(limits=1, user_api="blas"):
+        yield
 
 
 #: One chunk at a time per worker process: the compiled kernels use every core of it, and
@@ -219,7 +242,7 @@ def _run_on_worker(func: Callable[[S, T], R], shared: S, task: T) -> tuple[str, 
         where = get_worker().address
     except (ImportError, ValueError):
         where = f"pid {os.getpid()}"
-    with _CHUNK_LOCK:
+    with _CHUNK_LOCK, one_blas_thread():
         t0 = time.perf_counter()
         result = func(shared, task)
         seconds = time.perf_counter() - t0

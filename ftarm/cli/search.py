@@ -9,12 +9,15 @@ import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _floats,
     _progress,
     _split,
     emit_json,
+    executor_options,
     load_robot,
+    open_placement,
     pose_options,
     resolve_q,
     robot_options,
@@ -247,8 +250,11 @@ def compare_cmd(
     help="Recompute and fail (exit 1) if OUT/atlas.md is stale; write nothing.",
 )
 @click.option("--force", is_flag=True, help="Replace an existing atlas.md and atlas.json.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bool) -> None:
+def atlas_cmd(
+    out: str, names: str | None, check: bool, force: bool, placement: Placement, as_json: bool
+) -> None:
     """Audit and search every registry arm in each task that makes sense for it.
 
     Writes a markdown table (ideal, best worst case and its pose, best index, efficiency,
@@ -268,7 +274,13 @@ def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bo
         prepare_folder(folder)
         for name in ("atlas.md", "atlas.json"):
             check_writable(folder / name, force=force)
-    rows = atlas.atlas_rows(chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True))
+    with open_placement(placement) as executor:
+        rows = atlas.atlas_rows(
+            chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True), executor=executor
+        )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
     summary = atlas.best_pose_summary(rows)
     if check:
         page = folder / "atlas.md"
