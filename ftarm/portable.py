@@ -106,10 +106,12 @@ class PortableArm:
 
     @property
     def digest(self) -> str:
-        """SHA-256 prefix of everything that defines the arm: the key of the build cache."""
+        """SHA-256 prefix of everything that defines the arm and its probe: the key of the
+        build cache."""
         h = hashlib.sha256(self.urdf_xml.encode())
         h.update(repr((self.tip, self.joints, self.locked, self.default_length)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
+        h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
 
     def build(self) -> Arm:
