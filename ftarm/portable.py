@@ -1,33 +1,33 @@
-"""Arms as data: the URDF text and the arguments that built an arm, rebuilt the same anywhere.
+"""Arms as data: what built an arm, rebuilt the same in another process.
 
 A sweep sent to a Dask cluster runs on machines that have ftarm installed but not the user's
 files (their URDF, the project's checkout). :class:`PortableArm` carries what it takes to
-build the same arm there: the URDF text, the tip, the arm joints, the values of the locked
-joints and the task space. On the client it is checked once to rebuild a Pinocchio model
-equal to the arm's own (``pin.Model.__eq__``); on a worker it is built once per process and
-cached by its digest, and a probe Jacobian computed on the client must come out bit for bit
-the same, so a worker whose Pinocchio or numba differs fails loudly instead of answering
-differently.
+build the same arm there: the URDF text (xacro already expanded), or the whole robot's
+Pinocchio model when there is no URDF (MJCF files, models given in memory), and the tip, the
+arm joints, the values of the fixed joints, the task space and the defaults.
 
-Only kinematics travels: meshes are not needed for Jacobians.
+On the client it is checked once to rebuild a reduced model equal to the arm's own
+(``pin.Model.__eq__``) with the same limits; in a worker it is built once per process and
+cached by its digest, and probe Jacobians computed on the client must come out bit for bit
+the same, so a worker whose Pinocchio or numba differs fails loudly instead of answering
+differently. Only kinematics travels: meshes are not needed for Jacobians.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
-import tempfile
 import threading
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
-from ftarm.arm import Arm, ArmModel, load_arm
+from ftarm.arm import Arm, ArmDefaults, ArmModel
 from ftarm.exceptions import ModelError
+from ftarm.model import build_arm_model
 from ftarm.tasks import TaskSpace
-from ftarm.urdf import read_urdf
 
 
 @dataclass(frozen=True)
@@ -37,70 +37,72 @@ class PortableArm:
     Build one with :meth:`of`; :meth:`build` gives the arm back.
 
     Attributes:
-        name: The arm's name (registry name or URDF file stem).
-        urdf_xml: The URDF text the arm was built from.
-        source: Where the text came from on the client (for messages only).
+        name: The arm's name.
+        xml: The URDF text of the whole robot, or ``None`` when there is none.
+        full: The whole robot's ``pin.Model`` when there is no URDF text, else ``None``.
+        format: Where the model came from (``"urdf"``, ``"xacro"``, ``"mjcf"``,
+            ``"pinocchio"``).
         tip: Tip frame.
         joints: Arm joints, root to tip.
-        locked: ``(joint, value)`` of every locked one-coordinate or continuous joint
+        fixed: ``(joint, value)`` of every fixed one-coordinate or continuous joint
             [rad or m].
-        default_length: The arm's default characteristic length [m] (it bounds prismatic
-            joints without limits).
-        task: The task space of the arm.
-        poses: Named poses ``(name, q)`` [rad or m].
-        description: One line.
-        default_task: Task used when none is given.
-        probe: The task Jacobians at the middle of the limits and at the limits, computed on
-            the client, ``(3, m, n)`` (unitless).
+        length: The length [m] that bounded prismatic joints without limits.
+        task: The task space.
+        defaults: Named poses and defaults.
+        probe: Task Jacobians at three fixed poses, computed on the client, ``(3, m, n)``.
     """
 
     name: str
-    urdf_xml: str = field(repr=False)
-    source: str
+    xml: str | None = field(repr=False)
+    full: Any = field(repr=False)
+    format: str
     tip: str
     joints: tuple[str, ...]
-    locked: tuple[tuple[str, float], ...]
-    default_length: float
+    fixed: tuple[tuple[str, float], ...]
+    length: float
     task: TaskSpace
-    poses: tuple[tuple[str, tuple[float, ...]], ...]
-    description: str
-    default_task: str
+    defaults: ArmDefaults = field(repr=False)
     probe: NDArray[np.float64] = field(repr=False)
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
-        """The portable form of ``arm``, checked to rebuild an equal Pinocchio model.
+        """The portable form of ``arm``, checked to rebuild the same reduced model.
 
         Raises:
-            ModelError: if the URDF cannot be read again, or rebuilding it does not give the
-                same model (the arm was changed after it was loaded).
+            ModelError: if rebuilding does not give the same model and limits.
         """
         kin = arm.kin
         full = kin.full_model
-        locked = []
+        fixed = []
         for name, value in kin.locked.items():
-            joint = full.joints[full.getJointId(name)]
-            if joint.nq <= 2:  # floating and planar joints stay at their neutral placement
-                locked.append((name, float(value)))
+            if full.joints[full.getJointId(name)].nq <= 2:  # floating, planar: neutral
+                fixed.append((name, float(value)))
+        d = arm.defaults
         portable = cls(
             name=arm.name,
-            urdf_xml=read_urdf(kin.urdf).xml,
-            source=str(kin.urdf),
+            xml=kin.xml,
+            full=None if kin.xml is not None else full,
+            format=kin.format,
             tip=arm.tip,
             joints=tuple(arm.joint_names),
-            locked=tuple(sorted(locked)),
-            default_length=float(kin.default_length),
+            fixed=tuple(sorted(fixed)),
+            length=float(d.length),
             task=arm.task,
-            poses=tuple(sorted((k, tuple(v)) for k, v in kin.poses.items())),
-            description=kin.description,
-            default_task=kin.default_task,
+            defaults=ArmDefaults(
+                {k: tuple(v) for k, v in d.poses.items()}, d.description, d.task, d.length
+            ),
             probe=_probe(arm),
         )
-        rebuilt = portable._rebuild()
-        if not (rebuilt.model == kin.model):
+        back = portable._rebuild()
+        same = (
+            back.model == kin.model
+            and np.array_equal(back.lower, kin.lower)
+            and np.array_equal(back.upper, kin.upper)
+        )
+        if not same:
             raise ModelError(
-                f"{arm.name} cannot be sent to other processes: rebuilding it from "
-                f"{kin.urdf} gives another model (was the file changed after loading?)"
+                f"{arm.name} cannot be sent to other processes: rebuilding it from its "
+                "description gives another model"
             )
         return portable
 
@@ -108,8 +110,10 @@ class PortableArm:
     def digest(self) -> str:
         """SHA-256 prefix of everything that defines the arm and its probe: the key of the
         build cache."""
-        h = hashlib.sha256(self.urdf_xml.encode())
-        h.update(repr((self.tip, self.joints, self.locked, self.default_length)).encode())
+        h = hashlib.sha256((self.xml or "").encode())
+        if self.full is not None:
+            h.update(str(self.full).encode())
+        h.update(repr((self.name, self.tip, self.joints, self.fixed, self.length)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -126,8 +130,7 @@ class PortableArm:
             kin = _BUILT.get(key)
             if kin is None:
                 kin = self._rebuild()
-                arm = Arm(kin, self.task)
-                here = _probe(arm)
+                here = _probe(Arm(kin, self.task, self.defaults))
                 if not np.array_equal(here, self.probe):
                     err = float(np.max(np.abs(here - self.probe)))
                     raise ModelError(
@@ -136,28 +139,26 @@ class PortableArm:
                         "ftarm, pin and numba everywhere"
                     )
                 _BUILT[key] = kin
-        return Arm(kin, self.task)
+        return Arm(kin, self.task, self.defaults)
 
     def _rebuild(self) -> ArmModel:
-        with tempfile.TemporaryDirectory(prefix="ftarm-arm-") as folder:
-            path = Path(folder) / "arm.urdf"
-            path.write_text(self.urdf_xml, encoding="utf-8")
-            arm = load_arm(
-                path,
-                tip=self.tip,
-                joints=self.joints,
-                task=self.default_task,
-                length=self.default_length,
-                locked=dict(self.locked),
-            )
-        return dataclasses.replace(
-            arm.kin,
+        if self.xml is not None:
+            try:
+                full = pin.buildModelFromXML(self.xml)
+            except Exception as exc:  # Pinocchio's own RuntimeError/ValueError
+                raise ModelError(f"Pinocchio cannot rebuild {self.name}: {exc}") from None
+        else:
+            full = self.full
+        return build_arm_model(
+            full,
             name=self.name,
-            urdf=Path(self.source),
-            poses={k: tuple(v) for k, v in self.poses},
-            description=self.description,
-            default_task=self.default_task,
-            default_length=self.default_length,
+            tip=self.tip,
+            joints=self.joints,
+            fixed=dict(self.fixed),
+            length=self.length,
+            label=self.name,
+            xml=self.xml,
+            format=self.format,
         )
 
 

@@ -107,6 +107,21 @@ def test_portable_arm_keeps_the_task_and_the_user_urdf(tmp_path) -> None:
     np.testing.assert_array_equal(back.jacobians(Q), arm.jacobians(Q))
 
 
+def test_an_arm_built_from_a_pinocchio_model_travels_with_its_model() -> None:
+    import pinocchio as pin
+
+    from ftarm.arm import Arm
+    from ftarm.registry import get_spec
+
+    model = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+    arm = Arm.from_pinocchio(model, "panda_hand_tcp", task="position")
+    shipped = PortableArm.of(arm)
+    assert shipped.xml is None and shipped.full is not None
+    back = pickle.loads(pickle.dumps(shipped)).build()
+    Q = arm.sample(32)
+    np.testing.assert_array_equal(back.jacobians(Q), arm.jacobians(Q))
+
+
 def test_a_process_that_computes_other_jacobians_refuses_the_arm() -> None:
     shipped = PortableArm.of(load_arm("planar_4r"))
     elsewhere = dataclasses.replace(shipped, probe=shipped.probe * (1 + 1e-12) + 1e-12)
