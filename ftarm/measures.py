@@ -144,11 +144,12 @@ class FaultTolerance:
         r"""Share of the healthy :math:`\sigma_m` left after each failure, shape ``(..., S)``.
 
         ``locked_sigma_min / sigma_m``; it lies in ``[0, 1]`` by interlacing, and is 0 where
-        the healthy arm is already singular.
+        the healthy arm is already singular. Rounding can put the ratio a few ulps above 1
+        (a locked zero column leaves the singular values as they were), so it is clipped.
         """
         sm = self.sigma[..., -1:]
         safe = np.where(sm > 0, sm, 1.0)
-        return np.where(sm > 0, self.locked_sigma_min / safe, 0.0)
+        return np.clip(np.where(sm > 0, self.locked_sigma_min / safe, 0.0), 0.0, 1.0)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON-ready dictionary of the measures (lists, ints and floats).
