@@ -17,6 +17,7 @@ import contextlib
 import csv
 import os
 from collections.abc import Callable, Iterator, Sequence
+from itertools import combinations
 from pathlib import Path
 from typing import Any
 
@@ -57,24 +58,25 @@ def _pyarrow() -> Any:
     return pa, pq
 
 
-def _critical_names(ft: Any, joint_names: Sequence[str]) -> NDArray[np.str_]:
-    labels = np.array(["+".join(joint_names[j] for j in s) for s in ft.subsets])
-    return labels[np.argmin(ft.locked_sigma_min, axis=-1)]
-
-
 @contextlib.contextmanager
 def workspace_table(
     path: str | os.PathLike[str],
     joint_names: Sequence[str],
     *,
+    failures: int = 1,
     format: TableFormat = "csv",
     force: bool = False,
 ) -> Iterator[Sink]:
-    """Open a workspace table; yields the sink ``sink(Q, measures)`` that appends a chunk.
+    """Open a workspace table; yields the sink ``sink(Q, chunk)`` that appends a chunk.
+
+    ``chunk`` is what :func:`ftarm.audit_workspace` hands its sink
+    (:class:`ftarm.audit.WorkspaceChunk`: ``worst_case``, ``index`` and ``critical``, the
+    index of the critical subset in ``itertools.combinations`` order).
 
     Args:
         path: The file to write.
         joint_names: The arm's joints, the first columns.
+        failures: Joints locked at once (names the critical subsets).
         format: ``"csv"`` or ``"parquet"``.
         force: Replace an existing file.
 
@@ -86,14 +88,16 @@ def workspace_table(
     table_suffix(format)
     names = list(joint_names)
     columns = [*names, *RESULT_COLUMNS]
+    subsets = combinations(range(len(names)), failures)
+    labels = np.array(["+".join(names[j] for j in s) for s in subsets])
     if format == "csv":
         with atomic_open(path, "w", force=force) as handle:
             writer = csv.writer(handle, lineterminator="\n")
             writer.writerow(columns)
 
-            def write_csv(Q: NDArray[np.float64], ft: Any) -> None:
-                crit = _critical_names(ft, names)
-                for q, w, ix, lab in zip(Q, ft.worst_case, ft.index, crit, strict=True):
+            def write_csv(Q: NDArray[np.float64], chunk: Any) -> None:
+                crit = labels[chunk.critical]
+                for q, w, ix, lab in zip(Q, chunk.worst_case, chunk.index, crit, strict=True):
                     writer.writerow([*(f"{v:.9g}" for v in q), f"{w:.9g}", f"{ix:.9g}", lab])
 
             yield write_csv
@@ -105,12 +109,12 @@ def workspace_table(
     )
     with atomic_open(path, "wb", force=force) as handle, pq.ParquetWriter(handle, schema) as out:
 
-        def write_parquet(Q: NDArray[np.float64], ft: Any) -> None:
+        def write_parquet(Q: NDArray[np.float64], chunk: Any) -> None:
             arrays = [pa.array(np.asarray(Q[:, i], dtype=float)) for i in range(len(names))]
             arrays += [
-                pa.array(np.asarray(ft.worst_case, dtype=float)),
-                pa.array(np.asarray(ft.index, dtype=float)),
-                pa.array(_critical_names(ft, names).tolist(), type=pa.string()),
+                pa.array(np.asarray(chunk.worst_case, dtype=float)),
+                pa.array(np.asarray(chunk.index, dtype=float)),
+                pa.array(labels[chunk.critical].tolist(), type=pa.string()),
             ]
             out.write_table(pa.Table.from_arrays(arrays, schema=schema))
 

@@ -31,15 +31,14 @@ def test_workspace_table_round_trips(tmp_path: Path, fmt: str) -> None:
 
 
 def test_csv_quotes_odd_joint_names(tmp_path: Path) -> None:
-    class Measures:
-        subsets = ((0,), (1,))
-        locked_sigma_min = np.array([[0.1, 0.2]])
+    class Chunk:
+        critical = np.array([0])
         worst_case = np.array([0.1])
         index = np.array([0.05])
 
     path = tmp_path / "odd.csv"
     with workspace_table(path, ['a,"b"', "c"]) as sink:
-        sink(np.array([[0.5, -0.5]]), Measures())
+        sink(np.array([[0.5, -0.5]]), Chunk())
     table = read_workspace_table(path)
     assert list(table)[:2] == ['a,"b"', "c"]
     assert table["critical_joint"].tolist() == ['a,"b"']

@@ -10,12 +10,15 @@ import click
 from ftarm._kernels import SMALL_BATCH
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _direction,
     _progress,
     compile_kernels_once,
     emit_json,
+    executor_options,
     load_robot,
+    open_placement,
     pose_options,
     resolve_q,
     robot_options,
@@ -103,6 +106,7 @@ def robots_cmd(as_json: bool) -> None:
     "pyarrow: pip install 'ftarm[parquet]').",
 )
 @click.option("--force", is_flag=True, help="Replace existing output files.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def audit_cmd(
     ref: RobotRef,
@@ -118,6 +122,7 @@ def audit_cmd(
     out: str | None,
     table_format: str | None,
     force: bool,
+    placement: Placement,
     as_json: bool,
 ) -> None:
     """Audit ROBOT's fault tolerance at a pose, along a trajectory, or over its workspace.
@@ -139,6 +144,8 @@ def audit_cmd(
         )
     if table_format is not None and samples is None:
         raise click.UsageError("--format goes with --samples (a workspace audit)")
+    if placement.given and samples is None:
+        raise click.UsageError("--workers and --scheduler go with --samples")
     arm = load_robot(ref)
     if samples is not None:
         _audit_workspace(
@@ -150,6 +157,7 @@ def audit_cmd(
             max_subsets,
             out,
             force,
+            placement,
             as_json,
             table_format or "csv",
         )
@@ -227,6 +235,7 @@ def _audit_workspace(
     max_subsets: int,
     out: str | None,
     force: bool,
+    placement: Placement,
     as_json: bool,
     table_format: str = "csv",
 ) -> None:
@@ -253,10 +262,12 @@ def _audit_workspace(
                 workspace_table(
                     table_path,
                     arm.joint_names,
+                    failures=failures,
                     format=table_format,  # type: ignore[arg-type]
                     force=force,
                 )
             )
+        executor = stack.enter_context(open_placement(placement))
         bar = stack.enter_context(_progress(samples, f"{arm.name}: auditing {samples} poses"))
         result = audit_workspace(
             arm,
@@ -267,7 +278,11 @@ def _audit_workspace(
             max_subsets=max_subsets,
             progress=bar.update,
             sink=sink,
+            executor=executor,
         )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
     if png_path is not None:
         from ftarm.plots import workspace_figure
 
