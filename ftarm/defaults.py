@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Literal
 
 #: Objectives of the pose search: the quantity whose minimum over locked joints is maximised.
-Objective = Literal["worst-case", "index", "relative-manipulability"]
+ObjectiveName = Literal["worst-case", "index", "relative-manipulability"]
 
 OBJECTIVES: tuple[str, ...] = ("worst-case", "index", "relative-manipulability")
 

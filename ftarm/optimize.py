@@ -32,20 +32,14 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
-from ftarm.defaults import DEFAULT_BUDGET, OBJECTIVES
+from ftarm.defaults import DEFAULT_BUDGET
 from ftarm.exceptions import InvalidInputError
-from ftarm.gradients import (
-    locked_sigma_gradients,
-    relative_manipulability_gradients,
-    sigma_max_gradient,
-)
 from ftarm.measures import (
     DEFAULT_MAX_SUBSETS,
-    ZERO_RTOL,
     FaultTolerance,
-    _locked_svd,
     fault_tolerance,
 )
+from ftarm.objectives import Objective, get_objective
 
 #: Global samples and local seeds per second of budget.
 SAMPLES_PER_SECOND = 32768
@@ -152,23 +146,13 @@ class PoseResult:
         return out
 
 
-def _objective_values(ft: FaultTolerance, objective: str) -> NDArray[np.float64]:
-    """Per-subset objective values ``(..., S)`` from the measures."""
-    if objective == "worst-case":
-        return ft.locked_sigma_min
-    if objective == "index":
-        s1 = ft.sigma[..., :1]
-        return np.where(s1 > 0, ft.locked_sigma_min / np.where(s1 > 0, s1, 1.0), 0.0)
-    return ft.relative_manipulability
-
-
 class _Problem:
     """The epigraph problem for one arm, objective and (optional) target."""
 
     def __init__(
         self,
         arm: Arm,
-        objective: str,
+        objective: Objective,
         failures: int,
         target: NDArray[np.float64] | None,
         max_subsets: int,
@@ -193,21 +177,8 @@ class _Problem:
         if hit is not None:
             return hit
         J, dJ = self.arm.jacobian_derivatives(q)
-        if self.objective == "relative-manipulability":
-            vals, grad = relative_manipulability_gradients(J, dJ)
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
-            if ft.sigma[-1] <= 0:
-                vals, grad = np.zeros_like(vals), np.zeros_like(grad)
-        else:
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
-            grad = locked_sigma_gradients(J, dJ, ft)
-            vals = ft.locked_sigma_min
-            if self.objective == "index":
-                s1 = float(ft.sigma[0])
-                if s1 > 0:
-                    g1 = sigma_max_gradient(J, dJ)
-                    grad = (grad * s1 - vals[:, None] * g1[None, :]) / s1**2
-                    vals = vals / s1
+        ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
+        vals, grad = self.objective.values_and_gradients(J, dJ, ft)
         self._cache = {key: (vals, grad)}
         return vals, grad
 
@@ -228,17 +199,6 @@ class _Problem:
             E = self.target_rotation.T @ R
             rows = np.vstack((rows, pin.Jlog3(E) @ R.T @ J6[3:]))
         return rows
-
-
-def _parse_objective(objective: str, failures: int) -> str:
-    key = objective.strip().lower().replace("_", "-")
-    if key not in OBJECTIVES:
-        raise InvalidInputError(
-            f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)}"
-        )
-    if key == "relative-manipulability" and failures != 1:
-        raise InvalidInputError("the relative-manipulability objective is for single failures")
-    return key
 
 
 def _parse_target(arm: Arm, target: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -377,7 +337,7 @@ def _optimality(
 def optimize_pose(
     arm: Arm,
     *,
-    objective: str = "worst-case",
+    objective: str | Objective = "worst-case",
     failures: int = 1,
     target: ArrayLike | None = None,
     seed: int = 0,
@@ -389,9 +349,10 @@ def optimize_pose(
 
     Args:
         arm: The arm and its task space.
-        objective: ``"worst-case"`` (min over failures of the locked dexterity), ``"index"``
-            (the same divided by sigma_1, scale-free) or ``"relative-manipulability"``
-            (min over joints of sqrt(N_f)).
+        objective: An :class:`ftarm.objectives.Objective`, or its name: ``"worst-case"``
+            (min over failures of the locked dexterity), ``"index"`` (the same divided by
+            sigma_1, scale-free) or ``"relative-manipulability"`` (min over joints of
+            sqrt(N_f)).
         failures: Joints locked at once.
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
@@ -406,12 +367,12 @@ def optimize_pose(
     Returns:
         The :class:`PoseResult`.
     """
-    objective = _parse_objective(objective, failures)
+    chosen = get_objective(objective, failures)
     if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
         raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
     target_arr = _parse_target(arm, target)
     started = time.perf_counter()
-    problem = _Problem(arm, objective, failures, target_arr, max_subsets)
+    problem = _Problem(arm, chosen, failures, target_arr, max_subsets)
     samples = int(max(256, SAMPLES_PER_SECOND * budget))
     starts = int(max(4, round(STARTS_PER_SECOND * budget)))
     points = SobolPoints(arm.n, seed)
@@ -432,7 +393,7 @@ def optimize_pose(
                 max_subsets=max_subsets,
                 method="compiled",
             )
-            v = np.min(_objective_values(ft, objective), axis=-1)
+            v = np.min(chosen.values(ft), axis=-1)
             best_Q = np.concatenate((best_Q, Q))
             best_v = np.concatenate((best_v, v))
             if len(best_v) > pool:
@@ -489,10 +450,10 @@ def optimize_pose(
     # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset.
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
-    confirmed = float(np.min(_confirm_values(J, ft, objective)))
+    confirmed = float(np.min(chosen.confirm(J, ft)))
     return PoseResult(
         info=arm.info(),
-        objective=objective,
+        objective=chosen.name,
         q=q,
         value=value,
         measures=ft,
@@ -519,33 +480,3 @@ def optimize_pose(
 def _active_subsets(ft: FaultTolerance, active: tuple[int, ...]) -> list[tuple[int, ...]]:
     """The joint subsets of active constraint indices."""
     return [ft.subsets[a] for a in active]
-
-
-def _confirm_values(
-    J: NDArray[np.float64], ft: FaultTolerance, objective: str
-) -> NDArray[np.float64]:
-    """The objective from scratch: one SVD per locked subset.
-
-    Relative manipulability is recomputed as its definition, a ratio of volumes,
-    ``prod(sigma(fJ)) / prod(sigma(J))`` (singular values keep the digits a ratio of
-    determinants loses near singular poses).
-    """
-    n = J.shape[1]
-    if objective == "relative-manipulability":
-        s = np.linalg.svd(J, compute_uv=False)
-        if s[-1] <= ZERO_RTOL * s[0]:
-            return np.zeros(n)
-        ratio = np.array(
-            [
-                float(np.prod(np.linalg.svd(np.delete(J, f, 1), compute_uv=False) / s))
-                for f in range(n)
-            ]
-        )
-        return np.where(ratio > ZERO_RTOL, ratio, 0.0)
-    tol = np.array([ZERO_RTOL * np.linalg.norm(J, 2)])
-    values, _ = _locked_svd(J[None], ft.subsets, tol)
-    values = values[0]
-    if objective == "index":
-        s1 = np.linalg.norm(J, 2)
-        return values / s1 if s1 > 0 else np.zeros_like(values)
-    return values

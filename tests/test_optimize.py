@@ -18,9 +18,10 @@ import pytest
 from cli_helpers import assert_one_line_error, run
 
 from ftarm.arm import Arm, load_arm
+from ftarm.defaults import OBJECTIVES
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import ideal_worst_case
-from ftarm.optimize import OBJECTIVES, Convergence, PoseResult, optimize_pose
+from ftarm.optimize import Convergence, PoseResult, optimize_pose
 
 # --------------------------------------------------------------------------------------------
 # Independent references
