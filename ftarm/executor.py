@@ -321,7 +321,8 @@ class DaskExecutor(Executor):
         """Start a cluster of ``workers`` processes on this machine, listening on 127.0.0.1.
 
         Each worker has one thread; the compiled kernels in each use ``cores // workers``
-        threads (``NUMBA_NUM_THREADS``), so the machine is not oversubscribed.
+        threads (``NUMBA_NUM_THREADS`` and ``OMP_NUM_THREADS``), so the machine is not
+        oversubscribed.
 
         Raises:
             InvalidInputError: for fewer than one worker.
@@ -343,7 +344,8 @@ class DaskExecutor(Executor):
                 # no dashboard; the scheduler's small HTTP server on a free loopback port
                 scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
                 silence_logs=logging.ERROR,
-                env={"NUMBA_NUM_THREADS": str(threads)},
+                # Dask's nanny sets OMP_NUM_THREADS=1; numba's OpenMP layer follows it
+                env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)},
             )
             client = distributed.Client(cluster, set_as_default=False)
         except Exception as exc:
@@ -467,7 +469,8 @@ class DaskExecutor(Executor):
         done: dict[int, R] = {}
         by_worker: Counter[str] = Counter()
         compute = 0.0
-        queue = distributed.as_completed(loop=client.loop)
+        # Results come back with the completions, gathered in batches by the client's loop.
+        queue = distributed.as_completed(loop=client.loop, with_results=True, raise_errors=False)
         submitted = merged = 0
 
         def submit(i: int) -> None:
@@ -487,16 +490,17 @@ class DaskExecutor(Executor):
             while submitted < min(window, len(tasks)):
                 submit(submitted)
                 submitted += 1
-            for future in queue:
+            for future, value in queue:
                 i = index[future.key]
                 if future.status == "error":
-                    raise ChunkError(i, describe(tasks[i]), _remote_error(future))
+                    cause = value if isinstance(value, BaseException) else _remote_error(future)
+                    raise ChunkError(i, describe(tasks[i]), cause)
                 if future.status != "finished":
                     raise ExecutorError(
                         f"chunk {i} ({describe(tasks[i])}) was {future.status} by the scheduler "
                         f"at {self.address}; rerun the sweep"
                     )
-                where, seconds, result = future.result()
+                where, seconds, result = value
                 del futures[i]
                 future.release()
                 by_worker[where] += 1
