@@ -27,6 +27,12 @@ NOT_RUN = {
     "ftarm atlas --force": "rewrites the committed docs/atlas.md; test_atlas checks it",
     "ftarm atlas --check": "all 15 arms in every task (minutes); test_atlas checks a subset",
     "ftarm show panda --lock 4 --open": "a live server until Ctrl-C; test_viewer covers it",
+    "ftarm audit panda --samples 4000000 --workers 2": "4M poses on a local cluster (a minute); "
+    "test_executor runs the same path on a small audit",
+    "ftarm audit panda --samples 100000000 --scheduler tcp://10.0.0.5:8786": "needs a running "
+    "cluster at that address; test_executor starts dask scheduler and dask worker itself",
+    "ftarm atlas --force --workers 2": "rewrites the committed docs/atlas.md on a local cluster; "
+    "test_executor compares the cluster's atlas rows with the embedded ones",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
