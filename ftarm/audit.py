@@ -60,7 +60,7 @@ class PoseAudit:
             **self.info,
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
-            **self.measures.to_dict(),
+            **self.measures.to_dict(self.info["joint_names"]),
         }
 
 

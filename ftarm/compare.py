@@ -52,7 +52,7 @@ class Comparison:
         return {
             **self.info,
             "q": self.q.tolist(),
-            **self.measures.to_dict(),
+            **self.measures.to_dict(self.info["joint_names"]),
             "locked_ratio": self.locked_ratio.tolist(),
             "target_share": self.target_share,
             "column_angle": self.column_angle.tolist(),

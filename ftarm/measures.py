@@ -14,6 +14,7 @@ singular values.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Any
@@ -151,16 +152,26 @@ class FaultTolerance:
         safe = np.where(sm > 0, sm, 1.0)
         return np.clip(np.where(sm > 0, self.locked_sigma_min / safe, 0.0), 0.0, 1.0)
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return the JSON-ready dictionary of the measures (lists, ints and floats).
+    def to_dict(self, joint_names: Sequence[str] | None = None) -> dict[str, Any]:
+        """Return the JSON-ready dictionary of the measures (lists, strings and numbers).
 
         The keys are the JSON contract shared by every ``ftarm ... --json`` command:
         ``m``, ``n``, ``failures``, ``sigma``, ``locked_sigma_min``, ``locked_share``,
-        ``worst_direction``, ``worst_case``, ``critical_joint``, ``index``, ``ideal``,
-        ``efficiency``, ``range_share``, ``null_share``, ``relative_manipulability`` and, for
-        ``failures > 1``, ``subsets``.
+        ``worst_direction``, ``worst_case``, ``critical_joint``, ``critical_index``, ``index``,
+        ``ideal``, ``efficiency``, ``range_share``, ``null_share``,
+        ``relative_manipulability`` and, for ``failures > 1``, ``subsets``.
+
+        ``critical_joint`` is always the critical joint's name (the names of a critical subset
+        joined by ``+``); ``critical_index`` is its column (a list of columns for a subset).
+
+        Args:
+            joint_names: The names of the columns (default: ``"1"`` to ``"n"``, 1-based, for a
+                Jacobian without an arm).
         """
-        critical: Any = (
+        names = [str(j + 1) for j in range(self.n)] if joint_names is None else list(joint_names)
+        labels = np.array(["+".join(names[j] for j in s) for s in self.subsets], dtype=object)
+        critical = labels[np.argmin(self.locked_sigma_min, axis=-1)]
+        index: Any = (
             self.critical_subset[..., 0].tolist()
             if self.failures == 1
             else self.critical_subset.tolist()
@@ -174,7 +185,8 @@ class FaultTolerance:
             "locked_share": self.locked_share.tolist(),
             "worst_direction": self.worst_direction.tolist(),
             "worst_case": self.worst_case.tolist(),
-            "critical_joint": critical,
+            "critical_joint": critical.tolist() if isinstance(critical, np.ndarray) else critical,
+            "critical_index": index,
             "index": self.index.tolist(),
             "ideal": self.ideal,
             "efficiency": self.efficiency.tolist(),

@@ -142,7 +142,7 @@ class PoseResult:
             "tip_error": None if self.tip_error is None else list(self.tip_error),
             "start_values": list(self.start_values),
         }
-        out.update(self.measures.to_dict())
+        out.update(self.measures.to_dict(self.info["joint_names"]))
         return out
 
 

@@ -80,9 +80,11 @@ def assert_matches_reference(measures: dict, ref: dict) -> None:
     assert measures["worst_case"] == pytest.approx(ref["worst"], abs=TOL)
     assert measures["index"] == pytest.approx(ref["index"], abs=TOL)
     if ref["critical"] is not None:
-        assert measures["critical_joint"] == ref["critical"]
+        assert measures["critical_index"] == ref["critical"]
     else:  # a tie: the reported joint must be one of the minimisers
-        assert ref["locked"][measures["critical_joint"]] <= ref["worst"] + 1e-9
+        assert ref["locked"][measures["critical_index"]] <= ref["worst"] + 1e-9
+    names = measures.get("joint_names") or [str(j + 1) for j in range(len(ref["locked"]))]
+    assert measures["critical_joint"] == names[measures["critical_index"]]
 
 
 def panda_ready() -> tuple[Arm, np.ndarray]:

@@ -169,10 +169,12 @@ def test_audit_bad_failures(capsys, failures):
 
 def test_audit_two_failures(capsys):
     payload = run_json(capsys, "audit", "panda", "--failures", "2", "--json")
-    crit = payload["critical_joint"]
+    crit = payload["critical_index"]
     assert isinstance(crit, list) and len(crit) == 2
     assert all(isinstance(j, int) and 0 <= j < 7 for j in crit)
     assert crit[0] != crit[1]
+    names = payload["joint_names"]
+    assert payload["critical_joint"] == f"{names[crit[0]]}+{names[crit[1]]}"
     assert len(payload["locked_sigma_min"]) == math.comb(7, 2)
     assert payload["worst_case"] == pytest.approx(min(payload["locked_sigma_min"]), abs=0)
     status, out, err = run(capsys, "audit", "panda", "--failures", "2")

@@ -766,8 +766,11 @@ def test_to_dict_single(rng):
     text = json.dumps(d, allow_nan=False)
     back = json.loads(text)
     assert back["m"] == 3 and back["n"] == 5
-    assert isinstance(back["critical_joint"], int)
-    assert back["critical_joint"] == int(ft.critical_joint)
+    assert isinstance(back["critical_index"], int)
+    assert back["critical_index"] == int(ft.critical_joint)
+    assert back["critical_joint"] == str(int(ft.critical_joint) + 1)  # 1-based, no arm
+    named = ft.to_dict(["a", "b", "c", "d", "e"])
+    assert named["critical_joint"] == "abcde"[int(ft.critical_joint)]
     assert back["worst_case"] == float(ft.worst_case)
     np.testing.assert_array_equal(back["locked_sigma_min"], ft.locked_sigma_min)
     np.testing.assert_array_equal(back["sigma"], ft.sigma)
@@ -780,7 +783,9 @@ def test_to_dict_batched_and_multiple(rng):
     d = json.loads(json.dumps(ft.to_dict(), allow_nan=False))
     assert set(d) >= CONTRACT_KEYS
     assert d["subsets"] == [list(s) for s in combinations(range(6), 2)]
-    assert np.shape(d["critical_joint"]) == (2, 2)
+    assert np.shape(d["critical_index"]) == (2, 2)
+    assert np.shape(d["critical_joint"]) == (2,)
+    assert all(isinstance(c, str) and c.count("+") == 1 for c in d["critical_joint"])
     assert np.shape(d["locked_sigma_min"]) == (2, 15)
     ft = fault_tolerance(rng.standard_normal((4, 2, 3)))
     d = json.loads(json.dumps(ft.to_dict(), allow_nan=False))
