@@ -246,7 +246,12 @@ def workspace_chunk(arm: Arm | PortableArm, task: WorkspaceTask) -> WorkspaceChu
     """Measure one chunk of a workspace audit: a pure function of the arm and the task."""
     here = as_arm(arm)
     Q = workspace_points(here, task.seed, task.chunk)
-    ft = fault_tolerance(here.jacobians(Q), task.failures, max_subsets=task.max_subsets)
+    ft = fault_tolerance(
+        here.jacobians(Q, method="compiled"),
+        task.failures,
+        max_subsets=task.max_subsets,
+        method="compiled",
+    )
     codes = np.argmin(ft.locked_sigma_min, axis=-1)
     return WorkspaceChunk(
         ft.worst_case, ft.index, codes.astype(np.min_scalar_type(len(ft.subsets)))

@@ -255,25 +255,9 @@ def _identity(value: S) -> S:
 
 def _warm_worker() -> float:
     """Load (or compile, the first time) ftarm's kernels in a worker; return the seconds."""
-    t0 = time.perf_counter()
-    warm_kernels()
-    return time.perf_counter() - t0
+    from ftarm._kernels import warm_up
 
-
-def warm_kernels() -> None:
-    """Run each compiled kernel once on a tiny input, so that numba loads or compiles it."""
-    import numpy as np
-
-    from ftarm._kernel import chain_jacobians
-    from ftarm.measures import fault_tolerance
-
-    n = 2
-    eye = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-    place_p = np.zeros((n, 3))
-    axis = np.tile(np.array([0.0, 0.0, 1.0]), (n, 1))
-    prismatic = np.zeros(n, dtype=np.bool_)
-    chain_jacobians(np.zeros((2, n)), eye, place_p, axis, prismatic, np.eye(3), np.ones(3))
-    fault_tolerance(np.tile(np.eye(2, 3), (2, 1, 1)))
+    return warm_up()
 
 
 def _import_distributed() -> Any:

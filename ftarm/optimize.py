@@ -32,19 +32,20 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
+from ftarm.defaults import DEFAULT_BUDGET, OBJECTIVES
 from ftarm.exceptions import InvalidInputError
 from ftarm.gradients import (
     locked_sigma_gradients,
     relative_manipulability_gradients,
     sigma_max_gradient,
 )
-from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, _locked_svd, fault_tolerance
-
-#: Objectives: the quantity whose minimum over locked joints is maximised.
-OBJECTIVES = ("worst-case", "index", "relative-manipulability")
-
-#: Default nominal budget [s].
-DEFAULT_BUDGET = 3.0
+from ftarm.measures import (
+    DEFAULT_MAX_SUBSETS,
+    ZERO_RTOL,
+    FaultTolerance,
+    _locked_svd,
+    fault_tolerance,
+)
 
 #: Global samples and local seeds per second of budget.
 SAMPLES_PER_SECOND = 32768
@@ -194,11 +195,11 @@ class _Problem:
         J, dJ = self.arm.jacobian_derivatives(q)
         if self.objective == "relative-manipulability":
             vals, grad = relative_manipulability_gradients(J, dJ)
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets)
+            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
             if ft.sigma[-1] <= 0:
                 vals, grad = np.zeros_like(vals), np.zeros_like(grad)
         else:
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets)
+            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
             grad = locked_sigma_gradients(J, dJ, ft)
             vals = ft.locked_sigma_min
             if self.objective == "index":
@@ -425,7 +426,12 @@ def optimize_pose(
         chunk = 4096
         for i in range(0, samples, chunk):
             Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
-            ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
+            ft = fault_tolerance(
+                arm.jacobians(Q, method="compiled"),
+                failures,
+                max_subsets=max_subsets,
+                method="compiled",
+            )
             v = np.min(_objective_values(ft, objective), axis=-1)
             best_Q = np.concatenate((best_Q, Q))
             best_v = np.concatenate((best_v, v))
@@ -482,7 +488,7 @@ def optimize_pose(
 
     # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset.
     J = Arm(arm.kin, arm.task).jacobian(q)
-    ft = fault_tolerance(J, failures, max_subsets=max_subsets)
+    ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
     confirmed = float(np.min(_confirm_values(J, ft, objective)))
     return PoseResult(
         info=arm.info(),
@@ -524,18 +530,19 @@ def _confirm_values(
     ``prod(sigma(fJ)) / prod(sigma(J))`` (singular values keep the digits a ratio of
     determinants loses near singular poses).
     """
-    m, n = J.shape
+    n = J.shape[1]
     if objective == "relative-manipulability":
         s = np.linalg.svd(J, compute_uv=False)
-        if s[-1] <= max(m, n) * np.finfo(float).eps * s[0]:
+        if s[-1] <= ZERO_RTOL * s[0]:
             return np.zeros(n)
-        return np.array(
+        ratio = np.array(
             [
                 float(np.prod(np.linalg.svd(np.delete(J, f, 1), compute_uv=False) / s))
                 for f in range(n)
             ]
         )
-    tol = np.array([max(m, n) * np.finfo(float).eps * np.linalg.norm(J, 2)])
+        return np.where(ratio > ZERO_RTOL, ratio, 0.0)
+    tol = np.array([ZERO_RTOL * np.linalg.norm(J, 2)])
     values, _ = _locked_svd(J[None], ft.subsets, tol)
     values = values[0]
     if objective == "index":
