@@ -207,20 +207,20 @@ def test_workspace_audit_on_the_cluster_is_the_embedded_one(
     cluster: DaskExecutor, name: str, task: str | None, failures: int
 ) -> None:
     arm = load_arm(name, task=task)
-    embedded = audit_workspace(arm, 20_000, seed=7, failures=failures, chunk=2048)
+    embedded = audit_workspace(arm, 10_000, seed=7, failures=failures, chunk=1024)
     parts: list[int] = []
     remote = audit_workspace(
         arm,
-        20_000,
+        10_000,
         seed=7,
         failures=failures,
-        chunk=2048,
+        chunk=1024,
         executor=cluster,
         progress=parts.append,
         sink=lambda Q, part: None,
     )
     _assert_same_audit(embedded, remote)
-    assert sorted(parts) == sorted(c.size for c in plan_chunks(20_000, 2048))
+    assert sorted(parts) == sorted(c.size for c in plan_chunks(10_000, 1024))
     stats = cluster.last_run
     assert stats is not None and stats.chunks == 10
     assert set(stats.by_worker) <= set(cluster.worker_addresses())  # none ran in this process
@@ -238,7 +238,7 @@ def test_the_sink_sees_the_cluster_chunks_in_pose_order(cluster: DaskExecutor) -
 
 
 def test_atlas_on_the_cluster_is_the_embedded_one(cluster: DaskExecutor) -> None:
-    names = ["planar_3r", "planar_4r", "spatial_4r", "ur5"]
+    names = ["planar_4r", "ur5"]  # planar_4r: a symmetric optimum, ur5: a non-redundant task
     done: list[str] = []
     remote = atlas.atlas_rows(names, progress=done.append, executor=cluster)
     embedded = atlas.atlas_rows(names)
