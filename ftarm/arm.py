@@ -30,7 +30,7 @@ from ftarm.exceptions import (
     ModelError,
     suggest,
 )
-from ftarm.registry import RobotSpec, get_spec, registry
+from ftarm.registry import RobotSpec, get_spec, registry, spec_beside
 from ftarm.tasks import TaskSpace, resolve_task
 from ftarm.urdf import read_urdf
 
@@ -437,7 +437,7 @@ def _joint_value(model: Any, q: NDArray[np.float64], jid: int) -> float:
 
 
 def _looks_like_path(value: str) -> bool:
-    return value.endswith((".urdf", ".xml")) or os.sep in value or Path(value).exists()
+    return value.endswith((".urdf", ".xml", ".toml")) or os.sep in value or Path(value).exists()
 
 
 def _chain(model: Any, frame_id: int) -> list[int]:
@@ -619,7 +619,9 @@ def load_arm(
     """Load an arm from the registry or from any URDF file.
 
     Args:
-        name_or_path: A registry name (``ftarm robots`` lists them) or a URDF file path.
+        name_or_path: A registry name (``ftarm robots`` lists them), a URDF file path, or a
+            registry-format TOML path (a URDF with such a TOML of the same stem beside it takes
+            the TOML's tip, joints, task, length and named poses as defaults).
         tip: Tip frame (default: the registry's, or the end of an unbranched URDF).
         joints: Arm joints (default: the registry's, or every movable joint on the chain
             from the root to the tip). Other joints are locked.
@@ -654,6 +656,27 @@ def load_arm(
         )
         return Arm(kin, task_space)
     path = Path(key)
+    beside = spec_beside(path) if path.is_file() else None
+    if beside is not None:  # a registry-format TOML, or a URDF with its TOML beside it
+        same = joints is None or tuple(joints) == beside.joints
+        kin = _build(
+            beside.name,
+            beside.urdf,
+            beside.package_dirs,
+            beside.tip if tip is None else tip,
+            beside.joints if joints is None else joints,
+            {**beside.locked, **(locked or {})},
+            beside.poses if same else {},
+            beside.description,
+            beside.task,
+            beside.length,
+        )
+        return Arm(
+            kin,
+            resolve_task(
+                beside.task if task is None else task, beside.length if length is None else length
+            ),
+        )
     kin = _build(
         path.stem,
         path,

@@ -157,3 +157,25 @@ def get_spec(name: str) -> RobotSpec:
             "or give a URDF file path (see 'ftarm robots')"
         )
     return entries[name]
+
+
+def spec_beside(path: Path) -> RobotSpec | None:
+    """The registry-format entry of a file outside the registry, or None.
+
+    ``path`` is either such a TOML file (e.g. the ``arm.toml`` that ``ftarm synthesize``
+    writes) or a URDF with a TOML of the same stem beside it that names this URDF; the URDF
+    then loads with that entry's tip, joints, task, length and named poses as defaults.
+
+    Raises:
+        ModelError: if ``path`` is a TOML file that is not a valid entry.
+    """
+    if path.suffix == ".toml":
+        return _spec_from_toml(path)
+    beside = path.with_suffix(".toml")
+    if not beside.is_file():
+        return None
+    try:
+        spec = _spec_from_toml(beside)
+    except ModelError:
+        return None
+    return spec if spec.urdf == path.resolve() else None

@@ -30,6 +30,7 @@ from ftarm.cli.options import (
 from ftarm.cli.paper import design_cmd, paper_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
+from ftarm.cli.synthesize import synthesize_cmd
 from ftarm.exceptions import FtarmError
 
 __all__ = [
@@ -68,6 +69,7 @@ for _command in (
     compare_cmd,
     atlas_cmd,
     show_cmd,
+    synthesize_cmd,
 ):
     cli.add_command(_command)
 

@@ -1,0 +1,259 @@
+r"""Which optimal Jacobians revolute joints can realise, and how (``docs/theory.md``, section 4).
+
+A revolute joint with unit axis :math:`z_i` through the point :math:`P_i` moves the tool point
+p with the Jacobian column :math:`(z_i \times (p - P_i)/L,\ z_i)`. Per task (with the
+characteristic length L as the unit of length):
+
+- ``planar`` (x, y): the column is :math:`\hat z \times d_i`, :math:`d_i = p - P_i`. Any column
+  is realised, by the joint at :math:`P_i = p - (c_2, -c_1)` (or, with the axis reversed, at
+  the point reflected through p). Every optimal design is an arm.
+- ``position`` (x, y, z): any nonzero column c is realised by any axis :math:`z \perp c` through
+  :math:`p - c \times z`: one free angle per joint.
+- ``planar-pose`` (x, y, wz): the column is :math:`(\hat z \times d_i, \pm 1)`; the angular row is
+  constant up to sign. An optimal design is realisable iff a sign vector s has
+  :math:`N^T s = 0` (N: a null-space basis); equivalently the joints lie on a circle of radius
+  :math:`\sqrt2 L` about p at angles :math:`\varphi_i` with
+  :math:`\sum e^{i\varphi_i} = \sum e^{2i\varphi_i} = 0`.
+- ``pose`` (6-D): the column is :math:`(z_i \times d_i, z_i)` with :math:`|z_i| = 1`, which forces
+  :math:`\sigma^2 = n/3` and every axis at distance L from p. Solutions exist for n >= 8; for
+  n = 7 the equations have none (numerical certificate in ``docs/theory.md``) and ftarm
+  maximises the index over realisable columns instead.
+
+The constrained tasks are solved over a parametrisation ``x -> J(x)`` of realisable columns:
+exactly (Gauss-Newton on the optimality equations :math:`JJ^T = \sigma^2 I`,
+:math:`\|j_i\|^2 = m\sigma^2/n`) where they can be met, else by the smoothed max-min of
+:mod:`ftarm.maxmin`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftarm.dh import AxisLines
+from ftarm.maxmin import exact_index, maximise_index
+from ftarm.tasks import ROW_NAMES, TASKS
+
+#: The tasks ftarm synthesises arms for, and their dimension m.
+SYNTHESIS_TASKS: dict[str, int] = {"planar": 2, "planar-pose": 3, "position": 3, "pose": 6}
+
+#: The optimality equations count as met below this residual (Frobenius, unitless).
+EXACT_RESIDUAL = 1e-10
+
+#: Gauss-Newton iterations per start; a start that has not cut its residual by a tenth in
+#: the last few iterations has stalled away from a solution.
+NEWTON_ITERATIONS = 60
+STALL_WINDOW = 5
+STALL_RATIO = 0.9
+
+#: Starts tried per design before the equations count as unsolved.
+ATTEMPTS = 4
+
+
+def task_rows(task: str) -> list[int]:
+    """Rows of the spatial Jacobian that ``task`` keeps."""
+    return [ROW_NAMES.index(r) for r in TASKS[task]]
+
+
+def task_jacobian(lines: AxisLines, task: str) -> NDArray[np.float64]:
+    """The task Jacobian of ``lines`` with L = 1 (lengths in units of L), ``(m, n)``."""
+    return lines.spatial_jacobian()[task_rows(task)]
+
+
+def forced_sigma2(task: str, n: int) -> float | None:
+    """The squared singular value an isotropic revolute design must have (None: free).
+
+    ``planar-pose``: the angular row is all ones, so :math:`\\sigma^2 = n`; ``pose``: the
+    angular block has trace n over three rows, so :math:`\\sigma^2 = n/3`.
+    """
+    if task == "planar-pose":
+        return float(n)
+    if task == "pose":
+        return n / 3.0
+    return None
+
+
+# -- free-column tasks ------------------------------------------------------------------------
+
+
+def planar_lines(columns: NDArray[np.float64], signs: NDArray[np.float64]) -> AxisLines:
+    """Joints that realise the planar columns ``signs * columns`` (``(2, n)``), axes along +z."""
+    c = columns * signs[None, :]
+    n = c.shape[1]
+    d = np.stack([c[1], -c[0], np.zeros(n)], axis=1)  # z x d = c
+    return AxisLines(-d, np.tile([0.0, 0.0, 1.0], (n, 1)), np.zeros(3))
+
+
+def position_lines(columns: NDArray[np.float64], angles: NDArray[np.float64]) -> AxisLines:
+    """Joints that realise the position columns (``(3, n)``): axis i at ``angles[i]`` in
+    the plane perpendicular to column i, through ``p - c_i x z_i``."""
+    n = columns.shape[1]
+    points = np.empty((n, 3))
+    dirs = np.empty((n, 3))
+    for i in range(n):
+        c = columns[:, i]
+        e1 = np.cross(c, np.eye(3)[int(np.argmin(np.abs(c)))])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(c, e1) / np.linalg.norm(c)
+        z = math.cos(angles[i]) * e1 + math.sin(angles[i]) * e2
+        dirs[i] = z
+        points[i] = -np.cross(c, z)
+    return AxisLines(points, dirs, np.zeros(3))
+
+
+# -- constrained tasks: parametrisations of realisable columns ---------------------------------
+
+
+@dataclass(frozen=True)
+class Parametrisation:
+    """Realisable revolute columns of a constrained task as a function of free parameters.
+
+    Attributes:
+        task: ``"planar-pose"`` or ``"pose"``.
+        n: Number of joints.
+    """
+
+    task: str
+    n: int
+
+    @property
+    def size(self) -> int:
+        """Number of parameters: 2 per joint (planar-pose: d), 6 (pose: axis a, lever d)."""
+        return (2 if self.task == "planar-pose" else 6) * self.n
+
+    def random(self, rng: np.random.Generator) -> NDArray[np.float64]:
+        """A random start."""
+        return rng.standard_normal(self.size)
+
+    def jacobian(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The task Jacobian (L = 1), ``(m, n)``."""
+        n = self.n
+        if self.task == "planar-pose":
+            d = x.reshape(n, 2)
+            return np.vstack([-d[:, 1], d[:, 0], np.ones(n)])
+        a = x[: 3 * n].reshape(n, 3)
+        d = x[3 * n :].reshape(n, 3)
+        z = a / np.linalg.norm(a, axis=1)[:, None]
+        return np.vstack([np.cross(z, d).T, z.T])
+
+    def pullback(self, x: NDArray[np.float64], G: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Gradient with respect to ``x`` of a function whose gradient in J is ``G``."""
+        n = self.n
+        if self.task == "planar-pose":
+            return np.stack([G[1], -G[0]], axis=1).ravel()
+        a = x[: 3 * n].reshape(n, 3)
+        d = x[3 * n :].reshape(n, 3)
+        norm = np.linalg.norm(a, axis=1)[:, None]
+        z = a / norm
+        gv, gz = G[:3].T, G[3:].T
+        q = gz + np.cross(d, gv)  # d(z x d) = dz x d, so g_v . (dz x d) = (d x g_v) . dz
+        ga = (q - np.sum(q * z, axis=1)[:, None] * z) / norm
+        gd = np.cross(gv, z)
+        return np.concatenate([ga.ravel(), gd.ravel()])
+
+    def lines(self, x: NDArray[np.float64]) -> AxisLines:
+        """The joint axes of ``x``, the tool point at the origin."""
+        n = self.n
+        if self.task == "planar-pose":
+            d = x.reshape(n, 2)
+            points = -np.column_stack([d, np.zeros(n)])
+            return AxisLines(points, np.tile([0.0, 0.0, 1.0], (n, 1)), np.zeros(3))
+        a = x[: 3 * n].reshape(n, 3)
+        d = x[3 * n :].reshape(n, 3)
+        z = a / np.linalg.norm(a, axis=1)[:, None]
+        d_perp = d - np.sum(d * z, axis=1)[:, None] * z
+        return AxisLines(-d_perp, z, np.zeros(3))
+
+
+def optimality_residual(J: NDArray[np.float64], sigma2: float) -> NDArray[np.float64]:
+    """Residuals of :math:`JJ^T = \\sigma^2 I` (upper triangle) and
+    :math:`\\|j_i\\|^2 = m\\sigma^2/n`: zero exactly for an optimal design of that scale."""
+    m, n = J.shape
+    iu = np.triu_indices(m)
+    gram = J @ J.T - sigma2 * np.eye(m)
+    norms = np.sum(J * J, axis=0) - m * sigma2 / n
+    return np.concatenate([gram[iu], norms])
+
+
+def solve_optimal(
+    param: Parametrisation,
+    x0: NDArray[np.float64],
+    sigma2: float,
+    *,
+    iterations: int = NEWTON_ITERATIONS,
+) -> tuple[NDArray[np.float64], float]:
+    """Solve the optimality equations over realisable columns (minimum-norm Gauss-Newton).
+
+    The system is underdetermined (more parameters than equations) where it has solutions,
+    so each step is the least-norm solution of the linearised equations, halved until the
+    residual falls; the Jacobian of the residual is taken by central differences of
+    ``J(x)`` (cheap, smooth).
+
+    Returns:
+        ``(x, residual norm)``; the equations are met when the residual is below
+        :data:`EXACT_RESIDUAL`.
+    """
+
+    def residual(y: NDArray[np.float64]) -> NDArray[np.float64]:
+        return optimality_residual(param.jacobian(y), sigma2)
+
+    x = np.array(x0, dtype=float)
+    r = residual(x)
+    h = 1e-6
+    history = [float(np.linalg.norm(r))]
+    for _ in range(iterations):
+        norm = history[-1]
+        if norm < EXACT_RESIDUAL * 1e-2:
+            break
+        if len(history) > STALL_WINDOW and norm > STALL_RATIO * history[-1 - STALL_WINDOW]:
+            break  # stalled at a residual that is not zero: no solution near here
+        A = np.empty((r.size, x.size))
+        for k in range(x.size):
+            e = np.zeros_like(x)
+            e[k] = h
+            A[:, k] = (residual(x + e) - residual(x - e)) / (2 * h)
+        step = np.linalg.lstsq(A, -r, rcond=None)[0]
+        t = 1.0
+        while t > 1e-6:
+            trial = x + t * step
+            rt = residual(trial)
+            if np.linalg.norm(rt) < norm:
+                x, r = trial, rt
+                break
+            t *= 0.5
+        else:
+            break
+        history.append(float(np.linalg.norm(r)))
+    return x, float(np.linalg.norm(r))
+
+
+def best_realisable(
+    param: Parametrisation, x0: NDArray[np.float64], failures: int = 1
+) -> tuple[NDArray[np.float64], float]:
+    """Maximise the index over realisable columns from ``x0``; return ``(x, exact index)``."""
+    x = maximise_index(x0, param.jacobian, param.pullback, param.n, failures)
+    return x, exact_index(param.jacobian(x), failures)
+
+
+# -- the planar-pose sign condition -----------------------------------------------------------
+
+
+def sign_vector(vt: NDArray[np.float64], m: int, tol: float = 1e-9) -> NDArray[np.float64] | None:
+    """A sign vector s in the row space of the design ``vt[:m]`` (``N^T s = 0``), or None.
+
+    A planar-pose design is realisable by revolute joints iff such an s exists
+    (``docs/theory.md``): rotating the task frame so that its last row is
+    :math:`s/\\sqrt n` makes every angular entry equal up to sign. Brute force over the
+    :math:`2^{n-1}` vectors with :math:`s_1 = +1` (n <= 20).
+    """
+    n = vt.shape[1]
+    N = vt[m:].T  # (n, n - m) null-space basis
+    for tail in itertools.product((1.0, -1.0), repeat=n - 1):
+        s = np.array((1.0, *tail))
+        if np.linalg.norm(N.T @ s) <= tol * math.sqrt(n):
+            return s
+    return None

@@ -1,0 +1,379 @@
+"""Synthesised arms: optimal at their nominal pose when loaded by Pinocchio alone, sensible
+links, the DH chain against the lines, the realisability conditions, and the command line."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from cli_helpers import assert_one_line_error, run, run_json
+
+from ftarm.arm import load_arm
+from ftarm.arm_writer import write_arm
+from ftarm.dh import chain_from_lines, dh_transform
+from ftarm.givens import givens_design
+from ftarm.measures import fault_tolerance
+from ftarm.paper import eq16_vt, eq23_vt
+from ftarm.realisability import (
+    Parametrisation,
+    forced_sigma2,
+    planar_lines,
+    sign_vector,
+    solve_optimal,
+    task_jacobian,
+    task_rows,
+)
+from ftarm.synthesis import DesignTask, evaluate_design, make_design, synthesize
+
+#: Every (task, n) the issue names; (pose, 7) cannot reach the bound with revolute joints.
+CASES = [
+    ("planar", 3),
+    ("planar", 4),
+    ("planar-pose", 4),
+    ("position", 4),
+    ("position", 5),
+    ("position", 7),
+    ("pose", 7),
+    ("pose", 8),
+]
+
+#: The best efficiency revolute joints reach for the 6-D task with 7 joints (docs/theory.md).
+POSE7_BEST = 0.96990
+
+
+def pinocchio_index(urdf: Path, task: str, length: float) -> tuple[float, np.ndarray]:
+    """Index at q = 0 of the written URDF, from Pinocchio alone and one SVD per locked joint."""
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    J6 = pin.computeFrameJacobian(
+        model, data, np.zeros(model.nq), model.getFrameId("tip"), pin.LOCAL_WORLD_ALIGNED
+    )
+    J6 = np.array(J6)
+    J6[:3] /= length
+    J = J6[task_rows(task)]
+    n = J.shape[1]
+    locked = [np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[-1] for f in range(n)]
+    return min(locked) / np.linalg.svd(J, compute_uv=False)[0], J
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, int], tuple]:
+    """Each case synthesised (a small family, for speed) and written."""
+    out = {}
+    designs = {("pose", 7): 1, ("pose", 8): 8}
+    for task, n in CASES:
+        arm = synthesize(task, n, designs=designs.get((task, n), 2), orders=2)
+        folder = tmp_path_factory.mktemp(f"{task}_{n}") / "arm"
+        paths = write_arm(arm, folder, command="test")
+        out[(task, n)] = (arm, paths)
+    return out
+
+
+@pytest.mark.parametrize(("task", "n"), CASES)
+def test_written_urdf_is_optimal_under_pinocchio_alone(written: dict, task: str, n: int) -> None:
+    arm, paths = written[(task, n)]
+    index, J = pinocchio_index(paths["urdf"], task, arm.length)
+    ideal = math.sqrt((n - arm.m) / n)
+    assert np.allclose(J, arm.jacobian, atol=1e-9)
+    if (task, n) == ("pose", 7):
+        assert not arm.attainable
+        assert POSE7_BEST - 1e-4 <= index / ideal < 0.9999
+        assert "no solution" in arm.evidence
+    else:
+        assert arm.attainable
+        assert index >= 0.9999 * ideal
+        assert abs(arm.efficiency - 1) < 1e-9
+
+
+@pytest.mark.parametrize(("task", "n"), CASES)
+def test_loads_back_through_the_toml_and_the_urdf(written: dict, task: str, n: int) -> None:
+    arm, paths = written[(task, n)]
+    for source in (paths["toml"], paths["urdf"]):
+        back = load_arm(str(source), tip="tip")
+        assert back.task.name == task and back.length == pytest.approx(arm.length)
+        ft = fault_tolerance(back.jacobian(back.pose("nominal")))
+        assert float(ft.efficiency) == pytest.approx(arm.efficiency, abs=1e-9)
+        assert np.allclose(back.lower, -math.pi) and np.allclose(back.upper, math.pi)
+
+
+def test_audit_reads_the_written_arm(written: dict, capsys: pytest.CaptureFixture[str]) -> None:
+    arm, paths = written[("pose", 8)]
+    payload = run_json(
+        capsys, "audit", "--urdf", str(paths["urdf"]), "--tip", "tip", "--pose", "nominal", "--json"
+    )
+    assert payload["efficiency"] >= 0.9999
+    assert payload["task"] == "pose" and payload["length"] == pytest.approx(arm.length)
+
+
+@pytest.mark.parametrize(("task", "n"), CASES)
+def test_chain_follows_the_lines_and_its_dh_rows(written: dict, task: str, n: int) -> None:
+    arm, _ = written[(task, n)]
+    chain = arm.chain
+    for row, placement in zip(chain.dh, chain.placements, strict=True):
+        assert np.allclose(dh_transform(row), placement, atol=1e-12)
+    assert chain.dh_residual < 1e-9
+    assert chain.reach == pytest.approx(arm.reach) and arm.reach == pytest.approx(1.0)
+    # the nominal Jacobian is that of the axes, and the axes are lines of the chain's frames
+    lines = arm.lines
+    J = task_jacobian(lines, task).copy()
+    J[[i for i, r in enumerate(task_rows(task)) if r < 3]] /= arm.length
+    assert np.allclose(J, arm.jacobian, atol=1e-12)
+
+
+def test_chain_jacobians_match_pinocchio_away_from_the_nominal_pose(
+    written: dict, rng: np.random.Generator
+) -> None:
+    arm, paths = written[("pose", 8)]
+    model = pin.buildModelFromUrdf(str(paths["urdf"]))
+    data = model.createData()
+    Q = rng.uniform(-math.pi, math.pi, size=(5, arm.n))
+    ours = arm.chain.spatial_jacobians(Q)
+    for q, J in zip(Q, ours, strict=True):
+        ref = pin.computeFrameJacobian(
+            model, data, q, model.getFrameId("tip"), pin.LOCAL_WORLD_ALIGNED
+        )
+        assert np.allclose(J, ref, atol=1e-12)
+
+
+@pytest.mark.parametrize(("task", "n"), CASES)
+def test_links_are_sensible(written: dict, task: str, n: int) -> None:
+    arm, _ = written[(task, n)]
+    assert arm.violations == ()
+    segments = arm.chain.segments()
+    nonzero = segments[segments > 1e-9 * arm.reach]
+    assert np.all(nonzero >= arm.min_link - 1e-12)
+    assert arm.chain.coincident_pairs() == []
+    assert 0 < arm.neighbourhood_radius <= 2.0
+    assert arm.workspace_median > 0
+
+
+def test_pose_axes_sit_at_distance_L_and_sigma_squared_is_n_over_3(written: dict) -> None:
+    arm, _ = written[("pose", 8)]
+    assert np.allclose(arm.lines.distances(), arm.length, rtol=1e-9)
+    assert np.allclose(arm.measures.sigma**2, 8 / 3, rtol=1e-9)
+
+
+def test_planar_pose_design_has_a_sign_vector_in_its_row_space(written: dict) -> None:
+    arm, _ = written[("planar-pose", 4)]
+    _, _, Vt = np.linalg.svd(arm.jacobian)
+    s = sign_vector(Vt, 3)
+    assert s is not None
+    # rotating the task frame so that the angular row is s / sqrt(n): all entries equal up to sign
+    assert np.allclose(np.abs(arm.jacobian[2]), np.abs(arm.jacobian[2, 0]))
+
+
+def test_sign_condition_on_the_papers_design_and_a_random_one() -> None:
+    vt = eq23_vt()
+    s = sign_vector(vt, 3)
+    assert s is not None and np.allclose(vt[3:] @ s, 0)
+    assert sorted(s) == [-1, -1, 1, 1]
+    # for n = 4 the null vector of every optimal design is (+-1/2, ...): always realisable
+    assert sign_vector(givens_design(3, 4, seed=3).vt, 3) is not None
+    # a Haar-random (3, 5) Givens design has no sign vector in its row space
+    assert all(sign_vector(givens_design(3, 5, seed=s).vt, 3) is None for s in range(5))
+
+
+def test_the_sqrt3_sqrt3_1_arm_of_eq16_is_in_the_planar_family() -> None:
+    J = eq16_vt()[:2] * math.sqrt(3 / 2)  # unit columns, 120 degrees apart
+    lengths = {}
+    for signs in ((1.0, 1.0, 1.0), (1.0, -1.0, 1.0)):
+        lines = planar_lines(J, np.array(signs))
+        chain = chain_from_lines(lines)
+        seg = chain.segments()[chain.segments() > 1e-12]
+        lengths[signs] = seg / seg.min()
+        assert float(fault_tolerance(task_jacobian(lines, "planar")).efficiency) == pytest.approx(1)
+    assert np.allclose(lengths[(1.0, 1.0, 1.0)], [math.sqrt(3), math.sqrt(3), 1])
+    assert np.allclose(lengths[(1.0, -1.0, 1.0)], [1, 1, 1])
+
+
+def test_registry_isotropic_arm_is_the_eq16_arm() -> None:
+    # robots/planar_3r_isotropic has links sqrt(3) r, sqrt(3) r, r: optimal at its pose
+    arm = load_arm("planar_3r_isotropic")
+    assert float(fault_tolerance(arm.jacobian(arm.pose("isotropic"))).efficiency) == pytest.approx(
+        1
+    )
+
+
+def test_designs_are_givens_fixed_points() -> None:
+    for task, n in (("planar-pose", 5), ("pose", 9)):
+        design = make_design(DesignTask(task, n, 1, 0, 0))
+        J = task_jacobian(design.variants[0], task)
+        _, _, Vt = np.linalg.svd(J)
+        assert givens_design(J.shape[0], n, start=Vt, tol=1e-10).rotations == 0
+
+
+def test_exact_solver_meets_the_optimality_equations(rng: np.random.Generator) -> None:
+    for task, n in (("planar-pose", 4), ("pose", 8), ("pose", 9)):
+        param = Parametrisation(task, n)
+        sigma2 = forced_sigma2(task, n)
+        assert sigma2 is not None
+        solved = 0
+        for _ in range(5):  # most seeded starts reach a solution; each one reached is exact
+            x, residual = solve_optimal(param, param.random(rng), sigma2)
+            if residual >= 1e-10:
+                continue
+            solved += 1
+            J = param.jacobian(x)
+            assert np.allclose(J @ J.T, sigma2 * np.eye(J.shape[0]), atol=1e-9)
+            assert float(fault_tolerance(J).efficiency) == pytest.approx(1, abs=1e-9)
+        assert solved >= 3
+
+
+def test_parametrisation_gradient_against_finite_differences(rng: np.random.Generator) -> None:
+    for task in ("planar-pose", "pose"):
+        param = Parametrisation(task, 5)
+        x = param.random(rng)
+        G = rng.standard_normal(param.jacobian(x).shape)
+        grad = param.pullback(x, G)
+        h = 1e-6
+        for k in range(param.size):
+            e = np.zeros_like(x)
+            e[k] = h
+            num = np.sum(G * (param.jacobian(x + e) - param.jacobian(x - e))) / (2 * h)
+            assert grad[k] == pytest.approx(num, abs=1e-6)
+
+
+def test_pose_lines_realise_the_parametrised_columns(rng: np.random.Generator) -> None:
+    for task in ("planar-pose", "pose"):
+        param = Parametrisation(task, 6)
+        x = param.random(rng)
+        assert np.allclose(task_jacobian(param.lines(x), task), param.jacobian(x), atol=1e-12)
+
+
+def test_evaluation_is_pure_and_the_map_is_pluggable() -> None:
+    task = DesignTask("position", 4, 1, 7, 3, orders=1)
+    a, b = evaluate_design(task), evaluate_design(task)
+    assert [c.order for c in a] == [c.order for c in b]
+    assert [c.radius for c in a] == [c.radius for c in b]
+    seen = []
+
+    def recording_map(function, tasks):
+        tasks = list(tasks)
+        seen.extend(tasks)
+        return [function(t) for t in reversed(tasks)][::-1]
+
+    arm = synthesize("position", 4, seed=7, designs=3, orders=1, map_function=recording_map)
+    assert [t.index for t in seen] == [0, 1, 2]
+    again = synthesize("position", 4, seed=7, designs=3, orders=1)
+    assert np.allclose(arm.chain.placements, again.chain.placements)
+
+
+def test_reach_scales_the_arm_and_length_sets_the_pose_scale() -> None:
+    small = synthesize("planar", 4, designs=1, orders=1)
+    big = synthesize("planar", 4, designs=1, orders=1, reach=2.5)
+    assert big.reach == pytest.approx(2.5)
+    assert big.length == pytest.approx(2.5 * small.length)
+    assert big.efficiency == pytest.approx(1)
+    unit = synthesize("planar", 4, designs=1, orders=1, length=0.1)
+    assert unit.reach == pytest.approx(1) and unit.length == 0.1
+    assert unit.efficiency == pytest.approx(1)
+    sized = synthesize("planar-pose", 4, designs=1, orders=1, length=0.2)
+    assert sized.length == pytest.approx(0.2)
+    assert np.allclose(sized.lines.distances(), math.sqrt(2) * 0.2)
+
+
+def test_min_link_is_respected() -> None:
+    arm = synthesize("position", 4, designs=2, orders=2, min_link=0.15)
+    assert arm.min_link == pytest.approx(0.15)
+    seg = arm.chain.segments()
+    if not arm.violations:
+        assert np.all((seg <= 1e-9 * arm.reach) | (seg >= 0.15 - 1e-12))
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--task", "planar", "--joints", "2"], "needs more than 2 joints"),
+        (["--task", "pose", "--joints", "6"], "needs more than 6 joints"),
+        (["--task", "orientation", "--joints", "5"], "synthesises arms for the tasks"),
+        (["--task", "planer", "--joints", "5"], "did you mean 'planar'"),
+        (["--task", "planar", "--joints", "3", "--reach", "0"], "positive number"),
+        (["--task", "planar", "--joints", "3", "--reach", "-1"], "positive number"),
+        (["--task", "planar", "--joints", "3", "--failures", "3"], "failures must be 1 or 2"),
+        (
+            ["--task", "pose", "--joints", "8", "--reach", "1", "--length", "0.1"],
+            "not both",
+        ),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], words: str
+) -> None:
+    out = tmp_path / "arm"
+    status, stdout, err = run(capsys, "synthesize", *argv, "--out", str(out))
+    assert status == 2
+    assert_one_line_error(err)
+    assert words in err
+    assert not out.exists()
+
+
+def test_existing_folder_needs_force(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "arm"
+    out.mkdir()
+    status, _, err = run(
+        capsys, "synthesize", "--task", "planar", "--joints", "3", "--out", str(out)
+    )
+    assert status == 2
+    assert_one_line_error(err)
+    assert "--force" in err
+    assert list(out.iterdir()) == []
+    payload = run_json(
+        capsys,
+        "synthesize",
+        "--task",
+        "planar",
+        "--joints",
+        "3",
+        "--designs",
+        "1",
+        "--out",
+        str(out),
+        "--force",
+        "--json",
+    )
+    assert sorted(p.name for p in out.iterdir()) == ["arm.srdf", "arm.toml", "arm.urdf"]
+    assert payload["reloaded_efficiency"] == pytest.approx(1)
+    for key in (
+        "dh",
+        "convention",
+        "length",
+        "reach",
+        "attainable",
+        "efficiency",
+        "neighbourhood_radius",
+        "workspace_median",
+        "files",
+        "nominal",
+        "worst_case",
+    ):
+        assert key in payload
+    assert len(payload["dh"]) == 3 and payload["attainable"] is True
+
+
+def test_text_output_names_the_convention_and_the_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "arm"
+    status, stdout, err = run(
+        capsys,
+        "synthesize",
+        "--task",
+        "position",
+        "--joints",
+        "4",
+        "--designs",
+        "1",
+        "--out",
+        str(out),
+        "--reach",
+        "0.8",
+    )
+    assert status == 0, err
+    assert "Modified DH" in stdout and "efficiency 1.000000" in stdout
+    assert "arm.toml --pose nominal" in stdout
+    toml = (out / "arm.toml").read_text()
+    assert "nominal = [0.0, 0.0, 0.0, 0.0]" in toml and "[[synthesis.dh]]" in toml
+    assert "--reach 0.8" in toml
