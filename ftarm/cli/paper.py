@@ -91,7 +91,16 @@ def paper_cmd(as_json: bool, max_n: int) -> None:
     default=1,
     show_default=True,
     type=int,
-    help="Number of joints locked at once when measuring the design.",
+    help="Joints locked at once: 2 searches the best two-failure design (an equiangular tight "
+    "frame where one exists) and compares it with the Givens design; 3 or more measures the "
+    "Givens design.",
+)
+@click.option(
+    "--starts",
+    default=24,
+    show_default=True,
+    type=click.IntRange(1, 10_000),
+    help="Starts of the two-failure max-min search (--failures 2).",
 )
 @click.option(
     "--tol",
@@ -103,15 +112,28 @@ def paper_cmd(as_json: bool, max_n: int) -> None:
 @click.option("--max-sweeps", default=100, show_default=True, type=int, help="Give up after this.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def design_cmd(
-    m: int, n: int, seed: int, failures: int, tol: float, max_sweeps: int, as_json: bool
+    m: int,
+    n: int,
+    seed: int,
+    failures: int,
+    starts: int,
+    tol: float,
+    max_sweeps: int,
+    as_json: bool,
 ) -> None:
     """Build an ideal fault-tolerant M x N Jacobian with the Givens sweep algorithm.
 
     M is the task-space dimension and N the number of joints (1 <= M < N). Prints V^T, the
-    Jacobian (its top M rows), the per-joint locked dexterity and the sweep history.
+    Jacobian (its top M rows), the per-joint locked dexterity and the sweep history. With
+    --failures 2: the best design for any two joints locked at once, beside the Givens
+    design's two-failure value and the bound of docs/theory.md.
     """
     from ftarm.givens import givens_design
     from ftarm.measures import fault_tolerance
+
+    if failures == 2:
+        _two_failure_design(m, n, seed, starts, as_json)
+        return
 
     design = givens_design(m, n, seed=seed, tol=tol, max_sweeps=max_sweeps)
     ft = fault_tolerance(design.jacobian, failures)
@@ -133,3 +155,31 @@ def design_cmd(
         f"efficiency {float(ft.efficiency):.12f}"
     )
     click.echo("spread of R_i after each sweep: " + " ".join(f"{s:.1e}" for s in design.spread))
+
+
+def _two_failure_design(m: int, n: int, seed: int, starts: int, as_json: bool) -> None:
+    from ftarm.measures import fault_tolerance
+    from ftarm.two_failures import two_failure_design
+
+    design = two_failure_design(m, n, starts=starts, seed=seed)
+    ft = fault_tolerance(design.jacobian, 2)
+    if as_json:
+        emit_json({**ft.to_dict(), **design.to_dict(), "failures": 2})
+        return
+    np.set_printoptions(precision=6, suppress=True, linewidth=160)
+    click.echo(f"Two-failure design, m = {m}, n = {n}, seed {seed}: {design.source}\n")
+    click.echo(f"V^T (top {m} rows = J, J J^T = I):\n{design.vt}\n")
+    labels = [f"{f + 1}, {g + 1}" for f, g in ft.subsets]
+    rows = [[lab, v] for lab, v in zip(labels, ft.locked_sigma_min, strict=True)]
+    click.echo(format_table(["locked joints", "f_sigma_m"], rows))
+    click.echo(
+        f"\nworst case over pairs {design.value:.6f}; the single-failure Givens design (seed "
+        f"{seed}) keeps {design.givens_value:.6f}"
+    )
+    click.echo(
+        f"bound (docs/theory.md, reached by equiangular tight frames) {design.bound:.6f}; "
+        f"general k-failure bound {design.weak_bound:.6f}"
+    )
+    if design.starts:
+        values = " ".join(f"{v:.6f}" for v in design.start_values[:8])
+        click.echo(f"{design.starts} starts, best first: {values}")
