@@ -28,6 +28,7 @@ over the designs in any order and chunking; :func:`synthesize` takes such a ``ma
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import time
@@ -54,6 +55,7 @@ from ftarm.realisability import (
     solve_optimal,
     task_rows,
 )
+from ftarm.two_failures import search_two_failures, two_failure_design
 
 #: Efficiency that bounds the neighbourhood of the nominal pose.
 LEVEL = 0.9
@@ -104,6 +106,8 @@ class DesignTask:
         failures: Joints locked at once that the design is optimal for (1).
         seed: Seed of the search.
         index: Which design of the seeded sequence.
+        reference: The index of efficiency 1: the bound for one failure, the best two-failure
+            design's value (:mod:`ftarm.two_failures`) for two.
         orders: Chain orders to keep.
         min_link: Shortest nonzero link piece, as a fraction of the reach.
         directions: Rays of the neighbourhood measure.
@@ -115,6 +119,7 @@ class DesignTask:
     failures: int
     seed: int
     index: int
+    reference: float
     orders: int = ORDERS
     min_link: float = MIN_LINK_FRACTION
     directions: int = DIRECTIONS
@@ -212,7 +217,13 @@ def make_design(task: DesignTask) -> Design:
     n = task.n
     rng = _design_rng(task)
     if task.task in ("planar", "position"):
-        columns = givens_design(m, n, seed=int(rng.integers(2**31))).jacobian * math.sqrt(n / m)
+        if task.failures == 1:
+            columns = givens_design(m, n, seed=int(rng.integers(2**31))).jacobian
+        elif task.index == 0:  # the best two-failure design itself, then other searches
+            columns = two_failure_design(m, n, seed=task.seed).jacobian
+        else:
+            columns = search_two_failures(m, n, starts=1, seed=int(rng.integers(2**31)))[0]
+        columns = columns * math.sqrt(n / m)
         if task.task == "planar":
             variants = [
                 planar_lines(columns, rng.choice([-1.0, 1.0], size=n)) for _ in range(VARIANTS)
@@ -226,6 +237,14 @@ def make_design(task: DesignTask) -> Design:
     param = Parametrisation(task.task, n)
     sigma2 = forced_sigma2(task.task, n)
     assert sigma2 is not None
+    if task.failures != 1:
+        # No equations to solve: maximise the realisable two-failure index, from a
+        # single-failure optimum (even designs; it often leads to the best) or at random.
+        x0 = param.random(rng)
+        if task.index % 2 == 0:
+            x0 = solve_optimal(param, x0, sigma2)[0]
+        x, value = best_realisable(param, x0, task.failures)
+        return Design((param.lines(x),), value, value >= ATTAINED * task.reference, 0.0)
     tried = []
     for _ in range(ATTEMPTS):
         x, residual = solve_optimal(param, param.random(rng), sigma2)
@@ -411,9 +430,15 @@ def workspace_median(chain: Chain, task: str, failures: int, samples: int) -> fl
 # -- the family search -----------------------------------------------------------------------------
 
 
-def reference_index(task: str, n: int, failures: int) -> float:
-    """The index of efficiency 1: the bound ``sqrt((n - m)/n)`` for one failure."""
-    return ideal_worst_case(SYNTHESIS_TASKS[task], n, failures)
+@functools.lru_cache(maxsize=32)
+def reference_index(task: str, n: int, failures: int, seed: int = 0) -> float:
+    """The index of efficiency 1: the bound ``sqrt((n - m)/n)`` for one failure; for two,
+    the value of the best two-failure design :func:`ftarm.two_failures.two_failure_design`
+    finds (the bound there is not always attainable, even by free columns)."""
+    m = SYNTHESIS_TASKS[task]
+    if failures == 1:
+        return ideal_worst_case(m, n, 1)
+    return two_failure_design(m, n, seed=seed).value
 
 
 def evaluate_design(task: DesignTask) -> list[Candidate]:
@@ -421,7 +446,7 @@ def evaluate_design(task: DesignTask) -> list[Candidate]:
     each (neighbourhood and workspace). A pure function of ``task``."""
     design = make_design(task)
     rng = _design_rng(task)
-    reference = reference_index(task.task, task.n, task.failures)
+    reference = task.reference
     directions = unit_directions(task.n, task.directions)
     screened = sorted(
         (shortfall, reach, v, order)
@@ -482,7 +507,8 @@ class SynthesizedArm:
         lines: The joint axes at the nominal pose [m], in the base frame.
         jacobian: The task Jacobian at the nominal pose (unitless, linear rows over L).
         measures: Its fault-tolerance measures.
-        reference: The index of efficiency 1 (the bound for one failure).
+        reference: The index of efficiency 1 (the bound for one failure, the best
+            two-failure design's value for two).
         efficiency: ``index / reference`` at the nominal pose.
         attainable: Whether revolute joints can reach efficiency 1 here (see ``evidence``).
         evidence: Why the optimum is, or is not, attained.
@@ -563,8 +589,21 @@ class SynthesizedArm:
         }
 
 
-def _evidence(task: str, n: int, failures: int, candidates: list[Candidate]) -> tuple[bool, str]:
+def _evidence(
+    task: str, n: int, failures: int, reference: float, candidates: list[Candidate]
+) -> tuple[bool, str]:
     exact = [c for c in candidates if c.exact]
+    if failures != 1:
+        best = max(c.index for c in candidates)
+        if exact:
+            return True, (
+                f"the best two-failure design ({reference:.6f}) is realised (index {best:.6f})"
+            )
+        return False, (
+            f"revolute joints reach a two-failure index of {best:.6f} from "
+            f"{len({c.design for c in candidates})} starts, below the best design's "
+            f"{reference:.6f}; the best realisable design is reported"
+        )
     if exact:
         least = min(c.residual for c in exact)
         return True, f"the optimality equations are met (residual {least:.1e})"
@@ -594,7 +633,8 @@ def synthesize(
     Args:
         task: ``planar``, ``planar-pose``, ``position`` or ``pose``.
         n: Number of joints, more than the task dimension.
-        failures: Joints locked at once the design is optimal for (1).
+        failures: Joints locked at once the design is optimal for: 1, or 2 (the target is
+            then the best two-failure design of :mod:`ftarm.two_failures`).
         seed: Seed of the family search (the result is a pure function of the arguments).
         reach: Length of the kinematic skeleton [m] (default 1 m, or from ``length``).
         length: Characteristic length L [m]. In the pose tasks L is part of the design (the
@@ -631,13 +671,14 @@ def synthesize(
         raise InvalidInputError(f"designs must be a positive integer, got {designs!r}")
     reach_m = 1.0 if reach is None and (scale_free or length is None) else reach
     fraction = MIN_LINK_FRACTION if min_link is None or reach_m is None else min_link / reach_m
+    reference = reference_index(task, n, failures, seed)
     tasks = [
-        DesignTask(task, n, failures, seed, j, orders=orders, min_link=fraction)
+        DesignTask(task, n, failures, seed, j, reference, orders=orders, min_link=fraction)
         for j in range(designs)
     ]
     candidates = [c for group in map_function(evaluate_design, tasks) for c in group]
     best = choose(candidates)
-    attainable, evidence = _evidence(task, n, failures, candidates)
+    attainable, evidence = _evidence(task, n, failures, reference, candidates)
     unit_reach = best.chain.reach
     if reach_m is None:  # pose tasks with a given L: the design's unit is L
         assert length is not None
@@ -649,7 +690,6 @@ def synthesize(
     lines = _base_lines(chain)
     J = _nominal_jacobian(chain, task, L)
     ft = fault_tolerance(J, failures)
-    reference = reference_index(task, n, failures)
     return SynthesizedArm(
         task=task,
         m=m,
@@ -680,7 +720,7 @@ def synthesize(
 def _exact_possible(task: str, n: int, failures: int) -> bool:
     """Whether designs here come from exact equations (cheap) rather than max-min searches."""
     if failures != 1:
-        return task in ("planar", "position")
+        return False
     return not (task == "pose" and n < 8)
 
 

@@ -26,7 +26,13 @@ from ftarm.realisability import (
     task_jacobian,
     task_rows,
 )
-from ftarm.synthesis import DesignTask, evaluate_design, make_design, synthesize
+from ftarm.synthesis import (
+    DesignTask,
+    evaluate_design,
+    make_design,
+    reference_index,
+    synthesize,
+)
 
 #: Every (task, n) the issue names; (pose, 7) cannot reach the bound with revolute joints.
 CASES = [
@@ -199,7 +205,7 @@ def test_registry_isotropic_arm_is_the_eq16_arm() -> None:
 
 def test_designs_are_givens_fixed_points() -> None:
     for task, n in (("planar-pose", 5), ("pose", 9)):
-        design = make_design(DesignTask(task, n, 1, 0, 0))
+        design = make_design(DesignTask(task, n, 1, 0, 0, reference_index(task, n, 1)))
         J = task_jacobian(design.variants[0], task)
         _, _, Vt = np.linalg.svd(J)
         assert givens_design(J.shape[0], n, start=Vt, tol=1e-10).rotations == 0
@@ -244,7 +250,7 @@ def test_pose_lines_realise_the_parametrised_columns(rng: np.random.Generator) -
 
 
 def test_evaluation_is_pure_and_the_map_is_pluggable() -> None:
-    task = DesignTask("position", 4, 1, 7, 3, orders=1)
+    task = DesignTask("position", 4, 1, 7, 3, reference_index("position", 4, 1), orders=1)
     a, b = evaluate_design(task), evaluate_design(task)
     assert [c.order for c in a] == [c.order for c in b]
     assert [c.radius for c in a] == [c.radius for c in b]
@@ -377,3 +383,26 @@ def test_text_output_names_the_convention_and_the_files(
     toml = (out / "arm.toml").read_text()
     assert "nominal = [0.0, 0.0, 0.0, 0.0]" in toml and "[[synthesis.dh]]" in toml
     assert "--reach 0.8" in toml
+
+
+@pytest.mark.parametrize(("task", "n"), [("planar", 4), ("position", 5), ("planar-pose", 5)])
+def test_two_failure_synthesis_realises_the_best_two_failure_design(
+    tmp_path: Path, task: str, n: int
+) -> None:
+    from itertools import combinations
+
+    from ftarm.two_failures import two_failure_design
+
+    arm = synthesize(task, n, failures=2, designs=1, orders=1)
+    paths = write_arm(arm, tmp_path / "arm", command="test")
+    _, J = pinocchio_index(paths["urdf"], task, arm.length)
+    s1 = np.linalg.svd(J, compute_uv=False)[0]
+    pairs = min(
+        np.linalg.svd(np.delete(J, list(p), axis=1), compute_uv=False)[arm.m - 1]
+        for p in combinations(range(n), 2)
+    )
+    target = two_failure_design(arm.m, n).value
+    assert arm.reference == pytest.approx(target)
+    assert pairs / s1 >= 0.9999 * target
+    assert arm.attainable and arm.failures == 2
+    assert pairs / s1 > two_failure_design(arm.m, n).givens_value
