@@ -309,7 +309,7 @@ class Chain:
         return out
 
     def kernel_arguments(self) -> tuple[Any, ...]:
-        """The chain parameters of :func:`ftarm._kernel.chain_jacobians` after ``Q``."""
+        """The chain parameters of :func:`ftarm._kernels.chain.chain_jacobians` after ``Q``."""
         return (
             np.ascontiguousarray(self.placements[:, :3, :3]),
             np.ascontiguousarray(self.placements[:, :3, 3]),
@@ -321,7 +321,7 @@ class Chain:
 
     def spatial_jacobians(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Tool Jacobians ``(B, 6, n)`` in ``LOCAL_WORLD_ALIGNED`` at configurations ``(B, n)``."""
-        from ftarm._kernel import chain_jacobians
+        from ftarm._kernels.chain import chain_jacobians
 
         return chain_jacobians(np.ascontiguousarray(Q, dtype=float), *self.kernel_arguments())
 

@@ -74,3 +74,69 @@ class JointNotFoundError(ModelError):
 
 class OutputError(FtarmError):
     """An output file cannot be written (exists, or its folder is not writable)."""
+
+
+class CellError(InvalidInputError):
+    """A cell (scene) description is wrong: unknown keys, bad values, an unreadable mesh.
+
+    Attributes:
+        source: Where the cell came from (a file path or a registry entry).
+        obstacle: The obstacle's name or number, or ``None`` for the file as a whole.
+    """
+
+    def __init__(self, message: str, *, source: str = "", obstacle: str | None = None) -> None:
+        super().__init__(message)
+        self.source = source
+        self.obstacle = obstacle
+
+
+class CollisionModelError(ModelError):
+    """The collision model cannot be built: an SRDF naming unknown links, no geometry, ...
+
+    Attributes:
+        source: The file at fault (an SRDF or a URDF), or ``""``.
+        names: The names at fault (e.g. unknown links).
+    """
+
+    def __init__(self, message: str, *, source: str = "", names: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.source = source
+        self.names = names
+
+
+class NoFeasiblePoseError(InvalidInputError):
+    """No sampled pose satisfies the clearance and joint-limit constraints.
+
+    Attributes:
+        tried: How many poses were tested.
+        clearance: The clearance asked for [m].
+    """
+
+    def __init__(self, message: str, *, tried: int, clearance: float) -> None:
+        super().__init__(message)
+        self.tried = tried
+        self.clearance = clearance
+
+
+class ExecutorError(FtarmError):
+    """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
+    cannot be reached, or the cluster lost the work."""
+
+    exit_status = 1
+
+
+class ChunkError(ExecutorError):
+    """One chunk of a sweep raised; the error names the chunk and carries the original.
+
+    Attributes:
+        chunk: Index of the chunk in the sweep's plan.
+        what: What the chunk covers (for example ``"poses 16384-32767"``).
+    """
+
+    def __init__(self, chunk: int, what: str, cause: BaseException) -> None:
+        detail = " ".join(str(cause).split()) or "no message"
+        super().__init__(f"chunk {chunk} ({what}) failed: {type(cause).__name__}: {detail}")
+        self.chunk = chunk
+        self.what = what
+        if isinstance(cause, FtarmError):
+            self.exit_status = cause.exit_status

@@ -21,13 +21,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm._kernel import single_failure_measures
+from ftarm._kernels import Method, use_compiled
+from ftarm.defaults import DEFAULT_MAX_SUBSETS
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
 
-#: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
-DEFAULT_MAX_SUBSETS = 10_000
-
 _EPS = float(np.finfo(float).eps)
+
+#: Singular values at most ``ZERO_RTOL * sigma_1`` are reported as exactly 0: a locked
+#: ``f_sigma_m`` below it is a failure that leaves the task singular, and a healthy ``sigma_m``
+#: below it makes J rank deficient (``locked_share`` and ``relative_manipulability`` are then
+#: 0, not ratios of rounding noise). It is about 4500 ulps, far above the rounding of a
+#: Jacobian and its SVD (a few times ``max(m, n) * eps``) and far below any dexterity that
+#: moves a tip (1e-12 of sigma_1 is a picometre per radian on a 1 m arm).
+ZERO_RTOL = 1e-12
 
 
 def ideal_worst_case(m: int, n: int, failures: int = 1) -> float:
@@ -75,10 +81,11 @@ class FaultTolerance:
         failures: Number of joints locked at once, ``k``.
         subsets: The locked subsets, in the order of the per-subset arrays.
         sigma: Singular values of J, largest first, shape ``(..., m)`` (zero-padded when
-            ``n < m``), in the Jacobian's units.
+            ``n < m``), in the Jacobian's units; values at most :data:`ZERO_RTOL` times
+            ``sigma_1`` are exactly 0.
         locked_sigma_min: :math:`{}^f\sigma_m` for each subset, shape ``(..., S)``: the m-th
-            singular value of J with the subset's columns removed; 0 when fewer than m columns
-            are left or they are rank deficient.
+            singular value of J with the subset's columns removed; exactly 0 when fewer than m
+            columns are left or it is at most :data:`ZERO_RTOL` times ``sigma_1``.
         worst_direction: For each subset, the unit task-space direction that loses most
             (the output singular vector of :math:`{}^f\sigma_m`), shape ``(..., S, m)``. Its
             sign makes it point along the locked joint's own column where that is defined.
@@ -87,10 +94,12 @@ class FaultTolerance:
         range_share: :math:`R_i` (eq. 7), diagonal of the projector onto the row space of J,
             shape ``(..., n)``. It equals the paper's :math:`\|j_i\|^2` when :math:`JJ^T = I`.
         null_share: :math:`N_i = 1 - R_i` (eqs. 8-9), computed from the null-space rows of V
-            so that it stays accurate when it is tiny, shape ``(..., n)``.
+            so that it stays accurate when it is tiny, shape ``(..., n)``. Both shares lie in
+            ``[0, 1]``.
         relative_manipulability: For each joint,
             :math:`\sqrt{\det({}^fJ\,{}^fJ^T)/\det(JJ^T)} = \sqrt{N_f}` (Roberts and
-            Maciejewski), 0 where J itself is rank deficient, shape ``(..., n)``.
+            Maciejewski), shape ``(..., n)``; 0 where J itself is rank deficient, and values
+            at most :data:`ZERO_RTOL` are 0.
         index: ``worst_case / sigma_1``, scale-free, shape ``(...)`` (0 when J = 0).
         ideal: :func:`ideal_worst_case` for ``(m, n, failures)``.
         efficiency: ``index / ideal``, shape ``(...)``; 0 when ``ideal`` is 0.
@@ -135,11 +144,12 @@ class FaultTolerance:
         r"""Share of the healthy :math:`\sigma_m` left after each failure, shape ``(..., S)``.
 
         ``locked_sigma_min / sigma_m``; it lies in ``[0, 1]`` by interlacing, and is 0 where
-        the healthy arm is already singular.
+        the healthy arm is already singular. Rounding can put the ratio a few ulps above 1
+        (a locked zero column leaves the singular values as they were), so it is clipped.
         """
         sm = self.sigma[..., -1:]
         safe = np.where(sm > 0, sm, 1.0)
-        return np.where(sm > 0, self.locked_sigma_min / safe, 0.0)
+        return np.clip(np.where(sm > 0, self.locked_sigma_min / safe, 0.0), 0.0, 1.0)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON-ready dictionary of the measures (lists, ints and floats).
@@ -240,7 +250,7 @@ def _shares_svd(
     _, s, Vt = np.linalg.svd(J, full_matrices=True)
     sigma = np.zeros((B, m))
     sigma[:, : s.shape[1]] = s
-    tol = max(m, n) * _EPS * sigma[:, 0]
+    tol = ZERO_RTOL * sigma[:, 0]
     rank = np.sum(s > tol[:, None], axis=1)
     in_range = np.arange(n)[None, :, None] < rank[:, None, None]  # rows of Vt
     V2 = Vt**2
@@ -250,18 +260,25 @@ def _shares_svd(
 
 
 def fault_tolerance(
-    jacobian: ArrayLike, failures: int = 1, *, max_subsets: int = DEFAULT_MAX_SUBSETS
+    jacobian: ArrayLike,
+    failures: int = 1,
+    *,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+    method: Method = "auto",
 ) -> FaultTolerance:
     r"""Measure how much dexterity is left when joints lock, for one Jacobian or a batch.
 
     Single failures use one QR and one Jacobi SVD of J per pose and solve, for every joint at
     once, the secular equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
-    (compiled, :mod:`ftarm._kernel`); multiple failures take one SVD per locked subset.
+    (compiled, :mod:`ftarm._kernels.svd`); single poses, small batches and multiple failures
+    take one SVD per locked subset. The two agree to rounding (``tests/test_kernels.py``).
 
     Args:
         jacobian: Jacobian(s), shape ``(..., m, n)``, finite.
         failures: Number of joints locked at once, ``1 <= k < n``.
         max_subsets: Refuse to evaluate more than this many subsets ``C(n, k)`` per pose.
+        method: ``"auto"``, ``"compiled"`` or ``"direct"`` for single failures (see
+            :data:`ftarm._kernels.Method`); multiple failures are always direct.
 
     Returns:
         The :class:`FaultTolerance` measures.
@@ -297,17 +314,34 @@ def fault_tolerance(
 
     Jb = np.ascontiguousarray(J.reshape(-1, m, n))
     B = Jb.shape[0]
-    if k == 1 and n > m:
+    try:
+        compiled = use_compiled(method, B)
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from None
+    if k == 1 and n > m and compiled:
         # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
+        from ftarm._kernels.svd import single_failure_measures
+
         sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
-        tol = max(m, n) * _EPS * sigma[:, 0]
+        tol = ZERO_RTOL * sigma[:, 0]
         full_rank = sigma[:, m - 1] > tol
+        # The kernel decides the rank at max(m, n) eps; where J is rank deficient only at
+        # ZERO_RTOL, take the shares of its numerical row space from one SVD.
+        redo = ~full_rank & (sigma[:, m - 1] > max(m, n) * _EPS * sigma[:, 0])
+        if np.any(redo):
+            _, range_share[redo], null_share[redo], _, _ = _shares_svd(Jb[redo])
+        values = np.where(values > tol[:, None], values, 0.0)
     else:
         sigma, range_share, null_share, tol, full_rank = _shares_svd(Jb)
         values, dirs = _locked_svd(Jb, subsets, tol)
         cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
         dirs = _orient(dirs, cols)
+    sigma = np.where(sigma > tol[:, None], sigma, 0.0)
+    # Shares are squared norms of rows of an orthogonal matrix: in [0, 1] up to rounding.
+    range_share = np.clip(range_share, 0.0, 1.0)
+    null_share = np.clip(null_share, 0.0, 1.0)
     relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
+    relative = np.where(relative > ZERO_RTOL, relative, 0.0)
 
     crit = np.argmin(values, axis=1)
     worst = values[np.arange(B), crit]

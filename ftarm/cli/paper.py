@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import click
-import numpy as np
 
 from ftarm.cli.options import CONTEXT, emit_json
 from ftarm.report import format_table
@@ -128,6 +127,8 @@ def design_cmd(
     --failures 2: the best design for any two joints locked at once, beside the Givens
     design's two-failure value and the bound of docs/theory.md.
     """
+    import numpy as np
+
     from ftarm.givens import givens_design
     from ftarm.measures import fault_tolerance
 
@@ -140,13 +141,13 @@ def design_cmd(
     if as_json:
         emit_json({**design.to_dict(), **ft.to_dict(), "seed": seed})
         return
-    np.set_printoptions(precision=6, suppress=True, linewidth=160)
     click.echo(
         f"Givens design, m = {m}, n = {n}, seed {seed}: {design.sweeps} sweeps, "
         f"{design.rotations} rotations, orthogonality error "
         f"{design.orthogonality_error:.1e}\n"
     )
-    click.echo(f"V^T (top {m} rows = J):\n{design.vt}\n")
+    vt = np.array2string(design.vt, precision=6, suppress_small=True, max_line_width=160)
+    click.echo(f"V^T (top {m} rows = J):\n{vt}\n")
     labels = [", ".join(str(j + 1) for j in s) for s in ft.subsets]
     rows = [[lab, v] for lab, v in zip(labels, ft.locked_sigma_min, strict=True)]
     click.echo(format_table([f"locked joint{'s' if failures > 1 else ''}", "f_sigma_m"], rows))
@@ -158,6 +159,8 @@ def design_cmd(
 
 
 def _two_failure_design(m: int, n: int, seed: int, starts: int, as_json: bool) -> None:
+    import numpy as np
+
     from ftarm.measures import fault_tolerance
     from ftarm.two_failures import two_failure_design
 
@@ -166,9 +169,9 @@ def _two_failure_design(m: int, n: int, seed: int, starts: int, as_json: bool) -
     if as_json:
         emit_json({**ft.to_dict(), **design.to_dict(), "failures": 2})
         return
-    np.set_printoptions(precision=6, suppress=True, linewidth=160)
+    vt = np.array2string(design.vt, precision=6, suppress_small=True, max_line_width=160)
     click.echo(f"Two-failure design, m = {m}, n = {n}, seed {seed}: {design.source}\n")
-    click.echo(f"V^T (top {m} rows = J, J J^T = I):\n{design.vt}\n")
+    click.echo(f"V^T (top {m} rows = J, J J^T = I):\n{vt}\n")
     labels = [f"{f + 1}, {g + 1}" for f, g in ft.subsets]
     rows = [[lab, v] for lab, v in zip(labels, ft.locked_sigma_min, strict=True)]
     click.echo(format_table(["locked joints", "f_sigma_m"], rows))

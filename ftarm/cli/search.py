@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import click
-import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _floats,
     _progress,
     _split,
+    compile_kernels_once,
     emit_json,
+    executor_options,
     load_robot,
+    open_placement,
     pose_options,
     resolve_q,
     robot_options,
@@ -35,6 +39,7 @@ def _search(
     from ftarm.optimize import optimize_pose
 
     target_values = None if target is None else _floats(target, "--target")
+    compile_kernels_once()
     bars: dict[str, Any] = {}
 
     def progress(stage: str, done: int, total: int) -> None:
@@ -207,7 +212,7 @@ def compare_cmd(
             name,
             comp.locked_ratio[i],
             ft.range_share[i],
-            np.degrees(comp.column_angle[i]),
+            math.degrees(comp.column_angle[i]),
             comp.norm_ratio[i],
         ]
         for i, name in enumerate(arm.joint_names)
@@ -247,8 +252,11 @@ def compare_cmd(
     help="Recompute and fail (exit 1) if OUT/atlas.md is stale; write nothing.",
 )
 @click.option("--force", is_flag=True, help="Replace an existing atlas.md and atlas.json.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bool) -> None:
+def atlas_cmd(
+    out: str, names: str | None, check: bool, force: bool, placement: Placement, as_json: bool
+) -> None:
     """Audit and search every registry arm in each task that makes sense for it.
 
     Writes a markdown table (ideal, best worst case and its pose, best index, efficiency,
@@ -268,7 +276,14 @@ def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bo
         prepare_folder(folder)
         for name in ("atlas.md", "atlas.json"):
             check_writable(folder / name, force=force)
-    rows = atlas.atlas_rows(chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True))
+    compile_kernels_once()
+    with open_placement(placement) as executor:
+        rows = atlas.atlas_rows(
+            chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True), executor=executor
+        )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
     summary = atlas.best_pose_summary(rows)
     if check:
         page = folder / "atlas.md"
