@@ -40,6 +40,7 @@ from ftarm.arm import ArmModel, SobolPoints
 from ftarm.cell import NO_CELL, Cell
 from ftarm.exceptions import CollisionModelError
 from ftarm.srdf import (
+    INFERENCE_CONTACT,
     INFERENCE_SAMPLES,
     adjacent_links,
     always_colliding,
@@ -219,7 +220,8 @@ class CollisionModel:
             self.hull.addCollisionPair(p)
 
     def _infer_pairs(self, model: Any, urdf_xml: str) -> None:
-        """MoveIt's rule: drop adjacent links and pairs in contact at every sampled pose."""
+        """MoveIt's rule: drop adjacent links and pairs in contact (closer than
+        :data:`~ftarm.srdf.INFERENCE_CONTACT` on the hulls) at every sampled pose."""
         adjacent = adjacent_links(urdf_xml)
         names = self._names
         keep = [
@@ -242,7 +244,9 @@ class CollisionModel:
             if last[0] is not q:
                 pin.updateGeometryPlacements(model, data, hull, hdata, self.to_pin(q))
                 last[0] = q
-            return bool(pin.computeCollision(hull, hdata, k))
+            # a distance, not coal's collision test: GJK's boolean test misses some shallow
+            # overlaps of a convex hull and a cylinder that the distance (EPA) sees
+            return bool(pin.computeDistance(hull, hdata, k).min_distance < INFERENCE_CONTACT)
 
         always = set(always_colliding(range(len(keep)), poses, in_contact))
         self.mesh.removeAllCollisionPairs()

@@ -8,7 +8,7 @@ no-op).
 
 For a URDF without an SRDF, :func:`adjacent_links` and :func:`always_colliding` give the rule of
 MoveIt's setup assistant: disable links joined by a joint, and pairs that are in contact at
-every one of a few thousand sampled poses.
+every one of a few thousand sampled poses (:data:`INFERENCE_CONTACT`).
 """
 
 from __future__ import annotations
@@ -18,11 +18,17 @@ import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
+from ftarm.defaults import DEFAULT_CLEARANCE
 from ftarm.exceptions import CollisionModelError, suggest
 from ftarm.urdf import _DOCTYPE
 
 #: Sampled poses of the rule used without an SRDF.
 INFERENCE_SAMPLES = 2048
+
+#: Without an SRDF, a pair counts as "in contact" at a pose when its convex hulls are closer
+#: than this [m], the default clearance: a pair that is that close at every sampled pose
+#: touches by design (at the hulls' resolution), and no pose could keep it clear.
+INFERENCE_CONTACT = DEFAULT_CLEARANCE
 
 LinkPair = tuple[str, str]
 
@@ -123,6 +129,7 @@ def always_colliding(
 
 
 __all__ = [
+    "INFERENCE_CONTACT",
     "INFERENCE_SAMPLES",
     "LinkPair",
     "adjacent_links",

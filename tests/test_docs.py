@@ -107,6 +107,12 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     rows = [",".join(["time", *arm.joint_names])]
     rows += [",".join(f"{v:.6f}" for v in (0.1 * i, *q)) for i, q in enumerate(Q)]
     (tmp_path / "motion.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    (tmp_path / "cell.toml").write_text(
+        '[[obstacle]]\nname = "table"\ntype = "plane"\nnormal = [0, 0, 1]\n\n'
+        '[[obstacle]]\nname = "fixture"\ntype = "box"\nsize = [0.3, 0.4, 0.1]\n'
+        "position = [0.55, 0, 0.05]\n",
+        encoding="utf-8",
+    )
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
