@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,9 @@ class PortableArm:
         task: The task space.
         defaults: Named poses and defaults.
         probe: Task Jacobians at three fixed poses, computed on the client, ``(3, m, n)``.
+        urdf: The URDF file the arm was loaded from, or ``None`` (a worker that shares the
+            client's files finds the arm's registry defaults, SRDF and cell through it).
+        package_dirs: Folders that resolve ``package://`` mesh URIs (collision meshes).
     """
 
     name: str
@@ -63,6 +67,8 @@ class PortableArm:
     task: TaskSpace
     defaults: ArmDefaults = field(repr=False)
     probe: NDArray[np.float64] = field(repr=False)
+    urdf: str | None = None
+    package_dirs: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -92,6 +98,8 @@ class PortableArm:
                 {k: tuple(v) for k, v in d.poses.items()}, d.description, d.task, d.length
             ),
             probe=_probe(arm),
+            urdf=None if kin.urdf is None else str(kin.urdf),
+            package_dirs=tuple(str(p) for p in kin.package_dirs),
         )
         back = portable._rebuild()
         same = (
@@ -114,6 +122,7 @@ class PortableArm:
         if self.full is not None:
             h.update(str(self.full).encode())
         h.update(repr((self.name, self.tip, self.joints, self.fixed, self.length)).encode())
+        h.update(repr((self.urdf, self.package_dirs)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -159,6 +168,8 @@ class PortableArm:
             label=self.name,
             xml=self.xml,
             format=self.format,
+            urdf=None if self.urdf is None else Path(self.urdf),
+            package_dirs=tuple(Path(p) for p in self.package_dirs),
         )
 
 
