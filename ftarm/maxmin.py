@@ -11,8 +11,10 @@ the optima sit. Here both are replaced by log-sum-exp in the log domain,
            \quad h_s = \log\sigma_m(J_s)^2,\ g_k = \log\lambda_k(JJ^T),
 
 which is smooth, invariant to the scale of ``J`` (like the index), and within
-:math:`(\log S + \log m)/\beta` of :math:`2\log(\text{index})`. L-BFGS maximises it for a rising
-sequence of :math:`\beta`; the caller measures the exact index of the result.
+:math:`(\log S + \log m)/\beta` of :math:`2\log(\text{index})`. BFGS maximises it for a rising
+sequence of :math:`\beta`; the caller measures the exact index of the result. (scipy's BFGS,
+not L-BFGS-B: on small problems the Fortran L-BFGS-B spends most of its time waking BLAS
+threads, which on a loaded 2-core machine made it 15 times slower.)
 
 Gradients are analytic: :math:`\partial\sigma_m(A)/\partial A = u_m v_m^T` and
 :math:`\partial\lambda_k(JJ^T)/\partial J = 2 u_k u_k^T J` (simple singular values), pulled
@@ -32,7 +34,7 @@ from scipy.optimize import minimize
 #: 5e-5 of the exact log index for the sizes ftarm designs.
 BETAS = (30.0, 300.0, 3000.0, 30000.0)
 
-#: L-BFGS iterations per smoothing level.
+#: BFGS iterations per smoothing level.
 MAXITER = 400
 
 Parametrisation = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -111,7 +113,7 @@ def maximise_index(
         n: Number of columns of J.
         failures: Joints locked at once.
         betas: Rising smoothing parameters.
-        maxiter: L-BFGS iterations per smoothing level.
+        maxiter: BFGS iterations per smoothing level.
 
     Returns:
         The parameters reached (the caller measures the exact index there).

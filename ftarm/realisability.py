@@ -257,3 +257,105 @@ def sign_vector(vt: NDArray[np.float64], m: int, tol: float = 1e-9) -> NDArray[n
         if np.linalg.norm(N.T @ s) <= tol * math.sqrt(n):
             return s
     return None
+
+
+# -- the 6-D equations on frames: the certificate for n = 7 ----------------------------------
+
+
+def _hat(w: NDArray[np.float64]) -> NDArray[np.float64]:
+    W = np.zeros((*w.shape[:-1], 3, 3))
+    W[..., 0, 1], W[..., 0, 2] = -w[..., 2], w[..., 1]
+    W[..., 1, 0], W[..., 1, 2] = w[..., 2], -w[..., 0]
+    W[..., 2, 0], W[..., 2, 1] = -w[..., 1], w[..., 0]
+    return W
+
+
+def _exp_so3(w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation matrices of rotation vectors ``(..., 3)`` (Rodrigues)."""
+    theta = np.linalg.norm(w, axis=-1)[..., None, None]
+    K = _hat(w)
+    small = theta < 1e-12
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5, (1 - np.cos(safe)) / safe**2)
+    return np.eye(3) + a * K + b * (K @ K)
+
+
+def pose_equations(frames: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The 21 entries of :math:`\\sum z z^T - \\tfrac n3 I`, :math:`\\sum v v^T - \\tfrac n3 I`
+    (upper triangles) and :math:`\\sum v z^T`, for joint frames ``(n, 3, 3)`` whose columns are
+    ``(v, w, z)``: zero exactly for an optimal 6-D design of revolute joints."""
+    n = frames.shape[0]
+    v, z = frames[:, :, 0], frames[:, :, 2]
+    iu = np.triu_indices(3)
+    return np.concatenate(
+        [(z.T @ z - n / 3 * np.eye(3))[iu], (v.T @ v - n / 3 * np.eye(3))[iu], (v.T @ z).ravel()]
+    )
+
+
+def _pose_equations_jacobian(frames: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Derivatives of :func:`pose_equations` for the rotations ``R_i <- exp(w_i) R_i``."""
+    n = frames.shape[0]
+    v, z = frames[:, :, 0], frames[:, :, 2]
+    iu = np.triu_indices(3)
+    out = np.zeros((21, 3 * n))
+    for k in range(3):
+        e = np.eye(3)[k]
+        dz, dv = np.cross(e, z), np.cross(e, v)
+        for i in range(n):
+            d1 = np.outer(dz[i], z[i])
+            d2 = np.outer(dv[i], v[i])
+            d3 = np.outer(dv[i], z[i]) + np.outer(v[i], dz[i])
+            out[:, 3 * i + k] = np.concatenate([(d1 + d1.T)[iu], (d2 + d2.T)[iu], d3.ravel()])
+    return out
+
+
+def pose_equations_minimum(
+    n: int, rng: np.random.Generator, *, iterations: int = 300
+) -> tuple[float, NDArray[np.float64]]:
+    """Least residual of the 6-D optimality equations reached from one random start.
+
+    Levenberg-Marquardt over n joint frames (a rotation each, updated on the left by
+    ``exp(w)``), with the analytic Jacobian of :func:`pose_equations`.
+
+    Returns:
+        ``(residual norm, frames (n, 3, 3))``.
+    """
+    q = rng.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    w_, x_, y_, z_ = q.T
+    R = np.stack(
+        [
+            np.stack(
+                [1 - 2 * (y_**2 + z_**2), 2 * (x_ * y_ - z_ * w_), 2 * (x_ * z_ + y_ * w_)], -1
+            ),
+            np.stack(
+                [2 * (x_ * y_ + z_ * w_), 1 - 2 * (x_**2 + z_**2), 2 * (y_ * z_ - x_ * w_)], -1
+            ),
+            np.stack(
+                [2 * (x_ * z_ - y_ * w_), 2 * (y_ * z_ + x_ * w_), 1 - 2 * (x_**2 + y_**2)], -1
+            ),
+        ],
+        axis=1,
+    )
+    r = pose_equations(R)
+    f = float(r @ r)
+    damping = 1e-3
+    for _ in range(iterations):
+        A = _pose_equations_jacobian(R)
+        H, g = A.T @ A, A.T @ r
+        if f < 1e-28 or np.linalg.norm(g) < 1e-15:
+            break
+        while True:
+            step = -np.linalg.solve(H + damping * np.diag(np.diag(H) + 1e-12), g)
+            trial = _exp_so3(step.reshape(n, 3)) @ R
+            rt = pose_equations(trial)
+            ft = float(rt @ rt)
+            if ft < f:
+                R, r, f = trial, rt, ft
+                damping = max(damping / 3, 1e-12)
+                break
+            damping *= 4
+            if damping > 1e12:
+                return math.sqrt(f), R
+    return math.sqrt(f), R

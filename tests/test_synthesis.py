@@ -406,3 +406,18 @@ def test_two_failure_synthesis_realises_the_best_two_failure_design(
     assert pairs / s1 >= 0.9999 * target
     assert arm.attainable and arm.failures == 2
     assert pairs / s1 > two_failure_design(arm.m, n).givens_value
+
+
+def test_pose_equations_have_no_solution_for_7_joints_and_many_for_8() -> None:
+    from ftarm.realisability import pose_equations, pose_equations_minimum
+
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        residual, frames = pose_equations_minimum(7, rng)
+        assert residual == pytest.approx(0.238383, abs=1e-5)  # docs/theory.md, 4.4
+        assert np.linalg.norm(pose_equations(frames)) == pytest.approx(residual)
+    residual, frames = pose_equations_minimum(8, rng)
+    assert residual < 1e-10
+    v, z = frames[:, :, 0], frames[:, :, 2]
+    J = np.vstack([v.T, z.T])  # columns (v, z) of unit axes at distance L
+    assert float(fault_tolerance(J).efficiency) == pytest.approx(1, abs=1e-9)
