@@ -963,6 +963,49 @@ if HAS_SHOW:
             ),
             ("--radius",),
         ),
+        # -- synthesize ----------------------------------------------------------------------
+        BadLine(
+            "synthesize-too-few-joints",
+            "synthesize --joints not above the task dimension",
+            ("synthesize", "--task", "pose", "--joints", "6", "--out", "{out}/arm"),
+            ("more than 6 joints", "at least 7"),
+        ),
+        BadLine(
+            "synthesize-unsupported-task",
+            "synthesize --task orientation (not supported)",
+            ("synthesize", "--task", "orientation", "--joints", "5", "--out", "{out}/arm"),
+            ("planar, planar-pose, position, pose",),
+        ),
+        BadLine(
+            "synthesize-reach-zero",
+            "synthesize --reach 0",
+            ("synthesize", "--task", "planar", "--joints", "3", "--reach", "0", "--out", "{out}/a"),
+            ("--reach", "positive"),
+        ),
+        BadLine(
+            "synthesize-folder-exists",
+            "synthesize --out an existing folder without --force",
+            ("synthesize", "--task", "planar", "--joints", "3", "--out", "{out}"),
+            ("exists", "--force"),
+        ),
+        BadLine(
+            "synthesize-reach-and-length",
+            "synthesize --reach with --length in a pose task",
+            (
+                "synthesize",
+                "--task",
+                "pose",
+                "--joints",
+                "8",
+                "--reach",
+                "1",
+                "--length",
+                "0.1",
+                "--out",
+                "{out}/arm",
+            ),
+            ("not both",),
+        ),
     ]
 
 
