@@ -611,7 +611,7 @@ def _evidence(
     return False, (
         f"the optimality equations for revolute joints have no solution from {len(designs)} "
         f"starts (least residual {min(designs.values()):.3g}); the best index over realisable "
-        "designs is reported instead (docs/theory.md, section 4)"
+        "designs is reported instead (docs/theory.md, section 5)"
     )
 
 
