@@ -17,14 +17,18 @@ from typing import TYPE_CHECKING, Any
 
 from ftarm._version import __version__
 from ftarm.exceptions import (
+    CellError,
     ChunkError,
+    CollisionModelError,
     ConvergenceError,
     ExecutorError,
     FrameNotFoundError,
     FtarmError,
     InvalidInputError,
     JointNotFoundError,
+    LimitMarginError,
     ModelError,
+    NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
     RobotNotFoundError,
@@ -41,7 +45,10 @@ if TYPE_CHECKING:
         audit_trajectory,
         audit_workspace,
     )
+    from ftarm.cell import Cell, load_cell
+    from ftarm.collision import Clearance
     from ftarm.compare import Comparison, compare_with_ideal
+    from ftarm.constraints import UNCONSTRAINED, Constraints
     from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
     from ftarm.givens import GivensDesign, givens_design
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
@@ -59,6 +66,11 @@ _LAZY = {
     "audit_pose": "ftarm.audit",
     "audit_trajectory": "ftarm.audit",
     "audit_workspace": "ftarm.audit",
+    "Cell": "ftarm.cell",
+    "load_cell": "ftarm.cell",
+    "Clearance": "ftarm.collision",
+    "Constraints": "ftarm.constraints",
+    "UNCONSTRAINED": "ftarm.constraints",
     "Comparison": "ftarm.compare",
     "compare_with_ideal": "ftarm.compare",
     "DaskExecutor": "ftarm.executor",
@@ -92,9 +104,15 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "UNCONSTRAINED",
     "Arm",
+    "Cell",
+    "CellError",
     "ChunkError",
+    "Clearance",
+    "CollisionModelError",
     "Comparison",
+    "Constraints",
     "ConvergenceError",
     "DaskExecutor",
     "EmbeddedExecutor",
@@ -106,7 +124,9 @@ __all__ = [
     "GivensDesign",
     "InvalidInputError",
     "JointNotFoundError",
+    "LimitMarginError",
     "ModelError",
+    "NoFeasiblePoseError",
     "NotOrthogonalError",
     "OutputError",
     "PoseAudit",
@@ -125,6 +145,7 @@ __all__ = [
     "givens_design",
     "ideal_worst_case",
     "load_arm",
+    "load_cell",
     "open_executor",
     "optimize_pose",
     "resolve_task",

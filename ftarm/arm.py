@@ -36,7 +36,7 @@ from ftarm.model import (
     frame_id,
     named_poses,
 )
-from ftarm.registry import RobotSpec, get_spec, registry
+from ftarm.registry import RobotSpec, get_spec, registry, spec_beside
 from ftarm.sampling import SobolPoints
 from ftarm.sources import read_description
 from ftarm.tasks import TaskSpace, resolve_task
@@ -477,7 +477,10 @@ def load_arm(
     """Load an arm from the registry or from a URDF, xacro or MJCF file.
 
     Args:
-        name_or_path: A registry name (``ftarm robots`` lists them) or a file path.
+        name_or_path: A registry name (``ftarm robots`` lists them) or a file path. A
+            registry-format TOML file (such as the ``arm.toml`` of ``ftarm synthesize``) loads
+            as that entry, and a URDF with such a TOML of the same stem beside it takes the
+            TOML's tip, joints, task, length and named poses as defaults.
         tip: Tip frame (default: the registry's, or the end of an unbranched robot).
         joints: Arm joints (default: the registry's, or every movable joint on the chain
             from the root to the tip). Other joints are held fixed.
@@ -505,6 +508,9 @@ def load_arm(
         spec = get_spec(key)  # raises RobotNotFoundError with suggestions
     if spec is not None:
         return _registry_arm(spec, tip, joints, task, length, locked)
+    beside = spec_beside(Path(key)) if format == "auto" and Path(key).is_file() else None
+    if beside is not None:  # a registry-format TOML, or a URDF with its TOML beside it
+        return _registry_arm(beside, tip, joints, task, length, locked, cached=False)
     task_space = resolve_task(
         DEFAULT_TASK if task is None else task, DEFAULT_LENGTH if length is None else length
     )
@@ -533,7 +539,8 @@ def load_arm(
 
 
 def _looks_like_path(value: str) -> bool:
-    return value.endswith((".urdf", ".xml", ".xacro")) or os.sep in value or Path(value).exists()
+    suffixes = (".urdf", ".xml", ".xacro", ".toml")
+    return value.endswith(suffixes) or os.sep in value or Path(value).exists()
 
 
 def _registry_arm(
@@ -543,17 +550,19 @@ def _registry_arm(
     task: str | None,
     length: float | None,
     locked: Mapping[str, float] | None,
+    *,
+    cached: bool = True,
 ) -> Arm:
     task_space = resolve_task(
         spec.task if task is None else task, spec.length if length is None else length
     )
     chain = tuple(joints) if joints is not None else spec.joints
-    kin = _cached_model(
-        spec.name,
-        spec.tip if tip is None else tip,
-        chain,
-        tuple(sorted({**spec.locked, **(locked or {})}.items())),
-    )
+    held = tuple(sorted({**spec.locked, **(locked or {})}.items()))
+    tip_name = spec.tip if tip is None else tip
+    if cached:
+        kin = _cached_model(spec.name, tip_name, chain, held)
+    else:  # an entry outside the registry (its name is not unique)
+        kin = _spec_model(spec, tip_name, chain, held)
     resolve_task(spec.task, spec.length)  # fail early on a bad registry default
     defaults = ArmDefaults(
         poses=named_poses(
@@ -574,20 +583,25 @@ def _cached_model(
 ) -> ArmModel:
     key = (name, tip, joints, locked)
     if key not in _MODELS:
-        spec = get_spec(name)
-        source = read_description(spec.urdf, format="urdf")
-        _MODELS[key] = build_arm_model(
-            source.full,
-            name=name,
-            tip=tip,
-            joints=joints,
-            fixed=dict(locked),
-            mimic=source.mimic,
-            length=spec.length,
-            label=spec.urdf.name,
-            urdf=spec.urdf,
-            package_dirs=spec.package_dirs,
-            xml=source.xml,
-            format="urdf",
-        )
+        _MODELS[key] = _spec_model(get_spec(name), tip, joints, locked)
     return _MODELS[key]
+
+
+def _spec_model(
+    spec: RobotSpec, tip: str, joints: tuple[str, ...], locked: tuple[tuple[str, float], ...]
+) -> ArmModel:
+    source = read_description(spec.urdf, format="urdf")
+    return build_arm_model(
+        source.full,
+        name=spec.name,
+        tip=tip,
+        joints=joints,
+        fixed=dict(locked),
+        mimic=source.mimic,
+        length=spec.length,
+        label=spec.urdf.name,
+        urdf=spec.urdf,
+        package_dirs=spec.package_dirs,
+        xml=source.xml,
+        format="urdf",
+    )

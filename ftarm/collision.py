@@ -40,6 +40,7 @@ from ftarm.arm import ArmModel, SobolPoints
 from ftarm.cell import NO_CELL, Cell
 from ftarm.exceptions import CollisionModelError
 from ftarm.srdf import (
+    INFERENCE_CONTACT,
     INFERENCE_SAMPLES,
     adjacent_links,
     always_colliding,
@@ -219,7 +220,8 @@ class CollisionModel:
             self.hull.addCollisionPair(p)
 
     def _infer_pairs(self, model: Any, urdf_xml: str) -> None:
-        """MoveIt's rule: drop adjacent links and pairs in contact at every sampled pose."""
+        """MoveIt's rule: drop adjacent links and pairs in contact (closer than
+        :data:`~ftarm.srdf.INFERENCE_CONTACT` on the hulls) at every sampled pose."""
         adjacent = adjacent_links(urdf_xml)
         names = self._names
         keep = [
@@ -242,7 +244,9 @@ class CollisionModel:
             if last[0] is not q:
                 pin.updateGeometryPlacements(model, data, hull, hdata, self.to_pin(q))
                 last[0] = q
-            return bool(pin.computeCollision(hull, hdata, k))
+            # a distance, not coal's collision test: GJK's boolean test misses some shallow
+            # overlaps of a convex hull and a cylinder that the distance (EPA) sees
+            return bool(pin.computeDistance(hull, hdata, k).min_distance < INFERENCE_CONTACT)
 
         always = set(always_colliding(range(len(keep)), poses, in_contact))
         self.mesh.removeAllCollisionPairs()
@@ -324,8 +328,18 @@ class CollisionModel:
         )
 
     # -- the search's side: hulls, broad phase, gradients ------------------------------------
+    def lower_bounds(self, q: ArrayLike) -> NDArray[np.float64]:
+        """A lower bound on every pair's hull distance at ``q`` (bounding spheres) [m]."""
+        self._place(q, self.hull, self.hull_data)
+        return self._lower_bounds(self.hull_data)
+
     def distances(
-        self, q: ArrayLike, *, within: float = np.inf, gradients: bool = False
+        self,
+        q: ArrayLike,
+        *,
+        within: float = np.inf,
+        gradients: bool = False,
+        pairs: NDArray[np.int64] | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Hull distances of the pairs that may lie within ``within``, and their gradients.
 
@@ -334,6 +348,7 @@ class CollisionModel:
             within: Pairs whose bounding spheres are farther apart than this [m] are not
                 computed: their entry is ``inf`` and their gradient row 0.
             gradients: Also return ``d distance / dq``, shape ``(pairs, n)`` [m per rad or m].
+            pairs: Compute only these pairs (indices); the others read ``inf``.
 
         Returns:
             ``(distances (pairs,) [m], gradients or None)``.
@@ -342,6 +357,8 @@ class CollisionModel:
         d = np.full(self.n_pairs, np.inf)
         grad = np.zeros((self.n_pairs, self.model.nv)) if gradients else None
         near = np.flatnonzero(self._lower_bounds(self.hull_data) < within)
+        if pairs is not None:
+            near = np.intersect1d(near, pairs)
         cache: dict[int, NDArray[np.float64]] = {}
         for k in near:
             d[k], p1, p2, normal = self._pair(self.hull, self.hull_data, int(k))
@@ -451,6 +468,11 @@ def collision_model(
     return _MODELS[key]
 
 
+def has_geometry_source(kin: ArmModel) -> bool:
+    """Whether the arm was loaded from a URDF (or xacro), so that it has collision elements."""
+    return kin.xml is not None or (kin.urdf is not None and kin.format == "urdf")
+
+
 def arm_collision_model(
     arm: Any, *, cell: Cell | None = None, srdf: str | Path | None = None
 ) -> CollisionModel:
@@ -475,4 +497,11 @@ def arm_collision_model(
     return collision_model(arm.kin, cell, srdf)
 
 
-__all__ = ["Clearance", "CollisionModel", "PairDistance", "arm_collision_model", "collision_model"]
+__all__ = [
+    "Clearance",
+    "CollisionModel",
+    "PairDistance",
+    "arm_collision_model",
+    "collision_model",
+    "has_geometry_source",
+]
