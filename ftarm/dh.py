@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -308,22 +307,33 @@ class Chain:
             out[i] = T
         return out
 
-    def kernel_arguments(self) -> tuple[Any, ...]:
-        """The chain parameters of :func:`ftarm._kernels.chain.chain_jacobians` after ``Q``."""
-        return (
-            np.ascontiguousarray(self.placements[:, :3, :3]),
-            np.ascontiguousarray(self.placements[:, :3, 3]),
-            np.tile(np.array([0.0, 0.0, 1.0]), (self.n, 1)),
-            np.zeros(self.n, dtype=np.bool_),
-            np.ascontiguousarray(self.tool[:3, :3]),
-            np.ascontiguousarray(self.tool[:3, 3]),
-        )
-
     def spatial_jacobians(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Tool Jacobians ``(B, 6, n)`` in ``LOCAL_WORLD_ALIGNED`` at configurations ``(B, n)``."""
-        from ftarm._kernels.chain import chain_jacobians
+        """Tool Jacobians ``(B, 6, n)`` in ``LOCAL_WORLD_ALIGNED`` at configurations ``(B, n)``.
 
-        return chain_jacobians(np.ascontiguousarray(Q, dtype=float), *self.kernel_arguments())
+        Batched NumPy forward kinematics (joint i: placement, then ``R_z(q_i)``). On a shared
+        2-core machine this beats the compiled, threaded kernel for the few thousand poses
+        that the synthesis measures at a time; the tests check it against Pinocchio.
+        """
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        B, n = Q.shape
+        R = np.broadcast_to(np.eye(3), (B, 3, 3)).copy()
+        p = np.zeros((B, 3))
+        axes = np.empty((B, n, 3))
+        origins = np.empty((B, n, 3))
+        c, s = np.cos(Q), np.sin(Q)
+        for i in range(n):
+            p = p + R @ self.placements[i, :3, 3]
+            R = R @ self.placements[i, :3, :3]
+            axes[:, i] = R[:, :, 2]
+            origins[:, i] = p
+            x, y = R[:, :, 0].copy(), R[:, :, 1].copy()
+            R[:, :, 0] = x * c[:, i, None] + y * s[:, i, None]
+            R[:, :, 1] = y * c[:, i, None] - x * s[:, i, None]
+        tip = p + R @ self.tool[:3, 3]
+        out = np.empty((B, 6, n))
+        out[:, :3] = np.cross(axes, tip[:, None, :] - origins).transpose(0, 2, 1)
+        out[:, 3:] = axes.transpose(0, 2, 1)
+        return out
 
 
 def chain_from_lines(lines: AxisLines) -> Chain:

@@ -359,3 +359,10 @@ def pose_equations_minimum(
             if damping > 1e12:
                 return math.sqrt(f), R
     return math.sqrt(f), R
+
+
+def pose_parameters(frames: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Parameters of :class:`Parametrisation` (pose) for joint frames with columns (v, w, z):
+    axis ``a = z`` and lever ``d = v x z`` (so that ``z x d = v``)."""
+    v, z = frames[:, :, 0], frames[:, :, 2]
+    return np.concatenate([z.ravel(), np.cross(v, z).ravel()])

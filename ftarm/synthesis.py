@@ -51,6 +51,8 @@ from ftarm.realisability import (
     best_realisable,
     forced_sigma2,
     planar_lines,
+    pose_equations_minimum,
+    pose_parameters,
     position_lines,
     solve_optimal,
     task_rows,
@@ -87,8 +89,9 @@ VARIANTS = 8
 #: Chain orders kept per design (the most compact that respect the link rules).
 ORDERS = 4
 
-#: Permutations screened per design when n! is larger than this.
-MAX_PERMUTATIONS = 50_000
+#: Chain orders screened per design (all of them while n! is at most this; shared among
+#: the design's axis variants).
+MAX_PERMUTATIONS = 40_320
 
 #: Efficiency a nominal pose must reach to count as the optimum.
 ATTAINED = 0.9999
@@ -247,7 +250,11 @@ def make_design(task: DesignTask) -> Design:
         return Design((param.lines(x),), value, value >= ATTAINED * task.reference, 0.0)
     tried = []
     for _ in range(ATTEMPTS):
-        x, residual = solve_optimal(param, param.random(rng), sigma2)
+        if task.task == "pose":
+            residual, frames = pose_equations_minimum(n, rng)
+            x = pose_parameters(frames)
+        else:
+            x, residual = solve_optimal(param, param.random(rng), sigma2)
         if residual < EXACT_RESIDUAL:
             J = param.jacobian(x)
             return Design((param.lines(x),), _index(J, task.failures), True, residual)
@@ -286,23 +293,35 @@ def _pair_tables(
     return dist, foot, coincide, tool_foot
 
 
-def _permutations(n: int, rng: np.random.Generator) -> NDArray[np.intp]:
-    if math.factorial(n) <= MAX_PERMUTATIONS:
-        return np.array(list(itertools.permutations(range(n))), dtype=np.intp)
-    return np.array([rng.permutation(n) for _ in range(MAX_PERMUTATIONS)], dtype=np.intp)
+@functools.lru_cache(maxsize=16)
+def _all_permutations(n: int) -> NDArray[np.intp]:
+    out = np.array(list(itertools.permutations(range(n))), dtype=np.intp)
+    out.setflags(write=False)
+    return out
+
+
+def _permutations(n: int, count: int, rng: np.random.Generator) -> NDArray[np.intp]:
+    if math.factorial(n) <= count:
+        return _all_permutations(n)
+    return np.array([rng.permutation(n) for _ in range(count)], dtype=np.intp)
 
 
 def compact_orders(
-    lines: AxisLines, min_link: float, count: int, rng: np.random.Generator
-) -> list[tuple[float, float, tuple[int, ...]]]:
+    lines: AxisLines,
+    min_link: float,
+    count: int,
+    rng: np.random.Generator,
+    permutations: int = MAX_PERMUTATIONS,
+) -> list[tuple[float, float, tuple[int, ...], tuple[float, ...]]]:
     """The ``count`` chain orders with the shortest skeleton among those that respect the link
-    rules (or, if too few do, the ones that break them least), as ``(shortfall, reach,
-    order)``: the total length missing from pieces shorter than ``min_link`` (0 when the rules
-    hold) and the skeleton's length, in units of L. Screened from pair tables; the caller
-    rebuilds each chain exactly."""
+    rules (or, if too few do, the ones that break them least), as ``(shortfall, reach, order,
+    shape)``: the total length missing from pieces shorter than ``min_link`` (0 when the rules
+    hold), the skeleton's length in units of L, and its link pieces over the reach (orders of
+    the same shape are the same arm; only the first is kept). Screened from pair tables; the
+    caller rebuilds each chain exactly."""
     n = lines.n
     dist, foot, coincide, tool_foot = _pair_tables(lines)
-    perms = _permutations(n, rng)
+    perms = _permutations(n, permutations, rng)
     a = dist[perms[:, :-1], perms[:, 1:]]  # (P, n - 1)
     nxt = np.where(
         np.arange(1, n)[None, :] < n - 1,
@@ -318,9 +337,18 @@ def compact_orders(
     shortfall = np.sum(np.where(short, min_link * reach[:, None] - segments, 0.0), axis=1)
     shortfall += np.any(coincide[perms[:, :-1], perms[:, 1:]], axis=1) * reach
     key = np.lexsort((reach, shortfall))
-    return [
-        (float(shortfall[k]), float(reach[k]), tuple(int(j) for j in perms[k])) for k in key[:count]
-    ]
+    out: list[tuple[float, float, tuple[int, ...], tuple[float, ...]]] = []
+    seen: set[tuple[float, ...]] = set()
+    for k in key:  # distinct arms only: orders with the same link lengths look alike
+        shape = tuple(np.round(segments[k] / reach[k], 6).tolist())
+        if shape in seen:
+            continue
+        seen.add(shape)
+        order = tuple(int(j) for j in perms[k])
+        out.append((float(shortfall[k]), float(reach[k]), order, shape))
+        if len(out) == count:
+            break
+    return out
 
 
 def link_violations(chain: Chain, min_link: float) -> tuple[str, ...]:
@@ -368,10 +396,46 @@ def workspace_poses(n: int, count: int) -> NDArray[np.float64]:
     return math.pi * (2.0 * u - 1.0)
 
 
-def _indices(
-    chain: Chain, rows: list[int], failures: int, Q: NDArray[np.float64]
-) -> FaultTolerance:
-    return fault_tolerance(chain.spatial_jacobians(Q)[:, rows], failures)
+@dataclass(frozen=True)
+class BatchMeasures:
+    r"""The worst case and the index of a batch of Jacobians (unitless).
+
+    Attributes:
+        worst_case: Smallest locked :math:`\sigma_m` over the subsets, shape ``(B,)``.
+        index: ``worst_case / sigma_1``, shape ``(B,)``.
+    """
+
+    worst_case: NDArray[np.float64]
+    index: NDArray[np.float64]
+
+
+def batch_measures(J: NDArray[np.float64], failures: int) -> BatchMeasures:
+    r"""Worst case and index of Jacobians ``(B, m, n)``.
+
+    One failure: the compiled kernel of :func:`ftarm.fault_tolerance`. Several: locking the
+    subset s leaves :math:`J_s J_s^T = JJ^T - \sum_{f \in s} j_f j_f^T`, so
+    :math:`{}^s\sigma_m^2` is its smallest eigenvalue: one small symmetric eigenvalue problem
+    per subset, batched in NumPy (no threads to wake). Squaring costs relative accuracy only
+    near a singularity, far below the efficiency levels the synthesis compares;
+    ``tests/test_synthesis.py`` checks it against :func:`ftarm.fault_tolerance`.
+    """
+    if failures == 1:  # the compiled kernel (docs/theory.md, section 3)
+        ft = fault_tolerance(J, 1, method="compiled")
+        return BatchMeasures(ft.worst_case, ft.index)
+    n = J.shape[2]
+    gram = J @ J.transpose(0, 2, 1)
+    outer = J.transpose(0, 2, 1)[:, :, :, None] * J.transpose(0, 2, 1)[:, :, None, :]
+    subsets = np.array(list(itertools.combinations(range(n), failures)), dtype=np.intp)
+    locked = gram[:, None] - outer[:, subsets].sum(axis=2)  # (B, S, m, m)
+    low = np.linalg.eigvalsh(locked)[..., 0]
+    worst = np.sqrt(np.maximum(low.min(axis=1), 0.0))
+    top = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
+    index = np.where(top > 0, worst / np.where(top > 0, top, 1.0), 0.0)
+    return BatchMeasures(worst, index)
+
+
+def _indices(chain: Chain, rows: list[int], failures: int, Q: NDArray[np.float64]) -> BatchMeasures:
+    return batch_measures(chain.spatial_jacobians(Q)[:, rows], failures)
 
 
 def neighbourhood_radius(
@@ -448,13 +512,26 @@ def evaluate_design(task: DesignTask) -> list[Candidate]:
     rng = _design_rng(task)
     reference = task.reference
     directions = unit_directions(task.n, task.directions)
-    screened = sorted(
-        (shortfall, reach, v, order)
-        for v, lines in enumerate(design.variants)
-        for shortfall, reach, order in compact_orders(lines, task.min_link, task.orders, rng)
+    per_variant = [
+        compact_orders(
+            lines, task.min_link, task.orders, rng, MAX_PERMUTATIONS // len(design.variants)
+        )
+        for lines in design.variants
+    ]
+    # The most compact sensible orders, every variant's best before any second best
+    # (variants are different arms of the same design), each arm shape once.
+    ranked = sorted(
+        (rank, shortfall, reach, v, order, shape)
+        for v, orders in enumerate(per_variant)
+        for rank, (shortfall, reach, order, shape) in enumerate(orders)
     )
+    screened, shapes = [], set()
+    for rank, shortfall, reach, v, order, shape in ranked:
+        if shape not in shapes:
+            shapes.add(shape)
+            screened.append((rank, shortfall, reach, v, order))
     out = []
-    for _, _, v, order in screened[: task.orders]:
+    for _, _, _, v, order in screened[: task.orders]:
         try:
             chain = chain_from_lines(design.variants[v].permuted(np.array(order)))
         except ValueError:

@@ -69,9 +69,11 @@ def pinocchio_index(urdf: Path, task: str, length: float) -> tuple[float, np.nda
 def written(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, int], tuple]:
     """Each case synthesised (a small family, for speed) and written."""
     out = {}
-    designs = {("pose", 7): 1, ("pose", 8): 8}
     for task, n in CASES:
-        arm = synthesize(task, n, designs=designs.get((task, n), 2), orders=2)
+        if (task, n) == ("pose", 8):  # sensible 8-joint arms are rare: the command's defaults
+            arm = synthesize(task, n)
+        else:
+            arm = synthesize(task, n, designs=1 if (task, n) == ("pose", 7) else 2, orders=2)
         folder = tmp_path_factory.mktemp(f"{task}_{n}") / "arm"
         paths = write_arm(arm, folder, command="test")
         out[(task, n)] = (arm, paths)
@@ -421,3 +423,13 @@ def test_pose_equations_have_no_solution_for_7_joints_and_many_for_8() -> None:
     v, z = frames[:, :, 0], frames[:, :, 2]
     J = np.vstack([v.T, z.T])  # columns (v, z) of unit axes at distance L
     assert float(fault_tolerance(J).efficiency) == pytest.approx(1, abs=1e-9)
+
+
+def test_batch_measures_agree_with_fault_tolerance(rng: np.random.Generator) -> None:
+    from ftarm.synthesis import batch_measures
+
+    for m, n, k in ((2, 3, 1), (3, 5, 1), (6, 8, 1), (3, 5, 2), (6, 8, 2)):
+        J = rng.standard_normal((40, m, n)) * rng.uniform(0.1, 2.0, size=(40, 1, n))
+        ours, ref = batch_measures(J, k), fault_tolerance(J, k)
+        assert np.allclose(ours.worst_case, ref.worst_case, atol=1e-9)
+        assert np.allclose(ours.index, ref.index, atol=1e-9)
