@@ -21,7 +21,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm
-from ftarm.exceptions import InvalidInputError
+from ftarm.collision import Clearance, CollisionModel
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
 from ftarm.portable import PortableArm, as_arm, ship
@@ -47,21 +48,27 @@ class PoseAudit:
         q: The configuration [rad or m].
         measures: The measures of the task Jacobian at ``q``.
         jacobian: The task Jacobian (unitless), ``(m, n)``.
+        clearance: The closest pair on the exact meshes, or ``None`` when not measured.
     """
 
     info: dict[str, Any]
     q: NDArray[np.float64]
     measures: FaultTolerance
     jacobian: NDArray[np.float64]
+    clearance: Clearance | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: the identity keys, ``q``, ``jacobian`` and the measures' keys."""
-        return {
+        """JSON form: the identity keys, ``q``, ``jacobian``, the measures' keys and, when
+        measured, the clearance keys (``min_distance``, ``closest_pair``, ...)."""
+        out = {
             **self.info,
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
-            **self.measures.to_dict(),
+            **self.measures.to_dict(self.info["joint_names"]),
         }
+        if self.clearance is not None:
+            out.update(self.clearance.to_dict())
+        return out
 
 
 def audit_pose(
@@ -71,6 +78,7 @@ def audit_pose(
     failures: int = 1,
     within_limits: bool = True,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    collisions: CollisionModel | None = None,
 ) -> PoseAudit:
     """Measure an arm's fault tolerance at one configuration.
 
@@ -80,6 +88,7 @@ def audit_pose(
         failures: Number of joints locked at once.
         within_limits: Refuse a configuration outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
+        collisions: Also report the closest pair of this collision model (exact meshes).
 
     Returns:
         The :class:`PoseAudit`.
@@ -91,6 +100,7 @@ def audit_pose(
         q=qv,
         measures=fault_tolerance(J, failures, max_subsets=max_subsets),
         jacobian=J,
+        clearance=None if collisions is None else collisions.check(qv),
     )
 
 
@@ -137,6 +147,8 @@ class WorkspaceAudit:
         worst_case: Worst case at each pose, ``(samples,)``.
         index: Index at each pose, ``(samples,)``.
         critical: Index into ``subsets`` of the critical subset at each pose.
+        drawn: Poses drawn; more than ``samples`` when only clear poses were measured.
+        clearance: The clearance [m] a pose had to pass to be measured, or ``None``.
     """
 
     info: dict[str, Any]
@@ -149,6 +161,8 @@ class WorkspaceAudit:
     worst_case: NDArray[np.float64] = field(repr=False)
     index: NDArray[np.float64] = field(repr=False)
     critical: NDArray[np.int64] = field(repr=False)
+    drawn: int = 0
+    clearance: float | None = None
 
     @property
     def worst_case_distribution(self) -> Distribution:
@@ -194,6 +208,14 @@ class WorkspaceAudit:
             "critical_counts": {self.subset_label(i): int(c) for i, c in enumerate(counts)},
             "critical_share": {
                 self.subset_label(i): float(c) / self.samples for i, c in enumerate(counts)
+            },
+            "collision_free": None
+            if self.clearance is None
+            else {
+                "clearance": self.clearance,
+                "drawn": self.drawn,
+                "rejected": self.drawn - self.samples,
+                "rejected_share": (self.drawn - self.samples) / self.drawn,
             },
         }
 
@@ -278,6 +300,29 @@ def check_workspace(
     fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
 
 
+def check_collision_free(
+    arm: Arm, model: CollisionModel, clearance: float, tries: int = 4096
+) -> None:
+    """Check that some pose is ``clearance`` clear, before a ``clear_of`` workspace audit.
+
+    Raises:
+        NoFeasiblePoseError: when none of ``tries`` Sobol poses (seed 1) is clear.
+    """
+    from ftarm.arm import SobolPoints
+
+    points = SobolPoints(arm.n, 1)
+    for _ in range(0, tries, 64):
+        if any(model.is_clear(q, clearance) for q in points.draw(64, arm.kin.lower, arm.kin.upper)):
+            return
+    raise NoFeasiblePoseError(
+        f"no sampled pose of {arm.name} is {clearance:g} m clear of itself and its cell "
+        f"(tested {tries} poses); check the cell's obstacles against the arm's base, or lower "
+        "the clearance",
+        tried=tries,
+        clearance=clearance,
+    )
+
+
 def audit_workspace(
     arm: Arm,
     samples: int,
@@ -290,6 +335,8 @@ def audit_workspace(
     progress: ProgressCallback | None = None,
     sink: SampleSink | None = None,
     executor: Executor | None = None,
+    clear_of: CollisionModel | None = None,
+    clearance: float = 0.0,
 ) -> WorkspaceAudit:
     """Measure fault tolerance over quasi-random (scrambled Sobol) poses within the limits.
 
@@ -309,9 +356,16 @@ def audit_workspace(
         sink: Called in pose order with each chunk's configurations and measures (e.g. to
             write a CSV).
         executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
+        clear_of: Keep only the poses that this collision model finds ``clearance`` apart
+            (convex hulls, conservative; tested in this process as the chunks come back);
+            the others count as rejected.
+        clearance: The clearance of ``clear_of`` [m].
 
     Returns:
         The :class:`WorkspaceAudit`.
+
+    Raises:
+        NoFeasiblePoseError: when ``clear_of`` rejects every pose.
     """
     check_workspace(arm, samples, threshold, failures, max_subsets)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
@@ -321,14 +375,23 @@ def audit_workspace(
     worst = np.empty(samples)
     index = np.empty(samples)
     critical = np.empty(samples, dtype=np.int64)
+    keep = np.ones(samples, dtype=bool)
 
     def merge(i: int, part: WorkspaceChunk) -> None:
         c = plan[i]
         worst[c.start : c.stop] = part.worst_case
         index[c.start : c.stop] = part.index
         critical[c.start : c.stop] = part.critical
-        if sink is not None:
-            sink(workspace_points(arm, seed, c), part)
+        if clear_of is None and sink is None:
+            return
+        Q = workspace_points(arm, seed, c)
+        if clear_of is not None:
+            clear = np.array([clear_of.is_clear(q, clearance) for q in Q], dtype=bool)
+            keep[c.start : c.stop] = clear
+            Q = Q[clear]
+            part = WorkspaceChunk(part.worst_case[clear], part.index[clear], part.critical[clear])
+        if sink is not None and len(Q):
+            sink(Q, part)
 
     run = resolve(executor)
     run.run(
@@ -339,9 +402,17 @@ def audit_workspace(
         describe=WorkspaceTask.describe,
         progress=None if progress is None else (lambda i: progress(plan[i].size)),
     )
+    if not keep.any():
+        raise NoFeasiblePoseError(
+            f"none of the {samples} sampled poses of {arm.name} is {clearance:g} m clear of "
+            "itself and its cell; check the cell's obstacles against the arm's base",
+            tried=samples,
+            clearance=clearance,
+        )
+    worst, index, critical = worst[keep], index[keep], critical[keep]
     return WorkspaceAudit(
         info=arm.info(),
-        samples=samples,
+        samples=int(keep.sum()),
         seed=seed,
         failures=failures,
         threshold=threshold,
@@ -350,6 +421,8 @@ def audit_workspace(
         worst_case=worst,
         index=index,
         critical=critical,
+        drawn=samples,
+        clearance=None if clear_of is None else clearance,
     )
 
 
@@ -363,6 +436,7 @@ class TrajectoryAudit:
         has_time: Whether ``time`` came from the file.
         Q: Configurations ``(steps, n)``.
         measures: Measures at every step (batch shape ``(steps,)``).
+        clearances: The closest pair at every step (exact meshes), or ``None``.
     """
 
     info: dict[str, Any]
@@ -370,6 +444,7 @@ class TrajectoryAudit:
     has_time: bool
     Q: NDArray[np.float64]
     measures: FaultTolerance
+    clearances: tuple[Clearance, ...] | None = None
 
     @property
     def weakest_step(self) -> int:
@@ -400,6 +475,23 @@ class TrajectoryAudit:
             "weakest_critical_joint": labels[w],
             "weakest_q": self.Q[w].tolist(),
             "ideal": ft.ideal,
+            **self._clearance_dict(),
+        }
+
+    def _clearance_dict(self) -> dict[str, Any]:
+        if self.clearances is None or self.clearances[0].closest is None:
+            return {}
+        steps = [c.to_dict() for c in self.clearances]
+        d = np.array([c.min_distance for c in self.clearances])
+        k = int(np.argmin(d))
+        return {
+            "min_distance": [s["min_distance"] for s in steps],
+            "closest_pair": [s["closest_pair"] for s in steps],
+            "in_collision": [s["in_collision"] for s in steps],
+            "closest_step": k,
+            "closest_distance": float(d[k]),
+            "closest_step_pair": steps[k]["closest_pair"],
+            "colliding_steps": int(sum(s["in_collision"] for s in steps)),
         }
 
 
@@ -475,6 +567,7 @@ def audit_trajectory(
     failures: int = 1,
     within_limits: bool = True,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    collisions: CollisionModel | None = None,
 ) -> TrajectoryAudit:
     """Measure fault tolerance at every step of a trajectory.
 
@@ -485,6 +578,7 @@ def audit_trajectory(
         failures: Joints locked at once.
         within_limits: Refuse steps outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
+        collisions: Also report the closest pair of this collision model at every step.
 
     Returns:
         The :class:`TrajectoryAudit`.
@@ -494,4 +588,12 @@ def audit_trajectory(
     if t.shape != (len(Qa),):
         raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")
     ft = fault_tolerance(arm.jacobians(Qa), failures, max_subsets=max_subsets)
-    return TrajectoryAudit(info=arm.info(), time=t, has_time=time is not None, Q=Qa, measures=ft)
+    clearances = None if collisions is None else tuple(collisions.check(q) for q in Qa)
+    return TrajectoryAudit(
+        info=arm.info(),
+        time=t,
+        has_time=time is not None,
+        Q=Qa,
+        measures=ft,
+        clearances=clearances,
+    )

@@ -118,6 +118,22 @@ class NoFeasiblePoseError(InvalidInputError):
         self.clearance = clearance
 
 
+class LimitMarginError(InvalidInputError):
+    """A limit margin leaves no room for a joint.
+
+    Attributes:
+        joint: The joint's name.
+        margin: The margin asked for [rad or m].
+        half_range: Half of the joint's range [rad or m].
+    """
+
+    def __init__(self, message: str, *, joint: str, margin: float, half_range: float) -> None:
+        super().__init__(message)
+        self.joint = joint
+        self.margin = margin
+        self.half_range = half_range
+
+
 class ExecutorError(FtarmError):
     """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
     cannot be reached, or the cluster lost the work."""

@@ -163,10 +163,11 @@ class PortableArm:
 
 
 def _probe(arm: Arm) -> NDArray[np.float64]:
-    """Task Jacobians at three fixed poses: a fingerprint of the model and the kernels."""
+    """Task Jacobians at three fixed poses, by the compiled kernels the chunks use: a
+    fingerprint of the model and the kernels."""
     lo, hi = arm.kin.lower, arm.kin.upper
     Q = np.stack((0.5 * (lo + hi), 0.25 * lo + 0.75 * hi, 0.75 * lo + 0.25 * hi))
-    return np.asarray(arm.jacobians(Q), dtype=float)
+    return np.asarray(arm.jacobians(Q, method="compiled"), dtype=float)
 
 
 _BUILT: dict[str, ArmModel] = {}

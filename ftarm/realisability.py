@@ -1,4 +1,4 @@
-r"""Which optimal Jacobians revolute joints can realise, and how (``docs/theory.md``, section 4).
+r"""Which optimal Jacobians revolute joints can realise, and how (``docs/theory.md``, section 5).
 
 A revolute joint with unit axis :math:`z_i` through the point :math:`P_i` moves the tool point
 p with the Jacobian column :math:`(z_i \times (p - P_i)/L,\ z_i)`. Per task (with the

@@ -5,7 +5,7 @@ dexterity when both joints of a pair fail). For an isotropic design :math:`JJ^T 
 columns :math:`c_i`, locking joints f and g leaves
 :math:`\sigma_m^2 = 1 - \lambda_{\max}(G_{fg})`, :math:`G_{fg}` the 2 x 2 Gram matrix of
 :math:`c_f, c_g` (for m >= 2), so the best two-failure design is a max-min over frames: the
-columns should be spread apart as evenly as possible. ``docs/theory.md`` (section 5) proves the
+columns should be spread apart as evenly as possible. ``docs/theory.md`` (section 6) proves the
 bound of :func:`two_failure_bound`,
 
 .. math::  \min_{f<g} \sigma_m({}^{fg}J) \le \sigma_1 \sqrt{1 - \frac mn
