@@ -59,10 +59,41 @@ LOCAL_MAXITER = 200
 #: tested best first until enough seeds pass).
 POOL_PER_START = 64
 
+#: Violation of the tip-box inequalities (unitless) the local stage accepts: SLSQP's own
+#: tolerance. Callers shrink the box by more than this so the tip stays in the real one.
+BOX_TOL = 1e-9
+
 #: Poses drawn to find a first clear seed when none of the pool is clear.
 FEASIBILITY_TRIES = 4096
 
 ProgressCallback = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class TipBox:
+    """A region the tip must stay in during the local stage: an axis-aligned box, and
+    optionally a tool orientation held within a tolerance (the workspace map's cells).
+
+    Attributes:
+        lower: Lower corner of the box, base frame, ``(3,)`` [m].
+        upper: Upper corner, ``(3,)`` [m].
+        rotation: The tool orientation to hold ``(3, 3)``, or ``None`` for any orientation.
+        tolerance: Largest rotation angle from ``rotation`` [rad].
+    """
+
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    rotation: NDArray[np.float64] | None = None
+    tolerance: float = 0.0
+
+    def contains(self, R: NDArray[np.float64], p: NDArray[np.float64], slack: float = 0.0) -> bool:
+        """Whether the tip pose ``(R, p)`` is in the box (and within the angle), up to
+        ``slack`` [m, rad]."""
+        inside = bool(np.all(p >= self.lower - slack) and np.all(p <= self.upper + slack))
+        if inside and self.rotation is not None:
+            angle = float(np.linalg.norm(pin.log3(self.rotation.T @ R)))
+            inside = angle <= self.tolerance + slack
+        return inside
 
 
 @dataclass(frozen=True)
@@ -187,8 +218,11 @@ class _Problem:
         target: NDArray[np.float64] | None,
         max_subsets: int,
         active: ActiveConstraints,
+        box: TipBox | None = None,
     ) -> None:
         self.arm = arm
+        self.box = box
+        self._tip_cache: tuple[Any, ...] | None = None
         self.active = active
         self.lower = active.lower
         self.upper = active.upper
@@ -238,6 +272,41 @@ class _Problem:
         if self.target_rotation is not None:
             res = np.concatenate((res, pin.log3(self.target_rotation.T @ R)))
         return res
+
+    def _tip(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """Tip rotation, position and spatial Jacobian at ``q`` (the last one is cached: the
+        box constraints and their gradients ask for the same pose)."""
+        key = q.tobytes()
+        if self._tip_cache is None or self._tip_cache[0] != key:
+            R, p = self.arm.tip_pose(q)
+            self._tip_cache = (key, R, p, self.arm.spatial_jacobian(q))
+        return self._tip_cache[1:]
+
+    def box_margins(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The tip-in-box inequalities (``>= 0`` inside): ``(p - lower) / L``, ``(upper - p) /
+        L`` and, with an orientation, ``(tolerance^2 - angle^2)`` [rad^2]."""
+        box = self.box
+        assert box is not None
+        R, p, _ = self._tip(q)
+        L = self.arm.length
+        out = np.concatenate(((p - box.lower) / L, (box.upper - p) / L))
+        if box.rotation is not None:
+            e = pin.log3(box.rotation.T @ R)
+            out = np.append(out, box.tolerance**2 - float(e @ e))
+        return out
+
+    def box_margins_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Derivatives of :meth:`box_margins` with respect to ``q``."""
+        box = self.box
+        assert box is not None
+        R, _, J6 = self._tip(q)
+        rows = J6[:3] / self.arm.length
+        out = np.vstack((rows, -rows))
+        if box.rotation is not None:
+            E = box.rotation.T @ R
+            e = pin.log3(E)
+            out = np.vstack((out, -2.0 * e @ pin.Jlog3(E) @ R.T @ J6[3:]))
+        return out
 
     def tip_residual_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         J6 = self.arm.spatial_jacobian(q)
@@ -349,6 +418,18 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
                 ),
             }
         )
+    box = problem.box
+    if box is not None:
+        rows = 6 if box.rotation is None else 7
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda x: problem.box_margins(x[:n]),
+                "jac": lambda x: np.hstack(
+                    (problem.box_margins_jacobian(x[:n]), np.zeros((rows, 1)))
+                ),
+            }
+        )
     if problem.target is not None:
         constraints.append(
             {
@@ -376,8 +457,13 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
         return q0, t0, res
     if clearance is not None and not clearance.passes(q):
         return q0, t0, res
+    seed_inside = True
+    if box is not None:
+        seed_inside = bool(np.all(problem.box_margins(q0) >= -BOX_TOL))
+        if not np.all(problem.box_margins(q) >= -BOX_TOL):
+            return q0, t0, res  # the caller tests the seed (it may lie outside the box)
     value = float(np.min(problem.values(q)))
-    if value < t0:  # never return worse than the seed
+    if value < t0 and seed_inside:  # never return worse than a feasible seed
         return q0, t0, res
     return q, value, res
 
@@ -401,6 +487,9 @@ def _optimality(
     if problem.clearance is not None:
         c, dc = problem.clearance.evaluate(q)
         C = dc[c <= 1e-7][:, keep]  # active clearance constraints (m per rad or m)
+    if problem.box is not None:
+        b = problem.box_margins(q)
+        C = np.vstack((C, problem.box_margins_jacobian(q)[b <= 1e-7][:, keep]))
     if problem.target is not None and G.shape[1]:
         A = problem.tip_residual_jacobian(q)[:, keep]
         # Remove the components the target constraints can absorb.
