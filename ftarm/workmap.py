@@ -453,7 +453,10 @@ def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
             if score >= 0 and _feasible(arm, active, cube, q):
                 best = (q, float(np.min(problem.values(q))), False)
                 break
-        starts = [] if best is None else [best[0]]
+        if best is not None:
+            starts = [best[0]]
+        else:  # no usable sample: start from the best one anyway (SLSQP may pull it in)
+            starts = [q for q in task.own[r][:1] if np.all(np.isfinite(q))]
         starts += [q for q in task.starts[r] if np.all(np.isfinite(q))]
         for q0 in starts:
             q, value, res = _local(problem, q0)

@@ -6,7 +6,7 @@ with status 2 (usage and input errors) or 1 (anything else); ``--debug`` shows t
 
 This module holds the group and :func:`main`; the commands live one family per module
 (:mod:`~ftarm.cli.paper`, :mod:`~ftarm.cli.arms`, :mod:`~ftarm.cli.search`,
-:mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
+:mod:`~ftarm.cli.map`, :mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import click
 
 from ftarm import __version__
 from ftarm.cli.arms import audit_cmd, lock_cmd, robots_cmd
+from ftarm.cli.map import map_cmd
 from ftarm.cli.options import (
     CONTEXT,
     emit_json,
@@ -67,6 +68,7 @@ for _command in (
     optimize_cmd,
     compare_cmd,
     atlas_cmd,
+    map_cmd,
     show_cmd,
 ):
     cli.add_command(_command)

@@ -1,0 +1,354 @@
+"""``ftarm map``: where to put the work, a map of fault tolerance over the workspace."""
+
+from __future__ import annotations
+
+import csv
+from typing import Any
+
+import click
+
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    _progress,
+    compile_kernels_once,
+    constraint_options,
+    emit_json,
+    load_robot,
+    make_constraints,
+    robot_options,
+)
+from ftarm.exceptions import InvalidInputError
+
+
+def parse_region(text: str | None) -> list[tuple[float, float]] | None:
+    """``x0:x1,y0:y1,z0:z1`` [m] as three pairs (bounds checked by the library)."""
+    if text is None:
+        return None
+    parts = [p.strip() for p in text.split(",")]
+    pairs = []
+    for part in parts:
+        lo, sep, hi = part.partition(":")
+        try:
+            if not sep:
+                raise ValueError
+            pairs.append((float(lo), float(hi)))
+        except ValueError:
+            raise InvalidInputError(
+                f"--region must be x0:x1,y0:y1,z0:z1 in metres, got {text!r}"
+            ) from None
+    if len(pairs) != 3:
+        raise InvalidInputError(
+            f"--region must give three ranges x0:x1,y0:y1,z0:z1 in metres, got {text!r}"
+        )
+    return pairs
+
+
+def parse_orientation(text: str) -> tuple[float, float, float] | None:
+    """``free`` or ``R,P,Y`` [rad]."""
+    if text.strip().lower() == "free":
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InvalidInputError(
+            f"--orientation must be 'free' or three numbers roll,pitch,yaw [rad], got {text!r}"
+        )
+    return (values[0], values[1], values[2])
+
+
+def map_options(func: Any) -> Any:
+    """The options of the map itself."""
+    from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
+    from ftarm.workmap import DEFAULT_CELL_SIZE, DEFAULT_MAX_CELLS, DEFAULT_TOLERANCE
+
+    options = [
+        click.option(
+            "--region",
+            metavar="X0:X1,Y0:Y1,Z0:Z1",
+            help="The box to map [m], base frame (default: the box around every tip position "
+            "of sampled poses).",
+        ),
+        click.option(
+            "--cell-size",
+            default=DEFAULT_CELL_SIZE,
+            show_default=True,
+            type=float,
+            help="Side of the cubic cells [m], tiling the region from its lower corner.",
+        ),
+        click.option(
+            "--orientation",
+            default="free",
+            show_default=True,
+            help="Tool orientation: free, or roll,pitch,yaw [rad] held within --tolerance.",
+        ),
+        click.option(
+            "--tolerance",
+            default=DEFAULT_TOLERANCE,
+            show_default=True,
+            type=float,
+            help="Largest angle [rad] from the held --orientation.",
+        ),
+        click.option(
+            "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."
+        ),
+        click.option(
+            "--objective",
+            default="worst-case",
+            show_default=True,
+            type=click.Choice(("worst-case", "index")),
+            help="Maximise, in each cell, the minimum over failures of the locked dexterity "
+            "(worst-case) or of the same over sigma_1 (index).",
+        ),
+        click.option(
+            "--threshold",
+            default=DEFAULT_THRESHOLD,
+            show_default=True,
+            type=float,
+            help="A cell whose value is above this counts as good (share reported).",
+        ),
+        click.option(
+            "--samples",
+            type=int,
+            help="Poses of the sampling stage (default: about 48 landing in each cell).",
+        ),
+        click.option("--seed", default=0, show_default=True, type=int, help="Sobol seed."),
+        click.option(
+            "--max-cells",
+            default=DEFAULT_MAX_CELLS,
+            show_default=True,
+            type=int,
+            help="Refuse regions with more cells than this.",
+        ),
+        click.option(
+            "--max-subsets",
+            default=DEFAULT_MAX_SUBSETS,
+            show_default=True,
+            type=int,
+            help="Refuse more than this many locked subsets C(n, k) per pose.",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+@click.command("map", context_settings=CONTEXT)
+@robot_options
+@map_options
+@constraint_options
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Folder for ROBOT_map.csv and ROBOT_map.png.",
+)
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def map_cmd(
+    ref: RobotRef,
+    region: str | None,
+    cell_size: float,
+    orientation: str,
+    tolerance: float,
+    failures: int,
+    objective: str,
+    threshold: float,
+    samples: int | None,
+    seed: int,
+    max_cells: int,
+    max_subsets: int,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
+    out: str,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Map where ROBOT's tip keeps the most dexterity after its worst joint failure.
+
+    Cubes of --cell-size tile the region. For each cube: whether a usable pose (within the
+    limit margins and, unless --no-collisions, --clearance clear of the arm and its cell)
+    puts the tip in it, and the best value of the objective over every such pose (the whole
+    self-motion, every tool orientation unless --orientation holds one), with that pose and
+    its critical joint. Sampled poses binned by cell, then the pose search's local stage per
+    cell with the tip kept inside the cube. Writes ROBOT_map.csv and ROBOT_map.png.
+    """
+    from ftarm.files import atomic_open, check_writable, prepare_folder
+    from ftarm.workmap import _check_inputs, check_orientation, check_region
+
+    pairs = check_region(parse_region(region))
+    rpy = check_orientation(parse_orientation(orientation))
+    _check_inputs(objective, cell_size, tolerance, threshold, samples)
+    constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
+    arm = load_robot(ref)
+    from ftarm.constraints import resolve
+    from ftarm.measures import fault_tolerance
+    from ftarm.workmap import Grid, _check_cells
+
+    fault_tolerance(_zeros(arm), failures, max_subsets=max_subsets)
+    if pairs is not None:
+        _check_cells(Grid.over(pairs, cell_size), max_cells)
+    resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
+    folder = prepare_folder(out)
+    csv_path = check_writable(folder / f"{arm.name}_map.csv", force=force)
+    png_path = check_writable(folder / f"{arm.name}_map.png", force=force)
+    compile_kernels_once()
+    result = _run_map(
+        arm,
+        pairs,
+        cell_size,
+        rpy,
+        tolerance,
+        failures,
+        objective,
+        constraints,
+        samples,
+        seed,
+        threshold,
+        max_cells,
+        max_subsets,
+    )
+    if result.empty:
+        raise InvalidInputError(
+            f"{arm.name} reaches none of the {result.grid.count} cells of the region "
+            f"{_region_text(result.grid.region())} with usable poses (tried {result.samples} "
+            "samples); the map is empty and nothing was written: give a region within reach"
+        )
+    with atomic_open(csv_path, "w", force=force) as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(result.csv_header())
+        writer.writerows(result.csv_rows())
+    from ftarm.map_figure import map_figure
+
+    try:
+        map_figure(result, png_path, force=force)
+    except BaseException:
+        csv_path.unlink(missing_ok=True)  # both files or neither
+        raise
+    payload = result.to_dict()
+    payload["csv"] = str(csv_path)
+    payload["figure"] = str(png_path)
+    if as_json:
+        emit_json(payload)
+        return
+    for line in summary_lines(payload):
+        click.echo(line)
+    click.echo(f"wrote {csv_path} and {png_path}")
+
+
+def _zeros(arm: Any) -> Any:
+    import numpy as np
+
+    return np.zeros((arm.m, arm.n))
+
+
+def _region_text(region: list[list[float]]) -> str:
+    return ",".join(f"{lo:g}:{hi:g}" for lo, hi in region)
+
+
+def _run_map(arm: Any, *args: Any) -> Any:
+    from ftarm.workmap import fault_tolerance_map
+
+    (
+        pairs,
+        cell_size,
+        rpy,
+        tolerance,
+        failures,
+        objective,
+        constraints,
+        samples,
+        seed,
+        threshold,
+        max_cells,
+        max_subsets,
+    ) = args
+    bars: dict[str, Any] = {}
+    labels = {
+        "samples": f"{arm.name}: sampling poses",
+        "cells": f"{arm.name}: refining cells",
+        "restarts": f"{arm.name}: restarting cells from neighbours",
+    }
+
+    def progress(stage: str, done: int, total: int) -> None:
+        if stage not in bars:
+            bar = _progress(max(total, 1), labels[stage])
+            bar.__enter__()
+            bars[stage] = [bar, 0]
+        bar, seen = bars[stage]
+        bar.update(done - seen)
+        bars[stage][1] = done
+        if done >= total:
+            bar.__exit__(None, None, None)
+
+    try:
+        return fault_tolerance_map(
+            arm,
+            region=pairs,
+            cell_size=cell_size,
+            orientation=rpy,
+            tolerance=tolerance,
+            failures=failures,
+            objective=objective,
+            constraints=constraints,
+            samples=samples,
+            seed=seed,
+            threshold=threshold,
+            max_cells=max_cells,
+            max_subsets=max_subsets,
+            progress=progress,
+        )
+    finally:
+        for bar, _seen in bars.values():
+            bar.__exit__(None, None, None)
+
+
+def summary_lines(payload: dict[str, Any]) -> list[str]:
+    """The text output of ``ftarm map`` from its JSON payload."""
+    p = payload
+    held = (
+        "any tool orientation"
+        if p["orientation"] is None
+        else f"tool at rpy {p['orientation']} within {p['orientation_tolerance']:g} rad"
+    )
+    lines = [
+        f"{p['robot']}: {p['objective']} map, task {p['task']} (m = {p['m']}), n = {p['n']}, "
+        f"{p['failures']} failure(s), {held}",
+        f"region {_region_text(p['region'])} m in {p['cells']} cells of {p['cell_size']:g} m "
+        f"({' x '.join(str(s) for s in p['shape'])})",
+        f"reachable: {p['reachable_cells']} cells ({100 * p['reachable_share']:.1f} %); local "
+        f"search converged in {p['converged_cells']}",
+    ]
+    b = p["best"]
+    x, y, z = b["centre"]
+    lines.append(
+        f"best cell: centre ({x:.3f}, {y:.3f}, {z:.3f}) m, {p['objective']} {b['value']:.4f} "
+        f"(worst case {b['worst_case']:.4f}, index {b['index']:.4f}, efficiency "
+        f"{b['efficiency']:.3f}), critical {b['critical_joint']}"
+    )
+    lines.append("  its pose q = [" + ", ".join(f"{v:.4f}" for v in b["q"]) + "]")
+    v = p["value"]
+    lines.append(
+        "over the reachable cells: "
+        + ", ".join(f"{k} {v[k]:.4f}" for k in ("p0", "p5", "p25", "p50", "p75", "p95", "p100"))
+        + f"; ideal {p['ideal']:.4f}"
+    )
+    lines.append(
+        f"{100 * p['above_threshold']:.1f} % of the reachable cells above {p['threshold']:g}"
+    )
+    c = p["constraints"]
+    if c["collisions"]:
+        lines.append(
+            f"poses {c['clearance'] * 1e3:g} mm clear of the arm and its cell, within the limit "
+            "margins"
+        )
+    else:
+        lines.append("collisions were not constraints (--no-collisions)")
+    lines.append(f"{p['samples']} samples, {p['seconds']:.1f} s")
+    return lines
