@@ -91,7 +91,7 @@ def map_figure(
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         _base(ax, (x0, x1, y0, y1), "+")
-        if bijk is not None and bijk[2] == k:
+        if best is not None and bijk is not None and bijk[2] == k:
             _star(ax, g.lower(best)[:2] + 0.5 * g.size)
     ax = axes[len(layers)]
     j = base_row(workmap)
@@ -108,7 +108,7 @@ def map_figure(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
     _base(ax, (x0, x1, z0, z1), "^")
-    if bijk is not None and bijk[1] == j:
+    if best is not None and bijk is not None and bijk[1] == j:
         centre = g.lower(best) + 0.5 * g.size
         _star(ax, np.array([centre[0], centre[2]]))
     for extra in axes[panels:]:
