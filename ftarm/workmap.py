@@ -1066,12 +1066,99 @@ __all__ = [
     "DEFAULT_MAX_CELLS",
     "DEFAULT_TOLERANCE",
     "Grid",
+    "MapFile",
     "TooManyCellsError",
     "WorkMap",
     "check_orientation",
     "check_region",
     "default_region",
     "fault_tolerance_map",
+    "read_map_csv",
     "refine_chunk",
     "sample_chunk",
 ]
+
+
+@dataclass(frozen=True)
+class MapFile:
+    """A map read back from its CSV (``ROBOT_map.csv``).
+
+    Attributes:
+        centres: Cell centres ``(cells, 3)`` [m].
+        reachable: ``(cells,)``.
+        value: The objective per cell (unitless, NaN where unreachable).
+        q: The poses ``(cells, n)`` [rad or m] (NaN where unreachable).
+        critical: The critical joint's name per cell (``""`` where unreachable).
+        cell_size: Side of the cells [m]: the smallest spacing of the centres.
+    """
+
+    centres: NDArray[np.float64]
+    reachable: NDArray[np.bool_]
+    value: NDArray[np.float64]
+    q: NDArray[np.float64]
+    critical: tuple[str, ...]
+    cell_size: float
+
+    @property
+    def best_cell(self) -> int | None:
+        """Row of the reachable cell with the largest value (the first of ties)."""
+        if not np.any(self.reachable):
+            return None
+        return int(np.argmax(np.where(self.reachable, self.value, -np.inf)))
+
+
+def read_map_csv(path: str | Any, joint_names: Sequence[str]) -> MapFile:
+    """Read a map's CSV back, for an arm with these joints.
+
+    Raises:
+        InvalidInputError: for a file that cannot be read, is not a map's CSV, or names
+            other joints.
+    """
+    import csv
+    from pathlib import Path
+
+    where = Path(path)
+    try:
+        with where.open(encoding="utf-8", newline="") as handle:
+            rows = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"cannot read the map {where}: {exc}") from None
+    need = ["x", "y", "z", "reachable", "worst_case", "index", "critical_joint"]
+    if not rows or rows[0][: len(need)] != need:
+        raise InvalidInputError(
+            f"{where} is not a map's CSV (its header must start with {','.join(need)}); "
+            "write one with 'ftarm map'"
+        )
+    header = rows[0]
+    joints = header[len(need) : len(need) + len(joint_names)]
+    if list(joints) != list(joint_names) or header[len(need) + len(joint_names)] != "value":
+        raise InvalidInputError(
+            f"the map {where} is for other joints ({', '.join(header[len(need) : -2])}); this "
+            f"arm has {', '.join(joint_names)}"
+        )
+    try:
+        body = rows[1:]
+        centres = np.array([[float(r[0]), float(r[1]), float(r[2])] for r in body])
+        reach = np.array([r[3] == "1" for r in body], dtype=bool)
+        n = len(joint_names)
+        q = np.array(
+            [
+                [float(v) for v in r[7 : 7 + n]] if ok else [np.nan] * n
+                for r, ok in zip(body, reach, strict=True)
+            ]
+        )
+        value = np.array(
+            [float(r[7 + n]) if ok else np.nan for r, ok in zip(body, reach, strict=True)]
+        )
+    except (ValueError, IndexError):
+        raise InvalidInputError(
+            f"{where} has a malformed row; rewrite it with 'ftarm map'"
+        ) from None
+    if not body:
+        raise InvalidInputError(f"the map {where} has no cells")
+    gaps = [np.diff(np.unique(centres[:, a])) for a in range(3)]
+    steps = np.concatenate([g[g > 1e-9] for g in gaps])
+    size = float(np.min(steps)) if steps.size else DEFAULT_CELL_SIZE
+    return MapFile(
+        centres.reshape(-1, 3), reach, value, q.reshape(-1, n), tuple(r[6] for r in body), size
+    )

@@ -232,3 +232,52 @@ def test_bad_input_is_one_line_and_writes_nothing(
     assert_one_line_error(err.splitlines()[-1])
     assert words in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_show_draws_the_map_around_the_arm_at_the_best_cell(
+    capsys: pytest.CaptureFixture[str], done_when: tuple, tmp_path: Path
+) -> None:
+    from ftarm import viewer
+
+    payload, rows, out = done_when
+    page = tmp_path / "map.html"
+    status, stdout, err = run(
+        capsys,
+        "show",
+        "panda",
+        "--task",
+        "position",
+        "--map",
+        str(out / "panda_map.csv"),
+        "--html",
+        str(page),
+    )
+    assert status == 0, err
+    best = payload["best"]
+    assert f"locked: {best['critical_joint']}" in stdout
+    assert "the best cell of the map" in stdout
+    assert f"{payload['reachable_cells']} reachable cells of 0.05 m drawn as cubes" in stdout
+    commands = viewer.decode_page_commands(page.read_text(encoding="utf-8"))
+    cubes = [c for c in commands if c["type"] == "set_object" and "/map/cells/" in c["path"]]
+    assert len(cubes) == payload["reachable_cells"]
+    (outline,) = [c for c in commands if c["type"] == "set_transform" and "/map/best" in c["path"]]
+    assert np.allclose(np.array(outline["matrix"]).reshape(4, 4).T[:3, 3], best["centre"])
+
+
+def test_show_refuses_a_map_of_other_joints(
+    capsys: pytest.CaptureFixture[str], done_when: tuple, tmp_path: Path
+) -> None:
+    _, _, out = done_when
+    status, _, err = run(
+        capsys,
+        "show",
+        "ur5",
+        "--map",
+        str(out / "panda_map.csv"),
+        "--html",
+        str(tmp_path / "x.html"),
+    )
+    assert status == 2
+    assert_one_line_error(err)
+    assert "is for other joints" in err
+    assert not (tmp_path / "x.html").exists()

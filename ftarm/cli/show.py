@@ -51,6 +51,31 @@ def _pose(
     return resolve_q(arm, pose_name, q_text, allow)
 
 
+def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
+    """Draw a map's reachable cells; the legend lines that say what was drawn."""
+    import numpy as np
+
+    from ftarm import viewer
+
+    rows = np.flatnonzero(work.reachable)
+    best = work.best_cell
+    kind = viewer.draw_map(
+        viz,
+        work.centres[rows],
+        work.value[rows],
+        work.cell_size,
+        best=int(np.searchsorted(rows, best)),
+    )
+    c = work.centres[best]
+    return [
+        f"map {path}: {len(rows)} reachable cells of {work.cell_size:g} m drawn as {kind} "
+        f"(viridis, {np.min(work.value[rows]):.4f} to {np.max(work.value[rows]):.4f}); the best "
+        "cell (red outline) at "
+        f"({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, value {work.value[best]:.4f}, critical "
+        f"{work.critical[best]}"
+    ]
+
+
 @click.command("show", context_settings=CONTEXT)
 @robot_options
 @click.option(
@@ -95,6 +120,13 @@ def _pose(
     help="Draw the closest pair of links (or link and obstacle) as a red line between its "
     "witness points (exact meshes), and print its distance.",
 )
+@click.option(
+    "--map",
+    "map_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A map's CSV (ftarm map): its cells as coloured cubes around the arm, drawn at the "
+    "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
+)
 @click.option("--force", is_flag=True, help="Replace an existing --html file.")
 @click.option(
     "--open/--no-open",
@@ -118,6 +150,7 @@ def show_cmd(
     no_cell: bool,
     srdf: str | None,
     show_clearance: bool,
+    map_file: str | None,
     force: bool,
     open_browser: bool,
 ) -> None:
@@ -139,7 +172,7 @@ def show_cmd(
 
     if all_joints and motion is not None:
         raise click.UsageError("give --all or --motion, not both")
-    if lock is None and not all_joints:
+    if lock is None and not all_joints and map_file is None:
         raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
     if all_joints and lock is not None:
         raise click.UsageError("--all locks every joint in turn; leave out --lock")
@@ -156,12 +189,28 @@ def show_cmd(
 
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
+    work = None
+    at_best = False
+    if map_file is not None:
+        from ftarm.workmap import read_map_csv
+
+        work = read_map_csv(map_file, arm.joint_names)
+        best = work.best_cell
+        if best is None:
+            raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
+        at_best = pose_name is None and q_text is None
+        if at_best:
+            q_text = ",".join(repr(float(v)) for v in work.q[best])
+        if lock is None and not all_joints:
+            lock = work.critical[best]
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
     model = None
     if has_geometry_source(arm.kin):
         model = arm_collision_model(arm, cell=cell, srdf=srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
     q, label = _pose(arm, pose_name, q_text, allow_outside_limits, constraints)
+    if work is not None and at_best:
+        label = "the best cell of the map"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
@@ -184,6 +233,8 @@ def show_cmd(
             title = f"ftarm show {arm.name} --lock {joint}"
         if model is not None:
             viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
+        if work is not None:
+            lines += _map_lines(viz, work, map_file)
         if show_clearance:
             report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
             viewer.draw_closest_pair(viz, report)

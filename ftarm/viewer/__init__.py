@@ -28,6 +28,7 @@ The modules, one concept each:
   :mod:`~ftarm.viewer.browser`: where a scene goes (memory, an HTML file, a live server, a PNG);
 * :mod:`~ftarm.viewer.cell`: the cell's obstacles and the closest pair (:func:`draw_cell`,
   :func:`draw_closest_pair`);
+* :mod:`~ftarm.viewer.workmap`: a workspace map's cells around the arm (:func:`draw_map`);
 * :mod:`~ftarm.viewer.constants`, :mod:`~ftarm.viewer.errors`: colours and the error type.
 """
 
@@ -55,6 +56,7 @@ from ftarm.viewer.scenes import FPS, animate_all_failures, animate_circle, show_
 from ftarm.viewer.server import LOOPBACK, start_server, stop_server
 from ftarm.viewer.stage import ROBOT_NODE
 from ftarm.viewer.stage import _visual_geometry as _visual_geometry  # used by the tests
+from ftarm.viewer.workmap import draw_map
 
 __all__ = [
     "ARROW_COLOR",
@@ -85,6 +87,7 @@ __all__ = [
     "decode_page_commands",
     "draw_cell",
     "draw_closest_pair",
+    "draw_map",
     "export_html",
     "failure_summary",
     "full_configuration",

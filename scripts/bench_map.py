@@ -1,0 +1,125 @@
+"""Benchmark of the workspace map (issue 11's numbers), side by side in one run.
+
+Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain]
+
+1. The Panda's position-task map at 5 cm cells over its whole reach (the default region:
+   the box around the tip positions of sampled poses), ``--no-collisions --limit-margin 0``:
+   cells, reachable cells, seconds (bar: <= 120 s), wall and CPU time of each stage.
+2. Against the plain way on the same cells, in one run: one ``optimize_pose(arm,
+   target=cell centre)`` (default budget, no collisions, no margins) per cell of a 3 x 3 x 3
+   block of 5 cm cells, against ``fault_tolerance_map`` of the same block. Bar: at least 20
+   times faster at an equal or better median value. The map runs twice (best time kept),
+   before and after the plain runs.
+
+The machine is shared: CPU seconds (``time.process_time``, all threads) are reported beside
+wall seconds, and the ratios are what the bars are about.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import ftarm
+from ftarm.constraints import UNCONSTRAINED
+from ftarm.optimize import optimize_pose
+from ftarm.workmap import fault_tolerance_map
+
+#: The block of the side-by-side comparison: 3 x 3 x 3 cells of 5 cm in front of the Panda.
+BLOCK = [(0.35, 0.5), (-0.075, 0.075), (0.3, 0.45)]
+
+
+def _timed(func, *args, **kwargs):  # type: ignore[no-untyped-def]
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = func(*args, **kwargs)
+    return out, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _stages() -> tuple[dict[str, float], object]:
+    marks: dict[str, float] = {}
+    t0 = time.perf_counter()
+
+    def progress(stage: str, done: int, total: int) -> None:
+        marks.setdefault(stage, time.perf_counter() - t0)
+
+    return marks, progress
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, help="Run the map's chunks on N local workers.")
+    parser.add_argument("--skip-whole", action="store_true", help="Skip the whole-reach map.")
+    parser.add_argument("--skip-plain", action="store_true", help="Skip the plain-way runs.")
+    args = parser.parse_args()
+    arm = ftarm.load_arm("panda", task="position")
+    ok = True
+    executor = None
+    if args.workers:
+        from ftarm.executor import open_executor
+
+        executor = open_executor(args.workers)
+    fault_tolerance_map(arm, region=BLOCK, constraints=UNCONSTRAINED, samples=4096)  # warm up
+
+    if not args.skip_whole:
+        marks, progress = _stages()
+        whole, wall, cpu = _timed(
+            fault_tolerance_map,
+            arm,
+            cell_size=0.05,
+            constraints=UNCONSTRAINED,
+            executor=executor,
+            progress=progress,
+        )
+        d = whole.to_dict()
+        stages = ", ".join(f"{k} from {v:.1f} s" for k, v in marks.items())
+        print(
+            f"1. panda position map, 5 cm, whole reach {d['region']}: {d['cells']} cells, "
+            f"{d['reachable_cells']} reachable ({d['converged_cells']} converged), "
+            f"{d['samples']} samples\n   {wall:.1f} s wall, {cpu:.1f} s CPU in this process "
+            f"({stages}); best {d['best']['value']:.4f} at {np.round(d['best']['centre'], 3)}; "
+            f"median {d['value']['p50']:.4f}  (bar: <= 120 s) {'PASS' if wall <= 120 else 'FAIL'}"
+        )
+        ok &= wall <= 120
+
+    if not args.skip_plain:
+        block, t_map, c_map = _timed(
+            fault_tolerance_map, arm, region=BLOCK, constraints=UNCONSTRAINED, executor=executor
+        )
+        centres = block.grid.centres()
+        plain_values = []
+        t_plain = c_plain = 0.0
+        for centre in centres:
+            result, wall, cpu = _timed(optimize_pose, arm, target=centre, constraints=UNCONSTRAINED)
+            plain_values.append(result.value)
+            t_plain += wall
+            c_plain += cpu
+        again, t_map2, c_map2 = _timed(
+            fault_tolerance_map, arm, region=BLOCK, constraints=UNCONSTRAINED, executor=executor
+        )
+        assert np.array_equal(again.value, block.value, equal_nan=True)  # deterministic
+        t_map, c_map = min(t_map, t_map2), min(c_map, c_map2)
+        med_map = float(np.median(block.value[block.reachable]))
+        med_plain = float(np.median(plain_values))
+        speed = t_plain / t_map
+        below = int(np.sum(block.value < np.array(plain_values) - 1e-9))
+        passed = speed >= 20 and med_map >= med_plain - 1e-12
+        print(
+            f"2. the same {block.grid.count} cells (5 cm, block {BLOCK}):\n"
+            f"   map: {t_map:.2f} s wall ({c_map:.2f} s CPU), median {med_map:.6f}, "
+            f"{block.reachable_count} reachable\n"
+            f"   one optimize_pose(target=centre) per cell: {t_plain:.1f} s wall ({c_plain:.1f} s "
+            f"CPU), median {med_plain:.6f}\n"
+            f"   the map is {speed:.1f}x faster (CPU {c_plain / c_map:.1f}x) at a median "
+            f"{100 * (med_map / med_plain - 1):+.3f} %; cells below the plain value: {below}  "
+            f"(bar: >= 20x at an equal or better median) {'PASS' if passed else 'FAIL'}"
+        )
+        ok &= passed
+    if executor is not None:
+        executor.close()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
