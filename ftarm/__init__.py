@@ -29,6 +29,7 @@ from ftarm.exceptions import (
     NotOrthogonalError,
     OutputError,
     RobotNotFoundError,
+    TooManyCellsError,
     TooManySubsetsError,
 )
 
@@ -51,6 +52,7 @@ if TYPE_CHECKING:
     from ftarm.optimize import PoseResult, optimize_pose
     from ftarm.registry import robot_names
     from ftarm.tasks import TaskSpace, resolve_task
+    from ftarm.workmap import WorkMap, fault_tolerance_map
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -79,6 +81,8 @@ _LAZY = {
     "robot_names": "ftarm.registry",
     "TaskSpace": "ftarm.tasks",
     "resolve_task": "ftarm.tasks",
+    "WorkMap": "ftarm.workmap",
+    "fault_tolerance_map": "ftarm.workmap",
 }
 
 
@@ -120,8 +124,10 @@ __all__ = [
     "PoseResult",
     "RobotNotFoundError",
     "TaskSpace",
+    "TooManyCellsError",
     "TooManySubsetsError",
     "TrajectoryAudit",
+    "WorkMap",
     "WorkspaceAudit",
     "__version__",
     "audit_pose",
@@ -129,6 +135,7 @@ __all__ = [
     "audit_workspace",
     "compare_with_ideal",
     "fault_tolerance",
+    "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
     "load_arm",

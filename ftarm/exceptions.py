@@ -132,3 +132,17 @@ class LimitMarginError(InvalidInputError):
         self.joint = joint
         self.margin = margin
         self.half_range = half_range
+
+
+class TooManyCellsError(InvalidInputError):
+    """The region holds more cells than the cap.
+
+    Attributes:
+        cells: Cells of the region.
+        cap: The cap.
+    """
+
+    def __init__(self, message: str, *, cells: int, cap: int) -> None:
+        super().__init__(message)
+        self.cells = cells
+        self.cap = cap

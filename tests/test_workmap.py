@@ -13,15 +13,9 @@ from cli_helpers import assert_one_line_error, run
 
 from ftarm.arm import load_arm
 from ftarm.constraints import UNCONSTRAINED
-from ftarm.workmap import (
-    KEEP,
-    CellSamples,
-    Grid,
-    TooManyCellsError,
-    _Best,
-    _top,
-    fault_tolerance_map,
-)
+from ftarm.exceptions import TooManyCellsError
+from ftarm.workmap import KEEP, CellSamples, Grid, fault_tolerance_map
+from ftarm.workmap.sampling import _Best, _top
 
 #: The issue's done-when command.
 DONE_WHEN = (

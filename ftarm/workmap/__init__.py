@@ -1,0 +1,380 @@
+r"""Where to put the work: a map of fault tolerance over the arm's workspace.
+
+A cell designer chooses where the work piece goes, not joint angles. The map cuts a box of
+the workspace into cubes of side ``cell_size`` (tiling it from its lower corner) and answers,
+for each cube: can the tip be put in it (a pose within the joint limits, their margins and,
+with collisions, clear of the arm itself and its cell), and what is the best value of the
+objective (worst case or index) over every pose that puts the tip there: over the whole
+self-motion and, unless an orientation is held, every tool orientation.
+
+Two stages:
+
+1. **Sampling** (compiled kernels): scrambled Sobol poses within the (narrowed) joint limits,
+   their tips' cells and the objective, keeping the :data:`KEEP` best poses of each cell.
+2. **Refinement**: for each cell with samples, and each empty cell next to one, the local
+   stage of the pose search (:func:`ftarm.optimize._local`: the epigraph SLSQP with analytic
+   gradients, the clearance constraints) with the tip kept inside the cube
+   (:class:`ftarm.optimize.TipBox`), started from the cell's best sample and from its
+   neighbours' best poses. A second pass restarts each cell from a neighbour's refined pose
+   where that neighbour ended better.
+
+Both stages run in chunks (of Sobol points, of cells) through :mod:`ftarm.executor`; each
+chunk is a pure function of its inputs and the results merge in chunk order, so the map is
+the same in this process or on a Dask cluster.
+"""
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ftarm.arm import Arm
+from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
+from ftarm.exceptions import InvalidInputError, TooManyCellsError
+from ftarm.workmap.grid import Grid, _check_cells, check_orientation, check_region, default_region
+from ftarm.workmap.refine import CellResults, RefineTask, _Cells, refine_chunk
+from ftarm.workmap.result import MapFile, WorkMap, read_map_csv
+from ftarm.workmap.sampling import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
+from ftarm.workmap.setup import (
+    _ACTIVE,
+    CELL_CHUNK,
+    DEFAULT_CELL_SIZE,
+    DEFAULT_MAX_CELLS,
+    DEFAULT_TOLERANCE,
+    KEEP,
+    MAX_SAMPLES,
+    MIN_SAMPLES,
+    OBJECTIVES,
+    PILOT,
+    RESTART_GAIN,
+    SAMPLE_CHUNK,
+    SAMPLES_PER_CELL,
+    MapSetup,
+)
+
+ProgressCallback = Callable[[str, int, int], None]
+
+
+def _finite(value: Any) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def _check_inputs(
+    objective: str, cell_size: float, tolerance: float, threshold: float, samples: int | None
+) -> None:
+    if objective not in OBJECTIVES:
+        raise InvalidInputError(
+            f"unknown map objective {objective!r}; choose one of {', '.join(OBJECTIVES)}"
+        )
+    if not _finite(cell_size) or cell_size <= 0:
+        raise InvalidInputError(
+            f"the cell size must be a positive number of metres, got {cell_size!r}"
+        )
+    if not _finite(tolerance) or tolerance <= 0:
+        raise InvalidInputError(
+            f"the orientation tolerance must be a positive angle [rad], got {tolerance!r}"
+        )
+    if not _finite(threshold):
+        raise InvalidInputError(f"the threshold must be a finite number, got {threshold!r}")
+    if samples is not None and (
+        isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1
+    ):
+        raise InvalidInputError(
+            f"the number of samples must be a positive integer, got {samples!r}"
+        )
+
+
+def _run(
+    executor: Any,
+    func: Callable[[MapSetup, Any], Any],
+    setup: Any,
+    tasks: Sequence[Any],
+    merge: Callable[[int, Any], None],
+    progress: Callable[[int], None] | None,
+) -> None:
+    """Run the chunks through the executor (the embedded one by default)."""
+    try:
+        from ftarm.executor import resolve as resolve_executor
+    except ImportError:  # before the executor layer is merged
+        for i, task in enumerate(tasks):
+            merge(i, func(setup, task))
+            if progress is not None:
+                progress(i)
+        return
+    resolve_executor(executor).run(
+        func,
+        setup,
+        tasks,
+        merge,
+        describe=lambda t: t.describe(),
+        progress=progress,
+    )
+
+
+def fault_tolerance_map(
+    arm: Arm,
+    *,
+    region: Sequence[Sequence[float]] | None = None,
+    cell_size: float = DEFAULT_CELL_SIZE,
+    orientation: ArrayLike | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    failures: int = 1,
+    objective: str = "worst-case",
+    constraints: Constraints | None = None,
+    samples: int | None = None,
+    seed: int = 0,
+    threshold: float = DEFAULT_THRESHOLD,
+    max_cells: int = DEFAULT_MAX_CELLS,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+    executor: Any = None,
+    progress: ProgressCallback | None = None,
+) -> WorkMap:
+    """Map the best fault tolerance over cubes of the workspace.
+
+    Args:
+        arm: The arm and its task space (the objective is measured in it).
+        region: ``((x0, x1), (y0, y1), (z0, z1))`` [m] in the base frame; ``None``: the box
+            around every tip position of :data:`PILOT` sampled poses.
+        cell_size: Side of the cubes [m].
+        orientation: Tool orientation to hold (roll, pitch, yaw [rad], base frame), or
+            ``None``: any orientation.
+        tolerance: Largest rotation angle from ``orientation`` [rad].
+        failures: Joints locked at once.
+        objective: ``"worst-case"`` or ``"index"``: the minimum over failures to maximise.
+        constraints: What a pose must satisfy, as for :func:`ftarm.optimize_pose`
+            (``None``: the defaults; :data:`ftarm.constraints.UNCONSTRAINED` for none).
+        samples: Poses of the sampling stage; ``None``: about :data:`SAMPLES_PER_CELL` per
+            cell of the region, within [:data:`MIN_SAMPLES`, :data:`MAX_SAMPLES`].
+        seed: Seed of the Sobol scrambling; the map is deterministic for a seed.
+        threshold: Value (unitless) a cell must exceed to count in ``above_threshold``.
+        max_cells: Refuse regions with more cells.
+        max_subsets: Cap on ``C(n, failures)``.
+        executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
+        progress: Called as ``progress(stage, done, total)`` with stage ``"samples"`` (poses),
+            ``"cells"`` or ``"restarts"`` (cells).
+
+    Returns:
+        The :class:`WorkMap` (possibly empty: :attr:`WorkMap.empty`).
+
+    Raises:
+        InvalidInputError: for a bad region, cell size, orientation, tolerance, threshold,
+            objective or number of failures.
+        TooManyCellsError: when the region holds more than ``max_cells`` cells.
+    """
+    from ftarm.measures import fault_tolerance
+
+    started = time.perf_counter()
+    _check_inputs(objective, cell_size, tolerance, threshold, samples)
+    pairs = check_region(region)
+    rpy = check_orientation(orientation)
+    shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
+    if pairs is not None:
+        _check_cells(Grid.over(pairs, cell_size), max_cells)
+    active = resolve(arm, constraints)
+    options = _portable_constraints(arm, active)
+    rotation = None
+    if rpy is not None:
+        import pinocchio as pin
+
+        rotation = np.asarray(pin.rpy.rpyToMatrix(*rpy), dtype=float)
+    pilot_setup = MapSetup(
+        arm,
+        options,
+        Grid((0.0, 0.0, 0.0), 1.0, (1, 1, 1)),
+        objective,
+        failures,
+        max_subsets,
+        rotation,
+        float(tolerance),
+        seed + 1,
+    )
+    tips, _ = _tip_poses(arm, _sobol(pilot_setup, active.lower, active.upper, 0, PILOT))
+    if pairs is None:
+        pairs = default_region(tips, cell_size)
+    grid = Grid.over(pairs, cell_size)
+    _check_cells(grid, max_cells)
+    if samples is None:
+        share = max(float(np.mean(grid.locate(tips) >= 0)), 1.0 / PILOT)
+        samples = int(np.clip(SAMPLES_PER_CELL * grid.count / share, MIN_SAMPLES, MAX_SAMPLES))
+    shipped = _ship(arm, executor)
+    setup = MapSetup(
+        shipped, options, grid, objective, failures, max_subsets, rotation, float(tolerance), seed
+    )
+    if shipped is arm:
+        _ACTIVE.clear()
+        _ACTIVE[id(setup)] = (setup, arm, active)
+
+    # Stage 1: sample, keep the best poses of each cell.
+    best = _Best(grid.count, arm.n)
+    plan = [
+        SampleTask(i, a, min(a + SAMPLE_CHUNK, samples))
+        for i, a in enumerate(range(0, samples, SAMPLE_CHUNK))
+    ]
+    done = [0]
+
+    def sampled(i: int) -> None:
+        done[0] += plan[i].stop - plan[i].start
+        if progress is not None:
+            progress("samples", done[0], samples)
+
+    _run(executor, sample_chunk, setup, plan, lambda i, part: best.merge(part), sampled)
+
+    # Stage 2: refine every sampled cell and every empty cell next to one.
+    result = _Cells(grid.count, arm.n)
+    top = best.scores[:, 0]
+    sampled_cells = np.isfinite(top)
+    starts: dict[int, list[NDArray[np.float64]]] = {}
+    for empty in np.flatnonzero(~sampled_cells).tolist():
+        near = [c for c in grid.neighbours(empty) if sampled_cells[c]]
+        if near:
+            starts[empty] = [best.q[max(near, key=lambda c: (top[c], -c)), 0]]
+    cells = sorted(set(np.flatnonzero(sampled_cells).tolist()) | set(starts))
+    _refine(executor, setup, best, cells, starts, result, "cells", progress)
+
+    # Second pass: restart from a neighbour's refined pose where the neighbour ended better.
+    restarts: dict[int, list[NDArray[np.float64]]] = {}
+    for cell in range(grid.count):
+        near = [c for c in grid.neighbours(cell) if result.reachable[c]]
+        if not near:
+            continue
+        pick = max(near, key=lambda c: (result.value[c], -c))
+        own = result.value[cell] if result.reachable[cell] else -np.inf
+        if result.value[pick] > own + RESTART_GAIN * abs(result.value[pick]):
+            restarts[cell] = [result.q[pick]]
+    none = _Best(grid.count, arm.n)
+    _refine(executor, setup, none, sorted(restarts), restarts, result, "restarts", progress)
+
+    return WorkMap(
+        info=arm.info(),
+        grid=grid,
+        objective=objective,
+        failures=failures,
+        orientation=rpy,
+        tolerance=float(tolerance),
+        threshold=float(threshold),
+        ideal=shape.ideal,
+        subsets=shape.subsets,
+        reachable=result.reachable,
+        q=result.q,
+        value=result.value,
+        worst_case=result.worst_case,
+        index=result.index,
+        critical=result.critical,
+        converged=result.converged,
+        samples=samples,
+        seed=seed,
+        seconds=time.perf_counter() - started,
+        constraints=_describe(active),
+    )
+
+
+def _refine(
+    executor: Any,
+    setup: MapSetup,
+    best: _Best,
+    cells: list[int],
+    starts: dict[int, list[NDArray[np.float64]]],
+    result: _Cells,
+    stage: str,
+    progress: ProgressCallback | None,
+) -> None:
+    n = best.q.shape[2]
+    width = max([len(v) for v in starts.values()] + [1])
+    tasks = []
+    for i, a in enumerate(range(0, len(cells), CELL_CHUNK)):
+        chunk = np.array(cells[a : a + CELL_CHUNK], dtype=np.int64)
+        more = np.full((len(chunk), width, n), np.nan)
+        for r, cell in enumerate(chunk):
+            for s, q in enumerate(starts.get(int(cell), [])):
+                more[r, s] = q
+        tasks.append(RefineTask(i, chunk, best.q[chunk], best.scores[chunk], more))
+    done = [0]
+
+    def refined(i: int) -> None:
+        done[0] += len(tasks[i].cells)
+        if progress is not None:
+            progress(stage, done[0], len(cells))
+
+    if progress is not None:
+        progress(stage, 0, len(cells))
+    _run(
+        executor,
+        refine_chunk,
+        setup,
+        tasks,
+        lambda i, part: result.merge(tasks[i].cells, part),
+        refined,
+    )
+
+
+def _ship(arm: Arm, executor: Any) -> Any:
+    """The arm itself for this process, its portable form for a cluster."""
+    if executor is None or getattr(executor, "in_process", True):
+        return arm
+    from ftarm.portable import PortableArm
+
+    return PortableArm.of(arm)
+
+
+def _portable_constraints(arm: Arm, active: ActiveConstraints) -> Constraints:
+    """The constraints with the registry's default cell and SRDF made explicit, so that a
+    worker, whose rebuilt arm does not know its registry entry, resolves the same ones."""
+    from dataclasses import replace
+
+    options = active.options
+    model = active.model
+    if model is None:
+        return options
+    described = model.describe()
+    srdf = options.srdf
+    if srdf is None and described.get("srdf"):
+        from pathlib import Path
+
+        srdf = Path(described["srdf"])
+    cell = options.cell
+    if cell is None:
+        from ftarm.cell import default_cell
+        from ftarm.registry import registry
+
+        spec = registry().get(arm.name)
+        if spec is not None and spec.urdf == arm.kin.urdf:
+            cell = default_cell(arm.name)
+    return replace(options, cell=cell, srdf=srdf)
+
+
+def _describe(active: ActiveConstraints) -> dict[str, Any]:
+    options = active.options
+    return {
+        "collisions": options.collisions,
+        "clearance": options.clearance if options.collisions else None,
+        "limit_margins": active.margins.tolist(),
+        **({} if active.model is None else active.model.describe()),
+    }
+
+
+__all__ = [
+    "DEFAULT_CELL_SIZE",
+    "DEFAULT_MAX_CELLS",
+    "DEFAULT_TOLERANCE",
+    "KEEP",
+    "CellResults",
+    "CellSamples",
+    "Grid",
+    "MapFile",
+    "MapSetup",
+    "RefineTask",
+    "SampleTask",
+    "TooManyCellsError",
+    "WorkMap",
+    "check_orientation",
+    "check_region",
+    "default_region",
+    "fault_tolerance_map",
+    "read_map_csv",
+    "refine_chunk",
+    "sample_chunk",
+]

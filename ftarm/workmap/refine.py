@@ -1,0 +1,171 @@
+"""The map's second stage: the pose search's local stage per cell, with the tip kept inside
+the cube."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftarm.arm import Arm
+from ftarm.constraints import ActiveConstraints
+from ftarm.workmap.setup import BOX_SLACK, MapSetup, _prepared
+
+
+@dataclass(frozen=True)
+class RefineTask:
+    """One chunk of the refinement: cells and their starts.
+
+    Attributes:
+        index: The chunk's place in the plan.
+        cells: Flat cell indices ``(c,)``.
+        own: Each cell's best samples ``(c, KEEP, n)`` (NaN: none) [rad or m].
+        own_scores: Their scores ``(c, KEEP)``.
+        starts: Further starts, neighbours' best poses ``(c, s, n)`` (NaN: none).
+    """
+
+    index: int
+    cells: NDArray[np.int64]
+    own: NDArray[np.float64]
+    own_scores: NDArray[np.float64]
+    starts: NDArray[np.float64]
+
+    def describe(self) -> str:
+        """``"cells 12, 13, ..."``."""
+        shown = ", ".join(str(int(c)) for c in self.cells[:4])
+        return f"cells {shown}{', ...' if len(self.cells) > 4 else ''}"
+
+
+@dataclass(frozen=True)
+class CellResults:
+    """What the refinement found for the cells of one chunk.
+
+    Attributes:
+        reachable: Whether a usable pose puts the tip in the cell ``(c,)``.
+        q: The best such pose ``(c, n)`` (NaN where unreachable) [rad or m].
+        value: The objective there (unitless, NaN where unreachable).
+        worst_case: Its worst case (unitless).
+        index: Its index (unitless).
+        critical: Index of the critical subset (-1 where unreachable).
+        converged: Whether the local run that gave ``q`` ended converged (SLSQP status 0).
+    """
+
+    reachable: NDArray[np.bool_]
+    q: NDArray[np.float64]
+    value: NDArray[np.float64]
+    worst_case: NDArray[np.float64]
+    index: NDArray[np.float64]
+    critical: NDArray[np.int64]
+    converged: NDArray[np.bool_]
+
+
+def _feasible(arm: Arm, active: ActiveConstraints, cube: Any, q: NDArray[np.float64]) -> bool:
+    """A usable pose with its tip in the cube: bounds, the cube (and angle), the clearance."""
+    if np.any(q < active.lower) or np.any(q > active.upper):
+        return False
+    R, p = arm.tip_pose(q)
+    return bool(cube.contains(R, p)) and active.passes(q)
+
+
+def refine_chunk(setup: MapSetup, task: RefineTask) -> CellResults:
+    """Refine the cells of one chunk (a pure function of the setup and the task).
+
+    The compiled kernels run on one thread here: a local search measures one pose at a
+    time, and starting threads for one pose costs far more than the pose (the answer is the
+    same on any number of threads).
+    """
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return _refine_cells(setup, task)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
+    from ftarm.measures import fault_tolerance
+    from ftarm.optimize import TipBox, _local, _objective_values, _Problem
+
+    arm, active = _prepared(setup)
+    grid = setup.grid
+    c = len(task.cells)
+    n = arm.n
+    out = CellResults(
+        np.zeros(c, bool),
+        np.full((c, n), np.nan),
+        np.full(c, np.nan),
+        np.full(c, np.nan),
+        np.full(c, np.nan),
+        np.full(c, -1, np.int64),
+        np.zeros(c, bool),
+    )
+    tol = setup.tolerance
+    for r, cell in enumerate(task.cells):
+        lo = grid.lower(cell)
+        hi = lo + grid.size
+        cube = TipBox(lo, hi, setup.rotation, tol)
+        box = TipBox(lo + BOX_SLACK, hi - BOX_SLACK, setup.rotation, max(tol - BOX_SLACK, 0.0))
+        problem = _Problem(
+            arm, setup.objective, setup.failures, None, setup.max_subsets, active, box
+        )
+        best: tuple[NDArray[np.float64], float, bool] | None = None
+        for q, score in zip(task.own[r], task.own_scores[r], strict=True):
+            if score >= 0 and _feasible(arm, active, cube, q):
+                best = (q, float(np.min(problem.values(q))), False)
+                break
+        if best is not None:
+            starts = [best[0]]
+        else:  # no usable sample: start from the best one anyway (SLSQP may pull it in)
+            starts = [q for q in task.own[r][:1] if np.all(np.isfinite(q))]
+        starts += [q for q in task.starts[r] if np.all(np.isfinite(q))]
+        for q0 in starts:
+            q, value, res = _local(problem, q0)
+            if _feasible(arm, active, cube, q) and (best is None or value > best[1]):
+                best = (q, value, int(res.status) == 0)
+        if best is None:
+            continue
+        q = best[0]
+        ft = fault_tolerance(
+            arm.jacobian(q), setup.failures, max_subsets=setup.max_subsets, method="direct"
+        )
+        values = _objective_values(ft, setup.objective)
+        out.reachable[r] = True
+        out.q[r] = q
+        out.value[r] = float(np.min(values))
+        out.worst_case[r] = float(ft.worst_case)
+        out.index[r] = float(ft.index)
+        out.critical[r] = int(np.argmin(values))
+        out.converged[r] = best[2]
+    return out
+
+
+class _Cells:
+    """The per-cell results, improved pass by pass."""
+
+    def __init__(self, count: int, n: int) -> None:
+        self.reachable = np.zeros(count, bool)
+        self.q = np.full((count, n), np.nan)
+        self.value = np.full(count, np.nan)
+        self.worst_case = np.full(count, np.nan)
+        self.index = np.full(count, np.nan)
+        self.critical = np.full(count, -1, np.int64)
+        self.converged = np.zeros(count, bool)
+
+    def merge(self, cells: NDArray[np.int64], part: CellResults) -> None:
+        """Take each reachable result that is new or better."""
+        for r, cell in enumerate(cells):
+            if not part.reachable[r]:
+                continue
+            if self.reachable[cell] and not part.value[r] > self.value[cell]:
+                continue
+            self.reachable[cell] = True
+            self.q[cell] = part.q[r]
+            self.value[cell] = part.value[r]
+            self.worst_case[cell] = part.worst_case[r]
+            self.index[cell] = part.index[r]
+            self.critical[cell] = part.critical[r]
+            self.converged[cell] = part.converged[r]

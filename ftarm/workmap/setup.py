@@ -1,0 +1,92 @@
+"""What every chunk of a map shares, the map's constants, and the arm and constraints each
+process builds once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftarm.arm import Arm
+from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.workmap.grid import Grid
+
+#: Default side of a cell [m].
+DEFAULT_CELL_SIZE = 0.05
+
+#: Default cap on the number of cells of a map.
+DEFAULT_MAX_CELLS = 250_000
+
+#: Default tolerance [rad] on a held tool orientation.
+DEFAULT_TOLERANCE = 0.1
+
+#: Best samples kept per cell (seeds of the refinement).
+KEEP = 3
+
+#: The default sample count aims at this many samples landing in each cell of the region.
+SAMPLES_PER_CELL = 48
+
+#: Default sample counts are kept between these.
+MIN_SAMPLES = 1 << 16
+MAX_SAMPLES = 1 << 23
+
+#: Poses of the pilot run that finds the default region and the share landing in a region.
+PILOT = 1 << 16
+
+#: Sobol points per sampling chunk, and cells per refinement chunk.
+SAMPLE_CHUNK = 1 << 16
+CELL_CHUNK = 32
+
+#: The refinement keeps the tip this far [m] inside the cube (and the angle this far [rad]
+#: inside its tolerance), so rounding never puts it outside.
+BOX_SLACK = 1e-6
+
+#: A neighbour's refined pose restarts a cell in the second pass when it ended better by this
+#: share of its value.
+RESTART_GAIN = 1e-3
+
+OBJECTIVES = ("worst-case", "index")
+
+
+@dataclass(frozen=True)
+class MapSetup:
+    """What every chunk of a map shares (sent once to each worker).
+
+    Attributes:
+        arm: The arm, or its portable form for another process.
+        constraints: The constraints, with the cell and the SRDF resolved on the client.
+        grid: The cells.
+        objective: ``"worst-case"`` or ``"index"``.
+        failures: Joints locked at once.
+        max_subsets: Cap on ``C(n, failures)``.
+        rotation: Held tool orientation ``(3, 3)``, or ``None`` (free).
+        tolerance: Largest angle from ``rotation`` [rad].
+        seed: Seed of the Sobol scrambling.
+    """
+
+    arm: Any
+    constraints: Constraints
+    grid: Grid
+    objective: str
+    failures: int
+    max_subsets: int
+    rotation: NDArray[np.float64] | None
+    tolerance: float
+    seed: int
+
+
+_ACTIVE: dict[int, tuple[MapSetup, Arm, ActiveConstraints]] = {}
+
+
+def _prepared(setup: MapSetup) -> tuple[Arm, ActiveConstraints]:
+    """The arm and its resolved constraints in this process, built once per setup (the cache
+    holds the setup itself, so its ``id`` cannot be reused while it is there)."""
+    hit = _ACTIVE.get(id(setup))
+    if hit is None:
+        arm = setup.arm if isinstance(setup.arm, Arm) else setup.arm.build()
+        _ACTIVE.clear()
+        hit = (setup, arm, resolve(arm, setup.constraints))
+        _ACTIVE[id(setup)] = hit
+    return hit[1], hit[2]
