@@ -27,6 +27,7 @@ EXPECTED: dict[str, tuple[tuple[str, ...], bool]] = {
     "01_paper_examples.ipynb": (("sqrt(1/3) = 0.577350269190", "0.707106781187", "holds"), True),
     "02_panda_audit.ipynb": (("panda_joint4", "worst case 0.0000", "efficiency"), True),
     "03_locked_joint_scenarios.ipynb": (("<iframe", "srcdoc=", "max tracking error"), False),
+    "04_where_to_work.ipynb": (("best cell: centre", "inside the cube: True", "reachable"), True),
 }
 
 
