@@ -160,6 +160,12 @@ def test_done_when_json_summary(done_when: tuple) -> None:
     assert payload["ideal"] == pytest.approx(np.sqrt(4 / 7))
     assert payload["empty"] is False
     assert payload["constraints"]["collisions"] is False
+    documented = {"robot", "tip", "task", "task_rows", "length", "joint_names", "m", "n"}
+    documented |= {"objective", "failures", "orientation", "orientation_tolerance", "region"}
+    documented |= {"cell_size", "shape", "cells", "reachable_cells", "reachable_share"}
+    documented |= {"converged_cells", "empty", "threshold", "above_threshold", "ideal", "best"}
+    documented |= {"value", "worst_case", "index", "samples", "seed", "seconds", "constraints"}
+    assert set(payload) == documented | {"csv", "figure"}  # docs/cli.md, map --json
 
 
 def test_a_held_orientation_stays_within_its_tolerance() -> None:
