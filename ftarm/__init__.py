@@ -1,7 +1,8 @@
 """ftarm: how well a robot arm survives a joint failure, and where it should stand to survive best.
 
 The public API. The maths (:func:`fault_tolerance`, :func:`givens_design`) works on plain
-arrays; the arm layer turns a robot and a pose into Jacobians. The meshcat viewer lives in
+arrays; the arm layer turns a robot and a pose into Jacobians; sweeps run through an
+executor (:func:`open_executor`: this process, or a Dask cluster). The meshcat viewer lives in
 :mod:`ftarm.viewer` and is not imported here, so the maths loads without it.
 
 Names are imported on first use (PEP 562), so ``import ftarm`` and ``ftarm --help`` do not
@@ -17,8 +18,10 @@ from typing import TYPE_CHECKING, Any
 from ftarm._version import __version__
 from ftarm.exceptions import (
     CellError,
+    ChunkError,
     CollisionModelError,
     ConvergenceError,
+    ExecutorError,
     FrameNotFoundError,
     FtarmError,
     InvalidInputError,
@@ -47,6 +50,7 @@ if TYPE_CHECKING:
     from ftarm.collision import Clearance
     from ftarm.compare import Comparison, compare_with_ideal
     from ftarm.constraints import UNCONSTRAINED, Constraints
+    from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
     from ftarm.givens import GivensDesign, givens_design
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.optimize import PoseResult, optimize_pose
@@ -71,6 +75,10 @@ _LAZY = {
     "UNCONSTRAINED": "ftarm.constraints",
     "Comparison": "ftarm.compare",
     "compare_with_ideal": "ftarm.compare",
+    "DaskExecutor": "ftarm.executor",
+    "EmbeddedExecutor": "ftarm.executor",
+    "Executor": "ftarm.executor",
+    "open_executor": "ftarm.executor",
     "GivensDesign": "ftarm.givens",
     "givens_design": "ftarm.givens",
     "FaultTolerance": "ftarm.measures",
@@ -104,11 +112,16 @@ __all__ = [
     "Arm",
     "Cell",
     "CellError",
+    "ChunkError",
     "Clearance",
     "CollisionModelError",
     "Comparison",
     "Constraints",
     "ConvergenceError",
+    "DaskExecutor",
+    "EmbeddedExecutor",
+    "Executor",
+    "ExecutorError",
     "FaultTolerance",
     "FrameNotFoundError",
     "FtarmError",
@@ -140,6 +153,7 @@ __all__ = [
     "ideal_worst_case",
     "load_arm",
     "load_cell",
+    "open_executor",
     "optimize_pose",
     "resolve_task",
     "robot_names",

@@ -38,15 +38,15 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
-from ftarm.constraints import ActiveConstraints, Constraints, resolve
-from ftarm.defaults import DEFAULT_BUDGET, OBJECTIVES
+from ftarm.constraints import SLACK, ActiveConstraints, Constraints, resolve
+from ftarm.defaults import DEFAULT_BUDGET
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
-from ftarm.gradients import (
-    locked_sigma_gradients,
-    relative_manipulability_gradients,
-    sigma_max_gradient,
+from ftarm.measures import (
+    DEFAULT_MAX_SUBSETS,
+    FaultTolerance,
+    fault_tolerance,
 )
-from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, _locked_svd, fault_tolerance
+from ftarm.objectives import Objective, get_objective
 
 #: Global samples and local seeds per second of budget.
 SAMPLES_PER_SECOND = 32768
@@ -193,18 +193,8 @@ class PoseResult:
             "start_values": list(self.start_values),
             **self.cell,
         }
-        out.update(self.measures.to_dict())
+        out.update(self.measures.to_dict(self.info["joint_names"]))
         return out
-
-
-def _objective_values(ft: FaultTolerance, objective: str) -> NDArray[np.float64]:
-    """Per-subset objective values ``(..., S)`` from the measures."""
-    if objective == "worst-case":
-        return ft.locked_sigma_min
-    if objective == "index":
-        s1 = ft.sigma[..., :1]
-        return np.where(s1 > 0, ft.locked_sigma_min / np.where(s1 > 0, s1, 1.0), 0.0)
-    return ft.relative_manipulability
 
 
 class _Problem:
@@ -213,7 +203,7 @@ class _Problem:
     def __init__(
         self,
         arm: Arm,
-        objective: str,
+        objective: Objective,
         failures: int,
         target: NDArray[np.float64] | None,
         max_subsets: int,
@@ -246,21 +236,8 @@ class _Problem:
         if hit is not None:
             return hit
         J, dJ = self.arm.jacobian_derivatives(q)
-        if self.objective == "relative-manipulability":
-            vals, grad = relative_manipulability_gradients(J, dJ)
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
-            if ft.sigma[-1] <= 0:
-                vals, grad = np.zeros_like(vals), np.zeros_like(grad)
-        else:
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
-            grad = locked_sigma_gradients(J, dJ, ft)
-            vals = ft.locked_sigma_min
-            if self.objective == "index":
-                s1 = float(ft.sigma[0])
-                if s1 > 0:
-                    g1 = sigma_max_gradient(J, dJ)
-                    grad = (grad * s1 - vals[:, None] * g1[None, :]) / s1**2
-                    vals = vals / s1
+        ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
+        vals, grad = self.objective.values_and_gradients(J, dJ, ft)
         self._cache = {key: (vals, grad)}
         return vals, grad
 
@@ -318,17 +295,6 @@ class _Problem:
         return rows
 
 
-def _parse_objective(objective: str, failures: int) -> str:
-    key = objective.strip().lower().replace("_", "-")
-    if key not in OBJECTIVES:
-        raise InvalidInputError(
-            f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)}"
-        )
-    if key == "relative-manipulability" and failures != 1:
-        raise InvalidInputError("the relative-manipulability objective is for single failures")
-    return key
-
-
 def _parse_target(arm: Arm, target: ArrayLike | None) -> NDArray[np.float64] | None:
     if target is None:
         return None
@@ -381,6 +347,25 @@ def _distinct_best(
 
 
 def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, Any]:
+    """SLSQP from ``q0`` with the clearance pairs near it; again with all pairs if a pair
+    outside them ends violated. Returns ``(q, value, scipy result)``."""
+    clearance = problem.clearance
+    if clearance is None:
+        return _slsqp(problem, q0)
+    clearance.focus(q0)
+    try:
+        q, value, res = _slsqp(problem, q0)
+        if not clearance.passes(q):  # a pair outside the focus came close: every pair
+            clearance.focus(None)
+            q, value, res = _slsqp(problem, q0)
+            if not clearance.passes(q):
+                return q0, float(np.min(problem.values(q0))), res
+    finally:
+        clearance.focus(None)
+    return q, value, res
+
+
+def _slsqp(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, Any]:
     """SLSQP on the epigraph form from ``q0``; returns ``(q, value, scipy result)``."""
     from scipy.optimize import minimize
 
@@ -455,8 +440,8 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
     q = np.clip(res.x[:n], problem.lower, problem.upper)
     if problem.target is not None and np.linalg.norm(problem.tip_residual(q)) > 1e-6:
         return q0, t0, res
-    if clearance is not None and not clearance.passes(q):
-        return q0, t0, res
+    if clearance is not None and np.min(clearance.evaluate(q)[0], initial=0.0) < -0.5 * SLACK:
+        return q0, t0, res  # the pairs in focus are violated: keep the seed
     seed_inside = True
     if box is not None:
         seed_inside = bool(np.all(problem.box_margins(q0) >= -BOX_TOL))
@@ -517,7 +502,7 @@ def _optimality(
 def optimize_pose(
     arm: Arm,
     *,
-    objective: str = "worst-case",
+    objective: str | Objective = "worst-case",
     failures: int = 1,
     target: ArrayLike | None = None,
     seed: int = 0,
@@ -530,9 +515,10 @@ def optimize_pose(
 
     Args:
         arm: The arm and its task space.
-        objective: ``"worst-case"`` (min over failures of the locked dexterity), ``"index"``
-            (the same divided by sigma_1, scale-free) or ``"relative-manipulability"``
-            (min over joints of sqrt(N_f)).
+        objective: An :class:`ftarm.objectives.Objective`, or its name: ``"worst-case"``
+            (min over failures of the locked dexterity), ``"index"`` (the same divided by
+            sigma_1, scale-free) or ``"relative-manipulability"`` (min over joints of
+            sqrt(N_f)).
         failures: Joints locked at once.
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
@@ -553,13 +539,13 @@ def optimize_pose(
     Raises:
         NoFeasiblePoseError: when no sampled pose is clear (or reaches the target clear).
     """
-    objective = _parse_objective(objective, failures)
+    chosen = get_objective(objective, failures)
     if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
         raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
     target_arr = _parse_target(arm, target)
     started = time.perf_counter()
     active = resolve(arm, constraints)
-    problem = _Problem(arm, objective, failures, target_arr, max_subsets, active)
+    problem = _Problem(arm, chosen, failures, target_arr, max_subsets, active)
     samples = int(max(256, SAMPLES_PER_SECOND * budget))
     starts = int(max(4, round(STARTS_PER_SECOND * budget)))
     points = SobolPoints(arm.n, seed)
@@ -582,7 +568,7 @@ def optimize_pose(
                 max_subsets=max_subsets,
                 method="compiled",
             )
-            v = np.min(_objective_values(ft, objective), axis=-1)
+            v = np.min(chosen.values(ft), axis=-1)
             best_Q = np.concatenate((best_Q, Q))
             best_v = np.concatenate((best_v, v))
             if len(best_v) > pool:
@@ -648,10 +634,10 @@ def optimize_pose(
     # re-check the clearance on the exact meshes.
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
-    confirmed = float(np.min(_confirm_values(J, ft, objective)))
+    confirmed = float(np.min(chosen.confirm(J, ft)))
     return PoseResult(
         info=arm.info(),
-        objective=objective,
+        objective=chosen.name,
         q=q,
         value=value,
         measures=ft,
@@ -702,32 +688,3 @@ def _first_clear(problem: _Problem, seed: int) -> NDArray[np.float64]:
 def _active_subsets(ft: FaultTolerance, active: tuple[int, ...]) -> list[tuple[int, ...]]:
     """The joint subsets of active constraint indices."""
     return [ft.subsets[a] for a in active]
-
-
-def _confirm_values(
-    J: NDArray[np.float64], ft: FaultTolerance, objective: str
-) -> NDArray[np.float64]:
-    """The objective from scratch: one SVD per locked subset.
-
-    Relative manipulability is recomputed as its definition, a ratio of volumes,
-    ``prod(sigma(fJ)) / prod(sigma(J))`` (singular values keep the digits a ratio of
-    determinants loses near singular poses).
-    """
-    m, n = J.shape
-    if objective == "relative-manipulability":
-        s = np.linalg.svd(J, compute_uv=False)
-        if s[-1] <= max(m, n) * np.finfo(float).eps * s[0]:
-            return np.zeros(n)
-        return np.array(
-            [
-                float(np.prod(np.linalg.svd(np.delete(J, f, 1), compute_uv=False) / s))
-                for f in range(n)
-            ]
-        )
-    tol = np.array([max(m, n) * np.finfo(float).eps * np.linalg.norm(J, 2)])
-    values, _ = _locked_svd(J[None], ft.subsets, tol)
-    values = values[0]
-    if objective == "index":
-        s1 = np.linalg.norm(J, 2)
-        return values / s1 if s1 > 0 else np.zeros_like(values)
-    return values

@@ -281,3 +281,29 @@ def test_show_refuses_a_map_of_other_joints(
     assert_one_line_error(err)
     assert "is for other joints" in err
     assert not (tmp_path / "x.html").exists()
+
+
+def test_the_map_on_a_local_two_worker_cluster_is_the_embedded_one() -> None:
+    """The same chunks of poses and of cells, run by two Dask worker processes: the same map,
+    bit for bit."""
+    pytest.importorskip("distributed")
+    from ftarm.executor import DaskExecutor
+
+    arm = load_arm("panda", task="position")
+    kwargs = dict(
+        region=[(0.3, 0.45), (-0.05, 0.05), (0.3, 0.4)],
+        cell_size=0.05,
+        constraints=UNCONSTRAINED,
+        samples=3 * (1 << 16) + 123,  # several sampling chunks, the last one partial
+    )
+    embedded = fault_tolerance_map(arm, **kwargs)
+    with DaskExecutor.local(2) as cluster:
+        remote = fault_tolerance_map(arm, executor=cluster, **kwargs)
+        stats = cluster.last_run
+        assert stats is not None and set(stats.by_worker) <= set(cluster.worker_addresses())
+    for name in ("reachable", "q", "value", "worst_case", "index", "critical", "converged"):
+        np.testing.assert_array_equal(getattr(remote, name), getattr(embedded, name), err_msg=name)
+    a, b = embedded.to_dict(), remote.to_dict()
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
+    assert embedded.reachable_count == embedded.grid.count == 12

@@ -9,13 +9,16 @@ import click
 
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _progress,
     compile_kernels_once,
     constraint_options,
     emit_json,
+    executor_options,
     load_robot,
     make_constraints,
+    open_placement,
     robot_options,
 )
 from ftarm.exceptions import InvalidInputError
@@ -139,6 +142,7 @@ def map_options(func: Any) -> Any:
 @robot_options
 @map_options
 @constraint_options
+@executor_options
 @click.option(
     "--out",
     required=True,
@@ -166,6 +170,7 @@ def map_cmd(
     clearance: float,
     limit_margin: float | None,
     no_collisions: bool,
+    placement: Placement,
     out: str,
     force: bool,
     as_json: bool,
@@ -199,21 +204,23 @@ def map_cmd(
     csv_path = check_writable(folder / f"{arm.name}_map.csv", force=force)
     png_path = check_writable(folder / f"{arm.name}_map.png", force=force)
     compile_kernels_once()
-    result = _run_map(
-        arm,
-        pairs,
-        cell_size,
-        rpy,
-        tolerance,
-        failures,
-        objective,
-        constraints,
-        samples,
-        seed,
-        threshold,
-        max_cells,
-        max_subsets,
-    )
+    with open_placement(placement) as executor:
+        result = _run_map(
+            executor,
+            arm,
+            pairs,
+            cell_size,
+            rpy,
+            tolerance,
+            failures,
+            objective,
+            constraints,
+            samples,
+            seed,
+            threshold,
+            max_cells,
+            max_subsets,
+        )
     if result.empty:
         raise InvalidInputError(
             f"{arm.name} reaches none of the {result.grid.count} cells of the region "
@@ -252,7 +259,7 @@ def _region_text(region: list[list[float]]) -> str:
     return ",".join(f"{lo:g}:{hi:g}" for lo, hi in region)
 
 
-def _run_map(arm: Any, *args: Any) -> Any:
+def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
     from ftarm.workmap import fault_tolerance_map
 
     (
@@ -302,6 +309,7 @@ def _run_map(arm: Any, *args: Any) -> Any:
             threshold=threshold,
             max_cells=max_cells,
             max_subsets=max_subsets,
+            executor=executor,
             progress=progress,
         )
     finally:

@@ -10,6 +10,7 @@ import click
 
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _floats,
     _progress,
@@ -17,8 +18,10 @@ from ftarm.cli.options import (
     compile_kernels_once,
     constraint_options,
     emit_json,
+    executor_options,
     load_robot,
     make_constraints,
+    open_placement,
     pose_options,
     resolve_q,
     robot_options,
@@ -179,12 +182,13 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
             f"{check['clearance'] * 1e3:g} mm"
         )
         source = {
-            "srdf": f"the SRDF {Path(info['srdf']).name}",
             "inferred": "no SRDF: adjacent links and pairs touching at every one of 2048 sampled "
             "poses are disabled (MoveIt's rule; pass --srdf FILE)",
             "all": "every pair",
             "none": "none",
-        }[info["pair_source"]]
+        }.get(info["pair_source"], "")
+        if info["pair_source"] == "srdf":
+            source = f"the SRDF {Path(info['srdf']).name}"
         obstacles = (
             ", ".join(f"{o['name']} ({o['type']})" for o in info["cell"]["obstacles"])
             or "no obstacles"
@@ -310,8 +314,11 @@ def compare_cmd(
     help="Recompute and fail (exit 1) if OUT/atlas.md is stale; write nothing.",
 )
 @click.option("--force", is_flag=True, help="Replace an existing atlas.md and atlas.json.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bool) -> None:
+def atlas_cmd(
+    out: str, names: str | None, check: bool, force: bool, placement: Placement, as_json: bool
+) -> None:
     """Audit and search every registry arm in each task that makes sense for it.
 
     Writes a markdown table (ideal, best worst case and its pose, best index, efficiency,
@@ -332,7 +339,13 @@ def atlas_cmd(out: str, names: str | None, check: bool, force: bool, as_json: bo
         for name in ("atlas.md", "atlas.json"):
             check_writable(folder / name, force=force)
     compile_kernels_once()
-    rows = atlas.atlas_rows(chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True))
+    with open_placement(placement) as executor:
+        rows = atlas.atlas_rows(
+            chosen, progress=lambda s: click.echo(f"atlas: {s}", err=True), executor=executor
+        )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
     summary = atlas.best_pose_summary(rows)
     if check:
         page = folder / "atlas.md"

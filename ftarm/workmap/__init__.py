@@ -97,14 +97,8 @@ def _run(
     progress: Callable[[int], None] | None,
 ) -> None:
     """Run the chunks through the executor (the embedded one by default)."""
-    try:
-        from ftarm.executor import resolve as resolve_executor
-    except ImportError:  # before the executor layer is merged
-        for i, task in enumerate(tasks):
-            merge(i, func(setup, task))
-            if progress is not None:
-                progress(i)
-        return
+    from ftarm.executor import resolve as resolve_executor
+
     resolve_executor(executor).run(
         func,
         setup,
@@ -202,7 +196,16 @@ def fault_tolerance_map(
         samples = int(np.clip(SAMPLES_PER_CELL * grid.count / share, MIN_SAMPLES, MAX_SAMPLES))
     shipped = _ship(arm, executor)
     setup = MapSetup(
-        shipped, options, grid, objective, failures, max_subsets, rotation, float(tolerance), seed
+        shipped,
+        options,
+        grid,
+        objective,
+        failures,
+        max_subsets,
+        rotation,
+        float(tolerance),
+        seed,
+        active.margins,
     )
     if shipped is arm:
         _ACTIVE.clear()

@@ -88,9 +88,11 @@ def refine_chunk(setup: MapSetup, task: RefineTask) -> CellResults:
 
 def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
     from ftarm.measures import fault_tolerance
-    from ftarm.optimize import TipBox, _local, _objective_values, _Problem
+    from ftarm.objectives import get_objective
+    from ftarm.optimize import TipBox, _local, _Problem
 
     arm, active = _prepared(setup)
+    objective = get_objective(setup.objective, setup.failures)
     grid = setup.grid
     c = len(task.cells)
     n = arm.n
@@ -109,9 +111,7 @@ def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
         hi = lo + grid.size
         cube = TipBox(lo, hi, setup.rotation, tol)
         box = TipBox(lo + BOX_SLACK, hi - BOX_SLACK, setup.rotation, max(tol - BOX_SLACK, 0.0))
-        problem = _Problem(
-            arm, setup.objective, setup.failures, None, setup.max_subsets, active, box
-        )
+        problem = _Problem(arm, objective, setup.failures, None, setup.max_subsets, active, box)
         best: tuple[NDArray[np.float64], float, bool] | None = None
         for q, score in zip(task.own[r], task.own_scores[r], strict=True):
             if score >= 0 and _feasible(arm, active, cube, q):
@@ -132,7 +132,7 @@ def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
         ft = fault_tolerance(
             arm.jacobian(q), setup.failures, max_subsets=setup.max_subsets, method="direct"
         )
-        values = _objective_values(ft, setup.objective)
+        values = objective.values(ft)
         out.reachable[r] = True
         out.q[r] = q
         out.value[r] = float(np.min(values))

@@ -34,17 +34,9 @@ def _sobol(
     setup: MapSetup, lower: NDArray[np.float64], upper: NDArray[np.float64], start: int, count: int
 ) -> NDArray[np.float64]:
     """Points ``start`` to ``start + count - 1`` of the scrambled Sobol sequence of the map."""
-    import warnings
+    from ftarm.sampling import SobolPoints
 
-    from scipy.stats import qmc
-
-    engine = qmc.Sobol(d=len(lower), scramble=True, seed=setup.seed)
-    if start:
-        engine.fast_forward(start)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # balance needs powers of two; not here
-        u = engine.random(count)
-    return np.asarray(lower + u * (upper - lower), dtype=float)
+    return SobolPoints(len(lower), setup.seed, start).draw(count, lower, upper)
 
 
 @dataclass(frozen=True)
@@ -89,7 +81,7 @@ def pose_scores(
     """Scores of poses ``Q (N, n)`` with tip rotations ``R``: the objective, or ``-1 - angle``
     where a held orientation is missed by more than its tolerance."""
     from ftarm.measures import fault_tolerance
-    from ftarm.optimize import _objective_values
+    from ftarm.objectives import get_objective
 
     ft = fault_tolerance(
         arm.jacobians(Q, method="compiled"),
@@ -97,7 +89,7 @@ def pose_scores(
         max_subsets=setup.max_subsets,
         method="compiled",
     )
-    v = np.min(_objective_values(ft, setup.objective), axis=-1)
+    v = np.min(get_objective(setup.objective, setup.failures).values(ft), axis=-1)
     if setup.rotation is not None:
         angle = _angles(setup.rotation, R)
         v = np.where(angle <= setup.tolerance, v, -1.0 - angle)

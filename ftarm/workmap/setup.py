@@ -64,6 +64,7 @@ class MapSetup:
         rotation: Held tool orientation ``(3, 3)``, or ``None`` (free).
         tolerance: Largest angle from ``rotation`` [rad].
         seed: Seed of the Sobol scrambling.
+        margins: Each joint's limit margin, resolved on the client [rad or m].
     """
 
     arm: Any
@@ -75,6 +76,7 @@ class MapSetup:
     rotation: NDArray[np.float64] | None
     tolerance: float
     seed: int
+    margins: NDArray[np.float64] | None = None
 
 
 _ACTIVE: dict[int, tuple[MapSetup, Arm, ActiveConstraints]] = {}
@@ -85,8 +87,28 @@ def _prepared(setup: MapSetup) -> tuple[Arm, ActiveConstraints]:
     holds the setup itself, so its ``id`` cannot be reused while it is there)."""
     hit = _ACTIVE.get(id(setup))
     if hit is None:
-        arm = setup.arm if isinstance(setup.arm, Arm) else setup.arm.build()
+        from ftarm.portable import as_arm
+
+        arm = as_arm(setup.arm)
         _ACTIVE.clear()
-        hit = (setup, arm, resolve(arm, setup.constraints))
+        hit = (setup, arm, _constraints_here(arm, setup))
         _ACTIVE[id(setup)] = hit
     return hit[1], hit[2]
+
+
+def _constraints_here(arm: Arm, setup: MapSetup) -> ActiveConstraints:
+    """The constraints in this process. Without collisions only the client's narrowed bounds
+    are needed (no collision model: a worker may lack the meshes); with them, the collision
+    model is built here from the arm's URDF text."""
+    options = setup.constraints
+    if options.collisions or setup.margins is None:
+        return resolve(arm, options)
+    margins = np.asarray(setup.margins, dtype=float)
+    return ActiveConstraints(
+        options=options,
+        margins=margins,
+        lower=arm.kin.lower + margins,
+        upper=arm.kin.upper - margins,
+        model=None,
+        clearance=None,
+    )
