@@ -33,6 +33,10 @@ NOT_RUN = {
     "cluster at that address; test_executor starts dask scheduler and dask worker itself",
     "ftarm atlas --force --workers 2": "rewrites the committed docs/atlas.md on a local cluster; "
     "test_executor compares the cluster's atlas rows with the embedded ones",
+    "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
+    "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
+    "ftarm show panda --task position --map maps/panda_map.csv --html map.html": "needs the CSV "
+    "of an earlier command; test_workmap draws the map of the issue's command",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
