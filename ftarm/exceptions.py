@@ -156,3 +156,17 @@ class ChunkError(ExecutorError):
         self.what = what
         if isinstance(cause, FtarmError):
             self.exit_status = cause.exit_status
+
+
+class TooManyCellsError(InvalidInputError):
+    """The region holds more cells than the cap.
+
+    Attributes:
+        cells: Cells of the region.
+        cap: The cap.
+    """
+
+    def __init__(self, message: str, *, cells: int, cap: int) -> None:
+        super().__init__(message)
+        self.cells = cells
+        self.cap = cap
