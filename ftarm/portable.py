@@ -10,7 +10,12 @@ On the client it is checked once to rebuild a reduced model equal to the arm's o
 (``pin.Model.__eq__``) with the same limits; in a worker it is built once per process and
 cached by its digest, and probe Jacobians computed on the client must come out bit for bit
 the same, so a worker whose Pinocchio or numba differs fails loudly instead of answering
-differently. Only kinematics travels: meshes are not needed for Jacobians.
+differently.
+
+Meshes do not travel. For a registry arm on its own URDF, a worker takes the URDF's path, its
+meshes, SRDF and default cell from its own installed registry, so the collision checks of
+the constrained search are the same there. For another URDF, the workers resolve mesh URIs
+in the client's folders, which then must exist at the same paths (a shared file system).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -50,6 +56,11 @@ class PortableArm:
         task: The task space.
         defaults: Named poses and defaults.
         probe: Task Jacobians at three fixed poses, computed on the client, ``(3, m, n)``.
+        registry: The registry name when the arm is a registry arm on its own URDF: the
+            worker then takes the URDF's path, meshes, SRDF and default cell from its own
+            installed registry (what the collision checks need), else ``None``.
+        package_dirs: The client's mesh folders, used for an arm outside the registry (its
+            meshes must then be at the same paths on the workers).
     """
 
     name: str
@@ -63,6 +74,8 @@ class PortableArm:
     task: TaskSpace
     defaults: ArmDefaults = field(repr=False)
     probe: NDArray[np.float64] = field(repr=False)
+    registry: str | None = None
+    package_dirs: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -77,6 +90,9 @@ class PortableArm:
         for name, value in kin.locked.items():
             if full.joints[full.getJointId(name)].nq <= 2:  # floating, planar: neutral
                 fixed.append((name, float(value)))
+        from ftarm.registry import registry
+
+        spec = registry().get(arm.name)
         d = arm.defaults
         portable = cls(
             name=arm.name,
@@ -92,6 +108,8 @@ class PortableArm:
                 {k: tuple(v) for k, v in d.poses.items()}, d.description, d.task, d.length
             ),
             probe=_probe(arm),
+            registry=arm.name if spec is not None and spec.urdf == kin.urdf else None,
+            package_dirs=tuple(str(p) for p in kin.package_dirs),
         )
         back = portable._rebuild()
         same = (
@@ -114,6 +132,7 @@ class PortableArm:
         if self.full is not None:
             h.update(str(self.full).encode())
         h.update(repr((self.name, self.tip, self.joints, self.fixed, self.length)).encode())
+        h.update(repr((self.registry, self.package_dirs)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -149,6 +168,12 @@ class PortableArm:
                 raise ModelError(f"Pinocchio cannot rebuild {self.name}: {exc}") from None
         else:
             full = self.full
+        urdf, dirs = None, tuple(Path(p) for p in self.package_dirs)
+        if self.registry is not None:
+            from ftarm.registry import get_spec
+
+            spec = get_spec(self.registry)
+            urdf, dirs = spec.urdf, spec.package_dirs
         return build_arm_model(
             full,
             name=self.name,
@@ -157,6 +182,8 @@ class PortableArm:
             fixed=dict(self.fixed),
             length=self.length,
             label=self.name,
+            urdf=urdf,
+            package_dirs=dirs,
             xml=self.xml,
             format=self.format,
         )

@@ -88,6 +88,8 @@ def test_every_registry_arm_travels_as_urdf_text(name: str) -> None:
     assert back.kin.model == arm.kin.model
     assert back.joint_names == arm.joint_names and back.tip == arm.tip
     assert back.poses == arm.poses
+    assert back.kin.urdf == arm.kin.urdf  # the worker's own registry files (meshes, SRDF, cell)
+    assert shipped.registry == name
     np.testing.assert_array_equal(back.lower, arm.lower)
     np.testing.assert_array_equal(back.upper, arm.upper)
     Q = arm.sample(64, seed=1)
