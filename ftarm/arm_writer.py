@@ -2,9 +2,9 @@
 
 The URDF holds the chain of :mod:`ftarm.dh`: joint i's origin is the modified DH transform of
 its row, its axis is local z, and ``q = 0`` is the nominal pose. Each link is drawn, for both
-visual and collision geometry, as cylinders along its straight pieces (the common normal to
-the next axis, then the offset along it) with a joint housing on its axis; the tool link ends
-in a ``tip`` frame with a small sphere. Inertials are those of the cylinders (2 kg per metre)
+visual and collision geometry, as the cylinders of :mod:`ftarm.arm_shape` (along its straight
+pieces, and a joint housing on its axis); the tool link ends in a ``tip`` frame with a small
+sphere. Inertials are those of the cylinders (2 kg per metre)
 so that simulators accept the file. The SRDF disables collisions between adjacent links,
 which always touch at their joint. The TOML is a registry entry (``robots/README.md``) with
 the pose ``nominal`` (and ``ready``, the same pose), so the arm loads back with
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.dh import ZERO_LENGTH
+from ftarm.arm_shape import link_radius, pieces
 from ftarm.exceptions import OutputError
 from ftarm.files import atomic_write
 from ftarm.synthesis import SynthesizedArm
@@ -31,11 +31,6 @@ from ftarm.synthesis import SynthesizedArm
 URDF_NAME = "arm.urdf"
 SRDF_NAME = "arm.srdf"
 TOML_NAME = "arm.toml"
-
-#: Drawing sizes as fractions of the reach.
-LINK_RADIUS = 0.015
-HOUSING_RADIUS = 0.03
-HOUSING_LENGTH = 0.07
 
 #: Link mass per metre [kg/m].
 MASS_PER_METRE = 2.0
@@ -92,20 +87,15 @@ def _cylinder_inertia(T: NDArray[np.float64], radius: float, length: float, mass
     return R @ local @ R.T + mass * (float(c @ c) * np.eye(3) - np.outer(c, c))
 
 
-def _link(
-    name: str, pieces: list[tuple[NDArray[np.float64], float, float, str]], shortest: float = 0.0
-) -> Any:
-    """A yourdfpy link from cylinders ``(origin, radius, length, material)``; pieces no longer
-    than ``shortest`` are left out."""
+def _link(name: str, cylinders: list[tuple[NDArray[np.float64], float, float, str]]) -> Any:
+    """A yourdfpy link from cylinders ``(origin, radius, length, material)``."""
     from yourdfpy import urdf as U
 
     visuals, collisions = [], []
     mass_total = 0.0
     first = np.zeros(3)
     second = np.zeros((3, 3))
-    for k, (T, radius, length, material) in enumerate(pieces):
-        if length <= shortest:
-            continue
+    for k, (T, radius, length, material) in enumerate(cylinders):
         geometry = U.Geometry(cylinder=U.Cylinder(radius=radius, length=length))
         visuals.append(
             U.Visual(
@@ -144,35 +134,27 @@ def urdf_text(arm: SynthesizedArm, *, lower: float = -math.pi, upper: float = ma
     from yourdfpy import urdf as U
 
     chain = arm.chain
-    reach = chain.reach
-    r_link, r_house, l_house = LINK_RADIUS * reach, HOUSING_RADIUS * reach, HOUSING_LENGTH * reach
-    housing = np.eye(4)
-    base_T = np.eye(4)
-    base_T[2, 3] = -0.5 * l_house - 0.01 * reach
-    links = [_link("base_link", [(base_T, 2 * r_house, 0.02 * reach, "grey")])]
-    joints = []
     n = chain.n
-    for i in range(n):
-        child = f"link{i + 1}"
-        nxt = chain.placements[i + 1] if i + 1 < n else chain.tool
-        foot = np.array([nxt[0, 3], 0.0, 0.0])
-        pieces = [(housing, r_house, l_house, "grey")]
-        T, length = _segment(np.zeros(3), foot)
-        pieces.append((T, r_link, length, "blue"))
-        T, length = _segment(foot, nxt[:3, 3])
-        pieces.append((T, r_link, length, "blue"))
-        links.append(_link(child, pieces, ZERO_LENGTH * reach))
-        joints.append(
-            U.Joint(
-                name=f"joint{i + 1}",
-                type="revolute",
-                parent="base_link" if i == 0 else f"link{i}",
-                child=child,
-                origin=chain.placements[i].copy(),
-                axis=np.array([0.0, 0.0, 1.0]),
-                limit=U.Limit(effort=10.0, velocity=2.0, lower=lower, upper=upper),
-            )
+    colour = {"base": "grey", "housing": "grey", "link": "blue"}
+    by_link: dict[int, list[tuple[NDArray[np.float64], float, float, str]]] = {}
+    for piece in pieces(chain, arm.scale):
+        T, length = _segment(piece.start, piece.end)
+        by_link.setdefault(piece.link, []).append((T, piece.radius, length, colour[piece.kind]))
+    names = ["base_link", *[f"link{i + 1}" for i in range(n)]]
+    links = [_link(name, by_link.get(i, [])) for i, name in enumerate(names)]
+    joints = [
+        U.Joint(
+            name=f"joint{i + 1}",
+            type="revolute",
+            parent=names[i],
+            child=names[i + 1],
+            origin=chain.placements[i].copy(),
+            axis=np.array([0.0, 0.0, 1.0]),
+            limit=U.Limit(effort=10.0, velocity=2.0, lower=lower, upper=upper),
         )
+        for i in range(n)
+    ]
+    r_link = link_radius(chain, arm.scale)
     tip = _link("tip", [])
     tip.visuals.append(
         U.Visual(

@@ -11,6 +11,8 @@ realisations the family search prefers sensible ones:
    tool offset) is either exactly zero (intersecting axes, no offset) or at least
    ``min_link`` of the reach, and no two consecutive axes coincide. Per design, the chain
    orders that meet this and give the shortest skeleton (the most compact arms) are kept.
+   The bodies of links that are not neighbours must not overlap at the nominal pose
+   (:mod:`ftarm.arm_shape`).
 2. **Neighbourhood**: the largest radius r [rad] such that the efficiency stays at least
    :data:`LEVEL` along every one of :data:`DIRECTIONS` fixed directions in joint space out to
    r from the nominal pose (the first crossing along each ray, found on a grid and refined by
@@ -32,15 +34,16 @@ import functools
 import itertools
 import math
 import time
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ftarm.arm_shape import self_clearance
 from ftarm.dh import ZERO_LENGTH, AxisLines, Chain, chain_from_lines, closest_points
 from ftarm.exceptions import InvalidInputError, suggest
+from ftarm.executor import Executor, resolve
 from ftarm.givens import givens_design
 from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
 from ftarm.realisability import (
@@ -86,8 +89,10 @@ DESIGNS_MAXMIN = 6
 #: Axis variants per design in the free-column tasks (signs in planar, angles in position).
 VARIANTS = 8
 
-#: Chain orders kept per design (the most compact that respect the link rules).
+#: Chain orders measured per design (the most compact that respect the link rules), and
+#: orders built and checked per design to find them.
 ORDERS = 4
+SCREENED = 48
 
 #: Chain orders screened per design (all of them while n! is at most this; shared among
 #: the design's axis variants).
@@ -95,8 +100,6 @@ MAX_PERMUTATIONS = 40_320
 
 #: Efficiency a nominal pose must reach to count as the optimum.
 ATTAINED = 0.9999
-
-MapFunction = Callable[..., Iterable[Any]]
 
 
 @dataclass(frozen=True)
@@ -127,6 +130,10 @@ class DesignTask:
     min_link: float = MIN_LINK_FRACTION
     directions: int = DIRECTIONS
     samples: int = WORKSPACE_SAMPLES
+
+    def describe(self) -> str:
+        """``"pose n = 8, design 3"``: what the chunk covers, for messages."""
+        return f"{self.task} n = {self.n}, design {self.index}"
 
 
 @dataclass(frozen=True)
@@ -507,50 +514,77 @@ def reference_index(task: str, n: int, failures: int, seed: int = 0) -> float:
 
 def evaluate_design(task: DesignTask) -> list[Candidate]:
     """Build design ``task.index``, keep its most compact sensible chain orders and measure
-    each (neighbourhood and workspace). A pure function of ``task``."""
+    each (neighbourhood and workspace). A pure function of ``task``.
+
+    Up to :data:`SCREENED` orders (shared among the axis variants; the most compact first,
+    every variant's best before any second best, each arm shape once) are built and checked
+    against the link rules and for overlapping bodies, which is cheap; the first
+    ``task.orders`` that pass (or, if too few do, those that break the fewest rules) are
+    measured.
+    """
     design = make_design(task)
     rng = _design_rng(task)
-    reference = task.reference
-    directions = unit_directions(task.n, task.directions)
     per_variant = [
         compact_orders(
-            lines, task.min_link, task.orders, rng, MAX_PERMUTATIONS // len(design.variants)
+            lines,
+            task.min_link,
+            max(1, SCREENED // len(design.variants)),
+            rng,
+            MAX_PERMUTATIONS // len(design.variants),
         )
         for lines in design.variants
     ]
-    # The most compact sensible orders, every variant's best before any second best
-    # (variants are different arms of the same design), each arm shape once.
     ranked = sorted(
         (rank, shortfall, reach, v, order, shape)
         for v, orders in enumerate(per_variant)
         for rank, (shortfall, reach, order, shape) in enumerate(orders)
     )
-    screened, shapes = [], set()
-    for rank, shortfall, reach, v, order, shape in ranked:
-        if shape not in shapes:
-            shapes.add(shape)
-            screened.append((rank, shortfall, reach, v, order))
-    out = []
-    for _, _, _, v, order in screened[: task.orders]:
+    built: list[tuple[int, tuple[int, ...], Chain, tuple[str, ...]]] = []
+    shapes: set[tuple[float, ...]] = set()
+    for _, _, _, v, order, shape in ranked:
+        if shape in shapes:
+            continue
+        shapes.add(shape)
         try:
             chain = chain_from_lines(design.variants[v].permuted(np.array(order)))
         except ValueError:
             continue  # coincident consecutive axes
-        out.append(
-            Candidate(
-                design=task.index,
-                variant=v,
-                order=order,
-                chain=chain,
-                index=design.index,
-                exact=design.exact,
-                residual=design.residual,
-                violations=link_violations(chain, task.min_link),
-                radius=neighbourhood_radius(chain, task.task, task.failures, reference, directions),
-                workspace_median=workspace_median(chain, task.task, task.failures, task.samples),
-            )
+        built.append((v, order, chain, _violations(chain, task.min_link)))
+        if sum(1 for b in built if not b[3]) == task.orders:
+            break
+    built.sort(key=lambda b: len(b[3]))  # stable: the sensible ones first, compact first
+    directions = unit_directions(task.n, task.directions)
+    return [
+        Candidate(
+            design=task.index,
+            variant=v,
+            order=order,
+            chain=chain,
+            index=design.index,
+            exact=design.exact,
+            residual=design.residual,
+            violations=violations,
+            radius=neighbourhood_radius(
+                chain, task.task, task.failures, task.reference, directions
+            ),
+            workspace_median=workspace_median(chain, task.task, task.failures, task.samples),
         )
-    return out
+        for v, order, chain, violations in built[: task.orders]
+    ]
+
+
+def _violations(chain: Chain, min_link: float) -> tuple[str, ...]:
+    """The link rules and the body overlap at the nominal pose (lengths in units of L)."""
+    violations = link_violations(chain, min_link)
+    gap, pair = self_clearance(chain, 1.0)
+    if gap < 0:
+        violations += (f"links {pair[0]} and {pair[1]} overlap at the nominal pose",)
+    return violations
+
+
+def design_chunk(_: None, task: DesignTask) -> list[Candidate]:
+    """:func:`evaluate_design` in the form an executor runs (``func(shared, task)``)."""
+    return evaluate_design(task)
 
 
 def choose(candidates: list[Candidate]) -> Candidate:
@@ -592,6 +626,11 @@ class SynthesizedArm:
         neighbourhood_radius: Radius [rad] around the nominal pose with efficiency >= LEVEL.
         workspace_median: Median worst case over the workspace (unitless).
         violations: Link rules broken (empty: every rule met).
+        scale: The design's own unit of length [m]: the distance of every axis from the tool
+            point in ``planar``, ``position`` and ``pose`` (over sqrt 2 in ``planar-pose``);
+            it is L unless ``length`` set another unit; the bodies are sized by it.
+        clearance: Smallest gap between the bodies of non-neighbouring links at the nominal
+            pose [m] (:func:`ftarm.arm_shape.self_clearance`; negative: they overlap).
         candidates: Realisations measured.
         sensible: Realisations that met every link rule.
         seconds: Wall-clock time [s].
@@ -616,6 +655,8 @@ class SynthesizedArm:
     neighbourhood_radius: float
     workspace_median: float
     violations: tuple[str, ...]
+    scale: float
+    clearance: float
     candidates: int
     sensible: int
     seconds: float
@@ -659,6 +700,7 @@ class SynthesizedArm:
             "neighbourhood_level": LEVEL,
             "workspace_median": self.workspace_median,
             "violations": list(self.violations),
+            "clearance": None if math.isinf(self.clearance) else self.clearance,
             "candidates": self.candidates,
             "sensible": self.sensible,
             "seconds": self.seconds,
@@ -703,7 +745,7 @@ def synthesize(
     min_link: float | None = None,
     designs: int | None = None,
     orders: int = ORDERS,
-    map_function: MapFunction = map,
+    executor: Executor | None = None,
 ) -> SynthesizedArm:
     """Synthesise a serial revolute arm whose nominal pose is optimally fault tolerant.
 
@@ -721,8 +763,9 @@ def synthesize(
         min_link: Shortest nonzero link piece [m] (default 5 % of the reach).
         designs: Designs to try (default 16, or 6 where each needs a max-min search).
         orders: Chain orders kept per design.
-        map_function: ``map``-like callable used to evaluate the designs (e.g. a
-            distributed executor's); results are combined in design order.
+        executor: Where the designs are evaluated (:mod:`ftarm.executor`; default this
+            process). Each design is one chunk, a pure function of its
+            :class:`DesignTask`; the candidates are merged in design order.
 
     Returns:
         The :class:`SynthesizedArm`.
@@ -753,7 +796,11 @@ def synthesize(
         DesignTask(task, n, failures, seed, j, reference, orders=orders, min_link=fraction)
         for j in range(designs)
     ]
-    candidates = [c for group in map_function(evaluate_design, tasks) for c in group]
+    groups: dict[int, list[Candidate]] = {}
+    resolve(executor).run(
+        design_chunk, None, tasks, groups.__setitem__, describe=DesignTask.describe
+    )
+    candidates = [c for i in range(len(tasks)) for c in groups[i]]
     best = choose(candidates)
     attainable, evidence = _evidence(task, n, failures, reference, candidates)
     unit_reach = best.chain.reach
@@ -787,6 +834,8 @@ def synthesize(
         neighbourhood_radius=best.radius,
         workspace_median=best.workspace_median * (factor / L if scale_free else 1.0),
         violations=best.violations,
+        scale=factor,
+        clearance=self_clearance(chain, factor)[0],
         candidates=len(candidates),
         sensible=sum(1 for c in candidates if not c.violations),
         seconds=time.perf_counter() - start,

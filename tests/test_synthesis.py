@@ -73,7 +73,7 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, int], t
         if (task, n) == ("pose", 8):  # sensible 8-joint arms are rare: the command's defaults
             arm = synthesize(task, n)
         else:
-            arm = synthesize(task, n, designs=1 if (task, n) == ("pose", 7) else 2, orders=2)
+            arm = synthesize(task, n, designs=1 if (task, n) == ("pose", 7) else 4, orders=2)
         folder = tmp_path_factory.mktemp(f"{task}_{n}") / "arm"
         paths = write_arm(arm, folder, command="test")
         out[(task, n)] = (arm, paths)
@@ -251,19 +251,25 @@ def test_pose_lines_realise_the_parametrised_columns(rng: np.random.Generator) -
         assert np.allclose(task_jacobian(param.lines(x), task), param.jacobian(x), atol=1e-12)
 
 
-def test_evaluation_is_pure_and_the_map_is_pluggable() -> None:
+def test_evaluation_is_pure_and_the_executor_is_pluggable() -> None:
     task = DesignTask("position", 4, 1, 7, 3, reference_index("position", 4, 1), orders=1)
     a, b = evaluate_design(task), evaluate_design(task)
     assert [c.order for c in a] == [c.order for c in b]
     assert [c.radius for c in a] == [c.radius for c in b]
+    from ftarm.executor import EmbeddedExecutor
+
     seen = []
 
-    def recording_map(function, tasks):
-        tasks = list(tasks)
-        seen.extend(tasks)
-        return [function(t) for t in reversed(tasks)][::-1]
+    class Backwards(EmbeddedExecutor):
+        """Runs the chunks last first, merging them in order: the answer must not change."""
 
-    arm = synthesize("position", 4, seed=7, designs=3, orders=1, map_function=recording_map)
+        def run(self, func, shared, tasks, merge, *, describe=str, progress=None):
+            results = {i: func(shared, t) for i, t in reversed(list(enumerate(tasks)))}
+            seen.extend(tasks)
+            for i in range(len(tasks)):
+                merge(i, results[i])
+
+    arm = synthesize("position", 4, seed=7, designs=3, orders=1, executor=Backwards())
     assert [t.index for t in seen] == [0, 1, 2]
     again = synthesize("position", 4, seed=7, designs=3, orders=1)
     assert np.allclose(arm.chain.placements, again.chain.placements)
@@ -433,3 +439,43 @@ def test_batch_measures_agree_with_fault_tolerance(rng: np.random.Generator) -> 
         ours, ref = batch_measures(J, k), fault_tolerance(J, k)
         assert np.allclose(ours.worst_case, ref.worst_case, atol=1e-9)
         assert np.allclose(ours.index, ref.index, atol=1e-9)
+
+
+def test_segment_distances_against_sampling(rng: np.random.Generator) -> None:
+    from ftarm.arm_shape import segment_distances
+
+    P0, P1, Q0, Q1 = (rng.normal(size=(60, 3)) for _ in range(4))
+    Q1[:10] = Q0[:10]  # points
+    P1[10:15] = P0[10:15]
+    P1[15:20] = P0[15:20] + (Q1[15:20] - Q0[15:20])  # parallel
+    t = np.linspace(0, 1, 801)
+    sampled = np.array(
+        [
+            np.min(
+                np.linalg.norm(
+                    (P0[k] + t[:, None] * (P1[k] - P0[k]))[:, None]
+                    - (Q0[k] + t[:, None] * (Q1[k] - Q0[k]))[None],
+                    axis=2,
+                )
+            )
+            for k in range(60)
+        ]
+    )
+    ours = segment_distances(P0, P1, Q0, Q1)
+    assert np.all(ours <= sampled + 1e-12)
+    assert np.all(sampled - ours < 1e-2 * np.maximum(1.0, sampled))
+
+
+@pytest.mark.parametrize(("task", "n"), CASES)
+def test_bodies_do_not_overlap_at_the_nominal_pose(written: dict, task: str, n: int) -> None:
+    from ftarm.arm_shape import self_clearance
+
+    arm, paths = written[(task, n)]
+    gap, _ = self_clearance(arm.chain, arm.scale)
+    assert gap == pytest.approx(arm.clearance) and gap > 0
+    # the written collision geometry is those bodies: Pinocchio finds as many cylinders
+    model = pin.buildModelFromUrdf(str(paths["urdf"]))
+    geom = pin.buildGeomFromUrdf(model, str(paths["urdf"]), pin.GeometryType.COLLISION)
+    from ftarm.arm_shape import pieces
+
+    assert geom.ngeoms == len(pieces(arm.chain, arm.scale))

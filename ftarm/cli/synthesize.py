@@ -8,7 +8,7 @@ from typing import Any
 import click
 import numpy as np
 
-from ftarm.cli.options import CONTEXT, emit_json
+from ftarm.cli.options import CONTEXT, Placement, emit_json, executor_options, open_placement
 from ftarm.report import format_table
 
 
@@ -65,6 +65,7 @@ def reloaded_efficiency(toml: Any, failures: int) -> float:
     help="Folder for arm.urdf, arm.srdf and arm.toml (must not exist unless --force).",
 )
 @click.option("--force", is_flag=True, help="Write into an existing folder, replacing the arm.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def synthesize_cmd(
     task: str,
@@ -77,6 +78,7 @@ def synthesize_cmd(
     designs: int | None,
     out: str,
     force: bool,
+    placement: Placement,
     as_json: bool,
 ) -> None:
     """Synthesise a serial revolute arm that is optimally fault tolerant at its nominal pose.
@@ -100,16 +102,18 @@ def synthesize_cmd(
                 f"must be a positive number of metres, got {value}", param_hint=label
             )
     check_output(out, force=force)
-    arm = synthesize(
-        task,
-        n,
-        failures=failures,
-        seed=seed,
-        reach=reach,
-        length=length,
-        min_link=min_link,
-        designs=designs,
-    )
+    with open_placement(placement) as executor:
+        arm = synthesize(
+            task,
+            n,
+            failures=failures,
+            seed=seed,
+            reach=reach,
+            length=length,
+            min_link=min_link,
+            designs=designs,
+            executor=executor,
+        )
     command = f"ftarm synthesize --task {task} --joints {n} --failures {failures} --seed {seed}"
     for label, value in (("reach", reach), ("length", length), ("min-link", min_link)):
         if value is not None:
