@@ -217,6 +217,7 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
         'origin = "ftarm synthesize (written for ftarm; BSD-3-Clause)"',
         'source = "ftarm"',
         f'urdf = "{URDF_NAME}"',
+        f'srdf = "{SRDF_NAME}"',
         'tip = "tip"',
         f"joints = [{joint_list}]",
         f'task = "{arm.task}"',

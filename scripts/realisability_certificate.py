@@ -1,4 +1,4 @@
-"""The numerical certificate behind docs/theory.md, section 4.4: the 6-D task with 7 joints.
+"""The numerical certificate behind docs/theory.md, section 5.4: the 6-D task with 7 joints.
 
 Run: python scripts/realisability_certificate.py [--starts 200] [--maxmin-starts 20]
 

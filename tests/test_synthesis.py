@@ -422,7 +422,7 @@ def test_pose_equations_have_no_solution_for_7_joints_and_many_for_8() -> None:
     rng = np.random.default_rng(0)
     for _ in range(3):
         residual, frames = pose_equations_minimum(7, rng)
-        assert residual == pytest.approx(0.238383, abs=1e-5)  # docs/theory.md, 4.4
+        assert residual == pytest.approx(0.238383, abs=1e-5)  # docs/theory.md, 5.4
         assert np.linalg.norm(pose_equations(frames)) == pytest.approx(residual)
     residual, frames = pose_equations_minimum(8, rng)
     assert residual < 1e-10
