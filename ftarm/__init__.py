@@ -24,6 +24,8 @@ from ftarm.exceptions import (
     ModelError,
     NotOrthogonalError,
     OutputError,
+    OutputExistsError,
+    OutsideLimitsError,
     RobotNotFoundError,
     TooManySubsetsError,
 )
@@ -96,6 +98,8 @@ __all__ = [
     "ModelError",
     "NotOrthogonalError",
     "OutputError",
+    "OutputExistsError",
+    "OutsideLimitsError",
     "PoseAudit",
     "PoseResult",
     "RobotNotFoundError",

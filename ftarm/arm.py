@@ -27,7 +27,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm._kernels import Method, use_compiled
-from ftarm.exceptions import InvalidInputError, suggest
+from ftarm.exceptions import InvalidInputError, OutsideLimitsError, suggest
 from ftarm.model import (
     LIMIT_TOL,
     ArmDefaults,
@@ -260,7 +260,9 @@ class Arm:
             ``q`` as a float array of shape ``(n,)``.
 
         Raises:
-            InvalidInputError: for a wrong length, NaN or inf, or a value outside the limits.
+            InvalidInputError: for a wrong length, NaN or inf.
+            OutsideLimitsError: for a value outside the limits (it carries the joint, the
+                value and the bounds).
         """
         try:
             arr = np.asarray(q, dtype=float)
@@ -281,10 +283,13 @@ class Arm:
             if bad.size:
                 i = int(bad[0])
                 unit = "m" if self.kin.prismatic[i] else "rad"
-                raise InvalidInputError(
-                    f"q[{i}] ({self.joint_names[i]}) = {arr[i]:.6g} {unit} is outside its limits "
-                    f"[{self.kin.lower[i]:.6g}, {self.kin.upper[i]:.6g}]; move it inside or pass "
-                    "--allow-outside-limits"
+                raise OutsideLimitsError(
+                    self.joint_names[i],
+                    i,
+                    float(arr[i]),
+                    float(self.kin.lower[i]),
+                    float(self.kin.upper[i]),
+                    unit,
                 )
         return arr
 

@@ -25,8 +25,8 @@ from ftarm.optimize import optimize_pose
 from ftarm.portable import PortableArm, as_arm, ship
 from ftarm.registry import registry, robots_dir
 
-#: Work per arm and task: search budget [s] per objective, and workspace samples.
-ATLAS_BUDGET = 0.5
+#: Work per arm and task: search effort (unitless) per objective, and workspace samples.
+ATLAS_EFFORT = 0.5
 ATLAS_SAMPLES = 4096
 ATLAS_SEED = 0
 
@@ -126,9 +126,9 @@ def row_of(arm: Arm, name: str, task: str) -> AtlasRow:
             best_index=0.0,
             workspace_median=0.0,
         )
-    best = optimize_pose(arm, objective="worst-case", budget=ATLAS_BUDGET, seed=ATLAS_SEED)
+    best = optimize_pose(arm, objective="worst-case", effort=ATLAS_EFFORT, seed=ATLAS_SEED)
     ft = best.measures
-    best_index = optimize_pose(arm, objective="index", budget=ATLAS_BUDGET, seed=ATLAS_SEED).value
+    best_index = optimize_pose(arm, objective="index", effort=ATLAS_EFFORT, seed=ATLAS_SEED).value
     tied = np.flatnonzero(ft.locked_sigma_min <= best.value + 1e-6 * max(1.0, best.value))
     return AtlasRow(
         robot=name,
@@ -185,7 +185,7 @@ def registry_digest() -> str:
         if path.is_file() and path.suffix in (".toml", ".urdf"):
             h.update(path.relative_to(robots_dir()).as_posix().encode())
             h.update(path.read_bytes())
-    h.update(f"{ATLAS_BUDGET} {ATLAS_SAMPLES} {ATLAS_SEED}".encode())
+    h.update(f"{ATLAS_EFFORT} {ATLAS_SAMPLES} {ATLAS_SEED}".encode())
     return h.hexdigest()[:16]
 
 
@@ -233,8 +233,7 @@ def render(rows: list[AtlasRow]) -> str:
         "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
         "unable to move in some direction.",
         "",
-        f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search budget {ATLAS_BUDGET} s "
-        "per",
+        f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search effort {ATLAS_EFFORT} per",
         f"objective, {ATLAS_SAMPLES} workspace samples, seed {ATLAS_SEED}). "
         f"Registry digest `{registry_digest()}`.",
         "",

@@ -272,9 +272,11 @@ def check_workspace(
             ``failures`` (the message of :func:`fault_tolerance`).
     """
     if samples < 1:
-        raise InvalidInputError(f"--samples must be at least 1, got {samples}")
+        raise InvalidInputError(f"`samples` must be at least 1, got {samples}", parameter="samples")
     if not math.isfinite(threshold):
-        raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
+        raise InvalidInputError(
+            f"`threshold` must be a finite number, got {threshold}", parameter="threshold"
+        )
     fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
 
 

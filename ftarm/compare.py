@@ -85,7 +85,8 @@ def compare_with_ideal(arm: Arm, q: ArrayLike, *, within_limits: bool = True) ->
         raise InvalidInputError(
             f"{arm.name} has n = {n} joints for an m = {m} task: it is not redundant, so every "
             "failure leaves it singular and there is no ideal design to compare with; choose a "
-            "smaller task (e.g. --task position)"
+            "smaller task (e.g. `task` position)",
+            parameter="task",
         )
     ft = fault_tolerance(J)
     _, s, Vt = np.linalg.svd(J, full_matrices=True)

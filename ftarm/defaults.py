@@ -13,8 +13,9 @@ ObjectiveName = Literal["worst-case", "index", "relative-manipulability"]
 
 OBJECTIVES: tuple[str, ...] = ("worst-case", "index", "relative-manipulability")
 
-#: Default nominal budget of the pose search [s].
-DEFAULT_BUDGET = 3.0
+#: Default effort of the pose search (unitless): ``32768 * effort`` global samples and
+#: ``32 * effort`` local runs; an effort of 1 takes about a second on a quiet 2-core machine.
+DEFAULT_EFFORT = 3.0
 
 #: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
 DEFAULT_MAX_SUBSETS = 10_000

@@ -32,10 +32,27 @@ def suggest(name: str, choices: Iterable[str], *, limit: int = 8) -> str:
 
 
 class FtarmError(Exception):
-    """Base class of every error ftarm raises on purpose."""
+    """Base class of every error ftarm raises on purpose.
+
+    Messages speak of the library's own parameters, written in backquotes (`` `effort` ``,
+    `` `samples` ``), never of command-line flags: the command line replaces the backquoted
+    :attr:`parameter` by its flag and maps the error class to its exit status and hint.
+
+    Args:
+        message: What is wrong and the way out.
+        parameter: The name of the function parameter at fault, if any.
+    """
 
     #: Exit status the command line uses for this error: 2 for input errors, 1 otherwise.
     exit_status: int = 2
+
+    #: The function parameter at fault (``None`` when the error is about no one parameter).
+    parameter: str | None = None
+
+    def __init__(self, message: str = "", *, parameter: str | None = None) -> None:
+        super().__init__(message)
+        if parameter is not None:
+            self.parameter = parameter
 
 
 class InvalidInputError(FtarmError, ValueError):
@@ -74,6 +91,44 @@ class JointNotFoundError(ModelError):
 
 class OutputError(FtarmError):
     """An output file cannot be written (exists, or its folder is not writable)."""
+
+
+class OutputExistsError(OutputError):
+    """An output file exists and the caller did not ask to replace it.
+
+    Attributes:
+        path: The file.
+    """
+
+    def __init__(self, path: str) -> None:
+        super().__init__(f"{path} exists; pass `force` to replace it", parameter="force")
+        self.path = path
+
+
+class OutsideLimitsError(InvalidInputError):
+    """A joint value is outside the joint's limits.
+
+    Attributes:
+        joint: The joint's name.
+        index: Its position in the configuration.
+        value: The value [rad or m].
+        lower: The lower limit [rad or m].
+        upper: The upper limit [rad or m].
+    """
+
+    def __init__(
+        self, joint: str, index: int, value: float, lower: float, upper: float, unit: str = "rad"
+    ) -> None:
+        super().__init__(
+            f"q[{index}] ({joint}) = {value:.6g} {unit} is outside its limits "
+            f"[{lower:.6g}, {upper:.6g}]; move it inside",
+            parameter="q",
+        )
+        self.joint = joint
+        self.index = index
+        self.value = value
+        self.lower = lower
+        self.upper = upper
 
 
 class CellError(InvalidInputError):

@@ -17,7 +17,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from ftarm.exceptions import OutputError
+from ftarm.exceptions import OutputError, OutputExistsError
 
 
 def _umask() -> int:
@@ -68,7 +68,7 @@ def check_writable(path: str | os.PathLike[str], *, force: bool = False) -> Path
     if dest.is_dir():
         raise OutputError(f"{dest} is a folder; give a file name")
     if dest.exists() and not force:
-        raise OutputError(f"{dest} exists; pass --force to replace it")
+        raise OutputExistsError(str(dest))
     folder = dest.parent if str(dest.parent) else Path(".")
     if not folder.is_dir():
         raise OutputError(f"the folder {folder} does not exist; create it first")

@@ -68,7 +68,7 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
         )
     i = arm.joint_names.index(joint)
     if not math.isfinite(value):
-        raise InvalidInputError(f"--at must be a finite number, got {value}")
+        raise InvalidInputError(f"`value` must be a finite number, got {value}", parameter="value")
     q = arm.pose("middle")
     q[i] = value
     arm.check_q(q, within_limits=within_limits)

@@ -319,7 +319,8 @@ def fault_tolerance(
     if count > max_subsets:
         raise TooManySubsetsError(
             f"locking {failures} of {n} joints means {count} subsets per pose, over the limit "
-            f"of {max_subsets}; raise max_subsets (--max-subsets) or lock fewer joints"
+            f"of {max_subsets}; raise `max_subsets` or lock fewer joints",
+            parameter="max_subsets",
         )
     subsets = tuple(combinations(range(n), failures))
     k = failures

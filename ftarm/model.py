@@ -173,8 +173,9 @@ def default_tip(full: Any, label: str) -> str:
             if f.type == pin.FrameType.BODY and children.get(f.parentJoint, 0) == 0
         )
         raise ModelError(
-            f"{label} is a branched robot: give the tip frame with --tip FRAME "
-            f"(frames at the branch ends: {', '.join(ends[:12])})"
+            f"{label} is a branched robot: give the tip frame with `tip` "
+            f"(frames at the branch ends: {', '.join(ends[:12])})",
+            parameter="tip",
         )
     last = full.njoints - 1
     bodies = [f.name for f in full.frames if f.parentJoint == last]

@@ -14,9 +14,10 @@ With a target, the tip must reach a position (or pose). The seeds then come from
 least-squares inverse kinematics started from Sobol poses, and the equality constraints join
 the local stage.
 
-The work plan (how many samples and seeds) follows from the budget alone, not from a clock,
-so a run is deterministic for a given seed and budget. The value is confirmed at the end by
-recomputing it from scratch, with a fresh arm and one SVD per locked joint.
+The work plan (how many samples and seeds) follows from a unitless effort alone, not from a
+clock, so a run is deterministic for a given seed and effort; the seconds it took are
+reported. The value is confirmed at the end by recomputing it from scratch, with a fresh arm
+and one SVD per locked joint.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
-from ftarm.defaults import DEFAULT_BUDGET
+from ftarm.defaults import DEFAULT_EFFORT
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures import (
     DEFAULT_MAX_SUBSETS,
@@ -41,9 +42,9 @@ from ftarm.measures import (
 )
 from ftarm.objectives import Objective, get_objective
 
-#: Global samples and local seeds per second of budget.
-SAMPLES_PER_SECOND = 32768
-STARTS_PER_SECOND = 32
+#: Global samples and local seeds per unit of effort.
+SAMPLES_PER_EFFORT = 32768
+STARTS_PER_EFFORT = 32
 
 #: Maximum SLSQP iterations per local run.
 LOCAL_MAXITER = 200
@@ -90,7 +91,7 @@ class PoseResult:
         value: The objective at ``q`` (unitless).
         measures: The fault-tolerance measures at ``q``.
         seconds: Wall-clock time of the search [s].
-        budget: The nominal budget [s].
+        effort: The effort of the search (unitless; see :func:`optimize_pose`).
         seed: The seed.
         convergence: The local search's report.
         confirmed_value: The objective recomputed from scratch (fresh arm, one SVD per subset).
@@ -106,7 +107,7 @@ class PoseResult:
     value: float
     measures: FaultTolerance
     seconds: float
-    budget: float
+    effort: float
     seed: int
     convergence: Convergence
     confirmed_value: float
@@ -124,7 +125,7 @@ class PoseResult:
             "objective": self.objective,
             "value": self.value,
             "seconds": self.seconds,
-            "budget": self.budget,
+            "effort": self.effort,
             "seed": self.seed,
             "convergence": {
                 "status": c.status,
@@ -207,7 +208,8 @@ def _parse_target(arm: Arm, target: ArrayLike | None) -> NDArray[np.float64] | N
     t = np.asarray(target, dtype=float).ravel()
     if t.shape not in ((3,), (6,)) or not np.all(np.isfinite(t)):
         raise InvalidInputError(
-            "--target must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers"
+            "`target` must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers",
+            parameter="target",
         )
     return t
 
@@ -334,6 +336,33 @@ def _optimality(
     return float(np.linalg.norm(G.T @ lam)), tuple(int(a) for a in active)
 
 
+def check_search(
+    arm: Arm,
+    *,
+    objective: str | Objective = "worst-case",
+    failures: int = 1,
+    effort: float = DEFAULT_EFFORT,
+    target: ArrayLike | None = None,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+) -> tuple[Objective, NDArray[np.float64] | None]:
+    """Check the inputs of :func:`optimize_pose` without searching (cheap: no compiled kernel).
+
+    Returns:
+        The objective and the target as an array (or ``None``).
+
+    Raises:
+        InvalidInputError: for an unknown objective, a bad number of failures, too many
+            subsets, an effort that is not a positive number, or a malformed target.
+    """
+    chosen = get_objective(objective, failures)
+    if not (isinstance(effort, (int, float)) and math.isfinite(effort) and effort > 0):
+        raise InvalidInputError(
+            f"`effort` must be a positive number, got {effort!r}", parameter="effort"
+        )
+    fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets, method="direct")
+    return chosen, _parse_target(arm, target)
+
+
 def optimize_pose(
     arm: Arm,
     *,
@@ -341,7 +370,7 @@ def optimize_pose(
     failures: int = 1,
     target: ArrayLike | None = None,
     seed: int = 0,
-    budget: float = DEFAULT_BUDGET,
+    effort: float = DEFAULT_EFFORT,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
     progress: ProgressCallback | None = None,
 ) -> PoseResult:
@@ -356,31 +385,36 @@ def optimize_pose(
         failures: Joints locked at once.
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
-        seed: Seed of the Sobol sequences; the result is deterministic for a seed and budget.
-        budget: Nominal work budget [s]: ``32768 * budget`` global samples and
-            ``32 * budget`` local runs (at least 4). The plan depends on the budget only, not
+        seed: Seed of the Sobol sequences; the result is deterministic for a seed and effort.
+        effort: How much work to do (unitless): ``32768 * effort`` global samples and
+            ``32 * effort`` local runs (at least 4). The plan depends on the effort only, not
             on a clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm
-            takes well under the budget (scripts/bench_optimize.py measures it).
+            takes well under ``effort`` seconds (scripts/bench_optimize.py measures it); the result
+            reports the seconds taken.
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called as ``progress(stage, done, total)``.
 
     Returns:
         The :class:`PoseResult`.
     """
-    chosen = get_objective(objective, failures)
-    if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
-        raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
-    target_arr = _parse_target(arm, target)
+    chosen, target_arr = check_search(
+        arm,
+        objective=objective,
+        failures=failures,
+        effort=effort,
+        target=target,
+        max_subsets=max_subsets,
+    )
     started = time.perf_counter()
     problem = _Problem(arm, chosen, failures, target_arr, max_subsets)
-    samples = int(max(256, SAMPLES_PER_SECOND * budget))
-    starts = int(max(4, round(STARTS_PER_SECOND * budget)))
+    samples = int(max(256, SAMPLES_PER_EFFORT * effort))
+    starts = int(max(4, round(STARTS_PER_EFFORT * effort)))
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
 
     if target_arr is None:
         # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
-        # does not grow with the budget.
+        # does not grow with the effort.
         pool = max(64, 32 * starts)
         best_Q = np.empty((0, arm.n))
         best_v = np.empty(0)
@@ -458,7 +492,7 @@ def optimize_pose(
         value=value,
         measures=ft,
         seconds=seconds,
-        budget=float(budget),
+        effort=float(effort),
         seed=seed,
         convergence=Convergence(
             status=int(res.status),

@@ -21,6 +21,7 @@ from ftarm.exceptions import (
     InvalidInputError,
     JointNotFoundError,
     ModelError,
+    OutsideLimitsError,
     RobotNotFoundError,
 )
 from ftarm.measures import fault_tolerance
@@ -592,7 +593,7 @@ def test_branched_without_tip(tmp_path: Path) -> None:
     with pytest.raises(ModelError) as exc:
         load_arm(path)
     msg = str(exc.value)
-    assert "--tip" in msg
+    assert "`tip`" in msg and "--" not in msg
     assert "left_tip" in msg and "right_tip" in msg
 
 
@@ -694,11 +695,13 @@ def test_check_q_not_finite(panda: Arm, value: float) -> None:
 def test_check_q_outside_limits(panda: Arm) -> None:
     q = panda.pose("ready").copy()
     q[3] = panda.upper[3] + 0.05
-    with pytest.raises(InvalidInputError) as exc:
+    with pytest.raises(OutsideLimitsError) as exc:
         panda.check_q(q)
     msg = str(exc.value)
-    assert panda.joint_names[3] in msg
-    assert "--allow-outside-limits" in msg
+    assert panda.joint_names[3] in msg and "--" not in msg  # no command-line flag
+    err = exc.value
+    assert (err.joint, err.index, err.parameter) == (panda.joint_names[3], 3, "q")
+    assert (err.value, err.lower, err.upper) == (q[3], panda.lower[3], panda.upper[3])
     np.testing.assert_array_equal(panda.check_q(q, within_limits=False), q)
     q[3] = panda.lower[3] - 0.05
     with pytest.raises(InvalidInputError, match=panda.joint_names[3]):
@@ -720,7 +723,7 @@ def test_check_trajectory(panda: Arm) -> None:
     with pytest.raises(InvalidInputError):
         panda.check_trajectory(Q[:, :6])
     Q[1, 3] = panda.upper[3] + 0.1
-    with pytest.raises(InvalidInputError, match="--allow-outside-limits"):
+    with pytest.raises(OutsideLimitsError, match="outside its limits"):
         panda.check_trajectory(Q)
     panda.check_trajectory(Q, within_limits=False)
 

@@ -164,7 +164,7 @@ def test_audit_pose_refuses_q_outside_limits_unless_allowed() -> None:
     arm, q = panda_ready()
     q = q.copy()
     q[3] = 0.0  # panda_joint4 upper limit is -0.0698
-    with pytest.raises(InvalidInputError, match="allow-outside-limits"):
+    with pytest.raises(InvalidInputError, match="outside its limits"):
         audit_pose(arm, q)
     result = audit_pose(arm, q, within_limits=False)
     ref = reference_measures(reference_pose_jacobian(arm, q))

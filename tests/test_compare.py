@@ -179,7 +179,7 @@ def test_cli_compare_png(capsys, tmp_path) -> None:
 
 def test_cli_compare_best_pose(capsys) -> None:
     status, out, err = run(
-        capsys, "compare", "planar_3r", "--pose", "best", "--budget", "0.1", "--json"
+        capsys, "compare", "planar_3r", "--pose", "best", "--effort", "0.1", "--json"
     )
     assert status == 0, err
     payload = json.loads(out)

@@ -38,7 +38,7 @@ def test_failed_write_keeps_the_old_file(tmp_path: Path) -> None:
 def test_existing_file_is_refused_without_force(tmp_path: Path) -> None:
     path = tmp_path / "out.txt"
     path.write_text("old")
-    with pytest.raises(OutputError, match="--force"):
+    with pytest.raises(OutputError, match="pass `force`"):
         atomic_write(path, "new", force=False)
     assert path.read_text() == "old"
 

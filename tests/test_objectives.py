@@ -65,8 +65,8 @@ class Doubled(Objective):
 
 def test_a_new_objective_plugs_into_the_search() -> None:
     arm = load_arm("planar_4r")
-    plain = optimize_pose(arm, objective="worst-case", budget=0.1, seed=1)
-    doubled = optimize_pose(arm, objective=Doubled(), budget=0.1, seed=1)
+    plain = optimize_pose(arm, objective="worst-case", effort=0.1, seed=1)
+    doubled = optimize_pose(arm, objective=Doubled(), effort=0.1, seed=1)
     assert doubled.objective == "doubled"
     assert doubled.value == pytest.approx(2 * plain.value, rel=1e-6)
     assert doubled.confirmed_value == pytest.approx(doubled.value, rel=1e-6)

@@ -2,7 +2,7 @@
 
 Every value the search reports is recomputed here from the pose it returns: one SVD of J per
 locked column (or pair), the largest singular value by its own SVD, relative manipulability by
-determinants, tip positions by Pinocchio forward kinematics on a fresh ``Data``. Budgets are
+determinants, tip positions by Pinocchio forward kinematics on a fresh ``Data``. Efforts are
 small (0.05-0.3 s nominal) so the whole file runs in seconds.
 """
 
@@ -90,7 +90,7 @@ def panda() -> Arm:
 
 @pytest.fixture(scope="module")
 def panda_result(panda: Arm) -> PoseResult:
-    return optimize_pose(panda, budget=0.1, seed=0)
+    return optimize_pose(panda, effort=0.1, seed=0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -101,7 +101,7 @@ def panda_result(panda: Arm) -> PoseResult:
 def test_planar_3r_isotropic_index_reaches_the_ideal() -> None:
     """The arm has an isotropic pose (eq. 16): the index search must find efficiency 1."""
     arm = load_arm("planar_3r_isotropic")
-    result = optimize_pose(arm, objective="index", budget=0.1)
+    result = optimize_pose(arm, objective="index", effort=0.1)
     assert_within_limits(arm, result.q)
     J = arm.jacobian(result.q)
     index = float(np.min(locked(J))) / sigma_1(J)
@@ -161,10 +161,10 @@ def test_panda_result_is_locally_maximal(panda: Arm, panda_result: PoseResult) -
 
 
 def test_search_is_deterministic(panda: Arm, panda_result: PoseResult) -> None:
-    again = optimize_pose(panda, budget=0.1, seed=0)
+    again = optimize_pose(panda, effort=0.1, seed=0)
     np.testing.assert_array_equal(again.q, panda_result.q)
     assert again.value == panda_result.value
-    other = optimize_pose(panda, budget=0.1, seed=1)
+    other = optimize_pose(panda, effort=0.1, seed=1)
     assert_within_limits(panda, other.q)
     assert other.value == pytest.approx(objective_value(panda.jacobian(other.q), "worst-case"))
 
@@ -173,7 +173,7 @@ def test_search_is_deterministic(panda: Arm, panda_result: PoseResult) -> None:
 def test_each_objective_on_spatial_4r(objective: str) -> None:
     arm = load_arm("spatial_4r")
     assert (arm.m, arm.n) == (3, 4)
-    r = optimize_pose(arm, objective=objective, budget=0.05, seed=3)
+    r = optimize_pose(arm, objective=objective, effort=0.05, seed=3)
     assert r.objective == objective
     assert_within_limits(arm, r.q)
     J = arm.jacobian(r.q)
@@ -194,7 +194,7 @@ def test_each_objective_on_spatial_4r(objective: str) -> None:
 def test_index_objective_definition_on_spatial_4r() -> None:
     """index = worst_case / sigma_1 at the returned pose, and efficiency = index / ideal."""
     arm = load_arm("spatial_4r")
-    r = optimize_pose(arm, objective="index", budget=0.05, seed=5)
+    r = optimize_pose(arm, objective="index", effort=0.05, seed=5)
     J = arm.jacobian(r.q)
     worst = float(np.min(locked(J)))
     assert r.value == pytest.approx(worst / sigma_1(J), rel=1e-9)
@@ -204,7 +204,7 @@ def test_index_objective_definition_on_spatial_4r() -> None:
 
 def test_two_failures_on_planar_4r() -> None:
     arm = load_arm("planar_4r")
-    r = optimize_pose(arm, failures=2, budget=0.1)
+    r = optimize_pose(arm, failures=2, effort=0.1)
     assert_within_limits(arm, r.q)
     J = arm.jacobian(r.q)
     pairs = locked(J, 2)
@@ -228,7 +228,7 @@ def test_target_position(panda: Arm) -> None:
     _, p_ready = fresh_tip(panda, ready)
     _R_ready, p = panda.tip_pose(ready)
     np.testing.assert_allclose(p, p_ready, atol=1e-14)
-    r = optimize_pose(panda, target=p, budget=0.1)
+    r = optimize_pose(panda, target=p, effort=0.1)
     assert_within_limits(panda, r.q)
     assert r.target == pytest.approx(tuple(p))
     assert r.tip_error is not None and len(r.tip_error) == 1
@@ -245,7 +245,7 @@ def test_target_position_and_orientation(panda: Arm) -> None:
     R_ready, p = fresh_tip(panda, ready)
     rpy = pin.rpy.matrixToRpy(R_ready)
     target = np.concatenate((p, rpy))
-    r = optimize_pose(panda, target=target, budget=0.1)
+    r = optimize_pose(panda, target=target, effort=0.1)
     assert_within_limits(panda, r.q)
     assert r.tip_error is not None and len(r.tip_error) == 2
     assert r.tip_error[0] <= 1e-6 and r.tip_error[1] <= 1e-6
@@ -258,13 +258,13 @@ def test_target_position_and_orientation(panda: Arm) -> None:
 
 def test_target_out_of_reach(panda: Arm) -> None:
     with pytest.raises(InvalidInputError, match="reach"):
-        optimize_pose(panda, target=(10.0, 0.0, 0.0), budget=0.05)
+        optimize_pose(panda, target=(10.0, 0.0, 0.0), effort=0.05)
 
 
 @pytest.mark.parametrize("target", [(0.3, 0.2), (0.1, 0.2, 0.3, 0.4), (0.3, float("nan"), 0.5)])
 def test_target_bad_shape_or_value(panda: Arm, target: tuple[float, ...]) -> None:
     with pytest.raises(InvalidInputError):
-        optimize_pose(panda, target=target, budget=0.05)
+        optimize_pose(panda, target=target, effort=0.05)
 
 
 # --------------------------------------------------------------------------------------------
@@ -274,19 +274,19 @@ def test_target_bad_shape_or_value(panda: Arm, target: tuple[float, ...]) -> Non
 
 def test_unknown_objective(panda: Arm) -> None:
     with pytest.raises(InvalidInputError, match="objective"):
-        optimize_pose(panda, objective="best-ever", budget=0.05)
+        optimize_pose(panda, objective="best-ever", effort=0.05)
 
 
-@pytest.mark.parametrize("budget", [0.0, -1.0, float("nan"), float("inf")])
-def test_bad_budget(panda: Arm, budget: float) -> None:
-    with pytest.raises(InvalidInputError, match="budget"):
-        optimize_pose(panda, budget=budget)
+@pytest.mark.parametrize("effort", [0.0, -1.0, float("nan"), float("inf")])
+def test_bad_effort(panda: Arm, effort: float) -> None:
+    with pytest.raises(InvalidInputError, match="effort"):
+        optimize_pose(panda, effort=effort)
 
 
 def test_relative_manipulability_is_for_single_failures() -> None:
     arm = load_arm("planar_4r")
     with pytest.raises(InvalidInputError):
-        optimize_pose(arm, objective="relative-manipulability", failures=2, budget=0.05)
+        optimize_pose(arm, objective="relative-manipulability", failures=2, effort=0.05)
 
 
 # --------------------------------------------------------------------------------------------
@@ -333,7 +333,7 @@ def test_to_dict_is_strict_json(panda: Arm, panda_result: PoseResult) -> None:
 
 
 def test_cli_optimize_json(capsys) -> None:
-    status, out, err = run(capsys, "optimize", "planar_3r", "--budget", "0.1", "--json")
+    status, out, err = run(capsys, "optimize", "planar_3r", "--effort", "0.1", "--json")
     assert status == 0, err
     payload = json.loads(out)  # exactly one JSON object on stdout
     assert isinstance(payload, dict)
@@ -348,7 +348,7 @@ def test_cli_optimize_json(capsys) -> None:
 
 def test_cli_optimize_out(capsys, tmp_path) -> None:
     folder = tmp_path / "results"
-    status, out, err = run(capsys, "optimize", "panda", "--budget", "0.1", "--out", str(folder))
+    status, out, err = run(capsys, "optimize", "panda", "--effort", "0.1", "--out", str(folder))
     assert status == 0, err
     path = folder / "panda_best_pose.json"
     assert path.is_file()
@@ -368,11 +368,11 @@ def test_cli_optimize_unknown_objective(capsys) -> None:
     assert_one_line_error(err)
 
 
-def test_cli_optimize_zero_budget(capsys) -> None:
-    status, out, err = run(capsys, "optimize", "panda", "--budget", "0")
+def test_cli_optimize_zero_effort(capsys) -> None:
+    status, out, err = run(capsys, "optimize", "panda", "--effort", "0")
     assert status == 2
     assert_one_line_error(err)
-    assert "budget" in err
+    assert "--effort" in err
     assert out == ""
 
 
@@ -381,7 +381,7 @@ def test_cli_optimize_text_and_target(capsys) -> None:
     _, p = fresh_tip(arm, arm.pose("ready"))
     target = ",".join(f"{v:.12f}" for v in p)
     status, out, err = run(
-        capsys, "optimize", "planar_3r", "--budget", "0.05", "--target", target, "--json"
+        capsys, "optimize", "planar_3r", "--effort", "0.05", "--target", target, "--json"
     )
     assert status == 0, err
     payload = json.loads(out)

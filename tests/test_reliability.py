@@ -252,7 +252,7 @@ def command_line(command: str, args: list[str], out: Path) -> list[str]:
     extra = {
         "audit": ["--json"],
         "lock": ["--joint", joint, "--at", "0", "--out", str(out / "locked.urdf")],
-        "optimize": ["--budget", "0.05", "--out", str(out), "--json"],
+        "optimize": ["--effort", "0.05", "--out", str(out), "--json"],
         "compare": ["--out", str(out), "--json"],
         "show": ["--lock", "1", "--html", str(out / "show.html")],
     }[command]
@@ -599,51 +599,51 @@ LINES = [
     ),
     # -- optimize -------------------------------------------------------------------------------
     BadLine(
-        "optimize-budget-zero",
-        "--budget 0",
-        ("optimize", P3, "--budget", "0"),
-        ("--budget", "positive"),
+        "optimize-effort-zero",
+        "--effort 0",
+        ("optimize", P3, "--effort", "0"),
+        ("--effort", "positive"),
     ),
     BadLine(
-        "optimize-budget-negative",
-        "--budget -1",
-        ("optimize", P3, "--budget", "-1"),
-        ("--budget", "positive"),
+        "optimize-effort-negative",
+        "--effort -1",
+        ("optimize", P3, "--effort", "-1"),
+        ("--effort", "positive"),
     ),
     BadLine(
-        "optimize-budget-nan",
-        "--budget nan",
-        ("optimize", P3, "--budget", "nan"),
-        ("--budget", "positive"),
+        "optimize-effort-nan",
+        "--effort nan",
+        ("optimize", P3, "--effort", "nan"),
+        ("--effort", "positive"),
     ),
     BadLine(
         "optimize-target-unreachable",
         "--target out of reach",
-        ("optimize", P3, "--budget", "0.05", "--target", "5,5,5"),
+        ("optimize", P3, "--effort", "0.05", "--target", "5,5,5"),
         ("no pose", "target", "within reach"),
     ),
     BadLine(
         "optimize-target-wrong-count",
         "--target with 2 values",
-        ("optimize", P3, "--budget", "0.05", "--target", "1,2"),
+        ("optimize", P3, "--effort", "0.05", "--target", "1,2"),
         ("--target", "x,y,z"),
     ),
     BadLine(
         "optimize-target-nan",
         "--target nan,0,0",
-        ("optimize", P3, "--budget", "0.05", "--target", "nan,0,0"),
+        ("optimize", P3, "--effort", "0.05", "--target", "nan,0,0"),
         ("--target", "finite"),
     ),
     BadLine(
         "optimize-target-not-numbers",
         "--target a,b,c",
-        ("optimize", P3, "--budget", "0.05", "--target", "a,b,c"),
+        ("optimize", P3, "--effort", "0.05", "--target", "a,b,c"),
         ("--target", "numbers"),
     ),
     BadLine(
         "optimize-objective-unknown",
         "--objective bogus",
-        ("optimize", P3, "--budget", "0.05", "--objective", "bogus"),
+        ("optimize", P3, "--effort", "0.05", "--objective", "bogus"),
         ("--objective", "worst-case"),
     ),
     BadLine(
@@ -652,7 +652,7 @@ LINES = [
         (
             "optimize",
             P3,
-            "--budget",
+            "--effort",
             "0.05",
             "--failures",
             "2",
@@ -664,13 +664,13 @@ LINES = [
     BadLine(
         "optimize-out-under-a-file",
         "--out FILE/sub",
-        ("optimize", P3, "--budget", "0.05", "--out", "{afile}/sub"),
+        ("optimize", P3, "--effort", "0.05", "--out", "{afile}/sub"),
         ("cannot create the output folder",),
     ),
     BadLine(
         "optimize-out-exists",
         "--out folder holding the result, no --force",
-        ("optimize", P3, "--budget", "0.05", "--out", "{out}"),
+        ("optimize", P3, "--effort", "0.05", "--out", "{out}"),
         ("exists", "--force"),
         existing=("planar_3r_best_pose.json",),
     ),
@@ -689,10 +689,10 @@ LINES = [
         existing=("planar_3r_compare.png",),
     ),
     BadLine(
-        "compare-best-budget-zero",
-        "--pose best --budget 0",
-        ("compare", P3, "--pose", "best", "--budget", "0"),
-        ("--budget", "positive"),
+        "compare-best-effort-zero",
+        "--pose best --effort 0",
+        ("compare", P3, "--pose", "best", "--effort", "0"),
+        ("--effort", "positive"),
     ),
     BadLine(
         "compare-best-and-q",
@@ -1069,7 +1069,7 @@ def assert_clean_error_any(argv: list[str], status: int, out: str, err: str, exp
 
 WRITERS = {
     "lock": (["lock", P3, "--joint", "joint2", "--at", "0.5", "--out", "{out}/locked.urdf"]),
-    "optimize": (["optimize", P3, "--budget", "0.05", "--out", "{out}"]),
+    "optimize": (["optimize", P3, "--effort", "0.05", "--out", "{out}"]),
     "audit-samples": (["audit", P3, "--samples", "8", "--out", "{out}"]),
     "audit-trajectory": (["audit", P3, "--trajectory", "{t_good}", "--out", "{out}"]),
     "compare": (["compare", P3, "--out", "{out}"]),
@@ -1229,7 +1229,7 @@ def _library_cases() -> list:
             "check-q-outside-limits",
             lambda: arm().check_q([0.0, 0.0, 9.0]),
             ftarm.InvalidInputError,
-            "--allow-outside-limits",
+            "outside its limits",
         ),
         (
             "resolve-task-length-zero",

@@ -30,7 +30,7 @@ from ftarm.cli.options import (
 from ftarm.cli.paper import design_cmd, paper_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
-from ftarm.exceptions import FtarmError
+from ftarm.exceptions import FtarmError, OutsideLimitsError
 
 __all__ = [
     "CONTEXT",
@@ -72,6 +72,38 @@ for _command in (
     cli.add_command(_command)
 
 
+#: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
+PARAMETER_FLAGS = {
+    "effort": "--effort",
+    "force": "--force",
+    "max_subsets": "--max-subsets",
+    "samples": "--samples",
+    "target": "--target",
+    "task": "--task",
+    "threshold": "--threshold",
+    "tip": "--tip FRAME",
+    "value": "--at",
+}
+
+#: What the command line adds to an error of each class: the flag that is the way out.
+ERROR_HINTS: dict[type[FtarmError], str] = {
+    OutsideLimitsError: " or pass --allow-outside-limits",
+}
+
+
+def error_message(exc: FtarmError) -> str:
+    """The one-line message of a library error in the command line's words: the parameter at
+    fault named by its flag, and the flag that is the way out."""
+    message = " ".join(str(exc).split())
+    flag = PARAMETER_FLAGS.get(exc.parameter or "")
+    if flag is not None:
+        message = message.replace(f"`{exc.parameter}`", flag)
+    for cls, hint in ERROR_HINTS.items():
+        if isinstance(exc, cls):
+            message += hint
+    return message
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0, 1 or 2).
 
@@ -100,7 +132,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FtarmError as exc:
         if debug:
             raise
-        click.echo(f"ftarm: error: {' '.join(str(exc).split())}", err=True)
+        click.echo(f"ftarm: error: {error_message(exc)}", err=True)
         return exc.exit_status
     except KeyboardInterrupt:
         click.echo("ftarm: error: interrupted", err=True)

@@ -198,6 +198,32 @@ def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) 
     return arm.check_q(arm.pose(name), within_limits=not allow), f"pose {name!r}"
 
 
+def resolve_pose(
+    arm: Any,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    *,
+    effort: float,
+    seed: int = 0,
+) -> tuple[Any, str]:
+    """``resolve_q``, plus ``--pose best``: the pose ``ftarm optimize`` finds (worst case, one
+    failure) with ``effort`` and ``seed``. The one resolver of ``compare`` and ``show``."""
+    if pose_name != "best":
+        return resolve_q(arm, pose_name, q_text, allow)
+    if q_text is not None:
+        raise click.UsageError("give --pose or --q, not both")
+    from ftarm.optimize import check_search, optimize_pose
+
+    check_search(arm, effort=effort)
+    compile_kernels_once()
+    result = optimize_pose(arm, effort=effort, seed=seed)
+    click.echo(
+        f"{arm.name}: best pose found with effort {effort:g} in {result.seconds:.1f} s", err=True
+    )
+    return result.q, "its best pose"
+
+
 def _direction(u: Any, rows: Sequence[str]) -> str:
     import numpy as np
 
@@ -229,7 +255,7 @@ def _progress(total: int, label: str) -> Any:
 
 def search_options(func: Any) -> Any:
     """Options of the pose search."""
-    from ftarm.defaults import DEFAULT_BUDGET, DEFAULT_MAX_SUBSETS, OBJECTIVES
+    from ftarm.defaults import DEFAULT_EFFORT, DEFAULT_MAX_SUBSETS, OBJECTIVES
 
     options = [
         click.option(
@@ -250,11 +276,12 @@ def search_options(func: Any) -> Any:
         ),
         click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search."),
         click.option(
-            "--budget",
-            default=DEFAULT_BUDGET,
+            "--effort",
+            default=DEFAULT_EFFORT,
             show_default=True,
             type=float,
-            help="Nominal work budget [s] (samples and local searches scale with it).",
+            help="Work of the search (unitless): 32768 samples and 32 local runs per unit, "
+            "about a second each on a quiet 2-core machine; the seconds taken are reported.",
         ),
         click.option(
             "--max-subsets",

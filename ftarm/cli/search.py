@@ -20,10 +20,11 @@ from ftarm.cli.options import (
     load_robot,
     open_placement,
     pose_options,
-    resolve_q,
+    resolve_pose,
     robot_options,
     search_options,
 )
+from ftarm.defaults import DEFAULT_EFFORT
 from ftarm.report import format_table
 
 
@@ -33,12 +34,20 @@ def _search(
     failures: int,
     target: str | None,
     seed: int,
-    budget: float,
+    effort: float,
     max_subsets: int,
 ) -> Any:
-    from ftarm.optimize import optimize_pose
+    from ftarm.optimize import check_search, optimize_pose
 
     target_values = None if target is None else _floats(target, "--target")
+    check_search(
+        arm,
+        objective=objective,
+        failures=failures,
+        effort=effort,
+        target=target_values,
+        max_subsets=max_subsets,
+    )
     compile_kernels_once()
     bars: dict[str, Any] = {}
 
@@ -60,7 +69,7 @@ def _search(
         failures=failures,
         target=target_values,
         seed=seed,
-        budget=budget,
+        effort=effort,
         max_subsets=max_subsets,
         progress=progress,
     )
@@ -78,7 +87,7 @@ def optimize_cmd(
     failures: int,
     target: str | None,
     seed: int,
-    budget: float,
+    effort: float,
     max_subsets: int,
     out: str | None,
     force: bool,
@@ -88,7 +97,7 @@ def optimize_cmd(
 
     Quasi-random global sampling within the joint limits, then local refinement of the best
     seeds in epigraph form (maximise t subject to f_sigma_m(q) >= t for every joint f) with
-    analytic gradients. Deterministic for a seed and budget.
+    analytic gradients. Deterministic for a seed and effort; the seconds taken are reported.
     """
     from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
 
@@ -96,7 +105,7 @@ def optimize_cmd(
     path = None
     if out is not None:
         path = check_writable(prepare_folder(out) / f"{arm.name}_best_pose.json", force=force)
-    result = _search(arm, objective, failures, target, seed, budget, max_subsets)
+    result = _search(arm, objective, failures, target, seed, effort, max_subsets)
     payload = result.to_dict()
     if path is not None:
         atomic_write(path, dumps(payload) + "\n", force=force)
@@ -109,7 +118,7 @@ def optimize_cmd(
     click.echo(
         f"{arm.name}: best pose for {objective} with {failures} locked joint(s), task "
         f"{arm.task.name} (m = {arm.m}), n = {arm.n}, L = {arm.length} m, seed {seed}, "
-        f"budget {budget:g} s\n"
+        f"effort {effort:g} ({result.seconds:.1f} s)\n"
     )
     click.echo(
         format_table(
@@ -147,14 +156,14 @@ def optimize_cmd(
 
 @click.command("compare", context_settings=CONTEXT)
 @robot_options
-@pose_options(best="the most fault-tolerant pose ftarm optimize finds within --budget")
+@pose_options(best="the most fault-tolerant pose ftarm optimize finds with --effort")
 @click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search (best).")
 @click.option(
-    "--budget",
-    default=3.0,
+    "--effort",
+    default=DEFAULT_EFFORT,
     show_default=True,
     type=float,
-    help="Budget of the search for --pose best [s].",
+    help="Work of the search for --pose best (unitless; see ftarm optimize --help).",
 )
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the PNG figure.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
@@ -165,7 +174,7 @@ def compare_cmd(
     q_text: str | None,
     allow_outside_limits: bool,
     seed: int,
-    budget: float,
+    effort: float,
     out: str | None,
     force: bool,
     as_json: bool,
@@ -184,13 +193,7 @@ def compare_cmd(
     png = None
     if out is not None:
         png = check_writable(prepare_folder(out) / f"{arm.name}_compare.png", force=force)
-    if pose_name == "best":
-        if q_text is not None:
-            raise click.UsageError("give --pose or --q, not both")
-        q = _search(arm, "worst-case", 1, None, seed, budget, 10_000).q
-        label = "its best pose"
-    else:
-        q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
+    q, label = resolve_pose(arm, pose_name, q_text, allow_outside_limits, effort=effort, seed=seed)
     comp = compare_with_ideal(arm, q, within_limits=not allow_outside_limits)
     if png is not None:
         from ftarm.plots import comparison_figure

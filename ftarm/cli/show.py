@@ -8,22 +8,20 @@ from __future__ import annotations
 import sys
 import time
 import webbrowser
-from typing import Any
 
 import click
 
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
-    compile_kernels_once,
     load_robot,
     pose_options,
-    resolve_q,
+    resolve_pose,
     robot_options,
 )
 
-#: Search budget [s] of ``--pose best``.
-BEST_POSE_BUDGET = 1.0
+#: Search effort (unitless, about a second) of ``--pose best``.
+BEST_POSE_EFFORT = 1.0
 
 
 def _wait() -> None:
@@ -32,27 +30,13 @@ def _wait() -> None:
         time.sleep(3600)
 
 
-def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
-    if pose_name == "best":
-        if q_text is not None:
-            raise click.UsageError("give --pose or --q, not both")
-        from ftarm.optimize import optimize_pose
-
-        compile_kernels_once()
-        click.echo(
-            f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
-        )
-        return optimize_pose(arm, budget=BEST_POSE_BUDGET).q, "the best pose (ftarm optimize)"
-    return resolve_q(arm, pose_name, q_text, allow)
-
-
 @click.command("show", context_settings=CONTEXT)
 @robot_options
 @click.option(
     "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
 )
 @pose_options(
-    best=f"the most fault-tolerant pose ftarm optimize finds in about {BEST_POSE_BUDGET:g} s"
+    best=f"the most fault-tolerant pose ftarm optimize finds with effort {BEST_POSE_EFFORT:g}"
 )
 @click.option(
     "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
@@ -130,7 +114,7 @@ def show_cmd(
         raise click.UsageError("--force goes with --html")
     arm = load_robot(ref)
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    q, label = _pose(arm, pose_name, q_text, allow_outside_limits)
+    q, label = resolve_pose(arm, pose_name, q_text, allow_outside_limits, effort=BEST_POSE_EFFORT)
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
