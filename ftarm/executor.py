@@ -255,25 +255,9 @@ def _identity(value: S) -> S:
 
 def _warm_worker() -> float:
     """Load (or compile, the first time) ftarm's kernels in a worker; return the seconds."""
-    t0 = time.perf_counter()
-    warm_kernels()
-    return time.perf_counter() - t0
+    from ftarm._kernels import warm_up
 
-
-def warm_kernels() -> None:
-    """Run each compiled kernel once on a tiny input, so that numba loads or compiles it."""
-    import numpy as np
-
-    from ftarm._kernel import chain_jacobians
-    from ftarm.measures import fault_tolerance
-
-    n = 2
-    eye = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-    place_p = np.zeros((n, 3))
-    axis = np.tile(np.array([0.0, 0.0, 1.0]), (n, 1))
-    prismatic = np.zeros(n, dtype=np.bool_)
-    chain_jacobians(np.zeros((2, n)), eye, place_p, axis, prismatic, np.eye(3), np.ones(3))
-    fault_tolerance(np.tile(np.eye(2, 3), (2, 1, 1)))
+    return warm_up()
 
 
 def _import_distributed() -> Any:
@@ -321,7 +305,8 @@ class DaskExecutor(Executor):
         """Start a cluster of ``workers`` processes on this machine, listening on 127.0.0.1.
 
         Each worker has one thread; the compiled kernels in each use ``cores // workers``
-        threads (``NUMBA_NUM_THREADS``), so the machine is not oversubscribed.
+        threads (``NUMBA_NUM_THREADS`` and ``OMP_NUM_THREADS``), so the machine is not
+        oversubscribed.
 
         Raises:
             InvalidInputError: for fewer than one worker.
@@ -343,7 +328,8 @@ class DaskExecutor(Executor):
                 # no dashboard; the scheduler's small HTTP server on a free loopback port
                 scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
                 silence_logs=logging.ERROR,
-                env={"NUMBA_NUM_THREADS": str(threads)},
+                # Dask's nanny sets OMP_NUM_THREADS=1; numba's OpenMP layer follows it
+                env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)},
             )
             client = distributed.Client(cluster, set_as_default=False)
         except Exception as exc:
@@ -467,7 +453,8 @@ class DaskExecutor(Executor):
         done: dict[int, R] = {}
         by_worker: Counter[str] = Counter()
         compute = 0.0
-        queue = distributed.as_completed(loop=client.loop)
+        # Results come back with the completions, gathered in batches by the client's loop.
+        queue = distributed.as_completed(loop=client.loop, with_results=True, raise_errors=False)
         submitted = merged = 0
 
         def submit(i: int) -> None:
@@ -487,16 +474,17 @@ class DaskExecutor(Executor):
             while submitted < min(window, len(tasks)):
                 submit(submitted)
                 submitted += 1
-            for future in queue:
+            for future, value in queue:
                 i = index[future.key]
                 if future.status == "error":
-                    raise ChunkError(i, describe(tasks[i]), _remote_error(future))
+                    cause = value if isinstance(value, BaseException) else _remote_error(future)
+                    raise ChunkError(i, describe(tasks[i]), cause)
                 if future.status != "finished":
                     raise ExecutorError(
                         f"chunk {i} ({describe(tasks[i])}) was {future.status} by the scheduler "
                         f"at {self.address}; rerun the sweep"
                     )
-                where, seconds, result = future.result()
+                where, seconds, result = value
                 del futures[i]
                 future.release()
                 by_worker[where] += 1
