@@ -33,6 +33,8 @@ NOT_RUN = {
     "cluster at that address; test_executor starts dask scheduler and dask worker itself",
     "ftarm atlas --force --workers 2": "rewrites the committed docs/atlas.md on a local cluster; "
     "test_executor compares the cluster's atlas rows with the embedded ones",
+    "ftarm audit panda --samples 100000000 --scheduler tls://scheduler.example.org:8786": "needs "
+    "a running TLS cluster; test_executor starts dask scheduler and dask worker itself",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
