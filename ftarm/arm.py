@@ -475,7 +475,7 @@ def load_arm(
     joints: Sequence[str] | None = None,
     task: str | None = None,
     length: float | None = None,
-    locked: Mapping[str, float] | None = None,
+    fixed: Mapping[str, float] | None = None,
     format: str = "auto",
     xacro_args: Mapping[str, str] | None = None,
 ) -> Arm:
@@ -491,7 +491,7 @@ def load_arm(
             from the root to the tip). Other joints are held fixed.
         task: Task space name or row list (default: the registry's, or ``"pose"``).
         length: Characteristic length ``L`` [m] (default: the registry's, or 0.5).
-        locked: Values [rad or m] for the joints held fixed (default: the registry's, or 0
+        fixed: Values [rad or m] for the joints held fixed (default: the registry's, or 0
             moved inside the joint's limits).
         format: ``"auto"`` (``.xacro`` files are xacro, others URDF), ``"urdf"``,
             ``"xacro"`` or ``"mjcf"``; only for files.
@@ -512,10 +512,10 @@ def load_arm(
     if spec is None and format == "auto" and not _looks_like_path(key):
         spec = get_spec(key)  # raises RobotNotFoundError with suggestions
     if spec is not None:
-        return _registry_arm(spec, tip, joints, task, length, locked)
+        return _registry_arm(spec, tip, joints, task, length, fixed)
     beside = spec_beside(Path(key)) if format == "auto" and Path(key).is_file() else None
     if beside is not None:  # a registry-format TOML, or a URDF with its TOML beside it
-        return _registry_arm(beside, tip, joints, task, length, locked, cached=False)
+        return _registry_arm(beside, tip, joints, task, length, fixed, cached=False)
     task_space = resolve_task(
         DEFAULT_TASK if task is None else task, DEFAULT_LENGTH if length is None else length
     )
@@ -525,7 +525,7 @@ def load_arm(
         name=source.name,
         tip=tip,
         joints=joints,
-        fixed=locked,
+        fixed=fixed,
         mimic=source.mimic,
         length=task_space.length,
         label=source.path.name,
@@ -554,7 +554,7 @@ def _registry_arm(
     joints: Sequence[str] | None,
     task: str | None,
     length: float | None,
-    locked: Mapping[str, float] | None,
+    fixed: Mapping[str, float] | None,
     *,
     cached: bool = True,
 ) -> Arm:
@@ -562,7 +562,7 @@ def _registry_arm(
         spec.task if task is None else task, spec.length if length is None else length
     )
     chain = tuple(joints) if joints is not None else spec.joints
-    held = tuple(sorted({**spec.locked, **(locked or {})}.items()))
+    held = tuple(sorted({**spec.fixed, **(fixed or {})}.items()))
     tip_name = spec.tip if tip is None else tip
     if cached:
         kin = _cached_model(spec.name, tip_name, chain, held)

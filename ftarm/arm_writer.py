@@ -240,7 +240,7 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
         f'task = "{arm.task}"',
         f"length = {_toml_float(arm.length)}",
         "",
-        "[locked]",
+        "[fixed]",
         "",
         "[poses]",
         f"nominal = [{zeros}]",

@@ -147,7 +147,7 @@ class CollisionModel:
             pin.GeometryType.COLLISION,
             package_dirs=[str(p) for p in kin.package_dirs],
         )
-        locked = [full.getJointId(name) for name in kin.locked]
+        locked = [full.getJointId(name) for name in kin.fixed]
         if locked:
             model, (geom,) = pin.buildReducedModel(full, [geom], locked, kin.full_q)
         else:

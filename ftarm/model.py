@@ -56,7 +56,7 @@ class ArmModel:
         full_q: Configuration of ``full_model`` holding the fixed joints' values.
         tip: Tip frame name.
         joint_names: Arm joints, root to tip.
-        locked: Values of the joints the model holds fixed [rad or m].
+        fixed: Values of the joints the model holds still (not arm joints) [rad or m].
         prismatic: Which arm joints are prismatic.
         continuous: Which arm joints are continuous (no limits; two Pinocchio coordinates).
         lower: Lower limits [rad or m]; ``-pi`` for continuous joints.
@@ -76,7 +76,7 @@ class ArmModel:
     full_q: NDArray[np.float64]
     tip: str
     joint_names: tuple[str, ...]
-    locked: Mapping[str, float]
+    fixed: Mapping[str, float]
     prismatic: NDArray[np.bool_]
     continuous: NDArray[np.bool_]
     lower: NDArray[np.float64]
@@ -84,6 +84,11 @@ class ArmModel:
     xml: str | None = field(default=None, repr=False)
     geometry: Any = field(default=None, repr=False)
     format: str = "urdf"
+
+    @property
+    def locked(self) -> Mapping[str, float]:
+        """Deprecated name of :attr:`fixed` (in ftarm, "locked" means a failed joint)."""
+        return self.fixed
 
     def visual_geometry(self) -> Any:
         """The visual ``pin.GeometryModel`` of the whole robot (``full_model``).
@@ -261,13 +266,13 @@ def _fixed_value(full: Any, jid: int, fixed: Mapping[str, float]) -> float:
         value = float(fixed.get(name, min(max(0.0, lo), hi)))
         if not lo - LIMIT_TOL <= value <= hi + LIMIT_TOL:
             raise InvalidInputError(
-                f"locked joint {name!r} = {value} is outside its limits [{lo:.6g}, {hi:.6g}]"
+                f"fixed joint {name!r} = {value} is outside its limits [{lo:.6g}, {hi:.6g}]"
             )
         return value
     if joint.nq > 2 and name in fixed:
         raise ModelError(
             f"joint {name!r} has {joint.nq} coordinates (a floating or planar joint); it is "
-            "held at its neutral placement and cannot take a value in [locked]"
+            "held at its neutral placement and cannot take a value in [fixed]"
         )
     return float(fixed.get(name, 0.0))
 
@@ -296,7 +301,7 @@ def reference_configuration(
     for name in fixed:
         if name not in names:
             raise JointNotFoundError(
-                f"locked joint {name!r} is not a movable joint of {label}; {suggest(name, names)}"
+                f"fixed joint {name!r} is not a movable joint of {label}; {suggest(name, names)}"
             )
     q_ref = pin.neutral(full)
     ids = []
@@ -456,7 +461,7 @@ def build_arm_model(
         full_q=_read_only(q_ref),
         tip=tip,
         joint_names=arm_joints,
-        locked=MappingProxyType({full.names[j]: _joint_value(full, q_ref, j) for j in fixed_ids}),
+        fixed=MappingProxyType({full.names[j]: _joint_value(full, q_ref, j) for j in fixed_ids}),
         prismatic=_read_only(prismatic),
         continuous=_read_only(continuous),
         lower=_read_only(lower),

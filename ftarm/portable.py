@@ -74,7 +74,7 @@ class PortableArm:
         kin = arm.kin
         full = kin.full_model
         fixed = []
-        for name, value in kin.locked.items():
+        for name, value in kin.fixed.items():
             if full.joints[full.getJointId(name)].nq <= 2:  # floating, planar: neutral
                 fixed.append((name, float(value)))
         d = arm.defaults

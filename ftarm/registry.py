@@ -39,7 +39,7 @@ class RobotSpec:
         package_dirs: Folders that resolve ``package://`` mesh URIs.
         tip: Tip frame name.
         joints: The arm's joints, root to tip.
-        locked: Values [rad or m] of every other movable joint.
+        fixed: Values [rad or m] of every other movable joint (the ``[fixed]`` table).
         task: Default task space name.
         length: Default characteristic length [m].
         poses: Named poses, one value per arm joint [rad or m].
@@ -57,7 +57,7 @@ class RobotSpec:
     package_dirs: tuple[Path, ...]
     tip: str
     joints: tuple[str, ...]
-    locked: dict[str, float]
+    fixed: dict[str, float]
     task: str
     length: float
     poses: dict[str, tuple[float, ...]]
@@ -129,7 +129,8 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             package_dirs=package_dirs,
             tip=raw["tip"],
             joints=joints,
-            locked={k: float(v) for k, v in raw.get("locked", {}).items()},
+            # "[locked]" is the table's old name (ftarm 0.1 registry files)
+            fixed={k: float(v) for k, v in raw.get("fixed", raw.get("locked", {})).items()},
             task=raw["task"],
             length=float(raw["length"]),
             poses=poses,

@@ -236,7 +236,7 @@ def test_tip_pose_matches_full_model_with_locked_joints(name: str) -> None:
     spec = get_spec(name)
     for q in random_configs(arm, 2, seed=31):
         qf = pin.neutral(full)
-        values = {**spec.locked, **dict(zip(arm.joint_names, q, strict=True))}
+        values = {**spec.fixed, **dict(zip(arm.joint_names, q, strict=True))}
         for jid in range(1, full.njoints):
             joint = full.joints[jid]
             v = values.get(full.names[jid], 0.0)
@@ -462,10 +462,10 @@ def test_load_urdf_path_object_and_registry_file() -> None:
 def test_load_urdf_tip_subset_and_locked(tmp_path: Path) -> None:
     path = _write(tmp_path, PLANAR_3R)
     whole = load_arm(path)
-    arm = load_arm(path, tip="ee", joints=["j1", "j3"], locked={"j2": 0.5})
+    arm = load_arm(path, tip="ee", joints=["j1", "j3"], fixed={"j2": 0.5})
     assert arm.joint_names == ("j1", "j3")
     assert arm.n == 2
-    assert dict(arm.kin.locked) == {"j2": 0.5}
+    assert dict(arm.kin.fixed) == {"j2": 0.5}
     assert arm.kin.model.nq == 2
     q = np.array([0.2, -0.9])
     np.testing.assert_allclose(
@@ -479,7 +479,7 @@ def test_load_urdf_inner_tip_locks_outer_joints(tmp_path: Path) -> None:
     path = _write(tmp_path, PLANAR_3R)
     arm = load_arm(path, tip="link2")
     assert arm.joint_names == ("j1", "j2")
-    assert dict(arm.kin.locked) == {"j3": 0.0}
+    assert dict(arm.kin.fixed) == {"j3": 0.0}
     # the link2 frame sits at joint j2, A[0] from the base; j3 and the last links do not count
     _, p = arm.tip_pose([0.0, 0.0])
     np.testing.assert_allclose(p, [A[0], 0, 0], atol=1e-15)
@@ -491,7 +491,7 @@ def test_load_branched_with_tip(tmp_path: Path) -> None:
     path = _write(tmp_path, BRANCHED)
     arm = load_arm(path, tip="left_tip")
     assert arm.joint_names == ("jl1", "jl2")
-    assert set(arm.kin.locked) == {"jr1", "jr2"}
+    assert set(arm.kin.fixed) == {"jr1", "jr2"}
     right = load_arm(path, tip="right_tip")
     assert right.joint_names == ("jr1", "jr2")
     _, p = right.tip_pose([0.0, 0.0])
@@ -502,7 +502,7 @@ def test_mimic_joint_is_locked_by_default(tmp_path: Path) -> None:
     path = _write(tmp_path, MIMIC)
     arm = load_arm(path)
     assert arm.joint_names == ("j1", "j3")
-    assert "j2" in arm.kin.locked
+    assert "j2" in arm.kin.fixed
 
 
 # --------------------------------------------------------------------------------------------
@@ -612,13 +612,13 @@ def test_joint_named_twice(tmp_path: Path) -> None:
 def test_unknown_locked_joint(tmp_path: Path) -> None:
     path = _write(tmp_path, PLANAR_3R)
     with pytest.raises(JointNotFoundError, match="'jx'"):
-        load_arm(path, joints=["j1", "j2"], locked={"jx": 0.0})
+        load_arm(path, joints=["j1", "j2"], fixed={"jx": 0.0})
 
 
 def test_locked_value_outside_limits(tmp_path: Path) -> None:
     path = _write(tmp_path, PLANAR_3R)
     with pytest.raises(InvalidInputError) as exc:
-        load_arm(path, joints=["j1", "j2"], locked={"j3": 3.0})
+        load_arm(path, joints=["j1", "j2"], fixed={"j3": 3.0})
     assert "'j3'" in str(exc.value)
 
 

@@ -37,9 +37,9 @@ def reload_locked(arm: Arm, path: Path, joint: str) -> Arm:
     """Load the written file with the remaining arm joints, other joints as in ``arm``."""
     movable = set(read_urdf(path).movable)
     assert joint not in movable
-    locked = {k: v for k, v in arm.kin.locked.items() if k in movable}
+    fixed = {k: v for k, v in arm.kin.fixed.items() if k in movable}
     rest = [j for j in arm.joint_names if j != joint]
-    return load_arm(str(path), tip=arm.tip, joints=rest, locked=locked)
+    return load_arm(str(path), tip=arm.tip, joints=rest, fixed=fixed)
 
 
 def joint_elements(path: Path) -> dict[str, ET.Element]:
@@ -104,10 +104,10 @@ def test_reload_keeps_the_locked_values_of_other_joints(tmp_path):
         "wheel_left_joint": 0.0,
         "wheel_right_joint": 0.0,
     }
-    assert dict(arm.kin.locked) == pytest.approx(stated, abs=1e-12)
+    assert dict(arm.kin.fixed) == pytest.approx(stated, abs=1e-12)
     out = write_locked_urdf(arm, "torso_lift_joint", 0.2, tmp_path / "tiago_locked.urdf")
     reloaded = reload_locked(arm, out, "torso_lift_joint")
-    assert dict(reloaded.kin.locked) == pytest.approx(stated, abs=1e-12)
+    assert dict(reloaded.kin.fixed) == pytest.approx(stated, abs=1e-12)
 
 
 def test_joint_motion_is_a_rigid_transform():

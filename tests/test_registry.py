@@ -112,9 +112,9 @@ def test_entry_joints_and_locked_match_the_urdf(name: str) -> None:
     movable = {j for j, t in types.items() if t in ("revolute", "continuous", "prismatic")}
     for j in spec.joints:
         assert j in movable, f"{name}: arm joint {j!r} is not a movable URDF joint"
-    assert not set(spec.locked) & set(spec.joints)
-    # README: [locked] lists every non-fixed URDF joint that is not an arm joint
-    assert set(spec.locked) == movable - set(spec.joints)
+    assert not set(spec.fixed) & set(spec.joints)
+    # README: [fixed] lists every non-fixed URDF joint that is not an arm joint
+    assert set(spec.fixed) == movable - set(spec.joints)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -182,12 +182,12 @@ def test_locked_values_inside_limits(name: str) -> None:
     root = ET.parse(spec.urdf).getroot()
     for joint in root.findall("joint"):
         jname = joint.get("name")
-        if jname not in spec.locked or joint.get("type") == "continuous":
+        if jname not in spec.fixed or joint.get("type") == "continuous":
             continue
         limit = joint.find("limit")
         assert limit is not None, f"{name}: {jname} has no <limit>"
         lo, hi = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
-        assert lo - 1e-9 <= spec.locked[jname] <= hi + 1e-9, f"{name}: {jname}"
+        assert lo - 1e-9 <= spec.fixed[jname] <= hi + 1e-9, f"{name}: {jname}"
 
 
 def test_kinova_has_no_zero_pose_and_continuous_joints() -> None:

@@ -112,7 +112,7 @@ def test_from_pinocchio_panda_model_gives_the_registry_panda() -> None:
     arm = Arm.from_pinocchio(model, "panda_hand_tcp", task="pose", length=0.5)
     reg = load_arm("panda")
     assert arm.kin.format == "pinocchio" and arm.kin.urdf is None
-    assert dict(arm.kin.locked) == pytest.approx(dict(reg.kin.locked))
+    assert dict(arm.kin.fixed) == pytest.approx(dict(reg.kin.fixed))
     assert_same_arm(arm, reg)
     q = reg.pose("ready")
     assert float(fault_tolerance(arm.jacobian(q)).worst_case) == pytest.approx(
@@ -139,7 +139,7 @@ def test_from_pinocchio_options(tmp_path: Path) -> None:
         poses={"home": [0.1, 0.2]},
     )  # fmt: skip
     assert (arm.name, arm.tip, arm.joint_names, arm.m) == ("mine", "tip", ("j1", "j3"), 3)
-    assert dict(arm.kin.locked) == {"j2": 0.4}
+    assert dict(arm.kin.fixed) == {"j2": 0.4}
     np.testing.assert_array_equal(arm.pose("home"), [0.1, 0.2])
     whole = Arm.from_pinocchio(model, task="position")
     np.testing.assert_allclose(
