@@ -336,6 +336,41 @@ def _optimality(
     return float(np.linalg.norm(G.T @ lam)), tuple(int(a) for a in active)
 
 
+def _global_stage(
+    problem: _Problem,
+    points: SobolPoints,
+    samples: int,
+    pool: int,
+    progress: ProgressCallback | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The best ``pool`` of ``samples`` Sobol poses and their objective values.
+
+    The samples stream in chunks and only a bounded pool of the best is kept, so memory does
+    not grow with the effort.
+    """
+    arm = problem.arm
+    best_Q = np.empty((0, arm.n))
+    best_v = np.empty(0)
+    chunk = 4096
+    for i in range(0, samples, chunk):
+        Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
+        ft = fault_tolerance(
+            arm.jacobians(Q, method="compiled"),
+            problem.failures,
+            max_subsets=problem.max_subsets,
+            method="compiled",
+        )
+        v = np.min(problem.objective.values(ft), axis=-1)
+        best_Q = np.concatenate((best_Q, Q))
+        best_v = np.concatenate((best_v, v))
+        if len(best_v) > pool:
+            keep = np.argsort(-best_v, kind="stable")[:pool]
+            best_Q, best_v = best_Q[keep], best_v[keep]
+        if progress is not None:
+            progress("global", min(i + chunk, samples), samples)
+    return best_Q, best_v
+
+
 def check_search(
     arm: Arm,
     *,
@@ -413,28 +448,7 @@ def optimize_pose(
     span = arm.kin.upper - arm.kin.lower
 
     if target_arr is None:
-        # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
-        # does not grow with the effort.
-        pool = max(64, 32 * starts)
-        best_Q = np.empty((0, arm.n))
-        best_v = np.empty(0)
-        chunk = 4096
-        for i in range(0, samples, chunk):
-            Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
-            ft = fault_tolerance(
-                arm.jacobians(Q, method="compiled"),
-                failures,
-                max_subsets=max_subsets,
-                method="compiled",
-            )
-            v = np.min(chosen.values(ft), axis=-1)
-            best_Q = np.concatenate((best_Q, Q))
-            best_v = np.concatenate((best_v, v))
-            if len(best_v) > pool:
-                keep = np.argsort(-best_v, kind="stable")[:pool]
-                best_Q, best_v = best_Q[keep], best_v[keep]
-            if progress is not None:
-                progress("global", min(i + chunk, samples), samples)
+        best_Q, best_v = _global_stage(problem, points, samples, max(64, 32 * starts), progress)
         seeds = _distinct_best(best_Q, best_v, starts, span)
     else:
         tries = max(4 * starts, 32)

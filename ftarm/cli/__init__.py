@@ -106,47 +106,48 @@ def error_message(exc: FtarmError) -> str:
     return message
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0, 1 or 2).
-
-    Args:
-        argv: Arguments without the program name (default: ``sys.argv[1:]``).
-    """
+def _arguments(argv: Sequence[str] | None) -> tuple[list[str], bool]:
+    """The arguments for click, with ``--debug`` moved first, and whether it was given."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
     if debug:  # accepted anywhere on the line, not only before the command
         args = ["--debug", *[a for a in args if a != "--debug"]]
     if not [a for a in args if a != "--debug"]:
         args.append("--help")
+    return args, debug
+
+
+def _failure(exc: Exception) -> tuple[str, int]:
+    """The one-line message and exit status of an error that ended a command."""
+    if isinstance(exc, click.ClickException):
+        return f"{' '.join(exc.format_message().split())} (see 'ftarm --help')", 2
+    if isinstance(exc, FtarmError):
+        return error_message(exc), exc.exit_status
+    detail = " ".join(str(exc).split())
+    return (
+        f"internal error ({type(exc).__name__}: {detail}); rerun with --debug and report it",
+        1,
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status (0, 1 or 2).
+
+    Args:
+        argv: Arguments without the program name (default: ``sys.argv[1:]``).
+    """
+    args, debug = _arguments(argv)
     try:
         result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("ftarm: error: interrupted", err=True)
         return 1
-    except click.ClickException as exc:
+    except Exception as exc:  # the one place that turns an error, or a bug, into one line
         if debug:
             raise
-        message = " ".join(exc.format_message().split())
-        click.echo(f"ftarm: error: {message} (see 'ftarm --help')", err=True)
-        return 2
-    except FtarmError as exc:
-        if debug:
-            raise
-        click.echo(f"ftarm: error: {error_message(exc)}", err=True)
-        return exc.exit_status
-    except KeyboardInterrupt:
-        click.echo("ftarm: error: interrupted", err=True)
-        return 1
-    except Exception as exc:  # the one place that turns a bug into a clean message
-        if debug:
-            raise
-        detail = " ".join(str(exc).split())
-        click.echo(
-            f"ftarm: error: internal error ({type(exc).__name__}: {detail}); "
-            "rerun with --debug and report it",
-            err=True,
-        )
-        return 1
+        message, status = _failure(exc)
+        click.echo(f"ftarm: error: {message}", err=True)
+        return status
     return int(result) if isinstance(result, int) else 0

@@ -132,20 +132,7 @@ def audit_cmd(
     manipulability and the task direction that loses most; then the worst case, the critical
     joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency.
     """
-    from ftarm import audit as audit_mod
-
-    if samples is not None and trajectory is not None:
-        raise click.UsageError("give --samples or --trajectory, not both")
-    if (samples is not None or trajectory is not None) and (
-        pose_name is not None or q_text is not None
-    ):
-        raise click.UsageError(
-            "--pose and --q are for one pose; not with --samples or --trajectory"
-        )
-    if table_format is not None and samples is None:
-        raise click.UsageError("--format goes with --samples (a workspace audit)")
-    if placement.given and samples is None:
-        raise click.UsageError("--workers and --scheduler go with --samples")
+    _check_modes(samples, trajectory, pose_name, q_text, table_format, placement)
     arm = load_robot(ref)
     if samples is not None:
         _audit_workspace(
@@ -169,10 +156,46 @@ def audit_cmd(
         return
     if out is not None:
         raise click.UsageError("--out goes with --samples or --trajectory")
-    q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
-    result = audit_mod.audit_pose(
-        arm, q, failures=failures, within_limits=not allow_outside_limits, max_subsets=max_subsets
-    )
+    _audit_pose(arm, pose_name, q_text, allow_outside_limits, failures, max_subsets, as_json)
+
+
+def _check_modes(
+    samples: int | None,
+    trajectory: str | None,
+    pose_name: str | None,
+    q_text: str | None,
+    table_format: str | None,
+    placement: Placement,
+) -> None:
+    """Usage errors of ``audit``: the options of one mode given with another."""
+    if samples is not None and trajectory is not None:
+        raise click.UsageError("give --samples or --trajectory, not both")
+    if (samples is not None or trajectory is not None) and (
+        pose_name is not None or q_text is not None
+    ):
+        raise click.UsageError(
+            "--pose and --q are for one pose; not with --samples or --trajectory"
+        )
+    if table_format is not None and samples is None:
+        raise click.UsageError("--format goes with --samples (a workspace audit)")
+    if placement.given and samples is None:
+        raise click.UsageError("--workers and --scheduler go with --samples")
+
+
+def _audit_pose(
+    arm: Any,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    failures: int,
+    max_subsets: int,
+    as_json: bool,
+) -> None:
+    """``audit`` at one pose: a row per joint (or per locked subset), then the summary."""
+    from ftarm.audit import audit_pose
+
+    q, label = resolve_q(arm, pose_name, q_text, allow)
+    result = audit_pose(arm, q, failures=failures, within_limits=not allow, max_subsets=max_subsets)
     if as_json:
         emit_json(result.to_dict())
         return
@@ -184,8 +207,25 @@ def audit_cmd(
     )
     click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
     click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
+    head, rows = _pose_rows(arm, ft)
+    click.echo(format_table(head, rows, digits=4))
+    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    click.echo(
+        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
+        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    )
+    if ft.ideal == 0:
+        click.echo(
+            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
+            f"{failures} joint(s) leaves it unable to move in some direction"
+        )
+
+
+def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
+    """The table of a pose audit: one row per joint, or the 15 weakest locked subsets."""
+    rows_names = arm.task.row_names
     share = ft.locked_share
-    if failures == 1:
+    if ft.failures == 1:
         rows = [
             [
                 name,
@@ -213,17 +253,7 @@ def audit_cmd(
             for i in order
         ]
         head = ["locked joints (15 weakest)", "f_sigma_m", "left", "worst direction"]
-    click.echo(format_table(head, rows, digits=4))
-    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
-    click.echo(
-        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
-        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
-    )
-    if ft.ideal == 0:
-        click.echo(
-            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
-            f"{failures} joint(s) leaves it unable to move in some direction"
-        )
+    return head, rows
 
 
 def _audit_workspace(

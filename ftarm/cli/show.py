@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 import time
 import webbrowser
+from typing import Any
 
 import click
 
@@ -28,6 +29,50 @@ def _wait() -> None:
     """Block until Ctrl-C (a function of its own so that tests can replace it)."""
     while True:
         time.sleep(3600)
+
+
+def _check_options(
+    lock: str | None, all_joints: bool, motion: str | None, html_path: str | None, force: bool
+) -> None:
+    """Usage errors of ``show``, before anything is loaded or started."""
+    from ftarm.files import check_writable
+
+    if all_joints and motion is not None:
+        raise click.UsageError("give --all or --motion, not both")
+    if lock is None and not all_joints:
+        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
+    if all_joints and lock is not None:
+        raise click.UsageError("--all locks every joint in turn; leave out --lock")
+    if html_path is not None:
+        check_writable(html_path, force=force)
+    elif force:
+        raise click.UsageError("--force goes with --html")
+
+
+def _draw(
+    viz: Any,
+    arm: Any,
+    q: Any,
+    joint: str | None,
+    motion: str | None,
+    radius: float,
+    scale: float | None,
+    label: str,
+) -> tuple[list[str], str]:
+    """Draw the scene (every failure when ``joint`` is None); its legend lines and title."""
+    from ftarm import viewer
+
+    if joint is None:
+        infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
+        lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
+            f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)" for i in infos
+        ]
+        return lines, f"ftarm show {arm.name} --all"
+    if motion == "circle":
+        circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
+        return list(circle.legend_text()), f"ftarm show {arm.name} --lock {joint} --motion circle"
+    info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
+    return list(info.legend_text()), f"ftarm show {arm.name} --lock {joint}"
 
 
 @click.command("show", context_settings=CONTEXT)
@@ -100,41 +145,15 @@ def show_cmd(
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
     """
     from ftarm import viewer
-    from ftarm.files import check_writable
 
-    if all_joints and motion is not None:
-        raise click.UsageError("give --all or --motion, not both")
-    if lock is None and not all_joints:
-        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
-    if all_joints and lock is not None:
-        raise click.UsageError("--all locks every joint in turn; leave out --lock")
-    if html_path is not None:
-        check_writable(html_path, force=force)
-    elif force:
-        raise click.UsageError("--force goes with --html")
+    _check_options(lock, all_joints, motion, html_path, force)
     arm = load_robot(ref)
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
     q, label = resolve_pose(arm, pose_name, q_text, allow_outside_limits, effort=BEST_POSE_EFFORT)
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
-        if all_joints:
-            infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
-            lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
-                f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)"
-                for i in infos
-            ]
-            title = f"ftarm show {arm.name} --all"
-        elif motion == "circle":
-            assert joint is not None
-            circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
-            lines = circle.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint} --motion circle"
-        else:
-            assert joint is not None
-            info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
-            lines = info.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint}"
+        lines, title = _draw(viz, arm, q, joint, motion, radius, scale, label)
         for line in lines:
             click.echo(line)
         if html_path is not None:
