@@ -6,7 +6,6 @@ import math
 from typing import Any
 
 import click
-import numpy as np
 
 from ftarm.cli.options import CONTEXT, emit_json
 from ftarm.report import format_table
@@ -130,6 +129,8 @@ def synthesize_cmd(
 
 
 def _print(arm: Any, paths: dict[str, Any], reloaded: float) -> None:
+    import numpy as np  # not at import time: ftarm --help does not need NumPy
+
     click.echo(
         f"Synthesised a {arm.n}-joint arm for the {arm.task} task (m = {arm.m}), optimal for "
         f"{arm.failures} locked joint(s); seed {arm.seed}, {arm.candidates} realisations "
