@@ -27,7 +27,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm._kernels import Method, use_compiled
-from ftarm.exceptions import InvalidInputError, suggest
+from ftarm.exceptions import InvalidInputError, OutsideLimitsError, suggest
 from ftarm.model import (
     LIMIT_TOL,
     ArmDefaults,
@@ -260,7 +260,9 @@ class Arm:
             ``q`` as a float array of shape ``(n,)``.
 
         Raises:
-            InvalidInputError: for a wrong length, NaN or inf, or a value outside the limits.
+            InvalidInputError: for a wrong length, NaN or inf.
+            OutsideLimitsError: for a value outside the limits (it carries the joint, the
+                value and the bounds).
         """
         try:
             arr = np.asarray(q, dtype=float)
@@ -281,10 +283,13 @@ class Arm:
             if bad.size:
                 i = int(bad[0])
                 unit = "m" if self.kin.prismatic[i] else "rad"
-                raise InvalidInputError(
-                    f"q[{i}] ({self.joint_names[i]}) = {arr[i]:.6g} {unit} is outside its limits "
-                    f"[{self.kin.lower[i]:.6g}, {self.kin.upper[i]:.6g}]; move it inside or pass "
-                    "--allow-outside-limits"
+                raise OutsideLimitsError(
+                    self.joint_names[i],
+                    i,
+                    float(arr[i]),
+                    float(self.kin.lower[i]),
+                    float(self.kin.upper[i]),
+                    unit,
                 )
         return arr
 
@@ -470,7 +475,7 @@ def load_arm(
     joints: Sequence[str] | None = None,
     task: str | None = None,
     length: float | None = None,
-    locked: Mapping[str, float] | None = None,
+    fixed: Mapping[str, float] | None = None,
     format: str = "auto",
     xacro_args: Mapping[str, str] | None = None,
 ) -> Arm:
@@ -486,7 +491,7 @@ def load_arm(
             from the root to the tip). Other joints are held fixed.
         task: Task space name or row list (default: the registry's, or ``"pose"``).
         length: Characteristic length ``L`` [m] (default: the registry's, or 0.5).
-        locked: Values [rad or m] for the joints held fixed (default: the registry's, or 0
+        fixed: Values [rad or m] for the joints held fixed (default: the registry's, or 0
             moved inside the joint's limits).
         format: ``"auto"`` (``.xacro`` files are xacro, others URDF), ``"urdf"``,
             ``"xacro"`` or ``"mjcf"``; only for files.
@@ -507,10 +512,10 @@ def load_arm(
     if spec is None and format == "auto" and not _looks_like_path(key):
         spec = get_spec(key)  # raises RobotNotFoundError with suggestions
     if spec is not None:
-        return _registry_arm(spec, tip, joints, task, length, locked)
+        return _registry_arm(spec, tip, joints, task, length, fixed)
     beside = spec_beside(Path(key)) if format == "auto" and Path(key).is_file() else None
     if beside is not None:  # a registry-format TOML, or a URDF with its TOML beside it
-        return _registry_arm(beside, tip, joints, task, length, locked, cached=False)
+        return _registry_arm(beside, tip, joints, task, length, fixed, cached=False)
     task_space = resolve_task(
         DEFAULT_TASK if task is None else task, DEFAULT_LENGTH if length is None else length
     )
@@ -520,7 +525,7 @@ def load_arm(
         name=source.name,
         tip=tip,
         joints=joints,
-        fixed=locked,
+        fixed=fixed,
         mimic=source.mimic,
         length=task_space.length,
         label=source.path.name,
@@ -549,7 +554,7 @@ def _registry_arm(
     joints: Sequence[str] | None,
     task: str | None,
     length: float | None,
-    locked: Mapping[str, float] | None,
+    fixed: Mapping[str, float] | None,
     *,
     cached: bool = True,
 ) -> Arm:
@@ -557,7 +562,7 @@ def _registry_arm(
         spec.task if task is None else task, spec.length if length is None else length
     )
     chain = tuple(joints) if joints is not None else spec.joints
-    held = tuple(sorted({**spec.locked, **(locked or {})}.items()))
+    held = tuple(sorted({**spec.fixed, **(fixed or {})}.items()))
     tip_name = spec.tip if tip is None else tip
     if cached:
         kin = _cached_model(spec.name, tip_name, chain, held)

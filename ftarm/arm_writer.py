@@ -223,7 +223,7 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
         f'task = "{arm.task}"',
         f"length = {_toml_float(arm.length)}",
         "",
-        "[locked]",
+        "[fixed]",
         "",
         "[poses]",
         f"nominal = [{zeros}]",

@@ -150,21 +150,9 @@ def audit_cmd(
     the closest pair of links (or link and obstacle of the cell) on the exact meshes. Along a
     trajectory, the same clearance at every step.
     """
-    from ftarm import audit as audit_mod
     from ftarm.collision import arm_collision_model, has_geometry_source
 
-    if samples is not None and trajectory is not None:
-        raise click.UsageError("give --samples or --trajectory, not both")
-    if (samples is not None or trajectory is not None) and (
-        pose_name is not None or q_text is not None
-    ):
-        raise click.UsageError(
-            "--pose and --q are for one pose; not with --samples or --trajectory"
-        )
-    if table_format is not None and samples is None:
-        raise click.UsageError("--format goes with --samples (a workspace audit)")
-    if placement.given and samples is None:
-        raise click.UsageError("--workers and --scheduler go with --samples")
+    _check_modes(samples, trajectory, pose_name, q_text, table_format, placement)
     if collision_free and samples is None:
         raise click.UsageError("--collision-free goes with --samples")
     if not clearance >= 0:
@@ -206,14 +194,54 @@ def audit_cmd(
         return
     if out is not None:
         raise click.UsageError("--out goes with --samples or --trajectory")
-    q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
-    result = audit_mod.audit_pose(
+    _audit_pose(arm, pose_name, q_text, allow_outside_limits, failures, max_subsets, as_json, model)
+
+
+def _check_modes(
+    samples: int | None,
+    trajectory: str | None,
+    pose_name: str | None,
+    q_text: str | None,
+    table_format: str | None,
+    placement: Placement,
+) -> None:
+    """Usage errors of ``audit``: the options of one mode given with another."""
+    if samples is not None and trajectory is not None:
+        raise click.UsageError("give --samples or --trajectory, not both")
+    if (samples is not None or trajectory is not None) and (
+        pose_name is not None or q_text is not None
+    ):
+        raise click.UsageError(
+            "--pose and --q are for one pose; not with --samples or --trajectory"
+        )
+    if table_format is not None and samples is None:
+        raise click.UsageError("--format goes with --samples (a workspace audit)")
+    if placement.given and samples is None:
+        raise click.UsageError("--workers and --scheduler go with --samples")
+
+
+def _audit_pose(
+    arm: Any,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    failures: int,
+    max_subsets: int,
+    as_json: bool,
+    model: Any,
+) -> None:
+    """``audit`` at one pose: a row per joint (or per locked subset), the summary, and the
+    closest pair of the collision ``model`` (``None`` for an arm without collision geometry)."""
+    from ftarm.audit import audit_pose
+
+    q, label = resolve_q(arm, pose_name, q_text, allow)
+    result = audit_pose(
         arm,
         q,
         failures=failures,
-        within_limits=not allow_outside_limits,
+        within_limits=not allow,
         max_subsets=max_subsets,
-        collisions=collisions,
+        collisions=model if model is not None and model.n_pairs else None,
     )
     if as_json:
         emit_json(result.to_dict())
@@ -226,8 +254,26 @@ def audit_cmd(
     )
     click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
     click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
+    head, rows = _pose_rows(arm, ft)
+    click.echo(format_table(head, rows, digits=4))
+    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    click.echo(
+        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
+        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    )
+    if ft.ideal == 0:
+        click.echo(
+            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
+            f"{failures} joint(s) leaves it unable to move in some direction"
+        )
+    click.echo(_clearance_line(result.clearance, model))
+
+
+def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
+    """The table of a pose audit: one row per joint, or the 15 weakest locked subsets."""
+    rows_names = arm.task.row_names
     share = ft.locked_share
-    if failures == 1:
+    if ft.failures == 1:
         rows = [
             [
                 name,
@@ -255,18 +301,7 @@ def audit_cmd(
             for i in order
         ]
         head = ["locked joints (15 weakest)", "f_sigma_m", "left", "worst direction"]
-    click.echo(format_table(head, rows, digits=4))
-    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
-    click.echo(
-        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
-        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
-    )
-    if ft.ideal == 0:
-        click.echo(
-            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
-            f"{failures} joint(s) leaves it unable to move in some direction"
-        )
-    click.echo(_clearance_line(result.clearance, model))
+    return head, rows
 
 
 def _clearance_line(clearance: Any, model: Any) -> str:

@@ -16,16 +16,15 @@ from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
     cell_options,
-    compile_kernels_once,
     load_cell_choice,
     load_robot,
     pose_options,
-    resolve_q,
+    resolve_pose,
     robot_options,
 )
 
-#: Search budget [s] of ``--pose best``.
-BEST_POSE_BUDGET = 1.0
+#: Search effort (unitless, about a second) of ``--pose best``.
+BEST_POSE_EFFORT = 1.0
 
 
 def _wait() -> None:
@@ -34,21 +33,71 @@ def _wait() -> None:
         time.sleep(3600)
 
 
-def _pose(
-    arm: Any, pose_name: str | None, q_text: str | None, allow: bool, constraints: Any
-) -> tuple[Any, str]:
-    if pose_name == "best":
-        if q_text is not None:
-            raise click.UsageError("give --pose or --q, not both")
-        from ftarm.optimize import optimize_pose
+def _check_options(
+    lock: str | None,
+    all_joints: bool,
+    motion: str | None,
+    html_path: str | None,
+    force: bool,
+    map_file: str | None,
+) -> None:
+    """Usage errors of ``show``, before anything is loaded or started."""
+    from ftarm.files import check_writable
 
-        compile_kernels_once()
-        click.echo(
-            f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
-        )
-        best = optimize_pose(arm, budget=BEST_POSE_BUDGET, constraints=constraints)
-        return best.q, "the best pose (ftarm optimize)"
-    return resolve_q(arm, pose_name, q_text, allow)
+    if all_joints and motion is not None:
+        raise click.UsageError("give --all or --motion, not both")
+    if lock is None and not all_joints and map_file is None:
+        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
+    if all_joints and lock is not None:
+        raise click.UsageError("--all locks every joint in turn; leave out --lock")
+    if html_path is not None:
+        check_writable(html_path, force=force)
+    elif force:
+        raise click.UsageError("--force goes with --html")
+
+
+def _draw(
+    viz: Any,
+    arm: Any,
+    q: Any,
+    joint: str | None,
+    motion: str | None,
+    radius: float,
+    scale: float | None,
+    label: str,
+) -> tuple[list[str], str]:
+    """Draw the scene (every failure when ``joint`` is None); its legend lines and title."""
+    from ftarm import viewer
+
+    if joint is None:
+        infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
+        lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
+            f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)" for i in infos
+        ]
+        return lines, f"ftarm show {arm.name} --all"
+    if motion == "circle":
+        circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
+        return list(circle.legend_text()), f"ftarm show {arm.name} --lock {joint} --motion circle"
+    info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
+    return list(info.legend_text()), f"ftarm show {arm.name} --lock {joint}"
+
+
+def _clearance_lines(viz: Any, model: Any, q: Any) -> list[str]:
+    """Draw the closest pair (a line between its witness points); the legend line for it."""
+    import numpy as np
+
+    from ftarm import viewer
+    from ftarm.collision import Clearance
+
+    report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
+    viewer.draw_closest_pair(viz, report)
+    if report.closest is None:
+        return ["clearance: this arm has no collision geometry; nothing to draw"]
+    a, b = report.closest.pair
+    return [
+        f"closest pair: {a} and {b}, {report.min_distance * 1e3:.1f} mm apart "
+        "(exact meshes; the red line)"
+    ]
 
 
 def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
@@ -82,7 +131,7 @@ def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
     "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
 )
 @pose_options(
-    best=f"the most fault-tolerant pose ftarm optimize finds in about {BEST_POSE_BUDGET:g} s"
+    best=f"the most fault-tolerant pose ftarm optimize finds with effort {BEST_POSE_EFFORT:g}"
 )
 @click.option(
     "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
@@ -168,23 +217,11 @@ def show_cmd(
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
     """
     from ftarm import viewer
-    from ftarm.files import check_writable
 
-    if all_joints and motion is not None:
-        raise click.UsageError("give --all or --motion, not both")
-    if lock is None and not all_joints and map_file is None:
-        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
-    if all_joints and lock is not None:
-        raise click.UsageError("--all locks every joint in turn; leave out --lock")
-    if html_path is not None:
-        check_writable(html_path, force=force)
-    elif force:
-        raise click.UsageError("--force goes with --html")
+    _check_options(lock, all_joints, motion, html_path, force, map_file)
     from pathlib import Path
 
-    import numpy as np
-
-    from ftarm.collision import Clearance, arm_collision_model, has_geometry_source
+    from ftarm.collision import arm_collision_model, has_geometry_source
     from ftarm.constraints import Constraints
 
     cell = load_cell_choice(cell_file, no_cell)
@@ -208,44 +245,26 @@ def show_cmd(
     if has_geometry_source(arm.kin):
         model = arm_collision_model(arm, cell=cell, srdf=srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
-    q, label = _pose(arm, pose_name, q_text, allow_outside_limits, constraints)
+    q, label = resolve_pose(
+        arm,
+        pose_name,
+        q_text,
+        allow_outside_limits,
+        effort=BEST_POSE_EFFORT,
+        constraints=constraints,
+    )
     if work is not None and at_best:
         label = "the best cell of the map"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
-        if all_joints:
-            infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
-            lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
-                f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)"
-                for i in infos
-            ]
-            title = f"ftarm show {arm.name} --all"
-        elif motion == "circle":
-            assert joint is not None
-            circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
-            lines = circle.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint} --motion circle"
-        else:
-            assert joint is not None
-            info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
-            lines = info.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint}"
+        lines, title = _draw(viz, arm, q, joint, motion, radius, scale, label)
         if model is not None:
             viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
         if work is not None:
             lines += _map_lines(viz, work, map_file)
         if show_clearance:
-            report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
-            viewer.draw_closest_pair(viz, report)
-            if report.closest is None:
-                lines.append("clearance: this arm has no collision geometry; nothing to draw")
-            else:
-                a, b = report.closest.pair
-                lines.append(
-                    f"closest pair: {a} and {b}, {report.min_distance * 1e3:.1f} mm apart "
-                    "(exact meshes; the red line)"
-                )
+            lines += _clearance_lines(viz, model, q)
         for line in lines:
             click.echo(line)
         if html_path is not None:
