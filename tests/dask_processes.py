@@ -22,6 +22,19 @@ from pathlib import Path
 START_TIMEOUT = 120.0
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGKILL it when the test process dies (Linux prctl).
+
+    Without it a pytest run that is killed (CI's timeout, Ctrl-C twice) leaves the scheduler
+    and the nannies running, re-parented to init. A nanny's worker exits with its nanny.
+    """
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
 class DaskProcesses:
     """A scheduler and workers in their own process groups.
 
@@ -74,6 +87,7 @@ class DaskProcesses:
             stdout=log,
             stderr=subprocess.STDOUT,
             start_new_session=True,  # its own process group: kill the nanny and its worker
+            preexec_fn=_die_with_parent,
         )
         self.procs.append(proc)
         return proc
