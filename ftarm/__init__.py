@@ -31,7 +31,10 @@ from ftarm.exceptions import (
     NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
+    OutputExistsError,
+    OutsideLimitsError,
     RobotNotFoundError,
+    TooManyCellsError,
     TooManySubsetsError,
 )
 
@@ -55,6 +58,7 @@ if TYPE_CHECKING:
     from ftarm.optimize import PoseResult, optimize_pose
     from ftarm.registry import robot_names
     from ftarm.tasks import TaskSpace, resolve_task
+    from ftarm.workmap import WorkMap, fault_tolerance_map
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -87,6 +91,8 @@ _LAZY = {
     "robot_names": "ftarm.registry",
     "TaskSpace": "ftarm.tasks",
     "resolve_task": "ftarm.tasks",
+    "WorkMap": "ftarm.workmap",
+    "fault_tolerance_map": "ftarm.workmap",
 }
 
 
@@ -129,12 +135,16 @@ __all__ = [
     "NoFeasiblePoseError",
     "NotOrthogonalError",
     "OutputError",
+    "OutputExistsError",
+    "OutsideLimitsError",
     "PoseAudit",
     "PoseResult",
     "RobotNotFoundError",
     "TaskSpace",
+    "TooManyCellsError",
     "TooManySubsetsError",
     "TrajectoryAudit",
+    "WorkMap",
     "WorkspaceAudit",
     "__version__",
     "audit_pose",
@@ -142,6 +152,7 @@ __all__ = [
     "audit_workspace",
     "compare_with_ideal",
     "fault_tolerance",
+    "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
     "load_arm",

@@ -20,9 +20,10 @@ from its limits (the bounds are narrowed), and every tested pair of the collisio
 stage keeps only seeds that pass the clearance test; the local stage adds one smooth
 inequality per pair, with analytic gradients. The result is re-checked on the exact meshes.
 
-The work plan (how many samples and seeds) follows from the budget alone, not from a clock,
-so a run is deterministic for a given seed and budget. The value is confirmed at the end by
-recomputing it from scratch, with a fresh arm and one SVD per locked joint.
+The work plan (how many samples and seeds) follows from a unitless effort alone, not from a
+clock, so a run is deterministic for a given seed and effort; the seconds it took are
+reported. The value is confirmed at the end by recomputing it from scratch, with a fresh arm
+and one SVD per locked joint.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
 from ftarm.constraints import SLACK, ActiveConstraints, Constraints, resolve
-from ftarm.defaults import DEFAULT_BUDGET
+from ftarm.defaults import DEFAULT_EFFORT
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
 from ftarm.measures import (
     DEFAULT_MAX_SUBSETS,
@@ -48,9 +49,9 @@ from ftarm.measures import (
 )
 from ftarm.objectives import Objective, get_objective
 
-#: Global samples and local seeds per second of budget.
-SAMPLES_PER_SECOND = 32768
-STARTS_PER_SECOND = 32
+#: Global samples and local seeds per unit of effort.
+SAMPLES_PER_EFFORT = 32768
+STARTS_PER_EFFORT = 32
 
 #: Maximum SLSQP iterations per local run.
 LOCAL_MAXITER = 200
@@ -59,10 +60,41 @@ LOCAL_MAXITER = 200
 #: tested best first until enough seeds pass).
 POOL_PER_START = 64
 
+#: Violation of the tip-box inequalities (unitless) the local stage accepts: SLSQP's own
+#: tolerance. Callers shrink the box by more than this so the tip stays in the real one.
+BOX_TOL = 1e-9
+
 #: Poses drawn to find a first clear seed when none of the pool is clear.
 FEASIBILITY_TRIES = 4096
 
 ProgressCallback = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class TipBox:
+    """A region the tip must stay in during the local stage: an axis-aligned box, and
+    optionally a tool orientation held within a tolerance (the workspace map's cells).
+
+    Attributes:
+        lower: Lower corner of the box, base frame, ``(3,)`` [m].
+        upper: Upper corner, ``(3,)`` [m].
+        rotation: The tool orientation to hold ``(3, 3)``, or ``None`` for any orientation.
+        tolerance: Largest rotation angle from ``rotation`` [rad].
+    """
+
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    rotation: NDArray[np.float64] | None = None
+    tolerance: float = 0.0
+
+    def contains(self, R: NDArray[np.float64], p: NDArray[np.float64], slack: float = 0.0) -> bool:
+        """Whether the tip pose ``(R, p)`` is in the box (and within the angle), up to
+        ``slack`` [m, rad]."""
+        inside = bool(np.all(p >= self.lower - slack) and np.all(p <= self.upper + slack))
+        if inside and self.rotation is not None:
+            angle = float(np.linalg.norm(pin.log3(self.rotation.T @ R)))
+            inside = angle <= self.tolerance + slack
+        return inside
 
 
 @dataclass(frozen=True)
@@ -104,7 +136,7 @@ class PoseResult:
         value: The objective at ``q`` (unitless).
         measures: The fault-tolerance measures at ``q``.
         seconds: Wall-clock time of the search [s].
-        budget: The nominal budget [s].
+        effort: The effort of the search (unitless; see :func:`optimize_pose`).
         seed: The seed.
         convergence: The local search's report.
         confirmed_value: The objective recomputed from scratch (fresh arm, one SVD per subset).
@@ -124,7 +156,7 @@ class PoseResult:
     value: float
     measures: FaultTolerance
     seconds: float
-    budget: float
+    effort: float
     seed: int
     convergence: Convergence
     confirmed_value: float
@@ -143,7 +175,7 @@ class PoseResult:
             "objective": self.objective,
             "value": self.value,
             "seconds": self.seconds,
-            "budget": self.budget,
+            "effort": self.effort,
             "seed": self.seed,
             "convergence": {
                 "status": c.status,
@@ -177,8 +209,11 @@ class _Problem:
         target: NDArray[np.float64] | None,
         max_subsets: int,
         active: ActiveConstraints,
+        box: TipBox | None = None,
     ) -> None:
         self.arm = arm
+        self.box = box
+        self._tip_cache: tuple[Any, ...] | None = None
         self.active = active
         self.lower = active.lower
         self.upper = active.upper
@@ -216,6 +251,41 @@ class _Problem:
             res = np.concatenate((res, pin.log3(self.target_rotation.T @ R)))
         return res
 
+    def _tip(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """Tip rotation, position and spatial Jacobian at ``q`` (the last one is cached: the
+        box constraints and their gradients ask for the same pose)."""
+        key = q.tobytes()
+        if self._tip_cache is None or self._tip_cache[0] != key:
+            R, p = self.arm.tip_pose(q)
+            self._tip_cache = (key, R, p, self.arm.spatial_jacobian(q))
+        return self._tip_cache[1:]
+
+    def box_margins(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The tip-in-box inequalities (``>= 0`` inside): ``(p - lower) / L``, ``(upper - p) /
+        L`` and, with an orientation, ``(tolerance^2 - angle^2)`` [rad^2]."""
+        box = self.box
+        assert box is not None
+        R, p, _ = self._tip(q)
+        L = self.arm.length
+        out = np.concatenate(((p - box.lower) / L, (box.upper - p) / L))
+        if box.rotation is not None:
+            e = pin.log3(box.rotation.T @ R)
+            out = np.append(out, box.tolerance**2 - float(e @ e))
+        return out
+
+    def box_margins_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Derivatives of :meth:`box_margins` with respect to ``q``."""
+        box = self.box
+        assert box is not None
+        R, _, J6 = self._tip(q)
+        rows = J6[:3] / self.arm.length
+        out = np.vstack((rows, -rows))
+        if box.rotation is not None:
+            E = box.rotation.T @ R
+            e = pin.log3(E)
+            out = np.vstack((out, -2.0 * e @ pin.Jlog3(E) @ R.T @ J6[3:]))
+        return out
+
     def tip_residual_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         J6 = self.arm.spatial_jacobian(q)
         rows = J6[:3] / self.arm.length
@@ -232,7 +302,8 @@ def _parse_target(arm: Arm, target: ArrayLike | None) -> NDArray[np.float64] | N
     t = np.asarray(target, dtype=float).ravel()
     if t.shape not in ((3,), (6,)) or not np.all(np.isfinite(t)):
         raise InvalidInputError(
-            "--target must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers"
+            "`target` must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers",
+            parameter="target",
         )
     return t
 
@@ -334,6 +405,18 @@ def _slsqp(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
                 ),
             }
         )
+    box = problem.box
+    if box is not None:
+        rows = 6 if box.rotation is None else 7
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda x: problem.box_margins(x[:n]),
+                "jac": lambda x: np.hstack(
+                    (problem.box_margins_jacobian(x[:n]), np.zeros((rows, 1)))
+                ),
+            }
+        )
     if problem.target is not None:
         constraints.append(
             {
@@ -361,8 +444,13 @@ def _slsqp(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
         return q0, t0, res
     if clearance is not None and np.min(clearance.evaluate(q)[0], initial=0.0) < -0.5 * SLACK:
         return q0, t0, res  # the pairs in focus are violated: keep the seed
+    seed_inside = True
+    if box is not None:
+        seed_inside = bool(np.all(problem.box_margins(q0) >= -BOX_TOL))
+        if not np.all(problem.box_margins(q) >= -BOX_TOL):
+            return q0, t0, res  # the caller tests the seed (it may lie outside the box)
     value = float(np.min(problem.values(q)))
-    if value < t0:  # never return worse than the seed
+    if value < t0 and seed_inside:  # never return worse than a feasible seed
         return q0, t0, res
     return q, value, res
 
@@ -386,6 +474,9 @@ def _optimality(
     if problem.clearance is not None:
         c, dc = problem.clearance.evaluate(q)
         C = dc[c <= 1e-7][:, keep]  # active clearance constraints (m per rad or m)
+    if problem.box is not None:
+        b = problem.box_margins(q)
+        C = np.vstack((C, problem.box_margins_jacobian(q)[b <= 1e-7][:, keep]))
     if problem.target is not None and G.shape[1]:
         A = problem.tip_residual_jacobian(q)[:, keep]
         # Remove the components the target constraints can absorb.
@@ -410,6 +501,69 @@ def _optimality(
     return float(np.linalg.norm(residual)), tuple(int(a) for a in active)
 
 
+def _global_stage(
+    problem: _Problem,
+    points: SobolPoints,
+    samples: int,
+    pool: int,
+    progress: ProgressCallback | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The best ``pool`` of ``samples`` Sobol poses and their objective values.
+
+    The samples stream in chunks and only a bounded pool of the best is kept, so memory does
+    not grow with the effort.
+    """
+    arm = problem.arm
+    best_Q = np.empty((0, arm.n))
+    best_v = np.empty(0)
+    chunk = 4096
+    for i in range(0, samples, chunk):
+        # Within the bounds narrowed by the limit margin (problem.lower, problem.upper).
+        Q = points.draw(min(chunk, samples - i), problem.lower, problem.upper)
+        ft = fault_tolerance(
+            arm.jacobians(Q, method="compiled"),
+            problem.failures,
+            max_subsets=problem.max_subsets,
+            method="compiled",
+        )
+        v = np.min(problem.objective.values(ft), axis=-1)
+        best_Q = np.concatenate((best_Q, Q))
+        best_v = np.concatenate((best_v, v))
+        if len(best_v) > pool:
+            keep = np.argsort(-best_v, kind="stable")[:pool]
+            best_Q, best_v = best_Q[keep], best_v[keep]
+        if progress is not None:
+            progress("global", min(i + chunk, samples), samples)
+    return best_Q, best_v
+
+
+def check_search(
+    arm: Arm,
+    *,
+    objective: str | Objective = "worst-case",
+    failures: int = 1,
+    effort: float = DEFAULT_EFFORT,
+    target: ArrayLike | None = None,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+) -> tuple[Objective, NDArray[np.float64] | None]:
+    """Check the inputs of :func:`optimize_pose` without searching (cheap: no compiled kernel).
+
+    Returns:
+        The objective and the target as an array (or ``None``).
+
+    Raises:
+        InvalidInputError: for an unknown objective, a bad number of failures, too many
+            subsets, an effort that is not a positive number, or a malformed target.
+    """
+    chosen = get_objective(objective, failures)
+    if not (isinstance(effort, (int, float)) and math.isfinite(effort) and effort > 0):
+        raise InvalidInputError(
+            f"`effort` must be a positive number, got {effort!r}", parameter="effort"
+        )
+    fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets, method="direct")
+    return chosen, _parse_target(arm, target)
+
+
 def optimize_pose(
     arm: Arm,
     *,
@@ -417,7 +571,7 @@ def optimize_pose(
     failures: int = 1,
     target: ArrayLike | None = None,
     seed: int = 0,
-    budget: float = DEFAULT_BUDGET,
+    effort: float = DEFAULT_EFFORT,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
     constraints: Constraints | None = None,
     progress: ProgressCallback | None = None,
@@ -433,11 +587,12 @@ def optimize_pose(
         failures: Joints locked at once.
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
-        seed: Seed of the Sobol sequences; the result is deterministic for a seed and budget.
-        budget: Nominal work budget [s]: ``32768 * budget`` global samples and
-            ``32 * budget`` local runs (at least 4). The plan depends on the budget only, not
+        seed: Seed of the Sobol sequences; the result is deterministic for a seed and effort.
+        effort: How much work to do (unitless): ``32768 * effort`` global samples and
+            ``32 * effort`` local runs (at least 4). The plan depends on the effort only, not
             on a clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm
-            takes well under the budget (scripts/bench_optimize.py measures it).
+            takes well under ``effort`` seconds (scripts/bench_optimize.py measures it); the result
+            reports the seconds taken.
         max_subsets: Cap on ``C(n, failures)``.
         constraints: What the pose must satisfy (:class:`ftarm.constraints.Constraints`);
             ``None``: the defaults (10 mm clear of itself and of the default cell, 5 % of each
@@ -450,43 +605,27 @@ def optimize_pose(
     Raises:
         NoFeasiblePoseError: when no sampled pose is clear (or reaches the target clear).
     """
-    chosen = get_objective(objective, failures)
-    if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
-        raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
-    target_arr = _parse_target(arm, target)
+    chosen, target_arr = check_search(
+        arm,
+        objective=objective,
+        failures=failures,
+        effort=effort,
+        target=target,
+        max_subsets=max_subsets,
+    )
     started = time.perf_counter()
     active = resolve(arm, constraints)
     problem = _Problem(arm, chosen, failures, target_arr, max_subsets, active)
-    samples = int(max(256, SAMPLES_PER_SECOND * budget))
-    starts = int(max(4, round(STARTS_PER_SECOND * budget)))
+    samples = int(max(256, SAMPLES_PER_EFFORT * effort))
+    starts = int(max(4, round(STARTS_PER_EFFORT * effort)))
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
     lower, upper = problem.lower, problem.upper
     fallback = _first_clear(problem, seed) if target_arr is None else None
 
     if target_arr is None:
-        # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
-        # does not grow with the budget.
         pool = max(64, (32 if active.clearance is None else POOL_PER_START) * starts)
-        best_Q = np.empty((0, arm.n))
-        best_v = np.empty(0)
-        chunk = 4096
-        for i in range(0, samples, chunk):
-            Q = points.draw(min(chunk, samples - i), lower, upper)
-            ft = fault_tolerance(
-                arm.jacobians(Q, method="compiled"),
-                failures,
-                max_subsets=max_subsets,
-                method="compiled",
-            )
-            v = np.min(chosen.values(ft), axis=-1)
-            best_Q = np.concatenate((best_Q, Q))
-            best_v = np.concatenate((best_v, v))
-            if len(best_v) > pool:
-                keep = np.argsort(-best_v, kind="stable")[:pool]
-                best_Q, best_v = best_Q[keep], best_v[keep]
-            if progress is not None:
-                progress("global", min(i + chunk, samples), samples)
+        best_Q, best_v = _global_stage(problem, points, samples, pool, progress)
         seeds = _distinct_best(best_Q, best_v, starts, span, active)
         if not seeds:
             assert fallback is not None
@@ -553,7 +692,7 @@ def optimize_pose(
         value=value,
         measures=ft,
         seconds=seconds,
-        budget=float(budget),
+        effort=float(effort),
         seed=seed,
         convergence=Convergence(
             status=int(res.status),
