@@ -4,8 +4,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import ftarm
+
+# No test may depend on timing: hypothesis's default 200 ms deadline per example fails on a
+# loaded machine, so the suite's profile has none (a test may still tighten max_examples).
+settings.register_profile("ftarm", deadline=None)
+settings.load_profile("ftarm")
 
 
 def pytest_report_header() -> str:
