@@ -51,6 +51,7 @@ from ftarm.workmap.setup import (
     OBJECTIVES,
     PILOT,
     RESTART_GAIN,
+    RESTART_PASSES,
     SAMPLE_CHUNK,
     SAMPLES_PER_CELL,
     MapSetup,
@@ -238,18 +239,18 @@ def fault_tolerance_map(
     cells = sorted(set(np.flatnonzero(sampled_cells).tolist()) | set(starts))
     _refine(executor, setup, best, cells, starts, result, "cells", progress)
 
-    # Second pass: restart from a neighbour's refined pose where the neighbour ended better.
-    restarts: dict[int, list[NDArray[np.float64]]] = {}
-    for cell in range(grid.count):
-        near = [c for c in grid.neighbours(cell) if result.reachable[c]]
-        if not near:
-            continue
-        pick = max(near, key=lambda c: (result.value[c], -c))
-        own = result.value[cell] if result.reachable[cell] else -np.inf
-        if result.value[pick] > own + RESTART_GAIN * abs(result.value[pick]):
-            restarts[cell] = [result.q[pick]]
+    # Restart passes: from a neighbour's refined pose where the neighbour ended better, then
+    # again around the cells that improved, up to RESTART_PASSES times.
     none = _Best(grid.count, arm.n)
-    _refine(executor, setup, none, sorted(restarts), restarts, result, "restarts", progress)
+    changed = np.ones(grid.count, bool)
+    for _ in range(RESTART_PASSES):
+        restarts = _restarts(grid, result, changed)
+        if not restarts:
+            break
+        before = result.value.copy()
+        _refine(executor, setup, none, sorted(restarts), restarts, result, "restarts", progress)
+        changed = ~(before == result.value)  # new or better (NaN != NaN: newly reachable)
+        changed &= result.reachable
 
     return WorkMap(
         info=arm.info(),
@@ -273,6 +274,23 @@ def fault_tolerance_map(
         seconds=time.perf_counter() - started,
         constraints=_describe(active),
     )
+
+
+def _restarts(
+    grid: Grid, result: _Cells, changed: NDArray[np.bool_]
+) -> dict[int, list[NDArray[np.float64]]]:
+    """Cells to restart, each from its best neighbour's pose, where that neighbour changed in
+    the last pass and ended better by more than :data:`RESTART_GAIN` of its value."""
+    out: dict[int, list[NDArray[np.float64]]] = {}
+    for cell in range(grid.count):
+        near = [c for c in grid.neighbours(cell) if result.reachable[c]]
+        if not near:
+            continue
+        pick = max(near, key=lambda c: (result.value[c], -c))
+        own = result.value[cell] if result.reachable[cell] else -np.inf
+        if changed[pick] and result.value[pick] > own + RESTART_GAIN * abs(result.value[pick]):
+            out[cell] = [result.q[pick]]
+    return out
 
 
 def _refine(

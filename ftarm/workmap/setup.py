@@ -47,6 +47,9 @@ BOX_SLACK = 1e-6
 #: share of its value.
 RESTART_GAIN = 1e-3
 
+#: Restart passes at most (each around the cells the last one improved).
+RESTART_PASSES = 3
+
 OBJECTIVES = ("worst-case", "index")
 
 
