@@ -35,6 +35,11 @@ NOT_RUN = {
     "test_executor compares the cluster's atlas rows with the embedded ones",
     "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
     "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
+    "ftarm map panda --task position --region -0.1:0.9,-0.6:0.6,0:0.9 --cell-size 0.1 "
+    "--out maps/": (
+        "the README's figure, 1080 cubes in the cell (minutes); test_workmap runs the command on "
+        "a region, notebooks/04 the map in the cell"
+    ),
     "ftarm show panda --task position --map maps/panda_map.csv --html map.html": "needs the CSV "
     "of an earlier command; test_workmap draws the map of the issue's command",
 }
