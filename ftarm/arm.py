@@ -414,6 +414,28 @@ class Arm:
         placement = self._data.oMf[self._tip_id]
         return np.array(placement.rotation), np.array(placement.translation)
 
+    def tip_kinematics(
+        self, Q: ArrayLike, *, method: Method = "auto"
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Tip placements and Jacobians for configurations ``(N, n)``, in one pass.
+
+        Returns:
+            ``(R, p, J)``: tip rotations ``(N, 3, 3)`` and positions ``(N, 3)`` [m] in the
+            world frame, and the tip frame Jacobians ``(N, 6, n)`` as
+            :meth:`spatial_jacobians`. ``method`` as there; the compiled kernel runs on one
+            thread (:func:`ftarm._kernels.chain.chain_kinematics`).
+        """
+        Q = self._shape_Q(Q)
+        if self._chain is not None and use_compiled(method, Q.shape[0]):
+            from ftarm._kernels.chain import chain_kinematics
+
+            return chain_kinematics(np.ascontiguousarray(Q), *self._chain)
+        rot = np.empty((Q.shape[0], 3, 3))
+        pos = np.empty((Q.shape[0], 3))
+        for i, q in enumerate(Q):
+            rot[i], pos[i] = self.tip_pose(q)
+        return rot, pos, self._pinocchio_jacobians(Q)
+
     def __repr__(self) -> str:
         return (
             f"Arm({self.name!r}, n={self.n}, tip={self.tip!r}, task={self.task.name!r}, "

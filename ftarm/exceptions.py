@@ -118,6 +118,34 @@ class NoFeasiblePoseError(InvalidInputError):
         self.clearance = clearance
 
 
+class LockRangeError(InvalidInputError):
+    """A joint's lock range is not a range of angles within its limits.
+
+    Attributes:
+        joint: The joint's name.
+        lower, upper: The range asked for [rad or m].
+        limits: The joint's limits ``(lower, upper)`` [rad or m].
+    """
+
+    def __init__(
+        self,
+        joint: str,
+        lower: float,
+        upper: float,
+        limit_lower: float,
+        limit_upper: float,
+        problem: str,
+    ) -> None:
+        super().__init__(
+            f"the lock range {lower:g}:{upper:g} of {joint} {problem}; give LO:HI with LO <= HI "
+            f"within its limits [{limit_lower:.6g}, {limit_upper:.6g}]"
+        )
+        self.joint = joint
+        self.lower = lower
+        self.upper = upper
+        self.limits = (limit_lower, limit_upper)
+
+
 class ExecutorError(FtarmError):
     """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
     cannot be reached, or the cluster lost the work."""

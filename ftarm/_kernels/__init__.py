@@ -42,7 +42,11 @@ def use_compiled(method: str, batch: int) -> bool:
     return method == "compiled" or (method == "auto" and batch >= SMALL_BATCH)
 
 
-_KERNELS = (("svd", "single_failure_measures"), ("chain", "chain_jacobians"))
+_KERNELS = (
+    ("svd", "single_failure_measures"),
+    ("chain", "chain_jacobians"),
+    ("chain", "chain_kinematics"),
+)
 
 
 def kernels_cached() -> bool:
@@ -72,12 +76,12 @@ def warm_up() -> float:
     import numpy as np
 
     start = time.perf_counter()
-    from ftarm._kernels.chain import chain_jacobians
+    from ftarm._kernels.chain import chain_jacobians, chain_kinematics
     from ftarm._kernels.svd import single_failure_measures
 
     single_failure_measures(np.ones((1, 1, 2)))
     eye = np.eye(3)
-    chain_jacobians(
+    chain = (
         np.zeros((1, 1)),
         eye[None].copy(),
         np.zeros((1, 3)),
@@ -86,4 +90,6 @@ def warm_up() -> float:
         eye.copy(),
         np.zeros(3),
     )
+    chain_jacobians(*chain)
+    chain_kinematics(*chain)
     return time.perf_counter() - start

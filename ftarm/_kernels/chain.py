@@ -124,3 +124,41 @@ def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
                 _move_joint(R, p, T, axes, axis, i, Q[b, i], prismatic[i])
             _columns(out[b], R, p, tip_p, origins, axes, prismatic)
     return out
+
+
+@nb.njit(cache=True)
+def chain_kinematics(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
+    """Tip placements and spatial Jacobians of a batch of poses, in one pass, on one thread.
+
+    The same forward kinematics as :func:`chain_jacobians` (arguments alike), for iterative
+    solvers (:mod:`ftarm.ik`) that call it on small batches many times: a parallel kernel's
+    fork and join on every call then costs more than it saves, badly so on a loaded machine.
+    Parallel work comes from running chunks side by side (:mod:`ftarm.executor`).
+
+    Returns:
+        ``(R, p, J)``: tip rotations ``(B, 3, 3)``, tip positions ``(B, 3)`` [m] and
+        spatial Jacobians ``(B, 6, n)`` in ``LOCAL_WORLD_ALIGNED``.
+    """
+    nb_, n = Q.shape
+    rot = np.empty((nb_, 3, 3))
+    pos = np.empty((nb_, 3))
+    jac = np.zeros((nb_, 6, n))
+    R = np.empty((3, 3))
+    T = np.empty((3, 3))
+    p = np.empty(3)
+    origins = np.empty((n, 3))
+    axes = np.empty((n, 3))
+    for b in range(nb_):
+        for r in range(3):
+            p[r] = 0.0
+            for c in range(3):
+                R[r, c] = 1.0 if r == c else 0.0
+        for i in range(n):
+            _place_joint(R, p, T, place_R, place_p, axis, i, origins, axes)
+            _move_joint(R, p, T, axes, axis, i, Q[b, i], prismatic[i])
+        _columns(jac[b], R, p, tip_p, origins, axes, prismatic)
+        for r in range(3):
+            pos[b, r] = p[r] + R[r, 0] * tip_p[0] + R[r, 1] * tip_p[1] + R[r, 2] * tip_p[2]
+            for c in range(3):
+                rot[b, r, c] = R[r, 0] * tip_R[0, c] + R[r, 1] * tip_R[1, c] + R[r, 2] * tip_R[2, c]
+    return rot, pos, jac
