@@ -143,6 +143,10 @@ class IKSettings:
             L m for prismatic joints).
         patience: A problem whose error has not fallen by 0.1 % in this many iterations
             stops: it has stalled.
+        wrap: Let a revolute joint whose limits span a whole turn (``[-pi, pi]``) pass
+            through its limit, coming back in at the other end. Each configuration stays
+            within the limits, but two successive ones may lie a turn apart, so this is for
+            where the arm can be (reach), not for how it moves there (paths).
     """
 
     iterations: int = 100
@@ -150,6 +154,7 @@ class IKSettings:
     orientation_tolerance: float = ORIENTATION_TOLERANCE
     max_step: float = 0.5
     patience: int = 12
+    wrap: bool = False
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
@@ -262,7 +267,8 @@ def solve_ik(
     solved = np.zeros(B, dtype=bool)
     active = np.arange(B)
     kin = arm.kin
-    limited = np.ascontiguousarray(~kin.continuous)
+    full_turn = ~kin.prismatic & (kin.upper - kin.lower >= 2 * math.pi - 1e-9)
+    limited = np.ascontiguousarray(~kin.continuous & ~(cfg.wrap & full_turn))
     unit = np.where(kin.prismatic, arm.length, 1.0)
     lower, upper = np.ascontiguousarray(kin.lower), np.ascontiguousarray(kin.upper)
     tol_p, tol_o = cfg.position_tolerance, cfg.orientation_tolerance

@@ -149,14 +149,15 @@ class ReachSettings:
         starts: Sobol starts tried before a target is called unreachable (besides the warm
             starts: the healthy witness and the neighbouring angles' witnesses).
         seed: Seed of the Sobol starts.
-        ik: Iterations and tolerances of each inverse-kinematics run.
+        ik: Iterations and tolerances of each inverse-kinematics run (by default, joints
+            whose limits span a whole turn wrap: only where the arm can be matters here).
     """
 
     angles: int = DEFAULT_ANGLES
     bisections: int = DEFAULT_BISECTIONS
     starts: int = DEFAULT_STARTS
     seed: int = 0
-    ik: IKSettings = field(default_factory=IKSettings)
+    ik: IKSettings = field(default_factory=lambda: IKSettings(wrap=True))
 
     def __post_init__(self) -> None:
         if isinstance(self.angles, bool) or not isinstance(self.angles, int) or self.angles < 1:

@@ -143,7 +143,8 @@ def dls_steps(J, e, locked, Q, lower, upper, limited, unit, max_step):
         locked: The locked joint of each problem ``(B,)``, -1 for none (its column is unused).
         Q: Configurations ``(B, n)`` [rad or m]; updated.
         lower, upper: Joint limits ``(n,)``.
-        limited: Which joints have limits ``(n,)`` (others wrap to ``[-pi, pi)``).
+        limited: Which joints have limits ``(n,)``; the others wrap into ``[lower, lower +
+            2 pi)``.
         unit: Joint units per unitless step ``(n,)`` (1, or L for prismatic joints).
         max_step: Largest norm of the unitless step.
     """
@@ -176,9 +177,11 @@ def dls_steps(J, e, locked, Q, lower, upper, limited, unit, max_step):
         norm = math.sqrt(norm)
         scale = max_step / norm if norm > max_step else 1.0
         for j in range(n):
+            if j == locked[b]:
+                continue  # exactly its lock value, never wrapped or clipped
             v = Q[b, j] - scale * dq[j] * unit[j]
             if limited[j]:
                 v = min(upper[j], max(lower[j], v))
             else:
-                v = (v + math.pi) % (2.0 * math.pi) - math.pi
+                v = lower[j] + (v - lower[j]) % (2.0 * math.pi)
             Q[b, j] = v

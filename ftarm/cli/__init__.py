@@ -6,7 +6,7 @@ with status 2 (usage and input errors) or 1 (anything else); ``--debug`` shows t
 
 This module holds the group and :func:`main`; the commands live one family per module
 (:mod:`~ftarm.cli.paper`, :mod:`~ftarm.cli.arms`, :mod:`~ftarm.cli.search`,
-:mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
+:mod:`~ftarm.cli.reach`, :mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from ftarm.cli.options import (
     search_options,
 )
 from ftarm.cli.paper import design_cmd, paper_cmd
+from ftarm.cli.reach import reach_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
 from ftarm.exceptions import FtarmError
@@ -67,6 +68,7 @@ for _command in (
     optimize_cmd,
     compare_cmd,
     atlas_cmd,
+    reach_cmd,
     show_cmd,
 ):
     cli.add_command(_command)

@@ -1,0 +1,415 @@
+"""``ftarm reach``: which targets the arm can still reach with a joint locked at any angle."""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any
+
+import click
+
+from ftarm.cli.options import (
+    CONTEXT,
+    Placement,
+    RobotRef,
+    _floats,
+    _progress,
+    compile_kernels_once,
+    emit_json,
+    executor_options,
+    load_robot,
+    open_placement,
+    robot_options,
+)
+from ftarm.report import format_table
+
+#: Named tasks a targets header, a region or a map selects when --task is not given.
+_NAMED = {"x,y": "planar", "x,y,z": "position", "x,y,z,wx,wy,wz": "pose"}
+
+
+def lock_range_option(func: Any) -> Any:
+    """--lock-range JOINT=LO:HI (repeatable), handed over as ``lock_range`` (a tuple)."""
+    return click.option(
+        "--lock-range",
+        "lock_range",
+        multiple=True,
+        metavar="JOINT=LO:HI",
+        help="The angles [rad or m] at which JOINT may lock, narrower than its limits "
+        "(repeatable; default: the limits).",
+    )(func)
+
+
+def parse_lock_ranges(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
+    """``("joint4=-2.5:-1", ...)`` as ``{"joint4": (-2.5, -1.0)}``."""
+    out: dict[str, tuple[float, float]] = {}
+    for value in values:
+        name, sep, rest = value.partition("=")
+        lo, colon, hi = rest.partition(":")
+        try:
+            if not sep or not colon or not name.strip():
+                raise ValueError
+            pair = (float(lo), float(hi))
+        except ValueError:
+            raise click.BadParameter(
+                f"expected JOINT=LO:HI (numbers in rad or m), got {value!r}",
+                param_hint="'--lock-range'",
+            ) from None
+        if name.strip() in out:
+            raise click.BadParameter(f"{name.strip()} is given twice", param_hint="'--lock-range'")
+        out[name.strip()] = pair
+    return out
+
+
+def _task_of(arm: Any, ref: RobotRef, rows: str | None, what: str) -> Any:
+    """The arm in the task the targets name (when --task is not given)."""
+    if ref.task is not None or rows is None:
+        return arm
+    return arm.with_task(_NAMED.get(rows, rows))
+
+
+def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
+    from ftarm.ik import goal_columns
+    from ftarm.tasks import resolve_task
+
+    if header_rows is None:
+        raise click.UsageError(
+            f"the targets file {path} names no x, y or z column; its header names the task's "
+            f"rows: {', '.join(goal_columns(arm.task))}"
+        )
+    named = goal_columns(resolve_task(header_rows, arm.length))
+    need = goal_columns(arm.task)
+    if named != need:
+        raise click.UsageError(
+            f"the targets file {path} has columns for {', '.join(named)}, but task "
+            f"{arm.task.name} needs {', '.join(need)}"
+        )
+
+
+@click.command("reach", context_settings=CONTEXT)
+@robot_options
+@click.option(
+    "--targets",
+    "targets_path",
+    type=click.Path(dir_okay=False),
+    help="Targets CSV: a header naming the task's rows (x,y | x,y,z | x,y,z,roll,pitch,yaw "
+    "[m, rad]), one target a line.",
+)
+@click.option(
+    "--map",
+    "map_path",
+    type=click.Path(dir_okay=False),
+    help="A map CSV of ftarm map (x,y,z cell centres, ..., one column per joint): its cells "
+    "are the targets, its poses the first guesses.",
+)
+@click.option(
+    "--region",
+    help="Targets on a grid: x0:x1,y0:y1[,z0:z1] [m], cells tiling it from its lower corner.",
+)
+@click.option(
+    "--cell-size",
+    default=0.05,
+    show_default=True,
+    type=float,
+    help="Side of a --region cell [m]; the targets are the cell centres.",
+)
+@click.option(
+    "--orientation",
+    help="roll,pitch,yaw [rad] of every --region or --map target (a pose task).",
+)
+@lock_range_option
+@click.option(
+    "--angles",
+    default=12,
+    show_default=True,
+    type=int,
+    help="Lock angles per joint, evenly spaced over its lock range (ends included).",
+)
+@click.option(
+    "--bisections",
+    default=5,
+    show_default=True,
+    type=int,
+    help="Bisections of each pair of neighbouring angles whose verdicts differ.",
+)
+@click.option(
+    "--starts",
+    default=16,
+    show_default=True,
+    type=int,
+    help="Sobol starts of inverse kinematics before a target is called unreachable.",
+)
+@click.option(
+    "--tolerance",
+    default=1e-4,
+    show_default=True,
+    type=float,
+    help="Largest tip position error of a reached target [m].",
+)
+@click.option(
+    "--orientation-tolerance",
+    default=1e-3,
+    show_default=True,
+    type=float,
+    help="Largest tip orientation error of a reached target [rad] (pose tasks).",
+)
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol starts.")
+@click.option(
+    "--max-targets",
+    default=20_000,
+    show_default=True,
+    type=int,
+    help="Refuse a region of more cells than this.",
+)
+@click.option(
+    "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
+)
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@executor_options
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def reach_cmd(
+    ref: RobotRef,
+    targets_path: str | None,
+    map_path: str | None,
+    region: str | None,
+    cell_size: float,
+    orientation: str | None,
+    lock_range: tuple[str, ...],
+    angles: int,
+    bisections: int,
+    starts: int,
+    tolerance: float,
+    orientation_tolerance: float,
+    seed: int,
+    max_targets: int,
+    out: str | None,
+    force: bool,
+    placement: Placement,
+    as_json: bool,
+) -> None:
+    """Which targets ROBOT still reaches when one joint locks, at any angle of its lock range.
+
+    For every target, every joint and every lock angle on a grid over the joint's lock range
+    (refined by bisection where reachability changes), batched inverse kinematics asks whether
+    the other joints, within their limits, put the tip on the target. A target is failure
+    tolerant when every joint locked at every angle still reaches it. Every 'reachable' has a
+    witness pose checked by forward kinematics; 'unreachable' means no start reached it
+    (--starts, 100 iterations each).
+    """
+    from ftarm.reach import ReachSettings, reach_targets
+
+    given = [x for x in (targets_path, map_path, region) if x is not None]
+    if len(given) != 1:
+        raise click.UsageError("give the targets with one of --targets, --map or --region")
+    if orientation is not None and targets_path is not None:
+        raise click.UsageError("--orientation goes with --region or --map (a targets file has it)")
+    if force and out is None:
+        raise click.UsageError("--force goes with --out")
+    lock = parse_lock_ranges(lock_range)
+    arm = load_robot(ref)
+    ik = _ik_settings(tolerance, orientation_tolerance)
+    settings = ReachSettings(angles=angles, bisections=bisections, starts=starts, seed=seed, ik=ik)
+    arm, targets, guesses, grid, source = _targets(
+        arm, ref, targets_path, map_path, region, cell_size, orientation, max_targets
+    )
+    from ftarm.reach import lock_ranges
+
+    lock_ranges(arm, lock)  # refuse bad ranges before any output or work
+    paths = _output_paths(arm, out, force)
+    compile_kernels_once()
+    with contextlib.ExitStack() as stack:
+        executor = stack.enter_context(open_placement(placement))
+        bar = stack.enter_context(_progress(len(targets), f"{arm.name}: {len(targets)} targets"))
+        result = reach_targets(
+            arm,
+            targets,
+            lock=lock,
+            settings=settings,
+            guesses=guesses,
+            grid=grid,
+            source=source,
+            executor=executor,
+            progress=bar.update,
+        )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
+    payload = result.to_dict()
+    if paths is not None:
+        payload.update(_write(result, paths, force))
+    if as_json:
+        emit_json(payload)
+        return
+    _print(result, payload)
+
+
+def _ik_settings(tolerance: float, orientation_tolerance: float) -> Any:
+    from ftarm.ik import IKSettings
+
+    return IKSettings(
+        position_tolerance=tolerance, orientation_tolerance=orientation_tolerance, wrap=True
+    )
+
+
+def _targets(
+    arm: Any,
+    ref: RobotRef,
+    targets_path: str | None,
+    map_path: str | None,
+    region: str | None,
+    cell_size: float,
+    orientation: str | None,
+    max_targets: int,
+) -> tuple[Any, Any, Any, Any, str]:
+    """The arm in the targets' task, the targets, first guesses, the grid and the source."""
+    import numpy as np
+
+    from ftarm.ik import goal_columns
+    from ftarm.targets import Grid, header_task, parse_region, read_map, read_rows, read_targets
+
+    if targets_path is not None:
+        header, _ = read_rows(targets_path, "targets file")
+        rows = header_task(header)
+        arm = _task_of(arm, ref, rows, "targets file")
+        _check_columns(arm, rows, targets_path)
+        values, _ = read_targets(targets_path, goal_columns(arm.task))
+        return arm, values, None, None, "file"
+    rpy = None
+    if orientation is not None:
+        rpy = _floats(orientation, "--orientation")
+        if len(rpy) != 3:
+            raise click.BadParameter(
+                f"give three numbers roll,pitch,yaw [rad], got {orientation!r}",
+                param_hint="'--orientation'",
+            )
+    if region is not None:
+        lower, upper = parse_region(region)
+        dims = "x,y" if len(lower) == 2 else "x,y,z"
+        if rpy is not None and len(lower) == 2:
+            raise click.UsageError("--orientation needs a 3-D region x0:x1,y0:y1,z0:z1")
+        arm = _task_of(arm, ref, dims + (",wx,wy,wz" if rpy else ""), "region")
+        linear = [c for c in goal_columns(arm.task) if c in ("x", "y", "z")]
+        if linear != dims.split(","):
+            raise click.UsageError(
+                f"a {len(lower)}-D region gives targets {dims}, but task {arm.task.name} needs "
+                f"{', '.join(goal_columns(arm.task))}"
+            )
+        grid = Grid.over(lower, upper, cell_size, max_cells=max_targets)
+        centres = grid.centres
+        guesses = None
+        source = "region"
+    else:
+        assert map_path is not None
+        arm = _task_of(arm, ref, "x,y,z" + (",wx,wy,wz" if rpy else ""), "map")
+        cells = read_map(map_path, arm.joint_names)
+        centres, guesses, grid, source = cells.centres, cells.poses, None, "map"
+    columns = goal_columns(arm.task)
+    if any(c in ("roll", "pitch", "yaw") for c in columns) and rpy is None:
+        raise click.UsageError(
+            f"task {arm.task.name} needs an orientation for every target; give --orientation "
+            "R,P,Y or a position task (--task position)"
+        )
+    values = centres if rpy is None else np.hstack([centres, np.tile(rpy, (len(centres), 1))])
+    return arm, values, guesses, grid, source
+
+
+def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:
+    """The output files, checked before any work."""
+    if out is None:
+        return None
+    from ftarm.files import check_writable, prepare_folder
+
+    folder = prepare_folder(out)
+    names = {
+        "csv": f"{arm.name}_reach.csv",
+        "witnesses": f"{arm.name}_reach_witnesses.csv",
+        "figure": f"{arm.name}_reach.png",
+        "file": f"{arm.name}_reach.json",
+    }
+    return {k: check_writable(folder / v, force=force) for k, v in names.items()}
+
+
+def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
+    from ftarm.files import atomic_write, dumps
+    from ftarm.reach_plots import reach_figure
+    from ftarm.reach_tables import reach_csv, witness_csv
+
+    atomic_write(paths["csv"], reach_csv(result), force=force)
+    atomic_write(paths["witnesses"], witness_csv(result), force=force)
+    reach_figure(result, paths["figure"], force=force)
+    files = {k: str(v) for k, v in paths.items()}
+    atomic_write(paths["file"], dumps({**result.to_dict(), **files}) + "\n", force=force)
+    return files
+
+
+def _print(result: Any, payload: dict[str, Any]) -> None:
+    info = result.info
+    count, reach = payload["count"], payload["reachable_count"]
+    click.echo(
+        f"{info['robot']}: {count} targets ({result.source}), task {info['task']} "
+        f"({', '.join(result.columns)}), n = {len(info['joint_names'])}"
+    )
+    share = payload["tolerant_share"]
+    line = f"reachable when healthy: {reach}; failure tolerant: {payload['tolerant_count']}"
+    if share is not None:
+        line += f" ({100 * share:.1f} % of the reachable)"
+    click.echo(line)
+    if "tolerant_volume" in payload:
+        click.echo(
+            f"volume: reachable {payload['reachable_volume']:.4g}, failure tolerant "
+            f"{payload['tolerant_volume']:.4g} (m^{len(result.grid.shape)})"
+        )
+    rows = []
+    for r, j in zip(result.ranges, payload["joints"], strict=True):
+        frac = j["stranded_share"]
+        rows.append(
+            [
+                r.name,
+                f"{r.lower:.4f}:{r.upper:.4f}" + (" (narrowed)" if r.narrowed else ""),
+                j["stranded_targets"],
+                "-" if frac is None else f"{100 * frac:.1f} %",
+                f"{100 * j['stranded_angle_share']:.1f} %",
+            ]
+        )
+    click.echo("")
+    click.echo(
+        format_table(
+            ["joint", "lock range", "strands", "of reachable", "mean share of range"], rows
+        )
+    )
+    click.echo(f"\nstrands most: {payload['strands_most'] or 'none'}")
+    if count <= 20:
+        click.echo("")
+        click.echo(_target_table(result))
+    s, w = payload["search"], payload["witness_check"]
+    click.echo(
+        f"\nsearch: {s['starts']} Sobol starts after the warm starts, at most {s['iterations']} "
+        f"iterations each; {s['ik_runs']} runs; {s['unreachable_verdicts']} unreachable verdicts "
+        f"(tolerance {payload['tolerance']['position']:g} m)"
+    )
+    click.echo(
+        f"witnesses: {w['witnesses']} checked by Pinocchio's forward kinematics, largest tip "
+        f"error {w['position_error']:.2g} m" + ("" if w["ok"] else " (NOT within the tolerance)")
+    )
+    if "csv" in payload:
+        click.echo(
+            f"wrote {payload['csv']}, {payload['witnesses']}, {payload['figure']}, "
+            f"{payload['file']}"
+        )
+
+
+def _target_table(result: Any) -> str:
+    names = result.info["joint_names"]
+    rows = []
+    for t in result.targets:
+        stranded = "; ".join(
+            f"{names[j.joint]} " + " ".join(f"[{a:.3f}, {b:.3f}]" for a, b in j.intervals)
+            for j in t.stranded_by
+        )
+        rows.append(
+            [
+                ", ".join(f"{v:.4g}" for v in t.target),
+                "yes" if t.reachable else "no",
+                "yes" if t.tolerant else "no",
+                stranded or ("-" if t.reachable else "(not reachable)"),
+            ]
+        )
+    return format_table(["target", "reachable", "tolerant", "stranded by (lock angles)"], rows)
