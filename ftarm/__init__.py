@@ -17,17 +17,22 @@ from typing import TYPE_CHECKING, Any
 
 from ftarm._version import __version__
 from ftarm.exceptions import (
+    CellError,
     ChunkError,
+    CollisionModelError,
     ConvergenceError,
     ExecutorError,
     FrameNotFoundError,
     FtarmError,
     InvalidInputError,
     JointNotFoundError,
+    LimitMarginError,
     ModelError,
+    NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
     RobotNotFoundError,
+    TooManyCellsError,
     TooManySubsetsError,
 )
 
@@ -41,13 +46,17 @@ if TYPE_CHECKING:
         audit_trajectory,
         audit_workspace,
     )
+    from ftarm.cell import Cell, load_cell
+    from ftarm.collision import Clearance
     from ftarm.compare import Comparison, compare_with_ideal
+    from ftarm.constraints import UNCONSTRAINED, Constraints
     from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
     from ftarm.givens import GivensDesign, givens_design
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.optimize import PoseResult, optimize_pose
     from ftarm.registry import robot_names
     from ftarm.tasks import TaskSpace, resolve_task
+    from ftarm.workmap import WorkMap, fault_tolerance_map
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -59,6 +68,11 @@ _LAZY = {
     "audit_pose": "ftarm.audit",
     "audit_trajectory": "ftarm.audit",
     "audit_workspace": "ftarm.audit",
+    "Cell": "ftarm.cell",
+    "load_cell": "ftarm.cell",
+    "Clearance": "ftarm.collision",
+    "Constraints": "ftarm.constraints",
+    "UNCONSTRAINED": "ftarm.constraints",
     "Comparison": "ftarm.compare",
     "compare_with_ideal": "ftarm.compare",
     "DaskExecutor": "ftarm.executor",
@@ -75,6 +89,8 @@ _LAZY = {
     "robot_names": "ftarm.registry",
     "TaskSpace": "ftarm.tasks",
     "resolve_task": "ftarm.tasks",
+    "WorkMap": "ftarm.workmap",
+    "fault_tolerance_map": "ftarm.workmap",
 }
 
 
@@ -92,9 +108,15 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "UNCONSTRAINED",
     "Arm",
+    "Cell",
+    "CellError",
     "ChunkError",
+    "Clearance",
+    "CollisionModelError",
     "Comparison",
+    "Constraints",
     "ConvergenceError",
     "DaskExecutor",
     "EmbeddedExecutor",
@@ -106,15 +128,19 @@ __all__ = [
     "GivensDesign",
     "InvalidInputError",
     "JointNotFoundError",
+    "LimitMarginError",
     "ModelError",
+    "NoFeasiblePoseError",
     "NotOrthogonalError",
     "OutputError",
     "PoseAudit",
     "PoseResult",
     "RobotNotFoundError",
     "TaskSpace",
+    "TooManyCellsError",
     "TooManySubsetsError",
     "TrajectoryAudit",
+    "WorkMap",
     "WorkspaceAudit",
     "__version__",
     "audit_pose",
@@ -122,9 +148,11 @@ __all__ = [
     "audit_workspace",
     "compare_with_ideal",
     "fault_tolerance",
+    "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
     "load_arm",
+    "load_cell",
     "open_executor",
     "optimize_pose",
     "resolve_task",

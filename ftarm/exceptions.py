@@ -146,6 +146,22 @@ class LockRangeError(InvalidInputError):
         self.limits = (limit_lower, limit_upper)
 
 
+class LimitMarginError(InvalidInputError):
+    """A limit margin leaves no room for a joint.
+
+    Attributes:
+        joint: The joint's name.
+        margin: The margin asked for [rad or m].
+        half_range: Half of the joint's range [rad or m].
+    """
+
+    def __init__(self, message: str, *, joint: str, margin: float, half_range: float) -> None:
+        super().__init__(message)
+        self.joint = joint
+        self.margin = margin
+        self.half_range = half_range
+
+
 class ExecutorError(FtarmError):
     """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
     cannot be reached, or the cluster lost the work."""
@@ -168,3 +184,17 @@ class ChunkError(ExecutorError):
         self.what = what
         if isinstance(cause, FtarmError):
             self.exit_status = cause.exit_status
+
+
+class TooManyCellsError(InvalidInputError):
+    """The region holds more cells than the cap.
+
+    Attributes:
+        cells: Cells of the region.
+        cap: The cap.
+    """
+
+    def __init__(self, message: str, *, cells: int, cap: int) -> None:
+        super().__init__(message)
+        self.cells = cells
+        self.cap = cap

@@ -232,17 +232,20 @@ def solve_ik(
     *,
     locked: ArrayLike | None = None,
     settings: IKSettings | None = None,
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> IKSolution:
     """Solve a batch of inverse-kinematics problems, one per row of ``Q0``.
 
     Args:
         arm: The arm; its task space says which tip quantities are goals.
         goals: One goal per problem (``len(goals) == len(Q0)``), in the arm's task.
-        Q0: Start configurations ``(B, n)`` [rad or m], within the limits; a locked joint's
-            start value is its locked value.
+        Q0: Start configurations ``(B, n)`` [rad or m], within the bounds; a locked joint's
+            start value is its locked value (which need not lie within them).
         locked: The locked joint of each problem ``(B,)`` (an index, or -1 for none); default
             none.
         settings: Iterations and tolerances.
+        bounds: ``(lower, upper)`` each ``(n,)`` [rad or m] the free joints stay within
+            (default: the joint limits; narrower ones keep limit margins).
 
     Returns:
         The :class:`IKSolution`.
@@ -267,10 +270,11 @@ def solve_ik(
     solved = np.zeros(B, dtype=bool)
     active = np.arange(B)
     kin = arm.kin
-    full_turn = ~kin.prismatic & (kin.upper - kin.lower >= 2 * math.pi - 1e-9)
+    lower, upper = (kin.lower, kin.upper) if bounds is None else bounds
+    lower, upper = np.ascontiguousarray(lower, float), np.ascontiguousarray(upper, float)
+    full_turn = ~kin.prismatic & (upper - lower >= 2 * math.pi - 1e-9)
     limited = np.ascontiguousarray(~kin.continuous & ~(cfg.wrap & full_turn))
     unit = np.where(kin.prismatic, arm.length, 1.0)
-    lower, upper = np.ascontiguousarray(kin.lower), np.ascontiguousarray(kin.upper)
     tol_p, tol_o = cfg.position_tolerance, cfg.orientation_tolerance
     ga = goals
     for it in range(cfg.iterations + 1):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,8 @@ class PortableArm:
         task: The task space.
         defaults: Named poses and defaults.
         probe: Task Jacobians at three fixed poses, computed on the client, ``(3, m, n)``.
+        package_dirs: The folders that resolved the URDF's ``package://`` meshes on the
+            client (for a collision model built in the worker).
     """
 
     name: str
@@ -63,6 +66,7 @@ class PortableArm:
     task: TaskSpace
     defaults: ArmDefaults = field(repr=False)
     probe: NDArray[np.float64] = field(repr=False)
+    package_dirs: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -92,6 +96,7 @@ class PortableArm:
                 {k: tuple(v) for k, v in d.poses.items()}, d.description, d.task, d.length
             ),
             probe=_probe(arm),
+            package_dirs=tuple(str(p) for p in kin.package_dirs),
         )
         back = portable._rebuild()
         same = (
@@ -159,14 +164,28 @@ class PortableArm:
             label=self.name,
             xml=self.xml,
             format=self.format,
+            package_dirs=self._local_package_dirs(),
         )
+
+    def _local_package_dirs(self) -> tuple[Path, ...]:
+        """The folders that resolve the meshes in this process: the client's where they exist
+        here (the same machine), else those of the registry arm of the same name (its
+        example-robot-data installed here)."""
+        here = tuple(Path(p) for p in self.package_dirs if Path(p).is_dir())
+        if here:
+            return here
+        from ftarm.registry import registry
+
+        spec = registry().get(self.name)
+        return tuple(spec.package_dirs) if spec is not None else ()
 
 
 def _probe(arm: Arm) -> NDArray[np.float64]:
-    """Task Jacobians at three fixed poses: a fingerprint of the model and the kernels."""
+    """Task Jacobians at three fixed poses, by the compiled kernels the chunks use: a
+    fingerprint of the model and the kernels."""
     lo, hi = arm.kin.lower, arm.kin.upper
     Q = np.stack((0.5 * (lo + hi), 0.25 * lo + 0.75 * hi, 0.75 * lo + 0.25 * hi))
-    return np.asarray(arm.jacobians(Q), dtype=float)
+    return np.asarray(arm.jacobians(Q, method="compiled"), dtype=float)
 
 
 _BUILT: dict[str, ArmModel] = {}

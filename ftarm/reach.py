@@ -42,8 +42,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import LIMIT_TOL, Arm, SobolPoints
+from ftarm.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
-from ftarm.executor import Chunk, Executor, plan_chunks, resolve
+from ftarm.executor import Chunk, Executor, plan_chunks
+from ftarm.executor import resolve as resolve_executor
 from ftarm.ik import Goals, IKSettings, goal_columns, placement_errors, solve_ik
 from ftarm.portable import PortableArm, as_arm, ship
 from ftarm.targets import Grid
@@ -242,11 +244,15 @@ class _Search:
     """Verdicts for batches of queries (target, locked joint, angle): warm starts, then Sobol
     starts in growing groups; the first start (in order) that reaches the target wins."""
 
-    def __init__(self, arm: Arm, goals: Goals, settings: ReachSettings) -> None:
+    def __init__(
+        self, arm: Arm, goals: Goals, settings: ReachSettings, active: ActiveConstraints
+    ) -> None:
         self.arm = arm
         self.goals = goals
         self.settings = settings
-        lo, hi = arm.kin.lower, arm.kin.upper
+        self.bounds = (active.lower, active.upper)
+        self.clear = None if active.clearance is None else active.clearance.passes
+        lo, hi = self.bounds
         self.starts = SobolPoints(arm.n, settings.seed).draw(settings.starts, lo, hi)
         self.groups = start_groups(settings.starts)
         self.runs = np.zeros(len(goals), dtype=np.int64)
@@ -294,7 +300,8 @@ class _Search:
         solved: NDArray[np.bool_],
         witness: NDArray[np.float64],
     ) -> None:
-        """Run one start per entry of ``query`` (sorted), and keep each query's first success."""
+        """Run one start per entry of ``query`` (sorted), and keep each query's first success
+        (with a cell: the first that is also clear of the arm itself and the cell)."""
         if query.size == 0:
             return
         Q0 = np.array(Q0, dtype=float, copy=True)
@@ -302,10 +309,22 @@ class _Search:
         rows = np.flatnonzero(lock >= 0)
         Q0[rows, lock[rows]] = angle[query][rows]
         sol = solve_ik(
-            self.arm, self.goals.take(goal[query]), Q0, locked=lock, settings=self.settings.ik
+            self.arm,
+            self.goals.take(goal[query]),
+            Q0,
+            locked=lock,
+            settings=self.settings.ik,
+            bounds=self.bounds,
         )
         np.add.at(self.runs, goal[query], 1)
-        hit = np.flatnonzero(sol.solved)
+        hit = np.flatnonzero(sol.solved & ~solved[query])
+        if self.clear is not None:  # the first clear one wins; later ones are tested only then
+            keep, done = [], set()
+            for h in hit:
+                if query[h] not in done and self.clear(sol.q[h]):
+                    keep.append(h)
+                    done.add(query[h])
+            hit = np.array(keep, dtype=np.int64)
         first_q, first = np.unique(query[hit], return_index=True)
         solved[first_q] = True
         witness[first_q] = sol.q[hit[first]]
@@ -321,6 +340,8 @@ class ReachProblem:
         guesses: A first guess of a healthy pose per target ``(T, n)``, NaN rows for none.
         ranges: Every joint's lock range.
         settings: The grid and the search effort.
+        constraints: What a witness satisfies, with the cell and SRDF made explicit.
+        margins: Each joint's limit margin, resolved on the client [rad or m].
     """
 
     arm: Arm | PortableArm
@@ -328,14 +349,39 @@ class ReachProblem:
     guesses: NDArray[np.float64] = field(repr=False)
     ranges: tuple[LockRange, ...]
     settings: ReachSettings
+    constraints: Constraints
+    margins: NDArray[np.float64] = field(repr=False)
+
+
+_PREPARED: dict[int, tuple[ReachProblem, Arm, ActiveConstraints]] = {}
+
+
+def _prepared(problem: ReachProblem) -> tuple[Arm, ActiveConstraints]:
+    """The arm and its constraints in this process, built once per problem (the cache holds
+    the problem, so its ``id`` cannot be reused while it is there). Without collisions no
+    collision model is built: only the narrowed bounds are needed."""
+    hit = _PREPARED.get(id(problem))
+    if hit is None:
+        arm = as_arm(problem.arm)
+        options = problem.constraints
+        if options.collisions:
+            active = resolve(arm, options)
+        else:
+            margins = np.asarray(problem.margins, dtype=float)
+            lower, upper = arm.kin.lower + margins, arm.kin.upper - margins
+            active = ActiveConstraints(options, margins, lower, upper, None, None)
+        _PREPARED.clear()
+        hit = (problem, arm, active)
+        _PREPARED[id(problem)] = hit
+    return hit[1], hit[2]
 
 
 def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     """The verdicts of targets ``[chunk.start, chunk.stop)``: a pure function of its inputs."""
-    arm = as_arm(problem.arm)
+    arm, active = _prepared(problem)
     goals = Goals.of(arm.task, problem.targets[chunk.start : chunk.stop])
     settings = problem.settings
-    search = _Search(arm, goals, settings)
+    search = _Search(arm, goals, settings, active)
     T = len(goals)
     none = np.full(T, -1, dtype=np.int64)
     guess = problem.guesses[chunk.start : chunk.stop][:, None, :]
@@ -507,15 +553,19 @@ def stranded_intervals(
 
 @dataclass(frozen=True)
 class WitnessCheck:
-    """Every witness pose recomputed with Pinocchio's forward kinematics.
+    """Every witness pose checked again, independently of the search.
 
     Attributes:
         witnesses: Number of witness poses checked.
-        position_error: Largest tip position error [m].
+        position_error: Largest tip position error [m], from Pinocchio's forward kinematics
+            (not the compiled kernel the search used).
         orientation_error: Largest tip orientation error [rad] (0 without angular rows).
         lock_error: Largest distance of a locked joint from its lock angle [rad or m].
-        limit_violation: Largest distance of a joint outside its limits [rad or m].
-        ok: Every error within the tolerances and the witnesses within the limits.
+        limit_violation: Largest distance of a free joint outside its bounds (the limits
+            narrowed by the limit margins) [rad or m].
+        ok: Every error within the tolerances and every witness within its bounds. (With
+            collisions, the search accepts a witness only once the hull test finds it clear by
+            the clearance; hulls contain the meshes.)
     """
 
     witnesses: int
@@ -538,9 +588,12 @@ class WitnessCheck:
 
 
 def check_witnesses(
-    arm: Arm, result_targets: Sequence[TargetReach], ik: IKSettings
+    arm: Arm,
+    result_targets: Sequence[TargetReach],
+    ik: IKSettings,
+    active: ActiveConstraints | None = None,
 ) -> WitnessCheck:
-    """Recompute every witness's tip with Pinocchio (not the compiled kernel) and check it."""
+    """Recompute every witness's tip with Pinocchio and check its lock and bounds."""
     goals, poses, locks, angles = [], [], [], []
     for t in result_targets:
         if t.witness is None:
@@ -567,10 +620,14 @@ def check_witnesses(
     lock = np.array(locks)
     rows = np.flatnonzero(lock >= 0)
     lock_err = float(np.max(np.abs(Q[rows, lock[rows]] - np.array(angles)[rows]), initial=0.0))
-    limited = ~arm.kin.continuous
-    below = np.maximum(arm.kin.lower - Q, 0.0)[:, limited]
-    above = np.maximum(Q - arm.kin.upper, 0.0)[:, limited]
-    violation = float(np.max(np.maximum(below, above), initial=0.0))
+    lower, upper = (
+        (arm.kin.lower, arm.kin.upper) if active is None else (active.lower, active.upper)
+    )
+    free = np.ones(Q.shape, dtype=bool)
+    free[rows, lock[rows]] = False  # a locked joint sits at its lock angle, within the limits
+    gap = np.maximum(np.maximum(lower - Q, 0.0), np.maximum(Q - upper, 0.0))
+    gap[:, arm.kin.continuous] = 0.0
+    violation = float(np.max(np.where(free, gap, 0.0), initial=0.0))
     ok = bool(
         np.all(ep <= ik.position_tolerance * (1 + 1e-9))
         and np.all(eo <= ik.orientation_tolerance * (1 + 1e-9))
@@ -591,6 +648,8 @@ class ReachResult:
         ranges: Every joint's lock range.
         settings: The grid and the search effort.
         check: The forward-kinematics check of every witness.
+        constraints: What the witnesses satisfy: ``collisions``, ``clearance`` [m] (or
+            ``None``), ``limit_margins`` [rad or m], and the collision model's description.
         grid: The region's grid, for targets laid out over a region (else ``None``).
         source: Where the targets came from (``"file"``, ``"region"``, ``"map"``, ``"given"``).
     """
@@ -601,6 +660,7 @@ class ReachResult:
     ranges: tuple[LockRange, ...]
     settings: ReachSettings
     check: WitnessCheck
+    constraints: dict[str, Any] = field(repr=False)
     grid: Grid | None = field(default=None, repr=False)
     source: str = "given"
 
@@ -702,6 +762,7 @@ class ReachResult:
                 "unreachable_verdicts": self.unreachable_verdicts,
             },
             "witness_check": self.check.to_dict(),
+            "constraints": self.constraints,
             "count": len(self.targets),
             "reachable_count": reach,
             "tolerant_count": self.tolerant_count,
@@ -754,6 +815,7 @@ def reach_targets(
     lock: Mapping[str, tuple[float, float]] | None = None,
     settings: ReachSettings | None = None,
     guesses: ArrayLike | None = None,
+    constraints: Constraints | None = None,
     grid: Grid | None = None,
     source: str = "given",
     executor: Executor | None = None,
@@ -768,6 +830,10 @@ def reach_targets(
             joints may lock anywhere within their limits.
         settings: The grid of lock angles and the search effort.
         guesses: A first guess of a healthy pose per target ``(T, n)``, NaN rows for none.
+        constraints: What a witness satisfies, as for :func:`ftarm.optimize_pose`: clear of
+            the arm itself and its cell by the clearance, the free joints within the limit
+            margins (``None``: the defaults; :data:`ftarm.constraints.UNCONSTRAINED` for the
+            bare joint limits).
         grid: The region's grid when the targets are its cell centres (for volumes).
         source: Where the targets came from, for the report.
         executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
@@ -780,6 +846,7 @@ def reach_targets(
         InvalidInputError: for targets of the wrong shape or not finite, a task whose goals
             are not tip positions or poses, or bad settings.
         JointNotFoundError, LockRangeError: for a bad lock range.
+        LimitMarginError, CollisionModelError, CellError: for constraints that cannot be used.
     """
     cfg = ReachSettings() if settings is None else settings
     columns = goal_columns(arm.task)
@@ -789,14 +856,28 @@ def reach_targets(
     guess = np.full((T, arm.n), np.nan) if guesses is None else np.array(guesses, dtype=float)
     if guess.shape != (T, arm.n):
         raise InvalidInputError(f"guesses must have shape ({T}, {arm.n}), got {guess.shape}")
+    from ftarm.workmap import _describe, _portable_constraints
+
+    active = resolve(arm, constraints)
     plan = plan_chunks(T, CHUNK_TARGETS)
     found: list[TargetReach] = []
 
     def merge(i: int, part: tuple[TargetReach, ...]) -> None:
         found.extend(part)
 
-    run = resolve(executor)
-    problem = ReachProblem(ship(arm, run.in_process), values.values, guess, ranges, cfg)
+    run = resolve_executor(executor)
+    problem = ReachProblem(
+        ship(arm, run.in_process),
+        values.values,
+        guess,
+        ranges,
+        cfg,
+        _portable_constraints(arm, active),
+        active.margins,
+    )
+    if run.in_process:  # the chunks reuse this process's collision model
+        _PREPARED.clear()
+        _PREPARED[id(problem)] = (problem, arm, active)
     run.run(
         reach_chunk,
         problem,
@@ -812,7 +893,8 @@ def reach_targets(
         targets=done,
         ranges=ranges,
         settings=cfg,
-        check=check_witnesses(arm, done, cfg.ik),
+        check=check_witnesses(arm, done, cfg.ik, active),
+        constraints=_describe(active),
         grid=grid,
         source=source,
     )

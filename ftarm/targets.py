@@ -8,9 +8,8 @@ the task's linear rows (``x,y`` for ``planar``, ``x,y,z`` for ``position``), fol
   line; paths (:mod:`ftarm.plan`) may add a time column.
 - :class:`Grid`: the centres of the cubes (squares in a planar task) of side ``cell_size``
   that tile a region from its lower corner, as ``ftarm map`` lays them out.
-- :func:`read_map`: the cells of a map CSV written by ``ftarm map`` (``x,y,z`` cell centres,
-  ``reachable``, ``worst_case``, ``index``, ``critical_joint``, one column per joint); its poses
-  serve as first guesses.
+
+A map CSV written by ``ftarm map`` is read by :func:`ftarm.workmap.read_map_csv`.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.exceptions import InvalidInputError
+from ftarm.exceptions import InvalidInputError, TooManyCellsError
 from ftarm.ik import ORIENTATION_COLUMNS
 
 #: Names a time column may have (any case) in a path file [s].
@@ -33,9 +32,6 @@ TIME_COLUMNS = ("time", "t", "time_s", "timestamp")
 
 #: Largest number of grid cells a region may have unless the caller raises it.
 DEFAULT_MAX_CELLS = 20_000
-
-#: The columns of a map CSV (``ftarm map``) before its joint columns.
-MAP_COLUMNS = ("x", "y", "z", "reachable", "worst_case", "index", "critical_joint")
 
 
 def read_rows(path: str | os.PathLike[str], what: str) -> tuple[list[str], list[list[str]]]:
@@ -193,8 +189,9 @@ class Grid:
         more, which sticks out past the upper corner.
 
         Raises:
-            InvalidInputError: for a lower corner not below the upper one, a cell size that
-                is not positive, or more than ``max_cells`` cells (the error carries the count).
+            InvalidInputError: for a lower corner not below the upper one, or a cell size that
+                is not positive.
+            TooManyCellsError: for more than ``max_cells`` cells (it carries the count).
         """
         lo = np.asarray(lower, dtype=float)
         hi = np.asarray(upper, dtype=float)
@@ -214,7 +211,13 @@ class Grid:
         counts = np.maximum(1, np.ceil((hi - lo) / cell_size - 1e-9)).astype(int)
         total = int(np.prod(counts))
         if total > max_cells:
-            raise RegionTooLargeError(total, max_cells)
+            shape = " x ".join(str(int(c)) for c in counts)
+            raise TooManyCellsError(
+                f"the region holds {total} cells of {cell_size:g} m ({shape}), over the cap of "
+                f"{max_cells}; raise the cap, use larger cells or a smaller region",
+                cells=total,
+                cap=max_cells,
+            )
         axes = [lo[i] + (np.arange(c) + 0.5) * cell_size for i, c in enumerate(counts)]
         mesh = np.meshgrid(*axes, indexing="ij")
         centres = np.stack([m.ravel() for m in mesh], axis=1)
@@ -225,23 +228,6 @@ class Grid:
             tuple(int(c) for c in counts),
             centres,
         )
-
-
-class RegionTooLargeError(InvalidInputError):
-    """A region holds more cells than allowed.
-
-    Attributes:
-        cells: Cells the region would hold.
-        limit: The cap.
-    """
-
-    def __init__(self, cells: int, limit: int) -> None:
-        super().__init__(
-            f"the region holds {cells} cells, more than the cap of {limit}; use larger cells, a "
-            "smaller region, or raise the cap"
-        )
-        self.cells = cells
-        self.limit = limit
 
 
 def parse_region(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -266,60 +252,3 @@ def parse_region(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
                 f"the region's {axis} range must be LO:HI in metres, got {part!r}"
             ) from None
     return tuple(lower), tuple(upper)
-
-
-@dataclass(frozen=True)
-class MapCells:
-    """The cells of a map CSV.
-
-    Attributes:
-        centres: Cell centres ``(cells, 3)`` [m].
-        reachable: The map's verdict per cell (the tip inside the cube).
-        poses: The map's pose per cell ``(cells, n)`` [rad or m]; NaN where it has none.
-        cell_size: The spacing of the centres [m] (the smallest positive gap along an axis),
-            or ``None`` for a single cell.
-    """
-
-    centres: NDArray[np.float64] = field(repr=False)
-    reachable: NDArray[np.bool_] = field(repr=False)
-    poses: NDArray[np.float64] = field(repr=False)
-    cell_size: float | None
-
-
-def read_map(path: str | os.PathLike[str], joint_names: Sequence[str]) -> MapCells:
-    """Read a map CSV (``ftarm map``): ``x,y,z``, ``reachable``, ..., one column per joint.
-
-    Only ``x, y, z`` are required; ``reachable`` (``true``/``false``, ``1``/``0``) and the
-    joint columns are used when present (an empty joint cell means no pose).
-
-    Raises:
-        InvalidInputError: for a missing coordinate column, a non-finite coordinate, or a
-            file that cannot be read.
-    """
-    what = "map file"
-    header, rows = read_rows(path, what)
-    missing = [c for c in ("x", "y", "z") if c not in header]
-    if missing:
-        raise InvalidInputError(
-            f"{what} {Path(path)} has no column {missing[0]!r}; a map CSV (ftarm map) has "
-            f"columns {', '.join(MAP_COLUMNS)} and one per joint"
-        )
-    centres = numeric_columns(path, what, header, rows, ("x", "y", "z"))
-    if "reachable" in header:
-        col = header.index("reachable")
-        reachable = np.array([r[col].strip().lower() in ("true", "1", "yes") for r in rows])
-    else:
-        reachable = np.ones(len(rows), dtype=bool)
-    poses = np.full((len(rows), len(joint_names)), np.nan)
-    if all(j in header for j in joint_names):
-        for c, name in enumerate(joint_names):
-            col = header.index(name)
-            for r, row in enumerate(rows):
-                try:
-                    poses[r, c] = float(row[col])
-                except ValueError:
-                    poses[r, c] = np.nan
-        poses[~np.all(np.isfinite(poses), axis=1)] = np.nan
-    gaps = [np.diff(np.unique(np.round(centres[:, i], 9))) for i in range(3)]
-    positive = [g[g > 1e-9].min() for g in gaps if np.any(g > 1e-9)]
-    return MapCells(centres, reachable, poses, float(min(positive)) if positive else None)

@@ -169,10 +169,12 @@ def test_audit_bad_failures(capsys, failures):
 
 def test_audit_two_failures(capsys):
     payload = run_json(capsys, "audit", "panda", "--failures", "2", "--json")
-    crit = payload["critical_joint"]
+    crit = payload["critical_index"]
     assert isinstance(crit, list) and len(crit) == 2
     assert all(isinstance(j, int) and 0 <= j < 7 for j in crit)
     assert crit[0] != crit[1]
+    names = payload["joint_names"]
+    assert payload["critical_joint"] == f"{names[crit[0]]}+{names[crit[1]]}"
     assert len(payload["locked_sigma_min"]) == math.comb(7, 2)
     assert payload["worst_case"] == pytest.approx(min(payload["locked_sigma_min"]), abs=0)
     status, out, err = run(capsys, "audit", "panda", "--failures", "2")
@@ -276,8 +278,10 @@ def test_audit_json_matches_library(capsys):
     arm = load_arm("kinova")
     payload = run_json(capsys, "audit", "kinova", "--json")
     from ftarm.audit import audit_pose
+    from ftarm.collision import arm_collision_model
 
-    expected = audit_pose(arm, arm.pose("ready")).to_dict()
+    expected = audit_pose(arm, arm.pose("ready"), collisions=arm_collision_model(arm)).to_dict()
     assert set(payload) == set(expected)
+    assert payload["closest_pair"] == expected["closest_pair"]
     assert payload["worst_case"] == pytest.approx(expected["worst_case"], abs=1e-14)
     assert payload["critical_joint"] == expected["critical_joint"]

@@ -98,24 +98,32 @@ def test_region_writes_its_files_and_refuses_to_overwrite(capsys, tmp_path) -> N
 
 
 def test_a_map_csv_gives_the_targets_and_first_guesses(capsys, tmp_path) -> None:
+    """A map as ftarm map writes it (docs/cli.md: x,y,z, reachable, worst_case, index,
+    critical_joint, the joints, value, converged)."""
     arm = load_arm("panda")
     q = arm.pose("ready")
     _, p = arm.tip_pose(q)
     names = ",".join(arm.joint_names)
-    pose = ",".join(map(str, q))
+    pose = ",".join(repr(float(v)) for v in q)
+    blank = ",".join([""] * 7)
     rows = [
-        f"{p[0]},{p[1]},{p[2]},true,0.01,0.002,panda_joint4,{pose}",
-        "0.45,0.05,0.4,true,0.02,0.003,panda_joint2," + ",".join([""] * 7),
-        "3.0,0,0,false,,,," + ",".join([""] * 7),
+        f"{p[0]:.6f},{p[1]:.6f},{p[2]:.6f},1,0.01,0.002,panda_joint4,{pose},0.01,1",
+        f"0.450000,0.050000,0.400000,0,,,,{blank},,",
+        f"3.000000,0.000000,0.000000,0,,,,{blank},,",
     ]
     path = write(
         tmp_path / "panda_map.csv",
-        f"x,y,z,reachable,worst_case,index,critical_joint,{names}\n" + "\n".join(rows) + "\n",
+        f"x,y,z,reachable,worst_case,index,critical_joint,{names},value,converged\n"
+        + "\n".join(rows)
+        + "\n",
     )
     d = run_json(capsys, "reach", "panda", "--map", str(path), *FAST, "--json")
     assert d["source"] == "map" and d["task"] == "position" and d["count"] == 3
     assert [t["reachable"] for t in d["targets"]] == [True, True, False]
-    np.testing.assert_allclose(d["targets"][0]["witness"], q)  # the map's pose, already on it
+    np.testing.assert_allclose(d["targets"][0]["witness"], q, atol=1e-5)  # the map's pose
+    bad = write(tmp_path / "bad_map.csv", "x,y,z\n0,0,0\n")
+    err = run_error(capsys, "reach", "panda", "--map", str(bad))
+    assert "is not a map's CSV" in err
 
 
 def test_text_output_names_the_joint_that_strands_most(capsys, tmp_path) -> None:
@@ -188,7 +196,9 @@ def test_bad_targets_files(capsys, tmp_path, text, message) -> None:
         (("--region", "0:1;0:1"), "x0:x1,y0:y1"),
         (("--region", "0:1,0:1,0:1", "--task", "pose"), "needs an orientation"),
         (("--region", "0:1,0:1,0:1", "--orientation", "1,2"), "three numbers"),
-        (("--map", "/nonexistent/panda_map.csv"), "cannot read map file"),
+        (("--map", "/nonexistent/panda_map.csv"), "cannot read the map"),
+        (("--region", "0:1,0:1,0:1", "--limit-margin", "2"), "leaves no room"),
+        (("--region", "0:1,0:1,0:1", "--clearance", "-1"), "must be >= 0"),
     ],
 )
 def test_bad_regions_and_maps(capsys, args, message) -> None:

@@ -33,6 +33,10 @@ NOT_RUN = {
     "cluster at that address; test_executor starts dask scheduler and dask worker itself",
     "ftarm atlas --force --workers 2": "rewrites the committed docs/atlas.md on a local cluster; "
     "test_executor compares the cluster's atlas rows with the embedded ones",
+    "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
+    "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
+    "ftarm show panda --task position --map maps/panda_map.csv --html map.html": "needs the CSV "
+    "of an earlier command; test_workmap draws the map of the issue's command",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
@@ -107,6 +111,12 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     rows = [",".join(["time", *arm.joint_names])]
     rows += [",".join(f"{v:.6f}" for v in (0.1 * i, *q)) for i, q in enumerate(Q)]
     (tmp_path / "motion.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    (tmp_path / "cell.toml").write_text(
+        '[[obstacle]]\nname = "table"\ntype = "plane"\nnormal = [0, 0, 1]\n\n'
+        '[[obstacle]]\nname = "fixture"\ntype = "box"\nsize = [0.3, 0.4, 0.1]\n'
+        "position = [0.55, 0, 0.05]\n",
+        encoding="utf-8",
+    )
     monkeypatch.chdir(tmp_path)
     return tmp_path
 

@@ -32,6 +32,7 @@ import numpy as np
 import pytest
 
 from ftarm.arm import load_arm
+from ftarm.constraints import UNCONSTRAINED
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError
 from ftarm.ik import IKSettings
 from ftarm.reach import (
@@ -201,7 +202,7 @@ def test_verdicts_agree_with_the_closed_form(name: str, narrowed: bool) -> None:
     ranges = [(-0.4, 0.4), (0.8, 1.6), (0.8, 1.6)] if narrowed else [(-math.pi, math.pi)] * 3
     lock = {j: r for j, r in zip(arm.joint_names, ranges, strict=True)} if narrowed else None
     targets = disc_targets(40, seed=11, reach=sum(lengths))
-    result = reach_targets(arm, targets, lock=lock, settings=SETTINGS)
+    result = reach_targets(arm, targets, lock=lock, settings=SETTINGS, constraints=UNCONSTRAINED)
     assert [t.target for t in result.targets] == [tuple(x) for x in targets]  # file order
     res = result.angle_resolution()
     compared = tolerant_seen = 0
@@ -235,7 +236,9 @@ def test_verdicts_agree_with_the_closed_form(name: str, narrowed: bool) -> None:
 
 def test_every_witness_checks_out_by_forward_kinematics() -> None:
     arm = load_arm("planar_3r")
-    result = reach_targets(arm, disc_targets(10, seed=3, reach=1.0), settings=SETTINGS)
+    result = reach_targets(
+        arm, disc_targets(10, seed=3, reach=1.0), settings=SETTINGS, constraints=UNCONSTRAINED
+    )
     assert result.check.ok and result.check.witnesses > 100
     for t in result.targets:
         for jr in t.joints:
@@ -252,7 +255,10 @@ def test_every_witness_checks_out_by_forward_kinematics() -> None:
 def test_unreachable_is_a_verdict_with_its_effort() -> None:
     arm = load_arm("planar_3r")
     result = reach_targets(
-        arm, [[1.2, 0.0], [0.5, 0.0]], settings=ReachSettings(angles=4, starts=8)
+        arm,
+        [[1.2, 0.0], [0.5, 0.0]],
+        settings=ReachSettings(angles=4, starts=8),
+        constraints=UNCONSTRAINED,
     )
     far, near = result.targets
     assert not far.reachable and not far.tolerant and far.witness is None and not far.joints
@@ -280,6 +286,7 @@ def test_a_region_reports_volumes_and_the_pose_task_works() -> None:
         source="region",
         lock={"joint1": (-0.3, 0.3)},
         settings=ReachSettings(angles=6, bisections=3),
+        constraints=UNCONSTRAINED,
     )
     d = result.to_dict()
     assert d["region"]["shape"] == [4, 2] and d["count"] == 8
@@ -296,6 +303,35 @@ def test_a_region_reports_volumes_and_the_pose_task_works() -> None:
     t = small.targets[0]
     assert t.reachable and small.check.ok
     assert small.to_dict()["tolerance"]["orientation"] == 1e-3
+
+
+def test_witnesses_are_clear_of_the_cell_and_the_table_is_not_reachable() -> None:
+    """With the default cell (the table at z = 0) and clearance, every witness is clear on the
+    exact meshes, and a target under the table top is reachable only without the cell."""
+    arm = load_arm("panda", task="position")
+    targets = [[0.5, 0.0, 0.3], [0.5, 0.0, -0.05]]
+    cfg = ReachSettings(angles=3, bisections=1, starts=8)
+    cell = reach_targets(arm, targets, settings=cfg)
+    bare = reach_targets(arm, targets, settings=cfg, constraints=UNCONSTRAINED)
+    assert [t.reachable for t in cell.targets] == [True, False]
+    assert [t.reachable for t in bare.targets] == [True, True]
+    assert cell.constraints["collisions"] and cell.constraints["clearance"] == 0.01
+    assert bare.constraints["collisions"] is False
+    from ftarm.collision import arm_collision_model
+
+    model = arm_collision_model(arm)
+    t = cell.targets[0]
+    poses = [t.witness] + [
+        w for j in t.joints for w, ok in zip(j.witnesses, j.reachable, strict=True) if ok
+    ]
+    margins = np.array(cell.constraints["limit_margins"])
+    for q in poses[:: max(1, len(poses) // 12)]:
+        assert model.check(q).min_distance >= 0.01  # exact meshes
+    for j in t.joints:
+        free = np.delete(j.witnesses[j.reachable], j.joint, axis=1)
+        lo = np.delete(arm.kin.lower + margins, j.joint)
+        hi = np.delete(arm.kin.upper - margins, j.joint)
+        assert np.all(free >= lo) and np.all(free <= hi)  # the free joints keep the margins
 
 
 def test_stranded_intervals_end_halfway_or_at_the_range() -> None:
@@ -351,7 +387,7 @@ def test_the_sweep_on_a_two_worker_cluster_is_the_embedded_one(cluster) -> None:
     done: list[int] = []
     remote = reach_targets(
         arm, grid.centres, lock=lock, settings=cfg, executor=cluster, progress=done.append
-    )
+    )  # with the default cell: the workers build the collision model from the URDF text
     embedded = reach_targets(arm, grid.centres, lock=lock, settings=cfg)
     assert remote.to_dict() == embedded.to_dict()  # every float, exactly
     for a, b in zip(remote.targets, embedded.targets, strict=True):

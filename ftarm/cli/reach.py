@@ -14,9 +14,11 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     compile_kernels_once,
+    constraint_options,
     emit_json,
     executor_options,
     load_robot,
+    make_constraints,
     open_placement,
     robot_options,
 )
@@ -153,12 +155,13 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
 )
 @click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol starts.")
 @click.option(
-    "--max-targets",
+    "--max-cells",
     default=20_000,
     show_default=True,
     type=int,
     help="Refuse a region of more cells than this.",
 )
+@constraint_options
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
 )
@@ -179,7 +182,13 @@ def reach_cmd(
     tolerance: float,
     orientation_tolerance: float,
     seed: int,
-    max_targets: int,
+    max_cells: int,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
     out: str | None,
     force: bool,
     placement: Placement,
@@ -189,7 +198,8 @@ def reach_cmd(
 
     For every target, every joint and every lock angle on a grid over the joint's lock range
     (refined by bisection where reachability changes), batched inverse kinematics asks whether
-    the other joints, within their limits, put the tip on the target. A target is failure
+    the other joints, within their limit margins and (unless --no-collisions) --clearance
+    clear of the arm itself and its cell, put the tip on the target. A target is failure
     tolerant when every joint locked at every angle still reaches it. Every 'reachable' has a
     witness pose checked by forward kinematics; 'unreachable' means no start reached it
     (--starts, 100 iterations each).
@@ -204,15 +214,18 @@ def reach_cmd(
     if force and out is None:
         raise click.UsageError("--force goes with --out")
     lock = parse_lock_ranges(lock_range)
+    constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     ik = _ik_settings(tolerance, orientation_tolerance)
     settings = ReachSettings(angles=angles, bisections=bisections, starts=starts, seed=seed, ik=ik)
     arm, targets, guesses, grid, source = _targets(
-        arm, ref, targets_path, map_path, region, cell_size, orientation, max_targets
+        arm, ref, targets_path, map_path, region, cell_size, orientation, max_cells
     )
+    from ftarm.constraints import resolve
     from ftarm.reach import lock_ranges
 
-    lock_ranges(arm, lock)  # refuse bad ranges before any output or work
+    lock_ranges(arm, lock)  # refuse bad ranges, margins, cells before any output or work
+    resolve(arm, constraints)
     paths = _output_paths(arm, out, force)
     compile_kernels_once()
     with contextlib.ExitStack() as stack:
@@ -224,6 +237,7 @@ def reach_cmd(
             lock=lock,
             settings=settings,
             guesses=guesses,
+            constraints=constraints,
             grid=grid,
             source=source,
             executor=executor,
@@ -257,13 +271,13 @@ def _targets(
     region: str | None,
     cell_size: float,
     orientation: str | None,
-    max_targets: int,
+    max_cells: int,
 ) -> tuple[Any, Any, Any, Any, str]:
     """The arm in the targets' task, the targets, first guesses, the grid and the source."""
     import numpy as np
 
     from ftarm.ik import goal_columns
-    from ftarm.targets import Grid, header_task, parse_region, read_map, read_rows, read_targets
+    from ftarm.targets import Grid, header_task, parse_region, read_rows, read_targets
 
     if targets_path is not None:
         header, _ = read_rows(targets_path, "targets file")
@@ -292,15 +306,17 @@ def _targets(
                 f"a {len(lower)}-D region gives targets {dims}, but task {arm.task.name} needs "
                 f"{', '.join(goal_columns(arm.task))}"
             )
-        grid = Grid.over(lower, upper, cell_size, max_cells=max_targets)
+        grid = Grid.over(lower, upper, cell_size, max_cells=max_cells)
         centres = grid.centres
         guesses = None
         source = "region"
     else:
+        from ftarm.workmap import read_map_csv
+
         assert map_path is not None
         arm = _task_of(arm, ref, "x,y,z" + (",wx,wy,wz" if rpy else ""), "map")
-        cells = read_map(map_path, arm.joint_names)
-        centres, guesses, grid, source = cells.centres, cells.poses, None, "map"
+        cells = read_map_csv(map_path, arm.joint_names)
+        centres, guesses, grid, source = cells.centres, cells.q, None, "map"
     columns = goal_columns(arm.task)
     if any(c in ("roll", "pitch", "yaw") for c in columns) and rpy is None:
         raise click.UsageError(

@@ -15,7 +15,9 @@ import click
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
+    cell_options,
     compile_kernels_once,
+    load_cell_choice,
     load_robot,
     pose_options,
     resolve_q,
@@ -32,7 +34,9 @@ def _wait() -> None:
         time.sleep(3600)
 
 
-def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
+def _pose(
+    arm: Any, pose_name: str | None, q_text: str | None, allow: bool, constraints: Any
+) -> tuple[Any, str]:
     if pose_name == "best":
         if q_text is not None:
             raise click.UsageError("give --pose or --q, not both")
@@ -42,8 +46,34 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
         click.echo(
             f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
         )
-        return optimize_pose(arm, budget=BEST_POSE_BUDGET).q, "the best pose (ftarm optimize)"
+        best = optimize_pose(arm, budget=BEST_POSE_BUDGET, constraints=constraints)
+        return best.q, "the best pose (ftarm optimize)"
     return resolve_q(arm, pose_name, q_text, allow)
+
+
+def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
+    """Draw a map's reachable cells; the legend lines that say what was drawn."""
+    import numpy as np
+
+    from ftarm import viewer
+
+    rows = np.flatnonzero(work.reachable)
+    best = work.best_cell
+    kind = viewer.draw_map(
+        viz,
+        work.centres[rows],
+        work.value[rows],
+        work.cell_size,
+        best=int(np.searchsorted(rows, best)),
+    )
+    c = work.centres[best]
+    return [
+        f"map {path}: {len(rows)} reachable cells of {work.cell_size:g} m drawn as {kind} "
+        f"(viridis, {np.min(work.value[rows]):.4f} to {np.max(work.value[rows]):.4f}); the best "
+        "cell (red outline) at "
+        f"({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, value {work.value[best]:.4f}, critical "
+        f"{work.critical[best]}"
+    ]
 
 
 @click.command("show", context_settings=CONTEXT)
@@ -82,6 +112,21 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     type=click.Path(dir_okay=False),
     help="Write one self-contained page (meshes embedded, opens offline) instead of serving.",
 )
+@cell_options
+@click.option(
+    "--clearance",
+    "show_clearance",
+    is_flag=True,
+    help="Draw the closest pair of links (or link and obstacle) as a red line between its "
+    "witness points (exact meshes), and print its distance.",
+)
+@click.option(
+    "--map",
+    "map_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A map's CSV (ftarm map): its cells as coloured cubes around the arm, drawn at the "
+    "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
+)
 @click.option("--force", is_flag=True, help="Replace an existing --html file.")
 @click.option(
     "--open/--no-open",
@@ -101,6 +146,11 @@ def show_cmd(
     radius: float,
     scale: float | None,
     html_path: str | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    show_clearance: bool,
+    map_file: str | None,
     force: bool,
     open_browser: bool,
 ) -> None:
@@ -110,7 +160,9 @@ def show_cmd(
     the tip: the healthy tip-velocity ellipsoid (green; position part, joint speeds of norm
     1) and the one left after the failure (orange), at one scale, and an arrow (blue) along
     the worst-case direction; a legend gives the numbers. --all steps through every joint;
-    --motion circle animates a small circle at the tip with the joint frozen.
+    --motion circle animates a small circle at the tip with the joint frozen. The cell's
+    obstacles are drawn in grey (the registry arm's mounting plane by default; --cell FILE,
+    --no-cell); --clearance draws the closest pair.
 
     Without --html, meshcat's server starts on 127.0.0.1 only and the command prints the URL
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
@@ -120,7 +172,7 @@ def show_cmd(
 
     if all_joints and motion is not None:
         raise click.UsageError("give --all or --motion, not both")
-    if lock is None and not all_joints:
+    if lock is None and not all_joints and map_file is None:
         raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
     if all_joints and lock is not None:
         raise click.UsageError("--all locks every joint in turn; leave out --lock")
@@ -128,9 +180,37 @@ def show_cmd(
         check_writable(html_path, force=force)
     elif force:
         raise click.UsageError("--force goes with --html")
+    from pathlib import Path
+
+    import numpy as np
+
+    from ftarm.collision import Clearance, arm_collision_model, has_geometry_source
+    from ftarm.constraints import Constraints
+
+    cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
+    work = None
+    at_best = False
+    if map_file is not None:
+        from ftarm.workmap import read_map_csv
+
+        work = read_map_csv(map_file, arm.joint_names)
+        best = work.best_cell
+        if best is None:
+            raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
+        at_best = pose_name is None and q_text is None
+        if at_best:
+            q_text = ",".join(repr(float(v)) for v in work.q[best])
+        if lock is None and not all_joints:
+            lock = work.critical[best]
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    q, label = _pose(arm, pose_name, q_text, allow_outside_limits)
+    model = None
+    if has_geometry_source(arm.kin):
+        model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
+    q, label = _pose(arm, pose_name, q_text, allow_outside_limits, constraints)
+    if work is not None and at_best:
+        label = "the best cell of the map"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
@@ -151,6 +231,21 @@ def show_cmd(
             info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
             lines = info.legend_text()
             title = f"ftarm show {arm.name} --lock {joint}"
+        if model is not None:
+            viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
+        if work is not None:
+            lines += _map_lines(viz, work, map_file)
+        if show_clearance:
+            report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
+            viewer.draw_closest_pair(viz, report)
+            if report.closest is None:
+                lines.append("clearance: this arm has no collision geometry; nothing to draw")
+            else:
+                a, b = report.closest.pair
+                lines.append(
+                    f"closest pair: {a} and {b}, {report.min_distance * 1e3:.1f} mm apart "
+                    "(exact meshes; the red line)"
+                )
         for line in lines:
             click.echo(line)
         if html_path is not None:
