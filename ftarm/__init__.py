@@ -54,7 +54,9 @@ if TYPE_CHECKING:
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.optimize import PoseResult, optimize_pose
     from ftarm.registry import robot_names
+    from ftarm.synthesis import SynthesizedArm, synthesize
     from ftarm.tasks import TaskSpace, resolve_task
+    from ftarm.two_failures import TwoFailureDesign, two_failure_design
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -85,6 +87,10 @@ _LAZY = {
     "PoseResult": "ftarm.optimize",
     "optimize_pose": "ftarm.optimize",
     "robot_names": "ftarm.registry",
+    "SynthesizedArm": "ftarm.synthesis",
+    "synthesize": "ftarm.synthesis",
+    "TwoFailureDesign": "ftarm.two_failures",
+    "two_failure_design": "ftarm.two_failures",
     "TaskSpace": "ftarm.tasks",
     "resolve_task": "ftarm.tasks",
 }
@@ -132,9 +138,11 @@ __all__ = [
     "PoseAudit",
     "PoseResult",
     "RobotNotFoundError",
+    "SynthesizedArm",
     "TaskSpace",
     "TooManySubsetsError",
     "TrajectoryAudit",
+    "TwoFailureDesign",
     "WorkspaceAudit",
     "__version__",
     "audit_pose",
@@ -150,4 +158,6 @@ __all__ = [
     "optimize_pose",
     "resolve_task",
     "robot_names",
+    "synthesize",
+    "two_failure_design",
 ]

@@ -185,6 +185,102 @@ def atlas_rows(
     return rows
 
 
+#: The synthesised arms of the atlas, ``(task, joints)``: issue 13's cases, each built by
+#: ``ftarm synthesize --task TASK --joints N`` (seed :data:`ATLAS_SEED`).
+SYNTHESIZED: tuple[tuple[str, int], ...] = (
+    ("planar", 3),
+    ("planar", 4),
+    ("planar-pose", 4),
+    ("position", 4),
+    ("position", 5),
+    ("position", 7),
+    ("pose", 7),
+    ("pose", 8),
+)
+
+
+@dataclass(frozen=True)
+class SynthesizedRow:
+    """A synthesised arm, measured like the registry arms.
+
+    Attributes:
+        row: The same measures as a registry arm's row (``robot`` is ``synth TASK N``).
+        nominal_efficiency: Efficiency at the nominal pose the arm was built for.
+        attainable: Whether revolute joints reach efficiency 1 for this task and size.
+        neighbourhood_radius: Radius [rad] about the nominal pose with efficiency >= 0.9.
+    """
+
+    row: AtlasRow
+    nominal_efficiency: float
+    attainable: bool
+    neighbourhood_radius: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the row's keys and the three of the synthesis."""
+        return {
+            **self.row.to_dict(),
+            "nominal_efficiency": self.nominal_efficiency,
+            "attainable": self.attainable,
+            "neighbourhood_radius": self.neighbourhood_radius,
+        }
+
+
+def synthesized_row(task: str, n: int) -> SynthesizedRow:
+    """Synthesise, write and load back one arm, then measure it as a registry arm."""
+    import tempfile
+    from pathlib import Path
+
+    from ftarm.arm_writer import write_arm
+    from ftarm.synthesis import synthesize
+
+    arm = synthesize(task, n, seed=ATLAS_SEED)
+    with tempfile.TemporaryDirectory(prefix="ftarm-atlas-") as tmp:
+        paths = write_arm(arm, Path(tmp) / "arm", command=f"ftarm synthesize {task} {n}")
+        row = row_of(load_arm(str(paths["toml"])), f"synth {task} {n}", task)
+    return SynthesizedRow(row, arm.efficiency, arm.attainable, arm.neighbourhood_radius)
+
+
+def synthesized_rows(progress: Callable[[str], None] | None = None) -> list[SynthesizedRow]:
+    """Every arm of :data:`SYNTHESIZED`, in order."""
+    out = []
+    for task, n in SYNTHESIZED:
+        if progress is not None:
+            progress(f"synth {task} {n}")
+        out.append(synthesized_row(task, n))
+    return out
+
+
+def synthesized_line(s: SynthesizedRow) -> str:
+    """The row of the table of synthesised arms."""
+    r = s.row
+    return (
+        f"| {r.robot} | {r.task} | {r.m} | {r.n} | {_g(r.length)} | {_g(r.ideal)} | "
+        f"{s.nominal_efficiency:.4f} | {'yes' if s.attainable else 'no'} | "
+        f"{_g(r.best_index)} | {r.efficiency:.3f} | {_g(r.workspace_median)} | "
+        f"{s.neighbourhood_radius:.3f} |"
+    )
+
+
+def _synthesized_section(synthesized: list[SynthesizedRow]) -> list[str]:
+    return [
+        "## Synthesised arms",
+        "",
+        "Arms built by `ftarm synthesize --task TASK --joints N` (seed 0, reach 1 m) to be",
+        "optimally fault tolerant at their nominal pose q = 0, written as URDFs and loaded back,",
+        "then measured as above. **efficiency at nominal** is theirs by construction (1 where",
+        "revolute joints can reach the bound; the 6-D task with 7 joints cannot, docs/theory.md",
+        "section 5); the searched columns are the same constrained searches as for the registry",
+        "arms; the neighbourhood is the radius [rad] about the nominal pose within which the",
+        "efficiency stays at least 0.9.",
+        "",
+        "| arm | task | m | n | L [m] | ideal | efficiency at nominal | attainable | best index | "
+        "efficiency | workspace median | neighbourhood [rad] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        *[synthesized_line(s) for s in synthesized],
+        "",
+    ]
+
+
 def registry_digest() -> str:
     """Hash of the registry files and the atlas parameters: the atlas is stale if it changes."""
     h = hashlib.sha256()
@@ -232,8 +328,8 @@ def pose_line(r: AtlasRow) -> str:
     return f"| {r.robot} | {r.task} | [{q}] | {clear} |"
 
 
-def render(rows: list[AtlasRow]) -> str:
-    """The markdown page."""
+def render(rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None) -> str:
+    """The markdown page (with the section of synthesised arms when they are given)."""
     lines = [
         "# The fault-tolerance atlas",
         "",
@@ -270,6 +366,7 @@ def render(rows: list[AtlasRow]) -> str:
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *[row_line(r) for r in rows],
         "",
+        *(_synthesized_section(synthesized) if synthesized else []),
         "## Best poses",
         "",
         "One best pose per row: at a max-min optimum other poses often do as well (symmetries,",
@@ -309,11 +406,26 @@ def _committed_values(committed: str) -> dict[tuple[str, str], list[float]]:
     return out
 
 
-def stale_lines(committed: str, rows: list[AtlasRow]) -> list[str]:
-    """What in ``committed`` disagrees with ``rows``: missing rows, values off by more than
-    :data:`CHECK_RTOL`, or a different registry digest."""
+def _committed_synthesized(committed: str) -> dict[tuple[str, str], list[float]]:
+    out = {}
+    for line in committed.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 12 or not cells[0].startswith("synth "):
+            continue
+        try:
+            out[(cells[0], cells[1])] = [float(cells[i]) for i in (5, 6, 8, 9, 10, 11)]
+        except ValueError:
+            continue
+    return out
+
+
+def stale_lines(
+    committed: str, rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None
+) -> list[str]:
+    """What in ``committed`` disagrees with ``rows`` (and ``synthesized``): missing rows,
+    values off by more than :data:`CHECK_RTOL`, or a different registry digest."""
+    missing = _stale_synthesized(committed, synthesized or [])
     table = _committed_values(committed)
-    missing = []
     if registry_digest() not in committed:
         missing.append(f"registry digest {registry_digest()} (the registry changed)")
     for r in rows:
@@ -324,11 +436,35 @@ def stale_lines(committed: str, rows: list[AtlasRow]) -> list[str]:
     return missing
 
 
-def best_pose_summary(rows: list[AtlasRow]) -> dict[str, Any]:
-    """JSON form of the whole atlas."""
-    return {
+def _stale_synthesized(committed: str, synthesized: list[SynthesizedRow]) -> list[str]:
+    table = _committed_synthesized(committed)
+    out = []
+    for s in synthesized:
+        r = s.row
+        new = [
+            r.ideal,
+            s.nominal_efficiency,
+            r.best_index,
+            r.efficiency,
+            r.workspace_median,
+            s.neighbourhood_radius,
+        ]
+        old = table.get((r.robot, r.task))
+        if old is None or not np.allclose(old, new, rtol=CHECK_RTOL, atol=2e-3):
+            out.append(synthesized_line(s))
+    return out
+
+
+def best_pose_summary(
+    rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None
+) -> dict[str, Any]:
+    """JSON form of the whole atlas (``synthesized`` only when those rows were computed)."""
+    out = {
         "version": __version__,
         "digest": registry_digest(),
         "rows": [r.to_dict() for r in rows],
         "efficiency_median": float(np.median([r.efficiency for r in rows])) if rows else 0.0,
     }
+    if synthesized is not None:
+        out["synthesized"] = [s.to_dict() for s in synthesized]
+    return out

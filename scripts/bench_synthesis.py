@@ -55,8 +55,11 @@ def main() -> None:
     synthesize("planar", 3, designs=1, orders=1)  # compile the kernels
     reference_seconds()
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores\n")
-    print("| task | n | failures | seconds | efficiency | attainable | reference [s] | ratio |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print(
+        "| task | n | failures | seconds | efficiency | attainable | L [m] | neighbourhood [rad] "
+        "| workspace median | reference [s] | ratio |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     worst = 0.0
     for task, n in cases:
         ref = reference_seconds()
@@ -67,7 +70,8 @@ def main() -> None:
             worst = max(worst, seconds)
         print(
             f"| {task} | {n} | {args.failures} | {seconds:.1f} | {arm.efficiency:.6f} | "
-            f"{str(arm.attainable).lower()} | {ref:.2f} | {seconds / ref:.0f} |"
+            f"{str(arm.attainable).lower()} | {arm.length:.4f} | {arm.neighbourhood_radius:.3f} "
+            f"| {arm.workspace_median:.4f} | {ref:.2f} | {seconds / ref:.0f} |"
         )
     verdict = "within" if worst <= BAR else "OVER"
     print(f"\nslowest case with n <= 8: {worst:.1f} s ({verdict} the {BAR:.0f} s bar)")

@@ -9,6 +9,10 @@ Each scene is exported as a self-contained page and rendered in headless Chromiu
   (``ftarm show panda --lock panda_joint4``).
 * ``show_all.png``: a frame of ``ftarm show panda --all`` (the failure of ``panda_joint6``).
 * ``show_circle.png``: a frame of ``ftarm show panda --lock panda_joint4 --motion circle``.
+* ``synth_pose7.png``: the 7-joint arm of ``ftarm synthesize --task pose --joints 7`` at its
+  nominal pose with ``joint4`` locked (``ftarm show DIR/arm.urdf --lock joint4 --scale 0.4``).
+
+``--only NAME`` renders one of them.
 """
 
 from __future__ import annotations
@@ -25,10 +29,25 @@ from ftarm.arm import load_arm
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _scenes() -> dict[str, tuple[Callable[[Any], object], str]]:
+def _synthesized(folder: Path) -> Any:
+    """The 7-joint pose arm of ``ftarm synthesize --task pose --joints 7``, written and loaded."""
+    from ftarm.arm_writer import write_arm
+    from ftarm.synthesis import synthesize
+
+    paths = write_arm(synthesize("pose", 7), folder / "arm7", command="scripts/screenshots.py")
+    return load_arm(str(paths["urdf"]))
+
+
+def _scenes(folder: Path) -> dict[str, tuple[Callable[[Any], object], str]]:
     arm = load_arm("panda")
     q = arm.pose("ready")
+
+    def synth(viz: Any) -> object:
+        seven = _synthesized(folder)
+        return viewer.show_locked_joint(viz, seven, seven.pose("nominal"), "joint4", scale=0.4)
+
     return {
+        "synth_pose7": (synth, ""),
         "show_lock": (lambda viz: viewer.show_locked_joint(viz, arm, q, "panda_joint4"), ""),
         # 2 s per joint: t = 11 s is the sixth joint's failure
         "show_all": (lambda viz: viewer.animate_all_failures(viz, arm, q), "t=11"),
@@ -40,10 +59,13 @@ def _scenes() -> dict[str, tuple[Callable[[Any], object], str]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "img")
+    parser.add_argument("--only", help="render this scene only (e.g. synth_pose7)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="ftarm-screenshots-") as tmp:
-        for name, (build, fragment) in _scenes().items():
+        for name, (build, fragment) in _scenes(Path(tmp)).items():
+            if args.only is not None and name != args.only:
+                continue
             viz = viewer.offline_visualizer()
             build(viz)
             page = viewer.export_html(viz, Path(tmp, f"{name}.html"))

@@ -33,6 +33,10 @@ NOT_RUN = {
     "cluster at that address; test_executor starts dask scheduler and dask worker itself",
     "ftarm atlas --force --workers 2": "rewrites the committed docs/atlas.md on a local cluster; "
     "test_executor compares the cluster's atlas rows with the embedded ones",
+    "ftarm audit arm7/arm.toml --pose nominal": "needs the arm the synthesize example writes; "
+    "test_synthesis loads written arms back through their TOML and the audit command",
+    "ftarm show arm7/arm.urdf --lock joint4 --scale 0.4 --html arm7.html": "needs the arm the "
+    "synthesize example writes; test_synthesis draws a written arm",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.

@@ -479,3 +479,24 @@ def test_bodies_do_not_overlap_at_the_nominal_pose(written: dict, task: str, n: 
     from ftarm.arm_shape import pieces
 
     assert geom.ngeoms == len(pieces(arm.chain, arm.scale))
+
+
+def test_show_draws_a_written_arm(
+    written: dict, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, paths = written[("pose", 7)]
+    page = tmp_path / "arm7.html"
+    status, out, err = run(
+        capsys,
+        "show",
+        str(paths["urdf"]),
+        "--lock",
+        "joint4",
+        "--scale",
+        "0.4",
+        "--html",
+        str(page),
+    )
+    assert status == 0, err
+    assert "pose 'ready'" in out or "pose 'nominal'" in out
+    assert page.stat().st_size > 10_000

@@ -346,11 +346,14 @@ def atlas_cmd(
     note = executor.summary()
     if note is not None:
         click.echo(note, err=True)
-    summary = atlas.best_pose_summary(rows)
+    synthesized = None  # the synthesised arms belong to the whole atlas only
+    if chosen is None:
+        synthesized = atlas.synthesized_rows(lambda s: click.echo(f"atlas: {s}", err=True))
+    summary = atlas.best_pose_summary(rows, synthesized)
     if check:
         page = folder / "atlas.md"
         committed = page.read_text(encoding="utf-8") if page.exists() else ""
-        missing = atlas.stale_lines(committed, rows)
+        missing = atlas.stale_lines(committed, rows, synthesized)
         if as_json:
             emit_json({**summary, "stale": missing, "file": str(page)})
         if missing:
@@ -362,7 +365,7 @@ def atlas_cmd(
         if not as_json:
             click.echo(f"{page} is up to date ({len(rows)} rows)")
         return
-    md = atomic_write(folder / "atlas.md", atlas.render(rows), force=force)
+    md = atomic_write(folder / "atlas.md", atlas.render(rows, synthesized), force=force)
     js = atomic_write(folder / "atlas.json", dumps(summary) + "\n", force=force)
     if as_json:
         emit_json({**summary, "markdown": str(md), "file": str(js)})
