@@ -32,6 +32,7 @@ from ftarm.exceptions import (
     NotOrthogonalError,
     OutputError,
     RobotNotFoundError,
+    TooManyCellsError,
     TooManySubsetsError,
 )
 
@@ -57,6 +58,7 @@ if TYPE_CHECKING:
     from ftarm.synthesis import SynthesizedArm, synthesize
     from ftarm.tasks import TaskSpace, resolve_task
     from ftarm.two_failures import TwoFailureDesign, two_failure_design
+    from ftarm.workmap import WorkMap, fault_tolerance_map
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -93,6 +95,8 @@ _LAZY = {
     "two_failure_design": "ftarm.two_failures",
     "TaskSpace": "ftarm.tasks",
     "resolve_task": "ftarm.tasks",
+    "WorkMap": "ftarm.workmap",
+    "fault_tolerance_map": "ftarm.workmap",
 }
 
 
@@ -140,9 +144,11 @@ __all__ = [
     "RobotNotFoundError",
     "SynthesizedArm",
     "TaskSpace",
+    "TooManyCellsError",
     "TooManySubsetsError",
     "TrajectoryAudit",
     "TwoFailureDesign",
+    "WorkMap",
     "WorkspaceAudit",
     "__version__",
     "audit_pose",
@@ -150,6 +156,7 @@ __all__ = [
     "audit_workspace",
     "compare_with_ideal",
     "fault_tolerance",
+    "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
     "load_arm",

@@ -37,6 +37,10 @@ NOT_RUN = {
     "test_synthesis loads written arms back through their TOML and the audit command",
     "ftarm show arm7/arm.urdf --lock joint4 --scale 0.4 --html arm7.html": "needs the arm the "
     "synthesize example writes; test_synthesis draws a written arm",
+    "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
+    "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
+    "ftarm show panda --task position --map maps/panda_map.csv --html map.html": "needs the CSV "
+    "of an earlier command; test_workmap draws the map of the issue's command",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
