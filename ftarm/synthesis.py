@@ -671,6 +671,32 @@ class SynthesizedArm:
         """The modified DH rows (``a`` = a_{i-1} [m], ``alpha`` [rad], ``d`` [m], ``theta``)."""
         return [row.to_dict() for row in self.chain.dh]
 
+    @property
+    def command(self) -> str:
+        """The ``ftarm synthesize`` command that builds this arm (with ``--out DIR``)."""
+        return (
+            f"ftarm synthesize --task {self.task} --joints {self.n} --failures {self.failures} "
+            f"--seed {self.seed} --out DIR"
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """The short JSON form ``ftarm compare --synthesize`` prints beside a real arm."""
+        return {
+            "task": self.task,
+            "n": self.n,
+            "failures": self.failures,
+            "efficiency": self.efficiency,
+            "index": float(self.measures.index),
+            "attainable": self.attainable,
+            "evidence": self.evidence,
+            "length": self.length,
+            "reach": self.reach,
+            "neighbourhood_radius": self.neighbourhood_radius,
+            "workspace_median": self.workspace_median,
+            "dh": self.dh_table(),
+            "command": self.command,
+        }
+
     def to_dict(self) -> dict[str, Any]:
         """JSON form (see ``docs/cli.md``)."""
         return {
@@ -841,6 +867,31 @@ def synthesize(
         seconds=time.perf_counter() - start,
         joint_names=tuple(f"joint{i + 1}" for i in range(n)),
     )
+
+
+def synthesize_like(arm: Any, *, seed: int = 0) -> SynthesizedArm:
+    """A synthesised arm with the task and number of joints of ``arm`` (a real arm's peer).
+
+    Raises:
+        InvalidInputError: when the arm's task is not one ftarm synthesises for, or the arm
+            is not redundant for it.
+    """
+    check_like(arm)
+    return synthesize(arm.task.name, arm.n, seed=seed)
+
+
+def check_like(arm: Any) -> None:
+    """Check, before any work, that :func:`synthesize_like` can build a peer of ``arm``.
+
+    Raises:
+        InvalidInputError: as :func:`synthesize_like`.
+    """
+    if arm.task.name not in SYNTHESIS_TASKS:
+        raise InvalidInputError(
+            f"arms are synthesised for the tasks {', '.join(SYNTHESIS_TASKS)}; {arm.name} is "
+            f"measured in the task {arm.task.name!r}: choose one of those with --task"
+        )
+    check_request(arm.task.name, arm.n)
 
 
 def _exact_possible(task: str, n: int, failures: int) -> bool:

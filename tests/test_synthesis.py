@@ -500,3 +500,21 @@ def test_show_draws_a_written_arm(
     assert status == 0, err
     assert "pose 'ready'" in out or "pose 'nominal'" in out
     assert page.stat().st_size > 10_000
+
+
+def test_compare_beside_a_synthesised_arm(capsys: pytest.CaptureFixture[str]) -> None:
+    payload = run_json(capsys, "compare", "planar_4r", "--synthesize", "--json")
+    peer = payload["synthesized"]
+    assert peer["task"] == "planar" and peer["n"] == 4 and peer["attainable"] is True
+    assert peer["efficiency"] == pytest.approx(1.0, abs=1e-9)
+    assert payload["efficiency"] < peer["efficiency"]
+    assert "ftarm synthesize --task planar --joints 4" in peer["command"]
+    status, out, err = run(capsys, "compare", "planar_4r", "--synthesize")
+    assert status == 0 and "synthesised 4-joint arm for the planar task" in out
+
+
+def test_compare_synthesize_refuses_other_tasks_first(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "compare", "panda", "--task", "orientation", "--synthesize")
+    assert status == 2 and out == ""
+    assert_one_line_error(err)
+    assert "synthesised for the tasks" in err

@@ -220,6 +220,13 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
 )
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the PNG figure.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option(
+    "--synthesize",
+    "with_synthesis",
+    is_flag=True,
+    help="Also synthesise an arm with the same task and number of joints (ftarm synthesize) "
+    "and give its efficiency at its nominal pose beside this arm's.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def compare_cmd(
     ref: RobotRef,
@@ -230,6 +237,7 @@ def compare_cmd(
     budget: float,
     out: str | None,
     force: bool,
+    with_synthesis: bool,
     as_json: bool,
 ) -> None:
     """Compare ROBOT at a pose with the ideal fault-tolerant designs of the Givens algorithm.
@@ -243,6 +251,10 @@ def compare_cmd(
     from ftarm.files import check_writable, prepare_folder
 
     arm = load_robot(ref)
+    if with_synthesis:
+        from ftarm.synthesis import check_like
+
+        check_like(arm)  # fail before any work
     png = None
     if out is not None:
         png = check_writable(prepare_folder(out) / f"{arm.name}_compare.png", force=force)
@@ -261,6 +273,12 @@ def compare_cmd(
     payload = comp.to_dict()
     if png is not None:
         payload["figure"] = str(png)
+    peer = None
+    if with_synthesis:
+        from ftarm.synthesis import synthesize_like
+
+        peer = synthesize_like(arm, seed=seed)
+        payload["synthesized"] = peer.summary()
     if as_json:
         emit_json(payload)
         return
@@ -295,6 +313,14 @@ def compare_cmd(
         f"nearest ideal design: Givens from the arm's V^T, {comp.design.sweeps} sweeps, "
         f"{comp.design.rotations} rotations"
     )
+    if peer is not None:
+        reached = "the optimum" if peer.attainable else "the best revolute joints can reach"
+        click.echo(
+            f"synthesised {peer.n}-joint arm for the {peer.task} task: efficiency "
+            f"{peer.efficiency:.4f} at its nominal pose ({reached}), index "
+            f"{float(peer.measures.index):.4f}, against {float(ft.efficiency):.4f} for "
+            f"{arm.name} here; build it with: {peer.command}"
+        )
     if png is not None:
         click.echo(f"wrote {png}")
 
