@@ -24,6 +24,7 @@ from ftarm.executor import Executor, resolve
 from ftarm.optimize import optimize_pose
 from ftarm.portable import PortableArm, as_arm, ship
 from ftarm.registry import registry, robots_dir
+from ftarm.synthesis import COVERED
 
 #: Work per arm and task: search budget [s] per objective, and workspace samples.
 ATLAS_BUDGET = 0.5
@@ -187,16 +188,7 @@ def atlas_rows(
 
 #: The synthesised arms of the atlas, ``(task, joints)``: issue 13's cases, each built by
 #: ``ftarm synthesize --task TASK --joints N`` (seed :data:`ATLAS_SEED`).
-SYNTHESIZED: tuple[tuple[str, int], ...] = (
-    ("planar", 3),
-    ("planar", 4),
-    ("planar-pose", 4),
-    ("position", 4),
-    ("position", 5),
-    ("position", 7),
-    ("pose", 7),
-    ("pose", 8),
-)
+SYNTHESIZED: tuple[tuple[str, int], ...] = COVERED
 
 
 @dataclass(frozen=True)

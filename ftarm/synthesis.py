@@ -98,6 +98,18 @@ SCREENED = 48
 #: the design's axis variants).
 MAX_PERMUTATIONS = 40_320
 
+#: The (task, joints) cases of issue 13, which the docs, the atlas and the benchmark cover.
+COVERED: tuple[tuple[str, int], ...] = (
+    ("planar", 3),
+    ("planar", 4),
+    ("planar-pose", 4),
+    ("position", 4),
+    ("position", 5),
+    ("position", 7),
+    ("pose", 7),
+    ("pose", 8),
+)
+
 #: Efficiency a nominal pose must reach to count as the optimum.
 ATTAINED = 0.9999
 

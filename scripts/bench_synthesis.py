@@ -17,19 +17,7 @@ import time
 
 from ftarm.arm import load_arm
 from ftarm.measures import fault_tolerance
-from ftarm.synthesis import synthesize
-
-#: The cases of issue 13.
-CASES = (
-    ("planar", 3),
-    ("planar", 4),
-    ("planar-pose", 4),
-    ("position", 4),
-    ("position", 5),
-    ("position", 7),
-    ("pose", 7),
-    ("pose", 8),
-)
+from ftarm.synthesis import COVERED, synthesize
 
 #: The bar [s] for n <= 8.
 BAR = 30.0
@@ -49,7 +37,7 @@ def main() -> None:
     parser.add_argument("--failures", type=int, default=1)
     parser.add_argument("--cases", help="comma-separated task:n (default: the issue's)")
     args = parser.parse_args()
-    cases = CASES
+    cases = COVERED
     if args.cases:
         cases = tuple((c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(","))
     synthesize("planar", 3, designs=1, orders=1)  # compile the kernels

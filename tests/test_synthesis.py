@@ -27,6 +27,7 @@ from ftarm.realisability import (
     task_rows,
 )
 from ftarm.synthesis import (
+    COVERED,
     DesignTask,
     evaluate_design,
     make_design,
@@ -35,16 +36,7 @@ from ftarm.synthesis import (
 )
 
 #: Every (task, n) the issue names; (pose, 7) cannot reach the bound with revolute joints.
-CASES = [
-    ("planar", 3),
-    ("planar", 4),
-    ("planar-pose", 4),
-    ("position", 4),
-    ("position", 5),
-    ("position", 7),
-    ("pose", 7),
-    ("pose", 8),
-]
+CASES = list(COVERED)
 
 #: The best efficiency revolute joints reach for the 6-D task with 7 joints (docs/theory.md).
 POSE7_BEST = 0.96990
