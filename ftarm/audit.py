@@ -3,7 +3,8 @@
 The arm layer gives Jacobians, :func:`ftarm.fault_tolerance` measures them; this module
 adds what an engineer asks of a real arm: which joint is critical where, how the worst case is
 distributed over the reachable joint space, and where along a motion the arm is weakest.
-Workspace audits run in chunks, so memory stays bounded whatever the number of samples.
+Workspace audits run in chunks, so memory stays bounded whatever the number of samples, and
+the chunks can run on a Dask cluster (:mod:`ftarm.executor`) with the same answer.
 """
 
 from __future__ import annotations
@@ -20,8 +21,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm
-from ftarm.exceptions import InvalidInputError
+from ftarm.collision import Clearance, CollisionModel
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
+from ftarm.executor import Chunk, Executor, plan_chunks, resolve
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
+from ftarm.portable import PortableArm, as_arm, ship
 from ftarm.structure import Structure, structural_check
 
 #: Percentiles reported by a workspace audit.
@@ -45,6 +49,7 @@ class PoseAudit:
         q: The configuration [rad or m].
         measures: The measures of the task Jacobian at ``q``.
         jacobian: The task Jacobian (unitless), ``(m, n)``.
+        clearance: The closest pair on the exact meshes, or ``None`` when not measured.
         structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
     """
 
@@ -52,22 +57,22 @@ class PoseAudit:
     q: NDArray[np.float64]
     measures: FaultTolerance
     jacobian: NDArray[np.float64]
+    clearance: Clearance | None = None
     structure: Structure | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: the identity keys, ``q``, ``jacobian``, the measures' keys and the
-        structural finding."""
-        return {
+        """JSON form: the identity keys, ``q``, ``jacobian``, the measures' keys, the
+        structural finding and, when measured, the clearance keys (``min_distance``, ...)."""
+        out = {
             **self.info,
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
-            **self.measures.to_dict(),
+            **self.measures.to_dict(self.info["joint_names"]),
             **_structure_keys(self.structure),
         }
-
-
-def _structure_keys(structure: Structure | None) -> dict[str, Any]:
-    return {} if structure is None else structure.to_dict()
+        if self.clearance is not None:
+            out.update(self.clearance.to_dict())
+        return out
 
 
 def audit_pose(
@@ -77,6 +82,7 @@ def audit_pose(
     failures: int = 1,
     within_limits: bool = True,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    collisions: CollisionModel | None = None,
 ) -> PoseAudit:
     """Measure an arm's fault tolerance at one configuration.
 
@@ -86,6 +92,7 @@ def audit_pose(
         failures: Number of joints locked at once.
         within_limits: Refuse a configuration outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
+        collisions: Also report the closest pair of this collision model (exact meshes).
 
     Returns:
         The :class:`PoseAudit`.
@@ -97,8 +104,13 @@ def audit_pose(
         q=qv,
         measures=fault_tolerance(J, failures, max_subsets=max_subsets),
         jacobian=J,
+        clearance=None if collisions is None else collisions.check(qv),
         structure=structural_check(arm),
     )
+
+
+def _structure_keys(structure: Structure | None) -> dict[str, Any]:
+    return {} if structure is None else structure.to_dict()
 
 
 @dataclass(frozen=True)
@@ -144,6 +156,8 @@ class WorkspaceAudit:
         worst_case: Worst case at each pose, ``(samples,)``.
         index: Index at each pose, ``(samples,)``.
         critical: Index into ``subsets`` of the critical subset at each pose.
+        drawn: Poses drawn; more than ``samples`` when only clear poses were measured.
+        clearance: The clearance [m] a pose had to pass to be measured, or ``None``.
         structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
     """
 
@@ -157,6 +171,8 @@ class WorkspaceAudit:
     worst_case: NDArray[np.float64] = field(repr=False)
     index: NDArray[np.float64] = field(repr=False)
     critical: NDArray[np.int64] = field(repr=False)
+    drawn: int = 0
+    clearance: float | None = None
     structure: Structure | None = None
 
     @property
@@ -204,11 +220,80 @@ class WorkspaceAudit:
             "critical_share": {
                 self.subset_label(i): float(c) / self.samples for i, c in enumerate(counts)
             },
+            "collision_free": None
+            if self.clearance is None
+            else {
+                "clearance": self.clearance,
+                "drawn": self.drawn,
+                "rejected": self.drawn - self.samples,
+                "rejected_share": (self.drawn - self.samples) / self.drawn,
+            },
             **_structure_keys(self.structure),
         }
 
 
-SampleSink = Callable[[NDArray[np.float64], FaultTolerance], None]
+@dataclass(frozen=True)
+class WorkspaceChunk:
+    """What a workspace audit keeps of one chunk of poses (all that travels back from a worker).
+
+    Attributes:
+        worst_case: Worst case at each pose of the chunk (unitless).
+        index: Index at each pose (unitless).
+        critical: Index into the audit's ``subsets`` of the critical subset at each pose.
+    """
+
+    worst_case: NDArray[np.float64]
+    index: NDArray[np.float64]
+    critical: NDArray[np.integer[Any]]
+
+
+@dataclass(frozen=True)
+class WorkspaceTask:
+    """The inputs of one chunk of a workspace audit (besides the arm).
+
+    Attributes:
+        chunk: Which Sobol points: ``[chunk.start, chunk.stop)`` of the sequence.
+        seed: Seed of the Sobol scrambling.
+        failures: Joints locked at once.
+        max_subsets: Cap on ``C(n, failures)``.
+    """
+
+    chunk: Chunk
+    seed: int
+    failures: int
+    max_subsets: int
+
+    def describe(self) -> str:
+        """``"poses 0-16383"``."""
+        return self.chunk.describe("poses")
+
+
+def workspace_points(arm: Arm, seed: int, chunk: Chunk) -> NDArray[np.float64]:
+    """The Sobol configurations of one chunk ``(chunk.size, n)`` [rad or m]: points
+    ``chunk.start`` to ``chunk.stop - 1`` of the scrambled sequence, within the limits."""
+    from ftarm.arm import SobolPoints
+
+    return SobolPoints(arm.n, seed, chunk.start).draw(chunk.size, arm.kin.lower, arm.kin.upper)
+
+
+def workspace_chunk(arm: Arm | PortableArm, task: WorkspaceTask) -> WorkspaceChunk:
+    """Measure one chunk of a workspace audit: a pure function of the arm and the task."""
+    here = as_arm(arm)
+    Q = workspace_points(here, task.seed, task.chunk)
+    ft = fault_tolerance(
+        here.jacobians(Q, method="compiled"),
+        task.failures,
+        max_subsets=task.max_subsets,
+        method="compiled",
+    )
+    codes = np.argmin(ft.locked_sigma_min, axis=-1)
+    return WorkspaceChunk(
+        ft.worst_case, ft.index, codes.astype(np.min_scalar_type(len(ft.subsets)))
+    )
+
+
+#: Called in pose order with each chunk's configurations and what the audit keeps of it.
+SampleSink = Callable[[NDArray[np.float64], WorkspaceChunk], None]
 
 
 def check_workspace(
@@ -221,10 +306,35 @@ def check_workspace(
             ``failures`` (the message of :func:`fault_tolerance`).
     """
     if samples < 1:
-        raise InvalidInputError(f"--samples must be at least 1, got {samples}")
+        raise InvalidInputError(f"`samples` must be at least 1, got {samples}", parameter="samples")
     if not math.isfinite(threshold):
-        raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
+        raise InvalidInputError(
+            f"`threshold` must be a finite number, got {threshold}", parameter="threshold"
+        )
     fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
+
+
+def check_collision_free(
+    arm: Arm, model: CollisionModel, clearance: float, tries: int = 4096
+) -> None:
+    """Check that some pose is ``clearance`` clear, before a ``clear_of`` workspace audit.
+
+    Raises:
+        NoFeasiblePoseError: when none of ``tries`` Sobol poses (seed 1) is clear.
+    """
+    from ftarm.arm import SobolPoints
+
+    points = SobolPoints(arm.n, 1)
+    for _ in range(0, tries, 64):
+        if any(model.is_clear(q, clearance) for q in points.draw(64, arm.kin.lower, arm.kin.upper)):
+            return
+    raise NoFeasiblePoseError(
+        f"no sampled pose of {arm.name} is {clearance:g} m clear of itself and its cell "
+        f"(tested {tries} poses); check the cell's obstacles against the arm's base, or lower "
+        "the clearance",
+        tried=tries,
+        clearance=clearance,
+    )
 
 
 def audit_workspace(
@@ -238,8 +348,15 @@ def audit_workspace(
     max_subsets: int = DEFAULT_MAX_SUBSETS,
     progress: ProgressCallback | None = None,
     sink: SampleSink | None = None,
+    executor: Executor | None = None,
+    clear_of: CollisionModel | None = None,
+    clearance: float = 0.0,
 ) -> WorkspaceAudit:
     """Measure fault tolerance over quasi-random (scrambled Sobol) poses within the limits.
+
+    The poses are cut into chunks of ``chunk`` (the plan depends on ``samples`` and ``chunk``
+    only); each chunk draws its own stretch of the Sobol sequence, so the answer is the same,
+    bit for bit, whichever executor runs the chunks and in whatever order.
 
     Args:
         arm: The arm and its task space.
@@ -250,45 +367,76 @@ def audit_workspace(
         chunk: Poses measured at a time; memory grows with it, not with ``samples``.
         max_subsets: Cap on ``C(n, failures)``.
         progress: Called with the number of poses done after each chunk.
-        sink: Called with each chunk's configurations and measures (e.g. to write a CSV).
+        sink: Called in pose order with each chunk's configurations and measures (e.g. to
+            write a CSV).
+        executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
+        clear_of: Keep only the poses that this collision model finds ``clearance`` apart
+            (convex hulls, conservative; tested in this process as the chunks come back);
+            the others count as rejected.
+        clearance: The clearance of ``clear_of`` [m].
 
     Returns:
         The :class:`WorkspaceAudit`.
-    """
-    from ftarm.arm import SobolPoints
 
+    Raises:
+        NoFeasiblePoseError: when ``clear_of`` rejects every pose.
+    """
     check_workspace(arm, samples, threshold, failures, max_subsets)
-    points = SobolPoints(arm.n, seed)
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InvalidInputError(f"the chunk size must be a positive integer, got {chunk!r}")
+    shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
+    plan = plan_chunks(samples, int(chunk))
     worst = np.empty(samples)
     index = np.empty(samples)
     critical = np.empty(samples, dtype=np.int64)
-    ft: FaultTolerance | None = None
-    done = 0
-    while done < samples:
-        size = min(chunk, samples - done)
-        Q = points.draw(size, arm.kin.lower, arm.kin.upper)
-        ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
-        worst[done : done + size] = ft.worst_case
-        index[done : done + size] = ft.index
-        codes = np.argmin(ft.locked_sigma_min, axis=-1)
-        critical[done : done + size] = codes
-        if sink is not None:
-            sink(Q, ft)
-        done += size
-        if progress is not None:
-            progress(size)
-    assert ft is not None
+    keep = np.ones(samples, dtype=bool)
+
+    def merge(i: int, part: WorkspaceChunk) -> None:
+        c = plan[i]
+        worst[c.start : c.stop] = part.worst_case
+        index[c.start : c.stop] = part.index
+        critical[c.start : c.stop] = part.critical
+        if clear_of is None and sink is None:
+            return
+        Q = workspace_points(arm, seed, c)
+        if clear_of is not None:
+            clear = np.array([clear_of.is_clear(q, clearance) for q in Q], dtype=bool)
+            keep[c.start : c.stop] = clear
+            Q = Q[clear]
+            part = WorkspaceChunk(part.worst_case[clear], part.index[clear], part.critical[clear])
+        if sink is not None and len(Q):
+            sink(Q, part)
+
+    run = resolve(executor)
+    run.run(
+        workspace_chunk,
+        ship(arm, run.in_process),
+        [WorkspaceTask(c, seed, failures, max_subsets) for c in plan],
+        merge,
+        describe=WorkspaceTask.describe,
+        progress=None if progress is None else (lambda i: progress(plan[i].size)),
+    )
+    if not keep.any():
+        raise NoFeasiblePoseError(
+            f"none of the {samples} sampled poses of {arm.name} is {clearance:g} m clear of "
+            "itself and its cell; check the cell's obstacles against the arm's base",
+            tried=samples,
+            clearance=clearance,
+        )
+    worst, index, critical = worst[keep], index[keep], critical[keep]
     return WorkspaceAudit(
         info=arm.info(),
-        samples=samples,
+        samples=int(keep.sum()),
         seed=seed,
         failures=failures,
         threshold=threshold,
-        ideal=ft.ideal,
-        subsets=ft.subsets,
+        ideal=shape.ideal,
+        subsets=shape.subsets,
         worst_case=worst,
         index=index,
         critical=critical,
+        drawn=samples,
+        clearance=None if clear_of is None else clearance,
         structure=structural_check(arm),
     )
 
@@ -303,6 +451,7 @@ class TrajectoryAudit:
         has_time: Whether ``time`` came from the file.
         Q: Configurations ``(steps, n)``.
         measures: Measures at every step (batch shape ``(steps,)``).
+        clearances: The closest pair at every step (exact meshes), or ``None``.
         structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
     """
 
@@ -311,6 +460,7 @@ class TrajectoryAudit:
     has_time: bool
     Q: NDArray[np.float64]
     measures: FaultTolerance
+    clearances: tuple[Clearance, ...] | None = None
     structure: Structure | None = None
 
     @property
@@ -342,7 +492,24 @@ class TrajectoryAudit:
             "weakest_critical_joint": labels[w],
             "weakest_q": self.Q[w].tolist(),
             "ideal": ft.ideal,
+            **self._clearance_dict(),
             **_structure_keys(self.structure),
+        }
+
+    def _clearance_dict(self) -> dict[str, Any]:
+        if self.clearances is None or self.clearances[0].closest is None:
+            return {}
+        steps = [c.to_dict() for c in self.clearances]
+        d = np.array([c.min_distance for c in self.clearances])
+        k = int(np.argmin(d))
+        return {
+            "min_distance": [s["min_distance"] for s in steps],
+            "closest_pair": [s["closest_pair"] for s in steps],
+            "in_collision": [s["in_collision"] for s in steps],
+            "closest_step": k,
+            "closest_distance": float(d[k]),
+            "closest_step_pair": steps[k]["closest_pair"],
+            "colliding_steps": int(sum(s["in_collision"] for s in steps)),
         }
 
 
@@ -418,6 +585,7 @@ def audit_trajectory(
     failures: int = 1,
     within_limits: bool = True,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    collisions: CollisionModel | None = None,
 ) -> TrajectoryAudit:
     """Measure fault tolerance at every step of a trajectory.
 
@@ -428,6 +596,7 @@ def audit_trajectory(
         failures: Joints locked at once.
         within_limits: Refuse steps outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
+        collisions: Also report the closest pair of this collision model at every step.
 
     Returns:
         The :class:`TrajectoryAudit`.
@@ -437,11 +606,13 @@ def audit_trajectory(
     if t.shape != (len(Qa),):
         raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")
     ft = fault_tolerance(arm.jacobians(Qa), failures, max_subsets=max_subsets)
+    clearances = None if collisions is None else tuple(collisions.check(q) for q in Qa)
     return TrajectoryAudit(
         info=arm.info(),
         time=t,
         has_time=time is not None,
         Q=Qa,
         measures=ft,
+        clearances=clearances,
         structure=structural_check(arm),
     )

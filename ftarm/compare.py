@@ -87,7 +87,7 @@ class Comparison:
         return {
             **self.info,
             "q": self.q.tolist(),
-            **self.measures.to_dict(),
+            **self.measures.to_dict(self.info["joint_names"]),
             **self.structure.to_dict(),
             "locked_ratio": self.locked_ratio.tolist(),
             "target_share": self.target_share,
@@ -134,7 +134,8 @@ def compare_with_ideal(arm: Arm, q: ArrayLike, *, within_limits: bool = True) ->
         raise InvalidInputError(
             f"{arm.name} has n = {n} joints for an m = {m} task: it is not redundant, so every "
             "failure leaves it singular and there is no ideal design to compare with; choose a "
-            "smaller task (e.g. --task position)"
+            "smaller task (e.g. `task` position)",
+            parameter="task",
         )
     ft = fault_tolerance(J)
     if float(ft.sigma[0]) == 0.0:

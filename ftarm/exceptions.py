@@ -32,10 +32,27 @@ def suggest(name: str, choices: Iterable[str], *, limit: int = 8) -> str:
 
 
 class FtarmError(Exception):
-    """Base class of every error ftarm raises on purpose."""
+    """Base class of every error ftarm raises on purpose.
+
+    Messages speak of the library's own parameters, written in backquotes (`` `effort` ``,
+    `` `samples` ``), never of command-line flags: the command line replaces the backquoted
+    :attr:`parameter` by its flag and maps the error class to its exit status and hint.
+
+    Args:
+        message: What is wrong and the way out.
+        parameter: The name of the function parameter at fault, if any.
+    """
 
     #: Exit status the command line uses for this error: 2 for input errors, 1 otherwise.
     exit_status: int = 2
+
+    #: The function parameter at fault (``None`` when the error is about no one parameter).
+    parameter: str | None = None
+
+    def __init__(self, message: str = "", *, parameter: str | None = None) -> None:
+        super().__init__(message)
+        if parameter is not None:
+            self.parameter = parameter
 
 
 class InvalidInputError(FtarmError, ValueError):
@@ -74,3 +91,165 @@ class JointNotFoundError(ModelError):
 
 class OutputError(FtarmError):
     """An output file cannot be written (exists, or its folder is not writable)."""
+
+
+class OutputExistsError(OutputError):
+    """An output file exists and the caller did not ask to replace it.
+
+    Attributes:
+        path: The file.
+    """
+
+    def __init__(self, path: str) -> None:
+        super().__init__(f"{path} exists; pass `force` to replace it", parameter="force")
+        self.path = path
+
+
+class OutsideLimitsError(InvalidInputError):
+    """A joint value is outside the joint's limits.
+
+    Attributes:
+        joint: The joint's name.
+        index: Its position in the configuration.
+        value: The value [rad or m].
+        lower: The lower limit [rad or m].
+        upper: The upper limit [rad or m].
+    """
+
+    def __init__(
+        self, joint: str, index: int, value: float, lower: float, upper: float, unit: str = "rad"
+    ) -> None:
+        super().__init__(
+            f"q[{index}] ({joint}) = {value:.6g} {unit} is outside its limits "
+            f"[{lower:.6g}, {upper:.6g}]; move it inside",
+            parameter="q",
+        )
+        self.joint = joint
+        self.index = index
+        self.value = value
+        self.lower = lower
+        self.upper = upper
+
+
+class CellError(InvalidInputError):
+    """A cell (scene) description is wrong: unknown keys, bad values, an unreadable mesh.
+
+    Attributes:
+        source: Where the cell came from (a file path or a registry entry).
+        obstacle: The obstacle's name or number, or ``None`` for the file as a whole.
+    """
+
+    def __init__(self, message: str, *, source: str = "", obstacle: str | None = None) -> None:
+        super().__init__(message)
+        self.source = source
+        self.obstacle = obstacle
+
+
+class CollisionModelError(ModelError):
+    """The collision model cannot be built: an SRDF naming unknown links, no geometry, ...
+
+    Attributes:
+        source: The file at fault (an SRDF or a URDF), or ``""``.
+        names: The names at fault (e.g. unknown links).
+    """
+
+    def __init__(self, message: str, *, source: str = "", names: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.source = source
+        self.names = names
+
+
+class NoFeasiblePoseError(InvalidInputError):
+    """No sampled pose satisfies the clearance and joint-limit constraints.
+
+    Attributes:
+        tried: How many poses were tested.
+        clearance: The clearance asked for [m].
+    """
+
+    def __init__(self, message: str, *, tried: int, clearance: float) -> None:
+        super().__init__(message)
+        self.tried = tried
+        self.clearance = clearance
+
+
+class LockRangeError(InvalidInputError):
+    """A joint's lock range is not a range of angles within its limits.
+
+    Attributes:
+        joint: The joint's name.
+        lower, upper: The range asked for [rad or m].
+        limits: The joint's limits ``(lower, upper)`` [rad or m].
+    """
+
+    def __init__(
+        self,
+        joint: str,
+        lower: float,
+        upper: float,
+        limit_lower: float,
+        limit_upper: float,
+        problem: str,
+    ) -> None:
+        super().__init__(
+            f"the lock range {lower:g}:{upper:g} of {joint} {problem}; give LO:HI with LO <= HI "
+            f"within its limits [{limit_lower:.6g}, {limit_upper:.6g}]"
+        )
+        self.joint = joint
+        self.lower = lower
+        self.upper = upper
+        self.limits = (limit_lower, limit_upper)
+
+
+class LimitMarginError(InvalidInputError):
+    """A limit margin leaves no room for a joint.
+
+    Attributes:
+        joint: The joint's name.
+        margin: The margin asked for [rad or m].
+        half_range: Half of the joint's range [rad or m].
+    """
+
+    def __init__(self, message: str, *, joint: str, margin: float, half_range: float) -> None:
+        super().__init__(message)
+        self.joint = joint
+        self.margin = margin
+        self.half_range = half_range
+
+
+class ExecutorError(FtarmError):
+    """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
+    cannot be reached, or the cluster lost the work."""
+
+    exit_status = 1
+
+
+class ChunkError(ExecutorError):
+    """One chunk of a sweep raised; the error names the chunk and carries the original.
+
+    Attributes:
+        chunk: Index of the chunk in the sweep's plan.
+        what: What the chunk covers (for example ``"poses 16384-32767"``).
+    """
+
+    def __init__(self, chunk: int, what: str, cause: BaseException) -> None:
+        detail = " ".join(str(cause).split()) or "no message"
+        super().__init__(f"chunk {chunk} ({what}) failed: {type(cause).__name__}: {detail}")
+        self.chunk = chunk
+        self.what = what
+        if isinstance(cause, FtarmError):
+            self.exit_status = cause.exit_status
+
+
+class TooManyCellsError(InvalidInputError):
+    """The region holds more cells than the cap.
+
+    Attributes:
+        cells: Cells of the region.
+        cap: The cap.
+    """
+
+    def __init__(self, message: str, *, cells: int, cap: int) -> None:
+        super().__init__(message)
+        self.cells = cells
+        self.cap = cap

@@ -14,6 +14,7 @@ singular values.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Any
@@ -21,12 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm._kernel import single_failure_measures
+from ftarm._kernels import Method, use_compiled
 from ftarm._threads import serial
+from ftarm.defaults import DEFAULT_MAX_SUBSETS
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
-
-#: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
-DEFAULT_MAX_SUBSETS = 10_000
 
 _EPS = float(np.finfo(float).eps)
 
@@ -147,22 +146,33 @@ class FaultTolerance:
         r"""Share of the healthy :math:`\sigma_m` left after each failure, shape ``(..., S)``.
 
         ``locked_sigma_min / sigma_m``; it lies in ``[0, 1]`` by interlacing, and is 0 where
-        the healthy arm is already singular.
+        the healthy arm is already singular. Rounding can put the ratio a few ulps above 1
+        (a locked zero column leaves the singular values as they were), so it is clipped.
         """
         sm = self.sigma[..., -1:]
         safe = np.where(sm > 0, sm, 1.0)
-        return np.where(sm > 0, self.locked_sigma_min / safe, 0.0)
+        return np.clip(np.where(sm > 0, self.locked_sigma_min / safe, 0.0), 0.0, 1.0)
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return the JSON-ready dictionary of the measures (lists, ints and floats).
+    def to_dict(self, joint_names: Sequence[str] | None = None) -> dict[str, Any]:
+        """Return the JSON-ready dictionary of the measures (lists, strings and numbers).
 
         The keys are the JSON contract shared by every ``ftarm ... --json`` command:
         ``m``, ``n``, ``failures``, ``sigma``, ``locked_sigma_min``, ``locked_share``,
-        ``worst_direction``, ``worst_case``, ``critical_joint``, ``index``, ``ideal``,
-        ``efficiency``, ``range_share``, ``null_share``, ``relative_manipulability`` and, for
-        ``failures > 1``, ``subsets``.
+        ``worst_direction``, ``worst_case``, ``critical_joint``, ``critical_index``, ``index``,
+        ``ideal``, ``efficiency``, ``range_share``, ``null_share``,
+        ``relative_manipulability`` and, for ``failures > 1``, ``subsets``.
+
+        ``critical_joint`` is always the critical joint's name (the names of a critical subset
+        joined by ``+``); ``critical_index`` is its column (a list of columns for a subset).
+
+        Args:
+            joint_names: The names of the columns (default: ``"1"`` to ``"n"``, 1-based, for a
+                Jacobian without an arm).
         """
-        critical: Any = (
+        names = [str(j + 1) for j in range(self.n)] if joint_names is None else list(joint_names)
+        labels = np.array(["+".join(names[j] for j in s) for s in self.subsets], dtype=object)
+        critical = labels[np.argmin(self.locked_sigma_min, axis=-1)]
+        index: Any = (
             self.critical_subset[..., 0].tolist()
             if self.failures == 1
             else self.critical_subset.tolist()
@@ -176,7 +186,8 @@ class FaultTolerance:
             "locked_share": self.locked_share.tolist(),
             "worst_direction": self.worst_direction.tolist(),
             "worst_case": self.worst_case.tolist(),
-            "critical_joint": critical,
+            "critical_joint": critical.tolist() if isinstance(critical, np.ndarray) else critical,
+            "critical_index": index,
             "index": self.index.tolist(),
             "ideal": self.ideal,
             "efficiency": self.efficiency.tolist(),
@@ -268,18 +279,25 @@ def _shares_svd(
 
 
 def fault_tolerance(
-    jacobian: ArrayLike, failures: int = 1, *, max_subsets: int = DEFAULT_MAX_SUBSETS
+    jacobian: ArrayLike,
+    failures: int = 1,
+    *,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+    method: Method = "auto",
 ) -> FaultTolerance:
     r"""Measure how much dexterity is left when joints lock, for one Jacobian or a batch.
 
     Single failures use one QR and one Jacobi SVD of J per pose and solve, for every joint at
     once, the secular equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
-    (compiled, :mod:`ftarm._kernel`); multiple failures take one SVD per locked subset.
+    (compiled, :mod:`ftarm._kernels.svd`); single poses, small batches and multiple failures
+    take one SVD per locked subset. The two agree to rounding (``tests/test_kernels.py``).
 
     Args:
         jacobian: Jacobian(s), shape ``(..., m, n)``, finite.
         failures: Number of joints locked at once, ``1 <= k < n``.
         max_subsets: Refuse to evaluate more than this many subsets ``C(n, k)`` per pose.
+        method: ``"auto"``, ``"compiled"`` or ``"direct"`` for single failures (see
+            :data:`ftarm._kernels.Method`); multiple failures are always direct.
 
     Returns:
         The :class:`FaultTolerance` measures.
@@ -308,15 +326,22 @@ def fault_tolerance(
     if count > max_subsets:
         raise TooManySubsetsError(
             f"locking {failures} of {n} joints means {count} subsets per pose, over the limit "
-            f"of {max_subsets}; raise max_subsets (--max-subsets) or lock fewer joints"
+            f"of {max_subsets}; raise `max_subsets` or lock fewer joints",
+            parameter="max_subsets",
         )
     subsets = tuple(combinations(range(n), failures))
     k = failures
 
     Jb = np.ascontiguousarray(J.reshape(-1, m, n))
     B = Jb.shape[0]
-    if k == 1 and n > m:
+    try:
+        compiled = use_compiled(method, B)
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from None
+    if k == 1 and n > m and compiled:
         # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
+        from ftarm._kernels.svd import single_failure_measures
+
         with serial(B < _PARALLEL_MIN):
             sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
         tol = ZERO_RTOL * sigma[:, 0]

@@ -14,9 +14,16 @@ With a target, the tip must reach a position (or pose). The seeds then come from
 least-squares inverse kinematics started from Sobol poses, and the equality constraints join
 the local stage.
 
-The work plan (how many samples and seeds) follows from the budget alone, not from a clock,
-so a run is deterministic for a given seed and budget. The value is confirmed at the end by
-recomputing it from scratch, with a fresh arm and one SVD per locked joint.
+A pose a real cell can use (:mod:`ftarm.constraints`): by default every joint keeps a margin
+from its limits (the bounds are narrowed), and every tested pair of the collision model
+(:mod:`ftarm.collision`: the arm itself and its cell) stays a clearance apart. The global
+stage keeps only seeds that pass the clearance test; the local stage adds one smooth
+inequality per pair, with analytic gradients. The result is re-checked on the exact meshes.
+
+The work plan (how many samples and seeds) follows from a unitless effort alone, not from a
+clock, so a run is deterministic for a given seed and effort; the seconds it took are
+reported. The value is confirmed at the end by recomputing it from scratch, with a fresh arm
+and one SVD per locked joint.
 """
 
 from __future__ import annotations
@@ -33,34 +40,24 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm._threads import serial
 from ftarm.arm import Arm, SobolPoints
-from ftarm.exceptions import InvalidInputError
-from ftarm.gradients import (
-    locked_sigma_gradients,
-    relative_manipulability_gradients,
-    sigma_max_gradient,
-)
+from ftarm.constraints import SLACK, ActiveConstraints, Constraints, resolve
+from ftarm.defaults import DEFAULT_EFFORT
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
 from ftarm.measures import (
     DEFAULT_MAX_SUBSETS,
-    ZERO_RTOL,
     FaultTolerance,
-    _locked_svd,
     fault_tolerance,
     ideal_worst_case,
 )
+from ftarm.objectives import Objective, get_objective
 from ftarm.structure import Structure, structural_check
 
-#: Objectives: the quantity whose minimum over locked joints is maximised.
-OBJECTIVES = ("worst-case", "index", "relative-manipulability")
-
-#: Default nominal budget [s].
-DEFAULT_BUDGET = 3.0
-
-#: Global samples and local seeds per second of budget (local seeds for an arm of up to
+#: Global samples and local seeds per unit of effort (local seeds for an arm of up to
 #: :data:`REFERENCE_JOINTS` joints; see :func:`work_plan`).
-SAMPLES_PER_SECOND = 32768
-STARTS_PER_SECOND = 32
+SAMPLES_PER_EFFORT = 32768
+STARTS_PER_EFFORT = 32
 
-#: Arms with more joints than this get proportionally fewer local runs per second of budget.
+#: Arms with more joints than this get proportionally fewer local runs per unit of effort.
 REFERENCE_JOINTS = 7
 
 #: Maximum SLSQP iterations per local run.
@@ -70,7 +67,45 @@ LOCAL_MAXITER = 200
 #: structurally intolerant joint, no redundancy, or an arm that never spans the task).
 NO_SEARCH = -1
 
+#: With a clearance, the global pool holds this many candidates per local seed (they are
+#: tested best first until enough seeds pass).
+POOL_PER_START = 64
+
+#: Violation of the tip-box inequalities (unitless) the local stage accepts: SLSQP's own
+#: tolerance. Callers shrink the box by more than this so the tip stays in the real one.
+BOX_TOL = 1e-9
+
+#: Poses drawn to find a first clear seed when none of the pool is clear.
+FEASIBILITY_TRIES = 4096
+
 ProgressCallback = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class TipBox:
+    """A region the tip must stay in during the local stage: an axis-aligned box, and
+    optionally a tool orientation held within a tolerance (the workspace map's cells).
+
+    Attributes:
+        lower: Lower corner of the box, base frame, ``(3,)`` [m].
+        upper: Upper corner, ``(3,)`` [m].
+        rotation: The tool orientation to hold ``(3, 3)``, or ``None`` for any orientation.
+        tolerance: Largest rotation angle from ``rotation`` [rad].
+    """
+
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    rotation: NDArray[np.float64] | None = None
+    tolerance: float = 0.0
+
+    def contains(self, R: NDArray[np.float64], p: NDArray[np.float64], slack: float = 0.0) -> bool:
+        """Whether the tip pose ``(R, p)`` is in the box (and within the angle), up to
+        ``slack`` [m, rad]."""
+        inside = bool(np.all(p >= self.lower - slack) and np.all(p <= self.upper + slack))
+        if inside and self.rotation is not None:
+            angle = float(np.linalg.norm(pin.log3(self.rotation.T @ R)))
+            inside = angle <= self.tolerance + slack
+        return inside
 
 
 @dataclass(frozen=True)
@@ -112,7 +147,7 @@ class PoseResult:
         value: The objective at ``q`` (unitless).
         measures: The fault-tolerance measures at ``q``.
         seconds: Wall-clock time of the search [s].
-        budget: The nominal budget [s].
+        effort: The effort of the search (unitless; see :func:`optimize_pose`).
         seed: The seed.
         convergence: The local search's report.
         confirmed_value: The objective recomputed from scratch (fresh arm, one SVD per subset).
@@ -120,6 +155,10 @@ class PoseResult:
         tip_error: Distance from the target position [m] and, with an orientation, the
             rotation angle to it [rad]; ``None`` without a target.
         start_values: The value reached from each local seed, best first.
+        cell: What the pose means in its cell (:meth:`ftarm.constraints.ActiveConstraints.report`):
+            ``min_distance`` [m] and ``closest_pair`` on the exact meshes, ``witness_points``,
+            ``limit_margin`` (smallest joint margin) [rad or m], ``tip_position`` [m], the
+            ``clearance_check`` verdict and the ``constraints`` used.
         structure: The structural test run before the search (:mod:`ftarm.structure`).
     """
 
@@ -129,13 +168,14 @@ class PoseResult:
     value: float
     measures: FaultTolerance
     seconds: float
-    budget: float
+    effort: float
     seed: int
     convergence: Convergence
     confirmed_value: float
     target: tuple[float, ...] | None
     tip_error: tuple[float, ...] | None
     start_values: tuple[float, ...]
+    cell: dict[str, Any]
     structure: Structure | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -148,7 +188,7 @@ class PoseResult:
             "objective": self.objective,
             "value": self.value,
             "seconds": self.seconds,
-            "budget": self.budget,
+            "effort": self.effort,
             "seed": self.seed,
             "convergence": {
                 "status": c.status,
@@ -165,37 +205,12 @@ class PoseResult:
             "target": None if self.target is None else list(self.target),
             "tip_error": None if self.tip_error is None else list(self.tip_error),
             "start_values": list(self.start_values),
+            **self.cell,
         }
         if self.structure is not None:
             out.update(self.structure.to_dict())
-        out.update(self.measures.to_dict())
+        out.update(self.measures.to_dict(self.info["joint_names"]))
         return out
-
-
-def work_plan(budget: float, n: int) -> tuple[int, int]:
-    """Global samples and local runs for a budget [s] and an arm of ``n`` joints.
-
-    ``max(256, 32768 * budget)`` samples and ``max(4, round(32 * budget * min(1, 7 / n)))``
-    local runs. A sample costs little more with ``n`` (the compiled kernels: 10 us at n = 7,
-    34 us at n = 40), but a local run's SLSQP iterations grow about as ``n`` (about 20 at
-    n = 7, 190 at n = 40) and each costs more, so beyond 7 joints the runs shrink as ``7 / n``:
-    the local effort (runs times iterations) stays about constant and the search time grows
-    about linearly with ``n`` (``scripts/bench_optimize.py`` measures n = 7 to 40).
-    """
-    samples = int(max(256, SAMPLES_PER_SECOND * budget))
-    scale = min(1.0, REFERENCE_JOINTS / n)
-    starts = int(max(4, round(STARTS_PER_SECOND * budget * scale)))
-    return samples, starts
-
-
-def _objective_values(ft: FaultTolerance, objective: str) -> NDArray[np.float64]:
-    """Per-subset objective values ``(..., S)`` from the measures."""
-    if objective == "worst-case":
-        return ft.locked_sigma_min
-    if objective == "index":
-        s1 = ft.sigma[..., :1]
-        return np.where(s1 > 0, ft.locked_sigma_min / np.where(s1 > 0, s1, 1.0), 0.0)
-    return ft.relative_manipulability
 
 
 class _Problem:
@@ -204,12 +219,20 @@ class _Problem:
     def __init__(
         self,
         arm: Arm,
-        objective: str,
+        objective: Objective,
         failures: int,
         target: NDArray[np.float64] | None,
         max_subsets: int,
+        active: ActiveConstraints,
+        box: TipBox | None = None,
     ) -> None:
         self.arm = arm
+        self.box = box
+        self._tip_cache: tuple[Any, ...] | None = None
+        self.active = active
+        self.lower = active.lower
+        self.upper = active.upper
+        self.clearance = active.clearance
         self.objective = objective
         self.failures = failures
         self.target = target
@@ -229,21 +252,8 @@ class _Problem:
         if hit is not None:
             return hit
         J, dJ = self.arm.jacobian_derivatives(q)
-        if self.objective == "relative-manipulability":
-            vals, grad = relative_manipulability_gradients(J, dJ)
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets)
-            if ft.sigma[-1] <= 0:
-                vals, grad = np.zeros_like(vals), np.zeros_like(grad)
-        else:
-            ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets)
-            grad = locked_sigma_gradients(J, dJ, ft)
-            vals = ft.locked_sigma_min
-            if self.objective == "index":
-                s1 = float(ft.sigma[0])
-                if s1 > 0:
-                    g1 = sigma_max_gradient(J, dJ)
-                    grad = (grad * s1 - vals[:, None] * g1[None, :]) / s1**2
-                    vals = vals / s1
+        ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
+        vals, grad = self.objective.values_and_gradients(J, dJ, ft)
         self._cache = {key: (vals, grad)}
         return vals, grad
 
@@ -256,6 +266,41 @@ class _Problem:
             res = np.concatenate((res, pin.log3(self.target_rotation.T @ R)))
         return res
 
+    def _tip(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """Tip rotation, position and spatial Jacobian at ``q`` (the last one is cached: the
+        box constraints and their gradients ask for the same pose)."""
+        key = q.tobytes()
+        if self._tip_cache is None or self._tip_cache[0] != key:
+            R, p = self.arm.tip_pose(q)
+            self._tip_cache = (key, R, p, self.arm.spatial_jacobian(q))
+        return self._tip_cache[1:]
+
+    def box_margins(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The tip-in-box inequalities (``>= 0`` inside): ``(p - lower) / L``, ``(upper - p) /
+        L`` and, with an orientation, ``(tolerance^2 - angle^2)`` [rad^2]."""
+        box = self.box
+        assert box is not None
+        R, p, _ = self._tip(q)
+        L = self.arm.length
+        out = np.concatenate(((p - box.lower) / L, (box.upper - p) / L))
+        if box.rotation is not None:
+            e = pin.log3(box.rotation.T @ R)
+            out = np.append(out, box.tolerance**2 - float(e @ e))
+        return out
+
+    def box_margins_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Derivatives of :meth:`box_margins` with respect to ``q``."""
+        box = self.box
+        assert box is not None
+        R, _, J6 = self._tip(q)
+        rows = J6[:3] / self.arm.length
+        out = np.vstack((rows, -rows))
+        if box.rotation is not None:
+            E = box.rotation.T @ R
+            e = pin.log3(E)
+            out = np.vstack((out, -2.0 * e @ pin.Jlog3(E) @ R.T @ J6[3:]))
+        return out
+
     def tip_residual_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         J6 = self.arm.spatial_jacobian(q)
         rows = J6[:3] / self.arm.length
@@ -266,24 +311,14 @@ class _Problem:
         return rows
 
 
-def _parse_objective(objective: str, failures: int) -> str:
-    key = objective.strip().lower().replace("_", "-")
-    if key not in OBJECTIVES:
-        raise InvalidInputError(
-            f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)}"
-        )
-    if key == "relative-manipulability" and failures != 1:
-        raise InvalidInputError("the relative-manipulability objective is for single failures")
-    return key
-
-
 def _parse_target(arm: Arm, target: ArrayLike | None) -> NDArray[np.float64] | None:
     if target is None:
         return None
     t = np.asarray(target, dtype=float).ravel()
     if t.shape not in ((3,), (6,)) or not np.all(np.isfinite(t)):
         raise InvalidInputError(
-            "--target must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers"
+            "`target` must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers",
+            parameter="target",
         )
     return t
 
@@ -292,7 +327,6 @@ def _ik_seeds(
     problem: _Problem, starts: NDArray[np.float64], iterations: int = 60
 ) -> list[NDArray[np.float64]]:
     """Damped least-squares IK from each start; keep those that reach the target."""
-    arm = problem.arm
     out = []
     for q0 in starts:
         q = q0.copy()
@@ -302,20 +336,27 @@ def _ik_seeds(
                 break
             A = problem.tip_residual_jacobian(q)
             step = A.T @ np.linalg.solve(A @ A.T + 1e-4 * np.eye(len(r)), r)
-            q = np.clip(q - step, arm.kin.lower, arm.kin.upper)
-        if np.linalg.norm(problem.tip_residual(q)) < 1e-6:
+            q = np.clip(q - step, problem.lower, problem.upper)
+        if np.linalg.norm(problem.tip_residual(q)) < 1e-6 and problem.active.passes(q):
             out.append(q)
     return out
 
 
 def _distinct_best(
-    Q: NDArray[np.float64], values: NDArray[np.float64], count: int, span: NDArray[np.float64]
+    Q: NDArray[np.float64],
+    values: NDArray[np.float64],
+    count: int,
+    span: NDArray[np.float64],
+    active: ActiveConstraints | None,
 ) -> list[NDArray[np.float64]]:
-    """The ``count`` best poses, skipping any within 5 % of the range of a better one."""
+    """The ``count`` best poses that pass the clearance test (with ``active``), skipping any
+    within 5 % of the range of a better one."""
     chosen: list[NDArray[np.float64]] = []
     for i in np.argsort(-values, kind="stable"):
         q = Q[i]
-        if all(np.max(np.abs(q - c) / span) > 0.05 for c in chosen):
+        if all(np.max(np.abs(q - c) / span) > 0.05 for c in chosen) and (
+            active is None or active.passes(q)
+        ):
             chosen.append(q)
             if len(chosen) == count:
                 break
@@ -323,6 +364,25 @@ def _distinct_best(
 
 
 def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, Any]:
+    """SLSQP from ``q0`` with the clearance pairs near it; again with all pairs if a pair
+    outside them ends violated. Returns ``(q, value, scipy result)``."""
+    clearance = problem.clearance
+    if clearance is None:
+        return _slsqp(problem, q0)
+    clearance.focus(q0)
+    try:
+        q, value, res = _slsqp(problem, q0)
+        if not clearance.passes(q):  # a pair outside the focus came close: every pair
+            clearance.focus(None)
+            q, value, res = _slsqp(problem, q0)
+            if not clearance.passes(q):
+                return q0, float(np.min(problem.values(q0))), res
+    finally:
+        clearance.focus(None)
+    return q, value, res
+
+
+def _slsqp(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, Any]:
     """SLSQP on the epigraph form from ``q0``; returns ``(q, value, scipy result)``."""
     from scipy.optimize import minimize
 
@@ -330,7 +390,7 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
     n = arm.n
     t0 = float(np.min(problem.values(q0)))
     x0 = np.concatenate((q0, [t0]))
-    bounds = [(lo, hi) for lo, hi in zip(arm.kin.lower, arm.kin.upper, strict=True)]
+    bounds = [(lo, hi) for lo, hi in zip(problem.lower, problem.upper, strict=True)]
     bounds.append((0.0, None))
 
     def fun(x: NDArray[np.float64]) -> float:
@@ -349,6 +409,29 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
         return np.hstack((grad, -np.ones((grad.shape[0], 1))))
 
     constraints: list[dict[str, Any]] = [{"type": "ineq", "fun": cons, "jac": cons_jac}]
+    clearance = problem.clearance
+    if clearance is not None:
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda x: clearance.evaluate(x[:n])[0],
+                "jac": lambda x: np.hstack(
+                    (clearance.evaluate(x[:n])[1], np.zeros((clearance.size, 1)))
+                ),
+            }
+        )
+    box = problem.box
+    if box is not None:
+        rows = 6 if box.rotation is None else 7
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda x: problem.box_margins(x[:n]),
+                "jac": lambda x: np.hstack(
+                    (problem.box_margins_jacobian(x[:n]), np.zeros((rows, 1)))
+                ),
+            }
+        )
     if problem.target is not None:
         constraints.append(
             {
@@ -371,11 +454,18 @@ def _local(problem: _Problem, q0: NDArray[np.float64]) -> tuple[NDArray[np.float
         constraints=constraints,
         options={"maxiter": LOCAL_MAXITER, "ftol": 1e-12},
     )
-    q = np.clip(res.x[:n], arm.kin.lower, arm.kin.upper)
+    q = np.clip(res.x[:n], problem.lower, problem.upper)
     if problem.target is not None and np.linalg.norm(problem.tip_residual(q)) > 1e-6:
         return q0, t0, res
+    if clearance is not None and np.min(clearance.evaluate(q)[0], initial=0.0) < -0.5 * SLACK:
+        return q0, t0, res  # the pairs in focus are violated: keep the seed
+    seed_inside = True
+    if box is not None:
+        seed_inside = bool(np.all(problem.box_margins(q0) >= -BOX_TOL))
+        if not np.all(problem.box_margins(q) >= -BOX_TOL):
+            return q0, t0, res  # the caller tests the seed (it may lie outside the box)
     value = float(np.min(problem.values(q)))
-    if value < t0:  # never return worse than the seed
+    if value < t0 and seed_inside:  # never return worse than a feasible seed
         return q0, t0, res
     return q, value, res
 
@@ -392,108 +482,218 @@ def _optimality(
     G = grad[active]  # (a, n)
     arm = problem.arm
     span = arm.kin.upper - arm.kin.lower
-    at_bound = (q <= arm.kin.lower + 1e-7 * span) | (q >= arm.kin.upper - 1e-7 * span)
+    at_bound = (q <= problem.lower + 1e-7 * span) | (q >= problem.upper - 1e-7 * span)
     keep = ~at_bound
     G = G[:, keep]
+    C = np.zeros((0, int(keep.sum())))
+    if problem.clearance is not None:
+        c, dc = problem.clearance.evaluate(q)
+        C = dc[c <= 1e-7][:, keep]  # active clearance constraints (m per rad or m)
+    if problem.box is not None:
+        b = problem.box_margins(q)
+        C = np.vstack((C, problem.box_margins_jacobian(q)[b <= 1e-7][:, keep]))
     if problem.target is not None and G.shape[1]:
         A = problem.tip_residual_jacobian(q)[:, keep]
         # Remove the components the target constraints can absorb.
         basis, _, _ = np.linalg.svd(A.T, full_matrices=False)
         G = G - (G @ basis) @ basis.T
+        C = C - (C @ basis) @ basis.T
     if G.shape[1] == 0:
         return 0.0, tuple(int(a) for a in active)
+    # KKT of max t s.t. g_f >= t, c_k >= 0: sum_f lam_f grad g_f + sum_k mu_k grad c_k = 0,
+    # lam, mu >= 0, sum lam = 1.
     w = 1e3 * max(1.0, float(np.max(np.abs(G))))
-    M = np.vstack((G.T, w * np.ones((1, len(active)))))
+    M = np.vstack(
+        (
+            np.hstack((G.T, C.T)),
+            np.concatenate((w * np.ones(len(active)), np.zeros(len(C))))[None, :],
+        )
+    )
     rhs = np.concatenate((np.zeros(G.shape[1]), [w]))
-    lam, _ = nnls(M, rhs)
-    lam = lam / max(lam.sum(), 1e-300)
-    return float(np.linalg.norm(G.T @ lam)), tuple(int(a) for a in active)
+    sol, _ = nnls(M, rhs)
+    scale = max(sol[: len(active)].sum(), 1e-300)
+    residual = (G.T @ sol[: len(active)] + C.T @ sol[len(active) :]) / scale
+    return float(np.linalg.norm(residual)), tuple(int(a) for a in active)
+
+
+def _global_stage(
+    problem: _Problem,
+    points: SobolPoints,
+    samples: int,
+    pool: int,
+    progress: ProgressCallback | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The best ``pool`` of ``samples`` Sobol poses and their objective values.
+
+    The samples stream in chunks and only a bounded pool of the best is kept, so memory does
+    not grow with the effort.
+    """
+    arm = problem.arm
+    best_Q = np.empty((0, arm.n))
+    best_v = np.empty(0)
+    chunk = 4096
+    for i in range(0, samples, chunk):
+        # Within the bounds narrowed by the limit margin (problem.lower, problem.upper).
+        Q = points.draw(min(chunk, samples - i), problem.lower, problem.upper)
+        ft = fault_tolerance(
+            arm.jacobians(Q, method="compiled"),
+            problem.failures,
+            max_subsets=problem.max_subsets,
+            method="compiled",
+        )
+        v = np.min(problem.objective.values(ft), axis=-1)
+        best_Q = np.concatenate((best_Q, Q))
+        best_v = np.concatenate((best_v, v))
+        if len(best_v) > pool:
+            keep = np.argsort(-best_v, kind="stable")[:pool]
+            best_Q, best_v = best_Q[keep], best_v[keep]
+        if progress is not None:
+            progress("global", min(i + chunk, samples), samples)
+    return best_Q, best_v
+
+
+def work_plan(effort: float, n: int) -> tuple[int, int]:
+    """Global samples and local runs for an effort and an arm of ``n`` joints.
+
+    ``max(256, 32768 * effort)`` samples and ``max(4, round(32 * effort * min(1, 7 / n)))``
+    local runs. A sample costs little more with ``n`` (the compiled kernels: 10 us at n = 7,
+    34 us at n = 40), but a local run's SLSQP iterations grow about as ``n`` (about 20 at
+    n = 7, 190 at n = 40) and each costs more, so beyond 7 joints the runs shrink as ``7 / n``:
+    the local effort (runs times iterations) stays about constant and the search time grows
+    about linearly with ``n`` (``scripts/bench_optimize.py`` measures n = 7 to 40).
+    """
+    samples = int(max(256, SAMPLES_PER_EFFORT * effort))
+    scale = min(1.0, REFERENCE_JOINTS / n)
+    starts = int(max(4, round(STARTS_PER_EFFORT * effort * scale)))
+    return samples, starts
+
+
+def check_search(
+    arm: Arm,
+    *,
+    objective: str | Objective = "worst-case",
+    failures: int = 1,
+    effort: float = DEFAULT_EFFORT,
+    target: ArrayLike | None = None,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+) -> tuple[Objective, NDArray[np.float64] | None]:
+    """Check the inputs of :func:`optimize_pose` without searching (cheap: no compiled kernel).
+
+    Returns:
+        The objective and the target as an array (or ``None``).
+
+    Raises:
+        InvalidInputError: for an unknown objective, a bad number of failures, too many
+            subsets, an effort that is not a positive number, or a malformed target.
+    """
+    chosen = get_objective(objective, failures)
+    if not (isinstance(effort, (int, float)) and math.isfinite(effort) and effort > 0):
+        raise InvalidInputError(
+            f"`effort` must be a positive number, got {effort!r}", parameter="effort"
+        )
+    fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets, method="direct")
+    return chosen, _parse_target(arm, target)
 
 
 def optimize_pose(
     arm: Arm,
     *,
-    objective: str = "worst-case",
+    objective: str | Objective = "worst-case",
     failures: int = 1,
     target: ArrayLike | None = None,
     seed: int = 0,
-    budget: float = DEFAULT_BUDGET,
+    effort: float = DEFAULT_EFFORT,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    constraints: Constraints | None = None,
     progress: ProgressCallback | None = None,
 ) -> PoseResult:
     """Search the configuration that maximises the worst-case locked dexterity.
 
     Args:
         arm: The arm and its task space.
-        objective: ``"worst-case"`` (min over failures of the locked dexterity), ``"index"``
-            (the same divided by sigma_1, scale-free) or ``"relative-manipulability"``
-            (min over joints of sqrt(N_f)).
+        objective: An :class:`ftarm.objectives.Objective`, or its name: ``"worst-case"``
+            (min over failures of the locked dexterity), ``"index"`` (the same divided by
+            sigma_1, scale-free) or ``"relative-manipulability"`` (min over joints of
+            sqrt(N_f)).
         failures: Joints locked at once.
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
-        seed: Seed of the Sobol sequences; the result is deterministic for a seed and budget.
-        budget: Nominal work budget [s]: ``32768 * budget`` global samples and
-            ``32 * budget`` local runs (at least 4; times ``7 / n`` for more than 7 joints,
-            see :func:`work_plan`). The plan depends on the budget and ``n`` only, not on a
-            clock, so results are reproducible; on a quiet 2-core machine a 7-joint arm takes
-            well under the budget (scripts/bench_optimize.py measures it).
+        seed: Seed of the Sobol sequences; the result is deterministic for a seed and effort.
+        effort: How much work to do (unitless): ``32768 * effort`` global samples and
+            ``32 * effort`` local runs (at least 4; times ``7 / n`` for more than 7 joints, see
+            :func:`work_plan`). The plan depends on the effort and ``n`` only, not on a clock,
+            so results are reproducible; on a quiet 2-core machine a 7-joint arm
+            takes well under ``effort`` seconds (scripts/bench_optimize.py measures it); the result
+            reports the seconds taken.
         max_subsets: Cap on ``C(n, failures)``.
+        constraints: What the pose must satisfy (:class:`ftarm.constraints.Constraints`);
+            ``None``: the defaults (10 mm clear of itself and of the default cell, 5 % of each
+            range inside the limits); :data:`ftarm.constraints.UNCONSTRAINED` for none.
         progress: Called as ``progress(stage, done, total)``.
 
     Returns:
         The :class:`PoseResult`.
+
+    When the objective is 0 at every pose (a structurally intolerant joint, see
+    :mod:`ftarm.structure`; no redundancy for ``failures``; an arm that never spans the task),
+    no search is run: the result has value 0, status :data:`NO_SEARCH` and a message saying
+    why, at the arm's default pose (``ready``, else ``middle``, or a clear pose when that one
+    is not; with a target, the first inverse-kinematics solution).
+
+    Raises:
+        NoFeasiblePoseError: when no sampled pose is clear (or reaches the target clear).
     """
-    objective = _parse_objective(objective, failures)
-    if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
-        raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
-    target_arr = _parse_target(arm, target)
+    chosen, target_arr = check_search(
+        arm,
+        objective=objective,
+        failures=failures,
+        effort=effort,
+        target=target,
+        max_subsets=max_subsets,
+    )
     started = time.perf_counter()
-    problem = _Problem(arm, objective, failures, target_arr, max_subsets)
-    fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)  # validate
+    active = resolve(arm, constraints)
+    problem = _Problem(arm, chosen, failures, target_arr, max_subsets, active)
     structure = structural_check(arm)
     hopeless = _hopeless(arm, structure, failures)
-    samples, starts = work_plan(budget, arm.n)
+    samples, starts = work_plan(effort, arm.n)
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
-
+    lower, upper = problem.lower, problem.upper
     if hopeless is not None and target_arr is None:
-        return _no_search(problem, _default_pose(arm), hopeless, structure, started, budget, seed)
+        q0 = _default_pose(arm)
+        inside = bool(np.all((q0 >= lower) & (q0 <= upper)))
+        q0 = q0 if inside and active.passes(q0) else _first_clear(problem, seed)
+        return _no_search(problem, q0, hopeless, structure, started, effort, seed)
+    fallback = _first_clear(problem, seed) if target_arr is None else None
+
     if target_arr is None:
-        # Stream the samples in chunks and keep a bounded pool of the best ones, so memory
-        # does not grow with the budget.
-        pool = max(64, 32 * starts)
-        best_Q = np.empty((0, arm.n))
-        best_v = np.empty(0)
-        chunk = 4096
-        for i in range(0, samples, chunk):
-            Q = points.draw(min(chunk, samples - i), arm.kin.lower, arm.kin.upper)
-            ft = fault_tolerance(arm.jacobians(Q), failures, max_subsets=max_subsets)
-            v = np.min(_objective_values(ft, objective), axis=-1)
-            best_Q = np.concatenate((best_Q, Q))
-            best_v = np.concatenate((best_v, v))
-            if len(best_v) > pool:
-                keep = np.argsort(-best_v, kind="stable")[:pool]
-                best_Q, best_v = best_Q[keep], best_v[keep]
-            if progress is not None:
-                progress("global", min(i + chunk, samples), samples)
-        seeds = _distinct_best(best_Q, best_v, starts, span)
+        pool = max(64, (32 if active.clearance is None else POOL_PER_START) * starts)
+        best_Q, best_v = _global_stage(problem, points, samples, pool, progress)
+        seeds = _distinct_best(best_Q, best_v, starts, span, active)
+        if not seeds:
+            assert fallback is not None
+            seeds = [fallback]
     else:
         tries = max(4 * starts, 32)
-        Q = points.draw(tries, arm.kin.lower, arm.kin.upper)
+        Q = points.draw(tries, lower, upper)
         found = _ik_seeds(problem, Q)
         if not found:
-            raise InvalidInputError(
+            clear = "" if active.clearance is None else " and is clear of the arm and its cell"
+            raise NoFeasiblePoseError(
                 f"no pose of {arm.name} within its joint limits puts the tip at the target "
-                f"{target_arr.tolist()} (tried {tries} inverse-kinematics starts); check that it "
-                "is within reach and in the world frame [m, rad]"
+                f"{target_arr.tolist()}{clear} (tried {tries} inverse-kinematics starts); check "
+                "that it is within reach and in the world frame [m, rad]",
+                tried=tries,
+                clearance=active.options.clearance if active.clearance is not None else 0.0,
             )
         if progress is not None:
             progress("global", tries, tries)
         if hopeless is not None:
-            return _no_search(problem, found[0], hopeless, structure, started, budget, seed, tries)
+            return _no_search(problem, found[0], hopeless, structure, started, effort, seed, tries)
         Qf = np.array(found)
         vals = np.array([float(np.min(problem.values(q))) for q in Qf])
-        seeds = _distinct_best(Qf, vals, starts, span)
+        seeds = _distinct_best(Qf, vals, starts, span, None)
         samples = tries
 
     best: tuple[NDArray[np.float64], float, Any] | None = None
@@ -512,8 +712,10 @@ def optimize_pose(
     value = float(np.min(vals_q))
     violation = [
         0.0,
-        float(np.max(np.maximum(arm.kin.lower - q, 0)) + np.max(np.maximum(q - arm.kin.upper, 0))),
+        float(np.max(np.maximum(lower - q, 0)) + np.max(np.maximum(q - upper, 0))),
     ]
+    if problem.clearance is not None:
+        violation.append(float(max(0.0, -np.min(problem.clearance.evaluate(q)[0]))))
     tip_error: tuple[float, ...] | None = None
     if target_arr is not None:
         r = problem.tip_residual(q)
@@ -522,21 +724,22 @@ def optimize_pose(
         tip_error = (float(np.linalg.norm(p - target_arr[:3])),)
         if problem.target_rotation is not None:
             tip_error += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
-    optimality, active = _optimality(problem, q, value)
+    optimality, active_subsets = _optimality(problem, q, value)
     seconds = time.perf_counter() - started
 
-    # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset.
+    # Confirm on a fresh arm (its own Pinocchio data) with one SVD per locked subset, and
+    # re-check the clearance on the exact meshes.
     J = Arm(arm.kin, arm.task).jacobian(q)
-    ft = fault_tolerance(J, failures, max_subsets=max_subsets)
-    confirmed = float(np.min(_confirm_values(J, ft, objective)))
+    ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
+    confirmed = float(np.min(chosen.confirm(J, ft)))
     return PoseResult(
         info=arm.info(),
-        objective=objective,
+        objective=chosen.name,
         q=q,
         value=value,
         measures=ft,
         seconds=seconds,
-        budget=float(budget),
+        effort=float(effort),
         seed=seed,
         convergence=Convergence(
             status=int(res.status),
@@ -544,7 +747,7 @@ def optimize_pose(
             iterations=int(res.nit),
             constraint_residual=max(violation),
             optimality_residual=optimality,
-            active=tuple(_active_subsets(ft, active)),
+            active=tuple(_active_subsets(ft, active_subsets)),
             local_runs=len(seeds),
             samples=samples,
         ),
@@ -552,6 +755,7 @@ def optimize_pose(
         target=None if target_arr is None else tuple(float(v) for v in target_arr),
         tip_error=tip_error,
         start_values=tuple(sorted(reached, reverse=True)),
+        cell=active.report(arm, q),
         structure=structure,
     )
 
@@ -578,32 +782,32 @@ def _no_search(
     why: str,
     structure: Structure,
     started: float,
-    budget: float,
+    effort: float,
     seed: int,
     samples: int = 0,
 ) -> PoseResult:
     """The result when the objective is 0 at every pose: no search, value exactly 0."""
     arm = problem.arm
     J = Arm(arm.kin, arm.task).jacobian(q)
-    ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets)
-    confirmed = float(np.min(_confirm_values(J, ft, problem.objective)))
+    ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets, method="compiled")
+    confirmed = float(np.min(problem.objective.confirm(J, ft)))
     tip_error: tuple[float, ...] | None = None
     residual = 0.0
     if problem.target is not None:
-        r = problem.tip_residual(q)
-        residual = float(np.max(np.abs(r)))
+        residual = float(np.max(np.abs(problem.tip_residual(q))))
         R, p = arm.tip_pose(q)
         tip_error = (float(np.linalg.norm(p - problem.target[:3])),)
         if problem.target_rotation is not None:
             tip_error += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
+    zero = np.flatnonzero(np.asarray(problem.objective.values(ft)) <= 1e-6)
     return PoseResult(
         info=arm.info(),
-        objective=problem.objective,
+        objective=problem.objective.name,
         q=q,
         value=0.0,
         measures=ft,
         seconds=time.perf_counter() - started,
-        budget=float(budget),
+        effort=float(effort),
         seed=seed,
         convergence=Convergence(
             status=NO_SEARCH,
@@ -611,10 +815,7 @@ def _no_search(
             iterations=0,
             constraint_residual=residual,
             optimality_residual=0.0,
-            active=tuple(
-                ft.subsets[int(a)]
-                for a in np.flatnonzero(_objective_values(ft, problem.objective) <= 1e-6)
-            ),
+            active=tuple(_active_subsets(ft, tuple(int(a) for a in zero))),
             local_runs=0,
             samples=samples + structure.samples,
         ),
@@ -622,40 +823,34 @@ def _no_search(
         target=None if problem.target is None else tuple(float(v) for v in problem.target),
         tip_error=tip_error,
         start_values=(),
+        cell=problem.active.report(arm, q),
         structure=structure,
+    )
+
+
+def _first_clear(problem: _Problem, seed: int) -> NDArray[np.float64]:
+    """A clear pose, found before the search starts (a seed when no pool pose is clear).
+
+    Raises:
+        NoFeasiblePoseError: when none of :data:`FEASIBILITY_TRIES` Sobol poses is clear.
+    """
+    active = problem.active
+    points = SobolPoints(problem.arm.n, seed + 1)
+    chunk = 64
+    for _ in range(0, FEASIBILITY_TRIES, chunk):
+        for q in points.draw(chunk, problem.lower, problem.upper):
+            if active.passes(q):
+                return q
+    clearance = active.options.clearance
+    raise NoFeasiblePoseError(
+        f"no sampled pose of {problem.arm.name} is {clearance:g} m clear of itself and its cell "
+        f"(tested {FEASIBILITY_TRIES} poses within the limit margins); check the cell's "
+        "obstacles against the arm's base, or lower the clearance",
+        tried=FEASIBILITY_TRIES,
+        clearance=clearance,
     )
 
 
 def _active_subsets(ft: FaultTolerance, active: tuple[int, ...]) -> list[tuple[int, ...]]:
     """The joint subsets of active constraint indices."""
     return [ft.subsets[a] for a in active]
-
-
-def _confirm_values(
-    J: NDArray[np.float64], ft: FaultTolerance, objective: str
-) -> NDArray[np.float64]:
-    """The objective from scratch: one SVD per locked subset.
-
-    Relative manipulability is recomputed as its definition, a ratio of volumes,
-    ``prod(sigma(fJ)) / prod(sigma(J))`` (singular values keep the digits a ratio of
-    determinants loses near singular poses).
-    """
-    n = J.shape[1]
-    if objective == "relative-manipulability":
-        s = np.linalg.svd(J, compute_uv=False)
-        if s[-1] <= ZERO_RTOL * s[0]:
-            return np.zeros(n)
-        ratio = np.array(
-            [
-                float(np.prod(np.linalg.svd(np.delete(J, f, 1), compute_uv=False) / s))
-                for f in range(n)
-            ]
-        )
-        return np.where(ratio > ZERO_RTOL, ratio, 0.0)
-    tol = np.array([ZERO_RTOL * np.linalg.norm(J, 2)])
-    values, _ = _locked_svd(J[None], ft.subsets, tol)
-    values = values[0]
-    if objective == "index":
-        s1 = np.linalg.norm(J, 2)
-        return values / s1 if s1 > 0 else np.zeros_like(values)
-    return values

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -39,10 +39,14 @@ class RobotSpec:
         package_dirs: Folders that resolve ``package://`` mesh URIs.
         tip: Tip frame name.
         joints: The arm's joints, root to tip.
-        locked: Values [rad or m] of every other movable joint.
+        fixed: Values [rad or m] of every other movable joint (the ``[fixed]`` table).
         task: Default task space name.
         length: Default characteristic length [m].
         poses: Named poses, one value per arm joint [rad or m].
+        srdf: The SRDF whose disabled pairs are not tested for self-collision, or ``None``
+            (then MoveIt's rule is used, see :mod:`ftarm.srdf`).
+        cell: The default cell: the ``[cell]`` table, in the format of a cell file
+            (:mod:`ftarm.cell`), in the base frame.
     """
 
     name: str
@@ -53,10 +57,12 @@ class RobotSpec:
     package_dirs: tuple[Path, ...]
     tip: str
     joints: tuple[str, ...]
-    locked: dict[str, float]
+    fixed: dict[str, float]
     task: str
     length: float
     poses: dict[str, tuple[float, ...]]
+    srdf: Path | None = None
+    cell: dict[str, Any] = field(default_factory=dict)
 
 
 def robots_dir() -> Path:
@@ -123,10 +129,13 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             package_dirs=package_dirs,
             tip=raw["tip"],
             joints=joints,
-            locked={k: float(v) for k, v in raw.get("locked", {}).items()},
+            # "[locked]" is the table's old name (ftarm 0.1 registry files)
+            fixed={k: float(v) for k, v in raw.get("fixed", raw.get("locked", {})).items()},
             task=raw["task"],
             length=float(raw["length"]),
             poses=poses,
+            srdf=(base / raw["srdf"]).resolve() if "srdf" in raw else None,
+            cell=dict(raw.get("cell", {})),
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None
@@ -157,3 +166,25 @@ def get_spec(name: str) -> RobotSpec:
             "or give a URDF file path (see 'ftarm robots')"
         )
     return entries[name]
+
+
+def spec_beside(path: Path) -> RobotSpec | None:
+    """The registry-format entry of a file outside the registry, or None.
+
+    ``path`` is either such a TOML file (e.g. the ``arm.toml`` that ``ftarm synthesize``
+    writes) or a URDF with a TOML of the same stem beside it that names this URDF; the URDF
+    then loads with that entry's tip, joints, task, length and named poses as defaults.
+
+    Raises:
+        ModelError: if ``path`` is a TOML file that is not a valid entry.
+    """
+    if path.suffix == ".toml":
+        return _spec_from_toml(path)
+    beside = path.with_suffix(".toml")
+    if not beside.is_file():
+        return None
+    try:
+        spec = _spec_from_toml(beside)
+    except ModelError:
+        return None
+    return spec if spec.urdf == path.resolve() else None

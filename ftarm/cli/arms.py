@@ -6,20 +6,28 @@ import contextlib
 from typing import Any
 
 import click
-import numpy as np
 
+from ftarm._kernels import SMALL_BATCH
 from ftarm.cli.options import (
     CONTEXT,
+    Placement,
     RobotRef,
     _direction,
     _progress,
+    cell_options,
+    clearance_option,
+    compile_kernels_once,
     echo_structure,
     emit_json,
+    executor_options,
+    load_cell_choice,
     load_robot,
+    open_placement,
     pose_options,
     resolve_q,
     robot_options,
 )
+from ftarm.defaults import TABLE_FORMATS
 from ftarm.report import format_table
 
 
@@ -91,8 +99,26 @@ def robots_cmd(as_json: bool) -> None:
     type=click.Path(dir_okay=False),
     help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
 )
-@click.option("--out", type=click.Path(file_okay=False), help="Folder for the CSV and PNG outputs.")
+@cell_options
+@clearance_option
+@click.option(
+    "--collision-free",
+    is_flag=True,
+    help="Workspace audit: measure only the poses --clearance clear of the arm itself and its "
+    "cell (convex hulls), and report the share that fail.",
+)
+@click.option(
+    "--out", type=click.Path(file_okay=False), help="Folder for the table and PNG outputs."
+)
+@click.option(
+    "--format",
+    "table_format",
+    type=click.Choice(TABLE_FORMATS),
+    help="Workspace audit: the per-pose table in --out as csv (default) or parquet (needs "
+    "pyarrow: pip install 'ftarm[parquet]').",
+)
 @click.option("--force", is_flag=True, help="Replace existing output files.")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def audit_cmd(
     ref: RobotRef,
@@ -105,8 +131,15 @@ def audit_cmd(
     seed: int,
     threshold: float,
     trajectory: str | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    collision_free: bool,
     out: str | None,
+    table_format: str | None,
     force: bool,
+    placement: Placement,
     as_json: bool,
 ) -> None:
     """Audit ROBOT's fault tolerance at a pose, along a trajectory, or over its workspace.
@@ -114,10 +147,66 @@ def audit_cmd(
     At a pose: a row per joint with the dexterity left after its failure (f_sigma_m), its share
     of the healthy sigma_m, the range and null-space shares R_i and N_i, the relative
     manipulability and the task direction that loses most; then the worst case, the critical
-    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency.
+    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency; and
+    the closest pair of links (or link and obstacle of the cell) on the exact meshes. Along a
+    trajectory, the same clearance at every step.
     """
-    from ftarm import audit as audit_mod
+    from ftarm.collision import arm_collision_model, has_geometry_source
 
+    _check_modes(samples, trajectory, pose_name, q_text, table_format, placement)
+    if collision_free and samples is None:
+        raise click.UsageError("--collision-free goes with --samples")
+    if not clearance >= 0:
+        raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")
+    cell = load_cell_choice(cell_file, no_cell)
+    arm = load_robot(ref)
+    model = None
+    if has_geometry_source(arm.kin):
+        model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    collisions = model if model is not None and model.n_pairs else None
+    if samples is not None:
+        _audit_workspace(
+            arm,
+            samples,
+            seed,
+            threshold,
+            failures,
+            max_subsets,
+            out,
+            force,
+            placement,
+            as_json,
+            table_format or "csv",
+            (collisions, clearance) if collision_free else None,
+        )
+        return
+    if trajectory is not None:
+        _audit_trajectory(
+            arm,
+            trajectory,
+            failures,
+            max_subsets,
+            allow_outside_limits,
+            out,
+            force,
+            as_json,
+            collisions,
+        )
+        return
+    if out is not None:
+        raise click.UsageError("--out goes with --samples or --trajectory")
+    _audit_pose(arm, pose_name, q_text, allow_outside_limits, failures, max_subsets, as_json, model)
+
+
+def _check_modes(
+    samples: int | None,
+    trajectory: str | None,
+    pose_name: str | None,
+    q_text: str | None,
+    table_format: str | None,
+    placement: Placement,
+) -> None:
+    """Usage errors of ``audit``: the options of one mode given with another."""
     if samples is not None and trajectory is not None:
         raise click.UsageError("give --samples or --trajectory, not both")
     if (samples is not None or trajectory is not None) and (
@@ -126,20 +215,34 @@ def audit_cmd(
         raise click.UsageError(
             "--pose and --q are for one pose; not with --samples or --trajectory"
         )
-    arm = load_robot(ref)
-    if samples is not None:
-        _audit_workspace(arm, samples, seed, threshold, failures, max_subsets, out, force, as_json)
-        return
-    if trajectory is not None:
-        _audit_trajectory(
-            arm, trajectory, failures, max_subsets, allow_outside_limits, out, force, as_json
-        )
-        return
-    if out is not None:
-        raise click.UsageError("--out goes with --samples or --trajectory")
-    q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
-    result = audit_mod.audit_pose(
-        arm, q, failures=failures, within_limits=not allow_outside_limits, max_subsets=max_subsets
+    if table_format is not None and samples is None:
+        raise click.UsageError("--format goes with --samples (a workspace audit)")
+    if placement.given and samples is None:
+        raise click.UsageError("--workers and --scheduler go with --samples")
+
+
+def _audit_pose(
+    arm: Any,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    failures: int,
+    max_subsets: int,
+    as_json: bool,
+    model: Any,
+) -> None:
+    """``audit`` at one pose: a row per joint (or per locked subset), the summary, and the
+    closest pair of the collision ``model`` (``None`` for an arm without collision geometry)."""
+    from ftarm.audit import audit_pose
+
+    q, label = resolve_q(arm, pose_name, q_text, allow)
+    result = audit_pose(
+        arm,
+        q,
+        failures=failures,
+        within_limits=not allow,
+        max_subsets=max_subsets,
+        collisions=model if model is not None and model.n_pairs else None,
     )
     if as_json:
         emit_json(result.to_dict())
@@ -152,8 +255,27 @@ def audit_cmd(
     )
     click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
     click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
+    head, rows = _pose_rows(arm, ft)
+    click.echo(format_table(head, rows, digits=4))
+    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    click.echo(
+        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
+        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    )
+    if ft.ideal == 0:
+        click.echo(
+            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
+            f"{failures} joint(s) leaves it unable to move in some direction"
+        )
+    click.echo(_clearance_line(result.clearance, model))
+    echo_structure(result.structure)
+
+
+def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
+    """The table of a pose audit: one row per joint, or the 15 weakest locked subsets."""
+    rows_names = arm.task.row_names
     share = ft.locked_share
-    if failures == 1:
+    if ft.failures == 1:
         rows = [
             [
                 name,
@@ -168,6 +290,8 @@ def audit_cmd(
         ]
         head = ["locked joint", "f_sigma_m", "left", "R_i", "N_i", "rel. manip.", "worst direction"]
     else:
+        import numpy as np
+
         order = np.argsort(ft.locked_sigma_min)[:15]
         rows = [
             [
@@ -179,18 +303,25 @@ def audit_cmd(
             for i in order
         ]
         head = ["locked joints (15 weakest)", "f_sigma_m", "left", "worst direction"]
-    click.echo(format_table(head, rows, digits=4))
-    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
-    click.echo(
-        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
-        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    return head, rows
+
+
+def _clearance_line(clearance: Any, model: Any) -> str:
+    """One line: the closest pair and its distance, or why there is none."""
+    if clearance is None or clearance.closest is None:
+        return "clearance: this arm has no collision geometry; nothing to test"
+    a, b = clearance.closest.pair
+    state = "IN CONTACT" if clearance.in_collision else "clear"
+    rule = (
+        ""
+        if model.pair_source != "inferred"
+        else " (no SRDF: adjacent links and pairs touching at every sampled pose are not tested;"
+        " pass --srdf FILE)"
     )
-    if ft.ideal == 0:
-        click.echo(
-            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
-            f"{failures} joint(s) leaves it unable to move in some direction"
-        )
-    echo_structure(result.structure)
+    return (
+        f"clearance {clearance.min_distance * 1e3:.1f} mm between {a} and {b} (exact meshes, "
+        f"cell: {model.cell.source}): {state}{rule}"
+    )
 
 
 def _audit_workspace(
@@ -202,30 +333,42 @@ def _audit_workspace(
     max_subsets: int,
     out: str | None,
     force: bool,
+    placement: Placement,
     as_json: bool,
+    table_format: str = "csv",
+    clear_of: tuple[Any, float] | None = None,
 ) -> None:
-    from ftarm.audit import audit_workspace, check_workspace
-    from ftarm.files import atomic_open, check_writable, prepare_folder
+    from ftarm.audit import audit_workspace, check_collision_free, check_workspace
+    from ftarm.files import check_writable, prepare_folder
+    from ftarm.tables import table_suffix, workspace_table
 
     check_workspace(arm, samples, threshold, failures, max_subsets)
-    csv_path = png_path = None
+    if clear_of is not None and clear_of[0] is not None:
+        check_collision_free(arm, clear_of[0], clear_of[1])
+    suffix = table_suffix(table_format)
+    if table_format == "parquet":
+        from ftarm.tables import _pyarrow
+
+        _pyarrow()  # refuse before any work when pyarrow is missing
+    compile_kernels_once()
+    table_path = png_path = None
     if out is not None:
         folder = prepare_folder(out)
-        csv_path = check_writable(folder / f"{arm.name}_workspace.csv", force=force)
+        table_path = check_writable(folder / f"{arm.name}_workspace{suffix}", force=force)
         png_path = check_writable(folder / f"{arm.name}_workspace.png", force=force)
     with contextlib.ExitStack() as stack:
         sink = None
-        if csv_path is not None:
-            handle = stack.enter_context(atomic_open(csv_path, "w", force=force))
-            names = list(arm.joint_names)
-            handle.write(",".join([*names, "worst_case", "index", "critical_joint"]) + "\n")
-
-            def sink(Q: Any, ft: Any) -> None:
-                crit = np.argmin(ft.locked_sigma_min, axis=-1)
-                labels = np.array(["+".join(names[j] for j in s) for s in ft.subsets])[crit]
-                for q, w, ix, lab in zip(Q, ft.worst_case, ft.index, labels, strict=True):
-                    handle.write(",".join(f"{v:.9g}" for v in q) + f",{w:.9g},{ix:.9g},{lab}\n")
-
+        if table_path is not None:
+            sink = stack.enter_context(
+                workspace_table(
+                    table_path,
+                    arm.joint_names,
+                    failures=failures,
+                    format=table_format,  # type: ignore[arg-type]
+                    force=force,
+                )
+            )
+        executor = stack.enter_context(open_placement(placement))
         bar = stack.enter_context(_progress(samples, f"{arm.name}: auditing {samples} poses"))
         result = audit_workspace(
             arm,
@@ -236,23 +379,40 @@ def _audit_workspace(
             max_subsets=max_subsets,
             progress=bar.update,
             sink=sink,
+            executor=executor,
+            clear_of=None if clear_of is None else clear_of[0],
+            clearance=0.0 if clear_of is None else clear_of[1],
         )
+    note = executor.summary()
+    if note is not None:
+        click.echo(note, err=True)
     if png_path is not None:
         from ftarm.plots import workspace_figure
 
         workspace_figure(result, png_path, force=force)
     payload = result.to_dict()
     if out is not None:
-        payload["csv"] = str(csv_path)
+        payload["table"] = str(table_path)
+        payload["table_format"] = table_format
+        if table_format == "csv":
+            payload["csv"] = str(table_path)
         payload["figure"] = str(png_path)
     if as_json:
         emit_json(payload)
         return
     wc, ix = result.worst_case_distribution, result.index_distribution
     click.echo(
-        f"{arm.name}: {samples} Sobol poses (seed {seed}), task {arm.task.name} (m = {arm.m}), "
-        f"n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)\n"
+        f"{arm.name}: {result.samples} Sobol poses (seed {seed}), task {arm.task.name} "
+        f"(m = {arm.m}), n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)"
     )
+    free = payload["collision_free"]
+    if free is not None:
+        click.echo(
+            f"only poses {free['clearance'] * 1e3:g} mm clear of the arm and its cell: "
+            f"{free['rejected']} of {free['drawn']} drawn ({100 * free['rejected_share']:.1f} %) "
+            "failed and were not measured"
+        )
+    click.echo("")
     head = ["", *[f"p{p}" for p in wc.percentiles]]
     click.echo(
         format_table(
@@ -279,7 +439,7 @@ def _audit_workspace(
         click.echo("")
         echo_structure(result.structure)
     if out is not None:
-        click.echo(f"\nwrote {csv_path} and {png_path}")
+        click.echo(f"\nwrote {table_path} and {png_path}")
 
 
 def _audit_trajectory(
@@ -291,6 +451,7 @@ def _audit_trajectory(
     out: str | None,
     force: bool,
     as_json: bool,
+    collisions: Any = None,
 ) -> None:
     from ftarm.audit import audit_trajectory, read_trajectory
     from ftarm.files import check_writable, prepare_folder
@@ -299,8 +460,16 @@ def _audit_trajectory(
     if out is not None:
         png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
     Q, time = read_trajectory(trajectory, arm.joint_names)
+    if len(Q) >= SMALL_BATCH:
+        compile_kernels_once()
     result = audit_trajectory(
-        arm, Q, time, failures=failures, within_limits=not allow, max_subsets=max_subsets
+        arm,
+        Q,
+        time,
+        failures=failures,
+        within_limits=not allow,
+        max_subsets=max_subsets,
+        collisions=collisions,
     )
     if png_path is not None:
         from ftarm.plots import trajectory_figure
@@ -313,17 +482,26 @@ def _audit_trajectory(
         emit_json(payload)
         return
     unit = "s" if result.has_time else "step"
+    distances = payload.get("min_distance", [None] * len(payload["time"]))
     rows = [
-        [f"{t:g}", w, c]
-        for t, w, c in zip(
-            payload["time"], payload["worst_case"], payload["critical_joint"], strict=True
+        [f"{t:g}", w, c, "-" if d is None else f"{d * 1e3:.1f}"]
+        for t, w, c, d in zip(
+            payload["time"],
+            payload["worst_case"],
+            payload["critical_joint"],
+            distances,
+            strict=True,
         )
     ]
     if len(rows) > 40:
-        stride = int(np.ceil(len(rows) / 40))
+        stride = -(-len(rows) // 40)
         rows = rows[::stride]
         click.echo(f"(every {stride}th of {payload['steps']} steps)")
-    click.echo(format_table([f"time [{unit}]", "worst case", "critical joint"], rows, digits=4))
+    click.echo(
+        format_table(
+            [f"time [{unit}]", "worst case", "critical joint", "clearance [mm]"], rows, digits=4
+        )
+    )
     when = (
         f"at {payload['weakest_time']:g} s" if result.has_time else "(the file has no time column)"
     )
@@ -332,6 +510,12 @@ def _audit_trajectory(
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
+    if "closest_step" in payload:
+        a, b = payload["closest_step_pair"]
+        click.echo(
+            f"closest step {payload['closest_step']}: {payload['closest_distance'] * 1e3:.1f} mm "
+            f"between {a} and {b} (exact meshes); {payload['colliding_steps']} step(s) in contact"
+        )
     echo_structure(result.structure)
     if png_path is not None:
         click.echo(f"wrote {png_path}")

@@ -12,15 +12,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import click
-import numpy as np
-
-from ftarm.files import dumps
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
 def emit_json(payload: dict[str, Any]) -> None:
     """Print the one JSON object of a ``--json`` run."""
+    from ftarm.files import dumps
+
     click.echo(dumps(payload))
 
 
@@ -43,11 +42,13 @@ class RobotRef:
 
     Attributes:
         robot: Registry name (or a URDF path) given as ROBOT.
-        urdf: ``--urdf`` path.
+        urdf: ``--urdf`` path (URDF or xacro).
         tip: ``--tip`` frame.
         joints: ``--joints``, comma-separated.
         task: ``--task``.
         length: ``--length`` [m].
+        mjcf: ``--mjcf`` path.
+        xacro_args: ``--xacro-arg`` values, each ``name:=value``.
     """
 
     robot: str | None
@@ -56,6 +57,8 @@ class RobotRef:
     joints: str | None
     task: str | None
     length: float | None
+    mjcf: str | None = None
+    xacro_args: tuple[str, ...] = ()
 
 
 def robot_options(func: Any) -> Any:
@@ -70,14 +73,31 @@ def robot_options(func: Any) -> Any:
         joints: str | None,
         task: str | None,
         length: float | None,
+        mjcf: str | None,
+        xacro_args: tuple[str, ...],
         **kwargs: Any,
     ) -> Any:
-        return func(*args, ref=RobotRef(robot, urdf, tip, joints, task, length), **kwargs)
+        ref = RobotRef(robot, urdf, tip, joints, task, length, mjcf, tuple(xacro_args))
+        return func(*args, ref=ref, **kwargs)
 
     options = [
         click.argument("robot", required=False),
         click.option(
-            "--urdf", type=click.Path(dir_okay=False), help="Any URDF file instead of ROBOT."
+            "--urdf",
+            type=click.Path(dir_okay=False),
+            help="Any URDF file instead of ROBOT (.xacro and .urdf.xacro files are expanded).",
+        ),
+        click.option(
+            "--mjcf",
+            type=click.Path(dir_okay=False),
+            help="A MuJoCo MJCF file instead of ROBOT (Pinocchio's MJCF parser).",
+        ),
+        click.option(
+            "--xacro-arg",
+            "xacro_args",
+            multiple=True,
+            metavar="NAME:=VALUE",
+            help="An argument of the xacro file given with --urdf (repeatable).",
         ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
         click.option(
@@ -105,19 +125,35 @@ def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm import load_arm
 
-    if ref.robot is None and ref.urdf is None:
+    given = [x for x in (ref.robot, ref.urdf, ref.mjcf) if x is not None]
+    if not given:
         raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH")
-    if ref.robot is not None and ref.urdf is not None:
-        raise click.UsageError("give a ROBOT name or --urdf PATH, not both")
-    source = ref.urdf if ref.urdf is not None else ref.robot
-    assert source is not None
+    if len(given) > 1:
+        raise click.UsageError("give a ROBOT name, --urdf PATH or --mjcf PATH, not both")
+    xacro_args = _xacro_args(ref.xacro_args)
+    if xacro_args and ref.urdf is None and not str(ref.robot).endswith(".xacro"):
+        raise click.UsageError("--xacro-arg goes with --urdf FILE.xacro")
     return load_arm(
-        source,
+        given[0],
         tip=ref.tip,
         joints=_split(ref.joints),
         task=ref.task,
         length=ref.length,
+        format="mjcf" if ref.mjcf is not None else "auto",
+        xacro_args=xacro_args,
     )
+
+
+def _xacro_args(values: Sequence[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for value in values:
+        name, sep, arg = value.partition(":=")
+        if not sep or not name.strip():
+            raise click.BadParameter(
+                f"expected NAME:=VALUE, got {value!r}", param_hint="'--xacro-arg'"
+            )
+        out[name.strip()] = arg
+    return out
 
 
 def pose_options(best: str | None = None) -> Callable[[Any], Any]:
@@ -170,10 +206,57 @@ def echo_structure(structure: Any) -> None:
         click.echo(f"structurally intolerant: {names}: {structure.explanation}")
 
 
+def resolve_pose(
+    arm: Any,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    *,
+    effort: float,
+    seed: int = 0,
+    constraints: Any = None,
+) -> tuple[Any, str]:
+    """``resolve_q``, plus ``--pose best``: the pose ``ftarm optimize`` finds (worst case, one
+    failure) with ``effort``, ``seed`` and ``constraints`` (``None``: the defaults, the arm's
+    default cell). The one resolver of ``compare`` and ``show``."""
+    if pose_name != "best":
+        return resolve_q(arm, pose_name, q_text, allow)
+    if q_text is not None:
+        raise click.UsageError("give --pose or --q, not both")
+    from ftarm.optimize import check_search, optimize_pose
+
+    check_search(arm, effort=effort)
+    compile_kernels_once()
+    result = optimize_pose(arm, effort=effort, seed=seed, constraints=constraints)
+    click.echo(
+        f"{arm.name}: best pose found with effort {effort:g} in {result.seconds:.1f} s", err=True
+    )
+    return result.q, "its best pose"
+
+
 def _direction(u: Any, rows: Sequence[str]) -> str:
+    import numpy as np
+
     order = np.argsort(-np.abs(u))
     parts = [f"{u[i]:+.2f} {rows[i]}" for i in order if abs(u[i]) >= 0.15][:3]
     return " ".join(parts)
+
+
+def compile_kernels_once() -> None:
+    """Before batch work: compile the numba kernels if their cache is empty, saying so.
+
+    Numba caches the compiled kernels, so only the first batch command after an install
+    waits; the notes go to stderr, so ``--json`` output stays one object.
+    """
+    from ftarm._kernels import kernels_cached, warm_up
+
+    if kernels_cached():
+        return
+    click.echo(
+        "ftarm: compiling the batch kernels (once after an install; about 15-40 s)...", err=True
+    )
+    seconds = warm_up()
+    click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 
 def _progress(total: int, label: str) -> Any:
@@ -182,7 +265,7 @@ def _progress(total: int, label: str) -> Any:
 
 def search_options(func: Any) -> Any:
     """Options of the pose search."""
-    from ftarm.optimize import DEFAULT_BUDGET, OBJECTIVES
+    from ftarm.defaults import DEFAULT_EFFORT, DEFAULT_MAX_SUBSETS, OBJECTIVES
 
     options = [
         click.option(
@@ -203,15 +286,16 @@ def search_options(func: Any) -> Any:
         ),
         click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search."),
         click.option(
-            "--budget",
-            default=DEFAULT_BUDGET,
+            "--effort",
+            default=DEFAULT_EFFORT,
             show_default=True,
             type=float,
-            help="Nominal work budget [s] (samples and local searches scale with it).",
+            help="Work of the search (unitless): 32768 samples and 32 local runs per unit, "
+            "about a second each on a quiet 2-core machine; the seconds taken are reported.",
         ),
         click.option(
             "--max-subsets",
-            default=10_000,
+            default=DEFAULT_MAX_SUBSETS,
             show_default=True,
             type=int,
             help="Refuse more than this many locked subsets C(n, k) per pose.",
@@ -220,3 +304,171 @@ def search_options(func: Any) -> Any:
     for option in reversed(options):
         func = option(func)
     return func
+
+
+def cell_options(func: Any) -> Any:
+    """--cell / --no-cell / --srdf: the arm's surroundings and its self-collision pairs."""
+    options = [
+        click.option(
+            "--cell",
+            "cell_file",
+            type=click.Path(dir_okay=False),
+            help="Cell file (TOML: planes, boxes, spheres, cylinders, meshes in the base frame; "
+            "see docs/cli.md). Default: the registry arm's mounting plane.",
+        ),
+        click.option("--no-cell", is_flag=True, help="No obstacles (self-collision only)."),
+        click.option(
+            "--srdf",
+            type=click.Path(dir_okay=False),
+            help="SRDF whose disabled pairs are not tested (default: the registry's; without "
+            "one, adjacent links and pairs touching at every sampled pose).",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def clearance_option(func: Any) -> Any:
+    """--clearance METRES."""
+    from ftarm.defaults import DEFAULT_CLEARANCE
+
+    return click.option(
+        "--clearance",
+        default=DEFAULT_CLEARANCE,
+        show_default=True,
+        type=float,
+        help="Smallest distance [m] between the arm's links and from the cell.",
+    )(func)
+
+
+def constraint_options(func: Any) -> Any:
+    """The cell options, --clearance, --limit-margin and --no-collisions of the pose search."""
+    options = [
+        cell_options,
+        clearance_option,
+        click.option(
+            "--limit-margin",
+            type=float,
+            help="Distance [rad or m] every joint keeps from its limits (default: 5 % of each "
+            "joint's range, at most 0.1; continuous joints have none).",
+        ),
+        click.option(
+            "--no-collisions",
+            is_flag=True,
+            help="Ignore the arm's body and its cell, and the limit margin unless given "
+            "(the search of ftarm before clearances).",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def load_cell_choice(cell_file: str | None, no_cell: bool) -> Any:
+    """The cell of --cell / --no-cell: a Cell, or None for the default."""
+    from ftarm.cell import NO_CELL, load_cell
+
+    if cell_file is not None and no_cell:
+        raise click.UsageError("give --cell FILE or --no-cell, not both")
+    if no_cell:
+        return NO_CELL
+    return None if cell_file is None else load_cell(cell_file)
+
+
+def make_constraints(
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
+) -> Any:
+    """The :class:`ftarm.constraints.Constraints` of the options."""
+    from pathlib import Path
+
+    from ftarm.constraints import Constraints
+
+    if clearance < 0:
+        raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")
+    if limit_margin is not None and limit_margin < 0:
+        raise click.BadParameter(
+            f"must be >= 0 [rad or m], got {limit_margin:g}", param_hint="--limit-margin"
+        )
+    return Constraints(
+        collisions=not no_collisions,
+        clearance=clearance,
+        limit_margin=limit_margin,
+        cell=load_cell_choice(cell_file, no_cell),
+        srdf=None if srdf is None else Path(srdf),
+    )
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a command's sweep runs: ``--workers`` and ``--scheduler`` (or FTARM_SCHEDULER).
+
+    Attributes:
+        workers: ``--workers``: start a local Dask cluster of this many processes.
+        scheduler: ``--scheduler``: address of a running Dask scheduler.
+    """
+
+    workers: int | None
+    scheduler: str | None
+
+    @property
+    def given(self) -> bool:
+        """Whether the user asked for anything but the embedded default."""
+        return self.workers is not None or self.scheduler is not None
+
+    def resolved(self) -> Placement:
+        """With FTARM_SCHEDULER applied (when neither option is given)."""
+        import os
+
+        if self.given:
+            return self
+        env = os.environ.get("FTARM_SCHEDULER", "").strip()
+        return Placement(None, env or None)
+
+
+def executor_options(func: Any) -> Any:
+    """--workers / --scheduler, handed over as one ``placement``."""
+    from ftarm.executor import CONNECT_TIMEOUT
+
+    @functools.wraps(func)
+    def with_placement(
+        *args: Any, workers: int | None, scheduler: str | None, **kwargs: Any
+    ) -> Any:
+        if workers is not None and scheduler is not None:
+            raise click.UsageError("give --workers or --scheduler, not both")
+        return func(*args, placement=Placement(workers, scheduler), **kwargs)
+
+    options = [
+        click.option(
+            "--workers",
+            type=click.IntRange(min=1),
+            help="Run the chunks on a local Dask cluster of this many worker processes "
+            "(listening on 127.0.0.1 only). Needs ftarm[distributed].",
+        ),
+        click.option(
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Run the chunks on the running Dask scheduler at ADDRESS (tcp://HOST:PORT, "
+            f"or tls://...); default $FTARM_SCHEDULER. Gives up after {CONNECT_TIMEOUT:g} s "
+            "without an answer. Needs ftarm[distributed].",
+        ),
+    ]
+    wrapped: Any = with_placement
+    for option in reversed(options):
+        wrapped = option(wrapped)
+    return wrapped
+
+
+def open_placement(placement: Placement) -> Any:
+    """The executor of ``placement`` (a context manager); its notes go to stderr."""
+    from ftarm.executor import open_executor
+
+    where = placement.resolved()
+    return open_executor(
+        where.workers, where.scheduler, notes=lambda text: click.echo(text, err=True)
+    )

@@ -12,10 +12,19 @@ from typing import Any
 
 import click
 
-from ftarm.cli.options import CONTEXT, RobotRef, load_robot, pose_options, resolve_q, robot_options
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    cell_options,
+    load_cell_choice,
+    load_robot,
+    pose_options,
+    resolve_pose,
+    robot_options,
+)
 
-#: Search budget [s] of ``--pose best``.
-BEST_POSE_BUDGET = 1.0
+#: Search effort (unitless, about a second) of ``--pose best``.
+BEST_POSE_EFFORT = 1.0
 
 
 def _wait() -> None:
@@ -24,17 +33,96 @@ def _wait() -> None:
         time.sleep(3600)
 
 
-def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
-    if pose_name == "best":
-        if q_text is not None:
-            raise click.UsageError("give --pose or --q, not both")
-        from ftarm.optimize import optimize_pose
+def _check_options(
+    lock: str | None,
+    all_joints: bool,
+    motion: str | None,
+    html_path: str | None,
+    force: bool,
+    map_file: str | None,
+) -> None:
+    """Usage errors of ``show``, before anything is loaded or started."""
+    from ftarm.files import check_writable
 
-        click.echo(
-            f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
-        )
-        return optimize_pose(arm, budget=BEST_POSE_BUDGET).q, "the best pose (ftarm optimize)"
-    return resolve_q(arm, pose_name, q_text, allow)
+    if all_joints and motion is not None:
+        raise click.UsageError("give --all or --motion, not both")
+    if lock is None and not all_joints and map_file is None:
+        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
+    if all_joints and lock is not None:
+        raise click.UsageError("--all locks every joint in turn; leave out --lock")
+    if html_path is not None:
+        check_writable(html_path, force=force)
+    elif force:
+        raise click.UsageError("--force goes with --html")
+
+
+def _draw(
+    viz: Any,
+    arm: Any,
+    q: Any,
+    joint: str | None,
+    motion: str | None,
+    radius: float,
+    scale: float | None,
+    label: str,
+) -> tuple[list[str], str]:
+    """Draw the scene (every failure when ``joint`` is None); its legend lines and title."""
+    from ftarm import viewer
+
+    if joint is None:
+        infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
+        lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
+            f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)" for i in infos
+        ]
+        return lines, f"ftarm show {arm.name} --all"
+    if motion == "circle":
+        circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
+        return list(circle.legend_text()), f"ftarm show {arm.name} --lock {joint} --motion circle"
+    info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
+    return list(info.legend_text()), f"ftarm show {arm.name} --lock {joint}"
+
+
+def _clearance_lines(viz: Any, model: Any, q: Any) -> list[str]:
+    """Draw the closest pair (a line between its witness points); the legend line for it."""
+    import numpy as np
+
+    from ftarm import viewer
+    from ftarm.collision import Clearance
+
+    report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
+    viewer.draw_closest_pair(viz, report)
+    if report.closest is None:
+        return ["clearance: this arm has no collision geometry; nothing to draw"]
+    a, b = report.closest.pair
+    return [
+        f"closest pair: {a} and {b}, {report.min_distance * 1e3:.1f} mm apart "
+        "(exact meshes; the red line)"
+    ]
+
+
+def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
+    """Draw a map's reachable cells; the legend lines that say what was drawn."""
+    import numpy as np
+
+    from ftarm import viewer
+
+    rows = np.flatnonzero(work.reachable)
+    best = work.best_cell
+    kind = viewer.draw_map(
+        viz,
+        work.centres[rows],
+        work.value[rows],
+        work.cell_size,
+        best=int(np.searchsorted(rows, best)),
+    )
+    c = work.centres[best]
+    return [
+        f"map {path}: {len(rows)} reachable cells of {work.cell_size:g} m drawn as {kind} "
+        f"(viridis, {np.min(work.value[rows]):.4f} to {np.max(work.value[rows]):.4f}); the best "
+        "cell (red outline) at "
+        f"({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, value {work.value[best]:.4f}, critical "
+        f"{work.critical[best]}"
+    ]
 
 
 @click.command("show", context_settings=CONTEXT)
@@ -43,7 +131,7 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
 )
 @pose_options(
-    best=f"the most fault-tolerant pose ftarm optimize finds in about {BEST_POSE_BUDGET:g} s"
+    best=f"the most fault-tolerant pose ftarm optimize finds with effort {BEST_POSE_EFFORT:g}"
 )
 @click.option(
     "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
@@ -73,6 +161,21 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     type=click.Path(dir_okay=False),
     help="Write one self-contained page (meshes embedded, opens offline) instead of serving.",
 )
+@cell_options
+@click.option(
+    "--clearance",
+    "show_clearance",
+    is_flag=True,
+    help="Draw the closest pair of links (or link and obstacle) as a red line between its "
+    "witness points (exact meshes), and print its distance.",
+)
+@click.option(
+    "--map",
+    "map_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A map's CSV (ftarm map): its cells as coloured cubes around the arm, drawn at the "
+    "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
+)
 @click.option("--force", is_flag=True, help="Replace an existing --html file.")
 @click.option(
     "--open/--no-open",
@@ -92,6 +195,11 @@ def show_cmd(
     radius: float,
     scale: float | None,
     html_path: str | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    show_clearance: bool,
+    map_file: str | None,
     force: bool,
     open_browser: bool,
 ) -> None:
@@ -101,47 +209,62 @@ def show_cmd(
     the tip: the healthy tip-velocity ellipsoid (green; position part, joint speeds of norm
     1) and the one left after the failure (orange), at one scale, and an arrow (blue) along
     the worst-case direction; a legend gives the numbers. --all steps through every joint;
-    --motion circle animates a small circle at the tip with the joint frozen.
+    --motion circle animates a small circle at the tip with the joint frozen. The cell's
+    obstacles are drawn in grey (the registry arm's mounting plane by default; --cell FILE,
+    --no-cell); --clearance draws the closest pair.
 
     Without --html, meshcat's server starts on 127.0.0.1 only and the command prints the URL
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
     """
     from ftarm import viewer
-    from ftarm.files import check_writable
 
-    if all_joints and motion is not None:
-        raise click.UsageError("give --all or --motion, not both")
-    if lock is None and not all_joints:
-        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
-    if all_joints and lock is not None:
-        raise click.UsageError("--all locks every joint in turn; leave out --lock")
-    if html_path is not None:
-        check_writable(html_path, force=force)
-    elif force:
-        raise click.UsageError("--force goes with --html")
+    _check_options(lock, all_joints, motion, html_path, force, map_file)
+    from pathlib import Path
+
+    from ftarm.collision import arm_collision_model, has_geometry_source
+    from ftarm.constraints import Constraints
+
+    cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
+    work = None
+    at_best = False
+    if map_file is not None:
+        from ftarm.workmap import read_map_csv
+
+        work = read_map_csv(map_file, arm.joint_names)
+        best = work.best_cell
+        if best is None:
+            raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
+        at_best = pose_name is None and q_text is None
+        if at_best:
+            q_text = ",".join(repr(float(v)) for v in work.q[best])
+        if lock is None and not all_joints:
+            lock = work.critical[best]
     joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    q, label = _pose(arm, pose_name, q_text, allow_outside_limits)
+    model = None
+    if has_geometry_source(arm.kin):
+        model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
+    q, label = resolve_pose(
+        arm,
+        pose_name,
+        q_text,
+        allow_outside_limits,
+        effort=BEST_POSE_EFFORT,
+        constraints=constraints,
+    )
+    if work is not None and at_best:
+        label = "the best cell of the map"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
-        if all_joints:
-            infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
-            lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
-                f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)"
-                for i in infos
-            ]
-            title = f"ftarm show {arm.name} --all"
-        elif motion == "circle":
-            assert joint is not None
-            circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
-            lines = circle.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint} --motion circle"
-        else:
-            assert joint is not None
-            info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
-            lines = info.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint}"
+        lines, title = _draw(viz, arm, q, joint, motion, radius, scale, label)
+        if model is not None:
+            viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
+        if work is not None:
+            lines += _map_lines(viz, work, map_file)
+        if show_clearance:
+            lines += _clearance_lines(viz, model, q)
         for line in lines:
             click.echo(line)
         if html_path is not None:

@@ -1,0 +1,36 @@
+"""The library's default values and choice lists, in one module that imports nothing heavy.
+
+The library functions take their defaults from here, and the command line shows the same
+values in ``--help`` without loading Pinocchio or numba.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+#: Objectives of the pose search: the quantity whose minimum over locked joints is maximised.
+ObjectiveName = Literal["worst-case", "index", "relative-manipulability"]
+
+OBJECTIVES: tuple[str, ...] = ("worst-case", "index", "relative-manipulability")
+
+#: Default effort of the pose search (unitless): ``32768 * effort`` global samples and
+#: ``32 * effort`` local runs; an effort of 1 takes about a second on a quiet 2-core machine.
+DEFAULT_EFFORT = 3.0
+
+#: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
+DEFAULT_MAX_SUBSETS = 10_000
+
+#: Default worst case (unitless) a workspace audit counts as acceptable.
+DEFAULT_THRESHOLD = 0.1
+
+#: Default clearance [m] between every tested pair of the arm and its cell.
+DEFAULT_CLEARANCE = 0.01
+
+#: Default limit margin: this share of each joint's range, capped at LIMIT_MARGIN_CAP [rad or m].
+LIMIT_MARGIN_SHARE = 0.05
+LIMIT_MARGIN_CAP = 0.1
+
+#: Formats of per-pose result tables (:mod:`ftarm.tables`).
+TableFormat = Literal["csv", "parquet"]
+
+TABLE_FORMATS: tuple[str, ...] = ("csv", "parquet")
