@@ -34,3 +34,12 @@ LIMIT_MARGIN_CAP = 0.1
 TableFormat = Literal["csv", "parquet"]
 
 TABLE_FORMATS: tuple[str, ...] = ("csv", "parquet")
+
+#: Default side of a workspace map's cells [m].
+DEFAULT_CELL_SIZE = 0.05
+
+#: Default cap on the number of cells of a map.
+DEFAULT_MAX_CELLS = 250_000
+
+#: Default tolerance [rad] on a held tool orientation (maps, reach).
+DEFAULT_TOLERANCE = 0.1

@@ -3,7 +3,7 @@
 Run: python scripts/verify_clearance.py RESULT.json [--clearance 0.02] [--limit-margin 0.1]
      (RESULT.json from ``ftarm optimize ROBOT --json``; ``-`` reads stdin)
 
-This does not use ftarm's collision code. It takes the URDF, SRDF, locked joints and table
+This does not use ftarm's collision code. It takes the URDF, SRDF, fixed joints and table
 height from the registry entry (robots/ROBOT.toml), builds the *whole* URDF with
 Pinocchio (no reduced model), loads the collision meshes as BVH models (no convex hulls), adds
 the table as a coal half-space, takes every pair of objects on different joints minus the
@@ -35,7 +35,7 @@ def verify(robot: str, joint_names: list[str], q: list[float]) -> dict[str, Any]
     package_dirs = [str(p) for p in spec.package_dirs]
     model = pin.buildModelFromUrdf(urdf)
     geom = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.COLLISION, package_dirs=package_dirs)
-    values = {**spec.locked, **dict(zip(joint_names, q, strict=True))}
+    values = {**spec.fixed, **dict(zip(joint_names, q, strict=True))}
     qf = pin.neutral(model)
     for jid in range(1, model.njoints):
         name = model.names[jid]

@@ -64,8 +64,13 @@ def parse_orientation(text: str) -> tuple[float, float, float] | None:
 
 def map_options(func: Any) -> Any:
     """The options of the map itself."""
-    from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
-    from ftarm.workmap import DEFAULT_CELL_SIZE, DEFAULT_MAX_CELLS, DEFAULT_TOLERANCE
+    from ftarm.defaults import (
+        DEFAULT_CELL_SIZE,
+        DEFAULT_MAX_CELLS,
+        DEFAULT_MAX_SUBSETS,
+        DEFAULT_THRESHOLD,
+        DEFAULT_TOLERANCE,
+    )
 
     options = [
         click.option(

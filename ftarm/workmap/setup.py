@@ -11,16 +11,12 @@ from numpy.typing import NDArray
 
 from ftarm.arm import Arm
 from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.defaults import (  # noqa: F401  (re-exported by ftarm.workmap)
+    DEFAULT_CELL_SIZE,
+    DEFAULT_MAX_CELLS,
+    DEFAULT_TOLERANCE,
+)
 from ftarm.workmap.grid import Grid
-
-#: Default side of a cell [m].
-DEFAULT_CELL_SIZE = 0.05
-
-#: Default cap on the number of cells of a map.
-DEFAULT_MAX_CELLS = 250_000
-
-#: Default tolerance [rad] on a held tool orientation.
-DEFAULT_TOLERANCE = 0.1
 
 #: Best samples kept per cell (seeds of the refinement).
 KEEP = 3
