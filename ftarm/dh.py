@@ -33,8 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-#: Below this fraction of the reach a length is exactly zero (intersecting axes, no offset).
-ZERO_LENGTH = 1e-9
+#: Below this fraction of the reach (of L in the lines' own unit) a length counts as zero:
+#: intersecting axes, no offset. Designs from an iterative solver meet their intersections
+#: to about this precision; a micrometre in a metre-long arm changes no efficiency digit.
+ZERO_LENGTH = 1e-6
 
 #: Below this, two unit directions are parallel (|sin| of their angle).
 PARALLEL_SIN = 1e-9

@@ -11,8 +11,8 @@ realisations the family search prefers sensible ones:
    tool offset) is either exactly zero (intersecting axes, no offset) or at least
    ``min_link`` of the reach, and no two consecutive axes coincide. Per design, the chain
    orders that meet this and give the shortest skeleton (the most compact arms) are kept.
-   The bodies of links that are not neighbours must not overlap at the nominal pose
-   (:mod:`ftarm.arm_shape`).
+   The bodies of links that are not neighbours must be at least the pose search's default
+   clearance apart (10 mm) at the nominal pose (:mod:`ftarm.arm_shape`).
 2. **Neighbourhood**: the largest radius r [rad] such that the efficiency stays at least
    :data:`LEVEL` along every one of :data:`DIRECTIONS` fixed directions in joint space out to
    r from the nominal pose (the first crossing along each ray, found on a grid and refined by
@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm_shape import self_clearance
+from ftarm.defaults import DEFAULT_CLEARANCE
 from ftarm.dh import ZERO_LENGTH, AxisLines, Chain, chain_from_lines, closest_points
 from ftarm.exceptions import InvalidInputError, suggest
 from ftarm.executor import Executor, resolve
@@ -92,7 +93,7 @@ VARIANTS = 8
 #: Chain orders measured per design (the most compact that respect the link rules), and
 #: orders built and checked per design to find them.
 ORDERS = 4
-SCREENED = 48
+SCREENED = 240
 
 #: Chain orders screened per design (all of them while n! is at most this; shared among
 #: the design's axis variants).
@@ -128,6 +129,10 @@ class DesignTask:
             design's value (:mod:`ftarm.two_failures`) for two.
         orders: Chain orders to keep.
         min_link: Shortest nonzero link piece, as a fraction of the reach.
+        clearance: Smallest gap [m] between the bodies of non-neighbouring links at the
+            nominal pose (the pose search's default clearance).
+        reach: The arm's reach [m] once scaled, or ``None`` when ``length`` sets the scale.
+        length: L [m] when it sets the scale (pose tasks), else ``None``.
         directions: Rays of the neighbourhood measure.
         samples: Poses of the workspace median.
     """
@@ -140,6 +145,9 @@ class DesignTask:
     reference: float
     orders: int = ORDERS
     min_link: float = MIN_LINK_FRACTION
+    clearance: float = DEFAULT_CLEARANCE
+    reach: float | None = 1.0
+    length: float | None = None
     directions: int = DIRECTIONS
     samples: int = WORKSPACE_SAMPLES
 
@@ -331,13 +339,12 @@ def compact_orders(
     count: int,
     rng: np.random.Generator,
     permutations: int = MAX_PERMUTATIONS,
-) -> list[tuple[float, float, tuple[int, ...], tuple[float, ...]]]:
+) -> list[tuple[float, float, tuple[int, ...]]]:
     """The ``count`` chain orders with the shortest skeleton among those that respect the link
-    rules (or, if too few do, the ones that break them least), as ``(shortfall, reach, order,
-    shape)``: the total length missing from pieces shorter than ``min_link`` (0 when the rules
-    hold), the skeleton's length in units of L, and its link pieces over the reach (orders of
-    the same shape are the same arm; only the first is kept). Screened from pair tables; the
-    caller rebuilds each chain exactly."""
+    rules (or, if too few do, the ones that break them least), as ``(shortfall, reach,
+    order)``: the total length missing from pieces shorter than ``min_link`` (0 when the rules
+    hold) and the skeleton's length in units of L. Screened from pair tables; the caller
+    rebuilds each chain exactly."""
     n = lines.n
     dist, foot, coincide, tool_foot = _pair_tables(lines)
     perms = _permutations(n, permutations, rng)
@@ -355,19 +362,8 @@ def compact_orders(
     short = (segments > ZERO_LENGTH * reach[:, None]) & (segments < min_link * reach[:, None])
     shortfall = np.sum(np.where(short, min_link * reach[:, None] - segments, 0.0), axis=1)
     shortfall += np.any(coincide[perms[:, :-1], perms[:, 1:]], axis=1) * reach
-    key = np.lexsort((reach, shortfall))
-    out: list[tuple[float, float, tuple[int, ...], tuple[float, ...]]] = []
-    seen: set[tuple[float, ...]] = set()
-    for k in key:  # distinct arms only: orders with the same link lengths look alike
-        shape = tuple(np.round(segments[k] / reach[k], 6).tolist())
-        if shape in seen:
-            continue
-        seen.add(shape)
-        order = tuple(int(j) for j in perms[k])
-        out.append((float(shortfall[k]), float(reach[k]), order, shape))
-        if len(out) == count:
-            break
-    return out
+    key = np.lexsort((reach, shortfall))[:count]
+    return [(float(shortfall[k]), float(reach[k]), tuple(int(j) for j in perms[k])) for k in key]
 
 
 def link_violations(chain: Chain, min_link: float) -> tuple[str, ...]:
@@ -528,11 +524,11 @@ def evaluate_design(task: DesignTask) -> list[Candidate]:
     """Build design ``task.index``, keep its most compact sensible chain orders and measure
     each (neighbourhood and workspace). A pure function of ``task``.
 
-    Up to :data:`SCREENED` orders (shared among the axis variants; the most compact first,
-    every variant's best before any second best, each arm shape once) are built and checked
-    against the link rules and for overlapping bodies, which is cheap; the first
-    ``task.orders`` that pass (or, if too few do, those that break the fewest rules) are
-    measured.
+    Up to :data:`SCREENED` orders (shared among the axis variants; those that meet the link
+    rules by the pair tables first, then the most compact, every variant's best before any
+    second best) are built, each arm shape once, and checked against the link rules and for
+    the bodies' clearance, which is cheap; the first ``task.orders`` that pass (or, if too few
+    do, those that break the fewest rules) are measured.
     """
     design = make_design(task)
     rng = _design_rng(task)
@@ -547,23 +543,25 @@ def evaluate_design(task: DesignTask) -> list[Candidate]:
         for lines in design.variants
     ]
     ranked = sorted(
-        (rank, shortfall, reach, v, order, shape)
+        (shortfall > 0, rank, shortfall, reach, v, order)
         for v, orders in enumerate(per_variant)
-        for rank, (shortfall, reach, order, shape) in enumerate(orders)
+        for rank, (shortfall, reach, order) in enumerate(orders)
     )
     built: list[tuple[int, tuple[int, ...], Chain, tuple[str, ...]]] = []
     shapes: set[tuple[float, ...]] = set()
-    for _, _, _, v, order, shape in ranked:
-        if shape in shapes:
-            continue
-        shapes.add(shape)
+    for breaks_rules, _, _, _, v, order in ranked:
+        sensible = sum(1 for b in built if not b[3])
+        if sensible == task.orders or (breaks_rules and len(built) >= task.orders):
+            break
         try:
             chain = chain_from_lines(design.variants[v].permuted(np.array(order)))
         except ValueError:
             continue  # coincident consecutive axes
-        built.append((v, order, chain, _violations(chain, task.min_link)))
-        if sum(1 for b in built if not b[3]) == task.orders:
-            break
+        shape = _shape(chain)
+        if shape in shapes:  # the same arm as one already built
+            continue
+        shapes.add(shape)
+        built.append((v, order, chain, _violations(chain, task)))
     built.sort(key=lambda b: len(b[3]))  # stable: the sensible ones first, compact first
     directions = unit_directions(task.n, task.directions)
     return [
@@ -585,12 +583,23 @@ def evaluate_design(task: DesignTask) -> list[Candidate]:
     ]
 
 
-def _violations(chain: Chain, min_link: float) -> tuple[str, ...]:
-    """The link rules and the body overlap at the nominal pose (lengths in units of L)."""
-    violations = link_violations(chain, min_link)
-    gap, pair = self_clearance(chain, 1.0)
-    if gap < 0:
-        violations += (f"links {pair[0]} and {pair[1]} overlap at the nominal pose",)
+def _shape(chain: Chain) -> tuple[float, ...]:
+    """The chain's DH table, rounded relative to its reach: equal for the same arm."""
+    rows = [(r.a / chain.reach, r.alpha, r.d / chain.reach, r.theta) for r in chain.dh]
+    values = np.round(np.append(np.ravel(rows), chain.tool_offset / chain.reach), 6)
+    return tuple((values + 0.0).tolist())
+
+
+def _violations(chain: Chain, task: DesignTask) -> tuple[str, ...]:
+    """The link rules, and the bodies' clearance at the nominal pose once scaled to metres."""
+    violations = link_violations(chain, task.min_link)
+    metres = task.reach / chain.reach if task.reach is not None else float(task.length or 1.0)
+    gap, pair = self_clearance(chain, 1.0)  # in units of L
+    if gap * metres < task.clearance:
+        violations += (
+            f"links {pair[0]} and {pair[1]} are {1e3 * gap * metres:.1f} mm apart at the nominal "
+            f"pose, less than {1e3 * task.clearance:g} mm",
+        )
     return violations
 
 
@@ -831,7 +840,18 @@ def synthesize(
     fraction = MIN_LINK_FRACTION if min_link is None or reach_m is None else min_link / reach_m
     reference = reference_index(task, n, failures, seed)
     tasks = [
-        DesignTask(task, n, failures, seed, j, reference, orders=orders, min_link=fraction)
+        DesignTask(
+            task,
+            n,
+            failures,
+            seed,
+            j,
+            reference,
+            orders=orders,
+            min_link=fraction,
+            reach=reach_m,
+            length=None if reach_m is not None else length,
+        )
         for j in range(designs)
     ]
     groups: dict[int, list[Candidate]] = {}

@@ -464,7 +464,8 @@ def test_bodies_do_not_overlap_at_the_nominal_pose(written: dict, task: str, n: 
 
     arm, paths = written[(task, n)]
     gap, _ = self_clearance(arm.chain, arm.scale)
-    assert gap == pytest.approx(arm.clearance) and gap > 0
+    assert gap == pytest.approx(arm.clearance)
+    assert gap >= 0.01 - 1e-12  # the pose search's default clearance (10 mm)
     # the written collision geometry is those bodies: Pinocchio finds as many cylinders
     model = pin.buildModelFromUrdf(str(paths["urdf"]))
     geom = pin.buildGeomFromUrdf(model, str(paths["urdf"]), pin.GeometryType.COLLISION)
