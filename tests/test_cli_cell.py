@@ -23,7 +23,7 @@ CELL_KEYS = {
 def test_optimize_reports_the_cell(capsys, tmp_path: Path) -> None:
     payload = run_json(
         capsys,
-        *("optimize", "panda", "--budget", "0.05", "--clearance", "0.02", "--limit-margin"),
+        *("optimize", "panda", "--effort", "0.05", "--clearance", "0.02", "--limit-margin"),
         *("0.1", "--out", str(tmp_path), "--json"),
     )
     assert set(payload) >= CELL_KEYS
@@ -42,7 +42,7 @@ def test_optimize_reports_the_cell(capsys, tmp_path: Path) -> None:
 
 
 def test_optimize_text_and_no_collisions(capsys) -> None:
-    status, out, err = run(capsys, "optimize", "panda", "--budget", "0.02", "--no-collisions")
+    status, out, err = run(capsys, "optimize", "panda", "--effort", "0.02", "--no-collisions")
     assert status == 0, err
     assert "clearance" in out and "not constraints of this search" in out
     assert "tip at [" in out
@@ -71,16 +71,16 @@ def test_workspace_audit_collision_free(capsys) -> None:
 
 
 def test_optimize_text_without_srdf_says_so(capsys) -> None:
-    status, out, err = run(capsys, "optimize", "ur10", "--budget", "0.02")
+    status, out, err = run(capsys, "optimize", "ur10", "--effort", "0.02")
     assert status == 0, err
     assert "no SRDF" in out and "MoveIt's rule" in out and "pairs with the cell" in out
 
 
 def test_planar_arm_has_nothing_to_test(capsys) -> None:
-    status, out, err = run(capsys, "optimize", "planar_3r", "--budget", "0.02")
+    status, out, err = run(capsys, "optimize", "planar_3r", "--effort", "0.02")
     assert status == 0, err
     assert "no collision geometry" in out
-    payload = run_json(capsys, "optimize", "planar_3r", "--budget", "0.02", "--json")
+    payload = run_json(capsys, "optimize", "planar_3r", "--effort", "0.02", "--json")
     assert payload["min_distance"] is None and payload["closest_pair"] is None
     assert payload["clearance_check"]["clear"]
 
@@ -119,7 +119,7 @@ def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, needle
     args = [str(files.get(a, a)) for a in args]
     out_dir = tmp_path / "out"
     status, out, err = run(
-        capsys, "optimize", "panda", "--budget", "0.02", *args, "--out", str(out_dir)
+        capsys, "optimize", "panda", "--effort", "0.02", *args, "--out", str(out_dir)
     )
     assert status == 2, err
     assert_one_line_error(err)

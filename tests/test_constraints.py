@@ -93,9 +93,9 @@ def test_unconstrained_resolves_to_the_old_search() -> None:
 @pytest.mark.parametrize("task", ["pose", "position"])
 def test_constrained_optimum_never_beats_the_unconstrained_one(task: str) -> None:
     arm = ftarm.load_arm("panda", task=task)
-    free = optimize_pose(arm, budget=0.1, constraints=UNCONSTRAINED)
+    free = optimize_pose(arm, effort=0.1, constraints=UNCONSTRAINED)
     options = Constraints(clearance=0.02, limit_margin=0.1)
-    held = optimize_pose(arm, budget=0.1, constraints=options)
+    held = optimize_pose(arm, effort=0.1, constraints=options)
     assert held.value <= free.value + 1e-12
     cell = held.cell
     assert cell["min_distance"] >= 0.02 and cell["clearance_check"]["clear"]
@@ -109,7 +109,7 @@ def test_constrained_optimum_never_beats_the_unconstrained_one(task: str) -> Non
 def test_constrained_search_with_a_target() -> None:
     arm = ftarm.load_arm("panda", task="position")
     target = [0.45, 0.1, 0.35]
-    held = optimize_pose(arm, budget=0.1, target=target)
+    held = optimize_pose(arm, effort=0.1, target=target)
     assert held.tip_error is not None and held.tip_error[0] < 1e-6
     assert held.cell["min_distance"] >= 0.01 and held.cell["clearance_check"]["clear"]
     assert np.allclose(held.cell["tip_position"], target, atol=1e-6)
@@ -120,5 +120,5 @@ def test_a_cell_with_no_clear_pose_is_an_error() -> None:
     ball = {"type": "sphere", "radius": 3.0, "name": "ball"}
     cell = cell_from_mapping({"obstacle": [ball]}, source="test", base_dir=Path("."))
     with pytest.raises(NoFeasiblePoseError, match="no sampled pose of panda") as info:
-        optimize_pose(arm, budget=0.02, constraints=Constraints(cell=cell))
+        optimize_pose(arm, effort=0.02, constraints=Constraints(cell=cell))
     assert info.value.clearance == 0.01 and info.value.tried > 0

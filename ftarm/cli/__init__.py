@@ -6,7 +6,8 @@ with status 2 (usage and input errors) or 1 (anything else); ``--debug`` shows t
 
 This module holds the group and :func:`main`; the commands live one family per module
 (:mod:`~ftarm.cli.paper`, :mod:`~ftarm.cli.arms`, :mod:`~ftarm.cli.search`,
-:mod:`~ftarm.cli.map`, :mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
+:mod:`~ftarm.cli.map`, :mod:`~ftarm.cli.reach`, :mod:`~ftarm.cli.show`) and share the options of
+:mod:`~ftarm.cli.options`.
 """
 
 from __future__ import annotations
@@ -29,10 +30,11 @@ from ftarm.cli.options import (
     search_options,
 )
 from ftarm.cli.paper import design_cmd, paper_cmd
+from ftarm.cli.reach import reach_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
 from ftarm.cli.synthesize import synthesize_cmd
-from ftarm.exceptions import FtarmError
+from ftarm.exceptions import FtarmError, OutsideLimitsError
 
 __all__ = [
     "CONTEXT",
@@ -70,10 +72,67 @@ for _command in (
     compare_cmd,
     atlas_cmd,
     map_cmd,
+    reach_cmd,
     show_cmd,
     synthesize_cmd,
 ):
     cli.add_command(_command)
+
+
+#: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
+PARAMETER_FLAGS = {
+    "effort": "--effort",
+    "force": "--force",
+    "max_subsets": "--max-subsets",
+    "samples": "--samples",
+    "target": "--target",
+    "task": "--task",
+    "threshold": "--threshold",
+    "tip": "--tip FRAME",
+    "value": "--at",
+}
+
+#: What the command line adds to an error of each class: the flag that is the way out.
+ERROR_HINTS: dict[type[FtarmError], str] = {
+    OutsideLimitsError: " or pass --allow-outside-limits",
+}
+
+
+def error_message(exc: FtarmError) -> str:
+    """The one-line message of a library error in the command line's words: the parameter at
+    fault named by its flag, and the flag that is the way out."""
+    message = " ".join(str(exc).split())
+    flag = PARAMETER_FLAGS.get(exc.parameter or "")
+    if flag is not None:
+        message = message.replace(f"`{exc.parameter}`", flag)
+    for cls, hint in ERROR_HINTS.items():
+        if isinstance(exc, cls):
+            message += hint
+    return message
+
+
+def _arguments(argv: Sequence[str] | None) -> tuple[list[str], bool]:
+    """The arguments for click, with ``--debug`` moved first, and whether it was given."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    if debug:  # accepted anywhere on the line, not only before the command
+        args = ["--debug", *[a for a in args if a != "--debug"]]
+    if not [a for a in args if a != "--debug"]:
+        args.append("--help")
+    return args, debug
+
+
+def _failure(exc: Exception) -> tuple[str, int]:
+    """The one-line message and exit status of an error that ended a command."""
+    if isinstance(exc, click.ClickException):
+        return f"{' '.join(exc.format_message().split())} (see 'ftarm --help')", 2
+    if isinstance(exc, FtarmError):
+        return error_message(exc), exc.exit_status
+    detail = " ".join(str(exc).split())
+    return (
+        f"internal error ({type(exc).__name__}: {detail}); rerun with --debug and report it",
+        1,
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -82,41 +141,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     Args:
         argv: Arguments without the program name (default: ``sys.argv[1:]``).
     """
-    args = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in args
-    if debug:  # accepted anywhere on the line, not only before the command
-        args = ["--debug", *[a for a in args if a != "--debug"]]
-    if not [a for a in args if a != "--debug"]:
-        args.append("--help")
+    args, debug = _arguments(argv)
     try:
         result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("ftarm: error: interrupted", err=True)
         return 1
-    except click.ClickException as exc:
+    except Exception as exc:  # the one place that turns an error, or a bug, into one line
         if debug:
             raise
-        message = " ".join(exc.format_message().split())
-        click.echo(f"ftarm: error: {message} (see 'ftarm --help')", err=True)
-        return 2
-    except FtarmError as exc:
-        if debug:
-            raise
-        click.echo(f"ftarm: error: {' '.join(str(exc).split())}", err=True)
-        return exc.exit_status
-    except KeyboardInterrupt:
-        click.echo("ftarm: error: interrupted", err=True)
-        return 1
-    except Exception as exc:  # the one place that turns a bug into a clean message
-        if debug:
-            raise
-        detail = " ".join(str(exc).split())
-        click.echo(
-            f"ftarm: error: internal error ({type(exc).__name__}: {detail}); "
-            "rerun with --debug and report it",
-            err=True,
-        )
-        return 1
+        message, status = _failure(exc)
+        click.echo(f"ftarm: error: {message}", err=True)
+        return status
     return int(result) if isinstance(result, int) else 0
