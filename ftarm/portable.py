@@ -10,7 +10,12 @@ On the client it is checked once to rebuild a reduced model equal to the arm's o
 (``pin.Model.__eq__``) with the same limits; in a worker it is built once per process and
 cached by its digest, and probe Jacobians computed on the client must come out bit for bit
 the same, so a worker whose Pinocchio or numba differs fails loudly instead of answering
-differently. Only kinematics travels: meshes are not needed for Jacobians.
+differently.
+
+Meshes do not travel. For a registry arm on its own URDF, a worker takes the URDF's path, its
+meshes, SRDF and default cell from its own installed registry, so the collision checks of
+the constrained search are the same there. For another URDF, the workers resolve mesh URIs
+in the client's folders, which then must exist at the same paths (a shared file system).
 """
 
 from __future__ import annotations
@@ -51,8 +56,11 @@ class PortableArm:
         task: The task space.
         defaults: Named poses and defaults.
         probe: Task Jacobians at three fixed poses, computed on the client, ``(3, m, n)``.
-        package_dirs: The folders that resolved the URDF's ``package://`` meshes on the
-            client (for a collision model built in the worker).
+        registry: The registry name when the arm is a registry arm on its own URDF: the
+            worker then takes the URDF's path, meshes, SRDF and default cell from its own
+            installed registry (what the collision checks need), else ``None``.
+        package_dirs: The client's mesh folders, used for an arm outside the registry (its
+            meshes must then be at the same paths on the workers).
     """
 
     name: str
@@ -66,6 +74,7 @@ class PortableArm:
     task: TaskSpace
     defaults: ArmDefaults = field(repr=False)
     probe: NDArray[np.float64] = field(repr=False)
+    registry: str | None = None
     package_dirs: tuple[str, ...] = ()
 
     @classmethod
@@ -78,9 +87,12 @@ class PortableArm:
         kin = arm.kin
         full = kin.full_model
         fixed = []
-        for name, value in kin.locked.items():
+        for name, value in kin.fixed.items():
             if full.joints[full.getJointId(name)].nq <= 2:  # floating, planar: neutral
                 fixed.append((name, float(value)))
+        from ftarm.registry import registry
+
+        spec = registry().get(arm.name)
         d = arm.defaults
         portable = cls(
             name=arm.name,
@@ -96,6 +108,7 @@ class PortableArm:
                 {k: tuple(v) for k, v in d.poses.items()}, d.description, d.task, d.length
             ),
             probe=_probe(arm),
+            registry=arm.name if spec is not None and spec.urdf == kin.urdf else None,
             package_dirs=tuple(str(p) for p in kin.package_dirs),
         )
         back = portable._rebuild()
@@ -119,6 +132,7 @@ class PortableArm:
         if self.full is not None:
             h.update(str(self.full).encode())
         h.update(repr((self.name, self.tip, self.joints, self.fixed, self.length)).encode())
+        h.update(repr((self.registry, self.package_dirs)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -154,6 +168,12 @@ class PortableArm:
                 raise ModelError(f"Pinocchio cannot rebuild {self.name}: {exc}") from None
         else:
             full = self.full
+        urdf, dirs = None, tuple(Path(p) for p in self.package_dirs)
+        if self.registry is not None:
+            from ftarm.registry import get_spec
+
+            spec = get_spec(self.registry)
+            urdf, dirs = spec.urdf, spec.package_dirs
         return build_arm_model(
             full,
             name=self.name,
@@ -162,22 +182,11 @@ class PortableArm:
             fixed=dict(self.fixed),
             length=self.length,
             label=self.name,
+            urdf=urdf,
+            package_dirs=dirs,
             xml=self.xml,
             format=self.format,
-            package_dirs=self._local_package_dirs(),
         )
-
-    def _local_package_dirs(self) -> tuple[Path, ...]:
-        """The folders that resolve the meshes in this process: the client's where they exist
-        here (the same machine), else those of the registry arm of the same name (its
-        example-robot-data installed here)."""
-        here = tuple(Path(p) for p in self.package_dirs if Path(p).is_dir())
-        if here:
-            return here
-        from ftarm.registry import registry
-
-        spec = registry().get(self.name)
-        return tuple(spec.package_dirs) if spec is not None else ()
 
 
 def _probe(arm: Arm) -> NDArray[np.float64]:

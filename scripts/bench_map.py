@@ -6,7 +6,7 @@ Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain]
    the box around the tip positions of sampled poses), ``--no-collisions --limit-margin 0``:
    cells, reachable cells, seconds (bar: <= 120 s), wall and CPU time of each stage.
 2. Against the plain way on the same cells, in one run: one ``optimize_pose(arm,
-   target=cell centre)`` (default budget, no collisions, no margins) per cell of a 3 x 3 x 3
+   target=cell centre)`` (default effort, no collisions, no margins) per cell of a 3 x 3 x 3
    block of 5 cm cells, against ``fault_tolerance_map`` of the same block. Bar: at least 20
    times faster at an equal or better median value. The map runs twice (best time kept),
    before and after the plain runs.

@@ -6,16 +6,16 @@ Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-
 2. `ftarm optimize panda` with defaults (the constrained search: 10 mm clear of itself and of
    its table, 5 % limit margins) and `ftarm optimize panda --no-collisions`, end to end (each
    a subprocess, start-up included), one after the other: the constrained one in <= 10 s.
-3. The unconstrained search with a budget `--factor` times larger: the default must be within
+3. The unconstrained search with a effort `--factor` times larger: the default must be within
    0.5 %.
 4. scipy's differential_evolution on the unconstrained objective and bounds, with scipy's
    defaults: ftarm must reach the same or a better value in at most a tenth of its time (the
-   smallest budget of a ladder that does is reported). For information, also against
+   smallest effort of a ladder that does is reported). For information, also against
    differential_evolution vectorised over its population with ftarm's batched measures.
 5. Issue 10's "done when": `ftarm optimize panda --task pose|position --clearance 0.02
    --limit-margin 0.1 --json`, each end to end in <= 10 s, checked independently by
    scripts/verify_clearance.py (whole URDF, BVH meshes, SRDF, table: none of ftarm's collision
-   code), and within 0.5 % of the same constrained search with a budget `--cell-factor` times
+   code), and within 0.5 % of the same constrained search with an effort `--cell-factor` times
    larger and of the best over three more seeds.
 """
 
@@ -32,7 +32,8 @@ import numpy as np
 
 import ftarm
 from ftarm.constraints import UNCONSTRAINED, Constraints
-from ftarm.optimize import DEFAULT_BUDGET, optimize_pose
+from ftarm.defaults import DEFAULT_EFFORT
+from ftarm.optimize import optimize_pose
 
 _VERIFY = str(Path(__file__).resolve().parent / "verify_clearance.py")
 
@@ -50,15 +51,15 @@ def _cli(*args: str) -> tuple[dict, float]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--factor", type=float, default=100.0, help="Reference budget factor.")
+    parser.add_argument("--factor", type=float, default=100.0, help="Reference effort factor.")
     parser.add_argument(
-        "--cell-factor", type=float, default=10.0, help="Constrained reference budget factor."
+        "--cell-factor", type=float, default=10.0, help="Constrained reference effort factor."
     )
     parser.add_argument("--skip-reference", action="store_true", help="Skip the long runs.")
     args = parser.parse_args()
     ok = True
 
-    iso = optimize_pose(ftarm.load_arm("planar_3r_isotropic"), objective="index", budget=0.5)
+    iso = optimize_pose(ftarm.load_arm("planar_3r_isotropic"), objective="index", effort=0.5)
     eff = float(iso.measures.efficiency)
     print(
         f"1. planar_3r_isotropic, objective index: efficiency {eff:.12f} "
@@ -69,7 +70,7 @@ def main() -> int:
     held, held_seconds = _cli("panda")
     default, cli_seconds = _cli("panda", "--no-collisions")
     print(
-        f"2. ftarm optimize panda (defaults, budget {DEFAULT_BUDGET:g} s), end to end:\n"
+        f"2. ftarm optimize panda (defaults, effort {DEFAULT_EFFORT:g}), end to end:\n"
         f"   constrained (default cell, 10 mm, 5 % margins): worst case {held['value']:.6f} in "
         f"{held_seconds:.2f} s (search {held['seconds']:.2f} s; clearance "
         f"{1e3 * held['min_distance']:.1f} mm, margin {held['limit_margin']:.3f} rad; bar: "
@@ -85,11 +86,11 @@ def main() -> int:
     arm = ftarm.load_arm("panda")
     if not args.skip_reference:
         t0 = time.perf_counter()
-        ref = optimize_pose(arm, budget=DEFAULT_BUDGET * args.factor, constraints=UNCONSTRAINED)
+        ref = optimize_pose(arm, effort=DEFAULT_EFFORT * args.factor, constraints=UNCONSTRAINED)
         ref_seconds = time.perf_counter() - t0
         gap = 1 - default["value"] / ref.value
         print(
-            f"3. reference, budget x{args.factor:g}: worst case {ref.value:.6f} in "
+            f"3. reference, effort x{args.factor:g}: worst case {ref.value:.6f} in "
             f"{ref_seconds:.1f} s; default is {100 * gap:.3f} % below "
             f"(bar: <= 0.5 %) {'PASS' if gap <= 0.005 else 'FAIL'}"
         )
@@ -125,18 +126,18 @@ def main() -> int:
         print(f"   {label:<44} {value:>11.6f} {seconds:>9.3f}")
     ladder = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 3.0)
     runs = []
-    for budget in ladder:
+    for effort in ladder:
         t0 = time.perf_counter()
-        res = optimize_pose(arm, budget=budget, constraints=UNCONSTRAINED)
-        runs.append((budget, res.value, time.perf_counter() - t0))
+        res = optimize_pose(arm, effort=effort, constraints=UNCONSTRAINED)
+        runs.append((effort, res.value, time.perf_counter() - t0))
         print(
-            f"   {'ftarm optimize_pose, budget ' + format(budget, 'g') + ' s':<44} "
+            f"   {'ftarm optimize_pose, effort ' + format(effort, 'g') + '':<44} "
             f"{res.value:>11.6f} {runs[-1][2]:>9.3f}"
         )
     for label, value, seconds, _ in contenders:
         hit = next((r for r in runs if r[1] >= value - 1e-12), None)
         if hit is None:
-            print(f"   vs {label}: no budget reached its value  FAIL")
+            print(f"   vs {label}: no effort reached its value  FAIL")
             if label.endswith("defaults"):
                 ok = False
             continue
@@ -148,7 +149,7 @@ def main() -> int:
             else " (for information)"
         )
         print(
-            f"   vs {label}: budget {hit[0]:g} s reaches {hit[1]:.6f} >= {value:.6f} "
+            f"   vs {label}: effort {hit[0]:g} reaches {hit[1]:.6f} >= {value:.6f} "
             f"in {hit[2]:.3f} s, {ratio:.1f}x less time{bar} {verdict}"
         )
         if label.endswith("defaults"):
@@ -185,12 +186,12 @@ def _done_when(args: argparse.Namespace) -> bool:
         if args.skip_reference:
             continue
         arm = ftarm.load_arm("panda", task=task)
-        refs = [optimize_pose(arm, budget=DEFAULT_BUDGET * args.cell_factor, constraints=options)]
+        refs = [optimize_pose(arm, effort=DEFAULT_EFFORT * args.cell_factor, constraints=options)]
         refs += [optimize_pose(arm, seed=s, constraints=options) for s in (1, 2, 3)]
         best = max(r.value for r in refs)
         gap = 1 - result["value"] / best
         print(
-            f"   {task} reference (budget x{args.cell_factor:g} and seeds 1-3): best "
+            f"   {task} reference (effort x{args.cell_factor:g} and seeds 1-3): best "
             f"{best:.6f}; the default is {100 * gap:.3f} % below (bar: <= 0.5 %) "
             f"{'PASS' if gap <= 0.005 else 'FAIL'}"
         )

@@ -37,6 +37,8 @@ NOT_RUN = {
     "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
     "ftarm show panda --task position --map maps/panda_map.csv --html map.html": "needs the CSV "
     "of an earlier command; test_workmap draws the map of the issue's command",
+    "ftarm audit panda --samples 100000000 --scheduler tls://scheduler.example.org:8786": "needs "
+    "a running TLS cluster; test_executor starts dask scheduler and dask worker itself",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.

@@ -41,7 +41,7 @@ def test_independent_check_sees_known_contacts() -> None:
 def test_constrained_best_pose_passes_the_independent_check(task: str) -> None:
     arm = ftarm.load_arm("panda", task=task)
     result = optimize_pose(
-        arm, budget=0.1, constraints=Constraints(clearance=0.02, limit_margin=0.1)
+        arm, effort=0.1, constraints=Constraints(clearance=0.02, limit_margin=0.1)
     )
     check = verify_clearance.verify("panda", list(arm.joint_names), result.q.tolist())
     assert check["pairs"] == 60  # 44 self pairs of the SRDF, 16 moving objects x the table
