@@ -217,6 +217,40 @@ class LimitMarginError(InvalidInputError):
         self.half_range = half_range
 
 
+class PathNotFollowedError(InvalidInputError):
+    """The healthy arm cannot follow a tip path from its start.
+
+    Attributes:
+        waypoint: The first waypoint it cannot reach (0: the path's first point).
+        waypoints: The path's number of waypoints.
+        time: That waypoint's time [s].
+        target: That waypoint's goal [m, rad].
+        error: How far the tip stays from it [m].
+    """
+
+    def __init__(
+        self,
+        *,
+        waypoint: int,
+        waypoints: int,
+        time: float,
+        target: tuple[float, ...],
+        error: float,
+    ) -> None:
+        where = "its first point" if waypoint == 0 else f"waypoint {waypoint} of {waypoints - 1}"
+        goal = ", ".join(f"{v:.4g}" for v in target)
+        super().__init__(
+            f"the healthy arm cannot follow the path: at {where} (t = {time:g} s, target "
+            f"[{goal}]) its tip stays {1000 * error:.3g} mm away; make the path smaller, move it "
+            "within reach, or start elsewhere"
+        )
+        self.waypoint = waypoint
+        self.waypoints = waypoints
+        self.time = time
+        self.target = target
+        self.error = error
+
+
 class ExecutorError(FtarmError):
     """A sweep could not run where it was sent: the distributed extra is missing, the scheduler
     cannot be reached, or the cluster lost the work."""

@@ -204,8 +204,9 @@ def recovery_figure(
     from matplotlib.colors import LogNorm
 
     names = result.info["joint_names"]
-    fig = _new_figure((15, 4.6))
-    axes = list(fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 1.2]}))
+    fig = _new_figure((16, 4.8))
+    axes = list(fig.subplots(1, 5, gridspec_kw={"width_ratios": [1, 1, 0.05, 0.3, 1.25]}))
+    axes[3].set_visible(False)  # room for the colour bar's label
     motions = (result.planned, result.minimum_norm)
     top = max(float(np.max(m.recovery.error)) for m in motions)
     tol = result.recovery_tolerance
@@ -236,9 +237,9 @@ def recovery_figure(
             fontsize=9,
         )
     if image is not None:
-        cbar = fig.colorbar(image, ax=axes[:2], fraction=0.03)
+        cbar = fig.colorbar(image, cax=axes[2])
         cbar.set_label("largest tip error on the rest of the path (m)")
-    ax = axes[2]
+    ax = axes[4]
     for motion, label, color in zip(
         motions, ("planned", "minimum-norm"), ("#4c72b0", "#dd8452"), strict=True
     ):

@@ -6,8 +6,8 @@ with status 2 (usage and input errors) or 1 (anything else); ``--debug`` shows t
 
 This module holds the group and :func:`main`; the commands live one family per module
 (:mod:`~ftarm.cli.paper`, :mod:`~ftarm.cli.arms`, :mod:`~ftarm.cli.search`,
-:mod:`~ftarm.cli.map`, :mod:`~ftarm.cli.reach`, :mod:`~ftarm.cli.show`) and share the options of
-:mod:`~ftarm.cli.options`.
+:mod:`~ftarm.cli.map`, :mod:`~ftarm.cli.reach`, :mod:`~ftarm.cli.plan`,
+:mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from ftarm.cli.options import (
     search_options,
 )
 from ftarm.cli.paper import design_cmd, paper_cmd
+from ftarm.cli.plan import plan_cmd
 from ftarm.cli.reach import reach_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
@@ -73,6 +74,7 @@ for _command in (
     atlas_cmd,
     map_cmd,
     reach_cmd,
+    plan_cmd,
     show_cmd,
     synthesize_cmd,
 ):

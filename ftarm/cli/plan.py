@@ -1,0 +1,423 @@
+"""``ftarm plan``: a motion along a tip path that keeps the worst case high, and its failures."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+import numpy as np
+
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    _floats,
+    compile_kernels_once,
+    constraint_options,
+    emit_json,
+    load_robot,
+    make_constraints,
+    robot_options,
+)
+from ftarm.cli.reach import _NAMED
+from ftarm.report import format_table
+
+#: Effort of the pose search behind ``--start best``.
+BEST_START_EFFORT = 1.0
+
+
+def _point(text: str | None, option: str) -> Any:
+    if text is None:
+        return None
+    values = _floats(text, option)
+    if len(values) != 3:
+        raise click.BadParameter(
+            f"give three numbers x,y,z, got {text!r}", param_hint=f"'{option}'"
+        )
+    return np.array(values)
+
+
+@click.command("plan", context_settings=CONTEXT)
+@robot_options
+@click.option(
+    "--path",
+    "path_spec",
+    required=True,
+    help="The tip path: a CSV (a header naming the task's rows, x,y,z[,roll,pitch,yaw] [m, "
+    "rad], optionally time [s]; one waypoint a line), or circle or line.",
+)
+@click.option(
+    "--size",
+    default=0.1,
+    show_default=True,
+    type=float,
+    help="circle: its radius; line: its length [m].",
+)
+@click.option(
+    "--centre",
+    help="circle: its centre; line: its midpoint, x,y,z [m] (default: the path starts at the "
+    "start pose's tip).",
+)
+@click.option(
+    "--plane",
+    default="xy",
+    show_default=True,
+    type=click.Choice(["xy", "xz", "yz"]),
+    help="The plane of a circle (world axes).",
+)
+@click.option(
+    "--direction",
+    default="1,0,0",
+    show_default=True,
+    help="The direction of a line, x,y,z.",
+)
+@click.option(
+    "--waypoints",
+    default=100,
+    show_default=True,
+    type=int,
+    help="Waypoints of a circle or line.",
+)
+@click.option(
+    "--duration",
+    default=10.0,
+    show_default=True,
+    type=float,
+    help="Duration of a circle or line, or of a CSV path without a time column [s].",
+)
+@click.option(
+    "--start",
+    default="best",
+    show_default=True,
+    help="The start pose: best (the most fault-tolerant pose on the path's first point, or "
+    "anywhere for a circle or line without --centre), a named pose, or one value per joint "
+    "[rad or m].",
+)
+@click.option(
+    "--effort",
+    default=BEST_START_EFFORT,
+    show_default=True,
+    type=float,
+    help="Work of the pose search behind --start best (as ftarm optimize --effort).",
+)
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of that search.")
+@click.option(
+    "--step",
+    default=0.05,
+    show_default=True,
+    type=float,
+    help="Largest self-motion step of the planned motion per waypoint [rad or m].",
+)
+@click.option(
+    "--failure-times",
+    default=20,
+    show_default=True,
+    type=int,
+    help="Failure times, evenly over the path: every joint fails at each.",
+)
+@click.option(
+    "--recovery-tolerance",
+    default=1e-3,
+    show_default=True,
+    type=float,
+    help="Largest tip error [m] on the rest of the path of a recoverable failure.",
+)
+@click.option(
+    "--recovery-orientation-tolerance",
+    default=1e-2,
+    show_default=True,
+    type=float,
+    help="The same for the tip orientation [rad] (tasks with angular rows).",
+)
+@constraint_options
+@click.option(
+    "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
+)
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def plan_cmd(
+    ref: RobotRef,
+    path_spec: str,
+    size: float,
+    centre: str | None,
+    plane: str,
+    direction: str,
+    waypoints: int,
+    duration: float,
+    start: str,
+    effort: float,
+    seed: int,
+    step: float,
+    failure_times: int,
+    recovery_tolerance: float,
+    recovery_orientation_tolerance: float,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """A joint motion whose tip follows a path, with the self-motion chosen to keep the worst
+    case high, against the minimum-norm motion from the same start; then every joint fails
+    at every failure time and the others finish the path.
+
+    The planned motion projects the gradient of the worst case into the null space of J at
+    each waypoint (gradient projection with a line search); the minimum-norm motion goes
+    straight to each waypoint. For both: the worst case along the path (min, mean), the
+    tracking error, the limit margin and the share of (joint, time) failures the arm recovers
+    from within --recovery-tolerance.
+    """
+    from ftarm.ik import IKSettings
+    from ftarm.plan import PlanSettings, plan_motion
+
+    if force and out is None:
+        raise click.UsageError("--force goes with --out")
+    constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
+    settings = PlanSettings(
+        step=step,
+        failure_times=failure_times,
+        recovery_tolerance=recovery_tolerance,
+        recovery_orientation_tolerance=recovery_orientation_tolerance,
+        ik=IKSettings(iterations=60),
+    )
+    arm = load_robot(ref)
+    kind = path_spec.strip().lower()
+    file_path = None
+    if kind not in ("circle", "line"):
+        file_path = path_spec
+        arm = _file_task(arm, ref, file_path)
+    from ftarm.constraints import resolve
+
+    active = resolve(arm, constraints)  # bad margins or cells fail before any work
+    centre_point = _point(centre, "--centre")
+    paths = _output_paths(arm, out, force)
+    path, q0, label = _path_and_start(
+        arm,
+        kind,
+        file_path,
+        size,
+        centre_point,
+        plane,
+        direction,
+        waypoints,
+        duration,
+        start,
+        effort,
+        seed,
+        constraints,
+        active,
+        settings,
+    )
+    compile_kernels_once()
+    result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
+    payload = result.to_dict()
+    if paths is not None:
+        payload.update(_write(result, paths, force))
+    if as_json:
+        emit_json(payload)
+        return
+    _print(result, payload)
+
+
+def _file_task(arm: Any, ref: RobotRef, file_path: str) -> Any:
+    """The arm in the task a path file's header names (when --task is not given)."""
+    from ftarm.ik import goal_columns
+    from ftarm.targets import TIME_COLUMNS, header_task, read_rows
+    from ftarm.tasks import resolve_task
+
+    header, _ = read_rows(file_path, "path file")
+    rows = header_task([h for h in header if h.lower() not in TIME_COLUMNS])
+    if rows is None:
+        raise click.UsageError(
+            f"the path file {file_path} names no x, y or z column; its header names the task's "
+            f"rows: {', '.join(goal_columns(arm.task))}, and optionally time"
+        )
+    if ref.task is None:
+        return arm.with_task(_NAMED.get(rows, rows))
+    named = goal_columns(resolve_task(rows, arm.length))
+    if named != goal_columns(arm.task):
+        raise click.UsageError(
+            f"the path file {file_path} has columns for {', '.join(named)}, but task "
+            f"{arm.task.name} needs {', '.join(goal_columns(arm.task))}"
+        )
+    return arm
+
+
+def _path_and_start(
+    arm: Any,
+    kind: str,
+    file_path: str | None,
+    size: float,
+    centre: Any,
+    plane: str,
+    direction: str,
+    waypoints: int,
+    duration: float,
+    start: str,
+    effort: float,
+    seed: int,
+    constraints: Any,
+    active: Any,
+    settings: Any,
+) -> tuple[Any, Any, str]:
+    """The path and the start pose (a circle or line without a centre starts at its tip)."""
+    import pinocchio as pin
+
+    from ftarm.ik import Goals, goal_columns
+    from ftarm.plan import TipPath, circle_path, line_path
+    from ftarm.targets import read_targets
+
+    dvec = _point(direction, "--direction")
+    fixed: Any = None
+    if file_path is not None:
+        values, time = read_targets(file_path, goal_columns(arm.task), what="path file", time=True)
+        if len(values) < 2:
+            raise click.UsageError(f"the path file {file_path} needs at least 2 waypoints")
+        if time is None:
+            time = np.linspace(0.0, duration, len(values))
+        fixed = TipPath(np.asarray(time), Goals.of(arm.task, values), "file")
+        first = fixed.goals.values[0]
+    elif centre is not None:
+        first = _first_point(kind, centre, size, plane, dvec)
+    else:
+        first = None
+    q0, label = _start(arm, start, first, effort, seed, constraints, active)
+    if fixed is not None:
+        return fixed, q0, label
+    R, p = arm.tip_pose(q0)
+    rpy = pin.rpy.matrixToRpy(R)
+    if centre is None:
+        axis = np.eye(3)[{"xy": 0, "xz": 0, "yz": 1}[plane]]
+        unit = dvec / max(float(np.linalg.norm(dvec)), 1e-300)
+        centre = p - size * axis if kind == "circle" else p + 0.5 * size * unit
+    common = {"orientation": rpy, "waypoints": waypoints, "duration": duration}
+    if kind == "circle":
+        return circle_path(arm, centre, size, plane=plane, **common), q0, label
+    return line_path(arm, centre, size, direction=dvec, **common), q0, label
+
+
+def _first_point(kind: str, centre: Any, size: float, plane: str, dvec: Any) -> Any:
+    """The first waypoint's position of a circle or line with a given centre."""
+    if kind == "circle":
+        a = {"xy": 0, "xz": 0, "yz": 1}[plane]
+        return centre + size * np.eye(3)[a]
+    unit = dvec / max(float(np.linalg.norm(dvec)), 1e-300)
+    return centre - 0.5 * size * unit
+
+
+def _start(
+    arm: Any,
+    start: str,
+    first: Any,
+    effort: float,
+    seed: int,
+    constraints: Any,
+    active: Any,
+) -> tuple[Any, str]:
+    """The start pose of --start, and how it was chosen."""
+    text = start.strip()
+    if text.lower() != "best":
+        if text in arm.poses:
+            return arm.check_q(arm.pose(text)), f"pose {text!r}"
+        try:
+            values = [float(v) for v in text.split(",") if v.strip()]
+        except ValueError:
+            raise click.BadParameter(
+                f"give best, a pose name ({', '.join(sorted(arm.poses))}) or {arm.n} numbers, "
+                f"got {start!r}",
+                param_hint="'--start'",
+            ) from None
+        return arm.check_q(values), "given q"
+    from ftarm.optimize import check_search, optimize_pose
+
+    check_search(arm, effort=effort)
+    compile_kernels_once()
+    target = None
+    if first is not None:
+        linear = [i for i in arm.task.rows if i < 3]
+        if len(linear) == 3:
+            target = np.asarray(first, dtype=float)[:3] if len(first) != 6 else first
+    result = optimize_pose(arm, effort=effort, seed=seed, target=target, constraints=constraints)
+    click.echo(
+        f"{arm.name}: start at its best pose (worst case {result.value:.4f}), found in "
+        f"{result.seconds:.1f} s",
+        err=True,
+    )
+    return result.q, "best"
+
+
+def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:
+    if out is None:
+        return None
+    from ftarm.files import check_writable, prepare_folder
+
+    folder = prepare_folder(out)
+    names = {
+        "csv": f"{arm.name}_plan.csv",
+        "minimum_norm_csv": f"{arm.name}_plan_minimum_norm.csv",
+        "failures_csv": f"{arm.name}_plan_failures.csv",
+        "figure": f"{arm.name}_plan.png",
+        "file": f"{arm.name}_plan.json",
+    }
+    return {k: check_writable(folder / v, force=force) for k, v in names.items()}
+
+
+def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
+    from ftarm.files import atomic_write, dumps
+    from ftarm.reach_plots import recovery_figure
+    from ftarm.reach_tables import recovery_csv, trajectory_csv
+
+    names = result.info["joint_names"]
+    atomic_write(paths["csv"], trajectory_csv(result.time, result.planned.q, names), force=force)
+    atomic_write(
+        paths["minimum_norm_csv"],
+        trajectory_csv(result.time, result.minimum_norm.q, names),
+        force=force,
+    )
+    atomic_write(paths["failures_csv"], recovery_csv(result), force=force)
+    recovery_figure(result, paths["figure"], force=force)
+    files = {k: str(v) for k, v in paths.items()}
+    atomic_write(paths["file"], dumps({**result.to_dict(), **files}) + "\n", force=force)
+    return files
+
+
+def _print(result: Any, payload: dict[str, Any]) -> None:
+    info, path = result.info, payload["path"]
+    size = "" if path["size"] is None else f" of {path['size']:g} m"
+    click.echo(
+        f"{info['robot']}: {path['kind']}{size}, {path['waypoints']} waypoints over "
+        f"{path['duration']:g} s, task {info['task']}; start: {result.start}"
+    )
+    rows = []
+    for label, key in (("planned", "planned"), ("minimum norm", "minimum_norm")):
+        m = payload[key]
+        rows.append(
+            [
+                label,
+                f"{m['worst_case_min']:.4f}",
+                f"{m['worst_case_mean']:.4f}",
+                f"{1000 * m['tracking_error']:.3g} mm",
+                f"{m['limit_margin']:.3f}",
+                f"{100 * m['recoverable_share']:.1f} %",
+            ]
+        )
+    click.echo("")
+    click.echo(
+        format_table(
+            ["motion", "worst case min", "mean", "tracking error", "limit margin", "recoverable"],
+            rows,
+        )
+    )
+    tol = payload["recovery_tolerance"]["position"]
+    click.echo(
+        f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "
+        f"finish the path within {1000 * tol:g} mm"
+    )
+    if "csv" in payload:
+        click.echo(
+            f"wrote {payload['csv']}, {payload['minimum_norm_csv']}, {payload['failures_csv']}, "
+            f"{payload['figure']}, {payload['file']}"
+        )
