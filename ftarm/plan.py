@@ -456,7 +456,7 @@ def recover(
     at: ArrayLike,
     *,
     settings: PlanSettings | None = None,
-    active: ActiveConstraints | None = None,
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> NDArray[np.float64]:
     """The motions after failures: joint ``joints[p]`` locks at waypoint ``at[p]``; the other
     joints follow the rest of the path, by inverse kinematics per waypoint from the previous
@@ -469,7 +469,8 @@ def recover(
         joints: The failing joint of each problem ``(P,)``.
         at: The waypoint at which it fails ``(P,)``.
         settings: The plan's settings (its inverse-kinematics settings are used).
-        active: The bounds (default: the joint limits).
+        bounds: ``(lower, upper)`` the free joints stay within [rad or m] (default: the
+            joint limits).
 
     Returns:
         Configurations ``(P, N, n)``: the motion itself up to the failure, the recovery after.
@@ -480,7 +481,6 @@ def recover(
     N = len(path.time)
     P = len(lock)
     out = np.repeat(Q[None], P, axis=0)
-    bounds = None if active is None else (active.lower, active.upper)
     current = Q[start].copy()
     for k in range(1, N):
         live = np.flatnonzero(start < k)
@@ -506,7 +506,8 @@ def _inject(
     index = np.unique(np.round(np.linspace(0, N - 2, T)).astype(np.int64))
     joints = np.repeat(np.arange(n), len(index))
     at = np.tile(index, n)
-    motions = recover(arm, path, Q, joints, at, settings=settings, active=active)
+    bounds = (active.lower, active.upper)
+    motions = recover(arm, path, Q, joints, at, settings=settings, bounds=bounds)
     err = np.zeros(len(joints))
     rot = np.zeros(len(joints))
     ok = np.ones(len(joints), dtype=bool)
@@ -654,3 +655,66 @@ def _check_followed(
         target=tuple(float(v) for v in path.goals.values[k]),
         error=error,
     )
+
+
+@dataclass(frozen=True)
+class PlanFile:
+    """A plan read back from its JSON (``ROBOT_plan.json``), for showing it.
+
+    Attributes:
+        arm: The arm, in the plan's task and length.
+        path: The path.
+        planned: The planned motion ``(N, n)`` [rad or m].
+        bounds: The bounds the motions kept (the limits narrowed by the limit margins).
+        data: The whole JSON object.
+    """
+
+    arm: Arm
+    path: TipPath
+    planned: NDArray[np.float64] = field(repr=False)
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]] = field(repr=False)
+    data: dict[str, Any] = field(repr=False)
+
+
+def read_plan(path: str | Any, arm: Arm) -> PlanFile:
+    """Read a plan's JSON (``ftarm plan --out``) for ``arm``.
+
+    Raises:
+        InvalidInputError: for a file that cannot be read, is not a plan's JSON, or is for
+            another arm.
+    """
+    import json
+    from pathlib import Path
+
+    where = Path(path)
+    try:
+        data = json.loads(where.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InvalidInputError(f"cannot read the plan {where}: {exc}") from None
+    need = ("robot", "joint_names", "task", "length", "path", "planned", "constraints")
+    if not isinstance(data, dict) or any(k not in data for k in need):
+        raise InvalidInputError(
+            f"{where} is not a plan's JSON (it needs {', '.join(need)}); write one with "
+            "'ftarm plan --out'"
+        )
+    if list(data["joint_names"]) != list(arm.joint_names):
+        raise InvalidInputError(
+            f"the plan {where} is for {data['robot']} ({', '.join(data['joint_names'])}); this "
+            f"arm is {arm.name} ({', '.join(arm.joint_names)})"
+        )
+    here = arm.with_task(data["task"], data["length"])
+    try:
+        p = data["path"]
+        tip_path = TipPath(
+            np.asarray(p["time"], dtype=float),
+            Goals.of(here.task, np.asarray(p["targets"], dtype=float)),
+            str(p["kind"]),
+            p.get("size"),
+            None if p.get("centre") is None else tuple(p["centre"]),
+        )
+        planned = here.check_trajectory(np.asarray(data["planned"]["q"], dtype=float))
+        margins = np.asarray(data["constraints"]["limit_margins"], dtype=float)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the plan {where} is malformed ({exc}); rewrite it") from None
+    bounds = (here.kin.lower + margins, here.kin.upper - margins)
+    return PlanFile(here, tip_path, planned, bounds, data)

@@ -40,10 +40,20 @@ def _check_options(
     html_path: str | None,
     force: bool,
     map_file: str | None,
+    plan: tuple[str | None, str | None, float | None] = (None, None, None),
 ) -> None:
     """Usage errors of ``show``, before anything is loaded or started."""
     from ftarm.files import check_writable
 
+    plan_file, fail, at_time = plan
+    if plan_file is not None and (lock or all_joints or motion or map_file):
+        raise click.UsageError("--plan shows a plan; leave out --lock, --all, --motion and --map")
+    if plan_file is None and (fail is not None or at_time is not None):
+        raise click.UsageError("--fail and --at-time go with --plan")
+    if at_time is not None and fail is None:
+        raise click.UsageError("--at-time goes with --fail JOINT")
+    if plan_file is not None:
+        map_file = plan_file  # a plan needs no --lock
     if all_joints and motion is not None:
         raise click.UsageError("give --all or --motion, not both")
     if lock is None and not all_joints and map_file is None:
@@ -176,6 +186,22 @@ def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
     help="A map's CSV (ftarm map): its cells as coloured cubes around the arm, drawn at the "
     "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
 )
+@click.option(
+    "--plan",
+    "plan_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A plan's JSON (ftarm plan --out): the arm follows the planned motion along its path.",
+)
+@click.option(
+    "--fail",
+    help="With --plan: this joint (name or number) fails and locks; the others finish the path "
+    "beside a faint healthy copy.",
+)
+@click.option(
+    "--at-time",
+    type=float,
+    help="With --fail: the failure time [s] (the nearest waypoint; default: the start).",
+)
 @click.option("--force", is_flag=True, help="Replace an existing --html file.")
 @click.option(
     "--open/--no-open",
@@ -200,6 +226,9 @@ def show_cmd(
     srdf: str | None,
     show_clearance: bool,
     map_file: str | None,
+    plan_file: str | None,
+    fail: str | None,
+    at_time: float | None,
     force: bool,
     open_browser: bool,
 ) -> None:
@@ -211,14 +240,18 @@ def show_cmd(
     the worst-case direction; a legend gives the numbers. --all steps through every joint;
     --motion circle animates a small circle at the tip with the joint frozen. The cell's
     obstacles are drawn in grey (the registry arm's mounting plane by default; --cell FILE,
-    --no-cell); --clearance draws the closest pair.
+    --no-cell); --clearance draws the closest pair. --plan plays a plan of ftarm plan, and with
+    --fail JOINT --at-time T the recovery after that failure.
 
     Without --html, meshcat's server starts on 127.0.0.1 only and the command prints the URL
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
     """
     from ftarm import viewer
 
-    _check_options(lock, all_joints, motion, html_path, force, map_file)
+    _check_options(lock, all_joints, motion, html_path, force, map_file, (plan_file, fail, at_time))
+    if plan_file is not None:
+        _show_plan(ref, plan_file, fail, at_time, html_path, force, open_browser)
+        return
     from pathlib import Path
 
     from ftarm.collision import arm_collision_model, has_geometry_source
@@ -267,20 +300,55 @@ def show_cmd(
             lines += _clearance_lines(viz, model, q)
         for line in lines:
             click.echo(line)
-        if html_path is not None:
-            path = viewer.export_html(viz, html_path, title=title, force=force)
-            size = path.stat().st_size / 1e6
-            click.echo(f"wrote {path} ({size:.1f} MB, self-contained: opens offline)")
-            return
-        url = viz.url()
-        click.echo(f"\nmeshcat is serving the scene at {url} (on {viewer.LOOPBACK} only)")
-        click.echo("press Ctrl-C to stop")
-        if open_browser:
-            webbrowser.open(url, new=2)
-        try:
-            _wait()
-        except KeyboardInterrupt:
-            click.echo("stopped", err=True)
+        _publish(viz, html_path, title, force, open_browser)
+    finally:
+        viewer.stop_server(viz)
+        sys.stdout.flush()
+
+
+def _publish(viz: Any, html_path: str | None, title: str, force: bool, open_browser: bool) -> None:
+    """Write the scene as one page, or serve it live until Ctrl-C."""
+    from ftarm import viewer
+
+    if html_path is not None:
+        path = viewer.export_html(viz, html_path, title=title, force=force)
+        size = path.stat().st_size / 1e6
+        click.echo(f"wrote {path} ({size:.1f} MB, self-contained: opens offline)")
+        return
+    url = viz.url()
+    click.echo(f"\nmeshcat is serving the scene at {url} (on {viewer.LOOPBACK} only)")
+    click.echo("press Ctrl-C to stop")
+    if open_browser:
+        webbrowser.open(url, new=2)
+    try:
+        _wait()
+    except KeyboardInterrupt:
+        click.echo("stopped", err=True)
+
+
+def _show_plan(
+    ref: RobotRef,
+    plan_file: str,
+    fail: str | None,
+    at_time: float | None,
+    html_path: str | None,
+    force: bool,
+    open_browser: bool,
+) -> None:
+    """``show --plan``: the planned motion, or with --fail the recovery after that failure."""
+    from ftarm import viewer
+    from ftarm.plan import read_plan
+    from ftarm.viewer.plan import animate_plan, plan_failure
+
+    plan = read_plan(plan_file, load_robot(ref))
+    scene = plan_failure(plan, fail, at_time)
+    viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
+    try:
+        animate_plan(viz, plan, scene)
+        for line in scene.legend_text():
+            click.echo(line)
+        title = f"ftarm show {plan.arm.name} --plan" + (f" --fail {scene.joint}" if fail else "")
+        _publish(viz, html_path, title, force, open_browser)
     finally:
         viewer.stop_server(viz)
         sys.stdout.flush()
