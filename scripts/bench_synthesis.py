@@ -17,19 +17,7 @@ import time
 
 from ftarm.arm import load_arm
 from ftarm.measures import fault_tolerance
-from ftarm.synthesis import synthesize
-
-#: The cases of issue 13.
-CASES = (
-    ("planar", 3),
-    ("planar", 4),
-    ("planar-pose", 4),
-    ("position", 4),
-    ("position", 5),
-    ("position", 7),
-    ("pose", 7),
-    ("pose", 8),
-)
+from ftarm.synthesis import COVERED, synthesize
 
 #: The bar [s] for n <= 8.
 BAR = 30.0
@@ -49,14 +37,17 @@ def main() -> None:
     parser.add_argument("--failures", type=int, default=1)
     parser.add_argument("--cases", help="comma-separated task:n (default: the issue's)")
     args = parser.parse_args()
-    cases = CASES
+    cases = COVERED
     if args.cases:
         cases = tuple((c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(","))
     synthesize("planar", 3, designs=1, orders=1)  # compile the kernels
     reference_seconds()
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores\n")
-    print("| task | n | failures | seconds | efficiency | attainable | reference [s] | ratio |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print(
+        "| task | n | failures | seconds | efficiency | attainable | L [m] | neighbourhood [rad] "
+        "| workspace median | reference [s] | ratio |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     worst = 0.0
     for task, n in cases:
         ref = reference_seconds()
@@ -67,7 +58,8 @@ def main() -> None:
             worst = max(worst, seconds)
         print(
             f"| {task} | {n} | {args.failures} | {seconds:.1f} | {arm.efficiency:.6f} | "
-            f"{str(arm.attainable).lower()} | {ref:.2f} | {seconds / ref:.0f} |"
+            f"{str(arm.attainable).lower()} | {arm.length:.4f} | {arm.neighbourhood_radius:.3f} "
+            f"| {arm.workspace_median:.4f} | {ref:.2f} | {seconds / ref:.0f} |"
         )
     verdict = "within" if worst <= BAR else "OVER"
     print(f"\nslowest case with n <= 8: {worst:.1f} s ({verdict} the {BAR:.0f} s bar)")

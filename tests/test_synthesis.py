@@ -27,6 +27,7 @@ from ftarm.realisability import (
     task_rows,
 )
 from ftarm.synthesis import (
+    COVERED,
     DesignTask,
     evaluate_design,
     make_design,
@@ -35,16 +36,7 @@ from ftarm.synthesis import (
 )
 
 #: Every (task, n) the issue names; (pose, 7) cannot reach the bound with revolute joints.
-CASES = [
-    ("planar", 3),
-    ("planar", 4),
-    ("planar-pose", 4),
-    ("position", 4),
-    ("position", 5),
-    ("position", 7),
-    ("pose", 7),
-    ("pose", 8),
-]
+CASES = list(COVERED)
 
 #: The best efficiency revolute joints reach for the 6-D task with 7 joints (docs/theory.md).
 POSE7_BEST = 0.96990
@@ -479,3 +471,42 @@ def test_bodies_do_not_overlap_at_the_nominal_pose(written: dict, task: str, n: 
     from ftarm.arm_shape import pieces
 
     assert geom.ngeoms == len(pieces(arm.chain, arm.scale))
+
+
+def test_show_draws_a_written_arm(
+    written: dict, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, paths = written[("pose", 7)]
+    page = tmp_path / "arm7.html"
+    status, out, err = run(
+        capsys,
+        "show",
+        str(paths["urdf"]),
+        "--lock",
+        "joint4",
+        "--scale",
+        "0.4",
+        "--html",
+        str(page),
+    )
+    assert status == 0, err
+    assert "pose 'ready'" in out or "pose 'nominal'" in out
+    assert page.stat().st_size > 10_000
+
+
+def test_compare_beside_a_synthesised_arm(capsys: pytest.CaptureFixture[str]) -> None:
+    payload = run_json(capsys, "compare", "planar_4r", "--synthesize", "--json")
+    peer = payload["synthesized"]
+    assert peer["task"] == "planar" and peer["n"] == 4 and peer["attainable"] is True
+    assert peer["efficiency"] == pytest.approx(1.0, abs=1e-9)
+    assert payload["efficiency"] < peer["efficiency"]
+    assert "ftarm synthesize --task planar --joints 4" in peer["command"]
+    status, out, err = run(capsys, "compare", "planar_4r", "--synthesize")
+    assert status == 0 and "synthesised 4-joint arm for the planar task" in out
+
+
+def test_compare_synthesize_refuses_other_tasks_first(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "compare", "panda", "--task", "orientation", "--synthesize")
+    assert status == 2 and out == ""
+    assert_one_line_error(err)
+    assert "synthesised for the tasks" in err

@@ -230,6 +230,13 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
 )
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the PNG figure.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option(
+    "--synthesize",
+    "with_synthesis",
+    is_flag=True,
+    help="Also synthesise an arm with the same task and number of joints (ftarm synthesize) "
+    "and give its efficiency at its nominal pose beside this arm's.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def compare_cmd(
     ref: RobotRef,
@@ -240,6 +247,7 @@ def compare_cmd(
     effort: float,
     out: str | None,
     force: bool,
+    with_synthesis: bool,
     as_json: bool,
 ) -> None:
     """Compare ROBOT at a pose with the ideal fault-tolerant designs of the Givens algorithm.
@@ -253,6 +261,10 @@ def compare_cmd(
     from ftarm.files import check_writable, prepare_folder
 
     arm = load_robot(ref)
+    if with_synthesis:
+        from ftarm.synthesis import check_like
+
+        check_like(arm)  # fail before any work
     png = None
     if out is not None:
         png = check_writable(prepare_folder(out) / f"{arm.name}_compare.png", force=force)
@@ -265,6 +277,12 @@ def compare_cmd(
     payload = comp.to_dict()
     if png is not None:
         payload["figure"] = str(png)
+    peer = None
+    if with_synthesis:
+        from ftarm.synthesis import synthesize_like
+
+        peer = synthesize_like(arm, seed=seed)
+        payload["synthesized"] = peer.summary()
     if as_json:
         emit_json(payload)
         return
@@ -299,6 +317,14 @@ def compare_cmd(
         f"nearest ideal design: Givens from the arm's V^T, {comp.design.sweeps} sweeps, "
         f"{comp.design.rotations} rotations"
     )
+    if peer is not None:
+        reached = "the optimum" if peer.attainable else "the best revolute joints can reach"
+        click.echo(
+            f"synthesised {peer.n}-joint arm for the {peer.task} task: efficiency "
+            f"{peer.efficiency:.4f} at its nominal pose ({reached}), index "
+            f"{float(peer.measures.index):.4f}, against {float(ft.efficiency):.4f} for "
+            f"{arm.name} here; build it with: {peer.command}"
+        )
     if png is not None:
         click.echo(f"wrote {png}")
 
@@ -350,11 +376,14 @@ def atlas_cmd(
     note = executor.summary()
     if note is not None:
         click.echo(note, err=True)
-    summary = atlas.best_pose_summary(rows)
+    synthesized = None  # the synthesised arms belong to the whole atlas only
+    if chosen is None:
+        synthesized = atlas.synthesized_rows(lambda s: click.echo(f"atlas: {s}", err=True))
+    summary = atlas.best_pose_summary(rows, synthesized)
     if check:
         page = folder / "atlas.md"
         committed = page.read_text(encoding="utf-8") if page.exists() else ""
-        missing = atlas.stale_lines(committed, rows)
+        missing = atlas.stale_lines(committed, rows, synthesized)
         if as_json:
             emit_json({**summary, "stale": missing, "file": str(page)})
         if missing:
@@ -366,7 +395,7 @@ def atlas_cmd(
         if not as_json:
             click.echo(f"{page} is up to date ({len(rows)} rows)")
         return
-    md = atomic_write(folder / "atlas.md", atlas.render(rows), force=force)
+    md = atomic_write(folder / "atlas.md", atlas.render(rows, synthesized), force=force)
     js = atomic_write(folder / "atlas.json", dumps(summary) + "\n", force=force)
     if as_json:
         emit_json({**summary, "markdown": str(md), "file": str(js)})
