@@ -14,9 +14,9 @@ Two stages:
 2. **Refinement**: for each cell with samples, and each empty cell next to one, the local
    stage of the pose search (:func:`ftarm.optimize._local`: the epigraph SLSQP with analytic
    gradients, the clearance constraints) with the tip kept inside the cube
-   (:class:`ftarm.optimize.TipBox`), started from the cell's best sample and from its
-   neighbours' best poses. A second pass restarts each cell from a neighbour's refined pose
-   where that neighbour ended better.
+   (:class:`ftarm.optimize.TipBox`), started from each of the cell's best samples (an empty
+   cell: from its best neighbour's). Restart passes start each cell again from a neighbour's
+   refined pose where that neighbour ended better, around the cells the last pass improved.
 
 Both stages run in chunks (of Sobol points, of cells) through :mod:`ftarm.executor`; each
 chunk is a pure function of its inputs and the results merge in chunk order, so the map is

@@ -113,14 +113,18 @@ def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
         box = TipBox(lo + BOX_SLACK, hi - BOX_SLACK, setup.rotation, max(tol - BOX_SLACK, 0.0))
         problem = _Problem(arm, objective, setup.failures, None, setup.max_subsets, active, box)
         best: tuple[NDArray[np.float64], float, bool] | None = None
-        for q, score in zip(task.own[r], task.own_scores[r], strict=True):
+        sampled = [q for q in task.own[r] if np.all(np.isfinite(q))]
+        first = None
+        for i, (q, score) in enumerate(zip(task.own[r], task.own_scores[r], strict=True)):
             if score >= 0 and _feasible(arm, active, cube, q):
                 best = (q, float(np.min(problem.values(q))), False)
+                first = i
                 break
-        if best is not None:
-            starts = [best[0]]
-        else:  # no usable sample: start from the best one anyway (SLSQP may pull it in)
-            starts = [q for q in task.own[r][:1] if np.all(np.isfinite(q))]
+        # Every kept sample starts a run (they often sit in different basins of the
+        # self-motion), the best usable one first; without a usable one, SLSQP may still pull
+        # a sample into the cube.
+        order = [] if first is None else [first]
+        starts = [sampled[i] for i in order + [i for i in range(len(sampled)) if i != first]]
         starts += [q for q in task.starts[r] if np.all(np.isfinite(q))]
         for q0 in starts:
             q, value, res = _local(problem, q0)
