@@ -1,11 +1,11 @@
 """An independent, much longer search for the cubes of a map: does the map reach it?
 
-Run: python scripts/verify_map.py MAP.csv [--stride 27] [--budget 3] [--targets 5]
+Run: python scripts/verify_map.py MAP.csv [--stride 27] [--effort 3] [--targets 5]
 
 For every ``--stride``-th reachable cube of the CSV (written by ``ftarm map panda --task
 position ... --no-collisions --limit-margin 0``, the issue's command), the pose search is run
 with the tip held at ``--targets`` points of the cube (its centre, then points 0.35 cell sizes
-from it towards alternate corners), each with budget ``--budget`` (``optimize_pose(arm,
+from it towards alternate corners), each with effort ``--effort`` (``optimize_pose(arm,
 target=point)``: inverse-kinematics starts, SLSQP with the tip as an equality constraint; no
 sampling binned by cell, no tip box, no neighbours). Every such pose puts the tip inside the
 cube, so the best of them is a lower bound of the cube's value; the map's value must reach it
@@ -56,7 +56,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("csv", help="The map's CSV (panda, position task).")
     parser.add_argument("--stride", type=int, default=27, help="Check every N-th reachable cube.")
-    parser.add_argument("--budget", type=float, default=3.0, help="Budget of each search [s].")
+    parser.add_argument("--effort", type=float, default=3.0, help="Effort of each search.")
     parser.add_argument("--targets", type=int, default=5, help="Points per cube (1 to 8).")
     args = parser.parse_args()
     arm = ftarm.load_arm("panda", task="position")
@@ -76,7 +76,7 @@ def main() -> int:
         fresh = _fresh_value(q_map)
         points = [centre] + [centre + 0.35 * size * c for c in CORNERS[: args.targets - 1]]
         found = max(
-            optimize_pose(arm, target=p, budget=args.budget, constraints=UNCONSTRAINED).value
+            optimize_pose(arm, target=p, effort=args.effort, constraints=UNCONSTRAINED).value
             for p in points
         )
         gap = (found - value) / max(found, 1e-12)
@@ -90,7 +90,7 @@ def main() -> int:
             flush=True,
         )
     print(
-        f"{len(chosen)} cubes, {args.targets} targets each at budget {args.budget:g} s, "
+        f"{len(chosen)} cubes, {args.targets} targets each at effort {args.effort:g}, "
         f"{time.perf_counter() - t0:.0f} s: the map reaches the longer search in "
         f"{len(chosen) - short}; (longer search - map) / longer search: largest "
         f"{100 * max(gaps):+.4f} %, median {100 * float(np.median(gaps)):+.4f} %"
