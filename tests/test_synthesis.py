@@ -267,6 +267,20 @@ def test_evaluation_is_pure_and_the_executor_is_pluggable() -> None:
     assert np.allclose(arm.chain.placements, again.chain.placements)
 
 
+def test_the_family_search_on_a_local_two_worker_cluster_is_the_embedded_one() -> None:
+    """The candidate designs evaluated by two Dask worker processes: the same arm, bit for bit."""
+    from ftarm.executor import DaskExecutor
+
+    embedded = synthesize("position", 4, seed=7, designs=3, orders=1)
+    with DaskExecutor.local(2) as cluster:
+        remote = synthesize("position", 4, seed=7, designs=3, orders=1, executor=cluster)
+        stats = cluster.last_run
+        assert stats is not None and set(stats.by_worker) <= set(cluster.worker_addresses())
+    np.testing.assert_array_equal(remote.chain.placements, embedded.chain.placements)
+    assert remote.efficiency == embedded.efficiency
+    assert remote.summary() == embedded.summary()
+
+
 def test_reach_scales_the_arm_and_length_sets_the_pose_scale() -> None:
     small = synthesize("planar", 4, designs=1, orders=1)
     big = synthesize("planar", 4, designs=1, orders=1, reach=2.5)
