@@ -31,7 +31,8 @@ design started from the arm's ``Vᵀ``, and seeded random designs):
    column scaling restores the norms;
 2. a local solve on the constraint manifold: maximise :math:`\operatorname{tr}(\tilde N^T W)`
    (the same as minimising the distance, since :math:`\|W\|_F^2 = m` on the set) subject to
-   the equality constraints, by SLSQP with exact constraint Jacobians;
+   the equality constraints, by a Riemannian Newton method with the exact Hessian of the
+   Lagrangian and a minimum-norm Newton projection back onto the constraints;
 3. the result is made exactly feasible by a Givens sweep from its orthogonal completion, and
    its stationarity is checked (the tangential part of the gradient, with least-squares
    Lagrange multipliers).
