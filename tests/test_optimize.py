@@ -435,6 +435,7 @@ def test_cli_optimize_structurally_intolerant(capsys) -> None:
     status, out, err = run(capsys, "optimize", "srs_7r")
     assert status == 0, err
     assert "no search was run" in out and "locking joint4" in out
+    assert "no collision geometry" in out  # the cell's lines, as after a search
 
 
 def test_cli_optimize_unknown_objective(capsys) -> None:

@@ -144,8 +144,7 @@ def optimize_cmd(
         )
         click.echo(c.message.removeprefix("no search: "))
         click.echo("q = [" + ", ".join(f"{v:.6f}" for v in result.q) + "] (any pose does as well)")
-        if path is not None:
-            click.echo(f"wrote {path}")
+        _echo_cell_and_tip(result, path)
         return
     click.echo(
         f"{arm.name}: best pose for {objective} with {failures} locked joint(s), task "
@@ -177,6 +176,11 @@ def optimize_cmd(
         f"active: {active}"
     )
     click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
+    _echo_cell_and_tip(result, path)
+
+
+def _echo_cell_and_tip(result: Any, path: Path | None) -> None:
+    """The cell's lines, the tip error (with a target) and the file written, if any."""
     for line in cell_lines(result.cell):
         click.echo(line)
     if result.tip_error is not None:
