@@ -105,7 +105,7 @@ def audit_pose(
         measures=fault_tolerance(J, failures, max_subsets=max_subsets),
         jacobian=J,
         clearance=None if collisions is None else collisions.check(qv),
-        structure=structural_check(arm),
+        structure=structural_check(arm, method="direct"),  # one pose: no kernels to load
     )
 
 

@@ -159,5 +159,5 @@ def compare_with_ideal(arm: Arm, q: ArrayLike, *, within_limits: bool = True) ->
         givens_column_angle=column_angles(design.normalised, givens_jacobian),
         locked_ratio=ft.locked_sigma_min / s1,
         target_share=m / n,
-        structure=structural_check(arm),
+        structure=structural_check(arm, method="direct"),  # one pose: no kernels to load
     )

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ftarm._kernels import Method
 from ftarm.arm import Arm
 from ftarm.measures import fault_tolerance
 
@@ -334,6 +335,7 @@ def structural_check(
     samples: int = STRUCTURE_SAMPLES,
     seed: int = STRUCTURE_SEED,
     rtol: float = STRUCTURE_RTOL,
+    method: Method = "auto",
 ) -> Structure:
     """Find the joints whose single failure leaves the arm's task singular at every pose.
 
@@ -342,22 +344,27 @@ def structural_check(
         samples: Sobol poses within the joint limits.
         seed: Seed of the Sobol scrambling.
         rtol: Relative tolerance of ``sigma_1`` (see :data:`STRUCTURE_RTOL`).
+        method: How the Jacobians and measures are computed (:data:`ftarm._kernels.Method`):
+            ``"direct"`` (Pinocchio and NumPy, about 0.2 s) spares a one-pose command loading
+            and compiling the kernels; ``"auto"`` uses them (about 0.04 s once loaded). The
+            answer is the same either way.
 
     Returns:
-        The :class:`Structure`. Results are cached per arm model, task and parameters.
+        The :class:`Structure`. Results are cached per arm model, task and parameters (not
+        ``method``).
     """
     key = (id(arm.kin), arm.task.rows, arm.task.length, samples, seed, rtol)
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is arm.kin:
         return hit[1]
-    result = _check(arm, samples, seed, rtol)
+    result = _check(arm, samples, seed, rtol, method)
     if len(_CACHE) >= 16:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = (arm.kin, result)
     return result
 
 
-def _check(arm: Arm, samples: int, seed: int, rtol: float) -> Structure:
+def _check(arm: Arm, samples: int, seed: int, rtol: float, method: Method) -> Structure:
     m, n = arm.m, arm.n
 
     def result(
@@ -370,8 +377,8 @@ def _check(arm: Arm, samples: int, seed: int, rtol: float) -> Structure:
     if n <= m:
         return result(0, True, np.zeros(n), (), [])
     Q = arm.sample(samples, seed)
-    J = arm.jacobians(Q)
-    ft = fault_tolerance(J)
+    J = arm.jacobians(Q, method=method)
+    ft = fault_tolerance(J, method=method)
     s1 = ft.sigma[:, :1]
     safe = np.where(s1 > 0, s1, 1.0)
     ratio = np.where(s1 > 0, ft.locked_sigma_min / safe, 0.0).max(axis=0)
@@ -380,7 +387,7 @@ def _check(arm: Arm, samples: int, seed: int, rtol: float) -> Structure:
     reasons = []
     if intolerant:
         few = Q[:_GEOMETRY_POSES]
-        spatial = arm.spatial_jacobians(few)
+        spatial = arm.spatial_jacobians(few, method=method)
         for f in intolerant:
             reason = explain(
                 spatial,

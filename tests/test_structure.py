@@ -116,6 +116,21 @@ def test_check_is_cached_per_arm_and_task() -> None:
     assert structural_check(arm.with_task("position")) is not structural_check(arm)
 
 
+@pytest.mark.parametrize("name", ["srs_7r", "panda"])
+def test_direct_and_compiled_give_the_same_answer(name: str) -> None:
+    """The one-pose commands run the check without the kernels; the answer is the same."""
+    from ftarm.structure import STRUCTURE_RTOL, STRUCTURE_SAMPLES, STRUCTURE_SEED, _check
+
+    arm = load_arm(name)
+    args = (arm, STRUCTURE_SAMPLES, STRUCTURE_SEED, STRUCTURE_RTOL)
+    direct, compiled = _check(*args, "direct"), _check(*args, "compiled")
+    assert direct.structurally_intolerant == compiled.structurally_intolerant
+    assert direct.explanation == compiled.explanation
+    np.testing.assert_allclose(
+        direct.max_locked_ratio, compiled.max_locked_ratio, rtol=1e-9, atol=1e-12
+    )
+
+
 # --------------------------------------------------------------------------------------------
 # The geometry, on hand-made spatial Jacobians
 # --------------------------------------------------------------------------------------------

@@ -165,7 +165,9 @@ def test_done_when_json_summary(done_when: tuple) -> None:
     documented |= {"cell_size", "shape", "cells", "reachable_cells", "reachable_share"}
     documented |= {"converged_cells", "empty", "threshold", "above_threshold", "ideal", "best"}
     documented |= {"value", "worst_case", "index", "samples", "seed", "seconds", "constraints"}
+    documented |= {"structurally_intolerant", "structural_explanation"}
     assert set(payload) == documented | {"csv", "figure"}  # docs/cli.md, map --json
+    assert payload["structurally_intolerant"] == [] and payload["structural_explanation"] is None
 
 
 def test_a_held_orientation_stays_within_its_tolerance() -> None:
