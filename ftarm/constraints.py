@@ -201,33 +201,44 @@ class ActiveConstraints:
 
     def report(self, arm: Any, q: NDArray[np.float64]) -> dict[str, Any]:
         """The keys a result reports about ``q``: distances, margins, the tip, the check."""
-        out: dict[str, Any] = {}
         exact: Clearance | None = None if self.model is None else self.model.check(q)
         hull: Clearance | None = None if self.model is None else self.model.check(q, exact=False)
-        out["min_distance"] = None if exact is None or exact.closest is None else exact.min_distance
-        out["closest_pair"] = (
-            None if exact is None or exact.closest is None else list(exact.closest.pair)
-        )
-        out["witness_points"] = None if exact is None else exact.to_dict()["witness_points"]
-        out["limit_margin"] = smallest_margin(arm, q)
-        out["tip_position"] = [float(v) for v in arm.tip_pose(q)[1]]
+        min_distance = _min_distance(exact)
         wanted = self.options.clearance if self.options.collisions else 0.0
-        out["clearance_check"] = {
-            "geometry": "mesh",
-            "clearance": wanted,
-            "min_distance": out["min_distance"],
-            "hull_min_distance": (
-                None if hull is None or hull.closest is None else hull.min_distance
-            ),
-            "clear": exact is None or exact.closest is None or exact.min_distance >= wanted,
+        return {
+            "min_distance": min_distance,
+            "closest_pair": _closest_pair(exact),
+            "witness_points": None if exact is None else exact.to_dict()["witness_points"],
+            "limit_margin": smallest_margin(arm, q),
+            "tip_position": [float(v) for v in arm.tip_pose(q)[1]],
+            "clearance_check": {
+                "geometry": "mesh",
+                "clearance": wanted,
+                "min_distance": min_distance,
+                "hull_min_distance": _min_distance(hull),
+                "clear": min_distance is None or min_distance >= wanted,
+            },
+            "constraints": self._described(),
         }
-        out["constraints"] = {
+
+    def _described(self) -> dict[str, Any]:
+        """The ``constraints`` key of :meth:`report`: what was asked and the collision model."""
+        return {
             "collisions": self.options.collisions,
             "clearance": self.options.clearance if self.options.collisions else None,
             "limit_margins": self.margins.tolist(),
             **({} if self.model is None else self.model.describe()),
         }
-        return out
+
+
+def _min_distance(check: Clearance | None) -> float | None:
+    """The smallest distance of a check [m]; ``None`` without a check or without pairs."""
+    return None if check is None or check.closest is None else check.min_distance
+
+
+def _closest_pair(check: Clearance | None) -> list[str] | None:
+    """The names of a check's closest pair; ``None`` without a check or without pairs."""
+    return None if check is None or check.closest is None else list(check.closest.pair)
 
 
 def smallest_margin(arm: Any, q: NDArray[np.float64]) -> float | None:
