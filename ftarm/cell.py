@@ -30,7 +30,7 @@ import math
 import os
 import re
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -223,11 +223,42 @@ def cell_from_mapping(raw: Mapping[str, Any], *, source: str, base_dir: Path) ->
 
 
 def _obstacle(table: Mapping[str, Any], number: int, source: str, base_dir: Path) -> Obstacle:
+    """One ``[[obstacle]]`` table as an :class:`Obstacle`.
+
+    Args:
+        table: The parsed table.
+        number: Its place in the file (1 = first), for the default name.
+        source: Where the cell came from, for messages.
+        base_dir: The folder mesh paths are relative to.
+
+    Raises:
+        CellError: for an unknown type or key, a missing key, or a bad value.
+    """
     label = str(table.get("name", f"obstacle {number}"))
 
     def fail(message: str) -> CellError:
         return CellError(f"{source}, obstacle {label!r}: {message}", source=source, obstacle=label)
 
+    kind = _check_keys(table, fail)
+    name = table.get("name", f"{kind}{number}")
+    if not isinstance(name, str) or not name.strip():
+        raise fail("name must be a non-empty string")
+    values: dict[str, Any] = {
+        "name": name,
+        "kind": kind,
+        "position": _vector(table.get("position", (0, 0, 0)), "position", fail),
+        "rpy": _vector(table.get("rpy", (0, 0, 0)), "rpy", fail),
+    }
+    values.update(_shape_values(table, kind, base_dir, fail))
+    return Obstacle(**values)
+
+
+def _check_keys(table: Mapping[str, Any], fail: Callable[[str], CellError]) -> str:
+    """The obstacle's type, once its keys are those of the type (every required one present).
+
+    Raises:
+        CellError: for an unknown type, an unknown or missing key, or a plane given ``rpy``.
+    """
     kind = table.get("type")
     if kind not in SHAPE_KEYS:
         raise fail(f"type must be one of {', '.join(SHAPE_KEYS)}, got {kind!r}")
@@ -240,30 +271,33 @@ def _obstacle(table: Mapping[str, Any], number: int, source: str, base_dir: Path
             raise fail(f"a {kind} needs {key!r}")
     if kind == "plane" and "rpy" in table:
         raise fail("a plane is oriented by its 'normal', not 'rpy'")
-    name = table.get("name", f"{kind}{number}")
-    if not isinstance(name, str) or not name.strip():
-        raise fail("name must be a non-empty string")
-    values: dict[str, Any] = {
-        "name": name,
-        "kind": kind,
-        "position": _vector(table.get("position", (0, 0, 0)), "position", fail),
-        "rpy": _vector(table.get("rpy", (0, 0, 0)), "rpy", fail),
-    }
+    return str(kind)
+
+
+def _shape_values(
+    table: Mapping[str, Any], kind: str, base_dir: Path, fail: Callable[[str], CellError]
+) -> dict[str, Any]:
+    """The :class:`Obstacle` fields of the shape's own keys (``normal``, ``size``, ...).
+
+    Raises:
+        CellError: for a value of the wrong type, size or sign, or an unusable mesh file.
+    """
     if kind == "plane":
         normal = np.array(_vector(table["normal"], "normal", fail))
         norm = float(np.linalg.norm(normal))
         if norm < 1e-12:
             raise fail("normal must not be zero")
-        values["normal"] = tuple(float(v) for v in normal / norm)
-    elif kind == "box":
-        values["size"] = _vector(table["size"], "size", fail, positive=True)
-    elif kind in ("sphere", "cylinder"):
-        values["radius"] = _positive(table["radius"], "radius", fail)
-        if kind == "cylinder":
-            values["length"] = _positive(table["length"], "length", fail)
-    else:
-        values.update(_mesh_values(table, base_dir, fail))
-    return Obstacle(**values)
+        return {"normal": tuple(float(v) for v in normal / norm)}
+    if kind == "box":
+        return {"size": _vector(table["size"], "size", fail, positive=True)}
+    if kind == "sphere":
+        return {"radius": _positive(table["radius"], "radius", fail)}
+    if kind == "cylinder":
+        return {
+            "radius": _positive(table["radius"], "radius", fail),
+            "length": _positive(table["length"], "length", fail),
+        }
+    return _mesh_values(table, base_dir, fail)
 
 
 def _mesh_values(table: Mapping[str, Any], base_dir: Path, fail: Any) -> dict[str, Any]:
