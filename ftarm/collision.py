@@ -115,6 +115,67 @@ def _hull(geometry: Any) -> Any:
     return geometry
 
 
+def _urdf_xml(kin: ArmModel) -> str:
+    """The URDF text the arm was loaded from (read again from its file if need be).
+
+    Raises:
+        CollisionModelError: for an arm not loaded from a URDF.
+    """
+    xml = kin.xml
+    if xml is None and kin.urdf is not None and kin.format == "urdf":
+        xml = read_urdf(kin.urdf).xml
+    if xml is None:
+        raise CollisionModelError(
+            f"{kin.name} was not loaded from a URDF ({kin.format}), so ftarm has no "
+            "collision geometry for it; load it from a URDF or skip the collision checks"
+        )
+    return xml
+
+
+def _reduced_geometry(kin: ArmModel, xml: str) -> tuple[Any, Any]:
+    """The reduced model and its collision geometry: the URDF's ``<collision>`` elements,
+    each locked joint's links riding on the link they are locked to."""
+    full = kin.full_model
+    geom = pin.buildGeomFromUrdfString(
+        full,
+        xml,
+        pin.GeometryType.COLLISION,
+        package_dirs=[str(p) for p in kin.package_dirs],
+    )
+    locked = [full.getJointId(name) for name in kin.fixed]
+    if not locked:
+        return full.copy(), geom
+    model, (geom,) = pin.buildReducedModel(full, [geom], locked, kin.full_q)
+    return model, geom
+
+
+def _add_obstacles(geom: Any, cell: Cell) -> None:
+    """Add the cell's obstacles to the geometry, fixed to the base (named ``cell:NAME``)."""
+    for obstacle in cell.obstacles:
+        geom.addGeometryObject(
+            pin.GeometryObject(
+                f"cell:{obstacle.name}", 0, 0, obstacle.placement(), obstacle.shape()
+            )
+        )
+
+
+def _hull_geometry(geom: Any) -> Any:
+    """A copy of the geometry with every mesh replaced by its convex hull."""
+    hull = geom.copy()
+    for obj in hull.geometryObjects:
+        obj.geometry = _hull(obj.geometry.clone())
+    return hull
+
+
+def _tighten_gjk(gdata: Any) -> None:
+    """Set GJK's and EPA's tolerance of every distance request to :data:`GJK_TOLERANCE`."""
+    for request in gdata.distanceRequests:
+        # GJK's default tolerance (1e-6) leaves noise of that size in the distance, which
+        # the search would see as a rough constraint; 1e-9 costs a few more iterations.
+        request.gjk_tolerance = GJK_TOLERANCE
+        request.epa_tolerance = GJK_TOLERANCE
+
+
 class CollisionModel:
     """An arm's collision geometry and cell, and the distances of its tested pairs.
 
@@ -133,52 +194,23 @@ class CollisionModel:
         self.kin = kin
         self.cell = cell
         self.srdf = srdf
-        xml = kin.xml
-        if xml is None and kin.urdf is not None and kin.format == "urdf":
-            xml = read_urdf(kin.urdf).xml
-        if xml is None:
-            raise CollisionModelError(
-                f"{kin.name} was not loaded from a URDF ({kin.format}), so ftarm has no "
-                "collision geometry for it; load it from a URDF or skip the collision checks"
-            )
-        full = kin.full_model
-        geom = pin.buildGeomFromUrdfString(
-            full,
-            xml,
-            pin.GeometryType.COLLISION,
-            package_dirs=[str(p) for p in kin.package_dirs],
-        )
-        locked = [full.getJointId(name) for name in kin.fixed]
-        if locked:
-            model, (geom,) = pin.buildReducedModel(full, [geom], locked, kin.full_q)
-        else:
-            model = full.copy()
+        xml = _urdf_xml(kin)
+        model, geom = _reduced_geometry(kin, xml)
         self.model = model
         self.data = model.createData()
         joints = [model.joints[i] for i in range(1, model.njoints)]
         self._idx_q = [j.idx_q for j in joints]
         self._nq = [j.nq for j in joints]
         self.robot_objects = len(geom.geometryObjects)
-        for obstacle in cell.obstacles:
-            geom.addGeometryObject(
-                pin.GeometryObject(
-                    f"cell:{obstacle.name}", 0, 0, obstacle.placement(), obstacle.shape()
-                )
-            )
+        _add_obstacles(geom, cell)
         self._names = [self._object_name(model, g, i) for i, g in enumerate(geom.geometryObjects)]
         self.mesh = geom
-        self.hull = geom.copy()
-        for obj in self.hull.geometryObjects:
-            obj.geometry = _hull(obj.geometry.clone())
-        links = [f.name for f in full.frames if f.type == pin.FrameType.BODY]
+        self.hull = _hull_geometry(geom)
+        links = [f.name for f in kin.full_model.frames if f.type == pin.FrameType.BODY]
         self._select_pairs(model, xml, links, infer)
         self.mesh_data = pin.GeometryData(self.mesh)
         self.hull_data = pin.GeometryData(self.hull)
-        for request in self.hull_data.distanceRequests:
-            # GJK's default tolerance (1e-6) leaves noise of that size in the distance, which
-            # the search would see as a rough constraint; 1e-9 costs a few more iterations.
-            request.gjk_tolerance = GJK_TOLERANCE
-            request.epa_tolerance = GJK_TOLERANCE
+        _tighten_gjk(self.hull_data)
         self._bounds()
         self.pairs = tuple(
             (self._names[p.first], self._names[p.second]) for p in self.mesh.collisionPairs
@@ -193,31 +225,50 @@ class CollisionModel:
 
     def _select_pairs(self, model: Any, urdf_xml: str, links: list[str], infer: bool) -> None:
         """Self pairs (SRDF or MoveIt's rule) and cell pairs, set on both geometries."""
+        moving = self._add_self_pairs()
+        before = len(self.mesh.collisionPairs)
+        self.pair_source = self._disable_self_pairs(model, urdf_xml, links, infer, before)
+        self.disabled = before - len(self.mesh.collisionPairs)
+        for i in moving:
+            for j in range(self.robot_objects, len(self.mesh.geometryObjects)):
+                self.mesh.addCollisionPair(pin.CollisionPair(i, j))
+        self.hull.removeAllCollisionPairs()
+        for p in self.mesh.collisionPairs:
+            self.hull.addCollisionPair(p)
+
+    def _add_self_pairs(self) -> list[int]:
+        """Add every pair of robot objects on different bodies, one of them moving, to the
+        mesh geometry; the moving objects (not fixed to the base)."""
         objs = list(self.mesh.geometryObjects)
         robot = range(self.robot_objects)
         moving = [i for i in robot if objs[i].parentJoint != 0]
-        geom = self.mesh
         for i in robot:
             for j in range(i + 1, self.robot_objects):
                 if objs[i].parentJoint != objs[j].parentJoint and (i in moving or j in moving):
-                    geom.addCollisionPair(pin.CollisionPair(i, j))
-        before = len(geom.collisionPairs)
+                    self.mesh.addCollisionPair(pin.CollisionPair(i, j))
+        return moving
+
+    def _disable_self_pairs(
+        self, model: Any, urdf_xml: str, links: list[str], infer: bool, before: int
+    ) -> str:
+        """Remove the self pairs the SRDF disables or, without one, MoveIt's rule drops (when
+        ``infer``); where the pairs came from (:attr:`pair_source`).
+
+        Args:
+            model: The reduced model.
+            urdf_xml: The URDF, for the adjacent links.
+            links: The full model's link names, to validate the SRDF's.
+            infer: Whether to infer the pairs without an SRDF.
+            before: Number of self pairs before any was removed.
+        """
         if self.srdf is not None:
             srdf_disabled_pairs(self.srdf, links)  # validates the link names
-            pin.removeCollisionPairs(model, geom, str(self.srdf))
-            self.pair_source = "srdf" if before else "none"
-        elif before and infer:
+            pin.removeCollisionPairs(model, self.mesh, str(self.srdf))
+            return "srdf" if before else "none"
+        if before and infer:
             self._infer_pairs(model, urdf_xml)
-            self.pair_source = "inferred"
-        else:
-            self.pair_source = "none" if not before else "all"
-        self.disabled = before - len(geom.collisionPairs)
-        for i in moving:
-            for j in range(self.robot_objects, len(objs)):
-                geom.addCollisionPair(pin.CollisionPair(i, j))
-        self.hull.removeAllCollisionPairs()
-        for p in geom.collisionPairs:
-            self.hull.addCollisionPair(p)
+            return "inferred"
+        return "none" if not before else "all"
 
     def _infer_pairs(self, model: Any, urdf_xml: str) -> None:
         """MoveIt's rule: drop adjacent links and pairs in contact (closer than
