@@ -824,20 +824,9 @@ def synthesize(
     start = time.perf_counter()
     m = check_request(task, n, failures)
     scale_free = task in ("planar", "position")
-    for label, value in (("reach", reach), ("length", length), ("min_link", min_link)):
-        if value is not None and not (math.isfinite(value) and value > 0):
-            raise InvalidInputError(f"the {label} must be a positive number of metres, got {value}")
-    if not scale_free and reach is not None and length is not None:
-        raise InvalidInputError(
-            f"in the {task} task L is part of the design and sets the arm's size: give the "
-            "reach or the length, not both"
-        )
-    if designs is None:
-        designs = DESIGNS_EXACT if _exact_possible(task, n, failures) else DESIGNS_MAXMIN
-    if isinstance(designs, bool) or not isinstance(designs, int) or designs < 1:
-        raise InvalidInputError(f"designs must be a positive integer, got {designs!r}")
-    reach_m = 1.0 if reach is None and (scale_free or length is None) else reach
-    fraction = MIN_LINK_FRACTION if min_link is None or reach_m is None else min_link / reach_m
+    _check_lengths(task, reach, length, min_link, scale_free)
+    designs = _design_count(task, n, failures, designs)
+    reach_m, fraction = _units(reach, length, min_link, scale_free)
     reference = reference_index(task, n, failures, seed)
     tasks = [
         DesignTask(
@@ -854,21 +843,11 @@ def synthesize(
         )
         for j in range(designs)
     ]
-    groups: dict[int, list[Candidate]] = {}
-    resolve(executor).run(
-        design_chunk, None, tasks, groups.__setitem__, describe=DesignTask.describe
-    )
-    candidates = [c for i in range(len(tasks)) for c in groups[i]]
+    candidates = _run_designs(tasks, executor)
     best = choose(candidates)
     attainable, evidence = _evidence(task, n, failures, reference, candidates)
-    unit_reach = best.chain.reach
-    if reach_m is None:  # pose tasks with a given L: the design's unit is L
-        assert length is not None
-        factor = length
-    else:
-        factor = reach_m / unit_reach
+    factor, L = _scale(best.chain, reach_m, length, scale_free)
     chain = best.chain.scaled(factor)
-    L = factor if not scale_free or length is None else length
     lines = _base_lines(chain)
     J = _nominal_jacobian(chain, task, L)
     ft = fault_tolerance(J, failures)
@@ -899,6 +878,81 @@ def synthesize(
         seconds=time.perf_counter() - start,
         joint_names=tuple(f"joint{i + 1}" for i in range(n)),
     )
+
+
+def _check_lengths(
+    task: str,
+    reach: float | None,
+    length: float | None,
+    min_link: float | None,
+    scale_free: bool,
+) -> None:
+    """Check the lengths given to :func:`synthesize` [m].
+
+    Raises:
+        InvalidInputError: for a length that is not a positive number, or both the reach
+            and L in a pose task (where L sets the arm's size).
+    """
+    for label, value in (("reach", reach), ("length", length), ("min_link", min_link)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise InvalidInputError(f"the {label} must be a positive number of metres, got {value}")
+    if not scale_free and reach is not None and length is not None:
+        raise InvalidInputError(
+            f"in the {task} task L is part of the design and sets the arm's size: give the "
+            "reach or the length, not both"
+        )
+
+
+def _design_count(task: str, n: int, failures: int, designs: int | None) -> int:
+    """The number of designs to try: ``designs``, or the default for the task.
+
+    Raises:
+        InvalidInputError: for a number that is not a positive integer.
+    """
+    if designs is None:
+        designs = DESIGNS_EXACT if _exact_possible(task, n, failures) else DESIGNS_MAXMIN
+    if isinstance(designs, bool) or not isinstance(designs, int) or designs < 1:
+        raise InvalidInputError(f"designs must be a positive integer, got {designs!r}")
+    return designs
+
+
+def _units(
+    reach: float | None, length: float | None, min_link: float | None, scale_free: bool
+) -> tuple[float | None, float]:
+    """The reach the designs are scaled to [m] (``None``: a pose task's given L sets the
+    scale), and the shortest link piece as a fraction of it (unitless)."""
+    reach_m = 1.0 if reach is None and (scale_free or length is None) else reach
+    fraction = MIN_LINK_FRACTION if min_link is None or reach_m is None else min_link / reach_m
+    return reach_m, fraction
+
+
+def _run_designs(tasks: list[DesignTask], executor: Executor | None) -> list[Candidate]:
+    """Evaluate the designs on the executor; their candidates, merged in design order."""
+    groups: dict[int, list[Candidate]] = {}
+    resolve(executor).run(
+        design_chunk, None, tasks, groups.__setitem__, describe=DesignTask.describe
+    )
+    return [c for i in range(len(tasks)) for c in groups[i]]
+
+
+def _scale(
+    unit_chain: Chain, reach_m: float | None, length: float | None, scale_free: bool
+) -> tuple[float, float]:
+    """The factor [m] that scales the chosen design to its size, and L [m].
+
+    Args:
+        unit_chain: The chosen design's chain, in its own unit.
+        reach_m: The reach it is scaled to [m], or ``None`` (a pose task with a given L).
+        length: The given L [m], or ``None``.
+        scale_free: Whether the task is ``planar`` or ``position`` (L only sets units).
+    """
+    if reach_m is None:  # pose tasks with a given L: the design's unit is L
+        assert length is not None
+        factor = length
+    else:
+        factor = reach_m / unit_chain.reach
+    L = factor if not scale_free or length is None else length
+    return factor, L
 
 
 def synthesize_like(arm: Any, *, seed: int = 0) -> SynthesizedArm:
