@@ -4,7 +4,7 @@ the cube."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,9 @@ from numpy.typing import NDArray
 from ftarm.arm import Arm
 from ftarm.constraints import ActiveConstraints
 from ftarm.workmap.setup import BOX_SLACK, MapSetup, _prepared
+
+if TYPE_CHECKING:
+    from ftarm.objectives import Objective
 
 
 @dataclass(frozen=True)
@@ -87,16 +90,22 @@ def refine_chunk(setup: MapSetup, task: RefineTask) -> CellResults:
 
 
 def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
-    from ftarm.measures import fault_tolerance
+    """Refine the cells of one chunk: the best usable pose of each, and its measures."""
     from ftarm.objectives import get_objective
-    from ftarm.optimize import TipBox, _local, _Problem
 
     arm, active = _prepared(setup)
     objective = get_objective(setup.objective, setup.failures)
-    grid = setup.grid
-    c = len(task.cells)
-    n = arm.n
-    out = CellResults(
+    out = _no_results(len(task.cells), arm.n)
+    for r, cell in enumerate(task.cells):
+        best = _refine_cell(setup, arm, active, objective, cell, task, r)
+        if best is not None:
+            _record(out, r, setup, arm, objective, best)
+    return out
+
+
+def _no_results(c: int, n: int) -> CellResults:
+    """Results for ``c`` cells of an arm with ``n`` joints, every one unreachable."""
+    return CellResults(
         np.zeros(c, bool),
         np.full((c, n), np.nan),
         np.full(c, np.nan),
@@ -105,46 +114,91 @@ def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
         np.full(c, -1, np.int64),
         np.zeros(c, bool),
     )
+
+
+def _refine_cell(
+    setup: MapSetup,
+    arm: Arm,
+    active: ActiveConstraints,
+    objective: Objective,
+    cell: int,
+    task: RefineTask,
+    r: int,
+) -> tuple[NDArray[np.float64], float, bool] | None:
+    """The best usable pose of one cell: ``(q [rad or m], objective value, converged)``, or
+    ``None`` when no start gives one.
+
+    Args:
+        setup: The map's setup.
+        arm: The arm.
+        active: Its resolved constraints.
+        objective: The objective.
+        cell: The flat cell index.
+        task: The chunk.
+        r: The cell's row in the chunk.
+    """
+    from ftarm.optimize import TipBox, _local, _Problem
+
+    grid = setup.grid
     tol = setup.tolerance
-    for r, cell in enumerate(task.cells):
-        lo = grid.lower(cell)
-        hi = lo + grid.size
-        cube = TipBox(lo, hi, setup.rotation, tol)
-        box = TipBox(lo + BOX_SLACK, hi - BOX_SLACK, setup.rotation, max(tol - BOX_SLACK, 0.0))
-        problem = _Problem(arm, objective, setup.failures, None, setup.max_subsets, active, box)
-        best: tuple[NDArray[np.float64], float, bool] | None = None
-        sampled = [q for q in task.own[r] if np.all(np.isfinite(q))]
-        first = None
-        for i, (q, score) in enumerate(zip(task.own[r], task.own_scores[r], strict=True)):
-            if score >= 0 and _feasible(arm, active, cube, q):
-                best = (q, float(np.min(problem.values(q))), False)
-                first = i
-                break
-        # Every kept sample starts a run (they often sit in different basins of the
-        # self-motion), the best usable one first; without a usable one, SLSQP may still pull
-        # a sample into the cube.
-        order = [] if first is None else [first]
-        starts = [sampled[i] for i in order + [i for i in range(len(sampled)) if i != first]]
-        starts += [q for q in task.starts[r] if np.all(np.isfinite(q))]
-        for q0 in starts:
-            q, value, res = _local(problem, q0)
-            if _feasible(arm, active, cube, q) and (best is None or value > best[1]):
-                best = (q, value, int(res.status) == 0)
-        if best is None:
-            continue
-        q = best[0]
-        ft = fault_tolerance(
-            arm.jacobian(q), setup.failures, max_subsets=setup.max_subsets, method="direct"
-        )
-        values = objective.values(ft)
-        out.reachable[r] = True
-        out.q[r] = q
-        out.value[r] = float(np.min(values))
-        out.worst_case[r] = float(ft.worst_case)
-        out.index[r] = float(ft.index)
-        out.critical[r] = int(np.argmin(values))
-        out.converged[r] = best[2]
-    return out
+    lo = grid.lower(cell)
+    hi = lo + grid.size
+    cube = TipBox(lo, hi, setup.rotation, tol)
+    box = TipBox(lo + BOX_SLACK, hi - BOX_SLACK, setup.rotation, max(tol - BOX_SLACK, 0.0))
+    problem = _Problem(arm, objective, setup.failures, None, setup.max_subsets, active, box)
+    best: tuple[NDArray[np.float64], float, bool] | None = None
+    first = None
+    for i, (q, score) in enumerate(zip(task.own[r], task.own_scores[r], strict=True)):
+        if score >= 0 and _feasible(arm, active, cube, q):
+            best = (q, float(np.min(problem.values(q))), False)
+            first = i
+            break
+    for q0 in _starts(task, r, first):
+        q, value, res = _local(problem, q0)
+        if _feasible(arm, active, cube, q) and (best is None or value > best[1]):
+            best = (q, value, int(res.status) == 0)
+    return best
+
+
+def _starts(task: RefineTask, r: int, first: int | None) -> list[NDArray[np.float64]]:
+    """The starts of a cell's local runs [rad or m]: its kept samples, the usable one
+    ``first`` first, then its neighbours' best poses.
+
+    Every kept sample starts a run (they often sit in different basins of the self-motion),
+    the best usable one first; without a usable one, SLSQP may still pull a sample into the
+    cube.
+    """
+    sampled = [q for q in task.own[r] if np.all(np.isfinite(q))]
+    order = [] if first is None else [first]
+    starts = [sampled[i] for i in order + [i for i in range(len(sampled)) if i != first]]
+    starts += [q for q in task.starts[r] if np.all(np.isfinite(q))]
+    return starts
+
+
+def _record(
+    out: CellResults,
+    r: int,
+    setup: MapSetup,
+    arm: Arm,
+    objective: Objective,
+    best: tuple[NDArray[np.float64], float, bool],
+) -> None:
+    """Measure a cell's best pose and write it, its measures and its critical subset in row
+    ``r`` of ``out``."""
+    from ftarm.measures import fault_tolerance
+
+    q = best[0]
+    ft = fault_tolerance(
+        arm.jacobian(q), setup.failures, max_subsets=setup.max_subsets, method="direct"
+    )
+    values = objective.values(ft)
+    out.reachable[r] = True
+    out.q[r] = q
+    out.value[r] = float(np.min(values))
+    out.worst_case[r] = float(ft.worst_case)
+    out.index[r] = float(ft.index)
+    out.critical[r] = int(np.argmin(values))
+    out.converged[r] = best[2]
 
 
 class _Cells:

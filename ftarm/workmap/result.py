@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -239,16 +240,50 @@ def read_map_csv(path: str | Any, joint_names: Sequence[str]) -> MapFile:
         InvalidInputError: for a file that cannot be read, is not a map's CSV, or names
             other joints.
     """
-    import csv
-    from pathlib import Path
-
     where = Path(path)
+    rows = _csv_rows(where)
+    _check_header(where, rows, joint_names)
+    body = rows[1:]
+    n = len(joint_names)
+    centres, reach, q, value = _parse_cells(where, body, n)
+    if not body:
+        raise InvalidInputError(f"the map {where} has no cells")
+    return MapFile(
+        centres.reshape(-1, 3),
+        reach,
+        value,
+        q.reshape(-1, n),
+        tuple(r[6] for r in body),
+        _cell_size(centres),
+    )
+
+
+#: The first columns of a map's CSV, before the joints.
+_MAP_COLUMNS = ["x", "y", "z", "reachable", "worst_case", "index", "critical_joint"]
+
+
+def _csv_rows(where: Path) -> list[list[str]]:
+    """The rows of a CSV file.
+
+    Raises:
+        InvalidInputError: for a file that cannot be read or is not UTF-8 text.
+    """
+    import csv
+
     try:
         with where.open(encoding="utf-8", newline="") as handle:
-            rows = list(csv.reader(handle))
+            return list(csv.reader(handle))
     except (OSError, UnicodeDecodeError) as exc:
         raise InvalidInputError(f"cannot read the map {where}: {exc}") from None
-    need = ["x", "y", "z", "reachable", "worst_case", "index", "critical_joint"]
+
+
+def _check_header(where: Path, rows: list[list[str]], joint_names: Sequence[str]) -> None:
+    """Check that the first row is a map's header for these joints.
+
+    Raises:
+        InvalidInputError: for another header, or one that names other joints.
+    """
+    need = _MAP_COLUMNS
     if not rows or rows[0][: len(need)] != need:
         raise InvalidInputError(
             f"{where} is not a map's CSV (its header must start with {','.join(need)}); "
@@ -261,11 +296,20 @@ def read_map_csv(path: str | Any, joint_names: Sequence[str]) -> MapFile:
             f"the map {where} is for other joints ({', '.join(header[len(need) : -2])}); this "
             f"arm has {', '.join(joint_names)}"
         )
+
+
+def _parse_cells(
+    where: Path, body: list[list[str]], n: int
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    """The cells of a map's rows: centres [m], reachable, poses [rad or m] and values
+    (unitless), NaN where unreachable.
+
+    Raises:
+        InvalidInputError: for a row with a missing field or one that is not a number.
+    """
     try:
-        body = rows[1:]
         centres = np.array([[float(r[0]), float(r[1]), float(r[2])] for r in body])
         reach = np.array([r[3] == "1" for r in body], dtype=bool)
-        n = len(joint_names)
         q = np.array(
             [
                 [float(v) for v in r[7 : 7 + n]] if ok else [np.nan] * n
@@ -279,11 +323,12 @@ def read_map_csv(path: str | Any, joint_names: Sequence[str]) -> MapFile:
         raise InvalidInputError(
             f"{where} has a malformed row; rewrite it with 'ftarm map'"
         ) from None
-    if not body:
-        raise InvalidInputError(f"the map {where} has no cells")
+    return centres, reach, q, value
+
+
+def _cell_size(centres: NDArray[np.float64]) -> float:
+    """The side of the cells [m]: the smallest spacing of the centres along an axis
+    (:data:`~ftarm.workmap.setup.DEFAULT_CELL_SIZE` for a single cell)."""
     gaps = [np.diff(np.unique(centres[:, a])) for a in range(3)]
     steps = np.concatenate([g[g > 1e-9] for g in gaps])
-    size = float(np.min(steps)) if steps.size else DEFAULT_CELL_SIZE
-    return MapFile(
-        centres.reshape(-1, 3), reach, value, q.reshape(-1, n), tuple(r[6] for r in body), size
-    )
+    return float(np.min(steps)) if steps.size else DEFAULT_CELL_SIZE
