@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 import time
 import webbrowser
+from dataclasses import dataclass
 from typing import Any
 
 import click
@@ -43,8 +44,22 @@ def _check_options(
     plan: tuple[str | None, str | None, float | None] = (None, None, None),
 ) -> None:
     """Usage errors of ``show``, before anything is loaded or started."""
-    from ftarm.files import check_writable
+    plan_file = plan[0]
+    _check_plan_options(lock, all_joints, motion, map_file, plan)
+    if plan_file is not None:
+        map_file = plan_file  # a plan needs no --lock
+    _check_lock_options(lock, all_joints, motion, map_file)
+    _check_html_options(html_path, force)
 
+
+def _check_plan_options(
+    lock: str | None,
+    all_joints: bool,
+    motion: str | None,
+    map_file: str | None,
+    plan: tuple[str | None, str | None, float | None],
+) -> None:
+    """Usage errors of ``--plan``, ``--fail`` and ``--at-time`` (``plan`` holds the three)."""
     plan_file, fail, at_time = plan
     if plan_file is not None and (lock or all_joints or motion or map_file):
         raise click.UsageError("--plan shows a plan; leave out --lock, --all, --motion and --map")
@@ -52,14 +67,25 @@ def _check_options(
         raise click.UsageError("--fail and --at-time go with --plan")
     if at_time is not None and fail is None:
         raise click.UsageError("--at-time goes with --fail JOINT")
-    if plan_file is not None:
-        map_file = plan_file  # a plan needs no --lock
+
+
+def _check_lock_options(
+    lock: str | None, all_joints: bool, motion: str | None, map_file: str | None
+) -> None:
+    """Usage errors of ``--lock``, ``--all`` and ``--motion`` (a map, or a plan given as
+    ``map_file``, names the joint itself)."""
     if all_joints and motion is not None:
         raise click.UsageError("give --all or --motion, not both")
     if lock is None and not all_joints and map_file is None:
         raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
     if all_joints and lock is not None:
         raise click.UsageError("--all locks every joint in turn; leave out --lock")
+
+
+def _check_html_options(html_path: str | None, force: bool) -> None:
+    """Usage errors of ``--html`` and ``--force``; an ``--html`` file that cannot be written."""
+    from ftarm.files import check_writable
+
     if html_path is not None:
         check_writable(html_path, force=force)
     elif force:
@@ -254,56 +280,113 @@ def show_cmd(
         return
     from pathlib import Path
 
-    from ftarm.collision import arm_collision_model, has_geometry_source
     from ftarm.constraints import Constraints
 
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
-    work = None
-    at_best = False
-    if map_file is not None:
-        from ftarm.workmap import read_map_csv
-
-        work = read_map_csv(map_file, arm.joint_names)
-        best = work.best_cell
-        if best is None:
-            raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
-        at_best = pose_name is None and q_text is None
-        if at_best:
-            q_text = ",".join(repr(float(v)) for v in work.q[best])
-        if lock is None and not all_joints:
-            lock = work.critical[best]
-    joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    model = None
-    if has_geometry_source(arm.kin):
-        model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    start = _map_start(map_file, arm, lock, all_joints, pose_name, q_text)
+    joint = None if start.lock is None else arm.joint_names[viewer.joint_index(arm, start.lock)]
+    model = _collision_model(arm, cell, srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
     q, label = resolve_pose(
         arm,
         pose_name,
-        q_text,
+        start.q_text,
         allow_outside_limits,
         effort=BEST_POSE_EFFORT,
         constraints=constraints,
     )
-    if work is not None and at_best:
+    if start.at_best:
         label = "the best cell of the map"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
         lines, title = _draw(viz, arm, q, joint, motion, radius, scale, label)
-        if model is not None:
-            viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
-        if work is not None:
-            lines += _map_lines(viz, work, map_file)
-        if show_clearance:
-            lines += _clearance_lines(viz, model, q)
+        lines += _overlays(viz, arm, q, model, start.work, map_file, show_clearance)
         for line in lines:
             click.echo(line)
         _publish(viz, html_path, title, force, open_browser)
     finally:
         viewer.stop_server(viz)
         sys.stdout.flush()
+
+
+@dataclass(frozen=True)
+class _MapStart:
+    """What ``--map`` sets: the map, and the pose and the joint it implies.
+
+    Attributes:
+        work: The map read back, or ``None`` without ``--map``.
+        at_best: Whether the pose is the best cell's (``--map`` without ``--pose`` or ``--q``).
+        q_text: The ``--q`` text: the best cell's pose [rad or m] when ``at_best``.
+        lock: The joint to lock: the best cell's critical joint unless ``--lock`` or ``--all``.
+    """
+
+    work: Any
+    at_best: bool
+    q_text: str | None
+    lock: str | None
+
+
+def _map_start(
+    map_file: str | None,
+    arm: Any,
+    lock: str | None,
+    all_joints: bool,
+    pose_name: str | None,
+    q_text: str | None,
+) -> _MapStart:
+    """Read ``--map``: the best cell's pose and critical joint, unless given otherwise.
+
+    Raises:
+        click.BadParameter: for a map without a reachable cell.
+    """
+    if map_file is None:
+        return _MapStart(None, False, q_text, lock)
+    from ftarm.workmap import read_map_csv
+
+    work = read_map_csv(map_file, arm.joint_names)
+    best = work.best_cell
+    if best is None:
+        raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
+    at_best = pose_name is None and q_text is None
+    if at_best:
+        q_text = ",".join(repr(float(v)) for v in work.q[best])
+    if lock is None and not all_joints:
+        lock = work.critical[best]
+    return _MapStart(work, at_best, q_text, lock)
+
+
+def _collision_model(arm: Any, cell: Any, srdf: str | None) -> Any:
+    """The arm's collision model in the cell, or ``None`` for an arm without geometry."""
+    from ftarm.collision import arm_collision_model, has_geometry_source
+
+    if not has_geometry_source(arm.kin):
+        return None
+    return arm_collision_model(arm, cell=cell, srdf=srdf)
+
+
+def _overlays(
+    viz: Any,
+    arm: Any,
+    q: Any,
+    model: Any,
+    work: Any,
+    map_file: str | None,
+    show_clearance: bool,
+) -> list[str]:
+    """Draw the cell, the map (when ``work``) and the closest pair (when ``show_clearance``)
+    over the arm; the legend lines of the map and the pair."""
+    from ftarm import viewer
+
+    lines: list[str] = []
+    if model is not None:
+        viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
+    if work is not None:
+        lines += _map_lines(viz, work, map_file)
+    if show_clearance:
+        lines += _clearance_lines(viz, model, q)
+    return lines
 
 
 def _publish(viz: Any, html_path: str | None, title: str, force: bool, open_browser: bool) -> None:
