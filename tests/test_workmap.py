@@ -307,3 +307,16 @@ def test_the_map_on_a_local_two_worker_cluster_is_the_embedded_one() -> None:
     a.pop("seconds"), b.pop("seconds")
     assert a == b
     assert embedded.reachable_count == embedded.grid.count == 12
+
+
+def test_a_map_header_without_its_value_column_is_one_error(tmp_path: Path) -> None:
+    """The header names the arm's joints but stops there: an input error, not an IndexError."""
+    from ftarm.exceptions import InvalidInputError
+    from ftarm.workmap.result import read_map_csv
+
+    arm = load_arm("panda", task="position")
+    path = tmp_path / "short.csv"
+    columns = ["x", "y", "z", "reachable", "worst_case", "index", "critical_joint"]
+    path.write_text(",".join([*columns, *arm.joint_names]) + "\n", encoding="utf-8")
+    with pytest.raises(InvalidInputError, match="is for other joints"):
+        read_map_csv(path, arm.joint_names)

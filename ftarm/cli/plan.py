@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 import click
-import numpy as np
 
 from ftarm.cli.options import (
     CONTEXT,
@@ -26,6 +25,8 @@ BEST_START_EFFORT = 1.0
 
 
 def _point(text: str | None, option: str) -> Any:
+    import numpy as np
+
     if text is None:
         return None
     values = _floats(text, option)
@@ -264,6 +265,7 @@ def _path_and_start(
     settings: Any,
 ) -> tuple[Any, Any, str]:
     """The path and the start pose (a circle or line without a centre starts at its tip)."""
+    import numpy as np
     import pinocchio as pin
 
     from ftarm.ik import Goals, goal_columns
@@ -301,6 +303,8 @@ def _path_and_start(
 
 def _first_point(kind: str, centre: Any, size: float, plane: str, dvec: Any) -> Any:
     """The first waypoint's position of a circle or line with a given centre."""
+    import numpy as np
+
     if kind == "circle":
         a = {"xy": 0, "xz": 0, "yz": 1}[plane]
         return centre + size * np.eye(3)[a]
@@ -318,6 +322,8 @@ def _start(
     active: Any,
 ) -> tuple[Any, str]:
     """The start pose of --start, and how it was chosen."""
+    import numpy as np
+
     text = start.strip()
     if text.lower() != "best":
         if text in arm.poses:

@@ -291,7 +291,8 @@ def _check_header(where: Path, rows: list[list[str]], joint_names: Sequence[str]
         )
     header = rows[0]
     joints = header[len(need) : len(need) + len(joint_names)]
-    if list(joints) != list(joint_names) or header[len(need) + len(joint_names)] != "value":
+    tail = header[len(need) + len(joint_names) :]
+    if list(joints) != list(joint_names) or tail[:1] != ["value"]:
         raise InvalidInputError(
             f"the map {where} is for other joints ({', '.join(header[len(need) : -2])}); this "
             f"arm has {', '.join(joint_names)}"
