@@ -363,6 +363,28 @@ def _exact(W: NDArray[np.float64], X: NDArray[np.float64]) -> NDArray[np.float64
     return _align(X, design.jacobian)
 
 
+def _check_input(jacobian: ArrayLike, random_starts: int) -> NDArray[np.float64]:
+    """The Jacobian as a finite ``(m, n)`` array with ``1 <= m < n``.
+
+    Raises:
+        InvalidInputError: otherwise, or for ``random_starts < 0``.
+    """
+    try:
+        J = np.array(jacobian, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
+    if J.ndim != 2 or not np.all(np.isfinite(J)):
+        raise InvalidInputError(f"the Jacobian must be one finite (m, n) matrix, got {J.shape}")
+    m, n = J.shape
+    if not 1 <= m < n:
+        raise InvalidInputError(
+            f"an ideal design needs 1 <= m < n (a redundant arm), got a {m} x {n} Jacobian"
+        )
+    if random_starts < 0:
+        raise InvalidInputError(f"random_starts must be >= 0, got {random_starts}")
+    return J
+
+
 def nearest_ideal_design(
     jacobian: ArrayLike, *, random_starts: int = DEFAULT_RANDOM_STARTS, seed: int = 0
 ) -> NearestDesign:
@@ -381,19 +403,8 @@ def nearest_ideal_design(
     Raises:
         InvalidInputError: for a bad shape, NaN or inf, ``n <= m``, or a zero Jacobian.
     """
-    try:
-        J = np.array(jacobian, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
-    if J.ndim != 2 or not np.all(np.isfinite(J)):
-        raise InvalidInputError(f"the Jacobian must be one finite (m, n) matrix, got {J.shape}")
+    J = _check_input(jacobian, random_starts)
     m, n = J.shape
-    if not 1 <= m < n:
-        raise InvalidInputError(
-            f"an ideal design needs 1 <= m < n (a redundant arm), got a {m} x {n} Jacobian"
-        )
-    if random_starts < 0:
-        raise InvalidInputError(f"random_starts must be >= 0, got {random_starts}")
     U, s, Vt = np.linalg.svd(J, full_matrices=True)
     if s[0] == 0:
         raise InvalidInputError("the Jacobian is zero: the arm does not move the task at all")

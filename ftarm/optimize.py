@@ -661,9 +661,7 @@ def optimize_pose(
     span = arm.kin.upper - arm.kin.lower
     lower, upper = problem.lower, problem.upper
     if hopeless is not None and target_arr is None:
-        q0 = _default_pose(arm)
-        inside = bool(np.all((q0 >= lower) & (q0 <= upper)))
-        q0 = q0 if inside and active.passes(q0) else _first_clear(problem, seed)
+        q0 = _idle_pose(problem, seed)
         return _no_search(problem, q0, hopeless, structure, started, effort, seed)
     fallback = _first_clear(problem, seed) if target_arr is None else None
 
@@ -675,20 +673,7 @@ def optimize_pose(
             assert fallback is not None
             seeds = [fallback]
     else:
-        tries = max(4 * starts, 32)
-        Q = points.draw(tries, lower, upper)
-        found = _ik_seeds(problem, Q)
-        if not found:
-            clear = "" if active.clearance is None else " and is clear of the arm and its cell"
-            raise NoFeasiblePoseError(
-                f"no pose of {arm.name} within its joint limits puts the tip at the target "
-                f"{target_arr.tolist()}{clear} (tried {tries} inverse-kinematics starts); check "
-                "that it is within reach and in the world frame [m, rad]",
-                tried=tries,
-                clearance=active.options.clearance if active.clearance is not None else 0.0,
-            )
-        if progress is not None:
-            progress("global", tries, tries)
+        found, tries = _target_seeds(problem, points, starts, progress)
         if hopeless is not None:
             return _no_search(problem, found[0], hopeless, structure, started, effort, seed, tries)
         Qf = np.array(found)
@@ -696,18 +681,7 @@ def optimize_pose(
         seeds = _distinct_best(Qf, vals, starts, span, None)
         samples = tries
 
-    best: tuple[NDArray[np.float64], float, Any] | None = None
-    reached = []
-    with serial():  # one pose at a time: thread pools cost more than they give
-        for i, q0 in enumerate(seeds):
-            q, value, res = _local(problem, q0)
-            reached.append(value)
-            if best is None or value > best[1]:
-                best = (q, value, res)
-            if progress is not None:
-                progress("local", i + 1, len(seeds))
-    assert best is not None
-    q, value, res = best
+    (q, value, res), reached = _local_runs(problem, seeds, progress)
     vals_q = problem.values(q)
     value = float(np.min(vals_q))
     violation = [
@@ -716,14 +690,9 @@ def optimize_pose(
     ]
     if problem.clearance is not None:
         violation.append(float(max(0.0, -np.min(problem.clearance.evaluate(q)[0]))))
-    tip_error: tuple[float, ...] | None = None
+    tip_error = _tip_error(problem, q)
     if target_arr is not None:
-        r = problem.tip_residual(q)
-        violation.append(float(np.max(np.abs(r))))
-        R, p = arm.tip_pose(q)
-        tip_error = (float(np.linalg.norm(p - target_arr[:3])),)
-        if problem.target_rotation is not None:
-            tip_error += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
+        violation.append(float(np.max(np.abs(problem.tip_residual(q)))))
     optimality, active_subsets = _optimality(problem, q, value)
     seconds = time.perf_counter() - started
 
@@ -760,6 +729,70 @@ def optimize_pose(
     )
 
 
+def _target_seeds(
+    problem: _Problem, points: SobolPoints, starts: int, progress: ProgressCallback | None
+) -> tuple[list[NDArray[np.float64]], int]:
+    """Inverse-kinematics seeds that put the tip at the target, and the starts tried.
+
+    Raises:
+        NoFeasiblePoseError: when none does (and is clear, with a clearance).
+    """
+    arm, active, target = problem.arm, problem.active, problem.target
+    assert target is not None
+    tries = max(4 * starts, 32)
+    found = _ik_seeds(problem, points.draw(tries, problem.lower, problem.upper))
+    if not found:
+        clear = "" if active.clearance is None else " and is clear of the arm and its cell"
+        raise NoFeasiblePoseError(
+            f"no pose of {arm.name} within its joint limits puts the tip at the target "
+            f"{target.tolist()}{clear} (tried {tries} inverse-kinematics starts); check "
+            "that it is within reach and in the world frame [m, rad]",
+            tried=tries,
+            clearance=active.options.clearance if active.clearance is not None else 0.0,
+        )
+    if progress is not None:
+        progress("global", tries, tries)
+    return found, tries
+
+
+def _local_runs(
+    problem: _Problem, seeds: list[NDArray[np.float64]], progress: ProgressCallback | None
+) -> tuple[tuple[NDArray[np.float64], float, Any], list[float]]:
+    """The local search from every seed: the best ``(q, value, scipy result)`` and every
+    value reached."""
+    best: tuple[NDArray[np.float64], float, Any] | None = None
+    reached = []
+    with serial():  # one pose at a time: thread pools cost more than they give
+        for i, q0 in enumerate(seeds):
+            q, value, res = _local(problem, q0)
+            reached.append(value)
+            if best is None or value > best[1]:
+                best = (q, value, res)
+            if progress is not None:
+                progress("local", i + 1, len(seeds))
+    assert best is not None
+    return best, reached
+
+
+def _tip_error(problem: _Problem, q: NDArray[np.float64]) -> tuple[float, ...] | None:
+    """Distance [m] (and, for a held orientation, angle [rad]) from the tip to the target."""
+    if problem.target is None:
+        return None
+    R, p = problem.arm.tip_pose(q)
+    out: tuple[float, ...] = (float(np.linalg.norm(p - problem.target[:3])),)
+    if problem.target_rotation is not None:
+        out += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
+    return out
+
+
+def _idle_pose(problem: _Problem, seed: int) -> NDArray[np.float64]:
+    """The pose a search that is not run returns: the default pose when it is usable, else
+    the first clear sampled pose."""
+    q0 = _default_pose(problem.arm)
+    inside = bool(np.all((q0 >= problem.lower) & (q0 <= problem.upper)))
+    return q0 if inside and problem.active.passes(q0) else _first_clear(problem, seed)
+
+
 def _hopeless(arm: Arm, structure: Structure, failures: int) -> str | None:
     """Why the objective is 0 at every pose (so no search can help), or ``None``."""
     if structure.intolerant:
@@ -791,14 +824,10 @@ def _no_search(
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets, method="compiled")
     confirmed = float(np.min(problem.objective.confirm(J, ft)))
-    tip_error: tuple[float, ...] | None = None
+    tip_error = _tip_error(problem, q)
     residual = 0.0
     if problem.target is not None:
         residual = float(np.max(np.abs(problem.tip_residual(q))))
-        R, p = arm.tip_pose(q)
-        tip_error = (float(np.linalg.norm(p - problem.target[:3])),)
-        if problem.target_rotation is not None:
-            tip_error += (float(np.linalg.norm(pin.log3(problem.target_rotation.T @ R))),)
     zero = np.flatnonzero(np.asarray(problem.objective.values(ft)) <= 1e-6)
     return PoseResult(
         info=arm.info(),

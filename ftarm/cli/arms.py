@@ -435,9 +435,7 @@ def _audit_workspace(
             [[k, f"{100 * v:.1f} %"] for k, v in shares.items()],
         )
     )
-    if result.structure is not None and result.structure.intolerant:
-        click.echo("")
-        echo_structure(result.structure)
+    echo_structure(result.structure, blank_line=True)
     if out is not None:
         click.echo(f"\nwrote {table_path} and {png_path}")
 

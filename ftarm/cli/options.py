@@ -198,10 +198,12 @@ def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) 
     return arm.check_q(arm.pose(name), within_limits=not allow), f"pose {name!r}"
 
 
-def echo_structure(structure: Any) -> None:
+def echo_structure(structure: Any, *, blank_line: bool = False) -> None:
     """Print the structural finding (:mod:`ftarm.structure`) when a joint's failure leaves
-    the task singular at every pose."""
+    the task singular at every pose (after a blank line with ``blank_line``)."""
     if structure is not None and structure.intolerant:
+        if blank_line:
+            click.echo("")
         names = ", ".join(structure.structurally_intolerant)
         click.echo(f"structurally intolerant: {names}: {structure.explanation}")
 
