@@ -11,7 +11,9 @@ noise; the finding that matters is the architecture's.
 deficient on a set of poses of positive measure it is rank deficient everywhere; and if it
 has full rank somewhere, the poses where it does not form a set of measure zero, which
 random samples miss. ftarm measures :math:`{}^f\sigma_m / \sigma_1` at
-:data:`STRUCTURE_SAMPLES` scrambled Sobol poses within the joint limits and calls joint f
+:data:`STRUCTURE_SAMPLES` scrambled Sobol poses within the joint limits (uniform random poses
+from NumPy for the one-pose commands, which then load neither SciPy's statistics nor the
+compiled kernels: any sample of positive density will do) and calls joint f
 *structurally intolerant* when the largest value stays at most :data:`STRUCTURE_RTOL`. That
 tolerance is far above rounding (values of a correctly written S-R-S model are exactly 0, and
 those of a URDF that writes pi/2 as 1.57079632679 are about 1e-12), it covers URDFs whose
@@ -38,14 +40,14 @@ from ftarm._kernels import Method
 from ftarm.arm import Arm
 from ftarm.measures import fault_tolerance
 
-#: Sobol poses sampled by the structural test.
+#: Poses sampled by the structural test.
 STRUCTURE_SAMPLES = 2048
 
 #: A joint is structurally intolerant when its f_sigma_m / sigma_1 stays at most this at every
 #: sampled pose; the healthy arm "never spans the task" when sigma_m / sigma_1 does.
 STRUCTURE_RTOL = 1e-6
 
-#: Seed of the structural test's Sobol sequence (fixed: the finding belongs to the arm).
+#: Seed of the structural test's samples (fixed: the finding belongs to the arm).
 STRUCTURE_SEED = 0
 
 #: Poses at which the geometric explanation must hold.
@@ -344,16 +346,18 @@ def structural_check(
         samples: Sobol poses within the joint limits.
         seed: Seed of the Sobol scrambling.
         rtol: Relative tolerance of ``sigma_1`` (see :data:`STRUCTURE_RTOL`).
-        method: How the Jacobians and measures are computed (:data:`ftarm._kernels.Method`):
-            ``"direct"`` (Pinocchio and NumPy, about 0.2 s) spares a one-pose command loading
-            and compiling the kernels; ``"auto"`` uses them (about 0.04 s once loaded). The
-            answer is the same either way.
+        method: How the poses are drawn and measured (:data:`ftarm._kernels.Method`):
+            ``"direct"`` draws uniform random poses with NumPy and measures them with
+            Pinocchio and NumPy (about 0.2 s), which spares a one-pose command loading SciPy's
+            statistics and the compiled kernels (about 1 s); otherwise scrambled Sobol poses
+            and the kernels (about 0.05 s once loaded). The joints found and their
+            explanations are the same; ``max_locked_ratio`` is a maximum over other poses.
 
     Returns:
-        The :class:`Structure`. Results are cached per arm model, task and parameters (not
-        ``method``).
+        The :class:`Structure`. Results are cached per arm model, task, parameters and kind
+        of sample (``"direct"`` or not).
     """
-    key = (id(arm.kin), arm.task.rows, arm.task.length, samples, seed, rtol)
+    key = (id(arm.kin), arm.task.rows, arm.task.length, samples, seed, rtol, method == "direct")
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is arm.kin:
         return hit[1]
@@ -376,7 +380,11 @@ def _check(arm: Arm, samples: int, seed: int, rtol: float, method: Method) -> St
 
     if n <= m:
         return result(0, True, np.zeros(n), (), [])
-    Q = arm.sample(samples, seed)
+    if method == "direct":
+        rng = np.random.default_rng(seed)
+        Q = rng.uniform(arm.kin.lower, arm.kin.upper, (samples, n))
+    else:
+        Q = arm.sample(samples, seed)
     J = arm.jacobians(Q, method=method)
     ft = fault_tolerance(J, method=method)
     s1 = ft.sigma[:, :1]

@@ -118,17 +118,19 @@ def test_check_is_cached_per_arm_and_task() -> None:
 
 @pytest.mark.parametrize("name", ["srs_7r", "panda"])
 def test_direct_and_compiled_give_the_same_answer(name: str) -> None:
-    """The one-pose commands run the check without the kernels; the answer is the same."""
-    from ftarm.structure import STRUCTURE_RTOL, STRUCTURE_SAMPLES, STRUCTURE_SEED, _check
-
+    """The one-pose commands run the check on NumPy's random poses without the kernels; the
+    joints found and the explanation are those of the Sobol poses and the kernels."""
     arm = load_arm(name)
-    args = (arm, STRUCTURE_SAMPLES, STRUCTURE_SEED, STRUCTURE_RTOL)
-    direct, compiled = _check(*args, "direct"), _check(*args, "compiled")
+    direct, compiled = structural_check(arm, method="direct"), structural_check(arm)
+    assert direct is not compiled  # cached apart
     assert direct.structurally_intolerant == compiled.structurally_intolerant
     assert direct.explanation == compiled.explanation
-    np.testing.assert_allclose(
-        direct.max_locked_ratio, compiled.max_locked_ratio, rtol=1e-9, atol=1e-12
-    )
+    # Maxima of the same continuous function over two samples of 2048 poses: close, and
+    # both 0 or both far above the tolerance.
+    np.testing.assert_allclose(direct.max_locked_ratio, compiled.max_locked_ratio, rtol=0.25)
+    healthy = np.ones(arm.n, bool)
+    healthy[list(compiled.intolerant)] = False
+    assert np.all(direct.max_locked_ratio[healthy] > 1e3 * STRUCTURE_RTOL)
 
 
 # --------------------------------------------------------------------------------------------
