@@ -1,7 +1,7 @@
 """Benchmark of the pose search (issue 4's numbers), side by side in one run.
 
 Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-reference]
-                                   [--only-scaling]
+                                   [--only-scaling] [--only-structural]
 
 1. The planar 3R with sqrt(3) : sqrt(3) : 1 links reaches efficiency 1 (objective index).
 2. `ftarm optimize panda` with defaults (the constrained search: 10 mm clear of itself and of
@@ -22,6 +22,10 @@ Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-
    (axes cycling z, y, x; 0.8 m of links; no collision geometry): its time must grow at most
    about linearly with n, n = 40 taking at most 8 times as long as n = 7, side by side in one
    run.
+7. The S-R-S arm `srs_7r` (structurally intolerant to its elbow in the 6-D task):
+   `ftarm optimize srs_7r` and `ftarm audit srs_7r`, end to end, must name joint4 with value
+   exactly 0 (no search) in <= 10 s each; `ftarm optimize srs_7r --task position` still
+   searches and finds a positive worst case.
 """
 
 from __future__ import annotations
@@ -127,6 +131,41 @@ def scaling() -> bool:
     return passed
 
 
+def _ftarm(*args: str) -> tuple[dict, float]:
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "ftarm", *args, "--json"], check=True, capture_output=True, text=True
+    )
+    return json.loads(out.stdout), time.perf_counter() - t0
+
+
+def structural() -> bool:
+    """Item 7: the structural finding is reported at once, with value exactly 0."""
+    print("7. srs_7r, end to end (the elbow joint4 is structurally intolerant in the pose task):")
+    ok = True
+    for command in (("optimize", "srs_7r"), ("audit", "srs_7r")):
+        payload, seconds = _ftarm(*command)
+        value = payload["value"] if command[0] == "optimize" else payload["worst_case"]
+        named = payload["structurally_intolerant"] == ["joint4"]
+        passed = named and value == 0.0 and seconds <= 10
+        if command[0] == "optimize":
+            passed &= payload["convergence"]["status"] == -1
+        print(
+            f"   ftarm {' '.join(command)}: structurally intolerant "
+            f"{payload['structurally_intolerant']}, value {value!r}, {seconds:.2f} s "
+            f"(bar: joint4, exactly 0, <= 10 s) {'PASS' if passed else 'FAIL'}"
+        )
+        ok &= passed
+    payload, seconds = _ftarm("optimize", "srs_7r", "--task", "position")
+    passed = payload["structurally_intolerant"] == [] and payload["value"] > 0.1
+    print(
+        f"   ftarm optimize srs_7r --task position: worst case {payload['value']:.6f} in "
+        f"{seconds:.2f} s ({payload['convergence']['local_runs']} local runs; bar: searched, "
+        f"> 0.1) {'PASS' if passed else 'FAIL'}"
+    )
+    return ok and passed
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--factor", type=float, default=100.0, help="Reference effort factor.")
@@ -135,7 +174,12 @@ def main() -> int:
     )
     parser.add_argument("--skip-reference", action="store_true", help="Skip the long runs.")
     parser.add_argument("--only-scaling", action="store_true", help="Run item 6 only.")
+    parser.add_argument("--only-structural", action="store_true", help="Run item 7 only.")
     args = parser.parse_args()
+    if args.only_structural:
+        ok = structural()
+        print("all bars met" if ok else "SOME BARS MISSED")
+        return 0 if ok else 1
     if args.only_scaling:
         ok = scaling()
         print("all bars met" if ok else "SOME BARS MISSED")
@@ -238,6 +282,7 @@ def main() -> int:
         if label.endswith("defaults"):
             ok &= ratio >= 10
     ok &= scaling()
+    ok &= structural()
     print("all bars met" if ok else "SOME BARS MISSED")
     return 0 if ok else 1
 
