@@ -27,12 +27,14 @@ from ftarm.exceptions import (
     InvalidInputError,
     JointNotFoundError,
     LimitMarginError,
+    LockRangeError,
     ModelError,
     NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
     OutputExistsError,
     OutsideLimitsError,
+    PathNotFollowedError,
     RobotNotFoundError,
     TooManyCellsError,
     TooManySubsetsError,
@@ -56,6 +58,8 @@ if TYPE_CHECKING:
     from ftarm.givens import GivensDesign, givens_design
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.optimize import PoseResult, optimize_pose
+    from ftarm.plan import PlanResult, circle_path, line_path, plan_motion
+    from ftarm.reach import ReachResult, reach_targets
     from ftarm.registry import robot_names
     from ftarm.synthesis import SynthesizedArm, synthesize
     from ftarm.tasks import TaskSpace, resolve_task
@@ -99,6 +103,12 @@ _LAZY = {
     "resolve_task": "ftarm.tasks",
     "WorkMap": "ftarm.workmap",
     "fault_tolerance_map": "ftarm.workmap",
+    "PlanResult": "ftarm.plan",
+    "circle_path": "ftarm.plan",
+    "line_path": "ftarm.plan",
+    "plan_motion": "ftarm.plan",
+    "ReachResult": "ftarm.reach",
+    "reach_targets": "ftarm.reach",
 }
 
 
@@ -137,14 +147,18 @@ __all__ = [
     "InvalidInputError",
     "JointNotFoundError",
     "LimitMarginError",
+    "LockRangeError",
     "ModelError",
     "NoFeasiblePoseError",
     "NotOrthogonalError",
     "OutputError",
     "OutputExistsError",
     "OutsideLimitsError",
+    "PathNotFollowedError",
+    "PlanResult",
     "PoseAudit",
     "PoseResult",
+    "ReachResult",
     "RobotNotFoundError",
     "SynthesizedArm",
     "TaskSpace",
@@ -158,15 +172,19 @@ __all__ = [
     "audit_pose",
     "audit_trajectory",
     "audit_workspace",
+    "circle_path",
     "compare_with_ideal",
     "fault_tolerance",
     "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
+    "line_path",
     "load_arm",
     "load_cell",
     "open_executor",
     "optimize_pose",
+    "plan_motion",
+    "reach_targets",
     "resolve_task",
     "robot_names",
     "synthesize",

@@ -48,6 +48,12 @@ NOT_RUN = {
     "of an earlier command; test_workmap draws the map of the issue's command",
     "ftarm audit panda --samples 100000000 --scheduler tls://scheduler.example.org:8786": "needs "
     "a running TLS cluster; test_executor starts dask scheduler and dask worker itself",
+    "ftarm reach panda --region 0.3:0.6,-0.15:0.15,0.2:0.5 --cell-size 0.05 --out reach/": "216 "
+    "targets in the cell (a minute on a loaded machine); scripts/bench_reach.py times it, "
+    "test_cli_reach runs regions",
+    "ftarm show panda --plan plan/panda_plan.json --fail panda_joint4 --at-time 3 --html "
+    "recovery.html": "needs the JSON of an earlier command; test_viewer_plan plays a plan and a "
+    "failure",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
@@ -128,6 +134,13 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
         "position = [0.55, 0, 0.05]\n",
         encoding="utf-8",
     )
+    (tmp_path / "targets.csv").write_text(
+        "x,y,z\n0.45,0.0,0.4\n0.5,0.1,0.3\n0.3,-0.2,0.6\n", encoding="utf-8"
+    )
+    planar = ftarm.load_arm("planar_4r")
+    _, tip = planar.tip_pose(np.array([0.2, 0.8, 0.6, 0.5]))
+    steps = [f"{0.1 * k:.1f},{tip[0] + 0.005 * k:.6f},{tip[1]:.6f}" for k in range(11)]
+    (tmp_path / "path.csv").write_text("t,x,y\n" + "\n".join(steps) + "\n", encoding="utf-8")
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
