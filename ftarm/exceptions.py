@@ -237,7 +237,7 @@ class PathNotFollowedError(InvalidInputError):
         target: tuple[float, ...],
         error: float,
     ) -> None:
-        where = "its first point" if waypoint == 0 else f"waypoint {waypoint} of {waypoints - 1}"
+        where = "its first point" if waypoint == 0 else f"waypoint {waypoint + 1} of {waypoints}"
         goal = ", ".join(f"{v:.4g}" for v in target)
         super().__init__(
             f"the healthy arm cannot follow the path: at {where} (t = {time:g} s, target "

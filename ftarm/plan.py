@@ -80,7 +80,7 @@ class TipPath:
         if not np.all(np.diff(self.time) > 0):
             k = int(np.flatnonzero(np.diff(self.time) <= 0)[0]) + 1
             raise InvalidInputError(
-                f"the path's times must increase; waypoint {k} is at {self.time[k]:g} s, after "
+                f"the path's times must increase; waypoint {k + 1} is at {self.time[k]:g} s, after "
                 f"{self.time[k - 1]:g} s"
             )
 

@@ -132,11 +132,13 @@ def reach_figure(
     _legend(fig, axes[0], cats, names)
     _stranding_bars(axes[-1], result)
     share = result.tolerant_share
+    narrowed = [f"{r.name} {r.lower:.2f}:{r.upper:.2f}" for r in result.ranges if r.narrowed]
     fig.suptitle(
         f"{result.info['robot']}, task {result.info['task']}: {result.tolerant_count} of "
         f"{result.reachable_count} reachable targets failure tolerant"
         + ("" if share is None else f" ({100 * share:.1f} %)")
-        + "; any joint locked anywhere in its lock range",
+        + "; any joint locked anywhere in its lock range"
+        + (f" (narrowed: {', '.join(narrowed)})" if narrowed else " (its limits)"),
         fontsize=10,
     )
     return _finish(fig, True, path, force)

@@ -94,7 +94,7 @@ def test_a_path_out_of_reach_says_where_it_fails() -> None:
     q0 = np.array([0.0, 0.3, 0.3])
     _, p = arm.tip_pose(q0)
     path = line_path(arm, p + np.array([0.6, 0, 0]), 1.2, waypoints=25)  # runs out to r = 1.55 m
-    with pytest.raises(PathNotFollowedError, match=r"at waypoint \d+ of 24") as err:
+    with pytest.raises(PathNotFollowedError, match=r"at waypoint \d+ of 25") as err:
         plan_motion(arm, path, q0, constraints=UNCONSTRAINED)
     assert 0 < err.value.waypoint < 24 and err.value.error > 1e-4
     assert "--" not in str(err.value)
