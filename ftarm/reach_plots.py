@@ -88,17 +88,8 @@ def reach_figure(
     names = result.info["joint_names"]
     cats = categories(result)
     rgba = _rgba(cats, len(names))
-    pts = np.array([t.target for t in result.targets]).reshape(len(result.targets), -1)
     linear = [c for c in result.columns if c in ("x", "y", "z")]
-    grid = result.grid
-    if grid is not None and len(grid.shape) == 3:
-        nz = grid.shape[2]
-        levels = sorted({round(float(v)) for v in np.linspace(0, nz - 1, min(nz, MAX_SLICES))})
-        panels = len(levels) + 2
-    elif grid is not None or len(linear) < 3:
-        levels, panels = [], 2
-    else:
-        levels, panels = [], 3
+    levels, panels = _panels(result, linear)
     cols = min(panels, 4)
     rows = -(-panels // cols)
     fig = _new_figure((3.7 * cols, 3.6 * rows + 0.5))
@@ -106,42 +97,70 @@ def reach_figure(
     for ax in axes[panels:]:
         ax.set_visible(False)
     axes = axes[:panels]
-    if grid is not None and len(grid.shape) == 3:
-        image = rgba.reshape(*grid.shape, 4)
-        for ax, k in zip(axes, levels, strict=False):
-            _slice(ax, image[:, :, k], grid.lower[:2], grid.cell_size, ("x", "y"))
-            ax.set_title(f"z = {grid.lower[2] + (k + 0.5) * grid.cell_size:.3f} m", fontsize=9)
-        j = int(
-            np.argmin(np.abs(grid.lower[1] + (np.arange(grid.shape[1]) + 0.5) * grid.cell_size))
-        )
-        ax = axes[len(levels)]
-        _slice(ax, image[:, j, :], (grid.lower[0], grid.lower[2]), grid.cell_size, ("x", "z"))
-        ax.set_title(f"y = {grid.lower[1] + (j + 0.5) * grid.cell_size:.3f} m", fontsize=9)
-    elif grid is not None:
-        image = rgba.reshape(*grid.shape, 4)
-        _slice(axes[0], image, grid.lower, grid.cell_size, tuple(linear))
+    if result.grid is not None:
+        _draw_region(axes, result.grid, rgba, levels, linear)
     else:
-        pairs = [(0, 1)] if len(linear) < 3 else [(0, 1), (0, 2)]
-        for ax, (a, b) in zip(axes, pairs, strict=False):
-            order = np.argsort(pts[:, 3 - a - b]) if len(linear) == 3 else np.arange(len(pts))
-            ax.scatter(pts[order, a], pts[order, b], c=rgba[order], s=18, edgecolors="0.4", lw=0.3)
-            ax.set_xlabel(f"{linear[a]} (m)")
-            ax.set_ylabel(f"{linear[b]} (m)")
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.set_title(f"targets, {linear[a]}-{linear[b]} plane", fontsize=9)
+        pts = np.array([t.target for t in result.targets]).reshape(len(result.targets), -1)
+        _draw_points(axes, pts, rgba, linear)
     _legend(fig, axes[0], cats, names)
     _stranding_bars(axes[-1], result)
+    fig.suptitle(_reach_title(result), fontsize=10)
+    return _finish(fig, True, path, force)
+
+
+def _panels(result: ReachResult, linear: list[str]) -> tuple[list[int], int]:
+    """The slice heights of a 3-D region (grid indices) and the number of panels."""
+    grid = result.grid
+    if grid is not None and len(grid.shape) == 3:
+        nz = grid.shape[2]
+        levels = sorted({round(float(v)) for v in np.linspace(0, nz - 1, min(nz, MAX_SLICES))})
+        return levels, len(levels) + 2
+    if grid is not None or len(linear) < 3:
+        return [], 2
+    return [], 3
+
+
+def _draw_region(
+    axes: list[Any], grid: Any, rgba: Any, levels: list[int], linear: list[str]
+) -> None:
+    """A region's cells: horizontal slices at ``levels`` and an x-z slice through the base's
+    axis (3-D), or the one plane (2-D)."""
+    image = rgba.reshape(*grid.shape, 4)
+    if len(grid.shape) != 3:
+        _slice(axes[0], image, grid.lower, grid.cell_size, tuple(linear))
+        return
+    for ax, k in zip(axes, levels, strict=False):
+        _slice(ax, image[:, :, k], grid.lower[:2], grid.cell_size, ("x", "y"))
+        ax.set_title(f"z = {grid.lower[2] + (k + 0.5) * grid.cell_size:.3f} m", fontsize=9)
+    j = int(np.argmin(np.abs(grid.lower[1] + (np.arange(grid.shape[1]) + 0.5) * grid.cell_size)))
+    ax = axes[len(levels)]
+    _slice(ax, image[:, j, :], (grid.lower[0], grid.lower[2]), grid.cell_size, ("x", "z"))
+    ax.set_title(f"y = {grid.lower[1] + (j + 0.5) * grid.cell_size:.3f} m", fontsize=9)
+
+
+def _draw_points(axes: list[Any], pts: Any, rgba: Any, linear: list[str]) -> None:
+    """Targets off a grid as points in the x-y (and x-z) plane, the far ones drawn first."""
+    pairs = [(0, 1)] if len(linear) < 3 else [(0, 1), (0, 2)]
+    for ax, (a, b) in zip(axes, pairs, strict=False):
+        order = np.argsort(pts[:, 3 - a - b]) if len(linear) == 3 else np.arange(len(pts))
+        ax.scatter(pts[order, a], pts[order, b], c=rgba[order], s=18, edgecolors="0.4", lw=0.3)
+        ax.set_xlabel(f"{linear[a]} (m)")
+        ax.set_ylabel(f"{linear[b]} (m)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"targets, {linear[a]}-{linear[b]} plane", fontsize=9)
+
+
+def _reach_title(result: ReachResult) -> str:
+    """The figure's title: the failure-tolerant share and the narrowed lock ranges."""
     share = result.tolerant_share
     narrowed = [f"{r.name} {r.lower:.2f}:{r.upper:.2f}" for r in result.ranges if r.narrowed]
-    fig.suptitle(
+    return (
         f"{result.info['robot']}, task {result.info['task']}: {result.tolerant_count} of "
         f"{result.reachable_count} reachable targets failure tolerant"
         + ("" if share is None else f" ({100 * share:.1f} %)")
         + "; any joint locked anywhere in its lock range"
-        + (f" (narrowed: {', '.join(narrowed)})" if narrowed else " (its limits)"),
-        fontsize=10,
+        + (f" (narrowed: {', '.join(narrowed)})" if narrowed else " (its limits)")
     )
-    return _finish(fig, True, path, force)
 
 
 def _slice(

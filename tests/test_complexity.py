@@ -28,9 +28,7 @@ ALLOWED: dict[str, int] = {
     "ftarm/_kernels/dls.py:dls_steps": 17,
     "ftarm/audit.py:read_trajectory": 27,
     "ftarm/cli/arms.py:_audit_workspace": 17,
-    "ftarm/cli/reach.py:_targets": 18,
     "ftarm/optimize.py:optimize_pose": 21,
-    "ftarm/reach_plots.py:reach_figure": 18,
 }
 
 

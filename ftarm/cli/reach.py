@@ -277,7 +277,7 @@ def _targets(
     import numpy as np
 
     from ftarm.ik import goal_columns
-    from ftarm.targets import Grid, header_task, parse_region, read_rows, read_targets
+    from ftarm.targets import header_task, read_rows, read_targets
 
     if targets_path is not None:
         header, _ = read_rows(targets_path, "targets file")
@@ -286,30 +286,10 @@ def _targets(
         _check_columns(arm, rows, targets_path)
         values, _ = read_targets(targets_path, goal_columns(arm.task))
         return arm, values, None, None, "file"
-    rpy = None
-    if orientation is not None:
-        rpy = _floats(orientation, "--orientation")
-        if len(rpy) != 3:
-            raise click.BadParameter(
-                f"give three numbers roll,pitch,yaw [rad], got {orientation!r}",
-                param_hint="'--orientation'",
-            )
+    rpy = _orientation(orientation)
     if region is not None:
-        lower, upper = parse_region(region)
-        dims = "x,y" if len(lower) == 2 else "x,y,z"
-        if rpy is not None and len(lower) == 2:
-            raise click.UsageError("--orientation needs a 3-D region x0:x1,y0:y1,z0:z1")
-        arm = _task_of(arm, ref, dims + (",wx,wy,wz" if rpy else ""), "region")
-        linear = [c for c in goal_columns(arm.task) if c in ("x", "y", "z")]
-        if linear != dims.split(","):
-            raise click.UsageError(
-                f"a {len(lower)}-D region gives targets {dims}, but task {arm.task.name} needs "
-                f"{', '.join(goal_columns(arm.task))}"
-            )
-        grid = Grid.over(lower, upper, cell_size, max_cells=max_cells)
-        centres = grid.centres
-        guesses = None
-        source = "region"
+        arm, centres, grid = _region_targets(arm, ref, region, cell_size, rpy, max_cells)
+        guesses, source = None, "region"
     else:
         from ftarm.workmap import read_map_csv
 
@@ -325,6 +305,41 @@ def _targets(
         )
     values = centres if rpy is None else np.hstack([centres, np.tile(rpy, (len(centres), 1))])
     return arm, values, guesses, grid, source
+
+
+def _orientation(orientation: str | None) -> Any:
+    """The roll, pitch, yaw of --orientation [rad], or ``None``."""
+    if orientation is None:
+        return None
+    rpy = _floats(orientation, "--orientation")
+    if len(rpy) != 3:
+        raise click.BadParameter(
+            f"give three numbers roll,pitch,yaw [rad], got {orientation!r}",
+            param_hint="'--orientation'",
+        )
+    return rpy
+
+
+def _region_targets(
+    arm: Any, ref: RobotRef, region: str, cell_size: float, rpy: Any, max_cells: int
+) -> tuple[Any, Any, Any]:
+    """The arm in the region's task, the centres of its cells and its grid."""
+    from ftarm.ik import goal_columns
+    from ftarm.targets import Grid, parse_region
+
+    lower, upper = parse_region(region)
+    dims = "x,y" if len(lower) == 2 else "x,y,z"
+    if rpy is not None and len(lower) == 2:
+        raise click.UsageError("--orientation needs a 3-D region x0:x1,y0:y1,z0:z1")
+    arm = _task_of(arm, ref, dims + (",wx,wy,wz" if rpy else ""), "region")
+    linear = [c for c in goal_columns(arm.task) if c in ("x", "y", "z")]
+    if linear != dims.split(","):
+        raise click.UsageError(
+            f"a {len(lower)}-D region gives targets {dims}, but task {arm.task.name} needs "
+            f"{', '.join(goal_columns(arm.task))}"
+        )
+    grid = Grid.over(lower, upper, cell_size, max_cells=max_cells)
+    return arm, grid.centres, grid
 
 
 def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:
