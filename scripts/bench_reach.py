@@ -1,6 +1,7 @@
 """Benchmark of reach after a lock and of plan (issue 12's figures), side by side in one run.
 
-Run: python scripts/bench_reach.py [--skip-region] [--skip-plain] [--skip-plan] [--skip-path]
+Run: python scripts/bench_reach.py [--skip-verdicts] [--skip-region] [--skip-plain] [--skip-plan]
+                                   [--skip-path]
                                    [--figures docs/img]
 
 1. Verdicts per second: ``reach_targets`` on the 5 cm cell centres of the region
@@ -20,7 +21,9 @@ Run: python scripts/bench_reach.py [--skip-region] [--skip-plain] [--skip-plan] 
    kinematics of every waypoint from 64 Sobol starts, plus the poses of both motions, and the
    path through them that maximises the smallest worst case (dynamic programming over the
    waypoints, each joint moving at most 1.5 times the largest step of the two motions between
-   waypoints, so that it stays one continuous motion).
+   waypoints, so that it stays one continuous motion). It says how many of the optimum's
+   poses are sampled ones (not poses of the two motions), and how many sampled poses could
+   be reached at all under the step bound.
 
 With ``--figures DIR``, items 3 and 4 (the region with ``--lock-range panda_joint4=-2.5:-1.5``)
 also write ``DIR/reach_panda.png`` and ``DIR/plan_panda.png``, the README's figures.
@@ -98,6 +101,7 @@ def plain_reach(arm, targets, angles: int, starts: int, tol: float):  # type: ig
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--skip-verdicts", action="store_true", help="Skip item 1.")
     parser.add_argument("--skip-region", action="store_true", help="Skip item 3.")
     parser.add_argument("--skip-plain", action="store_true", help="Skip item 2.")
     parser.add_argument("--skip-plan", action="store_true", help="Skip item 4.")
@@ -109,7 +113,10 @@ def main() -> int:
     targets = grid.centres
     reach_targets(arm, targets[:2], constraints=UNCONSTRAINED)  # compile / load the kernels
 
-    for label, constraints in (("no collisions", UNCONSTRAINED), ("default cell", None)):
+    verdict_runs = (
+        () if args.skip_verdicts else (("no collisions", UNCONSTRAINED), ("default cell", None))
+    )
+    for label, constraints in verdict_runs:
         result, wall, cpu = _timed(reach_targets, arm, targets, constraints=constraints)
         v = _verdicts(result)
         grid_v = len(targets) * arm.n * result.settings.angles
@@ -196,12 +203,14 @@ def main() -> int:
 
     if not args.skip_path:
         for task, size in (("pose", 0.05), ("position", 0.1)):
-            g, m, dp, seconds = whole_path(task, size)
+            g, m, dp, seconds, used = whole_path(task, size)
             print(
                 f"5. panda {task} circle of {size:g} m, smallest (mean) worst case: planned "
                 f"{g.min():.4f} ({g.mean():.4f}) in {seconds[0]:.1f} s, minimum norm "
                 f"{m.min():.4f} ({m.mean():.4f}), whole-path optimum over the sampled poses "
-                f"{dp.min():.4f} ({dp.mean():.4f}) in {seconds[1]:.1f} s"
+                f"{dp.min():.4f} ({dp.mean():.4f}) in {seconds[1]:.1f} s; sampled poses on it: "
+                f"{used[0]} of {len(dp)}, sampled poses reachable under the step bound: "
+                f"{used[1]} of {used[2]}"
             )
     return 0
 
@@ -260,23 +269,29 @@ def whole_path(task: str, size: float, starts: int = 64):  # type: ignore[no-unt
     ws = np.split(w, np.cumsum([len(n) for n in layers])[:-1])
     largest = max(float(np.abs(np.diff(Q, axis=0)).max()) for Q in (G, M))
     best, back = ws[0].copy(), []
+    reachable = 0
     for k in range(1, N):
         step = np.abs(layers[k][:, None, :] - layers[k - 1][None, :, :]).max(axis=2)
         value = np.where(step <= 1.5 * largest, np.minimum(best[None, :], ws[k][:, None]), -1.0)
         back.append(np.argmax(value, axis=1))
         best = value[np.arange(len(layers[k])), back[-1]]
+        reachable += int(np.sum(best[2:] > -1.0))
     i = int(np.argmax(best))
     chosen = [i]
     for k in range(N - 1, 0, -1):
         i = int(back[k - 1][i])
         chosen.append(i)
-    P = np.array([layers[k][j] for k, j in enumerate(chosen[::-1])])
+    order = chosen[::-1]
+    P = np.array([layers[k][j] for k, j in enumerate(order)])
+    sampled_on_path = sum(1 for k, j in enumerate(order) if k > 0 and j >= 2)
+    sampled = sum(len(n) - 2 for n in layers[1:])
     t3 = time.perf_counter()
     return (
         _worst_cases(arm, G)[0],
         _worst_cases(arm, M)[0],
         _worst_cases(arm, P)[0],
         (t1 - t0, t3 - t2),
+        (sampled_on_path, reachable, sampled),
     )
 
 
