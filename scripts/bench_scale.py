@@ -2,7 +2,7 @@
 
 Run: python scripts/bench_scale.py [--samples 4000000] [--rounds 2] [--atlas ARMS] [--tasks 2000]
      [--map-region 0.2:0.6,-0.2:0.2,0.2:0.5] [--map-cell 0.05] [--map-samples 262144]
-     [--targets 384] [--skip-audit] [--skip-atlas] [--skip-map] [--skip-reach]
+     [--targets 384] [--skip-audit] [--skip-atlas] [--skip-map] [--skip-reach] [--volume N]
 
 In one process, side by side and interleaved (best of ``--rounds`` for each):
 - the workspace audit of the Panda (``--samples`` poses, chunks of 16,384);
@@ -23,7 +23,9 @@ per chunk and per item of the embedded run (this process, all threads: less sens
 machine's load than the wall time) and the data per chunk, the pickled task sent and result
 returned, with the shared argument (the arm and the settings) sent once per run. Then the
 scheduler's own cost per task, from ``--tasks`` empty chunks; and the cluster start and
-kernel warm-up.
+kernel warm-up. With ``--volume N``, first (no cluster): the box around the Panda's reach and
+the cubes of 4, 2 and 1 cm that ``N`` Sobol poses within the joint limits put the tip in, the
+size of a whole-reach map for docs/scaling.md.
 """
 
 from __future__ import annotations
@@ -237,6 +239,41 @@ def same_reach(a: Any, b: Any) -> bool:
     return True
 
 
+def whole_reach(arm: Any, samples: int, sizes: Sequence[float] = (0.04, 0.02, 0.01)) -> None:
+    """Print the box around the tips of ``samples`` Sobol poses, and per cube size the cubes
+    the tips land in (a lower bound on the reachable ones that rises with the samples)."""
+    from ftarm.sampling import SobolPoints
+    from ftarm.workmap import default_region
+    from ftarm.workmap.sampling import _tip_poses
+
+    lower, upper = arm.kin.lower, arm.kin.upper
+    chunk = 1 << 16
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    seen: list[set[int]] = [set() for _ in sizes]
+    for start in range(0, samples, chunk):
+        Q = SobolPoints(arm.n, 0, start).draw(min(chunk, samples - start), lower, upper)
+        P, _ = _tip_poses(arm, Q)
+        lo, hi = np.minimum(lo, P.min(axis=0)), np.maximum(hi, P.max(axis=0))
+        for size, cells in zip(sizes, seen, strict=True):
+            k = np.floor(P / size).astype(np.int64) + (1 << 20)
+            cells.update(np.unique((k[:, 0] << 42) | (k[:, 1] << 21) | k[:, 2]).tolist())
+    box = default_region(np.vstack([lo, hi]), min(sizes))
+    edges = [b - a for a, b in box]
+    in_box = int(np.prod([round(e / min(sizes)) for e in edges]))
+    print(
+        f"whole reach, {samples:,} Sobol poses: box {' x '.join(f'{e:.2f}' for e in edges)} m "
+        f"= {in_box:,} cubes of {min(sizes) * 100:g} cm",
+        flush=True,
+    )
+    for size, cells in zip(sizes, seen, strict=True):
+        volume = len(cells) * size**3
+        print(
+            f"  cubes of {size * 100:g} cm the tip lands in: {len(cells):,} = {volume:.2f} m^3 "
+            f"= {volume / min(sizes) ** 3:,.0f} cubes of {min(sizes) * 100:g} cm",
+            flush=True,
+        )
+
+
 def load_average() -> str:
     one, five, fifteen = os.getloadavg()
     return f"{one:.1f} / {five:.1f} / {fifteen:.1f} (1 / 5 / 15 min)"
@@ -254,6 +291,7 @@ def main() -> int:
     parser.add_argument("--targets", type=int, default=384, help="Reach targets (map cells).")
     for sweep in ("audit", "atlas", "map", "reach"):
         parser.add_argument(f"--skip-{sweep}", action="store_true", help=f"No {sweep}.")
+    parser.add_argument("--volume", type=int, default=0, help="Poses for the reach's size.")
     args = parser.parse_args()
     arm = ftarm.load_arm("panda")
     position = ftarm.load_arm("panda", task="position")
@@ -264,6 +302,8 @@ def main() -> int:
         f"load average {load_average()}",
         flush=True,
     )
+    if args.volume > 0:
+        whole_reach(position, args.volume)
     map_kwargs: dict[str, Any] = dict(
         region=args.map_region,
         cell_size=args.map_cell,
@@ -286,6 +326,8 @@ def main() -> int:
             constraints=UNCONSTRAINED,
             executor=ex,
         )
+    if not sweeps:
+        return 0
     same: dict[str, Callable[[Any, Any], bool]] = {
         "audit": lambda a, b: bool(
             np.array_equal(a.worst_case, b.worst_case) and a.to_dict() == b.to_dict()
