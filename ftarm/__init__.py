@@ -27,12 +27,14 @@ from ftarm.exceptions import (
     InvalidInputError,
     JointNotFoundError,
     LimitMarginError,
+    LockRangeError,
     ModelError,
     NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
     OutputExistsError,
     OutsideLimitsError,
+    PathNotFollowedError,
     RobotNotFoundError,
     TooManyCellsError,
     TooManySubsetsError,
@@ -57,6 +59,8 @@ if TYPE_CHECKING:
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.nearest import NearestDesign, nearest_ideal_design
     from ftarm.optimize import PoseResult, optimize_pose
+    from ftarm.plan import PlanResult, circle_path, line_path, plan_motion
+    from ftarm.reach import ReachResult, reach_targets
     from ftarm.registry import robot_names
     from ftarm.structure import Structure, structural_check
     from ftarm.synthesis import SynthesizedArm, synthesize
@@ -105,6 +109,12 @@ _LAZY = {
     "resolve_task": "ftarm.tasks",
     "WorkMap": "ftarm.workmap",
     "fault_tolerance_map": "ftarm.workmap",
+    "PlanResult": "ftarm.plan",
+    "circle_path": "ftarm.plan",
+    "line_path": "ftarm.plan",
+    "plan_motion": "ftarm.plan",
+    "ReachResult": "ftarm.reach",
+    "reach_targets": "ftarm.reach",
 }
 
 
@@ -143,6 +153,7 @@ __all__ = [
     "InvalidInputError",
     "JointNotFoundError",
     "LimitMarginError",
+    "LockRangeError",
     "ModelError",
     "NearestDesign",
     "NoFeasiblePoseError",
@@ -150,8 +161,11 @@ __all__ = [
     "OutputError",
     "OutputExistsError",
     "OutsideLimitsError",
+    "PathNotFollowedError",
+    "PlanResult",
     "PoseAudit",
     "PoseResult",
+    "ReachResult",
     "RobotNotFoundError",
     "Structure",
     "SynthesizedArm",
@@ -166,16 +180,20 @@ __all__ = [
     "audit_pose",
     "audit_trajectory",
     "audit_workspace",
+    "circle_path",
     "compare_with_ideal",
     "fault_tolerance",
     "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
+    "line_path",
     "load_arm",
     "load_cell",
     "nearest_ideal_design",
     "open_executor",
     "optimize_pose",
+    "plan_motion",
+    "reach_targets",
     "resolve_task",
     "robot_names",
     "structural_check",
