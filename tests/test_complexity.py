@@ -24,8 +24,6 @@ PACKAGE = Path(__file__).resolve().parents[1] / "ftarm"
 #: entry (the test fails while a listed function is back at or below the limit, so that the
 #: list stays honest), or lower its value when it shrinks but is still above the limit.
 ALLOWED: dict[str, int] = {
-    "ftarm/_kernels/dls.py:_solve_step": 16,
-    "ftarm/_kernels/dls.py:dls_steps": 17,
     "ftarm/audit.py:read_trajectory": 27,
     "ftarm/cli/arms.py:_audit_workspace": 17,
 }

@@ -98,8 +98,8 @@ def task_errors(rot, pos, goal_p, goal_R, linear, length, angular):
 
 
 @nb.njit(cache=True, inline="always")
-def _solve_step(J, e, lam2, use, A, y, dq):
-    """``dq = Jᵀ (J Jᵀ + lam2 I)⁻¹ e`` over the columns ``use`` (Cholesky of the m x m)."""
+def _damped_gram(J, use, lam2, A):
+    """``A = J Jᵀ + lam2 I`` over the columns ``use``, in the lower triangle of ``A``."""
     m, n = J.shape
     for r in range(m):
         for c in range(r + 1):
@@ -109,12 +109,24 @@ def _solve_step(J, e, lam2, use, A, y, dq):
                     s += J[r, j] * J[c, j]
             A[r, c] = s
         A[r, r] += lam2
-    for r in range(m):  # A = L Lᵀ, L in the lower triangle
+
+
+@nb.njit(cache=True, inline="always")
+def _cholesky_in_place(A):
+    """``A = L Lᵀ``, with L written over the lower triangle of ``A``."""
+    m = A.shape[0]
+    for r in range(m):
         for c in range(r + 1):
             s = A[r, c]
             for k in range(c):
                 s -= A[r, k] * A[c, k]
             A[r, c] = math.sqrt(max(s, 1e-300)) if r == c else s / A[c, c]
+
+
+@nb.njit(cache=True, inline="always")
+def _cholesky_solve(A, e, y):
+    """``y = (L Lᵀ)⁻¹ e`` for the factor L in the lower triangle of ``A``."""
+    m = A.shape[0]
     for r in range(m):
         s = e[r]
         for k in range(r):
@@ -125,12 +137,56 @@ def _solve_step(J, e, lam2, use, A, y, dq):
         for k in range(r + 1, m):
             s -= A[k, r] * y[k]
         y[r] = s / A[r, r]
+
+
+@nb.njit(cache=True, inline="always")
+def _solve_step(J, e, lam2, use, A, y, dq):
+    """``dq = Jᵀ (J Jᵀ + lam2 I)⁻¹ e`` over the columns ``use`` (Cholesky of the m x m)."""
+    m, n = J.shape
+    _damped_gram(J, use, lam2, A)
+    _cholesky_in_place(A)
+    _cholesky_solve(A, e, y)
     for j in range(n):
         s = 0.0
         if use[j]:
             for r in range(m):
                 s += J[r, j] * y[r]
         dq[j] = s
+
+
+@nb.njit(cache=True, inline="always")
+def _drop_blocked(q, dq, use, lower, upper, limited):
+    """Drop from ``use`` the limited joints at a limit that the step ``-dq`` pushes outward;
+    True when any was dropped (the step must be redone)."""
+    again = False
+    for j in range(q.shape[0]):
+        low = q[j] <= lower[j] + 1e-12 and dq[j] > 0.0
+        high = q[j] >= upper[j] - 1e-12 and dq[j] < 0.0
+        if use[j] and limited[j] and (low or high):
+            use[j] = False
+            again = True
+    return again
+
+
+@nb.njit(cache=True, inline="always")
+def _take_step(q, dq, locked, lower, upper, limited, unit, max_step):
+    """``q -= dq`` scaled to a norm of at most ``max_step``, clipped to the limits (wrapped for
+    unlimited joints); the locked joint keeps its value exactly."""
+    n = q.shape[0]
+    norm = 0.0
+    for j in range(n):
+        norm += dq[j] * dq[j]
+    norm = math.sqrt(norm)
+    scale = max_step / norm if norm > max_step else 1.0
+    for j in range(n):
+        if j == locked:
+            continue  # exactly its lock value, never wrapped or clipped
+        v = q[j] - scale * dq[j] * unit[j]
+        if limited[j]:
+            v = min(upper[j], max(lower[j], v))
+        else:
+            v = lower[j] + (v - lower[j]) % (2.0 * math.pi)
+        q[j] = v
 
 
 @nb.njit(cache=True)
@@ -162,26 +218,6 @@ def dls_steps(J, e, locked, Q, lower, upper, limited, unit, max_step):
             use[j] = j != locked[b]
         _solve_step(J[b], e[b], lam2, use, A, y, dq)
         # A joint at a limit that the step pushes outward drops out; the step is redone.
-        again = False
-        for j in range(n):
-            low = Q[b, j] <= lower[j] + 1e-12 and dq[j] > 0.0
-            high = Q[b, j] >= upper[j] - 1e-12 and dq[j] < 0.0
-            if use[j] and limited[j] and (low or high):
-                use[j] = False
-                again = True
-        if again:
+        if _drop_blocked(Q[b], dq, use, lower, upper, limited):
             _solve_step(J[b], e[b], lam2, use, A, y, dq)
-        norm = 0.0
-        for j in range(n):
-            norm += dq[j] * dq[j]
-        norm = math.sqrt(norm)
-        scale = max_step / norm if norm > max_step else 1.0
-        for j in range(n):
-            if j == locked[b]:
-                continue  # exactly its lock value, never wrapped or clipped
-            v = Q[b, j] - scale * dq[j] * unit[j]
-            if limited[j]:
-                v = min(upper[j], max(lower[j], v))
-            else:
-                v = lower[j] + (v - lower[j]) % (2.0 * math.pi)
-            Q[b, j] = v
+        _take_step(Q[b], dq, locked[b], lower, upper, limited, unit, max_step)
