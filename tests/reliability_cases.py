@@ -1,0 +1,1327 @@
+"""The reliability table: every bad input, signal, race and numerical edge ftarm is tried on.
+
+The table is :data:`SECTIONS`, one section per class of problem, each with its cases (see
+:mod:`reliability_kit` for the kinds of case and the rules every refused run must follow).
+``tests/test_reliability.py`` runs every case; ``scripts/reliability_page.py`` renders
+docs/reliability.md from this table, with the messages of real runs, and a test fails when the
+page is stale. A new case goes into the section of its class; a new class is a new section.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from unittest import mock
+
+import numpy as np
+from reliability_kit import (
+    FAILURE_COMMANDS,
+    POSE_COMMANDS,
+    ROBOT_COMMANDS,
+    SECRET,
+    Bad,
+    Case,
+    Check,
+    Fixtures,
+    Lib,
+    Line,
+    Outcome,
+    Proc,
+    Section,
+    assert_keywords,
+    call_main,
+    fixture_writer,
+    message_line,
+)
+
+import ftarm
+
+P3 = "planar_3r"
+LOCK = ("lock", P3, "--joint", "joint1", "--at", "0", "--out")
+
+
+# --------------------------------------------------------------------------------------------
+# Fixture files: small planar 3-joint URDFs, good and bad, and trajectory CSVs
+# --------------------------------------------------------------------------------------------
+
+
+def _link(name: str, extra: str = "") -> str:
+    return f'  <link name="{name}">{extra}</link>\n' if extra else f'  <link name="{name}"/>\n'
+
+
+def _joint(
+    name: str,
+    parent: str,
+    child: str,
+    kind: str = "revolute",
+    extra: str = "",
+    *,
+    xyz: str | None = None,
+    axis: str = "0 0 1",
+    limit: str = '<limit lower="-2" upper="2" effort="1" velocity="1"/>',
+) -> str:
+    if xyz is None:
+        xyz = "0 0 0" if parent in ("base", "world") else "0.3 0 0"
+    limit = limit if kind in ("revolute", "prismatic") else ""
+    axis_tag = f'<axis xyz="{axis}"/>' if kind not in ("fixed", "floating") else ""
+    return (
+        f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}"/>{axis_tag}{limit}{extra}</joint>\n'
+    )
+
+
+def _robot(body: str, name: str = "arm", head: str = '<?xml version="1.0"?>\n') -> str:
+    return f'{head}<robot name="{name}">\n{body}</robot>\n'
+
+
+def _planar3(base: str = "base", **j3: str) -> str:
+    return (
+        "".join(_link(n) for n in (base, "l1", "l2", "tip"))
+        + _joint("j1", base, "l1")
+        + _joint("j2", "l1", "l2")
+        + _joint("j3", "l2", "tip", **j3)
+    )
+
+
+def _put(d: Path, fx: dict[str, Path], name: str, content: str | bytes) -> None:
+    path = d / name
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content, encoding="utf-8")
+    fx[name.split(".")[0]] = path
+
+
+@fixture_writer
+def _first_round(d: Path) -> dict[str, Path]:
+    fx: dict[str, Path] = {}
+
+    def put(name: str, content: str | bytes) -> None:
+        _put(d, fx, name, content)
+
+    put("good.urdf", _robot(_planar3(), "good"))
+    fx["missing"] = d / "missing.urdf"
+    fx["folder"] = d / "folder.urdf"
+    fx["folder"].mkdir(exist_ok=True)
+    put("unreadable.urdf", _robot(_planar3(), "unreadable"))
+    put("notutf8.urdf", _robot(_planar3(), "caf\xe9").encode("latin-1"))
+    put("malformed.urdf", _robot(_planar3()).replace("</robot>", "<link name='x'>\n"))
+    put("notrobot.urdf", '<?xml version="1.0"?>\n<sdf version="1.6"><model name="m"/></sdf>\n')
+    put("nojoints.urdf", _robot(_link("base")))
+    put(
+        "fixedonly.urdf",
+        _robot(
+            "".join(_link(n) for n in ("base", "l1", "l2"))
+            + _joint("f1", "base", "l1", "fixed")
+            + _joint("f2", "l1", "l2", "floating")
+        ),
+    )
+    put(
+        "branched.urdf",
+        _robot(
+            "".join(_link(n) for n in ("base", "a1", "a2", "b1", "b2"))
+            + _joint("ja1", "base", "a1")
+            + _joint("ja2", "a1", "a2")
+            + _joint("jb1", "base", "b1")
+            + _joint("jb2", "b1", "b2")
+        ),
+    )
+    secret = d / "secret.txt"
+    secret.write_text(SECRET + "\n", encoding="utf-8")
+    fx["secret"] = secret
+    doctype = f'<!DOCTYPE robot [<!ENTITY x SYSTEM "file://{secret}">]>\n'
+    xxe_body = _planar3().replace('<link name="base"/>', '<link name="base">&x;</link>')
+    put("xxe.urdf", _robot(xxe_body, "&x;", head='<?xml version="1.0"?>\n' + doctype))
+    # The same in UTF-16: the bytes of "<!DOCTYPE" are not ASCII any more.
+    head16 = '<?xml version="1.0" encoding="UTF-16"?>\n' + doctype
+    put("xxe16.urdf", _robot(xxe_body, "arm", head=head16).encode("utf-16"))
+    put(
+        "mimic.urdf",
+        _robot(
+            _planar3()
+            + _link("finger")
+            + _joint("jm", "tip", "finger", extra='<mimic joint="j3" multiplier="1"/>')
+        ),
+    )
+    put(
+        "floating.urdf",
+        _robot(_link("world") + _planar3() + _joint("float", "world", "base", "floating")),
+    )
+    put("afile.txt", "a regular file, not a folder\n")
+    csv = {
+        "t_good": "time,joint1,joint2,joint3\n0,0,0,0\n1,0.1,0.2,0.3\n",
+        "t_missing": "time,joint1,joint2\n0,0,0\n",
+        "t_unknown": "time,joint1,joint2,joint3,elbow\n0,0,0,0,0\n",
+        "t_nonnumeric": "joint1,joint2,joint3\n0,abc,0\n",
+        "t_empty": "",
+        "t_header": "joint1,joint2,joint3\n",
+        "t_nan": "joint1,joint2,joint3\n0,nan,0\n",
+        "t_outside": "joint1,joint2,joint3\n0,9,0\n",
+        "t_short": "joint1,joint2,joint3\n0,0\n",
+        "t_twice": "joint1,joint2,joint3,joint1\n0,0,0,0\n",
+    }
+    for name, text in csv.items():
+        put(f"{name}.csv", text)
+    put("t_notutf8.csv", b"joint1,joint2,joint3\n\xff\xfe,0,0\n")
+    fx["t_folder"] = d / "t_folder.csv"
+    fx["t_folder"].mkdir(exist_ok=True)
+    return fx
+
+
+def make_unreadable(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """Make fx['unreadable'] unreadable: chmod 000, and as root (who reads anyway) fake EACCES."""
+    path = fx["unreadable"]
+    path.chmod(0)
+    if os.geteuid() == 0:
+        real_open = os.open
+        target = os.path.abspath(path)
+
+        def fake_open(file, flags, *args, **kwargs):  # type: ignore[no-untyped-def]
+            if os.path.abspath(os.fspath(file)) == target:
+                raise PermissionError(errno.EACCES, "Permission denied", os.fspath(file))
+            return real_open(file, flags, *args, **kwargs)
+
+        real_read_bytes = Path.read_bytes
+
+        def fake_read_bytes(self: Path) -> bytes:
+            if os.path.abspath(self) == target:
+                raise PermissionError(errno.EACCES, "Permission denied", str(self))
+            return real_read_bytes(self)
+
+        stack.enter_context(mock.patch("os.open", fake_open))
+        stack.enter_context(mock.patch.object(Path, "read_bytes", fake_read_bytes))
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers of the process and check cases
+# --------------------------------------------------------------------------------------------
+
+
+def ftarm_process(
+    *argv: str, cwd: Path, timeout: float = 300, **kwargs: object
+) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m ftarm ARGV`` to the end (the timeout only guards against a hang)."""
+    return subprocess.run(  # type: ignore[call-overload,no-any-return]
+        [sys.executable, "-m", "ftarm", *argv],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+        **kwargs,
+    )
+
+
+def refused_process(
+    argv: tuple[str, ...], status: int, keywords: tuple[str, ...]
+) -> Callable[[Fixtures, Path], Outcome]:
+    """A process case: the run is refused with one line and writes nothing."""
+    from reliability_kit import all_text, expand, normalise
+
+    def run(fx: Fixtures, work: Path) -> Outcome:
+        out = work / "out"
+        args = expand(argv, fx, out)
+        proc = ftarm_process(*args, cwd=work)
+        line = message_line(args, proc.returncode, proc.stdout, proc.stderr, status)
+        assert_keywords(line, keywords)
+        assert not list(out.iterdir()), "a refused run wrote a file"
+        assert SECRET not in all_text(work) and SECRET not in proc.stderr
+        return Outcome(proc.returncode, normalise(line, fx, work))
+
+    return run
+
+
+# --------------------------------------------------------------------------------------------
+# Robot inputs, for every command that takes ROBOT
+# --------------------------------------------------------------------------------------------
+
+ROBOT_INPUTS: list[Case] = [
+    # -- the URDF file ---------------------------------------------------------------------
+    Bad(
+        "urdf-missing", "--urdf: file does not exist", ("--urdf", "{missing}"), ("does not exist",)
+    ),
+    Bad("urdf-folder", "--urdf: a folder", ("--urdf", "{folder}"), ("directory|folder",)),
+    Bad(
+        "urdf-unreadable",
+        "--urdf: unreadable file (chmod 000; as root, EACCES is simulated)",
+        ("--urdf", "{unreadable}"),
+        ("cannot read", "permission denied"),
+        setup=make_unreadable,
+    ),
+    Bad(
+        "urdf-not-utf8",
+        "--urdf: bytes that are not UTF-8",
+        ("--urdf", "{notutf8}"),
+        ("well-formed|utf-8",),
+    ),
+    Bad("urdf-malformed", "--urdf: malformed XML", ("--urdf", "{malformed}"), ("well-formed",)),
+    Bad(
+        "urdf-not-robot",
+        "--urdf: root element is not <robot> (an SDF)",
+        ("--urdf", "{notrobot}"),
+        ("not a urdf", "<robot>"),
+    ),
+    Bad("urdf-no-joints", "--urdf: no joints", ("--urdf", "{nojoints}"), ("no joints",)),
+    Bad(
+        "urdf-no-movable-joints",
+        "--urdf: only fixed and floating joints",
+        ("--urdf", "{fixedonly}"),
+        ("no movable joints",),
+    ),
+    Bad(
+        "urdf-branched-no-tip",
+        "--urdf: branched robot, no --tip",
+        ("--urdf", "{branched}"),
+        ("branched", "--tip", "a2", "b2"),
+    ),
+    Bad(
+        "urdf-xxe",
+        "--urdf: DOCTYPE with an external entity (file:// of a secret file)",
+        ("--urdf", "{xxe}"),
+        ("doctype",),
+    ),
+    Bad(
+        "urdf-xxe-utf16",
+        "--urdf: the same external entity, file in UTF-16",
+        ("--urdf", "{xxe16}"),
+        ("entity|doctype",),
+    ),
+    Bad(
+        "mimic-joint-requested",
+        "--joints names a <mimic> joint",
+        ("--urdf", "{mimic}", "--joints", "j1,j2,jm"),
+        ("mimic", "'jm'"),
+    ),
+    Bad(
+        "floating-joint-requested",
+        "--joints names a floating joint",
+        ("--urdf", "{floating}", "--joints", "float,j1,j2"),
+        ("floating", "fixed base"),
+    ),
+    # -- tip and joints -------------------------------------------------------------------
+    Bad(
+        "tip-unknown-urdf",
+        "--tip: a frame that does not exist (URDF)",
+        ("--urdf", "{good}", "--tip", "tipp"),
+        ("'tipp' does not exist", "did you mean 'tip'"),
+    ),
+    Bad(
+        "tip-unknown-registry",
+        "--tip: a frame that does not exist (registry arm)",
+        (P3, "--tip", "tipp"),
+        ("'tipp' does not exist", "did you mean 'tip'"),
+    ),
+    Bad(
+        "tip-at-root",
+        "--tip: the root link (no joint before it)",
+        ("--urdf", "{good}", "--tip", "base"),
+        ("no movable joints",),
+    ),
+    Bad(
+        "joints-unknown",
+        "--joints: a name not in the model",
+        ("--urdf", "{good}", "--joints", "j1,j9"),
+        ("'j9'", "not a movable joint", "did you mean"),
+    ),
+    Bad(
+        "joints-unknown-registry",
+        "--joints: a name not in the model (registry arm)",
+        (P3, "--joints", "joint1,jointx"),
+        ("'jointx'", "not a movable joint", "did you mean"),
+    ),
+    Bad(
+        "joints-off-chain",
+        "--joints: a joint not on the chain to --tip",
+        ("--urdf", "{branched}", "--tip", "a2", "--joints", "ja1,jb1"),
+        ("'jb1'", "not on the chain", "ja1, ja2"),
+    ),
+    Bad(
+        "joints-twice",
+        "--joints: a joint named twice",
+        ("--urdf", "{good}", "--joints", "j1,j1"),
+        ("twice",),
+    ),
+    Bad("joints-empty", "--joints ''", (P3, "--joints", ""), ("no movable joints",)),
+    Bad(
+        "joints-single",
+        "--joints: a single arm joint (nothing is left after a failure)",
+        (P3, "--joints", "joint1"),
+        ("joint|n - 1",),
+        commands=tuple(c for c in ROBOT_COMMANDS if c != "lock"),
+    ),
+    # -- the robot ----------------------------------------------------------------------------
+    Bad(
+        "robot-unknown",
+        "ROBOT: an unknown name",
+        ("planar3r",),
+        ("unknown robot 'planar3r'", "did you mean 'planar_3r'"),
+    ),
+    Bad("robot-missing", "neither ROBOT nor --urdf", (), ("give a robot name", "--urdf")),
+    Bad(
+        "robot-and-urdf",
+        "both ROBOT and --urdf",
+        (P3, "--urdf", "{good}"),
+        ("give a robot name", "not both"),
+    ),
+    # -- task and length ----------------------------------------------------------------------
+    Bad(
+        "task-unknown",
+        "--task: an unknown name",
+        (P3, "--task", "planer"),
+        ("unknown task 'planer'", "did you mean 'planar'"),
+    ),
+    Bad("task-row-twice", "--task x,x", (P3, "--task", "x,x"), ("at most once",)),
+    Bad("task-row-unknown", "--task x,q", (P3, "--task", "x,q"), ("unknown row 'q'", "wz")),
+    Bad("length-zero", "--length 0", (P3, "--length", "0"), ("length", "positive")),
+    Bad("length-negative", "--length -1", (P3, "--length", "-1"), ("length", "positive")),
+    Bad("length-nan", "--length nan", (P3, "--length", "nan"), ("length", "positive")),
+    Bad("length-inf", "--length inf", (P3, "--length", "inf"), ("length", "positive")),
+    Bad("length-not-a-number", "--length abc", (P3, "--length", "abc"), ("--length", "float")),
+    # -- the pose -----------------------------------------------------------------------------
+    Bad(
+        "q-wrong-length",
+        "--q with 2 values for 3 joints",
+        (P3, "--q", "0,0"),
+        ("3 values", "joint1, joint2, joint3"),
+        commands=POSE_COMMANDS,
+    ),
+    Bad("q-nan", "--q nan,0,0", (P3, "--q", "nan,0,0"), ("nan",), commands=POSE_COMMANDS),
+    Bad("q-inf", "--q inf,0,0", (P3, "--q", "inf,0,0"), ("inf",), commands=POSE_COMMANDS),
+    Bad(
+        "q-not-numbers",
+        "--q a,b,c",
+        (P3, "--q", "a,b,c"),
+        ("--q", "numbers"),
+        commands=POSE_COMMANDS,
+    ),
+    Bad(
+        "q-outside-limits",
+        "--q outside the joint limits",
+        (P3, "--q", "0,0,9"),
+        ("joint3", "outside its limits", "--allow-outside-limits"),
+        commands=POSE_COMMANDS,
+    ),
+    Bad(
+        "pose-unknown",
+        "--pose: an unknown name",
+        (P3, "--pose", "bogus"),
+        ("no pose 'bogus'", "ready"),
+        commands=POSE_COMMANDS,
+    ),
+    Bad(
+        "pose-and-q",
+        "both --pose and --q",
+        (P3, "--pose", "zero", "--q", "0,0,0"),
+        ("--pose", "--q", "not both"),
+        commands=POSE_COMMANDS,
+    ),
+    # -- failures -------------------------------------------------------------------------------
+    Bad(
+        "failures-zero",
+        "--failures 0",
+        (P3, "--failures", "0"),
+        ("failures", "between 1 and n - 1"),
+        commands=FAILURE_COMMANDS,
+    ),
+    Bad(
+        "failures-n",
+        "--failures n (3 of 3 joints)",
+        (P3, "--failures", "3"),
+        ("failures", "between 1 and n - 1"),
+        commands=FAILURE_COMMANDS,
+    ),
+    Bad(
+        "failures-negative",
+        "--failures -1",
+        (P3, "--failures", "-1"),
+        ("failures", "between 1 and n - 1"),
+        commands=FAILURE_COMMANDS,
+    ),
+    Bad(
+        "max-subsets-exceeded",
+        "C(n, k) over --max-subsets",
+        (P3, "--failures", "2", "--max-subsets", "1"),
+        ("subsets", "--max-subsets"),
+        commands=FAILURE_COMMANDS,
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Inputs of one command
+# --------------------------------------------------------------------------------------------
+
+COMMAND_INPUTS: list[Case] = [
+    # -- lock ---------------------------------------------------------------------------------
+    Line(
+        "lock-unknown-joint",
+        "--joint: not an arm joint",
+        ("lock", P3, "--joint", "joint9", "--at", "0", "--out", "{out}/locked.urdf"),
+        ("'joint9'", "not a joint", "did you mean"),
+    ),
+    Line(
+        "lock-at-outside-limits",
+        "--at outside the joint's limits",
+        ("lock", P3, "--joint", "joint1", "--at", "9", "--out", "{out}/locked.urdf"),
+        ("outside its limits", "--allow-outside-limits"),
+    ),
+    Line(
+        "lock-at-nan",
+        "--at nan",
+        ("lock", P3, "--joint", "joint1", "--at", "nan", "--out", "{out}/locked.urdf"),
+        ("--at", "finite"),
+    ),
+    Line(
+        "lock-at-inf",
+        "--at inf",
+        ("lock", P3, "--joint", "joint1", "--at", "inf", "--out", "{out}/locked.urdf"),
+        ("--at", "finite"),
+    ),
+    Line(
+        "lock-out-under-a-file",
+        "--out FILE/sub/x.urdf (its folder cannot exist)",
+        (*LOCK, "{afile}/sub/locked.urdf"),
+        ("folder", "does not exist"),
+    ),
+    Line(
+        "lock-out-missing-folder",
+        "--out in a folder that does not exist",
+        (*LOCK, "{out}/nowhere/locked.urdf"),
+        ("folder", "does not exist"),
+    ),
+    Line("lock-out-is-a-folder", "--out a folder", (*LOCK, "{out}"), ("directory|folder",)),
+    Line(
+        "lock-out-exists",
+        "--out an existing file, no --force",
+        (*LOCK, "{out}/locked.urdf"),
+        ("exists", "--force"),
+        existing=("locked.urdf",),
+    ),
+    # -- optimize -------------------------------------------------------------------------------
+    Line(
+        "optimize-budget-zero",
+        "--budget 0",
+        ("optimize", P3, "--budget", "0"),
+        ("--budget", "positive"),
+    ),
+    Line(
+        "optimize-budget-negative",
+        "--budget -1",
+        ("optimize", P3, "--budget", "-1"),
+        ("--budget", "positive"),
+    ),
+    Line(
+        "optimize-budget-nan",
+        "--budget nan",
+        ("optimize", P3, "--budget", "nan"),
+        ("--budget", "positive"),
+    ),
+    Line(
+        "optimize-target-unreachable",
+        "--target out of reach",
+        ("optimize", P3, "--budget", "0.05", "--target", "5,5,5"),
+        ("no pose", "target", "within reach"),
+    ),
+    Line(
+        "optimize-target-wrong-count",
+        "--target with 2 values",
+        ("optimize", P3, "--budget", "0.05", "--target", "1,2"),
+        ("--target", "x,y,z"),
+    ),
+    Line(
+        "optimize-target-nan",
+        "--target nan,0,0",
+        ("optimize", P3, "--budget", "0.05", "--target", "nan,0,0"),
+        ("--target", "finite"),
+    ),
+    Line(
+        "optimize-target-not-numbers",
+        "--target a,b,c",
+        ("optimize", P3, "--budget", "0.05", "--target", "a,b,c"),
+        ("--target", "numbers"),
+    ),
+    Line(
+        "optimize-objective-unknown",
+        "--objective bogus",
+        ("optimize", P3, "--budget", "0.05", "--objective", "bogus"),
+        ("--objective", "worst-case"),
+    ),
+    Line(
+        "optimize-objective-k2",
+        "--objective relative-manipulability --failures 2",
+        (
+            "optimize",
+            P3,
+            "--budget",
+            "0.05",
+            "--failures",
+            "2",
+            "--objective",
+            "relative-manipulability",
+        ),
+        ("relative-manipulability", "single failures"),
+    ),
+    Line(
+        "optimize-out-under-a-file",
+        "--out FILE/sub",
+        ("optimize", P3, "--budget", "0.05", "--out", "{afile}/sub"),
+        ("cannot create the output folder",),
+    ),
+    Line(
+        "optimize-out-exists",
+        "--out folder holding the result, no --force",
+        ("optimize", P3, "--budget", "0.05", "--out", "{out}"),
+        ("exists", "--force"),
+        existing=("planar_3r_best_pose.json",),
+    ),
+    # -- compare --------------------------------------------------------------------------------
+    Line(
+        "compare-out-under-a-file",
+        "--out FILE/sub",
+        ("compare", P3, "--out", "{afile}/sub"),
+        ("cannot create the output folder",),
+    ),
+    Line(
+        "compare-out-exists",
+        "--out folder holding the figure, no --force",
+        ("compare", P3, "--out", "{out}"),
+        ("exists", "--force"),
+        existing=("planar_3r_compare.png",),
+    ),
+    Line(
+        "compare-best-budget-zero",
+        "--pose best --budget 0",
+        ("compare", P3, "--pose", "best", "--budget", "0"),
+        ("--budget", "positive"),
+    ),
+    Line(
+        "compare-best-and-q",
+        "--pose best with --q",
+        ("compare", P3, "--pose", "best", "--q", "0,0,0"),
+        ("not both",),
+    ),
+    # -- audit: workspace and outputs -------------------------------------------------------
+    Line(
+        "audit-out-without-samples",
+        "--out at a single pose",
+        ("audit", P3, "--out", "{out}"),
+        ("--out goes with",),
+    ),
+    Line(
+        "audit-samples-and-trajectory",
+        "--samples with --trajectory",
+        ("audit", P3, "--samples", "4", "--trajectory", "{t_good}"),
+        ("not both",),
+    ),
+    Line(
+        "audit-samples-zero",
+        "--samples 0",
+        ("audit", P3, "--samples", "0"),
+        ("--samples", "at least 1"),
+    ),
+    Line(
+        "audit-samples-threshold-nan",
+        "--samples 4 --threshold nan",
+        ("audit", P3, "--samples", "4", "--threshold", "nan"),
+        ("--threshold", "finite"),
+    ),
+    Line(
+        "audit-samples-failures-n",
+        "--samples 4 --failures 3 --out DIR",
+        ("audit", P3, "--samples", "4", "--failures", "3", "--out", "{out}"),
+        ("failures", "between 1 and n - 1"),
+    ),
+    Line(
+        "audit-samples-out-under-a-file",
+        "--samples 4 --out FILE/sub",
+        ("audit", P3, "--samples", "4", "--out", "{afile}/sub"),
+        ("cannot create the output folder",),
+    ),
+    Line(
+        "audit-samples-out-exists",
+        "--samples --out: the CSV exists, no --force",
+        ("audit", P3, "--samples", "4", "--out", "{out}"),
+        ("exists", "--force"),
+        existing=("planar_3r_workspace.csv",),
+    ),
+    Line(
+        "audit-samples-png-exists",
+        "--samples --out: only the PNG exists (the CSV must not be written either)",
+        ("audit", P3, "--samples", "4", "--out", "{out}"),
+        ("exists", "--force"),
+        existing=("planar_3r_workspace.png",),
+    ),
+    # -- audit: trajectory CSV --------------------------------------------------------------
+    Line(
+        "trajectory-missing-file",
+        "--trajectory: no such file",
+        ("audit", P3, "--trajectory", "{out}/none.csv", "--out", "{out}"),
+        ("cannot read trajectory", "no such file"),
+    ),
+    Line(
+        "trajectory-folder",
+        "--trajectory: a folder",
+        ("audit", P3, "--trajectory", "{t_folder}", "--out", "{out}"),
+        ("directory|folder",),
+    ),
+    Line(
+        "trajectory-missing-column",
+        "CSV without a column for joint3",
+        ("audit", P3, "--trajectory", "{t_missing}", "--out", "{out}"),
+        ("no column for joint 'joint3'",),
+    ),
+    Line(
+        "trajectory-unknown-column",
+        "CSV with a column 'elbow'",
+        ("audit", P3, "--trajectory", "{t_unknown}", "--out", "{out}"),
+        ("unknown column 'elbow'", "joint1, joint2, joint3"),
+    ),
+    Line(
+        "trajectory-non-numeric",
+        "CSV with a cell 'abc'",
+        ("audit", P3, "--trajectory", "{t_nonnumeric}", "--out", "{out}"),
+        ("line 2", "'joint2'", "not a number"),
+    ),
+    Line(
+        "trajectory-empty",
+        "empty CSV",
+        ("audit", P3, "--trajectory", "{t_empty}", "--out", "{out}"),
+        ("empty", "header"),
+    ),
+    Line(
+        "trajectory-header-only",
+        "CSV with a header and no rows",
+        ("audit", P3, "--trajectory", "{t_header}", "--out", "{out}"),
+        ("no rows",),
+    ),
+    Line(
+        "trajectory-nan",
+        "CSV with a cell 'nan'",
+        ("audit", P3, "--trajectory", "{t_nan}", "--out", "{out}"),
+        ("nan",),
+    ),
+    Line(
+        "trajectory-outside-limits",
+        "CSV row outside the joint limits",
+        ("audit", P3, "--trajectory", "{t_outside}", "--out", "{out}"),
+        ("outside its limits", "--allow-outside-limits"),
+    ),
+    Line(
+        "trajectory-short-row",
+        "CSV row with fewer cells than the header",
+        ("audit", P3, "--trajectory", "{t_short}", "--out", "{out}"),
+        ("line 2", "2 cells"),
+    ),
+    Line(
+        "trajectory-column-twice",
+        "CSV naming a column twice",
+        ("audit", P3, "--trajectory", "{t_twice}", "--out", "{out}"),
+        ("twice",),
+    ),
+    Line(
+        "trajectory-not-utf8",
+        "CSV bytes that are not UTF-8",
+        ("audit", P3, "--trajectory", "{t_notutf8}", "--out", "{out}"),
+        ("utf-8",),
+    ),
+    Line(
+        "trajectory-out-exists",
+        "--trajectory --out: the figure exists, no --force",
+        ("audit", P3, "--trajectory", "{t_good}", "--out", "{out}"),
+        ("exists", "--force"),
+        existing=("planar_3r_trajectory.png",),
+    ),
+    # -- design ---------------------------------------------------------------------------------
+    Line("design-m-equals-n", "design 3 3 (m >= n)", ("design", "3", "3"), ("1 <= m < n",)),
+    Line("design-m-zero", "design 0 4 (m < 1)", ("design", "0", "4"), ("1 <= m < n",)),
+    Line("design-m-above-n", "design 4 3 (m > n)", ("design", "4", "3"), ("1 <= m < n",)),
+    Line(
+        "design-not-integer",
+        "design a 3",
+        ("design", "a", "3"),
+        ("'m'", "not a valid integer"),
+    ),
+    Line(
+        "design-failures-zero",
+        "design 2 3 --failures 0",
+        ("design", "2", "3", "--failures", "0"),
+        ("failures", "between 1 and n - 1"),
+    ),
+    Line(
+        "design-failures-n",
+        "design 2 3 --failures 3",
+        ("design", "2", "3", "--failures", "3"),
+        ("failures", "between 1 and n - 1"),
+    ),
+    Line("design-tol-zero", "design --tol 0", ("design", "2", "3", "--tol", "0"), ("tol",)),
+    Line(
+        "design-max-sweeps-zero",
+        "design --max-sweeps 0",
+        ("design", "2", "3", "--max-sweeps", "0"),
+        ("max_sweeps",),
+    ),
+    Line(
+        "design-no-convergence",
+        "design 2 3 --max-sweeps 1 --tol 1e-300 (not an input error: status 1)",
+        ("design", "2", "3", "--max-sweeps", "1", "--tol", "1e-300"),
+        ("did not converge", "raise max_sweeps"),
+        status=1,
+    ),
+    # -- atlas, paper, robots, the group ------------------------------------------------------
+    Line(
+        "atlas-unknown-robot",
+        "atlas --robots bogus",
+        ("atlas", "--robots", "bogus", "--out", "{out}"),
+        ("unknown robot 'bogus'", "planar_3r"),
+    ),
+    Line(
+        "atlas-close-robot-name",
+        "atlas --robots planar3r",
+        ("atlas", "--robots", "planar3r", "--out", "{out}"),
+        ("did you mean 'planar_3r'",),
+    ),
+    Line(
+        "atlas-out-under-a-file",
+        "atlas --out FILE/sub",
+        ("atlas", "--robots", P3, "--out", "{afile}/sub"),
+        ("cannot create the output folder",),
+    ),
+    Line(
+        "atlas-out-exists",
+        "atlas --out: atlas.md exists, no --force",
+        ("atlas", "--robots", P3, "--out", "{out}"),
+        ("atlas.md exists", "--force"),
+        existing=("atlas.md",),
+    ),
+    Line(
+        "atlas-json-exists",
+        "atlas --out: only atlas.json exists (atlas.md must not be written either)",
+        ("atlas", "--robots", P3, "--out", "{out}"),
+        ("atlas.json exists", "--force"),
+        existing=("atlas.json",),
+    ),
+    Line("paper-max-n", "paper --max-n 1", ("paper", "--max-n", "1"), ("--max-n", "2<=x")),
+    Line("robots-bad-option", "robots --bogus", ("robots", "--bogus"), ("no such option",)),
+    Line("unknown-command", "ftarm bogus", ("bogus",), ("no such command 'bogus'",)),
+]
+
+SHOW = ("show", P3, "--lock", "1", "--html")
+LINES_SHOW = [
+    Line(
+        "show-lock-unknown",
+        "--lock: not an arm joint",
+        ("show", P3, "--lock", "joint9", "--html", "{out}/show.html"),
+        ("'joint9'", "not a joint", "did you mean"),
+    ),
+    Line(
+        "show-lock-number",
+        "--lock 9 (3 joints)",
+        ("show", P3, "--lock", "9", "--html", "{out}/show.html"),
+        ("joints 1 to 3",),
+    ),
+    Line(
+        "show-lock-missing",
+        "no --lock and no --all",
+        ("show", P3, "--html", "{out}/show.html"),
+        ("--lock",),
+    ),
+    Line(
+        "show-html-under-a-file",
+        "--html FILE/sub/x.html",
+        (*SHOW, "{afile}/sub/show.html"),
+        ("folder", "does not exist"),
+    ),
+    Line("show-html-folder", "--html a folder", (*SHOW, "{out}"), ("directory|folder",)),
+    Line(
+        "show-html-exists",
+        "--html an existing file, no --force",
+        (*SHOW, "{out}/show.html"),
+        ("exists", "--force"),
+        existing=("show.html",),
+    ),
+    Line(
+        "show-force-without-html",
+        "--force without --html",
+        ("show", P3, "--lock", "1", "--force"),
+        ("--force goes with --html",),
+    ),
+    Line(
+        "show-radius-zero",
+        "--motion circle --radius 0",
+        (
+            "show",
+            P3,
+            "--lock",
+            "1",
+            "--motion",
+            "circle",
+            "--radius",
+            "0",
+            "--html",
+            "{out}/show.html",
+        ),
+        ("--radius",),
+    ),
+]
+
+
+def _audit_json(*argv: str) -> dict:
+    import json
+
+    status, out, err = call_main(["audit", *argv, "--json"])
+    assert status == 0, err
+    return json.loads(out)
+
+
+def check_mimic_locked(fx: Fixtures, work: Path) -> None:
+    assert _audit_json("--urdf", str(fx["mimic"]))["joint_names"] == ["j1", "j2", "j3"]
+
+
+def check_floating_locked(fx: Fixtures, work: Path) -> None:
+    payload = _audit_json("--urdf", str(fx["floating"]))
+    assert payload["joint_names"] == ["j1", "j2", "j3"]
+    assert payload["tip"] == "tip"
+
+
+def check_outside_limits_flag(fx: Fixtures, work: Path) -> None:
+    payload = _audit_json(P3, "--q", "0,0,9", "--allow-outside-limits")
+    assert payload["q"] == [0.0, 0.0, 9.0]
+
+
+def check_force_replaces(fx: Fixtures, work: Path) -> None:
+    dest = work / "locked.urdf"
+    dest.write_text("OLD\n")
+    status, out, err = call_main([*LOCK, str(dest), "--force"])
+    assert status == 0, err
+    assert "<robot" in dest.read_text()
+
+
+def check_debug_raises(fx: Fixtures, work: Path) -> None:
+    from ftarm.cli import main
+
+    for argv in (
+        ["--debug", "audit", "--urdf", str(fx["missing"])],
+        ["audit", "--urdf", str(fx["missing"]), "--debug"],
+    ):
+        try:
+            main(argv)
+        except ftarm.ModelError as exc:
+            assert "does not exist" in str(exc)
+        else:
+            raise AssertionError("--debug did not raise")
+
+
+def check_process_debug(fx: Fixtures, work: Path) -> None:
+    proc = ftarm_process("--debug", "audit", "--urdf", str(fx["missing"]), cwd=work)
+    assert proc.returncode != 0
+    assert "Traceback" in proc.stderr and "ModelError" in proc.stderr
+
+
+def check_internal_error_one_line(fx: Fixtures, work: Path) -> None:
+    import ftarm.registry
+
+    def broken() -> None:
+        raise RuntimeError("first line\nsecond line")
+
+    with mock.patch.object(ftarm.registry, "registry", broken):
+        status, out, err = call_main(["robots"])
+    line = message_line(["robots"], status, out, err, 1, internal=True)
+    assert "internal error" in line and "--debug" in line
+
+
+def check_hierarchy(fx: Fixtures, work: Path) -> None:
+    import ftarm.exceptions
+
+    classes = [
+        v
+        for v in vars(ftarm.exceptions).values()
+        if isinstance(v, type) and issubclass(v, BaseException)
+    ]
+    assert len(classes) >= 8
+    for cls in classes:
+        assert issubclass(cls, ftarm.FtarmError), cls
+        assert cls.exit_status in (1, 2)
+    assert ftarm.ConvergenceError.exit_status == 1
+    assert ftarm.InvalidInputError.exit_status == 2
+
+
+#: The commands that write files, with the arguments of a small run.
+WRITING = {
+    "lock": ["lock", P3, "--joint", "joint2", "--at", "0.5", "--out", "{out}/locked.urdf"],
+    "optimize": ["optimize", P3, "--budget", "0.05", "--out", "{out}"],
+    "audit-samples": ["audit", P3, "--samples", "8", "--out", "{out}"],
+    "audit-trajectory": ["audit", P3, "--trajectory", "{t_good}", "--out", "{out}"],
+    "compare": ["compare", P3, "--out", "{out}"],
+    "atlas": ["atlas", "--robots", P3, "--out", "{out}"],
+    "show": ["show", P3, "--lock", "2", "--html", "{out}/show.html"],
+}
+
+
+def published(fx: Fixtures, work: Path, argv: list[str]) -> tuple[list[Path], list[tuple]]:
+    """Run a writing command; return the files it wrote and how each appeared (rename/link)."""
+    from reliability_kit import chdir, expand
+
+    appeared: list[tuple[str, Path, Path]] = []
+    real_replace, real_link = os.replace, os.link
+
+    def replace(src, dst, *args, **kwargs):  # type: ignore[no-untyped-def]
+        appeared.append(("rename", Path(src).resolve(), Path(dst).resolve()))
+        return real_replace(src, dst, *args, **kwargs)
+
+    def link(src, dst, *args, **kwargs):  # type: ignore[no-untyped-def]
+        appeared.append(("link", Path(src).resolve(), Path(dst).resolve()))
+        return real_link(src, dst, *args, **kwargs)
+
+    args = expand(argv, fx, work / "out")
+    with mock.patch("os.replace", replace), mock.patch("os.link", link), chdir(work):
+        status, out, err = call_main(args)
+    assert status == 0, err
+    written = [p.resolve() for p in work.rglob("*") if p.is_file()]
+    return written, appeared
+
+
+def check_atomic(name: str) -> Callable[[Fixtures, Path], None]:
+    def check(fx: Fixtures, work: Path) -> None:
+        written, appeared = published(fx, work, WRITING[name])
+        assert written, "the command wrote nothing"
+        for path in written:
+            assert any(dst == path and src.parent == path.parent for _, src, dst in appeared), (
+                f"{path.name} did not appear by a rename or link from its folder"
+            )
+        assert not [p for p in written if p.name.endswith(".part")]
+
+    return check
+
+
+def check_interrupted_write(fx: Fixtures, work: Path) -> None:
+    import ftarm.files
+
+    dest = work / "locked.urdf"
+    dest.write_text("OLD\n")
+
+    def interrupted(fd: int) -> None:
+        raise KeyboardInterrupt
+
+    argv = [*LOCK, str(dest), "--force"]
+    with mock.patch.object(ftarm.files.os, "fsync", interrupted):
+        status, out, err = call_main(argv)
+    line = message_line(argv, status, out, err, 1, internal=True)
+    assert "interrupted" in line
+    assert dest.read_text() == "OLD\n"
+    assert sorted(p.name for p in work.iterdir()) == ["locked.urdf", "out"]
+
+
+def _arm() -> ftarm.Arm:
+    return ftarm.load_arm(P3)
+
+
+LIBRARY: list[Case] = [
+    Lib(
+        "givens-start-not-orthogonal",
+        "ftarm.givens_design(3, 4, start=np.ones((4, 4)))",
+        lambda fx: ftarm.givens_design(3, 4, start=np.ones((4, 4))),
+        ftarm.NotOrthogonalError,
+        ("not orthogonal",),
+    ),
+    Lib(
+        "givens-start-wrong-shape",
+        "ftarm.givens_design(3, 4, start=np.eye(3))",
+        lambda fx: ftarm.givens_design(3, 4, start=np.eye(3)),
+        ftarm.InvalidInputError,
+        ("4 x 4",),
+    ),
+    Lib(
+        "givens-start-nan",
+        "ftarm.givens_design(3, 4, start=np.full((4, 4), np.nan))",
+        lambda fx: ftarm.givens_design(3, 4, start=np.full((4, 4), np.nan)),
+        ftarm.InvalidInputError,
+        ("nan",),
+    ),
+    Lib(
+        "givens-m-equals-n",
+        "ftarm.givens_design(4, 4)",
+        lambda fx: ftarm.givens_design(4, 4),
+        ftarm.InvalidInputError,
+        ("1 <= m < n",),
+    ),
+    Lib(
+        "givens-no-convergence",
+        "ftarm.givens_design(2, 3, max_sweeps=1, tol=1e-300)",
+        lambda fx: ftarm.givens_design(2, 3, max_sweeps=1, tol=1e-300),
+        ftarm.ConvergenceError,
+        ("did not converge",),
+    ),
+    Lib(
+        "fault-tolerance-nan",
+        "ftarm.fault_tolerance([[1, nan, 0], [0, 1, 1]])",
+        lambda fx: ftarm.fault_tolerance(np.array([[1.0, np.nan, 0.0], [0.0, 1.0, 1.0]])),
+        ftarm.InvalidInputError,
+        ("nan",),
+    ),
+    Lib(
+        "fault-tolerance-not-numeric",
+        "ftarm.fault_tolerance('abc')",
+        lambda fx: ftarm.fault_tolerance("abc"),
+        ftarm.InvalidInputError,
+        ("numeric",),
+    ),
+    Lib(
+        "fault-tolerance-failures-zero",
+        "ftarm.fault_tolerance(np.ones((2, 3)), 0)",
+        lambda fx: ftarm.fault_tolerance(np.ones((2, 3)), 0),
+        ftarm.InvalidInputError,
+        ("between 1 and n - 1",),
+    ),
+    Lib(
+        "too-many-subsets",
+        "ftarm.fault_tolerance(np.ones((2, 30)), 15)",
+        lambda fx: ftarm.fault_tolerance(np.ones((2, 30)), 15),
+        ftarm.TooManySubsetsError,
+        ("max_subsets",),
+    ),
+    Lib(
+        "load-arm-unknown",
+        "ftarm.load_arm('planar3r')",
+        lambda fx: ftarm.load_arm("planar3r"),
+        ftarm.RobotNotFoundError,
+        ("did you mean 'planar_3r'",),
+    ),
+    Lib(
+        "load-arm-bad-task",
+        "ftarm.load_arm('planar_3r', task='planer')",
+        lambda fx: ftarm.load_arm(P3, task="planer"),
+        ftarm.InvalidInputError,
+        ("did you mean 'planar'",),
+    ),
+    Lib(
+        "check-q-wrong-length",
+        "ftarm.load_arm('planar_3r').check_q([0, 0])",
+        lambda fx: _arm().check_q([0.0, 0.0]),
+        ftarm.InvalidInputError,
+        ("3 values",),
+    ),
+    Lib(
+        "check-q-outside-limits",
+        "ftarm.load_arm('planar_3r').check_q([0, 0, 9])",
+        lambda fx: _arm().check_q([0.0, 0.0, 9.0]),
+        ftarm.InvalidInputError,
+        ("--allow-outside-limits",),
+    ),
+    Lib(
+        "resolve-task-length-zero",
+        "ftarm.resolve_task('pose', 0)",
+        lambda fx: ftarm.resolve_task("pose", 0),
+        ftarm.InvalidInputError,
+        ("positive",),
+    ),
+]
+
+FIRST_ROUND_CHECKS: list[Case] = [
+    Check(
+        "mimic-joints-locked",
+        "A URDF with a `<mimic>` joint at the end of the chain",
+        "loads with the joints before it (`j1, j2, j3`): the mimic joint is locked",
+        check_mimic_locked,
+    ),
+    Check(
+        "floating-base-locked",
+        "A URDF whose arm hangs below a `floating` joint",
+        "loads with `j1, j2, j3`, tip `tip`: the base is fixed",
+        check_floating_locked,
+    ),
+    Check(
+        "outside-limits-with-flag",
+        "`ftarm audit planar_3r --q 0,0,9 --allow-outside-limits`",
+        "accepted (status 0)",
+        check_outside_limits_flag,
+    ),
+    Check(
+        "force-replaces",
+        "`ftarm lock … --out EXISTING --force`",
+        "replaces the file",
+        check_force_replaces,
+    ),
+    Check(
+        "debug-raises",
+        "`--debug`, before or after the command",
+        "raises the `ModelError` instead of printing one line",
+        check_debug_raises,
+    ),
+    Check(
+        "process-debug-traceback",
+        "`python -m ftarm --debug audit --urdf missing.urdf`",
+        "prints a traceback",
+        check_process_debug,
+    ),
+    Check(
+        "internal-error-one-line",
+        "An unexpected exception whose text has a newline",
+        "one line, status 1, `internal error`, `--debug`",
+        check_internal_error_one_line,
+    ),
+    Check(
+        "exception-hierarchy",
+        "Every exception class in `ftarm/exceptions.py`",
+        "derives from `FtarmError` and has exit status 2 (1 for `ConvergenceError`)",
+        check_hierarchy,
+    ),
+    *[
+        Check(
+            f"atomic-{name}",
+            f"Every file `ftarm {' '.join(argv[:1])}` writes (`{name}`)",
+            "appears by a rename or a link of a temporary file in the same folder; no `.part` "
+            "file is left",
+            check_atomic(name),
+        )
+        for name, argv in WRITING.items()
+    ],
+    Check(
+        "interrupted-write-keeps-old-file",
+        "An interrupt during `lock --force` (simulated in `fsync`)",
+        "`ftarm: error: interrupted`; the old file is unchanged and no temporary file is left",
+        check_interrupted_write,
+    ),
+    Proc(
+        "process-urdf-missing",
+        "A real process: a missing URDF",
+        "python -m ftarm audit --urdf <tmp>/missing.urdf",
+        refused_process(("audit", "--urdf", "{missing}"), 2, ("does not exist",)),
+    ),
+    Proc(
+        "process-urdf-xxe",
+        "A real process: a URDF with an external entity (the secret is not leaked)",
+        "python -m ftarm lock --urdf <tmp>/xxe.urdf --joint j1 --at 0 --out <out>/locked.urdf",
+        refused_process(
+            ("lock", "--urdf", "{xxe}", "--joint", "j1", "--at", "0", "--out", "{out}/locked.urdf"),
+            2,
+            ("doctype",),
+        ),
+    ),
+    Proc(
+        "process-q-nan",
+        "A real process: NaN in --q",
+        "python -m ftarm compare planar_3r --q nan,0,0",
+        refused_process(("compare", P3, "--q", "nan,0,0"), 2, ("nan",)),
+    ),
+    Proc(
+        "process-design-m-equals-n",
+        "A real process: design 3 3",
+        "python -m ftarm design 3 3",
+        refused_process(("design", "3", "3"), 2, ("1 <= m < n",)),
+    ),
+]
+
+
+HEAD = """\
+# Reliability: what ftarm does with bad input, signals, races and numerical edges
+
+<!-- Generated by `python scripts/reliability_page.py` from tests/reliability_cases.py, with
+the messages of real runs; tests/test_reliability.py fails when this page is stale. -->
+
+ftarm refuses bad input early, with one line that says what is wrong and how to get out of it,
+and it never leaves a half-written or unwanted file behind. This page states the rules, then
+lists, class by class, every case the test suite tries, with what ftarm says and the test that
+checks it (`tests/test_reliability.py`). It is generated from the table of cases
+(`tests/reliability_cases.py`): `python scripts/reliability_page.py` runs every case and
+rewrites it, and a test fails when it is stale.
+
+## The rules
+
+* **One exception hierarchy.** Every error the library raises on purpose derives from
+  `ftarm.FtarmError` (`ftarm/exceptions.py`): `InvalidInputError` (also a `ValueError`) and its
+  subclasses `ModelError`, `FrameNotFoundError`, `JointNotFoundError`, `RobotNotFoundError`,
+  `TooManySubsetsError`, `NotOrthogonalError`; `OutputError`; `ConvergenceError`. Messages are
+  one line; they name the problem and the way out, and list the valid choices where there are
+  some (robot names, close frame names, joint names, task names, pose names).
+* **One line on stderr.** The command line prints `ftarm: error: MESSAGE` on a single line to
+  stderr and nothing on stdout (so a `--json` consumer never gets half an object).
+* **Exit status.** `2` for usage and input errors (bad options, bad files, bad values, outputs
+  that exist or cannot be written); `1` for anything else: a method that did not converge
+  (`ConvergenceError`) or an unexpected bug, which prints
+  `ftarm: error: internal error (TYPE: text); rerun with --debug and report it`.
+* **`--debug`** (anywhere on the line) shows the full traceback instead.
+* **Outputs.** A file that exists is never replaced without `--force`; outputs are checked
+  (existence, writable folder) *before* any work is done, so a refused run writes nothing.
+* **Atomic writes.** Every file ftarm writes (locked URDF, result JSON, workspace CSV, PNG
+  figures, HTML page, `atlas.md`/`atlas.json`) is written to a temporary file in the destination
+  folder, flushed with `fsync`, then renamed over the destination (`ftarm/files.py`). An
+  interrupted run leaves the old file or none, never half of one.
+
+## Unusual URDFs: how they are treated
+
+* **DOCTYPE and entities are refused outright.** URDF never needs a document type declaration,
+  so any file containing `<!DOCTYPE` or `<!ENTITY` is refused before any XML parser sees it
+  (`ftarm/urdf.py`). A file with `<!ENTITY x SYSTEM "file:///...">` therefore cannot leak the
+  referenced file into anything ftarm prints or writes. The same file saved as UTF-16 (where the
+  bytes of `<!DOCTYPE` are not ASCII) is refused by the XML check (`undefined entity`); the tests
+  check that the secret's content appears neither on stdout, on stderr nor in any file.
+* **Mimic joints** are never arm joints: they are locked with the other non-arm joints (the
+  default joint list leaves them out; naming one in `--joints` is an error).
+* **Floating and planar joints** are locked at their neutral placement: the base is fixed to the
+  world. A URDF whose arm hangs below a `floating` joint loads with the joints after it; naming
+  the floating joint in `--joints` is an error.
+* **Branched robots** need `--tip`; the message lists the frames at the branch ends.
+* **q outside the joint limits** is an error whose message names the joint, its value and
+  limits, and the flag `--allow-outside-limits`, which accepts it (audit, compare, show, lock
+  `--at`, trajectories).
+* **Unreadable files.** The test makes the file `chmod 000`; when the tests run as root (who
+  reads it anyway) the `EACCES` a normal user gets is simulated, so the message shown is the one
+  a normal user sees.
+
+## The table
+
+Messages were copied from real runs (`ftarm.cli.main`, the same function the `ftarm`
+executable runs, or a real `python -m ftarm` process); each is printed after `ftarm: error: `
+on one line. `<tmp>` is the folder of the fixtures (small planar 3-joint URDFs and CSVs
+written by the test), `<work>` the case's working folder and `<out>` an empty output folder in
+it. Messages longer than the column are cut at `…`. Every refused in-process run is checked
+for one line on stderr starting with `ftarm: error:`, the exit status shown, no traceback, an
+empty stdout, words naming the problem (and the way out), and no new, changed or removed file
+or folder.
+"""
+
+
+SECTIONS: tuple[Section, ...] = (
+    Section(
+        "robot-inputs",
+        "Robot inputs, for every command that takes ROBOT",
+        "Each row is run with every command listed, with what that command needs to run at "
+        "all: `audit … --json`; `lock … --joint joint1 --at 0 --out <out>/locked.urdf`; "
+        "`optimize … --budget 0.05 --out <out> --json`; `compare … --out <out> --json`; "
+        "`show … --lock 1 --html <out>/show.html`. The test id is "
+        "`tests/test_reliability.py::test_robot_input_matrix[ID-COMMAND]`; `*` stands for each "
+        "command.",
+        tuple(ROBOT_INPUTS),
+    ),
+    Section(
+        "command-inputs",
+        "Inputs of one command",
+        "Rows with an existing file run with that file (content `OLD`) already in `<out>`; the "
+        "test checks it is unchanged and that no other file appeared.",
+        tuple(COMMAND_INPUTS + LINES_SHOW),
+    ),
+    Section(
+        "library",
+        "The library",
+        "Called directly from Python; each must raise the class shown (a subclass of "
+        "`FtarmError`) with a one-line message; the exit column is the class's exit status.",
+        tuple(LIBRARY),
+    ),
+    Section(
+        "first-round",
+        "Unusual URDFs, flags, atomic writes and real processes",
+        "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
+        "which must follow the same one-line rules.",
+        tuple(FIRST_ROUND_CHECKS),
+    ),
+)
+
+
+def all_cases() -> list[Case]:
+    """Every case of the table, in page order."""
+    return [case for section in SECTIONS for case in section.cases]
