@@ -216,6 +216,60 @@ def _eq13_residuals(seed: int = 0) -> tuple[float, float]:
     return printed, max(corrected, closed)
 
 
+#: Sweeps of the eq. (14) check, and its sizes.
+EQ14_SWEEPS = 30
+_EQ14_SIZE = (2, 4)
+
+
+def eq14_rotations(n: int, *, printed: bool = False) -> list[tuple[int, int, int]]:
+    """The plane rotations of one sweep of eq. (14), as ``(i, k, power)`` (0-based columns).
+
+    Args:
+        n: Number of joints.
+        printed: Read the product as printed, ``prod_i prod_{k=i+1}^n Q_ij``: its factor does
+            not depend on ``k``, so (with ``j`` the first index the inner product takes,
+            ``i + 1``) each inner product is one rotation of the pair ``(i, i+1)`` raised to the
+            power ``n - i``. Corrected: every pair ``(i, k)`` once, ``Q_ik``.
+    """
+    if printed:
+        return [(i, i + 1, n - 1 - i) for i in range(n - 1)]
+    return [(i, k, 1) for i in range(n - 1) for k in range(i + 1, n)]
+
+
+def _sweep_spread(
+    vt: NDArray[np.float64], m: int, rotations: list[tuple[int, int, int]], sweeps: int
+) -> float:
+    """``max R_i - min R_i`` after ``sweeps`` sweeps of the given rotations (eqs. 11-13)."""
+    X = np.array(vt, dtype=float).T  # rows of X are the columns of V^T
+    for _ in range(sweeps):
+        for i, k, power in rotations:
+            a, b = float(X[i, :m] @ X[i, :m]), float(X[k, :m] @ X[k, :m])
+            p = float(X[i, :m] @ X[k, :m])
+            theta = power * rotation_angle(a, b, p)
+            c, s = math.cos(theta), math.sin(theta)
+            xi = X[i].copy()
+            X[i] = c * xi + s * X[k]
+            X[k] = c * X[k] - s * xi
+    shares = np.sum(X[:, :m] ** 2, axis=1)
+    return float(shares.max() - shares.min())
+
+
+def eq14_spreads(seed: int = 0) -> tuple[float, float]:
+    """Spread of ``R_i`` left by the sweeps of eq. (14), as printed and as corrected.
+
+    Both start from the same seeded Haar-random ``V^T`` (m = 2, n = 4) and run
+    :data:`EQ14_SWEEPS` sweeps; the corrected product balances every column, the printed one
+    does not.
+    """
+    from ftarm.givens import haar_orthogonal
+
+    m, n = _EQ14_SIZE
+    start = haar_orthogonal(n, np.random.default_rng(seed))
+    printed = _sweep_spread(start, m, eq14_rotations(n, printed=True), EQ14_SWEEPS)
+    corrected = _sweep_spread(start, m, eq14_rotations(n), EQ14_SWEEPS)
+    return printed, corrected
+
+
 def errata() -> list[dict[str, Any]]:
     """The printed equations that disagree with the paper's examples or with the algebra.
 
@@ -237,15 +291,17 @@ def errata() -> list[dict[str, Any]]:
             "holds": bool(printed > 1e-3 and corrected < CHECK_TOL),
         }
     )
+    printed14, corrected14 = eq14_spreads()
     out.append(
         {
             "equation": "14",
             "printed": "Q_l = prod_i prod_{k=i+1}^n Q_ij",
             "corrected": "Q_l = prod_i prod_{k=i+1}^n Q_ik",
-            "check": "the inner product runs over k, so its factor must depend on k",
-            "printed_value": None,
-            "corrected_value": None,
-            "holds": True,
+            "check": f"spread of R_i after {EQ14_SWEEPS} sweeps, m = 2, n = 4 (printed: the "
+            "factor does not depend on k, so each inner product is Q_i,i+1 to the power n - i)",
+            "printed_value": printed14,
+            "corrected_value": corrected14,
+            "holds": bool(printed14 > 1e-3 and corrected14 < CHECK_TOL),
         }
     )
     bad20, good20 = eq20_vt(printed=True), eq20_vt()
@@ -292,17 +348,16 @@ def errata() -> list[dict[str, Any]]:
             "holds": printed_gap > 0.1 and corrected_gap < CHECK_TOL,
         }
     )
+    spread16 = float(np.ptp(fault_tolerance(eq16_vt()[:2]).locked_sigma_min))
     out.append(
         {
             "equation": "text of Section II",
             "printed": "all of the f_sigma_m are equal for 1 < f < n",
             "corrected": "for 1 <= f <= n (every joint, the first and last included)",
-            "check": "eq. (16): f_sigma_2 for f = 1 and f = n equal the others",
+            "check": "eq. (16): max - min of f_sigma_2 over every f, the first and last included",
             "printed_value": None,
-            "corrected_value": float(
-                np.ptp(fault_tolerance(eq16_vt()[:2]).locked_sigma_min[[0, 2]])
-            ),
-            "holds": True,
+            "corrected_value": spread16,
+            "holds": bool(spread16 < CHECK_TOL),
         }
     )
     return out

@@ -1217,6 +1217,138 @@ FIRST_ROUND_CHECKS: list[Case] = [
 ]
 
 
+# --------------------------------------------------------------------------------------------
+# 9. Tests that cannot fail
+# --------------------------------------------------------------------------------------------
+
+
+def _erratum(equation: str) -> dict:
+    from ftarm import paper
+
+    return next(e for e in paper.errata() if e["equation"] == equation)
+
+
+def check_eq14_computed(fx: Fixtures, work: Path) -> None:
+    from ftarm import paper
+
+    assert _erratum("14")["holds"] is True
+    corrected = paper.eq14_rotations
+    with mock.patch.object(paper, "eq14_rotations", lambda n, printed=False: corrected(n)):
+        assert _erratum("14")["holds"] is False  # the printed reading made right: no erratum
+
+
+def check_section2_computed(fx: Fixtures, work: Path) -> None:
+    from ftarm import paper
+    from ftarm.givens import haar_orthogonal
+
+    assert _erratum("text of Section II")["holds"] is True
+    skewed = haar_orthogonal(3, np.random.default_rng(1))  # orthogonal, not optimal
+    with mock.patch.object(paper, "eq16_vt", lambda: skewed):
+        assert _erratum("text of Section II")["holds"] is False
+
+
+def check_paper_ok(fx: Fixtures, work: Path) -> None:
+    import json
+
+    from ftarm import paper
+    from ftarm.givens import haar_orthogonal
+
+    status, out, err = call_main(["paper", "--json", "--max-n", "3"])
+    assert status == 0 and json.loads(out)["ok"] is True, err
+    skewed = haar_orthogonal(3, np.random.default_rng(1))
+    with mock.patch.object(paper, "eq16_vt", lambda: skewed):
+        status, out, err = call_main(["paper", "--json", "--max-n", "3"])
+    assert status == 1 and json.loads(out)["ok"] is False
+
+
+def check_robot_commands_covered(fx: Fixtures, work: Path) -> None:
+    from ftarm.cli import cli
+
+    takes_robot = {
+        name for name, cmd in cli.commands.items() if any(p.name == "robot" for p in cmd.params)
+    }
+    assert takes_robot == set(ROBOT_COMMANDS), takes_robot
+    for case in ROBOT_INPUTS:
+        assert isinstance(case, Bad)
+        assert "show" in case.commands or set(case.commands) <= set(FAILURE_COMMANDS), case.id
+
+
+_RSS_CODE = """
+import resource, sys
+import ftarm
+from ftarm.audit import audit_workspace
+
+def peak():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+
+arm = ftarm.load_arm("panda")
+samples = int(sys.argv[1])
+audit_workspace(arm, 20_000, chunk=4096)  # compile and warm up
+base = peak()
+audit_workspace(arm, samples, chunk=4096)
+chunked = peak() - base
+audit_workspace(arm, samples, chunk=samples)
+print(chunked, peak() - base - chunked)
+"""
+
+#: Poses of the memory check, and what each may keep (worst case, index, critical joint).
+RSS_SAMPLES = 200_000
+RSS_PER_POSE = 24
+
+
+def check_memory_bounded(fx: Fixtures, work: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-c", _RSS_CODE, str(RSS_SAMPLES)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=True,
+    )
+    chunked, unchunked = (int(v) for v in proc.stdout.split())
+    bound = RSS_PER_POSE * RSS_SAMPLES + 32 * 2**20
+    assert chunked < bound, f"peak RSS grew by {chunked / 2**20:.0f} MiB in chunks of 4096"
+    # The measurement sees memory: one chunk of all the poses needs far more.
+    assert unchunked > 2 * bound, f"one big chunk only grew RSS by {unchunked / 2**20:.0f} MiB"
+
+
+TESTS_THAT_CAN_FAIL: list[Case] = [
+    Check(
+        "errata-eq14-computed",
+        "`ftarm paper`: the erratum of eq. (14)",
+        "is recomputed (`holds` is not written down): the printed product leaves the column "
+        "norms unequal; made right by a patch, `holds` turns false",
+        check_eq14_computed,
+    ),
+    Check(
+        "errata-section2-computed",
+        "`ftarm paper`: the erratum of Section II's text",
+        "is recomputed from eq. (16): with a skewed V^T patched in, `holds` turns false",
+        check_section2_computed,
+    ),
+    Check(
+        "paper-ok-required",
+        "`ftarm paper --json` and its `ok` key",
+        "the key is required (not `.get('ok', True)`); a broken example makes it false and "
+        "the exit status 1",
+        check_paper_ok,
+    ),
+    Check(
+        "robot-commands-covered",
+        "Every command that takes ROBOT",
+        "is in the robot-input matrix (no conditional makes `show` vanish); every robot input "
+        "runs with `show`",
+        check_robot_commands_covered,
+    ),
+    Check(
+        "memory-bounded",
+        f"A workspace audit of {RSS_SAMPLES:,} Panda poses in chunks of 4096 (a real process)",
+        f"its peak RSS grows by less than {RSS_PER_POSE} bytes per pose + 32 MiB; the same "
+        "audit in one chunk grows it by more than twice that (so the measurement sees memory)",
+        check_memory_bounded,
+    ),
+]
+
+
 HEAD = """\
 # Reliability: what ftarm does with bad input, signals, races and numerical edges
 
@@ -1318,6 +1450,15 @@ SECTIONS: tuple[Section, ...] = (
         "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
         "which must follow the same one-line rules.",
         tuple(FIRST_ROUND_CHECKS),
+    ),
+    Section(
+        "cannot-fail",
+        "9. Tests that cannot fail",
+        "A test must assert something that could fail. The errata of `ftarm paper` are "
+        "recomputed, not written down; JSON keys a test needs are required, not defaulted; no "
+        "conditional makes a command's cases vanish; memory is measured, not inferred from "
+        "chunk sizes.",
+        tuple(TESTS_THAT_CAN_FAIL),
     ),
 )
 

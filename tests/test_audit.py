@@ -283,17 +283,6 @@ def test_audit_workspace_sink_sees_every_pose_once_within_limits() -> None:
     assert np.all(arm.upper >= Q)
 
 
-def test_audit_workspace_memory_is_bounded_by_the_chunk() -> None:
-    arm = load_arm("planar_3r")
-    sink = Collector()
-    result = audit_workspace(arm, 5000, seed=0, chunk=1000, sink=sink)
-    assert len(sink.sizes) == 5
-    assert max(sink.sizes) <= 1000
-    assert all(w.shape[0] <= 1000 for w in sink.worst)
-    assert all(v.shape[0] <= 1000 for v in sink.locked)
-    assert result.samples == 5000
-
-
 def test_audit_workspace_rejects_bad_arguments() -> None:
     arm = load_arm("planar_3r")
     with pytest.raises(InvalidInputError):

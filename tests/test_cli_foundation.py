@@ -38,7 +38,7 @@ def test_paper_json(capsys):
     payload = json.loads(out)  # exactly one JSON object, nothing else on stdout
     assert isinstance(payload, dict)
     assert {"examples", "errata"} <= set(payload)
-    assert payload.get("ok", True) is True
+    assert payload["ok"] is True
     stated_by_size = {(2, 3): math.sqrt(1 / 3), (2, 4): math.sqrt(1 / 2), (3, 4): 0.5}
     assert len(payload["examples"]) >= 4
     for e in payload["examples"]:
