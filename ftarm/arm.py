@@ -12,11 +12,13 @@ independent joints).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -44,6 +46,10 @@ DEFAULT_LENGTH = 0.5
 @dataclass(frozen=True)
 class ArmModel:
     """The kinematic model of an arm, independent of the task space.
+
+    Its arrays are read-only and its mappings are :class:`types.MappingProxyType`: a model is
+    cached and shared by every :func:`load_arm` of the same arm (each gets its own copy of the
+    Pinocchio models).
 
     Attributes:
         name: Registry name, or the URDF's file stem.
@@ -586,6 +592,8 @@ def _build(
         named["zero"] = tuple(zero)
     named.setdefault("middle", tuple(0.5 * (lower + upper)))
     resolve_task(task, length)  # fail early on a bad default
+    for array in (q_ref, prismatic, continuous, lower, upper):
+        array.flags.writeable = False  # models are cached and shared: nothing may change them
     return ArmModel(
         name=spec_name,
         urdf=urdf,
@@ -595,12 +603,12 @@ def _build(
         full_q=q_ref,
         tip=tip,
         joint_names=tuple(arm_joints),
-        locked={full.names[j]: _joint_value(full, q_ref, j) for j in lock_ids},
+        locked=MappingProxyType({full.names[j]: _joint_value(full, q_ref, j) for j in lock_ids}),
         prismatic=prismatic,
         continuous=continuous,
         lower=lower,
         upper=upper,
-        poses=named,
+        poses=MappingProxyType(named),
         description=description,
         default_task=task,
         default_length=length,
@@ -695,4 +703,9 @@ def _cached_model(
             spec.task,
             spec.length,
         )
-    return _MODELS[key]
+    # The arrays and mappings are read-only; Pinocchio's models are not, so each caller gets
+    # its own copy of them and nothing it does reaches the next load_arm.
+    cached = _MODELS[key]
+    return dataclasses.replace(
+        cached, model=cached.model.copy(), full_model=cached.full_model.copy()
+    )

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import functools
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from ftarm.exceptions import ModelError, RobotNotFoundError, suggest
@@ -53,10 +55,10 @@ class RobotSpec:
     package_dirs: tuple[Path, ...]
     tip: str
     joints: tuple[str, ...]
-    locked: dict[str, float]
+    locked: Mapping[str, float]
     task: str
     length: float
-    poses: dict[str, tuple[float, ...]]
+    poses: Mapping[str, tuple[float, ...]]
 
 
 def robots_dir() -> Path:
@@ -123,20 +125,20 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             package_dirs=package_dirs,
             tip=raw["tip"],
             joints=joints,
-            locked={k: float(v) for k, v in raw.get("locked", {}).items()},
+            locked=MappingProxyType({k: float(v) for k, v in raw.get("locked", {}).items()}),
             task=raw["task"],
             length=float(raw["length"]),
-            poses=poses,
+            poses=MappingProxyType(poses),
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None
 
 
 @functools.lru_cache(maxsize=1)
-def registry() -> dict[str, RobotSpec]:
-    """All registry entries by name, sorted by name."""
+def registry() -> Mapping[str, RobotSpec]:
+    """All registry entries by name, sorted by name (read-only: it is shared)."""
     specs = [_spec_from_toml(p) for p in sorted(robots_dir().glob("*.toml"))]
-    return {s.name: s for s in sorted(specs, key=lambda s: s.name)}
+    return MappingProxyType({s.name: s for s in sorted(specs, key=lambda s: s.name)})
 
 
 def robot_names() -> tuple[str, ...]:

@@ -1218,6 +1218,94 @@ FIRST_ROUND_CHECKS: list[Case] = [
 
 
 # --------------------------------------------------------------------------------------------
+# 8. Shared state
+# --------------------------------------------------------------------------------------------
+
+
+def _refused(change: Callable[[], object], error: type[BaseException]) -> None:
+    try:
+        change()
+    except error:
+        return
+    raise AssertionError("a change to shared state was accepted")
+
+
+def check_arrays_read_only(fx: Fixtures, work: Path) -> None:
+    kin = ftarm.load_arm(P3).kin
+    lower, upper = kin.lower.copy(), kin.upper.copy()
+    for name in ("lower", "upper", "prismatic", "continuous", "full_q"):
+        array = getattr(kin, name)
+
+        def change(a: np.ndarray = array) -> None:
+            a[0] = a[0] + 1
+
+        _refused(change, ValueError)
+    fresh = ftarm.load_arm(P3).kin
+    assert np.array_equal(fresh.lower, lower) and np.array_equal(fresh.upper, upper)
+
+
+def check_mappings_read_only(fx: Fixtures, work: Path) -> None:
+    from ftarm.registry import get_spec, registry
+
+    kin = ftarm.load_arm("panda").kin
+    ready = ftarm.load_arm("panda").pose("ready")
+
+    def pose() -> None:
+        kin.poses["ready"] = (0.0,) * 7  # type: ignore[index]
+
+    def locked() -> None:
+        kin.locked["panda_finger_joint1"] = 0.5  # type: ignore[index]
+
+    def spec_pose() -> None:
+        get_spec("panda").poses["ready"] = (0.0,) * 7  # type: ignore[index]
+
+    def entry() -> None:
+        registry()["bogus"] = get_spec("panda")  # type: ignore[index]
+
+    for change in (pose, locked, spec_pose, entry):
+        _refused(change, TypeError)
+    assert np.array_equal(ftarm.load_arm("panda").pose("ready"), ready)
+
+
+def check_pinocchio_models_private(fx: Fixtures, work: Path) -> None:
+    first = ftarm.load_arm(P3)
+    lower = first.kin.model.lowerPositionLimit.copy()
+    J = first.jacobian([0.0, 0.0, 0.0])
+    first.kin.model.lowerPositionLimit[0] = 1.0  # Pinocchio's arrays cannot be read-only
+    first.kin.model.jointPlacements[2].translation[0] = 5.0
+    first.kin.full_model.upperPositionLimit[0] = -1.0
+    assert not np.allclose(first.jacobian([0.0, 0.0, 0.0]), J)  # the change took, there
+    again = ftarm.load_arm(P3)
+    assert np.array_equal(again.kin.model.lowerPositionLimit, lower)
+    assert again.kin.full_model.upperPositionLimit[0] > 0
+    assert np.array_equal(again.jacobian([0.0, 0.0, 0.0]), J)
+
+
+SHARED_STATE: list[Case] = [
+    Check(
+        "arrays-read-only",
+        "`load_arm('planar_3r').kin.lower[0] = 1.0` (and `upper`, `prismatic`, `continuous`, "
+        "`full_q`)",
+        "`ValueError: assignment destination is read-only`; the next `load_arm` sees the "
+        "limits of the file",
+        check_arrays_read_only,
+    ),
+    Check(
+        "mappings-read-only",
+        "Assigning into `kin.poses`, `kin.locked`, `get_spec(...).poses` or `registry()`",
+        "`TypeError` (mapping proxies); the registry's poses stay as in its files",
+        check_mappings_read_only,
+    ),
+    Check(
+        "pinocchio-models-private",
+        "Changing `arm.kin.model` or `arm.kin.full_model` (Pinocchio's arrays are writeable)",
+        "changes that arm only: each `load_arm` gets its own copy of the cached Pinocchio models",
+        check_pinocchio_models_private,
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
 # 9. Tests that cannot fail
 # --------------------------------------------------------------------------------------------
 
@@ -1450,6 +1538,15 @@ SECTIONS: tuple[Section, ...] = (
         "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
         "which must follow the same one-line rules.",
         tuple(FIRST_ROUND_CHECKS),
+    ),
+    Section(
+        "shared-state",
+        "8. Shared state",
+        "`load_arm` caches the models it builds, so they are shared by every arm of the same "
+        "robot: their arrays are read-only, their mappings are read-only proxies (and so are the "
+        "registry's), and each caller gets its own copy of Pinocchio's models, which cannot be "
+        "made read-only.",
+        tuple(SHARED_STATE),
     ),
     Section(
         "cannot-fail",
