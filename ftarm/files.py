@@ -1,23 +1,46 @@
-"""Writing output files: atomically, never over an existing file unless asked, and as JSON.
+"""Writing output files: atomically, never over another file unless asked, and as JSON.
 
-Every file ftarm writes goes through :func:`atomic_write`: the content goes to a temporary file
-in the destination folder, is flushed to disk, then renamed over the destination. An
-interrupted run leaves the old file or none, never half of one.
+Every file ftarm writes goes through :func:`atomic_open`: the content goes to a temporary file
+in the destination folder, is flushed to disk, then *published* under its name. Without
+``force`` publishing is a hard link, which fails if the name exists, so a file that appeared
+meanwhile (another run writing the same output) is never replaced; with ``force`` it is a
+rename over a regular file, never over a device, a folder or a link. An interrupted run leaves
+the old file or none, never half of one.
+
+Inside :func:`output_batch` (the command line runs every command in one) the files of a run
+are one outcome: if the run fails or is stopped, the files it published are removed again and
+none it would replace is replaced. :func:`prepare_folder` then only plans its folder: folders
+are created when the first file is written into them, and removed again if the run fails. So
+a refused or interrupted run leaves no file and no folder.
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
+import errno
 import json
 import os
+import stat
 import tempfile
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
 from ftarm.exceptions import OutputError
+
+#: Errors of writing a file's content that the user can act on (space, quota, size, device).
+_WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
+
+#: Errors of ``os.link`` on file systems without hard links; publishing then falls back to an
+#: exclusive creation followed by a rename.
+_NO_LINKS = (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.ENOSYS, errno.EXDEV, errno.EMLINK)
+
+#: Characters of the destination's name kept in a temporary file's name.
+_TEMP_NAME = 40
 
 
 def _umask() -> int:
@@ -50,68 +73,284 @@ def dumps(value: Any) -> str:
     return json.dumps(to_jsonable(value), indent=2, allow_nan=False)
 
 
+# --------------------------------------------------------------------------------------------
+# Batches: the files of one run, published together
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Staged:
+    temp: Path
+    dest: Path
+
+
+@dataclass
+class _Batch:
+    planned: set[Path] = field(default_factory=set)
+    created: list[Path] = field(default_factory=list)
+    published: list[tuple[Path, int, int]] = field(default_factory=list)  # dest, device, inode
+    replacing: list[_Staged] = field(default_factory=list)
+
+
+_BATCH: contextvars.ContextVar[_Batch | None] = contextvars.ContextVar("ftarm_batch", default=None)
+
+
+@contextlib.contextmanager
+def output_batch() -> Iterator[None]:
+    """Make the files written inside one outcome: all of them, or none.
+
+    A new file is published as soon as it is written (so a name another run took meanwhile is
+    refused at once, before anything is printed about it); a file that replaces another
+    (``force``) waits for the end of the block. On an error (or an interrupt) the new files
+    are removed again, no file is replaced, temporary files are removed, and so are the
+    folders the block created.
+    """
+    batch = _Batch()
+    token = _BATCH.set(batch)
+    try:
+        yield
+        for item in batch.replacing:  # every replacement must be possible before any is made
+            _check_replaceable(item.dest)
+        while batch.replacing:
+            item = batch.replacing[0]
+            os.replace(item.temp, item.dest)
+            batch.replacing.pop(0)
+    except BaseException:
+        for item in batch.replacing:
+            with contextlib.suppress(OSError):
+                item.temp.unlink()
+        for dest, device, inode in batch.published:
+            with contextlib.suppress(OSError):
+                info = os.lstat(dest)
+                if (info.st_dev, info.st_ino) == (device, inode):  # still ours
+                    dest.unlink()
+        for folder in reversed(batch.created):
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only if empty: never a file the run did not write
+        raise
+    finally:
+        _BATCH.reset(token)
+
+
+def _abs(path: Path) -> Path:
+    return Path(os.path.abspath(path))
+
+
+# --------------------------------------------------------------------------------------------
+# Checks before any work
+# --------------------------------------------------------------------------------------------
+
+
+def _name_max(folder: Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def _check_name(dest: Path, folder: Path) -> None:
+    limit = _name_max(folder)
+    size = len(os.fsencode(dest.name))
+    if size > limit:
+        raise OutputError(
+            f"cannot write {dest}: its name is {size} bytes long, over the {limit} the file "
+            "system allows; choose a shorter name"
+        )
+
+
+def _check_replaceable(dest: Path) -> None:
+    """Refuse to replace anything but a regular file (a device, a folder, a link, a FIFO)."""
+    try:
+        info = os.lstat(dest)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"cannot write {dest}: {exc.strerror}") from None
+    if stat.S_ISREG(info.st_mode):
+        return
+    if stat.S_ISDIR(info.st_mode):
+        raise OutputError(f"{dest} is a folder, where ftarm writes a file; choose another output")
+    kind = "a symbolic link" if stat.S_ISLNK(info.st_mode) else "a device, FIFO or socket"
+    raise OutputError(
+        f"{dest} is {kind}, not a regular file; ftarm never replaces one (not even with "
+        "--force): choose another output"
+    )
+
+
 def check_writable(path: str | os.PathLike[str], *, force: bool = False) -> Path:
     """Check that ``path`` can be written, before any work is done.
 
     Args:
         path: The destination file.
-        force: Allow replacing an existing file.
+        force: Allow replacing an existing regular file.
 
     Returns:
         The destination as a :class:`Path`.
 
     Raises:
-        OutputError: if the file exists (and ``force`` is false), is a folder, or its folder
-            does not exist or is not writable.
+        OutputError: if the file exists (and ``force`` is false) or is not a regular file, is a
+            folder, its name is too long, or its folder does not exist (and is not planned by
+            :func:`prepare_folder` in this batch) or is not writable.
     """
     dest = Path(path)
-    if dest.is_dir():
-        raise OutputError(f"{dest} is a folder; give a file name")
-    if dest.exists() and not force:
-        raise OutputError(f"{dest} exists; pass --force to replace it")
     folder = dest.parent if str(dest.parent) else Path(".")
+    batch = _BATCH.get()
+    planned = batch is not None and _abs(folder) in batch.planned
+    try:
+        info: os.stat_result | None = os.lstat(dest)
+    except FileNotFoundError:
+        info = None
+    except NotADirectoryError:
+        info = None  # its folder is a file: said below
+    except OSError as exc:
+        raise OutputError(f"cannot write {dest}: {exc.strerror}") from None
+    if info is not None:
+        _check_replaceable(dest)  # a folder, a link, a device: never replaced, even with force
+        if not force:
+            raise OutputError(f"{dest} exists; pass --force to replace it")
+    if planned and not folder.exists():
+        return dest
     if not folder.is_dir():
         raise OutputError(f"the folder {folder} does not exist; create it first")
+    _check_name(dest, folder)
     if not os.access(folder, os.W_OK):
         raise OutputError(f"the folder {folder} is not writable; choose another output")
     return dest
 
 
 def prepare_folder(path: str | os.PathLike[str]) -> Path:
-    """Create an output folder (and parents) if needed and check it is writable.
+    """An output folder: checked now, created when needed.
+
+    Inside :func:`output_batch` a missing folder is only planned: it is created when the
+    first file is written into it (and removed if the run fails), so a refused run creates no
+    folder. Outside a batch it is created at once.
+
+    Returns:
+        The folder.
 
     Raises:
-        OutputError: if it cannot be created or written.
+        OutputError: if it could not be created (a file in the way, a name too long, no
+            permission) or is not writable.
     """
     folder = Path(path)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create the output folder {folder}: {exc.strerror}") from None
-    if not os.access(folder, os.W_OK):
+    missing: list[Path] = []
+    probe = folder
+    while True:
+        try:
+            info = os.stat(probe)
+        except FileNotFoundError:
+            missing.append(probe)
+            if probe.parent == probe:
+                break
+            probe = probe.parent
+            continue
+        except OSError as exc:
+            raise OutputError(f"cannot create the output folder {folder}: {exc.strerror}") from None
+        if not stat.S_ISDIR(info.st_mode):
+            raise OutputError(f"cannot create the output folder {folder}: Not a directory")
+        break
+    if missing:
+        for part in missing:
+            _check_name(part, probe)
+        if not os.access(probe, os.W_OK):
+            raise OutputError(f"cannot create the output folder {folder}: Permission denied")
+        batch = _BATCH.get()
+        if batch is not None:
+            batch.planned.update(_abs(p) for p in missing)
+            return folder
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot create the output folder {folder}: {exc.strerror}") from None
+    elif not os.access(folder, os.W_OK):
         raise OutputError(f"the output folder {folder} is not writable; choose another one")
     return folder
+
+
+def _make_planned(folder: Path) -> None:
+    """Create a folder planned by :func:`prepare_folder` (and its planned parents)."""
+    batch = _BATCH.get()
+    if batch is None or folder.exists():
+        return
+    for part in reversed([folder, *folder.parents]):
+        if not part.exists() and _abs(part) in batch.planned:
+            try:
+                part.mkdir()
+            except FileExistsError:
+                continue
+            except OSError as exc:
+                raise OutputError(
+                    f"cannot create the output folder {part}: {exc.strerror}"
+                ) from None
+            batch.created.append(part)
+
+
+# --------------------------------------------------------------------------------------------
+# Writing and publishing
+# --------------------------------------------------------------------------------------------
+
+
+def _publish(temp: Path, dest: Path, force: bool) -> None:
+    """Give the finished temporary file its name (see the module docstring)."""
+    if force:
+        _check_replaceable(dest)
+        os.replace(temp, dest)
+        return
+    try:
+        os.link(temp, dest)
+    except FileExistsError:
+        raise OutputError(f"{dest} exists; pass --force to replace it") from None
+    except OSError as exc:
+        if exc.errno not in _NO_LINKS:
+            raise OutputError(f"cannot write {dest}: {exc.strerror}") from None
+        try:  # no hard links here: reserve the name, then rename over the reservation
+            os.close(os.open(dest, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+        except FileExistsError:
+            raise OutputError(f"{dest} exists; pass --force to replace it") from None
+        os.replace(temp, dest)
+        return
+    temp.unlink()
+
+
+def _write_error(dest: Path, exc: OSError) -> OutputError:
+    hint = (
+        "; free some space or choose another output"
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT)
+        else ""
+    )
+    return OutputError(f"cannot write {dest}: {exc.strerror or exc}{hint}")
 
 
 @contextlib.contextmanager
 def atomic_open(
     path: str | os.PathLike[str], mode: str = "w", *, force: bool = True
 ) -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``path``; on success rename it to ``path``.
+    """Open a temporary file beside ``path``; on success publish it as ``path``.
+
+    Inside :func:`output_batch` a replacement (``force``) waits for the end of the batch.
 
     Args:
         path: The destination.
         mode: ``"w"`` (text, UTF-8) or ``"wb"``.
-        force: Replace an existing destination.
+        force: Replace an existing regular file.
 
     Yields:
         The open temporary file.
 
     Raises:
-        OutputError: if the destination cannot be written.
+        OutputError: if the destination cannot be written, the disk is full, or the
+            destination appeared meanwhile (without ``force``).
     """
     dest = check_writable(path, force=force)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".part", dir=dest.parent or ".")
+    folder = dest.parent if str(dest.parent) else Path(".")
+    _make_planned(folder)
+    try:
+        fd, name = tempfile.mkstemp(
+            prefix=f".{dest.name[:_TEMP_NAME]}.", suffix=".part", dir=folder
+        )
+    except OSError as exc:
+        raise OutputError(f"cannot write {dest}: {exc.strerror}") from None
+    temp = Path(name)
     try:
         handle: IO[Any] = os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8")
         with handle:
@@ -119,11 +358,21 @@ def atomic_open(
             handle.flush()
             os.fsync(handle.fileno())
         # mkstemp makes the file private (0600); give it the usual permissions of new files.
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, dest)
-    except BaseException:
+        os.chmod(temp, 0o666 & ~_umask())
+        batch = _BATCH.get()
+        if batch is not None and force:
+            _check_replaceable(dest)
+            batch.replacing.append(_Staged(temp, dest))
+        else:
+            info = os.stat(temp)
+            _publish(temp, dest, force)
+            if batch is not None:
+                batch.published.append((dest, info.st_dev, info.st_ino))
+    except BaseException as exc:
         with contextlib.suppress(OSError):
-            os.unlink(tmp)
+            temp.unlink()
+        if isinstance(exc, OSError) and exc.errno in _WRITE_ERRORS:
+            raise _write_error(dest, exc) from None
         raise
 
 

@@ -12,10 +12,12 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import signal
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 from unittest import mock
 
 import numpy as np
@@ -1010,7 +1012,7 @@ def check_interrupted_write(fx: Fixtures, work: Path) -> None:
     argv = [*LOCK, str(dest), "--force"]
     with mock.patch.object(ftarm.files.os, "fsync", interrupted):
         status, out, err = call_main(argv)
-    line = message_line(argv, status, out, err, 1, internal=True)
+    line = message_line(argv, status, out, err, 130, internal=True)
     assert "interrupted" in line
     assert dest.read_text() == "OLD\n"
     assert sorted(p.name for p in work.iterdir()) == ["locked.urdf", "out"]
@@ -1213,6 +1215,316 @@ FIRST_ROUND_CHECKS: list[Case] = [
         "A real process: design 3 3",
         "python -m ftarm design 3 3",
         refused_process(("design", "3", "3"), 2, ("1 <= m < n",)),
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
+# 5. Signals and processes
+# --------------------------------------------------------------------------------------------
+
+#: The signals that stop a run.
+STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+
+# The child resets what it inherited before it becomes ftarm: dispositions (a shell's
+# background job ignores SIGINT) and the signal mask, which survives exec (a parent that
+# blocks SIGINT would otherwise block it in ftarm too; preexec_fn is not safe with threads).
+_RESET = (
+    "import os, signal, sys\n"
+    "stop = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}\n"
+    "for s in stop: signal.signal(s, signal.SIG_DFL)\n"
+    "signal.pthread_sigmask(signal.SIG_UNBLOCK, stop)\n"
+    "os.execv(sys.executable, [sys.executable, '-m', 'ftarm', *sys.argv[1:]])\n"
+)
+
+
+@contextlib.contextmanager
+def stop_signals_blocked() -> Iterator[None]:
+    """Block the stop signals in this thread while a child starts, as some CI runners do."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def spawn(*argv: str, cwd: Path, stdout: Any = subprocess.DEVNULL) -> subprocess.Popen[str]:
+    """Start ``python -m ftarm ARGV`` from a parent that blocks the stop signals.
+
+    The child must get every signal all the same (see ``_RESET``); stderr goes to
+    ``cwd/stderr.txt``.
+    """
+    with stop_signals_blocked(), (cwd / "stderr.txt").open("w") as err:
+        return subprocess.Popen(
+            [sys.executable, "-c", _RESET, *argv],
+            cwd=cwd,
+            stdout=stdout,
+            stderr=err,
+            text=True,
+            env={**os.environ, "PYTHONWARNINGS": "ignore"},
+        )
+
+
+#: Guards against a hang only: no case depends on how long anything takes.
+HANG = 600
+
+
+def _wait_for(condition: Callable[[], bool], proc: subprocess.Popen[str], what: str) -> None:
+    import time
+
+    deadline = time.monotonic() + HANG
+    while not condition():
+        assert proc.poll() is None, f"ftarm ended ({proc.returncode}) before {what}"
+        assert time.monotonic() < deadline, f"no {what} after {HANG} s"
+        time.sleep(0.05)
+
+
+def _stopped(proc: subprocess.Popen[str], work: Path, sig: int) -> Outcome:
+    """The outcome of a run stopped by ``sig``: one line, status 128 + sig (or killed)."""
+    try:
+        proc.wait(HANG)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    err = (work / "stderr.txt").read_text()
+    if sig == signal.SIGKILL:
+        assert proc.returncode == -signal.SIGKILL
+        return Outcome(128 + sig, "")
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert "Traceback" not in err, err
+    assert proc.returncode == 128 + sig, (proc.returncode, err)
+    return Outcome(proc.returncode, " ".join(lines[-1].removeprefix("ftarm: error: ").split()))
+
+
+def signal_audit(sig: int) -> Callable[[Fixtures, Path], Outcome]:
+    """A workspace audit writing a large CSV into a new folder, stopped by ``sig``."""
+
+    def run(fx: Fixtures, work: Path) -> Outcome:
+        out = work / "new"
+        proc = spawn("audit", "panda", "--samples", "3000000", "--out", "new", cwd=work)
+
+        def writing() -> bool:
+            parts = list(out.glob(".*.part")) if out.exists() else []
+            return bool(parts) and parts[0].stat().st_size > 100_000
+
+        try:
+            _wait_for(writing, proc, "CSV being written")
+            os.kill(proc.pid, sig)
+        finally:
+            outcome = _stopped(proc, work, sig)
+        assert not (out / "panda_workspace.csv").exists()
+        assert not (out / "panda_workspace.png").exists()
+        if sig != signal.SIGKILL:  # cleaned up: no temporary file, not even the folder
+            assert not out.exists(), list(out.iterdir())
+            lines = [x for x in (work / "stderr.txt").read_text().splitlines() if x.strip()]
+            assert lines[-1].startswith("ftarm: error: "), lines
+        return outcome
+
+    return run
+
+
+def _servers(pid: int) -> list[Any]:
+    import psutil
+
+    return [
+        c
+        for c in psutil.Process(pid).children()
+        if any("LoopbackBridge" in part for part in c.cmdline())
+    ]
+
+
+def signal_show(sig: int) -> Callable[[Fixtures, Path], Outcome]:
+    """A live ``ftarm show``, stopped by ``sig``: its meshcat server must end too."""
+
+    def run(fx: Fixtures, work: Path) -> Outcome:
+        import psutil
+
+        proc = spawn("show", P3, "--lock", "1", cwd=work, stdout=subprocess.PIPE)
+        assert proc.stdout is not None
+        try:
+            for line in proc.stdout:  # the command prints the URL once the server is up
+                if "meshcat is serving" in line:
+                    break
+            else:
+                raise AssertionError("ftarm show never served")
+            (server,) = _servers(proc.pid)
+            os.kill(proc.pid, sig)
+        finally:
+            outcome = _stopped(proc, work, sig)
+            proc.stdout.close()
+        with contextlib.suppress(psutil.NoSuchProcess):
+            server.wait(HANG)  # gone, not re-parented to init and still listening
+        assert not server.is_running() or server.status() == psutil.STATUS_ZOMBIE
+        return outcome
+
+    return run
+
+
+SIGNALS: list[Case] = [
+    *[
+        Proc(
+            f"{name.lower()}-workspace-audit",
+            f"{name} while a workspace audit writes its CSV into a new folder",
+            "python -m ftarm audit panda --samples 3000000 --out new",
+            signal_audit(getattr(signal, name)),
+        )
+        for name in ("SIGINT", "SIGTERM", "SIGHUP")
+    ],
+    Proc(
+        "sigkill-workspace-audit",
+        "SIGKILL while a workspace audit writes its CSV (nothing can clean up)",
+        "python -m ftarm audit panda --samples 3000000 --out new",
+        signal_audit(signal.SIGKILL),
+    ),
+    *[
+        Proc(
+            f"{name.lower()}-live-show",
+            f"{name} to a live `ftarm show` (its meshcat server must stop too)",
+            "python -m ftarm show planar_3r --lock 1",
+            signal_show(getattr(signal, name)),
+        )
+        for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGKILL")
+    ],
+]
+
+
+# --------------------------------------------------------------------------------------------
+# 6. Races and clobbering
+# --------------------------------------------------------------------------------------------
+
+
+def check_race_in_process(fx: Fixtures, work: Path) -> None:
+    """Another run writes the CSV after this run's checks: this run refuses, writes nothing."""
+    from reliability_kit import chdir
+
+    import ftarm.audit
+
+    real = ftarm.audit.audit_workspace
+    csv = work / "out" / "planar_3r_workspace.csv"
+
+    def meanwhile(*args: Any, **kwargs: Any) -> Any:
+        csv.write_text("another run's\n")
+        return real(*args, **kwargs)
+
+    argv = ["audit", P3, "--samples", "8", "--out", str(work / "out")]
+    with mock.patch.object(ftarm.audit, "audit_workspace", meanwhile), chdir(work):
+        status, out, err = call_main(argv)
+    # The work was done (its progress line was shown), but nothing is printed about it.
+    assert status == 2 and out == "" and "Traceback" not in err, err
+    line = err.splitlines()[-1]
+    assert_keywords(line, ("ftarm: error: ", "planar_3r_workspace.csv exists", "--force"))
+    assert csv.read_text() == "another run's\n"
+    assert sorted(p.name for p in (work / "out").iterdir()) == ["planar_3r_workspace.csv"]
+
+
+def check_race_processes(fx: Fixtures, work: Path) -> None:
+    """Two real runs write the same outputs at once: one wins whole, the other refuses."""
+    argv = ("audit", P3, "--samples", "20000", "--out", "out")
+    runs = {}
+    for seed in ("1", "2"):
+        folder = work / f"run{seed}"
+        folder.mkdir()
+        runs[seed] = (folder, spawn(*argv[:-1], str(work / "out"), "--seed", seed, cwd=folder))
+    status = {seed: proc.wait(HANG) for seed, (_, proc) in runs.items()}
+    assert sorted(status.values()) == [0, 2], status
+    winner = next(seed for seed, s in status.items() if s == 0)
+    loser = next(seed for seed, s in status.items() if s == 2)
+    said = (runs[loser][0] / "stderr.txt").read_text()
+    assert "exists; pass --force" in said, said
+    reference = work / "reference"
+    reference.mkdir()
+    done = ftarm_process(*argv[:-1], str(reference), "--seed", winner, cwd=reference)
+    assert done.returncode == 0, done.stderr
+    for name in ("planar_3r_workspace.csv", "planar_3r_workspace.png"):
+        assert (work / "out" / name).exists()
+    csv = "planar_3r_workspace.csv"
+    assert (work / "out" / csv).read_bytes() == (reference / csv).read_bytes()
+    assert not list((work / "out").glob(".*.part"))
+
+
+def _lock_to(dest: Path, *extra: str) -> tuple[list[str], tuple[int, str, str]]:
+    argv = [*LOCK, str(dest), *extra]
+    return argv, call_main(argv)
+
+
+def check_not_regular(fx: Fixtures, work: Path) -> None:
+    """--force never replaces a device, a symbolic link, a FIFO or a folder."""
+    target = work / "target.urdf"
+    target.write_text("kept\n")
+    link = work / "link.urdf"
+    link.symlink_to(target)
+    fifo = work / "fifo.urdf"
+    os.mkfifo(fifo)
+    for dest in (Path(os.devnull), link, fifo, work / "out"):
+        for extra in ((), ("--force",)):
+            argv, (status, out, err) = _lock_to(dest, *extra)
+            line = message_line(argv, status, out, err, 2)
+            assert_keywords(line, ("not a regular file|is a folder|directory",))
+    assert Path(os.devnull).is_char_device()
+    assert link.is_symlink() and target.read_text() == "kept\n"
+    assert fifo.is_fifo()
+    assert sorted(p.name for p in work.iterdir()) == [
+        "fifo.urdf",
+        "link.urdf",
+        "out",
+        "target.urdf",
+    ]
+
+
+RACES: list[Case] = [
+    Line(
+        "force-onto-dev-null",
+        "`--out /dev/null --force`: a device",
+        ("lock", P3, "--joint", "joint1", "--at", "0", "--out", os.devnull, "--force"),
+        ("/dev/null", "not a regular file"),
+    ),
+    Check(
+        "force-never-replaces-non-files",
+        "`--out` a device (`/dev/null`), a symbolic link, a FIFO or a folder, with and without "
+        "`--force`",
+        "refused (`… is a device, FIFO or socket, not a regular file; ftarm never replaces one "
+        "(not even with --force)`); the device, the link and its target, the FIFO stay",
+        check_not_regular,
+    ),
+    Check(
+        "race-in-process",
+        "Another run writes the CSV after this run's checks passed",
+        "this run refuses as soon as its CSV is written (`… exists; pass --force to replace it`, "
+        "status 2), prints no result and writes no PNG; the other run's file is untouched",
+        check_race_in_process,
+    ),
+    Check(
+        "race-two-processes",
+        "Two real runs write the same outputs at the same time (seeds 1 and 2)",
+        "one wins with both files whole (its CSV equals a run of its seed alone), the other "
+        "exits 2 with `… exists; pass --force to replace it`",
+        check_race_processes,
+    ),
+    Line(
+        "refused-run-creates-no-folder-optimize",
+        "a refused run (target out of reach) with `--out` a new folder",
+        ("optimize", P3, "--budget", "0.05", "--target", "5,5,5", "--out", "{out}/new/deeper"),
+        ("no pose", "target"),
+    ),
+    Line(
+        "refused-run-creates-no-folder-compare",
+        "a refused run (unknown pose) with `--out` a new folder",
+        ("compare", P3, "--pose", "bogus", "--out", "{out}/new"),
+        ("no pose 'bogus'",),
+    ),
+    Line(
+        "refused-run-creates-no-folder-trajectory",
+        "a refused run (bad trajectory) with `--out` a new folder",
+        ("audit", P3, "--trajectory", "{t_nan}", "--out", "{out}/new"),
+        ("nan",),
+    ),
+    Line(
+        "output-is-a-folder",
+        "`--samples --out`: the CSV's name is taken by a folder",
+        ("audit", P3, "--samples", "4", "--out", "{out}"),
+        ("planar_3r_workspace.csv is a folder",),
+        existing=("planar_3r_workspace.csv/",),
     ),
 ]
 
@@ -1463,14 +1775,19 @@ rewrites it, and a test fails when it is stale.
 * **Exit status.** `2` for usage and input errors (bad options, bad files, bad values, outputs
   that exist or cannot be written); `1` for anything else: a method that did not converge
   (`ConvergenceError`) or an unexpected bug, which prints
-  `ftarm: error: internal error (TYPE: text); rerun with --debug and report it`.
+  `ftarm: error: internal error (TYPE: text); rerun with --debug and report it`; `130` after
+  Ctrl-C (`ftarm: error: interrupted`) and `128 + N` after SIGTERM or SIGHUP
+  (`ftarm: error: stopped by SIGTERM`).
 * **`--debug`** (anywhere on the line) shows the full traceback instead.
 * **Outputs.** A file that exists is never replaced without `--force`; outputs are checked
   (existence, writable folder) *before* any work is done, so a refused run writes nothing.
 * **Atomic writes.** Every file ftarm writes (locked URDF, result JSON, workspace CSV, PNG
   figures, HTML page, `atlas.md`/`atlas.json`) is written to a temporary file in the destination
-  folder, flushed with `fsync`, then renamed over the destination (`ftarm/files.py`). An
-  interrupted run leaves the old file or none, never half of one.
+  folder, flushed with `fsync`, then published under its name (`ftarm/files.py`): a new file by
+  a hard link, which never replaces a file another run wrote meanwhile; with `--force` by a
+  rename over a regular file (never over a device, a link or a folder). The files of a run are
+  one outcome: a failed, interrupted or stopped run leaves the old files or none, never half of
+  one, and no folder it created.
 
 ## Unusual URDFs: how they are treated
 
@@ -1538,6 +1855,32 @@ SECTIONS: tuple[Section, ...] = (
         "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
         "which must follow the same one-line rules.",
         tuple(FIRST_ROUND_CHECKS),
+    ),
+    Section(
+        "signals",
+        "5. Signals and processes",
+        "Ctrl-C (SIGINT) stops a run with status 130 and `ftarm: error: interrupted`; SIGTERM "
+        "and SIGHUP with status 128 + N and `ftarm: error: stopped by SIG…`. Either way every "
+        "cleanup runs: temporary files and the folders the run created are removed, a live "
+        "meshcat server is stopped. A live `ftarm show` stopped by Ctrl-C says `stopped`. "
+        "SIGKILL cannot be caught: the destination still never holds half a file (a hidden "
+        "`.part` file may stay), and the meshcat server ends by itself, because its stdin is a "
+        "pipe from ftarm. Every process here is started from a parent that blocks the stop "
+        "signals, as some CI runners do: a signal mask is inherited across exec, so the child "
+        "unblocks them (and resets their dispositions) before it becomes ftarm.",
+        tuple(SIGNALS),
+    ),
+    Section(
+        "races",
+        "6. Races and clobbering",
+        "Outputs are checked before any work. A new file is published by a hard link, which "
+        "fails if the name exists (a rename over an exclusively created placeholder where hard "
+        "links are missing), so a file another run wrote meanwhile is never replaced; with "
+        "`--force` a file is renamed over a regular file, and only at the end of the run. The "
+        "files of a run are one outcome: if it fails or is stopped, the files it published are "
+        "removed again and nothing is replaced. Folders are only planned until a file is "
+        "written into them, so a refused run creates none.",
+        tuple(RACES),
     ),
     Section(
         "shared-state",

@@ -138,7 +138,7 @@ class Line:
         keywords: Words the message must contain (``a|b``: either).
         status: Documented exit status.
         existing: Files created in ``{out}`` before the run (content ``OLD``), which must be
-            unchanged after it.
+            unchanged after it; a name ending in ``/`` is a folder.
         setup: Called before the run (patches are undone after it).
     """
 
@@ -341,7 +341,10 @@ def run_refused(
     work = fx.work()
     out = work / "out"
     for name in existing:
-        (out / name).write_text("OLD\n")
+        if name.endswith("/"):
+            (out / name).mkdir()
+        else:
+            (out / name).write_text("OLD\n")
     args = expand(argv, fx, out)
     if command is not None:
         args = command_line(command, args, out)
@@ -354,7 +357,7 @@ def run_refused(
     after = snapshot(work, fx.folder)
     changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
     for name in existing:
-        if (out / name).read_text() != "OLD\n":
+        if not name.endswith("/") and (out / name).read_text() != "OLD\n":
             changed.append(str(out / name))
     leaked = SECRET in stdout or SECRET in stderr or SECRET in all_text(work)
     return Run(args, status, stdout, stderr, work, changed, leaked)

@@ -202,7 +202,7 @@ def test_no_partial_file_when_writing_fails(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "fsync", fail)
     out = tmp_path / "x.urdf"
-    with pytest.raises(OSError):
+    with pytest.raises(OutputError, match="No space left on device"):
         write_locked_urdf(arm, "panda_joint4", -1.2, out)
     assert not out.exists()
     assert not list(tmp_path.glob("*.part"))
@@ -210,7 +210,7 @@ def test_no_partial_file_when_writing_fails(tmp_path, monkeypatch):
 
     # And an existing file survives a failed forced replacement unchanged.
     out.write_text("old", encoding="utf-8")
-    with pytest.raises(OSError):
+    with pytest.raises(OutputError, match="No space left on device"):
         write_locked_urdf(arm, "panda_joint4", -1.2, out, force=True)
     assert out.read_text(encoding="utf-8") == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.urdf"]

@@ -354,7 +354,7 @@ def test_live_mode_prints_a_loopback_url_and_stops_the_server(monkeypatch) -> No
 
     monkeypatch.setattr(ftarm.cli.show, "_wait", interrupted)
     result = CliRunner().invoke(show_cmd, ["planar_3r", "--lock", "joint1"])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 130, result.output  # Ctrl-C: the status of an interrupt
     assert re.search(r"http://127\.0\.0\.1:\d+/static/", result.output)
     assert len(seen["servers"]) == 1
     seen["servers"][0].wait(10)  # the server is gone once the command returns

@@ -11,8 +11,11 @@ This module holds the group and :func:`main`; the commands live one family per m
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 
 import click
 
@@ -31,6 +34,7 @@ from ftarm.cli.paper import design_cmd, paper_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
 from ftarm.exceptions import FtarmError
+from ftarm.files import output_batch
 
 __all__ = [
     "CONTEXT",
@@ -72,8 +76,49 @@ for _command in (
     cli.add_command(_command)
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived; raised so that every cleanup runs (not an ``Exception``)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _stopping_signals() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` for the run (main thread only).
+
+    Python's default for them ends the process at once, with no ``finally``: a half-written
+    temporary file stays and a live meshcat server is orphaned. A signal the caller set to be
+    ignored (``nohup``) stays ignored.
+    """
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    for name in names:
+        signum = getattr(signal, name)
+        if signal.getsignal(signum) is signal.SIG_DFL:
+            previous[signum] = signal.signal(signum, _terminate)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0, 1 or 2).
+    """Run the command line; return the exit status.
+
+    0 on success; 2 for usage and input errors; 1 for anything else (no convergence, a bug);
+    130 after Ctrl-C, 128 + N after signal N (SIGTERM, SIGHUP). Every file a run writes is
+    published when it ends (:func:`ftarm.files.output_batch`): a failed or stopped run leaves
+    none of its files and folders.
 
     Args:
         argv: Arguments without the program name (default: ``sys.argv[1:]``).
@@ -85,12 +130,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not [a for a in args if a != "--debug"]:
         args.append("--help")
     try:
-        result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
+        with _stopping_signals(), output_batch():
+            result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("ftarm: error: interrupted", err=True)
-        return 1
+        return 128 + signal.SIGINT
+    except Terminated as exc:
+        click.echo(f"ftarm: error: stopped by {signal.Signals(exc.signum).name}", err=True)
+        return 128 + exc.signum
     except click.ClickException as exc:
         if debug:
             raise
@@ -102,9 +151,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         click.echo(f"ftarm: error: {' '.join(str(exc).split())}", err=True)
         return exc.exit_status
-    except KeyboardInterrupt:
-        click.echo("ftarm: error: interrupted", err=True)
-        return 1
     except Exception as exc:  # the one place that turns a bug into a clean message
         if debug:
             raise

@@ -145,8 +145,11 @@ def show_cmd(
         for line in lines:
             click.echo(line)
         if html_path is not None:
-            path = viewer.export_html(viz, html_path, title=title, force=force)
-            size = path.stat().st_size / 1e6
+            from ftarm.files import atomic_write
+
+            page = viewer.page_html(viz, title=title)
+            path = atomic_write(html_path, page, force=force)
+            size = len(page.encode("utf-8")) / 1e6
             click.echo(f"wrote {path} ({size:.1f} MB, self-contained: opens offline)")
             return
         url = viz.url()
@@ -158,6 +161,7 @@ def show_cmd(
             _wait()
         except KeyboardInterrupt:
             click.echo("stopped", err=True)
+            raise click.exceptions.Exit(130) from None  # Ctrl-C: the status of an interrupt
     finally:
         viewer.stop_server(viz)
         sys.stdout.flush()

@@ -2,7 +2,9 @@
 
 :func:`start_server` runs the server in a child process (its ``LoopbackBridge`` passes
 :data:`LOOPBACK` to both the ZeroMQ and the web socket) and connects a visualiser to it;
-:func:`stop_server` ends it.
+:func:`stop_server` ends it. The server also ends by itself when the process that started it
+ends, however that ends (even by SIGKILL): its stdin is a pipe from that process, and it exits
+when the pipe closes.
 """
 
 from __future__ import annotations
@@ -23,6 +25,19 @@ LOOPBACK = "127.0.0.1"
 
 
 _SERVER_CODE = f"""
+import os, signal, sys, threading
+
+# A signal mask is inherited across exec: make sure SIGTERM (from stop_server) gets through.
+signal.pthread_sigmask(signal.SIG_UNBLOCK, {{signal.SIGTERM, signal.SIGINT}})
+signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+def _orphaned():
+    # stdin is a pipe from ftarm: it ends when ftarm ends, however it ends (even SIGKILL).
+    sys.stdin.buffer.read()
+    os._exit(0)
+
+threading.Thread(target=_orphaned, daemon=True).start()
+
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
 class LoopbackBridge(ZMQWebSocketBridge):
@@ -61,7 +76,7 @@ def start_server(*, timeout: float = 30.0) -> Any:
     """
     proc = subprocess.Popen(
         [sys.executable, "-u", "-c", _SERVER_CODE],
-        stdin=subprocess.DEVNULL,
+        stdin=subprocess.PIPE,  # never written: the server stops when it closes
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
@@ -106,6 +121,9 @@ def stop_server(viz: Any) -> None:
 
 
 def _terminate(proc: subprocess.Popen[bytes]) -> None:
+    if proc.stdin is not None and not proc.stdin.closed:
+        with contextlib.suppress(OSError):
+            proc.stdin.close()
     if proc.poll() is None:
         proc.terminate()
         try:
