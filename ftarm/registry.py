@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from types import MappingProxyType
@@ -45,6 +45,10 @@ class RobotSpec:
         task: Default task space name.
         length: Default characteristic length [m].
         poses: Named poses, one value per arm joint [rad or m].
+        srdf: The SRDF whose disabled pairs are not tested for self-collision, or ``None``
+            (then MoveIt's rule is used, see :mod:`ftarm.srdf`).
+        cell: The default cell: the ``[cell]`` table, in the format of a cell file
+            (:mod:`ftarm.cell`), in the base frame.
     """
 
     name: str
@@ -59,6 +63,8 @@ class RobotSpec:
     task: str
     length: float
     poses: Mapping[str, tuple[float, ...]]
+    srdf: Path | None = None
+    cell: Mapping[str, Any] = field(default_factory=dict)
 
 
 def robots_dir() -> Path:
@@ -129,6 +135,8 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             task=raw["task"],
             length=float(raw["length"]),
             poses=MappingProxyType(poses),
+            srdf=(base / raw["srdf"]).resolve() if "srdf" in raw else None,
+            cell=MappingProxyType(dict(raw.get("cell", {}))),
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None

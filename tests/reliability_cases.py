@@ -1220,6 +1220,53 @@ FIRST_ROUND_CHECKS: list[Case] = [
 
 
 # --------------------------------------------------------------------------------------------
+# Running on a cluster
+# --------------------------------------------------------------------------------------------
+
+
+def without_distributed(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """Make ``import distributed`` fail, as without the ``distributed`` extra."""
+    stack.enter_context(mock.patch.dict(sys.modules, {"distributed": None}))
+
+
+CLUSTER: list[Case] = [
+    Line(
+        "workers-and-scheduler",
+        "--workers with --scheduler",
+        ("audit", "panda", "--samples", "10", "--workers", "2", "--scheduler", "tcp://x:1"),
+        ("not both",),
+    ),
+    Line(
+        "workers-without-samples",
+        "--workers without --samples",
+        ("audit", "panda", "--workers", "2"),
+        ("go with --samples",),
+    ),
+    Line(
+        "workers-zero",
+        "--workers 0",
+        ("audit", "panda", "--samples", "10", "--workers", "0"),
+        ("--workers",),
+    ),
+    Line(
+        "scheduler-unreachable",
+        "a scheduler that does not answer (after 10 s; not an input error: status 1)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:9"),
+        ("cannot reach the Dask scheduler at tcp://127.0.0.1:9",),
+        status=1,
+    ),
+    Line(
+        "workers-without-the-extra",
+        "--workers without the distributed extra (status 1)",
+        ("audit", "panda", "--samples", "100", "--workers", "2"),
+        ('pip install "ftarm[distributed]"',),
+        status=1,
+        setup=without_distributed,
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
 # 5. Signals and processes
 # --------------------------------------------------------------------------------------------
 
@@ -1559,11 +1606,9 @@ def check_arrays_read_only(fx: Fixtures, work: Path) -> None:
 def check_mappings_read_only(fx: Fixtures, work: Path) -> None:
     from ftarm.registry import get_spec, registry
 
-    kin = ftarm.load_arm("panda").kin
-    ready = ftarm.load_arm("panda").pose("ready")
-
-    def pose() -> None:
-        kin.poses["ready"] = (0.0,) * 7  # type: ignore[index]
+    arm = ftarm.load_arm("panda")
+    kin = arm.kin
+    ready = arm.pose("ready")
 
     def locked() -> None:
         kin.locked["panda_finger_joint1"] = 0.5  # type: ignore[index]
@@ -1574,7 +1619,10 @@ def check_mappings_read_only(fx: Fixtures, work: Path) -> None:
     def entry() -> None:
         registry()["bogus"] = get_spec("panda")  # type: ignore[index]
 
-    for change in (pose, locked, spec_pose, entry):
+    def cell() -> None:
+        get_spec("panda").cell["obstacle"] = []  # type: ignore[index]
+
+    for change in (locked, spec_pose, entry, cell):
         _refused(change, TypeError)
     assert np.array_equal(ftarm.load_arm("panda").pose("ready"), ready)
 
@@ -1604,7 +1652,7 @@ SHARED_STATE: list[Case] = [
     ),
     Check(
         "mappings-read-only",
-        "Assigning into `kin.poses`, `kin.locked`, `get_spec(...).poses` or `registry()`",
+        "Assigning into `kin.locked`, `get_spec(...).poses`, `get_spec(...).cell` or `registry()`",
         "`TypeError` (mapping proxies); the registry's poses stay as in its files",
         check_mappings_read_only,
     ),
@@ -1855,6 +1903,14 @@ SECTIONS: tuple[Section, ...] = (
         "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
         "which must follow the same one-line rules.",
         tuple(FIRST_ROUND_CHECKS),
+    ),
+    Section(
+        "cluster",
+        "Running on a cluster",
+        "`--workers N` runs a workspace audit on a local Dask cluster, `--scheduler ADDRESS` on "
+        "a running one (docs/cli.md). Bad placements are usage errors; a scheduler that does "
+        "not answer, or a missing `distributed` extra, is status 1 with one line.",
+        tuple(CLUSTER),
     ),
     Section(
         "signals",

@@ -87,7 +87,15 @@ def fixture_writer(func: Writer) -> Writer:
 
 
 def make_fixtures(folder: Path) -> Fixtures:
-    """Write every registered fixture into ``folder``."""
+    """Write every registered fixture into ``folder`` (and compile the batch kernels).
+
+    After an install the first batch command says that it compiles the kernels; the cases
+    look at what a run says about its input, so the kernels are compiled before they run.
+    """
+    from ftarm._kernels import kernels_cached, warm_up
+
+    if not kernels_cached():
+        warm_up()
     folder.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
     for writer in WRITERS:
