@@ -141,12 +141,7 @@ class CollisionModel:
                 "collision geometry for it; load it from a URDF or skip the collision checks"
             )
         full = kin.full_model
-        geom = pin.buildGeomFromUrdfString(
-            full,
-            xml,
-            pin.GeometryType.COLLISION,
-            package_dirs=[str(p) for p in kin.package_dirs],
-        )
+        geom = kin.geometry_model(pin.GeometryType.COLLISION)  # meshes checked (ftarm.meshes)
         locked = [full.getJointId(name) for name in kin.locked]
         if locked:
             model, (geom,) = pin.buildReducedModel(full, [geom], locked, kin.full_q)

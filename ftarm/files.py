@@ -1,4 +1,4 @@
-"""Writing output files: atomically, never over another file unless asked, and as JSON.
+"""Files: outputs written atomically and never over another file unless asked; inputs read safely.
 
 Every file ftarm writes goes through :func:`atomic_open`: the content goes to a temporary file
 in the destination folder, is flushed to disk, then *published* under its name. Without
@@ -12,6 +12,9 @@ are one outcome: if the run fails or is stopped, the files it published are remo
 none it would replace is replaced. :func:`prepare_folder` then only plans its folder: folders
 are created when the first file is written into them, and removed again if the run fails. So
 a refused or interrupted run leaves no file and no folder.
+
+:func:`read_input` reads a file the user named (a URDF, a trajectory) with a size cap, and
+refuses folders and devices before reading them.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from ftarm.exceptions import OutputError
+from ftarm.exceptions import InvalidInputError, OutputError
 
 #: Errors of writing a file's content that the user can act on (space, quota, size, device).
 _WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
@@ -414,3 +417,67 @@ def atomic_save(
     with atomic_open(path, "wb" if binary else "w", force=force) as handle:
         writer(handle)
     return Path(path)
+
+
+# --------------------------------------------------------------------------------------------
+# Reading the files a user names
+# --------------------------------------------------------------------------------------------
+
+
+def _size(count: int) -> str:
+    for unit, scale in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if count >= scale:
+            return f"{count / scale:.1f} {unit}"
+    return f"{count} bytes"
+
+
+def read_input(
+    path: str | os.PathLike[str],
+    what: str,
+    *,
+    max_bytes: int,
+    error: type[Exception] = InvalidInputError,
+) -> bytes:
+    """The bytes of a file the user named, read with every check a user error deserves.
+
+    A folder or a device (``/dev/zero``) is refused before it is read; a regular file over
+    ``max_bytes`` (a huge or sparse file) before it is read; a pipe is read up to
+    ``max_bytes`` and refused beyond. So nothing here hangs on an endless input or allocates
+    what the file claims.
+
+    Args:
+        path: The file.
+        what: What it should be, for messages (``"URDF"``, ``"trajectory"``).
+        max_bytes: The largest content accepted [bytes].
+        error: The error class to raise (an :class:`InvalidInputError` subclass).
+
+    Raises:
+        error: for a missing, unreadable or oversized file, a folder or a device.
+    """
+    file = Path(path)
+    try:
+        info = os.stat(file)
+    except FileNotFoundError:
+        raise error(f"{what} file {file} does not exist; check the path") from None
+    except OSError as exc:
+        raise error(f"cannot read {what} file {file}: {exc.strerror}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise error(f"{file} is a folder, not a {what} file")
+    if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
+        raise error(f"{file} is a device, not a {what} file")
+    too_big = (
+        f"{what} file {file} is over the {_size(max_bytes)} ftarm reads"
+        if not stat.S_ISREG(info.st_mode)
+        else f"{what} file {file} is {_size(info.st_size)}, over the {_size(max_bytes)} ftarm reads"
+    )
+    if stat.S_ISREG(info.st_mode) and info.st_size > max_bytes:
+        raise error(f"{too_big}; is it the right file?")
+    try:
+        fd = os.open(file, os.O_RDONLY)
+        with os.fdopen(fd, "rb") as handle:
+            data = handle.read(max_bytes + 1)
+    except OSError as exc:
+        raise error(f"cannot read {what} file {file}: {exc.strerror}") from None
+    if len(data) > max_bytes:
+        raise error(f"{too_big}; is it the right file?")
+    return data

@@ -93,16 +93,37 @@ class ArmModel:
         """
         if self.geometry is not None:
             return self.geometry
-        dirs = [str(p) for p in self.package_dirs]
-        visual = pin.GeometryType.VISUAL
-        if self.format == "urdf" and self.urdf is not None:  # relative mesh paths need the file
-            return pin.buildGeomFromUrdf(self.full_model, str(self.urdf), visual, package_dirs=dirs)
-        if self.xml is not None:
-            return pin.buildGeomFromUrdfString(
-                self.full_model, self.xml, pin.GeometryType.VISUAL, package_dirs=dirs
+        return self.geometry_model(pin.GeometryType.VISUAL)
+
+    def geometry_model(self, kind: Any) -> Any:
+        """A ``pin.GeometryModel`` of the whole robot, its meshes checked by :mod:`ftarm.meshes`.
+
+        Args:
+            kind: ``pin.GeometryType.VISUAL`` or ``COLLISION``.
+
+        Raises:
+            ModelError: for a mesh outside the description's and the package folders, missing,
+                or not a mesh; or an in-memory model given without geometry.
+        """
+        from ftarm.meshes import build_geometry
+
+        xml = self.xml
+        if xml is None and self.format == "urdf" and self.urdf is not None:
+            from ftarm.urdf import read_urdf
+
+            xml = read_urdf(self.urdf).xml
+        if xml is not None:
+            base = self.urdf.parent if self.urdf is not None else Path.cwd()
+            return build_geometry(
+                self.full_model,
+                xml,
+                kind,
+                base=base,
+                package_dirs=self.package_dirs,
+                label=self.urdf.name if self.urdf is not None else self.name,
             )
         if self.format == "mjcf" and self.urdf is not None:
-            return pin.buildGeomFromMJCF(self.full_model, str(self.urdf), pin.GeometryType.VISUAL)
+            return pin.buildGeomFromMJCF(self.full_model, str(self.urdf), kind)
         raise ModelError(
             f"{self.name} was given as a Pinocchio model without geometry; pass geometry= "
             "(a pin.GeometryModel) to show it"
@@ -361,6 +382,18 @@ def joint_limits(model: Any, length: float) -> tuple[NDArray[Any], ...]:
     lower[huge] = np.where(prismatic[huge], -length, -math.pi)
     huge = np.abs(upper) > _NO_LIMIT
     upper[huge] = np.where(prismatic[huge], length, math.pi)
+    for i in np.flatnonzero(~continuous & ~(lower < upper)):  # NaN fails the test too
+        name, unit = model.names[int(i) + 1], "m" if prismatic[i] else "rad"
+        if lower[i] == upper[i]:
+            raise ModelError(
+                f"joint {name!r} cannot move: its lower and upper limits are both "
+                f"{lower[i]:g} {unit}; give it a range, or leave it out of the arm's joints "
+                "(it is then held at that value)"
+            )
+        raise ModelError(
+            f"joint {name!r} has its lower limit {lower[i]:g} {unit} above its upper limit "
+            f"{upper[i]:g} {unit} (or one that is not a number); fix the limits"
+        )
     return prismatic, continuous, lower, upper
 
 

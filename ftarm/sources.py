@@ -23,7 +23,10 @@ from typing import Any, Literal
 import pinocchio as pin
 
 from ftarm.exceptions import ModelError
-from ftarm.urdf import _DOCTYPE, parse_urdf, read_urdf
+from ftarm.files import read_input
+from ftarm.meshes import check_mjcf_assets
+from ftarm.native import captured_output, native_problem
+from ftarm.urdf import _DOCTYPE, MAX_URDF_BYTES, parse_urdf, read_urdf
 
 #: Description formats :func:`read_description` accepts; ``"auto"`` goes by the suffix.
 Format = Literal["auto", "urdf", "xacro", "mjcf"]
@@ -99,22 +102,39 @@ def read_description(
         text = parse_urdf(_expand_xacro(file, xacro_args or {}), file)
     else:
         text = read_urdf(file)
-    try:
-        full = pin.buildModelFromXML(text.xml)
-    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
-        raise ModelError(f"Pinocchio cannot build a model from {file}: {exc}") from None
+    full = build_model(text.xml, file)
     return RobotDescription(file.resolve(), kind, full, text.xml, text.mimic)
 
 
+def build_model(xml: str, file: Path | str) -> Any:
+    """``pin.buildModelFromXML``, its own output caught and told in one line.
+
+    urdfdom prints an ``Error:`` line for an element it cannot read (an inertial mass that is
+    not a number, a box with two sizes) and may still return a model without it; ftarm
+    refuses such a file too, naming the problem.
+
+    Raises:
+        ModelError: naming the first problem the URDF parser reported.
+    """
+    failure: Exception | None = None
+    with captured_output() as captured:
+        try:
+            full = pin.buildModelFromXML(xml)
+        except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
+            failure = exc
+    if failure is not None:
+        problem = native_problem(captured.text, " ".join(str(failure).split()))
+        raise ModelError(f"Pinocchio cannot build a model from {file}: {problem}")
+    if "Error:" in captured.text:  # urdfdom skipped a broken element and went on
+        raise ModelError(
+            f"Pinocchio's URDF parser reports a problem in {file}: "
+            f"{native_problem(captured.text)}; fix the file"
+        )
+    return full
+
+
 def _check_file(file: Path, what: str) -> bytes:
-    if not file.exists():
-        raise ModelError(f"{what} file {file} does not exist; check the path")
-    if file.is_dir():
-        raise ModelError(f"{file} is a folder, not a {what} file")
-    try:
-        data = file.read_bytes()
-    except OSError as exc:
-        raise ModelError(f"cannot read {what} file {file}: {exc.strerror}") from None
+    data = read_input(file, what, max_bytes=MAX_URDF_BYTES, error=ModelError)
     if _DOCTYPE.search(data):
         raise ModelError(
             f"{file} declares a DOCTYPE or XML entities, which robot descriptions do not use; "
@@ -145,10 +165,17 @@ def _mjcf_model(file: Path) -> Any:
     data = _check_file(file, "MJCF")
     if b"<mujoco" not in data:
         raise ModelError(f"{file} is not an MJCF file: it has no <mujoco> element")
-    try:
-        return pin.buildModelFromMJCF(str(file))
-    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
-        detail = " ".join(str(exc).split()) or type(exc).__name__
+    check_mjcf_assets(file, data)
+    failure: Exception | None = None
+    with captured_output() as captured:
+        try:
+            model = pin.buildModelFromMJCF(str(file))
+        except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with its own text
+            failure = exc
+    if failure is not None:
+        detail = " ".join(str(failure).split()) or type(failure).__name__
         raise ModelError(
-            f"Pinocchio cannot build a model from the MJCF file {file}: {detail}"
-        ) from None
+            f"Pinocchio cannot build a model from the MJCF file {file}: "
+            f"{native_problem(captured.text, detail)}"
+        )
+    return model

@@ -42,6 +42,7 @@ from reliability_kit import (
 )
 
 import ftarm
+from ftarm.urdf import MAX_TREE_DEPTH
 
 P3 = "planar_3r"
 LOCK = ("lock", P3, "--joint", "joint1", "--at", "0", "--out")
@@ -172,6 +173,106 @@ def _first_round(d: Path) -> dict[str, Path]:
     put("t_notutf8.csv", b"joint1,joint2,joint3\n\xff\xfe,0,0\n")
     fx["t_folder"] = d / "t_folder.csv"
     fx["t_folder"].mkdir(exist_ok=True)
+    return fx
+
+
+#: A small valid ASCII STL (one triangle); the secret's copy carries the secret in its name.
+STL = (
+    "solid {name}\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 0.1 0 0\n"
+    "   vertex 0 0.1 0\n  endloop\n endfacet\nendsolid {name}\n"
+)
+
+#: A Collada file whose texture image is ``{image}``.
+DAE = """<?xml version="1.0"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_images><image id="t"><init_from>{image}</init_from></image></library_images>
+</COLLADA>
+"""
+
+
+def _visual(filename: str) -> str:
+    return f'<visual><geometry><mesh filename="{filename}"/></geometry></visual>'
+
+
+def _with_mesh(filename: str) -> str:
+    """The planar arm with one mesh on its first moving link."""
+    return _robot(_planar3().replace('<link name="l1"/>', _link("l1", _visual(filename))))
+
+
+@fixture_writer
+def _mesh_files(d: Path) -> dict[str, Path]:
+    """URDFs in their own folders whose meshes point inside and outside them."""
+    fx: dict[str, Path] = {}
+    secret_mesh = d / "secret_mesh.stl"
+    secret_mesh.write_text(STL.format(name=SECRET))
+    (d / "secret.png").write_bytes(b"\x89PNG" + SECRET.encode())
+    cases = {
+        "m_inside": "link.stl",
+        "m_absolute": str(secret_mesh),
+        "m_file_uri": f"file://{secret_mesh}",
+        "m_dotdot": "../secret_mesh.stl",
+        "m_package_escape": "package://../secret_mesh.stl",
+        "m_symlink": "link_out.stl",
+        "m_http": "http://example.com/link.stl",
+        "m_missing": "nowhere.stl",
+        "m_not_mesh": "notes.stl",
+        "m_folder": "meshes",
+        "m_texture_out": "textured.dae",
+        "m_no_package": "package://nopkg/link.stl",
+    }
+    for name, filename in cases.items():
+        folder = d / name
+        folder.mkdir()
+        (folder / "link.stl").write_text(STL.format(name="inside"))
+        (folder / "notes.stl").write_text("these are my notes, not a mesh\n")
+        (folder / "meshes").mkdir()
+        (folder / "link_out.stl").symlink_to(secret_mesh)
+        (folder / "textured.dae").write_text(DAE.format(image="../secret.png"))
+        _put(folder, fx, f"{name}.urdf", _with_mesh(filename))
+    return fx
+
+
+def _deep_chain(n: int) -> str:
+    links = "".join(_link(f"c{i}") for i in range(n + 1))
+    joints = "".join(_joint(f"k{i}", f"c{i}", f"c{i + 1}", xyz="0.01 0 0") for i in range(n))
+    return _robot(links + joints)
+
+
+@fixture_writer
+def _bad_structure(d: Path) -> dict[str, Path]:
+    """URDFs that Pinocchio's parser reports in lines of its own, or not at all."""
+    fx: dict[str, Path] = {}
+    limit = '<limit lower="-2" upper="2" effort="1" velocity="1"/>'
+    urdfs = {
+        "s_no_limit": _robot(_planar3(limit="")),
+        "s_two_joints": _robot(_planar3() + _link("extra") + _joint("j3", "tip", "extra")),
+        "s_two_links": _robot(_planar3() + _link("l2")),
+        "s_nan_origin": _robot(_planar3(xyz="nan 0 0")),
+        "s_inf_limit": _robot(_planar3(limit=limit.replace('lower="-2"', 'lower="-inf"'))),
+        "s_two_parents": _robot(_planar3() + _joint("j4", "base", "l2")),
+        "s_cycle": _robot(_planar3() + _joint("j4", "tip", "base")),
+        "s_two_roots": _robot(_planar3() + _link("loose")),
+        "s_nested": _robot(
+            _planar3().replace('<link name="l1"/>', _link("l1", "<a>" * 500 + "</a>" * 500))
+        ),
+        "s_deep_chain": _deep_chain(MAX_TREE_DEPTH + 5),
+        "s_bad_type": _robot(_planar3(kind="hinge")),
+        "s_axis_two": _robot(_planar3(axis="0 1")),
+        "s_missing_child": _robot(_planar3() + _joint("j4", "tip", "nowhere")),
+        "s_mimic_unknown": _robot(_planar3(extra='<mimic joint="nobody"/>')),
+        "s_no_effort": _robot(_planar3(limit=limit.replace(' effort="1"', ""))),
+        "s_bad_mass": _robot(
+            _planar3().replace(
+                '<link name="l1"/>', _link("l1", '<inertial><mass value="abc"/></inertial>')
+            )
+        ),
+        "s_zero_axis": _robot(_planar3(axis="0 0 0")),
+        "s_inverted": _robot(_planar3(limit=limit.replace('"-2"', '"3"'))),
+        "s_equal": _robot(_planar3(limit=limit.replace('"-2"', '"2"'))),
+        "s_huge_origin": _robot(_planar3(xyz="1e200 0 0")),
+    }
+    for name, text in urdfs.items():
+        _put(d, fx, f"{name}.urdf", text)
     return fx
 
 
@@ -1220,6 +1321,201 @@ FIRST_ROUND_CHECKS: list[Case] = [
 
 
 # --------------------------------------------------------------------------------------------
+# 1. Files outside what the user named
+# --------------------------------------------------------------------------------------------
+
+SHOW_HTML = ("--lock", "1", "--html", "{out}/show.html")
+
+
+def _show(urdf: str) -> tuple[str, ...]:
+    return ("show", "--urdf", "{" + urdf + "}", *SHOW_HTML)
+
+
+def _embedded_bytes(value: Any) -> bytes:
+    """Every string and binary blob inside decoded meshcat commands, joined."""
+    if isinstance(value, dict):
+        return b"".join(_embedded_bytes(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return b"".join(_embedded_bytes(v) for v in value)
+    if isinstance(value, str):
+        return value.encode("utf-8", "replace")
+    if isinstance(value, (bytes, bytearray)):
+        return bytes(value)
+    data = getattr(value, "data", None)  # umsgpack.Ext
+    return bytes(data) if isinstance(data, (bytes, bytearray)) else b""
+
+
+def check_mesh_inside(fx: Fixtures, work: Path) -> None:
+    """A mesh inside the URDF's folder is drawn and embedded; the secret is not."""
+    from ftarm.viewer import decode_page_commands
+
+    page = work / "out" / "show.html"
+    status, out, err = call_main(
+        ["show", "--urdf", str(fx["m_inside"]), "--lock", "1", "--html", str(page)]
+    )
+    assert status == 0, err
+    text = page.read_text()
+    embedded = _embedded_bytes(decode_page_commands(text))
+    assert b"solid inside" in embedded, "the inside mesh was not embedded"
+    assert SECRET not in text and SECRET.encode() not in embedded
+
+
+def check_registry_meshes(fx: Fixtures, work: Path) -> None:
+    """Every registry arm's meshes resolve inside its folders (nothing legitimate is refused)."""
+    import pinocchio as pin
+
+    from ftarm.registry import registry
+
+    for name in registry():
+        kin = ftarm.load_arm(name).kin
+        for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
+            kin.geometry_model(kind)
+
+
+OUTSIDE: list[Case] = [
+    Line(
+        "mesh-absolute-path",
+        "a mesh given as an absolute path outside the URDF's folder",
+        _show("m_absolute"),
+        ("secret_mesh.stl", "outside", "move it inside"),
+    ),
+    Line(
+        "mesh-file-uri",
+        "the same as a file:// URI",
+        _show("m_file_uri"),
+        ("outside",),
+    ),
+    Line(
+        "mesh-dotdot",
+        "a relative path that climbs out (../secret_mesh.stl)",
+        _show("m_dotdot"),
+        ("outside",),
+    ),
+    Line(
+        "mesh-package-escape",
+        "package://../secret_mesh.stl (out of the package folder)",
+        _show("m_package_escape"),
+        ("outside",),
+    ),
+    Line(
+        "mesh-symlink-out",
+        "a mesh in the folder that is a symbolic link to a file outside",
+        _show("m_symlink"),
+        ("link_out.stl", "outside"),
+    ),
+    Line(
+        "mesh-texture-out",
+        "a Collada mesh in the folder whose texture image is outside (the page embeds textures)",
+        _show("m_texture_out"),
+        ("texture", "secret.png", "outside"),
+    ),
+    Line(
+        "mesh-http",
+        "a mesh URI with another scheme (http://)",
+        _show("m_http"),
+        ("http://", "package://, file://"),
+    ),
+    Line(
+        "mesh-no-package",
+        "package://nopkg/... where no package folder holds nopkg",
+        _show("m_no_package"),
+        ("no package folder",),
+    ),
+    Check(
+        "mesh-inside",
+        "A mesh inside the URDF's folder",
+        "is drawn, and the page embeds it and nothing else from the disk (the secret file "
+        "beside the folder is not in the page)",
+        check_mesh_inside,
+    ),
+    Check(
+        "registry-meshes-inside",
+        "Every visual and collision mesh of every registry arm",
+        "resolves inside the arm's folders: the rule refuses nothing legitimate",
+        check_registry_meshes,
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
+# 2. User errors reported as internal errors
+# --------------------------------------------------------------------------------------------
+
+USER_ERRORS: list[Case] = [
+    Line(
+        "mesh-missing",
+        "a mesh that does not exist (in the URDF's folder)",
+        _show("m_missing"),
+        ("nowhere.stl", "does not exist"),
+    ),
+    Line(
+        "mesh-not-a-mesh",
+        "a mesh file that is not a mesh (a text file named .stl)",
+        _show("m_not_mesh"),
+        ("cannot load the meshes",),
+    ),
+    Line(
+        "mesh-folder",
+        "a mesh filename that is a folder",
+        _show("m_folder"),
+        ("not a regular file",),
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
+# 3. Multi-line output from Pinocchio's URDF parser
+# --------------------------------------------------------------------------------------------
+
+
+def _urdf(name: str, what: str, keywords: tuple[str, ...]) -> Bad:
+    return Bad(
+        name.removeprefix("s_").replace("_", "-"), what, ("--urdf", "{" + name + "}"), keywords
+    )
+
+
+NATIVE: list[Case] = [
+    _urdf("s_no_limit", "a revolute joint without <limit>", ("'j3'", "no <limit>")),
+    _urdf("s_two_joints", "two joints with one name", ("two joints 'j3'",)),
+    _urdf("s_two_links", "two links with one name", ("two links 'l2'",)),
+    _urdf("s_nan_origin", "an origin of NaN", ("origin xyz", "'j3'", "finite")),
+    _urdf("s_inf_limit", "a limit of -inf", ("lower limit", "'j3'", "finite")),
+    _urdf("s_two_parents", "a link that is the child of two joints", ("'l2'", "two joints")),
+    _urdf("s_cycle", "joints that form a cycle", ("cycle",)),
+    _urdf("s_two_roots", "a loose link (two roots)", ("2 root links", "loose")),
+    _urdf("s_nested", "elements nested 500 deep", ("nests elements",)),
+    _urdf(
+        "s_deep_chain",
+        f"a chain of {MAX_TREE_DEPTH + 5} joints (Pinocchio's parser overflows its stack)",
+        (f"more than {MAX_TREE_DEPTH} joints",),
+    ),
+    _urdf("s_bad_type", "a joint type that does not exist (hinge)", ("'hinge'", "revolute")),
+    _urdf("s_axis_two", "an axis of two numbers", ("axis", "3 finite numbers")),
+    _urdf("s_missing_child", "a joint whose child link does not exist", ("'nowhere'",)),
+    _urdf("s_mimic_unknown", "a mimic of a joint that does not exist", ("'nobody'",)),
+    _urdf("s_no_effort", "a <limit> without effort", ("no effort",)),
+    _urdf(
+        "s_bad_mass",
+        "an inertial mass that is not a number (only Pinocchio's parser finds it: its own "
+        "lines are caught on file descriptors 1 and 2)",
+        ("mass [abc] is not a float",),
+    ),
+    Proc(
+        "process-duplicate-joint",
+        "A real process: two joints with one name (stderr is exactly one line)",
+        "python -m ftarm audit --urdf <tmp>/s_two_joints.urdf",
+        refused_process(("audit", "--urdf", "{s_two_joints}"), 2, ("two joints 'j3'",)),
+    ),
+    Proc(
+        "process-pinocchio-only",
+        "A real process: the bad mass, which only Pinocchio's parser reports",
+        "python -m ftarm audit --urdf <tmp>/s_bad_mass.urdf",
+        refused_process(("audit", "--urdf", "{s_bad_mass}"), 2, ("mass [abc] is not a float",)),
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
 # Running on a cluster
 # --------------------------------------------------------------------------------------------
 
@@ -1721,13 +2017,17 @@ def check_robot_commands_covered(fx: Fixtures, work: Path) -> None:
         assert "show" in case.commands or set(case.commands) <= set(FAILURE_COMMANDS), case.id
 
 
+# The peak RSS of this process image: VmHWM of /proc/self/status. (ru_maxrss would not do: on
+# Linux it carries the parent's peak across fork and exec, so a big test runner hides it.)
 _RSS_CODE = """
-import resource, sys
+import sys
 import ftarm
 from ftarm.audit import audit_workspace
 
 def peak():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+    with open("/proc/self/status") as status:
+        line = next(x for x in status if x.startswith("VmHWM:"))
+    return int(line.split()[1]) * 1024  # kB
 
 arm = ftarm.load_arm("panda")
 samples = int(sys.argv[1])
@@ -1903,6 +2203,38 @@ SECTIONS: tuple[Section, ...] = (
         "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
         "which must follow the same one-line rules.",
         tuple(FIRST_ROUND_CHECKS),
+    ),
+    Section(
+        "outside",
+        "1. Files outside what the user named",
+        "The exported page of `ftarm show` embeds every mesh file it draws, and a Collada "
+        "mesh's texture images, and people share it. So ftarm resolves every mesh URI itself "
+        "(`ftarm/meshes.py`): inside the description's folder or a package folder (the "
+        "registry's, or one on `ROS_PACKAGE_PATH`), after following symbolic links, and refuses "
+        "with one line any that lands elsewhere, whatever its form (absolute path, `file://`, "
+        "`../`, `package://../`, a link, a texture). Pinocchio then gets only the paths ftarm "
+        "checked. Each case here has a file with the secret beside the URDF's folder; the "
+        "secret must appear in no output.",
+        tuple(OUTSIDE),
+    ),
+    Section(
+        "user-errors",
+        "2. User errors reported as internal errors",
+        "Anything the user supplied that is wrong is an input error: one line, status 2, "
+        "never `internal error … report it`.",
+        tuple(USER_ERRORS),
+    ),
+    Section(
+        "native",
+        "3. Multi-line output from Pinocchio's URDF parser",
+        "Pinocchio's URDF parser (urdfdom) writes its complaints straight to file descriptors 1 "
+        "and 2, several lines each, and sometimes goes on without the element it could not "
+        "read. ftarm checks the URDF itself first (`ftarm/urdf.py`) and names the joint or "
+        "link; what only Pinocchio finds is caught at the file-descriptor level "
+        "(`ftarm/native.py`, around every parse, robust to exceptions) and told in one line. "
+        "These rows run with every command that takes ROBOT; the in-process runs watch the "
+        "file descriptors too, and two real processes check stderr whole.",
+        tuple(NATIVE),
     ),
     Section(
         "cluster",

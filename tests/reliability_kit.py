@@ -265,14 +265,40 @@ def chdir(path: Path) -> Iterator[None]:
         os.chdir(old)
 
 
+@contextlib.contextmanager
+def _descriptors() -> Iterator[list[str]]:
+    """What compiled code writes to file descriptors 1 and 2 inside the block (not sys.*)."""
+    caught: list[str] = []
+    with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = [os.dup(1), os.dup(2)]
+        os.dup2(fo.fileno(), 1)
+        os.dup2(fe.fileno(), 2)
+        try:
+            yield caught
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            for handle in (fo, fe):
+                handle.seek(0)
+                caught.append(handle.read().decode("utf-8", "replace"))
+
+
 def call_main(argv: Sequence[str]) -> tuple[int, str, str]:
-    """Run ``ftarm ARGV`` in-process; return (exit status, stdout, stderr)."""
+    """Run ``ftarm ARGV`` in-process; return (exit status, stdout, stderr).
+
+    Both Python's streams and the file descriptors are watched, so that a line a compiled
+    library prints by itself (Pinocchio's URDF parser does) shows in what the case checks.
+    """
     from ftarm.cli import main
 
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    with _descriptors() as raw, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         status = main(list(argv))
-    return status, out.getvalue(), err.getvalue()
+    return status, raw[0] + out.getvalue(), raw[1] + err.getvalue()
 
 
 def snapshot(*folders: Path) -> dict[str, str]:
