@@ -10,6 +10,7 @@ the chunks can run on a Dask cluster (:mod:`ftarm.executor`) with the same answe
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from collections.abc import Callable
@@ -21,19 +22,27 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm
-from ftarm.exceptions import InvalidInputError
+from ftarm.defaults import DEFAULT_MAX_SAMPLES
+from ftarm.exceptions import InvalidInputError, SizeLimitError
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
+from ftarm.files import human_size, read_input
 from ftarm.measures import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
 from ftarm.portable import PortableArm, as_arm, ship
 
 #: Percentiles reported by a workspace audit.
 PERCENTILES = (0, 5, 25, 50, 75, 95, 100)
 
+#: Bytes of results a workspace audit keeps per pose (worst case, index, critical subset).
+_KEPT_PER_POSE = 24
+
 #: Poses measured per chunk in workspace audits (bounds memory).
 DEFAULT_CHUNK = 16_384
 
-#: Names accepted for the time column of a trajectory file.
-TIME_COLUMNS = ("time", "t", "time_s", "timestamp")
+#: The name of a trajectory file's time column, unless the caller gives another.
+TIME_COLUMN = "time"
+
+#: Largest trajectory file read [bytes] (over a million steps of a 7-joint arm).
+MAX_TRAJECTORY_BYTES = 128 * 2**20
 
 ProgressCallback = Callable[[int], None]
 
@@ -263,16 +272,32 @@ SampleSink = Callable[[NDArray[np.float64], WorkspaceChunk], None]
 
 
 def check_workspace(
-    arm: Arm, samples: int, threshold: float, failures: int, max_subsets: int
+    arm: Arm,
+    samples: int,
+    threshold: float,
+    failures: int,
+    max_subsets: int,
+    max_samples: int = DEFAULT_MAX_SAMPLES,
 ) -> None:
     """Validate the arguments of :func:`audit_workspace` before any work (or progress bar).
 
     Raises:
         InvalidInputError: for a sample count below 1, a non-finite threshold, or a bad
             ``failures`` (the message of :func:`fault_tolerance`).
+        SizeLimitError: for more samples than ``max_samples``.
     """
     if samples < 1:
         raise InvalidInputError(f"--samples must be at least 1, got {samples}")
+    if samples > max_samples:
+        kept = samples * _KEPT_PER_POSE
+        raise SizeLimitError(
+            f"auditing {samples:,} poses keeps {human_size(kept)} of results, over the cap "
+            f"of {max_samples:,} poses; raise max_samples (--max-samples) if the machine can "
+            "take it, or audit fewer poses",
+            parameter="max_samples",
+            value=samples,
+            limit=max_samples,
+        )
     if not math.isfinite(threshold):
         raise InvalidInputError(f"--threshold must be a finite number, got {threshold}")
     fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
@@ -287,6 +312,7 @@ def audit_workspace(
     failures: int = 1,
     chunk: int = DEFAULT_CHUNK,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    max_samples: int = DEFAULT_MAX_SAMPLES,
     progress: ProgressCallback | None = None,
     sink: SampleSink | None = None,
     executor: Executor | None = None,
@@ -305,6 +331,7 @@ def audit_workspace(
         failures: Joints locked at once.
         chunk: Poses measured at a time; memory grows with it, not with ``samples``.
         max_subsets: Cap on ``C(n, failures)``.
+        max_samples: Cap on ``samples`` (the results keep 24 bytes per pose).
         progress: Called with the number of poses done after each chunk.
         sink: Called in pose order with each chunk's configurations and measures (e.g. to
             write a CSV).
@@ -313,7 +340,7 @@ def audit_workspace(
     Returns:
         The :class:`WorkspaceAudit`.
     """
-    check_workspace(arm, samples, threshold, failures, max_subsets)
+    check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InvalidInputError(f"the chunk size must be a positive integer, got {chunk!r}")
     shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
@@ -404,37 +431,54 @@ class TrajectoryAudit:
 
 
 def read_trajectory(
-    path: str | os.PathLike[str], joint_names: tuple[str, ...]
+    path: str | os.PathLike[str],
+    joint_names: tuple[str, ...],
+    *,
+    time_column: str | None = TIME_COLUMN,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """Read a trajectory CSV: a header of joint names (any order), one row per time step.
 
-    An optional time column (named one of :data:`TIME_COLUMNS`) gives the time [s].
+    The column named ``time_column`` (if the file has one) gives the time [s]; every other
+    column must be an arm joint. The time column is explicit: a joint is never taken for it,
+    and an arm with a joint of that name needs another ``time_column``.
+
+    Args:
+        path: The CSV file (or a pipe), at most :data:`MAX_TRAJECTORY_BYTES`.
+        joint_names: The arm's joints.
+        time_column: The time column's name, or ``None`` for a file without one.
 
     Returns:
         ``(Q (steps, n) in joint_names order, time (steps,) or None)``.
 
     Raises:
-        InvalidInputError: for a missing file, missing or unknown columns, non-numeric or
-            non-finite cells, or no rows.
+        InvalidInputError: for a missing, unreadable or oversized file, a folder or device,
+            text that is not UTF-8 or not CSV, missing or unknown columns, a joint named like
+            the time column, non-numeric or non-finite cells, time going backwards, or no rows.
     """
     file = Path(path)
+    data = read_input(file, "trajectory", max_bytes=MAX_TRAJECTORY_BYTES)
     try:
-        with file.open(newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
-    except OSError as exc:
-        raise InvalidInputError(f"cannot read trajectory {file}: {exc.strerror}") from None
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise InvalidInputError(f"trajectory {file} is not UTF-8 text") from None
-    rows = [r for r in rows if any(cell.strip() for cell in r)]
+    if "\0" in text:
+        raise InvalidInputError(f"trajectory {file} holds NUL bytes: it is not a CSV text file")
+    if time_column is not None and time_column in joint_names:
+        raise InvalidInputError(
+            f"the arm has a joint named {time_column!r}, the name of the time column, so the "
+            f"column would be ambiguous; name the time column otherwise (time_column, "
+            "--time-column)"
+        )
+    rows, lines = _csv_rows(text, file)
     if not rows:
         raise InvalidInputError(f"trajectory {file} is empty; it needs a header of joint names")
     header = [h.strip() for h in rows[0]]
-    time_cols = [h for h in header if h.lower() in TIME_COLUMNS]
-    unknown = [h for h in header if h not in joint_names and h not in time_cols]
+    unknown = [h for h in header if h not in joint_names and h != time_column]
     if unknown:
+        time_note = f" and optionally the time column {time_column!r}" if time_column else ""
         raise InvalidInputError(
             f"trajectory {file} has unknown column {unknown[0]!r}; columns must be the arm's "
-            f"joints ({', '.join(joint_names)}) and optionally a time column ('time')"
+            f"joints ({', '.join(joint_names)}){time_note}"
         )
     missing = [j for j in joint_names if j not in header]
     if missing:
@@ -442,29 +486,57 @@ def read_trajectory(
             f"trajectory {file} has no column for joint {missing[0]!r}; "
             f"the header must name every joint: {', '.join(joint_names)}"
         )
-    if len(set(header)) != len(header) or len(time_cols) > 1:
+    if len(set(header)) != len(header):
         raise InvalidInputError(f"trajectory {file} names a column twice")
     if len(rows) < 2:
         raise InvalidInputError(f"trajectory {file} has a header but no rows")
-    data = np.empty((len(rows) - 1, len(header)))
-    for line, row in enumerate(rows[1:], start=2):
+    values = np.empty((len(rows) - 1, len(header)))
+    for r, (row, line) in enumerate(zip(rows[1:], lines[1:], strict=True)):
         if len(row) != len(header):
             raise InvalidInputError(
                 f"trajectory {file}, line {line}: {len(row)} cells, the header has {len(header)}"
             )
         for col, cell in enumerate(row):
             try:
-                data[line - 2, col] = float(cell)
+                values[r, col] = float(cell)
             except ValueError:
                 raise InvalidInputError(
                     f"trajectory {file}, line {line}, column {header[col]!r}: {cell!r} is not a "
                     "number"
                 ) from None
-    if not np.all(np.isfinite(data)):
+    if not np.all(np.isfinite(values)):
         raise InvalidInputError(f"trajectory {file} contains NaN or inf")
-    Q = data[:, [header.index(j) for j in joint_names]]
-    time = data[:, header.index(time_cols[0])] if time_cols else None
+    Q = values[:, [header.index(j) for j in joint_names]]
+    if time_column is None or time_column not in header:
+        return Q, None
+    time = values[:, header.index(time_column)]
+    back = np.flatnonzero(np.diff(time) < 0)
+    if back.size:
+        r = int(back[0]) + 1
+        raise InvalidInputError(
+            f"trajectory {file}, line {lines[r + 1]}: time {time[r]:g} s comes after "
+            f"{time[r - 1]:g} s; the steps must be in time order"
+        )
     return Q, time
+
+
+def _csv_rows(text: str, file: Path) -> tuple[list[list[str]], list[int]]:
+    """The non-blank rows of CSV text and the line each starts on."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    start = 1
+    try:
+        for row in reader:
+            if any(cell.strip() for cell in row):
+                rows.append(row)
+                lines.append(start)
+            start = reader.line_num + 1
+    except csv.Error as exc:  # a field over the csv module's limit, an unclosed quote
+        raise InvalidInputError(
+            f"trajectory {file}, line {reader.line_num}: {exc}; is it a CSV file?"
+        ) from None
+    return rows, lines
 
 
 def audit_trajectory(
@@ -490,6 +562,8 @@ def audit_trajectory(
         The :class:`TrajectoryAudit`.
     """
     Qa = arm.check_trajectory(Q, within_limits=within_limits)
+    if len(Qa) == 0:
+        raise InvalidInputError("a trajectory needs at least one step, got none")
     t = np.arange(len(Qa), dtype=float) if time is None else np.asarray(time, dtype=float)
     if t.shape != (len(Qa),):
         raise InvalidInputError(f"time must have one value per step ({len(Qa)}), got {t.shape}")

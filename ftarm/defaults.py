@@ -19,6 +19,15 @@ DEFAULT_BUDGET = 3.0
 #: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
 DEFAULT_MAX_SUBSETS = 10_000
 
+#: Default cap on the poses of one workspace audit (it keeps 24 bytes of results per pose).
+DEFAULT_MAX_SAMPLES = 100_000_000
+
+#: Default cap on the joints of a Givens design (an n x n matrix, about n^3 work per sweep).
+DEFAULT_MAX_JOINTS = 1000
+
+#: Largest nominal budget [s] of the pose search (a day of work).
+MAX_BUDGET = 86_400.0
+
 #: Default worst case (unitless) a workspace audit counts as acceptable.
 DEFAULT_THRESHOLD = 0.1
 

@@ -46,6 +46,23 @@ class TooManySubsetsError(InvalidInputError):
     """Locking k joints at once would need more subsets than the caller allowed."""
 
 
+class SizeLimitError(InvalidInputError):
+    """A size is over the cap ftarm puts on it, so that a run never asks for what cannot be
+    allocated; the message says how to raise the cap.
+
+    Attributes:
+        parameter: The library argument that holds the cap (``"max_samples"``, ...).
+        value: The size asked for.
+        limit: The cap.
+    """
+
+    def __init__(self, message: str, *, parameter: str, value: float, limit: float) -> None:
+        super().__init__(message)
+        self.parameter = parameter
+        self.value = value
+        self.limit = limit
+
+
 class NotOrthogonalError(InvalidInputError):
     """A matrix that must be orthogonal is not."""
 

@@ -199,6 +199,7 @@ def check_writable(path: str | os.PathLike[str], *, force: bool = False) -> Path
     folder = dest.parent if str(dest.parent) else Path(".")
     batch = _BATCH.get()
     planned = batch is not None and _abs(folder) in batch.planned
+    _check_name(dest, folder)  # before lstat, which fails on such a name
     try:
         info: os.stat_result | None = os.lstat(dest)
     except FileNotFoundError:
@@ -215,7 +216,6 @@ def check_writable(path: str | os.PathLike[str], *, force: bool = False) -> Path
         return dest
     if not folder.is_dir():
         raise OutputError(f"the folder {folder} does not exist; create it first")
-    _check_name(dest, folder)
     if not os.access(folder, os.W_OK):
         raise OutputError(f"the folder {folder} is not writable; choose another output")
     return dest
@@ -424,11 +424,12 @@ def atomic_save(
 # --------------------------------------------------------------------------------------------
 
 
-def _size(count: int) -> str:
-    for unit, scale in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+def human_size(count: float) -> str:
+    """A number of bytes as a short text (``"5.0 GiB"``)."""
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if count >= scale:
             return f"{count / scale:.1f} {unit}"
-    return f"{count} bytes"
+    return f"{count:.0f} bytes"
 
 
 def read_input(
@@ -462,13 +463,14 @@ def read_input(
     except OSError as exc:
         raise error(f"cannot read {what} file {file}: {exc.strerror}") from None
     if stat.S_ISDIR(info.st_mode):
-        raise error(f"{file} is a folder, not a {what} file")
+        raise error(f"{file} is a folder; give the {what} file")
     if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
-        raise error(f"{file} is a device, not a {what} file")
+        raise error(f"{file} is a device, not a file; give the {what} file")
+    cap = human_size(max_bytes)
     too_big = (
-        f"{what} file {file} is over the {_size(max_bytes)} ftarm reads"
+        f"{what} file {file} is over the {cap} ftarm reads"
         if not stat.S_ISREG(info.st_mode)
-        else f"{what} file {file} is {_size(info.st_size)}, over the {_size(max_bytes)} ftarm reads"
+        else f"{what} file {file} is {human_size(info.st_size)}, over the {cap} ftarm reads"
     )
     if stat.S_ISREG(info.st_mode) and info.st_size > max_bytes:
         raise error(f"{too_big}; is it the right file?")

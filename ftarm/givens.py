@@ -29,7 +29,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.exceptions import ConvergenceError, InvalidInputError, NotOrthogonalError
+from ftarm.defaults import DEFAULT_MAX_JOINTS
+from ftarm.exceptions import (
+    ConvergenceError,
+    InvalidInputError,
+    NotOrthogonalError,
+    SizeLimitError,
+)
+from ftarm.files import human_size
 
 #: Orthogonality a caller's start matrix must meet, ``max |S S^T - I|``.
 START_ORTHOGONALITY_TOL = 1e-8
@@ -146,6 +153,7 @@ def givens_design(
     tol: float = 1e-14,
     max_sweeps: int = 100,
     order: str = "shuffled",
+    max_joints: int = DEFAULT_MAX_JOINTS,
 ) -> GivensDesign:
     """Build an optimal fault-tolerant ``m x n`` Jacobian by sweeps of Givens rotations.
 
@@ -164,6 +172,8 @@ def givens_design(
             replaces two norms by their mean, and the cyclic order of such averaging converges
             slowly (sublinearly: ``scripts/givens_order.py`` measures it) while the shuffled
             order converges in a few sweeps.
+        max_joints: Refuse designs with more joints than this (an ``n x n`` matrix and
+            about ``n^3`` operations per sweep).
 
     Returns:
         The :class:`GivensDesign`.
@@ -175,6 +185,18 @@ def givens_design(
             far the spread of the column norms got.
     """
     _check_sizes(m, n)
+    if n > max_joints:
+        raise SizeLimitError(
+            f"a design of n = {n} joints holds an n x n matrix ({human_size(8 * n * n)}) "
+            f"and takes about n^3 = {float(n) ** 3:.1e} operations per sweep, over the cap of "
+            f"{max_joints} joints; raise max_joints (--max-joints) if the machine can take it",
+            parameter="max_joints",
+            value=n,
+            limit=max_joints,
+        )
+    from ftarm.sampling import check_seed
+
+    check_seed(seed)
     if not tol > 0:
         raise InvalidInputError(f"tol must be positive, got {tol}")
     if order not in ("shuffled", "cyclic"):

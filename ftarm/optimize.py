@@ -32,8 +32,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm import Arm, SobolPoints
-from ftarm.defaults import DEFAULT_BUDGET
-from ftarm.exceptions import InvalidInputError
+from ftarm.defaults import DEFAULT_BUDGET, MAX_BUDGET
+from ftarm.exceptions import InvalidInputError, SizeLimitError
 from ftarm.measures import (
     DEFAULT_MAX_SUBSETS,
     FaultTolerance,
@@ -370,6 +370,14 @@ def optimize_pose(
     chosen = get_objective(objective, failures)
     if not (isinstance(budget, (int, float)) and math.isfinite(budget) and budget > 0):
         raise InvalidInputError(f"--budget must be a positive number of seconds, got {budget!r}")
+    if budget > MAX_BUDGET:
+        raise SizeLimitError(
+            f"a budget of {budget:g} s is over the largest ftarm plans for ({MAX_BUDGET:g} s, a "
+            "day of work); run several searches with different seeds instead",
+            parameter="budget",
+            value=float(budget),
+            limit=MAX_BUDGET,
+        )
     target_arr = _parse_target(arm, target)
     started = time.perf_counter()
     problem = _Problem(arm, chosen, failures, target_arr, max_subsets)

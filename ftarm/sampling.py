@@ -13,6 +13,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+def check_seed(seed: object) -> None:
+    """Refuse a seed that is not a non-negative integer (``None`` means fresh entropy).
+
+    Raises:
+        InvalidInputError: for a negative, fractional or non-integer seed.
+    """
+    from ftarm.exceptions import InvalidInputError
+
+    if seed is None:
+        return
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidInputError(f"the seed must be a non-negative integer, got {seed!r}")
+
+
 class SobolPoints:
     """A scrambled Sobol sequence in a box, drawn in chunks (the sequence continues).
 
@@ -28,6 +42,7 @@ class SobolPoints:
     def __init__(self, dim: int, seed: int | None, start: int = 0) -> None:
         from scipy.stats import qmc
 
+        check_seed(seed)
         self._sobol = qmc.Sobol(d=dim, scramble=True, seed=seed)
         if start > 0:
             _jump(self._sobol, start)

@@ -764,7 +764,7 @@ COMMAND_INPUTS: list[Case] = [
         "trajectory-missing-file",
         "--trajectory: no such file",
         ("audit", P3, "--trajectory", "{out}/none.csv", "--out", "{out}"),
-        ("cannot read trajectory", "no such file"),
+        ("trajectory file", "does not exist"),
     ),
     Line(
         "trajectory-folder",
@@ -1441,7 +1441,228 @@ OUTSIDE: list[Case] = [
 # 2. User errors reported as internal errors
 # --------------------------------------------------------------------------------------------
 
+
+@fixture_writer
+def _user_error_files(d: Path) -> dict[str, Path]:
+    fx: dict[str, Path] = {}
+    for name in ("sparse.urdf", "t_sparse.csv"):
+        path = d / name
+        with path.open("wb") as handle:
+            handle.truncate(5 * 2**30)  # 5 GiB that take no disk space
+        fx[name.split(".")[0]] = path
+    _put(d, fx, "t_field.csv", "joint1,joint2,joint3\n0," + "1" * 200_000 + ",0\n")
+    _put(d, fx, "t_nul.csv", b"joint1,joint2,joint3\n0,\0,0\n")
+    (d / "a_folder" / "atlas.md").mkdir(parents=True)
+    fx["a_folder"] = d / "a_folder"
+    (d / "a_latin1").mkdir()
+    (d / "a_latin1" / "atlas.md").write_bytes("# Atlas, r\xe9sum\xe9\n".encode("latin-1"))
+    fx["a_latin1"] = d / "a_latin1"
+    return fx
+
+
+def full_disk(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """The disk fills up while the file is written (ENOSPC from fsync)."""
+    import ftarm.files
+
+    def full(fd: int) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    stack.enter_context(mock.patch.object(ftarm.files.os, "fsync", full))
+
+
+def run_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """An allocation no cap caught fails (simulated in the arm's batch Jacobians)."""
+
+    def huge(self: object, Q: object) -> None:
+        raise MemoryError("Unable to allocate 7.28 TiB for an array")
+
+    stack.enter_context(mock.patch.object(ftarm.Arm, "jacobians", huge))
+
+
+# A real file-size limit (RLIMIT_FSIZE): writing beyond it fails with EFBIG, a real OS error
+# on the same path as a full disk. The child sets the limit, then becomes ftarm.
+_LIMITED = (
+    "import os, resource, sys\n"
+    "resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))\n"
+    "os.execv(sys.executable, [sys.executable, '-m', 'ftarm', *sys.argv[1:]])\n"
+)
+
+
+def file_size_limit(fx: Fixtures, work: Path) -> Outcome:
+    from reliability_kit import normalise
+
+    argv = ["audit", "panda", "--samples", "100000", "--out", "new"]
+    proc = subprocess.run(
+        [sys.executable, "-c", _LIMITED, *argv],
+        capture_output=True,
+        text=True,
+        cwd=work,
+        timeout=HANG,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    lines = [x for x in proc.stderr.splitlines() if x.strip()]
+    assert proc.returncode == 2 and proc.stdout == "", (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr and lines[-1].startswith("ftarm: error: "), lines
+    assert_keywords(lines[-1], ("cannot write", "panda_workspace.csv", "File too large"))
+    assert not (work / "new").exists(), "a failed run left its folder or files"
+    return Outcome(2, normalise(lines[-1].removeprefix("ftarm: error: "), fx, work))
+
+
+LONG = "n" * 300
+
 USER_ERRORS: list[Case] = [
+    Line(
+        "seed-negative-audit",
+        "a negative seed (audit)",
+        ("audit", P3, "--samples", "4", "--seed", "-1"),
+        ("--seed", "x>=0"),
+    ),
+    Line(
+        "seed-negative-optimize",
+        "a negative seed (optimize)",
+        ("optimize", P3, "--budget", "0.05", "--seed", "-1"),
+        ("--seed", "x>=0"),
+    ),
+    Line(
+        "seed-negative-design",
+        "a negative seed (design)",
+        ("design", "2", "3", "--seed", "-1"),
+        ("--seed", "x>=0"),
+    ),
+    Lib(
+        "seed-negative-library",
+        "ftarm.givens_design(2, 3, seed=-1)",
+        lambda fx: ftarm.givens_design(2, 3, seed=-1),
+        ftarm.InvalidInputError,
+        ("seed", "non-negative integer"),
+        what="a negative seed (library)",
+    ),
+    Bad(
+        "urdf-dev-zero",
+        "--urdf /dev/zero (a device: never read)",
+        ("--urdf", "/dev/zero"),
+        ("/dev/zero", "device"),
+    ),
+    Bad(
+        "urdf-sparse",
+        "--urdf a 5 GiB sparse file (refused by its size, before it is read)",
+        ("--urdf", "{sparse}"),
+        ("5.0 GiB", "64.0 MiB"),
+        commands=("audit", "lock"),
+    ),
+    Line(
+        "trajectory-dev-zero",
+        "--trajectory /dev/zero",
+        ("audit", P3, "--trajectory", "/dev/zero"),
+        ("/dev/zero", "device"),
+    ),
+    Line(
+        "trajectory-sparse",
+        "--trajectory a 5 GiB sparse file",
+        ("audit", P3, "--trajectory", "{t_sparse}"),
+        ("5.0 GiB", "over the"),
+    ),
+    Line(
+        "trajectory-field-limit",
+        "a CSV cell over the csv module's field limit (200,000 digits)",
+        ("audit", P3, "--trajectory", "{t_field}"),
+        ("line 2", "field limit"),
+    ),
+    Line(
+        "trajectory-nul-bytes",
+        "a CSV with NUL bytes",
+        ("audit", P3, "--trajectory", "{t_nul}"),
+        ("NUL",),
+    ),
+    Line(
+        "output-name-too-long",
+        "--out a file name of 300 bytes (the file system allows 255)",
+        ("lock", P3, "--joint", "joint1", "--at", "0", "--out", f"{{out}}/{LONG}.urdf"),
+        ("305 bytes", "255", "shorter name"),
+    ),
+    Line(
+        "output-folder-name-too-long",
+        "--out a folder whose name is 300 bytes",
+        ("audit", P3, "--samples", "4", "--out", f"{{out}}/{LONG}/sub"),
+        ("cannot create the output folder", "shorter name|too long"),
+    ),
+    Line(
+        "full-disk",
+        "the disk fills up while the locked URDF is written (ENOSPC, simulated)",
+        ("lock", P3, "--joint", "joint1", "--at", "0", "--out", "{out}/locked.urdf"),
+        ("cannot write", "No space left on device", "free some space"),
+        setup=full_disk,
+    ),
+    Proc(
+        "file-size-limit",
+        "A real process under a 200 kB file-size limit (RLIMIT_FSIZE: EFBIG, a real OS error) "
+        "writing a workspace CSV into a new folder",
+        "python -m ftarm audit panda --samples 100000 --out new",
+        file_size_limit,
+    ),
+    Line(
+        "atlas-check-folder",
+        "atlas --check where atlas.md is a folder",
+        ("atlas", "--check", "--robots", P3, "--out", "{a_folder}"),
+        ("atlas.md is a folder",),
+    ),
+    Line(
+        "atlas-check-not-utf8",
+        "atlas --check of a page that is not UTF-8",
+        ("atlas", "--check", "--robots", P3, "--out", "{a_latin1}"),
+        ("not UTF-8", "ftarm atlas --force"),
+    ),
+    Line(
+        "lock-superscript-digit",
+        "show --lock ² (a Unicode digit where a joint number goes)",
+        ("show", P3, "--lock", "²", "--html", "{out}/show.html"),
+        ("'²' is not a joint",),
+    ),
+    Line(
+        "lock-arabic-indic-digit",
+        "show --lock ٣ (an Arabic-Indic 3: a digit, not an ASCII one)",
+        ("show", P3, "--lock", "٣", "--html", "{out}/show.html"),
+        ("'٣' is not a joint",),
+    ),
+    Line(
+        "samples-scientific",
+        "--samples 1e12 (not an integer)",
+        ("audit", P3, "--samples", "1e12"),
+        ("--samples", "not a valid integer"),
+    ),
+    Line(
+        "samples-over-cap",
+        "--samples 1000000000000 (22 TiB of results)",
+        ("audit", P3, "--samples", "1000000000000"),
+        ("over the cap", "--max-samples"),
+    ),
+    Lib(
+        "samples-over-cap-library",
+        "ftarm.audit_workspace(ftarm.load_arm('planar_3r'), 10**12)",
+        lambda fx: ftarm.audit_workspace(ftarm.load_arm(P3), 10**12),
+        ftarm.InvalidInputError,
+        ("over the cap", "max_samples"),
+        what="a workspace audit over the cap (library: a SizeLimitError)",
+    ),
+    Line(
+        "design-over-cap",
+        "design 100000 100001 (an n x n matrix of 74.5 GiB)",
+        ("design", "100000", "100001"),
+        ("over the cap", "--max-joints"),
+    ),
+    Line(
+        "budget-over-cap",
+        "optimize --budget 1e300",
+        ("optimize", P3, "--budget", "1e300"),
+        ("budget", "86400 s"),
+    ),
+    Line(
+        "out-of-memory",
+        "an allocation that fails anyway (simulated MemoryError in the batch Jacobians)",
+        ("audit", P3, "--trajectory", "{t_good}"),
+        ("not enough memory", "ask for less"),
+        setup=run_out_of_memory,
+    ),
     Line(
         "mesh-missing",
         "a mesh that does not exist (in the URDF's folder)",

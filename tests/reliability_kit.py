@@ -311,12 +311,24 @@ def snapshot(*folders: Path) -> dict[str, str]:
             elif path.is_dir():
                 entries[str(path)] = "folder"
             else:
-                try:
-                    data = path.read_bytes()
-                except OSError:
-                    data = b"<unreadable>"
-                entries[str(path)] = hashlib.sha256(data).hexdigest()
+                entries[str(path)] = _signature(path)
     return entries
+
+
+#: Files larger than this [bytes] are compared by size and modification time, not read (the
+#: sparse fixtures of several GiB).
+_HASHED = 16 * 2**20
+
+
+def _signature(path: Path) -> str:
+    """A file's content hash, or its size and modification time when it is large."""
+    try:
+        info = path.stat()
+        if info.st_size > _HASHED:
+            return f"large:{info.st_size}:{info.st_mtime_ns}"
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return "<unreadable>"
 
 
 def all_text(*folders: Path) -> str:
@@ -325,8 +337,9 @@ def all_text(*folders: Path) -> str:
     for folder in folders:
         for path in folder.rglob("*"):
             if path.is_file() and not path.is_symlink() and path.name != "secret.txt":
-                with contextlib.suppress(OSError):
-                    parts.append(path.read_bytes().decode("utf-8", "replace"))
+                with contextlib.suppress(OSError), path.open("rb") as handle:
+                    # a sparse fixture of several GiB is read only as far as ftarm would
+                    parts.append(handle.read(_HASHED).decode("utf-8", "replace"))
     return "\n".join(parts)
 
 

@@ -408,6 +408,37 @@ def test_read_trajectory_without_time_column(tmp_path) -> None:
     assert result.has_time is False
 
 
+def test_read_trajectory_time_column_is_explicit(tmp_path) -> None:
+    """A column named ``t`` is never taken for the time: it is unknown (the time is ``time``),
+    or the time column when the caller names it so."""
+    arm = load_arm("planar_3r")
+    path = tmp_path / "traj.csv"
+    path.write_text("t,joint1,joint2,joint3\n0.5,0.1,0.2,0.3\n1.5,0.2,0.3,0.4\n")
+    with pytest.raises(InvalidInputError, match="unknown column 't'"):
+        read_trajectory(path, arm.joint_names)
+    Q, t = read_trajectory(path, arm.joint_names, time_column="t")
+    np.testing.assert_array_equal(Q, [[0.1, 0.2, 0.3], [0.2, 0.3, 0.4]])
+    np.testing.assert_array_equal(t, [0.5, 1.5])
+    with pytest.raises(InvalidInputError, match="named 'joint2', the name of the time column"):
+        read_trajectory(path, arm.joint_names, time_column="joint2")
+    with pytest.raises(InvalidInputError, match="unknown column 't'"):
+        read_trajectory(path, arm.joint_names, time_column=None)
+
+
+def test_read_trajectory_refuses_time_going_backwards(tmp_path) -> None:
+    arm = load_arm("planar_3r")
+    path = tmp_path / "traj.csv"
+    path.write_text("time,joint1,joint2,joint3\n0,0,0,0\n\n2,0,0,0\n1,0,0,0\n")
+    with pytest.raises(InvalidInputError, match=r"line 5: time 1 s comes after 2 s"):
+        read_trajectory(path, arm.joint_names)
+
+
+def test_audit_trajectory_refuses_an_empty_trajectory() -> None:
+    arm = load_arm("planar_3r")
+    with pytest.raises(InvalidInputError, match="at least one step"):
+        audit_trajectory(arm, np.zeros((0, 3)))
+
+
 def test_audit_trajectory_matches_audit_pose_at_each_step() -> None:
     arm, Q, time = panda_trajectory()
     result = audit_trajectory(arm, Q, time)

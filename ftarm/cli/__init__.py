@@ -151,6 +151,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         click.echo(f"ftarm: error: {' '.join(str(exc).split())}", err=True)
         return exc.exit_status
+    except MemoryError as exc:  # a size no cap caught: the run asked for too much
+        if debug:
+            raise
+        detail = " ".join(str(exc).split()) or "the allocation failed"
+        click.echo(
+            f"ftarm: error: not enough memory for this run ({detail}); ask for less (fewer "
+            "samples, joints or locked subsets)",
+            err=True,
+        )
+        return 2
     except Exception as exc:  # the one place that turns a bug into a clean message
         if debug:
             raise

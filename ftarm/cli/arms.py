@@ -23,7 +23,7 @@ from ftarm.cli.options import (
     resolve_q,
     robot_options,
 )
-from ftarm.defaults import TABLE_FORMATS
+from ftarm.defaults import DEFAULT_MAX_SAMPLES, TABLE_FORMATS
 from ftarm.report import format_table
 
 
@@ -82,7 +82,20 @@ def robots_cmd(as_json: bool) -> None:
 @click.option(
     "--samples", type=int, help="Workspace audit: number of Sobol poses within the limits."
 )
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol sequence.")
+@click.option(
+    "--max-samples",
+    default=DEFAULT_MAX_SAMPLES,
+    show_default=True,
+    type=click.IntRange(min=1),
+    help="Refuse a workspace audit of more poses (it keeps 24 bytes per pose).",
+)
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the Sobol sequence.",
+)
 @click.option(
     "--threshold",
     default=0.1,
@@ -94,6 +107,12 @@ def robots_cmd(as_json: bool) -> None:
     "--trajectory",
     type=click.Path(dir_okay=False),
     help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
+)
+@click.option(
+    "--time-column",
+    default="time",
+    show_default=True,
+    help="Trajectory: the name of its time column [s] ('' for none); the other columns are joints.",
 )
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the table and PNG outputs."
@@ -116,9 +135,11 @@ def audit_cmd(
     failures: int,
     max_subsets: int,
     samples: int | None,
+    max_samples: int,
     seed: int,
     threshold: float,
     trajectory: str | None,
+    time_column: str,
     out: str | None,
     table_format: str | None,
     force: bool,
@@ -160,11 +181,20 @@ def audit_cmd(
             placement,
             as_json,
             table_format or "csv",
+            max_samples,
         )
         return
     if trajectory is not None:
         _audit_trajectory(
-            arm, trajectory, failures, max_subsets, allow_outside_limits, out, force, as_json
+            arm,
+            trajectory,
+            failures,
+            max_subsets,
+            allow_outside_limits,
+            out,
+            force,
+            as_json,
+            time_column or None,
         )
         return
     if out is not None:
@@ -238,12 +268,13 @@ def _audit_workspace(
     placement: Placement,
     as_json: bool,
     table_format: str = "csv",
+    max_samples: int = DEFAULT_MAX_SAMPLES,
 ) -> None:
     from ftarm.audit import audit_workspace, check_workspace
     from ftarm.files import check_writable, prepare_folder
     from ftarm.tables import table_suffix, workspace_table
 
-    check_workspace(arm, samples, threshold, failures, max_subsets)
+    check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
     suffix = table_suffix(table_format)
     if table_format == "parquet":
         from ftarm.tables import _pyarrow
@@ -276,6 +307,7 @@ def _audit_workspace(
             threshold=threshold,
             failures=failures,
             max_subsets=max_subsets,
+            max_samples=max_samples,
             progress=bar.update,
             sink=sink,
             executor=executor,
@@ -337,6 +369,7 @@ def _audit_trajectory(
     out: str | None,
     force: bool,
     as_json: bool,
+    time_column: str | None = "time",
 ) -> None:
     from ftarm.audit import audit_trajectory, read_trajectory
     from ftarm.files import check_writable, prepare_folder
@@ -344,7 +377,7 @@ def _audit_trajectory(
     png_path = None
     if out is not None:
         png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
-    Q, time = read_trajectory(trajectory, arm.joint_names)
+    Q, time = read_trajectory(trajectory, arm.joint_names, time_column=time_column)
     if len(Q) >= SMALL_BATCH:
         compile_kernels_once()
     result = audit_trajectory(

@@ -248,7 +248,13 @@ def search_options(func: Any) -> Any:
             help="Tip target x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad] in the world frame: the "
             "best pose among those that put the tip there.",
         ),
-        click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search."),
+        click.option(
+            "--seed",
+            default=0,
+            show_default=True,
+            type=click.IntRange(min=0),
+            help="Seed of the search.",
+        ),
         click.option(
             "--budget",
             default=DEFAULT_BUDGET,

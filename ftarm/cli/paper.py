@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ftarm.cli.options import CONTEXT, emit_json
+from ftarm.defaults import DEFAULT_MAX_JOINTS
 from ftarm.report import format_table
 
 
@@ -84,7 +85,13 @@ def paper_cmd(as_json: bool, max_n: int) -> None:
 @click.command("design", context_settings=CONTEXT)
 @click.argument("m", type=int)
 @click.argument("n", type=int)
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the random start.")
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the random start.",
+)
 @click.option(
     "--failures",
     default=1,
@@ -100,9 +107,23 @@ def paper_cmd(as_json: bool, max_n: int) -> None:
     help="Squared column norms equal within this are not rotated (unitless).",
 )
 @click.option("--max-sweeps", default=100, show_default=True, type=int, help="Give up after this.")
+@click.option(
+    "--max-joints",
+    default=DEFAULT_MAX_JOINTS,
+    show_default=True,
+    type=click.IntRange(min=2),
+    help="Refuse designs of more joints (an N x N matrix, about N^3 work per sweep).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
 def design_cmd(
-    m: int, n: int, seed: int, failures: int, tol: float, max_sweeps: int, as_json: bool
+    m: int,
+    n: int,
+    seed: int,
+    failures: int,
+    tol: float,
+    max_sweeps: int,
+    max_joints: int,
+    as_json: bool,
 ) -> None:
     """Build an ideal fault-tolerant M x N Jacobian with the Givens sweep algorithm.
 
@@ -114,7 +135,7 @@ def design_cmd(
     from ftarm.givens import givens_design
     from ftarm.measures import fault_tolerance
 
-    design = givens_design(m, n, seed=seed, tol=tol, max_sweeps=max_sweeps)
+    design = givens_design(m, n, seed=seed, tol=tol, max_sweeps=max_sweeps, max_joints=max_joints)
     ft = fault_tolerance(design.jacobian, failures)
     if as_json:
         emit_json({**design.to_dict(), **ft.to_dict(), "seed": seed})

@@ -148,7 +148,13 @@ def optimize_cmd(
 @click.command("compare", context_settings=CONTEXT)
 @robot_options
 @pose_options(best="the most fault-tolerant pose ftarm optimize finds within --budget")
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the search (best).")
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the search (best).",
+)
 @click.option(
     "--budget",
     default=3.0,
@@ -237,6 +243,23 @@ def compare_cmd(
         click.echo(f"wrote {png}")
 
 
+def _committed_page(page: Any) -> str:
+    """The text of the atlas page to check ("" when there is none yet)."""
+    from ftarm.exceptions import InvalidInputError
+    from ftarm.files import read_input
+
+    if not page.exists() and not page.is_symlink():
+        return ""
+    data = read_input(page, "atlas page", max_bytes=16 * 2**20)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InvalidInputError(
+            f"{page} is not UTF-8 text, so ftarm did not write it; regenerate it with "
+            "'ftarm atlas --force'"
+        ) from None
+
+
 @click.command("atlas", context_settings=CONTEXT)
 @click.option(
     "--out",
@@ -272,6 +295,8 @@ def atlas_cmd(
     for name in chosen or ():
         get_spec(name)
     folder = Path(out)
+    page = folder / "atlas.md"
+    committed = _committed_page(page) if check else ""  # a bad page is refused before work
     if not check:
         prepare_folder(folder)
         for name in ("atlas.md", "atlas.json"):
@@ -286,8 +311,6 @@ def atlas_cmd(
         click.echo(note, err=True)
     summary = atlas.best_pose_summary(rows)
     if check:
-        page = folder / "atlas.md"
-        committed = page.read_text(encoding="utf-8") if page.exists() else ""
         missing = atlas.stale_lines(committed, rows)
         if as_json:
             emit_json({**summary, "stale": missing, "file": str(page)})

@@ -32,7 +32,7 @@ def joint_index(arm: Arm, joint: str | int) -> int:
     name = str(joint)
     if name in arm.joint_names:
         return arm.joint_names.index(name)
-    if name.isdigit():
+    if name.isascii() and name.isdigit():  # not '²' or '٣': str.isdigit accepts those too
         return joint_index(arm, int(name))
     raise JointNotFoundError(
         f"{name!r} is not a joint of {arm.name}; "
