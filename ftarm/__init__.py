@@ -17,17 +17,26 @@ from typing import TYPE_CHECKING, Any
 
 from ftarm._version import __version__
 from ftarm.exceptions import (
+    CellError,
     ChunkError,
+    CollisionModelError,
     ConvergenceError,
     ExecutorError,
     FrameNotFoundError,
     FtarmError,
     InvalidInputError,
     JointNotFoundError,
+    LimitMarginError,
+    LockRangeError,
     ModelError,
+    NoFeasiblePoseError,
     NotOrthogonalError,
     OutputError,
+    OutputExistsError,
+    OutsideLimitsError,
+    PathNotFollowedError,
     RobotNotFoundError,
+    TooManyCellsError,
     TooManySubsetsError,
 )
 
@@ -41,13 +50,21 @@ if TYPE_CHECKING:
         audit_trajectory,
         audit_workspace,
     )
+    from ftarm.cell import Cell, load_cell
+    from ftarm.collision import Clearance
     from ftarm.compare import Comparison, compare_with_ideal
+    from ftarm.constraints import UNCONSTRAINED, Constraints
     from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
     from ftarm.givens import GivensDesign, givens_design
     from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.optimize import PoseResult, optimize_pose
+    from ftarm.plan import PlanResult, circle_path, line_path, plan_motion
+    from ftarm.reach import ReachResult, reach_targets
     from ftarm.registry import robot_names
+    from ftarm.synthesis import SynthesizedArm, synthesize
     from ftarm.tasks import TaskSpace, resolve_task
+    from ftarm.two_failures import TwoFailureDesign, two_failure_design
+    from ftarm.workmap import WorkMap, fault_tolerance_map
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -59,6 +76,11 @@ _LAZY = {
     "audit_pose": "ftarm.audit",
     "audit_trajectory": "ftarm.audit",
     "audit_workspace": "ftarm.audit",
+    "Cell": "ftarm.cell",
+    "load_cell": "ftarm.cell",
+    "Clearance": "ftarm.collision",
+    "Constraints": "ftarm.constraints",
+    "UNCONSTRAINED": "ftarm.constraints",
     "Comparison": "ftarm.compare",
     "compare_with_ideal": "ftarm.compare",
     "DaskExecutor": "ftarm.executor",
@@ -73,8 +95,20 @@ _LAZY = {
     "PoseResult": "ftarm.optimize",
     "optimize_pose": "ftarm.optimize",
     "robot_names": "ftarm.registry",
+    "SynthesizedArm": "ftarm.synthesis",
+    "synthesize": "ftarm.synthesis",
+    "TwoFailureDesign": "ftarm.two_failures",
+    "two_failure_design": "ftarm.two_failures",
     "TaskSpace": "ftarm.tasks",
     "resolve_task": "ftarm.tasks",
+    "WorkMap": "ftarm.workmap",
+    "fault_tolerance_map": "ftarm.workmap",
+    "PlanResult": "ftarm.plan",
+    "circle_path": "ftarm.plan",
+    "line_path": "ftarm.plan",
+    "plan_motion": "ftarm.plan",
+    "ReachResult": "ftarm.reach",
+    "reach_targets": "ftarm.reach",
 }
 
 
@@ -92,9 +126,15 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "UNCONSTRAINED",
     "Arm",
+    "Cell",
+    "CellError",
     "ChunkError",
+    "Clearance",
+    "CollisionModelError",
     "Comparison",
+    "Constraints",
     "ConvergenceError",
     "DaskExecutor",
     "EmbeddedExecutor",
@@ -106,27 +146,47 @@ __all__ = [
     "GivensDesign",
     "InvalidInputError",
     "JointNotFoundError",
+    "LimitMarginError",
+    "LockRangeError",
     "ModelError",
+    "NoFeasiblePoseError",
     "NotOrthogonalError",
     "OutputError",
+    "OutputExistsError",
+    "OutsideLimitsError",
+    "PathNotFollowedError",
+    "PlanResult",
     "PoseAudit",
     "PoseResult",
+    "ReachResult",
     "RobotNotFoundError",
+    "SynthesizedArm",
     "TaskSpace",
+    "TooManyCellsError",
     "TooManySubsetsError",
     "TrajectoryAudit",
+    "TwoFailureDesign",
+    "WorkMap",
     "WorkspaceAudit",
     "__version__",
     "audit_pose",
     "audit_trajectory",
     "audit_workspace",
+    "circle_path",
     "compare_with_ideal",
     "fault_tolerance",
+    "fault_tolerance_map",
     "givens_design",
     "ideal_worst_case",
+    "line_path",
     "load_arm",
+    "load_cell",
     "open_executor",
     "optimize_pose",
+    "plan_motion",
+    "reach_targets",
     "resolve_task",
     "robot_names",
+    "synthesize",
+    "two_failure_design",
 ]

@@ -28,7 +28,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm._kernels import Method, use_compiled
-from ftarm.exceptions import InvalidInputError, suggest
+from ftarm.exceptions import InvalidInputError, OutsideLimitsError, suggest
 from ftarm.model import (
     LIMIT_TOL,
     ArmDefaults,
@@ -37,7 +37,7 @@ from ftarm.model import (
     frame_id,
     named_poses,
 )
-from ftarm.registry import RobotSpec, get_spec, registry
+from ftarm.registry import RobotSpec, get_spec, registry, spec_beside
 from ftarm.sampling import SobolPoints
 from ftarm.sources import read_description
 from ftarm.tasks import TaskSpace, resolve_task
@@ -261,7 +261,9 @@ class Arm:
             ``q`` as a float array of shape ``(n,)``.
 
         Raises:
-            InvalidInputError: for a wrong length, NaN or inf, or a value outside the limits.
+            InvalidInputError: for a wrong length, NaN or inf.
+            OutsideLimitsError: for a value outside the limits (it carries the joint, the
+                value and the bounds).
         """
         try:
             arr = np.asarray(q, dtype=float)
@@ -282,10 +284,13 @@ class Arm:
             if bad.size:
                 i = int(bad[0])
                 unit = "m" if self.kin.prismatic[i] else "rad"
-                raise InvalidInputError(
-                    f"q[{i}] ({self.joint_names[i]}) = {arr[i]:.6g} {unit} is outside its limits "
-                    f"[{self.kin.lower[i]:.6g}, {self.kin.upper[i]:.6g}]; move it inside or pass "
-                    "--allow-outside-limits"
+                raise OutsideLimitsError(
+                    self.joint_names[i],
+                    i,
+                    float(arr[i]),
+                    float(self.kin.lower[i]),
+                    float(self.kin.upper[i]),
+                    unit,
                 )
         return arr
 
@@ -415,6 +420,28 @@ class Arm:
         placement = self._data.oMf[self._tip_id]
         return np.array(placement.rotation), np.array(placement.translation)
 
+    def tip_kinematics(
+        self, Q: ArrayLike, *, method: Method = "auto"
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Tip placements and Jacobians for configurations ``(N, n)``, in one pass.
+
+        Returns:
+            ``(R, p, J)``: tip rotations ``(N, 3, 3)`` and positions ``(N, 3)`` [m] in the
+            world frame, and the tip frame Jacobians ``(N, 6, n)`` as
+            :meth:`spatial_jacobians`. ``method`` as there; the compiled kernel runs on one
+            thread (:func:`ftarm._kernels.chain.chain_kinematics`).
+        """
+        Q = self._shape_Q(Q)
+        if self._chain is not None and use_compiled(method, Q.shape[0]):
+            from ftarm._kernels.chain import chain_kinematics
+
+            return chain_kinematics(np.ascontiguousarray(Q), *self._chain)
+        rot = np.empty((Q.shape[0], 3, 3))
+        pos = np.empty((Q.shape[0], 3))
+        for i, q in enumerate(Q):
+            rot[i], pos[i] = self.tip_pose(q)
+        return rot, pos, self._pinocchio_jacobians(Q)
+
     def __repr__(self) -> str:
         return (
             f"Arm({self.name!r}, n={self.n}, tip={self.tip!r}, task={self.task.name!r}, "
@@ -471,20 +498,23 @@ def load_arm(
     joints: Sequence[str] | None = None,
     task: str | None = None,
     length: float | None = None,
-    locked: Mapping[str, float] | None = None,
+    fixed: Mapping[str, float] | None = None,
     format: str = "auto",
     xacro_args: Mapping[str, str] | None = None,
 ) -> Arm:
     """Load an arm from the registry or from a URDF, xacro or MJCF file.
 
     Args:
-        name_or_path: A registry name (``ftarm robots`` lists them) or a file path.
+        name_or_path: A registry name (``ftarm robots`` lists them) or a file path. A
+            registry-format TOML file (such as the ``arm.toml`` of ``ftarm synthesize``) loads
+            as that entry, and a URDF with such a TOML of the same stem beside it takes the
+            TOML's tip, joints, task, length and named poses as defaults.
         tip: Tip frame (default: the registry's, or the end of an unbranched robot).
         joints: Arm joints (default: the registry's, or every movable joint on the chain
             from the root to the tip). Other joints are held fixed.
         task: Task space name or row list (default: the registry's, or ``"pose"``).
         length: Characteristic length ``L`` [m] (default: the registry's, or 0.5).
-        locked: Values [rad or m] for the joints held fixed (default: the registry's, or 0
+        fixed: Values [rad or m] for the joints held fixed (default: the registry's, or 0
             moved inside the joint's limits).
         format: ``"auto"`` (``.xacro`` files are xacro, others URDF), ``"urdf"``,
             ``"xacro"`` or ``"mjcf"``; only for files.
@@ -505,7 +535,10 @@ def load_arm(
     if spec is None and format == "auto" and not _looks_like_path(key):
         spec = get_spec(key)  # raises RobotNotFoundError with suggestions
     if spec is not None:
-        return _registry_arm(spec, tip, joints, task, length, locked)
+        return _registry_arm(spec, tip, joints, task, length, fixed)
+    beside = spec_beside(Path(key)) if format == "auto" and Path(key).is_file() else None
+    if beside is not None:  # a registry-format TOML, or a URDF with its TOML beside it
+        return _registry_arm(beside, tip, joints, task, length, fixed, cached=False)
     task_space = resolve_task(
         DEFAULT_TASK if task is None else task, DEFAULT_LENGTH if length is None else length
     )
@@ -515,7 +548,7 @@ def load_arm(
         name=source.name,
         tip=tip,
         joints=joints,
-        fixed=locked,
+        fixed=fixed,
         mimic=source.mimic,
         length=task_space.length,
         label=source.path.name,
@@ -534,7 +567,8 @@ def load_arm(
 
 
 def _looks_like_path(value: str) -> bool:
-    return value.endswith((".urdf", ".xml", ".xacro")) or os.sep in value or Path(value).exists()
+    suffixes = (".urdf", ".xml", ".xacro", ".toml")
+    return value.endswith(suffixes) or os.sep in value or Path(value).exists()
 
 
 def _registry_arm(
@@ -543,18 +577,20 @@ def _registry_arm(
     joints: Sequence[str] | None,
     task: str | None,
     length: float | None,
-    locked: Mapping[str, float] | None,
+    fixed: Mapping[str, float] | None,
+    *,
+    cached: bool = True,
 ) -> Arm:
     task_space = resolve_task(
         spec.task if task is None else task, spec.length if length is None else length
     )
     chain = tuple(joints) if joints is not None else spec.joints
-    kin = _cached_model(
-        spec.name,
-        spec.tip if tip is None else tip,
-        chain,
-        tuple(sorted({**spec.locked, **(locked or {})}.items())),
-    )
+    held = tuple(sorted({**spec.fixed, **(fixed or {})}.items()))
+    tip_name = spec.tip if tip is None else tip
+    if cached:
+        kin = _cached_model(spec.name, tip_name, chain, held)
+    else:  # an entry outside the registry (its name is not unique)
+        kin = _spec_model(spec, tip_name, chain, held)
     resolve_task(spec.task, spec.length)  # fail early on a bad registry default
     defaults = ArmDefaults(
         poses=named_poses(
@@ -575,25 +611,30 @@ def _cached_model(
 ) -> ArmModel:
     key = (name, tip, joints, locked)
     if key not in _MODELS:
-        spec = get_spec(name)
-        source = read_description(spec.urdf, format="urdf")
-        _MODELS[key] = build_arm_model(
-            source.full,
-            name=name,
-            tip=tip,
-            joints=joints,
-            fixed=dict(locked),
-            mimic=source.mimic,
-            length=spec.length,
-            label=spec.urdf.name,
-            urdf=spec.urdf,
-            package_dirs=spec.package_dirs,
-            xml=source.xml,
-            format="urdf",
-        )
+        _MODELS[key] = _spec_model(get_spec(name), tip, joints, locked)
     # The arrays and mappings are read-only; Pinocchio's models are not, so each caller gets
     # its own copy of them and nothing it does reaches the next load_arm.
     cached = _MODELS[key]
     return dataclasses.replace(
         cached, model=cached.model.copy(), full_model=cached.full_model.copy()
+    )
+
+
+def _spec_model(
+    spec: RobotSpec, tip: str, joints: tuple[str, ...], locked: tuple[tuple[str, float], ...]
+) -> ArmModel:
+    source = read_description(spec.urdf, format="urdf")
+    return build_arm_model(
+        source.full,
+        name=spec.name,
+        tip=tip,
+        joints=joints,
+        fixed=dict(locked),
+        mimic=source.mimic,
+        length=spec.length,
+        label=spec.urdf.name,
+        urdf=spec.urdf,
+        package_dirs=spec.package_dirs,
+        xml=source.xml,
+        format="urdf",
     )

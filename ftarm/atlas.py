@@ -24,9 +24,10 @@ from ftarm.executor import Executor, resolve
 from ftarm.optimize import optimize_pose
 from ftarm.portable import PortableArm, as_arm, ship
 from ftarm.registry import registry, robots_dir
+from ftarm.synthesis import COVERED
 
-#: Work per arm and task: search budget [s] per objective, and workspace samples.
-ATLAS_BUDGET = 0.5
+#: Work per arm and task: search effort (unitless) per objective, and workspace samples.
+ATLAS_EFFORT = 0.5
 ATLAS_SAMPLES = 4096
 ATLAS_SEED = 0
 
@@ -49,6 +50,9 @@ class AtlasRow:
         efficiency: ``best_index / ideal``.
         best_index: Best index found by a search on the index itself.
         workspace_median: Median worst case over Sobol samples within the limits.
+        min_distance: Clearance at the best pose on the exact meshes [m] (``None``: no
+            collision geometry).
+        closest_pair: The closest pair at the best pose, ``"a / b"`` (``""``: none).
     """
 
     robot: str
@@ -63,6 +67,8 @@ class AtlasRow:
     efficiency: float
     best_index: float
     workspace_median: float
+    min_distance: float | None = None
+    closest_pair: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -126,9 +132,9 @@ def row_of(arm: Arm, name: str, task: str) -> AtlasRow:
             best_index=0.0,
             workspace_median=0.0,
         )
-    best = optimize_pose(arm, objective="worst-case", budget=ATLAS_BUDGET, seed=ATLAS_SEED)
+    best = optimize_pose(arm, objective="worst-case", effort=ATLAS_EFFORT, seed=ATLAS_SEED)
     ft = best.measures
-    best_index = optimize_pose(arm, objective="index", budget=ATLAS_BUDGET, seed=ATLAS_SEED).value
+    best_index = optimize_pose(arm, objective="index", effort=ATLAS_EFFORT, seed=ATLAS_SEED).value
     tied = np.flatnonzero(ft.locked_sigma_min <= best.value + 1e-6 * max(1.0, best.value))
     return AtlasRow(
         robot=name,
@@ -143,6 +149,8 @@ def row_of(arm: Arm, name: str, task: str) -> AtlasRow:
         efficiency=float(best_index) / ft.ideal,
         best_index=float(best_index),
         workspace_median=ws.worst_case_distribution.median,
+        min_distance=best.cell["min_distance"],
+        closest_pair=" / ".join(best.cell["closest_pair"] or ()),
     )
 
 
@@ -178,6 +186,93 @@ def atlas_rows(
     return rows
 
 
+#: The synthesised arms of the atlas, ``(task, joints)``: issue 13's cases, each built by
+#: ``ftarm synthesize --task TASK --joints N`` (seed :data:`ATLAS_SEED`).
+SYNTHESIZED: tuple[tuple[str, int], ...] = COVERED
+
+
+@dataclass(frozen=True)
+class SynthesizedRow:
+    """A synthesised arm, measured like the registry arms.
+
+    Attributes:
+        row: The same measures as a registry arm's row (``robot`` is ``synth TASK N``).
+        nominal_efficiency: Efficiency at the nominal pose the arm was built for.
+        attainable: Whether revolute joints reach efficiency 1 for this task and size.
+        neighbourhood_radius: Radius [rad] about the nominal pose with efficiency >= 0.9.
+    """
+
+    row: AtlasRow
+    nominal_efficiency: float
+    attainable: bool
+    neighbourhood_radius: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the row's keys and the three of the synthesis."""
+        return {
+            **self.row.to_dict(),
+            "nominal_efficiency": self.nominal_efficiency,
+            "attainable": self.attainable,
+            "neighbourhood_radius": self.neighbourhood_radius,
+        }
+
+
+def synthesized_row(task: str, n: int) -> SynthesizedRow:
+    """Synthesise, write and load back one arm, then measure it as a registry arm."""
+    import tempfile
+    from pathlib import Path
+
+    from ftarm.arm_writer import write_arm
+    from ftarm.synthesis import synthesize
+
+    arm = synthesize(task, n, seed=ATLAS_SEED)
+    with tempfile.TemporaryDirectory(prefix="ftarm-atlas-") as tmp:
+        paths = write_arm(arm, Path(tmp) / "arm", command=f"ftarm synthesize {task} {n}")
+        row = row_of(load_arm(str(paths["toml"])), f"synth {task} {n}", task)
+    return SynthesizedRow(row, arm.efficiency, arm.attainable, arm.neighbourhood_radius)
+
+
+def synthesized_rows(progress: Callable[[str], None] | None = None) -> list[SynthesizedRow]:
+    """Every arm of :data:`SYNTHESIZED`, in order."""
+    out = []
+    for task, n in SYNTHESIZED:
+        if progress is not None:
+            progress(f"synth {task} {n}")
+        out.append(synthesized_row(task, n))
+    return out
+
+
+def synthesized_line(s: SynthesizedRow) -> str:
+    """The row of the table of synthesised arms."""
+    r = s.row
+    return (
+        f"| {r.robot} | {r.task} | {r.m} | {r.n} | {_g(r.length)} | {_g(r.ideal)} | "
+        f"{s.nominal_efficiency:.4f} | {'yes' if s.attainable else 'no'} | "
+        f"{_g(r.best_index)} | {r.efficiency:.3f} | {_g(r.workspace_median)} | "
+        f"{s.neighbourhood_radius:.3f} |"
+    )
+
+
+def _synthesized_section(synthesized: list[SynthesizedRow]) -> list[str]:
+    return [
+        "## Synthesised arms",
+        "",
+        "Arms built by `ftarm synthesize --task TASK --joints N` (seed 0, reach 1 m) to be",
+        "optimally fault tolerant at their nominal pose q = 0, written as URDFs and loaded back,",
+        "then measured as above. **efficiency at nominal** is theirs by construction (1 where",
+        "revolute joints can reach the bound; the 6-D task with 7 joints cannot, docs/theory.md",
+        "section 5); the searched columns are the same constrained searches as for the registry",
+        "arms; the neighbourhood is the radius [rad] about the nominal pose within which the",
+        "efficiency stays at least 0.9.",
+        "",
+        "| arm | task | m | n | L [m] | ideal | efficiency at nominal | attainable | best index | "
+        "efficiency | workspace median | neighbourhood [rad] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        *[synthesized_line(s) for s in synthesized],
+        "",
+    ]
+
+
 def registry_digest() -> str:
     """Hash of the registry files and the atlas parameters: the atlas is stale if it changes."""
     h = hashlib.sha256()
@@ -185,8 +280,18 @@ def registry_digest() -> str:
         if path.is_file() and path.suffix in (".toml", ".urdf"):
             h.update(path.relative_to(robots_dir()).as_posix().encode())
             h.update(path.read_bytes())
-    h.update(f"{ATLAS_BUDGET} {ATLAS_SAMPLES} {ATLAS_SEED}".encode())
+    h.update(f"{ATLAS_EFFORT} {ATLAS_SAMPLES} {ATLAS_SEED} {_constraints_note()}".encode())
     return h.hexdigest()[:16]
+
+
+def _constraints_note() -> str:
+    from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
+
+    return (
+        f"{DEFAULT_CLEARANCE * 1e3:g} mm clear of the arm itself and of its default cell, every "
+        f"joint {100 * LIMIT_MARGIN_SHARE:g} % of its range (at most {LIMIT_MARGIN_CAP:g} rad) "
+        "inside its limits"
+    )
 
 
 def _g(value: float) -> str:
@@ -207,11 +312,16 @@ def pose_line(r: AtlasRow) -> str:
     if not r.best_q:
         return f"| {r.robot} | {r.task} | any pose: not redundant for this task |"
     q = ", ".join(f"{v:.3f}" for v in r.best_q)
-    return f"| {r.robot} | {r.task} | [{q}] |"
+    clear = (
+        "no collision geometry"
+        if r.min_distance is None
+        else (f"{r.min_distance * 1e3:.1f} ({r.closest_pair})")
+    )
+    return f"| {r.robot} | {r.task} | [{q}] | {clear} |"
 
 
-def render(rows: list[AtlasRow]) -> str:
-    """The markdown page."""
+def render(rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None) -> str:
+    """The markdown page (with the section of synthesised arms when they are given)."""
     lines = [
         "# The fault-tolerance atlas",
         "",
@@ -233,8 +343,12 @@ def render(rows: list[AtlasRow]) -> str:
         "A worst case of 0 means the arm is not redundant for that task: any failure leaves it",
         "unable to move in some direction.",
         "",
-        f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search budget {ATLAS_BUDGET} s "
-        "per",
+        "Every search is the constrained one of `ftarm optimize`: only poses a real cell can use",
+        f"count ({_constraints_note()}).",
+        "The price of the cell for the Panda's pose task is in the README",
+        "(`ftarm optimize panda --no-collisions`).",
+        "",
+        f"Reproduce: `ftarm atlas --force` (ftarm {__version__}; search effort {ATLAS_EFFORT} per",
         f"objective, {ATLAS_SAMPLES} workspace samples, seed {ATLAS_SEED}). "
         f"Registry digest `{registry_digest()}`.",
         "",
@@ -243,6 +357,7 @@ def render(rows: list[AtlasRow]) -> str:
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *[row_line(r) for r in rows],
         "",
+        *(_synthesized_section(synthesized) if synthesized else []),
         "## Best poses",
         "",
         "One best pose per row: at a max-min optimum other poses often do as well (symmetries,",
@@ -251,8 +366,11 @@ def render(rows: list[AtlasRow]) -> str:
         "Joint values [rad, or m for prismatic joints] in the arm's joint order "
         "(`ftarm robots`, `ftarm audit ROBOT --q ...`).",
         "",
-        "| robot | task | q |",
-        "| --- | --- | --- |",
+        "The clearance is the smallest distance at that pose on the exact collision meshes [mm],",
+        "and the pair it is between.",
+        "",
+        "| robot | task | q | clearance [mm] |",
+        "| --- | --- | --- | --- |",
         *[pose_line(r) for r in rows],
         "",
     ]
@@ -279,11 +397,26 @@ def _committed_values(committed: str) -> dict[tuple[str, str], list[float]]:
     return out
 
 
-def stale_lines(committed: str, rows: list[AtlasRow]) -> list[str]:
-    """What in ``committed`` disagrees with ``rows``: missing rows, values off by more than
-    :data:`CHECK_RTOL`, or a different registry digest."""
+def _committed_synthesized(committed: str) -> dict[tuple[str, str], list[float]]:
+    out = {}
+    for line in committed.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 12 or not cells[0].startswith("synth "):
+            continue
+        try:
+            out[(cells[0], cells[1])] = [float(cells[i]) for i in (5, 6, 8, 9, 10, 11)]
+        except ValueError:
+            continue
+    return out
+
+
+def stale_lines(
+    committed: str, rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None
+) -> list[str]:
+    """What in ``committed`` disagrees with ``rows`` (and ``synthesized``): missing rows,
+    values off by more than :data:`CHECK_RTOL`, or a different registry digest."""
+    missing = _stale_synthesized(committed, synthesized or [])
     table = _committed_values(committed)
-    missing = []
     if registry_digest() not in committed:
         missing.append(f"registry digest {registry_digest()} (the registry changed)")
     for r in rows:
@@ -294,11 +427,35 @@ def stale_lines(committed: str, rows: list[AtlasRow]) -> list[str]:
     return missing
 
 
-def best_pose_summary(rows: list[AtlasRow]) -> dict[str, Any]:
-    """JSON form of the whole atlas."""
-    return {
+def _stale_synthesized(committed: str, synthesized: list[SynthesizedRow]) -> list[str]:
+    table = _committed_synthesized(committed)
+    out = []
+    for s in synthesized:
+        r = s.row
+        new = [
+            r.ideal,
+            s.nominal_efficiency,
+            r.best_index,
+            r.efficiency,
+            r.workspace_median,
+            s.neighbourhood_radius,
+        ]
+        old = table.get((r.robot, r.task))
+        if old is None or not np.allclose(old, new, rtol=CHECK_RTOL, atol=2e-3):
+            out.append(synthesized_line(s))
+    return out
+
+
+def best_pose_summary(
+    rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None
+) -> dict[str, Any]:
+    """JSON form of the whole atlas (``synthesized`` only when those rows were computed)."""
+    out = {
         "version": __version__,
         "digest": registry_digest(),
         "rows": [r.to_dict() for r in rows],
         "efficiency_median": float(np.median([r.efficiency for r in rows])) if rows else 0.0,
     }
+    if synthesized is not None:
+        out["synthesized"] = [s.to_dict() for s in synthesized]
+    return out

@@ -13,8 +13,9 @@ ObjectiveName = Literal["worst-case", "index", "relative-manipulability"]
 
 OBJECTIVES: tuple[str, ...] = ("worst-case", "index", "relative-manipulability")
 
-#: Default nominal budget of the pose search [s].
-DEFAULT_BUDGET = 3.0
+#: Default effort of the pose search (unitless): ``32768 * effort`` global samples and
+#: ``32 * effort`` local runs; an effort of 1 takes about a second on a quiet 2-core machine.
+DEFAULT_EFFORT = 3.0
 
 #: Default cap on the number of locked subsets ``C(n, k)`` evaluated per pose.
 DEFAULT_MAX_SUBSETS = 10_000
@@ -25,13 +26,29 @@ DEFAULT_MAX_SAMPLES = 100_000_000
 #: Default cap on the joints of a Givens design (an n x n matrix, about n^3 work per sweep).
 DEFAULT_MAX_JOINTS = 1000
 
-#: Largest nominal budget [s] of the pose search (a day of work).
-MAX_BUDGET = 86_400.0
+#: Largest effort of the pose search (about a day of work).
+MAX_EFFORT = 86_400.0
 
 #: Default worst case (unitless) a workspace audit counts as acceptable.
 DEFAULT_THRESHOLD = 0.1
+
+#: Default clearance [m] between every tested pair of the arm and its cell.
+DEFAULT_CLEARANCE = 0.01
+
+#: Default limit margin: this share of each joint's range, capped at LIMIT_MARGIN_CAP [rad or m].
+LIMIT_MARGIN_SHARE = 0.05
+LIMIT_MARGIN_CAP = 0.1
 
 #: Formats of per-pose result tables (:mod:`ftarm.tables`).
 TableFormat = Literal["csv", "parquet"]
 
 TABLE_FORMATS: tuple[str, ...] = ("csv", "parquet")
+
+#: Default side of a workspace map's cells [m].
+DEFAULT_CELL_SIZE = 0.05
+
+#: Default cap on the number of cells of a map.
+DEFAULT_MAX_CELLS = 250_000
+
+#: Default tolerance [rad] on a held tool orientation (maps, reach).
+DEFAULT_TOLERANCE = 0.1

@@ -33,7 +33,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from ftarm.exceptions import InvalidInputError, OutputError
+from ftarm.exceptions import InvalidInputError, OutputError, OutputExistsError
 
 #: Errors of writing a file's content that the user can act on (space, quota, size, device).
 _WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
@@ -176,7 +176,8 @@ def _check_replaceable(dest: Path) -> None:
     kind = "a symbolic link" if stat.S_ISLNK(info.st_mode) else "a device, FIFO or socket"
     raise OutputError(
         f"{dest} is {kind}, not a regular file; ftarm never replaces one (not even with "
-        "--force): choose another output"
+        "`force`): choose another output",
+        parameter="force",
     )
 
 
@@ -211,7 +212,7 @@ def check_writable(path: str | os.PathLike[str], *, force: bool = False) -> Path
     if info is not None:
         _check_replaceable(dest)  # a folder, a link, a device: never replaced, even with force
         if not force:
-            raise OutputError(f"{dest} exists; pass --force to replace it")
+            raise OutputExistsError(str(dest))
     if planned and not folder.exists():
         return dest
     if not folder.is_dir():
@@ -302,14 +303,14 @@ def _publish(temp: Path, dest: Path, force: bool) -> None:
     try:
         os.link(temp, dest)
     except FileExistsError:
-        raise OutputError(f"{dest} exists; pass --force to replace it") from None
+        raise OutputExistsError(str(dest)) from None
     except OSError as exc:
         if exc.errno not in _NO_LINKS:
             raise OutputError(f"cannot write {dest}: {exc.strerror}") from None
         try:  # no hard links here: reserve the name, then rename over the reservation
             os.close(os.open(dest, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
         except FileExistsError:
-            raise OutputError(f"{dest} exists; pass --force to replace it") from None
+            raise OutputExistsError(str(dest)) from None
         os.replace(temp, dest)
         return
     temp.unlink()

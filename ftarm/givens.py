@@ -189,7 +189,7 @@ def givens_design(
         raise SizeLimitError(
             f"a design of n = {n} joints holds an n x n matrix ({human_size(8 * n * n)}) "
             f"and takes about n^3 = {float(n) ** 3:.1e} operations per sweep, over the cap of "
-            f"{max_joints} joints; raise max_joints (--max-joints) if the machine can take it",
+            f"{max_joints} joints; raise `max_joints` if the machine can take it",
             parameter="max_joints",
             value=n,
             limit=max_joints,

@@ -14,6 +14,7 @@ singular values.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Any
@@ -151,16 +152,26 @@ class FaultTolerance:
         safe = np.where(sm > 0, sm, 1.0)
         return np.clip(np.where(sm > 0, self.locked_sigma_min / safe, 0.0), 0.0, 1.0)
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return the JSON-ready dictionary of the measures (lists, ints and floats).
+    def to_dict(self, joint_names: Sequence[str] | None = None) -> dict[str, Any]:
+        """Return the JSON-ready dictionary of the measures (lists, strings and numbers).
 
         The keys are the JSON contract shared by every ``ftarm ... --json`` command:
         ``m``, ``n``, ``failures``, ``sigma``, ``locked_sigma_min``, ``locked_share``,
-        ``worst_direction``, ``worst_case``, ``critical_joint``, ``index``, ``ideal``,
-        ``efficiency``, ``range_share``, ``null_share``, ``relative_manipulability`` and, for
-        ``failures > 1``, ``subsets``.
+        ``worst_direction``, ``worst_case``, ``critical_joint``, ``critical_index``, ``index``,
+        ``ideal``, ``efficiency``, ``range_share``, ``null_share``,
+        ``relative_manipulability`` and, for ``failures > 1``, ``subsets``.
+
+        ``critical_joint`` is always the critical joint's name (the names of a critical subset
+        joined by ``+``); ``critical_index`` is its column (a list of columns for a subset).
+
+        Args:
+            joint_names: The names of the columns (default: ``"1"`` to ``"n"``, 1-based, for a
+                Jacobian without an arm).
         """
-        critical: Any = (
+        names = [str(j + 1) for j in range(self.n)] if joint_names is None else list(joint_names)
+        labels = np.array(["+".join(names[j] for j in s) for s in self.subsets], dtype=object)
+        critical = labels[np.argmin(self.locked_sigma_min, axis=-1)]
+        index: Any = (
             self.critical_subset[..., 0].tolist()
             if self.failures == 1
             else self.critical_subset.tolist()
@@ -174,7 +185,8 @@ class FaultTolerance:
             "locked_share": self.locked_share.tolist(),
             "worst_direction": self.worst_direction.tolist(),
             "worst_case": self.worst_case.tolist(),
-            "critical_joint": critical,
+            "critical_joint": critical.tolist() if isinstance(critical, np.ndarray) else critical,
+            "critical_index": index,
             "index": self.index.tolist(),
             "ideal": self.ideal,
             "efficiency": self.efficiency.tolist(),
@@ -188,6 +200,17 @@ class FaultTolerance:
 
 
 def _as_jacobian(jacobian: ArrayLike) -> NDArray[np.float64]:
+    try:
+        raw = np.asarray(jacobian)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
+    if raw.dtype.kind == "c":  # NumPy would drop the imaginary parts with a warning
+        raise InvalidInputError(
+            "the Jacobian is complex; ftarm measures real Jacobians: pass its real part "
+            "(np.real) if the imaginary parts are rounding noise"
+        )
+    if raw.dtype.kind in "USV":
+        raise InvalidInputError(f"the Jacobian must be a numeric array, got {raw.dtype} values")
     try:
         J = np.asarray(jacobian, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -307,12 +330,19 @@ def fault_tolerance(
     if count > max_subsets:
         raise TooManySubsetsError(
             f"locking {failures} of {n} joints means {count} subsets per pose, over the limit "
-            f"of {max_subsets}; raise max_subsets (--max-subsets) or lock fewer joints"
+            f"of {max_subsets}; raise `max_subsets` or lock fewer joints",
+            parameter="max_subsets",
         )
     subsets = tuple(combinations(range(n), failures))
     k = failures
 
-    Jb = np.ascontiguousarray(J.reshape(-1, m, n))
+    # Scale each Jacobian by a power of two (exact) so that its largest entry is in [0.5, 1):
+    # the measures are then the same for s * J and J up to the factor s, from denormals to
+    # 1e300, and no square in the kernels overflows or underflows.
+    Jraw = J.reshape(-1, m, n)
+    peak = np.max(np.abs(Jraw), axis=(1, 2))
+    exponent = np.where(peak > 0, np.frexp(peak)[1], 0).astype(np.int64)
+    Jb = np.ascontiguousarray(np.ldexp(Jraw, -exponent[:, None, None]))
     B = Jb.shape[0]
     try:
         compiled = use_compiled(method, B)
@@ -350,6 +380,15 @@ def fault_tolerance(
     index = np.where(s1 > 0, worst / np.where(s1 > 0, s1, 1.0), 0.0)
     ideal = ideal_worst_case(m, n, k)
     efficiency = index / ideal if ideal > 0 else np.zeros_like(index)
+
+    sigma = np.ldexp(sigma, exponent[:, None])
+    values = np.ldexp(values, exponent[:, None])
+    worst = np.ldexp(worst, exponent)
+    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
+        raise InvalidInputError(
+            "the Jacobian's singular values overflow floating point (entries near 1e308); "
+            "scale it down (change its units)"
+        )
 
     shape = tuple(batch)
     return FaultTolerance(

@@ -45,6 +45,11 @@ import ftarm
 from ftarm.urdf import MAX_TREE_DEPTH
 
 P3 = "planar_3r"
+
+#: Commands that take ROBOT but are not run by the robot-input matrix (see the cell-map-reach
+#: section for their own inputs).
+NOT_IN_MATRIX = ("map", "reach", "plan")
+
 LOCK = ("lock", P3, "--joint", "joint1", "--at", "0", "--out")
 
 
@@ -607,51 +612,51 @@ COMMAND_INPUTS: list[Case] = [
     ),
     # -- optimize -------------------------------------------------------------------------------
     Line(
-        "optimize-budget-zero",
-        "--budget 0",
-        ("optimize", P3, "--budget", "0"),
-        ("--budget", "positive"),
+        "optimize-effort-zero",
+        "--effort 0",
+        ("optimize", P3, "--effort", "0"),
+        ("--effort", "positive"),
     ),
     Line(
-        "optimize-budget-negative",
-        "--budget -1",
-        ("optimize", P3, "--budget", "-1"),
-        ("--budget", "positive"),
+        "optimize-effort-negative",
+        "--effort -1",
+        ("optimize", P3, "--effort", "-1"),
+        ("--effort", "positive"),
     ),
     Line(
-        "optimize-budget-nan",
-        "--budget nan",
-        ("optimize", P3, "--budget", "nan"),
-        ("--budget", "positive"),
+        "optimize-effort-nan",
+        "--effort nan",
+        ("optimize", P3, "--effort", "nan"),
+        ("--effort", "positive"),
     ),
     Line(
         "optimize-target-unreachable",
         "--target out of reach",
-        ("optimize", P3, "--budget", "0.05", "--target", "5,5,5"),
+        ("optimize", P3, "--effort", "0.05", "--target", "5,5,5"),
         ("no pose", "target", "within reach"),
     ),
     Line(
         "optimize-target-wrong-count",
         "--target with 2 values",
-        ("optimize", P3, "--budget", "0.05", "--target", "1,2"),
+        ("optimize", P3, "--effort", "0.05", "--target", "1,2"),
         ("--target", "x,y,z"),
     ),
     Line(
         "optimize-target-nan",
         "--target nan,0,0",
-        ("optimize", P3, "--budget", "0.05", "--target", "nan,0,0"),
+        ("optimize", P3, "--effort", "0.05", "--target", "nan,0,0"),
         ("--target", "finite"),
     ),
     Line(
         "optimize-target-not-numbers",
         "--target a,b,c",
-        ("optimize", P3, "--budget", "0.05", "--target", "a,b,c"),
+        ("optimize", P3, "--effort", "0.05", "--target", "a,b,c"),
         ("--target", "numbers"),
     ),
     Line(
         "optimize-objective-unknown",
         "--objective bogus",
-        ("optimize", P3, "--budget", "0.05", "--objective", "bogus"),
+        ("optimize", P3, "--effort", "0.05", "--objective", "bogus"),
         ("--objective", "worst-case"),
     ),
     Line(
@@ -660,7 +665,7 @@ COMMAND_INPUTS: list[Case] = [
         (
             "optimize",
             P3,
-            "--budget",
+            "--effort",
             "0.05",
             "--failures",
             "2",
@@ -672,13 +677,13 @@ COMMAND_INPUTS: list[Case] = [
     Line(
         "optimize-out-under-a-file",
         "--out FILE/sub",
-        ("optimize", P3, "--budget", "0.05", "--out", "{afile}/sub"),
+        ("optimize", P3, "--effort", "0.05", "--out", "{afile}/sub"),
         ("cannot create the output folder",),
     ),
     Line(
         "optimize-out-exists",
         "--out folder holding the result, no --force",
-        ("optimize", P3, "--budget", "0.05", "--out", "{out}"),
+        ("optimize", P3, "--effort", "0.05", "--out", "{out}"),
         ("exists", "--force"),
         existing=("planar_3r_best_pose.json",),
     ),
@@ -697,10 +702,10 @@ COMMAND_INPUTS: list[Case] = [
         existing=("planar_3r_compare.png",),
     ),
     Line(
-        "compare-best-budget-zero",
-        "--pose best --budget 0",
-        ("compare", P3, "--pose", "best", "--budget", "0"),
-        ("--budget", "positive"),
+        "compare-best-effort-zero",
+        "--pose best --effort 0",
+        ("compare", P3, "--pose", "best", "--effort", "0"),
+        ("--effort", "positive"),
     ),
     Line(
         "compare-best-and-q",
@@ -1056,7 +1061,7 @@ def check_hierarchy(fx: Fixtures, work: Path) -> None:
 #: The commands that write files, with the arguments of a small run.
 WRITING = {
     "lock": ["lock", P3, "--joint", "joint2", "--at", "0.5", "--out", "{out}/locked.urdf"],
-    "optimize": ["optimize", P3, "--budget", "0.05", "--out", "{out}"],
+    "optimize": ["optimize", P3, "--effort", "0.05", "--out", "{out}"],
     "audit-samples": ["audit", P3, "--samples", "8", "--out", "{out}"],
     "audit-trajectory": ["audit", P3, "--trajectory", "{t_good}", "--out", "{out}"],
     "compare": ["compare", P3, "--out", "{out}"],
@@ -1213,7 +1218,7 @@ LIBRARY: list[Case] = [
         "ftarm.load_arm('planar_3r').check_q([0, 0, 9])",
         lambda fx: _arm().check_q([0.0, 0.0, 9.0]),
         ftarm.InvalidInputError,
-        ("--allow-outside-limits",),
+        ("outside its limits", "move it inside"),
     ),
     Lib(
         "resolve-task-length-zero",
@@ -1520,7 +1525,7 @@ USER_ERRORS: list[Case] = [
     Line(
         "seed-negative-optimize",
         "a negative seed (optimize)",
-        ("optimize", P3, "--budget", "0.05", "--seed", "-1"),
+        ("optimize", P3, "--effort", "0.05", "--seed", "-1"),
         ("--seed", "x>=0"),
     ),
     Line(
@@ -1651,10 +1656,10 @@ USER_ERRORS: list[Case] = [
         ("over the cap", "--max-joints"),
     ),
     Line(
-        "budget-over-cap",
-        "optimize --budget 1e300",
-        ("optimize", P3, "--budget", "1e300"),
-        ("budget", "86400 s"),
+        "effort-over-cap",
+        "optimize --effort 1e300",
+        ("optimize", P3, "--effort", "1e300"),
+        ("--effort", "cap of 86400"),
     ),
     Line(
         "out-of-memory",
@@ -2068,7 +2073,7 @@ RACES: list[Case] = [
     Line(
         "refused-run-creates-no-folder-optimize",
         "a refused run (target out of reach) with `--out` a new folder",
-        ("optimize", P3, "--budget", "0.05", "--target", "5,5,5", "--out", "{out}/new/deeper"),
+        ("optimize", P3, "--effort", "0.05", "--target", "5,5,5", "--out", "{out}/new/deeper"),
         ("no pose", "target"),
     ),
     Line(
@@ -2232,7 +2237,9 @@ def check_robot_commands_covered(fx: Fixtures, work: Path) -> None:
     takes_robot = {
         name for name, cmd in cli.commands.items() if any(p.name == "robot" for p in cmd.params)
     }
-    assert takes_robot == set(ROBOT_COMMANDS), takes_robot
+    # map, reach and plan (merged from main) check their ROBOT through the same load_robot;
+    # their own inputs are rows of the cell-map-reach section, not yet of the robot matrix
+    assert takes_robot == set(ROBOT_COMMANDS) | set(NOT_IN_MATRIX), takes_robot
     for case in ROBOT_INPUTS:
         assert isinstance(case, Bad)
         assert "show" in case.commands or set(case.commands) <= set(FAILURE_COMMANDS), case.id
@@ -2392,13 +2399,274 @@ or folder.
 """
 
 
+# --------------------------------------------------------------------------------------------
+# Cells, maps, reach, plan and synthesize (the rows main's branches kept by hand)
+# --------------------------------------------------------------------------------------------
+
+
+@fixture_writer
+def _cell_map_reach_files(d: Path) -> dict[str, Path]:
+    fx: dict[str, Path] = {}
+    _put(d, fx, "c_badkey.toml", '[[obstacle]]\ntype = "box"\nsize = [1, 1, 1]\ncolor = "red"\n')
+    _put(d, fx, "c_ball.toml", '[[obstacle]]\ntype = "sphere"\nradius = 3.0\n')
+    _put(
+        d,
+        fx,
+        "c_bad.srdf",
+        '<robot name="p"><disable_collisions link1="nope" link2="panda_link1"/></robot>',
+    )
+    fx["c_missing"] = d / "c_missing.toml"
+    _put(d, fx, "r_nan.csv", "x,y,z\n0.4,nan,0.4\n")
+    _put(d, fx, "r_xy.csv", "x,y\n0.4,0.0\n")
+    _put(d, fx, "r_good.csv", "x,y,z\n0.4,0.0,0.4\n")
+    _put(d, fx, "p_q.csv", "x,y,q\n0.1,0.2,1\n0.1,0.3,1\n")
+    _put(d, fx, "p_back.csv", "time,x,y\n0,0.1,0.2\n0,0.1,0.3\n")
+    _put(d, fx, "p_one.csv", "x,y\n0.1,0.2\n")
+    return fx
+
+
+OPT_PANDA = ("optimize", "panda", "--effort", "0.02")
+MAP_PANDA = ("map", "panda", "--task", "position", "--no-collisions")
+REACH_PANDA = ("reach", "panda", "--targets", "{r_good}")
+PLAN_P3 = ("plan", P3, "--start", "0.3,0.5,0.5")
+
+CELL_INPUTS: list[Case] = [
+    Line(
+        "cell-clearance-negative",
+        "optimize --clearance -0.01",
+        (*OPT_PANDA, "--clearance", "-0.01", "--out", "{out}"),
+        ("--clearance", ">= 0"),
+    ),
+    Line(
+        "cell-limit-margin-too-large",
+        "optimize --limit-margin 2 (over half of panda_joint2's range)",
+        (*OPT_PANDA, "--limit-margin", "2", "--out", "{out}"),
+        ("leaves no room for panda_joint2",),
+    ),
+    Line(
+        "cell-limit-margin-negative",
+        "optimize --limit-margin -1",
+        (*OPT_PANDA, "--limit-margin", "-1", "--out", "{out}"),
+        ("--limit-margin",),
+    ),
+    Line(
+        "cell-unknown-key",
+        "--cell with an unknown key",
+        (*OPT_PANDA, "--cell", "{c_badkey}", "--out", "{out}"),
+        ("unknown key 'color'",),
+    ),
+    Line(
+        "cell-missing",
+        "--cell that does not exist",
+        (*OPT_PANDA, "--cell", "{c_missing}", "--out", "{out}"),
+        ("cannot read cell file",),
+    ),
+    Line(
+        "cell-srdf-unknown-link",
+        "--srdf naming a link the URDF lacks",
+        (*OPT_PANDA, "--srdf", "{c_bad}", "--out", "{out}"),
+        ("names link 'nope'",),
+    ),
+    Line(
+        "cell-and-no-cell",
+        "--cell FILE --no-cell",
+        (*OPT_PANDA, "--cell", "{c_badkey}", "--no-cell", "--out", "{out}"),
+        ("not both",),
+    ),
+    Line(
+        "cell-no-clear-pose",
+        "a cell in which no pose is clear (a 3 m ball around the base)",
+        (*OPT_PANDA, "--cell", "{c_ball}", "--out", "{out}"),
+        ("no sampled pose of panda",),
+    ),
+    Line(
+        "cell-no-clear-pose-audit",
+        "audit --samples 64 --collision-free in that cell",
+        ("audit", "panda", "--samples", "64", "--collision-free", "--cell", "{c_ball}"),
+        ("no sampled pose of panda",),
+    ),
+]
+
+MAP_INPUTS: list[Case] = [
+    Line(
+        "map-region-x-empty",
+        "map --region with x0 >= x1",
+        (*MAP_PANDA, "--region", "0.6:0.3,-0.1:0.1,0.2:0.5", "--out", "{out}"),
+        ("x range 0.6:0.3 is empty",),
+    ),
+    Line(
+        "map-region-y-empty",
+        "map --region with y0 >= y1",
+        (*MAP_PANDA, "--region", "0.3:0.6,0.1:-0.1,0.2:0.5", "--out", "{out}"),
+        ("y range",),
+    ),
+    Line(
+        "map-region-malformed",
+        "map --region 0.3:0.6,0.1",
+        (*MAP_PANDA, "--region", "0.3:0.6,0.1", "--out", "{out}"),
+        ("--region must be x0:x1,y0:y1,z0:z1",),
+    ),
+    Line(
+        "map-region-one-range",
+        "map --region 0.3:0.6",
+        (*MAP_PANDA, "--region", "0.3:0.6", "--out", "{out}"),
+        ("three ranges",),
+    ),
+    Line(
+        "map-cell-size-zero",
+        "map --cell-size 0",
+        (*MAP_PANDA, "--cell-size", "0", "--out", "{out}"),
+        ("cell size must be a positive",),
+    ),
+    Line(
+        "map-too-many-cells",
+        "map --region -1:1,-1:1,0:1 --cell-size 0.005 (16 million cells)",
+        (*MAP_PANDA, "--region", "-1:1,-1:1,0:1", "--cell-size", "0.005", "--out", "{out}"),
+        ("over the cap of 250000", "--max-cells"),
+    ),
+    Line(
+        "map-orientation-malformed",
+        "map --orientation 1,2",
+        (*MAP_PANDA, "--orientation", "1,2", "--out", "{out}"),
+        ("three numbers roll,pitch,yaw",),
+    ),
+    Line(
+        "map-out-of-reach",
+        "map --region 3:3.1,3:3.1,3:3.1 (out of reach: the map is empty, nothing written)",
+        (*MAP_PANDA, "--region", "3:3.1,3:3.1,3:3.1", "--samples", "4096", "--out", "{out}"),
+        ("the map is empty",),
+        progress=("panda: sampling poses", "panda: refining cells"),
+    ),
+]
+
+REACH_PLAN_INPUTS: list[Case] = [
+    Line(
+        "reach-lock-range-outside",
+        "reach --lock-range panda_joint4=-3.5:-1 (outside its limits)",
+        (*REACH_PANDA, "--lock-range", "panda_joint4=-3.5:-1", "--out", "{out}"),
+        ("leaves the joint's limits",),
+    ),
+    Line(
+        "reach-lock-range-inverted",
+        "reach --lock-range panda_joint4=-1:-2",
+        (*REACH_PANDA, "--lock-range", "panda_joint4=-1:-2", "--out", "{out}"),
+        ("lowest above its highest",),
+    ),
+    Line(
+        "reach-lock-range-unknown-joint",
+        "reach --lock-range panda_joint44=-2:-1",
+        (*REACH_PANDA, "--lock-range", "panda_joint44=-2:-1", "--out", "{out}"),
+        ("did you mean 'panda_joint4'",),
+    ),
+    Line(
+        "reach-lock-range-malformed",
+        "reach --lock-range panda_joint4=-2",
+        (*REACH_PANDA, "--lock-range", "panda_joint4=-2", "--out", "{out}"),
+        ("JOINT=LO:HI",),
+    ),
+    Line(
+        "reach-angles-zero",
+        "reach --angles 0",
+        (*REACH_PANDA, "--angles", "0", "--out", "{out}"),
+        ("lock angles must be at least 1",),
+    ),
+    Line(
+        "reach-no-targets",
+        "reach panda (no targets)",
+        ("reach", "panda"),
+        ("one of --targets, --map or --region",),
+    ),
+    Line(
+        "reach-targets-nan",
+        "a targets file with nan",
+        ("reach", "panda", "--task", "position", "--targets", "{r_nan}", "--out", "{out}"),
+        ("line 2, column 'y': nan is not a finite number",),
+    ),
+    Line(
+        "reach-targets-xy",
+        "a targets file x,y with --task position",
+        ("reach", "panda", "--task", "position", "--targets", "{r_xy}", "--out", "{out}"),
+        ("task position needs x, y, z",),
+    ),
+    Line(
+        "plan-path-unknown-column",
+        "plan --path FILE with a column q",
+        (*PLAN_P3, "--path", "{p_q}", "--out", "{out}"),
+        ("unknown column 'q'",),
+    ),
+    Line(
+        "plan-path-times-not-increasing",
+        "a path file whose times do not increase",
+        (*PLAN_P3, "--path", "{p_back}", "--out", "{out}"),
+        ("times must increase",),
+    ),
+    Line(
+        "plan-path-one-waypoint",
+        "a path file of one waypoint",
+        (*PLAN_P3, "--path", "{p_one}", "--out", "{out}"),
+        ("at least 2 waypoints",),
+    ),
+    Line(
+        "plan-circle-out-of-reach",
+        "plan --path circle --size 2.5 (out of reach)",
+        (*PLAN_P3, "--path", "circle", "--size", "2.5", "--out", "{out}"),
+        ("cannot follow the path",),
+    ),
+]
+
+SYNTHESIZE_INPUTS: list[Case] = [
+    Line(
+        "synthesize-too-few-joints",
+        "synthesize --joints not above the task dimension",
+        ("synthesize", "--task", "pose", "--joints", "6", "--out", "{out}/arm"),
+        ("more than 6 joints", "at least 7"),
+    ),
+    Line(
+        "synthesize-unsupported-task",
+        "synthesize --task orientation (not supported)",
+        ("synthesize", "--task", "orientation", "--joints", "5", "--out", "{out}/arm"),
+        ("planar, planar-pose, position, pose",),
+    ),
+    Line(
+        "synthesize-reach-zero",
+        "synthesize --reach 0",
+        ("synthesize", "--task", "planar", "--joints", "3", "--reach", "0", "--out", "{out}/a"),
+        ("--reach", "positive"),
+    ),
+    Line(
+        "synthesize-folder-exists",
+        "synthesize --out an existing folder without --force",
+        ("synthesize", "--task", "planar", "--joints", "3", "--out", "{out}"),
+        ("exists", "--force"),
+    ),
+    Line(
+        "synthesize-reach-and-length",
+        "synthesize --reach with --length in a pose task",
+        (
+            "synthesize",
+            "--task",
+            "pose",
+            "--joints",
+            "8",
+            "--reach",
+            "1",
+            "--length",
+            "0.1",
+            "--out",
+            "{out}/arm",
+        ),
+        ("not both",),
+    ),
+]
+
+
 SECTIONS: tuple[Section, ...] = (
     Section(
         "robot-inputs",
         "Robot inputs, for every command that takes ROBOT",
         "Each row is run with every command listed, with what that command needs to run at "
         "all: `audit … --json`; `lock … --joint joint1 --at 0 --out <out>/locked.urdf`; "
-        "`optimize … --budget 0.05 --out <out> --json`; `compare … --out <out> --json`; "
+        "`optimize … --effort 0.05 --out <out> --json`; `compare … --out <out> --json`; "
         "`show … --lock 1 --html <out>/show.html`. The test id is "
         "`tests/test_reliability.py::test_robot_input_matrix[ID-COMMAND]`; `*` stands for each "
         "command.",
@@ -2444,6 +2712,16 @@ SECTIONS: tuple[Section, ...] = (
         "Anything the user supplied that is wrong is an input error: one line, status 2, "
         "never `internal error … report it`.",
         tuple(USER_ERRORS),
+    ),
+    Section(
+        "cell-map-reach",
+        "Cells, maps, reach, plan and synthesize",
+        "The inputs of the commands that work in a cell (`--cell`, `--srdf`, `--clearance`, "
+        "`--limit-margin`), of `map`, `reach`, `plan` and `synthesize`: one line, status 2, "
+        "nothing in `--out`. Every check but the empty map, the cell without a clear pose and "
+        "the path the healthy arm cannot follow runs before any work; those are found by the "
+        "work itself, and nothing is written then either.",
+        tuple(CELL_INPUTS + MAP_INPUTS + REACH_PLAN_INPUTS + SYNTHESIZE_INPUTS),
     ),
     Section(
         "native",

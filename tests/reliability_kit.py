@@ -148,6 +148,8 @@ class Line:
         existing: Files created in ``{out}`` before the run (content ``OLD``), which must be
             unchanged after it; a name ending in ``/`` is a folder.
         setup: Called before the run (patches are undone after it).
+        progress: Progress notes the command may print on stderr before its error (each a
+            whole line, exactly); any other line breaks the one-line rule.
     """
 
     id: str
@@ -157,6 +159,7 @@ class Line:
     status: int = 2
     existing: tuple[str, ...] = ()
     setup: Setup | None = None
+    progress: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -356,7 +359,7 @@ def command_line(command: str, args: list[str], out: Path) -> list[str]:
     extra = {
         "audit": ["--json"],
         "lock": ["--joint", joint, "--at", "0", "--out", str(out / "locked.urdf")],
-        "optimize": ["--budget", "0.05", "--out", str(out), "--json"],
+        "optimize": ["--effort", "0.05", "--out", str(out), "--json"],
         "compare": ["--out", str(out), "--json"],
         "show": ["--lock", "1", "--html", str(out / "show.html")],
     }[command]
@@ -439,9 +442,14 @@ def assert_keywords(line: str, keywords: Sequence[str]) -> None:
         )
 
 
-def check_refused(run: Run, expected: int, keywords: Sequence[str]) -> str:
+def check_refused(
+    run: Run, expected: int, keywords: Sequence[str], progress: Sequence[str] = ()
+) -> str:
     """Every rule of a refused run; return its message line."""
-    line = message_line(run.argv, run.status, run.stdout, run.stderr, expected)
+    stderr = "".join(
+        line for line in run.stderr.splitlines(keepends=True) if line.rstrip("\n") not in progress
+    )
+    line = message_line(run.argv, run.status, run.stdout, stderr, expected)
     assert_keywords(line, keywords)
     assert not run.changed, f"a refused run created, changed or removed files: {run.changed}"
     assert not run.leaked, "the secret leaked"
@@ -468,7 +476,7 @@ def run_bad(fx: Fixtures, bad: Bad, command: str) -> Outcome:
 def run_line(fx: Fixtures, case: Line) -> Outcome:
     """Run one bad command line and check every rule."""
     run = run_refused(fx, case.argv, setup=case.setup, existing=case.existing)
-    line = check_refused(run, case.status, case.keywords)
+    line = check_refused(run, case.status, case.keywords, case.progress)
     shown = "ftarm " + _args(run.argv)
     return Outcome(run.status, normalise(line, fx, run.work), normalise(shown, fx, run.work))
 

@@ -80,9 +80,11 @@ def assert_matches_reference(measures: dict, ref: dict) -> None:
     assert measures["worst_case"] == pytest.approx(ref["worst"], abs=TOL)
     assert measures["index"] == pytest.approx(ref["index"], abs=TOL)
     if ref["critical"] is not None:
-        assert measures["critical_joint"] == ref["critical"]
+        assert measures["critical_index"] == ref["critical"]
     else:  # a tie: the reported joint must be one of the minimisers
-        assert ref["locked"][measures["critical_joint"]] <= ref["worst"] + 1e-9
+        assert ref["locked"][measures["critical_index"]] <= ref["worst"] + 1e-9
+    names = measures.get("joint_names") or [str(j + 1) for j in range(len(ref["locked"]))]
+    assert measures["critical_joint"] == names[measures["critical_index"]]
 
 
 def panda_ready() -> tuple[Arm, np.ndarray]:
@@ -162,7 +164,7 @@ def test_audit_pose_refuses_q_outside_limits_unless_allowed() -> None:
     arm, q = panda_ready()
     q = q.copy()
     q[3] = 0.0  # panda_joint4 upper limit is -0.0698
-    with pytest.raises(InvalidInputError, match="allow-outside-limits"):
+    with pytest.raises(InvalidInputError, match="outside its limits"):
         audit_pose(arm, q)
     result = audit_pose(arm, q, within_limits=False)
     ref = reference_measures(reference_pose_jacobian(arm, q))

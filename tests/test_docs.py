@@ -33,6 +33,27 @@ NOT_RUN = {
     "cluster at that address; test_executor starts dask scheduler and dask worker itself",
     "ftarm atlas --force --workers 2": "rewrites the committed docs/atlas.md on a local cluster; "
     "test_executor compares the cluster's atlas rows with the embedded ones",
+    "ftarm audit arm7/arm.toml --pose nominal": "needs the arm the synthesize example writes; "
+    "test_synthesis loads written arms back through their TOML and the audit command",
+    "ftarm show arm7/arm.urdf --lock joint4 --scale 0.4 --html arm7.html": "needs the arm the "
+    "synthesize example writes; test_synthesis draws a written arm",
+    "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
+    "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
+    "ftarm map panda --task position --region -0.1:0.9,-0.6:0.6,0:0.9 --cell-size 0.1 "
+    "--out maps/": (
+        "the README's figure, 1080 cubes in the cell (minutes); test_workmap runs the command on "
+        "a region, notebooks/04 the map in the cell"
+    ),
+    "ftarm show panda --task position --map maps/panda_map.csv --html map.html": "needs the CSV "
+    "of an earlier command; test_workmap draws the map of the issue's command",
+    "ftarm audit panda --samples 100000000 --scheduler tls://scheduler.example.org:8786": "needs "
+    "a running TLS cluster; test_executor starts dask scheduler and dask worker itself",
+    "ftarm reach panda --region 0.3:0.6,-0.15:0.15,0.2:0.5 --cell-size 0.05 --out reach/": "216 "
+    "targets in the cell (a minute on a loaded machine); scripts/bench_reach.py times it, "
+    "test_cli_reach runs regions",
+    "ftarm show panda --plan plan/panda_plan.json --fail panda_joint4 --at-time 3 --html "
+    "recovery.html": "needs the JSON of an earlier command; test_viewer_plan plays a plan and a "
+    "failure",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.
@@ -107,6 +128,19 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     rows = [",".join(["time", *arm.joint_names])]
     rows += [",".join(f"{v:.6f}" for v in (0.1 * i, *q)) for i, q in enumerate(Q)]
     (tmp_path / "motion.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    (tmp_path / "cell.toml").write_text(
+        '[[obstacle]]\nname = "table"\ntype = "plane"\nnormal = [0, 0, 1]\n\n'
+        '[[obstacle]]\nname = "fixture"\ntype = "box"\nsize = [0.3, 0.4, 0.1]\n'
+        "position = [0.55, 0, 0.05]\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "targets.csv").write_text(
+        "x,y,z\n0.45,0.0,0.4\n0.5,0.1,0.3\n0.3,-0.2,0.6\n", encoding="utf-8"
+    )
+    planar = ftarm.load_arm("planar_4r")
+    _, tip = planar.tip_pose(np.array([0.2, 0.8, 0.6, 0.5]))
+    steps = [f"{0.1 * k:.1f},{tip[0] + 0.005 * k:.6f},{tip[1]:.6f}" for k in range(11)]
+    (tmp_path / "path.csv").write_text("t,x,y\n" + "\n".join(steps) + "\n", encoding="utf-8")
     monkeypatch.chdir(tmp_path)
     return tmp_path
 

@@ -766,8 +766,11 @@ def test_to_dict_single(rng):
     text = json.dumps(d, allow_nan=False)
     back = json.loads(text)
     assert back["m"] == 3 and back["n"] == 5
-    assert isinstance(back["critical_joint"], int)
-    assert back["critical_joint"] == int(ft.critical_joint)
+    assert isinstance(back["critical_index"], int)
+    assert back["critical_index"] == int(ft.critical_joint)
+    assert back["critical_joint"] == str(int(ft.critical_joint) + 1)  # 1-based, no arm
+    named = ft.to_dict(["a", "b", "c", "d", "e"])
+    assert named["critical_joint"] == "abcde"[int(ft.critical_joint)]
     assert back["worst_case"] == float(ft.worst_case)
     np.testing.assert_array_equal(back["locked_sigma_min"], ft.locked_sigma_min)
     np.testing.assert_array_equal(back["sigma"], ft.sigma)
@@ -780,7 +783,9 @@ def test_to_dict_batched_and_multiple(rng):
     d = json.loads(json.dumps(ft.to_dict(), allow_nan=False))
     assert set(d) >= CONTRACT_KEYS
     assert d["subsets"] == [list(s) for s in combinations(range(6), 2)]
-    assert np.shape(d["critical_joint"]) == (2, 2)
+    assert np.shape(d["critical_index"]) == (2, 2)
+    assert np.shape(d["critical_joint"]) == (2,)
+    assert all(isinstance(c, str) and c.count("+") == 1 for c in d["critical_joint"])
     assert np.shape(d["locked_sigma_min"]) == (2, 15)
     ft = fault_tolerance(rng.standard_normal((4, 2, 3)))
     d = json.loads(json.dumps(ft.to_dict(), allow_nan=False))
@@ -802,3 +807,62 @@ def test_worst_direction_near_singular(seed, row_scale):
     J = np.random.default_rng(seed).standard_normal((3, 5))
     J[2] *= row_scale
     assert_worst_direction(J)
+
+
+# --------------------------------------------------------------------------------------------
+# Scale invariance (issue 16): fault_tolerance(s * J) is s times fault_tolerance(J)
+# --------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    exponent=st.integers(-150, 150),
+    shape=st.sampled_from([(2, 3), (3, 5), (6, 7)]),
+    batch=st.sampled_from([1, 40]),  # single pose (direct SVDs) and a compiled batch
+)
+def test_measures_are_scale_invariant(seed: int, exponent: int, shape: tuple, batch: int) -> None:
+    J = np.random.default_rng(seed).normal(size=(batch, *shape))
+    s = 10.0**exponent
+    a = fault_tolerance(J)
+    b = fault_tolerance(s * J)
+    np.testing.assert_allclose(b.worst_case / s, a.worst_case, rtol=1e-9)
+    np.testing.assert_allclose(b.sigma / s, a.sigma, rtol=1e-9)
+    np.testing.assert_allclose(b.locked_sigma_min / s, a.locked_sigma_min, rtol=1e-9)
+    np.testing.assert_allclose(b.index, a.index, rtol=1e-9)
+    np.testing.assert_array_equal(b.critical_subset, a.critical_subset)
+
+
+@pytest.mark.parametrize("exponent", [-1074, -1050, -1030, 1000, 1020])
+def test_powers_of_two_scale_exactly_down_to_denormals(exponent: int) -> None:
+    """A power-of-two scale is exact, so the measures scale exactly, denormals included."""
+    J = np.array([[np.sqrt(2 / 3), -np.sqrt(1 / 6), -np.sqrt(1 / 6)], [0.0, 0.5, -0.5]])
+    J = np.round(J * 2**20) / 2**20  # 21 significant bits: exact even as denormals near 2^-1050
+    if exponent == -1074:
+        J = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]])  # the smallest denormal itself
+    a = fault_tolerance(J)
+    b = fault_tolerance(np.ldexp(J, exponent))
+    assert np.all(np.isfinite(b.sigma)) and float(b.worst_case) > 0
+    # results that are denormals themselves carry only the bits a denormal has: half a unit
+    # of the smallest denormal, 2^-1074, is the most they can be off
+    tiny = 2.0**-1074
+    np.testing.assert_allclose(b.sigma, np.ldexp(a.sigma, exponent), rtol=1e-12, atol=tiny)
+    np.testing.assert_allclose(
+        b.worst_case, np.ldexp(a.worst_case, exponent), rtol=1e-12, atol=tiny
+    )
+    assert float(b.index) == pytest.approx(float(a.index), rel=1e-12)
+
+
+def test_complex_and_text_jacobians_are_refused() -> None:
+    J = np.eye(2, 3)
+    with pytest.raises(InvalidInputError, match="complex"):
+        fault_tolerance(J + 1e-3j)
+    with pytest.raises(InvalidInputError, match="complex"):
+        fault_tolerance([[1 + 0j, 0, 0], [0, 1, 0]])
+    with pytest.raises(InvalidInputError, match="numeric"):
+        fault_tolerance(np.array([["1", "0", "0"], ["0", "1", "0"]]))
+
+
+def test_overflowing_singular_values_are_refused() -> None:
+    with pytest.raises(InvalidInputError, match="overflow"):
+        fault_tolerance(np.full((2, 3), 1.5e308))

@@ -6,6 +6,7 @@ with status 2 (usage and input errors) or 1 (anything else); ``--debug`` shows t
 
 This module holds the group and :func:`main`; the commands live one family per module
 (:mod:`~ftarm.cli.paper`, :mod:`~ftarm.cli.arms`, :mod:`~ftarm.cli.search`,
+:mod:`~ftarm.cli.map`, :mod:`~ftarm.cli.reach`, :mod:`~ftarm.cli.plan`,
 :mod:`~ftarm.cli.show`) and share the options of :mod:`~ftarm.cli.options`.
 """
 
@@ -21,6 +22,7 @@ import click
 
 from ftarm import __version__
 from ftarm.cli.arms import audit_cmd, lock_cmd, robots_cmd
+from ftarm.cli.map import map_cmd
 from ftarm.cli.options import (
     CONTEXT,
     emit_json,
@@ -31,9 +33,12 @@ from ftarm.cli.options import (
     search_options,
 )
 from ftarm.cli.paper import design_cmd, paper_cmd
+from ftarm.cli.plan import plan_cmd
+from ftarm.cli.reach import reach_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
-from ftarm.exceptions import FtarmError
+from ftarm.cli.synthesize import synthesize_cmd
+from ftarm.exceptions import FtarmError, OutsideLimitsError
 from ftarm.files import output_batch
 
 __all__ = [
@@ -71,7 +76,11 @@ for _command in (
     optimize_cmd,
     compare_cmd,
     atlas_cmd,
+    map_cmd,
+    reach_cmd,
+    plan_cmd,
     show_cmd,
+    synthesize_cmd,
 ):
     cli.add_command(_command)
 
@@ -112,6 +121,72 @@ def _stopping_signals() -> Iterator[None]:
             signal.signal(signum, handler)
 
 
+#: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
+PARAMETER_FLAGS = {
+    "effort": "--effort",
+    "force": "--force",
+    "max_joints": "--max-joints",
+    "max_samples": "--max-samples",
+    "max_subsets": "--max-subsets",
+    "samples": "--samples",
+    "target": "--target",
+    "task": "--task",
+    "threshold": "--threshold",
+    "time_column": "--time-column",
+    "tip": "--tip FRAME",
+    "value": "--at",
+}
+
+#: What the command line adds to an error of each class: the flag that is the way out.
+ERROR_HINTS: dict[type[FtarmError], str] = {
+    OutsideLimitsError: " or pass --allow-outside-limits",
+}
+
+
+def error_message(exc: FtarmError) -> str:
+    """The one-line message of a library error in the command line's words: the parameter at
+    fault named by its flag, and the flag that is the way out."""
+    message = " ".join(str(exc).split())
+    flag = PARAMETER_FLAGS.get(exc.parameter or "")
+    if flag is not None:
+        message = message.replace(f"`{exc.parameter}`", flag)
+    for cls, hint in ERROR_HINTS.items():
+        if isinstance(exc, cls):
+            message += hint
+    return message
+
+
+def _arguments(argv: Sequence[str] | None) -> tuple[list[str], bool]:
+    """The arguments for click, with ``--debug`` moved first, and whether it was given."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    if debug:  # accepted anywhere on the line, not only before the command
+        args = ["--debug", *[a for a in args if a != "--debug"]]
+    if not [a for a in args if a != "--debug"]:
+        args.append("--help")
+    return args, debug
+
+
+def _failure(exc: Exception) -> tuple[str, int]:
+    """The one-line message and exit status of an error that ended a command."""
+    if isinstance(exc, click.ClickException):
+        return f"{' '.join(exc.format_message().split())} (see 'ftarm --help')", 2
+    if isinstance(exc, FtarmError):
+        return error_message(exc), exc.exit_status
+    if isinstance(exc, MemoryError):  # a size no cap caught: the run asked for too much
+        detail = " ".join(str(exc).split()) or "the allocation failed"
+        return (
+            f"not enough memory for this run ({detail}); ask for less (fewer samples, joints "
+            "or locked subsets)",
+            2,
+        )
+    detail = " ".join(str(exc).split())
+    return (
+        f"internal error ({type(exc).__name__}: {detail}); rerun with --debug and report it",
+        1,
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status.
 
@@ -123,12 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Args:
         argv: Arguments without the program name (default: ``sys.argv[1:]``).
     """
-    args = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in args
-    if debug:  # accepted anywhere on the line, not only before the command
-        args = ["--debug", *[a for a in args if a != "--debug"]]
-    if not [a for a in args if a != "--debug"]:
-        args.append("--help")
+    args, debug = _arguments(argv)
     try:
         with _stopping_signals(), output_batch():
             result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
@@ -140,35 +210,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Terminated as exc:
         click.echo(f"ftarm: error: stopped by {signal.Signals(exc.signum).name}", err=True)
         return 128 + exc.signum
-    except click.ClickException as exc:
+    except Exception as exc:  # the one place that turns an error, or a bug, into one line
         if debug:
             raise
-        message = " ".join(exc.format_message().split())
-        click.echo(f"ftarm: error: {message} (see 'ftarm --help')", err=True)
-        return 2
-    except FtarmError as exc:
-        if debug:
-            raise
-        click.echo(f"ftarm: error: {' '.join(str(exc).split())}", err=True)
-        return exc.exit_status
-    except MemoryError as exc:  # a size no cap caught: the run asked for too much
-        if debug:
-            raise
-        detail = " ".join(str(exc).split()) or "the allocation failed"
-        click.echo(
-            f"ftarm: error: not enough memory for this run ({detail}); ask for less (fewer "
-            "samples, joints or locked subsets)",
-            err=True,
-        )
-        return 2
-    except Exception as exc:  # the one place that turns a bug into a clean message
-        if debug:
-            raise
-        detail = " ".join(str(exc).split())
-        click.echo(
-            f"ftarm: error: internal error ({type(exc).__name__}: {detail}); "
-            "rerun with --debug and report it",
-            err=True,
-        )
-        return 1
+        message, status = _failure(exc)
+        click.echo(f"ftarm: error: {message}", err=True)
+        return status
     return int(result) if isinstance(result, int) else 0

@@ -14,9 +14,12 @@ from ftarm.cli.options import (
     RobotRef,
     _direction,
     _progress,
+    cell_options,
+    clearance_option,
     compile_kernels_once,
     emit_json,
     executor_options,
+    load_cell_choice,
     load_robot,
     open_placement,
     pose_options,
@@ -108,6 +111,14 @@ def robots_cmd(as_json: bool) -> None:
     type=click.Path(dir_okay=False),
     help="Trajectory CSV: a header of joint names (and optionally time [s]), a row per step.",
 )
+@cell_options
+@clearance_option
+@click.option(
+    "--collision-free",
+    is_flag=True,
+    help="Workspace audit: measure only the poses --clearance clear of the arm itself and its "
+    "cell (convex hulls), and report the share that fail.",
+)
 @click.option(
     "--time-column",
     default="time",
@@ -140,6 +151,11 @@ def audit_cmd(
     threshold: float,
     trajectory: str | None,
     time_column: str,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    collision_free: bool,
     out: str | None,
     table_format: str | None,
     force: bool,
@@ -151,23 +167,23 @@ def audit_cmd(
     At a pose: a row per joint with the dexterity left after its failure (f_sigma_m), its share
     of the healthy sigma_m, the range and null-space shares R_i and N_i, the relative
     manipulability and the task direction that loses most; then the worst case, the critical
-    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency.
+    joint, the index (worst case / sigma_1), the ideal sqrt((n-m)/n) and the efficiency; and
+    the closest pair of links (or link and obstacle of the cell) on the exact meshes. Along a
+    trajectory, the same clearance at every step.
     """
-    from ftarm import audit as audit_mod
+    from ftarm.collision import arm_collision_model, has_geometry_source
 
-    if samples is not None and trajectory is not None:
-        raise click.UsageError("give --samples or --trajectory, not both")
-    if (samples is not None or trajectory is not None) and (
-        pose_name is not None or q_text is not None
-    ):
-        raise click.UsageError(
-            "--pose and --q are for one pose; not with --samples or --trajectory"
-        )
-    if table_format is not None and samples is None:
-        raise click.UsageError("--format goes with --samples (a workspace audit)")
-    if placement.given and samples is None:
-        raise click.UsageError("--workers and --scheduler go with --samples")
+    _check_modes(samples, trajectory, pose_name, q_text, table_format, placement)
+    if collision_free and samples is None:
+        raise click.UsageError("--collision-free goes with --samples")
+    if not clearance >= 0:
+        raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")
+    cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
+    model = None
+    if has_geometry_source(arm.kin):
+        model = arm_collision_model(arm, cell=cell, srdf=srdf)
+    collisions = model if model is not None and model.n_pairs else None
     if samples is not None:
         _audit_workspace(
             arm,
@@ -182,6 +198,7 @@ def audit_cmd(
             as_json,
             table_format or "csv",
             max_samples,
+            (collisions, clearance) if collision_free else None,
         )
         return
     if trajectory is not None:
@@ -195,13 +212,59 @@ def audit_cmd(
             force,
             as_json,
             time_column or None,
+            collisions,
         )
         return
     if out is not None:
         raise click.UsageError("--out goes with --samples or --trajectory")
-    q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
-    result = audit_mod.audit_pose(
-        arm, q, failures=failures, within_limits=not allow_outside_limits, max_subsets=max_subsets
+    _audit_pose(arm, pose_name, q_text, allow_outside_limits, failures, max_subsets, as_json, model)
+
+
+def _check_modes(
+    samples: int | None,
+    trajectory: str | None,
+    pose_name: str | None,
+    q_text: str | None,
+    table_format: str | None,
+    placement: Placement,
+) -> None:
+    """Usage errors of ``audit``: the options of one mode given with another."""
+    if samples is not None and trajectory is not None:
+        raise click.UsageError("give --samples or --trajectory, not both")
+    if (samples is not None or trajectory is not None) and (
+        pose_name is not None or q_text is not None
+    ):
+        raise click.UsageError(
+            "--pose and --q are for one pose; not with --samples or --trajectory"
+        )
+    if table_format is not None and samples is None:
+        raise click.UsageError("--format goes with --samples (a workspace audit)")
+    if placement.given and samples is None:
+        raise click.UsageError("--workers and --scheduler go with --samples")
+
+
+def _audit_pose(
+    arm: Any,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    failures: int,
+    max_subsets: int,
+    as_json: bool,
+    model: Any,
+) -> None:
+    """``audit`` at one pose: a row per joint (or per locked subset), the summary, and the
+    closest pair of the collision ``model`` (``None`` for an arm without collision geometry)."""
+    from ftarm.audit import audit_pose
+
+    q, label = resolve_q(arm, pose_name, q_text, allow)
+    result = audit_pose(
+        arm,
+        q,
+        failures=failures,
+        within_limits=not allow,
+        max_subsets=max_subsets,
+        collisions=model if model is not None and model.n_pairs else None,
     )
     if as_json:
         emit_json(result.to_dict())
@@ -214,8 +277,26 @@ def audit_cmd(
     )
     click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
     click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
+    head, rows = _pose_rows(arm, ft)
+    click.echo(format_table(head, rows, digits=4))
+    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    click.echo(
+        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
+        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    )
+    if ft.ideal == 0:
+        click.echo(
+            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
+            f"{failures} joint(s) leaves it unable to move in some direction"
+        )
+    click.echo(_clearance_line(result.clearance, model))
+
+
+def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
+    """The table of a pose audit: one row per joint, or the 15 weakest locked subsets."""
+    rows_names = arm.task.row_names
     share = ft.locked_share
-    if failures == 1:
+    if ft.failures == 1:
         rows = [
             [
                 name,
@@ -243,17 +324,25 @@ def audit_cmd(
             for i in order
         ]
         head = ["locked joints (15 weakest)", "f_sigma_m", "left", "worst direction"]
-    click.echo(format_table(head, rows, digits=4))
-    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
-    click.echo(
-        f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
-        f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
+    return head, rows
+
+
+def _clearance_line(clearance: Any, model: Any) -> str:
+    """One line: the closest pair and its distance, or why there is none."""
+    if clearance is None or clearance.closest is None:
+        return "clearance: this arm has no collision geometry; nothing to test"
+    a, b = clearance.closest.pair
+    state = "IN CONTACT" if clearance.in_collision else "clear"
+    rule = (
+        ""
+        if model.pair_source != "inferred"
+        else " (no SRDF: adjacent links and pairs touching at every sampled pose are not tested;"
+        " pass --srdf FILE)"
     )
-    if ft.ideal == 0:
-        click.echo(
-            f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
-            f"{failures} joint(s) leaves it unable to move in some direction"
-        )
+    return (
+        f"clearance {clearance.min_distance * 1e3:.1f} mm between {a} and {b} (exact meshes, "
+        f"cell: {model.cell.source}): {state}{rule}"
+    )
 
 
 def _audit_workspace(
@@ -269,12 +358,15 @@ def _audit_workspace(
     as_json: bool,
     table_format: str = "csv",
     max_samples: int = DEFAULT_MAX_SAMPLES,
+    clear_of: tuple[Any, float] | None = None,
 ) -> None:
-    from ftarm.audit import audit_workspace, check_workspace
+    from ftarm.audit import audit_workspace, check_collision_free, check_workspace
     from ftarm.files import check_writable, prepare_folder
     from ftarm.tables import table_suffix, workspace_table
 
     check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
+    if clear_of is not None and clear_of[0] is not None:
+        check_collision_free(arm, clear_of[0], clear_of[1])
     suffix = table_suffix(table_format)
     if table_format == "parquet":
         from ftarm.tables import _pyarrow
@@ -311,6 +403,8 @@ def _audit_workspace(
             progress=bar.update,
             sink=sink,
             executor=executor,
+            clear_of=None if clear_of is None else clear_of[0],
+            clearance=0.0 if clear_of is None else clear_of[1],
         )
     note = executor.summary()
     if note is not None:
@@ -331,9 +425,17 @@ def _audit_workspace(
         return
     wc, ix = result.worst_case_distribution, result.index_distribution
     click.echo(
-        f"{arm.name}: {samples} Sobol poses (seed {seed}), task {arm.task.name} (m = {arm.m}), "
-        f"n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)\n"
+        f"{arm.name}: {result.samples} Sobol poses (seed {seed}), task {arm.task.name} "
+        f"(m = {arm.m}), n = {arm.n}, L = {arm.length} m, {failures} locked joint(s)"
     )
+    free = payload["collision_free"]
+    if free is not None:
+        click.echo(
+            f"only poses {free['clearance'] * 1e3:g} mm clear of the arm and its cell: "
+            f"{free['rejected']} of {free['drawn']} drawn ({100 * free['rejected_share']:.1f} %) "
+            "failed and were not measured"
+        )
+    click.echo("")
     head = ["", *[f"p{p}" for p in wc.percentiles]]
     click.echo(
         format_table(
@@ -370,6 +472,7 @@ def _audit_trajectory(
     force: bool,
     as_json: bool,
     time_column: str | None = "time",
+    collisions: Any = None,
 ) -> None:
     from ftarm.audit import audit_trajectory, read_trajectory
     from ftarm.files import check_writable, prepare_folder
@@ -381,7 +484,13 @@ def _audit_trajectory(
     if len(Q) >= SMALL_BATCH:
         compile_kernels_once()
     result = audit_trajectory(
-        arm, Q, time, failures=failures, within_limits=not allow, max_subsets=max_subsets
+        arm,
+        Q,
+        time,
+        failures=failures,
+        within_limits=not allow,
+        max_subsets=max_subsets,
+        collisions=collisions,
     )
     if png_path is not None:
         from ftarm.plots import trajectory_figure
@@ -394,17 +503,26 @@ def _audit_trajectory(
         emit_json(payload)
         return
     unit = "s" if result.has_time else "step"
+    distances = payload.get("min_distance", [None] * len(payload["time"]))
     rows = [
-        [f"{t:g}", w, c]
-        for t, w, c in zip(
-            payload["time"], payload["worst_case"], payload["critical_joint"], strict=True
+        [f"{t:g}", w, c, "-" if d is None else f"{d * 1e3:.1f}"]
+        for t, w, c, d in zip(
+            payload["time"],
+            payload["worst_case"],
+            payload["critical_joint"],
+            distances,
+            strict=True,
         )
     ]
     if len(rows) > 40:
         stride = -(-len(rows) // 40)
         rows = rows[::stride]
         click.echo(f"(every {stride}th of {payload['steps']} steps)")
-    click.echo(format_table([f"time [{unit}]", "worst case", "critical joint"], rows, digits=4))
+    click.echo(
+        format_table(
+            [f"time [{unit}]", "worst case", "critical joint", "clearance [mm]"], rows, digits=4
+        )
+    )
     when = (
         f"at {payload['weakest_time']:g} s" if result.has_time else "(the file has no time column)"
     )
@@ -413,6 +531,12 @@ def _audit_trajectory(
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
+    if "closest_step" in payload:
+        a, b = payload["closest_step_pair"]
+        click.echo(
+            f"closest step {payload['closest_step']}: {payload['closest_distance'] * 1e3:.1f} mm "
+            f"between {a} and {b} (exact meshes); {payload['colliding_steps']} step(s) in contact"
+        )
     if png_path is not None:
         click.echo(f"wrote {png_path}")
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import click
@@ -15,15 +16,18 @@ from ftarm.cli.options import (
     _progress,
     _split,
     compile_kernels_once,
+    constraint_options,
     emit_json,
     executor_options,
     load_robot,
+    make_constraints,
     open_placement,
     pose_options,
-    resolve_q,
+    resolve_pose,
     robot_options,
     search_options,
 )
+from ftarm.defaults import DEFAULT_EFFORT
 from ftarm.report import format_table
 
 
@@ -33,12 +37,21 @@ def _search(
     failures: int,
     target: str | None,
     seed: int,
-    budget: float,
+    effort: float,
     max_subsets: int,
+    constraints: Any = None,
 ) -> Any:
-    from ftarm.optimize import optimize_pose
+    from ftarm.optimize import check_search, optimize_pose
 
     target_values = None if target is None else _floats(target, "--target")
+    check_search(
+        arm,
+        objective=objective,
+        failures=failures,
+        effort=effort,
+        target=target_values,
+        max_subsets=max_subsets,
+    )
     compile_kernels_once()
     bars: dict[str, Any] = {}
 
@@ -60,8 +73,9 @@ def _search(
         failures=failures,
         target=target_values,
         seed=seed,
-        budget=budget,
+        effort=effort,
         max_subsets=max_subsets,
+        constraints=constraints,
         progress=progress,
     )
 
@@ -69,6 +83,7 @@ def _search(
 @click.command("optimize", context_settings=CONTEXT)
 @robot_options
 @search_options
+@constraint_options
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the result JSON.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
@@ -78,25 +93,39 @@ def optimize_cmd(
     failures: int,
     target: str | None,
     seed: int,
-    budget: float,
+    effort: float,
     max_subsets: int,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
     out: str | None,
     force: bool,
     as_json: bool,
 ) -> None:
     """Find the pose of ROBOT that best survives its worst joint failure.
 
-    Quasi-random global sampling within the joint limits, then local refinement of the best
-    seeds in epigraph form (maximise t subject to f_sigma_m(q) >= t for every joint f) with
-    analytic gradients. Deterministic for a seed and budget.
+    Only poses a real cell can use count: every pair of the arm's links (minus the SRDF's
+    disabled pairs) and every link and obstacle of the cell at least --clearance apart, every
+    joint --limit-margin inside its limits. Quasi-random global sampling within the limits keeps
+    the clear seeds; local refinement in epigraph form (maximise t subject to f_sigma_m(q) >= t
+    for every joint f, and the clearances) uses analytic gradients. The result is re-checked
+    on the exact collision meshes. Deterministic for a seed and effort; the seconds taken are
+    reported.
     """
     from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
 
+    constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
+    from ftarm.constraints import resolve
+
+    resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
     path = None
     if out is not None:
         path = check_writable(prepare_folder(out) / f"{arm.name}_best_pose.json", force=force)
-    result = _search(arm, objective, failures, target, seed, budget, max_subsets)
+    result = _search(arm, objective, failures, target, seed, effort, max_subsets, constraints)
     payload = result.to_dict()
     if path is not None:
         atomic_write(path, dumps(payload) + "\n", force=force)
@@ -109,7 +138,7 @@ def optimize_cmd(
     click.echo(
         f"{arm.name}: best pose for {objective} with {failures} locked joint(s), task "
         f"{arm.task.name} (m = {arm.m}), n = {arm.n}, L = {arm.length} m, seed {seed}, "
-        f"budget {budget:g} s\n"
+        f"effort {effort:g} ({result.seconds:.1f} s)\n"
     )
     click.echo(
         format_table(
@@ -136,6 +165,8 @@ def optimize_cmd(
         f"active: {active}"
     )
     click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
+    for line in cell_lines(result.cell):
+        click.echo(line)
     if result.tip_error is not None:
         parts = [f"{result.tip_error[0]:.2e} m"]
         if len(result.tip_error) > 1:
@@ -145,9 +176,50 @@ def optimize_cmd(
         click.echo(f"wrote {path}")
 
 
+def cell_lines(cell: dict[str, Any]) -> list[str]:
+    """What a result says about its cell: the closest pair, the margins, the tip, the check."""
+    info = cell["constraints"]
+    check = cell["clearance_check"]
+    lines = []
+    if cell["min_distance"] is None:
+        lines.append("clearance: this arm has no collision geometry; nothing to test")
+    else:
+        a, b = cell["closest_pair"]
+        verdict = "clear" if check["clear"] else "NOT clear"
+        lines.append(
+            f"clearance {cell['min_distance'] * 1e3:.1f} mm between {a} and {b} (exact meshes; "
+            f"convex hulls {check['hull_min_distance'] * 1e3:.1f} mm): {verdict} of "
+            f"{check['clearance'] * 1e3:g} mm"
+        )
+        source = {
+            "inferred": "no SRDF: adjacent links and pairs touching at every one of 2048 sampled "
+            "poses are disabled (MoveIt's rule; pass --srdf FILE)",
+            "all": "every pair",
+            "none": "none",
+        }.get(info["pair_source"], "")
+        if info["pair_source"] == "srdf":
+            source = f"the SRDF {Path(info['srdf']).name}"
+        obstacles = (
+            ", ".join(f"{o['name']} ({o['type']})" for o in info["cell"]["obstacles"])
+            or "no obstacles"
+        )
+        lines.append(
+            f"tested {info['self_pairs']} self pairs ({source}) and {info['cell_pairs']} pairs "
+            f"with the cell ({info['cell']['source']}: {obstacles})"
+        )
+    if not info["collisions"]:
+        lines.append("collisions were not constraints of this search (--no-collisions)")
+    margin = cell["limit_margin"]
+    if margin is not None:
+        lines.append(f"smallest joint margin {margin:.4f} rad or m")
+    x, y, z = cell["tip_position"]
+    lines.append(f"tip at [{x:.4f}, {y:.4f}, {z:.4f}] m (base frame)")
+    return lines
+
+
 @click.command("compare", context_settings=CONTEXT)
 @robot_options
-@pose_options(best="the most fault-tolerant pose ftarm optimize finds within --budget")
+@pose_options(best="the most fault-tolerant pose ftarm optimize finds with --effort")
 @click.option(
     "--seed",
     default=0,
@@ -156,14 +228,21 @@ def optimize_cmd(
     help="Seed of the search (best).",
 )
 @click.option(
-    "--budget",
-    default=3.0,
+    "--effort",
+    default=DEFAULT_EFFORT,
     show_default=True,
     type=float,
-    help="Budget of the search for --pose best [s].",
+    help="Work of the search for --pose best (unitless; see ftarm optimize --help).",
 )
 @click.option("--out", type=click.Path(file_okay=False), help="Folder for the PNG figure.")
 @click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option(
+    "--synthesize",
+    "with_synthesis",
+    is_flag=True,
+    help="Also synthesise an arm with the same task and number of joints (ftarm synthesize) "
+    "and give its efficiency at its nominal pose beside this arm's.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def compare_cmd(
     ref: RobotRef,
@@ -171,9 +250,10 @@ def compare_cmd(
     q_text: str | None,
     allow_outside_limits: bool,
     seed: int,
-    budget: float,
+    effort: float,
     out: str | None,
     force: bool,
+    with_synthesis: bool,
     as_json: bool,
 ) -> None:
     """Compare ROBOT at a pose with the ideal fault-tolerant designs of the Givens algorithm.
@@ -187,16 +267,14 @@ def compare_cmd(
     from ftarm.files import check_writable, prepare_folder
 
     arm = load_robot(ref)
+    if with_synthesis:
+        from ftarm.synthesis import check_like
+
+        check_like(arm)  # fail before any work
     png = None
     if out is not None:
         png = check_writable(prepare_folder(out) / f"{arm.name}_compare.png", force=force)
-    if pose_name == "best":
-        if q_text is not None:
-            raise click.UsageError("give --pose or --q, not both")
-        q = _search(arm, "worst-case", 1, None, seed, budget, 10_000).q
-        label = "its best pose"
-    else:
-        q, label = resolve_q(arm, pose_name, q_text, allow_outside_limits)
+    q, label = resolve_pose(arm, pose_name, q_text, allow_outside_limits, effort=effort, seed=seed)
     comp = compare_with_ideal(arm, q, within_limits=not allow_outside_limits)
     if png is not None:
         from ftarm.plots import comparison_figure
@@ -205,6 +283,12 @@ def compare_cmd(
     payload = comp.to_dict()
     if png is not None:
         payload["figure"] = str(png)
+    peer = None
+    if with_synthesis:
+        from ftarm.synthesis import synthesize_like
+
+        peer = synthesize_like(arm, seed=seed)
+        payload["synthesized"] = peer.summary()
     if as_json:
         emit_json(payload)
         return
@@ -239,6 +323,14 @@ def compare_cmd(
         f"nearest ideal design: Givens from the arm's V^T, {comp.design.sweeps} sweeps, "
         f"{comp.design.rotations} rotations"
     )
+    if peer is not None:
+        reached = "the optimum" if peer.attainable else "the best revolute joints can reach"
+        click.echo(
+            f"synthesised {peer.n}-joint arm for the {peer.task} task: efficiency "
+            f"{peer.efficiency:.4f} at its nominal pose ({reached}), index "
+            f"{float(peer.measures.index):.4f}, against {float(ft.efficiency):.4f} for "
+            f"{arm.name} here; build it with: {peer.command}"
+        )
     if png is not None:
         click.echo(f"wrote {png}")
 
@@ -309,9 +401,12 @@ def atlas_cmd(
     note = executor.summary()
     if note is not None:
         click.echo(note, err=True)
-    summary = atlas.best_pose_summary(rows)
+    synthesized = None  # the synthesised arms belong to the whole atlas only
+    if chosen is None:
+        synthesized = atlas.synthesized_rows(lambda s: click.echo(f"atlas: {s}", err=True))
+    summary = atlas.best_pose_summary(rows, synthesized)
     if check:
-        missing = atlas.stale_lines(committed, rows)
+        missing = atlas.stale_lines(committed, rows, synthesized)
         if as_json:
             emit_json({**summary, "stale": missing, "file": str(page)})
         if missing:
@@ -323,7 +418,7 @@ def atlas_cmd(
         if not as_json:
             click.echo(f"{page} is up to date ({len(rows)} rows)")
         return
-    md = atomic_write(folder / "atlas.md", atlas.render(rows), force=force)
+    md = atomic_write(folder / "atlas.md", atlas.render(rows, synthesized), force=force)
     js = atomic_write(folder / "atlas.json", dumps(summary) + "\n", force=force)
     if as_json:
         emit_json({**summary, "markdown": str(md), "file": str(js)})

@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 import time
 import webbrowser
+from dataclasses import dataclass
 from typing import Any
 
 import click
@@ -15,15 +16,16 @@ import click
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
-    compile_kernels_once,
+    cell_options,
+    load_cell_choice,
     load_robot,
     pose_options,
-    resolve_q,
+    resolve_pose,
     robot_options,
 )
 
-#: Search budget [s] of ``--pose best``.
-BEST_POSE_BUDGET = 1.0
+#: Search effort (unitless, about a second) of ``--pose best``.
+BEST_POSE_EFFORT = 1.0
 
 
 def _wait() -> None:
@@ -32,18 +34,131 @@ def _wait() -> None:
         time.sleep(3600)
 
 
-def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
-    if pose_name == "best":
-        if q_text is not None:
-            raise click.UsageError("give --pose or --q, not both")
-        from ftarm.optimize import optimize_pose
+def _check_options(
+    lock: str | None,
+    all_joints: bool,
+    motion: str | None,
+    html_path: str | None,
+    force: bool,
+    map_file: str | None,
+    plan: tuple[str | None, str | None, float | None] = (None, None, None),
+) -> None:
+    """Usage errors of ``show``, before anything is loaded or started."""
+    plan_file = plan[0]
+    _check_plan_options(lock, all_joints, motion, map_file, plan)
+    if plan_file is not None:
+        map_file = plan_file  # a plan needs no --lock
+    _check_lock_options(lock, all_joints, motion, map_file)
+    _check_html_options(html_path, force)
 
-        compile_kernels_once()
-        click.echo(
-            f"searching the most fault-tolerant pose (about {BEST_POSE_BUDGET:g} s)...", err=True
-        )
-        return optimize_pose(arm, budget=BEST_POSE_BUDGET).q, "the best pose (ftarm optimize)"
-    return resolve_q(arm, pose_name, q_text, allow)
+
+def _check_plan_options(
+    lock: str | None,
+    all_joints: bool,
+    motion: str | None,
+    map_file: str | None,
+    plan: tuple[str | None, str | None, float | None],
+) -> None:
+    """Usage errors of ``--plan``, ``--fail`` and ``--at-time`` (``plan`` holds the three)."""
+    plan_file, fail, at_time = plan
+    if plan_file is not None and (lock or all_joints or motion or map_file):
+        raise click.UsageError("--plan shows a plan; leave out --lock, --all, --motion and --map")
+    if plan_file is None and (fail is not None or at_time is not None):
+        raise click.UsageError("--fail and --at-time go with --plan")
+    if at_time is not None and fail is None:
+        raise click.UsageError("--at-time goes with --fail JOINT")
+
+
+def _check_lock_options(
+    lock: str | None, all_joints: bool, motion: str | None, map_file: str | None
+) -> None:
+    """Usage errors of ``--lock``, ``--all`` and ``--motion`` (a map, or a plan given as
+    ``map_file``, names the joint itself)."""
+    if all_joints and motion is not None:
+        raise click.UsageError("give --all or --motion, not both")
+    if lock is None and not all_joints and map_file is None:
+        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
+    if all_joints and lock is not None:
+        raise click.UsageError("--all locks every joint in turn; leave out --lock")
+
+
+def _check_html_options(html_path: str | None, force: bool) -> None:
+    """Usage errors of ``--html`` and ``--force``; an ``--html`` file that cannot be written."""
+    from ftarm.files import check_writable
+
+    if html_path is not None:
+        check_writable(html_path, force=force)
+    elif force:
+        raise click.UsageError("--force goes with --html")
+
+
+def _draw(
+    viz: Any,
+    arm: Any,
+    q: Any,
+    joint: str | None,
+    motion: str | None,
+    radius: float,
+    scale: float | None,
+    label: str,
+) -> tuple[list[str], str]:
+    """Draw the scene (every failure when ``joint`` is None); its legend lines and title."""
+    from ftarm import viewer
+
+    if joint is None:
+        infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
+        lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
+            f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)" for i in infos
+        ]
+        return lines, f"ftarm show {arm.name} --all"
+    if motion == "circle":
+        circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
+        return list(circle.legend_text()), f"ftarm show {arm.name} --lock {joint} --motion circle"
+    info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
+    return list(info.legend_text()), f"ftarm show {arm.name} --lock {joint}"
+
+
+def _clearance_lines(viz: Any, model: Any, q: Any) -> list[str]:
+    """Draw the closest pair (a line between its witness points); the legend line for it."""
+    import numpy as np
+
+    from ftarm import viewer
+    from ftarm.collision import Clearance
+
+    report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
+    viewer.draw_closest_pair(viz, report)
+    if report.closest is None:
+        return ["clearance: this arm has no collision geometry; nothing to draw"]
+    a, b = report.closest.pair
+    return [
+        f"closest pair: {a} and {b}, {report.min_distance * 1e3:.1f} mm apart "
+        "(exact meshes; the red line)"
+    ]
+
+
+def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
+    """Draw a map's reachable cells; the legend lines that say what was drawn."""
+    import numpy as np
+
+    from ftarm import viewer
+
+    rows = np.flatnonzero(work.reachable)
+    best = work.best_cell
+    kind = viewer.draw_map(
+        viz,
+        work.centres[rows],
+        work.value[rows],
+        work.cell_size,
+        best=int(np.searchsorted(rows, best)),
+    )
+    c = work.centres[best]
+    return [
+        f"map {path}: {len(rows)} reachable cells of {work.cell_size:g} m drawn as {kind} "
+        f"(viridis, {np.min(work.value[rows]):.4f} to {np.max(work.value[rows]):.4f}); the best "
+        "cell (red outline) at "
+        f"({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, value {work.value[best]:.4f}, critical "
+        f"{work.critical[best]}"
+    ]
 
 
 @click.command("show", context_settings=CONTEXT)
@@ -52,7 +167,7 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
 )
 @pose_options(
-    best=f"the most fault-tolerant pose ftarm optimize finds in about {BEST_POSE_BUDGET:g} s"
+    best=f"the most fault-tolerant pose ftarm optimize finds with effort {BEST_POSE_EFFORT:g}"
 )
 @click.option(
     "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
@@ -82,6 +197,37 @@ def _pose(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> t
     type=click.Path(dir_okay=False),
     help="Write one self-contained page (meshes embedded, opens offline) instead of serving.",
 )
+@cell_options
+@click.option(
+    "--clearance",
+    "show_clearance",
+    is_flag=True,
+    help="Draw the closest pair of links (or link and obstacle) as a red line between its "
+    "witness points (exact meshes), and print its distance.",
+)
+@click.option(
+    "--map",
+    "map_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A map's CSV (ftarm map): its cells as coloured cubes around the arm, drawn at the "
+    "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
+)
+@click.option(
+    "--plan",
+    "plan_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A plan's JSON (ftarm plan --out): the arm follows the planned motion along its path.",
+)
+@click.option(
+    "--fail",
+    help="With --plan: this joint (name or number) fails and locks; the others finish the path "
+    "beside a faint healthy copy.",
+)
+@click.option(
+    "--at-time",
+    type=float,
+    help="With --fail: the failure time [s] (the nearest waypoint; default: the start).",
+)
 @click.option("--force", is_flag=True, help="Replace an existing --html file.")
 @click.option(
     "--open/--no-open",
@@ -101,6 +247,14 @@ def show_cmd(
     radius: float,
     scale: float | None,
     html_path: str | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    show_clearance: bool,
+    map_file: str | None,
+    plan_file: str | None,
+    fail: str | None,
+    at_time: float | None,
     force: bool,
     open_browser: bool,
 ) -> None:
@@ -110,67 +264,175 @@ def show_cmd(
     the tip: the healthy tip-velocity ellipsoid (green; position part, joint speeds of norm
     1) and the one left after the failure (orange), at one scale, and an arrow (blue) along
     the worst-case direction; a legend gives the numbers. --all steps through every joint;
-    --motion circle animates a small circle at the tip with the joint frozen.
+    --motion circle animates a small circle at the tip with the joint frozen. The cell's
+    obstacles are drawn in grey (the registry arm's mounting plane by default; --cell FILE,
+    --no-cell); --clearance draws the closest pair. --plan plays a plan of ftarm plan, and with
+    --fail JOINT --at-time T the recovery after that failure.
 
     Without --html, meshcat's server starts on 127.0.0.1 only and the command prints the URL
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
     """
     from ftarm import viewer
-    from ftarm.files import check_writable
 
-    if all_joints and motion is not None:
-        raise click.UsageError("give --all or --motion, not both")
-    if lock is None and not all_joints:
-        raise click.UsageError("give the joint to lock with --lock JOINT (or --all)")
-    if all_joints and lock is not None:
-        raise click.UsageError("--all locks every joint in turn; leave out --lock")
-    if html_path is not None:
-        check_writable(html_path, force=force)
-    elif force:
-        raise click.UsageError("--force goes with --html")
+    _check_options(lock, all_joints, motion, html_path, force, map_file, (plan_file, fail, at_time))
+    if plan_file is not None:
+        _show_plan(ref, plan_file, fail, at_time, html_path, force, open_browser)
+        return
+    from pathlib import Path
+
+    from ftarm.constraints import Constraints
+
+    cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
-    joint = None if lock is None else arm.joint_names[viewer.joint_index(arm, lock)]
-    q, label = _pose(arm, pose_name, q_text, allow_outside_limits)
+    start = _map_start(map_file, arm, lock, all_joints, pose_name, q_text)
+    joint = None if start.lock is None else arm.joint_names[viewer.joint_index(arm, start.lock)]
+    model = _collision_model(arm, cell, srdf)
+    constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
+    q, label = resolve_pose(
+        arm,
+        pose_name,
+        start.q_text,
+        allow_outside_limits,
+        effort=BEST_POSE_EFFORT,
+        constraints=constraints,
+    )
+    if start.at_best:
+        label = "the best cell of the map"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
-        if all_joints:
-            infos = viewer.animate_all_failures(viz, arm, q, scale=scale, label=label)
-            lines = [f"{arm.name} at {label}: every joint's failure in turn"] + [
-                f"  {i.joint}: f_sigma_m = {i.locked:.4f} ({100 * i.share:.1f} % left)"
-                for i in infos
-            ]
-            title = f"ftarm show {arm.name} --all"
-        elif motion == "circle":
-            assert joint is not None
-            circle = viewer.animate_circle(viz, arm, q, joint, radius=radius, label=label)
-            lines = circle.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint} --motion circle"
-        else:
-            assert joint is not None
-            info = viewer.show_locked_joint(viz, arm, q, joint, scale=scale, label=label)
-            lines = info.legend_text()
-            title = f"ftarm show {arm.name} --lock {joint}"
+        lines, title = _draw(viz, arm, q, joint, motion, radius, scale, label)
+        lines += _overlays(viz, arm, q, model, start.work, map_file, show_clearance)
         for line in lines:
             click.echo(line)
-        if html_path is not None:
-            from ftarm.files import atomic_write
+        _publish(viz, html_path, title, force, open_browser)
+    finally:
+        viewer.stop_server(viz)
+        sys.stdout.flush()
 
-            page = viewer.page_html(viz, title=title)
-            path = atomic_write(html_path, page, force=force)
-            size = len(page.encode("utf-8")) / 1e6
-            click.echo(f"wrote {path} ({size:.1f} MB, self-contained: opens offline)")
-            return
-        url = viz.url()
-        click.echo(f"\nmeshcat is serving the scene at {url} (on {viewer.LOOPBACK} only)")
-        click.echo("press Ctrl-C to stop")
-        if open_browser:
-            webbrowser.open(url, new=2)
-        try:
-            _wait()
-        except KeyboardInterrupt:
-            click.echo("stopped", err=True)
-            raise click.exceptions.Exit(130) from None  # Ctrl-C: the status of an interrupt
+
+@dataclass(frozen=True)
+class _MapStart:
+    """What ``--map`` sets: the map, and the pose and the joint it implies.
+
+    Attributes:
+        work: The map read back, or ``None`` without ``--map``.
+        at_best: Whether the pose is the best cell's (``--map`` without ``--pose`` or ``--q``).
+        q_text: The ``--q`` text: the best cell's pose [rad or m] when ``at_best``.
+        lock: The joint to lock: the best cell's critical joint unless ``--lock`` or ``--all``.
+    """
+
+    work: Any
+    at_best: bool
+    q_text: str | None
+    lock: str | None
+
+
+def _map_start(
+    map_file: str | None,
+    arm: Any,
+    lock: str | None,
+    all_joints: bool,
+    pose_name: str | None,
+    q_text: str | None,
+) -> _MapStart:
+    """Read ``--map``: the best cell's pose and critical joint, unless given otherwise.
+
+    Raises:
+        click.BadParameter: for a map without a reachable cell.
+    """
+    if map_file is None:
+        return _MapStart(None, False, q_text, lock)
+    from ftarm.workmap import read_map_csv
+
+    work = read_map_csv(map_file, arm.joint_names)
+    best = work.best_cell
+    if best is None:
+        raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
+    at_best = pose_name is None and q_text is None
+    if at_best:
+        q_text = ",".join(repr(float(v)) for v in work.q[best])
+    if lock is None and not all_joints:
+        lock = work.critical[best]
+    return _MapStart(work, at_best, q_text, lock)
+
+
+def _collision_model(arm: Any, cell: Any, srdf: str | None) -> Any:
+    """The arm's collision model in the cell, or ``None`` for an arm without geometry."""
+    from ftarm.collision import arm_collision_model, has_geometry_source
+
+    if not has_geometry_source(arm.kin):
+        return None
+    return arm_collision_model(arm, cell=cell, srdf=srdf)
+
+
+def _overlays(
+    viz: Any,
+    arm: Any,
+    q: Any,
+    model: Any,
+    work: Any,
+    map_file: str | None,
+    show_clearance: bool,
+) -> list[str]:
+    """Draw the cell, the map (when ``work``) and the closest pair (when ``show_clearance``)
+    over the arm; the legend lines of the map and the pair."""
+    from ftarm import viewer
+
+    lines: list[str] = []
+    if model is not None:
+        viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
+    if work is not None:
+        lines += _map_lines(viz, work, map_file)
+    if show_clearance:
+        lines += _clearance_lines(viz, model, q)
+    return lines
+
+
+def _publish(viz: Any, html_path: str | None, title: str, force: bool, open_browser: bool) -> None:
+    """Write the scene as one page, or serve it live until Ctrl-C."""
+    from ftarm import viewer
+
+    if html_path is not None:
+        path = viewer.export_html(viz, html_path, title=title, force=force)
+        size = path.stat().st_size / 1e6
+        click.echo(f"wrote {path} ({size:.1f} MB, self-contained: opens offline)")
+        return
+    url = viz.url()
+    click.echo(f"\nmeshcat is serving the scene at {url} (on {viewer.LOOPBACK} only)")
+    click.echo("press Ctrl-C to stop")
+    if open_browser:
+        webbrowser.open(url, new=2)
+    try:
+        _wait()
+    except KeyboardInterrupt:
+        click.echo("stopped", err=True)
+        raise click.exceptions.Exit(130) from None  # Ctrl-C: the status of an interrupt
+
+
+def _show_plan(
+    ref: RobotRef,
+    plan_file: str,
+    fail: str | None,
+    at_time: float | None,
+    html_path: str | None,
+    force: bool,
+    open_browser: bool,
+) -> None:
+    """``show --plan``: the planned motion, or with --fail the recovery after that failure."""
+    from ftarm import viewer
+    from ftarm.plan import read_plan
+    from ftarm.viewer.plan import animate_plan, plan_failure
+
+    plan = read_plan(plan_file, load_robot(ref))
+    scene = plan_failure(plan, fail, at_time)
+    viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
+    try:
+        animate_plan(viz, plan, scene)
+        for line in scene.legend_text():
+            click.echo(line)
+        title = f"ftarm show {plan.arm.name} --plan" + (f" --fail {scene.joint}" if fail else "")
+        _publish(viz, html_path, title, force, open_browser)
     finally:
         viewer.stop_server(viz)
         sys.stdout.flush()
