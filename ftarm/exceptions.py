@@ -9,6 +9,7 @@ problem and the way out, with the valid choices where there are some. The comman
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Iterable
 
 
@@ -255,10 +256,14 @@ class PathNotFollowedError(InvalidInputError):
     ) -> None:
         where = "its first point" if waypoint == 0 else f"waypoint {waypoint + 1} of {waypoints}"
         goal = ", ".join(f"{v:.4g}" for v in target)
+        away = (
+            f"its tip stays {1000 * error:.3g} mm away"
+            if math.isfinite(1000 * error)
+            else "it is out of any reach"
+        )
         super().__init__(
             f"the healthy arm cannot follow the path: at {where} (t = {time:g} s, target "
-            f"[{goal}]) its tip stays {1000 * error:.3g} mm away; make the path smaller, move it "
-            "within reach, or start elsewhere"
+            f"[{goal}]) {away}; make the path smaller, move it within reach, or start elsewhere"
         )
         self.waypoint = waypoint
         self.waypoints = waypoints

@@ -381,9 +381,10 @@ def fault_tolerance(
     ideal = ideal_worst_case(m, n, k)
     efficiency = index / ideal if ideal > 0 else np.zeros_like(index)
 
-    sigma = np.ldexp(sigma, exponent[:, None])
-    values = np.ldexp(values, exponent[:, None])
-    worst = np.ldexp(worst, exponent)
+    with np.errstate(over="ignore"):  # an overflow is refused just below
+        sigma = np.ldexp(sigma, exponent[:, None])
+        values = np.ldexp(values, exponent[:, None])
+        worst = np.ldexp(worst, exponent)
     if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
         raise InvalidInputError(
             "the Jacobian's singular values overflow floating point (entries near 1e308); "

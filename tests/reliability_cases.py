@@ -2660,6 +2660,79 @@ SYNTHESIZE_INPUTS: list[Case] = [
 ]
 
 
+# --------------------------------------------------------------------------------------------
+# 4. Silently wrong numbers
+# --------------------------------------------------------------------------------------------
+
+_EQ18 = np.array(
+    [[np.sqrt(2 / 3), -np.sqrt(1 / 6), -np.sqrt(1 / 6)], [0, np.sqrt(0.5), -np.sqrt(0.5)]]
+)
+
+
+def check_scale_invariance(fx: Fixtures, work: Path) -> None:
+    base = ftarm.fault_tolerance(_EQ18)
+    batch = np.random.default_rng(7).normal(size=(64, 6, 7))
+    ref = ftarm.fault_tolerance(batch)
+    for exponent in range(-150, 151, 10):
+        s = 10.0**exponent
+        one = ftarm.fault_tolerance(s * _EQ18)
+        assert abs(float(one.worst_case) / s - float(base.worst_case)) < 1e-12, exponent
+        assert np.all(np.isfinite(one.sigma)), exponent
+        many = ftarm.fault_tolerance(s * batch)
+        np.testing.assert_allclose(many.worst_case / s, ref.worst_case, rtol=1e-9)
+        np.testing.assert_array_equal(many.critical_subset, ref.critical_subset)
+    unit = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
+    index = float(ftarm.fault_tolerance(unit).index)
+    for exponent in (-1074, -1060, -1040):  # denormal Jacobians
+        tiny = ftarm.fault_tolerance(np.ldexp(unit, exponent))
+        assert float(tiny.worst_case) > 0, exponent
+        assert abs(float(tiny.index) - index) < 1e-12, exponent
+
+
+NUMERIC: list[Case] = [
+    Check(
+        "scale-invariance",
+        "`fault_tolerance(s * J)` for s = 1e-150, 1e-140, ..., 1e150 (eq. 18's J and 64 random "
+        "6 x 7 Jacobians, compiled kernel), and denormal Jacobians down to 2^-1074",
+        "`s` times `fault_tolerance(J)` (rtol 1e-9; the same critical joints); a denormal "
+        "Jacobian keeps its worst case and index (each Jacobian is scaled by a power of two "
+        "before its SVDs); the hypothesis test `tests/test_measures.py::"
+        "test_measures_are_scale_invariant` draws more",
+        check_scale_invariance,
+    ),
+    Lib(
+        "jacobian-complex",
+        "ftarm.fault_tolerance(np.eye(2, 3) + 1e-3j)",
+        lambda fx: ftarm.fault_tolerance(np.eye(2, 3) + 1e-3j),
+        ftarm.InvalidInputError,
+        ("complex", "np.real"),
+        what="a complex Jacobian (NumPy would drop the imaginary parts)",
+    ),
+    Lib(
+        "jacobian-text",
+        "ftarm.fault_tolerance(np.array([['1', '0', '0'], ['0', '1', '0']]))",
+        lambda fx: ftarm.fault_tolerance(np.array([["1", "0", "0"], ["0", "1", "0"]])),
+        ftarm.InvalidInputError,
+        ("numeric",),
+        what="a Jacobian of strings (NumPy would parse them)",
+    ),
+    Lib(
+        "jacobian-overflow",
+        "ftarm.fault_tolerance(np.full((2, 3), 1.5e308))",
+        lambda fx: ftarm.fault_tolerance(np.full((2, 3), 1.5e308)),
+        ftarm.InvalidInputError,
+        ("overflow", "scale it down"),
+        what="singular values beyond floating point (never printed as inf)",
+    ),
+    Line(
+        "plan-circle-huge",
+        "plan --path circle --size 1e300",
+        (*PLAN_P3, "--path", "circle", "--size", "1e300", "--out", "{out}"),
+        ("cannot follow the path", "out of any reach"),
+    ),
+]
+
+
 SECTIONS: tuple[Section, ...] = (
     Section(
         "robot-inputs",
@@ -2734,6 +2807,14 @@ SECTIONS: tuple[Section, ...] = (
         "These rows run with every command that takes ROBOT; the in-process runs watch the "
         "file descriptors too, and two real processes check stderr whole.",
         tuple(NATIVE),
+    ),
+    Section(
+        "numeric",
+        "4. Silently wrong numbers",
+        "A result is a finite number or an error: never NaN or inf. The measures scale with "
+        "the Jacobian over the whole floating-point range, and what NumPy would convert "
+        "silently (complex parts, text) is refused.",
+        tuple(NUMERIC),
     ),
     Section(
         "cluster",
