@@ -31,8 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-import numpy as np
-
 from ftarm.exceptions import InvalidInputError, OutputError, OutputExistsError
 
 #: Errors of writing a file's content that the user can act on (space, quota, size, device).
@@ -58,6 +56,8 @@ def to_jsonable(value: Any) -> Any:
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [to_jsonable(v) for v in value]
+    import numpy as np  # not at import: the command line's --help loads nothing heavy
+
     if isinstance(value, np.ndarray):
         return to_jsonable(value.tolist())
     if isinstance(value, np.bool_):
@@ -364,12 +364,12 @@ def atomic_open(
         # mkstemp makes the file private (0600); give it the usual permissions of new files.
         os.chmod(temp, 0o666 & ~_umask())
         batch = _BATCH.get()
-        if batch is not None and force:
+        if batch is not None and force and os.path.lexists(dest):
             _check_replaceable(dest)
             batch.replacing.append(_Staged(temp, dest))
-        else:
+        else:  # a new file is published at once (and readable by the rest of the run)
             info = os.stat(temp)
-            _publish(temp, dest, force)
+            _publish(temp, dest, force and batch is None)
             if batch is not None:
                 batch.published.append((dest, info.st_dev, info.st_ino))
     except BaseException as exc:

@@ -195,6 +195,28 @@ def _link_of(joint: ET.Element, tag: str, name: str, links: set[str], file: Path
     return link
 
 
+def _check_axis(joint: ET.Element, name: str, file: Path) -> None:
+    """A movable joint's axis: three finite numbers, not zero."""
+    axis_element = joint.find("axis")
+    raw = axis_element.get("xyz") if axis_element is not None else None
+    axis = _numbers(raw, 3, "1 0 0", f"the axis of joint {name!r}", file)
+    if math.hypot(*axis) < 1e-9:
+        raise ModelError(
+            f"{file}: joint {name!r} has a zero axis ({raw}); give its direction, such as '0 0 1'"
+        )
+
+
+def _check_mimic(mimic: ET.Element, name: str, names: list[str], file: Path) -> None:
+    """A ``<mimic>``: another joint of the file, a finite multiplier and offset."""
+    leader = mimic.get("joint")
+    if not leader or leader not in names or leader == name:
+        raise ModelError(
+            f"{file}: joint {name!r} mimics {leader!r}, which is not another joint of the file"
+        )
+    _numbers(mimic.get("multiplier"), 1, "1", f"the mimic multiplier of joint {name!r}", file)
+    _numbers(mimic.get("offset"), 1, "0", f"the mimic offset of joint {name!r}", file)
+
+
 def _check_joint(
     joint: ET.Element, name: str, links: set[str], names: list[str], file: Path
 ) -> tuple[float, float] | None:
@@ -212,23 +234,10 @@ def _check_joint(
         _numbers(origin.get("xyz"), 3, "0 0 0", f"the origin xyz of joint {name!r}", file)
         _numbers(origin.get("rpy"), 3, "0 0 0", f"the origin rpy of joint {name!r}", file)
     if kind in (*MOVABLE_TYPES, "planar"):
-        axis_element = joint.find("axis")
-        raw = axis_element.get("xyz") if axis_element is not None else None
-        axis = _numbers(raw, 3, "1 0 0", f"the axis of joint {name!r}", file)
-        if math.hypot(*axis) < 1e-9:
-            raise ModelError(
-                f"{file}: joint {name!r} has a zero axis ({raw}); give its direction, such as "
-                "'0 0 1'"
-            )
+        _check_axis(joint, name, file)
     mimic = joint.find("mimic")
     if mimic is not None:
-        leader = mimic.get("joint")
-        if not leader or leader not in names or leader == name:
-            raise ModelError(
-                f"{file}: joint {name!r} mimics {leader!r}, which is not another joint of the file"
-            )
-        _numbers(mimic.get("multiplier"), 1, "1", f"the mimic multiplier of joint {name!r}", file)
-        _numbers(mimic.get("offset"), 1, "0", f"the mimic offset of joint {name!r}", file)
+        _check_mimic(mimic, name, names, file)
     limit = joint.find("limit")
     if kind not in ("revolute", "prismatic"):
         return None

@@ -143,10 +143,11 @@ def test_ctrl_c_cancels_the_chunks_and_leaves_no_file(
         _wait_until_processing(client)
         os.kill(proc.pid, signal.SIGINT)
         status, _, err = _finish(proc)
-        assert status == 1
+        assert status == 130  # 128 + SIGINT
         assert "ftarm: error: interrupted" in err
         assert "Traceback" not in err
-        assert list(out.iterdir()) == []  # no CSV, no figure, no temporary file
+        # no CSV, no figure, no temporary file, and not even the folder the run planned
+        assert not out.exists() or list(out.iterdir()) == []
         deadline = time.monotonic() + RUN_TIMEOUT
         while time.monotonic() < deadline:
             left = [k for v in client.processing().values() for k in v]

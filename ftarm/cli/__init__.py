@@ -39,7 +39,6 @@ from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
 from ftarm.cli.synthesize import synthesize_cmd
 from ftarm.exceptions import FtarmError, OutsideLimitsError
-from ftarm.files import output_batch
 
 __all__ = [
     "CONTEXT",
@@ -200,6 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args, debug = _arguments(argv)
     try:
+        from ftarm.files import output_batch  # not at import: --help loads nothing heavy
+
         with _stopping_signals(), output_batch():
             result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
