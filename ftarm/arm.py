@@ -16,6 +16,7 @@ steps that turn a whole robot into an arm are in :mod:`ftarm.model`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -611,7 +612,12 @@ def _cached_model(
     key = (name, tip, joints, locked)
     if key not in _MODELS:
         _MODELS[key] = _spec_model(get_spec(name), tip, joints, locked)
-    return _MODELS[key]
+    # The arrays and mappings are read-only; Pinocchio's models are not, so each caller gets
+    # its own copy of them and nothing it does reaches the next load_arm.
+    cached = _MODELS[key]
+    return dataclasses.replace(
+        cached, model=cached.model.copy(), full_model=cached.full_model.copy()
+    )
 
 
 def _spec_model(

@@ -136,12 +136,8 @@ def _reduced_geometry(kin: ArmModel, xml: str) -> tuple[Any, Any]:
     """The reduced model and its collision geometry: the URDF's ``<collision>`` elements,
     each locked joint's links riding on the link they are locked to."""
     full = kin.full_model
-    geom = pin.buildGeomFromUrdfString(
-        full,
-        xml,
-        pin.GeometryType.COLLISION,
-        package_dirs=[str(p) for p in kin.package_dirs],
-    )
+    del xml  # checked by _urdf_xml; geometry_model reads the same description
+    geom = kin.geometry_model(pin.GeometryType.COLLISION)  # meshes checked (ftarm.meshes)
     locked = [full.getJointId(name) for name in kin.fixed]
     if not locked:
         return full.copy(), geom

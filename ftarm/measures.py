@@ -202,6 +202,17 @@ class FaultTolerance:
 
 def _as_jacobian(jacobian: ArrayLike) -> NDArray[np.float64]:
     try:
+        raw = np.asarray(jacobian)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
+    if raw.dtype.kind == "c":  # NumPy would drop the imaginary parts with a warning
+        raise InvalidInputError(
+            "the Jacobian is complex; ftarm measures real Jacobians: pass its real part "
+            "(np.real) if the imaginary parts are rounding noise"
+        )
+    if raw.dtype.kind in "USV":
+        raise InvalidInputError(f"the Jacobian must be a numeric array, got {raw.dtype} values")
+    try:
         J = np.asarray(jacobian, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
@@ -332,7 +343,13 @@ def fault_tolerance(
     subsets = tuple(combinations(range(n), failures))
     k = failures
 
-    Jb = np.ascontiguousarray(J.reshape(-1, m, n))
+    # Scale each Jacobian by a power of two (exact) so that its largest entry is in [0.5, 1):
+    # the measures are then the same for s * J and J up to the factor s, from denormals to
+    # 1e300, and no square in the kernels overflows or underflows.
+    Jraw = J.reshape(-1, m, n)
+    peak = np.max(np.abs(Jraw), axis=(1, 2))
+    exponent = np.where(peak > 0, np.frexp(peak)[1], 0).astype(np.int64)
+    Jb = np.ascontiguousarray(np.ldexp(Jraw, -exponent[:, None, None]))
     B = Jb.shape[0]
     try:
         compiled = use_compiled(method, B)
@@ -371,6 +388,16 @@ def fault_tolerance(
     index = np.where(s1 > 0, worst / np.where(s1 > 0, s1, 1.0), 0.0)
     ideal = ideal_worst_case(m, n, k)
     efficiency = index / ideal if ideal > 0 else np.zeros_like(index)
+
+    with np.errstate(over="ignore"):  # an overflow is refused just below
+        sigma = np.ldexp(sigma, exponent[:, None])
+        values = np.ldexp(values, exponent[:, None])
+        worst = np.ldexp(worst, exponent)
+    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
+        raise InvalidInputError(
+            "the Jacobian's singular values overflow floating point (entries near 1e308); "
+            "scale it down (change its units)"
+        )
 
     shape = tuple(batch)
     return FaultTolerance(

@@ -41,8 +41,8 @@ from numpy.typing import ArrayLike, NDArray
 from ftarm._threads import serial
 from ftarm.arm import Arm, SobolPoints
 from ftarm.constraints import SLACK, ActiveConstraints, Constraints, resolve
-from ftarm.defaults import DEFAULT_EFFORT
-from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError
+from ftarm.defaults import DEFAULT_EFFORT, MAX_EFFORT
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError
 from ftarm.measures import (
     DEFAULT_MAX_SUBSETS,
     FaultTolerance,
@@ -590,6 +590,14 @@ def check_search(
     if not (isinstance(effort, (int, float)) and math.isfinite(effort) and effort > 0):
         raise InvalidInputError(
             f"`effort` must be a positive number, got {effort!r}", parameter="effort"
+        )
+    if effort > MAX_EFFORT:
+        raise SizeLimitError(
+            f"an `effort` of {effort:g} is over the cap of {MAX_EFFORT:g} (about a day of work); "
+            "run several searches with different seeds instead",
+            parameter="effort",
+            value=float(effort),
+            limit=MAX_EFFORT,
         )
     fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets, method="direct")
     return chosen, _parse_target(arm, target)

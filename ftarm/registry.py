@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import functools
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from ftarm.exceptions import ModelError, RobotNotFoundError, suggest
@@ -57,12 +59,12 @@ class RobotSpec:
     package_dirs: tuple[Path, ...]
     tip: str
     joints: tuple[str, ...]
-    fixed: dict[str, float]
+    fixed: Mapping[str, float]
     task: str
     length: float
-    poses: dict[str, tuple[float, ...]]
+    poses: Mapping[str, tuple[float, ...]]
     srdf: Path | None = None
-    cell: dict[str, Any] = field(default_factory=dict)
+    cell: Mapping[str, Any] = field(default_factory=dict)
 
 
 def robots_dir() -> Path:
@@ -130,22 +132,24 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             tip=raw["tip"],
             joints=joints,
             # "[locked]" is the table's old name (ftarm 0.1 registry files)
-            fixed={k: float(v) for k, v in raw.get("fixed", raw.get("locked", {})).items()},
+            fixed=MappingProxyType(
+                {k: float(v) for k, v in raw.get("fixed", raw.get("locked", {})).items()}
+            ),
             task=raw["task"],
             length=float(raw["length"]),
-            poses=poses,
+            poses=MappingProxyType(poses),
             srdf=(base / raw["srdf"]).resolve() if "srdf" in raw else None,
-            cell=dict(raw.get("cell", {})),
+            cell=MappingProxyType(dict(raw.get("cell", {}))),
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None
 
 
 @functools.lru_cache(maxsize=1)
-def registry() -> dict[str, RobotSpec]:
-    """All registry entries by name, sorted by name."""
+def registry() -> Mapping[str, RobotSpec]:
+    """All registry entries by name, sorted by name (read-only: it is shared)."""
     specs = [_spec_from_toml(p) for p in sorted(robots_dir().glob("*.toml"))]
-    return {s.name: s for s in sorted(specs, key=lambda s: s.name)}
+    return MappingProxyType({s.name: s for s in sorted(specs, key=lambda s: s.name)})
 
 
 def robot_names() -> tuple[str, ...]:

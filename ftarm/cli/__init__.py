@@ -12,8 +12,11 @@ This module holds the group and :func:`main`; the commands live one family per m
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 
 import click
 
@@ -81,15 +84,54 @@ for _command in (
     cli.add_command(_command)
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived; raised so that every cleanup runs (not an ``Exception``)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _stopping_signals() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` for the run (main thread only).
+
+    Python's default for them ends the process at once, with no ``finally``: a half-written
+    temporary file stays and a live meshcat server is orphaned. A signal the caller set to be
+    ignored (``nohup``) stays ignored.
+    """
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    for name in names:
+        signum = getattr(signal, name)
+        if signal.getsignal(signum) is signal.SIG_DFL:
+            previous[signum] = signal.signal(signum, _terminate)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
 #: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
 PARAMETER_FLAGS = {
     "effort": "--effort",
     "force": "--force",
+    "max_joints": "--max-joints",
+    "max_samples": "--max-samples",
     "max_subsets": "--max-subsets",
     "samples": "--samples",
     "target": "--target",
     "task": "--task",
     "threshold": "--threshold",
+    "time_column": "--time-column",
     "tip": "--tip FRAME",
     "value": "--at",
 }
@@ -130,6 +172,13 @@ def _failure(exc: Exception) -> tuple[str, int]:
         return f"{' '.join(exc.format_message().split())} (see 'ftarm --help')", 2
     if isinstance(exc, FtarmError):
         return error_message(exc), exc.exit_status
+    if isinstance(exc, MemoryError):  # a size no cap caught: the run asked for too much
+        detail = " ".join(str(exc).split()) or "the allocation failed"
+        return (
+            f"not enough memory for this run ({detail}); ask for less (fewer samples, joints "
+            "or locked subsets)",
+            2,
+        )
     detail = " ".join(str(exc).split())
     return (
         f"internal error ({type(exc).__name__}: {detail}); rerun with --debug and report it",
@@ -138,19 +187,30 @@ def _failure(exc: Exception) -> tuple[str, int]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0, 1 or 2).
+    """Run the command line; return the exit status.
+
+    0 on success; 2 for usage and input errors; 1 for anything else (no convergence, a bug);
+    130 after Ctrl-C, 128 + N after signal N (SIGTERM, SIGHUP). Every file a run writes is
+    published when it ends (:func:`ftarm.files.output_batch`): a failed or stopped run leaves
+    none of its files and folders.
 
     Args:
         argv: Arguments without the program name (default: ``sys.argv[1:]``).
     """
     args, debug = _arguments(argv)
     try:
-        result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
+        from ftarm.files import output_batch  # not at import: --help loads nothing heavy
+
+        with _stopping_signals(), output_batch():
+            result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
     except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("ftarm: error: interrupted", err=True)
-        return 1
+        return 128 + signal.SIGINT
+    except Terminated as exc:
+        click.echo(f"ftarm: error: stopped by {signal.Signals(exc.signum).name}", err=True)
+        return 128 + exc.signum
     except Exception as exc:  # the one place that turns an error, or a bug, into one line
         if debug:
             raise

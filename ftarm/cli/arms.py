@@ -27,7 +27,7 @@ from ftarm.cli.options import (
     resolve_q,
     robot_options,
 )
-from ftarm.defaults import TABLE_FORMATS
+from ftarm.defaults import DEFAULT_MAX_SAMPLES, TABLE_FORMATS
 from ftarm.report import format_table
 
 
@@ -86,7 +86,20 @@ def robots_cmd(as_json: bool) -> None:
 @click.option(
     "--samples", type=int, help="Workspace audit: number of Sobol poses within the limits."
 )
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol sequence.")
+@click.option(
+    "--max-samples",
+    default=DEFAULT_MAX_SAMPLES,
+    show_default=True,
+    type=click.IntRange(min=1),
+    help="Refuse a workspace audit of more poses (it keeps 24 bytes per pose).",
+)
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the Sobol sequence.",
+)
 @click.option(
     "--threshold",
     default=0.1,
@@ -106,6 +119,12 @@ def robots_cmd(as_json: bool) -> None:
     is_flag=True,
     help="Workspace audit: measure only the poses --clearance clear of the arm itself and its "
     "cell (convex hulls), and report the share that fail.",
+)
+@click.option(
+    "--time-column",
+    default="time",
+    show_default=True,
+    help="Trajectory: the name of its time column [s] ('' for none); the other columns are joints.",
 )
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the table and PNG outputs."
@@ -128,9 +147,11 @@ def audit_cmd(
     failures: int,
     max_subsets: int,
     samples: int | None,
+    max_samples: int,
     seed: int,
     threshold: float,
     trajectory: str | None,
+    time_column: str,
     cell_file: str | None,
     no_cell: bool,
     srdf: str | None,
@@ -177,6 +198,7 @@ def audit_cmd(
             placement,
             as_json,
             table_format or "csv",
+            max_samples,
             (collisions, clearance) if collision_free else None,
         )
         return
@@ -190,6 +212,7 @@ def audit_cmd(
             out,
             force,
             as_json,
+            time_column or None,
             collisions,
         )
         return
@@ -336,13 +359,14 @@ def _audit_workspace(
     placement: Placement,
     as_json: bool,
     table_format: str = "csv",
+    max_samples: int = DEFAULT_MAX_SAMPLES,
     clear_of: tuple[Any, float] | None = None,
 ) -> None:
     from ftarm.audit import audit_workspace, check_collision_free, check_workspace
     from ftarm.files import check_writable, prepare_folder
     from ftarm.tables import table_suffix, workspace_table
 
-    check_workspace(arm, samples, threshold, failures, max_subsets)
+    check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
     if clear_of is not None and clear_of[0] is not None:
         check_collision_free(arm, clear_of[0], clear_of[1])
     suffix = table_suffix(table_format)
@@ -377,6 +401,7 @@ def _audit_workspace(
             threshold=threshold,
             failures=failures,
             max_subsets=max_subsets,
+            max_samples=max_samples,
             progress=bar.update,
             sink=sink,
             executor=executor,
@@ -449,6 +474,7 @@ def _audit_trajectory(
     out: str | None,
     force: bool,
     as_json: bool,
+    time_column: str | None = "time",
     collisions: Any = None,
 ) -> None:
     from ftarm.audit import audit_trajectory, read_trajectory
@@ -457,7 +483,7 @@ def _audit_trajectory(
     png_path = None
     if out is not None:
         png_path = check_writable(prepare_folder(out) / f"{arm.name}_trajectory.png", force=force)
-    Q, time = read_trajectory(trajectory, arm.joint_names)
+    Q, time = read_trajectory(trajectory, arm.joint_names, time_column=time_column)
     if len(Q) >= SMALL_BATCH:
         compile_kernels_once()
     result = audit_trajectory(

@@ -123,7 +123,9 @@ def map_options(func: Any) -> Any:
             type=int,
             help="Poses of the sampling stage (default: about 48 landing in each cell).",
         ),
-        click.option("--seed", default=0, show_default=True, type=int, help="Sobol seed."),
+        click.option(
+            "--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Sobol seed."
+        ),
         click.option(
             "--max-cells",
             default=DEFAULT_MAX_CELLS,

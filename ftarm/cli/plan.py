@@ -100,7 +100,9 @@ def _point(text: str | None, option: str) -> Any:
     type=float,
     help="Work of the pose search behind --start best (as ftarm optimize --effort).",
 )
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of that search.")
+@click.option(
+    "--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of that search."
+)
 @click.option(
     "--step",
     default=0.05,

@@ -153,7 +153,13 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
     type=float,
     help="Largest tip orientation error of a reached target [rad] (pose tasks).",
 )
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the Sobol starts.")
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the Sobol starts.",
+)
 @click.option(
     "--max-cells",
     default=20_000,

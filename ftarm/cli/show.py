@@ -407,6 +407,7 @@ def _publish(viz: Any, html_path: str | None, title: str, force: bool, open_brow
         _wait()
     except KeyboardInterrupt:
         click.echo("stopped", err=True)
+        raise click.exceptions.Exit(130) from None  # Ctrl-C: the status of an interrupt
 
 
 def _show_plan(

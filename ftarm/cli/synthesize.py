@@ -51,7 +51,13 @@ def reloaded_efficiency(toml: Any, failures: int) -> float:
     type=float,
     help="Shortest nonzero link piece [m] (default 5 %% of the reach).",
 )
-@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the family search.")
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the family search.",
+)
 @click.option(
     "--designs",
     type=int,
