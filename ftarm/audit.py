@@ -566,13 +566,7 @@ def read_trajectory(
             the time column, non-numeric or non-finite cells, time going backwards, or no rows.
     """
     file = Path(path)
-    data = read_input(file, "trajectory", max_bytes=MAX_TRAJECTORY_BYTES)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise InvalidInputError(f"trajectory {file} is not UTF-8 text") from None
-    if "\0" in text:
-        raise InvalidInputError(f"trajectory {file} holds NUL bytes: it is not a CSV text file")
+    text = _trajectory_text(file)
     if time_column is not None and time_column in joint_names:
         raise InvalidInputError(
             f"the arm has a joint named {time_column!r}, the name of the time column, so the "
@@ -583,6 +577,48 @@ def read_trajectory(
     if not rows:
         raise InvalidInputError(f"trajectory {file} is empty; it needs a header of joint names")
     header = [h.strip() for h in rows[0]]
+    _check_trajectory_header(file, header, joint_names, time_column)
+    if len(rows) < 2:
+        raise InvalidInputError(f"trajectory {file} has a header but no rows")
+    values = _trajectory_values(file, header, rows[1:], lines[1:])
+    Q = values[:, [header.index(j) for j in joint_names]]
+    if time_column is None or time_column not in header:
+        return Q, None
+    time = values[:, header.index(time_column)]
+    back = np.flatnonzero(np.diff(time) < 0)
+    if back.size:
+        r = int(back[0]) + 1
+        raise InvalidInputError(
+            f"trajectory {file}, line {lines[r + 1]}: time {time[r]:g} s comes after "
+            f"{time[r - 1]:g} s; the steps must be in time order"
+        )
+    return Q, time
+
+
+def _trajectory_text(file: Path) -> str:
+    """The text of a trajectory file: checked, at most :data:`MAX_TRAJECTORY_BYTES`, UTF-8.
+
+    Raises:
+        InvalidInputError: for a file that cannot be read, is too large, or is not text.
+    """
+    data = read_input(file, "trajectory", max_bytes=MAX_TRAJECTORY_BYTES)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InvalidInputError(f"trajectory {file} is not UTF-8 text") from None
+    if "\0" in text:
+        raise InvalidInputError(f"trajectory {file} holds NUL bytes: it is not a CSV text file")
+    return text
+
+
+def _check_trajectory_header(
+    file: Path, header: list[str], joint_names: tuple[str, ...], time_column: str | None
+) -> None:
+    """Check that a trajectory's header names every joint once, and nothing but the time.
+
+    Raises:
+        InvalidInputError: for an unknown, missing or repeated column.
+    """
     unknown = [h for h in header if h not in joint_names and h != time_column]
     if unknown:
         time_note = f" and optionally the time column {time_column!r}" if time_column else ""
@@ -598,10 +634,19 @@ def read_trajectory(
         )
     if len(set(header)) != len(header):
         raise InvalidInputError(f"trajectory {file} names a column twice")
-    if len(rows) < 2:
-        raise InvalidInputError(f"trajectory {file} has a header but no rows")
-    values = np.empty((len(rows) - 1, len(header)))
-    for r, (row, line) in enumerate(zip(rows[1:], lines[1:], strict=True)):
+
+
+def _trajectory_values(
+    file: Path, header: list[str], rows: list[list[str]], lines: list[int]
+) -> NDArray[np.float64]:
+    """The numbers of a trajectory's rows ``(steps, columns)``, all finite.
+
+    Raises:
+        InvalidInputError: for a row of another length, a cell that is not a number, or NaN
+            or inf.
+    """
+    values = np.empty((len(rows), len(header)))
+    for r, (row, line) in enumerate(zip(rows, lines, strict=True)):
         if len(row) != len(header):
             raise InvalidInputError(
                 f"trajectory {file}, line {line}: {len(row)} cells, the header has {len(header)}"
@@ -616,18 +661,7 @@ def read_trajectory(
                 ) from None
     if not np.all(np.isfinite(values)):
         raise InvalidInputError(f"trajectory {file} contains NaN or inf")
-    Q = values[:, [header.index(j) for j in joint_names]]
-    if time_column is None or time_column not in header:
-        return Q, None
-    time = values[:, header.index(time_column)]
-    back = np.flatnonzero(np.diff(time) < 0)
-    if back.size:
-        r = int(back[0]) + 1
-        raise InvalidInputError(
-            f"trajectory {file}, line {lines[r + 1]}: time {time[r]:g} s comes after "
-            f"{time[r - 1]:g} s; the steps must be in time order"
-        )
-    return Q, time
+    return values
 
 
 def _csv_rows(text: str, file: Path) -> tuple[list[list[str]], list[int]]:

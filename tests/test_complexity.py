@@ -23,10 +23,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "ftarm"
 #: must only shrink: never add an entry or raise a value. Split a function, then delete its
 #: entry (the test fails while a listed function is back at or below the limit, so that the
 #: list stays honest), or lower its value when it shrinks but is still above the limit.
-ALLOWED: dict[str, int] = {
-    "ftarm/audit.py:read_trajectory": 27,
-    "ftarm/cli/arms.py:_audit_workspace": 17,
-}
+ALLOWED: dict[str, int] = {}
 
 
 def _blocks(blocks: Sequence[Any], prefix: str = "") -> Iterator[tuple[str, int]]:

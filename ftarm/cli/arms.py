@@ -363,7 +363,6 @@ def _audit_workspace(
     clear_of: tuple[Any, float] | None = None,
 ) -> None:
     from ftarm.audit import audit_workspace, check_collision_free, check_workspace
-    from ftarm.files import check_writable, prepare_folder
     from ftarm.tables import table_suffix, workspace_table
 
     check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
@@ -375,11 +374,7 @@ def _audit_workspace(
 
         _pyarrow()  # refuse before any work when pyarrow is missing
     compile_kernels_once()
-    table_path = png_path = None
-    if out is not None:
-        folder = prepare_folder(out)
-        table_path = check_writable(folder / f"{arm.name}_workspace{suffix}", force=force)
-        png_path = check_writable(folder / f"{arm.name}_workspace.png", force=force)
+    table_path, png_path = _workspace_paths(arm.name, out, suffix, force)
     with contextlib.ExitStack() as stack:
         sink = None
         if table_path is not None:
@@ -425,6 +420,27 @@ def _audit_workspace(
     if as_json:
         emit_json(payload)
         return
+    _echo_workspace(arm, result, payload, seed, threshold, failures)
+    if out is not None:
+        click.echo(f"\nwrote {table_path} and {png_path}")
+
+
+def _workspace_paths(name: str, out: str | None, suffix: str, force: bool) -> tuple[Any, Any]:
+    """The workspace audit's table and figure paths in ``out`` (checked), or ``(None, None)``."""
+    from ftarm.files import check_writable, prepare_folder
+
+    if out is None:
+        return None, None
+    folder = prepare_folder(out)
+    table_path = check_writable(folder / f"{name}_workspace{suffix}", force=force)
+    png_path = check_writable(folder / f"{name}_workspace.png", force=force)
+    return table_path, png_path
+
+
+def _echo_workspace(
+    arm: Any, result: Any, payload: dict[str, Any], seed: int, threshold: float, failures: int
+) -> None:
+    """The workspace audit's text output: percentiles, threshold share, critical joints."""
     wc, ix = result.worst_case_distribution, result.index_distribution
     click.echo(
         f"{arm.name}: {result.samples} Sobol poses (seed {seed}), task {arm.task.name} "
@@ -461,8 +477,6 @@ def _audit_workspace(
         )
     )
     echo_structure(result.structure, blank_line=True)
-    if out is not None:
-        click.echo(f"\nwrote {table_path} and {png_path}")
 
 
 def _audit_trajectory(
