@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm._threads import serial
 from ftarm.exceptions import InvalidInputError
-from ftarm.givens import givens_design, haar_orthogonal
+from ftarm.givens import givens_design
 
 #: A column of the normalised Jacobian with a norm at most this is a joint that does not move
 #: the task at all (its angle to the ideal column is undefined).
@@ -354,6 +354,22 @@ def _align(X: NDArray[np.float64], W: NDArray[np.float64]) -> NDArray[np.float64
     return _polar(X @ W.T) @ W
 
 
+def _random_start(
+    projector: NDArray[np.float64], noise: NDArray[np.float64], k: int
+) -> NDArray[np.float64]:
+    """A seeded random start of ``k`` orthonormal rows that turns with the problem.
+
+    The top ``k`` eigenvectors of ``P ∘ S`` (``P`` the projector onto the arm's row space,
+    ``S`` symmetric noise, ``∘`` the elementwise product). A rotation of the task frame leaves
+    ``P`` as it is and a joint's sign flip ``D`` turns it into ``D P D``, so the start becomes
+    ``R D``: the same starts for the same problem in any frame, units or joint signs, and so
+    the same nearest design (a start drawn without the problem would not be).
+    """
+    M = projector * (noise + noise.T)
+    _, vectors = np.linalg.eigh(M)
+    return np.ascontiguousarray(vectors[:, -k:].T)
+
+
 def _exact(W: NDArray[np.float64], X: NDArray[np.float64]) -> NDArray[np.float64]:
     """``W`` made ideal to rounding by a Givens sweep from its orthogonal completion, then
     aligned with ``X`` (both ``k x n``)."""
@@ -431,8 +447,9 @@ def nearest_ideal_design(
         ("Givens", to_side(U @ givens.jacobian, True)),
     ]
     fill = fill[:k]
+    projector = X.T @ X
     for i in range(random_starts):
-        R = haar_orthogonal(n, rng)[:k]
+        R = _random_start(projector, rng.standard_normal((n, n)), k)
         candidates.append((f"random {i + 1}", _alternate(_align(X, R), target, fill)))
 
     starts = []
