@@ -271,6 +271,27 @@ def prepare_folder(path: str | os.PathLike[str]) -> Path:
     return folder
 
 
+def output_paths(
+    folder: str | os.PathLike[str], names: dict[str, str], *, force: bool = False
+) -> dict[str, Path]:
+    """The files a run will write in ``folder``, each checked before any work.
+
+    Args:
+        folder: The output folder (see :func:`prepare_folder`).
+        names: File names by key, e.g. ``{"csv": "panda_reach.csv"}``.
+        force: Whether existing regular files may be replaced.
+
+    Returns:
+        The checked paths, by the same keys.
+
+    Raises:
+        OutputExistsError, InvalidInputError: as :func:`check_writable` and
+            :func:`prepare_folder`.
+    """
+    base = prepare_folder(folder)
+    return {key: check_writable(base / name, force=force) for key, name in names.items()}
+
+
 def _make_planned(folder: Path) -> None:
     """Create a folder planned by :func:`prepare_folder` (and its planned parents)."""
     batch = _BATCH.get()

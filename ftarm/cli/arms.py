@@ -427,14 +427,14 @@ def _audit_workspace(
 
 def _workspace_paths(name: str, out: str | None, suffix: str, force: bool) -> tuple[Any, Any]:
     """The workspace audit's table and figure paths in ``out`` (checked), or ``(None, None)``."""
-    from ftarm.files import check_writable, prepare_folder
+    from ftarm.files import output_paths
 
     if out is None:
         return None, None
-    folder = prepare_folder(out)
-    table_path = check_writable(folder / f"{name}_workspace{suffix}", force=force)
-    png_path = check_writable(folder / f"{name}_workspace.png", force=force)
-    return table_path, png_path
+    paths = output_paths(
+        out, {"table": f"{name}_workspace{suffix}", "figure": f"{name}_workspace.png"}, force=force
+    )
+    return paths["table"], paths["figure"]
 
 
 def _echo_workspace(

@@ -360,9 +360,8 @@ def _start(
 def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:
     if out is None:
         return None
-    from ftarm.files import check_writable, prepare_folder
+    from ftarm.files import output_paths
 
-    folder = prepare_folder(out)
     names = {
         "csv": f"{arm.name}_plan.csv",
         "minimum_norm_csv": f"{arm.name}_plan_minimum_norm.csv",
@@ -370,7 +369,7 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
         "figure": f"{arm.name}_plan.png",
         "file": f"{arm.name}_plan.json",
     }
-    return {k: check_writable(folder / v, force=force) for k, v in names.items()}
+    return dict(output_paths(out, names, force=force))
 
 
 def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:

@@ -352,16 +352,15 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
     """The output files, checked before any work."""
     if out is None:
         return None
-    from ftarm.files import check_writable, prepare_folder
+    from ftarm.files import output_paths
 
-    folder = prepare_folder(out)
     names = {
         "csv": f"{arm.name}_reach.csv",
         "witnesses": f"{arm.name}_reach_witnesses.csv",
         "figure": f"{arm.name}_reach.png",
         "file": f"{arm.name}_reach.json",
     }
-    return {k: check_writable(folder / v, force=force) for k, v in names.items()}
+    return dict(output_paths(out, names, force=force))
 
 
 def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
