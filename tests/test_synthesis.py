@@ -13,7 +13,7 @@ from cli_helpers import assert_one_line_error, run, run_json
 
 from ftarm.arm import load_arm
 from ftarm.arm_writer import write_arm
-from ftarm.dh import chain_from_lines, dh_transform
+from ftarm.dh import ZERO_LENGTH, chain_from_lines, dh_transform
 from ftarm.givens import givens_design
 from ftarm.measures import fault_tolerance
 from ftarm.paper import eq16_vt, eq23_vt
@@ -143,7 +143,7 @@ def test_links_are_sensible(written: dict, task: str, n: int) -> None:
     arm, _ = written[(task, n)]
     assert arm.violations == ()
     segments = arm.chain.segments()
-    nonzero = segments[segments > 1e-9 * arm.reach]
+    nonzero = segments[segments > ZERO_LENGTH * arm.reach]  # the library's zero (1 um per m)
     assert np.all(nonzero >= arm.min_link - 1e-12)
     assert arm.chain.coincident_pairs() == []
     assert 0 < arm.neighbourhood_radius <= 2.0
@@ -300,7 +300,7 @@ def test_min_link_is_respected() -> None:
     assert arm.min_link == pytest.approx(0.15)
     seg = arm.chain.segments()
     if not arm.violations:
-        assert np.all((seg <= 1e-9 * arm.reach) | (seg >= 0.15 - 1e-12))
+        assert np.all((seg <= ZERO_LENGTH * arm.reach) | (seg >= 0.15 - 1e-12))
 
 
 @pytest.mark.parametrize(
