@@ -15,14 +15,31 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import sys
 from collections.abc import Iterator
 from typing import Any
 
 _LIBRARIES: dict[str, Any] = {}
 
 
+#: The last scan of the loaded libraries, keyed by the number of imported modules: reading
+#: /proc/self/maps costs far more than the small solves :func:`serial` wraps, so it is read
+#: again only after an import (which may have loaded another OpenBLAS).
+_SCAN: dict[str, Any] = {"modules": -1, "setters": []}
+
+
 def _openblas_setters() -> list[Any]:
     """``openblas_set_num_threads_local`` of every OpenBLAS loaded in this process."""
+    modules = len(sys.modules)
+    if _SCAN["modules"] == modules:
+        return list(_SCAN["setters"])
+    setters = _scan_openblas()
+    _SCAN["modules"], _SCAN["setters"] = modules, setters
+    return list(setters)
+
+
+def _scan_openblas() -> list[Any]:
+    """Find ``openblas_set_num_threads_local`` in every OpenBLAS of ``/proc/self/maps``."""
     try:
         with open("/proc/self/maps", encoding="utf-8") as handle:
             paths = {line.split()[-1] for line in handle if "openblas" in line.lower()}
