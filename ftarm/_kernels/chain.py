@@ -93,6 +93,19 @@ def _columns(out, R, p, tip_p, origins, axes, prismatic):
             out[5, i] = a2
 
 
+@nb.njit(cache=True, inline="always")
+def _forward(R, p, T, place_R, place_p, axis, q, prismatic, origins, axes):
+    """The last joint's frame ``(R, p)`` at ``q``, from the identity, with every joint's
+    origin and axis in the base frame (``origins``, ``axes``)."""
+    for r in range(3):
+        p[r] = 0.0
+        for c in range(3):
+            R[r, c] = 1.0 if r == c else 0.0
+    for i in range(q.shape[0]):
+        _place_joint(R, p, T, place_R, place_p, axis, i, origins, axes)
+        _move_joint(R, p, T, axes, axis, i, q[i], prismatic[i])
+
+
 @nb.njit(cache=True, parallel=True)
 def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
     """Spatial Jacobians ``(B, 6, n)`` of a serial chain in ``LOCAL_WORLD_ALIGNED``.
@@ -115,13 +128,7 @@ def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
         origins = np.empty((n, 3))
         axes = np.empty((n, 3))
         for b in range(blk * nb_ // blocks, (blk + 1) * nb_ // blocks):
-            for r in range(3):
-                p[r] = 0.0
-                for c in range(3):
-                    R[r, c] = 1.0 if r == c else 0.0
-            for i in range(n):
-                _place_joint(R, p, T, place_R, place_p, axis, i, origins, axes)
-                _move_joint(R, p, T, axes, axis, i, Q[b, i], prismatic[i])
+            _forward(R, p, T, place_R, place_p, axis, Q[b], prismatic, origins, axes)
             _columns(out[b], R, p, tip_p, origins, axes, prismatic)
     return out
 

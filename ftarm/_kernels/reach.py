@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ftarm._kernels.chain import _move_joint, _place_joint
+from ftarm._kernels.chain import _forward
 
 
 @nb.njit(cache=True, parallel=True)
@@ -36,13 +36,7 @@ def chain_tip_poses(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
         origins = np.empty((n, 3))
         axes = np.empty((n, 3))
         for b in range(blk * nb_ // blocks, (blk + 1) * nb_ // blocks):
-            for r in range(3):
-                p[r] = 0.0
-                for c in range(3):
-                    R[r, c] = 1.0 if r == c else 0.0
-            for i in range(n):
-                _place_joint(R, p, T, place_R, place_p, axis, i, origins, axes)
-                _move_joint(R, p, T, axes, axis, i, Q[b, i], prismatic[i])
+            _forward(R, p, T, place_R, place_p, axis, Q[b], prismatic, origins, axes)
             for r in range(3):
                 pos[b, r] = p[r] + R[r, 0] * tip_p[0] + R[r, 1] * tip_p[1] + R[r, 2] * tip_p[2]
                 for c in range(3):
