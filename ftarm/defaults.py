@@ -50,5 +50,8 @@ DEFAULT_CELL_SIZE = 0.05
 #: Default cap on the number of cells of a map.
 DEFAULT_MAX_CELLS = 250_000
 
+#: Cells of a map the local search polishes after the climb (every cell of a smaller map).
+DEFAULT_POLISH_CELLS = 512
+
 #: Default tolerance [rad] on a held tool orientation (maps, reach).
 DEFAULT_TOLERANCE = 0.1

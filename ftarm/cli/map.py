@@ -69,6 +69,7 @@ def map_options(func: Any) -> Any:
         DEFAULT_CELL_SIZE,
         DEFAULT_MAX_CELLS,
         DEFAULT_MAX_SUBSETS,
+        DEFAULT_POLISH_CELLS,
         DEFAULT_THRESHOLD,
         DEFAULT_TOLERANCE,
     )
@@ -127,6 +128,15 @@ def map_options(func: Any) -> Any:
             "--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Sobol seed."
         ),
         click.option(
+            "--polish",
+            "polish_cells",
+            default=DEFAULT_POLISH_CELLS,
+            show_default=True,
+            type=int,
+            help="Cells the local search (SLSQP) polishes after the climb: all of a map with "
+            "no more cells, else the best ones (more: slower, a hair better).",
+        ),
+        click.option(
             "--max-cells",
             default=DEFAULT_MAX_CELLS,
             show_default=True,
@@ -170,6 +180,7 @@ def map_cmd(
     threshold: float,
     samples: int | None,
     seed: int,
+    polish_cells: int,
     max_cells: int,
     max_subsets: int,
     cell_file: str | None,
@@ -189,15 +200,16 @@ def map_cmd(
     limit margins and, unless --no-collisions, --clearance clear of the arm and its cell)
     puts the tip in it, and the best value of the objective over every such pose (the whole
     self-motion, every tool orientation unless --orientation holds one), with that pose and
-    its critical joint. Sampled poses binned by cell, then the pose search's local stage per
-    cell with the tip kept inside the cube. Writes ROBOT_map.csv and ROBOT_map.png.
+    its critical joint. Sampled poses binned by cell; every cell's best pose climbs by
+    batched random steps; then the pose search's local stage polishes the --polish best
+    cells with the tip kept inside the cube. Writes ROBOT_map.csv and ROBOT_map.png.
     """
     from ftarm.files import atomic_open, check_writable, prepare_folder
     from ftarm.workmap import _check_inputs, check_orientation, check_region
 
     pairs = check_region(parse_region(region))
     rpy = check_orientation(parse_orientation(orientation))
-    _check_inputs(objective, cell_size, tolerance, threshold, samples)
+    _check_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     from ftarm.constraints import resolve
@@ -228,6 +240,7 @@ def map_cmd(
             threshold,
             max_cells,
             max_subsets,
+            polish_cells,
         )
     if result.empty:
         raise InvalidInputError(
@@ -284,11 +297,13 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
         threshold,
         max_cells,
         max_subsets,
+        polish_cells,
     ) = args
     bars: dict[str, Any] = {}
     labels = {
         "samples": f"{arm.name}: sampling poses",
-        "cells": f"{arm.name}: refining cells",
+        "climb": f"{arm.name}: climbing in every cell",
+        "cells": f"{arm.name}: polishing cells",
         "restarts": f"{arm.name}: restarting cells from neighbours",
     }
 
@@ -318,6 +333,7 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
             threshold=threshold,
             max_cells=max_cells,
             max_subsets=max_subsets,
+            polish_cells=polish_cells,
             executor=executor,
             progress=progress,
         )

@@ -36,8 +36,9 @@ from ftarm.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
 from ftarm.exceptions import InvalidInputError, TooManyCellsError
 from ftarm.structure import structural_check
+from ftarm.workmap.climb import CLIMB_CHUNK, ClimbTask, _Climbs, climb_chunk
 from ftarm.workmap.grid import Grid, _check_cells, check_orientation, check_region, default_region
-from ftarm.workmap.refine import CellResults, RefineTask, _Cells, refine_chunk
+from ftarm.workmap.refine import CellResults, RefineTask, _Cells, measured, refine_chunk
 from ftarm.workmap.result import MapFile, WorkMap, read_map_csv
 from ftarm.workmap.sampling import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
 from ftarm.workmap.setup import (
@@ -45,6 +46,7 @@ from ftarm.workmap.setup import (
     CELL_CHUNK,
     DEFAULT_CELL_SIZE,
     DEFAULT_MAX_CELLS,
+    DEFAULT_POLISH_CELLS,
     DEFAULT_TOLERANCE,
     KEEP,
     MAX_SAMPLES,
@@ -66,7 +68,12 @@ def _finite(value: Any) -> bool:
 
 
 def _check_inputs(
-    objective: str, cell_size: float, tolerance: float, threshold: float, samples: int | None
+    objective: str,
+    cell_size: float,
+    tolerance: float,
+    threshold: float,
+    samples: int | None,
+    polish_cells: int,
 ) -> None:
     if objective not in OBJECTIVES:
         raise InvalidInputError(
@@ -87,6 +94,14 @@ def _check_inputs(
     ):
         raise InvalidInputError(
             f"the number of samples must be a positive integer, got {samples!r}"
+        )
+    if (
+        isinstance(polish_cells, bool)
+        or not isinstance(polish_cells, (int, np.integer))
+        or polish_cells < 0
+    ):
+        raise InvalidInputError(
+            f"the number of cells to polish must be a whole number >= 0, got {polish_cells!r}"
         )
 
 
@@ -126,6 +141,7 @@ def fault_tolerance_map(
     threshold: float = DEFAULT_THRESHOLD,
     max_cells: int = DEFAULT_MAX_CELLS,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
+    polish_cells: int = DEFAULT_POLISH_CELLS,
     executor: Any = None,
     progress: ProgressCallback | None = None,
 ) -> WorkMap:
@@ -149,9 +165,11 @@ def fault_tolerance_map(
         threshold: Value (unitless) a cell must exceed to count in ``above_threshold``.
         max_cells: Refuse regions with more cells.
         max_subsets: Cap on ``C(n, failures)``.
+        polish_cells: The local search (SLSQP) polishes this many cells after the climb: every
+            cell of a map with no more, else the best ones.
         executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
         progress: Called as ``progress(stage, done, total)`` with stage ``"samples"`` (poses),
-            ``"cells"`` or ``"restarts"`` (cells).
+            ``"climb"``, ``"cells"`` or ``"restarts"`` (cells).
 
     Returns:
         The :class:`WorkMap` (possibly empty: :attr:`WorkMap.empty`).
@@ -164,7 +182,7 @@ def fault_tolerance_map(
     from ftarm.measures import fault_tolerance
 
     started = time.perf_counter()
-    _check_inputs(objective, cell_size, tolerance, threshold, samples)
+    _check_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
     pairs = check_region(region)
     rpy = check_orientation(orientation)
     shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
@@ -228,31 +246,47 @@ def fault_tolerance_map(
 
     _run(executor, sample_chunk, setup, plan, lambda i, part: best.merge(part), sampled)
 
-    # Stage 2: refine every sampled cell and every empty cell next to one.
-    result = _Cells(grid.count, arm.n)
+    # Stage 2: every sampled cell, and every empty cell next to one, climbs.
     top = best.scores[:, 0]
     sampled_cells = np.isfinite(top)
+    near_sampled = {
+        empty
+        for empty in np.flatnonzero(~sampled_cells).tolist()
+        if any(sampled_cells[c] for c in grid.neighbours(empty))
+    }
+    cells = sorted(set(np.flatnonzero(sampled_cells).tolist()) | near_sampled)
+    climbs = _Climbs(grid.count, arm.n)
+    _climb(executor, setup, best, cells, climbs, progress)
+    result = _Cells(grid.count, arm.n)
+    usable = np.flatnonzero(climbs.scores >= 0)
+    result.merge(usable, measured(setup, arm, climbs.q[usable], climbs.converged[usable]))
+    # Stage 3: the local search polishes the best cells (every cell of a small map) from
+    # their climbed pose and their best samples, then restarts them from better neighbours.
+    reached = set(np.flatnonzero(np.isfinite(climbs.scores)).tolist())
+    polish = _polish_cells(sorted(set(cells) | reached), climbs.scores, polish_cells)
+    seeds = _Best(grid.count, arm.n)
+    seeds.merge(_as_samples(best, climbs, polish))
     starts: dict[int, list[NDArray[np.float64]]] = {}
-    for empty in np.flatnonzero(~sampled_cells).tolist():
-        near = [c for c in grid.neighbours(empty) if sampled_cells[c]]
-        if near:
-            starts[empty] = [best.q[max(near, key=lambda c: (top[c], -c)), 0]]
-    cells = sorted(set(np.flatnonzero(sampled_cells).tolist()) | set(starts))
-    _refine(executor, setup, best, cells, starts, result, "cells", progress)
-
+    for cell in polish:
+        if not np.isfinite(seeds.scores[cell, 0]):
+            near = [c for c in grid.neighbours(cell) if np.isfinite(seeds.scores[c, 0])]
+            if near:
+                starts[cell] = [seeds.q[max(near, key=lambda c: (seeds.scores[c, 0], -c)), 0]]
+    _refine(executor, setup, seeds, polish, starts, result, "cells", progress)
     # Restart passes: from a neighbour's refined pose where the neighbour ended better, then
     # again around the cells that improved, up to RESTART_PASSES times.
     none = _Best(grid.count, arm.n)
     changed = np.ones(grid.count, bool)
+    in_polish = np.zeros(grid.count, bool)
+    in_polish[polish] = True
     for _ in range(RESTART_PASSES):
-        restarts = _restarts(grid, result, changed)
+        restarts = _restarts(grid, result, changed, in_polish)
         if not restarts:
             break
         before = result.value.copy()
         _refine(executor, setup, none, sorted(restarts), restarts, result, "restarts", progress)
         changed = ~(before == result.value)  # new or better (NaN != NaN: newly reachable)
         changed &= result.reachable
-
     return WorkMap(
         info=arm.info(),
         grid=grid,
@@ -279,12 +313,13 @@ def fault_tolerance_map(
 
 
 def _restarts(
-    grid: Grid, result: _Cells, changed: NDArray[np.bool_]
+    grid: Grid, result: _Cells, changed: NDArray[np.bool_], among: NDArray[np.bool_]
 ) -> dict[int, list[NDArray[np.float64]]]:
-    """Cells to restart, each from its best neighbour's pose, where that neighbour changed in
-    the last pass and ended better by more than :data:`RESTART_GAIN` of its value."""
+    """Cells (``among`` those polished) to restart, each from its best neighbour's pose,
+    where that neighbour changed in the last pass and ended better by more than
+    :data:`RESTART_GAIN` of its value."""
     out: dict[int, list[NDArray[np.float64]]] = {}
-    for cell in range(grid.count):
+    for cell in np.flatnonzero(among).tolist():
         near = [c for c in grid.neighbours(cell) if result.reachable[c]]
         if not near:
             continue
@@ -293,6 +328,50 @@ def _restarts(
         if changed[pick] and result.value[pick] > own + RESTART_GAIN * abs(result.value[pick]):
             out[cell] = [result.q[pick]]
     return out
+
+
+def _climb(
+    executor: Any,
+    setup: MapSetup,
+    best: _Best,
+    cells: list[int],
+    climbs: _Climbs,
+    progress: ProgressCallback | None,
+) -> None:
+    """Stage 2: the climb of ``cells``, in chunks of :data:`CLIMB_CHUNK` cells, from their
+    best samples; merged into ``climbs``."""
+    tasks = []
+    for i, a in enumerate(range(0, len(cells), CLIMB_CHUNK)):
+        chunk = np.array(cells[a : a + CLIMB_CHUNK], dtype=np.int64)
+        tasks.append(ClimbTask(i, chunk, best.q[chunk], best.scores[chunk]))
+    done = [0]
+
+    def climbed(i: int) -> None:
+        done[0] += len(tasks[i].cells)
+        if progress is not None:
+            progress("climb", done[0], len(cells))
+
+    if progress is not None:
+        progress("climb", 0, len(cells))
+    _run(executor, climb_chunk, setup, tasks, lambda i, part: climbs.merge(part), climbed)
+
+
+def _polish_cells(cells: list[int], scores: NDArray[np.float64], count: int) -> list[int]:
+    """The cells the local search polishes: all of ``cells`` when there are at most
+    ``count``, else the ``count`` best climbed ones (ties: the lower cell), ascending."""
+    if len(cells) <= count:
+        return list(cells)
+    ranked = sorted(cells, key=lambda c: (-scores[c], c))
+    return sorted(ranked[:count])
+
+
+def _as_samples(best: _Best, climbs: _Climbs, cells: list[int]) -> CellSamples:
+    """The seeds of the polished cells: each cell's climbed pose beside its best samples
+    (usable or not: the local search may still pull one into the cube)."""
+    c = np.array(cells, dtype=np.int64)
+    scores = np.concatenate((climbs.scores[c, None], best.scores[c]), axis=1)
+    q = np.concatenate((climbs.q[c, None], best.q[c]), axis=1)
+    return CellSamples(c, scores, q)
 
 
 def _refine(

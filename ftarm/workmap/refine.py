@@ -201,6 +201,34 @@ def _record(
     out.converged[r] = best[2]
 
 
+def measured(
+    setup: MapSetup, arm: Arm, Q: NDArray[np.float64], converged: NDArray[np.bool_]
+) -> CellResults:
+    """The results of usable poses ``Q (c, n)`` [rad or m] (one per cell), measured at once
+    with the compiled kernels."""
+    from ftarm.measures import fault_tolerance
+    from ftarm.objectives import get_objective
+
+    out = _no_results(len(Q), arm.n)
+    if len(Q) == 0:
+        return out
+    ft = fault_tolerance(
+        arm.jacobians(Q, method="compiled"),
+        setup.failures,
+        max_subsets=setup.max_subsets,
+        method="compiled",
+    )
+    values = get_objective(setup.objective, setup.failures).values(ft)
+    out.reachable[:] = True
+    out.q[:] = Q
+    out.value[:] = np.min(values, axis=-1)
+    out.worst_case[:] = ft.worst_case
+    out.index[:] = ft.index
+    out.critical[:] = np.argmin(values, axis=-1)
+    out.converged[:] = converged
+    return out
+
+
 class _Cells:
     """The per-cell results, improved pass by pass."""
 

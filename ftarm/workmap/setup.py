@@ -14,6 +14,7 @@ from ftarm.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.defaults import (  # noqa: F401  (re-exported by ftarm.workmap)
     DEFAULT_CELL_SIZE,
     DEFAULT_MAX_CELLS,
+    DEFAULT_POLISH_CELLS,
     DEFAULT_TOLERANCE,
 )
 from ftarm.workmap.grid import Grid
