@@ -110,13 +110,14 @@ def climb_chunk(setup: MapSetup, task: ClimbTask) -> Climbed:
         keep = np.flatnonzero(where >= 0)
         gained = np.zeros(c, bool)
         if keep.size:
-            s = pose_scores(arm, setup, Q[keep], R[keep])
-            cells, values, poses = _best_per_cell(where[keep], s, Q[keep])
-            r = np.minimum(np.searchsorted(task.cells, cells), c - 1)
-            mine = task.cells[r] == cells
-            for i in np.flatnonzero(mine & (values > score[r])):
+            scored = pose_scores(arm, setup, Q[keep], R[keep])
+            cells, values, poses = _best_per_cell(where[keep], scored, Q[keep])
+            rows = np.minimum(np.searchsorted(task.cells, cells), c - 1)
+            mine = task.cells[rows] == cells
+            for i in np.flatnonzero(mine & (values > score[rows])):
                 if active.passes(poses[i]):
-                    score[r[i]], q[r[i]], gained[r[i]] = values[i], poses[i], True
+                    row = rows[i]
+                    score[row], q[row], gained[row] = values[i], poses[i], True
             for i in np.flatnonzero(~mine):
                 cell = int(cells[i])
                 if values[i] > outside.get(cell, (-np.inf,))[0] and active.passes(poses[i]):
