@@ -1,6 +1,6 @@
 """Benchmark of the workspace map (issue 11's numbers), side by side in one run.
 
-Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain]
+Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain] [--skip-climb]
 
 1. The Panda's position-task map at 5 cm cells over its whole reach (the default region:
    the box around the tip positions of sampled poses), ``--no-collisions --limit-margin 0``:
@@ -10,6 +10,9 @@ Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain]
    block of 5 cm cells, against ``fault_tolerance_map`` of the same block. Bar: at least 20
    times faster at an equal or better median value. The map runs twice (best time kept),
    before and after the plain runs.
+3. What the polish adds to the climb: the done-when block (``0.3:0.6,-0.15:0.15,0.2:0.5``,
+   216 cells of 5 cm) mapped with the climb alone (``polish_cells=0``) and with every cell
+   polished (the default for a map this small): the gap per cell and the times.
 
 The machine is shared: CPU seconds (``time.process_time``, all threads) are reported beside
 wall seconds, and the ratios are what the bars are about.
@@ -29,6 +32,9 @@ from ftarm.workmap import fault_tolerance_map
 
 #: The block of the side-by-side comparison: 3 x 3 x 3 cells of 5 cm in front of the Panda.
 BLOCK = [(0.35, 0.5), (-0.075, 0.075), (0.3, 0.45)]
+
+#: The issue's done-when block: 6 x 6 x 6 cells of 5 cm.
+DONE_WHEN = [(0.3, 0.6), (-0.15, 0.15), (0.2, 0.5)]
 
 
 def _timed(func, *args, **kwargs):  # type: ignore[no-untyped-def]
@@ -52,6 +58,9 @@ def main() -> int:
     parser.add_argument("--workers", type=int, help="Run the map's chunks on N local workers.")
     parser.add_argument("--skip-whole", action="store_true", help="Skip the whole-reach map.")
     parser.add_argument("--skip-plain", action="store_true", help="Skip the plain-way runs.")
+    parser.add_argument(
+        "--skip-climb", action="store_true", help="Skip the climb-against-polish comparison."
+    )
     args = parser.parse_args()
     arm = ftarm.load_arm("panda", task="position")
     ok = True
@@ -116,6 +125,28 @@ def main() -> int:
             f"(bar: >= 20x at an equal or better median) {'PASS' if passed else 'FAIL'}"
         )
         ok &= passed
+    if not args.skip_climb:
+        climbed, t_climb, _ = _timed(
+            fault_tolerance_map,
+            arm,
+            region=DONE_WHEN,
+            constraints=UNCONSTRAINED,
+            polish_cells=0,
+            executor=executor,
+        )
+        polished, t_polish, _ = _timed(
+            fault_tolerance_map, arm, region=DONE_WHEN, constraints=UNCONSTRAINED, executor=executor
+        )
+        r = polished.reachable & climbed.reachable
+        gap = 100 * (polished.value[r] - climbed.value[r]) / polished.value[r]
+        print(
+            f"3. the done-when block, {polished.grid.count} cells ({int(np.sum(r))} reachable): "
+            f"climb alone {t_climb:.2f} s, median {np.median(climbed.value[r]):.6f}; climb and "
+            f"polish {t_polish:.2f} s, median {np.median(polished.value[r]):.6f}\n"
+            f"   polish over climb per cell: median {np.median(gap):+.3f} %, largest "
+            f"{np.max(gap):+.3f} %; cells the polish left unchanged: {int(np.sum(gap == 0))}; "
+            f"within 0.1 %: {int(np.sum(gap <= 0.1))}"
+        )
     if executor is not None:
         executor.close()
     return 0 if ok else 1

@@ -9,8 +9,8 @@ In one process, side by side and interleaved (best of ``--rounds`` for each):
 - the atlas of a few registry arms (one chunk per arm and task);
 - the Panda's position-task map of a block (``--map-region`` in cubes of ``--map-cell``, no
   collisions, no limit margins, ``--map-samples`` Sobol poses): its sampling stage (chunks
-  of 65,536 poses) and its refinement (chunks of 32 cells: the first pass and the restart
-  passes);
+  of 65,536 poses), its climb (chunks of 2,048 cells) and its refinement (chunks of 32
+  cells: the first pass and the restart passes);
 - reach over that map: the first ``--targets`` reachable cells of the embedded map, the map's
   poses as first guesses, every joint locked on the default grid of angles over its limits
   (chunks of 32 targets);
@@ -494,7 +494,12 @@ def _rows(
         f"map, {work.grid.count} cells of {args.map_cell * 100:g} cm, {args.map_samples:,} samples"
     )
     rows: Rows = [(title, times, whole)]
-    for name, what in (("sample_chunk", "sampling"), ("refine_chunk", "refinement")):
+    stages_of_map = (
+        ("sample_chunk", "sampling"),
+        ("climb_chunk", "climb"),
+        ("refine_chunk", "refinement"),
+    )
+    for name, what in stages_of_map:
         stage_times = {label: stages[label][name].seconds for label in times}
         rows.append((f"map: {what} stage", stage_times, partial(_one_stage, stages, name)))
     return rows

@@ -2535,7 +2535,11 @@ MAP_INPUTS: list[Case] = [
         "map --region 3:3.1,3:3.1,3:3.1 (out of reach: the map is empty, nothing written)",
         (*MAP_PANDA, "--region", "3:3.1,3:3.1,3:3.1", "--samples", "4096", "--out", "{out}"),
         ("the map is empty",),
-        progress=("panda: sampling poses", "panda: refining cells"),
+        progress=(
+            "panda: sampling poses",
+            "panda: climbing in every cell",
+            "panda: polishing cells",
+        ),
     ),
 ]
 

@@ -7,18 +7,26 @@ with collisions, clear of the arm itself and its cell), and what is the best val
 objective (worst case or index) over every pose that puts the tip there: over the whole
 self-motion and, unless an orientation is held, every tool orientation.
 
-Two stages:
+Three stages:
 
 1. **Sampling** (compiled kernels): scrambled Sobol poses within the (narrowed) joint limits,
    their tips' cells and the objective, keeping the :data:`KEEP` best poses of each cell.
-2. **Refinement**: for each cell with samples, and each empty cell next to one, the local
-   stage of the pose search (:func:`ftarm.optimize._local`: the epigraph SLSQP with analytic
-   gradients, the clearance constraints) with the tip kept inside the cube
-   (:class:`ftarm.optimize.TipBox`), started from each of the cell's best samples (an empty
-   cell: from its best neighbour's). Restart passes start each cell again from a neighbour's
-   refined pose where that neighbour ended better, around the cells the last pass improved.
+2. **Climb** (:mod:`ftarm.workmap.climb`, compiled kernels): every sampled cell, and every
+   empty cell next to one, climbs from its best usable sample by batched random steps, all
+   the cells of a chunk at once, each candidate counted in the cube its tip lands in.
+3. **Polish**: the ``polish_cells`` best cells (every cell of a smaller map) go through the
+   local stage of the pose search (:func:`ftarm.optimize._local`: the epigraph SLSQP with
+   analytic gradients, the clearance constraints) with the tip kept inside the cube
+   (:class:`ftarm.optimize.TipBox`), started from the climbed pose and each of the cell's best
+   samples (an empty cell: from its best neighbour's). Restart passes start these cells again
+   from a neighbour's pose where that neighbour ended better, around the cells the last pass
+   improved.
 
-Both stages run in chunks (of Sobol points, of cells) through :mod:`ftarm.executor`; each
+SLSQP costs milliseconds of Python per cell, the climb microseconds per candidate: a map of
+the whole reach (tens of thousands of cells) climbs everywhere and polishes where the best
+values are.
+
+The stages run in chunks (of Sobol points, of cells) through :mod:`ftarm.executor`; each
 chunk is a pure function of its inputs and the results merge in chunk order, so the map is
 the same in this process or on a Dask cluster.
 """
@@ -247,46 +255,16 @@ def fault_tolerance_map(
     _run(executor, sample_chunk, setup, plan, lambda i, part: best.merge(part), sampled)
 
     # Stage 2: every sampled cell, and every empty cell next to one, climbs.
-    top = best.scores[:, 0]
-    sampled_cells = np.isfinite(top)
-    near_sampled = {
-        empty
-        for empty in np.flatnonzero(~sampled_cells).tolist()
-        if any(sampled_cells[c] for c in grid.neighbours(empty))
-    }
-    cells = sorted(set(np.flatnonzero(sampled_cells).tolist()) | near_sampled)
+    cells = _cells_to_climb(grid, best)
     climbs = _Climbs(grid.count, arm.n)
     _climb(executor, setup, best, cells, climbs, progress)
     result = _Cells(grid.count, arm.n)
     usable = np.flatnonzero(climbs.scores >= 0)
     result.merge(usable, measured(setup, arm, climbs.q[usable], climbs.converged[usable]))
-    # Stage 3: the local search polishes the best cells (every cell of a small map) from
-    # their climbed pose and their best samples, then restarts them from better neighbours.
+    # Stage 3: the local search polishes the best cells (every cell of a small map).
     reached = set(np.flatnonzero(np.isfinite(climbs.scores)).tolist())
     polish = _polish_cells(sorted(set(cells) | reached), climbs.scores, polish_cells)
-    seeds = _Best(grid.count, arm.n)
-    seeds.merge(_as_samples(best, climbs, polish))
-    starts: dict[int, list[NDArray[np.float64]]] = {}
-    for cell in polish:
-        if not np.isfinite(seeds.scores[cell, 0]):
-            near = [c for c in grid.neighbours(cell) if np.isfinite(seeds.scores[c, 0])]
-            if near:
-                starts[cell] = [seeds.q[max(near, key=lambda c: (seeds.scores[c, 0], -c)), 0]]
-    _refine(executor, setup, seeds, polish, starts, result, "cells", progress)
-    # Restart passes: from a neighbour's refined pose where the neighbour ended better, then
-    # again around the cells that improved, up to RESTART_PASSES times.
-    none = _Best(grid.count, arm.n)
-    changed = np.ones(grid.count, bool)
-    in_polish = np.zeros(grid.count, bool)
-    in_polish[polish] = True
-    for _ in range(RESTART_PASSES):
-        restarts = _restarts(grid, result, changed, in_polish)
-        if not restarts:
-            break
-        before = result.value.copy()
-        _refine(executor, setup, none, sorted(restarts), restarts, result, "restarts", progress)
-        changed = ~(before == result.value)  # new or better (NaN != NaN: newly reachable)
-        changed &= result.reachable
+    _polish(executor, setup, _seeds(grid, best, climbs, polish), polish, result, progress)
     return WorkMap(
         info=arm.info(),
         grid=grid,
@@ -310,6 +288,61 @@ def fault_tolerance_map(
         constraints=_describe(active),
         structure=structural_check(arm),
     )
+
+
+def _cells_to_climb(grid: Grid, best: _Best) -> list[int]:
+    """Every cell with samples and every empty cell next to one, ascending."""
+    sampled = np.isfinite(best.scores[:, 0])
+    near = {
+        empty
+        for empty in np.flatnonzero(~sampled).tolist()
+        if any(sampled[c] for c in grid.neighbours(empty))
+    }
+    return sorted(set(np.flatnonzero(sampled).tolist()) | near)
+
+
+def _seeds(
+    grid: Grid, best: _Best, climbs: _Climbs, polish: list[int]
+) -> tuple[_Best, dict[int, list[NDArray[np.float64]]]]:
+    """The polish's seeds: each cell's climbed pose beside its best samples, and for a cell
+    with neither, its best neighbour's."""
+    seeds = _Best(grid.count, best.q.shape[2])
+    seeds.merge(_as_samples(best, climbs, polish))
+    starts: dict[int, list[NDArray[np.float64]]] = {}
+    for cell in polish:
+        if not np.isfinite(seeds.scores[cell, 0]):
+            near = [c for c in grid.neighbours(cell) if np.isfinite(seeds.scores[c, 0])]
+            if near:
+                starts[cell] = [seeds.q[max(near, key=lambda c: (seeds.scores[c, 0], -c)), 0]]
+    return seeds, starts
+
+
+def _polish(
+    executor: Any,
+    setup: MapSetup,
+    seeded: tuple[_Best, dict[int, list[NDArray[np.float64]]]],
+    polish: list[int],
+    result: _Cells,
+    progress: ProgressCallback | None,
+) -> None:
+    """Stage 3: SLSQP in the ``polish`` cells from their seeds, then restart passes: from a
+    neighbour's pose where the neighbour ended better, then again around the cells that
+    improved, up to :data:`RESTART_PASSES` times."""
+    grid = setup.grid
+    seeds, starts = seeded
+    _refine(executor, setup, seeds, polish, starts, result, "cells", progress)
+    none = _Best(grid.count, seeds.q.shape[2])
+    changed = np.ones(grid.count, bool)
+    among = np.zeros(grid.count, bool)
+    among[polish] = True
+    for _ in range(RESTART_PASSES):
+        restarts = _restarts(grid, result, changed, among)
+        if not restarts:
+            break
+        before = result.value.copy()
+        _refine(executor, setup, none, sorted(restarts), restarts, result, "restarts", progress)
+        changed = ~(before == result.value)  # new or better (NaN != NaN: newly reachable)
+        changed &= result.reachable
 
 
 def _restarts(

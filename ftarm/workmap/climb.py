@@ -32,7 +32,7 @@ CANDIDATES = 16
 #: cell has converged (and stops proposing).
 STEP_START = 0.05
 STEP_MAX = 0.2
-STEP_CONVERGED = 2e-3
+STEP_CONVERGED = 1e-4
 
 #: Step factors after a generation that improved a cell, and after one that did not.
 STEP_GAIN = 1.5
