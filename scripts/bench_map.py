@@ -43,14 +43,16 @@ def _timed(func, *args, **kwargs):  # type: ignore[no-untyped-def]
     return out, time.perf_counter() - wall, time.process_time() - cpu
 
 
-def _stages() -> tuple[dict[str, float], object]:
+def _stages() -> tuple[dict[str, float], dict[str, int], object]:
     marks: dict[str, float] = {}
+    totals: dict[str, int] = {}
     t0 = time.perf_counter()
 
     def progress(stage: str, done: int, total: int) -> None:
         marks.setdefault(stage, time.perf_counter() - t0)
+        totals[stage] = max(totals.get(stage, 0), total)
 
-    return marks, progress
+    return marks, totals, progress
 
 
 def main() -> int:
@@ -72,7 +74,7 @@ def main() -> int:
     fault_tolerance_map(arm, region=BLOCK, constraints=UNCONSTRAINED, samples=4096)  # warm up
 
     if not args.skip_whole:
-        marks, progress = _stages()
+        marks, totals, progress = _stages()
         whole, wall, cpu = _timed(
             fault_tolerance_map,
             arm,
@@ -82,7 +84,7 @@ def main() -> int:
             progress=progress,
         )
         d = whole.to_dict()
-        stages = ", ".join(f"{k} from {v:.1f} s" for k, v in marks.items())
+        stages = ", ".join(f"{k} ({totals[k]}) from {v:.1f} s" for k, v in marks.items())
         print(
             f"1. panda position map, 5 cm, whole reach {d['region']}: {d['cells']} cells, "
             f"{d['reachable_cells']} reachable ({d['converged_cells']} converged), "

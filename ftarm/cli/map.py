@@ -355,8 +355,8 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
         f"{p['failures']} failure(s), {held}",
         f"region {_region_text(p['region'])} m in {p['cells']} cells of {p['cell_size']:g} m "
         f"({' x '.join(str(s) for s in p['shape'])})",
-        f"reachable: {p['reachable_cells']} cells ({100 * p['reachable_share']:.1f} %); local "
-        f"search converged in {p['converged_cells']}",
+        f"reachable: {p['reachable_cells']} cells ({100 * p['reachable_share']:.1f} %); the "
+        f"search (SLSQP or the climb) converged in {p['converged_cells']}",
     ]
     b = p["best"]
     x, y, z = b["centre"]

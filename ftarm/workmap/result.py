@@ -42,7 +42,8 @@ class WorkMap:
         worst_case: Its worst case (unitless).
         index: Its index (unitless).
         critical: Index into ``subsets`` of the critical subset.
-        converged: Whether the local search that gave ``q`` converged.
+        converged: Whether the search that gave ``q`` converged (SLSQP ended with status 0,
+            or the climb's step shrank below its threshold).
         samples: Poses sampled in the first stage.
         seed: Seed of the Sobol scrambling.
         seconds: Wall time [s].
