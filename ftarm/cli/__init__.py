@@ -12,11 +12,9 @@ This module holds the group and :func:`main`; the commands live one family per m
 
 from __future__ import annotations
 
-import contextlib
 import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 
 import click
 
@@ -37,6 +35,7 @@ from ftarm.cli.plan import plan_cmd
 from ftarm.cli.reach import reach_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
+from ftarm.cli.stops import Terminated, raise_if_stopped, stopping_signals
 from ftarm.cli.synthesize import synthesize_cmd
 from ftarm.exceptions import FtarmError, OutsideLimitsError
 
@@ -82,42 +81,6 @@ for _command in (
     synthesize_cmd,
 ):
     cli.add_command(_command)
-
-
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP arrived; raised so that every cleanup runs (not an ``Exception``)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _terminate(signum: int, frame: object) -> None:
-    raise Terminated(signum)
-
-
-@contextlib.contextmanager
-def _stopping_signals() -> Iterator[None]:
-    """Turn SIGTERM and SIGHUP into :class:`Terminated` for the run (main thread only).
-
-    Python's default for them ends the process at once, with no ``finally``: a half-written
-    temporary file stays and a live meshcat server is orphaned. A signal the caller set to be
-    ignored (``nohup``) stays ignored.
-    """
-    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {}
-    for name in names:
-        signum = getattr(signal, name)
-        if signal.getsignal(signum) is signal.SIG_DFL:
-            previous[signum] = signal.signal(signum, _terminate)
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
 
 
 #: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
@@ -201,8 +164,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from ftarm.files import output_batch  # not at import: --help loads nothing heavy
 
-        with _stopping_signals(), output_batch():
+        with stopping_signals(), output_batch():
             result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
+            raise_if_stopped()  # a stop that some code swallowed: publish nothing
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
     except (click.exceptions.Abort, KeyboardInterrupt):

@@ -261,8 +261,29 @@ def compile_kernels_once() -> None:
     click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 
+class _Bar:
+    """A progress bar on stderr whose every update first checks for a swallowed stop signal
+    (:func:`ftarm.cli.stops.raise_if_stopped`): a stopped run ends at its next chunk."""
+
+    def __init__(self, total: int, label: str) -> None:
+        self._bar = click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+
+    def __enter__(self) -> _Bar:
+        self._bar.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self._bar.__exit__(*exc)
+
+    def update(self, steps: int) -> None:
+        from ftarm.cli.stops import raise_if_stopped
+
+        raise_if_stopped()
+        self._bar.update(steps)
+
+
 def _progress(total: int, label: str) -> Any:
-    return click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+    return _Bar(total, label)
 
 
 def search_options(func: Any) -> Any:
