@@ -77,6 +77,24 @@ def test_a_stop_swallowed_after_the_last_chunk_publishes_nothing(
     assert not (tmp_path / "new").exists()  # the CSV and the figure were written, then removed
 
 
+def test_a_swallowed_ctrl_c_is_an_interrupt(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real = ftarm.plots.workspace_figure
+
+    def swallowing(*args: Any, **kwargs: Any) -> Any:
+        with contextlib.suppress(BaseException):
+            signal.raise_signal(signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ftarm.plots, "workspace_figure", swallowing)
+    status, err = _audit(tmp_path, capsys)
+    assert status == 128 + signal.SIGINT
+    assert err[-1] == "ftarm: error: interrupted"
+    assert not (tmp_path / "new").exists()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
 def test_the_record_lasts_one_run_only() -> None:
     with stopping_signals(), pytest.raises(Terminated):
         signal.raise_signal(signal.SIGTERM)

@@ -1,5 +1,5 @@
-"""Stop signals for a command-line run: SIGTERM and SIGHUP raise :class:`Terminated`, and a
-stop that some code swallowed still stops the run.
+"""Stop signals for a command-line run: SIGTERM and SIGHUP raise :class:`Terminated` (SIGINT
+stays ``KeyboardInterrupt``), and a stop that some code swallowed still stops the run.
 
 Python's default for SIGTERM and SIGHUP ends the process at once, with no ``finally``: a
 half-written temporary file stays and a live meshcat server is orphaned. So the run turns
@@ -32,28 +32,34 @@ class Terminated(BaseException):
 _RECEIVED: list[int] = []
 
 
+def _stop(signum: int) -> BaseException:
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
 def _terminate(signum: int, frame: object) -> None:
     _RECEIVED.append(signum)
-    raise Terminated(signum)
+    raise _stop(signum)
 
 
 def raise_if_stopped() -> None:
-    """Raise :class:`Terminated` for the first stop signal of the run, if one arrived.
+    """Raise the first stop signal of the run again, if one arrived.
 
     Raises:
-        Terminated: if SIGTERM or SIGHUP arrived during the run.
+        KeyboardInterrupt: if SIGINT (Ctrl-C) came first.
+        Terminated: if SIGTERM or SIGHUP came first.
     """
     if _RECEIVED:
-        raise Terminated(_RECEIVED[0])
+        raise _stop(_RECEIVED[0])
 
 
 @contextlib.contextmanager
 def stopping_signals() -> Iterator[None]:
-    """Turn SIGTERM and SIGHUP into :class:`Terminated` for the run (main thread only).
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` for the run, and record them and
+    SIGINT (main thread only).
 
-    A signal the caller set to be ignored (``nohup``) stays ignored.
+    A signal the caller set to be ignored (``nohup``) or handled its own way stays so.
     """
-    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -61,7 +67,8 @@ def stopping_signals() -> Iterator[None]:
     previous = {}
     for name in names:
         signum = getattr(signal, name)
-        if signal.getsignal(signum) is signal.SIG_DFL:
+        default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+        if signal.getsignal(signum) is default:
             previous[signum] = signal.signal(signum, _terminate)
     try:
         yield
