@@ -1,6 +1,7 @@
 """Benchmark of the workspace map (issue 11's numbers), side by side in one run.
 
 Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain] [--skip-climb]
+                                 [--climb-cost]
 
 1. The Panda's position-task map at 5 cm cells over its whole reach (the default region:
    the box around the tip positions of sampled poses), ``--no-collisions --limit-margin 0``:
@@ -13,6 +14,8 @@ Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain] [--
 3. What the polish adds to the climb: the done-when block (``0.3:0.6,-0.15:0.15,0.2:0.5``,
    216 cells of 5 cm) mapped with the climb alone (``polish_cells=0``) and with every cell
    polished (the default for a map this small): the gap per cell and the times.
+4. With ``--climb-cost`` (for docs/scaling.md): the climb's cost per cube and its bytes, from
+   one chunk in four of the whole-reach map's climb, each timed on its own in this process.
 
 The machine is shared: CPU seconds (``time.process_time``, all threads) are reported beside
 wall seconds, and the ratios are what the bars are about.
@@ -62,6 +65,9 @@ def main() -> int:
     parser.add_argument("--skip-plain", action="store_true", help="Skip the plain-way runs.")
     parser.add_argument(
         "--skip-climb", action="store_true", help="Skip the climb-against-polish comparison."
+    )
+    parser.add_argument(
+        "--climb-cost", action="store_true", help="Time one climb chunk in four of the map."
     )
     args = parser.parse_args()
     arm = ftarm.load_arm("panda", task="position")
@@ -149,9 +155,56 @@ def main() -> int:
             f"{np.max(gap):+.3f} %; cells the polish left unchanged: {int(np.sum(gap == 0))}; "
             f"within 0.1 %: {int(np.sum(gap <= 0.1))}"
         )
+    if args.climb_cost:
+        _climb_cost(arm)
     if executor is not None:
         executor.close()
     return 0 if ok else 1
+
+
+def _climb_cost(arm: ftarm.Arm) -> None:
+    """Time one climb chunk in four of the whole-reach map, each alone, with its bytes."""
+    import pickle
+
+    import ftarm.workmap as workmap
+    from ftarm.workmap.climb import CLIMB_CHUNK, ClimbTask, climb_chunk
+
+    caught: dict[str, object] = {}
+
+    class _Stop(Exception):
+        pass
+
+    def catch(executor, setup, best, cells, climbs, progress):  # type: ignore[no-untyped-def]
+        caught.update(setup=setup, best=best, cells=cells)
+        raise _Stop
+
+    real = workmap._climb
+    workmap._climb = catch
+    try:
+        fault_tolerance_map(arm, cell_size=0.05, constraints=UNCONSTRAINED)
+    except _Stop:
+        pass
+    finally:
+        workmap._climb = real
+    setup, best, cells = caught["setup"], caught["best"], caught["cells"]
+    cpu = wall = 0.0
+    cubes = task_bytes = result_bytes = timed = 0
+    plan = range(0, len(cells), CLIMB_CHUNK)  # type: ignore[arg-type]
+    for i, a in enumerate(plan):
+        if i % 4:
+            continue
+        chunk = np.array(cells[a : a + CLIMB_CHUNK], dtype=np.int64)  # type: ignore[index]
+        task = ClimbTask(i, chunk, best.q[chunk], best.scores[chunk])  # type: ignore[attr-defined]
+        part, w, c = _timed(climb_chunk, setup, task)
+        cpu, wall, cubes, timed = cpu + c, wall + w, cubes + len(chunk), timed + 1
+        task_bytes += len(pickle.dumps(task))
+        result_bytes += len(pickle.dumps(part))
+    print(
+        f"4. the climb of the whole reach: {timed} of its {len(plan)} chunks, {cubes} cubes: "
+        f"{1e3 * cpu / cubes:.2f} ms CPU per cube ({1e3 * wall / cubes:.2f} ms wall), "
+        f"{cpu / cubes * CLIMB_CHUNK:.2f} s CPU per chunk of {CLIMB_CHUNK}; task "
+        f"{task_bytes / cubes:.0f} B per cube, result {result_bytes / cubes:.0f} B per cube"
+    )
 
 
 if __name__ == "__main__":

@@ -166,7 +166,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         with stopping_signals(), output_batch():
             result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
-            raise_if_stopped()  # a stop that some code swallowed: publish nothing
+            if not isinstance(result, int) or result == 0:  # not a stop the command handled
+                raise_if_stopped()  # a stop that some code swallowed: publish nothing
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
     except (click.exceptions.Abort, KeyboardInterrupt):
