@@ -120,4 +120,4 @@ def test_the_command_line_refuses_a_negative_polish(
     )
     assert status == 2, err
     assert_one_line_error(err.splitlines()[-1])
-    assert "cells to polish" in err and not out.exists()
+    assert "--polish, the number of cells to polish, must be" in err and not out.exists()

@@ -90,6 +90,7 @@ PARAMETER_FLAGS = {
     "max_joints": "--max-joints",
     "max_samples": "--max-samples",
     "max_subsets": "--max-subsets",
+    "polish_cells": "--polish",
     "samples": "--samples",
     "target": "--target",
     "task": "--task",

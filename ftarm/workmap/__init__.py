@@ -109,7 +109,9 @@ def _check_inputs(
         or polish_cells < 0
     ):
         raise InvalidInputError(
-            f"the number of cells to polish must be a whole number >= 0, got {polish_cells!r}"
+            "`polish_cells`, the number of cells to polish, must be a whole number >= 0, "
+            f"got {polish_cells!r}",
+            parameter="polish_cells",
         )
 
 
@@ -184,7 +186,7 @@ def fault_tolerance_map(
 
     Raises:
         InvalidInputError: for a bad region, cell size, orientation, tolerance, threshold,
-            objective or number of failures.
+            objective, number of failures or of cells to polish.
         TooManyCellsError: when the region holds more than ``max_cells`` cells.
     """
     from ftarm.measures import fault_tolerance
