@@ -13,6 +13,8 @@ from typing import Any
 
 import click
 
+from ftarm.cli.stops import raise_if_stopped
+
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
@@ -276,8 +278,6 @@ class _Bar:
         self._bar.__exit__(*exc)
 
     def update(self, steps: int) -> None:
-        from ftarm.cli.stops import raise_if_stopped
-
         raise_if_stopped()
         self._bar.update(steps)
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.workmap.sampling import _tip_poses, pose_scores
+from ftarm.workmap.sampling import _tip_poses, _top, pose_scores
 from ftarm.workmap.setup import MapSetup, _prepared
 
 #: Cells per chunk of the climb.
@@ -132,8 +132,7 @@ def _best_per_cell(
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     """The best candidate of each cell (ties: the earlier one): cells ascending, their
     scores and poses."""
-    order = np.lexsort((-scores, cells))
-    first = order[np.r_[True, cells[order][1:] != cells[order][:-1]]]
+    first = _top(cells, scores, 1)
     return cells[first], scores[first], Q[first]
 
 
