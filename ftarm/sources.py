@@ -3,7 +3,9 @@
 - **URDF** (``.urdf`` and anything else): read safely by :mod:`ftarm.urdf`, then
   ``pin.buildModelFromXML``.
 - **xacro** (``.xacro``, ``.urdf.xacro``): expanded by the ``xacro`` package with the caller's
-  ``name:=value`` arguments, then checked and built as a URDF.
+  ``name:=value`` arguments, its expressions evaluated by ftarm's restricted evaluator
+  (:mod:`ftarm.xacro_expressions`: a description never runs code), then checked and built as
+  a URDF.
 - **MJCF** (MuJoCo XML): built by Pinocchio's own MJCF parser; the root body is fixed to the
   world, as for URDFs.
 
@@ -27,6 +29,7 @@ from ftarm.files import read_input
 from ftarm.meshes import check_mjcf_assets
 from ftarm.native import captured_output, native_problem
 from ftarm.urdf import _DOCTYPE, MAX_URDF_BYTES, parse_urdf, read_urdf
+from ftarm.xacro_expressions import restricted_xacro
 
 #: Description formats :func:`read_description` accepts; ``"auto"`` goes by the suffix.
 Format = Literal["auto", "urdf", "xacro", "mjcf"]
@@ -152,7 +155,11 @@ def _expand_xacro(file: Path, args: Mapping[str, str]) -> bytes:
         raise ModelError("reading xacro files needs the xacro package: pip install xacro") from None
     chatter = io.StringIO()
     try:
-        with contextlib.redirect_stderr(chatter), contextlib.redirect_stdout(chatter):
+        with (
+            restricted_xacro(),
+            contextlib.redirect_stderr(chatter),
+            contextlib.redirect_stdout(chatter),
+        ):
             doc = xacro.process_file(str(file), mappings=dict(args))
     except Exception as exc:  # xacro raises XacroException, XML and OS errors
         detail = " ".join(str(exc).split()) or type(exc).__name__

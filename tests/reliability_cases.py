@@ -1326,6 +1326,96 @@ FIRST_ROUND_CHECKS: list[Case] = [
 
 
 # --------------------------------------------------------------------------------------------
+# 0. A robot description that would run code
+# --------------------------------------------------------------------------------------------
+
+#: Where a payload that got through would leave its mark (the test checks it never appears).
+CODE_MARKER = "ftarm-code-ran"
+
+
+def _xacro_arm(expression: str) -> str:
+    """The planar 3R as xacro, its first link's length given by ``expression``."""
+    text = _robot(_planar3(), "x3").replace(
+        "<robot ", '<robot xmlns:xacro="http://www.ros.org/wiki/xacro" ', 1
+    )
+    return text.replace('xyz="0.3 0 0"', f'xyz="{expression} 0 0"', 1)
+
+
+@fixture_writer
+def _code_files(d: Path) -> dict[str, Path]:
+    fx: dict[str, Path] = {}
+    marker = d / CODE_MARKER
+    escape = (
+        "${python.vars(python.type(python.vars(python.type(xacro.load_yaml))"
+        "['_' + '_globals_' + '_']))['_' + '_get_' + '_']"
+        "(python.vars(python.type(xacro.load_yaml))['_' + '_globals_' + '_'], xacro.load_yaml)"
+        f"['os'].system('touch {marker}')}}"
+    )
+    _put(d, fx, "x_escape.urdf.xacro", _xacro_arm(escape))
+    _put(d, fx, "x_type.urdf.xacro", _xacro_arm("${python.type(1)}"))
+    _put(d, fx, "x_format.urdf.xacro", _xacro_arm("${'x'.format(1)}"))
+    _put(d, fx, "x_lambda.urdf.xacro", _xacro_arm("${(lambda: 1)()}"))
+    _put(d, fx, "x_eval.urdf.xacro", _xacro_arm("$(eval open)"))
+    _put(d, fx, "x_huge.urdf.xacro", _xacro_arm("${len('x' * 10**10)}"))
+    return fx
+
+
+def check_no_code_ran(fx: Fixtures, work: Path) -> None:
+    """No payload left its mark, and a benign xacro still loads with its arithmetic."""
+    assert not (fx.folder / CODE_MARKER).exists(), "a xacro payload ran"
+    path = work / "ok.urdf.xacro"
+    path.write_text(_xacro_arm("${0.5 * 2}"), encoding="utf-8")
+    assert ftarm.load_arm(path).n == 3
+
+
+CODE: list[Case] = [
+    Bad(
+        "xacro-escape",
+        "a xacro expression that climbs from `python.type` and `python.vars` to `os.system`",
+        ("--urdf", "{x_escape}"),
+        ("xacro cannot expand", "does not evaluate", "python.vars"),
+    ),
+    Bad(
+        "xacro-type",
+        "`${python.type(1)}`",
+        ("--urdf", "{x_type}"),
+        ("does not evaluate", "python.type"),
+    ),
+    Bad(
+        "xacro-format",
+        "`${'x'.format(1)}` (format strings reach attributes)",
+        ("--urdf", "{x_format}"),
+        ("does not evaluate", ".format"),
+    ),
+    Bad(
+        "xacro-lambda",
+        "a lambda",
+        ("--urdf", "{x_lambda}"),
+        ("does not evaluate", "lambda"),
+    ),
+    Bad(
+        "xacro-eval-builtins",
+        "`$(eval open)` (xacro evaluates `$(eval ...)` with Python's builtins)",
+        ("--urdf", "{x_eval}"),
+        ("name 'open' is not defined",),
+    ),
+    Bad(
+        "xacro-huge",
+        "`${len('x' * 10**10)}` (10 GB of string)",
+        ("--urdf", "{x_huge}"),
+        ("does not evaluate", "more than 1000000"),
+    ),
+    Check(
+        "xacro-no-code",
+        "Every payload above, run by every command",
+        "runs nothing (the file the escape would create never appears), and a xacro with "
+        "plain arithmetic still loads",
+        check_no_code_ran,
+    ),
+]
+
+
+# --------------------------------------------------------------------------------------------
 # 1. Files outside what the user named
 # --------------------------------------------------------------------------------------------
 
@@ -2769,6 +2859,19 @@ SECTIONS: tuple[Section, ...] = (
         "Behaviours that must hold, and a few runs through a real `python -m ftarm` process, "
         "which must follow the same one-line rules.",
         tuple(FIRST_ROUND_CHECKS),
+    ),
+    Section(
+        "code",
+        "0. A robot description that would run code",
+        "The `xacro` package evaluates `${...}` and `$(eval ...)` with Python's `eval`, guarded "
+        "only by a ban on names that begin with `__`. While ftarm expands a xacro file, both "
+        "are evaluated by ftarm's own evaluator (`ftarm/xacro_expressions.py`), which walks "
+        "the expression and allows literals, properties and arguments, arithmetic, "
+        "comparisons, conditionals, indexing, xacro's math and an allow-list of conversions "
+        "and string methods; attributes only of xacro's namespaces and of loaded YAML "
+        "dictionaries; results of at most a million items. Anything else is refused with one "
+        "line naming the construct.",
+        tuple(CODE),
     ),
     Section(
         "outside",
