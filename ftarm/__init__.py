@@ -1,13 +1,26 @@
 """ftarm: how well a robot arm survives a joint failure, and where it should stand to survive best.
 
-The public API. The maths (:func:`fault_tolerance`, :func:`givens_design`) works on plain
-arrays; the arm layer turns a robot and a pose into Jacobians; sweeps run through an
-executor (:func:`open_executor`: this process, or a Dask cluster). The meshcat viewer lives in
-:mod:`ftarm.viewer` and is not imported here, so the maths loads without it.
+The names below are the public API: the functions a user calls, their results, and the
+exception bases. They are imported on first use (PEP 562, one table: ``_LAZY``), so
+``import ftarm`` and ``ftarm --help`` load neither Pinocchio nor numba.
 
-Names are imported on first use (PEP 562), so ``import ftarm`` and ``ftarm --help`` do not
-load Pinocchio or numba; the imports under ``TYPE_CHECKING`` below are the same names, for
-type checkers and editors.
+The packages, named after the questions they answer (docs/development.md has the layers):
+
+- ``ftarm.measures``: what dexterity is left when joints lock, on plain arrays;
+- ``ftarm.designs``: ideal fault-tolerant designs (Givens sweeps, two failures, the nearest
+  design, the seed paper's examples);
+- ``ftarm.description``: URDF, xacro and MJCF files read safely, their meshes and SRDFs;
+- ``ftarm.arm``: the arm, a chain of joints with a task space (model, registry, IK, sampling);
+- ``ftarm.cell``: the work cell, the collision model, and what a usable pose satisfies;
+- ``ftarm.search``: the best nominal pose and its objectives;
+- ``ftarm.audit``: audits at a pose, along a trajectory, over the workspace; comparisons;
+- ``ftarm.workmap``: where to put the work, a map over the workspace;
+- ``ftarm.failure``: what is left after the failure (reach, plans, the locked URDF);
+- ``ftarm.synthesis``: real arms built from ideal designs;
+- ``ftarm.viewer``: meshcat scenes (not imported here, so the maths loads without it);
+- ``ftarm.io``, ``ftarm.cli``: files in and out, and the command line;
+- plumbing: ``ftarm.exceptions``, ``ftarm.defaults``, ``ftarm.checks``, ``ftarm.executor``
+  (this process or a Dask cluster).
 """
 
 from __future__ import annotations
@@ -15,6 +28,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from ftarm import _moved
 from ftarm._version import __version__
 from ftarm.exceptions import (
     CellError,
@@ -41,8 +55,11 @@ from ftarm.exceptions import (
 )
 
 if TYPE_CHECKING:
-    from ftarm.arm import Arm, load_arm
-    from ftarm.audit import (
+    from ftarm.arm.arm import Arm, load_arm
+    from ftarm.arm.registry import robot_names
+    from ftarm.arm.structure import Structure, structural_check
+    from ftarm.arm.tasks import TaskSpace, resolve_task
+    from ftarm.audit.audit import (
         PoseAudit,
         TrajectoryAudit,
         WorkspaceAudit,
@@ -50,71 +67,70 @@ if TYPE_CHECKING:
         audit_trajectory,
         audit_workspace,
     )
-    from ftarm.cell import Cell, load_cell
-    from ftarm.collision import Clearance
-    from ftarm.compare import Comparison, compare_with_ideal
-    from ftarm.constraints import UNCONSTRAINED, Constraints
+    from ftarm.audit.compare import Comparison, compare_with_ideal
+    from ftarm.cell.collision import Clearance
+    from ftarm.cell.constraints import UNCONSTRAINED, Constraints
+    from ftarm.cell.obstacles import Cell, load_cell
+    from ftarm.designs.givens import GivensDesign, givens_design
+    from ftarm.designs.nearest import NearestDesign, nearest_ideal_design
+    from ftarm.designs.two_failures import TwoFailureDesign, two_failure_design
     from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
-    from ftarm.givens import GivensDesign, givens_design
-    from ftarm.measures import FaultTolerance, fault_tolerance, ideal_worst_case
-    from ftarm.nearest import NearestDesign, nearest_ideal_design
-    from ftarm.optimize import PoseResult, optimize_pose
-    from ftarm.plan import PlanResult, circle_path, line_path, plan_motion
-    from ftarm.reach import ReachResult, reach_targets
-    from ftarm.registry import robot_names
-    from ftarm.structure import Structure, structural_check
-    from ftarm.synthesis import SynthesizedArm, synthesize
-    from ftarm.tasks import TaskSpace, resolve_task
-    from ftarm.two_failures import TwoFailureDesign, two_failure_design
+    from ftarm.failure.plan import PlanResult, circle_path, line_path, plan_motion
+    from ftarm.failure.reach import ReachResult, reach_targets
+    from ftarm.measures.locked import FaultTolerance, fault_tolerance, ideal_worst_case
+    from ftarm.search.optimize import PoseResult, optimize_pose
+    from ftarm.synthesis.builder import SynthesizedArm, synthesize
     from ftarm.workmap import WorkMap, fault_tolerance_map
+
+_moved.install()
 
 #: Where each lazily imported public name lives.
 _LAZY = {
-    "Arm": "ftarm.arm",
-    "load_arm": "ftarm.arm",
-    "PoseAudit": "ftarm.audit",
-    "TrajectoryAudit": "ftarm.audit",
-    "WorkspaceAudit": "ftarm.audit",
-    "audit_pose": "ftarm.audit",
-    "audit_trajectory": "ftarm.audit",
-    "audit_workspace": "ftarm.audit",
-    "Cell": "ftarm.cell",
-    "load_cell": "ftarm.cell",
-    "Clearance": "ftarm.collision",
-    "Constraints": "ftarm.constraints",
-    "UNCONSTRAINED": "ftarm.constraints",
-    "Comparison": "ftarm.compare",
-    "compare_with_ideal": "ftarm.compare",
+    "Arm": "ftarm.arm.arm",
+    "load_arm": "ftarm.arm.arm",
+    "PoseAudit": "ftarm.audit.audit",
+    "TrajectoryAudit": "ftarm.audit.audit",
+    "WorkspaceAudit": "ftarm.audit.audit",
+    "audit_pose": "ftarm.audit.audit",
+    "audit_trajectory": "ftarm.audit.audit",
+    "audit_workspace": "ftarm.audit.audit",
+    "Cell": "ftarm.cell.obstacles",
+    "load_cell": "ftarm.cell.obstacles",
+    "Clearance": "ftarm.cell.collision",
+    "Constraints": "ftarm.cell.constraints",
+    "UNCONSTRAINED": "ftarm.cell.constraints",
+    "Comparison": "ftarm.audit.compare",
+    "compare_with_ideal": "ftarm.audit.compare",
     "DaskExecutor": "ftarm.executor",
     "EmbeddedExecutor": "ftarm.executor",
     "Executor": "ftarm.executor",
     "open_executor": "ftarm.executor",
-    "GivensDesign": "ftarm.givens",
-    "givens_design": "ftarm.givens",
-    "FaultTolerance": "ftarm.measures",
-    "fault_tolerance": "ftarm.measures",
-    "ideal_worst_case": "ftarm.measures",
-    "NearestDesign": "ftarm.nearest",
-    "nearest_ideal_design": "ftarm.nearest",
-    "PoseResult": "ftarm.optimize",
-    "optimize_pose": "ftarm.optimize",
-    "robot_names": "ftarm.registry",
-    "Structure": "ftarm.structure",
-    "structural_check": "ftarm.structure",
-    "SynthesizedArm": "ftarm.synthesis",
-    "synthesize": "ftarm.synthesis",
-    "TwoFailureDesign": "ftarm.two_failures",
-    "two_failure_design": "ftarm.two_failures",
-    "TaskSpace": "ftarm.tasks",
-    "resolve_task": "ftarm.tasks",
+    "GivensDesign": "ftarm.designs.givens",
+    "givens_design": "ftarm.designs.givens",
+    "FaultTolerance": "ftarm.measures.locked",
+    "fault_tolerance": "ftarm.measures.locked",
+    "ideal_worst_case": "ftarm.measures.locked",
+    "NearestDesign": "ftarm.designs.nearest",
+    "nearest_ideal_design": "ftarm.designs.nearest",
+    "PoseResult": "ftarm.search.optimize",
+    "optimize_pose": "ftarm.search.optimize",
+    "robot_names": "ftarm.arm.registry",
+    "Structure": "ftarm.arm.structure",
+    "structural_check": "ftarm.arm.structure",
+    "SynthesizedArm": "ftarm.synthesis.builder",
+    "synthesize": "ftarm.synthesis.builder",
+    "TwoFailureDesign": "ftarm.designs.two_failures",
+    "two_failure_design": "ftarm.designs.two_failures",
+    "TaskSpace": "ftarm.arm.tasks",
+    "resolve_task": "ftarm.arm.tasks",
     "WorkMap": "ftarm.workmap",
     "fault_tolerance_map": "ftarm.workmap",
-    "PlanResult": "ftarm.plan",
-    "circle_path": "ftarm.plan",
-    "line_path": "ftarm.plan",
-    "plan_motion": "ftarm.plan",
-    "ReachResult": "ftarm.reach",
-    "reach_targets": "ftarm.reach",
+    "PlanResult": "ftarm.failure.plan",
+    "circle_path": "ftarm.failure.plan",
+    "line_path": "ftarm.failure.plan",
+    "plan_motion": "ftarm.failure.plan",
+    "ReachResult": "ftarm.failure.reach",
+    "reach_targets": "ftarm.failure.reach",
 }
 
 

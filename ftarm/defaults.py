@@ -39,7 +39,7 @@ DEFAULT_CLEARANCE = 0.01
 LIMIT_MARGIN_SHARE = 0.05
 LIMIT_MARGIN_CAP = 0.1
 
-#: Formats of per-pose result tables (:mod:`ftarm.tables`).
+#: Formats of per-pose result tables (:mod:`ftarm.io.tables`).
 TableFormat = Literal["csv", "parquet"]
 
 TABLE_FORMATS: tuple[str, ...] = ("csv", "parquet")

@@ -138,7 +138,7 @@ class Executor(ABC):
             func: A module-level function, pure in its arguments (it may run in another
                 process, more than once if a worker dies).
             shared: The argument every task shares (sent once, e.g. a
-                :class:`~ftarm.portable.PortableArm`).
+                :class:`~ftarm.arm.portable.PortableArm`).
             tasks: One per chunk, each small and picklable.
             merge: Called with each task's index and result, in task order, in this process.
             describe: What a task covers, for the error that names a failed chunk.

@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 import ftarm
-from ftarm.givens import givens_design
+from ftarm.designs.givens import givens_design
 
 
 def naive_rate(arm: ftarm.Arm, Q: np.ndarray) -> tuple[float, np.ndarray]:

@@ -6,9 +6,10 @@ Side by side in one run, on the same Sobol poses of the arm with its SRDF and de
 1. exact distances of every pair on the BVH meshes (``pin.computeDistances``);
 2. the same on the convex hulls;
 3. the search's constraint: bounding spheres, then hull distances and gradients of the pairs
-   within clearance + 2 x band (:meth:`ftarm.collision.CollisionModel.distances`);
-4. the global stage's clearance test (:meth:`~ftarm.collision.CollisionModel.is_clear`);
-5. the report on exact meshes, bounded by the hulls (:meth:`~ftarm.collision.CollisionModel.check`).
+   within clearance + 2 x band (:meth:`ftarm.cell.collision.CollisionModel.distances`);
+4. the global stage's clearance test (:meth:`~ftarm.cell.collision.CollisionModel.is_clear`);
+5. the report on exact meshes, bounded by the hulls
+(:meth:`~ftarm.cell.collision.CollisionModel.check`).
 Then the hull's conservativeness: mesh minus hull distance of every pair at clear poses.
 """
 
@@ -21,8 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 import ftarm
-from ftarm.collision import arm_collision_model
-from ftarm.constraints import BAND, DEFAULT_CLEARANCE
+from ftarm.cell.collision import arm_collision_model
+from ftarm.cell.constraints import BAND, DEFAULT_CLEARANCE
 
 
 def _per_pose(fn, Q) -> float:  # type: ignore[no-untyped-def]

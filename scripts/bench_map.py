@@ -29,8 +29,8 @@ import time
 import numpy as np
 
 import ftarm
-from ftarm.constraints import UNCONSTRAINED
-from ftarm.optimize import optimize_pose
+from ftarm.cell.constraints import UNCONSTRAINED
+from ftarm.search.optimize import optimize_pose
 from ftarm.workmap import fault_tolerance_map
 
 #: The block of the side-by-side comparison: 3 x 3 x 3 cells of 5 cm in front of the Panda.

@@ -41,9 +41,9 @@ from pathlib import Path
 import numpy as np
 
 import ftarm
-from ftarm.constraints import UNCONSTRAINED, Constraints
+from ftarm.cell.constraints import UNCONSTRAINED, Constraints
 from ftarm.defaults import DEFAULT_EFFORT
-from ftarm.optimize import optimize_pose
+from ftarm.search.optimize import optimize_pose
 
 _VERIFY = str(Path(__file__).resolve().parent / "verify_clearance.py")
 
@@ -96,7 +96,7 @@ def chain_urdf(n: int) -> str:
 
 def scaling() -> bool:
     """Item 6: the default search on chains of n joints, in one run."""
-    from ftarm.optimize import work_plan
+    from ftarm.search.optimize import work_plan
 
     print(f"6. default search (effort {DEFAULT_EFFORT:g}, 6-D pose task) on synthetic chains:")
     print(

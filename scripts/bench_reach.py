@@ -45,9 +45,9 @@ import time
 import numpy as np
 
 import ftarm
-from ftarm.constraints import UNCONSTRAINED
-from ftarm.reach import ReachSettings, reach_targets
-from ftarm.targets import Grid
+from ftarm.cell.constraints import UNCONSTRAINED
+from ftarm.failure.reach import ReachSettings, reach_targets
+from ftarm.failure.targets import Grid
 
 REGION = ((0.3, -0.15, 0.2), (0.6, 0.15, 0.5))
 PLAIN_TARGETS = 6
@@ -68,8 +68,8 @@ def plain_reach(arm, targets, angles: int, starts: int, tol: float):  # type: ig
     that reaches the target: the verdicts ``(T, n, angles)``."""
     from scipy.optimize import least_squares
 
-    from ftarm.arm import SobolPoints
-    from ftarm.reach import lock_ranges
+    from ftarm.arm.arm import SobolPoints
+    from ftarm.failure.reach import lock_ranges
 
     lo, hi = arm.kin.lower, arm.kin.upper
     S = SobolPoints(arm.n, 0).draw(starts, lo, hi)
@@ -233,12 +233,12 @@ def whole_path(task: str, size: float, starts: int = 64):  # type: ignore[no-unt
     inverse-kinematics solutions of every waypoint (item 5)."""
     import pinocchio as pin
 
-    from ftarm.arm import SobolPoints
-    from ftarm.constraints import resolve
-    from ftarm.ik import solve_ik
-    from ftarm.measures import fault_tolerance
-    from ftarm.optimize import optimize_pose
-    from ftarm.plan import PlanSettings, _follow, _worst_cases, circle_path
+    from ftarm.arm.arm import SobolPoints
+    from ftarm.arm.ik import solve_ik
+    from ftarm.cell.constraints import resolve
+    from ftarm.failure.plan import PlanSettings, _follow, _worst_cases, circle_path
+    from ftarm.measures.locked import fault_tolerance
+    from ftarm.search.optimize import optimize_pose
 
     arm = ftarm.load_arm("panda", task=task)
     q0 = optimize_pose(arm, effort=1.0).q

@@ -46,11 +46,11 @@ import numpy as np
 
 import ftarm
 from ftarm import atlas
-from ftarm.audit import audit_workspace
-from ftarm.constraints import UNCONSTRAINED
+from ftarm.audit.audit import audit_workspace
+from ftarm.cell.constraints import UNCONSTRAINED
 from ftarm.exceptions import InvalidInputError
 from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, RunStats, plan_chunks
-from ftarm.reach import ReachSettings, reach_targets
+from ftarm.failure.reach import ReachSettings, reach_targets
 from ftarm.workmap import fault_tolerance_map
 
 #: The map's block: 8 x 8 x 6 cubes of 5 cm in front of the Panda, all of them reachable.
@@ -242,9 +242,9 @@ def same_reach(a: Any, b: Any) -> bool:
 def whole_reach(arm: Any, samples: int, sizes: Sequence[float] = (0.04, 0.02, 0.01)) -> None:
     """Print the box around the tips of ``samples`` Sobol poses, and per cube size the cubes
     the tips land in (a lower bound on the reachable ones that rises with the samples)."""
-    from ftarm.sampling import SobolPoints
+    from ftarm.arm.sampling import SobolPoints
     from ftarm.workmap import default_region
-    from ftarm.workmap.sampling import _tip_poses
+    from ftarm.workmap.binning import _tip_poses
 
     lower, upper = arm.kin.lower, arm.kin.upper
     chunk = 1 << 16

@@ -15,9 +15,9 @@ import argparse
 import os
 import time
 
-from ftarm.arm import load_arm
-from ftarm.measures import fault_tolerance
-from ftarm.synthesis import COVERED, synthesize
+from ftarm.arm.arm import load_arm
+from ftarm.measures.locked import fault_tolerance
+from ftarm.synthesis.builder import COVERED, synthesize
 
 #: The bar [s] for n <= 8.
 BAR = 30.0

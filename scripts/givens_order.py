@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import argparse
 
+from ftarm.designs.givens import givens_design
 from ftarm.exceptions import ConvergenceError
-from ftarm.givens import givens_design
 
 
 def spreads(m: int, n: int, order: str, sweeps: int) -> list[float]:

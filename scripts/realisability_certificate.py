@@ -3,10 +3,10 @@
 Run: python scripts/realisability_certificate.py [--starts 200] [--maxmin-starts 20]
 
 1. For n = 7, 8, 9: Levenberg-Marquardt on the 18 optimality equations of a revolute 6-D
-   design (ftarm.realisability.pose_equations) from seeded random joint frames. For n >= 8
+   design (ftarm.synthesis.realisability.pose_equations) from seeded random joint frames. For n >= 8
    every start solves them; for n = 7 the least residual over all starts is reported.
 2. For n = 7: the best efficiency over realisable columns (unit axis, free lever), by the
-   smoothed max-min of ftarm.maxmin from seeded random starts.
+   smoothed max-min of ftarm.measures.maxmin from seeded random starts.
 
 Everything is seeded (seed 0), so the printed figures are reproducible.
 """
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from ftarm.realisability import Parametrisation, best_realisable, pose_equations_minimum
+from ftarm.synthesis.realisability import Parametrisation, best_realisable, pose_equations_minimum
 
 
 def equations(n: int, starts: int) -> tuple[float, float, int, float]:

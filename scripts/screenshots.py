@@ -24,15 +24,15 @@ from pathlib import Path
 from typing import Any
 
 from ftarm import viewer
-from ftarm.arm import load_arm
+from ftarm.arm.arm import load_arm
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def _synthesized(folder: Path) -> Any:
     """The 7-joint pose arm of ``ftarm synthesize --task pose --joints 7``, written and loaded."""
-    from ftarm.arm_writer import write_arm
-    from ftarm.synthesis import synthesize
+    from ftarm.synthesis.builder import synthesize
+    from ftarm.synthesis.writer import write_arm
 
     paths = write_arm(synthesize("pose", 7), folder / "arm7", command="scripts/screenshots.py")
     return load_arm(str(paths["urdf"]))

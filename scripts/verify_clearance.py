@@ -28,7 +28,7 @@ import pinocchio as pin
 
 def verify(robot: str, joint_names: list[str], q: list[float]) -> dict[str, Any]:
     """Exact distances of the pose ``q`` (arm joints ``joint_names``) of a registry arm."""
-    from ftarm.registry import get_spec  # file locations only: no ftarm geometry is used
+    from ftarm.arm.registry import get_spec  # file locations only: no ftarm geometry is used
 
     spec = get_spec(robot)
     urdf = str(spec.urdf)

@@ -25,9 +25,9 @@ import numpy as np
 import pinocchio as pin
 
 import ftarm
-from ftarm.constraints import UNCONSTRAINED
-from ftarm.optimize import optimize_pose
-from ftarm.registry import get_spec
+from ftarm.arm.registry import get_spec
+from ftarm.cell.constraints import UNCONSTRAINED
+from ftarm.search.optimize import optimize_pose
 
 #: Directions from the centre (alternate corners of the cube).
 CORNERS = np.array(

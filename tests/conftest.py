@@ -14,6 +14,13 @@ settings.register_profile("ftarm", deadline=None)
 settings.load_profile("ftarm")
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A test that starts Dask processes is slow too: the fast tier never starts a cluster."""
+    for item in items:
+        if item.get_closest_marker("cluster") is not None:
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_report_header() -> str:
     """Which ftarm the suite tests: the checkout, or an installed wheel (as in CI)."""
     return f"ftarm {ftarm.__version__} from {Path(ftarm.__file__).parent}"

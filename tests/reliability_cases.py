@@ -42,7 +42,7 @@ from reliability_kit import (
 )
 
 import ftarm
-from ftarm.urdf import MAX_TREE_DEPTH
+from ftarm.description.urdf import MAX_TREE_DEPTH
 
 P3 = "planar_3r"
 
@@ -1031,12 +1031,12 @@ def check_process_debug(fx: Fixtures, work: Path) -> None:
 
 
 def check_internal_error_one_line(fx: Fixtures, work: Path) -> None:
-    import ftarm.registry
+    import ftarm.arm.registry
 
     def broken() -> None:
         raise RuntimeError("first line\nsecond line")
 
-    with mock.patch.object(ftarm.registry, "registry", broken):
+    with mock.patch.object(ftarm.arm.registry, "registry", broken):
         status, out, err = call_main(["robots"])
     line = message_line(["robots"], status, out, err, 1, internal=True)
     assert "internal error" in line and "--debug" in line
@@ -1107,7 +1107,7 @@ def check_atomic(name: str) -> Callable[[Fixtures, Path], None]:
 
 
 def check_interrupted_write(fx: Fixtures, work: Path) -> None:
-    import ftarm.files
+    import ftarm.io.files
 
     dest = work / "locked.urdf"
     dest.write_text("OLD\n")
@@ -1116,7 +1116,7 @@ def check_interrupted_write(fx: Fixtures, work: Path) -> None:
         raise KeyboardInterrupt
 
     argv = [*LOCK, str(dest), "--force"]
-    with mock.patch.object(ftarm.files.os, "fsync", interrupted):
+    with mock.patch.object(ftarm.io.files.os, "fsync", interrupted):
         status, out, err = call_main(argv)
     line = message_line(argv, status, out, err, 130, internal=True)
     assert "interrupted" in line
@@ -1459,7 +1459,7 @@ def check_registry_meshes(fx: Fixtures, work: Path) -> None:
     """Every registry arm's meshes resolve inside its folders (nothing legitimate is refused)."""
     import pinocchio as pin
 
-    from ftarm.registry import registry
+    from ftarm.arm.registry import registry
 
     for name in registry():
         kin = ftarm.load_arm(name).kin
@@ -1557,12 +1557,12 @@ def _user_error_files(d: Path) -> dict[str, Path]:
 
 def full_disk(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     """The disk fills up while the file is written (ENOSPC from fsync)."""
-    import ftarm.files
+    import ftarm.io.files
 
     def full(fd: int) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    stack.enter_context(mock.patch.object(ftarm.files.os, "fsync", full))
+    stack.enter_context(mock.patch.object(ftarm.io.files.os, "fsync", full))
 
 
 def run_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
@@ -2057,9 +2057,9 @@ def check_race_in_process(fx: Fixtures, work: Path) -> None:
     """Another run writes the CSV after this run's checks: this run refuses, writes nothing."""
     from reliability_kit import chdir
 
-    import ftarm.audit
+    import ftarm.audit.audit
 
-    real = ftarm.audit.audit_workspace
+    real = ftarm.audit.audit.audit_workspace
     csv = work / "out" / "planar_3r_workspace.csv"
 
     def meanwhile(*args: Any, **kwargs: Any) -> Any:
@@ -2067,7 +2067,7 @@ def check_race_in_process(fx: Fixtures, work: Path) -> None:
         return real(*args, **kwargs)
 
     argv = ["audit", P3, "--samples", "8", "--out", str(work / "out")]
-    with mock.patch.object(ftarm.audit, "audit_workspace", meanwhile), chdir(work):
+    with mock.patch.object(ftarm.audit.audit, "audit_workspace", meanwhile), chdir(work):
         status, out, err = call_main(argv)
     # The work was done (its progress line was shown), but nothing is printed about it.
     assert status == 2 and out == "" and "Traceback" not in err, err
@@ -2216,7 +2216,7 @@ def check_arrays_read_only(fx: Fixtures, work: Path) -> None:
 
 
 def check_mappings_read_only(fx: Fixtures, work: Path) -> None:
-    from ftarm.registry import get_spec, registry
+    from ftarm.arm.registry import get_spec, registry
 
     arm = ftarm.load_arm("panda")
     kin = arm.kin
@@ -2299,7 +2299,7 @@ def check_eq14_computed(fx: Fixtures, work: Path) -> None:
 
 def check_section2_computed(fx: Fixtures, work: Path) -> None:
     from ftarm import paper
-    from ftarm.givens import haar_orthogonal
+    from ftarm.designs.givens import haar_orthogonal
 
     assert _erratum("text of Section II")["holds"] is True
     skewed = haar_orthogonal(3, np.random.default_rng(1))  # orthogonal, not optimal
@@ -2311,7 +2311,7 @@ def check_paper_ok(fx: Fixtures, work: Path) -> None:
     import json
 
     from ftarm import paper
-    from ftarm.givens import haar_orthogonal
+    from ftarm.designs.givens import haar_orthogonal
 
     status, out, err = call_main(["paper", "--json", "--max-n", "3"])
     assert status == 0 and json.loads(out)["ok"] is True, err
@@ -2340,7 +2340,7 @@ def check_robot_commands_covered(fx: Fixtures, work: Path) -> None:
 _RSS_CODE = """
 import sys
 import ftarm
-from ftarm.audit import audit_workspace
+from ftarm.audit.audit import audit_workspace
 
 def peak():
     with open("/proc/self/status") as status:
@@ -2449,7 +2449,7 @@ rewrites it, and a test fails when it is stale.
   (existence, writable folder) *before* any work is done, so a refused run writes nothing.
 * **Atomic writes.** Every file ftarm writes (locked URDF, result JSON, workspace CSV, PNG
   figures, HTML page, `atlas.md`/`atlas.json`) is written to a temporary file in the destination
-  folder, flushed with `fsync`, then published under its name (`ftarm/files.py`): a new file by
+  folder, flushed with `fsync`, then published under its name (`ftarm/io/files.py`): a new file by
   a hard link, which never replaces a file another run wrote meanwhile; with `--force` by a
   rename over a regular file (never over a device, a link or a folder). The files of a run are
   one outcome: a failed, interrupted or stopped run leaves the old files or none, never half of
@@ -2459,7 +2459,8 @@ rewrites it, and a test fails when it is stale.
 
 * **DOCTYPE and entities are refused outright.** URDF never needs a document type declaration,
   so any file containing `<!DOCTYPE` or `<!ENTITY` is refused before any XML parser sees it
-  (`ftarm/urdf.py`). A file with `<!ENTITY x SYSTEM "file:///...">` therefore cannot leak the
+  (`ftarm/description/urdf.py`). A file with `<!ENTITY x SYSTEM "file:///...">` therefore cannot
+  leak the
   referenced file into anything ftarm prints or writes. The same file saved as UTF-16 (where the
   bytes of `<!DOCTYPE` are not ASCII) is refused by the XML check (`undefined entity`); the tests
   check that the secret's content appears neither on stdout, on stderr nor in any file.
@@ -2790,7 +2791,7 @@ NUMERIC: list[Case] = [
         "6 x 7 Jacobians, compiled kernel), and denormal Jacobians down to 2^-1074",
         "`s` times `fault_tolerance(J)` (rtol 1e-9; the same critical joints); a denormal "
         "Jacobian keeps its worst case and index (each Jacobian is scaled by a power of two "
-        "before its SVDs); the hypothesis test `tests/test_measures.py::"
+        "before its SVDs); the hypothesis test `tests/measures/test_locked.py::"
         "test_measures_are_scale_invariant` draws more",
         check_scale_invariance,
     ),
@@ -2865,7 +2866,8 @@ SECTIONS: tuple[Section, ...] = (
         "0. A robot description that would run code",
         "The `xacro` package evaluates `${...}` and `$(eval ...)` with Python's `eval`, guarded "
         "only by a ban on names that begin with `__`. While ftarm expands a xacro file, both "
-        "are evaluated by ftarm's own evaluator (`ftarm/xacro_expressions.py`), which walks "
+        "are evaluated by ftarm's own evaluator (`ftarm/description/xacro_expressions.py`), "
+        "which walks "
         "the expression and allows literals, properties and arguments, arithmetic, "
         "comparisons, conditionals, indexing, xacro's math and an allow-list of conversions "
         "and string methods; attributes only of xacro's namespaces and of loaded YAML "
@@ -2878,7 +2880,7 @@ SECTIONS: tuple[Section, ...] = (
         "1. Files outside what the user named",
         "The exported page of `ftarm show` embeds every mesh file it draws, and a Collada "
         "mesh's texture images, and people share it. So ftarm resolves every mesh URI itself "
-        "(`ftarm/meshes.py`): inside the description's folder or a package folder (the "
+        "(`ftarm/description/meshes.py`): inside the description's folder or a package folder (the "
         "registry's, or one on `ROS_PACKAGE_PATH`), after following symbolic links, and refuses "
         "with one line any that lands elsewhere, whatever its form (absolute path, `file://`, "
         "`../`, `package://../`, a link, a texture). Pinocchio then gets only the paths ftarm "
@@ -2908,7 +2910,8 @@ SECTIONS: tuple[Section, ...] = (
         "3. Multi-line output from Pinocchio's URDF parser",
         "Pinocchio's URDF parser (urdfdom) writes its complaints straight to file descriptors 1 "
         "and 2, several lines each, and sometimes goes on without the element it could not "
-        "read. ftarm checks the URDF itself first (`ftarm/urdf.py`) and names the joint or "
+        "read. ftarm checks the URDF itself first (`ftarm/description/urdf.py`) and names the "
+        "joint or "
         "link; what only Pinocchio finds is caught at the file-descriptor level "
         "(`ftarm/native.py`, around every parse, robust to exceptions) and told in one line. "
         "These rows run with every command that takes ROBOT; the in-process runs watch the "

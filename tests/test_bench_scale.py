@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ftarm.audit import WorkspaceTask
+from ftarm.audit.audit import WorkspaceTask
 from ftarm.executor import Chunk, EmbeddedExecutor, plan_chunks
 from ftarm.workmap import RefineTask, SampleTask
 

@@ -75,8 +75,8 @@ def test_the_measure_sees_functions_methods_and_closures(tmp_path: Path) -> None
 
 def test_the_package_is_measured(measured: dict[str, int]) -> None:
     assert len(measured) > 500
-    assert "ftarm/synthesis.py:synthesize" in measured
-    assert "ftarm/collision.py:CollisionModel.__init__" in measured
+    assert "ftarm/synthesis/builder.py:synthesize" in measured
+    assert "ftarm/cell/collision.py:CollisionModel.__init__" in measured
 
 
 def test_no_function_is_above_the_limit(measured: dict[str, int]) -> None:

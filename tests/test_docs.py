@@ -107,6 +107,7 @@ def test_the_docs_show_examples() -> None:
     assert set(NOT_RUN) <= shown, f"stale NOT_RUN entries: {set(NOT_RUN) - shown}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("doc", "code"), _blocks("python"), ids=lambda v: v if v.endswith(".md") else ""
 )
@@ -145,6 +146,7 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return tmp_path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("doc", "command"), RUN, ids=[c for _, c in RUN])
 def test_command_example_runs(
     doc: str, command: str, scratch: Path, capsys: pytest.CaptureFixture[str]

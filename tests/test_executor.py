@@ -1,4 +1,4 @@
-"""Tests of ftarm.executor and ftarm.portable: chunk plans, portable arms, and every sweep on a
+"""Tests of ftarm.executor and ftarm.arm.portable: chunk plans, portable arms, and every sweep on a
 local Dask cluster of two workers compared with the embedded run, bit for bit."""
 
 from __future__ import annotations
@@ -15,8 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ftarm import atlas
-from ftarm.arm import SobolPoints, load_arm
-from ftarm.audit import WorkspaceTask, audit_workspace, workspace_chunk
+from ftarm.arm.arm import SobolPoints, load_arm
+from ftarm.arm.portable import PortableArm, as_arm
+from ftarm.arm.registry import robot_names
+from ftarm.audit.audit import WorkspaceTask, audit_workspace, workspace_chunk
 from ftarm.exceptions import ChunkError, ExecutorError, InvalidInputError, ModelError
 from ftarm.executor import (
     DaskExecutor,
@@ -25,8 +27,6 @@ from ftarm.executor import (
     open_executor,
     plan_chunks,
 )
-from ftarm.portable import PortableArm, as_arm
-from ftarm.registry import robot_names
 
 # --------------------------------------------------------------------------------------------
 # Plans and Sobol chunks
@@ -112,8 +112,8 @@ def test_portable_arm_keeps_the_task_and_the_user_urdf(tmp_path) -> None:
 def test_an_arm_built_from_a_pinocchio_model_travels_with_its_model() -> None:
     import pinocchio as pin
 
-    from ftarm.arm import Arm
-    from ftarm.registry import get_spec
+    from ftarm.arm.arm import Arm
+    from ftarm.arm.registry import get_spec
 
     model = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
     arm = Arm.from_pinocchio(model, "panda_hand_tcp", task="position")
@@ -167,6 +167,8 @@ def test_without_the_extra_the_error_says_how_to_install(monkeypatch) -> None:
         open_executor(workers=2)
 
 
+@pytest.mark.cluster
+@pytest.mark.slow
 def test_unreachable_scheduler_is_one_error_within_the_timeout() -> None:
     t0 = time.monotonic()
     with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler") as err:
@@ -187,6 +189,8 @@ def cluster() -> Iterator[DaskExecutor]:
         yield ex
 
 
+@pytest.mark.cluster
+@pytest.mark.slow
 def test_local_cluster_listens_on_loopback_only(cluster: DaskExecutor) -> None:
     assert cluster.address.startswith("tcp://127.0.0.1:")
     workers = cluster.worker_addresses()
@@ -201,6 +205,8 @@ def _assert_same_audit(a, b) -> None:
     assert a.to_dict() == b.to_dict()
 
 
+@pytest.mark.cluster
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "task", "failures"),
     [("panda", None, 1), ("ur5", "position", 2), ("tiago_torso_arm", None, 1)],
@@ -229,6 +235,7 @@ def test_workspace_audit_on_the_cluster_is_the_embedded_one(
     assert sum(stats.by_worker.values()) == 10
 
 
+@pytest.mark.cluster
 def test_the_sink_sees_the_cluster_chunks_in_pose_order(cluster: DaskExecutor) -> None:
     arm = load_arm("panda")
     seen: list[tuple[np.ndarray, np.ndarray]] = []
@@ -239,6 +246,8 @@ def test_the_sink_sees_the_cluster_chunks_in_pose_order(cluster: DaskExecutor) -
     np.testing.assert_array_equal(np.concatenate([w for _, w in seen]), remote.worst_case)
 
 
+@pytest.mark.cluster
+@pytest.mark.slow
 def test_atlas_on_the_cluster_is_the_embedded_one(cluster: DaskExecutor) -> None:
     names = ["planar_4r", "ur5"]  # planar_4r: a symmetric optimum, ur5: a non-redundant task
     done: list[str] = []
@@ -250,6 +259,7 @@ def test_atlas_on_the_cluster_is_the_embedded_one(cluster: DaskExecutor) -> None
     assert set(cluster.last_run.by_worker) <= set(cluster.worker_addresses())
 
 
+@pytest.mark.cluster
 def test_a_chunk_that_raises_names_the_chunk_and_cancels_the_rest(cluster: DaskExecutor) -> None:
     arm = load_arm("panda")
     plan = plan_chunks(40 * 256, 256)

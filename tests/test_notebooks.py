@@ -64,6 +64,7 @@ def test_notebook_committed_without_outputs(name: str) -> None:
         assert cell.execution_count is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_notebook_runs_top_to_bottom(name: str) -> None:
     nb = nbformat.read(NOTEBOOKS / name, as_version=4)

@@ -60,6 +60,7 @@ def test_robot_input_matrix(bad: Bad, command: str, fx: Fixtures) -> None:
     RECORDED[f"{bad.id}-{command}"] = run_bad(fx, bad, command)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id) for c in _of(Line)])
 def test_command_input(case: Line, fx: Fixtures) -> None:
     RECORDED[case.id] = run_line(fx, case)
@@ -70,11 +71,13 @@ def test_library_error(case: Lib, fx: Fixtures) -> None:
     RECORDED[case.id] = run_lib(fx, case)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id) for c in _of(Proc)])
 def test_process(case: Proc, fx: Fixtures) -> None:
     RECORDED[case.id] = case.run(fx, fx.work())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id) for c in _of(Check)])
 def test_check(case: Check, fx: Fixtures) -> None:
     case.check(fx, fx.work())

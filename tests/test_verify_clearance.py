@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 import ftarm
-from ftarm.constraints import Constraints
-from ftarm.optimize import optimize_pose
+from ftarm.cell.constraints import Constraints
+from ftarm.search.optimize import optimize_pose
 
 _SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "verify_clearance.py"
 _spec = importlib.util.spec_from_file_location("verify_clearance", _SCRIPT)

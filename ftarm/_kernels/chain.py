@@ -138,7 +138,7 @@ def chain_kinematics(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
     """Tip placements and spatial Jacobians of a batch of poses, in one pass, on one thread.
 
     The same forward kinematics as :func:`chain_jacobians` (arguments alike), for iterative
-    solvers (:mod:`ftarm.ik`) that call it on small batches many times: a parallel kernel's
+    solvers (:mod:`ftarm.arm.ik`) that call it on small batches many times: a parallel kernel's
     fork and join on every call then costs more than it saves, badly so on a loaded machine.
     Parallel work comes from running chunks side by side (:mod:`ftarm.executor`).
 

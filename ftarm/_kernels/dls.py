@@ -1,10 +1,10 @@
 r"""Compiled (numba) damped least-squares steps for batches of inverse-kinematics problems.
 
 :func:`task_errors` turns tip placements into task errors, :func:`dls_steps` takes one step
-per problem (:mod:`ftarm.ik` describes the iteration). Both run on one thread: an iterative
+per problem (:mod:`ftarm.arm.ik` describes the iteration). Both run on one thread: an iterative
 solver calls them many times on shrinking batches (see :func:`ftarm._kernels.chain.
 chain_kinematics`). Each problem's arithmetic is its own, so its answer does not depend on
-the batch. ``tests/test_ik.py`` checks both against NumPy.
+the batch. ``tests/arm/test_ik.py`` checks both against NumPy.
 """
 
 from __future__ import annotations

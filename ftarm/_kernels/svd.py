@@ -14,7 +14,7 @@ and run over a batch in parallel (the mathematics is in ``docs/theory.md``, sect
    :math:`U y,\ y_i \propto \sigma_i w_i / (\sigma_i^2 - \lambda)`.
 
 Each step is a small helper compiled inline (``inline="always"``: no call cost in the
-kernel), so each can be tested alone (``tests/test_kernels.py``).
+kernel), so each can be tested alone (``tests/kernels/test_kernels.py``).
 """
 
 from __future__ import annotations

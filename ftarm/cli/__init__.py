@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 import click
 
-from ftarm import __version__
+from ftarm._version import __version__
 from ftarm.cli.arms import audit_cmd, lock_cmd, robots_cmd
 from ftarm.cli.map import map_cmd
 from ftarm.cli.options import (
@@ -155,7 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     0 on success; 2 for usage and input errors; 1 for anything else (no convergence, a bug);
     130 after Ctrl-C, 128 + N after signal N (SIGTERM, SIGHUP). Every file a run writes is
-    published when it ends (:func:`ftarm.files.output_batch`): a failed or stopped run leaves
+    published when it ends (:func:`ftarm.io.files.output_batch`): a failed or stopped run leaves
     none of its files and folders.
 
     Args:
@@ -163,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args, debug = _arguments(argv)
     try:
-        from ftarm.files import output_batch  # not at import: --help loads nothing heavy
+        from ftarm.io.files import output_batch  # not at import: --help loads nothing heavy
 
         with stopping_signals(), output_batch():
             result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)

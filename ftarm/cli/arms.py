@@ -28,17 +28,17 @@ from ftarm.cli.options import (
     robot_options,
 )
 from ftarm.defaults import DEFAULT_MAX_SAMPLES, TABLE_FORMATS
-from ftarm.report import format_table
+from ftarm.io.report import format_table
 
 
 @click.command("robots", context_settings=CONTEXT)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
 def robots_cmd(as_json: bool) -> None:
     """List the arms of the registry: name, joints n, tip frame, default task, L, description."""
-    from ftarm.registry import registry
+    from ftarm.arm.registry import registry
 
     entries = []
-    from ftarm.arm import load_arm
+    from ftarm.arm.arm import load_arm
 
     for spec in registry().values():
         arm = load_arm(spec.name)
@@ -172,7 +172,7 @@ def audit_cmd(
     the closest pair of links (or link and obstacle of the cell) on the exact meshes. Along a
     trajectory, the same clearance at every step.
     """
-    from ftarm.collision import arm_collision_model, has_geometry_source
+    from ftarm.cell.collision import arm_collision_model, has_geometry_source
 
     _check_modes(samples, trajectory, pose_name, q_text, table_format, placement)
     if collision_free and samples is None:
@@ -256,7 +256,7 @@ def _audit_pose(
 ) -> None:
     """``audit`` at one pose: a row per joint (or per locked subset), the summary, and the
     closest pair of the collision ``model`` (``None`` for an arm without collision geometry)."""
-    from ftarm.audit import audit_pose
+    from ftarm.audit.audit import audit_pose
 
     q, label = resolve_q(arm, pose_name, q_text, allow)
     result = audit_pose(
@@ -362,17 +362,17 @@ def _audit_workspace(
     max_samples: int = DEFAULT_MAX_SAMPLES,
     clear_of: tuple[Any, float] | None = None,
 ) -> None:
-    from ftarm.audit import audit_workspace, check_collision_free, check_workspace
-    from ftarm.tables import table_suffix, workspace_table
+    from ftarm.audit.audit import audit_workspace, check_collision_free, check_workspace
+    from ftarm.io.tables import table_suffix, workspace_table
 
     check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
     if clear_of is not None and clear_of[0] is not None:
         check_collision_free(arm, clear_of[0], clear_of[1])
     suffix = table_suffix(table_format)
     if table_format == "parquet":
-        from ftarm.tables import _pyarrow
+        from ftarm.io.tables import pyarrow_modules
 
-        _pyarrow()  # refuse before any work when pyarrow is missing
+        pyarrow_modules()  # refuse before any work when pyarrow is missing
     compile_kernels_once()
     table_path, png_path = _workspace_paths(arm.name, out, suffix, force)
     with contextlib.ExitStack() as stack:
@@ -407,7 +407,7 @@ def _audit_workspace(
     if note is not None:
         click.echo(note, err=True)
     if png_path is not None:
-        from ftarm.plots import workspace_figure
+        from ftarm.audit.figures import workspace_figure
 
         workspace_figure(result, png_path, force=force)
     payload = result.to_dict()
@@ -427,7 +427,7 @@ def _audit_workspace(
 
 def _workspace_paths(name: str, out: str | None, suffix: str, force: bool) -> tuple[Any, Any]:
     """The workspace audit's table and figure paths in ``out`` (checked), or ``(None, None)``."""
-    from ftarm.files import output_paths
+    from ftarm.io.files import output_paths
 
     if out is None:
         return None, None
@@ -491,8 +491,8 @@ def _audit_trajectory(
     time_column: str | None = "time",
     collisions: Any = None,
 ) -> None:
-    from ftarm.audit import audit_trajectory, read_trajectory
-    from ftarm.files import check_writable, prepare_folder
+    from ftarm.audit.audit import audit_trajectory, read_trajectory
+    from ftarm.io.files import check_writable, prepare_folder
 
     png_path = None
     if out is not None:
@@ -510,7 +510,7 @@ def _audit_trajectory(
         collisions=collisions,
     )
     if png_path is not None:
-        from ftarm.plots import trajectory_figure
+        from ftarm.audit.figures import trajectory_figure
 
         trajectory_figure(result, png_path, force=force)
     payload = result.to_dict()
@@ -579,7 +579,7 @@ def lock_cmd(
     The joint's motion at that value is folded into its origin, so the links stay where they
     were; the rest of the file is unchanged.
     """
-    from ftarm.lock import write_locked_urdf
+    from ftarm.failure.lock import write_locked_urdf
 
     arm = load_robot(ref)
     path = write_locked_urdf(

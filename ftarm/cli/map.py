@@ -204,21 +204,21 @@ def map_cmd(
     batched random steps; then the pose search's local stage polishes the --polish best
     cells with the tip kept inside the cube. Writes ROBOT_map.csv and ROBOT_map.png.
     """
-    from ftarm.files import atomic_open, check_writable, prepare_folder
-    from ftarm.workmap import _check_inputs, check_orientation, check_region
+    from ftarm.io.files import atomic_open, check_writable, prepare_folder
+    from ftarm.workmap import check_map_inputs, check_orientation, check_region
 
     pairs = check_region(parse_region(region))
     rpy = check_orientation(parse_orientation(orientation))
-    _check_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
+    check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
-    from ftarm.constraints import resolve
-    from ftarm.measures import fault_tolerance
-    from ftarm.workmap import Grid, _check_cells
+    from ftarm.cell.constraints import resolve
+    from ftarm.measures.locked import fault_tolerance
+    from ftarm.workmap import Grid, check_cube_count
 
     fault_tolerance(_zeros(arm), failures, max_subsets=max_subsets)
     if pairs is not None:
-        _check_cells(Grid.over(pairs, cell_size), max_cells)
+        check_cube_count(Grid.over(pairs, cell_size), max_cells)
     resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
     folder = prepare_folder(out)
     csv_path = check_writable(folder / f"{arm.name}_map.csv", force=force)
@@ -252,7 +252,7 @@ def map_cmd(
         writer = csv.writer(handle, lineterminator="\n")
         writer.writerow(result.csv_header())
         writer.writerows(result.csv_rows())
-    from ftarm.map_figure import map_figure
+    from ftarm.workmap.figures import map_figure
 
     try:
         map_figure(result, png_path, force=force)

@@ -20,7 +20,7 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 def emit_json(payload: dict[str, Any]) -> None:
     """Print the one JSON object of a ``--json`` run."""
-    from ftarm.files import dumps
+    from ftarm.io.files import dumps
 
     click.echo(dumps(payload))
 
@@ -125,7 +125,7 @@ def robot_options(func: Any) -> Any:
 
 def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
-    from ftarm.arm import load_arm
+    from ftarm.arm.arm import load_arm
 
     given = [x for x in (ref.robot, ref.urdf, ref.mjcf) if x is not None]
     if not given:
@@ -201,7 +201,7 @@ def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) 
 
 
 def echo_structure(structure: Any, *, blank_line: bool = False) -> None:
-    """Print the structural finding (:mod:`ftarm.structure`) when a joint's failure leaves
+    """Print the structural finding (:mod:`ftarm.arm.structure`) when a joint's failure leaves
     the task singular at every pose (after a blank line with ``blank_line``)."""
     if structure is not None and structure.intolerant:
         if blank_line:
@@ -227,7 +227,7 @@ def resolve_pose(
         return resolve_q(arm, pose_name, q_text, allow)
     if q_text is not None:
         raise click.UsageError("give --pose or --q, not both")
-    from ftarm.optimize import check_search, optimize_pose
+    from ftarm.search.optimize import check_search, optimize_pose
 
     check_search(arm, effort=effort)
     compile_kernels_once()
@@ -396,7 +396,7 @@ def constraint_options(func: Any) -> Any:
 
 def load_cell_choice(cell_file: str | None, no_cell: bool) -> Any:
     """The cell of --cell / --no-cell: a Cell, or None for the default."""
-    from ftarm.cell import NO_CELL, load_cell
+    from ftarm.cell.obstacles import NO_CELL, load_cell
 
     if cell_file is not None and no_cell:
         raise click.UsageError("give --cell FILE or --no-cell, not both")
@@ -413,10 +413,10 @@ def make_constraints(
     limit_margin: float | None,
     no_collisions: bool,
 ) -> Any:
-    """The :class:`ftarm.constraints.Constraints` of the options."""
+    """The :class:`ftarm.cell.constraints.Constraints` of the options."""
     from pathlib import Path
 
-    from ftarm.constraints import Constraints
+    from ftarm.cell.constraints import Constraints
 
     if clearance < 0:
         raise click.BadParameter(f"must be >= 0 [m], got {clearance:g}", param_hint="--clearance")

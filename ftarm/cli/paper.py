@@ -6,7 +6,7 @@ import click
 
 from ftarm.cli.options import CONTEXT, emit_json
 from ftarm.defaults import DEFAULT_MAX_JOINTS
-from ftarm.report import format_table
+from ftarm.io.report import format_table
 
 
 @click.command("paper", context_settings=CONTEXT)
@@ -25,7 +25,7 @@ def paper_cmd(as_json: bool, max_n: int) -> None:
     for each locked joint from the corrected matrix, the orthogonality error, and beside it
     a Givens design of the same size and the ideal bound sqrt((n - m) / n).
     """
-    from ftarm import paper
+    from ftarm.designs import paper
 
     examples = paper.examples()
     errata = paper.errata()
@@ -144,8 +144,8 @@ def design_cmd(
     """
     import numpy as np
 
-    from ftarm.givens import givens_design
-    from ftarm.measures import fault_tolerance
+    from ftarm.designs.givens import givens_design
+    from ftarm.measures.locked import fault_tolerance
 
     if failures == 2:
         _two_failure_design(m, n, seed, starts, as_json)
@@ -176,8 +176,8 @@ def design_cmd(
 def _two_failure_design(m: int, n: int, seed: int, starts: int, as_json: bool) -> None:
     import numpy as np
 
-    from ftarm.measures import fault_tolerance
-    from ftarm.two_failures import two_failure_design
+    from ftarm.designs.two_failures import two_failure_design
+    from ftarm.measures.locked import fault_tolerance
 
     design = two_failure_design(m, n, starts=starts, seed=seed)
     ft = fault_tolerance(design.jacobian, 2)

@@ -18,7 +18,7 @@ from ftarm.cli.options import (
     robot_options,
 )
 from ftarm.cli.reach import _NAMED
-from ftarm.report import format_table
+from ftarm.io.report import format_table
 
 #: Effort of the pose search behind ``--start best``.
 BEST_START_EFFORT = 1.0
@@ -173,8 +173,8 @@ def plan_cmd(
     tracking error, the limit margin and the share of (joint, time) failures the arm recovers
     from within --recovery-tolerance.
     """
-    from ftarm.ik import IKSettings
-    from ftarm.plan import PlanSettings, plan_motion
+    from ftarm.arm.ik import IKSettings
+    from ftarm.failure.plan import PlanSettings, plan_motion
 
     if force and out is None:
         raise click.UsageError("--force goes with --out")
@@ -192,7 +192,7 @@ def plan_cmd(
     if kind not in ("circle", "line"):
         file_path = path_spec
         arm = _file_task(arm, ref, file_path)
-    from ftarm.constraints import resolve
+    from ftarm.cell.constraints import resolve
 
     active = resolve(arm, constraints)  # bad margins or cells fail before any work
     centre_point = _point(centre, "--centre")
@@ -227,9 +227,9 @@ def plan_cmd(
 
 def _file_task(arm: Any, ref: RobotRef, file_path: str) -> Any:
     """The arm in the task a path file's header names (when --task is not given)."""
-    from ftarm.ik import goal_columns
-    from ftarm.targets import TIME_COLUMNS, header_task, read_rows
-    from ftarm.tasks import resolve_task
+    from ftarm.arm.ik import goal_columns
+    from ftarm.arm.tasks import resolve_task
+    from ftarm.failure.targets import TIME_COLUMNS, header_task, read_rows
 
     header, _ = read_rows(file_path, "path file")
     rows = header_task([h for h in header if h.lower() not in TIME_COLUMNS])
@@ -270,9 +270,9 @@ def _path_and_start(
     import numpy as np
     import pinocchio as pin
 
-    from ftarm.ik import Goals, goal_columns
-    from ftarm.plan import TipPath, circle_path, line_path
-    from ftarm.targets import read_targets
+    from ftarm.arm.ik import Goals, goal_columns
+    from ftarm.failure.plan import TipPath, circle_path, line_path
+    from ftarm.failure.targets import read_targets
 
     dvec = _point(direction, "--direction")
     fixed: Any = None
@@ -339,7 +339,7 @@ def _start(
                 param_hint="'--start'",
             ) from None
         return arm.check_q(values), "given q"
-    from ftarm.optimize import check_search, optimize_pose
+    from ftarm.search.optimize import check_search, optimize_pose
 
     check_search(arm, effort=effort)
     compile_kernels_once()
@@ -360,7 +360,7 @@ def _start(
 def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:
     if out is None:
         return None
-    from ftarm.files import output_paths
+    from ftarm.io.files import output_paths
 
     names = {
         "csv": f"{arm.name}_plan.csv",
@@ -373,9 +373,9 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
 
 
 def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
-    from ftarm.files import atomic_write, dumps
-    from ftarm.reach_plots import recovery_figure
-    from ftarm.reach_tables import recovery_csv, trajectory_csv
+    from ftarm.failure.figures import recovery_figure
+    from ftarm.failure.tables import recovery_csv, trajectory_csv
+    from ftarm.io.files import atomic_write, dumps
 
     names = result.info["joint_names"]
     atomic_write(paths["csv"], trajectory_csv(result.time, result.planned.q, names), force=force)

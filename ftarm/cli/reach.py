@@ -22,7 +22,7 @@ from ftarm.cli.options import (
     open_placement,
     robot_options,
 )
-from ftarm.report import format_table
+from ftarm.io.report import format_table
 
 #: Named tasks a targets header, a region or a map selects when --task is not given.
 _NAMED = {"x,y": "planar", "x,y,z": "position", "x,y,z,wx,wy,wz": "pose"}
@@ -69,8 +69,8 @@ def _task_of(arm: Any, ref: RobotRef, rows: str | None, what: str) -> Any:
 
 
 def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
-    from ftarm.ik import goal_columns
-    from ftarm.tasks import resolve_task
+    from ftarm.arm.ik import goal_columns
+    from ftarm.arm.tasks import resolve_task
 
     if header_rows is None:
         raise click.UsageError(
@@ -210,7 +210,7 @@ def reach_cmd(
     witness pose checked by forward kinematics; 'unreachable' means no start reached it
     (--starts, 100 iterations each).
     """
-    from ftarm.reach import ReachSettings, reach_targets
+    from ftarm.failure.reach import ReachSettings, reach_targets
 
     given = [x for x in (targets_path, map_path, region) if x is not None]
     if len(given) != 1:
@@ -227,8 +227,8 @@ def reach_cmd(
     arm, targets, guesses, grid, source = _targets(
         arm, ref, targets_path, map_path, region, cell_size, orientation, max_cells
     )
-    from ftarm.constraints import resolve
-    from ftarm.reach import lock_ranges
+    from ftarm.cell.constraints import resolve
+    from ftarm.failure.reach import lock_ranges
 
     lock_ranges(arm, lock)  # refuse bad ranges, margins, cells before any output or work
     resolve(arm, constraints)
@@ -262,7 +262,7 @@ def reach_cmd(
 
 
 def _ik_settings(tolerance: float, orientation_tolerance: float) -> Any:
-    from ftarm.ik import IKSettings
+    from ftarm.arm.ik import IKSettings
 
     return IKSettings(
         position_tolerance=tolerance, orientation_tolerance=orientation_tolerance, wrap=True
@@ -282,8 +282,8 @@ def _targets(
     """The arm in the targets' task, the targets, first guesses, the grid and the source."""
     import numpy as np
 
-    from ftarm.ik import goal_columns
-    from ftarm.targets import header_task, read_rows, read_targets
+    from ftarm.arm.ik import goal_columns
+    from ftarm.failure.targets import header_task, read_rows, read_targets
 
     if targets_path is not None:
         header, _ = read_rows(targets_path, "targets file")
@@ -330,8 +330,8 @@ def _region_targets(
     arm: Any, ref: RobotRef, region: str, cell_size: float, rpy: Any, max_cells: int
 ) -> tuple[Any, Any, Any]:
     """The arm in the region's task, the centres of its cells and its grid."""
-    from ftarm.ik import goal_columns
-    from ftarm.targets import Grid, parse_region
+    from ftarm.arm.ik import goal_columns
+    from ftarm.failure.targets import Grid, parse_region
 
     lower, upper = parse_region(region)
     dims = "x,y" if len(lower) == 2 else "x,y,z"
@@ -352,7 +352,7 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
     """The output files, checked before any work."""
     if out is None:
         return None
-    from ftarm.files import output_paths
+    from ftarm.io.files import output_paths
 
     names = {
         "csv": f"{arm.name}_reach.csv",
@@ -364,9 +364,9 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
 
 
 def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
-    from ftarm.files import atomic_write, dumps
-    from ftarm.reach_plots import reach_figure
-    from ftarm.reach_tables import reach_csv, witness_csv
+    from ftarm.failure.figures import reach_figure
+    from ftarm.failure.tables import reach_csv, witness_csv
+    from ftarm.io.files import atomic_write, dumps
 
     atomic_write(paths["csv"], reach_csv(result), force=force)
     atomic_write(paths["witnesses"], witness_csv(result), force=force)

@@ -2,7 +2,7 @@
 
 ``python -m ftarm.cli.reference docs/cli.md`` rewrites the block between
 ``<!-- options:begin -->`` and ``<!-- options:end -->``; ``--check`` exits 1 when the block
-is stale (``tests/test_cli_reference.py`` runs the same check, so CI fails on a stale page).
+is stale (``tests/cli/test_cli_reference.py`` runs the same check, so CI fails on a stale page).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from ftarm.cli.options import (
     search_options,
 )
 from ftarm.defaults import DEFAULT_EFFORT
-from ftarm.report import format_table
+from ftarm.io.report import format_table
 
 
 def _search(
@@ -42,7 +42,7 @@ def _search(
     max_subsets: int,
     constraints: Any = None,
 ) -> Any:
-    from ftarm.optimize import check_search, optimize_pose
+    from ftarm.search.optimize import check_search, optimize_pose
 
     target_values = None if target is None else _floats(target, "--target")
     check_search(
@@ -116,12 +116,12 @@ def optimize_cmd(
     on the exact collision meshes. Deterministic for a seed and effort; the seconds taken are
     reported.
     """
-    from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
-    from ftarm.optimize import NO_SEARCH
+    from ftarm.io.files import atomic_write, check_writable, dumps, prepare_folder
+    from ftarm.search.optimize import NO_SEARCH
 
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
-    from ftarm.constraints import resolve
+    from ftarm.cell.constraints import resolve
 
     resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
     path = None
@@ -283,12 +283,12 @@ def compare_cmd(
     norm ratio between the arm's column and the design's (ratio above 1: the joint carries too
     much). The Givens design from the arm's own V^T (the paper's algorithm) is given beside it.
     """
-    from ftarm.compare import compare_with_ideal
-    from ftarm.files import check_writable, prepare_folder
+    from ftarm.audit.compare import compare_with_ideal
+    from ftarm.io.files import check_writable, prepare_folder
 
     arm = load_robot(ref)
     if with_synthesis:
-        from ftarm.synthesis import check_like
+        from ftarm.synthesis.builder import check_like
 
         check_like(arm)  # fail before any work
     png = None
@@ -297,7 +297,7 @@ def compare_cmd(
     q, label = resolve_pose(arm, pose_name, q_text, allow_outside_limits, effort=effort, seed=seed)
     comp = compare_with_ideal(arm, q, within_limits=not allow_outside_limits)
     if png is not None:
-        from ftarm.plots import comparison_figure
+        from ftarm.audit.figures import comparison_figure
 
         comparison_figure(comp, png, force=force)
     payload = comp.to_dict()
@@ -305,7 +305,7 @@ def compare_cmd(
         payload["figure"] = str(png)
     peer = None
     if with_synthesis:
-        from ftarm.synthesis import synthesize_like
+        from ftarm.synthesis.builder import synthesize_like
 
         peer = synthesize_like(arm, seed=seed)
         payload["synthesized"] = peer.summary()
@@ -362,7 +362,7 @@ def compare_cmd(
 def _committed_page(page: Any) -> str:
     """The text of the atlas page to check ("" when there is none yet)."""
     from ftarm.exceptions import InvalidInputError
-    from ftarm.files import read_input
+    from ftarm.io.files import read_input
 
     if not page.exists() and not page.is_symlink():
         return ""
@@ -403,9 +403,9 @@ def atlas_cmd(
     """
     from pathlib import Path
 
-    from ftarm import atlas
-    from ftarm.files import atomic_write, check_writable, dumps, prepare_folder
-    from ftarm.registry import get_spec
+    from ftarm.audit import atlas
+    from ftarm.arm.registry import get_spec
+    from ftarm.io.files import atomic_write, check_writable, dumps, prepare_folder
 
     chosen = _split(names)
     for name in chosen or ():

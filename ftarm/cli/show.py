@@ -84,7 +84,7 @@ def _check_lock_options(
 
 def _check_html_options(html_path: str | None, force: bool) -> None:
     """Usage errors of ``--html`` and ``--force``; an ``--html`` file that cannot be written."""
-    from ftarm.files import check_writable
+    from ftarm.io.files import check_writable
 
     if html_path is not None:
         check_writable(html_path, force=force)
@@ -123,7 +123,7 @@ def _clearance_lines(viz: Any, model: Any, q: Any) -> list[str]:
     import numpy as np
 
     from ftarm import viewer
-    from ftarm.collision import Clearance
+    from ftarm.cell.collision import Clearance
 
     report = model.check(q) if model is not None else Clearance(np.inf, None, False, "mesh")
     viewer.draw_closest_pair(viz, report)
@@ -280,7 +280,7 @@ def show_cmd(
         return
     from pathlib import Path
 
-    from ftarm.constraints import Constraints
+    from ftarm.cell.constraints import Constraints
 
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
@@ -359,7 +359,7 @@ def _map_start(
 
 def _collision_model(arm: Any, cell: Any, srdf: str | None) -> Any:
     """The arm's collision model in the cell, or ``None`` for an arm without geometry."""
-    from ftarm.collision import arm_collision_model, has_geometry_source
+    from ftarm.cell.collision import arm_collision_model, has_geometry_source
 
     if not has_geometry_source(arm.kin):
         return None
@@ -421,7 +421,7 @@ def _show_plan(
 ) -> None:
     """``show --plan``: the planned motion, or with --fail the recovery after that failure."""
     from ftarm import viewer
-    from ftarm.plan import read_plan
+    from ftarm.failure.plan import read_plan
     from ftarm.viewer.plan import animate_plan, plan_failure
 
     plan = read_plan(plan_file, load_robot(ref))

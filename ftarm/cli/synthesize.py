@@ -8,13 +8,13 @@ from typing import Any
 import click
 
 from ftarm.cli.options import CONTEXT, Placement, emit_json, executor_options, open_placement
-from ftarm.report import format_table
+from ftarm.io.report import format_table
 
 
 def reloaded_efficiency(toml: Any, failures: int) -> float:
     """Efficiency of the written arm at its nominal pose, loaded back through its TOML."""
-    from ftarm.arm import load_arm
-    from ftarm.measures import fault_tolerance
+    from ftarm.arm.arm import load_arm
+    from ftarm.measures.locked import fault_tolerance
 
     arm = load_arm(str(toml))
     return float(fault_tolerance(arm.jacobian(arm.pose("nominal")), failures).efficiency)
@@ -97,8 +97,8 @@ def synthesize_cmd(
     builds the best realisable design. Load it back with: ftarm audit OUT/arm.toml --pose
     nominal.
     """
-    from ftarm.arm_writer import check_output, write_arm
-    from ftarm.synthesis import check_request, synthesize
+    from ftarm.synthesis.builder import check_request, synthesize
+    from ftarm.synthesis.writer import check_output, write_arm
 
     check_request(task, n, failures)
     for label, value in (("--reach", reach), ("--length", length), ("--min-link", min_link)):

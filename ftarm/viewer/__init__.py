@@ -1,6 +1,6 @@
 """Seeing a failure: the arm in a meshcat scene, its locked link, and the dexterity left.
 
-The maths lives elsewhere (:func:`ftarm.fault_tolerance`, :class:`ftarm.arm.Arm`); this package
+The maths lives elsewhere (:func:`ftarm.fault_tolerance`, :class:`ftarm.arm.arm.Arm`); this package
 draws it. Every drawing function takes a :class:`meshcat.Visualizer` as its first argument and
 replaces what that visualiser showed (:mod:`ftarm.viewer.scenes`):
 

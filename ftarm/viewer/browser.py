@@ -8,7 +8,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ftarm.files import atomic_write
+from ftarm.io.files import atomic_write
 from ftarm.viewer.errors import ViewerError
 
 #: Flags of the headless Chromium screenshot (WebGL through SwiftShader, no network at all).

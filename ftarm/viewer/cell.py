@@ -12,8 +12,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ftarm.cell import Cell, Obstacle
-from ftarm.collision import Clearance
+from ftarm.cell.collision import Clearance
+from ftarm.cell.obstacles import Cell, Obstacle
 from ftarm.viewer._meshcat import mg
 from ftarm.viewer.constants import CLOSEST_COLOR, OBSTACLE_COLOR
 from ftarm.viewer.drawing import _homogeneous, _overlay, _rotation_to, _tube

@@ -1,7 +1,7 @@
 """What one joint's failure leaves at a pose: the numbers a scene shows (no drawing).
 
 :func:`failure_summary` computes a :class:`SceneInfo`: the measures of
-:func:`ftarm.measures.fault_tolerance`, the worst-case direction, and the position ellipsoids
+:func:`ftarm.measures.locked.fault_tolerance`, the worst-case direction, and the position ellipsoids
 of the healthy and of the failed arm.
 
 The position ellipsoids use the first three rows of the tip's spatial Jacobian (tip velocity
@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.arm import Arm
+from ftarm.arm.arm import Arm
+from ftarm.arm.tasks import ROW_NAMES
 from ftarm.exceptions import InvalidInputError
-from ftarm.measures import fault_tolerance
-from ftarm.tasks import ROW_NAMES
+from ftarm.measures.locked import fault_tolerance
 from ftarm.viewer.constants import ARROW_COLOR, HEALTHY_COLOR, LOCKED_COLOR, LOCKED_LINK_COLOR
 from ftarm.viewer.joints import joint_index, reach
 

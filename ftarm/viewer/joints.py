@@ -1,6 +1,6 @@
 """The arm as the viewer sees it: joints by name or number, the whole URDF's q, the reach.
 
-Pure maths on an :class:`ftarm.arm.Arm` (no meshcat): the scenes use these to pick the
+Pure maths on an :class:`ftarm.arm.arm.Arm` (no meshcat): the scenes use these to pick the
 locked joint, to pose the full URDF (fingers and all) and to size what they draw.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.arm import Arm
+from ftarm.arm.arm import Arm
 from ftarm.exceptions import JointNotFoundError, suggest
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.arm import Arm
+from ftarm.arm.arm import Arm
 from ftarm.exceptions import InvalidInputError
 from ftarm.viewer.constants import GHOST_COLOR, LOCKED_COLOR, LOCKED_LINK_COLOR, TARGET_COLOR
 from ftarm.viewer.failure import SceneInfo

@@ -17,7 +17,7 @@ from typing import Any
 
 import umsgpack
 
-from ftarm.files import atomic_write
+from ftarm.io.files import atomic_write
 from ftarm.viewer.constants import _LEGEND_NODE, _LEGEND_PROPERTY
 
 _FETCH = re.compile(

@@ -1,9 +1,10 @@
 """A planned motion in a scene: the arm along its tip path and, after a failure, its recovery.
 
-:func:`animate_plan` plays a plan of :func:`ftarm.plan.plan_motion` (read back with
-:func:`ftarm.plan.read_plan`): the arm follows the planned motion with the path drawn at the
+:func:`animate_plan` plays a plan of :func:`ftarm.failure.plan.plan_motion` (read back with
+:func:`ftarm.failure.plan.read_plan`): the arm follows the planned motion with the path drawn at the
 tip. With a failure, the joint locks at the failure time (its link turns magenta there), the
-other joints finish the path (:func:`ftarm.plan.recover`), and a faint copy of the healthy arm
+other joints finish the path (:func:`ftarm.failure.plan.recover`), and a faint copy of the healthy
+arm
 goes on with the planned motion, as in :func:`ftarm.viewer.animate_circle`.
 """
 
@@ -15,8 +16,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.ik import tip_errors
-from ftarm.plan import PlanFile, recover
+from ftarm.arm.ik import tip_errors
+from ftarm.failure.plan import PlanFile, recover
 from ftarm.viewer._meshcat import Animation, mg
 from ftarm.viewer.camera import _frame_camera
 from ftarm.viewer.constants import GHOST_COLOR, LOCKED_COLOR, LOCKED_LINK_COLOR, TARGET_COLOR

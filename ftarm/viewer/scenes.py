@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ftarm.arm import Arm
+from ftarm.arm.arm import Arm
 from ftarm.exceptions import InvalidInputError
 from ftarm.viewer._meshcat import Animation, mg
 from ftarm.viewer.camera import _frame_camera, _scene_points

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ftarm.arm import Arm, ArmModel
+from ftarm.arm.arm import Arm, ArmModel
 from ftarm.viewer._meshcat import mg
 from ftarm.viewer.joints import full_configuration
 

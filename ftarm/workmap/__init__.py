@@ -15,9 +15,10 @@ Three stages:
    empty cell next to one, climbs from its best usable sample by batched random steps, all
    the cells of a chunk at once, each candidate counted in the cube its tip lands in.
 3. **Polish**: the ``polish_cells`` best cells (every cell of a smaller map) go through the
-   local stage of the pose search (:func:`ftarm.optimize._local`: the epigraph SLSQP with
-   analytic gradients, the clearance constraints) with the tip kept inside the cube
-   (:class:`ftarm.optimize.TipBox`), started from the climbed pose and each of the cell's best
+   local stage of the pose search (:func:`ftarm.search.optimize.local_search`: the epigraph
+   SLSQP with analytic gradients, the clearance constraints) with the tip kept inside the cube
+   (:class:`ftarm.search.optimize.TipBox`), started from the climbed pose and each of the cell's
+   best
    samples (an empty cell: from its best neighbour's). Restart passes start these cells again
    from a neighbour's pose where that neighbour ended better, around the cells the last pass
    improved.
@@ -39,16 +40,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.arm import Arm
-from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.arm.arm import Arm
+from ftarm.arm.structure import structural_check
+from ftarm.cell.constraints import Constraints, portable_constraints, resolve
 from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
 from ftarm.exceptions import InvalidInputError, TooManyCellsError
-from ftarm.structure import structural_check
+from ftarm.workmap.binning import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
 from ftarm.workmap.climb import CLIMB_CHUNK, ClimbTask, _Climbs, climb_chunk
-from ftarm.workmap.grid import Grid, _check_cells, check_orientation, check_region, default_region
+from ftarm.workmap.grid import (
+    Grid,
+    check_cube_count,
+    check_orientation,
+    check_region,
+    default_region,
+)
 from ftarm.workmap.refine import CellResults, RefineTask, _Cells, measured, refine_chunk
 from ftarm.workmap.result import MapFile, WorkMap, read_map_csv
-from ftarm.workmap.sampling import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
 from ftarm.workmap.setup import (
     _ACTIVE,
     CELL_CHUNK,
@@ -75,7 +82,7 @@ def _finite(value: Any) -> bool:
     return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
-def _check_inputs(
+def check_map_inputs(
     objective: str,
     cell_size: float,
     tolerance: float,
@@ -168,7 +175,7 @@ def fault_tolerance_map(
         failures: Joints locked at once.
         objective: ``"worst-case"`` or ``"index"``: the minimum over failures to maximise.
         constraints: What a pose must satisfy, as for :func:`ftarm.optimize_pose`
-            (``None``: the defaults; :data:`ftarm.constraints.UNCONSTRAINED` for none).
+            (``None``: the defaults; :data:`ftarm.cell.constraints.UNCONSTRAINED` for none).
         samples: Poses of the sampling stage; ``None``: about :data:`SAMPLES_PER_CELL` per
             cell of the region, within [:data:`MIN_SAMPLES`, :data:`MAX_SAMPLES`].
         seed: Seed of the Sobol scrambling; the map is deterministic for a seed.
@@ -189,17 +196,17 @@ def fault_tolerance_map(
             objective, number of failures or of cells to polish.
         TooManyCellsError: when the region holds more than ``max_cells`` cells.
     """
-    from ftarm.measures import fault_tolerance
+    from ftarm.measures.locked import fault_tolerance
 
     started = time.perf_counter()
-    _check_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
+    check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
     pairs = check_region(region)
     rpy = check_orientation(orientation)
     shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
     if pairs is not None:
-        _check_cells(Grid.over(pairs, cell_size), max_cells)
+        check_cube_count(Grid.over(pairs, cell_size), max_cells)
     active = resolve(arm, constraints)
-    options = _portable_constraints(arm, active)
+    options = portable_constraints(arm, active)
     rotation = None
     if rpy is not None:
         import pinocchio as pin
@@ -220,7 +227,7 @@ def fault_tolerance_map(
     if pairs is None:
         pairs = default_region(tips, cell_size)
     grid = Grid.over(pairs, cell_size)
-    _check_cells(grid, max_cells)
+    check_cube_count(grid, max_cells)
     if samples is None:
         share = max(float(np.mean(grid.locate(tips) >= 0)), 1.0 / PILOT)
         samples = int(np.clip(SAMPLES_PER_CELL * grid.count / share, MIN_SAMPLES, MAX_SAMPLES))
@@ -287,7 +294,7 @@ def fault_tolerance_map(
         samples=samples,
         seed=seed,
         seconds=time.perf_counter() - started,
-        constraints=_describe(active),
+        constraints=active.describe(),
         structure=structural_check(arm),
     )
 
@@ -452,45 +459,9 @@ def _ship(arm: Arm, executor: Any) -> Any:
     """The arm itself for this process, its portable form for a cluster."""
     if executor is None or getattr(executor, "in_process", True):
         return arm
-    from ftarm.portable import PortableArm
+    from ftarm.arm.portable import PortableArm
 
     return PortableArm.of(arm)
-
-
-def _portable_constraints(arm: Arm, active: ActiveConstraints) -> Constraints:
-    """The constraints with the registry's default cell and SRDF made explicit, so that a
-    worker, whose rebuilt arm does not know its registry entry, resolves the same ones."""
-    from dataclasses import replace
-
-    options = active.options
-    model = active.model
-    if model is None:
-        return options
-    described = model.describe()
-    srdf = options.srdf
-    if srdf is None and described.get("srdf"):
-        from pathlib import Path
-
-        srdf = Path(described["srdf"])
-    cell = options.cell
-    if cell is None:
-        from ftarm.cell import default_cell
-        from ftarm.registry import registry
-
-        spec = registry().get(arm.name)
-        if spec is not None and spec.urdf == arm.kin.urdf:
-            cell = default_cell(arm.name)
-    return replace(options, cell=cell, srdf=srdf)
-
-
-def _describe(active: ActiveConstraints) -> dict[str, Any]:
-    options = active.options
-    return {
-        "collisions": options.collisions,
-        "clearance": options.clearance if options.collisions else None,
-        "limit_margins": active.margins.tolist(),
-        **({} if active.model is None else active.model.describe()),
-    }
 
 
 __all__ = [

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.workmap.sampling import _tip_poses, _top, pose_scores
+from ftarm.workmap.binning import _tip_poses, _top, pose_scores
 from ftarm.workmap.setup import MapSetup, _prepared
 
 #: Cells per chunk of the climb.

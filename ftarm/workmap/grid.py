@@ -133,7 +133,7 @@ def check_orientation(orientation: ArrayLike | None) -> tuple[float, float, floa
     return (float(rpy[0]), float(rpy[1]), float(rpy[2]))
 
 
-def _check_cells(grid: Grid, max_cells: int) -> None:
+def check_cube_count(grid: Grid, max_cells: int) -> None:
     if grid.count > max_cells:
         nx, ny, nz = grid.shape
         raise TooManyCellsError(

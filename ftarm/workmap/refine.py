@@ -9,12 +9,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.arm import Arm
-from ftarm.constraints import ActiveConstraints
+from ftarm.arm.arm import Arm
+from ftarm.cell.constraints import ActiveConstraints
 from ftarm.workmap.setup import BOX_SLACK, MapSetup, _prepared
 
 if TYPE_CHECKING:
-    from ftarm.objectives import Objective
+    from ftarm.search.objectives import Objective
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def refine_chunk(setup: MapSetup, task: RefineTask) -> CellResults:
 
 def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
     """Refine the cells of one chunk: the best usable pose of each, and its measures."""
-    from ftarm.objectives import get_objective
+    from ftarm.search.objectives import get_objective
 
     arm, active = _prepared(setup)
     objective = get_objective(setup.objective, setup.failures)
@@ -137,7 +137,7 @@ def _refine_cell(
         task: The chunk.
         r: The cell's row in the chunk.
     """
-    from ftarm.optimize import TipBox, _local, _Problem
+    from ftarm.search.optimize import SearchProblem, TipBox, local_search
 
     grid = setup.grid
     tol = setup.tolerance
@@ -145,7 +145,7 @@ def _refine_cell(
     hi = lo + grid.size
     cube = TipBox(lo, hi, setup.rotation, tol)
     box = TipBox(lo + BOX_SLACK, hi - BOX_SLACK, setup.rotation, max(tol - BOX_SLACK, 0.0))
-    problem = _Problem(arm, objective, setup.failures, None, setup.max_subsets, active, box)
+    problem = SearchProblem(arm, objective, setup.failures, None, setup.max_subsets, active, box)
     best: tuple[NDArray[np.float64], float, bool] | None = None
     first = None
     for i, (q, score) in enumerate(zip(task.own[r], task.own_scores[r], strict=True)):
@@ -154,7 +154,7 @@ def _refine_cell(
             first = i
             break
     for q0 in _starts(task, r, first):
-        q, value, res = _local(problem, q0)
+        q, value, res = local_search(problem, q0)
         if _feasible(arm, active, cube, q) and (best is None or value > best[1]):
             best = (q, value, int(res.status) == 0)
     return best
@@ -185,7 +185,7 @@ def _record(
 ) -> None:
     """Measure a cell's best pose and write it, its measures and its critical subset in row
     ``r`` of ``out``."""
-    from ftarm.measures import fault_tolerance
+    from ftarm.measures.locked import fault_tolerance
 
     q = best[0]
     ft = fault_tolerance(
@@ -206,8 +206,8 @@ def measured(
 ) -> CellResults:
     """The results of usable poses ``Q (c, n)`` [rad or m] (one per cell), measured at once
     with the compiled kernels."""
-    from ftarm.measures import fault_tolerance
-    from ftarm.objectives import get_objective
+    from ftarm.measures.locked import fault_tolerance
+    from ftarm.search.objectives import get_objective
 
     out = _no_results(len(Q), arm.n)
     if len(Q) == 0:

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.audit import Distribution
+from ftarm.arm.structure import Structure
+from ftarm.audit.audit import Distribution
 from ftarm.exceptions import InvalidInputError
-from ftarm.structure import Structure
 from ftarm.workmap.grid import Grid
 from ftarm.workmap.setup import DEFAULT_CELL_SIZE
 
@@ -49,7 +49,7 @@ class WorkMap:
         seconds: Wall time [s].
         constraints: What the poses satisfy: ``collisions``, ``clearance`` [m] (or ``None``),
             ``limit_margins`` [rad or m] and the collision model's description.
-        structure: The structural test of the arm in its task (:mod:`ftarm.structure`).
+        structure: The structural test of the arm in its task (:mod:`ftarm.arm.structure`).
     """
 
     info: dict[str, Any]

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.arm import Arm
-from ftarm.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.arm.arm import Arm
+from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.defaults import (  # noqa: F401  (re-exported by ftarm.workmap)
     DEFAULT_CELL_SIZE,
     DEFAULT_MAX_CELLS,
@@ -87,7 +87,7 @@ def _prepared(setup: MapSetup) -> tuple[Arm, ActiveConstraints]:
     holds the setup itself, so its ``id`` cannot be reused while it is there)."""
     hit = _ACTIVE.get(id(setup))
     if hit is None:
-        from ftarm.portable import as_arm
+        from ftarm.arm.portable import as_arm
 
         arm = as_arm(setup.arm)
         _ACTIVE.clear()

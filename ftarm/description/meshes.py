@@ -1,0 +1,237 @@
+"""Mesh files a robot description names: found only inside the folders the user gave.
+
+A URDF's ``<mesh filename="...">`` may be a ``package://`` URI, a ``file://`` URI, an
+absolute path or a path relative to the URDF's folder, and the exported HTML page of
+``ftarm show`` embeds every mesh file verbatim (and a Collada mesh's texture images), in a
+page people share. So ftarm resolves each mesh itself, before Pinocchio reads a byte: inside
+the description's folder or a package folder (the registry's, or those on
+``ROS_PACKAGE_PATH``, which Pinocchio searches too), after following every symbolic link,
+and refuses one line for any that lands elsewhere (``/etc/...``, ``package://../../``, a
+link pointing out), that does not exist, or is not a regular file. Pinocchio then gets the
+description with every mesh as the absolute path ftarm checked, and what its mesh loader
+prints is told in one line (:mod:`ftarm.native`).
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+from urllib.parse import unquote
+
+from ftarm.exceptions import ModelError
+from ftarm.io.files import read_input
+from ftarm.native import captured_output, native_problem
+
+#: Largest mesh file ftarm lets Pinocchio load [bytes].
+MAX_MESH_BYTES = 512 * 2**20
+
+#: URI schemes a URDF mesh may use.
+SCHEMES = ("package://", "file://")
+
+
+def _ros_dirs() -> list[Path]:
+    return [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+
+
+def mesh_roots(base: Path, package_dirs: Sequence[Path]) -> tuple[Path, ...]:
+    """The folders meshes may come from: ``base``, the package folders, ``ROS_PACKAGE_PATH``.
+
+    Returns:
+        Each folder with its symbolic links resolved.
+    """
+    roots: list[Path] = []
+    for folder in (base, *package_dirs, *_ros_dirs()):
+        real = Path(os.path.realpath(folder))
+        if real not in roots:
+            roots.append(real)
+    return tuple(roots)
+
+
+def _inside(path: Path, roots: Sequence[Path]) -> bool:
+    return any(path == root or root in path.parents for root in roots)
+
+
+def _where(roots: Sequence[Path]) -> str:
+    shown = ", ".join(str(r) for r in roots[:4]) + (", ..." if len(roots) > 4 else "")
+    return f"the description's folder and the package folders ({shown})"
+
+
+def resolve_mesh(uri: str, *, base: Path, package_dirs: Sequence[Path], owner: str) -> Path:
+    """The file a mesh URI names, checked to be inside :func:`mesh_roots`.
+
+    Args:
+        uri: The ``filename`` of a ``<mesh>``.
+        base: The description's folder (relative paths start there).
+        package_dirs: Folders that hold the packages of ``package://NAME/...``.
+        owner: What has the mesh, for messages (``"the visual of link 'base'"``).
+
+    Returns:
+        The mesh file, absolute, its links resolved.
+
+    Raises:
+        ModelError: for a URI outside the folders, a scheme ftarm does not read, or a mesh
+            that does not exist or is not a regular file.
+    """
+    roots = mesh_roots(base, package_dirs)
+    if uri.startswith("package://"):
+        rest = unquote(uri.removeprefix("package://"))
+        candidates = [Path(d) / rest for d in (*package_dirs, *_ros_dirs())]
+        found = next((c for c in candidates if c.exists()), None)
+        if found is None:
+            # Outside the folders or missing: say which, the first candidate decides.
+            first = Path(os.path.realpath(candidates[0])) if candidates else Path(rest)
+            if candidates and not _inside(first, roots):
+                raise ModelError(
+                    f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads "
+                    "meshes only there (the exported page would embed it): move it inside"
+                )
+            raise ModelError(
+                f"the mesh {uri!r} of {owner} is in no package folder ({_where(roots)}); "
+                "check the package name and the path"
+            )
+        path = found
+    elif "://" in uri and not uri.startswith("file://"):
+        scheme = uri.split("://", 1)[0]
+        raise ModelError(
+            f"the mesh {uri!r} of {owner} uses {scheme}://; ftarm reads package://, file:// "
+            "and file paths only"
+        )
+    else:
+        path = Path(unquote(uri.removeprefix("file://")))
+        if not path.is_absolute():
+            path = base / path
+    real = Path(os.path.realpath(path))
+    if not _inside(real, roots):
+        raise ModelError(
+            f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads meshes only "
+            "there (the exported page would embed it): move it inside"
+        )
+    if not real.exists():
+        raise ModelError(f"the mesh {uri!r} of {owner} does not exist ({real}); check the path")
+    if not real.is_file():
+        raise ModelError(f"the mesh {uri!r} of {owner} is not a regular file ({real})")
+    return real
+
+
+def _check_textures(mesh: Path, roots: Sequence[Path], owner: str) -> None:
+    """A Collada mesh's texture images, which the exported page embeds too, stay inside."""
+    data = read_input(mesh, "mesh", max_bytes=MAX_MESH_BYTES, error=ModelError)
+    if b"<!DOCTYPE" in data.upper() or b"<!ENTITY" in data.upper():
+        raise ModelError(f"the mesh {mesh} of {owner} declares a DOCTYPE or entities; refused")
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ModelError(f"the mesh {mesh} of {owner} is not a Collada file ({exc})") from None
+    for library in (e for e in root.iter() if e.tag.endswith("library_images")):
+        for image in (e for e in library.iter() if e.tag.endswith("init_from") and e.text):
+            text = (image.text or "").strip()
+            path = Path(text) if Path(text).is_absolute() else mesh.parent / text
+            real = Path(os.path.realpath(path))
+            if not _inside(real, roots):
+                raise ModelError(
+                    f"the texture {text!r} of the mesh {mesh.name} ({owner}) is outside "
+                    f"{_where(roots)}; ftarm reads textures only there: move it inside"
+                )
+            if not real.is_file():
+                raise ModelError(
+                    f"the texture {text!r} of the mesh {mesh.name} ({owner}) does not exist"
+                )
+
+
+def checked_urdf(xml: str, *, base: Path, package_dirs: Sequence[Path]) -> str:
+    """URDF text with every visual and collision mesh resolved and checked.
+
+    Returns:
+        The same robot, each ``<mesh filename>`` replaced by the absolute path ftarm checked.
+
+    Raises:
+        ModelError: see :func:`resolve_mesh`; also for a Collada texture outside the folders.
+    """
+    root = ET.fromstring(xml)
+    roots = mesh_roots(base, package_dirs)
+    for link in root.findall("link"):
+        for kind in ("visual", "collision"):
+            for element in link.findall(kind):
+                for mesh in element.iter("mesh"):
+                    uri = mesh.get("filename")
+                    owner = f"the {kind} of link {link.get('name')!r}"
+                    if not uri:
+                        raise ModelError(f"a <mesh> of {owner} has no filename")
+                    path = resolve_mesh(uri, base=base, package_dirs=package_dirs, owner=owner)
+                    if path.suffix.lower() == ".dae":
+                        _check_textures(path, roots, owner)
+                    mesh.set("filename", str(path))
+    return ET.tostring(root, encoding="unicode")
+
+
+def build_geometry(
+    full_model: Any,
+    xml: str,
+    kind: Any,
+    *,
+    base: Path,
+    package_dirs: Sequence[Path],
+    label: str,
+) -> Any:
+    """The ``pin.GeometryModel`` of a URDF's visual or collision meshes, checked first.
+
+    Args:
+        full_model: The whole robot's Pinocchio model.
+        xml: The URDF text.
+        kind: ``pin.GeometryType.VISUAL`` or ``COLLISION``.
+        base: The URDF's folder.
+        package_dirs: Folders of ``package://`` URIs.
+        label: How messages name the description.
+
+    Raises:
+        ModelError: for a mesh outside the folders (see :func:`checked_urdf`), or one that
+            Pinocchio's mesh loader cannot read (not a mesh), in one line.
+    """
+    import pinocchio as pin
+
+    checked = checked_urdf(xml, base=base, package_dirs=package_dirs)
+    failure: Exception | None = None
+    with captured_output() as captured:
+        try:
+            geometry = pin.buildGeomFromUrdfString(full_model, checked, kind, package_dirs=[])
+        except Exception as exc:  # Pinocchio's RuntimeError/ValueError, with coal's text
+            failure = exc
+    if failure is None:
+        return geometry
+    problem = native_problem(f"{failure}\n{captured.text}", type(failure).__name__)
+    raise ModelError(f"Pinocchio cannot load the meshes of {label}: {problem}")
+
+
+def check_mjcf_assets(file: Path, data: bytes) -> None:
+    """The mesh and texture files of an MJCF description stay inside its folder.
+
+    Raises:
+        ModelError: for an asset file outside the MJCF's folder (after its links).
+    """
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ModelError(f"{file} is not well-formed XML ({exc}); fix the file") from None
+    base = file.resolve().parent
+    roots = mesh_roots(base, ())
+    compiler = root.find("compiler")
+    dirs = {
+        tag: (compiler.get(f"{tag}dir") if compiler is not None else None) or ""
+        for tag in ("mesh", "texture")
+    }
+    if compiler is not None and compiler.get("assetdir"):
+        dirs = {k: v or str(compiler.get("assetdir")) for k, v in dirs.items()}
+    for element in root.iter():
+        if element.tag not in ("mesh", "texture", "hfield", "skin") or not element.get("file"):
+            continue
+        folder = base / dirs.get(element.tag, "")
+        path = Path(str(element.get("file")))
+        real = Path(os.path.realpath(path if path.is_absolute() else folder / path))
+        if not _inside(real, roots):
+            raise ModelError(
+                f"the {element.tag} file {element.get('file')!r} of {file.name} is outside its "
+                f"folder {base}; ftarm reads asset files only there: move it inside"
+            )

@@ -1,0 +1,432 @@
+r"""Fault-tolerance measures of a Jacobian: what dexterity is left when joints lock.
+
+Notation follows Maciejewski, *Fault Tolerant Properties of Kinematically Redundant
+Manipulators* (1990). For an ``m x n`` Jacobian :math:`J` and a locked joint :math:`f`,
+:math:`{}^fJ` is :math:`J` without column :math:`f`; its :math:`m`-th singular value
+:math:`{}^f\sigma_m` is the dexterity left in the worst task direction, and the minimum over
+:math:`f` is the worst-case fault tolerance of the pose.
+
+Everything here works on plain arrays of shape ``(..., m, n)`` and knows nothing of robots.
+Units follow the Jacobian's: if its rows are unitless (see :mod:`ftarm.arm.tasks`) so are the
+singular values.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ftarm._kernels import Method, use_compiled
+from ftarm._threads import serial
+from ftarm.defaults import DEFAULT_MAX_SUBSETS
+from ftarm.exceptions import InvalidInputError, TooManySubsetsError
+
+_EPS = float(np.finfo(float).eps)
+
+#: Singular values at most ``ZERO_RTOL * sigma_1`` are reported as exactly 0: a locked
+#: ``f_sigma_m`` below it is a failure that leaves the task singular, and a healthy ``sigma_m``
+#: below it makes J rank deficient (``locked_share`` and ``relative_manipulability`` are then
+#: 0, not ratios of rounding noise). It is about 4500 ulps, far above the rounding of a
+#: Jacobian and its SVD (a few times ``max(m, n) * eps``) and far below any dexterity that
+#: moves a tip (1e-12 of sigma_1 is a picometre per radian on a 1 m arm).
+ZERO_RTOL = 1e-12
+
+
+def ideal_worst_case(m: int, n: int, failures: int = 1) -> float:
+    r"""Best worst-case fault tolerance an arm with unit largest singular value can reach.
+
+    For one locked joint this is :math:`\sqrt{(n-m)/n}`, the corrected eq. (25) of the seed
+    paper (it prints :math:`\sqrt{(n-m)/m}`, which its own examples contradict). It is an upper
+    bound on :attr:`FaultTolerance.index` and on the smallest relative manipulability for any
+    Jacobian (proof in ``docs/theory.md``), reached by the Givens designs.
+
+    For ``failures = k > 1`` the value returned, :math:`\sqrt{(n'-m)/n'}` with
+    :math:`n' = n - k + 1`, is still a proven upper bound (lock any ``k - 1`` joints, then apply
+    the single-failure bound to the arm that is left) but it is not always attainable.
+
+    Args:
+        m: Task-space dimension, ``m >= 1``.
+        n: Number of joints, ``n >= 1``.
+        failures: Number of joints locked at once, ``k >= 1``.
+
+    Returns:
+        The bound, unitless, in ``[0, 1)``; 0 when ``n - k + 1 <= m``.
+
+    Raises:
+        InvalidInputError: if ``m``, ``n`` or ``failures`` is not a positive integer.
+    """
+    for label, value in (("m", m), ("n", n), ("failures", failures)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise InvalidInputError(f"{label} must be a positive integer, got {value!r}")
+    n_left = n - failures + 1
+    if n_left <= m:
+        return 0.0
+    return math.sqrt((n_left - m) / n_left)
+
+
+@dataclass(frozen=True)
+class FaultTolerance:
+    r"""Fault-tolerance measures of one Jacobian or a batch of them.
+
+    Arrays have the batch shape ``...`` of the input in front. ``S`` is the number of locked
+    subsets: ``n`` for single failures (subset ``f`` is joint ``f``), ``C(n, k)`` otherwise.
+
+    Attributes:
+        m: Task-space dimension (rows of J).
+        n: Number of joints (columns of J).
+        failures: Number of joints locked at once, ``k``.
+        subsets: The locked subsets, in the order of the per-subset arrays.
+        sigma: Singular values of J, largest first, shape ``(..., m)`` (zero-padded when
+            ``n < m``), in the Jacobian's units; values at most :data:`ZERO_RTOL` times
+            ``sigma_1`` are exactly 0.
+        locked_sigma_min: :math:`{}^f\sigma_m` for each subset, shape ``(..., S)``: the m-th
+            singular value of J with the subset's columns removed; exactly 0 when fewer than m
+            columns are left or it is at most :data:`ZERO_RTOL` times ``sigma_1``.
+        worst_direction: For each subset, the unit task-space direction that loses most
+            (the output singular vector of :math:`{}^f\sigma_m`), shape ``(..., S, m)``. Its
+            sign makes it point along the locked joint's own column where that is defined.
+        worst_case: Minimum of ``locked_sigma_min`` over subsets, shape ``(...)``.
+        critical_subset: The joints of the minimising subset, shape ``(..., k)``.
+        range_share: :math:`R_i` (eq. 7), diagonal of the projector onto the row space of J,
+            shape ``(..., n)``. It equals the paper's :math:`\|j_i\|^2` when :math:`JJ^T = I`.
+        null_share: :math:`N_i = 1 - R_i` (eqs. 8-9), computed from the null-space rows of V
+            so that it stays accurate when it is tiny, shape ``(..., n)``. Both shares lie in
+            ``[0, 1]``.
+        relative_manipulability: For each joint,
+            :math:`\sqrt{\det({}^fJ\,{}^fJ^T)/\det(JJ^T)} = \sqrt{N_f}` (Roberts and
+            Maciejewski), shape ``(..., n)``; 0 where J itself is rank deficient, and values
+            at most :data:`ZERO_RTOL` are 0.
+        index: ``worst_case / sigma_1``, scale-free, shape ``(...)`` (0 when J = 0).
+        ideal: :func:`ideal_worst_case` for ``(m, n, failures)``.
+        efficiency: ``index / ideal``, shape ``(...)``; 0 when ``ideal`` is 0.
+    """
+
+    m: int
+    n: int
+    failures: int
+    subsets: tuple[tuple[int, ...], ...]
+    sigma: NDArray[np.float64]
+    locked_sigma_min: NDArray[np.float64]
+    worst_direction: NDArray[np.float64]
+    worst_case: NDArray[np.float64]
+    critical_subset: NDArray[np.int64]
+    range_share: NDArray[np.float64]
+    null_share: NDArray[np.float64]
+    relative_manipulability: NDArray[np.float64]
+    index: NDArray[np.float64]
+    ideal: float
+    efficiency: NDArray[np.float64]
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Leading batch shape of the input (``()`` for a single Jacobian)."""
+        return tuple(self.worst_case.shape)
+
+    @property
+    def critical_joint(self) -> NDArray[np.int64]:
+        """Index of the critical joint, shape ``(...)`` (single failures only).
+
+        Raises:
+            InvalidInputError: when ``failures > 1``; use :attr:`critical_subset` then.
+        """
+        if self.failures != 1:
+            raise InvalidInputError(
+                "critical_joint is defined for single failures; use critical_subset"
+            )
+        return np.asarray(self.critical_subset[..., 0])
+
+    @property
+    def locked_share(self) -> NDArray[np.float64]:
+        r"""Share of the healthy :math:`\sigma_m` left after each failure, shape ``(..., S)``.
+
+        ``locked_sigma_min / sigma_m``; it lies in ``[0, 1]`` by interlacing, and is 0 where
+        the healthy arm is already singular. Rounding can put the ratio a few ulps above 1
+        (a locked zero column leaves the singular values as they were), so it is clipped.
+        """
+        sm = self.sigma[..., -1:]
+        safe = np.where(sm > 0, sm, 1.0)
+        return np.clip(np.where(sm > 0, self.locked_sigma_min / safe, 0.0), 0.0, 1.0)
+
+    def to_dict(self, joint_names: Sequence[str] | None = None) -> dict[str, Any]:
+        """Return the JSON-ready dictionary of the measures (lists, strings and numbers).
+
+        The keys are the JSON contract shared by every ``ftarm ... --json`` command:
+        ``m``, ``n``, ``failures``, ``sigma``, ``locked_sigma_min``, ``locked_share``,
+        ``worst_direction``, ``worst_case``, ``critical_joint``, ``critical_index``, ``index``,
+        ``ideal``, ``efficiency``, ``range_share``, ``null_share``,
+        ``relative_manipulability`` and, for ``failures > 1``, ``subsets``.
+
+        ``critical_joint`` is always the critical joint's name (the names of a critical subset
+        joined by ``+``); ``critical_index`` is its column (a list of columns for a subset).
+
+        Args:
+            joint_names: The names of the columns (default: ``"1"`` to ``"n"``, 1-based, for a
+                Jacobian without an arm).
+        """
+        names = [str(j + 1) for j in range(self.n)] if joint_names is None else list(joint_names)
+        labels = np.array(["+".join(names[j] for j in s) for s in self.subsets], dtype=object)
+        critical = labels[np.argmin(self.locked_sigma_min, axis=-1)]
+        index: Any = (
+            self.critical_subset[..., 0].tolist()
+            if self.failures == 1
+            else self.critical_subset.tolist()
+        )
+        out: dict[str, Any] = {
+            "m": self.m,
+            "n": self.n,
+            "failures": self.failures,
+            "sigma": self.sigma.tolist(),
+            "locked_sigma_min": self.locked_sigma_min.tolist(),
+            "locked_share": self.locked_share.tolist(),
+            "worst_direction": self.worst_direction.tolist(),
+            "worst_case": self.worst_case.tolist(),
+            "critical_joint": critical.tolist() if isinstance(critical, np.ndarray) else critical,
+            "critical_index": index,
+            "index": self.index.tolist(),
+            "ideal": self.ideal,
+            "efficiency": self.efficiency.tolist(),
+            "range_share": self.range_share.tolist(),
+            "null_share": self.null_share.tolist(),
+            "relative_manipulability": self.relative_manipulability.tolist(),
+        }
+        if self.failures != 1:
+            out["subsets"] = [list(s) for s in self.subsets]
+        return out
+
+
+def _times_power_of_two(x: NDArray[np.float64], exponent: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``x * 2**exponent`` per leading index, exactly (``exponent`` has ``x``'s first axis).
+
+    A product with a power of two is exact (rounded as ``np.ldexp`` rounds, for results in the
+    denormal range), and a multiplication is eight times faster than ``np.ldexp``; exponents
+    whose power of two is not a normal float take ``np.ldexp``.
+    """
+    shape = (-1,) + (1,) * (x.ndim - 1)
+    if exponent.size == 0 or np.max(np.abs(exponent)) <= 1000:
+        return x * np.ldexp(1.0, exponent).reshape(shape)
+    return np.ldexp(x, exponent.reshape(shape))
+
+
+def _as_jacobian(jacobian: ArrayLike) -> NDArray[np.float64]:
+    try:
+        raw = np.asarray(jacobian)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
+    if raw.dtype.kind == "c":  # NumPy would drop the imaginary parts with a warning
+        raise InvalidInputError(
+            "the Jacobian is complex; ftarm measures real Jacobians: pass its real part "
+            "(np.real) if the imaginary parts are rounding noise"
+        )
+    if raw.dtype.kind in "USV":
+        raise InvalidInputError(f"the Jacobian must be a numeric array, got {raw.dtype} values")
+    try:
+        J = np.asarray(jacobian, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
+    if J.ndim < 2 or J.shape[-1] < 1 or J.shape[-2] < 1:
+        raise InvalidInputError(
+            f"the Jacobian must have shape (..., m, n) with m, n >= 1, got {J.shape}"
+        )
+    if not np.all(np.isfinite(J)):
+        raise InvalidInputError("the Jacobian contains NaN or inf; check the pose it came from")
+    return J
+
+
+#: Batches smaller than this run the compiled kernel on one thread: waking the thread pool
+#: costs more than the work (0.05 ms for one 6 x 7 pose; 0.5 to 15 ms with two threads on a
+#: loaded machine), and the pose search measures one pose at a time.
+_PARALLEL_MIN = 64
+
+
+def _orient(u: NDArray[np.float64], cols: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Fix the sign of unit vectors ``u`` (..., m): along ``cols`` (..., m) where defined."""
+    dot = np.sum(u * cols, axis=-1)
+    scale = np.maximum(np.linalg.norm(cols, axis=-1), 1.0)
+    big = np.take_along_axis(u, np.argmax(np.abs(u), axis=-1)[..., None], axis=-1)[..., 0]
+    sign = np.where(np.abs(dot) > 1e-9 * scale, np.sign(dot), np.sign(big))
+    sign = np.where(sign == 0, 1.0, sign)
+    return u * sign[..., None]
+
+
+def locked_svd(
+    J: NDArray[np.float64], subsets: tuple[tuple[int, ...], ...], tol: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Direct evaluation: one SVD of J with each subset's columns removed.
+
+    Args:
+        J: Jacobians, shape (B, m, n).
+        subsets: Locked subsets of equal size k.
+        tol: Rank tolerance per Jacobian, shape (B,).
+
+    Returns:
+        ``(locked_sigma_min (B, S), worst_direction (B, S, m))``.
+    """
+    B, m, n = J.shape
+    k = len(subsets[0])
+    keep = np.array([[j for j in range(n) if j not in s] for s in subsets], dtype=np.intp)
+    S = len(subsets)
+    values = np.zeros((B, S))
+    dirs = np.zeros((B, S, m))
+    chunk = max(1, 2_000_000 // max(1, S * m * max(1, n - k)))
+    for start in range(0, B, chunk):
+        stop = min(B, start + chunk)
+        fJ = J[start:stop][:, :, keep].transpose(0, 2, 1, 3)  # (b, S, m, n-k)
+        U, s, _ = np.linalg.svd(fJ, full_matrices=True)
+        if n - k >= m:
+            values[start:stop] = s[..., m - 1]
+        dirs[start:stop] = U[..., :, m - 1]
+    values = np.where(values > tol[:, None], values, 0.0)
+    return values, dirs
+
+
+def _shares_svd(
+    J: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], ...]:
+    """sigma (zero-padded to m), range and null shares, rank tolerance and full-rank flags."""
+    B, m, n = J.shape
+    _, s, Vt = np.linalg.svd(J, full_matrices=True)
+    sigma = np.zeros((B, m))
+    sigma[:, : s.shape[1]] = s
+    tol = ZERO_RTOL * sigma[:, 0]
+    rank = np.sum(s > tol[:, None], axis=1)
+    in_range = np.arange(n)[None, :, None] < rank[:, None, None]  # rows of Vt
+    V2 = Vt**2
+    range_share = np.sum(np.where(in_range, V2, 0.0), axis=1)
+    null_share = np.sum(np.where(in_range, 0.0, V2), axis=1)
+    return sigma, range_share, null_share, tol, rank == m
+
+
+def fault_tolerance(
+    jacobian: ArrayLike,
+    failures: int = 1,
+    *,
+    max_subsets: int = DEFAULT_MAX_SUBSETS,
+    method: Method = "auto",
+) -> FaultTolerance:
+    r"""Measure how much dexterity is left when joints lock, for one Jacobian or a batch.
+
+    Single failures use one QR and one Jacobi SVD of J per pose and solve, for every joint at
+    once, the secular equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
+    (compiled, :mod:`ftarm._kernels.svd`); single poses, small batches and multiple failures
+    take one SVD per locked subset. The two agree to rounding (``tests/kernels/test_kernels.py``).
+
+    Args:
+        jacobian: Jacobian(s), shape ``(..., m, n)``, finite.
+        failures: Number of joints locked at once, ``1 <= k < n``.
+        max_subsets: Refuse to evaluate more than this many subsets ``C(n, k)`` per pose.
+        method: ``"auto"``, ``"compiled"`` or ``"direct"`` for single failures (see
+            :data:`ftarm._kernels.Method`); multiple failures are always direct.
+
+    Returns:
+        The :class:`FaultTolerance` measures.
+
+    Raises:
+        InvalidInputError: for a badly shaped or non-finite Jacobian, or a bad ``failures``.
+        TooManySubsetsError: when ``C(n, k) > max_subsets``.
+
+    Example:
+        >>> import numpy as np, ftarm
+        >>> J = np.array([[np.sqrt(2/3), -np.sqrt(1/6), -np.sqrt(1/6)],
+        ...               [0.0, np.sqrt(1/2), -np.sqrt(1/2)]])
+        >>> round(float(ftarm.fault_tolerance(J).worst_case), 12)  # eq. (18): sqrt(1/3)
+        0.57735026919
+    """
+    J = _as_jacobian(jacobian)
+    *batch, m, n = J.shape
+    if isinstance(failures, bool) or not isinstance(failures, (int, np.integer)):
+        raise InvalidInputError(f"failures must be an integer, got {failures!r}")
+    if not 1 <= failures < n:
+        raise InvalidInputError(
+            f"failures must be between 1 and n - 1 = {n - 1} for a {m} x {n} Jacobian, "
+            f"got {failures}"
+        )
+    count = math.comb(n, failures)
+    if count > max_subsets:
+        raise TooManySubsetsError(
+            f"locking {failures} of {n} joints means {count} subsets per pose, over the limit "
+            f"of {max_subsets}; raise `max_subsets` or lock fewer joints",
+            parameter="max_subsets",
+        )
+    subsets = tuple(combinations(range(n), failures))
+    k = failures
+
+    # Scale each Jacobian by a power of two (exact) so that its largest entry is in [0.5, 1):
+    # the measures are then the same for s * J and J up to the factor s, from denormals to
+    # 1e300, and no square in the kernels overflows or underflows.
+    Jraw = J.reshape(-1, m, n)
+    peak = np.max(np.abs(Jraw), axis=(1, 2))
+    exponent = np.frexp(peak)[1].astype(np.int64)  # 0 for a zero Jacobian
+    Jb = np.ascontiguousarray(_times_power_of_two(Jraw, -exponent))
+    B = Jb.shape[0]
+    try:
+        compiled = use_compiled(method, B)
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from None
+    if k == 1 and n > m and compiled:
+        # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
+        from ftarm._kernels.svd import single_failure_measures
+
+        with serial(B < _PARALLEL_MIN):
+            sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
+        tol = ZERO_RTOL * sigma[:, 0]
+        full_rank = sigma[:, m - 1] > tol
+        # The kernel decides the rank at max(m, n) eps; where J is rank deficient only at
+        # ZERO_RTOL, take the shares of its numerical row space from one SVD.
+        redo = ~full_rank & (sigma[:, m - 1] > max(m, n) * _EPS * sigma[:, 0])
+        if np.any(redo):
+            _, range_share[redo], null_share[redo], _, _ = _shares_svd(Jb[redo])
+        values = np.where(values > tol[:, None], values, 0.0)
+    else:
+        sigma, range_share, null_share, tol, full_rank = _shares_svd(Jb)
+        values, dirs = locked_svd(Jb, subsets, tol)
+        cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
+        dirs = _orient(dirs, cols)
+    sigma = np.where(sigma > tol[:, None], sigma, 0.0)
+    # Shares are squared norms of rows of an orthogonal matrix: in [0, 1] up to rounding.
+    range_share = np.clip(range_share, 0.0, 1.0)
+    null_share = np.clip(null_share, 0.0, 1.0)
+    relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
+    relative = np.where(relative > ZERO_RTOL, relative, 0.0)
+
+    crit = np.argmin(values, axis=1)
+    worst = values[np.arange(B), crit]
+    critical_subset = np.asarray(subsets, dtype=np.int64)[crit]
+    s1 = sigma[:, 0]
+    index = np.where(s1 > 0, worst / np.where(s1 > 0, s1, 1.0), 0.0)
+    ideal = ideal_worst_case(m, n, k)
+    efficiency = index / ideal if ideal > 0 else np.zeros_like(index)
+
+    with np.errstate(over="ignore"):  # an overflow is refused just below
+        sigma = _times_power_of_two(sigma, exponent)
+        values = _times_power_of_two(values, exponent)
+        worst = _times_power_of_two(worst, exponent)
+    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
+        raise InvalidInputError(
+            "the Jacobian's singular values overflow floating point (entries near 1e308); "
+            "scale it down (change its units)"
+        )
+
+    shape = tuple(batch)
+    return FaultTolerance(
+        m=m,
+        n=n,
+        failures=k,
+        subsets=subsets,
+        sigma=sigma.reshape(*shape, m),
+        locked_sigma_min=values.reshape(*shape, len(subsets)),
+        worst_direction=dirs.reshape(*shape, len(subsets), m),
+        worst_case=worst.reshape(shape),
+        critical_subset=critical_subset.reshape(*shape, k),
+        range_share=range_share.reshape(*shape, n),
+        null_share=null_share.reshape(*shape, n),
+        relative_manipulability=relative.reshape(*shape, n),
+        index=index.reshape(shape),
+        ideal=ideal,
+        efficiency=np.asarray(efficiency).reshape(shape),
+    )

@@ -1,0 +1,89 @@
+"""Tests of ftarm.audit.figures: figures drawn into the caller's axes or a new figure, and returned.
+
+Importing ftarm or its plots never picks a matplotlib backend, and no command changes NumPy's
+print options for the process.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_helpers import run
+from matplotlib.figure import Figure
+from PIL import Image
+
+from ftarm import audit_trajectory, audit_workspace, compare_with_ideal, load_arm
+from ftarm.audit.figures import comparison_figure, trajectory_figure, workspace_figure
+
+
+@pytest.fixture(scope="module")
+def planar() -> object:
+    return load_arm("planar_4r")
+
+
+@pytest.mark.slow
+def test_figures_are_returned_and_drawn_into_given_axes(planar: object, tmp_path: Path) -> None:
+    arm = planar
+    ws = audit_workspace(arm, 200, seed=1)  # type: ignore[arg-type]
+    Q = arm.sample(12, seed=2)  # type: ignore[attr-defined]
+    traj = audit_trajectory(arm, Q)  # type: ignore[arg-type]
+    comp = compare_with_ideal(arm, arm.pose("middle"))  # type: ignore[arg-type, attr-defined]
+    for draw, audit, count in (
+        (workspace_figure, ws, 3),
+        (trajectory_figure, traj, 1),
+        (comparison_figure, comp, 3),
+    ):
+        fig = draw(audit)  # type: ignore[operator]
+        assert isinstance(fig, Figure) and len(fig.axes) == count
+        mine = Figure(figsize=(12, 8))
+        axes = mine.subplots(2, 3).ravel()
+        given = axes[0] if count == 1 else list(axes[3:])
+        assert draw(audit, ax=given) is mine  # type: ignore[operator]
+        assert len(mine.axes) == 6  # nothing added: it drew into the given axes
+        drawn = [axes[0]] if count == 1 else axes[3:]
+        assert all(a.has_data() for a in drawn)
+        assert not any(a.has_data() for a in (axes[1:3] if count == 1 else axes[:3]))
+        path = tmp_path / f"{draw.__name__}.png"
+        assert draw(audit, path) is not None  # type: ignore[operator]
+        with Image.open(path) as image:
+            assert image.format == "PNG" and image.size[0] > 500
+    with pytest.raises(ValueError, match="needs 3 axes"):
+        workspace_figure(ws, ax=[axes[0]])
+
+
+@pytest.mark.slow
+def test_importing_ftarm_picks_no_backend_and_commands_keep_print_options(tmp_path: Path) -> None:
+    code = (
+        "import sys, matplotlib, ftarm, ftarm.audit.figures, ftarm.cli\n"
+        "before = matplotlib.rcParams._get_backend_or_none()\n"
+        "import numpy as np\n"
+        "opts = np.get_printoptions()\n"
+        "from ftarm.cli import main\n"
+        "main(['design', '2', '3'])\n"
+        "main(['audit', 'planar_3r'])\n"
+        "main(['audit', 'planar_4r', '--samples', '64', '--out', sys.argv[1]])\n"
+        "assert np.get_printoptions() == opts, 'print options changed'\n"
+        "assert matplotlib.rcParams._get_backend_or_none() == before, 'backend chosen'\n"
+        "print('ok', before)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "ok None"
+
+
+def test_cli_figures_are_still_written(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "compare", "planar_4r", "--out", str(tmp_path))
+    assert code == 0, err
+    with Image.open(tmp_path / "planar_4r_compare.png") as image:
+        assert image.format == "PNG"
+    assert np.isfinite(image.size).all()

@@ -1,0 +1,201 @@
+"""The compiled kernels against independent computations (Pinocchio, one SVD per column).
+
+The kernels' inline helpers are tested alone too: numba compiles each on its own when it is
+called from Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftarm._kernels import SMALL_BATCH, kernels_cached, warm_up
+from ftarm._kernels import chain as chain_k
+from ftarm._kernels import svd as svd_k
+from ftarm._kernels.svd import single_failure_measures
+from ftarm.arm.arm import load_arm
+from ftarm.arm.registry import robot_names
+from ftarm.measures.locked import fault_tolerance, locked_svd
+
+EPS = np.finfo(float).eps
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_compiled_chain_jacobians_match_pinocchio(name: str) -> None:
+    arm = load_arm(name)
+    assert arm._chain is not None, "every registry arm is a revolute/prismatic chain"
+    Q = arm.sample(256, seed=5)
+    np.testing.assert_allclose(
+        arm.spatial_jacobians(Q), arm._pinocchio_jacobians(Q), rtol=0, atol=1e-12
+    )
+
+
+@pytest.mark.parametrize(("m", "n"), [(1, 2), (2, 3), (3, 7), (6, 7), (6, 8), (5, 30)])
+def test_kernel_matches_one_svd_per_locked_column(m: int, n: int) -> None:
+    rng = np.random.default_rng(m * 100 + n)
+    J = rng.standard_normal((40, m, n)) * rng.uniform(1e-3, 1e3, size=(40, 1, 1))
+    J[::4, :, 0] = 0.0  # a dead joint
+    J[1::4, -1] *= 1e-9  # a nearly singular healthy arm
+    J[2::4, :, 0] = J[2::4, :, n - 1]  # two identical joints
+    sigma, locked, dirs, _, _ = single_failure_measures(np.ascontiguousarray(J))
+    tol = max(m, n) * np.finfo(float).eps * sigma[:, 0]
+    ref, _ = locked_svd(J, tuple((f,) for f in range(n)), tol)
+    np.testing.assert_allclose(locked, ref, rtol=0, atol=1e-10 * sigma[:, :1].max())
+    assert np.all(np.abs(np.linalg.norm(dirs, axis=-1) - 1) < 1e-12)
+    for b in range(len(J)):
+        for f in range(n):
+            fJ = np.delete(J[b], f, axis=1)
+            assert np.linalg.norm(fJ.T @ dirs[b, f]) == pytest.approx(
+                locked[b, f], abs=1e-9 * sigma[b, 0]
+            )
+
+
+# --------------------------------------------------------------------------------------------
+# The inline helpers of the SVD kernel, alone
+# --------------------------------------------------------------------------------------------
+
+
+def _orthogonal_columns(rng: np.random.Generator, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """B = U diag(s) with U orthogonal (the Jacobi sweep's output) and s unsorted."""
+    U, _ = np.linalg.qr(rng.standard_normal((m, m)))
+    s = rng.permutation(np.linspace(0.1, 3.0, m))
+    return U * s, s
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 6])
+def test_sorted_singular_values(m: int) -> None:
+    rng = np.random.default_rng(m)
+    B, s = _orthogonal_columns(rng, m)
+    y, order, sig = np.empty(m), np.empty(m, dtype=np.int64), np.empty(m)
+    svd_k._sorted_singular_values(B, y, order, sig)
+    np.testing.assert_allclose(sig, np.sort(s)[::-1], rtol=1e-14)
+    np.testing.assert_allclose(y[order], sig, rtol=0)
+    assert svd_k._rank(sig, 0.5) == int(np.sum(s > 0.5))
+
+
+def _factors(J: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The kernel's QR and Jacobi factors of one Jacobian, by its own first two steps."""
+    m, n = J.shape
+    Q, W, wv = np.empty((n, n)), np.empty((n, m)), np.empty(n)
+    svd_k._qr_pose(J, Q, W, wv)
+    B = np.triu(W[:m, :m])[:, :, None].copy()
+    G = np.eye(m)[:, :, None].copy()
+    svd_k._jacobi_lanes(B, G, 1)
+    return Q, B[:, :, 0].copy(), G[:, :, 0].copy()
+
+
+def test_qr_and_jacobi_factor_the_jacobian() -> None:
+    rng = np.random.default_rng(7)
+    J = rng.standard_normal((4, 7))
+    Q, B, G = _factors(J)
+    np.testing.assert_allclose(Q.T @ Q, np.eye(7), atol=1e-14)
+    np.testing.assert_allclose(G.T @ G, np.eye(4), atol=1e-14)
+    # J^T = Q R and R G = B, so J^T G = Q_1 B; B's columns are orthogonal
+    np.testing.assert_allclose(J.T @ G, Q[:, :4] @ B, atol=1e-13)
+    gram = B.T @ B
+    np.testing.assert_allclose(gram - np.diag(np.diag(gram)), 0, atol=1e-13)
+
+
+def test_right_vectors_and_shares_match_numpy_svd() -> None:
+    rng = np.random.default_rng(8)
+    m, n = 3, 6
+    J = rng.standard_normal((m, n))
+    Q, B, _ = _factors(J)
+    y, order, sig = np.empty(m), np.empty(m, dtype=np.int64), np.empty(m)
+    svd_k._sorted_singular_values(B, y, order, sig)
+    dsq, ydir, V1 = np.empty(m), np.empty(m), np.empty((n, m))
+    svd_k._right_vectors(Q, B, sig, order, dsq, ydir, V1)
+    _, s, Vt = np.linalg.svd(J)
+    np.testing.assert_allclose(sig, s, rtol=1e-13)
+    np.testing.assert_allclose(dsq, s**2, rtol=1e-13)
+    np.testing.assert_allclose(np.abs(V1), np.abs(Vt[:m].T), atol=1e-12)  # up to sign
+    rng_share, nul = np.empty(n), np.empty(n)
+    svd_k._shares(Q, V1, m, rng_share, nul)
+    np.testing.assert_allclose(rng_share, np.sum(Vt[:m] ** 2, axis=0), atol=1e-13)
+    np.testing.assert_allclose(nul, np.sum(Vt[m:] ** 2, axis=0), atol=1e-13)
+    np.testing.assert_allclose(rng_share + nul, 1.0, atol=1e-13)
+
+
+def test_secular_root_is_the_locked_sigma_squared() -> None:
+    rng = np.random.default_rng(9)
+    m, n = 4, 7
+    J = rng.standard_normal((m, n))
+    U, s, Vt = np.linalg.svd(J)
+    dsq = s**2
+    for f in range(n):
+        w = Vt[:m, f].copy()
+        N = float(np.sum(Vt[m:, f] ** 2))
+        lam = svd_k._secular_root(N, w, dsq)
+        fs = np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[-1]
+        assert np.sqrt(lam) == pytest.approx(fs, rel=1e-12)
+        assert lam <= svd_k._secular_start(N, w, dsq) * (1 + 1e-15)
+        A, _ = svd_k._secular_terms(lam, w, dsq)
+        assert lam == pytest.approx(N / A, rel=1e-10)  # the secular equation holds
+
+
+def test_direction_is_the_left_singular_vector_oriented_along_the_column() -> None:
+    rng = np.random.default_rng(10)
+    m, n = 3, 5
+    J = rng.standard_normal((m, n))
+    U, s, Vt = np.linalg.svd(J)
+    order = np.arange(m, dtype=np.int64)
+    for f in range(n):
+        N = float(np.sum(Vt[m:, f] ** 2))
+        w = Vt[:m, f].copy()
+        lam = svd_k._secular_root(N, w, s**2)
+        ydir = np.empty(m)
+        nf = svd_k._direction_coefficients(lam, s, s**2, w, ydir)
+        out = np.empty(m)
+        svd_k._oriented_direction(U, order, ydir, nf, J[:, f].copy(), out)
+        fU = np.linalg.svd(np.delete(J, f, axis=1))[0][:, -1]
+        assert abs(abs(out @ fU) - 1) < 1e-10
+        assert out @ J[:, f] >= 0 or abs(out @ J[:, f]) < 1e-9
+
+
+def test_pole_gives_its_own_direction() -> None:
+    sig = np.array([2.0, 1.0])
+    ydir = np.empty(2)
+    nf = svd_k._direction_coefficients(1.0, sig, sig**2, np.array([0.0, 0.5]), ydir)
+    np.testing.assert_allclose(ydir / nf, [0.0, 1.0])
+    assert svd_k._nearest_pole(1.0, sig**2) == (1, True)
+
+
+# --------------------------------------------------------------------------------------------
+# The chain kernel's helpers, the small-batch path and the warm-up
+# --------------------------------------------------------------------------------------------
+
+
+def test_rotate_is_rodrigues() -> None:
+    rng = np.random.default_rng(11)
+    k = rng.standard_normal(3)
+    k /= np.linalg.norm(k)
+    T, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    R = np.empty((3, 3))
+    chain_k._rotate(R, T, k[0], k[1], k[2], 0.7)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    expected = T @ (np.eye(3) + np.sin(0.7) * K + (1 - np.cos(0.7)) * K @ K)
+    np.testing.assert_allclose(R, expected, atol=1e-15)
+
+
+def test_small_batches_and_single_poses_match_the_compiled_kernel() -> None:
+    arm = load_arm("panda")
+    Q = arm.sample(SMALL_BATCH, seed=2)
+    J = arm.jacobians(Q)  # compiled: SMALL_BATCH poses
+    np.testing.assert_allclose(arm.jacobians(Q[:3]), J[:3], atol=1e-12)  # Pinocchio
+    compiled = fault_tolerance(J, method="compiled")
+    direct = fault_tolerance(J, method="direct")
+    auto_one = fault_tolerance(J[0])
+    scale = compiled.sigma[:, :1]
+    for name in ("sigma", "locked_sigma_min", "range_share", "null_share"):
+        a, b = getattr(compiled, name), getattr(direct, name)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale.max(), err_msg=name)
+        np.testing.assert_allclose(getattr(auto_one, name), b[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(compiled.worst_direction, direct.worst_direction, atol=1e-9)
+    np.testing.assert_array_equal(compiled.critical_joint, direct.critical_joint)
+    with pytest.raises(ValueError, match="unknown method"):
+        fault_tolerance(J, method="fast")  # type: ignore[arg-type]
+
+
+def test_warm_up_leaves_the_kernels_cached() -> None:
+    assert warm_up() >= 0.0
+    assert kernels_cached()
