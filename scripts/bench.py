@@ -1,4 +1,4 @@
-"""Speed benchmark (issue 6), side by side in one process on the same random Panda poses.
+"""Speed benchmark, side by side in one process on the same random Panda poses.
 
 Run: python scripts/bench.py [--poses 200000] [--naive 2000] [--audit 1000000] [--skip-audit]
                              [--against REV] [--skip-first-run]

@@ -1,4 +1,4 @@
-"""Benchmark of the workspace map (issue 11's numbers), side by side in one run.
+"""Benchmark of the workspace map (the README's numbers), side by side in one run.
 
 Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain] [--skip-climb]
                                  [--climb-cost]

@@ -1,4 +1,4 @@
-"""Benchmark of the pose search (issue 4's numbers), side by side in one run.
+"""Benchmark of the pose search (the README's numbers), side by side in one run.
 
 Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-reference]
                                    [--only-scaling] [--only-structural]
@@ -13,7 +13,7 @@ Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-
    defaults: ftarm must reach the same or a better value in at most a tenth of its time (the
    smallest effort of a ladder that does is reported). For information, also against
    differential_evolution vectorised over its population with ftarm's batched measures.
-5. Issue 10's "done when": `ftarm optimize panda --task pose|position --clearance 0.02
+5. The constrained searches: `ftarm optimize panda --task pose|position --clearance 0.02
    --limit-margin 0.1 --json`, each end to end in <= 10 s, checked independently by
    scripts/verify_clearance.py (whole URDF, BVH meshes, SRDF, table: none of ftarm's collision
    code), and within 0.5 % of the same constrained search with an effort `--cell-factor` times
@@ -288,7 +288,7 @@ def main() -> int:
 
 
 def _done_when(args: argparse.Namespace) -> bool:
-    """Section 5: the constrained searches of issue 10, timed, verified and referenced."""
+    """Section 5: the constrained searches, timed, verified and referenced."""
     ok = True
     print("5. ftarm optimize panda --clearance 0.02 --limit-margin 0.1 (end to end):")
     options = Constraints(clearance=0.02, limit_margin=0.1)

@@ -1,4 +1,4 @@
-"""Benchmark of reach after a lock and of plan (issue 12's figures), side by side in one run.
+"""Benchmark of reach after a lock and of plan (the README's figures), side by side in one run.
 
 Run: python scripts/bench_reach.py [--skip-verdicts] [--skip-region] [--skip-plain] [--skip-plan]
                                    [--skip-path]

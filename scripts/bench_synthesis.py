@@ -1,4 +1,4 @@
-"""How long one synthesis takes, for every (task, n) of issue 13: the bar is 30 s for n <= 8.
+"""How long one synthesis takes, for every (task, n) the README lists: the bar is 30 s for n <= 8.
 
 Run: python scripts/bench_synthesis.py [--failures 1] [--cases planar:3,pose:8]
 

@@ -1,4 +1,4 @@
-"""Replay the reliability test of a stop signal to a workspace audit many times (issue 16).
+"""Replay the reliability test of a stop signal to a workspace audit many times.
 
 Run: python scripts/replay_stop_signal.py [--signal SIGTERM] [--runs 25]
 (with the Python whose ftarm is to be tried: the runs use ``sys.executable``)

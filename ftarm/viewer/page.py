@@ -52,13 +52,17 @@ _LEGEND_PAGE = """
     catch (e) { return []; }
   }
   var match = /(?:^#|&)t=([0-9.]+)/.exec(location.hash);
-  if (match && viewer.animator.actions.length) {
-    var t = parseFloat(match[1]);
+  var pauseAt = match ? parseFloat(match[1]) : null;
+  function hold() {
+    // Seek on every frame, not once: an object (or its animation track) that is bound after
+    // the first frame still gets the paused time, however slowly the page loads.
+    if (pauseAt === null || !viewer.animator.actions.length) { return; }
     viewer.animator.pause();
-    viewer.animator.seek(t);
-    viewer.animator.display_progress(t);
+    viewer.animator.seek(pauseAt);
+    viewer.animator.display_progress(pauseAt);
   }
   function update() {
+    hold();
     var list = entries(), t = viewer.animator.time || 0, pick = null;
     for (var i = 0; i < list.length; i++) {
       if (t >= list[i].t0 && t < list[i].t1) { pick = i; break; }
