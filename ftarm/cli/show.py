@@ -285,7 +285,7 @@ def show_cmd(
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
     start = _map_start(map_file, arm, lock, all_joints, pose_name, q_text)
-    joint = None if start.lock is None else arm.joint_names[viewer.joint_index(arm, start.lock)]
+    joint = None if start.lock is None else viewer.joint_by_number(arm, start.lock)
     model = _collision_model(arm, cell, srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
     q, label = resolve_pose(
@@ -425,7 +425,8 @@ def _show_plan(
     from ftarm.viewer.plan import animate_plan, plan_failure
 
     plan = read_plan(plan_file, load_robot(ref))
-    scene = plan_failure(plan, fail, at_time)
+    failed = None if fail is None else viewer.joint_by_number(plan.arm, fail)
+    scene = plan_failure(plan, failed, at_time)
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
         animate_plan(viz, plan, scene)

@@ -48,7 +48,7 @@ from ftarm.viewer.constants import (
 )
 from ftarm.viewer.errors import ViewerError
 from ftarm.viewer.failure import ELLIPSOID_SHARE, SceneInfo, failure_summary, position_ellipsoid
-from ftarm.viewer.joints import full_configuration, joint_index, reach
+from ftarm.viewer.joints import full_configuration, joint_by_number, joint_index, reach
 from ftarm.viewer.motion import PINV_RCOND, CircleInfo, CircleTrack, circle_axes, track_circle
 from ftarm.viewer.page import decode_page_commands, export_html, page_html
 from ftarm.viewer.recorder import SceneRecorder, offline_visualizer
@@ -91,6 +91,7 @@ __all__ = [
     "export_html",
     "failure_summary",
     "full_configuration",
+    "joint_by_number",
     "joint_index",
     "offline_visualizer",
     "page_html",

@@ -194,7 +194,7 @@ def failure_summary(
     Args:
         arm: The arm and its task space.
         q: Configuration [rad or m].
-        joint: The locked joint (name or 1-based number).
+        joint: The locked joint (name or 0-based index, as ``critical_joint``).
         scale: Ellipsoid drawing scale [m per m/s]; default: the healthy ellipsoid's largest
             semi-axis is :data:`ELLIPSOID_SHARE` of the arm's :func:`reach`.
         label: How the pose was chosen, for the legend.

@@ -18,26 +18,49 @@ from ftarm.exceptions import JointNotFoundError, suggest
 
 
 def joint_index(arm: Arm, joint: str | int) -> int:
-    """Index (0-based) of an arm joint given by name or by 1-based number.
+    """Index (0-based) of an arm joint given by name or by 0-based index.
+
+    Indices count as everywhere in the library (``FaultTolerance.critical_joint``,
+    ``arm.joint_names``): ``0`` is the joint nearest the root. The command line's 1-based
+    numbers (``--lock 1``) are turned into names before they reach the library.
 
     Raises:
-        JointNotFoundError: for a name that is not an arm joint, listing the arm's joints.
+        JointNotFoundError: for a name that is not an arm joint, or an index outside
+            ``0 .. n - 1``, listing the arm's joints.
     """
+    if isinstance(joint, np.ndarray) and joint.shape == () and joint.dtype.kind in "iu":
+        joint = int(joint)  # ``FaultTolerance.critical_joint`` of one pose
     if isinstance(joint, (int, np.integer)) and not isinstance(joint, bool):
-        if 1 <= joint <= arm.n:
-            return int(joint) - 1
+        if 0 <= joint < arm.n:
+            return int(joint)
         raise JointNotFoundError(
-            f"{arm.name} has joints 1 to {arm.n}, not {joint}: {', '.join(arm.joint_names)}"
+            f"{arm.name} has joint indices 0 to {arm.n - 1}, not {joint}: "
+            f"{', '.join(arm.joint_names)}"
         )
     name = str(joint)
     if name in arm.joint_names:
         return arm.joint_names.index(name)
-    if name.isascii() and name.isdigit():  # not '²' or '٣': str.isdigit accepts those too
-        return joint_index(arm, int(name))
     raise JointNotFoundError(
         f"{name!r} is not a joint of {arm.name}; "
         f"{suggest(name, arm.joint_names, limit=len(arm.joint_names))}"
     )
+
+
+def joint_by_number(arm: Arm, text: str) -> str:
+    """The name of an arm joint given as the command line gives it: a name, or a 1-based
+    number (``1`` is the joint nearest the root).
+
+    Raises:
+        JointNotFoundError: for an unknown name or a number outside ``1 .. n``.
+    """
+    if text.isascii() and text.isdigit():  # not '²' or '٣': str.isdigit accepts those too
+        number = int(text)
+        if 1 <= number <= arm.n:
+            return arm.joint_names[number - 1]
+        raise JointNotFoundError(
+            f"{arm.name} has joints 1 to {arm.n}, not {number}: {', '.join(arm.joint_names)}"
+        )
+    return arm.joint_names[joint_index(arm, text)]
 
 
 def full_configuration(arm: Arm, q: ArrayLike) -> NDArray[np.float64]:

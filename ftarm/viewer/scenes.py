@@ -68,7 +68,7 @@ def show_locked_joint(
         viz: The meshcat visualiser; its scene is replaced.
         arm: The arm and its task space.
         q: Configuration [rad or m].
-        joint: The locked joint (name or 1-based number).
+        joint: The locked joint (name or 0-based index, as ``critical_joint``).
         scale: Ellipsoid drawing scale [m per m/s] (default: see :func:`failure_summary`).
         label: How the pose was chosen, for the legend.
 

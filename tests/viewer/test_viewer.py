@@ -111,16 +111,38 @@ def test_full_configuration_stores_continuous_joints_as_cos_sin() -> None:
             assert full[joint.idx_q] == q[i]
 
 
-def test_joint_index_takes_names_and_numbers_and_lists_the_joints() -> None:
+def test_joint_index_takes_names_and_0_based_indices_and_lists_the_joints() -> None:
     arm = load_arm("panda")
     assert viewer.joint_index(arm, "panda_joint4") == 3
-    assert viewer.joint_index(arm, 4) == 3
-    assert viewer.joint_index(arm, "4") == 3
+    assert viewer.joint_index(arm, 3) == 3
+    assert viewer.joint_index(arm, np.int64(0)) == 0
     with pytest.raises(JointNotFoundError) as err:
         viewer.joint_index(arm, "panda_joint9")
     assert all(name in str(err.value) for name in PANDA_JOINTS)
-    with pytest.raises(JointNotFoundError):
-        viewer.joint_index(arm, 8)
+    for bad in (7, -1, "4"):  # a digit string is no name: numbers are the command line's
+        with pytest.raises(JointNotFoundError):
+            viewer.joint_index(arm, bad)
+
+
+def test_the_command_lines_numbers_are_1_based() -> None:
+    arm = load_arm("panda")
+    assert viewer.joint_by_number(arm, "4") == "panda_joint4"
+    assert viewer.joint_by_number(arm, "panda_joint2") == "panda_joint2"
+    for bad in ("0", "8", "²"):
+        with pytest.raises(JointNotFoundError):
+            viewer.joint_by_number(arm, bad)
+
+
+def test_the_critical_joint_of_the_measures_is_the_one_drawn() -> None:
+    """``critical_joint`` is 0-based; the viewer draws that joint, not its neighbour."""
+    arm = load_arm("panda")
+    q = np.array([0.3, -0.5, 0.2, -2.0, 0.4, 1.6, 0.5])
+    ft = fault_tolerance(arm.jacobian(q))
+    viz = viewer.offline_visualizer()
+    info = viewer.show_locked_joint(viz, arm, q, ft.critical_joint)
+    assert info.joint == arm.joint_names[int(ft.critical_joint)]
+    assert info.index == int(ft.critical_joint)
+    assert info.locked_sigma_min[info.index] == pytest.approx(float(ft.worst_case))
 
 
 def test_failure_summary_shows_the_measures_and_the_position_ellipsoids() -> None:
