@@ -213,7 +213,7 @@ def animate_circle(
         viz: The meshcat visualiser; its scene is replaced.
         arm: The arm and its task space.
         q: Start configuration [rad or m].
-        joint: The frozen joint (name or 1-based number).
+        joint: The frozen joint (name or 0-based index).
         radius: Circle radius [m].
         steps: Animation frames over one turn.
         period: Duration of the turn [s].
