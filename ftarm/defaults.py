@@ -11,7 +11,19 @@ from typing import Literal
 #: Objectives of the pose search: the quantity whose minimum over locked joints is maximised.
 ObjectiveName = Literal["worst-case", "index", "relative-manipulability"]
 
-OBJECTIVES: tuple[str, ...] = ("worst-case", "index", "relative-manipulability")
+#: The objectives, in one table: each name, and whether a workspace map can rank by it (a
+#: map's kernels compute the worst case and the index of single failures only).
+OBJECTIVE_ON_MAPS: dict[str, bool] = {
+    "worst-case": True,
+    "index": True,
+    "relative-manipulability": False,
+}
+
+#: Every objective's name (the pose search's ``--objective`` choices).
+OBJECTIVES: tuple[str, ...] = tuple(OBJECTIVE_ON_MAPS)
+
+#: The objectives of a map (``ftarm map --objective``).
+MAP_OBJECTIVES: tuple[str, ...] = tuple(name for name, on in OBJECTIVE_ON_MAPS.items() if on)
 
 #: Default effort of the pose search (unitless): ``32768 * effort`` global samples and
 #: ``32 * effort`` local runs; an effort of 1 takes about a second on a quiet 2-core machine.

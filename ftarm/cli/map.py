@@ -22,6 +22,7 @@ from ftarm.cli.options import (
     open_placement,
     robot_options,
 )
+from ftarm.defaults import MAP_OBJECTIVES
 from ftarm.exceptions import InvalidInputError
 
 
@@ -108,7 +109,7 @@ def map_options(func: Any) -> Any:
             "--objective",
             default="worst-case",
             show_default=True,
-            type=click.Choice(("worst-case", "index")),
+            type=click.Choice(MAP_OBJECTIVES),
             help="Maximise, in each cell, the minimum over failures of the locked dexterity "
             "(worst-case) or of the same over sigma_1 (index).",
         ),

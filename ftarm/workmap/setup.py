@@ -16,6 +16,7 @@ from ftarm.defaults import (  # noqa: F401  (re-exported by ftarm.workmap)
     DEFAULT_MAX_CELLS,
     DEFAULT_POLISH_CELLS,
     DEFAULT_TOLERANCE,
+    MAP_OBJECTIVES,
 )
 from ftarm.workmap.grid import Grid
 
@@ -47,7 +48,7 @@ RESTART_GAIN = 1e-3
 #: Restart passes at most (each around the cells the last one improved).
 RESTART_PASSES = 3
 
-OBJECTIVES = ("worst-case", "index")
+OBJECTIVES = MAP_OBJECTIVES  # the objectives a map ranks by, from the one table
 
 
 @dataclass(frozen=True)

@@ -71,3 +71,21 @@ def test_a_new_objective_plugs_into_the_search() -> None:
     assert doubled.objective == "doubled"
     assert doubled.value == pytest.approx(2 * plain.value, rel=1e-6)
     assert doubled.confirmed_value == pytest.approx(doubled.value, rel=1e-6)
+
+
+def test_objective_names_come_from_one_table() -> None:
+    """The search's objectives, the map's and the command line's choices are one table."""
+    import click
+
+    from ftarm.cli import cli
+    from ftarm.defaults import MAP_OBJECTIVES, OBJECTIVE_ON_MAPS, OBJECTIVES
+    from ftarm.search.objectives import OBJECTIVE_TYPES
+    from ftarm.workmap.setup import OBJECTIVES as WORKMAP_OBJECTIVES
+
+    assert tuple(OBJECTIVE_TYPES) == OBJECTIVES == tuple(OBJECTIVE_ON_MAPS)
+    assert WORKMAP_OBJECTIVES == MAP_OBJECTIVES
+    assert set(MAP_OBJECTIVES) <= set(OBJECTIVES)
+    for command, expected in (("map", MAP_OBJECTIVES), ("optimize", OBJECTIVES)):
+        option = next(p for p in cli.commands[command].params if p.name == "objective")
+        assert isinstance(option.type, click.Choice)
+        assert tuple(option.type.choices) == expected
