@@ -20,6 +20,7 @@ import click
 
 from ftarm._version import __version__
 from ftarm.cli.arms import audit_cmd, lock_cmd, robots_cmd
+from ftarm.cli.inspect import inspect_cmd
 from ftarm.cli.map import map_cmd
 from ftarm.cli.options import (
     CONTEXT,
@@ -66,6 +67,7 @@ def cli(debug: bool) -> None:
 
 
 for _command in (
+    inspect_cmd,
     paper_cmd,
     design_cmd,
     robots_cmd,

@@ -1,0 +1,84 @@
+"""``ftarm inspect``: what a robot description holds, and the commands to audit it."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import click
+
+from ftarm.cli.options import CONTEXT, RobotRef, emit_json, robot_options
+from ftarm.io.report import format_table
+
+
+@click.command("inspect", context_settings=CONTEXT)
+@robot_options
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def inspect_cmd(ref: RobotRef, as_json: bool) -> None:
+    """The first look at an arm: its joints, chain, candidate tips, xacro arguments, reach and
+    a suggested L, a non-singular nominal pose, its collision geometry and SRDF, and the
+    command lines to audit and optimise it. Compiles nothing, so it answers in seconds."""
+    from ftarm.audit.inspection import inspect_robot
+    from ftarm.cli.options import _split, _xacro_args
+
+    given = [x for x in (ref.robot, ref.urdf, ref.mjcf) if x is not None]
+    if len(given) != 1:
+        raise click.UsageError("give one of a ROBOT name, --urdf PATH or --mjcf PATH")
+    found = inspect_robot(
+        given[0],
+        tip=ref.tip,
+        joints=_split(ref.joints),
+        task=ref.task,
+        length=ref.length,
+        format="mjcf" if ref.mjcf is not None else "auto",
+        xacro_args=_xacro_args(ref.xacro_args),
+    )
+    if as_json:
+        emit_json(found.to_dict())
+        return
+    for line in inspection_lines(found):
+        click.echo(line)
+
+
+def _limit(value: float) -> Any:
+    return value if math.isfinite(value) else "none"
+
+
+def inspection_lines(found: Any) -> list[str]:
+    """The text of ``ftarm inspect``."""
+    lines = [
+        f"{found.robot} ({found.format}, {found.source}): {len(found.chain)} arm joints of "
+        f"{len(found.joints)} movable, tip {found.tip} ({found.tip_note})",
+        "",
+    ]
+    rows = [
+        [j.name, j.kind, _limit(j.lower), _limit(j.upper), j.unit,
+         "none" if j.velocity is None else j.velocity, "yes" if j.in_chain else "-"]
+        for j in found.joints
+    ]  # fmt: skip
+    head = ["joint", "type", "lower", "upper", "unit", "velocity [unit/s]", "arm"]
+    lines += [format_table(head, rows, digits=4), ""]
+    lines.append("frames that look like a tool point, then branch ends: " + ", ".join(found.tips))
+    if found.xacro_args:
+        args = ", ".join(
+            f"{k} (default {v!r})" if v is not None else f"{k} (no default)"
+            for k, v in found.xacro_args.items()
+        )
+        lines.append(f"xacro arguments (--xacro-arg NAME:=VALUE): {args}")
+    lines.append(
+        f"reach {found.reach:.3g} m (first arm joint to the tip); suggested L = "
+        f"{found.suggested_length:g} m, half the reach (--length; this run uses "
+        f"{found.length:g} m)"
+    )
+    q = ", ".join(f"{v:.3f}" for v in found.nominal)
+    lines.append(
+        f"suggested nominal pose ({found.task} task): q = [{q}]: worst case "
+        f"{found.nominal_worst_case:.4g}, smallest singular value {found.nominal_sigma_min:.4g}"
+    )
+    geometry = "found" if found.collision_geometry else "none (collisions: not checked)"
+    srdf = found.srdf or "none (self-collision pairs by MoveIt's rule)"
+    lines.append(f"collision geometry: {geometry}; SRDF: {srdf}")
+    if found.dead_end:
+        lines.append(f"dead end: {found.dead_end}")
+    lines += ["", "next:", *(f"  {command}" for command in found.commands)]
+    return lines
