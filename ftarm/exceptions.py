@@ -136,9 +136,14 @@ class OutsideLimitsError(InvalidInputError):
     def __init__(
         self, joint: str, index: int, value: float, lower: float, upper: float, unit: str = "rad"
     ) -> None:
+        degrees = (
+            "; is it in degrees? ftarm takes radians (degrees x pi/180)"
+            if unit == "rad" and abs(value) > 2 * math.pi
+            else ""
+        )
         super().__init__(
             f"q[{index}] ({joint}) = {value:.6g} {unit} is outside its limits "
-            f"[{lower:.6g}, {upper:.6g}]; move it inside",
+            f"[{lower:.6g}, {upper:.6g}]; move it inside{degrees}",
             parameter="q",
         )
         self.joint = joint

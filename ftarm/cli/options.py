@@ -177,16 +177,65 @@ def pose_options(best: str | None = None) -> Callable[[Any], Any]:
             help="Configuration: one value per arm joint, comma-separated [rad or m].",
         ),
         click.option(
+            "--q-from",
+            "q_from",
+            type=click.Path(dir_okay=False),
+            metavar="FILE.json",
+            help="Take --q from any ftarm JSON that holds a q (optimize, map, reach, ...).",
+        ),
+        click.option(
             "--allow-outside-limits", is_flag=True, help="Accept configurations outside the limits."
         ),
     ]
 
     def decorate(func: Any) -> Any:
+        @functools.wraps(func)
+        def with_q(*args: Any, q_from: str | None, **kwargs: Any) -> Any:
+            if q_from is not None:
+                if kwargs.get("q_text") is not None or kwargs.get("pose_name") is not None:
+                    raise click.UsageError("give --q-from, --q or --pose, not two of them")
+                kwargs["q_text"] = ",".join(repr(v) for v in q_from_json(q_from))
+            return func(*args, **kwargs)
+
+        wrapped: Any = with_q
         for option in reversed(options):
-            func = option(func)
-        return func
+            wrapped = option(wrapped)
+        return wrapped
 
     return decorate
+
+
+def q_from_json(path: str) -> list[float]:
+    """The configuration ``q`` of an ftarm JSON file: its top-level ``q``, else the first
+    ``q`` found in its objects (breadth first: ``best.q``, ``pose.q``, ...).
+
+    Raises:
+        click.BadParameter: for a file that is not JSON or holds no list of numbers ``q``.
+    """
+    import json
+
+    from ftarm.exceptions import InvalidInputError
+    from ftarm.io.files import read_input
+
+    data = read_input(path, "JSON", max_bytes=64 * 2**20, error=InvalidInputError)
+    try:
+        queue: list[Any] = [json.loads(data)]
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise click.BadParameter(f"{path} is not JSON ({exc})", param_hint="'--q-from'") from None
+    while queue:
+        item = queue.pop(0)
+        if isinstance(item, dict):
+            q = item.get("q")
+            if isinstance(q, list) and q and all(isinstance(v, (int, float)) for v in q):
+                return [float(v) for v in q]
+            queue.extend(v for v in item.values() if isinstance(v, (dict, list)))
+        elif isinstance(item, list):
+            queue.extend(v for v in item if isinstance(v, dict))
+    raise click.BadParameter(
+        f"{path} holds no q (a list of joint values); give the --json output of optimize, "
+        "map, reach or audit",
+        param_hint="'--q-from'",
+    )
 
 
 def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) -> tuple[Any, str]:
