@@ -2833,7 +2833,8 @@ SECTIONS: tuple[Section, ...] = (
         "robot-inputs",
         "Robot inputs, for every command that takes ROBOT",
         "Each row is run with every command listed, with what that command needs to run at "
-        "all: `audit … --json`; `lock … --joint joint1 --at 0 --out <out>/locked.urdf`; "
+        "all: `audit … --json`; `inspect … --json`; "
+        "`lock … --joint joint1 --at 0 --out <out>/locked.urdf`; "
         "`optimize … --effort 0.05 --out <out> --json`; `compare … --out <out> --json`; "
         "`show … --lock 1 --html <out>/show.html`. The test id is "
         "`tests/test_reliability.py::test_robot_input_matrix[ID-COMMAND]`; `*` stands for each "

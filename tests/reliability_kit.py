@@ -35,7 +35,7 @@ from pathlib import Path
 SECRET = "TOPSECRET-c4f1e9-do-not-leak"
 
 #: Commands that take ROBOT | --urdf and the shared robot options.
-ROBOT_COMMANDS = ("audit", "lock", "optimize", "compare", "show")
+ROBOT_COMMANDS = ("audit", "lock", "optimize", "compare", "show", "inspect")
 #: Commands that take --pose / --q / --allow-outside-limits.
 POSE_COMMANDS = ("audit", "compare", "show")
 #: Commands that take --failures for an arm.
@@ -362,6 +362,7 @@ def command_line(command: str, args: list[str], out: Path) -> list[str]:
         "optimize": ["--effort", "0.05", "--out", str(out), "--json"],
         "compare": ["--out", str(out), "--json"],
         "show": ["--lock", "1", "--html", str(out / "show.html")],
+        "inspect": ["--json"],
     }[command]
     return [command, *args, *extra]
 

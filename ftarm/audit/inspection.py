@@ -198,11 +198,10 @@ def inspect_robot(
     except ModelError as exc:  # a branched robot: try the first tool-point-like frame
         if tip is not None or exc.parameter != "tip":
             raise
-        probe = _whole_robot(key, format, xacro_args)
-        tips = _tip_candidates(probe)
-        if not tips:
+        effectors = _effectors(_whole_robot(key, format, xacro_args))
+        if not effectors:
             raise
-        arm = load_arm(key, tip=tips[0], **options)
+        arm = load_arm(key, tip=effectors[0], **options)
         tip_note = "the first frame that looks like a tool point (give --tip to change it)"
     return _inspection(arm, spec.name if spec else key, spec is not None, tip_note, seed)
 
@@ -321,10 +320,20 @@ def _joints(full: Any, chain: set[str]) -> tuple[JointInfo, ...]:
     return tuple(out)
 
 
-def _tip_candidates(full: Any) -> tuple[str, ...]:
+def _children(full: Any) -> dict[int, int]:
     children: dict[int, int] = {}
     for jid in range(1, full.njoints):
         children[full.parents[jid]] = children.get(full.parents[jid], 0) + 1
+    return children
+
+
+def _effectors(full: Any) -> list[str]:
+    """Frames named like a tool point on a hand or at a branch end."""
+    return natural_end_effectors(full, _children(full))
+
+
+def _tip_candidates(full: Any) -> tuple[str, ...]:
+    children = _children(full)
     effectors = natural_end_effectors(full, children)
     ends = [
         f.name

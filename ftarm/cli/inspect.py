@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from ftarm.cli.options import CONTEXT, RobotRef, emit_json, robot_options
+from ftarm.cli.options import CONTEXT, RobotRef, emit_json, robot_arguments, robot_options
 from ftarm.io.report import format_table
 
 
@@ -19,20 +19,8 @@ def inspect_cmd(ref: RobotRef, as_json: bool) -> None:
     a suggested L, a non-singular nominal pose, its collision geometry and SRDF, and the
     command lines to audit and optimise it. Compiles nothing, so it answers in seconds."""
     from ftarm.audit.inspection import inspect_robot
-    from ftarm.cli.options import _split, _xacro_args
 
-    given = [x for x in (ref.robot, ref.urdf, ref.mjcf) if x is not None]
-    if len(given) != 1:
-        raise click.UsageError("give one of a ROBOT name, --urdf PATH or --mjcf PATH")
-    found = inspect_robot(
-        given[0],
-        tip=ref.tip,
-        joints=_split(ref.joints),
-        task=ref.task,
-        length=ref.length,
-        format="mjcf" if ref.mjcf is not None else "auto",
-        xacro_args=_xacro_args(ref.xacro_args),
-    )
+    found = inspect_robot(**robot_arguments(ref))
     if as_json:
         emit_json(found.to_dict())
         return

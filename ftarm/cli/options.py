@@ -127,6 +127,12 @@ def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm.arm import load_arm
 
+    return load_arm(**robot_arguments(ref))
+
+
+def robot_arguments(ref: RobotRef) -> dict[str, Any]:
+    """The keyword arguments of :func:`~ftarm.arm.arm.load_arm` for ROBOT, --urdf or --mjcf
+    and their options (a usage error when none or two are given)."""
     given = [x for x in (ref.robot, ref.urdf, ref.mjcf) if x is not None]
     if not given:
         raise click.UsageError("give a ROBOT name (see 'ftarm robots') or --urdf PATH")
@@ -135,15 +141,15 @@ def load_robot(ref: RobotRef) -> Any:
     xacro_args = _xacro_args(ref.xacro_args)
     if xacro_args and ref.urdf is None and not str(ref.robot).endswith(".xacro"):
         raise click.UsageError("--xacro-arg goes with --urdf FILE.xacro")
-    return load_arm(
-        given[0],
-        tip=ref.tip,
-        joints=_split(ref.joints),
-        task=ref.task,
-        length=ref.length,
-        format="mjcf" if ref.mjcf is not None else "auto",
-        xacro_args=xacro_args,
-    )
+    return {
+        "name_or_path": given[0],
+        "tip": ref.tip,
+        "joints": _split(ref.joints),
+        "task": ref.task,
+        "length": ref.length,
+        "format": "mjcf" if ref.mjcf is not None else "auto",
+        "xacro_args": xacro_args,
+    }
 
 
 def _xacro_args(values: Sequence[str]) -> dict[str, str]:

@@ -130,4 +130,4 @@ def test_cli_text_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert payload["chain"][0] == "panda_joint1" and payload["reach"] > 0.9
     assert json.dumps(payload)  # plain JSON
     code, out, err = run(capsys, "inspect")
-    assert code == 2 and "give one of a ROBOT name" in err
+    assert code == 2 and "give a ROBOT name" in err
