@@ -90,9 +90,9 @@ class PortableArm:
         for name, value in kin.fixed.items():
             if full.joints[full.getJointId(name)].nq <= 2:  # floating, planar: neutral
                 fixed.append((name, float(value)))
-        from ftarm.arm.registry import registry
+        from ftarm.arm.registry import own_entry
 
-        spec = registry().get(arm.name)
+        spec = own_entry(arm)
         d = arm.defaults
         portable = cls(
             name=arm.name,
@@ -108,7 +108,7 @@ class PortableArm:
                 {k: tuple(v) for k, v in d.poses.items()}, d.description, d.task, d.length
             ),
             probe=_probe(arm),
-            registry=arm.name if spec is not None and spec.urdf == kin.urdf else None,
+            registry=None if spec is None else spec.name,
             package_dirs=tuple(str(p) for p in kin.package_dirs),
         )
         back = portable._rebuild()

@@ -173,6 +173,25 @@ def get_spec(name: str) -> RobotSpec:
     return entries[name]
 
 
+def own_entry(arm: Any) -> RobotSpec | None:
+    """The registry entry an arm comes from, on its own URDF; ``None`` for any other arm.
+
+    This is the one rule of "a registry arm": the arm bears a registry name and was built from
+    that entry's URDF file. An arm loaded from another file (even one bearing a registry name)
+    or given as a Pinocchio model is not one, so it does not take the entry's SRDF, cell or
+    installed meshes.
+
+    Args:
+        arm: An :class:`~ftarm.arm.arm.Arm` or its :class:`~ftarm.arm.model.ArmModel`
+            (anything with ``name`` and ``urdf``, or a ``kin`` holding them).
+    """
+    kin = getattr(arm, "kin", arm)
+    spec = registry().get(kin.name)
+    if spec is None or kin.urdf is None or spec.urdf != Path(kin.urdf).resolve():
+        return None
+    return spec
+
+
 def spec_beside(path: Path) -> RobotSpec | None:
     """The registry-format entry of a file outside the registry, or None.
 

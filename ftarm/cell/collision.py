@@ -534,15 +534,13 @@ def arm_collision_model(
         srdf: The SRDF; ``None``: the registry's (for a registry arm on its own URDF), else
             MoveIt's rule.
     """
-    from ftarm.arm.registry import registry
+    from ftarm.arm.registry import own_entry
     from ftarm.cell.obstacles import default_cell
 
-    spec = registry().get(arm.name)
-    own = spec is not None and spec.urdf == arm.kin.urdf
+    spec = own_entry(arm)
     if cell is None:
-        cell = default_cell(arm.name) if own else NO_CELL
-    if srdf is None and own:
-        assert spec is not None
+        cell = NO_CELL if spec is None else default_cell(spec.name)
+    if srdf is None and spec is not None:
         srdf = spec.srdf
     return collision_model(arm.kin, cell, srdf)
 

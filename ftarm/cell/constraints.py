@@ -317,10 +317,10 @@ def portable_constraints(arm: Arm, active: ActiveConstraints) -> Constraints:
         srdf = Path(described["srdf"])
     cell = options.cell
     if cell is None:
-        from ftarm.arm.registry import registry
+        from ftarm.arm.registry import own_entry
         from ftarm.cell.obstacles import default_cell
 
-        spec = registry().get(arm.name)
-        if spec is not None and spec.urdf == arm.kin.urdf:
-            cell = default_cell(arm.name)
+        spec = own_entry(arm)
+        if spec is not None:
+            cell = default_cell(spec.name)
     return replace(options, cell=cell, srdf=srdf)

@@ -246,3 +246,20 @@ def test_registry_is_cached_and_consistent() -> None:
     assert registry() is registry()
     for name in NAMES:
         assert get_spec(name) is registry()[name]
+
+
+def test_own_entry_is_a_registry_arm_on_its_own_urdf(tmp_path: Path) -> None:
+    import pinocchio as pin
+
+    from ftarm.arm.arm import Arm
+    from ftarm.arm.registry import own_entry
+
+    spec = get_spec("ur5")
+    arm = load_arm("ur5")
+    assert own_entry(arm) is spec and own_entry(arm.kin) is spec
+    assert own_entry(load_arm(str(spec.urdf))) is None  # the same file by path: named "ur5_robot"
+    copy = tmp_path / "ur5.urdf"  # a registry name on another file
+    copy.write_text(spec.urdf.read_text(encoding="utf-8"), encoding="utf-8")
+    assert own_entry(load_arm(str(copy), tip=spec.tip)) is None
+    held = Arm.from_pinocchio(pin.buildModelFromUrdf(str(spec.urdf)), spec.tip, name="ur5")
+    assert own_entry(held) is None  # a model in memory, whatever its name
