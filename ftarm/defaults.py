@@ -35,6 +35,9 @@ DEFAULT_THRESHOLD = 0.1
 #: Default clearance [m] between every tested pair of the arm and its cell.
 DEFAULT_CLEARANCE = 0.01
 
+#: What a result says about collisions when the arm has no collision geometry at all.
+NOT_CHECKED = "not checked"
+
 #: Default limit margin: this share of each joint's range, capped at LIMIT_MARGIN_CAP [rad or m].
 LIMIT_MARGIN_SHARE = 0.05
 LIMIT_MARGIN_CAP = 0.1

@@ -159,6 +159,7 @@ class Arm:
         joints: Sequence[str] | None = None,
         fixed: Mapping[str, float] | None = None,
         geometry: Any = None,
+        collision: Any = None,
         task: str = DEFAULT_TASK,
         length: float = DEFAULT_LENGTH,
         name: str | None = None,
@@ -170,12 +171,16 @@ class Arm:
 
         Args:
             model: A ``pin.Model`` of the whole robot, or a ``pin.RobotWrapper`` (its
-                ``visual_model`` then becomes the geometry).
+                ``visual_model`` then becomes the geometry, its ``collision_model`` the
+                collision geometry).
             tip: Tip frame name (default: the last body of an unbranched model).
             joints: Arm joints (default: every 1-DOF joint on the chain to the tip).
             fixed: Values [rad or m] the other joints are held at (default: 0 moved inside
                 the joint's limits).
             geometry: The visual ``pin.GeometryModel``, for :mod:`ftarm.viewer`.
+            collision: The collision ``pin.GeometryModel`` of ``model``: the self-collision
+                and cell checks of the pose search, the audits and the maps use it. Without
+                one, every result says its collisions were ``"not checked"``.
             task: Task space name or row list.
             length: Characteristic length ``L`` [m].
             name: The arm's name (default: ``model.name``).
@@ -199,11 +204,19 @@ class Arm:
         if hasattr(model, "model") and not isinstance(model, pin.Model):  # a RobotWrapper
             if geometry is None:
                 geometry = getattr(model, "visual_model", None)
+            if collision is None:
+                collision = getattr(model, "collision_model", None)
             model = model.model
         if not isinstance(model, pin.Model):
             kind = type(model).__name__
             raise InvalidInputError(
                 f"from_pinocchio needs a pin.Model or a pin.RobotWrapper, got {kind}"
+            )
+        if collision is not None and not isinstance(collision, pin.GeometryModel):
+            kind = type(collision).__name__
+            raise InvalidInputError(
+                f"`collision` must be a pin.GeometryModel (a RobotWrapper's collision_model), "
+                f"got {kind}"
             )
         label = name or model.name or "the model"
         task_space = resolve_task(task, length)
@@ -217,6 +230,7 @@ class Arm:
             label=label,
             geometry=geometry,
             format="pinocchio",
+            collision=collision,
         )
         defaults = ArmDefaults(
             poses=named_poses(poses or {}, kin.lower, kin.upper, label),

@@ -66,6 +66,9 @@ class ArmModel:
             ``RobotWrapper``), or ``None`` to build it from the URDF.
         format: Where the model came from: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or
             ``"pinocchio"``.
+        collision: A collision ``pin.GeometryModel`` of the whole robot given with the model
+            (``Arm.from_pinocchio(collision=...)``, a ``RobotWrapper``'s ``collision_model``),
+            or ``None`` to build it from the URDF.
     """
 
     name: str
@@ -84,6 +87,7 @@ class ArmModel:
     xml: str | None = field(default=None, repr=False)
     geometry: Any = field(default=None, repr=False)
     format: str = "urdf"
+    collision: Any = field(default=None, repr=False)
 
     @property
     def locked(self) -> Mapping[str, float]:
@@ -110,9 +114,13 @@ class ArmModel:
         Raises:
             ModelError: for a mesh outside the description's and the package folders, missing,
                 or not a mesh; or an in-memory model given without geometry.
+
+        A collision model given with the model (:attr:`collision`) is returned as a copy.
         """
         from ftarm.description.meshes import build_geometry
 
+        if kind == pin.GeometryType.COLLISION and self.collision is not None:
+            return self.collision.copy()
         xml = self.xml
         if xml is None and self.format == "urdf" and self.urdf is not None:
             from ftarm.description.urdf import read_urdf
@@ -487,6 +495,7 @@ def build_arm_model(
     xml: str | None = None,
     geometry: Any = None,
     format: str = "urdf",
+    collision: Any = None,
 ) -> ArmModel:
     """Run the steps of this module on a whole robot's Pinocchio model.
 
@@ -504,6 +513,7 @@ def build_arm_model(
         xml: URDF text, if any.
         geometry: A visual geometry model, if given.
         format: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or ``"pinocchio"``.
+        collision: A collision geometry model of ``full``, if given.
 
     Raises:
         ModelError, FrameNotFoundError, JointNotFoundError, InvalidInputError: see the steps.
@@ -539,4 +549,5 @@ def build_arm_model(
         xml=xml,
         geometry=geometry,
         format=format,
+        collision=collision,
     )

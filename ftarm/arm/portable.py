@@ -61,6 +61,8 @@ class PortableArm:
             installed registry (what the collision checks need), else ``None``.
         package_dirs: The client's mesh folders, used for an arm outside the registry (its
             meshes must then be at the same paths on the workers).
+        collision: The collision ``pin.GeometryModel`` given with an in-memory model (it
+            travels with it, meshes included), else ``None``.
     """
 
     name: str
@@ -76,6 +78,7 @@ class PortableArm:
     probe: NDArray[np.float64] = field(repr=False)
     registry: str | None = None
     package_dirs: tuple[str, ...] = ()
+    collision: Any = field(default=None, repr=False)
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -110,6 +113,7 @@ class PortableArm:
             probe=_probe(arm),
             registry=None if spec is None else spec.name,
             package_dirs=tuple(str(p) for p in kin.package_dirs),
+            collision=kin.collision,
         )
         back = portable._rebuild()
         same = (
@@ -133,6 +137,8 @@ class PortableArm:
             h.update(str(self.full).encode())
         h.update(repr((self.name, self.tip, self.joints, self.fixed, self.length)).encode())
         h.update(repr((self.registry, self.package_dirs)).encode())
+        if self.collision is not None:
+            h.update(str(self.collision).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -186,6 +192,7 @@ class PortableArm:
             package_dirs=dirs,
             xml=self.xml,
             format=self.format,
+            collision=self.collision,
         )
 
 

@@ -25,6 +25,7 @@ from ftarm.arm.arm import Arm
 from ftarm.arm.portable import PortableArm, as_arm, ship
 from ftarm.arm.structure import Structure, structural_check
 from ftarm.cell.collision import Clearance, CollisionModel
+from ftarm.cell.constraints import NOT_CHECKED
 from ftarm.defaults import DEFAULT_MAX_SAMPLES
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
@@ -58,7 +59,8 @@ class PoseAudit:
         q: The configuration [rad or m].
         measures: The measures of the task Jacobian at ``q``.
         jacobian: The task Jacobian (unitless), ``(m, n)``.
-        clearance: The closest pair on the exact meshes, or ``None`` when not measured.
+        clearance: The closest pair on the exact meshes, or ``None`` when not measured (the
+            JSON form then says ``collisions: "not checked"``).
         structure: The structural test of the arm in its task (:mod:`ftarm.arm.structure`).
     """
 
@@ -71,7 +73,8 @@ class PoseAudit:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form: the identity keys, ``q``, ``jacobian``, the measures' keys, the
-        structural finding and, when measured, the clearance keys (``min_distance``, ...)."""
+        structural finding and, when measured, the clearance keys (``min_distance``, ...);
+        else ``collisions: "not checked"``."""
         out = {
             **self.info,
             "q": self.q.tolist(),
@@ -81,6 +84,8 @@ class PoseAudit:
         }
         if self.clearance is not None:
             out.update(self.clearance.to_dict())
+        else:
+            out["collisions"] = NOT_CHECKED
         return out
 
 
@@ -101,7 +106,8 @@ def audit_pose(
         failures: Number of joints locked at once.
         within_limits: Refuse a configuration outside the joint limits.
         max_subsets: Cap on ``C(n, failures)``.
-        collisions: Also report the closest pair of this collision model (exact meshes).
+        collisions: Also report the closest pair of this collision model (exact meshes), e.g.
+            :func:`ftarm.cell.collision.arm_collision_model` of the arm; ``None``: not checked.
 
     Returns:
         The :class:`PoseAudit`.
@@ -524,7 +530,9 @@ class TrajectoryAudit:
         }
 
     def _clearance_dict(self) -> dict[str, Any]:
-        if self.clearances is None or self.clearances[0].closest is None:
+        if self.clearances is None:
+            return {"collisions": NOT_CHECKED}
+        if self.clearances[0].closest is None:
             return {}
         steps = [c.to_dict() for c in self.clearances]
         d = np.array([c.min_distance for c in self.clearances])

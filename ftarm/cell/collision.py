@@ -42,6 +42,8 @@ from ftarm.cell.obstacles import NO_CELL, Cell
 from ftarm.description.srdf import (
     INFERENCE_CONTACT,
     INFERENCE_SAMPLES,
+    LinkPair,
+    adjacent_bodies,
     adjacent_links,
     always_colliding,
     pair_key,
@@ -116,6 +118,18 @@ def _hull(geometry: Any) -> Any:
     return geometry
 
 
+def _adjacent(kin: ArmModel) -> set[LinkPair]:
+    """The links joined by a joint: from the URDF text, or from the model's frame tree for an
+    arm given with its collision geometry (no URDF).
+
+    Raises:
+        CollisionModelError: for an arm with neither.
+    """
+    if kin.collision is not None:
+        return adjacent_bodies(kin.full_model)
+    return adjacent_links(_urdf_xml(kin))
+
+
 def _urdf_xml(kin: ArmModel) -> str:
     """The URDF text the arm was loaded from (read again from its file if need be).
 
@@ -128,16 +142,17 @@ def _urdf_xml(kin: ArmModel) -> str:
     if xml is None:
         raise CollisionModelError(
             f"{kin.name} was not loaded from a URDF ({kin.format}), so ftarm has no "
-            "collision geometry for it; load it from a URDF or skip the collision checks"
+            "collision geometry for it; load it from a URDF, pass `collision` (a "
+            "pin.GeometryModel) to Arm.from_pinocchio, or skip the collision checks"
         )
     return xml
 
 
-def _reduced_geometry(kin: ArmModel, xml: str) -> tuple[Any, Any]:
-    """The reduced model and its collision geometry: the URDF's ``<collision>`` elements,
-    each locked joint's links riding on the link they are locked to."""
+def _reduced_geometry(kin: ArmModel) -> tuple[Any, Any]:
+    """The reduced model and its collision geometry: the URDF's ``<collision>`` elements (or
+    the geometry given with the model), each locked joint's links riding on the link they are
+    locked to."""
     full = kin.full_model
-    del xml  # checked by _urdf_xml; geometry_model reads the same description
     geom = kin.geometry_model(
         pin.GeometryType.COLLISION
     )  # meshes checked (ftarm.description.meshes)
@@ -193,8 +208,8 @@ class CollisionModel:
         self.kin = kin
         self.cell = cell
         self.srdf = srdf
-        xml = _urdf_xml(kin)
-        model, geom = _reduced_geometry(kin, xml)
+        adjacent = _adjacent(kin)
+        model, geom = _reduced_geometry(kin)
         self.model = model
         self.data = model.createData()
         joints = [model.joints[i] for i in range(1, model.njoints)]
@@ -206,7 +221,7 @@ class CollisionModel:
         self.mesh = geom
         self.hull = _hull_geometry(geom)
         links = [f.name for f in kin.full_model.frames if f.type == pin.FrameType.BODY]
-        self._select_pairs(model, xml, links, infer)
+        self._select_pairs(model, adjacent, links, infer)
         self.mesh_data = pin.GeometryData(self.mesh)
         self.hull_data = pin.GeometryData(self.hull)
         _tighten_gjk(self.hull_data)
@@ -222,11 +237,13 @@ class CollisionModel:
             return gobj.name.removeprefix("cell:")
         return str(model.frames[gobj.parentFrame].name)
 
-    def _select_pairs(self, model: Any, urdf_xml: str, links: list[str], infer: bool) -> None:
+    def _select_pairs(
+        self, model: Any, adjacent: set[LinkPair], links: list[str], infer: bool
+    ) -> None:
         """Self pairs (SRDF or MoveIt's rule) and cell pairs, set on both geometries."""
         moving = self._add_self_pairs()
         before = len(self.mesh.collisionPairs)
-        self.pair_source = self._disable_self_pairs(model, urdf_xml, links, infer, before)
+        self.pair_source = self._disable_self_pairs(model, adjacent, links, infer, before)
         self.disabled = before - len(self.mesh.collisionPairs)
         for i in moving:
             for j in range(self.robot_objects, len(self.mesh.geometryObjects)):
@@ -248,14 +265,14 @@ class CollisionModel:
         return moving
 
     def _disable_self_pairs(
-        self, model: Any, urdf_xml: str, links: list[str], infer: bool, before: int
+        self, model: Any, adjacent: set[LinkPair], links: list[str], infer: bool, before: int
     ) -> str:
         """Remove the self pairs the SRDF disables or, without one, MoveIt's rule drops (when
         ``infer``); where the pairs came from (:attr:`pair_source`).
 
         Args:
             model: The reduced model.
-            urdf_xml: The URDF, for the adjacent links.
+            adjacent: The links joined by a joint.
             links: The full model's link names, to validate the SRDF's.
             infer: Whether to infer the pairs without an SRDF.
             before: Number of self pairs before any was removed.
@@ -265,14 +282,13 @@ class CollisionModel:
             pin.removeCollisionPairs(model, self.mesh, str(self.srdf))
             return "srdf" if before else "none"
         if before and infer:
-            self._infer_pairs(model, urdf_xml)
+            self._infer_pairs(model, adjacent)
             return "inferred"
         return "none" if not before else "all"
 
-    def _infer_pairs(self, model: Any, urdf_xml: str) -> None:
+    def _infer_pairs(self, model: Any, adjacent: set[LinkPair]) -> None:
         """MoveIt's rule: drop adjacent links and pairs in contact (closer than
         :data:`~ftarm.description.srdf.INFERENCE_CONTACT` on the hulls) at every sampled pose."""
-        adjacent = adjacent_links(urdf_xml)
         names = self._names
         keep = [
             p
@@ -519,8 +535,13 @@ def collision_model(
 
 
 def has_geometry_source(kin: ArmModel) -> bool:
-    """Whether the arm was loaded from a URDF (or xacro), so that it has collision elements."""
-    return kin.xml is not None or (kin.urdf is not None and kin.format == "urdf")
+    """Whether the arm has collision elements to read: it was loaded from a URDF (or xacro), or
+    given with a collision geometry model (``Arm.from_pinocchio(collision=...)``)."""
+    return (
+        kin.collision is not None
+        or kin.xml is not None
+        or (kin.urdf is not None and kin.format == "urdf")
+    )
 
 
 def arm_collision_model(

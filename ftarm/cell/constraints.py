@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from ftarm.cell.collision import Clearance, CollisionModel, arm_collision_model, has_geometry_source
 from ftarm.cell.obstacles import Cell
-from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
+from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError, LimitMarginError
 
 if TYPE_CHECKING:
@@ -187,8 +187,10 @@ class ActiveConstraints:
         lower: Narrowed lower bounds [rad or m].
         upper: Narrowed upper bounds [rad or m].
         model: The collision model (the default one when collisions are off, for the report),
-            or ``None`` for an arm without one.
+            or ``None`` for an arm without one (or without a pair to test).
         clearance: The clearance constraint, or ``None`` when collisions are off.
+        checked: Whether the arm has collision geometry at all; without it, results say
+            ``collisions: "not checked"`` and never ``clear``.
     """
 
     options: Constraints
@@ -197,6 +199,7 @@ class ActiveConstraints:
     upper: NDArray[np.float64]
     model: CollisionModel | None
     clearance: ClearanceConstraint | None
+    checked: bool = True
 
     def passes(self, q: NDArray[np.float64]) -> bool:
         """Whether ``q`` satisfies the clearance (bounds are the caller's)."""
@@ -215,19 +218,24 @@ class ActiveConstraints:
             "limit_margin": smallest_margin(arm, q),
             "tip_position": [float(v) for v in arm.tip_pose(q)[1]],
             "clearance_check": {
-                "geometry": "mesh",
+                "geometry": "mesh" if self.checked else None,
                 "clearance": wanted,
                 "min_distance": min_distance,
                 "hull_min_distance": _min_distance(hull),
-                "clear": min_distance is None or min_distance >= wanted,
+                # null, not true, without collision geometry: nothing was checked
+                "clear": (min_distance is None or min_distance >= wanted) if self.checked else None,
             },
             "constraints": self.describe(),
         }
 
     def describe(self) -> dict[str, Any]:
-        """What was asked and the collision model: the ``constraints`` key of every result."""
+        """What was asked and the collision model: the ``constraints`` key of every result.
+
+        ``collisions`` is whether they were constraints (``true``/``false``), or
+        :data:`NOT_CHECKED` for an arm without collision geometry.
+        """
         return {
-            "collisions": self.options.collisions,
+            "collisions": self.options.collisions if self.checked else NOT_CHECKED,
             "clearance": self.options.clearance if self.options.collisions else None,
             "limit_margins": self.margins.tolist(),
             **({} if self.model is None else self.model.describe()),
@@ -266,8 +274,10 @@ def resolve(arm: Any, constraints: Constraints | None) -> ActiveConstraints:
         margin = 0.0
     margins = limit_margins(arm, margin)
     model: CollisionModel | None = None
+    checked = False
     if has_geometry_source(arm.kin):  # an in-memory or MJCF model has no collision elements
         model = arm_collision_model(arm, cell=options.cell, srdf=options.srdf)
+        checked = model.robot_objects > 0  # a URDF without <collision> elements has none
         if model.n_pairs == 0:
             model = None
     clearance = None
@@ -280,6 +290,7 @@ def resolve(arm: Any, constraints: Constraints | None) -> ActiveConstraints:
         upper=arm.kin.upper - margins,
         model=model,
         clearance=clearance,
+        checked=checked,
     )
 
 
@@ -288,6 +299,7 @@ __all__ = [
     "DEFAULT_CLEARANCE",
     "LIMIT_MARGIN_CAP",
     "LIMIT_MARGIN_SHARE",
+    "NOT_CHECKED",
     "UNCONSTRAINED",
     "ActiveConstraints",
     "ClearanceConstraint",

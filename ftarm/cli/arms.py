@@ -332,7 +332,7 @@ def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
 def _clearance_line(clearance: Any, model: Any) -> str:
     """One line: the closest pair and its distance, or why there is none."""
     if clearance is None or clearance.closest is None:
-        return "clearance: this arm has no collision geometry; nothing to test"
+        return "collisions: not checked (this arm has no collision geometry)"
     a, b = clearance.closest.pair
     state = "IN CONTACT" if clearance.in_collision else "clear"
     rule = (

@@ -22,6 +22,7 @@ from ftarm.cli.options import (
     open_placement,
     robot_options,
 )
+from ftarm.defaults import NOT_CHECKED
 from ftarm.exceptions import InvalidInputError
 
 
@@ -376,7 +377,9 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
         f"{100 * p['above_threshold']:.1f} % of the reachable cells above {p['threshold']:g}"
     )
     c = p["constraints"]
-    if c["collisions"]:
+    if c["collisions"] == NOT_CHECKED:
+        lines.append("collisions: not checked (this arm has no collision geometry)")
+    elif c["collisions"]:
         lines.append(
             f"poses {c['clearance'] * 1e3:g} mm clear of the arm and its cell, within the limit "
             "margins"

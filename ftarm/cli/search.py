@@ -28,7 +28,7 @@ from ftarm.cli.options import (
     robot_options,
     search_options,
 )
-from ftarm.defaults import DEFAULT_EFFORT
+from ftarm.defaults import DEFAULT_EFFORT, NOT_CHECKED
 from ftarm.io.report import format_table
 
 
@@ -197,8 +197,10 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
     info = cell["constraints"]
     check = cell["clearance_check"]
     lines = []
-    if cell["min_distance"] is None:
-        lines.append("clearance: this arm has no collision geometry; nothing to test")
+    if info["collisions"] == NOT_CHECKED:
+        lines.append("collisions: not checked (this arm has no collision geometry)")
+    elif cell["min_distance"] is None:
+        lines.append("clearance: no pair of links or obstacles to test")
     else:
         a, b = cell["closest_pair"]
         verdict = "clear" if check["clear"] else "NOT clear"
@@ -223,7 +225,7 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
             f"tested {info['self_pairs']} self pairs ({source}) and {info['cell_pairs']} pairs "
             f"with the cell ({info['cell']['source']}: {obstacles})"
         )
-    if not info["collisions"]:
+    if info["collisions"] is False:
         lines.append("collisions were not constraints of this search (--no-collisions)")
     margin = cell["limit_margin"]
     if margin is not None:

@@ -17,6 +17,7 @@ import os
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 from ftarm.defaults import DEFAULT_CLEARANCE
 from ftarm.description.urdf import _DOCTYPE
@@ -104,6 +105,29 @@ def adjacent_links(urdf_xml: str) -> set[LinkPair]:
     return out
 
 
+def adjacent_bodies(model: Any) -> set[LinkPair]:
+    """Pairs of links joined by a joint of any type in a Pinocchio model (no URDF text): each
+    body frame and the nearest body frame above it in the frame tree, as
+    :func:`adjacent_links` finds them in the URDF the model was read from.
+
+    Args:
+        model: A ``pin.Model`` of the whole robot.
+    """
+    import pinocchio as pin
+
+    frames = model.frames
+    out: set[LinkPair] = set()
+    for frame in frames:
+        if frame.type != pin.FrameType.BODY:
+            continue
+        up = frame.parentFrame
+        while up != 0 and frames[up].type != pin.FrameType.BODY:
+            up = frames[up].parentFrame
+        if frames[up].type == pin.FrameType.BODY and frames[up].name != frame.name:
+            out.add(pair_key(frames[up].name, frame.name))
+    return out
+
+
 def always_colliding(
     candidates: Sequence[int],
     poses: Iterable[object],
@@ -132,6 +156,7 @@ __all__ = [
     "INFERENCE_CONTACT",
     "INFERENCE_SAMPLES",
     "LinkPair",
+    "adjacent_bodies",
     "adjacent_links",
     "always_colliding",
     "pair_key",

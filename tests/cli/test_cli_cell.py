@@ -79,10 +79,39 @@ def test_optimize_text_without_srdf_says_so(capsys) -> None:
 def test_planar_arm_has_nothing_to_test(capsys) -> None:
     status, out, err = run(capsys, "optimize", "planar_3r", "--effort", "0.02")
     assert status == 0, err
-    assert "no collision geometry" in out
+    assert out.count("collisions: not checked") == 1 and "no collision geometry" in out
     payload = run_json(capsys, "optimize", "planar_3r", "--effort", "0.02", "--json")
     assert payload["min_distance"] is None and payload["closest_pair"] is None
-    assert payload["clearance_check"]["clear"]
+    assert payload["clearance_check"]["clear"] is None  # never "clear" unchecked
+    assert payload["constraints"]["collisions"] == "not checked"
+
+
+NO_COLLISION_URDF = """<robot name="bare">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="l3"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_urdf_without_collision_elements_is_not_checked(capsys, tmp_path: Path) -> None:
+    path = tmp_path / "bare.urdf"
+    path.write_text(NO_COLLISION_URDF, encoding="utf-8")
+    args = ("optimize", str(path), "--task", "position", "--effort", "0.02")
+    status, out, err = run(capsys, *args)
+    assert status == 0, err
+    assert out.count("collisions: not checked") == 1 and " clear" not in out
+    payload = run_json(capsys, *args, "--json")
+    assert payload["constraints"]["collisions"] == "not checked"
+    assert payload["clearance_check"]["clear"] is None
+    audit = run_json(capsys, "audit", str(path), "--task", "position", "--pose", "middle", "--json")
+    assert audit["collisions"] == "not checked"
 
 
 BAD_CELL = '[[obstacle]]\ntype = "box"\nsize = [1, 1, 1]\ncolor = "red"\n'
