@@ -38,6 +38,9 @@ DEFAULT_CLEARANCE = 0.01
 #: What a result says about collisions when the arm has no collision geometry at all.
 NOT_CHECKED = "not checked"
 
+#: Where the default floor of an arm without a cell comes from (its ``Cell.source``).
+DEFAULT_FLOOR_SOURCE = "default floor through the base (z = 0)"
+
 #: Default limit margin: this share of each joint's range, capped at LIMIT_MARGIN_CAP [rad or m].
 LIMIT_MARGIN_SHARE = 0.05
 LIMIT_MARGIN_CAP = 0.1

@@ -651,4 +651,5 @@ def _spec_model(
         package_dirs=spec.package_dirs,
         xml=source.xml,
         format="urdf",
+        entry=spec,
     )

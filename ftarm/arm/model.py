@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ftarm.arm.registry import RobotSpec
 from ftarm.exceptions import (
     FrameNotFoundError,
     InvalidInputError,
@@ -69,6 +70,9 @@ class ArmModel:
         collision: A collision ``pin.GeometryModel`` of the whole robot given with the model
             (``Arm.from_pinocchio(collision=...)``, a ``RobotWrapper``'s ``collision_model``),
             or ``None`` to build it from the URDF.
+        entry: The registry-format entry the arm was loaded from (a registry name, a TOML file
+            outside the registry, a URDF with its TOML beside it), or ``None``: its ``srdf``
+            and ``[cell]`` are the collision checks' defaults.
     """
 
     name: str
@@ -88,6 +92,7 @@ class ArmModel:
     geometry: Any = field(default=None, repr=False)
     format: str = "urdf"
     collision: Any = field(default=None, repr=False)
+    entry: RobotSpec | None = field(default=None, repr=False)
 
     @property
     def locked(self) -> Mapping[str, float]:
@@ -496,6 +501,7 @@ def build_arm_model(
     geometry: Any = None,
     format: str = "urdf",
     collision: Any = None,
+    entry: RobotSpec | None = None,
 ) -> ArmModel:
     """Run the steps of this module on a whole robot's Pinocchio model.
 
@@ -514,6 +520,7 @@ def build_arm_model(
         geometry: A visual geometry model, if given.
         format: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or ``"pinocchio"``.
         collision: A collision geometry model of ``full``, if given.
+        entry: The registry-format entry it was loaded from, if any.
 
     Raises:
         ModelError, FrameNotFoundError, JointNotFoundError, InvalidInputError: see the steps.
@@ -550,4 +557,5 @@ def build_arm_model(
         geometry=geometry,
         format=format,
         collision=collision,
+        entry=entry,
     )

@@ -175,6 +175,7 @@ class PortableArm:
         else:
             full = self.full
         urdf, dirs = None, tuple(Path(p) for p in self.package_dirs)
+        spec = None
         if self.registry is not None:
             from ftarm.arm.registry import get_spec
 
@@ -193,6 +194,7 @@ class PortableArm:
             xml=self.xml,
             format=self.format,
             collision=self.collision,
+            entry=spec,
         )
 
 

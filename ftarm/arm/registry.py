@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from types import MappingProxyType
@@ -48,7 +48,9 @@ class RobotSpec:
         srdf: The SRDF whose disabled pairs are not tested for self-collision, or ``None``
             (then MoveIt's rule is used, see :mod:`ftarm.description.srdf`).
         cell: The default cell: the ``[cell]`` table, in the format of a cell file
-            (:mod:`ftarm.cell.obstacles`), in the base frame.
+            (:mod:`ftarm.cell.obstacles`), in the base frame; ``None`` when the file has no
+            ``[cell]`` table (the arm then stands on the default floor).
+        file: The TOML file the entry was read from.
     """
 
     name: str
@@ -64,7 +66,8 @@ class RobotSpec:
     length: float
     poses: Mapping[str, tuple[float, ...]]
     srdf: Path | None = None
-    cell: Mapping[str, Any] = field(default_factory=dict)
+    cell: Mapping[str, Any] | None = None
+    file: Path | None = None
 
 
 def robots_dir() -> Path:
@@ -140,7 +143,8 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             length=float(raw["length"]),
             poses=MappingProxyType(poses),
             srdf=(base / raw["srdf"]).resolve() if "srdf" in raw else None,
-            cell=MappingProxyType(dict(raw.get("cell", {}))),
+            cell=MappingProxyType(dict(raw["cell"])) if "cell" in raw else None,
+            file=path.resolve(),
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None
@@ -197,7 +201,8 @@ def spec_beside(path: Path) -> RobotSpec | None:
 
     ``path`` is either such a TOML file (e.g. the ``arm.toml`` that ``ftarm synthesize``
     writes) or a URDF with a TOML of the same stem beside it that names this URDF; the URDF
-    then loads with that entry's tip, joints, task, length and named poses as defaults.
+    then loads with that entry's tip, joints, task, length and named poses as defaults, and
+    its collision checks take the entry's ``srdf`` and ``[cell]``.
 
     Raises:
         ModelError: if ``path`` is a TOML file that is not a valid entry.

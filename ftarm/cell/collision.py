@@ -551,16 +551,18 @@ def arm_collision_model(
 
     Args:
         arm: The arm.
-        cell: The obstacles; ``None``: the registry arm's default cell (none for another URDF).
-        srdf: The SRDF; ``None``: the registry's (for a registry arm on its own URDF), else
-            MoveIt's rule.
+        cell: The obstacles; ``None``: the default cell of the entry the arm was loaded from
+            (a registry arm's table, a TOML's ``[cell]``), else
+            :data:`~ftarm.cell.obstacles.DEFAULT_FLOOR`; ``NO_CELL`` for none.
+        srdf: The SRDF; ``None``: the entry's (a registry arm on its own URDF, a TOML file
+            outside the registry), else MoveIt's rule.
     """
     from ftarm.arm.registry import own_entry
-    from ftarm.cell.obstacles import default_cell
+    from ftarm.cell.obstacles import DEFAULT_FLOOR, entry_cell
 
-    spec = own_entry(arm)
+    spec = arm.kin.entry if arm.kin.entry is not None else own_entry(arm)
     if cell is None:
-        cell = NO_CELL if spec is None else default_cell(spec.name)
+        cell = DEFAULT_FLOOR if spec is None else entry_cell(spec)
     if srdf is None and spec is not None:
         srdf = spec.srdf
     return collision_model(arm.kin, cell, srdf)

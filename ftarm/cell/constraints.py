@@ -63,8 +63,11 @@ class Constraints:
         clearance: Smallest distance between every tested pair [m].
         limit_margin: Distance from every joint limit [rad or m]; ``None``: 5 % of each
             joint's range, capped at 0.1 (0 when ``collisions`` is off, today's search).
-        cell: The obstacles; ``None``: the registry arm's default cell.
-        srdf: The SRDF; ``None``: the registry's (or MoveIt's rule without one).
+        cell: The obstacles; ``None``: the description's default cell (a registry entry's
+            table or a TOML's ``[cell]``), else the default floor through the base
+            (:data:`~ftarm.cell.obstacles.DEFAULT_FLOOR`); ``NO_CELL`` for no obstacles
+            (``--no-cell``).
+        srdf: The SRDF; ``None``: the entry's (or MoveIt's rule without one).
     """
 
     collisions: bool = True
@@ -313,26 +316,16 @@ __all__ = [
 
 
 def portable_constraints(arm: Arm, active: ActiveConstraints) -> Constraints:
-    """The constraints with the registry's default cell and SRDF made explicit, so that a
-    worker, whose rebuilt arm does not know its registry entry, resolves the same ones."""
+    """The constraints with the default cell and SRDF made explicit (those the collision model
+    was built with), so that a worker, whose rebuilt arm may not know the entry it was loaded
+    from, resolves the same ones."""
     from dataclasses import replace
 
+    del arm  # the resolved model holds what the defaults gave for it
     options = active.options
     model = active.model
     if model is None:
         return options
-    described = model.describe()
-    srdf = options.srdf
-    if srdf is None and described.get("srdf"):
-        from pathlib import Path
-
-        srdf = Path(described["srdf"])
-    cell = options.cell
-    if cell is None:
-        from ftarm.arm.registry import own_entry
-        from ftarm.cell.obstacles import default_cell
-
-        spec = own_entry(arm)
-        if spec is not None:
-            cell = default_cell(spec.name)
+    cell = model.cell if options.cell is None else options.cell
+    srdf = model.srdf if options.srdf is None else options.srdf
     return replace(options, cell=cell, srdf=srdf)

@@ -33,13 +33,17 @@ import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ftarm.defaults import DEFAULT_FLOOR_SOURCE
 from ftarm.exceptions import CellError, suggest
+
+if TYPE_CHECKING:
+    from ftarm.arm.registry import RobotSpec
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -157,8 +161,13 @@ class Cell:
         return {"source": self.source, "obstacles": [o.to_dict() for o in self.obstacles]}
 
 
-#: The empty cell (``--no-cell``).
+#: The empty cell (``--no-cell``; ``Constraints(cell=NO_CELL)``).
 NO_CELL = Cell()
+
+#: The cell of an arm whose description names none (a URDF, a Pinocchio model, a TOML without
+#: ``[cell]``): the plane through the base frame's origin, normal to gravity (the base frame's
+#: z, as the registry arms' tables). Links fixed to the base are not tested against it.
+DEFAULT_FLOOR = Cell((Obstacle(name="floor", kind="plane"),), DEFAULT_FLOOR_SOURCE)
 
 
 def load_cell(path: str | os.PathLike[str]) -> Cell:
@@ -349,10 +358,32 @@ def default_cell(robot: str) -> Cell:
         RobotNotFoundError: for a name that is not in the registry.
         CellError: for a malformed ``[cell]`` table.
     """
-    from ftarm.arm.registry import get_spec, robots_dir
+    from ftarm.arm.registry import get_spec
 
-    spec = get_spec(robot)
-    return cell_from_mapping(spec.cell, source=f"{robot} default cell", base_dir=robots_dir())
+    return entry_cell(get_spec(robot))
+
+
+def entry_cell(spec: RobotSpec) -> Cell:
+    """The default cell of a registry-format entry: its ``[cell]`` table (mesh paths relative
+    to its TOML file), or :data:`DEFAULT_FLOOR` when it has none.
+
+    Args:
+        spec: A :class:`~ftarm.arm.registry.RobotSpec`, from the registry or a TOML file
+            outside it (such as the ``arm.toml`` of ``ftarm synthesize``).
+
+    Raises:
+        CellError: for a malformed ``[cell]`` table.
+    """
+    from ftarm.arm.registry import registry, robots_dir
+
+    if spec.cell is None:
+        return DEFAULT_FLOOR
+    if registry().get(spec.name) is spec:
+        source, base = f"{spec.name} default cell", robots_dir()
+    else:
+        base = spec.file.parent if spec.file is not None else Path.cwd()
+        source = f"{spec.file.name if spec.file is not None else spec.name} [cell]"
+    return cell_from_mapping(spec.cell, source=source, base_dir=base)
 
 
 _MESHES: dict[tuple[str, tuple[float, ...]], Any] = {}
@@ -380,11 +411,14 @@ def _load_mesh(path: Path, scale: NDArray[np.float64], name: str) -> Any:
 
 
 __all__ = [
+    "DEFAULT_FLOOR",
+    "DEFAULT_FLOOR_SOURCE",
     "NO_CELL",
     "SHAPE_KEYS",
     "Cell",
     "Obstacle",
     "cell_from_mapping",
     "default_cell",
+    "entry_cell",
     "load_cell",
 ]

@@ -12,6 +12,7 @@ from ftarm.cli.options import (
     Placement,
     RobotRef,
     _progress,
+    cell_notes,
     compile_kernels_once,
     constraint_options,
     echo_structure,
@@ -378,7 +379,7 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
     )
     c = p["constraints"]
     if c["collisions"] == NOT_CHECKED:
-        lines.append("collisions: not checked (this arm has no collision geometry)")
+        pass  # said by cell_notes below
     elif c["collisions"]:
         lines.append(
             f"poses {c['clearance'] * 1e3:g} mm clear of the arm and its cell, within the limit "
@@ -386,5 +387,6 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
         )
     else:
         lines.append("collisions were not constraints (--no-collisions)")
+    lines.extend(cell_notes(c))
     lines.append(f"{p['samples']} samples, {p['seconds']:.1f} s")
     return lines

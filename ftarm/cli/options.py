@@ -343,13 +343,19 @@ def cell_options(func: Any) -> Any:
             "cell_file",
             type=click.Path(dir_okay=False),
             help="Cell file (TOML: planes, boxes, spheres, cylinders, meshes in the base frame; "
-            "see docs/cli.md). Default: the registry arm's mounting plane.",
+            "see docs/cli.md). Default: the registry arm's mounting plane (or the [cell] of the "
+            "arm's TOML), else a floor through the base (z = 0).",
         ),
-        click.option("--no-cell", is_flag=True, help="No obstacles (self-collision only)."),
+        click.option(
+            "--no-cell",
+            is_flag=True,
+            help="No obstacles, not even the default floor (self-collision only).",
+        ),
         click.option(
             "--srdf",
             type=click.Path(dir_okay=False),
-            help="SRDF whose disabled pairs are not tested (default: the registry's; without "
+            help="SRDF whose disabled pairs are not tested (default: the registry's or the arm "
+            "TOML's; without "
             "one, adjacent links and pairs touching at every sampled pose).",
         ),
     ]
@@ -392,6 +398,24 @@ def constraint_options(func: Any) -> Any:
     for option in reversed(options):
         func = option(func)
     return func
+
+
+#: What the text output says when the cell is the default floor.
+FLOOR_NOTE = (
+    "cell: default floor through the base (z = 0); --cell FILE for yours, --no-cell for none"
+)
+
+
+def cell_notes(constraints: dict[str, Any]) -> list[str]:
+    """What a text output says about the collision checks of a result's ``constraints`` key:
+    ``collisions: not checked`` for an arm without collision geometry, the default floor when
+    it is the cell, else nothing."""
+    from ftarm.defaults import DEFAULT_FLOOR_SOURCE, NOT_CHECKED
+
+    if constraints.get("collisions") == NOT_CHECKED:
+        return ["collisions: not checked (this arm has no collision geometry)"]
+    cell = constraints.get("cell") or {}
+    return [FLOOR_NOTE] if cell.get("source") == DEFAULT_FLOOR_SOURCE else []
 
 
 def load_cell_choice(cell_file: str | None, no_cell: bool) -> Any:

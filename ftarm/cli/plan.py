@@ -10,6 +10,7 @@ from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
     _floats,
+    cell_notes,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -423,6 +424,8 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "
         f"finish the path within {1000 * tol:g} mm"
     )
+    for line in cell_notes(payload["constraints"]):
+        click.echo(line)
     if "csv" in payload:
         click.echo(
             f"wrote {payload['csv']}, {payload['minimum_norm_csv']}, {payload['failures_csv']}, "

@@ -13,6 +13,7 @@ from ftarm.cli.options import (
     RobotRef,
     _floats,
     _progress,
+    cell_notes,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -425,6 +426,8 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         f"witnesses: {w['witnesses']} checked by Pinocchio's forward kinematics, largest tip "
         f"error {w['position_error']:.2g} m" + ("" if w["ok"] else " (NOT within the tolerance)")
     )
+    for line in cell_notes(payload["constraints"]):
+        click.echo(line)
     if "csv" in payload:
         click.echo(
             f"wrote {payload['csv']}, {payload['witnesses']}, {payload['figure']}, "

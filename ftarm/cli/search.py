@@ -15,6 +15,7 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     _split,
+    cell_notes,
     compile_kernels_once,
     constraint_options,
     echo_structure,
@@ -198,7 +199,7 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
     check = cell["clearance_check"]
     lines = []
     if info["collisions"] == NOT_CHECKED:
-        lines.append("collisions: not checked (this arm has no collision geometry)")
+        lines.extend(cell_notes(info))
     elif cell["min_distance"] is None:
         lines.append("clearance: no pair of links or obstacles to test")
     else:
@@ -225,6 +226,7 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
             f"tested {info['self_pairs']} self pairs ({source}) and {info['cell_pairs']} pairs "
             f"with the cell ({info['cell']['source']}: {obstacles})"
         )
+        lines.extend(cell_notes(info))
     if info["collisions"] is False:
         lines.append("collisions were not constraints of this search (--no-collisions)")
     margin = cell["limit_margin"]

@@ -10,7 +10,7 @@ import pytest
 import ftarm
 from ftarm.arm.registry import get_spec
 from ftarm.cell.collision import arm_collision_model, collision_model
-from ftarm.cell.obstacles import NO_CELL, cell_from_mapping, default_cell
+from ftarm.cell.obstacles import DEFAULT_FLOOR, NO_CELL, cell_from_mapping, default_cell
 from ftarm.exceptions import CollisionModelError
 
 #: A Panda pose whose right finger is inside link 1 (found by sampling, see the test).
@@ -160,7 +160,8 @@ def test_without_srdf_moveit_rule_disables_adjacent_and_always_touching(tmp_path
     path = tmp_path / "two.urdf"
     path.write_text(TWO_LINK, encoding="utf-8")
     arm = ftarm.load_arm(path, tip="b")
-    cm = arm_collision_model(arm)
+    assert arm_collision_model(arm).cell is DEFAULT_FLOOR  # a URDF stands on the floor
+    cm = arm_collision_model(arm, cell=NO_CELL)  # the self pairs only
     assert cm.pair_source == "inferred" and cm.cell.obstacles == ()
     # base-a and a-b are adjacent; c rides on a (same body), so a-c is never a pair; c holds
     # the joint j2 inside it, so b-c touch at every pose; base-b and base-c stay

@@ -165,3 +165,26 @@ def test_workspace_audit_in_a_cell_with_no_clear_pose(capsys, tmp_path) -> None:
     assert status == 2 and out == ""
     assert_one_line_error(err)
     assert "no sampled pose of panda" in err
+
+
+def test_a_urdf_by_path_announces_its_default_floor(
+    capsys, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ftarm.arm.registry import get_spec
+
+    spec = get_spec("panda")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(spec.package_dirs[0]))
+    urdf = tmp_path / "my_panda.urdf"
+    urdf.write_text(spec.urdf.read_text(encoding="utf-8"), encoding="utf-8")
+    args = ("optimize", str(urdf), "--tip", spec.tip, "--task", "position", "--effort", "0.02")
+    status, out, err = run(capsys, *args)
+    assert status == 0, err
+    note = "cell: default floor through the base (z = 0); --cell FILE for yours, --no-cell for none"
+    assert out.count(note) == 1
+    assert "pairs with the cell (default floor through the base (z = 0): floor (plane))" in out
+    payload = run_json(capsys, *args, "--json")
+    assert payload["constraints"]["cell"]["obstacles"][0]["name"] == "floor"
+    assert payload["tip_position"][2] > 0
+    status, out, err = run(capsys, *args, "--no-cell")
+    assert status == 0, err
+    assert note not in out and "(none: no obstacles)" in out
