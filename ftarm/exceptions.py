@@ -184,8 +184,10 @@ class NoFeasiblePoseError(InvalidInputError):
         clearance: The clearance asked for [m].
     """
 
-    def __init__(self, message: str, *, tried: int, clearance: float) -> None:
-        super().__init__(message)
+    def __init__(
+        self, message: str, *, tried: int, clearance: float, parameter: str | None = None
+    ) -> None:
+        super().__init__(message, parameter=parameter)
         self.tried = tried
         self.clearance = clearance
 

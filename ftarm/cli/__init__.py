@@ -85,6 +85,7 @@ for _command in (
 
 #: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
 PARAMETER_FLAGS = {
+    "cell": "--cell FILE or --no-cell",
     "effort": "--effort",
     "force": "--force",
     "max_joints": "--max-joints",

@@ -42,6 +42,7 @@ from ftarm._threads import serial
 from ftarm.arm.arm import Arm, SobolPoints
 from ftarm.arm.structure import Structure, structural_check
 from ftarm.cell.constraints import SLACK, ActiveConstraints, Constraints, resolve
+from ftarm.cell.obstacles import DEFAULT_FLOOR
 from ftarm.defaults import DEFAULT_EFFORT, MAX_EFFORT
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError
 from ftarm.measures.locked import (
@@ -884,12 +885,19 @@ def _first_clear(problem: SearchProblem, seed: int) -> NDArray[np.float64]:
             if active.passes(q):
                 return q
     clearance = active.options.clearance
+    floor = active.model is not None and active.model.cell is DEFAULT_FLOOR
     raise NoFeasiblePoseError(
         f"no sampled pose of {problem.arm.name} is {clearance:g} m clear of itself and its cell "
         f"(tested {FEASIBILITY_TRIES} poses within the limit margins); check the cell's "
-        "obstacles against the arm's base, or lower the clearance",
+        "obstacles against the arm's base, or lower the clearance"
+        + (
+            "; the default floor through the base (z = 0) may cut the arm's first links: set `cell`"
+            if floor
+            else ""
+        ),
         tried=FEASIBILITY_TRIES,
         clearance=clearance,
+        parameter="cell" if floor else None,
     )
 
 

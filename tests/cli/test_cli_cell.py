@@ -188,3 +188,32 @@ def test_a_urdf_by_path_announces_its_default_floor(
     status, out, err = run(capsys, *args, "--no-cell")
     assert status == 0, err
     assert note not in out and "(none: no obstacles)" in out
+
+
+LOW_HOUSING = """<robot name="low">
+  <link name="base"/>
+  <link name="a"><collision><geometry><cylinder radius="0.05" length="0.1"/></geometry>
+  </collision></link>
+  <link name="b"><collision><origin xyz="0.2 0 0"/><geometry><box size="0.4 0.05 0.05"/>
+  </geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0 0 0.2"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_a_floor_that_cuts_the_first_link_names_the_way_out(capsys, tmp_path: Path) -> None:
+    """The first joint's housing reaches below the base frame: no pose clears the default
+    floor, and the error names --cell and --no-cell."""
+    path = tmp_path / "low.urdf"
+    path.write_text(LOW_HOUSING, encoding="utf-8")
+    args = ("optimize", str(path), "--task", "position", "--effort", "0.02")
+    status, _, err = run(capsys, *args)
+    assert status == 2
+    assert_one_line_error(err)
+    assert "the default floor through the base (z = 0)" in err and "--cell FILE or --no-cell" in err
+    status, out, err = run(capsys, *args, "--no-cell")
+    assert status == 0, err

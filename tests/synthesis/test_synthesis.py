@@ -532,3 +532,12 @@ def test_compare_synthesize_refuses_other_tasks_first(capsys: pytest.CaptureFixt
     assert status == 2 and out == ""
     assert_one_line_error(err)
     assert "synthesised for the tasks" in err
+
+
+def test_the_written_toml_brings_its_srdf_and_empty_cell(written: dict) -> None:
+    from ftarm.cell.collision import arm_collision_model
+
+    _, paths = written[("position", 4)]
+    model = arm_collision_model(load_arm(str(paths["toml"])))
+    assert model.srdf == paths["srdf"].resolve() and model.pair_source == "srdf"
+    assert model.cell.source == "arm.toml [cell]" and model.cell.obstacles == ()
