@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ftarm.arm.registry import RobotSpec
 from ftarm.exceptions import (
     FrameNotFoundError,
     InvalidInputError,
@@ -66,6 +67,12 @@ class ArmModel:
             ``RobotWrapper``), or ``None`` to build it from the URDF.
         format: Where the model came from: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or
             ``"pinocchio"``.
+        collision: A collision ``pin.GeometryModel`` of the whole robot given with the model
+            (``Arm.from_pinocchio(collision=...)``, a ``RobotWrapper``'s ``collision_model``),
+            or ``None`` to build it from the URDF.
+        entry: The registry-format entry the arm was loaded from (a registry name, a TOML file
+            outside the registry, a URDF with its TOML beside it), or ``None``: its ``srdf``
+            and ``[cell]`` are the collision checks' defaults.
     """
 
     name: str
@@ -84,6 +91,8 @@ class ArmModel:
     xml: str | None = field(default=None, repr=False)
     geometry: Any = field(default=None, repr=False)
     format: str = "urdf"
+    collision: Any = field(default=None, repr=False)
+    entry: RobotSpec | None = field(default=None, repr=False)
 
     @property
     def locked(self) -> Mapping[str, float]:
@@ -110,9 +119,13 @@ class ArmModel:
         Raises:
             ModelError: for a mesh outside the description's and the package folders, missing,
                 or not a mesh; or an in-memory model given without geometry.
+
+        A collision model given with the model (:attr:`collision`) is returned as a copy.
         """
         from ftarm.description.meshes import build_geometry
 
+        if kind == pin.GeometryType.COLLISION and self.collision is not None:
+            return self.collision.copy()
         xml = self.xml
         if xml is None and self.format == "urdf" and self.urdf is not None:
             from ftarm.description.urdf import read_urdf
@@ -487,6 +500,8 @@ def build_arm_model(
     xml: str | None = None,
     geometry: Any = None,
     format: str = "urdf",
+    collision: Any = None,
+    entry: RobotSpec | None = None,
 ) -> ArmModel:
     """Run the steps of this module on a whole robot's Pinocchio model.
 
@@ -504,6 +519,8 @@ def build_arm_model(
         xml: URDF text, if any.
         geometry: A visual geometry model, if given.
         format: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or ``"pinocchio"``.
+        collision: A collision geometry model of ``full``, if given.
+        entry: The registry-format entry it was loaded from, if any.
 
     Raises:
         ModelError, FrameNotFoundError, JointNotFoundError, InvalidInputError: see the steps.
@@ -539,4 +556,6 @@ def build_arm_model(
         xml=xml,
         geometry=geometry,
         format=format,
+        collision=collision,
+        entry=entry,
     )

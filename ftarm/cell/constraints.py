@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from ftarm.cell.collision import Clearance, CollisionModel, arm_collision_model, has_geometry_source
 from ftarm.cell.obstacles import Cell
-from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE
+from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError, LimitMarginError
 
 if TYPE_CHECKING:
@@ -63,8 +63,11 @@ class Constraints:
         clearance: Smallest distance between every tested pair [m].
         limit_margin: Distance from every joint limit [rad or m]; ``None``: 5 % of each
             joint's range, capped at 0.1 (0 when ``collisions`` is off, today's search).
-        cell: The obstacles; ``None``: the registry arm's default cell.
-        srdf: The SRDF; ``None``: the registry's (or MoveIt's rule without one).
+        cell: The obstacles; ``None``: the description's default cell (a registry entry's
+            table or a TOML's ``[cell]``), else the default floor through the base
+            (:data:`~ftarm.cell.obstacles.DEFAULT_FLOOR`); ``NO_CELL`` for no obstacles
+            (``--no-cell``).
+        srdf: The SRDF; ``None``: the entry's (or MoveIt's rule without one).
     """
 
     collisions: bool = True
@@ -187,8 +190,10 @@ class ActiveConstraints:
         lower: Narrowed lower bounds [rad or m].
         upper: Narrowed upper bounds [rad or m].
         model: The collision model (the default one when collisions are off, for the report),
-            or ``None`` for an arm without one.
+            or ``None`` for an arm without one (or without a pair to test).
         clearance: The clearance constraint, or ``None`` when collisions are off.
+        checked: Whether the arm has collision geometry at all; without it, results say
+            ``collisions: "not checked"`` and never ``clear``.
     """
 
     options: Constraints
@@ -197,6 +202,7 @@ class ActiveConstraints:
     upper: NDArray[np.float64]
     model: CollisionModel | None
     clearance: ClearanceConstraint | None
+    checked: bool = True
 
     def passes(self, q: NDArray[np.float64]) -> bool:
         """Whether ``q`` satisfies the clearance (bounds are the caller's)."""
@@ -215,19 +221,24 @@ class ActiveConstraints:
             "limit_margin": smallest_margin(arm, q),
             "tip_position": [float(v) for v in arm.tip_pose(q)[1]],
             "clearance_check": {
-                "geometry": "mesh",
+                "geometry": "mesh" if self.checked else None,
                 "clearance": wanted,
                 "min_distance": min_distance,
                 "hull_min_distance": _min_distance(hull),
-                "clear": min_distance is None or min_distance >= wanted,
+                # null, not true, without collision geometry: nothing was checked
+                "clear": (min_distance is None or min_distance >= wanted) if self.checked else None,
             },
             "constraints": self.describe(),
         }
 
     def describe(self) -> dict[str, Any]:
-        """What was asked and the collision model: the ``constraints`` key of every result."""
+        """What was asked and the collision model: the ``constraints`` key of every result.
+
+        ``collisions`` is whether they were constraints (``true``/``false``), or
+        :data:`NOT_CHECKED` for an arm without collision geometry.
+        """
         return {
-            "collisions": self.options.collisions,
+            "collisions": self.options.collisions if self.checked else NOT_CHECKED,
             "clearance": self.options.clearance if self.options.collisions else None,
             "limit_margins": self.margins.tolist(),
             **({} if self.model is None else self.model.describe()),
@@ -266,8 +277,10 @@ def resolve(arm: Any, constraints: Constraints | None) -> ActiveConstraints:
         margin = 0.0
     margins = limit_margins(arm, margin)
     model: CollisionModel | None = None
+    checked = False
     if has_geometry_source(arm.kin):  # an in-memory or MJCF model has no collision elements
         model = arm_collision_model(arm, cell=options.cell, srdf=options.srdf)
+        checked = model.robot_objects > 0  # a URDF without <collision> elements has none
         if model.n_pairs == 0:
             model = None
     clearance = None
@@ -280,6 +293,7 @@ def resolve(arm: Any, constraints: Constraints | None) -> ActiveConstraints:
         upper=arm.kin.upper - margins,
         model=model,
         clearance=clearance,
+        checked=checked,
     )
 
 
@@ -288,6 +302,7 @@ __all__ = [
     "DEFAULT_CLEARANCE",
     "LIMIT_MARGIN_CAP",
     "LIMIT_MARGIN_SHARE",
+    "NOT_CHECKED",
     "UNCONSTRAINED",
     "ActiveConstraints",
     "ClearanceConstraint",
@@ -301,26 +316,16 @@ __all__ = [
 
 
 def portable_constraints(arm: Arm, active: ActiveConstraints) -> Constraints:
-    """The constraints with the registry's default cell and SRDF made explicit, so that a
-    worker, whose rebuilt arm does not know its registry entry, resolves the same ones."""
+    """The constraints with the default cell and SRDF made explicit (those the collision model
+    was built with), so that a worker, whose rebuilt arm may not know the entry it was loaded
+    from, resolves the same ones."""
     from dataclasses import replace
 
+    del arm  # the resolved model holds what the defaults gave for it
     options = active.options
     model = active.model
     if model is None:
         return options
-    described = model.describe()
-    srdf = options.srdf
-    if srdf is None and described.get("srdf"):
-        from pathlib import Path
-
-        srdf = Path(described["srdf"])
-    cell = options.cell
-    if cell is None:
-        from ftarm.arm.registry import registry
-        from ftarm.cell.obstacles import default_cell
-
-        spec = registry().get(arm.name)
-        if spec is not None and spec.urdf == arm.kin.urdf:
-            cell = default_cell(arm.name)
+    cell = model.cell if options.cell is None else options.cell
+    srdf = model.srdf if options.srdf is None else options.srdf
     return replace(options, cell=cell, srdf=srdf)

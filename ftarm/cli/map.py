@@ -12,6 +12,7 @@ from ftarm.cli.options import (
     Placement,
     RobotRef,
     _progress,
+    cell_notes,
     compile_kernels_once,
     constraint_options,
     echo_structure,
@@ -22,7 +23,7 @@ from ftarm.cli.options import (
     open_placement,
     robot_options,
 )
-from ftarm.defaults import MAP_OBJECTIVES
+from ftarm.defaults import MAP_OBJECTIVES, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError
 
 
@@ -377,12 +378,15 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
         f"{100 * p['above_threshold']:.1f} % of the reachable cells above {p['threshold']:g}"
     )
     c = p["constraints"]
-    if c["collisions"]:
+    if c["collisions"] == NOT_CHECKED:
+        pass  # said by cell_notes below
+    elif c["collisions"]:
         lines.append(
             f"poses {c['clearance'] * 1e3:g} mm clear of the arm and its cell, within the limit "
             "margins"
         )
     else:
         lines.append("collisions were not constraints (--no-collisions)")
+    lines.extend(cell_notes(c))
     lines.append(f"{p['samples']} samples, {p['seconds']:.1f} s")
     return lines

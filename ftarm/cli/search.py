@@ -15,6 +15,7 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     _split,
+    cell_notes,
     compile_kernels_once,
     constraint_options,
     echo_structure,
@@ -28,7 +29,7 @@ from ftarm.cli.options import (
     robot_options,
     search_options,
 )
-from ftarm.defaults import DEFAULT_EFFORT
+from ftarm.defaults import DEFAULT_EFFORT, NOT_CHECKED
 from ftarm.io.report import format_table
 
 
@@ -197,8 +198,10 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
     info = cell["constraints"]
     check = cell["clearance_check"]
     lines = []
-    if cell["min_distance"] is None:
-        lines.append("clearance: this arm has no collision geometry; nothing to test")
+    if info["collisions"] == NOT_CHECKED:
+        lines.extend(cell_notes(info))
+    elif cell["min_distance"] is None:
+        lines.append("clearance: no pair of links or obstacles to test")
     else:
         a, b = cell["closest_pair"]
         verdict = "clear" if check["clear"] else "NOT clear"
@@ -223,7 +226,8 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
             f"tested {info['self_pairs']} self pairs ({source}) and {info['cell_pairs']} pairs "
             f"with the cell ({info['cell']['source']}: {obstacles})"
         )
-    if not info["collisions"]:
+        lines.extend(cell_notes(info))
+    if info["collisions"] is False:
         lines.append("collisions were not constraints of this search (--no-collisions)")
     margin = cell["limit_margin"]
     if margin is not None:

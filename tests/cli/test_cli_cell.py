@@ -79,10 +79,39 @@ def test_optimize_text_without_srdf_says_so(capsys) -> None:
 def test_planar_arm_has_nothing_to_test(capsys) -> None:
     status, out, err = run(capsys, "optimize", "planar_3r", "--effort", "0.02")
     assert status == 0, err
-    assert "no collision geometry" in out
+    assert out.count("collisions: not checked") == 1 and "no collision geometry" in out
     payload = run_json(capsys, "optimize", "planar_3r", "--effort", "0.02", "--json")
     assert payload["min_distance"] is None and payload["closest_pair"] is None
-    assert payload["clearance_check"]["clear"]
+    assert payload["clearance_check"]["clear"] is None  # never "clear" unchecked
+    assert payload["constraints"]["collisions"] == "not checked"
+
+
+NO_COLLISION_URDF = """<robot name="bare">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="l3"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_urdf_without_collision_elements_is_not_checked(capsys, tmp_path: Path) -> None:
+    path = tmp_path / "bare.urdf"
+    path.write_text(NO_COLLISION_URDF, encoding="utf-8")
+    args = ("optimize", str(path), "--task", "position", "--effort", "0.02")
+    status, out, err = run(capsys, *args)
+    assert status == 0, err
+    assert out.count("collisions: not checked") == 1 and " clear" not in out
+    payload = run_json(capsys, *args, "--json")
+    assert payload["constraints"]["collisions"] == "not checked"
+    assert payload["clearance_check"]["clear"] is None
+    audit = run_json(capsys, "audit", str(path), "--task", "position", "--pose", "middle", "--json")
+    assert audit["collisions"] == "not checked"
 
 
 BAD_CELL = '[[obstacle]]\ntype = "box"\nsize = [1, 1, 1]\ncolor = "red"\n'
@@ -136,3 +165,55 @@ def test_workspace_audit_in_a_cell_with_no_clear_pose(capsys, tmp_path) -> None:
     assert status == 2 and out == ""
     assert_one_line_error(err)
     assert "no sampled pose of panda" in err
+
+
+def test_a_urdf_by_path_announces_its_default_floor(
+    capsys, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ftarm.arm.registry import get_spec
+
+    spec = get_spec("panda")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(spec.package_dirs[0]))
+    urdf = tmp_path / "my_panda.urdf"
+    urdf.write_text(spec.urdf.read_text(encoding="utf-8"), encoding="utf-8")
+    args = ("optimize", str(urdf), "--tip", spec.tip, "--task", "position", "--effort", "0.02")
+    status, out, err = run(capsys, *args)
+    assert status == 0, err
+    note = "cell: default floor through the base (z = 0); --cell FILE for yours, --no-cell for none"
+    assert out.count(note) == 1
+    assert "pairs with the cell (default floor through the base (z = 0): floor (plane))" in out
+    payload = run_json(capsys, *args, "--json")
+    assert payload["constraints"]["cell"]["obstacles"][0]["name"] == "floor"
+    assert payload["tip_position"][2] > 0
+    status, out, err = run(capsys, *args, "--no-cell")
+    assert status == 0, err
+    assert note not in out and "(none: no obstacles)" in out
+
+
+LOW_HOUSING = """<robot name="low">
+  <link name="base"/>
+  <link name="a"><collision><geometry><cylinder radius="0.05" length="0.1"/></geometry>
+  </collision></link>
+  <link name="b"><collision><origin xyz="0.2 0 0"/><geometry><box size="0.4 0.05 0.05"/>
+  </geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0 0 0.2"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_a_floor_that_cuts_the_first_link_names_the_way_out(capsys, tmp_path: Path) -> None:
+    """The first joint's housing reaches below the base frame: no pose clears the default
+    floor, and the error names --cell and --no-cell."""
+    path = tmp_path / "low.urdf"
+    path.write_text(LOW_HOUSING, encoding="utf-8")
+    args = ("optimize", str(path), "--task", "position", "--effort", "0.02")
+    status, _, err = run(capsys, *args)
+    assert status == 2
+    assert_one_line_error(err)
+    assert "the default floor through the base (z = 0)" in err and "--cell FILE or --no-cell" in err
+    status, out, err = run(capsys, *args, "--no-cell")
+    assert status == 0, err
