@@ -29,6 +29,8 @@ Jacobian of the body point at :math:`p` (zero on an obstacle).
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -508,7 +510,31 @@ class CollisionModel:
         }
 
 
-_MODELS: dict[tuple[Any, ...], CollisionModel] = {}
+#: The collision models built so far, newest last (at most :data:`MAX_MODELS`).
+_MODELS: OrderedDict[tuple[Any, ...], CollisionModel] = OrderedDict()
+
+#: The most collision models kept; the least recently used goes first.
+MAX_MODELS = 32
+
+
+def _arm_key(kin: ArmModel) -> tuple[Any, ...]:
+    """What makes two loads of an arm the same arm: its description and its chain.
+
+    Loading the same file twice gives equal keys, so it shares one collision model; an
+    in-memory model (``Arm.from_pinocchio`` without a file) is keyed by the object itself.
+    """
+    if kin.xml is None and kin.urdf is None:
+        return ("memory", id(kin))
+    return (
+        kin.name,
+        None if kin.urdf is None else str(kin.urdf),
+        None if kin.xml is None else hashlib.sha256(kin.xml.encode("utf-8")).hexdigest(),
+        kin.format,
+        kin.tip,
+        kin.joint_names,
+        tuple(sorted(kin.fixed.items())),
+        None if kin.collision is None else id(kin.collision),
+    )
 
 
 def collision_model(
@@ -526,11 +552,15 @@ def collision_model(
         CellError: for a cell whose meshes cannot be read.
     """
     path = None if srdf is None else Path(srdf).resolve()
-    key = (id(kin), cell, path)
-    if key not in _MODELS:
-        if path is not None and not path.is_file():
-            raise CollisionModelError(f"SRDF file {path} does not exist", source=str(path))
-        _MODELS[key] = CollisionModel(kin, cell, path)
+    key = (*_arm_key(kin), cell, path)
+    if key in _MODELS:
+        _MODELS.move_to_end(key)
+        return _MODELS[key]
+    if path is not None and not path.is_file():
+        raise CollisionModelError(f"SRDF file {path} does not exist", source=str(path))
+    _MODELS[key] = CollisionModel(kin, cell, path)
+    while len(_MODELS) > MAX_MODELS:
+        _MODELS.popitem(last=False)
     return _MODELS[key]
 
 

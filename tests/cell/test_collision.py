@@ -188,3 +188,20 @@ def test_default_collision_models_build(name: str) -> None:
         )
     else:
         assert cm.n_pairs > 0 and report.closest is not None
+
+
+def test_loading_the_same_arm_again_shares_its_collision_model() -> None:
+    """Five loads of one URDF build one collision model, not five; another chain of the same
+    file is another model, and the cache stays bounded."""
+    from ftarm.cell import collision
+
+    urdf = get_spec("planar_3r").urdf
+    models = {id(collision_model(ftarm.load_arm(urdf).kin)) for _ in range(5)}
+    assert len(models) == 1
+    other = collision_model(ftarm.load_arm(urdf, joints=["joint1", "joint2"]).kin)
+    assert id(other) not in models
+    kin = ftarm.load_arm(urdf).kin
+    for k in range(collision.MAX_MODELS + 3):
+        table_at = table(-1.0 - 0.01 * k)  # another cell each time: another model
+        collision_model(kin, table_at)
+    assert len(collision._MODELS) <= collision.MAX_MODELS
