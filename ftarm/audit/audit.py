@@ -9,8 +9,6 @@ the chunks can run on a Dask cluster (:mod:`ftarm.executor`) with the same answe
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import os
 from collections.abc import Callable
@@ -29,7 +27,8 @@ from ftarm.cell.constraints import NOT_CHECKED
 from ftarm.defaults import DEFAULT_MAX_SAMPLES
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
-from ftarm.io.files import human_size, read_input
+from ftarm.io.csv_table import read_csv_table
+from ftarm.io.files import human_size
 from ftarm.measures.locked import DEFAULT_MAX_SUBSETS, FaultTolerance, fault_tolerance
 
 #: Percentiles reported by a workspace audit.
@@ -574,21 +573,16 @@ def read_trajectory(
             the time column, non-numeric or non-finite cells, time going backwards, or no rows.
     """
     file = Path(path)
-    text = _trajectory_text(file)
+    table = read_csv_table(file, "trajectory", max_bytes=MAX_TRAJECTORY_BYTES)
     if time_column is not None and time_column in joint_names:
         raise InvalidInputError(
             f"the arm has a joint named {time_column!r}, the name of the time column, so the "
             "column would be ambiguous; name the time column otherwise (`time_column`)",
             parameter="time_column",
         )
-    rows, lines = _csv_rows(text, file)
-    if not rows:
-        raise InvalidInputError(f"trajectory {file} is empty; it needs a header of joint names")
-    header = [h.strip() for h in rows[0]]
+    header = table.header
     _check_trajectory_header(file, header, joint_names, time_column)
-    if len(rows) < 2:
-        raise InvalidInputError(f"trajectory {file} has a header but no rows")
-    values = _trajectory_values(file, header, rows[1:], lines[1:])
+    values = table.numbers(header)
     Q = values[:, [header.index(j) for j in joint_names]]
     if time_column is None or time_column not in header:
         return Q, None
@@ -597,26 +591,10 @@ def read_trajectory(
     if back.size:
         r = int(back[0]) + 1
         raise InvalidInputError(
-            f"trajectory {file}, line {lines[r + 1]}: time {time[r]:g} s comes after "
-            f"{time[r - 1]:g} s; the steps must be in time order"
+            f"{table.where(r)}: time {time[r]:g} s comes after {time[r - 1]:g} s; the steps "
+            "must be in time order"
         )
     return Q, time
-
-
-def _trajectory_text(file: Path) -> str:
-    """The text of a trajectory file: checked, at most :data:`MAX_TRAJECTORY_BYTES`, UTF-8.
-
-    Raises:
-        InvalidInputError: for a file that cannot be read, is too large, or is not text.
-    """
-    data = read_input(file, "trajectory", max_bytes=MAX_TRAJECTORY_BYTES)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise InvalidInputError(f"trajectory {file} is not UTF-8 text") from None
-    if "\0" in text:
-        raise InvalidInputError(f"trajectory {file} holds NUL bytes: it is not a CSV text file")
-    return text
 
 
 def _check_trajectory_header(
@@ -642,53 +620,6 @@ def _check_trajectory_header(
         )
     if len(set(header)) != len(header):
         raise InvalidInputError(f"trajectory {file} names a column twice")
-
-
-def _trajectory_values(
-    file: Path, header: list[str], rows: list[list[str]], lines: list[int]
-) -> NDArray[np.float64]:
-    """The numbers of a trajectory's rows ``(steps, columns)``, all finite.
-
-    Raises:
-        InvalidInputError: for a row of another length, a cell that is not a number, or NaN
-            or inf.
-    """
-    values = np.empty((len(rows), len(header)))
-    for r, (row, line) in enumerate(zip(rows, lines, strict=True)):
-        if len(row) != len(header):
-            raise InvalidInputError(
-                f"trajectory {file}, line {line}: {len(row)} cells, the header has {len(header)}"
-            )
-        for col, cell in enumerate(row):
-            try:
-                values[r, col] = float(cell)
-            except ValueError:
-                raise InvalidInputError(
-                    f"trajectory {file}, line {line}, column {header[col]!r}: {cell!r} is not a "
-                    "number"
-                ) from None
-    if not np.all(np.isfinite(values)):
-        raise InvalidInputError(f"trajectory {file} contains NaN or inf")
-    return values
-
-
-def _csv_rows(text: str, file: Path) -> tuple[list[list[str]], list[int]]:
-    """The non-blank rows of CSV text and the line each starts on."""
-    reader = csv.reader(io.StringIO(text, newline=""))
-    rows: list[list[str]] = []
-    lines: list[int] = []
-    start = 1
-    try:
-        for row in reader:
-            if any(cell.strip() for cell in row):
-                rows.append(row)
-                lines.append(start)
-            start = reader.line_num + 1
-    except csv.Error as exc:  # a field over the csv module's limit, an unclosed quote
-        raise InvalidInputError(
-            f"trajectory {file}, line {reader.line_num}: {exc}; is it a CSV file?"
-        ) from None
-    return rows, lines
 
 
 def audit_trajectory(
