@@ -50,6 +50,9 @@ class FtarmError(Exception):
     #: The function parameter at fault (``None`` when the error is about no one parameter).
     parameter: str | None = None
 
+    #: Other parameters the message names as ways out (the command line names their flags).
+    related_parameters: tuple[str, ...] = ()
+
     def __init__(self, message: str = "", *, parameter: str | None = None) -> None:
         super().__init__(message)
         if parameter is not None:

@@ -39,6 +39,7 @@ from ftarm.arm.model import (
 from ftarm.arm.registry import RobotSpec, get_spec, registry, spec_beside
 from ftarm.arm.sampling import SobolPoints
 from ftarm.arm.tasks import TaskSpace, resolve_task
+from ftarm.description.packages import PackageSearch
 from ftarm.description.sources import read_description
 from ftarm.exceptions import InvalidInputError, OutsideLimitsError, suggest
 
@@ -103,6 +104,12 @@ class Arm:
     def tip(self) -> str:
         """Tip frame name."""
         return self.kin.tip
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What loading the description found worth telling, one line each (a ROS package
+        found under another folder name)."""
+        return self.kin.notes
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -501,6 +508,8 @@ def load_arm(
     fixed: Mapping[str, float] | None = None,
     format: str = "auto",
     xacro_args: Mapping[str, str] | None = None,
+    packages: Mapping[str, str | os.PathLike[str]] | None = None,
+    package_dirs: Sequence[str | os.PathLike[str]] | None = None,
 ) -> Arm:
     """Load an arm from the registry or from a URDF, xacro or MJCF file.
 
@@ -519,9 +528,15 @@ def load_arm(
         format: ``"auto"`` (``.xacro`` files are xacro, others URDF), ``"urdf"``,
             ``"xacro"`` or ``"mjcf"``; only for files.
         xacro_args: ``name -> value`` arguments of a xacro file.
+        packages: ``name -> folder`` of the ROS packages the file names (its
+            ``package://NAME/...`` mesh URIs and xacro's ``$(find NAME)``), for a file.
+        package_dirs: Folders that hold ROS packages (a workspace's ``src``), each found by
+            its ``package.xml`` name or its folder name. After these come
+            ``ROS_PACKAGE_PATH``, ``AMENT_PREFIX_PATH`` and the folders near the file
+            (:mod:`ftarm.description.packages`).
 
     Returns:
-        The :class:`Arm`.
+        The :class:`Arm`; :attr:`Arm.notes` says where a renamed package was found.
 
     Raises:
         RobotNotFoundError: for an unknown name that is not a file.
@@ -542,7 +557,8 @@ def load_arm(
     task_space = resolve_task(
         DEFAULT_TASK if task is None else task, DEFAULT_LENGTH if length is None else length
     )
-    source = read_description(key, format=format, xacro_args=xacro_args)
+    search = PackageSearch.of(packages, package_dirs)
+    source = read_description(key, format=format, xacro_args=xacro_args, packages=search)
     kin = build_arm_model(
         source.full,
         name=source.name,
@@ -556,6 +572,8 @@ def load_arm(
         package_dirs=(source.path.parent,),
         xml=source.xml,
         format=source.format,
+        packages=source.packages,
+        notes=source.notes,
     )
     defaults = ArmDefaults(
         poses=named_poses({}, kin.lower, kin.upper, kin.name),

@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ftarm.description.packages import PackageSearch
 from ftarm.exceptions import (
     FrameNotFoundError,
     InvalidInputError,
@@ -66,6 +67,9 @@ class ArmModel:
             ``RobotWrapper``), or ``None`` to build it from the URDF.
         format: Where the model came from: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or
             ``"pinocchio"``.
+        packages: Where the description's ROS packages are (after ``package_dirs``), or
+            ``None``.
+        notes: One line per thing the loading found worth telling (a renamed package).
     """
 
     name: str
@@ -84,6 +88,8 @@ class ArmModel:
     xml: str | None = field(default=None, repr=False)
     geometry: Any = field(default=None, repr=False)
     format: str = "urdf"
+    packages: PackageSearch | None = field(default=None, repr=False)
+    notes: tuple[str, ...] = ()
 
     @property
     def locked(self) -> Mapping[str, float]:
@@ -127,6 +133,7 @@ class ArmModel:
                 base=base,
                 package_dirs=self.package_dirs,
                 label=self.urdf.name if self.urdf is not None else self.name,
+                packages=self.packages,
             )
         if self.format == "mjcf" and self.urdf is not None:
             return pin.buildGeomFromMJCF(self.full_model, str(self.urdf), kind)
@@ -487,6 +494,8 @@ def build_arm_model(
     xml: str | None = None,
     geometry: Any = None,
     format: str = "urdf",
+    packages: PackageSearch | None = None,
+    notes: Sequence[str] = (),
 ) -> ArmModel:
     """Run the steps of this module on a whole robot's Pinocchio model.
 
@@ -504,6 +513,8 @@ def build_arm_model(
         xml: URDF text, if any.
         geometry: A visual geometry model, if given.
         format: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or ``"pinocchio"``.
+        packages: Where the description's ROS packages are.
+        notes: Notes of the loading.
 
     Raises:
         ModelError, FrameNotFoundError, JointNotFoundError, InvalidInputError: see the steps.
@@ -539,4 +550,6 @@ def build_arm_model(
         xml=xml,
         geometry=geometry,
         format=format,
+        packages=packages,
+        notes=tuple(notes),
     )

@@ -90,6 +90,8 @@ PARAMETER_FLAGS = {
     "max_joints": "--max-joints",
     "max_samples": "--max-samples",
     "max_subsets": "--max-subsets",
+    "package_dirs": "--package-dir",
+    "packages": "--package",
     "polish_cells": "--polish",
     "samples": "--samples",
     "target": "--target",
@@ -110,9 +112,10 @@ def error_message(exc: FtarmError) -> str:
     """The one-line message of a library error in the command line's words: the parameter at
     fault named by its flag, and the flag that is the way out."""
     message = " ".join(str(exc).split())
-    flag = PARAMETER_FLAGS.get(exc.parameter or "")
-    if flag is not None:
-        message = message.replace(f"`{exc.parameter}`", flag)
+    for parameter in (exc.parameter, *exc.related_parameters):
+        flag = PARAMETER_FLAGS.get(parameter or "")
+        if flag is not None:
+            message = message.replace(f"`{parameter}`", flag)
     for cls, hint in ERROR_HINTS.items():
         if isinstance(exc, cls):
             message += hint

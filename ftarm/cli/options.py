@@ -51,6 +51,8 @@ class RobotRef:
         length: ``--length`` [m].
         mjcf: ``--mjcf`` path.
         xacro_args: ``--xacro-arg`` values, each ``name:=value``.
+        packages: ``--package`` values, each ``NAME=DIR``.
+        package_dirs: ``--package-dir`` folders.
     """
 
     robot: str | None
@@ -61,6 +63,8 @@ class RobotRef:
     length: float | None
     mjcf: str | None = None
     xacro_args: tuple[str, ...] = ()
+    packages: tuple[str, ...] = ()
+    package_dirs: tuple[str, ...] = ()
 
 
 def robot_options(func: Any) -> Any:
@@ -77,9 +81,22 @@ def robot_options(func: Any) -> Any:
         length: float | None,
         mjcf: str | None,
         xacro_args: tuple[str, ...],
+        packages: tuple[str, ...],
+        package_dirs: tuple[str, ...],
         **kwargs: Any,
     ) -> Any:
-        ref = RobotRef(robot, urdf, tip, joints, task, length, mjcf, tuple(xacro_args))
+        ref = RobotRef(
+            robot,
+            urdf,
+            tip,
+            joints,
+            task,
+            length,
+            mjcf,
+            tuple(xacro_args),
+            tuple(packages),
+            tuple(package_dirs),
+        )
         return func(*args, ref=ref, **kwargs)
 
     options = [
@@ -100,6 +117,23 @@ def robot_options(func: Any) -> Any:
             multiple=True,
             metavar="NAME:=VALUE",
             help="An argument of the xacro file given with --urdf (repeatable).",
+        ),
+        click.option(
+            "--package",
+            "packages",
+            multiple=True,
+            metavar="NAME=DIR",
+            help="The folder of the ROS package NAME, for package:// and $(find NAME) "
+            "(repeatable; searched first).",
+        ),
+        click.option(
+            "--package-dir",
+            "package_dirs",
+            multiple=True,
+            type=click.Path(file_okay=False),
+            metavar="ROOT",
+            help="A folder holding ROS packages, found by package.xml name or folder name "
+            "(repeatable; searched before ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
         ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
         click.option(
@@ -135,7 +169,7 @@ def load_robot(ref: RobotRef) -> Any:
     xacro_args = _xacro_args(ref.xacro_args)
     if xacro_args and ref.urdf is None and not str(ref.robot).endswith(".xacro"):
         raise click.UsageError("--xacro-arg goes with --urdf FILE.xacro")
-    return load_arm(
+    arm = load_arm(
         given[0],
         tip=ref.tip,
         joints=_split(ref.joints),
@@ -143,7 +177,22 @@ def load_robot(ref: RobotRef) -> Any:
         length=ref.length,
         format="mjcf" if ref.mjcf is not None else "auto",
         xacro_args=xacro_args,
+        packages=_packages(ref.packages),
+        package_dirs=ref.package_dirs,
     )
+    for note in arm.notes:
+        click.echo(f"ftarm: note: {note}", err=True)
+    return arm
+
+
+def _packages(values: Sequence[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for value in values:
+        name, sep, folder = value.partition("=")
+        if not sep or not name.strip() or not folder:
+            raise click.BadParameter(f"expected NAME=DIR, got {value!r}", param_hint="'--package'")
+        out[name.strip()] = folder
+    return out
 
 
 def _xacro_args(values: Sequence[str]) -> dict[str, str]:

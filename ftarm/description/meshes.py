@@ -21,6 +21,12 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import unquote
 
+from ftarm.description.packages import (
+    PackageNotFoundError,
+    PackageResolver,
+    PackageSearch,
+    inside,
+)
 from ftarm.exceptions import ModelError
 from ftarm.io.files import read_input
 from ftarm.native import captured_output, native_problem
@@ -36,22 +42,25 @@ def _ros_dirs() -> list[Path]:
     return [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
 
 
-def mesh_roots(base: Path, package_dirs: Sequence[Path]) -> tuple[Path, ...]:
-    """The folders meshes may come from: ``base``, the package folders, ``ROS_PACKAGE_PATH``.
+def mesh_roots(
+    base: Path, package_dirs: Sequence[Path], packages: PackageResolver | None = None
+) -> tuple[Path, ...]:
+    """The folders meshes may come from: ``base``, the package folders, ``ROS_PACKAGE_PATH``,
+    and the roots of ``packages`` (:meth:`PackageResolver.roots`).
 
     Returns:
         Each folder with its symbolic links resolved.
     """
     roots: list[Path] = []
-    for folder in (base, *package_dirs, *_ros_dirs()):
+    extra = packages.roots() if packages is not None else ()
+    for folder in (base, *package_dirs, *_ros_dirs(), *extra):
         real = Path(os.path.realpath(folder))
         if real not in roots:
             roots.append(real)
     return tuple(roots)
 
 
-def _inside(path: Path, roots: Sequence[Path]) -> bool:
-    return any(path == root or root in path.parents for root in roots)
+_inside = inside
 
 
 def _where(roots: Sequence[Path]) -> str:
@@ -59,7 +68,56 @@ def _where(roots: Sequence[Path]) -> str:
     return f"the description's folder and the package folders ({shown})"
 
 
-def resolve_mesh(uri: str, *, base: Path, package_dirs: Sequence[Path], owner: str) -> Path:
+def _package_file(rest: str, packages: PackageResolver | None) -> Path | None:
+    """``package://NAME/REST`` from the resolver, or ``None`` when it finds no package."""
+    name, _, relative = rest.partition("/")
+    if packages is None:
+        return None
+    try:
+        return packages.find(name, relative) / relative
+    except PackageNotFoundError:
+        return None
+
+
+def _package_path(
+    uri: str,
+    base: Path,
+    package_dirs: Sequence[Path],
+    owner: str,
+    packages: PackageResolver | None,
+) -> Path:
+    """The file of a ``package://`` URI: in ``package_dirs``, ``ROS_PACKAGE_PATH``, then
+    from ``packages``; not yet checked to be inside the roots."""
+    rest = unquote(uri.removeprefix("package://"))
+    candidates = [Path(d) / rest for d in (*package_dirs, *_ros_dirs())]
+    found = next((c for c in candidates if c.exists()), None) or _package_file(rest, packages)
+    if found is not None:
+        return found
+    roots = mesh_roots(base, package_dirs, packages)
+    # Outside the folders or missing: say which, the first candidate decides.
+    first = Path(os.path.realpath(candidates[0])) if candidates else Path(rest)
+    if candidates and not _inside(first, roots):
+        raise ModelError(
+            f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads "
+            "meshes only there (the exported page would embed it): move it inside"
+        )
+    raise ModelError(
+        f"the mesh {uri!r} of {owner} is in no package folder ({_where(roots)}); "
+        "check the package name and the path, or give the package's folder in "
+        "`packages` (or a folder holding it in `package_dirs`, ROS_PACKAGE_PATH or "
+        "AMENT_PREFIX_PATH)",
+        parameter="packages",
+    )
+
+
+def resolve_mesh(
+    uri: str,
+    *,
+    base: Path,
+    package_dirs: Sequence[Path],
+    owner: str,
+    packages: PackageResolver | None = None,
+) -> Path:
     """The file a mesh URI names, checked to be inside :func:`mesh_roots`.
 
     Args:
@@ -67,6 +125,8 @@ def resolve_mesh(uri: str, *, base: Path, package_dirs: Sequence[Path], owner: s
         base: The description's folder (relative paths start there).
         package_dirs: Folders that hold the packages of ``package://NAME/...``.
         owner: What has the mesh, for messages (``"the visual of link 'base'"``).
+        packages: The resolver of :mod:`ftarm.description.packages`, tried after
+            ``package_dirs``; ``None`` for those folders only.
 
     Returns:
         The mesh file, absolute, its links resolved.
@@ -75,24 +135,8 @@ def resolve_mesh(uri: str, *, base: Path, package_dirs: Sequence[Path], owner: s
         ModelError: for a URI outside the folders, a scheme ftarm does not read, or a mesh
             that does not exist or is not a regular file.
     """
-    roots = mesh_roots(base, package_dirs)
     if uri.startswith("package://"):
-        rest = unquote(uri.removeprefix("package://"))
-        candidates = [Path(d) / rest for d in (*package_dirs, *_ros_dirs())]
-        found = next((c for c in candidates if c.exists()), None)
-        if found is None:
-            # Outside the folders or missing: say which, the first candidate decides.
-            first = Path(os.path.realpath(candidates[0])) if candidates else Path(rest)
-            if candidates and not _inside(first, roots):
-                raise ModelError(
-                    f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads "
-                    "meshes only there (the exported page would embed it): move it inside"
-                )
-            raise ModelError(
-                f"the mesh {uri!r} of {owner} is in no package folder ({_where(roots)}); "
-                "check the package name and the path"
-            )
-        path = found
+        path = _package_path(uri, base, package_dirs, owner, packages)
     elif "://" in uri and not uri.startswith("file://"):
         scheme = uri.split("://", 1)[0]
         raise ModelError(
@@ -103,6 +147,7 @@ def resolve_mesh(uri: str, *, base: Path, package_dirs: Sequence[Path], owner: s
         path = Path(unquote(uri.removeprefix("file://")))
         if not path.is_absolute():
             path = base / path
+    roots = mesh_roots(base, package_dirs, packages)
     real = Path(os.path.realpath(path))
     if not _inside(real, roots):
         raise ModelError(
@@ -141,7 +186,13 @@ def _check_textures(mesh: Path, roots: Sequence[Path], owner: str) -> None:
                 )
 
 
-def checked_urdf(xml: str, *, base: Path, package_dirs: Sequence[Path]) -> str:
+def checked_urdf(
+    xml: str,
+    *,
+    base: Path,
+    package_dirs: Sequence[Path],
+    packages: PackageResolver | None = None,
+) -> str:
     """URDF text with every visual and collision mesh resolved and checked.
 
     Returns:
@@ -151,7 +202,6 @@ def checked_urdf(xml: str, *, base: Path, package_dirs: Sequence[Path]) -> str:
         ModelError: see :func:`resolve_mesh`; also for a Collada texture outside the folders.
     """
     root = ET.fromstring(xml)
-    roots = mesh_roots(base, package_dirs)
     for link in root.findall("link"):
         for kind in ("visual", "collision"):
             for element in link.findall(kind):
@@ -160,9 +210,11 @@ def checked_urdf(xml: str, *, base: Path, package_dirs: Sequence[Path]) -> str:
                     owner = f"the {kind} of link {link.get('name')!r}"
                     if not uri:
                         raise ModelError(f"a <mesh> of {owner} has no filename")
-                    path = resolve_mesh(uri, base=base, package_dirs=package_dirs, owner=owner)
+                    path = resolve_mesh(
+                        uri, base=base, package_dirs=package_dirs, owner=owner, packages=packages
+                    )
                     if path.suffix.lower() == ".dae":
-                        _check_textures(path, roots, owner)
+                        _check_textures(path, mesh_roots(base, package_dirs, packages), owner)
                     mesh.set("filename", str(path))
     return ET.tostring(root, encoding="unicode")
 
@@ -175,6 +227,7 @@ def build_geometry(
     base: Path,
     package_dirs: Sequence[Path],
     label: str,
+    packages: PackageSearch | None = None,
 ) -> Any:
     """The ``pin.GeometryModel`` of a URDF's visual or collision meshes, checked first.
 
@@ -185,6 +238,7 @@ def build_geometry(
         base: The URDF's folder.
         package_dirs: Folders of ``package://`` URIs.
         label: How messages name the description.
+        packages: Where the packages of ``package://`` URIs are (after ``package_dirs``).
 
     Raises:
         ModelError: for a mesh outside the folders (see :func:`checked_urdf`), or one that
@@ -192,7 +246,8 @@ def build_geometry(
     """
     import pinocchio as pin
 
-    checked = checked_urdf(xml, base=base, package_dirs=package_dirs)
+    resolver = PackageResolver(packages) if packages is not None else None
+    checked = checked_urdf(xml, base=base, package_dirs=package_dirs, packages=resolver)
     failure: Exception | None = None
     with captured_output() as captured:
         try:

@@ -16,8 +16,10 @@ A ``pin.Model`` the caller built needs none of this: see :meth:`ftarm.Arm.from_p
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,9 +28,10 @@ from typing import Any, Literal
 import pinocchio as pin
 
 from ftarm.description.meshes import check_mjcf_assets
+from ftarm.description.packages import PackageNotFoundError, PackageResolver, PackageSearch
 from ftarm.description.urdf import _DOCTYPE, MAX_URDF_BYTES, parse_urdf, read_urdf
 from ftarm.description.xacro_expressions import restricted_xacro
-from ftarm.exceptions import ModelError
+from ftarm.exceptions import FtarmError, ModelError
 from ftarm.io.files import read_input
 from ftarm.native import captured_output, native_problem
 
@@ -36,6 +39,9 @@ from ftarm.native import captured_output, native_problem
 Format = Literal["auto", "urdf", "xacro", "mjcf"]
 
 FORMATS: tuple[str, ...] = ("auto", "urdf", "xacro", "mjcf")
+
+#: A ``package://NAME/PATH`` mesh URI in a URDF's text.
+_PACKAGE_URI = re.compile(r"""filename=["']package://([^/"']+)/([^"']*)["']""")
 
 
 @dataclass(frozen=True)
@@ -48,6 +54,10 @@ class RobotDescription:
         full: The whole robot's Pinocchio model (fixed base).
         xml: The URDF text (xacro expanded), or ``None`` for MJCF.
         mimic: Joints that carry a ``<mimic>`` tag (URDF and xacro).
+        packages: Where its ROS packages are: the caller's settings with every package found
+            (by ``$(find)`` or a ``package://`` mesh URI) added.
+        notes: One line per thing worth telling the user (a package found under another
+            folder name).
     """
 
     path: Path
@@ -55,6 +65,8 @@ class RobotDescription:
     full: Any = field(repr=False)
     xml: str | None = field(repr=False)
     mimic: tuple[str, ...]
+    packages: PackageSearch = field(default_factory=PackageSearch)
+    notes: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -84,6 +96,7 @@ def read_description(
     *,
     format: str = "auto",
     xacro_args: Mapping[str, str] | None = None,
+    packages: PackageSearch | None = None,
 ) -> RobotDescription:
     """Read a URDF, xacro or MJCF file into a whole robot's Pinocchio model.
 
@@ -91,10 +104,13 @@ def read_description(
         path: The file.
         format: One of :data:`FORMATS`.
         xacro_args: ``name -> value`` arguments of a xacro file (its ``<xacro:arg>``).
+        packages: Where ROS packages are (:mod:`ftarm.description.packages`); its ``near``
+            is the file's folder whatever it says.
 
     Raises:
         ModelError: for a missing or unreadable file, a file that does not parse, or xacro
             arguments given for a file that is not xacro.
+        PackageNotFoundError: for a ``$(find NAME)`` that no folder holds.
     """
     file = Path(path)
     kind = description_format(file, format)
@@ -102,12 +118,32 @@ def read_description(
         raise ModelError(f"xacro arguments were given, but {file.name} is not a xacro file")
     if kind == "mjcf":
         return RobotDescription(file.resolve(), "mjcf", _mjcf_model(file), None, ())
+    search = dataclasses.replace(packages or PackageSearch(), near=file.absolute().parent)
+    resolver = PackageResolver(search)
     if kind == "xacro":
-        text = parse_urdf(_expand_xacro(file, xacro_args or {}), file)
+        text = parse_urdf(_expand_xacro(file, xacro_args or {}, resolver), file)
     else:
         text = read_urdf(file)
     full = build_model(text.xml, file)
-    return RobotDescription(file.resolve(), kind, full, text.xml, text.mimic)
+    _find_mesh_packages(text.xml, resolver)
+    found = tuple(sorted({**dict(search.packages), **resolver.found}.items()))
+    return RobotDescription(
+        file.resolve(),
+        kind,
+        full,
+        text.xml,
+        text.mimic,
+        dataclasses.replace(search, packages=found),
+        tuple(resolver.notes),
+    )
+
+
+def _find_mesh_packages(xml: str, resolver: PackageResolver) -> None:
+    """Look up the packages of ``package://`` meshes now, for the notes; a package not
+    found is an error only when the meshes are loaded (:mod:`ftarm.description.meshes`)."""
+    for match in _PACKAGE_URI.finditer(xml):
+        with contextlib.suppress(PackageNotFoundError):
+            resolver.find(match.group(1), match.group(2))
 
 
 def build_model(xml: str, file: Path | str) -> Any:
@@ -147,22 +183,26 @@ def _check_file(file: Path, what: str) -> bytes:
     return data
 
 
-def _expand_xacro(file: Path, args: Mapping[str, str]) -> bytes:
-    """The URDF text of a xacro file, expanded with ``args`` (the ``xacro`` package)."""
+def _expand_xacro(file: Path, args: Mapping[str, str], packages: PackageResolver) -> bytes:
+    """The URDF text of a xacro file, expanded with ``args`` (the ``xacro`` package), its
+    ``$(find)`` from ``packages`` and its files inside that resolver's roots."""
     _check_file(file, "xacro")
     try:
         import xacro
     except ImportError:  # pragma: no cover - xacro is a dependency
         raise ModelError("reading xacro files needs the xacro package: pip install xacro") from None
     chatter = io.StringIO()
+    refusals: list[FtarmError] = []
     try:
         with (
-            restricted_xacro(),
+            restricted_xacro(packages) as refusals,
             contextlib.redirect_stderr(chatter),
             contextlib.redirect_stdout(chatter),
         ):
             doc = xacro.process_file(str(file), mappings=dict(args))
     except Exception as exc:  # xacro raises XacroException, XML and OS errors
+        if refusals:  # a package or a file ftarm refused, which xacro wrapped in its own
+            raise refusals[0] from None
         detail = " ".join(str(exc).split()) or type(exc).__name__
         raise ModelError(f"xacro cannot expand {file.name}: {detail}") from None
     return str(doc.toxml()).encode("utf-8")

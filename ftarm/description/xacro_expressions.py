@@ -28,10 +28,15 @@ import ast
 import contextlib
 import math
 import operator
+import os
 import re
 import threading
 from collections.abc import Callable, Iterator, Mapping
+from pathlib import Path
 from typing import Any
+
+from ftarm.description.packages import PackageResolver, inside
+from ftarm.exceptions import FtarmError, ModelError
 
 #: The longest string, list, tuple, dict, set or range an expression may build.
 MAX_ITEMS = 1_000_000
@@ -405,17 +410,30 @@ def _callables(symbols: Any) -> Callable[[Any], bool]:
 _LOCK = threading.Lock()
 
 
+#: ``$(find NAME)`` and the path after it (to recognise a renamed package folder).
+_FIND = re.compile(r"\$\(find\s+([^\s)]+)\)([^\s$\"']*)")
+
+
 @contextlib.contextmanager
-def restricted_xacro() -> Iterator[None]:
+def restricted_xacro(packages: PackageResolver | None = None) -> Iterator[list[FtarmError]]:
     """Within this context, the ``xacro`` package evaluates expressions with :func:`evaluate`.
+
+    With ``packages``, ``$(find NAME)`` is that resolver's folder (no ROS needed), and the
+    files a xacro includes or loads as YAML must be inside the resolver's roots
+    (:meth:`PackageResolver.roots`).
 
     xacro keeps its state in module globals, so expansions are serialised by a lock; the
     original evaluators are restored on exit.
+
+    Yields:
+        A list that receives the refusal of a package or a file (xacro wraps exceptions in
+        its own; the caller raises the first of these instead).
     """
     import xacro
     import xacro.substitution_args as substitution_args
 
-    with _LOCK:
+    refusals: list[FtarmError] = []
+    with _LOCK, _packages_hooks(xacro, substitution_args, packages, refusals):
         globals_allowed = _callables(xacro._global_symbols)
         original_safe_eval = xacro.safe_eval
         original_eval = substitution_args._eval
@@ -446,10 +464,79 @@ def restricted_xacro() -> Iterator[None]:
         xacro.safe_eval = safe_eval
         substitution_args._eval = eval_substitution
         try:
-            yield
+            yield refusals
         finally:
             xacro.safe_eval = original_safe_eval
             substitution_args._eval = original_eval
+
+
+@contextlib.contextmanager
+def _packages_hooks(
+    xacro: Any,
+    substitution_args: Any,
+    packages: PackageResolver | None,
+    refusals: list[FtarmError],
+) -> Iterator[None]:
+    """``$(find)`` from ``packages``, and includes and YAML files checked against its roots."""
+    if packages is None:
+        yield
+        return
+    originals = (
+        xacro.eval_text,
+        xacro.abs_filename_spec,
+        xacro.get_include_files,
+        substitution_args._eval_find,
+    )
+    eval_text, abs_filename_spec, get_include_files, _ = originals
+    hints: dict[str, str] = {}
+
+    def refused(exc: FtarmError) -> FtarmError:
+        refusals.append(exc)
+        return exc
+
+    def find(name: str) -> str:
+        try:
+            return str(packages.find(name, hints.get(name, "")))
+        except FtarmError as exc:
+            raise refused(exc) from None
+
+    def checked(filename: str) -> str:
+        real = Path(os.path.realpath(filename))
+        roots = packages.roots()
+        if not inside(real, roots):
+            shown = ", ".join(str(r) for r in roots[:4]) + (", ..." if len(roots) > 4 else "")
+            raise refused(
+                ModelError(
+                    f"the xacro reads {filename}, which is outside the description's folder and "
+                    f"the package folders ({shown}); ftarm reads only there: move it inside or "
+                    "name its package in `packages`",
+                    parameter="packages",
+                )
+            )
+        return filename
+
+    def hinted_eval_text(text: Any, symbols: Any) -> Any:
+        if isinstance(text, str) and "$(find" in text:
+            hints.update((m.group(1), m.group(2)) for m in _FIND.finditer(text))
+        return eval_text(text, symbols)
+
+    def checked_include_files(filename_spec: str, symbols: Any) -> Iterator[str]:
+        for filename in get_include_files(filename_spec, symbols):
+            yield checked(filename)
+
+    xacro.eval_text = hinted_eval_text
+    xacro.abs_filename_spec = lambda spec: checked(abs_filename_spec(spec))
+    xacro.get_include_files = checked_include_files
+    substitution_args._eval_find = find
+    try:
+        yield
+    finally:
+        (
+            xacro.eval_text,
+            xacro.abs_filename_spec,
+            xacro.get_include_files,
+            substitution_args._eval_find,
+        ) = originals
 
 
 class _Lookup(Mapping[str, Any]):
