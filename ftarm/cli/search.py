@@ -403,8 +403,8 @@ def atlas_cmd(
     """
     from pathlib import Path
 
-    from ftarm.audit import atlas
     from ftarm.arm.registry import get_spec
+    from ftarm.audit import atlas
     from ftarm.io.files import atomic_write, check_writable, dumps, prepare_folder
 
     chosen = _split(names)
