@@ -234,6 +234,16 @@ def _mesh_files(d: Path) -> dict[str, Path]:
         (folder / "link_out.stl").symlink_to(secret_mesh)
         (folder / "textured.dae").write_text(DAE.format(image="../secret.png"))
         _put(folder, fx, f"{name}.urdf", _with_mesh(filename))
+    (d / "secret.xacro").write_text(f"<robot><!-- {SECRET} --></robot>\n")
+    (d / "secret.yaml").write_text(f"length: 0.3  # {SECRET}\n")
+    include = '<xacro:include filename="../secret.xacro"/>'
+    yaml = "${xacro.load_yaml('../secret.yaml').length}"
+    for name, text in {
+        "x_include_out": _xacro_arm("0.3").replace("<link ", include + "<link ", 1),
+        "x_yaml_out": _xacro_arm(yaml),
+    }.items():
+        (d / name).mkdir()
+        _put(d / name, fx, f"{name}.urdf.xacro", text)
     return fx
 
 
@@ -1514,7 +1524,19 @@ OUTSIDE: list[Case] = [
         "mesh-no-package",
         "package://nopkg/... where no package folder holds nopkg",
         _show("m_no_package"),
-        ("no package folder",),
+        ("no package folder", "--package", "--package-dir"),
+    ),
+    Line(
+        "xacro-include-out",
+        "a xacro that includes a file outside its folder and the package folders",
+        ("audit", "--urdf", "{x_include_out}"),
+        ("secret.xacro", "outside", "--package"),
+    ),
+    Line(
+        "xacro-yaml-out",
+        "a xacro that loads a YAML file outside its folder and the package folders",
+        ("audit", "--urdf", "{x_yaml_out}"),
+        ("secret.yaml", "outside", "--package"),
     ),
     Check(
         "mesh-inside",
@@ -2881,11 +2903,14 @@ SECTIONS: tuple[Section, ...] = (
         "The exported page of `ftarm show` embeds every mesh file it draws, and a Collada "
         "mesh's texture images, and people share it. So ftarm resolves every mesh URI itself "
         "(`ftarm/description/meshes.py`): inside the description's folder or a package folder (the "
-        "registry's, or one on `ROS_PACKAGE_PATH`), after following symbolic links, and refuses "
+        "registry's, one given with `--package` or found in a `--package-dir`, on "
+        "`ROS_PACKAGE_PATH` or `AMENT_PREFIX_PATH`, or near the description: "
+        "`ftarm/description/packages.py`), after following symbolic links, and refuses "
         "with one line any that lands elsewhere, whatever its form (absolute path, `file://`, "
-        "`../`, `package://../`, a link, a texture). Pinocchio then gets only the paths ftarm "
-        "checked. Each case here has a file with the secret beside the URDF's folder; the "
-        "secret must appear in no output.",
+        "`../`, `package://../`, a link, a texture). The same folders bound what a xacro reads: "
+        "its `<xacro:include>` files and `xacro.load_yaml` files. Pinocchio then gets only the "
+        "paths ftarm checked. Each case here has a file with the secret beside the URDF's "
+        "folder; the secret must appear in no output.",
         tuple(OUTSIDE),
     ),
     Section(

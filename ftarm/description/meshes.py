@@ -101,7 +101,7 @@ def _package_path(
             f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads "
             "meshes only there (the exported page would embed it): move it inside"
         )
-    raise ModelError(
+    raise PackageNotFoundError(
         f"the mesh {uri!r} of {owner} is in no package folder ({_where(roots)}); "
         "check the package name and the path, or give the package's folder in "
         "`packages` (or a folder holding it in `package_dirs`, ROS_PACKAGE_PATH or "

@@ -505,11 +505,12 @@ def _packages_hooks(
         roots = packages.roots()
         if not inside(real, roots):
             shown = ", ".join(str(r) for r in roots[:4]) + (", ..." if len(roots) > 4 else "")
+            link = f" (a link to {real})" if real != Path(os.path.abspath(filename)) else ""
             raise refused(
                 ModelError(
-                    f"the xacro reads {filename}, which is outside the description's folder and "
-                    f"the package folders ({shown}); ftarm reads only there: move it inside or "
-                    "name its package in `packages`",
+                    f"the xacro reads {os.path.normpath(filename)}{link}, which is outside "
+                    f"the description's folder and the package folders ({shown}); ftarm reads "
+                    "only there: move it inside or name its package in `packages`",
                     parameter="packages",
                 )
             )

@@ -202,3 +202,84 @@ def test_mesh_package_of_a_plain_urdf(tmp_path: Path) -> None:
     path.write_text(urdf.replace("<robot ", '<robot name="arm2" '))
     notes = _loads(path)
     assert len(notes) == 1 and "meshes/base.stl" in notes[0]
+
+
+INCLUDES = """<?xml version="1.0"?>
+<robot name="arm2" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  {body}
+  <link name="base"/><link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="tip"/>
+    <origin xyz="0 0 ${{reach}}"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+PROPERTY = """<?xml version="1.0"?>
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:property name="reach" value="0.4"/>
+</robot>
+"""
+
+
+def _xacro(folder: Path, body: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "arm.xacro"
+    path.write_text(INCLUDES.format(body=body))
+    return path
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        '<xacro:include filename="{secret}"/>',
+        '<xacro:include filename="../secret/props.xacro"/>',
+        '<xacro:include filename="$(find secret)/props.xacro"/>',
+        '<xacro:include filename="link.xacro"/>',
+        '<xacro:include filename="{secret_dir}/*.xacro"/>',
+        '<xacro:property name="c" value="${{xacro.load_yaml(\'{yaml}\')}}"/>'
+        '<xacro:property name="reach" value="${{c.reach}}"/>',
+    ],
+    ids=["absolute", "dotdot", "find-given-outside", "link-out", "glob", "yaml"],
+)
+def test_files_outside_the_named_folders_are_refused(tmp_path: Path, body: str) -> None:
+    secret_dir = tmp_path / "secret"
+    secret_dir.mkdir()
+    (secret_dir / "props.xacro").write_text(PROPERTY)
+    (secret_dir / "c.yaml").write_text("reach: 0.4\n")
+    desc = tmp_path / "desc"
+    desc.mkdir()
+    (desc / "link.xacro").symlink_to(secret_dir / "props.xacro")
+    text = body.format(
+        secret=secret_dir / "props.xacro", secret_dir=secret_dir, yaml=secret_dir / "c.yaml"
+    )
+    path = _xacro(desc, text)
+    packages = {"secret": secret_dir} if "find secret" in body else None
+    if packages:  # a package given: inside; the same file reached otherwise is refused
+        assert load_arm(path, packages=packages).n == 1
+        return
+    with pytest.raises(ModelError, match="outside the description's folder") as info:
+        load_arm(path)
+    assert "secret" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_files_inside_the_named_folders_are_read(tmp_path: Path) -> None:
+    pkg = tmp_path / "props_pkg"
+    pkg.mkdir()
+    (pkg / "props.xacro").write_text(PROPERTY)
+    (pkg / "c.yaml").write_text("reach: 0.4\n")
+    desc = tmp_path / "desc"
+    (desc / "sub").mkdir(parents=True)
+    (desc / "sub" / "props.xacro").write_text(PROPERTY)
+    (desc / "sub" / "linked.xacro").symlink_to(pkg / "props.xacro")  # inside a package
+    bodies = [
+        '<xacro:include filename="sub/props.xacro"/>',
+        '<xacro:include filename="sub/*.xacro"/>',
+        '<xacro:include filename="sub/linked.xacro"/>',
+        '<xacro:include filename="$(find props_pkg)/props.xacro"/>',
+        '<xacro:property name="c" value="${xacro.load_yaml(\'$(find props_pkg)/c.yaml\')}"/>'
+        '<xacro:property name="reach" value="${c.reach}"/>',
+    ]
+    for body in bodies:
+        path = _xacro(desc, body)
+        arm = load_arm(path, packages={"props_pkg": pkg})
+        assert arm.n == 1
