@@ -14,9 +14,10 @@ prints is told in one line (:mod:`ftarm.native`).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import unquote
@@ -99,7 +100,9 @@ def _package_path(
     if candidates and not _inside(first, roots):
         raise ModelError(
             f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads "
-            "meshes only there (the exported page would embed it): move it inside"
+            "meshes only there (the exported page would embed it): move it inside, or name "
+            "a folder that holds it in `package_dirs`",
+            parameter="package_dirs",
         )
     raise PackageNotFoundError(
         f"the mesh {uri!r} of {owner} is in no package folder ({_where(roots)}); "
@@ -152,7 +155,9 @@ def resolve_mesh(
     if not _inside(real, roots):
         raise ModelError(
             f"the mesh {uri!r} of {owner} is outside {_where(roots)}; ftarm reads meshes only "
-            "there (the exported page would embed it): move it inside"
+            "there (the exported page would embed it): move it inside, or name a folder that "
+            "holds it in `package_dirs`",
+            parameter="package_dirs",
         )
     if not real.exists():
         raise ModelError(f"the mesh {uri!r} of {owner} does not exist ({real}); check the path")
@@ -202,20 +207,54 @@ def checked_urdf(
         ModelError: see :func:`resolve_mesh`; also for a Collada texture outside the folders.
     """
     root = ET.fromstring(xml)
+    for owner, mesh in _meshes(root):
+        uri = mesh.get("filename")
+        if not uri:
+            raise ModelError(f"a <mesh> of {owner} has no filename")
+        path = resolve_mesh(
+            uri, base=base, package_dirs=package_dirs, owner=owner, packages=packages
+        )
+        if path.suffix.lower() == ".dae":
+            _check_textures(path, mesh_roots(base, package_dirs, packages), owner)
+        mesh.set("filename", str(path))
+    return ET.tostring(root, encoding="unicode")
+
+
+def _meshes(root: ET.Element) -> Iterator[tuple[str, ET.Element]]:
+    """Each visual and collision ``<mesh>`` of a URDF, with its owner for messages."""
     for link in root.findall("link"):
         for kind in ("visual", "collision"):
             for element in link.findall(kind):
                 for mesh in element.iter("mesh"):
-                    uri = mesh.get("filename")
-                    owner = f"the {kind} of link {link.get('name')!r}"
-                    if not uri:
-                        raise ModelError(f"a <mesh> of {owner} has no filename")
-                    path = resolve_mesh(
-                        uri, base=base, package_dirs=package_dirs, owner=owner, packages=packages
-                    )
-                    if path.suffix.lower() == ".dae":
-                        _check_textures(path, mesh_roots(base, package_dirs, packages), owner)
-                    mesh.set("filename", str(path))
+                    yield f"the {kind} of link {link.get('name')!r}", mesh
+
+
+def absolute_meshes(
+    xml: str,
+    *,
+    base: Path,
+    package_dirs: Sequence[Path],
+    packages: PackageSearch | None = None,
+) -> str:
+    """URDF text whose mesh files load from any folder: each mesh that :func:`resolve_mesh`
+    finds becomes the absolute path it found; one it refuses or does not find is kept as
+    it was (loading the meshes reports it, as it would from the source).
+
+    Args:
+        xml: The URDF text.
+        base: The URDF's folder.
+        package_dirs: Folders of ``package://`` URIs.
+        packages: Where the description's ROS packages are.
+    """
+    root = ET.fromstring(xml)
+    resolver = PackageResolver(packages) if packages is not None else None
+    for owner, mesh in _meshes(root):
+        uri = mesh.get("filename") or ""
+        with contextlib.suppress(ModelError):
+            path = resolve_mesh(
+                uri, base=base, package_dirs=package_dirs, owner=owner, packages=resolver
+            )
+            mesh.set("filename", str(path))
     return ET.tostring(root, encoding="unicode")
 
 

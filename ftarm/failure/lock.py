@@ -3,8 +3,9 @@
 The joint becomes ``fixed`` and its motion at the locked value is folded into its origin
 (``origin @ motion(value)``), so every link keeps its place. Joints that ``<mimic>`` the
 locked joint are frozen the same way (their value follows the mimic law). The file is read
-with the same safety checks as every URDF (:func:`ftarm.description.urdf.read_urdf`) and written
-atomically with yourdfpy.
+with the same safety checks as every URDF (:func:`ftarm.description.urdf.read_urdf`), its mesh
+files written as the absolute paths ftarm found (so it loads from any folder), and written
+atomically, pretty-printed, with yourdfpy.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm
+from ftarm.description.meshes import absolute_meshes
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, ModelError, suggest
 from ftarm.io.files import atomic_write, check_writable
 
@@ -61,6 +63,7 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
         InvalidInputError: if ``value`` is outside the joint's limits or not finite.
     """
     import yourdfpy
+    from lxml import etree
 
     if joint not in arm.joint_names:
         raise JointNotFoundError(
@@ -72,13 +75,20 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
     q = arm.pose("middle")
     q[i] = value
     arm.check_q(q, within_limits=within_limits)
-    if arm.kin.xml is None:
+    kin = arm.kin
+    if kin.xml is None:
         raise ModelError(
             f"{arm.name} was not loaded from a URDF or xacro file ({arm.kin.format}); "
             "a locked URDF can only be written from one"
         )
+    xml = absolute_meshes(
+        kin.xml,
+        base=kin.urdf.parent if kin.urdf is not None else Path.cwd(),
+        package_dirs=kin.package_dirs,
+        packages=kin.packages,
+    )
     urdf = yourdfpy.URDF.load(
-        io.BytesIO(arm.kin.xml.encode("utf-8")),
+        io.BytesIO(xml.encode("utf-8")),
         build_scene_graph=False,
         load_meshes=False,
         load_collision_meshes=False,
@@ -103,7 +113,10 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
         j.dynamics = None
         j.safety_controller = None
         j.calibration = None
-    out = urdf.write_xml_string()
+    # yourdfpy's write_xml_string drops its keyword arguments, so lxml is called here.
+    out = etree.tostring(
+        urdf.write_xml(), xml_declaration=True, pretty_print=True, encoding="utf-8"
+    )
     return out.decode("utf-8") if isinstance(out, bytes) else str(out)
 
 
@@ -118,8 +131,10 @@ def write_locked_urdf(
 ) -> Path:
     """Write :func:`locked_urdf` to ``out`` atomically.
 
-    Mesh references are kept as in the source file: relative mesh paths resolve when the
-    output sits beside the source, ``package://`` ones with the same package folders.
+    Each mesh ftarm finds is written as the absolute path it found
+    (:func:`ftarm.description.meshes.absolute_meshes`), so the file loads from any folder;
+    showing its meshes from another folder needs that folder named (``package_dirs``), as
+    ftarm reads meshes only inside the folders the user named.
 
     Raises:
         OutputError: if ``out`` exists (unless ``force``) or cannot be written.

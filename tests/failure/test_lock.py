@@ -280,3 +280,34 @@ def test_cli_lock_continuous_joint(capsys, tmp_path):
     np.testing.assert_allclose(
         reloaded.tip_pose(q_rest)[1], arm.tip_pose(np.insert(q_rest, 0, 0.7))[1], atol=TOL
     )
+
+
+def test_locked_panda_elsewhere_loads_audits_and_shows(tmp_path, capsys):
+    """The output in another folder: its meshes are the absolute paths ftarm found, so
+    ``load_arm`` and ``audit`` work there, and its meshes load with their folder named."""
+    import pinocchio as pin
+
+    from ftarm.arm.registry import get_spec
+    from ftarm.audit.audit import audit_pose
+
+    arm = load_arm("panda")
+    out = tmp_path / "elsewhere" / "deeper" / "panda_locked.urdf"
+    out.parent.mkdir(parents=True)
+    write_locked_urdf(arm, "panda_joint4", -1.2, out)
+    text = out.read_text()
+    assert text.count("\n") > 50  # pretty-printed, one element a line
+    meshes = [m.get("filename") for m in ET.fromstring(text.encode()).iter("mesh")]
+    assert meshes and all(Path(m).is_absolute() and Path(m).is_file() for m in meshes)
+    original = arm.kin.visual_geometry()  # its paths are those ftarm's resolver checked
+    assert set(meshes) >= {g.meshPath for g in original.geometryObjects}
+    locked = load_arm(out, tip=arm.tip, joints=[j for j in arm.joint_names if j != "panda_joint4"])
+    q = locked.pose("middle")
+    assert np.isfinite(audit_pose(locked, q).measures.locked_sigma_min).all()
+    status, _, err = run(capsys, "audit", "--urdf", str(out), "--tip", arm.tip)
+    assert status == 2 and "--package-dir" in err  # the mesh rule: name the mesh folder
+    root = str(get_spec("panda").package_dirs[0])
+    given = ("--tip", arm.tip, "--package-dir", root)
+    status, _, err = run(capsys, "audit", "--urdf", str(out), *given)
+    assert status == 0, err
+    shown = load_arm(out, tip=arm.tip, package_dirs=get_spec("panda").package_dirs)
+    assert shown.kin.geometry_model(pin.GeometryType.VISUAL).ngeoms == original.ngeoms
