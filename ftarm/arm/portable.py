@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from ftarm.arm.arm import Arm, ArmDefaults, ArmModel
 from ftarm.arm.model import build_arm_model
 from ftarm.arm.tasks import TaskSpace
+from ftarm.description.packages import PackageSearch
 from ftarm.exceptions import ModelError
 
 
@@ -61,6 +62,9 @@ class PortableArm:
             installed registry (what the collision checks need), else ``None``.
         package_dirs: The client's mesh folders, used for an arm outside the registry (its
             meshes must then be at the same paths on the workers).
+        packages: ``(NAME, DIR)`` of the ROS packages the client named or found
+            (:class:`ftarm.description.packages.PackageSearch`), for the same meshes.
+        package_roots: The folders of ROS packages the client was given.
     """
 
     name: str
@@ -76,6 +80,8 @@ class PortableArm:
     probe: NDArray[np.float64] = field(repr=False)
     registry: str | None = None
     package_dirs: tuple[str, ...] = ()
+    packages: tuple[tuple[str, str], ...] = ()
+    package_roots: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -94,6 +100,7 @@ class PortableArm:
 
         spec = registry().get(arm.name)
         d = arm.defaults
+        search = kin.packages
         portable = cls(
             name=arm.name,
             xml=kin.xml,
@@ -110,6 +117,8 @@ class PortableArm:
             probe=_probe(arm),
             registry=arm.name if spec is not None and spec.urdf == kin.urdf else None,
             package_dirs=tuple(str(p) for p in kin.package_dirs),
+            packages=tuple((n, str(p)) for n, p in search.packages) if search else (),
+            package_roots=tuple(str(p) for p in search.package_dirs) if search else (),
         )
         back = portable._rebuild()
         same = (
@@ -133,6 +142,7 @@ class PortableArm:
             h.update(str(self.full).encode())
         h.update(repr((self.name, self.tip, self.joints, self.fixed, self.length)).encode())
         h.update(repr((self.registry, self.package_dirs)).encode())
+        h.update(repr((self.packages, self.package_roots)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -186,6 +196,10 @@ class PortableArm:
             package_dirs=dirs,
             xml=self.xml,
             format=self.format,
+            packages=PackageSearch(
+                tuple((n, Path(p)) for n, p in self.packages),
+                tuple(Path(p) for p in self.package_roots),
+            ),
         )
 
 

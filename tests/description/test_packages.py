@@ -283,3 +283,17 @@ def test_files_inside_the_named_folders_are_read(tmp_path: Path) -> None:
         path = _xacro(desc, body)
         arm = load_arm(path, packages={"props_pkg": pkg})
         assert arm.n == 1
+
+
+def test_other_processes_get_the_packages(tmp_path: Path) -> None:
+    """An arm sent to a worker (pickled) finds its package:// meshes there too."""
+    import pickle
+
+    from ftarm.arm.portable import PortableArm
+
+    _package(tmp_path / "collection" / "arm")
+    arm = load_arm(_top(tmp_path / "collection" / "arm" / "urdf"))
+    shipped = pickle.loads(pickle.dumps(PortableArm.of(arm)))
+    assert dict(shipped.packages) == {"arm_support": str((tmp_path / "collection" / "arm"))}
+    built = shipped.build()
+    assert built.kin.visual_geometry().ngeoms == 1
