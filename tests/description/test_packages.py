@@ -294,6 +294,6 @@ def test_other_processes_get_the_packages(tmp_path: Path) -> None:
     _package(tmp_path / "collection" / "arm")
     arm = load_arm(_top(tmp_path / "collection" / "arm" / "urdf"))
     shipped = pickle.loads(pickle.dumps(PortableArm.of(arm)))
-    assert dict(shipped.packages) == {"arm_support": str((tmp_path / "collection" / "arm"))}
+    assert dict(shipped.packages) == {"arm_support": str(tmp_path / "collection" / "arm")}
     built = shipped.build()
     assert built.kin.visual_geometry().ngeoms == 1
