@@ -9,7 +9,8 @@ looked for, in this order:
 3. the same under each folder of ``ROS_PACKAGE_PATH``;
 4. ``<prefix>/share/NAME`` for each prefix of ``AMENT_PREFIX_PATH``;
 5. a folder named ``NAME`` near the description: one of its folder's ancestors, or a direct
-   child of one (a workspace's sibling package);
+   child of one (a workspace's sibling package); never the home folder or above it, nor
+   ``/`` or its children;
 6. a renamed package (public collections rename them: rtb-data's ``kuka_kr6/`` holds the
    files of ``kuka_kr6_support``): the one folder near the description (the ancestors and
    their direct children) that holds the path the description asks for under ``NAME``; it is
@@ -138,8 +139,16 @@ def _in_root(name: str, root: Path) -> Path | None:
     return None
 
 
+def _too_high(folder: Path) -> bool:
+    """Whether ``folder`` is the home folder or above it, or ``/`` or one of its children:
+    never a package found near a description (a description could otherwise name a path
+    such as ``package://x/.ssh/id_rsa`` and make the home folder a package)."""
+    home = Path.home()
+    return len(folder.parts) <= 2 or folder == home or folder in home.parents
+
+
 def _ancestors(near: Path) -> list[Path]:
-    return [near, *list(near.parents)[:NEAR_LEVELS]]
+    return [f for f in (near, *list(near.parents)[:NEAR_LEVELS]) if not _too_high(f)]
 
 
 def _near(near: Path) -> Iterator[Path]:
@@ -188,8 +197,8 @@ class PackageResolver:
             return self.found[name]
         if name in ("", ".", "..") or "/" in name:
             raise PackageNotFoundError(f"{name!r} is not a ROS package name; check the URI")
-        if ".." in Path(relative).parts:  # only the path's own folder can tell a package
-            relative = ""
+        if any(part.startswith(".") for part in Path(relative).parts):
+            relative = ""  # no climbing out, no hidden files: these tell no package
         folder = self._lookup(name) or self._renamed(name, relative.strip("/"))
         self.found[name] = folder
         return folder

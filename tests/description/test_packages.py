@@ -297,3 +297,29 @@ def test_other_processes_get_the_packages(tmp_path: Path) -> None:
     assert dict(shipped.packages) == {"arm_support": str(tmp_path / "collection" / "arm")}
     built = shipped.build()
     assert built.kin.visual_geometry().ngeoms == 1
+
+
+def test_the_home_folder_is_never_a_package(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A description cannot make the folder above it a package to read a private file."""
+    home = tmp_path / "home"
+    (home / ".ssh").mkdir(parents=True)
+    (home / ".ssh" / "id_rsa").write_text("PRIVATE")
+    (home / "notes.txt").write_text("PRIVATE")
+    monkeypatch.setenv("HOME", str(home))
+    desc = home / "Downloads" / "robot"
+    desc.mkdir(parents=True)
+    for uri in ("package://p/.ssh/id_rsa", "package://p/notes.txt", "package://home/notes.txt"):
+        urdf = BODY.replace("package://arm_support/meshes/base.stl", uri)
+        urdf = urdf.replace('<xacro:macro name="body">', "").replace("</xacro:macro>", "")
+        path = desc / "arm.urdf"
+        path.write_text(urdf.replace("<robot ", '<robot name="arm2" '))
+        arm = load_arm(path)
+        assert arm.notes == ()
+        with pytest.raises(ModelError, match="no package folder") as info:
+            arm.kin.visual_geometry()
+        assert "PRIVATE" not in str(info.value)
+    resolver = PackageResolver(PackageSearch.of(near=desc))
+    with pytest.raises(PackageNotFoundError):
+        resolver.find("p", "notes.txt")
