@@ -101,6 +101,13 @@ class ModelError(InvalidInputError):
     """A robot description cannot be loaded or does not describe an arm ftarm can use."""
 
 
+class PackageNotFoundError(ModelError):
+    """A ``package://NAME`` or ``$(find NAME)`` names a ROS package that no folder holds; the
+    message names the ``packages`` entry to add."""
+
+    related_parameters = ("package_dirs",)
+
+
 class FrameNotFoundError(ModelError):
     """A frame name does not exist in the model."""
 

@@ -22,13 +22,8 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import unquote
 
-from ftarm.description.packages import (
-    PackageNotFoundError,
-    PackageResolver,
-    PackageSearch,
-    inside,
-)
-from ftarm.exceptions import ModelError
+from ftarm.description.packages import PackageResolver, PackageSearch, inside
+from ftarm.exceptions import ModelError, PackageNotFoundError
 from ftarm.io.files import read_input
 from ftarm.native import captured_output, native_problem
 

@@ -33,7 +33,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ftarm.exceptions import ModelError
+from ftarm.exceptions import ModelError, PackageNotFoundError
 
 #: How many ancestors of the description's folder the search near it climbs.
 NEAR_LEVELS = 4
@@ -45,12 +45,6 @@ MAX_CHILDREN = 500
 MAX_MANIFEST_BYTES = 256 * 2**10
 
 _NAME = re.compile(rb"<name>\s*([^<\s]+)\s*</name>")
-
-
-class PackageNotFoundError(ModelError):
-    """A ``package://NAME`` or ``$(find NAME)`` names a package that no folder holds."""
-
-    related_parameters = ("package_dirs",)
 
 
 @dataclass(frozen=True)
@@ -230,11 +224,12 @@ class PackageResolver:
                 f"description that holds {relative} (no folder has the package's name)"
             )
             return holders[0]
-        where = (
-            f"{len(holders)} folders hold {relative} ({', '.join(map(str, holders[:3]))})"
-            if holders
-            else "no folder near the description holds it"
-        )
+        if holders:
+            where = f"{len(holders)} folders hold {relative} ({', '.join(map(str, holders[:3]))})"
+        elif relative:
+            where = f"no folder near the description holds {relative}"
+        else:
+            where = "no folder near the description has its name"
         example = holders[0] if holders else "DIR"
         raise PackageNotFoundError(
             f"ROS package {name!r} is not found ({where}); give its folder as `packages` "

@@ -28,10 +28,10 @@ from typing import Any, Literal
 import pinocchio as pin
 
 from ftarm.description.meshes import check_mjcf_assets
-from ftarm.description.packages import PackageNotFoundError, PackageResolver, PackageSearch
+from ftarm.description.packages import PackageResolver, PackageSearch
 from ftarm.description.urdf import _DOCTYPE, MAX_URDF_BYTES, parse_urdf, read_urdf
 from ftarm.description.xacro_expressions import restricted_xacro
-from ftarm.exceptions import FtarmError, ModelError
+from ftarm.exceptions import FtarmError, ModelError, PackageNotFoundError
 from ftarm.io.files import read_input
 from ftarm.native import captured_output, native_problem
 

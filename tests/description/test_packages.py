@@ -14,12 +14,8 @@ from cli_helpers import assert_one_line_error, run
 
 from ftarm import load_arm
 from ftarm.cli import error_message
-from ftarm.description.packages import (
-    PackageNotFoundError,
-    PackageResolver,
-    PackageSearch,
-)
-from ftarm.exceptions import ModelError
+from ftarm.description.packages import PackageResolver, PackageSearch
+from ftarm.exceptions import ModelError, PackageNotFoundError
 
 TOP = """<?xml version="1.0"?>
 <robot name="arm2" xmlns:xacro="http://www.ros.org/wiki/xacro">
@@ -170,7 +166,9 @@ def test_two_candidates_name_the_package_option(
 
 
 def test_no_candidate(tmp_path: Path) -> None:
-    with pytest.raises(PackageNotFoundError, match="no folder near the description holds it"):
+    with pytest.raises(
+        PackageNotFoundError, match=r"no folder near the description holds urdf/body\.xacro"
+    ):
         load_arm(_top(tmp_path / "desc"))
 
 

@@ -20,7 +20,7 @@ import rtbdata
 from cli_helpers import assert_one_line_error, run
 
 from ftarm import Arm, fault_tolerance, load_arm
-from ftarm.description.packages import PackageNotFoundError
+from ftarm.exceptions import PackageNotFoundError
 
 XACRO = Path(rtbdata.__file__).parent / "xacro"
 KUKA = XACRO / "kuka_description"
