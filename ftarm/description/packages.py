@@ -137,7 +137,10 @@ def _too_high(folder: Path) -> bool:
     """Whether ``folder`` is the home folder or above it, or ``/`` or one of its children:
     never a package found near a description (a description could otherwise name a path
     such as ``package://x/.ssh/id_rsa`` and make the home folder a package)."""
-    home = Path.home()
+    try:
+        home = Path.home()
+    except RuntimeError:  # no HOME and no password entry: only the shallow rule
+        return len(folder.parts) <= 2
     return len(folder.parts) <= 2 or folder == home or folder in home.parents
 
 
