@@ -50,6 +50,9 @@ class FtarmError(Exception):
     #: The function parameter at fault (``None`` when the error is about no one parameter).
     parameter: str | None = None
 
+    #: Other parameters the message names as ways out (the command line names their flags).
+    related_parameters: tuple[str, ...] = ()
+
     def __init__(self, message: str = "", *, parameter: str | None = None) -> None:
         super().__init__(message)
         if parameter is not None:
@@ -96,6 +99,13 @@ class RobotNotFoundError(InvalidInputError):
 
 class ModelError(InvalidInputError):
     """A robot description cannot be loaded or does not describe an arm ftarm can use."""
+
+
+class PackageNotFoundError(ModelError):
+    """A ``package://NAME`` or ``$(find NAME)`` names a ROS package that no folder holds; the
+    message names the ``packages`` entry to add."""
+
+    related_parameters = ("package_dirs",)
 
 
 class FrameNotFoundError(ModelError):

@@ -28,6 +28,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ftarm.arm.registry import RobotSpec
+from ftarm.description.packages import PackageSearch
 from ftarm.exceptions import (
     FrameNotFoundError,
     InvalidInputError,
@@ -73,6 +74,9 @@ class ArmModel:
         entry: The registry-format entry the arm was loaded from (a registry name, a TOML file
             outside the registry, a URDF with its TOML beside it), or ``None``: its ``srdf``
             and ``[cell]`` are the collision checks' defaults.
+        packages: Where the description's ROS packages are (after ``package_dirs``), or
+            ``None``.
+        notes: One line per thing the loading found worth telling (a renamed package).
     """
 
     name: str
@@ -93,6 +97,8 @@ class ArmModel:
     format: str = "urdf"
     collision: Any = field(default=None, repr=False)
     entry: RobotSpec | None = field(default=None, repr=False)
+    packages: PackageSearch | None = field(default=None, repr=False)
+    notes: tuple[str, ...] = ()
 
     @property
     def locked(self) -> Mapping[str, float]:
@@ -140,6 +146,7 @@ class ArmModel:
                 base=base,
                 package_dirs=self.package_dirs,
                 label=self.urdf.name if self.urdf is not None else self.name,
+                packages=self.packages,
             )
         if self.format == "mjcf" and self.urdf is not None:
             return pin.buildGeomFromMJCF(self.full_model, str(self.urdf), kind)
@@ -502,6 +509,8 @@ def build_arm_model(
     format: str = "urdf",
     collision: Any = None,
     entry: RobotSpec | None = None,
+    packages: PackageSearch | None = None,
+    notes: Sequence[str] = (),
 ) -> ArmModel:
     """Run the steps of this module on a whole robot's Pinocchio model.
 
@@ -521,6 +530,8 @@ def build_arm_model(
         format: ``"urdf"``, ``"xacro"``, ``"mjcf"`` or ``"pinocchio"``.
         collision: A collision geometry model of ``full``, if given.
         entry: The registry-format entry it was loaded from, if any.
+        packages: Where the description's ROS packages are.
+        notes: Notes of the loading.
 
     Raises:
         ModelError, FrameNotFoundError, JointNotFoundError, InvalidInputError: see the steps.
@@ -558,4 +569,6 @@ def build_arm_model(
         format=format,
         collision=collision,
         entry=entry,
+        packages=packages,
+        notes=tuple(notes),
     )

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from ftarm.arm.arm import Arm, ArmDefaults, ArmModel
 from ftarm.arm.model import build_arm_model
 from ftarm.arm.tasks import TaskSpace
+from ftarm.description.packages import PackageSearch
 from ftarm.exceptions import ModelError
 
 
@@ -63,6 +64,9 @@ class PortableArm:
             meshes must then be at the same paths on the workers).
         collision: The collision ``pin.GeometryModel`` given with an in-memory model (it
             travels with it, meshes included), else ``None``.
+        packages: ``(NAME, DIR)`` of the ROS packages the client named or found
+            (:class:`ftarm.description.packages.PackageSearch`), for the same meshes.
+        package_roots: The folders of ROS packages the client was given.
     """
 
     name: str
@@ -79,6 +83,8 @@ class PortableArm:
     registry: str | None = None
     package_dirs: tuple[str, ...] = ()
     collision: Any = field(default=None, repr=False)
+    packages: tuple[tuple[str, str], ...] = ()
+    package_roots: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -97,6 +103,7 @@ class PortableArm:
 
         spec = own_entry(arm)
         d = arm.defaults
+        search = kin.packages
         portable = cls(
             name=arm.name,
             xml=kin.xml,
@@ -114,6 +121,8 @@ class PortableArm:
             registry=None if spec is None else spec.name,
             package_dirs=tuple(str(p) for p in kin.package_dirs),
             collision=kin.collision,
+            packages=tuple((n, str(p)) for n, p in search.packages) if search else (),
+            package_roots=tuple(str(p) for p in search.package_dirs) if search else (),
         )
         back = portable._rebuild()
         same = (
@@ -139,6 +148,7 @@ class PortableArm:
         h.update(repr((self.registry, self.package_dirs)).encode())
         if self.collision is not None:
             h.update(str(self.collision).encode())
+        h.update(repr((self.packages, self.package_roots)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -195,6 +205,10 @@ class PortableArm:
             format=self.format,
             collision=self.collision,
             entry=spec,
+            packages=PackageSearch(
+                tuple((n, Path(p)) for n, p in self.packages),
+                tuple(Path(p) for p in self.package_roots),
+            ),
         )
 
 

@@ -95,6 +95,7 @@ class Inspection:
             zero), or ``None``; the suggested pose and commands are then for the position
             task.
         commands: Command lines to audit and optimise the arm.
+        notes: What the loading found worth telling (a renamed package folder).
     """
 
     robot: str
@@ -117,6 +118,7 @@ class Inspection:
     srdf: str | None
     dead_end: str | None
     commands: tuple[str, ...]
+    notes: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary (units in the key names' documentation above)."""
@@ -152,6 +154,7 @@ class Inspection:
             "srdf": self.srdf,
             "dead_end": self.dead_end,
             "commands": list(self.commands),
+            "notes": list(self.notes),
         }
 
 
@@ -168,6 +171,8 @@ def inspect_robot(
     length: float | None = None,
     format: str = "auto",
     xacro_args: Mapping[str, str] | None = None,
+    packages: Mapping[str, str | os.PathLike[str]] | None = None,
+    package_dirs: Sequence[str | os.PathLike[str]] = (),
     seed: int = 0,
 ) -> Inspection:
     """Inspect a registry arm or a description file.
@@ -181,6 +186,8 @@ def inspect_robot(
         length: The L of the suggested pose's numbers [m] (default: the arm's).
         format: As for :func:`~ftarm.arm.arm.load_arm`.
         xacro_args: As for :func:`~ftarm.arm.arm.load_arm`.
+        packages: As for :func:`~ftarm.arm.arm.load_arm`.
+        package_dirs: As for :func:`~ftarm.arm.arm.load_arm`.
         seed: Seed of the poses drawn for the suggested pose.
 
     Raises:
@@ -192,13 +199,15 @@ def inspect_robot(
     options: dict[str, Any] = {"joints": joints, "task": task, "length": length, "format": format}
     if xacro_args:
         options["xacro_args"] = xacro_args
+    if packages or package_dirs:
+        options.update(packages=packages, package_dirs=package_dirs)
     tip_note = "given" if tip is not None else "the registry's" if spec else "the end of the chain"
     try:
         arm = load_arm(key, tip=tip, **options)
     except ModelError as exc:  # a branched robot: try the first tool-point-like frame
         if tip is not None or exc.parameter != "tip":
             raise
-        effectors = _effectors(_whole_robot(key, format, xacro_args))
+        effectors = _effectors(_whole_robot(key, format, xacro_args, packages, package_dirs))
         if not effectors:
             raise
         arm = load_arm(key, tip=effectors[0], **options)
@@ -206,10 +215,18 @@ def inspect_robot(
     return _inspection(arm, spec.name if spec else key, spec is not None, tip_note, seed)
 
 
-def _whole_robot(key: str, format: str, xacro_args: Mapping[str, str] | None) -> Any:
+def _whole_robot(
+    key: str,
+    format: str,
+    xacro_args: Mapping[str, str] | None,
+    packages: Mapping[str, str | os.PathLike[str]] | None,
+    package_dirs: Sequence[str | os.PathLike[str]],
+) -> Any:
+    from ftarm.description.packages import PackageSearch
     from ftarm.description.sources import read_description
 
-    return read_description(key, format=format, xacro_args=xacro_args).full
+    search = PackageSearch.of(packages, package_dirs)
+    return read_description(key, format=format, xacro_args=xacro_args, packages=search).full
 
 
 def _inspection(arm: Arm, source: str, registered: bool, tip_note: str, seed: int) -> Inspection:
@@ -244,6 +261,7 @@ def _inspection(arm: Arm, source: str, registered: bool, tip_note: str, seed: in
         srdf=None if spec is None or spec.srdf is None else str(spec.srdf),
         dead_end=dead_end,
         commands=_commands(arm, source, registered, nominal, dead_end),
+        notes=tuple(arm.kin.notes),
     )
 
 

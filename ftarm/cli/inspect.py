@@ -21,6 +21,8 @@ def inspect_cmd(ref: RobotRef, as_json: bool) -> None:
     from ftarm.audit.inspection import inspect_robot
 
     found = inspect_robot(**robot_arguments(ref))
+    for note in found.notes:
+        click.echo(f"ftarm: note: {note}", err=True)
     if as_json:
         emit_json(found.to_dict())
         return
