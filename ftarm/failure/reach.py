@@ -48,6 +48,7 @@ from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
+from ftarm.failure.lines import LockLines
 from ftarm.failure.targets import Grid
 
 #: Targets per chunk of a reach sweep (the plan depends on the number of targets only).
@@ -387,15 +388,15 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     guess = problem.guesses[chunk.start : chunk.stop][:, None, :]
     healthy, witness = search.solve(np.arange(T), none, np.zeros(T), guess, cold=True)
     reach_idx = np.flatnonzero(healthy)
-    lines = _Lines.of(reach_idx, problem.ranges, settings.angles)
-    lines.search(search, witness, settings.bisections)
+    lines = _lines(reach_idx, problem.ranges, settings, arm.n)
+    lines.search(search, witness)
     F = len(problem.ranges)
     out = []
     for t in range(T):
         joints: tuple[JointReach, ...] = ()
         if healthy[t]:
             k = int(np.searchsorted(reach_idx, t))
-            joints = tuple(lines.joint_reach(k * F + f, problem.ranges[f]) for f in range(F))
+            joints = tuple(_joint_reach(lines, k * F + f, problem.ranges[f]) for f in range(F))
         out.append(
             TargetReach(
                 target=tuple(float(v) for v in goals.values[t]),
@@ -408,115 +409,29 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     return tuple(out)
 
 
-class _Lines:
-    """The lock-angle grids of every (target, joint) pair of a chunk, searched together.
+def _lines(
+    targets: NDArray[np.int64], ranges: Sequence[LockRange], settings: ReachSettings, n: int
+) -> LockLines:
+    """The lines (target, joint) of the reachable targets of a chunk, with their grids."""
+    F = len(ranges)
+    steps = np.array([r.span / max(1, settings.angles - 1) for r in ranges])
+    lines = LockLines(
+        np.repeat(targets, F).astype(np.int64),
+        np.tile(np.array([r.joint for r in ranges], dtype=np.int64), len(targets)),
+        np.tile(np.array([r.lower for r in ranges]), len(targets)),
+        np.tile(np.array([r.upper for r in ranges]), len(targets)),
+        np.tile(steps / 2**settings.bisections, len(targets)),
+        n,
+    )
+    grids = [r.grid(settings.angles) for r in ranges]
+    lines.add_grid([grids[f] for _ in range(len(targets)) for f in range(F)])
+    return lines
 
-    A *line* is one target with one locked joint; it has N grid angles, then the angles its
-    bisections add. Every stage runs one batch over all lines.
-    """
 
-    def __init__(
-        self, goal: NDArray[np.int64], joint: NDArray[np.int64], grid: NDArray[np.float64]
-    ) -> None:
-        self.goal = goal  # (L,) target index in the chunk
-        self.joint = joint  # (L,) locked joint
-        self.grid = grid  # (L, N) lock angles
-        L, N = grid.shape
-        self.solved = np.zeros((L, N), dtype=bool)
-        self.witness = np.full((L, N, 0), np.nan)
-        self.tried = np.zeros((L, N, 2), dtype=bool)  # from the left / right neighbour
-        self.extra: list[list[tuple[float, bool, NDArray[np.float64]]]] = [[] for _ in range(L)]
-
-    @classmethod
-    def of(cls, targets: NDArray[np.int64], ranges: Sequence[LockRange], angles: int) -> _Lines:
-        grids = np.stack([np.broadcast_to(r.grid(angles), (angles,)) for r in ranges])
-        F = len(ranges)
-        joints = np.array([r.joint for r in ranges], dtype=np.int64)
-        return cls(
-            np.repeat(targets, F).astype(np.int64),
-            np.tile(joints, len(targets)),
-            np.tile(grids, (len(targets), 1)),
-        )
-
-    def search(self, search: _Search, healthy: NDArray[np.float64], bisections: int) -> None:
-        """Grid from the healthy witnesses, continuation, Sobol starts, continuation, bisection."""
-        L, N = self.grid.shape
-        n = search.arm.n
-        goal = np.repeat(self.goal, N)
-        s, w = search.solve(
-            goal, np.repeat(self.joint, N), self.grid.ravel(), healthy[goal][:, None, :], False
-        )
-        self.solved, self.witness = s.reshape(L, N), w.reshape(L, N, n)
-        self._continue(search)
-        todo = np.argwhere(~self.solved)
-        if len(todo):
-            line, k = todo[:, 0], todo[:, 1]
-            s, w = search.solve(
-                self.goal[line],
-                self.joint[line],
-                self.grid[line, k],
-                np.empty((len(k), 0, n)),
-                True,
-            )
-            self.solved[line, k] = s
-            self.witness[line, k] = w
-            self._continue(search)
-        self._bisect(search, bisections)
-
-    def _continue(self, search: _Search) -> None:
-        """Try unsolved grid angles from their solved neighbours' witnesses, until none is new."""
-        L, N, n = self.witness.shape
-        solved, tried = self.solved, self.tried
-        for _ in range(N):
-            left = np.zeros((L, N), dtype=bool)
-            right = np.zeros((L, N), dtype=bool)
-            left[:, 1:] = solved[:, :-1] & ~solved[:, 1:] & ~tried[:, 1:, 0]
-            right[:, :-1] = solved[:, 1:] & ~solved[:, :-1] & ~tried[:, :-1, 1]
-            todo = np.argwhere(left | right)
-            if len(todo) == 0:
-                return
-            line, k = todo[:, 0], todo[:, 1]
-            warm = np.full((len(todo), 2, n), np.nan)
-            use_l, use_r = left[line, k], right[line, k]
-            warm[use_l, 0] = self.witness[line[use_l], k[use_l] - 1]
-            warm[use_r, 1] = self.witness[line[use_r], k[use_r] + 1]
-            tried[line, k, 0] |= use_l
-            tried[line, k, 1] |= use_r
-            s, w = search.solve(self.goal[line], self.joint[line], self.grid[line, k], warm, False)
-            if not s.any():
-                return
-            solved[line[s], k[s]] = True
-            self.witness[line[s], k[s]] = w[s]
-
-    def _bisect(self, search: _Search, steps: int) -> None:
-        """Bisect every bracket of neighbouring grid angles whose verdicts differ, all at once."""
-        solved, grid = self.solved, self.grid
-        line, k = np.nonzero(solved[:, :-1] != solved[:, 1:])
-        if len(line) == 0:
-            return
-        left_ok = solved[line, k]
-        good = np.where(left_ok, grid[line, k], grid[line, k + 1])  # the reachable side
-        bad = np.where(left_ok, grid[line, k + 1], grid[line, k])
-        wit = self.witness[line, np.where(left_ok, k, k + 1)]
-        for _ in range(steps):
-            mid = 0.5 * (good + bad)
-            s, w = search.solve(self.goal[line], self.joint[line], mid, wit[:, None, :], True)
-            for b in range(len(line)):
-                self.extra[line[b]].append((float(mid[b]), bool(s[b]), w[b]))
-            good = np.where(s, mid, good)
-            bad = np.where(s, bad, mid)
-            wit = np.where(s[:, None], w, wit)
-
-    def joint_reach(self, line: int, lock: LockRange) -> JointReach:
-        """The verdicts of one line, sorted by angle (a repeated angle counted once)."""
-        n = self.witness.shape[2]
-        extra = self.extra[line]
-        angles = np.concatenate((self.grid[line], [e[0] for e in extra]))
-        ok = np.concatenate((self.solved[line], np.array([e[1] for e in extra], dtype=bool)))
-        wit = np.concatenate((self.witness[line], np.array([e[2] for e in extra]).reshape(-1, n)))
-        angles, first = np.unique(angles, return_index=True)
-        ok, wit = ok[first], wit[first]
-        return JointReach(lock.joint, angles, ok, wit, stranded_intervals(angles, ok, lock))
+def _joint_reach(lines: LockLines, line: int, lock: LockRange) -> JointReach:
+    """The verdicts of one line, sorted by angle (a repeated angle counted once)."""
+    angles, ok, wit = lines.points_of(line)
+    return JointReach(lock.joint, angles, ok, wit, stranded_intervals(angles, ok, lock))
 
 
 def stranded_intervals(

@@ -398,3 +398,115 @@ def test_the_sweep_on_a_two_worker_cluster_is_the_embedded_one(cluster) -> None:
     assert sum(done) == len(grid.centres)
     assert cluster.last_run is not None
     assert set(cluster.last_run.by_worker) <= set(cluster.worker_addresses())
+
+
+# --------------------------------------------------------------------------------------------
+# Narrow windows: near the boundary, and a non-redundant arm
+# --------------------------------------------------------------------------------------------
+
+
+def rim_targets(count: int, seed: int, radii: tuple[float, float]) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(*radii, count)
+    a = rng.uniform(-math.pi, math.pi, count)
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+
+
+def assert_windows_agree(lengths, x, jr, lo: float, hi: float, res: float, tol: float) -> int:
+    """Dense angles farther than ``res`` from every reported end agree with the closed form
+    up to the IK tolerance ``tol`` [m], both ways; returns how many angles were compared."""
+    th = np.linspace(lo, hi, 4001)
+    stranded = np.zeros_like(th, dtype=bool)
+    ends = [lo, hi]
+    for a, b in jr.intervals:
+        stranded |= (th >= a) & (th <= b)
+        ends += [a, b]
+    inner = [e for e in ends if lo < e < hi]
+    far = np.ones_like(th, dtype=bool)
+    for e in inner:
+        far &= np.abs(th - e) > res * (1 + 1e-6)
+    s = angle_slack(lengths, x, jr.joint, th)
+    false_reachable = far & ~stranded & (s < -tol)
+    false_stranded = far & stranded & (s > tol)
+    assert not false_reachable.any(), (x, jr.joint, jr.intervals, th[false_reachable][:3])
+    assert not false_stranded.any(), (x, jr.joint, jr.intervals, th[false_stranded][:3])
+    return int(far.sum())
+
+
+@pytest.mark.parametrize(
+    ("name", "radii"),
+    [
+        ("planar_3r", (1.0 - 1e-3, 1.0 - 1e-5)),  # 1 mm inside the outer rim
+        ("planar_3r_isotropic", (0.8928 - 1e-3, 0.8928 - 1e-5)),
+    ],
+)
+def test_narrow_windows_near_a_rim_agree_with_the_closed_form(name, radii) -> None:
+    """Targets within 1 mm of a rim, where the reachable lock angles are windows narrower
+    than the grid step: no false reachable and no false stranded angle, beyond the stated
+    resolution and the IK tolerance."""
+    arm = load_arm(name)
+    lengths = links(name)
+    if name == "planar_3r_isotropic":
+        radii = (sum(lengths) - 1e-3, sum(lengths) - 1e-5)
+    targets = rim_targets(12, seed=5, radii=radii)
+    cfg = ReachSettings(angles=12, bisections=6)
+    result = reach_targets(arm, targets, settings=cfg, constraints=UNCONSTRAINED)
+    res = result.angle_resolution()
+    tol = cfg.ik.position_tolerance
+    compared = windows = 0
+    for x, t in zip(targets, result.targets, strict=True):
+        assert t.reachable
+        for f in range(3):
+            jr = t.joints[f]
+            compared += assert_windows_agree(
+                lengths, x, jr, -math.pi, math.pi, res[arm.joint_names[f]], tol
+            )
+            gaps = len(intervals_closed(lengths, x, f, -math.pi, math.pi))
+            windows += gaps > 0 and jr.stranded_length < 2 * math.pi - 1e-9
+    assert compared > 12 * 3 * 3000
+    assert windows > 12  # windows the 12-angle grid alone would not see
+    assert result.check.ok
+
+
+def revolute(name: str, parent: str, child: str, xyz: str, axis: str, lo: float, hi: float) -> str:
+    return (
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}"/><axis xyz="{axis}"/>'
+        f'<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/></joint>'
+    )
+
+
+NON_REDUNDANT = (
+    '<robot name="yaw_pitch_pitch">'
+    + "".join(f'<link name="{n}"/>' for n in ("base", "l1", "l2", "l3", "tip"))
+    + revolute("yaw", "base", "l1", "0 0 0.1", "0 0 1", -2.5, 2.5)
+    + revolute("shoulder", "l1", "l2", "0 0 0.05", "0 1 0", -1.0, 1.0)
+    + revolute("elbow", "l2", "l3", "0.3 0 0", "0 1 0", 0.2, 2.0)
+    + '<joint name="fixed_tip" type="fixed"><parent link="l3"/><child link="tip"/>'
+    '<origin xyz="0.25 0 0"/></joint></robot>'
+)
+
+
+def test_a_non_redundant_arm_reports_its_narrow_base_band(tmp_path) -> None:
+    """A yaw-pitch-pitch arm reaches a point only with its yaw at the point's bearing (to
+    within the tolerance over the distance): locking the yaw strands the target everywhere but
+    a narrow band there, which the result reports instead of calling the whole range lost."""
+    path = tmp_path / "ypp.urdf"
+    path.write_text(NON_REDUNDANT)
+    arm = load_arm(path, task="position")
+    target = np.array([0.3, 0.2, 0.2])
+    result = reach_targets(
+        arm, [target], settings=ReachSettings(angles=12, bisections=6), constraints=UNCONSTRAINED
+    )
+    t = result.targets[0]
+    assert t.reachable and result.check.ok
+    yaw = t.joints[0]
+    bearing = math.atan2(target[1], target[0])
+    res = result.angle_resolution()["yaw"]
+    assert len(yaw.intervals) == 2  # everything below and above the band
+    (lo0, hi0), (lo1, hi1) = yaw.intervals
+    assert lo0 == -2.5 and hi1 == 2.5
+    band = 1e-4 / math.hypot(target[0], target[1])  # the IK tolerance over the distance
+    assert bearing - band - res <= hi0 <= bearing + res
+    assert bearing - res <= lo1 <= bearing + band + res
+    assert yaw.reachable[np.argmin(np.abs(yaw.angles - bearing))]

@@ -1,0 +1,290 @@
+r"""The lock-angle lines of a reach sweep: every (target, locked joint) pair, searched together.
+
+A *line* is one target with one locked joint. Its reachable lock angles are a union of
+intervals; this module finds every interval that a witness touches, and bisects each end to
+the final bracket width. A line holds *points*: lock angles with a verdict and, where
+reachable, a witness pose. They come from
+
+1. **seeds**: the angle the locked joint has in a witness of the same target (the healthy
+   witness, or the witness of another joint locked somewhere). Locking the joint there leaves
+   that very pose, which reaches the target: a verdict with no inverse kinematics at all;
+2. **the grid**: N angles evenly spaced over the lock range, tried from the healthy witness,
+   then by continuation from their reachable neighbours, then from the Sobol starts;
+3. **continuation**: every unreachable point next to a reachable one is tried from that
+   neighbour's witness (once per pair), until no new point is reached;
+4. **bisection**: between neighbouring points whose verdicts differ, the midpoint is tried
+   (from the reachable side's witness first), until the bracket is at most the final width.
+
+After the first pass, the witnesses found on a target's other lines seed every line again
+(a seed that lies between two unreachable points is a window the grid did not see), and the
+continuation and the bisection run again, until a round adds no seed.
+
+Every stage runs one batch over all lines of a chunk.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: Rounds of seeding from the witnesses of a target's other lines.
+POOL_ROUNDS = 4
+
+#: Largest number of bisection rounds (a guard; the final width ends them long before).
+MAX_BISECTION_ROUNDS = 64
+
+
+class Solver(Protocol):
+    """What the lines need of the search: batched verdicts and the bounds of a witness."""
+
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]]
+
+    def solve(
+        self,
+        goal: NDArray[np.int64],
+        joint: NDArray[np.int64],
+        angle: NDArray[np.float64],
+        warm: NDArray[np.float64],
+        cold: bool,
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """Verdicts and witnesses of queries; ``warm (Q, W, n)`` holds NaN rows for none."""
+        ...
+
+
+class LockLines:
+    """The points of every line of a chunk.
+
+    Args:
+        goal: Target index (in the chunk) of each line ``(L,)``.
+        joint: Locked joint of each line ``(L,)``.
+        lower, upper: Lock range of each line ``(L,)`` [rad or m].
+        final: Width of a final bisection bracket of each line ``(L,)`` [rad or m].
+        n: Number of joints.
+    """
+
+    def __init__(
+        self,
+        goal: NDArray[np.int64],
+        joint: NDArray[np.int64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        final: NDArray[np.float64],
+        n: int,
+    ) -> None:
+        self.goal, self.joint = goal, joint
+        self.lower, self.upper, self.final = lower, upper, final
+        self.line = np.zeros(0, dtype=np.int64)
+        self.angle = np.zeros(0)
+        self.ok = np.zeros(0, dtype=bool)
+        self.wit = np.zeros((0, n))
+        self.seeds = 0  # seeds added (with no inverse kinematics)
+        self.tried: set[tuple[int, int]] = set()  # (point, point whose witness it was tried from)
+
+    @property
+    def n(self) -> int:
+        return int(self.wit.shape[1])
+
+    def add(
+        self,
+        line: NDArray[np.int64],
+        angle: NDArray[np.float64],
+        ok: NDArray[np.bool_],
+        wit: NDArray[np.float64],
+    ) -> NDArray[np.int64]:
+        """Append points; returns their indices."""
+        start = len(self.angle)
+        self.line = np.concatenate((self.line, line.astype(np.int64)))
+        self.angle = np.concatenate((self.angle, angle.astype(float)))
+        self.ok = np.concatenate((self.ok, ok.astype(bool)))
+        self.wit = np.concatenate((self.wit, wit.reshape(-1, self.n)))
+        return np.arange(start, len(self.angle), dtype=np.int64)
+
+    def add_grid(self, grids: list[NDArray[np.float64]]) -> None:
+        """The grid angles of every line (``grids[l]``), not tried yet."""
+        line = np.concatenate([np.full(len(g), i, dtype=np.int64) for i, g in enumerate(grids)])
+        angle = np.concatenate(grids)
+        self.add(line, angle, np.zeros(len(angle), bool), np.full((len(angle), self.n), np.nan))
+
+    def order(self) -> NDArray[np.int64]:
+        """Points sorted by line, then angle, a reachable point before an unreachable one at the
+        same angle."""
+        return np.lexsort((~self.ok, self.angle, self.line))
+
+    def pairs(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Neighbouring points of the same line, ``(left, right)`` indices."""
+        o = self.order()
+        same = self.line[o[:-1]] == self.line[o[1:]]
+        return o[:-1][same], o[1:][same]
+
+    # -- the stages ---------------------------------------------------------------------------
+
+    def search(self, solver: Solver, healthy: NDArray[np.float64]) -> None:
+        """Seeds, grid, continuation, Sobol starts, bisection, then rounds of seeding."""
+        self.seed(healthy[self.goal], np.arange(len(self.goal)))
+        grid = np.flatnonzero(~self.ok)
+        line = self.line[grid]
+        s, w = solver.solve(
+            self.goal[line],
+            self.joint[line],
+            self.angle[grid],
+            healthy[self.goal[line]][:, None, :],
+            False,
+        )
+        self._settle(grid, s, w)
+        self.continue_(solver)
+        todo = grid[~self.ok[grid]]
+        if todo.size:
+            line = self.line[todo]
+            s, w = solver.solve(
+                self.goal[line],
+                self.joint[line],
+                self.angle[todo],
+                np.empty((todo.size, 0, self.n)),
+                True,
+            )
+            self._settle(todo, s, w)
+            self.continue_(solver)
+        self.bisect(solver)
+        for _ in range(POOL_ROUNDS):
+            if not self.seed_from_pool(solver.bounds):
+                break
+            self.continue_(solver)
+            self.bisect(solver)
+
+    def _settle(
+        self, points: NDArray[np.int64], s: NDArray[np.bool_], w: NDArray[np.float64]
+    ) -> None:
+        self.ok[points[s]] = True
+        self.wit[points[s]] = w[s]
+
+    def seed(self, poses: NDArray[np.float64], lines: NDArray[np.int64]) -> int:
+        """Points at the locked joint's angle in ``poses`` (one per entry of ``lines``), for
+        those within the line's lock range; returns how many were added."""
+        a = poses[np.arange(len(lines)), self.joint[lines]]
+        inside = (a >= self.lower[lines]) & (a <= self.upper[lines])
+        if not inside.any():
+            return 0
+        self.add(lines[inside], a[inside], np.ones(int(inside.sum()), bool), poses[inside])
+        self.seeds += int(inside.sum())
+        return int(inside.sum())
+
+    def continue_(self, solver: Solver) -> None:
+        """Try every unreachable point from its reachable neighbours' witnesses (once per
+        pair), until none is new."""
+        while True:
+            left, right = self.pairs()
+            fwd = self.ok[left] & ~self.ok[right]  # right tried from left
+            back = ~self.ok[left] & self.ok[right]
+            todo = np.concatenate((right[fwd], left[back]))
+            src = np.concatenate((left[fwd], right[back]))
+            fresh = np.array(
+                [(int(a), int(b)) not in self.tried for a, b in zip(todo, src, strict=True)],
+                dtype=bool,
+            )
+            todo, src = todo[fresh], src[fresh]
+            if todo.size == 0:
+                return
+            self.tried.update(zip(todo.tolist(), src.tolist(), strict=True))
+            points, slot = np.unique(todo, return_inverse=True)
+            warm = np.full((points.size, 2, self.n), np.nan)
+            first = np.ones(todo.size, dtype=bool)
+            seen: set[int] = set()
+            for k, p in enumerate(slot.tolist()):
+                first[k] = p not in seen
+                seen.add(p)
+            warm[slot[first], 0] = self.wit[src[first]]
+            warm[slot[~first], 1] = self.wit[src[~first]]
+            line = self.line[points]
+            s, w = solver.solve(self.goal[line], self.joint[line], self.angle[points], warm, False)
+            if not s.any():
+                return
+            self._settle(points, s, w)
+
+    def brackets(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Neighbouring points whose verdicts differ and that are wider than the final width:
+        ``(reachable, unreachable)`` indices."""
+        left, right = self.pairs()
+        differ = self.ok[left] != self.ok[right]
+        wide = self.angle[right] - self.angle[left] > self.final[self.line[left]] * (1 + 1e-9)
+        left, right = left[differ & wide], right[differ & wide]
+        good = np.where(self.ok[left], left, right)
+        bad = np.where(self.ok[left], right, left)
+        return good, bad
+
+    def bisect(self, solver: Solver) -> None:
+        """Bisect every bracket until it is at most the final width, all brackets at once."""
+        for _ in range(MAX_BISECTION_ROUNDS):
+            good, bad = self.brackets()
+            if good.size == 0:
+                return
+            mid = 0.5 * (self.angle[good] + self.angle[bad])
+            line = self.line[good]
+            s, w = solver.solve(
+                self.goal[line], self.joint[line], mid, self.wit[good][:, None, :], True
+            )
+            new = self.add(line, mid, s, w)
+            self.tried.update(zip(new.tolist(), good.tolist(), strict=True))
+
+    def seed_from_pool(self, bounds: tuple[NDArray[np.float64], NDArray[np.float64]]) -> int:
+        """Seed every line with the witnesses of its target's other lines that lie within the
+        bounds and between two unreachable points of the line (one seed per gap); returns how
+        many were added."""
+        lower, upper = bounds
+        reach = np.flatnonzero(self.ok)
+        order = self.order()
+        lines, poses = [], []
+        for line in range(len(self.goal)):
+            pool = reach[(self.goal[self.line[reach]] == self.goal[line])]
+            pool = pool[self.line[pool] != line]
+            if pool.size == 0:
+                continue
+            W = self.wit[pool]
+            f = int(self.joint[line])
+            free = np.ones(self.n, dtype=bool)
+            free[f] = False
+            within = np.all((W[:, free] >= lower[free]) & (W[:, free] <= upper[free]), axis=1)
+            a = W[:, f]
+            inside = within & (a >= self.lower[line]) & (a <= self.upper[line])
+            mine = order[self.line[order] == line]
+            pick = _in_gaps(self.angle[mine], self.ok[mine], a, inside)
+            lines.extend([line] * len(pick))
+            poses.extend(W[pick])
+        if not lines:
+            return 0
+        return self.seed(np.array(poses), np.array(lines, dtype=np.int64))
+
+    def points_of(
+        self, line: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
+        """One line's angles (sorted, each once: a reachable verdict wins), verdicts and
+        witnesses (NaN rows where unreachable)."""
+        o = self.order()
+        o = o[self.line[o] == line]
+        angles, first = np.unique(self.angle[o], return_index=True)
+        keep = o[first]
+        return angles, self.ok[keep], self.wit[keep]
+
+
+def _in_gaps(
+    angles: NDArray[np.float64],
+    ok: NDArray[np.bool_],
+    candidates: NDArray[np.float64],
+    usable: NDArray[np.bool_],
+) -> list[int]:
+    """Indices of the candidates that fall where neither neighbouring point is reachable
+    (the first usable one per gap)."""
+    pos = np.searchsorted(angles, candidates, side="left")
+    S = len(angles)
+    picked: list[int] = []
+    gaps: set[int] = set()
+    for k in np.flatnonzero(usable).tolist():
+        p = int(pos[k])
+        left_ok = p > 0 and bool(ok[p - 1])
+        right_ok = p < S and bool(ok[p])
+        if left_ok or right_ok or p in gaps:
+            continue
+        gaps.add(p)
+        picked.append(k)
+    return picked
