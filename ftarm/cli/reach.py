@@ -207,8 +207,9 @@ def reach_cmd(
     the other joints, within their limit margins and (unless --no-collisions) --clearance
     clear of the arm itself and its cell, put the tip on the target. A target is failure
     tolerant when every joint locked at every angle still reaches it. Every 'reachable' has a
-    witness pose checked by forward kinematics; 'unreachable' means no start reached it
-    (--starts, 100 iterations each).
+    witness pose checked by forward kinematics; 'unreachable' and 'stranded' are 'search'
+    verdicts (no start reached it: --starts, 100 iterations each, at --angles refined by
+    --bisections) unless a distance bound 'certified' them.
     """
     from ftarm.failure.reach import ReachSettings, reach_targets
 
@@ -421,6 +422,13 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         f"iterations each; {s['ik_runs']} runs; {s['unreachable_verdicts']} unreachable verdicts "
         f"(tolerance {payload['tolerance']['position']:g} m)"
     )
+    v = s["verdicts"]
+    click.echo(
+        f"verdicts: {v['search']} stranding intervals or unreachable targets are search verdicts "
+        f"({s['starts']} starts, {payload['angles']} angles, {payload['bisections']} "
+        f"bisections: they may still be reachable), {v['certified']} certified by a distance "
+        "bound"
+    )
     click.echo(
         f"witnesses: {w['witnesses']} checked by Pinocchio's forward kinematics, largest tip "
         f"error {w['position_error']:.2g} m" + ("" if w["ok"] else " (NOT within the tolerance)")
@@ -437,7 +445,10 @@ def _target_table(result: Any) -> str:
     rows = []
     for t in result.targets:
         stranded = "; ".join(
-            f"{names[j.joint]} " + " ".join(f"[{a:.3f}, {b:.3f}]" for a, b in j.intervals)
+            f"{names[j.joint]} "
+            + " ".join(
+                f"[{a:.3f}, {b:.3f}] {v}" for (a, b), v in zip(j.intervals, j.verdicts, strict=True)
+            )
             for j in t.stranded_by
         )
         rows.append(
@@ -445,7 +456,7 @@ def _target_table(result: Any) -> str:
                 ", ".join(f"{v:.4g}" for v in t.target),
                 "yes" if t.reachable else "no",
                 "yes" if t.tolerant else "no",
-                stranded or ("-" if t.reachable else "(not reachable)"),
+                stranded or ("-" if t.reachable else f"(not reachable: {t.verdict})"),
             ]
         )
     return format_table(["target", "reachable", "tolerant", "stranded by (lock angles)"], rows)

@@ -24,6 +24,7 @@ Every stage runs one batch over all lines of a chunk.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
@@ -31,6 +32,13 @@ from numpy.typing import NDArray
 
 #: Rounds of seeding from the witnesses of a target's other lines.
 POOL_ROUNDS = 4
+
+#: Angles per line at which a proof of unreachability is looked for before any search.
+PROOF_SAMPLES = 1024
+
+#: ``proven(goals, joints, angles) -> (K,) bool``: a proof that each target is out of reach
+#: with the joint locked at the angle (no search needed).
+Proof = Callable[[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]], NDArray[np.bool_]]
 
 #: Largest number of bisection rounds (a guard; the final width ends them long before).
 MAX_BISECTION_ROUNDS = 64
@@ -62,6 +70,7 @@ class LockLines:
         lower, upper: Lock range of each line ``(L,)`` [rad or m].
         final: Width of a final bisection bracket of each line ``(L,)`` [rad or m].
         n: Number of joints.
+        proven: A proof of unreachability at an angle, or ``None`` (:data:`Proof`).
     """
 
     def __init__(
@@ -72,6 +81,7 @@ class LockLines:
         upper: NDArray[np.float64],
         final: NDArray[np.float64],
         n: int,
+        proven: Proof | None = None,
     ) -> None:
         self.goal, self.joint = goal, joint
         self.lower, self.upper, self.final = lower, upper, final
@@ -79,6 +89,8 @@ class LockLines:
         self.angle = np.zeros(0)
         self.ok = np.zeros(0, dtype=bool)
         self.wit = np.zeros((0, n))
+        self.cert = np.zeros(0, dtype=bool)  # proven unreachable (never searched)
+        self.proven = proven
         self.seeds = 0  # seeds added (with no inverse kinematics)
         self.tried: set[tuple[int, int]] = set()  # (point, point whose witness it was tried from)
 
@@ -92,9 +104,12 @@ class LockLines:
         angle: NDArray[np.float64],
         ok: NDArray[np.bool_],
         wit: NDArray[np.float64],
+        cert: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.int64]:
-        """Append points; returns their indices."""
+        """Append points (``cert``: proven unreachable); returns their indices."""
         start = len(self.angle)
+        proof = np.zeros(len(angle), bool) if cert is None else cert
+        self.cert = np.concatenate((self.cert, proof.astype(bool)))
         self.line = np.concatenate((self.line, line.astype(np.int64)))
         self.angle = np.concatenate((self.angle, angle.astype(float)))
         self.ok = np.concatenate((self.ok, ok.astype(bool)))
@@ -105,7 +120,41 @@ class LockLines:
         """The grid angles of every line (``grids[l]``), not tried yet."""
         line = np.concatenate([np.full(len(g), i, dtype=np.int64) for i, g in enumerate(grids)])
         angle = np.concatenate(grids)
-        self.add(line, angle, np.zeros(len(angle), bool), np.full((len(angle), self.n), np.nan))
+        cert = self._proof(line, angle)
+        self.add(
+            line, angle, np.zeros(len(angle), bool), np.full((len(angle), self.n), np.nan), cert
+        )
+
+    def _proof(self, line: NDArray[np.int64], angle: NDArray[np.float64]) -> NDArray[np.bool_]:
+        if self.proven is None or line.size == 0:
+            return np.zeros(len(angle), dtype=bool)
+        return np.asarray(self.proven(self.goal[line], self.joint[line], angle), dtype=bool)
+
+    def add_proven_windows(self) -> None:
+        """For every line, the angle that the proof finds deepest out of reach in each run of
+        proven angles of a dense sample: stranding windows narrower than the grid step."""
+        if self.proven is None:
+            return
+        t = np.linspace(0.0, 1.0, PROOF_SAMPLES)
+        L = len(self.goal)
+        line = np.repeat(np.arange(L, dtype=np.int64), PROOF_SAMPLES)
+        angle = (self.lower[:, None] + (self.upper - self.lower)[:, None] * t).ravel()
+        proof = self._proof(line, angle).reshape(L, PROOF_SAMPLES)
+        picks = []
+        for k in np.flatnonzero(proof.any(axis=1)).tolist():
+            edges = np.flatnonzero(np.diff(np.concatenate(([0], proof[k].astype(int), [0]))))
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
+                picks.append(k * PROOF_SAMPLES + (a + b - 1) // 2)
+        if picks:
+            idx = np.array(picks, dtype=np.int64)
+            count = idx.size
+            self.add(
+                line[idx],
+                angle[idx],
+                np.zeros(count, bool),
+                np.full((count, self.n), np.nan),
+                np.ones(count, bool),
+            )
 
     def order(self) -> NDArray[np.int64]:
         """Points sorted by line, then angle, a reachable point before an unreachable one at the
@@ -123,7 +172,8 @@ class LockLines:
     def search(self, solver: Solver, healthy: NDArray[np.float64]) -> None:
         """Seeds, grid, continuation, Sobol starts, bisection, then rounds of seeding."""
         self.seed(healthy[self.goal], np.arange(len(self.goal)))
-        grid = np.flatnonzero(~self.ok)
+        self.add_proven_windows()
+        grid = np.flatnonzero(~self.ok & ~self.cert)
         line = self.line[grid]
         s, w = solver.solve(
             self.goal[line],
@@ -180,7 +230,10 @@ class LockLines:
             todo = np.concatenate((right[fwd], left[back]))
             src = np.concatenate((left[fwd], right[back]))
             fresh = np.array(
-                [(int(a), int(b)) not in self.tried for a, b in zip(todo, src, strict=True)],
+                [
+                    (int(a), int(b)) not in self.tried and not self.cert[a]
+                    for a, b in zip(todo, src, strict=True)
+                ],
                 dtype=bool,
             )
             todo, src = todo[fresh], src[fresh]
@@ -221,10 +274,18 @@ class LockLines:
                 return
             mid = 0.5 * (self.angle[good] + self.angle[bad])
             line = self.line[good]
-            s, w = solver.solve(
-                self.goal[line], self.joint[line], mid, self.wit[good][:, None, :], True
+            cert = self._proof(line, mid)
+            s = np.zeros(mid.size, dtype=bool)
+            w = np.full((mid.size, self.n), np.nan)
+            go = np.flatnonzero(~cert)
+            s[go], w[go] = solver.solve(
+                self.goal[line[go]],
+                self.joint[line[go]],
+                mid[go],
+                self.wit[good[go]][:, None, :],
+                True,
             )
-            new = self.add(line, mid, s, w)
+            new = self.add(line, mid, s, w, cert)
             self.tried.update(zip(new.tolist(), good.tolist(), strict=True))
 
     def seed_from_pool(self, bounds: tuple[NDArray[np.float64], NDArray[np.float64]]) -> int:

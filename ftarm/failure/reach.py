@@ -8,23 +8,23 @@ every angle of its range (the failure-tolerant workspace of Lewis and Maciejewsk
 
 How it is decided, per target:
 
-1. **Healthy**: batched inverse kinematics (:func:`ftarm.arm.ik.solve_ik`) from a first guess
-   (a map's pose, when there is one) and then from the same scrambled Sobol starts for every
-   target, in growing groups, until one reaches it. Its solution is the healthy witness.
-2. **Grid**: for every joint, N lock angles evenly spaced over the lock range (both ends
-   included). Each (joint, angle) is tried from the healthy witness with the joint moved to
-   the angle, then from the witnesses of the neighbouring angles (continuation), and only
-   then from the Sobol starts.
-3. **Refinement**: between two neighbouring angles whose verdicts differ, the angle where
-   reachability changes is bisected a fixed number of times, each midpoint tried like a grid
-   angle (from the reachable side's witness first).
+1. **Healthy**: a target that the distance bound (:mod:`ftarm.failure.bounds`) puts out of
+   reach is certified unreachable. Otherwise batched inverse kinematics
+   (:func:`ftarm.arm.ik.solve_ik`) from a first guess (a map's pose, when there is one) and
+   then from the same scrambled Sobol starts for every target, in growing groups, until one
+   reaches it. Its solution is the healthy witness.
+2. **Lines**: for every joint, the lock angles are seeded with the joint's angle in the
+   healthy witness (a reachable angle with no search), laid on a grid of N angles, continued
+   from reachable neighbours, refined by bisection where the verdict changes and seeded again
+   from the witnesses of the other joints (:mod:`ftarm.failure.lines`).
 
 Every "reachable" comes with a witness pose: joint f at exactly the lock angle, every joint
 within its limits, and the tip on the target within the tolerance, checked again with
-Pinocchio's forward kinematics. "Unreachable" is a search verdict: no start reached the target
-within the stated number of starts and iterations. A stranded interval of lock angles runs
-between the midpoints of the last brackets, so its ends are known to within half the final
-bracket (the angle resolution that the result states).
+Pinocchio's forward kinematics. "Unreachable" is a search verdict (:data:`SEARCH`): no start
+reached the target within the stated number of starts and iterations; or a proof
+(:data:`CERTIFIED`) by the distance bound. A stranded interval of lock angles runs between the
+midpoints of the last brackets, so its ends are known to within half the final bracket (the
+angle resolution that the result states).
 
 The targets are cut into chunks of :data:`CHUNK_TARGETS`, fixed by the problem; each chunk is
 a pure function of the arm, its targets and the settings, and runs through an executor
@@ -48,7 +48,8 @@ from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
-from ftarm.failure.lines import LockLines
+from ftarm.failure.bounds import DistanceBound
+from ftarm.failure.lines import LockLines, Proof
 from ftarm.failure.targets import Grid
 
 #: Targets per chunk of a reach sweep (the plan depends on the number of targets only).
@@ -58,6 +59,14 @@ CHUNK_TARGETS = 32
 DEFAULT_ANGLES = 12
 DEFAULT_BISECTIONS = 5
 DEFAULT_STARTS = 16
+
+#: The verdict of an unreachable target or stranding interval that no start of the search
+#: reached (within its effort: starts, angles, bisections); it may still be reachable.
+SEARCH = "search"
+
+#: The verdict of one that a distance bound proves (:mod:`ftarm.failure.bounds`): out of
+#: reach by more than the tolerance (an interval: except within the resolution of its ends).
+CERTIFIED = "certified"
 
 
 @dataclass(frozen=True)
@@ -183,6 +192,7 @@ class JointReach:
         reachable: Verdict at each angle ``(S,)``.
         witnesses: Witness poses ``(S, n)`` [rad or m], NaN rows where unreachable.
         intervals: Lock-angle intervals that strand the target, ``(lowest, highest)``.
+        verdicts: How each interval is known (:data:`SEARCH` or :data:`CERTIFIED`).
     """
 
     joint: int
@@ -190,6 +200,7 @@ class JointReach:
     reachable: NDArray[np.bool_] = field(repr=False)
     witnesses: NDArray[np.float64] = field(repr=False)
     intervals: tuple[tuple[float, float], ...]
+    verdicts: tuple[str, ...] = ()
 
     @property
     def stranded_length(self) -> float:
@@ -207,6 +218,8 @@ class TargetReach:
         witness: The healthy witness pose [rad or m], or ``None``.
         joints: One :class:`JointReach` per joint (none when the target is unreachable).
         runs: Inverse-kinematics runs spent on this target.
+        verdict: For an unreachable target, how it is known (:data:`SEARCH` or
+            :data:`CERTIFIED`); ``None`` for a reachable one.
     """
 
     target: tuple[float, ...]
@@ -214,6 +227,7 @@ class TargetReach:
     witness: NDArray[np.float64] | None = field(repr=False)
     joints: tuple[JointReach, ...] = field(repr=False)
     runs: int
+    verdict: str | None = None
 
     @property
     def tolerant(self) -> bool:
@@ -384,11 +398,20 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     settings = problem.settings
     search = _Search(arm, goals, settings, active)
     T = len(goals)
-    none = np.full(T, -1, dtype=np.int64)
-    guess = problem.guesses[chunk.start : chunk.stop][:, None, :]
-    healthy, witness = search.solve(np.arange(T), none, np.zeros(T), guess, cold=True)
+    bound = DistanceBound.of(arm)
+    tol = settings.ik.position_tolerance
+    proven = np.zeros(T, dtype=bool)
+    if bound is not None:
+        proven = bound.healthy_gap(goals.position) > tol
+    healthy = np.zeros(T, dtype=bool)
+    witness = np.full((T, arm.n), np.nan)
+    ask = np.flatnonzero(~proven)  # a proven target needs no search
+    guess = problem.guesses[chunk.start : chunk.stop][ask][:, None, :]
+    healthy[ask], witness[ask] = search.solve(
+        ask, np.full(ask.size, -1, dtype=np.int64), np.zeros(ask.size), guess, cold=True
+    )
     reach_idx = np.flatnonzero(healthy)
-    lines = _lines(reach_idx, problem.ranges, settings, arm.n)
+    lines = _lines(reach_idx, problem.ranges, settings, arm.n, _base_proof(bound, goals, tol))
     lines.search(search, witness)
     F = len(problem.ranges)
     out = []
@@ -396,7 +419,10 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
         joints: tuple[JointReach, ...] = ()
         if healthy[t]:
             k = int(np.searchsorted(reach_idx, t))
-            joints = tuple(_joint_reach(lines, k * F + f, problem.ranges[f]) for f in range(F))
+            joints = tuple(
+                _joint_reach(lines, k * F + f, problem.ranges[f], bound, goals.position[t], tol)
+                for f in range(F)
+            )
         out.append(
             TargetReach(
                 target=tuple(float(v) for v in goals.values[t]),
@@ -404,13 +430,36 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
                 witness=witness[t].copy() if healthy[t] else None,
                 joints=joints,
                 runs=int(search.runs[t]),
+                verdict=None if healthy[t] else (CERTIFIED if proven[t] else SEARCH),
             )
         )
     return tuple(out)
 
 
+def _base_proof(bound: DistanceBound | None, goals: Goals, tol: float) -> Proof | None:
+    """The distance bound of a locked first joint as a proof for the lines (others: none)."""
+    if bound is None:
+        return None
+
+    def proven(
+        goal: NDArray[np.int64], joint: NDArray[np.int64], angle: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        out = np.zeros(len(angle), dtype=bool)
+        base = np.flatnonzero(joint == 0)
+        if base.size:
+            gap = bound.base_gap(goals.position[goal[base]], angle[base])
+            out[base] = gap > tol
+        return out
+
+    return proven
+
+
 def _lines(
-    targets: NDArray[np.int64], ranges: Sequence[LockRange], settings: ReachSettings, n: int
+    targets: NDArray[np.int64],
+    ranges: Sequence[LockRange],
+    settings: ReachSettings,
+    n: int,
+    proven: Proof | None = None,
 ) -> LockLines:
     """The lines (target, joint) of the reachable targets of a chunk, with their grids."""
     F = len(ranges)
@@ -422,16 +471,34 @@ def _lines(
         np.tile(np.array([r.upper for r in ranges]), len(targets)),
         np.tile(steps / 2**settings.bisections, len(targets)),
         n,
+        proven,
     )
     grids = [r.grid(settings.angles) for r in ranges]
     lines.add_grid([grids[f] for _ in range(len(targets)) for f in range(F)])
     return lines
 
 
-def _joint_reach(lines: LockLines, line: int, lock: LockRange) -> JointReach:
-    """The verdicts of one line, sorted by angle (a repeated angle counted once)."""
+def _joint_reach(
+    lines: LockLines,
+    line: int,
+    lock: LockRange,
+    bound: DistanceBound | None,
+    position: NDArray[np.float64],
+    tol: float,
+) -> JointReach:
+    """The verdicts of one line, sorted by angle (a repeated angle counted once), and how
+    each stranding interval is known: certified when the distance bound of a locked first
+    joint proves all of it but the resolution at its inner ends."""
     angles, ok, wit = lines.points_of(line)
-    return JointReach(lock.joint, angles, ok, wit, stranded_intervals(angles, ok, lock))
+    intervals = stranded_intervals(angles, ok, lock)
+    res = float(lines.final[line]) / 2
+    verdicts = []
+    for a, b in intervals:
+        lo = a if a == lock.lower else a + res
+        hi = b if b == lock.upper else b - res
+        sure = bound is not None and lock.joint == 0 and bound.certifies(position, lo, hi, tol)
+        verdicts.append(CERTIFIED if sure else SEARCH)
+    return JointReach(lock.joint, angles, ok, wit, intervals, tuple(verdicts))
 
 
 def stranded_intervals(
@@ -647,6 +714,30 @@ class ReachResult:
         steps = max(1, self.settings.angles - 1)
         return {r.name: (r.span / steps) / 2 ** (self.settings.bisections + 1) for r in self.ranges}
 
+    def effort(self) -> dict[str, int]:
+        """The effort behind a search verdict: Sobol ``starts`` (besides the warm starts), lock
+        ``angles`` per joint on the grid, ``bisections`` per change, ``iterations`` per run."""
+        cfg = self.settings
+        return {
+            "starts": cfg.starts,
+            "angles": cfg.angles,
+            "bisections": cfg.bisections,
+            "iterations": cfg.ik.iterations,
+        }
+
+    def verdict(self, kind: str) -> dict[str, Any]:
+        """JSON form of a verdict: ``{"verdict": "search", starts, angles, bisections,
+        iterations}``, or ``{"verdict": "certified", "by": "distance bound"}``."""
+        if kind == CERTIFIED:
+            return {"verdict": CERTIFIED, "by": "distance bound"}
+        return {"verdict": SEARCH, **self.effort()}
+
+    def verdict_counts(self) -> dict[str, int]:
+        """Stranding intervals and unreachable targets by verdict."""
+        kinds = [t.verdict for t in self.targets if t.verdict is not None]
+        kinds += [v for t in self.targets for j in t.joints for v in j.verdicts]
+        return {SEARCH: kinds.count(SEARCH), CERTIFIED: kinds.count(CERTIFIED)}
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (docs/cli.md, ``reach --json``)."""
         names = self.info["joint_names"]
@@ -675,6 +766,7 @@ class ReachResult:
                 "seed": self.settings.seed,
                 "ik_runs": self.ik_runs,
                 "unreachable_verdicts": self.unreachable_verdicts,
+                "verdicts": self.verdict_counts(),
             },
             "witness_check": self.check.to_dict(),
             "constraints": self.constraints,
@@ -697,8 +789,13 @@ class ReachResult:
                     "target": list(t.target),
                     "reachable": t.reachable,
                     "tolerant": t.tolerant,
+                    "verdict": None if t.verdict is None else self.verdict(t.verdict),
                     "stranded_by": [
-                        {"joint": names[j.joint], "intervals": [list(v) for v in j.intervals]}
+                        {
+                            "joint": names[j.joint],
+                            "intervals": [list(v) for v in j.intervals],
+                            "verdicts": [self.verdict(v) for v in j.verdicts],
+                        }
                         for j in t.stranded_by
                     ],
                     "witness": None if t.witness is None else t.witness.tolist(),

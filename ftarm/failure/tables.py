@@ -32,29 +32,33 @@ def _text(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
 
 
 def reach_csv(result: ReachResult) -> str:
-    """One row per target: its coordinates, ``reachable``, ``tolerant``, ``stranded_by`` (the
-    stranding joints, space-separated), one ``JOINT_stranded`` column per joint (its stranding
-    intervals as ``lo:hi``, space-separated) and the healthy witness (one column per joint)."""
+    """One row per target: its coordinates, ``reachable``, ``tolerant``, ``verdict`` (of an
+    unreachable target: ``search`` or ``certified``), ``stranded_by`` (the stranding joints,
+    space-separated), one ``JOINT_stranded`` column per joint (its stranding intervals as
+    ``lo:hi:verdict``, space-separated) and the healthy witness (one column per joint). The
+    effort of a ``search`` verdict is in the JSON (``search``)."""
     names = list(result.info["joint_names"])
     header = [
         *result.columns,
         "reachable",
         "tolerant",
+        "verdict",
         "stranded_by",
         *[f"{n}_stranded" for n in names],
         *names,
     ]
     rows = []
     for t in result.targets:
-        stranded = {j.joint: j.intervals for j in t.stranded_by}
+        stranded = {j.joint: zip(j.intervals, j.verdicts, strict=True) for j in t.stranded_by}
         rows.append(
             [
                 *[_number(v) for v in t.target],
                 str(t.reachable).lower(),
                 str(t.tolerant).lower(),
+                t.verdict or "",
                 " ".join(names[j] for j in stranded),
                 *[
-                    " ".join(f"{_number(a)}:{_number(b)}" for a, b in stranded.get(f, ()))
+                    " ".join(f"{_number(a)}:{_number(b)}:{v}" for (a, b), v in stranded.get(f, ()))
                     for f in range(len(names))
                 ],
                 *([_number(v) for v in t.witness] if t.witness is not None else [""] * len(names)),

@@ -43,12 +43,20 @@ def test_panda_targets_json_has_the_documented_keys(capsys, tmp_path) -> None:
         [0.45, 0.1, 0.4],
         [0.0, 0.0, 2.0],
     ]
-    assert {"target", "reachable", "tolerant", "stranded_by", "witness"} == set(d["targets"][0])
+    keys = {"target", "reachable", "tolerant", "verdict", "stranded_by", "witness"}
+    assert keys == set(d["targets"][0])
     assert [t["reachable"] for t in d["targets"]] == [True, True, False]
+    # 2 m above the base is beyond the Panda's reach at all: a proof, not a search
+    assert d["targets"][2]["verdict"] == {"verdict": "certified", "by": "distance bound"}
+    assert d["targets"][0]["verdict"] is None
+    effort = {"starts": 4, "angles": d["angles"], "bisections": d["bisections"], "iterations": 100}
     for t in d["targets"]:
         for s in t["stranded_by"]:
-            assert set(s) == {"joint", "intervals"} and s["joint"] in arm.joint_names
+            assert set(s) == {"joint", "intervals", "verdicts"} and s["joint"] in arm.joint_names
             assert all(len(iv) == 2 and iv[0] <= iv[1] for iv in s["intervals"])
+            assert len(s["verdicts"]) == len(s["intervals"])
+            for v in s["verdicts"]:
+                assert v == {"verdict": "search", **effort} or v["verdict"] == "certified"
     assert d["tolerant_share"] == d["tolerant_count"] / 2
     assert d["search"]["starts"] == 4 and d["witness_check"]["ok"]
     assert d["tolerance"] == {"position": 1e-4, "orientation": None}
@@ -127,11 +135,14 @@ def test_a_map_csv_gives_the_targets_and_first_guesses(capsys, tmp_path) -> None
 
 
 def test_text_output_names_the_joint_that_strands_most(capsys, tmp_path) -> None:
-    targets = write(tmp_path / "t.csv", "x,y\n0.5,0.2\n0.8,0.0\n")
+    targets = write(tmp_path / "t.csv", "x,y\n0.5,0.2\n0.8,0.0\n1.5,0.0\n")
     code, out, err = run(capsys, "reach", "planar_3r", "--targets", str(targets), *FAST)
     assert code == 0, err
     assert "strands most: joint" in out and "failure tolerant: 0" in out
     assert "witnesses:" in out and "checked by Pinocchio" in out
+    assert "are search verdicts" in out and "certified by a distance bound" in out
+    assert "(not reachable: certified)" in out  # 1.5 m is beyond the 1 m of the links
+    assert "] search" in out  # every stranding interval says how it is known
 
 
 @pytest.mark.parametrize(

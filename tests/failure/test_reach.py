@@ -262,8 +262,8 @@ def test_unreachable_is_a_verdict_with_its_effort() -> None:
     )
     far, near = result.targets
     assert not far.reachable and not far.tolerant and far.witness is None and not far.joints
-    assert far.runs == 8  # every Sobol start, and nothing more
-    assert near.reachable
+    assert far.runs == 0 and far.verdict == "certified"  # beyond l1 + l2 + l3: no search
+    assert near.reachable and near.verdict is None
     d = result.to_dict()
     assert d["search"]["starts"] == 8 and d["search"]["iterations"] == 100
     assert d["reachable_count"] == 1 and d["count"] == 2
@@ -271,9 +271,42 @@ def test_unreachable_is_a_verdict_with_its_effort() -> None:
         "target": [1.2, 0.0],
         "reachable": False,
         "tolerant": False,
+        "verdict": {"verdict": "certified", "by": "distance bound"},
         "stranded_by": [],
         "witness": None,
     }
+    # Locking the elbow at pi folds the arm: 0.5 m is out of reach there, and no bound says so
+    # (joint 2 is not the base): a search verdict with its effort.
+    elbow = near.joints[1]
+    assert elbow.intervals and set(elbow.verdicts) == {"search"}
+    row = d["targets"][1]["stranded_by"]
+    listed = {s["joint"]: s for s in row}
+    assert listed["joint2"]["verdicts"][0] == {
+        "verdict": "search",
+        "starts": 8,
+        "angles": 4,
+        "bisections": 5,
+        "iterations": 100,
+    }
+
+
+def test_a_locked_base_is_certified_by_the_distance_bound() -> None:
+    """Joint 1 of the planar 3R locked opposite a target at 0.5 m leaves joint 2 at 5/6 m
+    from it, beyond the 2/3 m the last two links reach: certified, with the closed form's
+    ends."""
+    arm = load_arm("planar_3r")
+    result = reach_targets(
+        arm, [[0.5, 0.0]], settings=ReachSettings(angles=6), constraints=UNCONSTRAINED
+    )
+    base = result.targets[0].joints[0]
+    assert base.verdicts == ("certified", "certified")  # around pi, split at the range's ends
+    (a0, b0), (a1, b1) = base.intervals
+    edge = math.acos(-0.25)  # rho^2 = 1/4 + 1/9 - cos(a) / 3 > 4/9
+    res = result.angle_resolution()["joint1"]
+    assert (a0, b1) == (result.ranges[0].lower, result.ranges[0].upper)
+    assert abs(b0 + edge) <= res and abs(a1 - edge) <= res
+    counts = result.to_dict()["search"]["verdicts"]
+    assert counts["certified"] >= 1
 
 
 def test_a_region_reports_volumes_and_the_pose_task_works() -> None:
@@ -438,6 +471,7 @@ def assert_windows_agree(lengths, x, jr, lo: float, hi: float, res: float, tol: 
     [
         ("planar_3r", (1.0 - 1e-3, 1.0 - 1e-5)),  # 1 mm inside the outer rim
         ("planar_3r_isotropic", (0.8928 - 1e-3, 0.8928 - 1e-5)),
+        ("planar_3r", (1 / 3 + 1e-5, 1 / 3 + 1e-3)),  # joint 1's stranding window is narrow
     ],
 )
 def test_narrow_windows_near_a_rim_agree_with_the_closed_form(name, radii) -> None:
