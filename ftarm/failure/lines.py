@@ -24,6 +24,7 @@ Every stage runs one batch over all lines of a chunk.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from typing import Protocol
 
@@ -161,6 +162,12 @@ class LockLines:
         same angle."""
         return np.lexsort((~self.ok, self.angle, self.line))
 
+    def by_line(self) -> list[NDArray[np.int64]]:
+        """Each line's points, in :meth:`order`."""
+        o = self.order()
+        cuts = np.searchsorted(self.line[o], np.arange(len(self.goal) + 1))
+        return [o[a:b] for a, b in itertools.pairwise(cuts)]
+
     def pairs(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Neighbouring points of the same line, ``(left, right)`` indices."""
         o = self.order()
@@ -294,10 +301,13 @@ class LockLines:
         many were added."""
         lower, upper = bounds
         reach = np.flatnonzero(self.ok)
-        order = self.order()
+        reach = reach[np.argsort(self.goal[self.line[reach]], kind="stable")]
+        reach_goal = self.goal[self.line[reach]]
+        split = self.by_line()
         lines, poses = [], []
         for line in range(len(self.goal)):
-            pool = reach[(self.goal[self.line[reach]] == self.goal[line])]
+            g = self.goal[line]
+            pool = reach[np.searchsorted(reach_goal, g) : np.searchsorted(reach_goal, g, "right")]
             pool = pool[self.line[pool] != line]
             if pool.size == 0:
                 continue
@@ -308,7 +318,7 @@ class LockLines:
             within = np.all((W[:, free] >= lower[free]) & (W[:, free] <= upper[free]), axis=1)
             a = W[:, f]
             inside = within & (a >= self.lower[line]) & (a <= self.upper[line])
-            mine = order[self.line[order] == line]
+            mine = split[line]
             pick = _in_gaps(self.angle[mine], self.ok[mine], a, inside)
             lines.extend([line] * len(pick))
             poses.extend(W[pick])
@@ -317,12 +327,11 @@ class LockLines:
         return self.seed(np.array(poses), np.array(lines, dtype=np.int64))
 
     def points_of(
-        self, line: int
+        self, line: int, split: list[NDArray[np.int64]] | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
         """One line's angles (sorted, each once: a reachable verdict wins), verdicts and
-        witnesses (NaN rows where unreachable)."""
-        o = self.order()
-        o = o[self.line[o] == line]
+        witnesses (NaN rows where unreachable); ``split``: :meth:`by_line`, computed once."""
+        o = (self.by_line() if split is None else split)[line]
         angles, first = np.unique(self.angle[o], return_index=True)
         keep = o[first]
         return angles, self.ok[keep], self.wit[keep]

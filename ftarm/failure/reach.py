@@ -49,6 +49,7 @@ from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeErr
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
 from ftarm.failure.bounds import DistanceBound
+from ftarm.failure.clearance import gain_clearance
 from ftarm.failure.lines import LockLines, Proof
 from ftarm.failure.targets import Grid
 
@@ -267,6 +268,9 @@ class _Search:
         self.settings = settings
         self.bounds = (active.lower, active.upper)
         self.clear = None if active.clearance is None else active.clearance.passes
+        self.active = active
+        self.repaired = 0  # queries that gained clearance in the null space
+        self.unclear: dict[int, NDArray[np.float64]] = {}  # first hit too close, per query
         lo, hi = self.bounds
         self.starts = SobolPoints(arm.n, settings.seed).draw(settings.starts, lo, hi)
         self.groups = start_groups(settings.starts)
@@ -286,6 +290,7 @@ class _Search:
         witness = np.full((count, self.arm.n), np.nan)
         if count == 0:
             return solved, witness
+        self.unclear = {}
         qi, wi = np.nonzero(np.all(np.isfinite(warm), axis=2))
         self._try(goal, joint, angle, qi, warm[qi, wi], solved, witness)
         if cold:
@@ -303,6 +308,8 @@ class _Search:
                     solved,
                     witness,
                 )
+        if self.clear is not None:
+            self._repair(goal, joint, solved, witness)
         return solved, witness
 
     def _try(
@@ -333,16 +340,57 @@ class _Search:
         )
         np.add.at(self.runs, goal[query], 1)
         hit = np.flatnonzero(sol.solved & ~solved[query])
-        if self.clear is not None:  # the first clear one wins; later ones are tested only then
-            keep, done = [], set()
-            for h in hit:
-                if query[h] not in done and self.clear(sol.q[h]):
-                    keep.append(h)
-                    done.add(query[h])
-            hit = np.array(keep, dtype=np.int64)
+        if self.clear is not None:
+            hit = self._clear_hits(query, hit, sol.q)
         first_q, first = np.unique(query[hit], return_index=True)
         solved[first_q] = True
         witness[first_q] = sol.q[hit[first]]
+
+    def _clear_hits(
+        self, query: NDArray[np.int64], hit: NDArray[np.int64], Q: NDArray[np.float64]
+    ) -> NDArray[np.int64]:
+        """The hits that are clear: per query the first clear one (later ones are tested only
+        then). A query's first hit that is not clear is kept aside for :meth:`_repair`."""
+        assert self.clear is not None
+        keep, done = [], set()
+        for h in hit.tolist():
+            qi = int(query[h])
+            if qi in done:
+                continue
+            if self.clear(Q[h]):
+                keep.append(h)
+                done.add(qi)
+            else:
+                self.unclear.setdefault(qi, Q[h].copy())
+        return np.array(keep, dtype=np.int64)
+
+    def _repair(
+        self,
+        goal: NDArray[np.int64],
+        joint: NDArray[np.int64],
+        solved: NDArray[np.bool_],
+        witness: NDArray[np.float64],
+    ) -> None:
+        """Queries that no start reached clear, but some reached too close: that pose moves in
+        the null space of the task to gain clearance
+        (:func:`ftarm.failure.clearance.gain_clearance`), once per query."""
+        pending, self.unclear = self.unclear, {}
+        todo = np.array(sorted(q for q in pending if not solved[q]), dtype=np.int64)
+        if todo.size == 0 or self.active.clearance is None:
+            return
+        Q = np.array([pending[q] for q in todo.tolist()])
+        ok, moved = gain_clearance(
+            self.arm,
+            self.active,
+            self.goals.take(goal[todo]),
+            Q,
+            joint[todo],
+            self.settings.ik,
+            self.bounds,
+        )
+        solved[todo[ok]] = True
+        witness[todo[ok]] = moved[ok]
+        self.repaired += int(ok.sum())
 
 
 @dataclass(frozen=True)
@@ -414,13 +462,16 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     lines = _lines(reach_idx, problem.ranges, settings, arm.n, _base_proof(bound, goals, tol))
     lines.search(search, witness)
     F = len(problem.ranges)
+    split = lines.by_line()
     out = []
     for t in range(T):
         joints: tuple[JointReach, ...] = ()
         if healthy[t]:
             k = int(np.searchsorted(reach_idx, t))
             joints = tuple(
-                _joint_reach(lines, k * F + f, problem.ranges[f], bound, goals.position[t], tol)
+                _joint_reach(
+                    lines, split, k * F + f, problem.ranges[f], bound, goals.position[t], tol
+                )
                 for f in range(F)
             )
         out.append(
@@ -480,6 +531,7 @@ def _lines(
 
 def _joint_reach(
     lines: LockLines,
+    split: list[NDArray[np.int64]],
     line: int,
     lock: LockRange,
     bound: DistanceBound | None,
@@ -489,7 +541,7 @@ def _joint_reach(
     """The verdicts of one line, sorted by angle (a repeated angle counted once), and how
     each stranding interval is known: certified when the distance bound of a locked first
     joint proves all of it but the resolution at its inner ends."""
-    angles, ok, wit = lines.points_of(line)
+    angles, ok, wit = lines.points_of(line, split)
     intervals = stranded_intervals(angles, ok, lock)
     res = float(lines.final[line]) / 2
     verdicts = []
