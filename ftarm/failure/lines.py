@@ -13,7 +13,9 @@ reachable, a witness pose. They come from
 3. **continuation**: every unreachable point next to a reachable one is tried from that
    neighbour's witness (once per pair), until no new point is reached;
 4. **bisection**: between neighbouring points whose verdicts differ, the midpoint is tried
-   (from the reachable side's witness first), until the bracket is at most the final width.
+   (from the reachable side's witness first), until the bracket is at most the final width;
+   then the unreachable end of every bracket is tried from the witness next to it
+   (continuation again), and bisection resumes where that reaches it.
 
 After the first pass, the witnesses found on a target's other lines seed every line again
 (a seed that lies between two unreachable points is a window the grid did not see), and the
@@ -203,12 +205,12 @@ class LockLines:
             )
             self._settle(todo, s, w)
             self.continue_(solver)
-        self.bisect(solver)
+        self.refine(solver)
         for _ in range(POOL_ROUNDS):
             if not self.seed_from_pool(solver.bounds):
                 break
             self.continue_(solver)
-            self.bisect(solver)
+            self.refine(solver)
 
     def _settle(
         self, points: NDArray[np.int64], s: NDArray[np.bool_], w: NDArray[np.float64]
@@ -227,9 +229,18 @@ class LockLines:
         self.seeds += int(inside.sum())
         return int(inside.sum())
 
-    def continue_(self, solver: Solver) -> None:
+    def refine(self, solver: Solver) -> None:
+        """Bisect, then continue from the new witnesses (an end found by bisection is tried
+        from the witness next to it), and again while continuation reaches new points."""
+        for _ in range(MAX_BISECTION_ROUNDS):
+            self.bisect(solver)
+            if not self.continue_(solver):
+                return
+
+    def continue_(self, solver: Solver) -> int:
         """Try every unreachable point from its reachable neighbours' witnesses (once per
-        pair), until none is new."""
+        pair), until none is new; returns how many points it reached."""
+        reached = 0
         while True:
             left, right = self.pairs()
             fwd = self.ok[left] & ~self.ok[right]  # right tried from left
@@ -245,7 +256,7 @@ class LockLines:
             )
             todo, src = todo[fresh], src[fresh]
             if todo.size == 0:
-                return
+                return reached
             self.tried.update(zip(todo.tolist(), src.tolist(), strict=True))
             points, slot = np.unique(todo, return_inverse=True)
             warm = np.full((points.size, 2, self.n), np.nan)
@@ -259,8 +270,9 @@ class LockLines:
             line = self.line[points]
             s, w = solver.solve(self.goal[line], self.joint[line], self.angle[points], warm, False)
             if not s.any():
-                return
+                return reached
             self._settle(points, s, w)
+            reached += int(s.sum())
 
     def brackets(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Neighbouring points whose verdicts differ and that are wider than the final width:
