@@ -544,3 +544,43 @@ def test_a_non_redundant_arm_reports_its_narrow_base_band(tmp_path) -> None:
     assert bearing - band - res <= hi0 <= bearing + res
     assert bearing - res <= lo1 <= bearing + band + res
     assert yaw.reachable[np.argmin(np.abs(yaw.angles - bearing))]
+
+
+def kr6_urdf() -> str:
+    """The KUKA KR6 R900 sixx's kinematics (kuka_experimental's kr6r900sixx_macro.xacro),
+    without its meshes."""
+    d = math.pi / 180
+    joints = [
+        ("joint_a1", "0 0 0.400", "0 0 -1", 170, 170),
+        ("joint_a2", "0.025 0 0", "0 1 0", 190, 45),
+        ("joint_a3", "0.455 0 0", "0 1 0", 120, 156),
+        ("joint_a4", "0 0 0.035", "-1 0 0", 185, 185),
+        ("joint_a5", "0.420 0 0", "0 1 0", 120, 120),
+        ("joint_a6", "0.080 0 0", "-1 0 0", 350, 350),
+    ]
+    links = ["base_link", *[f"link_{i}" for i in range(1, 7)], "tool0"]
+    text = '<robot name="kr6r900sixx">' + "".join(f'<link name="{n}"/>' for n in links)
+    for i, (name, xyz, axis, lo, hi) in enumerate(joints):
+        text += revolute(name, links[i], links[i + 1], xyz, axis, -lo * d, hi * d)
+    return (
+        text + '<joint name="tool" type="fixed"><parent link="link_6"/><child link="tool0"/>'
+        f'<origin xyz="0 0 0" rpy="0 {90 * d} 0"/></joint></robot>'
+    )
+
+
+def test_the_kr6_base_window_its_healthy_witness_shows_is_reported(tmp_path) -> None:
+    """The KR6 reaching (0.5, 0, 0.3) with its base locked: only |a1| < ~0.16 rad works (the
+    wrist's 8 cm offset over 0.5 m), a window between two of the 12 grid angles. The healthy
+    witness has a1 in it, so the window is reported, with ends to the stated resolution."""
+    path = tmp_path / "kr6.urdf"
+    path.write_text(kr6_urdf())
+    arm = load_arm(path, tip="tool0", task="position")
+    result = reach_targets(arm, [[0.5, 0.0, 0.3]], constraints=UNCONSTRAINED)
+    t = result.targets[0]
+    assert t.reachable and result.check.ok and abs(t.witness[0]) < 0.16
+    a1 = t.joints[0]
+    (lo0, hi0), (lo1, hi1) = a1.intervals
+    res = result.angle_resolution()["joint_a1"]
+    assert (lo0, hi1) == (arm.kin.lower[0], arm.kin.upper[0])
+    assert -0.17 <= hi0 <= -0.15 and 0.15 <= lo1 <= 0.17 and res < 0.01
+    assert a1.verdicts == ("search", "search")  # 0.5 m is well within the bound's reach
