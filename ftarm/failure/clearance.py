@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from ftarm.arm.ik import Goals, IKSettings, solve_ik
 
 #: Null-space steps tried per pose.
-STEPS = 6
+STEPS = 3
 
 #: Distance asked beyond the clearance [m] (so that the pose lands clear of the test).
 MARGIN = 2e-3
