@@ -17,7 +17,10 @@ reachable, a witness pose. They come from
    then the unreachable end of every bracket is tried from the witness next to it
    (continuation again), and bisection resumes where that reaches it.
 
-After the first pass, the witnesses found on a target's other lines seed every line again
+After the first pass, each line is tried (warm, from this target's and the neighbour's healthy
+witness) at the angle its joint has in the healthy witnesses of the neighbouring targets of
+the chunk, where that angle falls in a stranded stretch; then the witnesses found on a
+target's other lines seed every line again
 (a seed that lies between two unreachable points is a window the grid did not see), and the
 continuation and the bisection run again, until a round adds no seed.
 
@@ -206,6 +209,9 @@ class LockLines:
             self._settle(todo, s, w)
             self.continue_(solver)
         self.refine(solver)
+        if self.seed_from_neighbours(solver, healthy):
+            self.continue_(solver)
+            self.refine(solver)
         for _ in range(POOL_ROUNDS):
             if not self.seed_from_pool(solver.bounds):
                 break
@@ -337,6 +343,37 @@ class LockLines:
         if not lines:
             return 0
         return self.seed(np.array(poses), np.array(lines, dtype=np.int64))
+
+    def seed_from_neighbours(self, solver: Solver, healthy: NDArray[np.float64]) -> int:
+        """Try every line at the angle its joint has in the healthy witnesses of the
+        neighbouring targets of the chunk (the one before and after), where that angle falls
+        between two unreachable points: from this target's healthy witness and from the
+        neighbour's. Only the angles reached are kept (as points); returns how many."""
+        targets = np.unique(self.goal)
+        rank = {int(g): i for i, g in enumerate(targets.tolist())}
+        split = self.by_line()
+        lines, angles, warm = [], [], []
+        for line in range(len(self.goal)):
+            g, f = int(self.goal[line]), int(self.joint[line])
+            mine = split[line]
+            for k in (rank[g] - 1, rank[g] + 1):
+                if not 0 <= k < targets.size:
+                    continue
+                nb = healthy[targets[k]]
+                a = np.array([nb[f]])
+                inside = (a >= self.lower[line]) & (a <= self.upper[line])
+                if _in_gaps(self.angle[mine], self.ok[mine], a, inside):
+                    lines.append(line)
+                    angles.append(a[0])
+                    warm.append([healthy[g], nb])
+        if not lines:
+            return 0
+        which = np.array(lines, dtype=np.int64)
+        at = np.array(angles)
+        s, w = solver.solve(self.goal[which], self.joint[which], at, np.array(warm), False)
+        if s.any():
+            self.add(which[s], at[s], s[s], w[s])
+        return int(s.sum())
 
     def points_of(
         self, line: int, split: list[NDArray[np.int64]] | None = None
