@@ -348,6 +348,14 @@ def test_witnesses_are_clear_of_the_cell_and_the_table_is_not_reachable() -> Non
     bare = reach_targets(arm, targets, settings=cfg, constraints=UNCONSTRAINED)
     assert [t.reachable for t in cell.targets] == [True, False]
     assert [t.reachable for t in bare.targets] == [True, True]
+    assert cell.targets[1].verdict == "search"  # within the reach: only the search says no
+    assert cell.to_dict()["targets"][1]["verdict"] == {
+        "verdict": "search",
+        "starts": 8,
+        "angles": 3,
+        "bisections": 1,
+        "iterations": 100,
+    }
     assert cell.constraints["collisions"] and cell.constraints["clearance"] == 0.01
     assert bare.constraints["collisions"] is False
     from ftarm.cell.collision import arm_collision_model
