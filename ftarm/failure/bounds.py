@@ -26,8 +26,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-#: Angles sampled per radian when an interval is certified (at least 16 per interval).
-SAMPLES_PER_RAD = 2000
+#: Pieces per radian that an interval is first cut into when it is certified (at least 16).
+SAMPLES_PER_RAD = 200
+
+#: Smallest half-width of a piece of an interval [rad or m]: a proof needing finer pieces
+#: gives up (the interval stays a search verdict).
+MIN_PIECE = 1e-9
+
+#: Largest number of pieces open at once (beyond it, the proof gives up).
+MAX_PIECES = 100_000
 
 
 @dataclass(frozen=True)
@@ -117,11 +124,23 @@ class DistanceBound:
 
     def certifies(self, position: NDArray[np.float64], lo: float, hi: float, tol: float) -> bool:
         """Whether every angle of ``[lo, hi]`` leaves the target ``(k,)`` more than ``tol`` [m]
-        out of reach with joint 1 locked there (samples spaced h apart, each proving the angles
-        within h/2 by the Lipschitz constant)."""
+        out of reach with joint 1 locked there.
+
+        A piece of half-width h around an angle is proven when the gap there exceeds
+        ``tol + lipschitz * h``; a piece that is not is halved, down to :data:`MIN_PIECE`. The
+        answer is no as soon as an angle's own gap is within ``tol`` (no proof exists there).
+        """
         if hi < lo:
             return False
         count = max(16, math.ceil((hi - lo) * SAMPLES_PER_RAD))
-        h = (hi - lo) / count
-        theta = lo + h * (np.arange(count) + 0.5)
-        return bool(np.min(self.base_gap(position, theta)) > tol + self.lipschitz * h / 2)
+        half = (hi - lo) / (2 * count)
+        centre = lo + half * (2 * np.arange(count) + 1)
+        lip = self.lipschitz
+        while centre.size:
+            gap = self.base_gap(position, centre)
+            if np.any(gap <= tol) or half < MIN_PIECE or centre.size > MAX_PIECES:
+                return False
+            open_ = centre[gap <= tol + lip * half]
+            half /= 2
+            centre = np.concatenate((open_ - half, open_ + half))
+        return True
