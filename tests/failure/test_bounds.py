@@ -50,4 +50,4 @@ def test_a_certified_interval_is_out_of_reach_at_every_angle() -> None:
 def test_the_panda_is_a_serial_chain_with_a_bound() -> None:
     bound = DistanceBound.of(load_arm("panda", task="position"))
     assert bound is not None and 0.8 < bound.reach < 1.5
-    assert bound.reach_after < bound.reach
+    assert bound.reach_after <= bound.reach  # joints 1 and 2 share their origin
