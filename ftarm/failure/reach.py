@@ -813,7 +813,8 @@ class ReachResult:
             "search": {
                 "starts": self.settings.starts,
                 "warm_starts": "the healthy witness (or the map's pose), then the witnesses of "
-                "the neighbouring lock angles",
+                "the neighbouring lock angles; seeds: each joint's angle in the target's "
+                "witnesses and in the neighbouring targets' healthy witnesses",
                 "iterations": ik.iterations,
                 "seed": self.settings.seed,
                 "ik_runs": self.ik_runs,
