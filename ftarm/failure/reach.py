@@ -8,23 +8,23 @@ every angle of its range (the failure-tolerant workspace of Lewis and Maciejewsk
 
 How it is decided, per target:
 
-1. **Healthy**: batched inverse kinematics (:func:`ftarm.arm.ik.solve_ik`) from a first guess
-   (a map's pose, when there is one) and then from the same scrambled Sobol starts for every
-   target, in growing groups, until one reaches it. Its solution is the healthy witness.
-2. **Grid**: for every joint, N lock angles evenly spaced over the lock range (both ends
-   included). Each (joint, angle) is tried from the healthy witness with the joint moved to
-   the angle, then from the witnesses of the neighbouring angles (continuation), and only
-   then from the Sobol starts.
-3. **Refinement**: between two neighbouring angles whose verdicts differ, the angle where
-   reachability changes is bisected a fixed number of times, each midpoint tried like a grid
-   angle (from the reachable side's witness first).
+1. **Healthy**: a target that the distance bound (:mod:`ftarm.failure.bounds`) puts out of
+   reach is certified unreachable. Otherwise batched inverse kinematics
+   (:func:`ftarm.arm.ik.solve_ik`) from a first guess (a map's pose, when there is one) and
+   then from the same scrambled Sobol starts for every target, in growing groups, until one
+   reaches it. Its solution is the healthy witness.
+2. **Lines**: for every joint, the lock angles are seeded with the joint's angle in the
+   healthy witness (a reachable angle with no search), laid on a grid of N angles, continued
+   from reachable neighbours, refined by bisection where the verdict changes and seeded again
+   from the witnesses of the other joints (:mod:`ftarm.failure.lines`).
 
 Every "reachable" comes with a witness pose: joint f at exactly the lock angle, every joint
 within its limits, and the tip on the target within the tolerance, checked again with
-Pinocchio's forward kinematics. "Unreachable" is a search verdict: no start reached the target
-within the stated number of starts and iterations. A stranded interval of lock angles runs
-between the midpoints of the last brackets, so its ends are known to within half the final
-bracket (the angle resolution that the result states).
+Pinocchio's forward kinematics. "Unreachable" is a search verdict (:data:`SEARCH`): no start
+reached the target within the stated number of starts and iterations; or a proof
+(:data:`CERTIFIED`) by the distance bound. A stranded interval of lock angles runs between the
+midpoints of the last brackets, so its ends are known to within half the final bracket (the
+angle resolution that the result states).
 
 The targets are cut into chunks of :data:`CHUNK_TARGETS`, fixed by the problem; each chunk is
 a pure function of the arm, its targets and the settings, and runs through an executor
@@ -48,6 +48,9 @@ from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
+from ftarm.failure.bounds import DistanceBound
+from ftarm.failure.clearance import gain_clearance
+from ftarm.failure.lines import LockLines, Proof
 from ftarm.failure.targets import Grid
 
 #: Targets per chunk of a reach sweep (the plan depends on the number of targets only).
@@ -57,6 +60,14 @@ CHUNK_TARGETS = 32
 DEFAULT_ANGLES = 12
 DEFAULT_BISECTIONS = 5
 DEFAULT_STARTS = 16
+
+#: The verdict of an unreachable target or stranding interval that no start of the search
+#: reached (within its effort: starts, angles, bisections); it may still be reachable.
+SEARCH = "search"
+
+#: The verdict of one that a distance bound proves (:mod:`ftarm.failure.bounds`): out of
+#: reach by more than the tolerance (an interval: except within the resolution of its ends).
+CERTIFIED = "certified"
 
 
 @dataclass(frozen=True)
@@ -182,6 +193,7 @@ class JointReach:
         reachable: Verdict at each angle ``(S,)``.
         witnesses: Witness poses ``(S, n)`` [rad or m], NaN rows where unreachable.
         intervals: Lock-angle intervals that strand the target, ``(lowest, highest)``.
+        verdicts: How each interval is known (:data:`SEARCH` or :data:`CERTIFIED`).
     """
 
     joint: int
@@ -189,6 +201,7 @@ class JointReach:
     reachable: NDArray[np.bool_] = field(repr=False)
     witnesses: NDArray[np.float64] = field(repr=False)
     intervals: tuple[tuple[float, float], ...]
+    verdicts: tuple[str, ...] = ()
 
     @property
     def stranded_length(self) -> float:
@@ -206,6 +219,8 @@ class TargetReach:
         witness: The healthy witness pose [rad or m], or ``None``.
         joints: One :class:`JointReach` per joint (none when the target is unreachable).
         runs: Inverse-kinematics runs spent on this target.
+        verdict: For an unreachable target, how it is known (:data:`SEARCH` or
+            :data:`CERTIFIED`); ``None`` for a reachable one.
     """
 
     target: tuple[float, ...]
@@ -213,6 +228,7 @@ class TargetReach:
     witness: NDArray[np.float64] | None = field(repr=False)
     joints: tuple[JointReach, ...] = field(repr=False)
     runs: int
+    verdict: str | None = None
 
     @property
     def tolerant(self) -> bool:
@@ -252,6 +268,9 @@ class _Search:
         self.settings = settings
         self.bounds = (active.lower, active.upper)
         self.clear = None if active.clearance is None else active.clearance.passes
+        self.active = active
+        self.repaired = 0  # queries that gained clearance in the null space
+        self.unclear: dict[int, NDArray[np.float64]] = {}  # first hit too close, per query
         lo, hi = self.bounds
         self.starts = SobolPoints(arm.n, settings.seed).draw(settings.starts, lo, hi)
         self.groups = start_groups(settings.starts)
@@ -271,6 +290,7 @@ class _Search:
         witness = np.full((count, self.arm.n), np.nan)
         if count == 0:
             return solved, witness
+        self.unclear = {}
         qi, wi = np.nonzero(np.all(np.isfinite(warm), axis=2))
         self._try(goal, joint, angle, qi, warm[qi, wi], solved, witness)
         if cold:
@@ -288,6 +308,8 @@ class _Search:
                     solved,
                     witness,
                 )
+        if self.clear is not None:
+            self._repair(goal, joint, solved, witness)
         return solved, witness
 
     def _try(
@@ -318,16 +340,57 @@ class _Search:
         )
         np.add.at(self.runs, goal[query], 1)
         hit = np.flatnonzero(sol.solved & ~solved[query])
-        if self.clear is not None:  # the first clear one wins; later ones are tested only then
-            keep, done = [], set()
-            for h in hit:
-                if query[h] not in done and self.clear(sol.q[h]):
-                    keep.append(h)
-                    done.add(query[h])
-            hit = np.array(keep, dtype=np.int64)
+        if self.clear is not None:
+            hit = self._clear_hits(query, hit, sol.q)
         first_q, first = np.unique(query[hit], return_index=True)
         solved[first_q] = True
         witness[first_q] = sol.q[hit[first]]
+
+    def _clear_hits(
+        self, query: NDArray[np.int64], hit: NDArray[np.int64], Q: NDArray[np.float64]
+    ) -> NDArray[np.int64]:
+        """The hits that are clear: per query the first clear one (later ones are tested only
+        then). A query's first hit that is not clear is kept aside for :meth:`_repair`."""
+        assert self.clear is not None
+        keep, done = [], set()
+        for h in hit.tolist():
+            qi = int(query[h])
+            if qi in done:
+                continue
+            if self.clear(Q[h]):
+                keep.append(h)
+                done.add(qi)
+            else:
+                self.unclear.setdefault(qi, Q[h].copy())
+        return np.array(keep, dtype=np.int64)
+
+    def _repair(
+        self,
+        goal: NDArray[np.int64],
+        joint: NDArray[np.int64],
+        solved: NDArray[np.bool_],
+        witness: NDArray[np.float64],
+    ) -> None:
+        """Queries that no start reached clear, but some reached too close: that pose moves in
+        the null space of the task to gain clearance
+        (:func:`ftarm.failure.clearance.gain_clearance`), once per query."""
+        pending, self.unclear = self.unclear, {}
+        todo = np.array(sorted(q for q in pending if not solved[q]), dtype=np.int64)
+        if todo.size == 0 or self.active.clearance is None:
+            return
+        Q = np.array([pending[q] for q in todo.tolist()])
+        ok, moved = gain_clearance(
+            self.arm,
+            self.active,
+            self.goals.take(goal[todo]),
+            Q,
+            joint[todo],
+            self.settings.ik,
+            self.bounds,
+        )
+        solved[todo[ok]] = True
+        witness[todo[ok]] = moved[ok]
+        self.repaired += int(ok.sum())
 
 
 @dataclass(frozen=True)
@@ -383,19 +446,34 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     settings = problem.settings
     search = _Search(arm, goals, settings, active)
     T = len(goals)
-    none = np.full(T, -1, dtype=np.int64)
-    guess = problem.guesses[chunk.start : chunk.stop][:, None, :]
-    healthy, witness = search.solve(np.arange(T), none, np.zeros(T), guess, cold=True)
+    bound = DistanceBound.of(arm)
+    tol = settings.ik.position_tolerance
+    proven = np.zeros(T, dtype=bool)
+    if bound is not None:
+        proven = bound.healthy_gap(goals.position) > tol
+    healthy = np.zeros(T, dtype=bool)
+    witness = np.full((T, arm.n), np.nan)
+    ask = np.flatnonzero(~proven)  # a proven target needs no search
+    guess = problem.guesses[chunk.start : chunk.stop][ask][:, None, :]
+    healthy[ask], witness[ask] = search.solve(
+        ask, np.full(ask.size, -1, dtype=np.int64), np.zeros(ask.size), guess, cold=True
+    )
     reach_idx = np.flatnonzero(healthy)
-    lines = _Lines.of(reach_idx, problem.ranges, settings.angles)
-    lines.search(search, witness, settings.bisections)
+    lines = _lines(reach_idx, problem.ranges, settings, arm.n, _base_proof(bound, goals, tol))
+    lines.search(search, witness)
     F = len(problem.ranges)
+    split = lines.by_line()
     out = []
     for t in range(T):
         joints: tuple[JointReach, ...] = ()
         if healthy[t]:
             k = int(np.searchsorted(reach_idx, t))
-            joints = tuple(lines.joint_reach(k * F + f, problem.ranges[f]) for f in range(F))
+            joints = tuple(
+                _joint_reach(
+                    lines, split, k * F + f, problem.ranges[f], bound, goals.position[t], tol
+                )
+                for f in range(F)
+            )
         out.append(
             TargetReach(
                 target=tuple(float(v) for v in goals.values[t]),
@@ -403,120 +481,76 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
                 witness=witness[t].copy() if healthy[t] else None,
                 joints=joints,
                 runs=int(search.runs[t]),
+                verdict=None if healthy[t] else (CERTIFIED if proven[t] else SEARCH),
             )
         )
     return tuple(out)
 
 
-class _Lines:
-    """The lock-angle grids of every (target, joint) pair of a chunk, searched together.
+def _base_proof(bound: DistanceBound | None, goals: Goals, tol: float) -> Proof | None:
+    """The distance bound of a locked first joint as a proof for the lines (others: none)."""
+    if bound is None:
+        return None
 
-    A *line* is one target with one locked joint; it has N grid angles, then the angles its
-    bisections add. Every stage runs one batch over all lines.
-    """
+    def proven(
+        goal: NDArray[np.int64], joint: NDArray[np.int64], angle: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        out = np.zeros(len(angle), dtype=bool)
+        base = np.flatnonzero(joint == 0)
+        if base.size:
+            gap = bound.base_gap(goals.position[goal[base]], angle[base])
+            out[base] = gap > tol
+        return out
 
-    def __init__(
-        self, goal: NDArray[np.int64], joint: NDArray[np.int64], grid: NDArray[np.float64]
-    ) -> None:
-        self.goal = goal  # (L,) target index in the chunk
-        self.joint = joint  # (L,) locked joint
-        self.grid = grid  # (L, N) lock angles
-        L, N = grid.shape
-        self.solved = np.zeros((L, N), dtype=bool)
-        self.witness = np.full((L, N, 0), np.nan)
-        self.tried = np.zeros((L, N, 2), dtype=bool)  # from the left / right neighbour
-        self.extra: list[list[tuple[float, bool, NDArray[np.float64]]]] = [[] for _ in range(L)]
+    return proven
 
-    @classmethod
-    def of(cls, targets: NDArray[np.int64], ranges: Sequence[LockRange], angles: int) -> _Lines:
-        grids = np.stack([np.broadcast_to(r.grid(angles), (angles,)) for r in ranges])
-        F = len(ranges)
-        joints = np.array([r.joint for r in ranges], dtype=np.int64)
-        return cls(
-            np.repeat(targets, F).astype(np.int64),
-            np.tile(joints, len(targets)),
-            np.tile(grids, (len(targets), 1)),
-        )
 
-    def search(self, search: _Search, healthy: NDArray[np.float64], bisections: int) -> None:
-        """Grid from the healthy witnesses, continuation, Sobol starts, continuation, bisection."""
-        L, N = self.grid.shape
-        n = search.arm.n
-        goal = np.repeat(self.goal, N)
-        s, w = search.solve(
-            goal, np.repeat(self.joint, N), self.grid.ravel(), healthy[goal][:, None, :], False
-        )
-        self.solved, self.witness = s.reshape(L, N), w.reshape(L, N, n)
-        self._continue(search)
-        todo = np.argwhere(~self.solved)
-        if len(todo):
-            line, k = todo[:, 0], todo[:, 1]
-            s, w = search.solve(
-                self.goal[line],
-                self.joint[line],
-                self.grid[line, k],
-                np.empty((len(k), 0, n)),
-                True,
-            )
-            self.solved[line, k] = s
-            self.witness[line, k] = w
-            self._continue(search)
-        self._bisect(search, bisections)
+def _lines(
+    targets: NDArray[np.int64],
+    ranges: Sequence[LockRange],
+    settings: ReachSettings,
+    n: int,
+    proven: Proof | None = None,
+) -> LockLines:
+    """The lines (target, joint) of the reachable targets of a chunk, with their grids."""
+    F = len(ranges)
+    steps = np.array([r.span / max(1, settings.angles - 1) for r in ranges])
+    lines = LockLines(
+        np.repeat(targets, F).astype(np.int64),
+        np.tile(np.array([r.joint for r in ranges], dtype=np.int64), len(targets)),
+        np.tile(np.array([r.lower for r in ranges]), len(targets)),
+        np.tile(np.array([r.upper for r in ranges]), len(targets)),
+        np.tile(steps / 2**settings.bisections, len(targets)),
+        n,
+        proven,
+    )
+    grids = [r.grid(settings.angles) for r in ranges]
+    lines.add_grid([grids[f] for _ in range(len(targets)) for f in range(F)])
+    return lines
 
-    def _continue(self, search: _Search) -> None:
-        """Try unsolved grid angles from their solved neighbours' witnesses, until none is new."""
-        L, N, n = self.witness.shape
-        solved, tried = self.solved, self.tried
-        for _ in range(N):
-            left = np.zeros((L, N), dtype=bool)
-            right = np.zeros((L, N), dtype=bool)
-            left[:, 1:] = solved[:, :-1] & ~solved[:, 1:] & ~tried[:, 1:, 0]
-            right[:, :-1] = solved[:, 1:] & ~solved[:, :-1] & ~tried[:, :-1, 1]
-            todo = np.argwhere(left | right)
-            if len(todo) == 0:
-                return
-            line, k = todo[:, 0], todo[:, 1]
-            warm = np.full((len(todo), 2, n), np.nan)
-            use_l, use_r = left[line, k], right[line, k]
-            warm[use_l, 0] = self.witness[line[use_l], k[use_l] - 1]
-            warm[use_r, 1] = self.witness[line[use_r], k[use_r] + 1]
-            tried[line, k, 0] |= use_l
-            tried[line, k, 1] |= use_r
-            s, w = search.solve(self.goal[line], self.joint[line], self.grid[line, k], warm, False)
-            if not s.any():
-                return
-            solved[line[s], k[s]] = True
-            self.witness[line[s], k[s]] = w[s]
 
-    def _bisect(self, search: _Search, steps: int) -> None:
-        """Bisect every bracket of neighbouring grid angles whose verdicts differ, all at once."""
-        solved, grid = self.solved, self.grid
-        line, k = np.nonzero(solved[:, :-1] != solved[:, 1:])
-        if len(line) == 0:
-            return
-        left_ok = solved[line, k]
-        good = np.where(left_ok, grid[line, k], grid[line, k + 1])  # the reachable side
-        bad = np.where(left_ok, grid[line, k + 1], grid[line, k])
-        wit = self.witness[line, np.where(left_ok, k, k + 1)]
-        for _ in range(steps):
-            mid = 0.5 * (good + bad)
-            s, w = search.solve(self.goal[line], self.joint[line], mid, wit[:, None, :], True)
-            for b in range(len(line)):
-                self.extra[line[b]].append((float(mid[b]), bool(s[b]), w[b]))
-            good = np.where(s, mid, good)
-            bad = np.where(s, bad, mid)
-            wit = np.where(s[:, None], w, wit)
-
-    def joint_reach(self, line: int, lock: LockRange) -> JointReach:
-        """The verdicts of one line, sorted by angle (a repeated angle counted once)."""
-        n = self.witness.shape[2]
-        extra = self.extra[line]
-        angles = np.concatenate((self.grid[line], [e[0] for e in extra]))
-        ok = np.concatenate((self.solved[line], np.array([e[1] for e in extra], dtype=bool)))
-        wit = np.concatenate((self.witness[line], np.array([e[2] for e in extra]).reshape(-1, n)))
-        angles, first = np.unique(angles, return_index=True)
-        ok, wit = ok[first], wit[first]
-        return JointReach(lock.joint, angles, ok, wit, stranded_intervals(angles, ok, lock))
+def _joint_reach(
+    lines: LockLines,
+    split: list[NDArray[np.int64]],
+    line: int,
+    lock: LockRange,
+    bound: DistanceBound | None,
+    position: NDArray[np.float64],
+    tol: float,
+) -> JointReach:
+    """The verdicts of one line, sorted by angle (a repeated angle counted once), and how
+    each stranding interval is known: certified when the distance bound of a locked first
+    joint proves all of it but the resolution at its inner ends."""
+    angles, ok, wit = lines.points_of(line, split)
+    intervals = stranded_intervals(angles, ok, lock)
+    res = float(lines.final[line]) / 2
+    verdicts = []
+    for a, b in intervals:
+        lo = a if a == lock.lower else a + res
+        hi = b if b == lock.upper else b - res
+        sure = bound is not None and lock.joint == 0 and bound.certifies(position, lo, hi, tol)
+        verdicts.append(CERTIFIED if sure else SEARCH)
+    return JointReach(lock.joint, angles, ok, wit, intervals, tuple(verdicts))
 
 
 def stranded_intervals(
@@ -732,6 +766,30 @@ class ReachResult:
         steps = max(1, self.settings.angles - 1)
         return {r.name: (r.span / steps) / 2 ** (self.settings.bisections + 1) for r in self.ranges}
 
+    def effort(self) -> dict[str, int]:
+        """The effort behind a search verdict: Sobol ``starts`` (besides the warm starts), lock
+        ``angles`` per joint on the grid, ``bisections`` per change, ``iterations`` per run."""
+        cfg = self.settings
+        return {
+            "starts": cfg.starts,
+            "angles": cfg.angles,
+            "bisections": cfg.bisections,
+            "iterations": cfg.ik.iterations,
+        }
+
+    def verdict(self, kind: str) -> dict[str, Any]:
+        """JSON form of a verdict: ``{"verdict": "search", starts, angles, bisections,
+        iterations}``, or ``{"verdict": "certified", "by": "distance bound"}``."""
+        if kind == CERTIFIED:
+            return {"verdict": CERTIFIED, "by": "distance bound"}
+        return {"verdict": SEARCH, **self.effort()}
+
+    def verdict_counts(self) -> dict[str, int]:
+        """Stranding intervals and unreachable targets by verdict."""
+        kinds = [t.verdict for t in self.targets if t.verdict is not None]
+        kinds += [v for t in self.targets for j in t.joints for v in j.verdicts]
+        return {SEARCH: kinds.count(SEARCH), CERTIFIED: kinds.count(CERTIFIED)}
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (docs/cli.md, ``reach --json``)."""
         names = self.info["joint_names"]
@@ -755,11 +813,13 @@ class ReachResult:
             "search": {
                 "starts": self.settings.starts,
                 "warm_starts": "the healthy witness (or the map's pose), then the witnesses of "
-                "the neighbouring lock angles",
+                "the neighbouring lock angles; seeds: each joint's angle in the target's "
+                "witnesses and in the neighbouring targets' healthy witnesses",
                 "iterations": ik.iterations,
                 "seed": self.settings.seed,
                 "ik_runs": self.ik_runs,
                 "unreachable_verdicts": self.unreachable_verdicts,
+                "verdicts": self.verdict_counts(),
             },
             "witness_check": self.check.to_dict(),
             "constraints": self.constraints,
@@ -782,8 +842,13 @@ class ReachResult:
                     "target": list(t.target),
                     "reachable": t.reachable,
                     "tolerant": t.tolerant,
+                    "verdict": None if t.verdict is None else self.verdict(t.verdict),
                     "stranded_by": [
-                        {"joint": names[j.joint], "intervals": [list(v) for v in j.intervals]}
+                        {
+                            "joint": names[j.joint],
+                            "intervals": [list(v) for v in j.intervals],
+                            "verdicts": [self.verdict(v) for v in j.verdicts],
+                        }
                         for j in t.stranded_by
                     ],
                     "witness": None if t.witness is None else t.witness.tolist(),

@@ -262,8 +262,8 @@ def test_unreachable_is_a_verdict_with_its_effort() -> None:
     )
     far, near = result.targets
     assert not far.reachable and not far.tolerant and far.witness is None and not far.joints
-    assert far.runs == 8  # every Sobol start, and nothing more
-    assert near.reachable
+    assert far.runs == 0 and far.verdict == "certified"  # beyond l1 + l2 + l3: no search
+    assert near.reachable and near.verdict is None
     d = result.to_dict()
     assert d["search"]["starts"] == 8 and d["search"]["iterations"] == 100
     assert d["reachable_count"] == 1 and d["count"] == 2
@@ -271,9 +271,42 @@ def test_unreachable_is_a_verdict_with_its_effort() -> None:
         "target": [1.2, 0.0],
         "reachable": False,
         "tolerant": False,
+        "verdict": {"verdict": "certified", "by": "distance bound"},
         "stranded_by": [],
         "witness": None,
     }
+    # Locking the elbow at pi folds the arm: 0.5 m is out of reach there, and no bound says so
+    # (joint 2 is not the base): a search verdict with its effort.
+    elbow = near.joints[1]
+    assert elbow.intervals and set(elbow.verdicts) == {"search"}
+    row = d["targets"][1]["stranded_by"]
+    listed = {s["joint"]: s for s in row}
+    assert listed["joint2"]["verdicts"][0] == {
+        "verdict": "search",
+        "starts": 8,
+        "angles": 4,
+        "bisections": 5,
+        "iterations": 100,
+    }
+
+
+def test_a_locked_base_is_certified_by_the_distance_bound() -> None:
+    """Joint 1 of the planar 3R locked opposite a target at 0.5 m leaves joint 2 at 5/6 m
+    from it, beyond the 2/3 m the last two links reach: certified, with the closed form's
+    ends."""
+    arm = load_arm("planar_3r")
+    result = reach_targets(
+        arm, [[0.5, 0.0]], settings=ReachSettings(angles=6), constraints=UNCONSTRAINED
+    )
+    base = result.targets[0].joints[0]
+    assert base.verdicts == ("certified", "certified")  # around pi, split at the range's ends
+    (a0, b0), (a1, b1) = base.intervals
+    edge = math.acos(-0.25)  # rho^2 = 1/4 + 1/9 - cos(a) / 3 > 4/9
+    res = result.angle_resolution()["joint1"]
+    assert (a0, b1) == (result.ranges[0].lower, result.ranges[0].upper)
+    assert abs(b0 + edge) <= res and abs(a1 - edge) <= res
+    counts = result.to_dict()["search"]["verdicts"]
+    assert counts["certified"] >= 1
 
 
 def test_a_region_reports_volumes_and_the_pose_task_works() -> None:
@@ -315,6 +348,14 @@ def test_witnesses_are_clear_of_the_cell_and_the_table_is_not_reachable() -> Non
     bare = reach_targets(arm, targets, settings=cfg, constraints=UNCONSTRAINED)
     assert [t.reachable for t in cell.targets] == [True, False]
     assert [t.reachable for t in bare.targets] == [True, True]
+    assert cell.targets[1].verdict == "search"  # within the reach: only the search says no
+    assert cell.to_dict()["targets"][1]["verdict"] == {
+        "verdict": "search",
+        "starts": 8,
+        "angles": 3,
+        "bisections": 1,
+        "iterations": 100,
+    }
     assert cell.constraints["collisions"] and cell.constraints["clearance"] == 0.01
     assert bare.constraints["collisions"] is False
     from ftarm.cell.collision import arm_collision_model
@@ -398,3 +439,156 @@ def test_the_sweep_on_a_two_worker_cluster_is_the_embedded_one(cluster) -> None:
     assert sum(done) == len(grid.centres)
     assert cluster.last_run is not None
     assert set(cluster.last_run.by_worker) <= set(cluster.worker_addresses())
+
+
+# --------------------------------------------------------------------------------------------
+# Narrow windows: near the boundary, and a non-redundant arm
+# --------------------------------------------------------------------------------------------
+
+
+def rim_targets(count: int, seed: int, radii: tuple[float, float]) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(*radii, count)
+    a = rng.uniform(-math.pi, math.pi, count)
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+
+
+def assert_windows_agree(lengths, x, jr, lo: float, hi: float, res: float, tol: float) -> int:
+    """Dense angles farther than ``res`` from every reported end agree with the closed form
+    up to the IK tolerance ``tol`` [m], both ways; returns how many angles were compared."""
+    th = np.linspace(lo, hi, 4001)
+    stranded = np.zeros_like(th, dtype=bool)
+    ends = [lo, hi]
+    for a, b in jr.intervals:
+        stranded |= (th >= a) & (th <= b)
+        ends += [a, b]
+    inner = [e for e in ends if lo < e < hi]
+    far = np.ones_like(th, dtype=bool)
+    for e in inner:
+        far &= np.abs(th - e) > res * (1 + 1e-6)
+    s = angle_slack(lengths, x, jr.joint, th)
+    false_reachable = far & ~stranded & (s < -tol)
+    false_stranded = far & stranded & (s > tol)
+    assert not false_reachable.any(), (x, jr.joint, jr.intervals, th[false_reachable][:3])
+    assert not false_stranded.any(), (x, jr.joint, jr.intervals, th[false_stranded][:3])
+    return int(far.sum())
+
+
+@pytest.mark.parametrize(
+    ("name", "radii"),
+    [
+        ("planar_3r", (1.0 - 1e-3, 1.0 - 1e-5)),  # 1 mm inside the outer rim
+        ("planar_3r_isotropic", (0.8928 - 1e-3, 0.8928 - 1e-5)),
+        ("planar_3r", (1 / 3 + 1e-5, 1 / 3 + 1e-3)),  # joint 1's stranding window is narrow
+    ],
+)
+def test_narrow_windows_near_a_rim_agree_with_the_closed_form(name, radii) -> None:
+    """Targets within 1 mm of a rim, where the reachable lock angles are windows narrower
+    than the grid step: no false reachable and no false stranded angle, beyond the stated
+    resolution and the IK tolerance."""
+    arm = load_arm(name)
+    lengths = links(name)
+    if name == "planar_3r_isotropic":
+        radii = (sum(lengths) - 1e-3, sum(lengths) - 1e-5)
+    targets = rim_targets(12, seed=5, radii=radii)
+    cfg = ReachSettings(angles=12, bisections=6)
+    result = reach_targets(arm, targets, settings=cfg, constraints=UNCONSTRAINED)
+    res = result.angle_resolution()
+    tol = cfg.ik.position_tolerance
+    compared = windows = 0
+    for x, t in zip(targets, result.targets, strict=True):
+        assert t.reachable
+        for f in range(3):
+            jr = t.joints[f]
+            compared += assert_windows_agree(
+                lengths, x, jr, -math.pi, math.pi, res[arm.joint_names[f]], tol
+            )
+            gaps = len(intervals_closed(lengths, x, f, -math.pi, math.pi))
+            windows += gaps > 0 and jr.stranded_length < 2 * math.pi - 1e-9
+    assert compared > 12 * 3 * 3000
+    assert windows > 12  # windows the 12-angle grid alone would not see
+    assert result.check.ok
+
+
+def revolute(name: str, parent: str, child: str, xyz: str, axis: str, lo: float, hi: float) -> str:
+    return (
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}"/><axis xyz="{axis}"/>'
+        f'<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/></joint>'
+    )
+
+
+NON_REDUNDANT = (
+    '<robot name="yaw_pitch_pitch">'
+    + "".join(f'<link name="{n}"/>' for n in ("base", "l1", "l2", "l3", "tip"))
+    + revolute("yaw", "base", "l1", "0 0 0.1", "0 0 1", -2.5, 2.5)
+    + revolute("shoulder", "l1", "l2", "0 0 0.05", "0 1 0", -1.0, 1.0)
+    + revolute("elbow", "l2", "l3", "0.3 0 0", "0 1 0", 0.2, 2.0)
+    + '<joint name="fixed_tip" type="fixed"><parent link="l3"/><child link="tip"/>'
+    '<origin xyz="0.25 0 0"/></joint></robot>'
+)
+
+
+def test_a_non_redundant_arm_reports_its_narrow_base_band(tmp_path) -> None:
+    """A yaw-pitch-pitch arm reaches a point only with its yaw at the point's bearing (to
+    within the tolerance over the distance): locking the yaw strands the target everywhere but
+    a narrow band there, which the result reports instead of calling the whole range lost."""
+    path = tmp_path / "ypp.urdf"
+    path.write_text(NON_REDUNDANT)
+    arm = load_arm(path, task="position")
+    target = np.array([0.3, 0.2, 0.2])
+    result = reach_targets(
+        arm, [target], settings=ReachSettings(angles=12, bisections=6), constraints=UNCONSTRAINED
+    )
+    t = result.targets[0]
+    assert t.reachable and result.check.ok
+    yaw = t.joints[0]
+    bearing = math.atan2(target[1], target[0])
+    res = result.angle_resolution()["yaw"]
+    assert len(yaw.intervals) == 2  # everything below and above the band
+    (lo0, hi0), (lo1, hi1) = yaw.intervals
+    assert lo0 == -2.5 and hi1 == 2.5
+    band = 1e-4 / math.hypot(target[0], target[1])  # the IK tolerance over the distance
+    assert bearing - band - res <= hi0 <= bearing + res
+    assert bearing - res <= lo1 <= bearing + band + res
+    assert yaw.reachable[np.argmin(np.abs(yaw.angles - bearing))]
+
+
+def kr6_urdf() -> str:
+    """The KUKA KR6 R900 sixx's kinematics (kuka_experimental's kr6r900sixx_macro.xacro),
+    without its meshes."""
+    d = math.pi / 180
+    joints = [
+        ("joint_a1", "0 0 0.400", "0 0 -1", 170, 170),
+        ("joint_a2", "0.025 0 0", "0 1 0", 190, 45),
+        ("joint_a3", "0.455 0 0", "0 1 0", 120, 156),
+        ("joint_a4", "0 0 0.035", "-1 0 0", 185, 185),
+        ("joint_a5", "0.420 0 0", "0 1 0", 120, 120),
+        ("joint_a6", "0.080 0 0", "-1 0 0", 350, 350),
+    ]
+    links = ["base_link", *[f"link_{i}" for i in range(1, 7)], "tool0"]
+    text = '<robot name="kr6r900sixx">' + "".join(f'<link name="{n}"/>' for n in links)
+    for i, (name, xyz, axis, lo, hi) in enumerate(joints):
+        text += revolute(name, links[i], links[i + 1], xyz, axis, -lo * d, hi * d)
+    return (
+        text + '<joint name="tool" type="fixed"><parent link="link_6"/><child link="tool0"/>'
+        f'<origin xyz="0 0 0" rpy="0 {90 * d} 0"/></joint></robot>'
+    )
+
+
+def test_the_kr6_base_window_its_healthy_witness_shows_is_reported(tmp_path) -> None:
+    """The KR6 reaching (0.5, 0, 0.3) with its base locked: only |a1| < ~0.16 rad works (the
+    wrist's 8 cm offset over 0.5 m), a window between two of the 12 grid angles. The healthy
+    witness has a1 in it, so the window is reported, with ends to the stated resolution."""
+    path = tmp_path / "kr6.urdf"
+    path.write_text(kr6_urdf())
+    arm = load_arm(path, tip="tool0", task="position")
+    result = reach_targets(arm, [[0.5, 0.0, 0.3]], constraints=UNCONSTRAINED)
+    t = result.targets[0]
+    assert t.reachable and result.check.ok and abs(t.witness[0]) < 0.16
+    a1 = t.joints[0]
+    (lo0, hi0), (lo1, hi1) = a1.intervals
+    res = result.angle_resolution()["joint_a1"]
+    assert (lo0, hi1) == (arm.kin.lower[0], arm.kin.upper[0])
+    assert -0.17 <= hi0 <= -0.15 and 0.15 <= lo1 <= 0.17 and res < 0.01
+    assert a1.verdicts == ("search", "search")  # 0.5 m is well within the bound's reach
