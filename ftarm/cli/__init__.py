@@ -87,6 +87,7 @@ for _command in (
 
 #: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
 PARAMETER_FLAGS = {
+    "region": "--region",
     "cell": "--cell FILE or --no-cell",
     "effort": "--effort",
     "force": "--force",

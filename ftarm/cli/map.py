@@ -29,25 +29,9 @@ from ftarm.exceptions import InvalidInputError
 
 def parse_region(text: str | None) -> list[tuple[float, float]] | None:
     """``x0:x1,y0:y1,z0:z1`` [m] as three pairs (bounds checked by the library)."""
-    if text is None:
-        return None
-    parts = [p.strip() for p in text.split(",")]
-    pairs = []
-    for part in parts:
-        lo, sep, hi = part.partition(":")
-        try:
-            if not sep:
-                raise ValueError
-            pairs.append((float(lo), float(hi)))
-        except ValueError:
-            raise InvalidInputError(
-                f"--region must be x0:x1,y0:y1,z0:z1 in metres, got {text!r}"
-            ) from None
-    if len(pairs) != 3:
-        raise InvalidInputError(
-            f"--region must give three ranges x0:x1,y0:y1,z0:z1 in metres, got {text!r}"
-        )
-    return pairs
+    from ftarm.workmap.grid import parse_region as parse
+
+    return None if text is None else parse(text, dims=(3,))
 
 
 def parse_orientation(text: str) -> tuple[float, float, float] | None:

@@ -230,9 +230,10 @@ def _file_task(arm: Any, ref: RobotRef, file_path: str) -> Any:
     """The arm in the task a path file's header names (when --task is not given)."""
     from ftarm.arm.ik import goal_columns
     from ftarm.arm.tasks import resolve_task
-    from ftarm.failure.targets import TIME_COLUMNS, header_task, read_rows
+    from ftarm.failure.targets import TIME_COLUMNS, header_task
+    from ftarm.io.csv_table import read_csv_table
 
-    header, _ = read_rows(file_path, "path file")
+    header = read_csv_table(file_path, "path file").header
     rows = header_task([h for h in header if h.lower() not in TIME_COLUMNS])
     if rows is None:
         raise click.UsageError(

@@ -285,10 +285,11 @@ def _targets(
     import numpy as np
 
     from ftarm.arm.ik import goal_columns
-    from ftarm.failure.targets import header_task, read_rows, read_targets
+    from ftarm.failure.targets import header_task, read_targets
+    from ftarm.io.csv_table import read_csv_table
 
     if targets_path is not None:
-        header, _ = read_rows(targets_path, "targets file")
+        header = read_csv_table(targets_path, "targets file").header
         rows = header_task(header)
         arm = _task_of(arm, ref, rows, "targets file")
         _check_columns(arm, rows, targets_path)
@@ -303,8 +304,13 @@ def _targets(
 
         assert map_path is not None
         arm = _task_of(arm, ref, "x,y,z" + (",wx,wy,wz" if rpy else ""), "map")
+        from ftarm.workmap.grid import Grid
+
         cells = read_map_csv(map_path, arm.joint_names)
-        centres, guesses, grid, source = cells.centres, cells.q, None, "map"
+        grid = Grid.of_centres(cells.centres, cells.cell_size)  # the map's cubes: volumes
+        if grid.count != len(cells.centres) or not np.allclose(grid.centres(), cells.centres):
+            grid = None  # rows that are not a whole grid in order: no volumes
+        centres, guesses, source = cells.centres, cells.q, "map"
     columns = goal_columns(arm.task)
     if any(c in ("roll", "pitch", "yaw") for c in columns) and rpy is None:
         raise click.UsageError(
@@ -333,9 +339,10 @@ def _region_targets(
 ) -> tuple[Any, Any, Any]:
     """The arm in the region's task, the centres of its cells and its grid."""
     from ftarm.arm.ik import goal_columns
-    from ftarm.failure.targets import Grid, parse_region
+    from ftarm.workmap.grid import Grid, parse_region
 
-    lower, upper = parse_region(region)
+    pairs = parse_region(region)
+    lower = [lo for lo, _ in pairs]
     dims = "x,y" if len(lower) == 2 else "x,y,z"
     if rpy is not None and len(lower) == 2:
         raise click.UsageError("--orientation needs a 3-D region x0:x1,y0:y1,z0:z1")
@@ -346,8 +353,8 @@ def _region_targets(
             f"a {len(lower)}-D region gives targets {dims}, but task {arm.task.name} needs "
             f"{', '.join(goal_columns(arm.task))}"
         )
-    grid = Grid.over(lower, upper, cell_size, max_cells=max_cells)
-    return arm, grid.centres, grid
+    grid = Grid.over(pairs, cell_size, max_cells=max_cells)
+    return arm, grid.centres(), grid
 
 
 def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:

@@ -127,15 +127,15 @@ def _draw_region(
     axis (3-D), or the one plane (2-D)."""
     image = rgba.reshape(*grid.shape, 4)
     if len(grid.shape) != 3:
-        _slice(axes[0], image, grid.lower, grid.cell_size, tuple(linear))
+        _slice(axes[0], image, grid.origin, grid.size, tuple(linear))
         return
     for ax, k in zip(axes, levels, strict=False):
-        _slice(ax, image[:, :, k], grid.lower[:2], grid.cell_size, ("x", "y"))
-        ax.set_title(f"z = {grid.lower[2] + (k + 0.5) * grid.cell_size:.3f} m", fontsize=9)
-    j = int(np.argmin(np.abs(grid.lower[1] + (np.arange(grid.shape[1]) + 0.5) * grid.cell_size)))
+        _slice(ax, image[:, :, k], grid.origin[:2], grid.size, ("x", "y"))
+        ax.set_title(f"z = {grid.origin[2] + (k + 0.5) * grid.size:.3f} m", fontsize=9)
+    j = int(np.argmin(np.abs(grid.origin[1] + (np.arange(grid.shape[1]) + 0.5) * grid.size)))
     ax = axes[len(levels)]
-    _slice(ax, image[:, j, :], (grid.lower[0], grid.lower[2]), grid.cell_size, ("x", "z"))
-    ax.set_title(f"y = {grid.lower[1] + (j + 0.5) * grid.cell_size:.3f} m", fontsize=9)
+    _slice(ax, image[:, j, :], (grid.origin[0], grid.origin[2]), grid.size, ("x", "z"))
+    ax.set_title(f"y = {grid.origin[1] + (j + 0.5) * grid.size:.3f} m", fontsize=9)
 
 
 def _draw_points(axes: list[Any], pts: Any, rgba: Any, linear: list[str]) -> None:

@@ -51,7 +51,7 @@ from ftarm.executor import resolve as resolve_executor
 from ftarm.failure.bounds import DistanceBound
 from ftarm.failure.clearance import gain_clearance
 from ftarm.failure.lines import LockLines, Proof
-from ftarm.failure.targets import Grid
+from ftarm.workmap.grid import Grid
 
 #: Targets per chunk of a reach sweep (the plan depends on the number of targets only).
 CHUNK_TARGETS = 32
@@ -859,9 +859,9 @@ class ReachResult:
         if self.grid is not None:
             g = self.grid
             out["region"] = {
-                "lower": list(g.lower),
-                "upper": list(g.upper),
-                "cell_size": g.cell_size,
+                "lower": list(g.origin),
+                "upper": list(g.upper) if g.upper is not None else [r[1] for r in g.region()],
+                "cell_size": g.size,
                 "shape": list(g.shape),
             }
             out["reachable_volume"] = reach * g.cell_measure

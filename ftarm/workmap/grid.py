@@ -1,5 +1,5 @@
-"""The cells of a workspace map: cubes tiling a box from its lower corner, and the region's
-checks."""
+"""The one grid of ftarm: cubes (squares in 2-D) tiling a box from its lower corner, for the
+cubes of a map and the targets of ``reach --region``, and the region's parsing and checks."""
 
 from __future__ import annotations
 
@@ -15,73 +15,159 @@ from ftarm.exceptions import InvalidInputError, TooManyCellsError
 
 @dataclass(frozen=True)
 class Grid:
-    """Cubes of side ``size`` tiling a box from its lower corner.
+    """Cubes (squares in 2-D) of side ``size`` tiling a box from its lower corner: the one grid
+    of ftarm, for the cubes of a map and the targets of ``reach --region``.
 
     Cell ``(i, j, k)`` spans ``origin + size * [(i, j, k), (i + 1, j + 1, k + 1)]``; its flat
-    index is ``(i * ny + j) * nz + k``. The last cube of a row may reach past the region's
-    upper bound when the size does not divide it.
+    index is ``(i * ny + j) * nz + k`` (the last axis varies fastest). The last cube of a row
+    may reach past the region's upper bound when the size does not divide it.
 
     Attributes:
         origin: Lower corner [m], base frame.
         size: Side of a cell [m].
-        shape: Cells along x, y and z.
+        shape: Cells along each axis (x, y and, in 3-D, z).
+        upper: The region's upper corner as given [m] (``None``: the box the cells cover).
     """
 
-    origin: tuple[float, float, float]
+    origin: tuple[float, ...]
     size: float
-    shape: tuple[int, int, int]
+    shape: tuple[int, ...]
+    upper: tuple[float, ...] | None = None
 
     @classmethod
-    def over(cls, region: Sequence[Sequence[float]], size: float) -> Grid:
-        """The grid of cubes of side ``size`` [m] tiling ``region`` ((x0, x1), (y0, y1),
-        (z0, z1)) [m]."""
-        lo = np.array([r[0] for r in region], dtype=float)
-        hi = np.array([r[1] for r in region], dtype=float)
-        counts = np.maximum(1, np.ceil((hi - lo) / size - 1e-9)).astype(int)
+    def over(
+        cls, region: Sequence[Sequence[float]], size: float, *, max_cells: int | None = None
+    ) -> Grid:
+        """The grid of cells of side ``size`` [m] tiling ``region`` ((x0, x1), (y0, y1)[,
+        (z0, z1)]) [m].
+
+        The counts are taken in Python numbers before any cast, so a tiny size or a huge
+        region is refused, never wrapped around.
+
+        Raises:
+            InvalidInputError: for a size that is not a positive finite number, or bounds that
+                are not finite or not increasing.
+            TooManyCellsError: for more than ``max_cells`` cells (it carries the count).
+        """
+        if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
+            raise InvalidInputError(f"the cell size must be a positive number of metres: {size}")
+        pairs = [(float(lo), float(hi)) for lo, hi in region]
+        for axis, (lo, hi) in zip("xyz", pairs, strict=False):
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise InvalidInputError(f"the region's {axis} bounds must be finite: {lo}:{hi}")
+            if lo >= hi:
+                raise InvalidInputError(
+                    f"the region's {axis} range {lo:g}:{hi:g} is empty; give LO:HI with LO < HI"
+                )
+        spans = [(hi - lo) / size for lo, hi in pairs]
+        if not all(math.isfinite(v) and v < 2**62 for v in spans):
+            count = math.inf
+            counts = [math.inf for _ in spans]
+        else:
+            counts = [max(1, math.ceil(v - 1e-9)) for v in spans]
+            count = math.prod(counts)
+        cap = max_cells if max_cells is not None else 2**62
+        if count > cap:
+            shape = " x ".join(f"{c:g}" if isinstance(c, float) else str(c) for c in counts)
+            raise TooManyCellsError(
+                f"the region holds {count:g} cells of {size:g} m ({shape}), over the cap of "
+                f"{cap}; raise max_cells (--max-cells), use larger cells or a smaller region",
+                cells=int(min(count, 2**63)),
+                cap=cap,
+            )
         return cls(
-            (float(lo[0]), float(lo[1]), float(lo[2])),
+            tuple(lo for lo, _ in pairs),
             float(size),
-            (int(counts[0]), int(counts[1]), int(counts[2])),
+            tuple(int(c) for c in counts),
+            tuple(hi for _, hi in pairs),
         )
+
+    @classmethod
+    def of_centres(cls, centres: ArrayLike, size: float) -> Grid:
+        """The grid whose cells have these centres ``(N, k)`` [m] (a map read back)."""
+        C = np.asarray(centres, dtype=float)
+        lo = C.min(axis=0) - 0.5 * size
+        counts = np.rint((C.max(axis=0) - C.min(axis=0)) / size).astype(int) + 1
+        return cls(tuple(float(v) for v in lo), float(size), tuple(int(c) for c in counts))
 
     @property
     def count(self) -> int:
         """Number of cells."""
-        return self.shape[0] * self.shape[1] * self.shape[2]
+        return math.prod(self.shape)
+
+    @property
+    def cell_measure(self) -> float:
+        """Volume [m^3] (area [m^2] in 2-D) of one cell."""
+        return float(self.size ** len(self.shape))
 
     def ijk(self, flat: ArrayLike) -> NDArray[np.int64]:
-        """``(..., 3)`` integer coordinates of flat indices."""
+        """``(..., k)`` integer coordinates of flat indices."""
         return np.stack(np.unravel_index(np.asarray(flat, dtype=np.int64), self.shape), axis=-1)
 
     def lower(self, flat: ArrayLike) -> NDArray[np.float64]:
-        """Lower corners ``(..., 3)`` [m] of cells."""
+        """Lower corners ``(..., k)`` [m] of cells."""
         return np.asarray(self.origin) + self.size * self.ijk(flat)
 
     def centres(self) -> NDArray[np.float64]:
-        """Centres ``(count, 3)`` [m] of every cell, in flat order."""
+        """Centres ``(count, k)`` [m] of every cell, in flat order."""
         return self.lower(np.arange(self.count)) + 0.5 * self.size
 
     def locate(self, P: NDArray[np.float64]) -> NDArray[np.int64]:
-        """Flat index of the cell holding each point ``(N, 3)`` [m], ``-1`` outside."""
+        """Flat index of the cell holding each point ``(N, k)`` [m], ``-1`` outside."""
         ijk = np.floor((P - np.asarray(self.origin)) / self.size).astype(np.int64)
         shape = np.asarray(self.shape)
         inside = np.all((ijk >= 0) & (ijk < shape), axis=1)
-        flat = (ijk[:, 0] * shape[1] + ijk[:, 1]) * shape[2] + ijk[:, 2]
+        flat = np.ravel_multi_index(tuple(np.where(inside[:, None], ijk, 0).T), self.shape)
         return np.where(inside, flat, -1)
 
     def neighbours(self, flat: int) -> list[int]:
-        """Flat indices of the (up to six) cells sharing a face with cell ``flat``."""
-        i, j, k = (int(v) for v in self.ijk(flat))
+        """Flat indices of the cells sharing a face with cell ``flat`` (up to six in 3-D)."""
+        here = [int(v) for v in self.ijk(flat)]
         out = []
-        for d in ((-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)):
-            a, b, c = i + d[0], j + d[1], k + d[2]
-            if 0 <= a < self.shape[0] and 0 <= b < self.shape[1] and 0 <= c < self.shape[2]:
-                out.append((a * self.shape[1] + b) * self.shape[2] + c)
+        for axis in range(len(self.shape)):
+            for step in (-1, 1):
+                there = list(here)
+                there[axis] += step
+                if 0 <= there[axis] < self.shape[axis]:
+                    out.append(int(np.ravel_multi_index(tuple(there), self.shape)))
         return out
 
     def region(self) -> list[list[float]]:
-        """``[[x0, x1], [y0, y1], [z0, z1]]`` [m]: the box the cells cover."""
-        return [[self.origin[a], self.origin[a] + self.size * self.shape[a]] for a in range(3)]
+        """``[[x0, x1], [y0, y1][, [z0, z1]]]`` [m]: the box the cells cover."""
+        return [
+            [self.origin[a], self.origin[a] + self.size * self.shape[a]]
+            for a in range(len(self.shape))
+        ]
+
+
+def parse_region(text: str, *, dims: Sequence[int] = (2, 3)) -> list[tuple[float, float]]:
+    """``"x0:x1,y0:y1[,z0:z1]"`` [m] as ``[(x0, x1), (y0, y1)[, (z0, z1)]]``.
+
+    Args:
+        text: The region as the command line gives it.
+        dims: The numbers of ranges allowed.
+
+    Raises:
+        InvalidInputError: for another form, or ranges that are not numbers (the bounds are
+            checked by :meth:`Grid.over`).
+    """
+    forms = " or ".join(",".join(f"{a}0:{a}1" for a in "xyz"[:d]) for d in dims)
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) not in dims:
+        raise InvalidInputError(f"`region` must be {forms} [m], got {text!r}", parameter="region")
+    pairs = []
+    for axis, part in zip("xyz", parts, strict=False):
+        lo, sep, hi = part.partition(":")
+        try:
+            if not sep:
+                raise ValueError
+            pairs.append((float(lo), float(hi)))
+        except ValueError:
+            raise InvalidInputError(
+                f"the `region`'s {axis} range must be LO:HI in metres, got {part!r}",
+                parameter="region",
+            ) from None
+    return pairs
 
 
 def check_region(region: Sequence[Sequence[float]] | None) -> list[tuple[float, float]] | None:
@@ -134,10 +220,15 @@ def check_orientation(orientation: ArrayLike | None) -> tuple[float, float, floa
 
 
 def check_cube_count(grid: Grid, max_cells: int) -> None:
+    """Refuse a grid of more than ``max_cells`` cells.
+
+    Raises:
+        TooManyCellsError: naming the count, the shape and the cap.
+    """
     if grid.count > max_cells:
-        nx, ny, nz = grid.shape
+        shape = " x ".join(str(c) for c in grid.shape)
         raise TooManyCellsError(
-            f"the region holds {grid.count} cells of {grid.size:g} m ({nx} x {ny} x {nz}), over "
+            f"the region holds {grid.count} cells of {grid.size:g} m ({shape}), over "
             f"the cap of {max_cells}; raise max_cells (--max-cells), use larger cells or a "
             "smaller region",
             cells=grid.count,

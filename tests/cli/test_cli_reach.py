@@ -129,6 +129,18 @@ def test_a_map_csv_gives_the_targets_and_first_guesses(capsys, tmp_path) -> None
     assert d["source"] == "map" and d["task"] == "position" and d["count"] == 3
     assert [t["reachable"] for t in d["targets"]] == [True, True, False]
     np.testing.assert_allclose(d["targets"][0]["witness"], q, atol=1e-5)  # the map's pose
+    assert "tolerant_volume" not in d  # three scattered rows are no grid: no volumes
+    grid_rows = [rows[1].replace("0.450000,0.050000", "0.550000,0.000000"), rows[1]]
+    grid_rows[1] = grid_rows[1].replace("0.450000,0.050000", "0.450000,0.000000")
+    whole = write(
+        tmp_path / "grid_map.csv",
+        f"x,y,z,reachable,worst_case,index,critical_joint,{names},value,converged\n"
+        + "\n".join(sorted(grid_rows))
+        + "\n",
+    )
+    g = run_json(capsys, "reach", "panda", "--map", str(whole), *FAST, "--json")
+    assert g["region"]["shape"] == [2, 1, 1] and g["region"]["cell_size"] == pytest.approx(0.1)
+    assert g["tolerant_volume"] == pytest.approx(g["tolerant_count"] * 0.001)
     bad = write(tmp_path / "bad_map.csv", "x,y,z\n0,0,0\n")
     err = run_error(capsys, "reach", "panda", "--map", str(bad))
     assert "is not a map's CSV" in err
@@ -203,7 +215,8 @@ def test_bad_targets_files(capsys, tmp_path, text, message) -> None:
         ((), "one of --targets, --map or --region"),
         (("--region", "0.6:0.3,0:1,0:1"), "x range 0.6:0.3 is empty"),
         (("--region", "0:1,0:1,0:1", "--cell-size", "0"), "cell size must be a positive"),
-        (("--region", "0:1,0:1,0:1", "--cell-size", "0.001"), "raise the cap"),
+        (("--region", "0:1,0:1,0:1", "--cell-size", "0.001"), "raise max_cells (--max-cells)"),
+        (("--region", "0:1,0:1,0:1", "--cell-size", "1e-300"), "raise max_cells (--max-cells)"),
         (("--region", "0:1;0:1"), "x0:x1,y0:y1"),
         (("--region", "0:1,0:1,0:1", "--task", "pose"), "needs an orientation"),
         (("--region", "0:1,0:1,0:1", "--orientation", "1,2"), "three numbers"),

@@ -44,7 +44,7 @@ from ftarm.failure.reach import (
     start_groups,
     stranded_intervals,
 )
-from ftarm.failure.targets import Grid
+from ftarm.workmap.grid import Grid
 
 # --------------------------------------------------------------------------------------------
 # The closed form
@@ -311,10 +311,10 @@ def test_a_locked_base_is_certified_by_the_distance_bound() -> None:
 
 def test_a_region_reports_volumes_and_the_pose_task_works() -> None:
     arm = load_arm("planar_3r")
-    grid = Grid.over((0.2, -0.1), (0.6, 0.1), 0.1)
+    grid = Grid.over([(0.2, 0.6), (-0.1, 0.1)], 0.1)
     result = reach_targets(
         arm,
-        grid.centres,
+        grid.centres(),
         grid=grid,
         source="region",
         lock={"joint1": (-0.3, 0.3)},
@@ -423,20 +423,20 @@ def cluster() -> Iterator:
 @pytest.mark.slow
 def test_the_sweep_on_a_two_worker_cluster_is_the_embedded_one(cluster) -> None:
     arm = load_arm("panda", task="position")
-    grid = Grid.over((0.3, -0.15, 0.3), (0.6, 0.15, 0.5), 0.075)
-    assert len(grid.centres) > CHUNK_TARGETS  # more than one chunk
+    grid = Grid.over([(0.3, 0.6), (-0.15, 0.15), (0.3, 0.5)], 0.075)
+    assert len(grid.centres()) > CHUNK_TARGETS  # more than one chunk
     cfg = ReachSettings(angles=4, bisections=2, starts=4, ik=IKSettings(iterations=60))
     lock = {"panda_joint4": (-2.5, -1.0)}
     done: list[int] = []
     remote = reach_targets(
-        arm, grid.centres, lock=lock, settings=cfg, executor=cluster, progress=done.append
+        arm, grid.centres(), lock=lock, settings=cfg, executor=cluster, progress=done.append
     )  # with the default cell: the workers build the collision model from the URDF text
-    embedded = reach_targets(arm, grid.centres, lock=lock, settings=cfg)
+    embedded = reach_targets(arm, grid.centres(), lock=lock, settings=cfg)
     assert remote.to_dict() == embedded.to_dict()  # every float, exactly
     for a, b in zip(remote.targets, embedded.targets, strict=True):
         for ja, jb in zip(a.joints, b.joints, strict=True):
             np.testing.assert_array_equal(ja.witnesses, jb.witnesses)
-    assert sum(done) == len(grid.centres)
+    assert sum(done) == len(grid.centres())
     assert cluster.last_run is not None
     assert set(cluster.last_run.by_worker) <= set(cluster.worker_addresses())
 

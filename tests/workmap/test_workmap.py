@@ -231,7 +231,8 @@ def test_the_map_reports_the_structural_finding() -> None:
         (("--region", "0.6:0.3,-0.1:0.1,0.2:0.5"), "x range 0.6:0.3 is empty"),
         (("--region", "0.3:0.6,0.1:-0.1,0.2:0.5"), "y range"),
         (("--region", "0.3:0.6,0.1"), "--region must be x0:x1,y0:y1,z0:z1"),
-        (("--region", "0.3:0.6"), "three ranges"),
+        (("--region", "0.3:0.6"), "--region must be x0:x1,y0:y1,z0:z1"),
+        (("--region", "0.3:0.6,a:b,0:1"), "--region's y range must be LO:HI"),
         (("--cell-size", "0"), "cell size must be a positive"),
         (("--cell-size", "-0.05"), "cell size must be a positive"),
         (("--region", "-1:1,-1:1,0:1", "--cell-size", "0.005"), "over the cap of 250000"),
@@ -341,3 +342,23 @@ def test_a_map_header_without_its_value_column_is_one_error(tmp_path: Path) -> N
     path.write_text(",".join([*columns, *arm.joint_names]) + "\n", encoding="utf-8")
     with pytest.raises(InvalidInputError, match="is for other joints"):
         read_map_csv(path, arm.joint_names)
+
+
+def test_one_grid_for_maps_and_reach_counts_in_python_numbers() -> None:
+    """The grid a map and ``reach --region`` share: 2-D and 3-D, no integer overflow."""
+    from ftarm.exceptions import TooManyCellsError
+    from ftarm.workmap.grid import Grid, parse_region
+
+    flat = Grid.over(parse_region("0.2:0.6,-0.1:0.1"), 0.1)
+    assert flat.shape == (4, 2) and flat.count == 8
+    assert flat.cell_measure == pytest.approx(0.01)
+    assert flat.locate(flat.centres()).tolist() == list(range(8))
+    assert sorted(flat.neighbours(0)) == [1, 2]
+    cube = Grid.over(parse_region("0:0.3,0:0.2,0:0.1", dims=(3,)), 0.1)
+    back = Grid.of_centres(cube.centres(), 0.1)
+    assert back.shape == cube.shape and np.allclose(back.origin, cube.origin)
+    for size in (1e-300, 5e-324):
+        with pytest.raises(TooManyCellsError, match="over the cap"):
+            Grid.over([(0, 1), (0, 1), (0, 1)], size)
+    with pytest.raises(TooManyCellsError, match="over the cap of 10"):
+        Grid.over([(0, 1), (0, 1)], 0.1, max_cells=10)
