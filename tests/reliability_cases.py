@@ -2623,7 +2623,7 @@ MAP_INPUTS: list[Case] = [
         "map-region-one-range",
         "map --region 0.3:0.6",
         (*MAP_PANDA, "--region", "0.3:0.6", "--out", "{out}"),
-        ("three ranges",),
+        ("x0:x1,y0:y1,z0:z1",),
     ),
     Line(
         "map-cell-size-zero",
