@@ -47,7 +47,7 @@ import numpy as np
 import ftarm
 from ftarm.cell.constraints import UNCONSTRAINED
 from ftarm.failure.reach import ReachSettings, reach_targets
-from ftarm.failure.targets import Grid
+from ftarm.workmap.grid import Grid
 
 REGION = ((0.3, -0.15, 0.2), (0.6, 0.15, 0.5))
 PLAIN_TARGETS = 6
@@ -109,8 +109,8 @@ def main() -> int:
     parser.add_argument("--figures", help="Write the README's two figures into this folder.")
     args = parser.parse_args()
     arm = ftarm.load_arm("panda", task="position")
-    grid = Grid.over(*REGION, 0.05)
-    targets = grid.centres
+    grid = Grid.over(list(zip(*REGION, strict=True)), 0.05)
+    targets = grid.centres()
     reach_targets(arm, targets[:2], constraints=UNCONSTRAINED)  # compile / load the kernels
 
     verdict_runs = (

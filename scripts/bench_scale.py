@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 import ftarm
-from ftarm import atlas
+from ftarm.audit import atlas
 from ftarm.audit.audit import audit_workspace
 from ftarm.cell.constraints import UNCONSTRAINED
 from ftarm.exceptions import InvalidInputError
