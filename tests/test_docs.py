@@ -54,6 +54,13 @@ NOT_RUN = {
     "ftarm show panda --plan plan/panda_plan.json --fail panda_joint4 --at-time 3 --html "
     "recovery.html": "needs the JSON of an earlier command; test_viewer_plan plays a plan and a "
     "failure",
+    "ftarm audit --urdf rtbdata/xacro/kuka_description/kuka_kr6/urdf/kr6r700sixx.xacro": "a "
+    "path inside rtb-data's installed folder; test_ros_descriptions loads that very file",
+    "ftarm audit --urdf my_ws/src/arm_description/urdf/arm.urdf.xacro --package-dir my_ws/src": (
+        "a user's workspace; test_packages builds one and loads it with --package-dir"
+    ),
+    "ftarm audit --urdf arm.urdf.xacro --package arm_support=/opt/vendor/arm_support": "a "
+    "vendor's folder; test_packages gives --package NAME=DIR",
 }
 
 #: A small arm with the frame and joint names the docs' URDF examples use.

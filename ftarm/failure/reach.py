@@ -860,7 +860,7 @@ class ReachResult:
             g = self.grid
             out["region"] = {
                 "lower": list(g.origin),
-                "upper": list(g.upper) if g.upper is not None else [r[1] for r in g.region()],
+                "upper": list(g.upper),
                 "cell_size": g.size,
                 "shape": list(g.shape),
             }

@@ -215,7 +215,7 @@ def fault_tolerance_map(
     pilot_setup = MapSetup(
         arm,
         options,
-        Grid((0.0, 0.0, 0.0), 1.0, (1, 1, 1)),
+        Grid((0.0, 0.0, 0.0), 1.0, (1, 1, 1), (1.0, 1.0, 1.0)),
         objective,
         failures,
         max_subsets,

@@ -26,13 +26,13 @@ class Grid:
         origin: Lower corner [m], base frame.
         size: Side of a cell [m].
         shape: Cells along each axis (x, y and, in 3-D, z).
-        upper: The region's upper corner as given [m] (``None``: the box the cells cover).
+        upper: The region's upper corner as given [m] (the last cubes may reach past it).
     """
 
     origin: tuple[float, ...]
     size: float
     shape: tuple[int, ...]
-    upper: tuple[float, ...] | None = None
+    upper: tuple[float, ...]
 
     @classmethod
     def over(
@@ -49,28 +49,15 @@ class Grid:
                 are not finite or not increasing.
             TooManyCellsError: for more than ``max_cells`` cells (it carries the count).
         """
-        if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
-            raise InvalidInputError(f"the cell size must be a positive number of metres: {size}")
-        pairs = [(float(lo), float(hi)) for lo, hi in region]
-        for axis, (lo, hi) in zip("xyz", pairs, strict=False):
-            if not (math.isfinite(lo) and math.isfinite(hi)):
-                raise InvalidInputError(f"the region's {axis} bounds must be finite: {lo}:{hi}")
-            if lo >= hi:
-                raise InvalidInputError(
-                    f"the region's {axis} range {lo:g}:{hi:g} is empty; give LO:HI with LO < HI"
-                )
-        spans = [(hi - lo) / size for lo, hi in pairs]
-        if not all(math.isfinite(v) and v < 2**62 for v in spans):
-            count = math.inf
-            counts = [math.inf for _ in spans]
-        else:
-            counts = [max(1, math.ceil(v - 1e-9)) for v in spans]
-            count = math.prod(counts)
+        pairs = _checked_pairs(region, size)
+        counts = _counts(pairs, size)
+        count = math.prod(counts)
         cap = max_cells if max_cells is not None else 2**62
         if count > cap:
-            shape = " x ".join(f"{c:g}" if isinstance(c, float) else str(c) for c in counts)
+            shape = " x ".join(str(c) if math.isfinite(c) else "more than 2^62" for c in counts)
+            total = str(count) if math.isfinite(count) else "more than 2^62"
             raise TooManyCellsError(
-                f"the region holds {count:g} cells of {size:g} m ({shape}), over the cap of "
+                f"the region holds {total} cells of {size:g} m ({shape}), over the cap of "
                 f"{cap}; raise max_cells (--max-cells), use larger cells or a smaller region",
                 cells=int(min(count, 2**63)),
                 cap=cap,
@@ -88,7 +75,13 @@ class Grid:
         C = np.asarray(centres, dtype=float)
         lo = C.min(axis=0) - 0.5 * size
         counts = np.rint((C.max(axis=0) - C.min(axis=0)) / size).astype(int) + 1
-        return cls(tuple(float(v) for v in lo), float(size), tuple(int(c) for c in counts))
+        hi = lo + size * counts
+        return cls(
+            tuple(float(v) for v in lo),
+            float(size),
+            tuple(int(c) for c in counts),
+            tuple(float(v) for v in hi),
+        )
 
     @property
     def count(self) -> int:
@@ -138,6 +131,32 @@ class Grid:
             [self.origin[a], self.origin[a] + self.size * self.shape[a]]
             for a in range(len(self.shape))
         ]
+
+
+def _checked_pairs(region: Sequence[Sequence[float]], size: float) -> list[tuple[float, float]]:
+    """The region's (lower, upper) pairs [m], finite and increasing, and a positive size.
+
+    Raises:
+        InvalidInputError: naming the axis at fault, or the size.
+    """
+    if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
+        raise InvalidInputError(f"the cell size must be a positive number of metres: {size}")
+    pairs = [(float(lo), float(hi)) for lo, hi in region]
+    for axis, (lo, hi) in zip("xyz", pairs, strict=False):
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise InvalidInputError(f"the region's {axis} bounds must be finite: {lo}:{hi}")
+        if lo >= hi:
+            raise InvalidInputError(
+                f"the region's {axis} range {lo:g}:{hi:g} is empty; give LO:HI with LO < HI"
+            )
+    return pairs
+
+
+def _counts(pairs: Sequence[tuple[float, float]], size: float) -> list[float]:
+    """Cells along each axis, counted in Python floats (``inf`` for a count past 2^62), so
+    that no cast wraps a huge count around."""
+    spans = [(hi - lo) / size for lo, hi in pairs]
+    return [max(1, math.ceil(v - 1e-9)) if v < 2**62 else math.inf for v in spans]
 
 
 def parse_region(text: str, *, dims: Sequence[int] = (2, 3)) -> list[tuple[float, float]]:
