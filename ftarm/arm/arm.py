@@ -32,6 +32,7 @@ from ftarm.arm.model import (
     LIMIT_TOL,
     ArmDefaults,
     ArmModel,
+    attach_tool,
     build_arm_model,
     frame_id,
     named_poses,
@@ -156,6 +157,16 @@ class Arm:
             ),
             self.defaults,
         )
+
+    def with_tool(self, tool: Sequence[float]) -> Arm:
+        """The same arm with a tool on its tip: ``(x, y, z[, roll, pitch, yaw])`` [m, rad], a
+        fixed transform from the tip frame, in the tip frame. The tool point is the new tip
+        (:data:`~ftarm.arm.model.TOOL_FRAME`); the tool has no collision geometry.
+
+        Raises:
+            InvalidInputError: for a bad ``tool``.
+        """
+        return Arm(attach_tool(self.kin, tool), self.task, self.defaults)
 
     @classmethod
     def from_pinocchio(
@@ -524,6 +535,7 @@ def load_arm(
     xacro_args: Mapping[str, str] | None = None,
     packages: Mapping[str, str | os.PathLike[str]] | None = None,
     package_dirs: Sequence[str | os.PathLike[str]] | None = None,
+    tool: Sequence[float] | None = None,
 ) -> Arm:
     """Load an arm from the registry or from a URDF, xacro or MJCF file.
 
@@ -548,6 +560,9 @@ def load_arm(
             its ``package.xml`` name or its folder name. After these come
             ``ROS_PACKAGE_PATH``, ``AMENT_PREFIX_PATH`` and the folders near the file
             (:mod:`ftarm.description.packages`).
+        tool: A tool on the tip, ``(x, y, z[, roll, pitch, yaw])`` [m, rad] in the tip frame
+            (default: the registry entry's ``tool``, or none): the tool point becomes the tip
+            (see :meth:`Arm.with_tool`).
 
     Returns:
         The :class:`Arm`; :attr:`Arm.notes` says where a renamed package was found.
@@ -559,6 +574,27 @@ def load_arm(
         JointNotFoundError: for unknown joints or joints off the chain to the tip.
         InvalidInputError: for a bad task or length.
     """
+    arm = _load(name_or_path, tip, joints, task, length, fixed, format, xacro_args, packages,
+                package_dirs)  # fmt: skip
+    spec = arm.kin.entry
+    if tool is None and spec is not None and spec.tool is not None:
+        tool = spec.tool
+    return arm if tool is None else arm.with_tool(tool)
+
+
+def _load(
+    name_or_path: str | os.PathLike[str],
+    tip: str | None,
+    joints: Sequence[str] | None,
+    task: str | None,
+    length: float | None,
+    fixed: Mapping[str, float] | None,
+    format: str,
+    xacro_args: Mapping[str, str] | None,
+    packages: Mapping[str, str | os.PathLike[str]] | None,
+    package_dirs: Sequence[str | os.PathLike[str]] | None,
+) -> Arm:
+    """:func:`load_arm` without the tool."""
     key = os.fspath(name_or_path)
     spec: RobotSpec | None = registry().get(key) if format == "auto" else None
     if spec is None and format == "auto" and not _looks_like_path(key):

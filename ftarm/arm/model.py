@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -77,6 +77,9 @@ class ArmModel:
         packages: Where the description's ROS packages are (after ``package_dirs``), or
             ``None``.
         notes: One line per thing the loading found worth telling (a renamed package).
+        tool: The tool on the tip, ``(x, y, z[, roll, pitch, yaw])`` [m, rad] in the frame it
+            is on, or ``None``; ``tip`` is then :data:`TOOL_FRAME`.
+        tool_on: The frame the tool is on (the description's tip), or ``None``.
     """
 
     name: str
@@ -99,6 +102,8 @@ class ArmModel:
     entry: RobotSpec | None = field(default=None, repr=False)
     packages: PackageSearch | None = field(default=None, repr=False)
     notes: tuple[str, ...] = ()
+    tool: tuple[float, ...] | None = None
+    tool_on: str | None = None
 
     @property
     def locked(self) -> Mapping[str, float]:
@@ -490,6 +495,62 @@ def _joint_value(model: Any, q: NDArray[np.float64], jid: int) -> float:
     if joint.nq == 2:
         return math.atan2(q[joint.idx_q + 1], q[joint.idx_q])
     return float(q[joint.idx_q])
+
+
+#: The frame ftarm adds for a tool (``--tool``): the tool point becomes the arm's tip.
+TOOL_FRAME = "ftarm_tool"
+
+
+def tool_placement(tool: Sequence[float]) -> Any:
+    """The ``pin.SE3`` of a tool ``(x, y, z[, roll, pitch, yaw])`` [m, rad] in its frame.
+
+    Raises:
+        InvalidInputError: for anything but three or six finite numbers.
+    """
+    try:
+        values = [float(v) for v in tool]
+    except (TypeError, ValueError):
+        values = []
+    if len(values) not in (3, 6) or not all(math.isfinite(v) for v in values):
+        raise InvalidInputError(
+            f"the `tool` is x,y,z[,roll,pitch,yaw] in metres and radians, got {tool!r}",
+            parameter="tool",
+        )
+    rpy = values[3:] if len(values) == 6 else [0.0, 0.0, 0.0]
+    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(values[:3]))
+
+
+def attach_tool(kin: ArmModel, tool: Sequence[float]) -> ArmModel:
+    """``kin`` with a tool on its tip: a fixed transform from the tip frame, in the tip frame.
+
+    The tool point becomes the tip (:data:`TOOL_FRAME`), in the arm's model and the whole
+    robot's, so every Jacobian, search and scene is of the tool point.
+
+    Raises:
+        InvalidInputError: for a bad ``tool``.
+        ModelError: for an arm that has a tool already.
+    """
+    placement = tool_placement(tool)
+    if kin.tool is not None:
+        raise ModelError(f"{kin.name} has a tool already; give one tool")
+    models = []
+    for source in (kin.model, kin.full_model):
+        model = source.copy()
+        fid = frame_id(model, kin.tip)
+        parent = model.frames[fid]
+        frame = pin.Frame(
+            TOOL_FRAME,
+            parent.parentJoint,
+            fid,
+            parent.placement * placement,
+            pin.FrameType.OP_FRAME,
+        )
+        model.addFrame(frame)
+        models.append(model)
+    values = tuple(float(v) for v in tool)
+    return replace(
+        kin, model=models[0], full_model=models[1], tip=TOOL_FRAME, tool=values, tool_on=kin.tip
+    )
 
 
 def build_arm_model(

@@ -31,7 +31,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm, ArmDefaults, ArmModel
-from ftarm.arm.model import build_arm_model
+from ftarm.arm.model import attach_tool, build_arm_model
 from ftarm.arm.tasks import TaskSpace
 from ftarm.description.packages import PackageSearch
 from ftarm.exceptions import ModelError
@@ -67,6 +67,8 @@ class PortableArm:
         packages: ``(NAME, DIR)`` of the ROS packages the client named or found
             (:class:`ftarm.description.packages.PackageSearch`), for the same meshes.
         package_roots: The folders of ROS packages the client was given.
+        tool: The tool on the tip (``Arm.with_tool``), re-attached after the rebuild; ``()``
+            for none.
     """
 
     name: str
@@ -85,6 +87,7 @@ class PortableArm:
     collision: Any = field(default=None, repr=False)
     packages: tuple[tuple[str, str], ...] = ()
     package_roots: tuple[str, ...] = ()
+    tool: tuple[float, ...] = ()
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -109,7 +112,7 @@ class PortableArm:
             xml=kin.xml,
             full=None if kin.xml is not None else full,
             format=kin.format,
-            tip=arm.tip,
+            tip=kin.tool_on or arm.tip,
             joints=tuple(arm.joint_names),
             fixed=tuple(sorted(fixed)),
             length=float(d.length),
@@ -123,6 +126,7 @@ class PortableArm:
             collision=kin.collision,
             packages=tuple((n, str(p)) for n, p in search.packages) if search else (),
             package_roots=tuple(str(p) for p in search.package_dirs) if search else (),
+            tool=kin.tool or (),
         )
         back = portable._rebuild()
         same = (
@@ -148,7 +152,7 @@ class PortableArm:
         h.update(repr((self.registry, self.package_dirs)).encode())
         if self.collision is not None:
             h.update(str(self.collision).encode())
-        h.update(repr((self.packages, self.package_roots)).encode())
+        h.update(repr((self.packages, self.package_roots, self.tool)).encode())
         h.update(repr((self.task.name, self.task.rows, self.task.length)).encode())
         h.update(np.ascontiguousarray(self.probe).tobytes())
         return h.hexdigest()[:16]
@@ -191,7 +195,7 @@ class PortableArm:
 
             spec = get_spec(self.registry)
             urdf, dirs = spec.urdf, spec.package_dirs
-        return build_arm_model(
+        kin = build_arm_model(
             full,
             name=self.name,
             tip=self.tip,
@@ -210,6 +214,7 @@ class PortableArm:
                 tuple(Path(p) for p in self.package_roots),
             ),
         )
+        return attach_tool(kin, self.tool) if self.tool else kin
 
 
 def _probe(arm: Arm) -> NDArray[np.float64]:

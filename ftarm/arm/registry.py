@@ -51,6 +51,8 @@ class RobotSpec:
             (:mod:`ftarm.cell.obstacles`), in the base frame; ``None`` when the file has no
             ``[cell]`` table (the arm then stands on the default floor).
         file: The TOML file the entry was read from.
+        tool: The tool on the tip, ``[x, y, z(, roll, pitch, yaw)]`` [m, rad] in the tip
+            frame, or ``None`` (see :meth:`ftarm.Arm.with_tool`).
     """
 
     name: str
@@ -68,6 +70,7 @@ class RobotSpec:
     srdf: Path | None = None
     cell: Mapping[str, Any] | None = None
     file: Path | None = None
+    tool: tuple[float, ...] | None = None
 
 
 def robots_dir() -> Path:
@@ -145,9 +148,12 @@ def _spec_from_toml(path: Path) -> RobotSpec:
             srdf=(base / raw["srdf"]).resolve() if "srdf" in raw else None,
             cell=MappingProxyType(dict(raw["cell"])) if "cell" in raw else None,
             file=path.resolve(),
+            tool=tuple(float(v) for v in raw["tool"]) if "tool" in raw else None,
         )
     except KeyError as exc:
         raise ModelError(f"{path}: missing field {exc.args[0]!r}") from None
+    except (TypeError, ValueError):
+        raise ModelError(f"{path}: tool must be [x, y, z] or [x, y, z, roll, pitch, yaw]") from None
 
 
 @functools.lru_cache(maxsize=1)

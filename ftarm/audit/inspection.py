@@ -173,6 +173,7 @@ def inspect_robot(
     xacro_args: Mapping[str, str] | None = None,
     packages: Mapping[str, str | os.PathLike[str]] | None = None,
     package_dirs: Sequence[str | os.PathLike[str]] = (),
+    tool: Sequence[float] | None = None,
     seed: int = 0,
 ) -> Inspection:
     """Inspect a registry arm or a description file.
@@ -188,6 +189,7 @@ def inspect_robot(
         xacro_args: As for :func:`~ftarm.arm.arm.load_arm`.
         packages: As for :func:`~ftarm.arm.arm.load_arm`.
         package_dirs: As for :func:`~ftarm.arm.arm.load_arm`.
+        tool: As for :func:`~ftarm.arm.arm.load_arm`.
         seed: Seed of the poses drawn for the suggested pose.
 
     Raises:
@@ -201,6 +203,8 @@ def inspect_robot(
         options["xacro_args"] = xacro_args
     if packages or package_dirs:
         options.update(packages=packages, package_dirs=package_dirs)
+    if tool is not None:
+        options["tool"] = tool
     tip_note = "given" if tip is not None else "the registry's" if spec else "the end of the chain"
     try:
         arm = load_arm(key, tip=tip, **options)

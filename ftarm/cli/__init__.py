@@ -88,6 +88,7 @@ for _command in (
 #: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
 PARAMETER_FLAGS = {
     "region": "--region",
+    "tool": "--tool",
     "cell": "--cell FILE or --no-cell",
     "effort": "--effort",
     "force": "--force",

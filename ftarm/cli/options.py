@@ -53,6 +53,7 @@ class RobotRef:
         xacro_args: ``--xacro-arg`` values, each ``name:=value``.
         packages: ``--package`` values, each ``NAME=DIR``.
         package_dirs: ``--package-dir`` folders.
+        tool: ``--tool`` text, ``x,y,z[,roll,pitch,yaw]``.
     """
 
     robot: str | None
@@ -65,6 +66,7 @@ class RobotRef:
     xacro_args: tuple[str, ...] = ()
     packages: tuple[str, ...] = ()
     package_dirs: tuple[str, ...] = ()
+    tool: str | None = None
 
 
 def robot_options(func: Any) -> Any:
@@ -83,6 +85,7 @@ def robot_options(func: Any) -> Any:
         xacro_args: tuple[str, ...],
         packages: tuple[str, ...],
         package_dirs: tuple[str, ...],
+        tool: str | None,
         **kwargs: Any,
     ) -> Any:
         ref = RobotRef(
@@ -96,6 +99,7 @@ def robot_options(func: Any) -> Any:
             tuple(xacro_args),
             tuple(packages),
             tuple(package_dirs),
+            tool,
         )
         return func(*args, ref=ref, **kwargs)
 
@@ -136,6 +140,11 @@ def robot_options(func: Any) -> Any:
             "(repeatable; searched before ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
         ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
+        click.option(
+            "--tool",
+            metavar="X,Y,Z[,R,P,Y]",
+            help="A tool on the tip [m, rad], in the tip frame: the tool point becomes the tip.",
+        ),
         click.option(
             "--joints",
             help="Comma-separated arm joints (default: the chain from the root to the tip).",
@@ -188,6 +197,7 @@ def robot_arguments(ref: RobotRef) -> dict[str, Any]:
         "xacro_args": xacro_args,
         "packages": _packages(ref.packages),
         "package_dirs": ref.package_dirs,
+        "tool": None if ref.tool is None else _floats(ref.tool, "--tool"),
     }
 
 
