@@ -106,6 +106,11 @@ class ArmModel:
     tool_on: str | None = None
 
     @property
+    def description_tip(self) -> str:
+        """The tip frame of the description: the frame the tool is on, or the tip itself."""
+        return self.tool_on if self.tool_on is not None else self.tip
+
+    @property
     def locked(self) -> Mapping[str, float]:
         """Deprecated name of :attr:`fixed` (in ftarm, "locked" means a failed joint)."""
         return self.fixed

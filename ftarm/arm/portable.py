@@ -67,8 +67,8 @@ class PortableArm:
         packages: ``(NAME, DIR)`` of the ROS packages the client named or found
             (:class:`ftarm.description.packages.PackageSearch`), for the same meshes.
         package_roots: The folders of ROS packages the client was given.
-        tool: The tool on the tip (``Arm.with_tool``), re-attached after the rebuild; ``()``
-            for none.
+        tool: The tool on the tip (``Arm.with_tool``), re-attached after the rebuild, or
+            ``None``.
     """
 
     name: str
@@ -87,7 +87,7 @@ class PortableArm:
     collision: Any = field(default=None, repr=False)
     packages: tuple[tuple[str, str], ...] = ()
     package_roots: tuple[str, ...] = ()
-    tool: tuple[float, ...] = ()
+    tool: tuple[float, ...] | None = None
 
     @classmethod
     def of(cls, arm: Arm) -> PortableArm:
@@ -112,7 +112,7 @@ class PortableArm:
             xml=kin.xml,
             full=None if kin.xml is not None else full,
             format=kin.format,
-            tip=kin.tool_on or arm.tip,
+            tip=kin.description_tip,
             joints=tuple(arm.joint_names),
             fixed=tuple(sorted(fixed)),
             length=float(d.length),
@@ -126,7 +126,7 @@ class PortableArm:
             collision=kin.collision,
             packages=tuple((n, str(p)) for n, p in search.packages) if search else (),
             package_roots=tuple(str(p) for p in search.package_dirs) if search else (),
-            tool=kin.tool or (),
+            tool=kin.tool,
         )
         back = portable._rebuild()
         same = (
@@ -214,7 +214,7 @@ class PortableArm:
                 tuple(Path(p) for p in self.package_roots),
             ),
         )
-        return attach_tool(kin, self.tool) if self.tool else kin
+        return kin if self.tool is None else attach_tool(kin, self.tool)
 
 
 def _probe(arm: Arm) -> NDArray[np.float64]:
