@@ -63,9 +63,10 @@ def _verdicts(result) -> int:  # type: ignore[no-untyped-def]
     return sum(len(j.angles) for t in result.targets for j in t.joints)
 
 
-def plain_reach(arm, targets, angles: int, starts: int, tol: float):  # type: ignore[no-untyped-def]
+def plain_reach(arm, targets, angles, starts: int, tol: float):  # type: ignore[no-untyped-def]
     """One scipy least-squares call per (target, joint, angle, start), stopping at the first
-    that reaches the target: the verdicts ``(T, n, angles)``."""
+    that reaches the target: the verdicts, one array per (target, joint) at the angles
+    ``angles[t][joint]`` (ftarm's own, so that both decide the same questions)."""
     from scipy.optimize import least_squares
 
     from ftarm.arm.arm import SobolPoints
@@ -73,11 +74,13 @@ def plain_reach(arm, targets, angles: int, starts: int, tol: float):  # type: ig
 
     lo, hi = arm.kin.lower, arm.kin.upper
     S = SobolPoints(arm.n, 0).draw(starts, lo, hi)
-    out = np.zeros((len(targets), arm.n, angles), dtype=bool)
+    out = [
+        [np.zeros(len(angles[t][j]), dtype=bool) for j in range(arm.n)] for t in range(len(targets))
+    ]
     for t, x in enumerate(targets):
         for r in lock_ranges(arm):
             free = [j for j in range(arm.n) if j != r.joint]
-            for k, theta in enumerate(r.grid(angles)):
+            for k, theta in enumerate(angles[t][r.joint]):
                 for q0 in S:
                     q = q0.copy()
                     q[r.joint] = theta
@@ -94,7 +97,7 @@ def plain_reach(arm, targets, angles: int, starts: int, tol: float):  # type: ig
                         residual, q0[free], jac=jac, bounds=(lo[free], hi[free]), xtol=1e-12
                     )
                     if np.linalg.norm(sol.fun) <= tol:
-                        out[t, r.joint, k] = True
+                        out[t][r.joint][k] = True
                         break
     return out
 
@@ -135,13 +138,15 @@ def main() -> int:
         for _ in range(3):
             fast, wall, _ = _timed(reach_targets, arm, sub, settings=cfg, constraints=UNCONSTRAINED)
             best_f = min(best_f, wall)
-            plain, wall, _ = _timed(plain_reach, arm, sub, cfg.angles, cfg.starts, 1e-4)
+            asked = [[j.angles for j in t.joints] for t in fast.targets]
+            plain, wall, _ = _timed(plain_reach, arm, sub, asked, cfg.starts, 1e-4)
             best_p = min(best_p, wall)
-        ours = np.array([[j.reachable for j in t.joints] for t in fast.targets])
-        agree = float(np.mean(ours == plain))
-        v = len(sub) * arm.n * cfg.angles
+        ours = np.concatenate([j.reachable for t in fast.targets for j in t.joints])
+        theirs = np.concatenate([v for row in plain for v in row])
+        agree = float(np.mean(ours == theirs))
+        v = len(ours)
         print(
-            f"2. the same {len(sub)} targets x {arm.n} joints x {cfg.angles} angles, no "
+            f"2. the same {len(sub)} targets x {arm.n} joints at ftarm's {v} lock angles, no "
             f"bisection: ftarm {v / best_f:,.0f} verdicts/s, one scipy call per start "
             f"{v / best_p:,.0f} verdicts/s: {best_p / best_f:.1f}x faster; verdicts agree on "
             f"{100 * agree:.1f} %"

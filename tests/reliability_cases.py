@@ -2627,14 +2627,14 @@ MAP_INPUTS: list[Case] = [
     ),
     Line(
         "map-cell-size-zero",
-        "map --cell-size 0",
-        (*MAP_PANDA, "--cell-size", "0", "--out", "{out}"),
+        "map --cube-size 0",
+        (*MAP_PANDA, "--cube-size", "0", "--out", "{out}"),
         ("cell size must be a positive",),
     ),
     Line(
         "map-too-many-cells",
-        "map --region -1:1,-1:1,0:1 --cell-size 0.005 (16 million cells)",
-        (*MAP_PANDA, "--region", "-1:1,-1:1,0:1", "--cell-size", "0.005", "--out", "{out}"),
+        "map --region -1:1,-1:1,0:1 --cube-size 0.005 (16 million cells)",
+        (*MAP_PANDA, "--region", "-1:1,-1:1,0:1", "--cube-size", "0.005", "--out", "{out}"),
         ("over the cap of 250000", "--max-cells"),
     ),
     Line(

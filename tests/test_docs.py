@@ -39,7 +39,7 @@ NOT_RUN = {
     "synthesize example writes; test_synthesis draws a written arm",
     "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
     "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
-    "ftarm map panda --task position --region -0.1:0.9,-0.6:0.6,0:0.9 --cell-size 0.1 "
+    "ftarm map panda --task position --region -0.1:0.9,-0.6:0.6,0:0.9 --cube-size 0.1 "
     "--out maps/": (
         "the README's figure, 1080 cubes in the cell (minutes); test_workmap runs the command on "
         "a region, notebooks/04 the map in the cell"
@@ -48,7 +48,7 @@ NOT_RUN = {
     "of an earlier command; test_workmap draws the map of the issue's command",
     "ftarm audit panda --samples 100000000 --scheduler tls://scheduler.example.org:8786": "needs "
     "a running TLS cluster; test_executor starts dask scheduler and dask worker itself",
-    "ftarm reach panda --region 0.3:0.6,-0.15:0.15,0.2:0.5 --cell-size 0.05 --out reach/": "216 "
+    "ftarm reach panda --region 0.3:0.6,-0.15:0.15,0.2:0.5 --cube-size 0.05 --out reach/": "216 "
     "targets in the cell (a minute on a loaded machine); scripts/bench_reach.py times it, "
     "test_cli_reach runs regions",
     "ftarm show panda --plan plan/panda_plan.json --fail panda_joint4 --at-time 3 --html "

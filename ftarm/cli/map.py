@@ -9,6 +9,7 @@ import click
 
 from ftarm.cli.options import (
     CONTEXT,
+    AliasOption,
     Placement,
     RobotRef,
     _progress,
@@ -68,11 +69,14 @@ def map_options(func: Any) -> Any:
             "of sampled poses).",
         ),
         click.option(
+            "--cube-size",
             "--cell-size",
+            "cell_size",
+            cls=AliasOption,
             default=DEFAULT_CELL_SIZE,
             show_default=True,
             type=float,
-            help="Side of the cubic cells [m], tiling the region from its lower corner.",
+            help="Side of the cubes [m], tiling the region from its lower corner.",
         ),
         click.option(
             "--orientation",
@@ -182,7 +186,7 @@ def map_cmd(
 ) -> None:
     """Map where ROBOT's tip keeps the most dexterity after its worst joint failure.
 
-    Cubes of --cell-size tile the region. For each cube: whether a usable pose (within the
+    Cubes of --cube-size tile the region. For each cube: whether a usable pose (within the
     limit margins and, unless --no-collisions, --clearance clear of the arm and its cell)
     puts the tip in it, and the best value of the objective over every such pose (the whole
     self-motion, every tool orientation unless --orientation holds one), with that pose and
@@ -339,7 +343,7 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
     lines = [
         f"{p['robot']}: {p['objective']} map, task {p['task']} (m = {p['m']}), n = {p['n']}, "
         f"{p['failures']} failure(s), {held}",
-        f"region {_region_text(p['region'])} m in {p['cells']} cells of {p['cell_size']:g} m "
+        f"region {_region_text(p['region'])} m in {p['cells']} cubes of {p['cell_size']:g} m "
         f"({' x '.join(str(s) for s in p['shape'])})",
         f"reachable: {p['reachable_cells']} cells ({100 * p['reachable_share']:.1f} %); the "
         f"search (SLSQP or the climb) converged in {p['converged_cells']}",

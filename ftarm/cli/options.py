@@ -69,6 +69,19 @@ class RobotRef:
     tool: str | None = None
 
 
+class AliasOption(click.Option):
+    """An option whose names after the first are old spellings, accepted for one release and
+    not shown in ``--help`` (``--cube-size`` was ``--cell-size``)."""
+
+    def get_help_record(self, ctx: click.Context) -> tuple[str, str] | None:
+        names = self.opts
+        self.opts = names[:1]
+        try:
+            return super().get_help_record(ctx)
+        finally:
+            self.opts = names
+
+
 def robot_options(func: Any) -> Any:
     """The options every command that takes ROBOT shares, handed over as one ``ref``."""
 

@@ -9,6 +9,7 @@ import click
 
 from ftarm.cli.options import (
     CONTEXT,
+    AliasOption,
     Placement,
     RobotRef,
     _floats,
@@ -108,11 +109,14 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
     help="Targets on a grid: x0:x1,y0:y1[,z0:z1] [m], cells tiling it from its lower corner.",
 )
 @click.option(
+    "--cube-size",
     "--cell-size",
+    "cell_size",
+    cls=AliasOption,
     default=0.05,
     show_default=True,
     type=float,
-    help="Side of a --region cell [m]; the targets are the cell centres.",
+    help="Side of a --region cube (square in 2-D) [m]; the targets are their centres.",
 )
 @click.option(
     "--orientation",

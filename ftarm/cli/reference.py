@@ -40,7 +40,10 @@ def _default(param: click.Parameter) -> str:
 def _names(param: click.Parameter) -> str:
     if isinstance(param, click.Argument):
         return f"`{param.human_readable_name}`"
-    return ", ".join(f"`{o}`" for o in [*param.opts, *param.secondary_opts])
+    from ftarm.cli.options import AliasOption
+
+    opts = param.opts[:1] if isinstance(param, AliasOption) else param.opts
+    return ", ".join(f"`{o}`" for o in [*opts, *param.secondary_opts])
 
 
 def _help(param: click.Parameter) -> str:

@@ -7,6 +7,7 @@ import csv
 import json
 from pathlib import Path
 
+import click
 import numpy as np
 import pytest
 from cli_helpers import assert_one_line_error, run, run_json
@@ -228,3 +229,16 @@ def test_bad_targets_files(capsys, tmp_path, text, message) -> None:
 def test_bad_regions_and_maps(capsys, args, message) -> None:
     err = run_error(capsys, "reach", "panda", *args)
     assert message in err
+
+
+def test_cube_size_is_the_name_and_cell_size_an_alias(capsys) -> None:
+    """Map cubes are cubes: --cube-size in the help; --cell-size still works for a release."""
+    from ftarm.cli import cli
+
+    for command in ("map", "reach"):
+        help_text = cli.commands[command].get_help(click.Context(cli.commands[command]))
+        assert "--cube-size" in help_text and "--cell-size" not in help_text
+    args = ("reach", "planar_3r", "--region", "0.2:1.2,-0.4:0.4", *FAST, "--json")
+    new = run_json(capsys, *args, "--cube-size", "0.4")
+    old = run_json(capsys, *args, "--cell-size", "0.4")
+    assert new["region"] == old["region"] and new["region"]["cell_size"] == 0.4
