@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, TypeVar
 
+from ftarm.checks import is_count
 from ftarm.exceptions import ChunkError, ExecutorError, InvalidInputError
 
 #: Seconds to wait for a scheduler to answer before giving up.
@@ -312,7 +313,7 @@ class DaskExecutor(Executor):
             InvalidInputError: for fewer than one worker.
             ExecutorError: without the distributed extra, or if the cluster does not start.
         """
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        if not is_count(workers, 1):
             raise InvalidInputError(f"the number of workers must be at least 1, got {workers!r}")
         distributed = _import_distributed()
         import logging

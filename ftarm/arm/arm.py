@@ -40,6 +40,7 @@ from ftarm.arm.model import (
 from ftarm.arm.registry import RobotSpec, get_spec, registry, spec_beside
 from ftarm.arm.sampling import SobolPoints
 from ftarm.arm.tasks import TaskSpace, resolve_task
+from ftarm.checks import is_count
 from ftarm.description.packages import PackageSearch
 from ftarm.description.sources import read_description
 from ftarm.exceptions import InvalidInputError, OutsideLimitsError, suggest
@@ -364,7 +365,7 @@ class Arm:
         Returns:
             Array of shape ``(count, n)`` [rad or m].
         """
-        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        if not is_count(count, 1):
             raise InvalidInputError(
                 f"the number of samples must be a positive integer, got {count!r}"
             )

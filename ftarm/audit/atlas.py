@@ -201,7 +201,7 @@ def atlas_rows(
     return rows
 
 
-#: The synthesised arms of the atlas, ``(task, joints)``: issue 13's cases, each built by
+#: The synthesised arms of the atlas, ``(task, joints)``: the README's table of cases, each built by
 #: ``ftarm synthesize --task TASK --joints N`` (seed :data:`ATLAS_SEED`).
 SYNTHESIZED: tuple[tuple[str, int], ...] = COVERED
 

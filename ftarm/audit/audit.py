@@ -24,6 +24,7 @@ from ftarm.arm.portable import PortableArm, as_arm, ship
 from ftarm.arm.structure import Structure, structural_check
 from ftarm.cell.collision import Clearance, CollisionModel
 from ftarm.cell.constraints import NOT_CHECKED
+from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_MAX_SAMPLES
 from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
@@ -414,7 +415,7 @@ def audit_workspace(
         NoFeasiblePoseError: when ``clear_of`` rejects every pose.
     """
     check_workspace(arm, samples, threshold, failures, max_subsets, max_samples)
-    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+    if not is_count(chunk, 1):
         raise InvalidInputError(f"the chunk size must be a positive integer, got {chunk!r}")
     shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
     plan = plan_chunks(samples, int(chunk))

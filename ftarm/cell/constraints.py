@@ -27,7 +27,6 @@ convergence, so a pair never jumps from "far" to "violated" unseen for long.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -37,6 +36,7 @@ from numpy.typing import NDArray
 
 from ftarm.cell.collision import Clearance, CollisionModel, arm_collision_model, has_geometry_source
 from ftarm.cell.obstacles import Cell
+from ftarm.checks import is_number
 from ftarm.defaults import DEFAULT_CLEARANCE, LIMIT_MARGIN_CAP, LIMIT_MARGIN_SHARE, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError, LimitMarginError
 
@@ -78,12 +78,10 @@ class Constraints:
 
     def __post_init__(self) -> None:
         c = self.clearance
-        if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) or c < 0:
+        if not is_number(c, 0.0):
             raise InvalidInputError(f"the clearance must be a number >= 0 [m], got {c!r}")
         m = self.limit_margin
-        if m is not None and (
-            isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0
-        ):
+        if m is not None and (not is_number(m, 0.0)):
             raise InvalidInputError(f"the limit margin must be a number >= 0 [rad], got {m!r}")
 
 

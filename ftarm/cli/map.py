@@ -203,10 +203,10 @@ def map_cmd(
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     from ftarm.cell.constraints import resolve
-    from ftarm.measures.locked import fault_tolerance
+    from ftarm.measures.locked import locked_subsets
     from ftarm.workmap import Grid, check_cube_count
 
-    fault_tolerance(_zeros(arm), failures, max_subsets=max_subsets)
+    locked_subsets(arm.m, arm.n, failures, max_subsets)
     if pairs is not None:
         check_cube_count(Grid.over(pairs, cell_size), max_cells)
     resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
@@ -259,12 +259,6 @@ def map_cmd(
         click.echo(line)
     echo_structure(result.structure)
     click.echo(f"wrote {csv_path} and {png_path}")
-
-
-def _zeros(arm: Any) -> Any:
-    import numpy as np
-
-    return np.zeros((arm.m, arm.n))
 
 
 def _region_text(region: list[list[float]]) -> str:

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftarm.checks import is_integer
 from ftarm.defaults import DEFAULT_MAX_JOINTS
 from ftarm.exceptions import (
     ConvergenceError,
@@ -115,7 +116,7 @@ def haar_orthogonal(n: int, rng: np.random.Generator) -> NDArray[np.float64]:
 
 def _check_sizes(m: int, n: int) -> None:
     for label, value in (("m", m), ("n", n)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if not is_integer(value):
             raise InvalidInputError(f"{label} must be an integer, got {value!r}")
     if not 1 <= m < n:
         raise InvalidInputError(

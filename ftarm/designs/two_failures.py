@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ftarm.checks import is_count
 from ftarm.designs.givens import givens_design, haar_orthogonal
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures.locked import ideal_worst_case
@@ -52,7 +53,7 @@ def two_failure_bound(m: int, n: int) -> float:
 
 def _check(m: int, n: int) -> None:
     for label, value in (("m", m), ("n", n)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        if not is_count(value, 1):
             raise InvalidInputError(f"{label} must be a positive integer, got {value!r}")
     if not m < n:
         raise InvalidInputError(f"a design needs m < n, got m={m}, n={n}")
@@ -196,7 +197,7 @@ def two_failure_design(
             f"two locked joints of {n} leave {n - 2}, fewer than the task dimension m = {m}: "
             f"every pair of failures leaves the arm singular; give at least {m + 2} joints"
         )
-    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+    if not is_count(starts, 1):
         raise InvalidInputError(f"starts must be a positive integer, got {starts!r}")
     givens = givens_design(m, n, seed=seed).jacobian
     frame = equiangular_frame(m, n)

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from ftarm.arm.arm import Arm
 from ftarm.arm.ik import Goals, IKSettings, goal_columns, solve_ik, tip_errors
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve, smallest_margin
+from ftarm.checks import is_count
 from ftarm.exceptions import InvalidInputError, PathNotFollowedError
 from ftarm.measures.locked import fault_tolerance
 from ftarm.search.objectives import WorstCase
@@ -99,7 +100,7 @@ class TipPath:
 
 
 def _times(waypoints: int, duration: float) -> NDArray[np.float64]:
-    if isinstance(waypoints, bool) or not isinstance(waypoints, int) or waypoints < 2:
+    if not is_count(waypoints, 2):
         raise InvalidInputError(f"a path needs at least 2 waypoints, got {waypoints!r}")
     if not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"the duration must be a positive number of seconds: {duration}")

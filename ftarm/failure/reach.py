@@ -45,6 +45,7 @@ from ftarm.arm.arm import LIMIT_TOL, Arm, SobolPoints
 from ftarm.arm.ik import Goals, IKSettings, goal_columns, placement_errors, solve_ik
 from ftarm.arm.portable import PortableArm, as_arm, ship
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.checks import is_count
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
@@ -173,7 +174,7 @@ class ReachSettings:
     ik: IKSettings = field(default_factory=lambda: IKSettings(wrap=True))
 
     def __post_init__(self) -> None:
-        if isinstance(self.angles, bool) or not isinstance(self.angles, int) or self.angles < 1:
+        if not is_count(self.angles, 1):
             raise InvalidInputError(
                 f"the number of lock angles must be at least 1, got {self.angles!r}"
             )

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm._kernels import Method, use_compiled
 from ftarm._threads import serial
+from ftarm.checks import is_count, is_integer
 from ftarm.defaults import DEFAULT_MAX_SUBSETS
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
 
@@ -62,7 +63,7 @@ def ideal_worst_case(m: int, n: int, failures: int = 1) -> float:
         InvalidInputError: if ``m``, ``n`` or ``failures`` is not a positive integer.
     """
     for label, value in (("m", m), ("n", n), ("failures", failures)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        if not is_count(value, 1):
             raise InvalidInputError(f"{label} must be a positive integer, got {value!r}")
     n_left = n - failures + 1
     if n_left <= m:
@@ -302,6 +303,33 @@ def _shares_svd(
     return sigma, range_share, null_share, tol, rank == m
 
 
+def locked_subsets(
+    m: int, n: int, failures: int, max_subsets: int = DEFAULT_MAX_SUBSETS
+) -> tuple[tuple[int, ...], ...]:
+    """The subsets of ``failures`` joints that lock at once, of an ``m x n`` Jacobian, in the
+    order of every per-subset array (joint ``f`` alone for single failures).
+
+    Raises:
+        InvalidInputError: for ``failures`` that is not an integer in ``1 .. n - 1``.
+        TooManySubsetsError: when ``C(n, failures) > max_subsets``.
+    """
+    if not is_integer(failures):
+        raise InvalidInputError(f"failures must be an integer, got {failures!r}")
+    if not 1 <= failures < n:
+        raise InvalidInputError(
+            f"failures must be between 1 and n - 1 = {n - 1} for a {m} x {n} Jacobian, "
+            f"got {failures}"
+        )
+    count = math.comb(n, failures)
+    if count > max_subsets:
+        raise TooManySubsetsError(
+            f"locking {failures} of {n} joints means {count} subsets per pose, over the limit "
+            f"of {max_subsets}; raise `max_subsets` or lock fewer joints",
+            parameter="max_subsets",
+        )
+    return tuple(combinations(range(n), failures))
+
+
 def fault_tolerance(
     jacobian: ArrayLike,
     failures: int = 1,
@@ -339,21 +367,7 @@ def fault_tolerance(
     """
     J = _as_jacobian(jacobian)
     *batch, m, n = J.shape
-    if isinstance(failures, bool) or not isinstance(failures, (int, np.integer)):
-        raise InvalidInputError(f"failures must be an integer, got {failures!r}")
-    if not 1 <= failures < n:
-        raise InvalidInputError(
-            f"failures must be between 1 and n - 1 = {n - 1} for a {m} x {n} Jacobian, "
-            f"got {failures}"
-        )
-    count = math.comb(n, failures)
-    if count > max_subsets:
-        raise TooManySubsetsError(
-            f"locking {failures} of {n} joints means {count} subsets per pose, over the limit "
-            f"of {max_subsets}; raise `max_subsets` or lock fewer joints",
-            parameter="max_subsets",
-        )
-    subsets = tuple(combinations(range(n), failures))
+    subsets = locked_subsets(m, n, failures, max_subsets)
     k = failures
 
     # Scale each Jacobian by a power of two (exact) so that its largest entry is in [0.5, 1):

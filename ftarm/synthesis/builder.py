@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_CLEARANCE
 from ftarm.designs.givens import givens_design
 from ftarm.designs.two_failures import search_two_failures, two_failure_design
@@ -101,7 +102,7 @@ SCREENED = 240
 #: the design's axis variants).
 MAX_PERMUTATIONS = 40_320
 
-#: The (task, joints) cases of issue 13, which the docs, the atlas and the benchmark cover.
+#: The (task, joints) cases of the README's table (the docs, the atlas, the benchmark).
 COVERED: tuple[tuple[str, int], ...] = (
     ("planar", 3),
     ("planar", 4),
@@ -227,7 +228,7 @@ def check_request(task: str, n: int, failures: int = 1) -> int:
             f"{suggest(task, SYNTHESIS_TASKS)}"
         )
     m = SYNTHESIS_TASKS[task]
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n <= m:
+    if not is_count(n, m + 1):
         raise InvalidInputError(
             f"a fault-tolerant arm for the {task} task (m = {m}) needs more than {m} joints, "
             f"got {n!r}; give at least {m + 1}"
@@ -913,7 +914,7 @@ def _design_count(task: str, n: int, failures: int, designs: int | None) -> int:
     """
     if designs is None:
         designs = DESIGNS_EXACT if _exact_possible(task, n, failures) else DESIGNS_MAXMIN
-    if isinstance(designs, bool) or not isinstance(designs, int) or designs < 1:
+    if not is_count(designs, 1):
         raise InvalidInputError(f"designs must be a positive integer, got {designs!r}")
     return designs
 

@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from ftarm.arm.arm import Arm
 from ftarm.arm.structure import structural_check
 from ftarm.cell.constraints import Constraints, portable_constraints, resolve
+from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
 from ftarm.exceptions import InvalidInputError, TooManyCellsError
 from ftarm.workmap.binning import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
@@ -104,9 +105,7 @@ def check_map_inputs(
         )
     if not _finite(threshold):
         raise InvalidInputError(f"the threshold must be a finite number, got {threshold!r}")
-    if samples is not None and (
-        isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1
-    ):
+    if samples is not None and (not is_count(samples, 1)):
         raise InvalidInputError(
             f"the number of samples must be a positive integer, got {samples!r}"
         )
@@ -196,13 +195,13 @@ def fault_tolerance_map(
             objective, number of failures or of cells to polish.
         TooManyCellsError: when the region holds more than ``max_cells`` cells.
     """
-    from ftarm.measures.locked import fault_tolerance
+    from ftarm.measures.locked import ideal_worst_case, locked_subsets
 
     started = time.perf_counter()
     check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
     pairs = check_region(region)
     rpy = check_orientation(orientation)
-    shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
+    subsets = locked_subsets(arm.m, arm.n, failures, max_subsets)
     if pairs is not None:
         check_cube_count(Grid.over(pairs, cell_size), max_cells)
     active = resolve(arm, constraints)
@@ -282,8 +281,8 @@ def fault_tolerance_map(
         orientation=rpy,
         tolerance=float(tolerance),
         threshold=float(threshold),
-        ideal=shape.ideal,
-        subsets=shape.subsets,
+        ideal=ideal_worst_case(arm.m, arm.n, failures),
+        subsets=subsets,
         reachable=result.reachable,
         q=result.q,
         value=result.value,

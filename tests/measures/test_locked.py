@@ -810,7 +810,7 @@ def test_worst_direction_near_singular(seed, row_scale):
 
 
 # --------------------------------------------------------------------------------------------
-# Scale invariance (issue 16): fault_tolerance(s * J) is s times fault_tolerance(J)
+# Scale invariance: fault_tolerance(s * J) is s times fault_tolerance(J)
 # --------------------------------------------------------------------------------------------
 
 
@@ -866,3 +866,19 @@ def test_complex_and_text_jacobians_are_refused() -> None:
 def test_overflowing_singular_values_are_refused() -> None:
     with pytest.raises(InvalidInputError, match="overflow"):
         fault_tolerance(np.full((2, 3), 1.5e308))
+
+
+def test_locked_subsets_are_the_measures_own() -> None:
+    """The check a map runs before any work is the one fault_tolerance runs: same subsets,
+    same refusals."""
+    from ftarm.exceptions import TooManySubsetsError
+    from ftarm.measures.locked import locked_subsets
+
+    J = np.random.default_rng(1).standard_normal((3, 6))
+    for k in (1, 2, 3):
+        assert locked_subsets(3, 6, k) == fault_tolerance(J, k).subsets
+    for bad in (0, 6, 1.5, True):
+        with pytest.raises(InvalidInputError, match="failures must be"):
+            locked_subsets(3, 6, bad)  # type: ignore[arg-type]
+    with pytest.raises(TooManySubsetsError, match="20 subsets"):
+        locked_subsets(3, 6, 3, max_subsets=10)
