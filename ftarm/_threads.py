@@ -3,7 +3,7 @@
 ftarm's pose search and nearest-design solver work on matrices of a few dozen rows, one at a
 time. Waking a thread pool for each costs far more than the work, and on a loaded machine the
 cost explodes: SLSQP on 41 variables takes 0.7 ms per iteration on one thread and 15 ms with
-OpenBLAS's two threads contending with other processes (``scripts/bench_optimize.py`` shows
+OpenBLAS's two threads contending with other processes (``scripts/bench/bench_optimize.py`` shows
 the search at n = 40). So those stages run with one numba thread (a thread-local setting) and
 one OpenBLAS thread (``openblas_set_num_threads_local``, thread local too, OpenBLAS 0.3.27 or
 newer: the builds that NumPy and SciPy wheels bundle). Where that function is not found (another

@@ -1,7 +1,7 @@
 """The machinery of the reliability table: case types, fixture files, runners, the page.
 
 The table itself is :mod:`reliability_cases`. Both ``tests/test_reliability.py`` and
-``scripts/reliability_page.py`` use this module, so a case runs the same way in the test suite
+``scripts/docs/reliability_page.py`` use this module, so a case runs the same way in the test suite
 and when docs/reliability.md is regenerated; nothing here depends on pytest.
 
 Kinds of case:

@@ -1,4 +1,5 @@
-"""The small helpers of scripts/bench_scale.py: what a chunk covers, and the recording executor
+"""The small helpers of scripts/bench/bench_scale.py: what a chunk covers, and the recording
+executor
 whose per-stage counts and byte sizes go into docs/benchmarks.md and docs/scaling.md."""
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ftarm.audit.audit import WorkspaceTask
 from ftarm.executor import Chunk, EmbeddedExecutor, plan_chunks
 from ftarm.workmap import RefineTask, SampleTask
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "bench_scale.py"
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "bench" / "bench_scale.py"
 
 
 @pytest.fixture(scope="module")

@@ -38,7 +38,7 @@ NOT_RUN = {
     "ftarm show arm7/arm.urdf --lock joint4 --scale 0.4 --html arm7.html": "needs the arm the "
     "synthesize example writes; test_synthesis draws a written arm",
     "ftarm map panda --task position --out maps/": "the Panda's whole reach (minutes); "
-    "scripts/bench_map.py measures it, test_workmap runs the same command on a region",
+    "scripts/bench/bench_map.py measures it, test_workmap runs the same command on a region",
     "ftarm map panda --task position --region -0.1:0.9,-0.6:0.6,0:0.9 --cube-size 0.1 "
     "--out maps/": (
         "the README's figure, 1080 cubes in the cell (minutes); test_workmap runs the command on "
@@ -49,7 +49,7 @@ NOT_RUN = {
     "ftarm audit panda --samples 100000000 --scheduler tls://scheduler.example.org:8786": "needs "
     "a running TLS cluster; test_executor starts dask scheduler and dask worker itself",
     "ftarm reach panda --region 0.3:0.6,-0.15:0.15,0.2:0.5 --cube-size 0.05 --out reach/": "216 "
-    "targets in the cell (a minute on a loaded machine); scripts/bench_reach.py times it, "
+    "targets in the cell (a minute on a loaded machine); scripts/bench/bench_reach.py times it, "
     "test_cli_reach runs regions",
     "ftarm show panda --plan plan/panda_plan.json --fail panda_joint4 --at-time 3 --html "
     "recovery.html": "needs the JSON of an earlier command; test_viewer_plan plays a plan and a "

@@ -3,7 +3,7 @@
 Each bad input must give one clear line, the documented exit status and no output; each
 behaviour of the table must hold (see :mod:`reliability_kit` for the rules). The last test
 renders docs/reliability.md from the table and the messages recorded here, and fails when the
-committed page differs: regenerate it with ``python scripts/reliability_page.py``.
+committed page differs: regenerate it with ``python scripts/docs/reliability_page.py``.
 """
 
 from __future__ import annotations
@@ -100,5 +100,5 @@ def test_page_is_generated_from_the_table(fx: Fixtures) -> None:
         shown = new[first] if first < len(new) else "(the page is longer than the table)"
         pytest.fail(
             f"docs/reliability.md is stale (line {first + 1}: {shown[:200]!r}); "
-            "regenerate it with: python scripts/reliability_page.py"
+            "regenerate it with: python scripts/docs/reliability_page.py"
         )

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPTS = sorted((Path(__file__).resolve().parent.parent / "scripts").glob("*.py"))
+SCRIPTS = sorted((Path(__file__).resolve().parent.parent / "scripts").rglob("*.py"))
 
 
 def test_there_are_scripts() -> None:

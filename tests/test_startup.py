@@ -1,7 +1,7 @@
 """What starting ftarm costs: ``import ftarm``, ``ftarm --help`` and ``ftarm --version`` load
 no Pinocchio, numba, NumPy or SciPy, and a single-pose audit compiles no kernel.
 
-(No timing here: ``scripts/bench.py`` measures the seconds; these tests check the cause.)
+(No timing here: ``scripts/bench/bench.py`` measures the seconds; these tests check the cause.)
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The search's poses against an independent check (scripts/verify_clearance.py).
+"""The search's poses against an independent check (scripts/verify/verify_clearance.py).
 
 The script builds the whole URDF with Pinocchio, the BVH collision meshes, the SRDF and the
 table itself, and none of ftarm's collision code.
@@ -15,7 +15,7 @@ import ftarm
 from ftarm.cell.constraints import Constraints
 from ftarm.search.optimize import optimize_pose
 
-_SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "verify_clearance.py"
+_SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "verify" / "verify_clearance.py"
 _spec = importlib.util.spec_from_file_location("verify_clearance", _SCRIPT)
 assert _spec is not None and _spec.loader is not None
 verify_clearance = importlib.util.module_from_spec(_spec)

@@ -171,7 +171,7 @@ def givens_design(
         order: ``"shuffled"`` (default) visits the ``n(n-1)/2`` pairs of each sweep in a
             seeded random order; ``"cyclic"`` in the paper's row order of eq. (14). Each step
             replaces two norms by their mean, and the cyclic order of such averaging converges
-            slowly (sublinearly: ``scripts/givens_order.py`` measures it) while the shuffled
+            slowly (sublinearly: ``scripts/verify/givens_order.py`` measures it) while the shuffled
             order converges in a few sweeps.
         max_joints: Refuse designs with more joints than this (an ``n x n`` matrix and
             about ``n^3`` operations per sweep).

@@ -566,7 +566,7 @@ def work_plan(effort: float, n: int) -> tuple[int, int]:
     34 us at n = 40), but a local run's SLSQP iterations grow about as ``n`` (about 20 at
     n = 7, 190 at n = 40) and each costs more, so beyond 7 joints the runs shrink as ``7 / n``:
     the local effort (runs times iterations) stays about constant and the search time grows
-    about linearly with ``n`` (``scripts/bench_optimize.py`` measures n = 7 to 40).
+    about linearly with ``n`` (``scripts/bench/bench_optimize.py`` measures n = 7 to 40).
     """
     samples = int(max(256, SAMPLES_PER_EFFORT * effort))
     scale = min(1.0, REFERENCE_JOINTS / n)
@@ -637,7 +637,8 @@ def optimize_pose(
             ``32 * effort`` local runs (at least 4; times ``7 / n`` for more than 7 joints, see
             :func:`work_plan`). The plan depends on the effort and ``n`` only, not on a clock,
             so results are reproducible; on a quiet 2-core machine a 7-joint arm
-            takes well under ``effort`` seconds (scripts/bench_optimize.py measures it); the result
+            takes well under ``effort`` seconds (scripts/bench/bench_optimize.py measures it); the
+            result
             reports the seconds taken.
         max_subsets: Cap on ``C(n, failures)``.
         constraints: What the pose must satisfy (:class:`ftarm.cell.constraints.Constraints`);

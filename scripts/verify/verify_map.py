@@ -1,6 +1,6 @@
 """An independent, much longer search for the cubes of a map: does the map reach it?
 
-Run: python scripts/verify_map.py MAP.csv [--stride 27] [--effort 3] [--targets 5]
+Run: python scripts/verify/verify_map.py MAP.csv [--stride 27] [--effort 3] [--targets 5]
 
 For every ``--stride``-th reachable cube of the CSV (written by ``ftarm map panda --task
 position ... --no-collisions --limit-margin 0``, the issue's command), the pose search is run

@@ -1,6 +1,6 @@
 """Regenerate the README's screenshots of ``ftarm show`` (one per scene type) in docs/img/.
 
-Run: python scripts/screenshots.py [--out docs/img]
+Run: python scripts/docs/screenshots.py [--out docs/img]
 
 Each scene is exported as a self-contained page and rendered in headless Chromium (Debian:
 ``apt-get install chromium``); the PNGs are written atomically.
@@ -26,7 +26,7 @@ from typing import Any
 from ftarm import viewer
 from ftarm.arm.arm import load_arm
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _synthesized(folder: Path) -> Any:
@@ -34,7 +34,7 @@ def _synthesized(folder: Path) -> Any:
     from ftarm.synthesis.builder import synthesize
     from ftarm.synthesis.writer import write_arm
 
-    paths = write_arm(synthesize("pose", 7), folder / "arm7", command="scripts/screenshots.py")
+    paths = write_arm(synthesize("pose", 7), folder / "arm7", command="scripts/docs/screenshots.py")
     return load_arm(str(paths["urdf"]))
 
 

@@ -1,6 +1,6 @@
 """Benchmark of the pose search (the README's numbers), side by side in one run.
 
-Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-reference]
+Run: python scripts/bench/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-reference]
                                    [--only-scaling] [--only-structural]
 
 1. The planar 3R with sqrt(3) : sqrt(3) : 1 links reaches efficiency 1 (objective index).
@@ -15,7 +15,8 @@ Run: python scripts/bench_optimize.py [--factor 100] [--cell-factor 10] [--skip-
    differential_evolution vectorised over its population with ftarm's batched measures.
 5. The constrained searches: `ftarm optimize panda --task pose|position --clearance 0.02
    --limit-margin 0.1 --json`, each end to end in <= 10 s, checked independently by
-   scripts/verify_clearance.py (whole URDF, BVH meshes, SRDF, table: none of ftarm's collision
+   scripts/verify/verify_clearance.py (whole URDF, BVH meshes, SRDF, table: none of ftarm's
+   collision
    code), and within 0.5 % of the same constrained search with an effort `--cell-factor` times
    larger and of the best over three more seeds.
 6. The default search (effort 3) on synthetic chains of n = 7, 12, 20 and 40 revolute joints
@@ -45,7 +46,7 @@ from ftarm.cell.constraints import UNCONSTRAINED, Constraints
 from ftarm.defaults import DEFAULT_EFFORT
 from ftarm.search.optimize import optimize_pose
 
-_VERIFY = str(Path(__file__).resolve().parent / "verify_clearance.py")
+_VERIFY = str(Path(__file__).resolve().parents[1] / "verify" / "verify_clearance.py")
 
 
 def _cli(*args: str) -> tuple[dict, float]:

@@ -1,7 +1,7 @@
 """Scale-out benchmark: the same sweeps embedded, on 1 and on 2 local Dask workers.
 
-Run: python scripts/bench_scale.py [--samples 4000000] [--rounds 2] [--atlas ARMS] [--tasks 2000]
-     [--map-region 0.2:0.6,-0.2:0.2,0.2:0.5] [--map-cell 0.05] [--map-samples 262144]
+Run: python scripts/bench/bench_scale.py [--samples 4000000] [--rounds 2] [--atlas ARMS]
+     [--tasks 2000] [--map-region 0.2:0.6,-0.2:0.2,0.2:0.5] [--map-cell 0.05] [--map-samples 262144]
      [--targets 384] [--skip-audit] [--skip-atlas] [--skip-map] [--skip-reach] [--volume N]
 
 In one process, side by side and interleaved (best of ``--rounds`` for each):

@@ -1,6 +1,6 @@
 """The numerical certificate behind docs/theory.md, section 5.4: the 6-D task with 7 joints.
 
-Run: python scripts/realisability_certificate.py [--starts 200] [--maxmin-starts 20]
+Run: python scripts/verify/realisability_certificate.py [--starts 200] [--maxmin-starts 20]
 
 1. For n = 7, 8, 9: Levenberg-Marquardt on the 18 optimality equations of a revolute 6-D
    design (ftarm.synthesis.realisability.pose_equations) from seeded random joint frames. For n >= 8

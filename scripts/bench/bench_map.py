@@ -1,6 +1,6 @@
 """Benchmark of the workspace map (the README's numbers), side by side in one run.
 
-Run: python scripts/bench_map.py [--workers N] [--skip-whole] [--skip-plain] [--skip-climb]
+Run: python scripts/bench/bench_map.py [--workers N] [--skip-whole] [--skip-plain] [--skip-climb]
                                  [--climb-cost]
 
 1. The Panda's position-task map at 5 cm cells over its whole reach (the default region:

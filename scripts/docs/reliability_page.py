@@ -1,7 +1,7 @@
 """Regenerate docs/reliability.md from the reliability table, with the messages of real runs.
 
-    python scripts/reliability_page.py           # run every case, rewrite the page
-    python scripts/reliability_page.py --check   # exit 1 if the committed page is stale
+    python scripts/docs/reliability_page.py           # run every case, rewrite the page
+    python scripts/docs/reliability_page.py --check   # exit 1 if the committed page is stale
 
 The table is tests/reliability_cases.py; every case runs exactly as in the test suite
 (tests/test_reliability.py), and a case that fails its checks stops the script: the page only
@@ -15,7 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import reliability_cases  # noqa: E402
@@ -47,7 +47,7 @@ def main() -> int:
     if args.check:
         committed = PAGE.read_text(encoding="utf-8") if PAGE.exists() else ""
         if committed != page:
-            print(f"{PAGE} is stale; run: python scripts/reliability_page.py", file=sys.stderr)
+            print(f"{PAGE} is stale; run: python scripts/docs/reliability_page.py", file=sys.stderr)
             return 1
         print(f"{PAGE} is up to date")
         return 0

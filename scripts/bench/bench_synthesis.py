@@ -1,6 +1,6 @@
 """How long one synthesis takes, for every (task, n) the README lists: the bar is 30 s for n <= 8.
 
-Run: python scripts/bench_synthesis.py [--failures 1] [--cases planar:3,pose:8]
+Run: python scripts/bench/bench_synthesis.py [--failures 1] [--cases planar:3,pose:8]
 
 Each case is ``ftarm.synthesize(task, n)`` with its defaults (the family search of the
 ``ftarm synthesize`` command), timed once after a warm-up that compiles the kernels. Beside

@@ -1,6 +1,6 @@
 """How the pair order of a Givens sweep changes convergence (cyclic, as eq. 14, vs shuffled).
 
-Run: python scripts/givens_order.py [--sweeps 40]
+Run: python scripts/verify/givens_order.py [--sweeps 40]
 
 For each size it prints the spread of the squared column norms (max R_i - min R_i) after
 1, 2, 4, ... sweeps, for the paper's row-cyclic order and for ftarm's shuffled order.

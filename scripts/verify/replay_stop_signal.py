@@ -1,6 +1,6 @@
 """Replay the reliability test of a stop signal to a workspace audit many times.
 
-Run: python scripts/replay_stop_signal.py [--signal SIGTERM] [--runs 25]
+Run: python scripts/verify/replay_stop_signal.py [--signal SIGTERM] [--runs 25]
 (with the Python whose ftarm is to be tried: the runs use ``sys.executable``)
 
 Each run starts ``ftarm audit panda --samples 3000000 --out new`` with the test's own
@@ -23,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 from reliability_cases import spawn
 
 

@@ -1,6 +1,6 @@
 """What a collision check costs per pose, and how conservative the convex hulls are.
 
-Run: python scripts/bench_collision.py [--robot panda] [--poses 300]
+Run: python scripts/bench/bench_collision.py [--robot panda] [--poses 300]
 
 Side by side in one run, on the same Sobol poses of the arm with its SRDF and default cell:
 1. exact distances of every pair on the BVH meshes (``pin.computeDistances``);

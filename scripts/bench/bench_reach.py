@@ -1,8 +1,7 @@
 """Benchmark of reach after a lock and of plan (the README's figures), side by side in one run.
 
-Run: python scripts/bench_reach.py [--skip-verdicts] [--skip-region] [--skip-plain] [--skip-plan]
-                                   [--skip-path]
-                                   [--figures docs/img]
+Run: python scripts/bench/bench_reach.py [--skip-verdicts] [--skip-region] [--skip-plain]
+                                         [--skip-plan] [--skip-path] [--figures docs/img]
 
 1. Verdicts per second: ``reach_targets`` on the 5 cm cell centres of the region
    0.3:0.6,-0.15:0.15,0.2:0.5 (216 targets) for the Panda's position task, every joint locked

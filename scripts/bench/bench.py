@@ -1,6 +1,6 @@
 """Speed benchmark, side by side in one process on the same random Panda poses.
 
-Run: python scripts/bench.py [--poses 200000] [--naive 2000] [--audit 1000000] [--skip-audit]
+Run: python scripts/bench/bench.py [--poses 200000] [--naive 2000] [--audit 1000000] [--skip-audit]
                              [--against REV] [--skip-first-run]
 
 For the 6-D pose task and the 3-D position task it measures poses per second of:
@@ -102,7 +102,7 @@ def _load_module(name: str, path: Path) -> ModuleType:
 
 def reference_kernels(rev: str, folder: Path) -> tuple[ModuleType, ModuleType]:
     """The SVD and chain kernel modules of git revision ``rev`` (before or after the split)."""
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
 
     def show(path: str) -> str | None:
         out = subprocess.run(

@@ -1,6 +1,6 @@
 """Check a pose independently: exact collision meshes, the SRDF and the table, joint limits.
 
-Run: python scripts/verify_clearance.py RESULT.json [--clearance 0.02] [--limit-margin 0.1]
+Run: python scripts/verify/verify_clearance.py RESULT.json [--clearance 0.02] [--limit-margin 0.1]
      (RESULT.json from ``ftarm optimize ROBOT --json``; ``-`` reads stdin)
 
 This does not use ftarm's collision code. It takes the URDF, SRDF, fixed joints and table
