@@ -22,6 +22,7 @@ from ftarm.cli.options import (
     executor_options,
     load_cell_choice,
     load_robot,
+    next_step,
     open_placement,
     pose_options,
     resolve_q,
@@ -290,6 +291,7 @@ def _audit_pose(
             f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
             f"{failures} joint(s) leaves it unable to move in some direction"
         )
+        click.echo(next_step(arm.task.name))
     click.echo(_clearance_line(result.clearance, model))
     echo_structure(result.structure)
 

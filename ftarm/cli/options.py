@@ -327,6 +327,24 @@ def resolve_q(arm: Any, pose_name: str | None, q_text: str | None, allow: bool) 
     return arm.check_q(arm.pose(name), within_limits=not allow), f"pose {name!r}"
 
 
+def joint_unit(arm: Any, joint: int) -> str:
+    """``"m"`` for a prismatic arm joint, ``"rad"`` for the others."""
+    return "m" if bool(arm.kin.prismatic[joint]) else "rad"
+
+
+def joint_units(arm: Any) -> str:
+    """The unit of every arm joint's value: ``"rad"``, ``"m"``, or ``"rad or m"`` for a mix."""
+    units = {joint_unit(arm, j) for j in range(arm.n)}
+    return units.pop() if len(units) == 1 else "rad or m"
+
+
+def next_step(task: str) -> str:
+    """What to try at a dead end (no redundancy, a structural zero) in ``task``."""
+    if task == "position":
+        return "next: a smaller task (--task planar or rows such as --task x,y) or more joints"
+    return "next: the same command with --task position (the tip's position only)"
+
+
 def echo_structure(structure: Any, *, blank_line: bool = False) -> None:
     """Print the structural finding (:mod:`ftarm.arm.structure`) when a joint's failure leaves
     the task singular at every pose (after a blank line with ``blank_line``)."""
@@ -335,6 +353,7 @@ def echo_structure(structure: Any, *, blank_line: bool = False) -> None:
             click.echo("")
         names = ", ".join(structure.structurally_intolerant)
         click.echo(f"structurally intolerant: {names}: {structure.explanation}")
+        click.echo(next_step(structure.task))
 
 
 def resolve_pose(

@@ -21,8 +21,11 @@ from ftarm.cli.options import (
     echo_structure,
     emit_json,
     executor_options,
+    joint_unit,
+    joint_units,
     load_robot,
     make_constraints,
+    next_step,
     open_placement,
     pose_options,
     resolve_pose,
@@ -145,7 +148,8 @@ def optimize_cmd(
         )
         click.echo(c.message.removeprefix("no search: "))
         click.echo("q = [" + ", ".join(f"{v:.6f}" for v in result.q) + "] (any pose does as well)")
-        _echo_cell_and_tip(result, path)
+        click.echo(next_step(arm.task.name))
+        _echo_cell_and_tip(result, path, joint_units(arm))
         return
     click.echo(
         f"{arm.name}: best pose for {objective} with {failures} locked joint(s), task "
@@ -154,9 +158,9 @@ def optimize_cmd(
     )
     click.echo(
         format_table(
-            ["joint", "q [rad or m]", "lower", "upper"],
+            ["joint", "q", "lower", "upper", "unit"],
             [
-                [name, result.q[i], arm.kin.lower[i], arm.kin.upper[i]]
+                [name, result.q[i], arm.kin.lower[i], arm.kin.upper[i], joint_unit(arm, i)]
                 for i, name in enumerate(arm.joint_names)
             ],
             digits=4,
@@ -177,12 +181,13 @@ def optimize_cmd(
         f"active: {active}"
     )
     click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
-    _echo_cell_and_tip(result, path)
+    _echo_cell_and_tip(result, path, joint_units(arm))
 
 
-def _echo_cell_and_tip(result: Any, path: Path | None) -> None:
-    """The cell's lines, the tip error (with a target) and the file written, if any."""
-    for line in cell_lines(result.cell):
+def _echo_cell_and_tip(result: Any, path: Path | None, units: str) -> None:
+    """The cell's lines (joint values in ``units``), the tip error (with a target) and the file
+    written, if any."""
+    for line in cell_lines(result.cell, units):
         click.echo(line)
     if result.tip_error is not None:
         parts = [f"{result.tip_error[0]:.2e} m"]
@@ -193,7 +198,7 @@ def _echo_cell_and_tip(result: Any, path: Path | None) -> None:
         click.echo(f"wrote {path}")
 
 
-def cell_lines(cell: dict[str, Any]) -> list[str]:
+def cell_lines(cell: dict[str, Any], units: str = "rad or m") -> list[str]:
     """What a result says about its cell: the closest pair, the margins, the tip, the check."""
     info = cell["constraints"]
     check = cell["clearance_check"]
@@ -231,7 +236,7 @@ def cell_lines(cell: dict[str, Any]) -> list[str]:
         lines.append("collisions were not constraints of this search (--no-collisions)")
     margin = cell["limit_margin"]
     if margin is not None:
-        lines.append(f"smallest joint margin {margin:.4f} rad or m")
+        lines.append(f"smallest joint margin {margin:.4f} {units}")
     x, y, z = cell["tip_position"]
     lines.append(f"tip at [{x:.4f}, {y:.4f}, {z:.4f}] m (base frame)")
     return lines

@@ -56,3 +56,20 @@ def test_a_revolute_value_beyond_two_pi_suggests_degrees(
     assert code == 2 and "is it in degrees?" in err
     code, _, err = run(capsys, "audit", "panda", "--q", "0,2.5,0,-1,0,1,0")
     assert code == 2 and "outside its limits" in err and "degrees" not in err
+
+
+def test_dead_ends_suggest_the_next_command(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "optimize", "srs_7r")
+    assert code == 0 and "next: the same command with --task position" in out
+    code, out, _ = run(capsys, "audit", "ur5")
+    assert code == 0 and "no redundancy" in out and "next: the same command with --task" in out
+    code, out, _ = run(capsys, "audit", "planar_3r", "--task", "position")
+    assert code == 0 and "next: a smaller task" in out
+
+
+def test_joint_values_carry_their_own_units(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "optimize", "planar_3r", "--effort", "0.05")
+    assert code == 0
+    assert out.splitlines()[2].split()[-1] == "unit" and "rad or m" not in out
+    margin = next(line for line in out.splitlines() if line.startswith("smallest joint margin"))
+    assert margin.endswith(" rad")
