@@ -1,0 +1,164 @@
+r"""The velocity a task space can count on: the zonotope of joint velocity limits mapped by J.
+
+With joint speeds bounded by :math:`|\dot q_i| \le v_i`, the task velocities the arm can make
+form the zonotope :math:`Z = \{J\dot q\}`, the Minkowski sum of the segments
+:math:`[-v_i j_i, v_i j_i]` (``j_i`` the columns of J). Its **inradius** is the speed
+guaranteed in every direction. ``Z`` is centrally symmetric, so its largest ball is centred
+at the origin and the inradius is the smallest support value over its facet normals:
+
+.. math:: r = \min_{c} \sum_i |c^T g_i|, \qquad g_i = v_i j_i,
+
+where ``c`` runs over the unit normals of the hyperplanes spanned by ``m - 1`` linearly
+independent generators (every facet of a zonotope is such a hyperplane). A joint that locks
+removes its generator, a joint slowed to ``alpha`` of its speed scales it by ``alpha``.
+
+The maths works on plain arrays and knows nothing of robots: the units are those of J times
+those of the limits (m/s for linear rows with J in m/rad and limits in rad/s).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ftarm.exceptions import InvalidInputError
+
+__all__ = ["MAX_GENERATORS", "Zonotope", "velocity_zonotope", "zonotope_inradius"]
+
+#: Most joints (generators) :func:`velocity_zonotope` enumerates vertices for (``2**n`` sums).
+MAX_GENERATORS = 16
+
+#: Relative tolerance (to the largest generator) below which a direction counts as spanned.
+_RANK_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Zonotope:
+    r"""A velocity zonotope :math:`\{J\dot q : |\dot q_i| \le v_i\}` in half-space and vertex form.
+
+    Attributes:
+        generators: The segments' half-lengths :math:`g_i = v_i j_i`, shape ``(m, n)``.
+        normals: Unit outward facet normals, shape ``(F, m)``; empty when the zonotope is not
+            full-dimensional.
+        offsets: Support values: the zonotope is ``{x : normals @ x <= offsets}``, shape
+            ``(F,)`` [units of J times the limits].
+        vertices: The vertices, shape ``(V, m)``, or shape ``(0, m)`` when it is flat.
+        inradius: The radius of the largest ball centred at the origin inside it (0 when it
+            is flat): the speed guaranteed in every direction.
+    """
+
+    generators: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    offsets: NDArray[np.float64]
+    vertices: NDArray[np.float64]
+    inradius: float
+
+    def contains(self, x: ArrayLike, *, rtol: float = 1e-9) -> bool:
+        """Whether the point ``x`` ``(m,)`` lies in the zonotope, to ``rtol`` of its size."""
+        if self.normals.shape[0] == 0:
+            return False
+        scale = float(np.abs(self.generators).sum()) or 1.0
+        return bool(np.all(self.normals @ np.asarray(x, float) <= self.offsets + rtol * scale))
+
+
+def _generators(jacobian: ArrayLike, limits: ArrayLike) -> NDArray[np.float64]:
+    J = np.asarray(jacobian, dtype=float)
+    if J.ndim != 2 or J.shape[0] < 1 or J.shape[1] < 1:
+        raise InvalidInputError(f"the Jacobian must have shape (m, n), got {J.shape}")
+    v = np.asarray(limits, dtype=float)
+    if v.shape != (J.shape[1],):
+        raise InvalidInputError(
+            f"give one velocity limit per joint: {J.shape[1]} values, got shape {v.shape}"
+        )
+    if not (np.all(np.isfinite(J)) and np.all(np.isfinite(v))):
+        raise InvalidInputError("the Jacobian and the velocity limits must be finite")
+    if np.any(v < 0):
+        raise InvalidInputError(f"velocity limits must be at least 0, got {v.tolist()}")
+    return J * v
+
+
+def _facets(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Unit facet normals (one of each +-pair) and their support values of ``sum |c.g_i|``."""
+    m, n = G.shape
+    scale = float(np.abs(G).max(initial=0.0))
+    if scale == 0.0 or np.linalg.matrix_rank(G, tol=_RANK_RTOL * scale * max(m, n)) < m:
+        return np.empty((0, m)), np.empty(0)
+    if m == 1:
+        return np.ones((1, 1)), np.array([float(np.abs(G).sum())])
+    normals: list[NDArray[np.float64]] = []
+    for subset in itertools.combinations(range(n), m - 1):
+        _, s, vt = np.linalg.svd(G[:, subset].T)
+        if s[-1] <= _RANK_RTOL * scale:
+            continue  # the generators are dependent: no facet
+        c = vt[-1]
+        c = c * (1.0 if c[np.argmax(np.abs(c))] > 0 else -1.0)  # one of each +-pair
+        if not any(abs(float(c @ d)) > 1 - 1e-12 for d in normals):
+            normals.append(c)
+    N = np.array(normals)
+    return N, np.abs(N @ G).sum(axis=1)
+
+
+def zonotope_inradius(jacobian: ArrayLike, limits: ArrayLike) -> float:
+    r"""The speed guaranteed in every direction: the inradius of :math:`\{J\dot q\}`.
+
+    Args:
+        jacobian: The Jacobian, shape ``(m, n)``, finite.
+        limits: The joint velocity limits :math:`v_i \ge 0`, shape ``(n,)``.
+
+    Returns:
+        The inradius [units of J times the limits]; 0 when the zonotope is flat (J times
+        the limits has rank below ``m``).
+
+    Raises:
+        InvalidInputError: for badly shaped, non-finite or negative input.
+
+    Example:
+        >>> from ftarm.measures.capacity import zonotope_inradius
+        >>> zonotope_inradius([[1.0, 0.0], [0.0, 2.0]], [1.0, 1.0])  # a 2 x 4 box
+        1.0
+    """
+    G = _generators(jacobian, limits)
+    _, offsets = _facets(G)
+    return float(offsets.min()) if offsets.size else 0.0
+
+
+def velocity_zonotope(jacobian: ArrayLike, limits: ArrayLike) -> Zonotope:
+    r"""The velocity zonotope :math:`\{J\dot q : |\dot q_i| \le v_i\}`: facets, vertices, inradius.
+
+    The facets come from the ``(m - 1)``-subsets of generators (exact); the vertices are the
+    convex hull of the ``2**n`` signed sums of the generators.
+
+    Args:
+        jacobian: The Jacobian, shape ``(m, n)``, finite.
+        limits: The joint velocity limits, shape ``(n,)``.
+
+    Returns:
+        The :class:`Zonotope`.
+
+    Raises:
+        InvalidInputError: for badly shaped, non-finite or negative input.
+        InvalidInputError: also for more than :data:`MAX_GENERATORS` joints.
+    """
+    G = _generators(jacobian, limits)
+    m, n = G.shape
+    if n > MAX_GENERATORS:
+        raise InvalidInputError(
+            f"{n} joints give 2**{n} signed sums; the vertices are enumerated for at most "
+            f"{MAX_GENERATORS} joints (zonotope_inradius has no such limit)"
+        )
+    half, offsets = _facets(G)
+    if half.shape[0] == 0:
+        return Zonotope(G, half, offsets, np.empty((0, m)), 0.0)
+    normals = np.concatenate([half, -half])
+    both = np.concatenate([offsets, offsets])
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=n)))
+    points = signs @ G.T
+    # A vertex is a signed sum on at least m facets (at least m tight hyperplanes).
+    slack = both[None, :] - points @ normals.T
+    tight = (slack <= 1e-9 * max(float(np.abs(G).sum()), math.ulp(1.0))).sum(axis=1)
+    vertices = np.unique(np.round(points[tight >= m], 12), axis=0)
+    return Zonotope(G, normals, both, vertices, float(offsets.min()))
