@@ -78,6 +78,18 @@ def robots_cmd(as_json: bool) -> None:
     "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."
 )
 @click.option(
+    "--failure",
+    "failure_mode",
+    metavar="MODE",
+    help="How each joint fails, at one pose: locked, free (swings under gravity) or "
+    "slow:ALPHA (keeps ALPHA of its speed); with the speed left in m/s and rad/s.",
+)
+@click.option(
+    "--velocity-limits",
+    metavar="V1,...,Vn",
+    help="Joint velocity limits [rad/s or m/s] for --failure (default: the description's).",
+)
+@click.option(
     "--max-subsets",
     default=10_000,
     show_default=True,
@@ -147,6 +159,8 @@ def audit_cmd(
     allow_outside_limits: bool,
     failures: int,
     max_subsets: int,
+    failure_mode: str | None,
+    velocity_limits: str | None,
     samples: int | None,
     max_samples: int,
     seed: int,
@@ -176,6 +190,18 @@ def audit_cmd(
     from ftarm.cell.collision import arm_collision_model, has_geometry_source
 
     _check_modes(samples, trajectory, pose_name, q_text, table_format, placement)
+    if failure_mode is not None or velocity_limits is not None:
+        _audit_failure_mode(
+            ref,
+            pose_name,
+            q_text,
+            allow_outside_limits,
+            failure_mode,
+            velocity_limits,
+            as_json,
+            (samples, trajectory, failures, out),
+        )
+        return
     if collision_free and samples is None:
         raise click.UsageError("--collision-free goes with --samples")
     if not clearance >= 0:
@@ -220,6 +246,33 @@ def audit_cmd(
     if out is not None:
         raise click.UsageError("--out goes with --samples or --trajectory")
     _audit_pose(arm, pose_name, q_text, allow_outside_limits, failures, max_subsets, as_json, model)
+
+
+def _audit_failure_mode(
+    ref: RobotRef,
+    pose_name: str | None,
+    q_text: str | None,
+    allow: bool,
+    failure_mode: str | None,
+    velocity_limits: str | None,
+    as_json: bool,
+    others: tuple[Any, ...],
+) -> None:
+    """``audit --failure MODE`` at one pose (one failure at a time; no collision model)."""
+    from ftarm.cli.failure_modes import print_failure_mode
+
+    samples, trajectory, failures, out = others
+    if failure_mode is None:
+        raise click.UsageError("--velocity-limits goes with --failure")
+    if samples is not None or trajectory is not None or out is not None:
+        raise click.UsageError(
+            "--failure audits one pose: not with --samples, --trajectory or --out"
+        )
+    if failures != 1:
+        raise click.UsageError("--failure is for one failed joint at a time (--failures 1)")
+    print_failure_mode(
+        load_robot(ref), pose_name, q_text, allow, failure_mode, velocity_limits, as_json
+    )
 
 
 def _check_modes(
