@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Literal
 
 #: Objectives of the pose search: the quantity whose minimum over locked joints is maximised.
-ObjectiveName = Literal["worst-case", "index", "relative-manipulability"]
+ObjectiveName = Literal["worst-case", "index", "relative-manipulability", "velocity-capacity"]
 
 #: The objectives, in one table: each name, and whether a workspace map can rank by it (a
 #: map's kernels compute the worst case and the index of single failures only).
@@ -17,6 +17,7 @@ OBJECTIVE_ON_MAPS: dict[str, bool] = {
     "worst-case": True,
     "index": True,
     "relative-manipulability": False,
+    "velocity-capacity": False,
 }
 
 #: Every objective's name (the pose search's ``--objective`` choices).

@@ -443,7 +443,8 @@ def search_options(func: Any) -> Any:
             show_default=True,
             type=click.Choice(OBJECTIVES),
             help="Maximise the minimum over failures of: the locked dexterity (worst-case), the "
-            "same over sigma_1 (index), or sqrt(N_f) (relative-manipulability).",
+            "same over sigma_1 (index), sqrt(N_f) (relative-manipulability), or the tool speed "
+            "left in every direction, m/s, from the velocity limits (velocity-capacity).",
         ),
         click.option(
             "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."

@@ -169,7 +169,7 @@ def optimize_cmd(
     click.echo("\nq = [" + ", ".join(f"{v:.6f}" for v in result.q) + "]")
     crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
     click.echo(
-        f"\n{objective} {result.value:.6f} (confirmed from scratch: "
+        f"\n{objective} {result.value:.6f}{_unit(result.unit)} (confirmed from scratch: "
         f"{result.confirmed_value:.6f}); worst case {float(ft.worst_case):.6f}, index "
         f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
         f"critical: {crit}"
@@ -182,6 +182,11 @@ def optimize_cmd(
     )
     click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
     _echo_cell_and_tip(result, path, joint_units(arm))
+
+
+def _unit(unit: str) -> str:
+    """`` m/s`` after a value with a unit, nothing after a unitless one."""
+    return "" if unit == "unitless" else f" {unit}"
 
 
 def _echo_cell_and_tip(result: Any, path: Path | None, units: str) -> None:

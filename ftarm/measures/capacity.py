@@ -27,7 +27,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm.exceptions import InvalidInputError
 
-__all__ = ["MAX_GENERATORS", "Zonotope", "velocity_zonotope", "zonotope_inradius"]
+__all__ = [
+    "MAX_GENERATORS",
+    "Zonotope",
+    "locked_inradii",
+    "velocity_zonotope",
+    "zonotope_inradius",
+]
 
 #: Most joints (generators) :func:`velocity_zonotope` enumerates vertices for (``2**n`` sums).
 MAX_GENERATORS = 16
@@ -162,3 +168,62 @@ def velocity_zonotope(jacobian: ArrayLike, limits: ArrayLike) -> Zonotope:
     tight = (slack <= 1e-9 * max(float(np.abs(G).sum()), math.ulp(1.0))).sum(axis=1)
     vertices = np.unique(np.round(points[tight >= m], 12), axis=0)
     return Zonotope(G, normals, both, vertices, float(offsets.min()))
+
+
+def _pair_normals(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], list[tuple[int, ...]]]:
+    """Unnormalised normals of the hyperplanes spanned by ``r - 1`` generators, batched
+    ``(..., P, r)`` for ``r <= 3`` rows, and the generator subsets ``P`` they come from."""
+    r, n = G.shape[-2:]
+    subsets: list[tuple[int, ...]]
+    if r == 2:
+        subsets = [(a,) for a in range(n)]
+        normals = np.stack([-G[..., 1, :], G[..., 0, :]], axis=-1)  # (..., n, 2)
+        return normals, subsets
+    pairs = list(itertools.combinations(range(n), 2))
+    subsets = list(pairs)
+    a = np.array([p[0] for p in pairs])
+    b = np.array([p[1] for p in pairs])
+    Gt = np.swapaxes(G, -1, -2)  # (..., n, 3)
+    return np.cross(Gt[..., a, :], Gt[..., b, :]), subsets
+
+
+def locked_inradii(jacobians: ArrayLike, limits: ArrayLike) -> NDArray[np.float64]:
+    r"""The inradius of :math:`\{J\dot q\}` with each joint locked in turn, for a batch.
+
+    Vectorised for task blocks of at most 3 rows (a linear or an angular block): the facet
+    normals are cross products of generator pairs (perpendiculars for 2 rows), and locking
+    joint ``f`` drops its generator from the support sums and the facets it spans.
+
+    Args:
+        jacobians: Shape ``(..., r, n)`` with ``1 <= r <= 3``, finite.
+        limits: Joint velocity limits, shape ``(n,)``, at least 0.
+
+    Returns:
+        Shape ``(..., n)``: entry ``f`` is the inradius with joint ``f`` locked [units of J
+        times the limits]; 0 where that zonotope is flat.
+    """
+    J = np.asarray(jacobians, dtype=float)
+    v = np.asarray(limits, dtype=float)
+    if J.ndim < 2 or not 1 <= J.shape[-2] <= 3 or v.shape != (J.shape[-1],):
+        raise InvalidInputError(
+            f"give Jacobians of shape (..., r, n) with 1 <= r <= 3 and n limits, got "
+            f"{J.shape} and {v.shape}"
+        )
+    G = J * v
+    n = G.shape[-1]
+    if G.shape[-2] == 1:
+        a = np.abs(G[..., 0, :])
+        return a.sum(axis=-1)[..., None] - a
+    normals, subsets = _pair_normals(G)
+    size = np.linalg.norm(normals, axis=-1)  # (..., P)
+    scale = np.abs(G).max(axis=(-2, -1))[..., None] ** (G.shape[-2] - 1)
+    A = np.abs(np.einsum("...pr,...rn->...pn", normals, G))  # (..., P, n)
+    support = A.sum(axis=-1, keepdims=True) - A  # without generator f: (..., P, n)
+    spans = np.zeros((len(subsets), n), dtype=bool)
+    for p, subset in enumerate(subsets):
+        spans[p, list(subset)] = True
+    good = (size > _RANK_RTOL * np.maximum(scale, np.finfo(float).tiny))[..., None] & ~spans
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = np.where(good, support / np.where(size > 0, size, 1.0)[..., None], np.inf)
+    out = h.min(axis=-2)
+    return np.where(np.isfinite(out), out, 0.0)

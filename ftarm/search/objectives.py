@@ -17,13 +17,14 @@ in :data:`OBJECTIVE_TYPES`; the search has no ``if`` on objective names.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.defaults import OBJECTIVES, ObjectiveName
 from ftarm.exceptions import InvalidInputError
+from ftarm.measures.capacity import locked_inradii, zonotope_inradius
 from ftarm.measures.gradients import (
     locked_sigma_gradients,
     relative_manipulability_gradients,
@@ -37,6 +38,7 @@ __all__ = [
     "Objective",
     "ObjectiveName",
     "RelativeManipulability",
+    "VelocityCapacity",
     "WorstCase",
     "get_objective",
 ]
@@ -53,9 +55,28 @@ class Objective(ABC):
     #: Whether the objective is only defined for one failure at a time.
     single_failure_only: ClassVar[bool] = False
 
+    #: The unit of its values.
+    unit: str = "unitless"
+
+    #: Whether it measures the whole task, so that it is 0 wherever the task's locked
+    #: dexterity is (a structural zero, no redundancy): the search then need not run.
+    whole_task: bool = True
+
+    @classmethod
+    def for_arm(cls, arm: Any) -> Objective:
+        """The objective for an arm (objectives that need the arm's data override this)."""
+        del arm
+        return cls()
+
     @abstractmethod
     def values(self, ft: FaultTolerance) -> Array:
         """Per-subset values, shape ``(..., S)``, from measures of any batch shape (unitless)."""
+
+    def values_of(self, J: Array, ft: FaultTolerance) -> Array:
+        """Per-subset values from the task Jacobians ``(..., m, n)`` and their measures (the
+        default: from the measures alone)."""
+        del J
+        return self.values(ft)
 
     @abstractmethod
     def values_and_gradients(self, J: Array, dJ: Array, ft: FaultTolerance) -> tuple[Array, Array]:
@@ -153,15 +174,110 @@ class RelativeManipulability(Objective):
         return np.where(ratio > ZERO_RTOL, ratio, 0.0)
 
 
+class VelocityCapacity(Objective):
+    r"""The tool speed guaranteed in every direction after each joint locks [m/s].
+
+    The inradius of the velocity zonotope :math:`\{{}^fJ\dot q : |\dot q_i| \le v_i\}` of the
+    task's linear rows in physical units, with the arm's velocity limits
+    (:mod:`ftarm.measures.capacity`); for a task without linear rows, of its angular rows
+    [rad/s]. Single failures only. Build it with :meth:`for_arm`.
+
+    Args:
+        limits: The joint velocity limits [rad/s or m/s], shape ``(n,)``.
+        rows: The task Jacobian's rows of the block (linear, else angular).
+        factors: Per joint, what turns the block's unitless columns into physical ones
+            (``L`` for a revolute joint's linear rows, ...).
+        unit: ``"m/s"`` or ``"rad/s"``.
+        whole_task: Whether the block is the whole task (a pose task's linear block is not:
+            a structural zero of the pose leaves it its speed).
+    """
+
+    name = "velocity-capacity"
+    single_failure_only = True
+
+    def __init__(
+        self,
+        limits: Array | None = None,
+        rows: tuple[int, ...] = (),
+        factors: Array | None = None,
+        unit: str = "m/s",
+        whole_task: bool = True,
+    ) -> None:
+        if limits is None or factors is None or not rows:
+            raise InvalidInputError(
+                "the velocity-capacity objective needs the arm's velocity limits: build it "
+                "with VelocityCapacity.for_arm(arm), or pass the arm to get_objective"
+            )
+        self.limits = np.asarray(limits, dtype=float)
+        self.rows = rows
+        self.factors = np.asarray(factors, dtype=float)
+        self.unit = unit
+        self.whole_task = whole_task
+
+    @classmethod
+    def for_arm(cls, arm: Any, velocity_limits: Array | None = None) -> VelocityCapacity:
+        """The objective for ``arm``, with its description's velocity limits or given ones."""
+        from ftarm.failure.modes import velocity_limits as arm_limits
+
+        limits = arm_limits(arm, velocity_limits)
+        task = arm.task
+        linear = tuple(k for k, r in enumerate(task.rows) if r < 3)
+        col = np.where(arm.kin.prismatic, task.length, 1.0)
+        if linear:
+            return cls(limits, linear, task.length / col, "m/s", len(linear) == task.m)
+        return cls(limits, tuple(range(task.m)), 1.0 / col, "rad/s")
+
+    def physical(self, J: Array) -> Array:
+        """The block's rows of task Jacobians ``(..., m, n)`` in physical units."""
+        return np.take(J, self.rows, axis=-2) * self.factors
+
+    def values(self, ft: FaultTolerance) -> Array:
+        raise InvalidInputError("the velocity-capacity objective needs the Jacobians (values_of)")
+
+    def values_of(self, J: Array, ft: FaultTolerance) -> Array:
+        del ft
+        return locked_inradii(self.physical(J), self.limits)
+
+    def values_and_gradients(self, J: Array, dJ: Array, ft: FaultTolerance) -> tuple[Array, Array]:
+        """The values and their central differences along each joint's ``dJ`` (the inradius
+        is a minimum of smooth functions of J: the gradient of the active one)."""
+        h = 1e-6
+        vals = locked_inradii(self.physical(J), self.limits)
+        grad = np.empty((vals.size, J.shape[1]))
+        for j in range(J.shape[1]):
+            up = locked_inradii(self.physical(J + h * dJ[j]), self.limits)
+            down = locked_inradii(self.physical(J - h * dJ[j]), self.limits)
+            grad[:, j] = (up - down) / (2 * h)
+        return vals, grad
+
+    def confirm(self, J: Array, ft: FaultTolerance) -> Array:
+        """Each locked joint's inradius by the general facet enumeration (not the batch)."""
+        block = self.physical(J)
+        return np.array(
+            [
+                zonotope_inradius(block, np.where(np.arange(J.shape[1]) == f, 0.0, self.limits))
+                for f in range(J.shape[1])
+            ]
+        )
+
+    def __repr__(self) -> str:
+        return f"VelocityCapacity(unit={self.unit!r})"
+
+
 #: The objectives by name (the command line's ``--objective`` choices).
 OBJECTIVE_TYPES: dict[str, type[Objective]] = {
-    cls.name: cls for cls in (WorstCase, Index, RelativeManipulability)
+    cls.name: cls for cls in (WorstCase, Index, RelativeManipulability, VelocityCapacity)
 }
 assert tuple(OBJECTIVE_TYPES) == OBJECTIVES, "ftarm.defaults.OBJECTIVES lists the same names"
 
 
-def get_objective(objective: str | Objective, failures: int = 1) -> Objective:
+def get_objective(objective: str | Objective, failures: int = 1, arm: Any = None) -> Objective:
     """An objective from its name (case and ``_``/``-`` do not matter) or as given.
+
+    Args:
+        objective: A name of :data:`OBJECTIVE_TYPES` or an :class:`Objective`.
+        failures: Joints locked at once.
+        arm: The arm, for objectives that need its data (the velocity limits).
 
     Raises:
         InvalidInputError: for an unknown name, or a single-failure objective with
@@ -175,7 +291,8 @@ def get_objective(objective: str | Objective, failures: int = 1) -> Objective:
             raise InvalidInputError(
                 f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVE_TYPES)}"
             )
-        chosen = OBJECTIVE_TYPES[key]()
+        kind = OBJECTIVE_TYPES[key]
+        chosen = kind() if arm is None else kind.for_arm(arm)
     if chosen.single_failure_only and failures != 1:
         raise InvalidInputError(f"the {chosen.name} objective is for single failures")
     return chosen

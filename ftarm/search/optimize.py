@@ -145,7 +145,7 @@ class PoseResult:
         info: Identity keys (robot, tip, task, length, joint_names).
         objective: The objective's name.
         q: The best configuration [rad or m].
-        value: The objective at ``q`` (unitless).
+        value: The objective at ``q`` [``unit``].
         measures: The fault-tolerance measures at ``q``.
         seconds: Wall-clock time of the search [s].
         effort: The effort of the search (unitless; see :func:`optimize_pose`).
@@ -162,6 +162,8 @@ class PoseResult:
             ``limit_margin`` (smallest joint margin) [rad or m], ``tip_position`` [m], the
             ``clearance_check`` verdict and the ``constraints`` used.
         structure: The structural test run before the search (:mod:`ftarm.arm.structure`).
+        unit: The unit of ``value``: ``"unitless"``, or ``"m/s"`` / ``"rad/s"`` for the
+            velocity-capacity objective.
     """
 
     info: dict[str, Any]
@@ -179,16 +181,18 @@ class PoseResult:
     start_values: tuple[float, ...]
     cell: dict[str, Any]
     structure: Structure | None = None
+    unit: str = "unitless"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: identity keys, ``q``, ``objective``, ``value``, ``seconds``, the
-        convergence report, the confirmation and the measures' keys."""
+        """JSON form: identity keys, ``q``, ``objective``, ``value`` (in ``unit``), ``unit``,
+        ``seconds``, the convergence report, the confirmation and the measures' keys."""
         c = self.convergence
         out: dict[str, Any] = {
             **self.info,
             "q": self.q.tolist(),
             "objective": self.objective,
             "value": self.value,
+            "unit": self.unit,
             "seconds": self.seconds,
             "effort": self.effort,
             "seed": self.seed,
@@ -541,13 +545,11 @@ def _global_stage(
     for i in range(0, samples, chunk):
         # Within the bounds narrowed by the limit margin (problem.lower, problem.upper).
         Q = points.draw(min(chunk, samples - i), problem.lower, problem.upper)
+        J = arm.jacobians(Q, method="compiled")
         ft = fault_tolerance(
-            arm.jacobians(Q, method="compiled"),
-            problem.failures,
-            max_subsets=problem.max_subsets,
-            method="compiled",
+            J, problem.failures, max_subsets=problem.max_subsets, method="compiled"
         )
-        v = np.min(problem.objective.values(ft), axis=-1)
+        v = np.min(problem.objective.values_of(J, ft), axis=-1)
         best_Q = np.concatenate((best_Q, Q))
         best_v = np.concatenate((best_v, v))
         if len(best_v) > pool:
@@ -592,7 +594,7 @@ def check_search(
         InvalidInputError: for an unknown objective, a bad number of failures, too many
             subsets, an effort that is not a positive number, or a malformed target.
     """
-    chosen = get_objective(objective, failures)
+    chosen = get_objective(objective, failures, arm)
     if not (isinstance(effort, (int, float)) and math.isfinite(effort) and effort > 0):
         raise InvalidInputError(
             f"`effort` must be a positive number, got {effort!r}", parameter="effort"
@@ -627,8 +629,9 @@ def optimize_pose(
         arm: The arm and its task space.
         objective: An :class:`ftarm.search.objectives.Objective`, or its name: ``"worst-case"``
             (min over failures of the locked dexterity), ``"index"`` (the same divided by
-            sigma_1, scale-free) or ``"relative-manipulability"`` (min over joints of
-            sqrt(N_f)).
+            sigma_1, scale-free), ``"relative-manipulability"`` (min over joints of
+            sqrt(N_f)) or ``"velocity-capacity"`` (min over joints of the tool speed left in
+            every direction, m/s, from the arm's velocity limits).
         failures: Joints locked at once.
         target: Tip target: ``x, y, z`` [m] or ``x, y, z, roll, pitch, yaw`` [m, rad] in the
             world frame; the pose must put the tip there.
@@ -670,7 +673,7 @@ def optimize_pose(
     active = resolve(arm, constraints)
     problem = SearchProblem(arm, chosen, failures, target_arr, max_subsets, active)
     structure = structural_check(arm)
-    hopeless = _hopeless(arm, structure, failures)
+    hopeless = _hopeless(arm, structure, failures) if chosen.whole_task else None
     samples, starts = work_plan(effort, arm.n)
     points = SobolPoints(arm.n, seed)
     span = arm.kin.upper - arm.kin.lower
@@ -718,6 +721,7 @@ def optimize_pose(
     confirmed = float(np.min(chosen.confirm(J, ft)))
     return PoseResult(
         info=arm.info(),
+        unit=chosen.unit,
         objective=chosen.name,
         q=q,
         value=value,
@@ -843,9 +847,10 @@ def _no_search(
     residual = 0.0
     if problem.target is not None:
         residual = float(np.max(np.abs(problem.tip_residual(q))))
-    zero = np.flatnonzero(np.asarray(problem.objective.values(ft)) <= 1e-6)
+    zero = np.flatnonzero(np.asarray(problem.objective.values_of(J, ft)) <= 1e-6)
     return PoseResult(
         info=arm.info(),
+        unit=problem.objective.unit,
         objective=problem.objective.name,
         q=q,
         value=0.0,

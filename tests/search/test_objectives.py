@@ -16,25 +16,27 @@ from ftarm.search.objectives import OBJECTIVE_TYPES, Objective, WorstCase, get_o
 @pytest.mark.parametrize("name", OBJECTIVES)
 def test_values_gradients_and_confirmation_agree(name: str) -> None:
     arm = load_arm("panda")
-    objective = get_objective(name)
+    objective = get_objective(name, arm=arm)
     assert objective.name == name and isinstance(objective, OBJECTIVE_TYPES[name])
     rng = np.random.default_rng(3)
     q = rng.uniform(arm.lower, arm.upper)
     J, dJ = arm.jacobian_derivatives(q)
     ft = fault_tolerance(J)
     vals, grad = objective.values_and_gradients(J, dJ, ft)
-    np.testing.assert_allclose(vals, objective.values(ft), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(vals, objective.values_of(J, ft), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(objective.confirm(J, ft), vals, rtol=1e-9, atol=1e-12)
     # batched values: the same as one pose at a time
-    batch = fault_tolerance(arm.jacobians(np.stack([q, q])))
-    np.testing.assert_allclose(objective.values(batch)[1], vals, rtol=1e-12, atol=1e-15)
+    JJ = arm.jacobians(np.stack([q, q]))
+    batch = fault_tolerance(JJ)
+    np.testing.assert_allclose(objective.values_of(JJ, batch)[1], vals, rtol=1e-12, atol=1e-15)
     # central differences of the values along each joint
     h = 1e-6
     for j in range(arm.n):
         e = np.zeros(arm.n)
         e[j] = h
-        plus = objective.values(fault_tolerance(arm.jacobian(q + e)))
-        minus = objective.values(fault_tolerance(arm.jacobian(q - e)))
+        Jp, Jm = arm.jacobian(q + e), arm.jacobian(q - e)
+        plus = objective.values_of(Jp, fault_tolerance(Jp))
+        minus = objective.values_of(Jm, fault_tolerance(Jm))
         np.testing.assert_allclose(grad[:, j], (plus - minus) / (2 * h), atol=1e-6)
 
 
@@ -46,6 +48,31 @@ def test_get_objective_names_and_errors() -> None:
         get_objective("dexterity")
     with pytest.raises(InvalidInputError, match="for single failures"):
         get_objective("relative-manipulability", failures=2)
+    with pytest.raises(InvalidInputError, match="needs the arm's velocity limits"):
+        get_objective("velocity-capacity")
+
+
+def test_velocity_capacity_is_the_speed_left_in_m_per_s() -> None:
+    from ftarm.failure.modes import audit_failure_mode
+
+    for task in ("pose", "position", "orientation"):
+        arm = load_arm("panda", task=task)
+        objective = get_objective("velocity-capacity", arm=arm)
+        q = arm.sample(1, seed=4)[0]
+        J = arm.jacobian(q)
+        audit = audit_failure_mode(arm, q, "locked")
+        expected = [
+            j.capacity.angular if task == "orientation" else j.capacity.linear for j in audit.joints
+        ]
+        assert objective.unit == ("rad/s" if task == "orientation" else "m/s")
+        np.testing.assert_allclose(objective.values_of(J, fault_tolerance(J)), expected, rtol=1e-10)
+    result = optimize_pose(
+        load_arm("panda", task="position"),
+        objective="velocity-capacity",
+        effort=0.05,
+    )
+    assert result.unit == "m/s" and result.to_dict()["unit"] == "m/s"
+    assert result.confirmed_value == pytest.approx(result.value, rel=1e-9)
 
 
 class Doubled(Objective):
@@ -89,3 +116,13 @@ def test_objective_names_come_from_one_table() -> None:
         option = next(p for p in cli.commands[command].params if p.name == "objective")
         assert isinstance(option.type, click.Choice)
         assert tuple(option.type.choices) == expected
+
+
+def test_velocity_capacity_searches_past_a_structural_zero_of_the_pose() -> None:
+    # The S-R-S elbow leaves the 6-D pose singular everywhere, but the tip's linear speed
+    # left is not zero: the search runs.
+    arm = load_arm("srs_7r", task="pose")
+    result = optimize_pose(arm, objective="velocity-capacity", effort=0.05)
+    assert result.convergence.local_runs > 0
+    assert result.value > 0 and result.unit == "m/s"
+    assert result.confirmed_value == pytest.approx(result.value, rel=1e-9)

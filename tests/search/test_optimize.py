@@ -23,6 +23,10 @@ from ftarm.exceptions import InvalidInputError
 from ftarm.measures.locked import ideal_worst_case
 from ftarm.search.optimize import NO_SEARCH, Convergence, PoseResult, optimize_pose, work_plan
 
+#: The objectives of the locked dexterity (velocity-capacity, in m/s from the arm's velocity
+#: limits, is tested in test_objectives.py).
+DEXTERITY = tuple(name for name in OBJECTIVES if name != "velocity-capacity")
+
 # --------------------------------------------------------------------------------------------
 # Independent references
 # --------------------------------------------------------------------------------------------
@@ -169,7 +173,7 @@ def test_search_is_deterministic(panda: Arm, panda_result: PoseResult) -> None:
     assert other.value == pytest.approx(objective_value(panda.jacobian(other.q), "worst-case"))
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("objective", DEXTERITY)
 def test_each_objective_on_spatial_4r(objective: str) -> None:
     arm = load_arm("spatial_4r")
     assert (arm.m, arm.n) == (3, 4)
@@ -294,7 +298,7 @@ def test_relative_manipulability_is_for_single_failures() -> None:
 # --------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("objective", DEXTERITY)
 def test_structurally_intolerant_arm_gets_no_search(objective: str) -> None:
     """The S-R-S elbow leaves the pose task singular everywhere: value exactly 0, at once."""
     arm = load_arm("srs_7r", task="pose")
