@@ -3,6 +3,8 @@ one line with status 2."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 import ftarm
@@ -72,3 +74,51 @@ def test_bad_input(capsys: pytest.CaptureFixture[str], argv: list[str], needle: 
     assert needle in err
     assert_one_line_error(err)
     assert out == ""
+
+
+def _pendulum(tmp_path: Path, mass: str, velocity: str) -> str:
+    inertial = (
+        f'<inertial><mass value="{mass}"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" '
+        'ixz="0" iyz="0"/></inertial>'
+        if mass != "0"
+        else ""  # no <inertial>: nothing for a free joint to move
+    )
+    limit = f'<limit lower="-3" upper="3" effort="1" velocity="{velocity}"/>'
+    text = f"""<robot name="pendulum">
+  <link name="base"/><link name="l1">{inertial}</link><link name="l2">{inertial}</link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 1 0"/>{limit}</joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="1 0 0"/><axis xyz="0 1 0"/>{limit}</joint>
+  <joint name="t" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="1 0 0"/></joint>
+</robot>"""
+    path = tmp_path / "pendulum.urdf"
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("mass", "velocity", "mode", "needle"),
+    [
+        ("0", "2", "free", "moves no inertia"),
+        ("1", "0", "locked", "no velocity limit for j1, j2; give --velocity-limits"),
+    ],
+)
+def test_description_without_what_the_mode_needs(
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    mass: str,
+    velocity: str,
+    mode: str,
+    needle: str,
+) -> None:
+    urdf = _pendulum(tmp_path, mass, velocity)
+    argv = ["audit", "--urdf", urdf, "--task", "x,z", "--q", "0.1,0.2", "--failure", mode]
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and needle in err and out == ""
+    assert_one_line_error(err)
+    # With what was missing given, it runs.
+    if velocity == "0":
+        status, out, err = run(capsys, *argv, "--velocity-limits", "1,1")
+        assert status == 0, err
