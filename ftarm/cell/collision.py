@@ -57,6 +57,13 @@ from ftarm.exceptions import CollisionModelError
 #: Tolerance [m] of GJK and EPA on the hulls.
 GJK_TOLERANCE = 1e-9
 
+#: Radius [m] of the capsule that stands for a tool (``--tool``): from the frame it is on to
+#: the tool point, tested against the cell and the links beyond the wrist.
+TOOL_RADIUS = 0.005
+
+#: The name of the tool's collision object.
+TOOL_OBJECT = "tool"
+
 
 @dataclass(frozen=True)
 class PairDistance:
@@ -165,6 +172,35 @@ def _reduced_geometry(kin: ArmModel) -> tuple[Any, Any]:
     return model, geom
 
 
+def _add_tool(model: Any, geom: Any, kin: ArmModel) -> int | None:
+    """Add the tool as a capsule of :data:`TOOL_RADIUS` from the frame it is on to the tool
+    point (a sphere for a tool of no length); its object's index, or ``None`` without a tool."""
+    import coal
+
+    if kin.tool is None or kin.tool_on is None:
+        return None
+    tool = model.frames[model.getFrameId(kin.tip)]
+    base = model.frames[model.getFrameId(kin.tool_on)].placement.translation
+    point = tool.placement.translation
+    axis = point - base
+    length = float(np.linalg.norm(axis))
+    if length < 1e-9:
+        shape, placement = coal.Sphere(TOOL_RADIUS), pin.SE3(np.eye(3), point)
+    else:
+        z = axis / length
+        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        x = np.cross(helper, z)
+        x /= np.linalg.norm(x)
+        rotation = np.column_stack([x, np.cross(z, x), z])
+        shape = coal.Capsule(TOOL_RADIUS, length)
+        placement = pin.SE3(rotation, (base + point) / 2)
+    frame = model.getFrameId(kin.tip)
+    geom.addGeometryObject(
+        pin.GeometryObject(TOOL_OBJECT, tool.parentJoint, frame, placement, shape)
+    )
+    return len(geom.geometryObjects) - 1
+
+
 def _add_obstacles(geom: Any, cell: Cell) -> None:
     """Add the cell's obstacles to the geometry, fixed to the base (named ``cell:NAME``)."""
     for obstacle in cell.obstacles:
@@ -212,6 +248,7 @@ class CollisionModel:
         self.srdf = srdf
         adjacent = _adjacent(kin)
         model, geom = _reduced_geometry(kin)
+        self.tool = _add_tool(model, geom, kin)
         self.model = model
         self.data = model.createData()
         joints = [model.joints[i] for i in range(1, model.njoints)]
@@ -237,6 +274,8 @@ class CollisionModel:
     def _object_name(model: Any, gobj: Any, index: int) -> str:
         if gobj.name.startswith("cell:"):
             return gobj.name.removeprefix("cell:")
+        if gobj.name == TOOL_OBJECT:
+            return TOOL_OBJECT
         return str(model.frames[gobj.parentFrame].name)
 
     def _select_pairs(
@@ -260,9 +299,17 @@ class CollisionModel:
         objs = list(self.mesh.geometryObjects)
         robot = range(self.robot_objects)
         moving = [i for i in robot if objs[i].parentJoint != 0]
+        wrist: set[int] = set()
+        if self.tool is not None:  # the tool is mounted on the wrist: not tested against it
+            joint = objs[self.tool].parentJoint
+            wrist = {joint, int(self.model.parents[joint])}
         for i in robot:
             for j in range(i + 1, self.robot_objects):
-                if objs[i].parentJoint != objs[j].parentJoint and (i in moving or j in moving):
+                if objs[i].parentJoint == objs[j].parentJoint or not (i in moving or j in moving):
+                    continue
+                tool_pair = self.tool in (i, j)
+                other = objs[j if i == self.tool else i].parentJoint
+                if not (tool_pair and other in wrist):
                     self.mesh.addCollisionPair(pin.CollisionPair(i, j))
         return moving
 
@@ -507,6 +554,10 @@ class CollisionModel:
             "srdf": None if self.srdf is None else str(self.srdf),
             "disabled_pairs": self.disabled,
             "cell": self.cell.to_dict(),
+            "tool": None
+            if self.tool is None
+            else f"a {TOOL_RADIUS * 1e3:g} mm capsule from {self.kin.tool_on} to the tool point, "
+            "tested against the cell and the links beyond the wrist",
         }
 
 
@@ -534,6 +585,7 @@ def _arm_key(kin: ArmModel) -> tuple[Any, ...]:
         kin.joint_names,
         tuple(sorted(kin.fixed.items())),
         None if kin.collision is None else id(kin.collision),
+        kin.tool,
     )
 
 

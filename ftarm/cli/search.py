@@ -236,6 +236,8 @@ def cell_lines(cell: dict[str, Any], units: str = "rad or m") -> list[str]:
             f"tested {info['self_pairs']} self pairs ({source}) and {info['cell_pairs']} pairs "
             f"with the cell ({info['cell']['source']}: {obstacles})"
         )
+        if info.get("tool"):
+            lines.append(f"tool: {info['tool']}")
         lines.extend(cell_notes(info))
     if info["collisions"] is False:
         lines.append("collisions were not constraints of this search (--no-collisions)")

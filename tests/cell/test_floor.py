@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ftarm.arm.arm import load_arm
@@ -92,3 +93,49 @@ def test_a_toml_without_a_cell_stands_on_the_floor(tmp_path: Path) -> None:
     arm = load_arm(str(_toml(tmp_path, "floor_panda", srdf=False)))
     model = arm_collision_model(arm)
     assert model.cell is DEFAULT_FLOOR and model.srdf is None
+
+
+def test_a_tool_point_below_the_floor_is_in_contact() -> None:
+    """The tool has no geometry in the description: ftarm adds a capsule from the frame it is
+    on to the tool point, so a pose that puts the point through the table is a contact even
+    when every link is above it."""
+    from ftarm.cell.collision import TOOL_OBJECT, TOOL_RADIUS
+
+    bare = load_arm("panda", task="position")
+    tooled = load_arm("panda", task="position", tool=(0, 0, 0.3))
+    with_tool, without = arm_collision_model(tooled), arm_collision_model(bare)
+    assert with_tool.describe()["tool"].startswith(f"a {TOOL_RADIUS * 1e3:g} mm capsule")
+    assert without.describe()["tool"] is None
+    assert (TOOL_OBJECT, "table") in with_tool.pairs
+    # Not tested against the wrist it is mounted on (the links of its joint and the one before).
+    assert not any(
+        TOOL_OBJECT in p and ("panda_link6" in p or "panda_hand" in p) for p in with_tool.pairs
+    )
+    found = 0
+    for q in tooled.sample(4000, seed=2):
+        point_z = tooled.tip_pose(q)[1][2]
+        if point_z > -0.02 or not without.is_clear(q, 0.0):
+            continue
+        check = with_tool.check(q)
+        assert check.in_collision
+        assert check.closest is not None and set(check.closest.pair) == {TOOL_OBJECT, "table"}
+        found += 1
+        if found == 3:
+            break
+    assert found == 3
+    # Above the table the capsule's distance is the tool point's height less its radius.
+    for q in tooled.sample(400, seed=3):
+        R, p = tooled.tip_pose(q)
+        flange_z = (p - R @ np.array([0, 0, 0.3]))[2]
+        d = with_tool.distances(q)[0]  # every tested pair, on the hulls (a capsule is its own)
+        k = with_tool.pairs.index((TOOL_OBJECT, "table"))
+        if min(p[2], flange_z) > 0.05:
+            assert float(d[k]) == pytest.approx(min(p[2], flange_z) - TOOL_RADIUS, abs=1e-6)
+
+
+@pytest.mark.slow
+def test_the_best_pose_keeps_the_tool_above_the_floor(my_panda: Path) -> None:
+    arm = load_arm(str(my_panda), tip="panda_hand_tcp", task="position", tool=(0, 0, 0.2))
+    result = optimize_pose(arm, effort=0.05, seed=0)
+    assert result.cell["clearance_check"]["clear"] is True
+    assert result.cell["tip_position"][2] >= DEFAULT_CLEARANCE + 0.005 - 1e-6
