@@ -24,6 +24,52 @@ from ftarm.io.report import format_table
 #: Effort of the pose search behind ``--start best``.
 BEST_START_EFFORT = 1.0
 
+#: Defaults of the recoverability planner's options (ftarm.failure.plan.PlanSettings's).
+DEFAULT_LANES = 96
+DEFAULT_LANE_SPACING = 0.1
+
+
+def recoverability_options(func: Any) -> Any:
+    """The options of the motion planned for recoverability (``--recoverability``)."""
+    options = [
+        click.option(
+            "--recoverability",
+            is_flag=True,
+            help="Also plan a motion for recoverability: the self-motion, through lanes along "
+            "the start's self-motion, that recovers from the most (joint, time) failures. "
+            "Several times slower.",
+        ),
+        click.option(
+            "--lanes",
+            type=int,
+            help=f"With --recoverability: most lanes besides the two motions [default: "
+            f"{DEFAULT_LANES}].",
+        ),
+        click.option(
+            "--lane-spacing",
+            type=float,
+            help=f"With --recoverability: distance between neighbouring lanes along the "
+            f"start's self-motion [rad or m] [default: {DEFAULT_LANE_SPACING:g}].",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _lane_settings(
+    recoverability: bool, lanes: int | None, spacing: float | None
+) -> dict[str, Any]:
+    """The PlanSettings keywords of the recoverability options (usage errors without it)."""
+    given = [name for name, v in (("--lanes", lanes), ("--lane-spacing", spacing)) if v is not None]
+    if given and not recoverability:
+        verb = "goes" if len(given) == 1 else "go"
+        raise click.UsageError(f"{' and '.join(given)} {verb} with --recoverability")
+    return {
+        "lanes": DEFAULT_LANES if lanes is None else lanes,
+        "lane_spacing": DEFAULT_LANE_SPACING if spacing is None else spacing,
+    }
+
 
 def _point(text: str | None, option: str) -> Any:
     import numpy as np
@@ -132,6 +178,7 @@ def _point(text: str | None, option: str) -> Any:
     type=float,
     help="The same for the tip orientation [rad] (tasks with angular rows).",
 )
+@recoverability_options
 @constraint_options
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
@@ -154,6 +201,9 @@ def plan_cmd(
     failure_times: int,
     recovery_tolerance: float,
     recovery_orientation_tolerance: float,
+    recoverability: bool,
+    lanes: int | None,
+    lane_spacing: float | None,
     cell_file: str | None,
     no_cell: bool,
     srdf: str | None,
@@ -172,13 +222,15 @@ def plan_cmd(
     each waypoint (gradient projection with a line search); the minimum-norm motion goes
     straight to each waypoint. For both: the worst case along the path (min, mean), the
     tracking error, the limit margin and the share of (joint, time) failures the arm recovers
-    from within --recovery-tolerance.
+    from within --recovery-tolerance. With --recoverability, a third motion: the self-motion
+    that recovers from the most of those failures (dynamic programming over lanes).
     """
     from ftarm.arm.ik import IKSettings
     from ftarm.failure.plan import PlanSettings, plan_motion
 
     if force and out is None:
         raise click.UsageError("--force goes with --out")
+    lane_settings = _lane_settings(recoverability, lanes, lane_spacing)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     settings = PlanSettings(
         step=step,
@@ -186,6 +238,7 @@ def plan_cmd(
         recovery_tolerance=recovery_tolerance,
         recovery_orientation_tolerance=recovery_orientation_tolerance,
         ik=IKSettings(iterations=60),
+        **lane_settings,
     )
     arm = load_robot(ref)
     kind = path_spec.strip().lower()
@@ -197,7 +250,7 @@ def plan_cmd(
 
     active = resolve(arm, constraints)  # bad margins or cells fail before any work
     centre_point = _point(centre, "--centre")
-    paths = _output_paths(arm, out, force)
+    paths = _output_paths(arm, out, force, recoverability)
     path, q0, label = _path_and_start(
         arm,
         kind,
@@ -216,7 +269,15 @@ def plan_cmd(
         settings,
     )
     compile_kernels_once()
-    result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
+    result = plan_motion(
+        arm,
+        path,
+        q0,
+        settings=settings,
+        constraints=constraints,
+        start=label,
+        recoverability=recoverability,
+    )
     payload = result.to_dict()
     if paths is not None:
         payload.update(_write(result, paths, force))
@@ -359,7 +420,9 @@ def _start(
     return result.q, "best"
 
 
-def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | None:
+def _output_paths(
+    arm: Any, out: str | None, force: bool, recoverability: bool
+) -> dict[str, Any] | None:
     if out is None:
         return None
     from ftarm.io.files import output_paths
@@ -371,6 +434,8 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
         "figure": f"{arm.name}_plan.png",
         "file": f"{arm.name}_plan.json",
     }
+    if recoverability:
+        names["recoverability_csv"] = f"{arm.name}_plan_recoverability.csv"
     return dict(output_paths(out, names, force=force))
 
 
@@ -386,6 +451,12 @@ def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
         trajectory_csv(result.time, result.minimum_norm.q, names),
         force=force,
     )
+    if result.recoverability is not None:
+        atomic_write(
+            paths["recoverability_csv"],
+            trajectory_csv(result.time, result.recoverability.q, names),
+            force=force,
+        )
     atomic_write(paths["failures_csv"], recovery_csv(result), force=force)
     recovery_figure(result, paths["figure"], force=force)
     files = {k: str(v) for k, v in paths.items()}
@@ -401,8 +472,15 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         f"{path['duration']:g} s, task {info['task']}; start: {result.start}"
     )
     rows = []
-    for label, key in (("planned", "planned"), ("minimum norm", "minimum_norm")):
+    labels = {
+        "planned": "planned",
+        "minimum_norm": "minimum norm",
+        "recoverability": "recoverability",
+    }
+    for key, label in labels.items():
         m = payload[key]
+        if m is None:
+            continue
         rows.append(
             [
                 label,
@@ -425,10 +503,24 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "
         f"finish the path within {1000 * tol:g} mm"
     )
+    if payload["recoverability"] is not None:
+        click.echo(_search_line(payload["recoverability"]))
     for line in cell_notes(payload["constraints"]):
         click.echo(line)
     if "csv" in payload:
+        extra = payload.get("recoverability_csv")
         click.echo(
-            f"wrote {payload['csv']}, {payload['minimum_norm_csv']}, {payload['failures_csv']}, "
-            f"{payload['figure']}, {payload['file']}"
+            f"wrote {payload['csv']}, {payload['minimum_norm_csv']}, "
+            + (f"{extra}, " if extra else "")
+            + f"{payload['failures_csv']}, {payload['figure']}, {payload['file']}"
         )
+
+
+def _search_line(motion: dict[str, Any]) -> str:
+    """What the recoverability planner searched, in one line."""
+    s = motion["search"]
+    return (
+        f"recoverability: {s['lanes']} lanes {motion['lane_spacing']:g} apart along the start's "
+        f"self-motion, {s['scored']} (lane, time) pairs scored, {s['switches']} lane changes, "
+        f"{s['seconds']:.1f} s"
+    )

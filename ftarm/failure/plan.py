@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,6 +39,9 @@ from ftarm.checks import is_count
 from ftarm.exceptions import InvalidInputError, PathNotFollowedError
 from ftarm.measures.locked import fault_tolerance
 from ftarm.search.objectives import WorstCase
+
+if TYPE_CHECKING:
+    from ftarm.failure.recoverability import RecoverabilityPlan
 
 #: Default number of waypoints of a circle or line, and its duration [s].
 DEFAULT_WAYPOINTS = 100
@@ -211,6 +214,10 @@ class PlanSettings:
         recovery_tolerance: Largest tip position error of a recoverable failure [m].
         recovery_orientation_tolerance: The same for the orientation [rad] (pose tasks).
         ik: Iterations and tolerances of the inverse kinematics at each waypoint.
+        lanes: Most lanes of the recoverability motion besides the two motions
+            (:mod:`ftarm.failure.recoverability`).
+        lane_spacing: Distance between neighbouring lanes along the start's self-motion
+            [rad or m].
     """
 
     step: float = 0.05
@@ -219,9 +226,19 @@ class PlanSettings:
     recovery_tolerance: float = 1e-3
     recovery_orientation_tolerance: float = 1e-2
     ik: IKSettings = field(default_factory=lambda: IKSettings(iterations=60))
+    lanes: int = 96
+    lane_spacing: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("step", "softness", "recovery_tolerance", "recovery_orientation_tolerance"):
+        if not is_count(self.lanes, 0):
+            raise InvalidInputError(f"the number of lanes must be a count, got {self.lanes!r}")
+        for name in (
+            "step",
+            "softness",
+            "recovery_tolerance",
+            "recovery_orientation_tolerance",
+            "lane_spacing",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidInputError(f"{name} must be a positive number, got {value}")
@@ -259,7 +276,7 @@ class Motion:
     """One joint motion along the path, its fault tolerance and its failure injection.
 
     Attributes:
-        name: ``"planned"`` or ``"minimum_norm"``.
+        name: ``"planned"``, ``"minimum_norm"`` or ``"recoverability"``.
         q: Configurations at the waypoints ``(N, n)`` [rad or m].
         position_error: Tip position error at each waypoint ``(N,)`` [m].
         orientation_error: Tip orientation error at each waypoint ``(N,)`` [rad].
@@ -327,7 +344,8 @@ class Motion:
 
 @dataclass(frozen=True)
 class PlanResult:
-    """The planned and the minimum-norm motion along a path, from the same start.
+    """The planned and the minimum-norm motion along a path, from the same start (and the
+    motion planned for recoverability, when asked for).
 
     Attributes:
         info: Identity keys of the arm.
@@ -337,6 +355,9 @@ class PlanResult:
         planned: The planned motion.
         minimum_norm: The minimum-norm motion.
         constraints: What the motions keep: ``collisions``, ``clearance``, ``limit_margins``.
+        recoverability: The motion planned for recoverability
+            (:mod:`ftarm.failure.recoverability`), or ``None``.
+        search: What its search saw, or ``None``.
     """
 
     info: dict[str, Any]
@@ -346,6 +367,16 @@ class PlanResult:
     planned: Motion
     minimum_norm: Motion
     constraints: dict[str, Any] = field(repr=False)
+    recoverability: Motion | None = field(default=None, repr=False)
+    search: RecoverabilityPlan | None = field(default=None, repr=False)
+
+    @property
+    def motions(self) -> dict[str, Motion]:
+        """The motions by their JSON key: planned, minimum_norm (and recoverability)."""
+        out = {"planned": self.planned, "minimum_norm": self.minimum_norm}
+        if self.recoverability is not None:
+            out["recoverability"] = self.recoverability
+        return out
 
     @property
     def time(self) -> NDArray[np.float64]:
@@ -379,6 +410,14 @@ class PlanResult:
             "constraints": self.constraints,
             "planned": self.planned.to_dict(names),
             "minimum_norm": self.minimum_norm.to_dict(names),
+            "recoverability": None
+            if self.recoverability is None or self.search is None
+            else {
+                **self.recoverability.to_dict(names),
+                "search": self.search.to_dict(),
+                "lanes": s.lanes,
+                "lane_spacing": s.lane_spacing,
+            },
         }
 
 
@@ -458,6 +497,7 @@ def recover(
     *,
     settings: PlanSettings | None = None,
     bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    give_up: bool = False,
 ) -> NDArray[np.float64]:
     """The motions after failures: joint ``joints[p]`` locks at waypoint ``at[p]``; the other
     joints follow the rest of the path, by inverse kinematics per waypoint from the previous
@@ -466,12 +506,16 @@ def recover(
     Args:
         arm: The arm.
         path: The path.
-        Q: The motion before the failure ``(N, n)`` [rad or m].
+        Q: The motion before the failure ``(N, n)``, or one per problem ``(P, N, n)``
+            [rad or m].
         joints: The failing joint of each problem ``(P,)``.
         at: The waypoint at which it fails ``(P,)``.
         settings: The plan's settings (its inverse-kinematics settings are used).
         bounds: ``(lower, upper)`` the free joints stay within [rad or m] (default: the
             joint limits).
+        give_up: Stop a problem at the first waypoint where its tip leaves the recovery
+            tolerances (its later rows keep that pose, so its error on the rest of the path
+            still exceeds them): what a recoverable-or-not verdict needs, at less work.
 
     Returns:
         Configurations ``(P, N, n)``: the motion itself up to the failure, the recovery after.
@@ -481,17 +525,32 @@ def recover(
     start = np.asarray(at, dtype=np.int64).ravel()
     N = len(path.time)
     P = len(lock)
-    out = np.repeat(Q[None], P, axis=0)
-    current = Q[start].copy()
+    out = np.array(Q, dtype=float) if Q.ndim == 3 else np.repeat(Q[None], P, axis=0)
+    current = out[np.arange(P), start].copy()
+    lost = np.zeros(P, dtype=bool)
     for k in range(1, N):
-        live = np.flatnonzero(start < k)
+        live = np.flatnonzero((start < k) & ~lost)
         if live.size == 0:
             continue
         goals = path.goals.take(np.full(live.size, k))
         sol = solve_ik(arm, goals, current[live], locked=lock[live], settings=cfg.ik, bounds=bounds)
         current[live] = sol.q
         out[live, k] = sol.q
+        if give_up:
+            gone = live[
+                (sol.position_error > cfg.recovery_tolerance)
+                | (sol.orientation_error > cfg.recovery_orientation_tolerance)
+            ]
+            lost[gone] = True
+            out[gone, k + 1 :] = current[gone, None]
     return out
+
+
+def failure_waypoints(waypoints: int, failure_times: int) -> NDArray[np.int64]:
+    """The waypoints of the failure times: ``failure_times`` evenly over a path of
+    ``waypoints`` waypoints, its last one excluded (fewer when the path is shorter)."""
+    T = min(failure_times, waypoints - 1)
+    return np.unique(np.round(np.linspace(0, waypoints - 2, T)).astype(np.int64))
 
 
 def _inject(
@@ -503,8 +562,7 @@ def _inject(
 ) -> Recovery:
     """Lock every joint at every failure time and measure the recovery."""
     N, n = Q.shape
-    T = min(settings.failure_times, N - 1)
-    index = np.unique(np.round(np.linspace(0, N - 2, T)).astype(np.int64))
+    index = failure_waypoints(N, settings.failure_times)
     joints = np.repeat(np.arange(n), len(index))
     at = np.tile(index, n)
     bounds = (active.lower, active.upper)
@@ -588,9 +646,10 @@ def plan_motion(
     settings: PlanSettings | None = None,
     constraints: Constraints | None = None,
     start: str = "given",
+    recoverability: bool = False,
 ) -> PlanResult:
     """The planned and the minimum-norm motion along ``path`` from ``q0``, and their failure
-    injections.
+    injections (and the motion planned for recoverability).
 
     Args:
         arm: The arm; its task says what the path's goals are.
@@ -602,6 +661,9 @@ def plan_motion(
             clearance they are checked for (``None``: the defaults of the pose search;
             :data:`ftarm.cell.constraints.UNCONSTRAINED` for the bare limits).
         start: How ``q0`` was chosen, for the report.
+        recoverability: Also plan the motion that recovers from the most failures
+            (:func:`ftarm.failure.recoverability.plan_recoverability`; its lanes and spacing
+            from ``settings``). It takes several times as long as the other two.
 
     Returns:
         The :class:`PlanResult`.
@@ -622,6 +684,15 @@ def plan_motion(
         for name in ("planned", "minimum_norm")
     }
     _check_followed(arm, path, motions, cfg)
+    search = best = None
+    if recoverability:
+        # Imported here: the planner builds on this module's paths, settings and recover().
+        from ftarm.failure.recoverability import plan_recoverability
+
+        search = plan_recoverability(
+            arm, path, q_start, settings=cfg, active=active, motions=[motions["planned"]]
+        )
+        best = _motion(arm, "recoverability", path, search.q, cfg, active)
 
     return PlanResult(
         info=arm.info(),
@@ -631,6 +702,8 @@ def plan_motion(
         planned=_motion(arm, "planned", path, motions["planned"], cfg, active),
         minimum_norm=_motion(arm, "minimum_norm", path, motions["minimum_norm"], cfg, active),
         constraints=active.describe(),
+        recoverability=best,
+        search=search,
     )
 
 

@@ -90,12 +90,12 @@ def trajectory_csv(time: np.ndarray, Q: np.ndarray, names: Sequence[str]) -> str
 
 
 def recovery_csv(result: PlanResult) -> str:
-    """One row per injected failure: ``motion`` (``planned`` or ``minimum_norm``), ``joint``,
-    ``time`` [s], ``locked_at`` [rad or m], ``error`` (largest tip error on the rest of the
-    path [m]), ``recoverable``."""
+    """One row per injected failure: ``motion`` (``planned``, ``minimum_norm`` or, when
+    planned, ``recoverability``), ``joint``, ``time`` [s], ``locked_at`` [rad or m], ``error``
+    (largest tip error on the rest of the path [m]), ``recoverable``."""
     names = result.info["joint_names"]
     rows = []
-    for label, motion in (("planned", result.planned), ("minimum_norm", result.minimum_norm)):
+    for label, motion in result.motions.items():
         rec = motion.recovery
         for f in range(len(names)):
             for k, t in enumerate(rec.times):
