@@ -519,8 +519,8 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
 def _search_line(motion: dict[str, Any]) -> str:
     """What the recoverability planner searched, in one line."""
     s = motion["search"]
+    changes = "1 lane change" if s["switches"] == 1 else f"{s['switches']} lane changes"
     return (
         f"recoverability: {s['lanes']} lanes {motion['lane_spacing']:g} apart along the start's "
-        f"self-motion, {s['scored']} (lane, time) pairs scored, {s['switches']} lane changes, "
-        f"{s['seconds']:.1f} s"
+        f"self-motion, {s['scored']} (lane, time) pairs scored, {changes}, {s['seconds']:.1f} s"
     )
