@@ -215,24 +215,30 @@ def test_a_short_panda_circle() -> None:
 # --------------------------------------------------------------------------------------------
 
 
+RADIAL = (
+    "planar_3r",
+    "--path",
+    "line",
+    "--centre",
+    "0.785,0,0",
+    "--size",
+    "0.37",
+    "--waypoints",
+    "21",
+    "--failure-times",
+    "5",
+    "--start",
+    "-0.6,0.6,0.6",
+)
+
+
+@pytest.mark.slow
 def test_plan_recoverability_json_and_files(capsys, tmp_path) -> None:
     out = tmp_path / "out"
     d = run_json(
         capsys,
         "plan",
-        "planar_3r",
-        "--path",
-        "line",
-        "--centre",
-        "0.785,0,0",
-        "--size",
-        "0.37",
-        "--waypoints",
-        "21",
-        "--failure-times",
-        "5",
-        "--start",
-        "-0.6,0.6,0.6",
+        *RADIAL,
         "--recoverability",
         "--lanes",
         "40",
@@ -247,29 +253,14 @@ def test_plan_recoverability_json_and_files(capsys, tmp_path) -> None:
     assert (out / "planar_3r_plan_recoverability.csv").exists()
     rows = (out / "planar_3r_plan_failures.csv").read_text().splitlines()
     assert sum(r.startswith("recoverability,") for r in rows) == 3 * 5
-    code, text, err = run(
-        capsys,
-        "plan",
-        "planar_3r",
-        "--path",
-        "line",
-        "--centre",
-        "0.785,0,0",
-        "--size",
-        "0.37",
-        "--waypoints",
-        "21",
-        "--failure-times",
-        "5",
-        "--start",
-        "-0.6,0.6,0.6",
-        "--recoverability",
-    )
+
+
+def test_plan_recoverability_text(capsys) -> None:
+    code, text, err = run(capsys, "plan", *RADIAL, "--recoverability")
     assert code == 0, err
     assert "recoverability  " in text and "lanes 0.1 apart" in text
-    plain = run_json(
-        capsys, "plan", "planar_3r", "--path", "line", "--start", "-0.6,0.6,0.6", "--json"
-    )
+    start = ("--start", "-0.6,0.6,0.6", "--waypoints", "11", "--failure-times", "2")
+    plain = run_json(capsys, "plan", "planar_3r", "--path", "line", *start, "--json")
     assert plain["recoverability"] is None
 
 
