@@ -521,6 +521,7 @@ def _search_line(motion: dict[str, Any]) -> str:
     s = motion["search"]
     changes = "1 lane change" if s["switches"] == 1 else f"{s['switches']} lane changes"
     return (
-        f"recoverability: {s['lanes']} lanes {motion['lane_spacing']:g} apart along the start's "
-        f"self-motion, {s['scored']} (lane, time) pairs scored, {changes}, {s['seconds']:.1f} s"
+        f"recoverability: {s['lanes']} lanes (the two motions, and the minimum-norm motions from "
+        f"{s['lanes'] - 2} poses {motion['lane_spacing']:g} apart along the start's self-motion), "
+        f"{s['scored']} (lane, time) pairs scored, {changes}, {s['seconds']:.1f} s"
     )

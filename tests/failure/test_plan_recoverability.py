@@ -258,7 +258,7 @@ def test_plan_recoverability_json_and_files(capsys, tmp_path) -> None:
 def test_plan_recoverability_text(capsys) -> None:
     code, text, err = run(capsys, "plan", *RADIAL, "--recoverability")
     assert code == 0, err
-    assert "recoverability  " in text and "lanes 0.1 apart" in text
+    assert "recoverability  " in text and "poses 0.1 apart" in text
     start = ("--start", "-0.6,0.6,0.6", "--waypoints", "11", "--failure-times", "2")
     plain = run_json(capsys, "plan", "planar_3r", "--path", "line", *start, "--json")
     assert plain["recoverability"] is None
