@@ -28,7 +28,8 @@ A redundant arm chooses that pose along its self-motion. The planner of ``ftarm 
    planned one).
 4. **Clearance, checked lazily** (with collisions on): the recoveries and poses of the chosen
    motion are checked; what fails is dropped and step 3 runs again, until the chosen motion
-   passes.
+   passes. Where no motion through the lanes stays clear itself, the poses' clearance is left
+   out of the choice (the recoveries' is not), as the other two motions are not held to it.
 
 The scores are exact for the failure times of the grid; between them the motion is not
 scored. The lanes cover the self-motion the walk finds from the start: another branch of the
@@ -214,6 +215,7 @@ class _Search:
         settings: PlanSettings,
         active: ActiveConstraints,
         limit: float,
+        clear_poses: bool = True,
     ) -> None:
         self.arm, self.path, self.lanes, self.settings, self.active = (
             arm,
@@ -223,6 +225,7 @@ class _Search:
             active,
         )
         self.limit = limit
+        self.clear_poses = clear_poses and active.clearance is not None
         self.alive = alive.copy()
         N = len(path.time)
         self.index = failure_waypoints(N, settings.failure_times)
@@ -372,7 +375,9 @@ class _Search:
             )
             Q[ks] = sol.q
             steps = np.linalg.norm(np.diff(Q[k0 : k1 + 1], axis=0), axis=1)
-            ok = sol.solved & np.array([self.active.passes(q) for q in sol.q])
+            ok = sol.solved
+            if self.clear_poses:
+                ok = ok & np.array([self.active.passes(q) for q in sol.q])
             if not ok.all() or steps.max() > self.limit + self.settings.step:
                 failed.append((g, i, j))
         Q[int(self.index[-1]) + 1 :] = self.lanes[seq[-1], int(self.index[-1]) + 1 :]
@@ -388,7 +393,7 @@ class _Search:
         passed = True
         for g, i in enumerate(seq):
             k0, k1 = int(self.index[g]), int(self.ends[g])
-            for k in range(k0, k1 + 1):
+            for k in range(k0, k1 + 1 if self.clear_poses else k0):
                 if not self.pose_checked[i, k]:
                     self.pose_checked[i, k] = True
                     if not self.active.passes(self.lanes[i, k]):
@@ -426,8 +431,9 @@ def plan_recoverability(
             motion); the minimum-norm motion always is one.
 
     Returns:
-        The :class:`RecoverabilityPlan`. Where no lane runs clear from the start to the end,
-        its motion is the best one of the lanes ignoring clearance.
+        The :class:`RecoverabilityPlan`. Where no motion through the lanes stays clear (the
+        minimum-norm one may not), the best one is chosen without the clearance of its own
+        poses (its recoveries' clearance still counts).
     """
     began = time.perf_counter()
     bounds = (active.lower, active.upper)
@@ -443,9 +449,11 @@ def plan_recoverability(
     lanes, alive, limit = _lanes(arm, path, q_start, seeds, motions, settings, bounds)
     start = np.all(lanes[:, 0] == q_start, axis=1)
     search = _Search(arm, path, lanes, alive, settings, active, limit)
-    seq, rounds, Q = _choose(search, start)
-    if seq is None:  # nothing clear runs through: the best lane, clearance aside
-        search = _Search(arm, path, lanes, alive, settings, _no_clearance(active), limit)
+    seq, rounds, Q = None, 0, lanes[0].copy()
+    if active.passes(q_start):  # else no motion from it is clear
+        seq, rounds, Q = _choose(search, start)
+    if seq is None:  # no motion runs clear: the best one, its poses' clearance aside
+        search = _Search(arm, path, lanes, alive, settings, active, limit, clear_poses=False)
         seq, more, Q = _choose(search, start)
         rounds += more
     if seq is None:
@@ -509,9 +517,3 @@ def _choose(
         search.forbidden.update(failed)
         if passed and not failed:
             return seq, rounds, Q
-
-
-def _no_clearance(active: ActiveConstraints) -> ActiveConstraints:
-    import dataclasses
-
-    return dataclasses.replace(active, clearance=None)

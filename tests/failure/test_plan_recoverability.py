@@ -47,13 +47,13 @@ def _radial(waypoints: int = 21) -> tuple:
     return arm, path, q0
 
 
-def _check_motion(arm, path, result) -> None:
+def _check_motion(arm, path, result, constraints=UNCONSTRAINED) -> None:
     """The recoverability motion: on the path, in the bounds, continuous, counted right."""
     motion, search = result.recoverability, result.search
     np.testing.assert_array_equal(motion.q[0], result.minimum_norm.q[0])  # the same start
     _, ep, _ = tip_errors(arm, path.goals, motion.q)  # recomputed: the tip is on the path
     assert ep.max() < 1e-4 and motion.tracking_error < 1e-4
-    active = resolve(arm, UNCONSTRAINED)
+    active = resolve(arm, constraints)
     assert np.all(motion.q >= active.lower - 1e-12) and np.all(motion.q <= active.upper + 1e-12)
     steps = [np.linalg.norm(np.diff(m.q, axis=0), axis=1).max() for m in result.motions.values()]
     # A lane moves at most JUMP times the two motions' largest step; a lane change adds at most
@@ -189,25 +189,33 @@ def test_self_motion_poses_keep_the_tip() -> None:
 
 
 @pytest.mark.slow
-def test_a_short_panda_circle() -> None:
-    """The pose task, 7 joints, a circle of 30 waypoints: at least the minimum-norm count."""
+@pytest.mark.parametrize(
+    ("constraints", "size"), [(UNCONSTRAINED, 0.05), (None, 0.02)], ids=["bare", "default cell"]
+)
+def test_a_short_panda_circle(constraints, size) -> None:
+    """The pose task, 7 joints, a circle of 30 waypoints: at least the minimum-norm count;
+    in the default cell the clearance checks of the search leave its count the injection's."""
     arm = load_arm("panda")
-    q = optimize_pose(arm, effort=0.3, constraints=UNCONSTRAINED).q
+    q = optimize_pose(arm, effort=0.3, constraints=constraints).q
     R, p = arm.tip_pose(q)
     path = circle_path(
-        arm, p - [0.05, 0, 0], 0.05, orientation=pin.rpy.matrixToRpy(R), waypoints=30
+        arm, p - [size, 0, 0], size, orientation=pin.rpy.matrixToRpy(R), waypoints=30
     )
     result = plan_motion(
         arm,
         path,
         q,
         settings=PlanSettings(failure_times=6),
-        constraints=UNCONSTRAINED,
+        constraints=constraints,
         recoverability=True,
     )
-    assert result.recoverability is not None
-    assert result.recoverability.recoverable_share >= result.minimum_norm.recoverable_share
-    _check_motion(arm, path, result)
+    best = result.recoverability
+    assert best is not None
+    assert best.recoverable_share >= result.minimum_norm.recoverable_share
+    _check_motion(arm, path, result, constraints)
+    if constraints is None and result.minimum_norm.clear is not None:
+        assert best.clear is not None
+        assert best.clear.all() or not result.minimum_norm.clear.all()
 
 
 # --------------------------------------------------------------------------------------------
