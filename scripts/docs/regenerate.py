@@ -14,7 +14,9 @@ The files, and what makes them (the tests that fail when one is stale are named)
   Debian's Chromium);
 - ``reach``: docs/img/reach_panda.png and plan_panda.png (scripts/bench/bench_reach.py
   --figures docs/img, a minute or two);
-- ``map``: docs/img/map.png, the README's map command (minutes).
+- ``map``: docs/img/map.png, the README's map command (minutes);
+- ``notebooks``: the outputs of notebooks/*.ipynb (scripts/docs/notebooks.py, a few minutes;
+  tests/test_notebooks.py).
 
 Each step runs in its own process from the project's root and stops the script when it fails.
 """
@@ -55,6 +57,7 @@ STEPS = {
     "screenshots": lambda: _run([PY, "scripts/docs/screenshots.py"]),
     "reach": lambda: _run([PY, "scripts/bench/bench_reach.py", *REACH_ARGS]),
     "map": _map,
+    "notebooks": lambda: _run([PY, "scripts/docs/notebooks.py"]),
 }
 
 
