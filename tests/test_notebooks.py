@@ -51,6 +51,19 @@ EXPECTED: dict[str, tuple[tuple[str, ...], int]] = {
     "02_panda_audit.ipynb": (("panda_joint4", "worst case 0.0000", "efficiency"), 3),
     "03_locked_joint_scenarios.ipynb": (("<iframe", "srcdoc=", "max tracking error"), 0),
     "04_where_to_work.ipynb": (("best cell: centre", "inside the cube: True", "reachable"), 2),
+    "05_bring_your_own_arm.ipynb": (
+        (
+            "$(find kuka_kr6_support)",
+            "ROS package 'kuka_kr6_support' is taken to be $RTB/",
+            "notes: ()",
+            "cell: default floor through the base",
+            "tool point at",
+            "inside the cube: True",
+            "failure tolerant",
+            "checked by forward kinematics: True",
+        ),
+        1,
+    ),
 }
 
 _NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?!\w)")
