@@ -15,6 +15,7 @@ columns ``(axis, 0)``. ``L`` is always reported with the results.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,6 +68,35 @@ class TaskSpace:
     def has_linear(self) -> bool:
         """Whether any linear row is kept (so ``L`` matters)."""
         return any(i < 3 for i in self.rows)
+
+    @property
+    def has_angular(self) -> bool:
+        """Whether any angular row is kept."""
+        return any(i >= 3 for i in self.rows)
+
+    def physical(self, value: float) -> dict[str, Any]:
+        """A unitless singular value of this task's Jacobian in physical units.
+
+        A singular value ``s`` of the task Jacobian bounds, per unit of joint speed (the
+        Euclidean norm of the joint speeds [rad/s], a prismatic joint's ``L`` m/s counting as
+        1), the tip's speed in every task direction: ``s * L`` m/s along any linear direction
+        (the linear rows were divided by ``L``), ``s`` rad/s about any angular one. For the
+        worst case this is the tip speed left in the weakest direction after the worst failure.
+
+        Args:
+            value: The unitless singular value (e.g. the worst case).
+
+        Returns:
+            ``{"linear": {"value", "unit"} or None, "angular": {"value", "unit"} or None,
+            "value", "unit"}``: ``value`` and ``unit`` repeat the linear part when the task has
+            linear rows, else the angular part.
+        """
+        s = float(value)
+        linear = {"value": s * self.length, "unit": "m/s per rad/s"} if self.has_linear else None
+        angular = {"value": s, "unit": "rad/s per rad/s"} if self.has_angular else None
+        main = linear if linear is not None else angular
+        assert main is not None  # a task keeps at least one row
+        return {"linear": linear, "angular": angular, **main}
 
     def apply(
         self, spatial: NDArray[np.float64], prismatic: NDArray[np.bool_]

@@ -80,6 +80,7 @@ class PoseAudit:
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
             **self.measures.to_dict(self.info["joint_names"]),
+            "worst_case_physical": physical_units(self.info, float(self.measures.worst_case)),
             **_structure_keys(self.structure),
         }
         if self.clearance is not None:
@@ -122,6 +123,14 @@ def audit_pose(
         clearance=None if collisions is None else collisions.check(qv),
         structure=structural_check(arm, method="direct"),  # one pose: no kernels to load
     )
+
+
+def physical_units(info: dict[str, Any], value: float) -> dict[str, Any]:
+    """A unitless singular value of the task of ``info`` (the identity keys of a result) in
+    physical units (:meth:`ftarm.arm.tasks.TaskSpace.physical`)."""
+    from ftarm.arm.tasks import resolve_task
+
+    return resolve_task(",".join(info["task_rows"]), info["length"]).physical(value)
 
 
 def _structure_keys(structure: Structure | None) -> dict[str, Any]:

@@ -23,7 +23,9 @@ from ftarm.cli.options import (
     load_cell_choice,
     load_robot,
     next_step,
+    offset_note,
     open_placement,
+    physical_line,
     pose_options,
     resolve_q,
     robot_options,
@@ -286,6 +288,10 @@ def _audit_pose(
         f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
         f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
     )
+    click.echo(physical_line(arm, float(ft.worst_case)))
+    capped = offset_note(arm, q, failures, max_subsets)
+    if capped is not None:
+        click.echo(capped)
     if ft.ideal == 0:
         click.echo(
             f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "

@@ -22,6 +22,7 @@ from ftarm.cli.options import (
     load_robot,
     make_constraints,
     open_placement,
+    physical_text,
     robot_options,
 )
 from ftarm.defaults import MAP_OBJECTIVES, NOT_CHECKED
@@ -250,6 +251,7 @@ def map_cmd(
         csv_path.unlink(missing_ok=True)  # both files or neither
         raise
     payload = result.to_dict()
+    payload["best"]["worst_case_physical"] = arm.task.physical(payload["best"]["worst_case"])
     payload["csv"] = str(csv_path)
     payload["figure"] = str(png_path)
     if as_json:
@@ -349,6 +351,9 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
         f"(worst case {b['worst_case']:.4f}, index {b['index']:.4f}, efficiency "
         f"{b['efficiency']:.3f}), critical {b['critical_joint']}"
     )
+    if "worst_case_physical" in b:
+        phys = physical_text(b["worst_case_physical"], p["length"])
+        lines.append(f"  worst case {b['worst_case']:.4f} ({phys})")
     lines.append("  its pose q = [" + ", ".join(f"{v:.4f}" for v in b["q"]) + "]")
     v = p["value"]
     lines.append(

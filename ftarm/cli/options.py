@@ -338,6 +338,50 @@ def joint_units(arm: Any) -> str:
     return units.pop() if len(units) == 1 else "rad or m"
 
 
+def physical_line(arm: Any, value: float) -> str:
+    """The worst case ``value`` (unitless) in physical units, one line: the tip speed left in
+    its weakest direction per rad/s of joint speed (:meth:`ftarm.arm.tasks.TaskSpace.physical`)."""
+    text = physical_text(arm.task.physical(value), arm.length, bool(arm.kin.prismatic.any()))
+    return f"worst case {value:.4f} ({text})"
+
+
+def physical_text(phys: dict[str, Any], length: float, prismatic: bool = False) -> str:
+    """The words of a ``worst_case_physical`` JSON object: ``x L = 0.5 m: 0.126 m/s of tip
+    speed per rad/s of joint speed, in the weakest direction``."""
+    linear, angular = phys["linear"], phys["angular"]
+    scale = f"x L = {length:g} m"
+    if linear is not None and angular is None:
+        text = f"{scale}: {linear['value']:.4g} m/s of tip speed per rad/s of joint speed"
+    elif linear is None:
+        text = f"{angular['value']:.4g} rad/s of tip rotation per rad/s of joint speed"
+    else:
+        text = (
+            f"per rad/s of joint speed: {linear['value']:.4g} m/s of tip speed ({scale}) "
+            f"or {angular['value']:.4g} rad/s of tip rotation"
+        )
+    note = "; a prismatic joint's L m/s counts as 1 rad/s" if prismatic else ""
+    return f"{text}, in the weakest direction{note}"
+
+
+def offset_note(arm: Any, q: Any, failures: int, max_subsets: int) -> str | None:
+    """The note when the worst case at ``q`` is capped by the offset from the last axes to the
+    tip (:mod:`ftarm.audit.offset`), else ``None``."""
+    from ftarm.audit.offset import offset_cap
+
+    cap = offset_cap(arm, q, failures=failures, max_subsets=max_subsets)
+    if cap is None or not cap.active:
+        return None
+    locked = "+".join(arm.joint_names[j] for j in cap.subset)
+    wrist = ", ".join(arm.joint_names[j] for j in cap.wrist_joints)
+    return (
+        f"note: the worst case is capped by the {cap.offset:.3g} m offset from the point where "
+        f"the last axes meet ({wrist}) to the tip: with {locked} locked, only those joints move "
+        f"the tip along [{_direction(cap.direction, arm.task.row_names)}], by turning about "
+        f"that point, at most {cap.cap:.4f} ({cap.cap * arm.length:.4g} m/s per rad/s) here; "
+        "a longer tool (--tool X,Y,Z) raises it"
+    )
+
+
 def next_step(task: str) -> str:
     """What to try at a dead end (no redundancy, a structural zero) in ``task``."""
     if task == "position":

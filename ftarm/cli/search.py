@@ -26,7 +26,9 @@ from ftarm.cli.options import (
     load_robot,
     make_constraints,
     next_step,
+    offset_note,
     open_placement,
+    physical_line,
     pose_options,
     resolve_pose,
     robot_options,
@@ -174,6 +176,12 @@ def optimize_cmd(
         f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
         f"critical: {crit}"
     )
+    click.echo(physical_line(arm, float(ft.worst_case)))
+    capped = (
+        offset_note(arm, result.q, failures, max_subsets) if objective == "worst-case" else None
+    )
+    if capped is not None:
+        click.echo(capped)
     active = ", ".join("+".join(arm.joint_names[j] for j in a) for a in c.active)
     click.echo(
         f"converged: {c.message} (status {c.status}, {c.iterations} iterations); constraint "

@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from ftarm._threads import serial
 from ftarm.arm.arm import Arm, SobolPoints
 from ftarm.arm.structure import Structure, structural_check
+from ftarm.arm.tasks import resolve_task
 from ftarm.cell.constraints import SLACK, ActiveConstraints, Constraints, resolve
 from ftarm.cell.obstacles import DEFAULT_FLOOR
 from ftarm.defaults import DEFAULT_EFFORT, MAX_EFFORT
@@ -212,6 +213,8 @@ class PoseResult:
         if self.structure is not None:
             out.update(self.structure.to_dict())
         out.update(self.measures.to_dict(self.info["joint_names"]))
+        task = resolve_task(",".join(self.info["task_rows"]), self.info["length"])
+        out["worst_case_physical"] = task.physical(float(self.measures.worst_case))
         return out
 
 
