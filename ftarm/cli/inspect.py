@@ -7,7 +7,14 @@ from typing import Any
 
 import click
 
-from ftarm.cli.options import CONTEXT, RobotRef, emit_json, robot_arguments, robot_options
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    check_name,
+    emit_json,
+    robot_arguments,
+    robot_options,
+)
 from ftarm.io.report import format_table
 
 
@@ -20,7 +27,10 @@ def inspect_cmd(ref: RobotRef, as_json: bool) -> None:
     command lines to audit and optimise it. Compiles nothing, so it answers in seconds."""
     from ftarm.audit.inspection import inspect_robot
 
+    name = check_name(ref)
     found = inspect_robot(**robot_arguments(ref))
+    if name is not None:
+        found = renamed(found, name)
     for note in found.notes:
         click.echo(f"ftarm: note: {note}", err=True)
     if as_json:
@@ -28,6 +38,19 @@ def inspect_cmd(ref: RobotRef, as_json: bool) -> None:
         return
     for line in inspection_lines(found):
         click.echo(line)
+
+
+def renamed(found: Any, name: str) -> Any:
+    """The inspection ``found`` of an arm named ``name`` (``--name``): its commands name it too."""
+    from dataclasses import replace
+
+    commands = tuple(
+        command.replace(f" {found.source} ", f" {found.source} --name {name} ", 1).replace(
+            f" {found.robot}.html", f" {name}.html"
+        )
+        for command in found.commands
+    )
+    return replace(found, robot=name, commands=commands)
 
 
 def _limit(value: float) -> Any:

@@ -54,6 +54,7 @@ class RobotRef:
         packages: ``--package`` values, each ``NAME=DIR``.
         package_dirs: ``--package-dir`` folders.
         tool: ``--tool`` text, ``x,y,z[,roll,pitch,yaw]``.
+        name: ``--name``: the arm's name in outputs and file names (default: the file stem).
     """
 
     robot: str | None
@@ -67,6 +68,7 @@ class RobotRef:
     packages: tuple[str, ...] = ()
     package_dirs: tuple[str, ...] = ()
     tool: str | None = None
+    name: str | None = None
 
 
 class AliasOption(click.Option):
@@ -99,6 +101,7 @@ def robot_options(func: Any) -> Any:
         packages: tuple[str, ...],
         package_dirs: tuple[str, ...],
         tool: str | None,
+        name: str | None,
         **kwargs: Any,
     ) -> Any:
         ref = RobotRef(
@@ -113,6 +116,7 @@ def robot_options(func: Any) -> Any:
             tuple(packages),
             tuple(package_dirs),
             tool,
+            name,
         )
         return func(*args, ref=ref, **kwargs)
 
@@ -152,6 +156,12 @@ def robot_options(func: Any) -> Any:
             help="A folder holding ROS packages, found by package.xml name or folder name "
             "(repeatable; searched before ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
         ),
+        click.option(
+            "--name",
+            metavar="NAME",
+            help="The arm's name in the outputs, their JSON and their file names (NAME_map.csv) "
+            "instead of the file stem; with --urdf or --mjcf.",
+        ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
         click.option(
             "--tool",
@@ -183,10 +193,40 @@ def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm.arm import load_arm
 
+    name = check_name(ref)
     arm = load_arm(**robot_arguments(ref))
     for note in arm.notes:
         click.echo(f"ftarm: note: {note}", err=True)
+    if name is not None:
+        from dataclasses import replace
+
+        arm = type(arm)(replace(arm.kin, name=name), arm.task, arm.defaults)
     return arm
+
+
+def check_name(ref: RobotRef) -> str | None:
+    """The ``--name`` of ``ref``, checked: letters, digits, ``.``, ``_`` and ``-`` (it names
+    files), for a description file only (a registry arm keeps its name, which finds its
+    SRDF and cell)."""
+    import re
+
+    if ref.name is None:
+        return None
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}", ref.name):
+        raise click.BadParameter(
+            f"must be 1 to 100 letters, digits, '.', '_' or '-' (it names files), starting with a "
+            f"letter or digit, got {ref.name!r}",
+            param_hint="'--name'",
+        )
+    if ref.urdf is None and ref.mjcf is None and ref.robot is not None:
+        from ftarm.arm.registry import registry
+
+        if ref.robot in registry():
+            raise click.UsageError(
+                f"--name goes with a description file (--urdf, --mjcf or a path); the registry "
+                f"arm {ref.robot} keeps its name"
+            )
+    return ref.name
 
 
 def robot_arguments(ref: RobotRef) -> dict[str, Any]:
