@@ -20,6 +20,7 @@ from ftarm.cli.options import (
     echo_structure,
     emit_json,
     executor_options,
+    joint_unit,
     load_cell_choice,
     load_robot,
     next_step,
@@ -27,6 +28,7 @@ from ftarm.cli.options import (
     open_placement,
     physical_line,
     pose_options,
+    q_line,
     resolve_q,
     robot_options,
 )
@@ -279,7 +281,7 @@ def _audit_pose(
         f"{arm.name} at {label}: task {arm.task.name} (m = {arm.m}: {' '.join(rows_names)}), "
         f"n = {arm.n}, L = {arm.length} m, tip {arm.tip}"
     )
-    click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
+    click.echo(q_line(arm, q))
     click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
     head, rows = _pose_rows(arm, ft)
     click.echo(format_table(head, rows, digits=4))
@@ -593,4 +595,5 @@ def lock_cmd(
     path = write_locked_urdf(
         arm, joint, value, out, force=force, within_limits=not allow_outside_limits
     )
-    click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g}")
+    unit = joint_unit(arm, arm.joint_names.index(joint)) if joint in arm.joint_names else ""
+    click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g} {unit}".rstrip())

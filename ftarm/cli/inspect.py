@@ -83,9 +83,15 @@ def inspection_lines(found: Any) -> list[str]:
         f"{found.suggested_length:g} m, half the reach (--length; this run uses "
         f"{found.length:g} m)"
     )
-    q = ", ".join(f"{v:.3f}" for v in found.nominal)
+    unit = {j.name: j.unit for j in found.joints}
+    units = {unit[name] for name in found.chain}
+    if len(units) == 1:
+        q = ", ".join(f"{v:.3f}" for v in found.nominal) + f"] {units.pop()}"
+    else:
+        q = ", ".join(f"{v:.3f} {unit[n]}" for v, n in zip(found.nominal, found.chain, strict=True))
+        q += "]"
     lines.append(
-        f"suggested nominal pose ({found.task} task): q = [{q}]: worst case "
+        f"suggested nominal pose ({found.task} task): q = [{q}: worst case "
         f"{found.nominal_worst_case:.4g}, smallest singular value {found.nominal_sigma_min:.4g}"
     )
     geometry = "found" if found.collision_geometry else "none (collisions: not checked)"

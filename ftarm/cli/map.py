@@ -19,6 +19,7 @@ from ftarm.cli.options import (
     echo_structure,
     emit_json,
     executor_options,
+    joint_unit,
     load_robot,
     make_constraints,
     open_placement,
@@ -257,10 +258,17 @@ def map_cmd(
     if as_json:
         emit_json(payload)
         return
-    for line in summary_lines(payload):
+    for line in summary_lines(payload, [joint_unit(arm, j) for j in range(arm.n)]):
         click.echo(line)
     echo_structure(result.structure)
     click.echo(f"wrote {csv_path} and {png_path}")
+
+
+def _values(q: list[float], units: list[str]) -> str:
+    """``[0.1000, 0.2000] rad``, or each value with its unit when they differ."""
+    if len(set(units)) == 1:
+        return "[" + ", ".join(f"{v:.4f}" for v in q) + f"] {units[0]}"
+    return "[" + ", ".join(f"{v:.4f} {u}" for v, u in zip(q, units, strict=True)) + "]"
 
 
 def _region_text(region: list[list[float]]) -> str:
@@ -328,8 +336,9 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
             bar.__exit__(None, None, None)
 
 
-def summary_lines(payload: dict[str, Any]) -> list[str]:
-    """The text output of ``ftarm map`` from its JSON payload."""
+def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> list[str]:
+    """The text output of ``ftarm map`` from its JSON payload (``units``: each joint's, for
+    the best pose; default rad)."""
     p = payload
     held = (
         "any tool orientation"
@@ -354,7 +363,7 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
     if "worst_case_physical" in b:
         phys = physical_text(b["worst_case_physical"], p["length"])
         lines.append(f"  worst case {b['worst_case']:.4f} ({phys})")
-    lines.append("  its pose q = [" + ", ".join(f"{v:.4f}" for v in b["q"]) + "]")
+    lines.append("  its pose q = " + _values(b["q"], units or ["rad"] * len(b["q"])))
     v = p["value"]
     lines.append(
         "over the reachable cells: "

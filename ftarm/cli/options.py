@@ -378,6 +378,16 @@ def joint_units(arm: Any) -> str:
     return units.pop() if len(units) == 1 else "rad or m"
 
 
+def q_line(arm: Any, q: Any, digits: int = 4) -> str:
+    """``q = [...]`` with its unit: ``rad`` (or ``m``) after the list when every joint has it,
+    else each value's own (``[0.1000 m, 0.2000 rad]``)."""
+    units = joint_units(arm)
+    if units != "rad or m":
+        return "q = [" + ", ".join(f"{v:.{digits}f}" for v in q) + f"] {units}"
+    values = ", ".join(f"{v:.{digits}f} {joint_unit(arm, i)}" for i, v in enumerate(q))
+    return f"q = [{values}]"
+
+
 def physical_line(arm: Any, value: float) -> str:
     """The worst case ``value`` (unitless) in physical units, one line: the tip speed left in
     its weakest direction per rad/s of joint speed (:meth:`ftarm.arm.tasks.TaskSpace.physical`)."""

@@ -19,6 +19,7 @@ from ftarm.cli.options import (
     constraint_options,
     emit_json,
     executor_options,
+    joint_unit,
     load_robot,
     make_constraints,
     open_placement,
@@ -264,7 +265,7 @@ def reach_cmd(
     if as_json:
         emit_json(payload)
         return
-    _print(result, payload)
+    _print(result, payload, {n: joint_unit(arm, j) for j, n in enumerate(arm.joint_names)})
 
 
 def _ik_settings(tolerance: float, orientation_tolerance: float) -> Any:
@@ -389,7 +390,8 @@ def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
     return files
 
 
-def _print(result: Any, payload: dict[str, Any]) -> None:
+def _print(result: Any, payload: dict[str, Any], units: dict[str, str]) -> None:
+    """The text of ``ftarm reach`` (``units``: each arm joint's, rad or m)."""
     info = result.info
     count, reach = payload["count"], payload["reachable_count"]
     click.echo(
@@ -412,7 +414,8 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         rows.append(
             [
                 r.name,
-                f"{r.lower:.4f}:{r.upper:.4f}" + (" (narrowed)" if r.narrowed else ""),
+                f"{r.lower:.4f}:{r.upper:.4f} {units[r.name]}"
+                + (" (narrowed)" if r.narrowed else ""),
                 j["stranded_targets"],
                 "-" if frac is None else f"{100 * frac:.1f} %",
                 f"{100 * j['stranded_angle_share']:.1f} %",
@@ -427,7 +430,7 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
     click.echo(f"\nstrands most: {payload['strands_most'] or 'none'}")
     if count <= 20:
         click.echo("")
-        click.echo(_target_table(result))
+        click.echo(_target_table(result, units))
     s, w = payload["search"], payload["witness_check"]
     click.echo(
         f"\nsearch: {s['starts']} Sobol starts after the warm starts, at most {s['iterations']} "
@@ -454,14 +457,15 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         )
 
 
-def _target_table(result: Any) -> str:
+def _target_table(result: Any, units: dict[str, str]) -> str:
     names = result.info["joint_names"]
     rows = []
     for t in result.targets:
         stranded = "; ".join(
             f"{names[j.joint]} "
             + " ".join(
-                f"[{a:.3f}, {b:.3f}] {v}" for (a, b), v in zip(j.intervals, j.verdicts, strict=True)
+                f"[{a:.3f}, {b:.3f}] {units[names[j.joint]]} {v}"
+                for (a, b), v in zip(j.intervals, j.verdicts, strict=True)
             )
             for j in t.stranded_by
         )

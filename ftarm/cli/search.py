@@ -30,6 +30,7 @@ from ftarm.cli.options import (
     open_placement,
     physical_line,
     pose_options,
+    q_line,
     resolve_pose,
     robot_options,
     search_options,
@@ -149,7 +150,7 @@ def optimize_cmd(
             f"(m = {arm.m}), n = {arm.n}: 0 at every pose, so no search was run"
         )
         click.echo(c.message.removeprefix("no search: "))
-        click.echo("q = [" + ", ".join(f"{v:.6f}" for v in result.q) + "] (any pose does as well)")
+        click.echo(q_line(arm, result.q, 6) + " (any pose does as well)")
         click.echo(next_step(arm.task.name))
         _echo_cell_and_tip(result, path, joint_units(arm))
         return
@@ -168,7 +169,7 @@ def optimize_cmd(
             digits=4,
         )
     )
-    click.echo("\nq = [" + ", ".join(f"{v:.6f}" for v in result.q) + "]")
+    click.echo("\n" + q_line(arm, result.q, 6))
     crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
     click.echo(
         f"\n{objective} {result.value:.6f} (confirmed from scratch: "

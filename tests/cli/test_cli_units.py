@@ -179,3 +179,31 @@ def test_the_iiwa_of_a_ros_xacro_is_capped_by_its_flange(capsys: pytest.CaptureF
     assert status == 0
     assert "worst case 0.2520" in out
     assert "capped by the 0.126 m offset" in out
+
+
+def test_joint_values_carry_their_units(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    status, out, _ = run(capsys, "audit", "tiago_torso_arm")  # a prismatic torso, then 7 revolute
+    assert status == 0
+    assert "q = [0.1500 m, 0.7000 rad, " in out
+    status, out, _ = run(capsys, "audit", "srs_7r")
+    assert status == 0
+    assert "q = [0.0000, 0.6000, 0.0000, 1.4000, 0.0000, -0.9000, 0.0000] rad" in out
+    status, out, _ = run(capsys, "inspect", "tiago_torso_arm")
+    assert status == 0
+    assert "suggested nominal pose (pose task): q = [" in out and " m, " in out
+    status, out, _ = run(
+        capsys,
+        "lock",
+        "srs_7r",
+        "--joint",
+        "joint2",
+        "--at",
+        "0.3",
+        "--out",
+        str(tmp_path / "x.urdf"),
+    )
+    assert status == 0 and "joint2 fixed at 0.3 rad" in out
+    status, out, _ = run(capsys, "optimize", "planar_3r", "--effort", "0.05", "--no-collisions")
+    assert status == 0
+    assert "rad or m" not in out
+    assert [line for line in out.splitlines() if line.startswith("q = [")][0].endswith("] rad")
