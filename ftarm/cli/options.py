@@ -473,9 +473,14 @@ def resolve_pose(
     compile_kernels_once()
     result = optimize_pose(arm, effort=effort, seed=seed, constraints=constraints)
     click.echo(
-        f"{arm.name}: best pose found with effort {effort:g} in {result.seconds:.1f} s", err=True
+        f"{arm.name}: --pose best is the search of 'ftarm optimize' (worst-case, 1 failure, "
+        f"seed {seed}, effort {effort:g}, the same cell): worst case "
+        f"{float(result.measures.worst_case):.6f} at {q_line(arm, result.q, 6)}, in "
+        f"{result.seconds:.1f} s; 'ftarm optimize --out DIR' then --q-from DIR/"
+        f"{arm.name}_best_pose.json reuses a search",
+        err=True,
     )
-    return result.q, "its best pose"
+    return result.q, f"its best pose (seed {seed}, effort {effort:g})"
 
 
 def _direction(u: Any, rows: Sequence[str]) -> str:

@@ -23,9 +23,7 @@ from ftarm.cli.options import (
     resolve_pose,
     robot_options,
 )
-
-#: Search effort (unitless, about a second) of ``--pose best``.
-BEST_POSE_EFFORT = 1.0
+from ftarm.defaults import DEFAULT_EFFORT
 
 
 def _wait() -> None:
@@ -167,7 +165,21 @@ def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
     "--lock", "lock", help="The joint that fails and locks: its name or number (1 = root)."
 )
 @pose_options(
-    best=f"the most fault-tolerant pose ftarm optimize finds with effort {BEST_POSE_EFFORT:g}"
+    best="the pose ftarm optimize finds with the same --seed, --effort and cell (the same q)"
+)
+@click.option(
+    "--seed",
+    default=0,
+    show_default=True,
+    type=click.IntRange(min=0),
+    help="Seed of the search of --pose best (as ftarm optimize).",
+)
+@click.option(
+    "--effort",
+    default=DEFAULT_EFFORT,
+    show_default=True,
+    type=float,
+    help="Work of the search of --pose best (unitless; as ftarm optimize).",
 )
 @click.option(
     "--all", "all_joints", is_flag=True, help="Animate the failure of every joint in turn."
@@ -242,6 +254,8 @@ def show_cmd(
     pose_name: str | None,
     q_text: str | None,
     allow_outside_limits: bool,
+    seed: int,
+    effort: float,
     all_joints: bool,
     motion: str | None,
     radius: float,
@@ -293,7 +307,8 @@ def show_cmd(
         pose_name,
         start.q_text,
         allow_outside_limits,
-        effort=BEST_POSE_EFFORT,
+        effort=effort,
+        seed=seed,
         constraints=constraints,
     )
     if start.at_best:

@@ -206,4 +206,4 @@ def test_joint_values_carry_their_units(capsys: pytest.CaptureFixture, tmp_path:
     status, out, _ = run(capsys, "optimize", "planar_3r", "--effort", "0.05", "--no-collisions")
     assert status == 0
     assert "rad or m" not in out
-    assert [line for line in out.splitlines() if line.startswith("q = [")][0].endswith("] rad")
+    assert next(line for line in out.splitlines() if line.startswith("q = [")).endswith("] rad")
