@@ -53,6 +53,16 @@ def renamed(found: Any, name: str) -> Any:
     return replace(found, robot=name, commands=commands)
 
 
+def _nominal(found: Any) -> str:
+    """The suggested pose's values and units, without the opening bracket: ``0.1, 0.2] rad``."""
+    unit = {j.name: j.unit for j in found.joints}
+    units = {unit[name] for name in found.chain}
+    if len(units) == 1:
+        return ", ".join(f"{v:.3f}" for v in found.nominal) + f"] {units.pop()}"
+    pairs = zip(found.nominal, found.chain, strict=True)
+    return ", ".join(f"{v:.3f} {unit[n]}" for v, n in pairs) + "]"
+
+
 def _limit(value: float) -> Any:
     return value if math.isfinite(value) else "none"
 
@@ -83,13 +93,7 @@ def inspection_lines(found: Any) -> list[str]:
         f"{found.suggested_length:g} m, half the reach (--length; this run uses "
         f"{found.length:g} m)"
     )
-    unit = {j.name: j.unit for j in found.joints}
-    units = {unit[name] for name in found.chain}
-    if len(units) == 1:
-        q = ", ".join(f"{v:.3f}" for v in found.nominal) + f"] {units.pop()}"
-    else:
-        q = ", ".join(f"{v:.3f} {unit[n]}" for v, n in zip(found.nominal, found.chain, strict=True))
-        q += "]"
+    q = _nominal(found)
     lines.append(
         f"suggested nominal pose ({found.task} task): q = [{q}: worst case "
         f"{found.nominal_worst_case:.4g}, smallest singular value {found.nominal_sigma_min:.4g}"
