@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import time
 from typing import Any
 
 import click
@@ -294,6 +295,7 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
         polish_cells,
     ) = args
     bars: dict[str, Any] = {}
+    began = {"samples": time.perf_counter()}
     labels = {
         "samples": f"{arm.name}: sampling poses",
         "climb": f"{arm.name}: climbing in every cell",
@@ -301,9 +303,17 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
         "restarts": f"{arm.name}: restarting cells from neighbours",
     }
 
+    def announce(cubes: int, samples: int) -> None:
+        click.echo(
+            f"{arm.name}: map of {cubes:,} cubes x {samples:,} samples, then a climb in every "
+            "reached cube; the bars estimate each stage from its first chunk",
+            err=True,
+        )
+        began["samples"] = time.perf_counter()
+
     def progress(stage: str, done: int, total: int) -> None:
         if stage not in bars:
-            bar = _progress(max(total, 1), labels[stage])
+            bar = _progress(max(total, 1), labels[stage], began.get(stage))
             bar.__enter__()
             bars[stage] = [bar, 0]
         bar, seen = bars[stage]
@@ -330,6 +340,7 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
             polish_cells=polish_cells,
             executor=executor,
             progress=progress,
+            announce=announce,
         )
     finally:
         for bar, _seen in bars.values():

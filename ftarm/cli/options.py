@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import sys
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -508,14 +509,44 @@ def compile_kernels_once() -> None:
     click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 
+def clock(seconds: float) -> str:
+    """``1:05`` or ``1:02:05`` (hours, minutes, seconds) of a duration [s]."""
+    t = max(round(seconds), 0)
+    hours, rest = divmod(t, 3600)
+    minutes, secs = divmod(rest, 60)
+    return f"{hours}:{minutes:02}:{secs:02}" if hours else f"{minutes}:{secs:02}"
+
+
 class _Bar:
-    """A progress bar on stderr whose every update first checks for a swallowed stop signal
+    """A progress bar on stderr with the time elapsed and left, and, once the first chunk is
+    done, the whole stage's estimate in its label (a line of its own when stderr is not a
+    terminal). Every update first checks for a swallowed stop signal
     (:func:`ftarm.cli.stops.raise_if_stopped`): a stopped run ends at its next chunk."""
 
-    def __init__(self, total: int, label: str) -> None:
-        self._bar = click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+    def __init__(self, total: int, label: str, started: float | None = None) -> None:
+        self._label = label
+        self._total = total
+        self._count = 0
+        self._given_start = started
+        self._started = 0.0
+        self._estimated = False
+        self._bar = click.progressbar(
+            length=total,
+            label=label,
+            file=sys.stderr,
+            show_pos=True,
+            show_eta=False,
+            item_show_func=self._times,
+        )
+
+    def _times(self, _item: Any) -> str:
+        text = f"elapsed {clock(time.perf_counter() - self._started)}"
+        if self._bar.eta_known and not self._bar.finished:
+            text += f", left ~{clock(self._bar.eta)}"
+        return text
 
     def __enter__(self) -> _Bar:
+        self._started = self._given_start or time.perf_counter()
         self._bar.__enter__()
         return self
 
@@ -524,11 +555,22 @@ class _Bar:
 
     def update(self, steps: int) -> None:
         raise_if_stopped()
+        self._count += steps
+        if not self._estimated and 0 < self._count < self._total:
+            self._estimated = True
+            spent = time.perf_counter() - self._started
+            whole = spent * self._total / self._count
+            self._bar.label = (
+                f"{self._label}: estimated ~{clock(whole)} in all (the first {self._count:,} of "
+                f"{self._total:,} took {spent:.1f} s)"
+            )
         self._bar.update(steps)
 
 
-def _progress(total: int, label: str) -> Any:
-    return _Bar(total, label)
+def _progress(total: int, label: str, started: float | None = None) -> Any:
+    """A progress bar of ``total`` steps (:class:`_Bar`); ``started``: when its stage began
+    (``time.perf_counter()``), for a bar made after its first chunk."""
+    return _Bar(total, label, started)
 
 
 def search_options(func: Any) -> Any:

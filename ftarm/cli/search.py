@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -62,18 +63,20 @@ def _search(
     )
     compile_kernels_once()
     bars: dict[str, Any] = {}
+    seen: dict[str, int] = {}
+    began = [time.perf_counter()]  # when the stage under way began
 
     def progress(stage: str, done: int, total: int) -> None:
         if stage not in bars:
             label = f"{arm.name}: {'global samples' if stage == 'global' else 'local searches'}"
-            bars[stage] = _progress(total, label)
+            bars[stage] = _progress(total, label, began[0])
             bars[stage].__enter__()
-            bars[stage]._done = 0
-        bar = bars[stage]
-        bar.update(done - bar._done)
-        bar._done = done
+            seen[stage] = 0
+        bars[stage].update(done - seen[stage])
+        seen[stage] = done
         if done >= total:
-            bar.__exit__(None, None, None)
+            bars[stage].__exit__(None, None, None)
+            began[0] = time.perf_counter()
 
     return optimize_pose(
         arm,

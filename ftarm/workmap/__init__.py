@@ -160,6 +160,7 @@ def fault_tolerance_map(
     polish_cells: int = DEFAULT_POLISH_CELLS,
     executor: Any = None,
     progress: ProgressCallback | None = None,
+    announce: Callable[[int, int], None] | None = None,
 ) -> WorkMap:
     """Map the best fault tolerance over cubes of the workspace.
 
@@ -186,6 +187,8 @@ def fault_tolerance_map(
         executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
         progress: Called as ``progress(stage, done, total)`` with stage ``"samples"`` (poses),
             ``"climb"``, ``"cells"`` or ``"restarts"`` (cells).
+        announce: Called once as ``announce(cubes, samples)`` when the size of the run is
+            known, before the sampling starts.
 
     Returns:
         The :class:`WorkMap` (possibly empty: :attr:`WorkMap.empty`).
@@ -230,6 +233,8 @@ def fault_tolerance_map(
     if samples is None:
         share = max(float(np.mean(grid.locate(tips) >= 0)), 1.0 / PILOT)
         samples = int(np.clip(SAMPLES_PER_CELL * grid.count / share, MIN_SAMPLES, MAX_SAMPLES))
+    if announce is not None:
+        announce(grid.count, samples)
     shipped = _ship(arm, executor)
     setup = MapSetup(
         shipped,
