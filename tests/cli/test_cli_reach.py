@@ -155,7 +155,7 @@ def test_text_output_names_the_joint_that_strands_most(capsys, tmp_path) -> None
     assert "witnesses:" in out and "checked by Pinocchio" in out
     assert "are search verdicts" in out and "certified by a distance bound" in out
     assert "(not reachable: certified)" in out  # 1.5 m is beyond the 1 m of the links
-    assert "] search" in out  # every stranding interval says how it is known
+    assert "] rad search" in out  # every stranding interval: its unit and how it is known
 
 
 @pytest.mark.parametrize(
