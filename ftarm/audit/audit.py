@@ -238,6 +238,9 @@ class WorkspaceAudit:
             "ideal": self.ideal,
             "worst_case": self.worst_case_distribution.to_dict(),
             "index": self.index_distribution.to_dict(),
+            "worst_case_median_physical": physical_units(
+                self.info, self.worst_case_distribution.median
+            ),
             "efficiency_median": self.index_distribution.median / self.ideal if self.ideal else 0.0,
             "above_threshold": self.above_threshold,
             "critical_counts": {self.subset_label(i): int(c) for i, c in enumerate(counts)},
@@ -531,6 +534,7 @@ class TrajectoryAudit:
             "weakest_step": w,
             "weakest_time": float(self.time[w]),
             "weakest_worst_case": float(ft.worst_case[w]),
+            "weakest_worst_case_physical": physical_units(self.info, float(ft.worst_case[w])),
             "weakest_critical_joint": labels[w],
             "weakest_q": self.Q[w].tolist(),
             "ideal": ft.ideal,

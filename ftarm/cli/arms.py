@@ -477,8 +477,9 @@ def _echo_workspace(
     )
     click.echo(
         f"\nideal {result.ideal:.4f}; median efficiency {payload['efficiency_median']:.3f}; "
-        f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}\n"
+        f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}"
     )
+    click.echo(f"median {physical_line(arm, wc.median)}\n")
     shares = payload["critical_share"]
     click.echo(
         format_table(
@@ -558,6 +559,7 @@ def _audit_trajectory(
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
+    click.echo(physical_line(arm, payload["weakest_worst_case"]))
     if "closest_step" in payload:
         a, b = payload["closest_step_pair"]
         click.echo(

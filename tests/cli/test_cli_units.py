@@ -207,3 +207,20 @@ def test_joint_values_carry_their_units(capsys: pytest.CaptureFixture, tmp_path:
     assert status == 0
     assert "rad or m" not in out
     assert next(line for line in out.splitlines() if line.startswith("q = [")).endswith("] rad")
+
+
+def test_workspace_and_trajectory_give_physical_units(
+    capsys: pytest.CaptureFixture, tmp_path: Path
+) -> None:
+    args = ("audit", "spatial_4r", "--samples", "256")
+    payload = run_json(capsys, *args, "--json")
+    median = payload["worst_case"]["p50"]
+    assert payload["worst_case_median_physical"]["value"] == pytest.approx(median * 0.5)
+    status, out, _ = run(capsys, *args)
+    assert status == 0 and f"median worst case {median:.4f} (x L = 0.5 m: " in out
+    steps = tmp_path / "steps.csv"
+    steps.write_text("time,joint1,joint2,joint3,joint4\n0,0.1,0.2,0.3,0.4\n1,0.2,0.3,0.4,0.5\n")
+    payload = run_json(capsys, "audit", "spatial_4r", "--trajectory", str(steps), "--json")
+    phys = payload["weakest_worst_case_physical"]
+    assert phys["value"] == pytest.approx(payload["weakest_worst_case"] * 0.5)
+    assert phys["unit"] == "m/s per rad/s"
