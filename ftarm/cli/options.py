@@ -424,12 +424,15 @@ def offset_note(arm: Any, q: Any, failures: int, max_subsets: int) -> str | None
         return None
     locked = "+".join(arm.joint_names[j] for j in cap.subset)
     wrist = ", ".join(arm.joint_names[j] for j in cap.wrist_joints)
+    one = len(cap.wrist_joints) == 1
+    where = f"the last axis ({wrist})" if one else f"the point where the last axes meet ({wrist})"
+    verb = "moves" if one else "move"
     return (
-        f"note: the worst case is capped by the {cap.offset:.3g} m offset from the point where "
-        f"the last axes meet ({wrist}) to the tip: with {locked} locked, only those joints move "
-        f"the tip along [{_direction(cap.direction, arm.task.row_names)}], by turning about "
-        f"that point, at most {cap.cap:.4f} ({cap.cap * arm.length:.4g} m/s per rad/s) here; "
-        "a longer tool (--tool X,Y,Z) raises it"
+        f"note: the worst case is capped by the {cap.offset:.3g} m offset from {where} to the "
+        f"tip: with {locked} locked, only {wrist} {verb} the tip along "
+        f"[{_direction(cap.direction, arm.task.row_names)}], by turning about that point, at "
+        f"most {cap.cap:.4f} ({cap.cap * arm.length:.4g} m/s per rad/s) here; a longer tool "
+        "(--tool X,Y,Z) raises it"
     )
 
 

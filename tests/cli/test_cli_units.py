@@ -133,6 +133,16 @@ def test_optimize_json_and_text_carry_the_physical_worst_case(
     assert "m/s of tip speed per rad/s of joint speed, in the weakest direction" in out
 
 
+@pytest.mark.parametrize(("robot", "task"), [("planar_3r", "planar"), ("spatial_4r", "position")])
+def test_the_offset_cap_is_a_bound_on_other_arms(robot: str, task: str) -> None:
+    arm = load_arm(robot, task=task)
+    for q in arm.sample(64, seed=4):
+        cap = offset_cap(arm, q)
+        if cap is not None:
+            assert cap.worst_case == pytest.approx(_locked_min(arm.jacobian(q)), rel=1e-12)
+            assert cap.worst_case <= cap.cap * (1 + 1e-9)
+
+
 def test_the_offset_cap_bounds_the_worst_case_at_random_poses() -> None:
     arm = load_arm("srs_7r", task="position")
     found = 0
