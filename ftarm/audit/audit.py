@@ -80,6 +80,7 @@ class PoseAudit:
             "q": self.q.tolist(),
             "jacobian": self.jacobian.tolist(),
             **self.measures.to_dict(self.info["joint_names"]),
+            "worst_case_physical": physical_units(self.info, float(self.measures.worst_case)),
             **_structure_keys(self.structure),
         }
         if self.clearance is not None:
@@ -122,6 +123,14 @@ def audit_pose(
         clearance=None if collisions is None else collisions.check(qv),
         structure=structural_check(arm, method="direct"),  # one pose: no kernels to load
     )
+
+
+def physical_units(info: dict[str, Any], value: float) -> dict[str, Any]:
+    """A unitless singular value of the task of ``info`` (the identity keys of a result) in
+    physical units (:meth:`ftarm.arm.tasks.TaskSpace.physical`)."""
+    from ftarm.arm.tasks import resolve_task
+
+    return resolve_task(",".join(info["task_rows"]), info["length"]).physical(value)
 
 
 def _structure_keys(structure: Structure | None) -> dict[str, Any]:
@@ -229,6 +238,9 @@ class WorkspaceAudit:
             "ideal": self.ideal,
             "worst_case": self.worst_case_distribution.to_dict(),
             "index": self.index_distribution.to_dict(),
+            "worst_case_median_physical": physical_units(
+                self.info, self.worst_case_distribution.median
+            ),
             "efficiency_median": self.index_distribution.median / self.ideal if self.ideal else 0.0,
             "above_threshold": self.above_threshold,
             "critical_counts": {self.subset_label(i): int(c) for i, c in enumerate(counts)},
@@ -522,6 +534,7 @@ class TrajectoryAudit:
             "weakest_step": w,
             "weakest_time": float(self.time[w]),
             "weakest_worst_case": float(ft.worst_case[w]),
+            "weakest_worst_case_physical": physical_units(self.info, float(ft.worst_case[w])),
             "weakest_critical_joint": labels[w],
             "weakest_q": self.Q[w].tolist(),
             "ideal": ft.ideal,

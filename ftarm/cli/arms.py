@@ -20,11 +20,15 @@ from ftarm.cli.options import (
     echo_structure,
     emit_json,
     executor_options,
+    joint_unit,
     load_cell_choice,
     load_robot,
     next_step,
+    offset_note,
     open_placement,
+    physical_line,
     pose_options,
+    q_line,
     resolve_q,
     robot_options,
 )
@@ -330,7 +334,7 @@ def _audit_pose(
         f"{arm.name} at {label}: task {arm.task.name} (m = {arm.m}: {' '.join(rows_names)}), "
         f"n = {arm.n}, L = {arm.length} m, tip {arm.tip}"
     )
-    click.echo("q = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
+    click.echo(q_line(arm, q))
     click.echo("sigma = [" + ", ".join(f"{v:.4f}" for v in ft.sigma) + "]\n")
     head, rows = _pose_rows(arm, ft)
     click.echo(format_table(head, rows, digits=4))
@@ -339,6 +343,10 @@ def _audit_pose(
         f"\nworst case {float(ft.worst_case):.4f} (critical: {crit}); "
         f"index {float(ft.index):.4f}; ideal {ft.ideal:.4f}; efficiency {float(ft.efficiency):.3f}"
     )
+    click.echo(physical_line(arm, float(ft.worst_case)))
+    capped = offset_note(arm, q, failures, max_subsets)
+    if capped is not None:
+        click.echo(capped)
     if ft.ideal == 0:
         click.echo(
             f"note: {arm.name} has no redundancy for this task (n - k + 1 <= m): any failure of "
@@ -522,8 +530,9 @@ def _echo_workspace(
     )
     click.echo(
         f"\nideal {result.ideal:.4f}; median efficiency {payload['efficiency_median']:.3f}; "
-        f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}\n"
+        f"{100 * result.above_threshold:.1f} % of poses above threshold {threshold:g}"
     )
+    click.echo(f"median {physical_line(arm, wc.median)}\n")
     shares = payload["critical_share"]
     click.echo(
         format_table(
@@ -603,6 +612,7 @@ def _audit_trajectory(
         f"worst case {payload['weakest_worst_case']:.4f} (critical: "
         f"{payload['weakest_critical_joint']}); ideal {payload['ideal']:.4f}"
     )
+    click.echo(physical_line(arm, payload["weakest_worst_case"]))
     if "closest_step" in payload:
         a, b = payload["closest_step_pair"]
         click.echo(
@@ -640,4 +650,5 @@ def lock_cmd(
     path = write_locked_urdf(
         arm, joint, value, out, force=force, within_limits=not allow_outside_limits
     )
-    click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g}")
+    unit = joint_unit(arm, arm.joint_names.index(joint)) if joint in arm.joint_names else ""
+    click.echo(f"wrote {path}: {arm.name} with {joint} fixed at {value:g} {unit}".rstrip())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import time
 from typing import Any
 
 import click
@@ -19,9 +20,11 @@ from ftarm.cli.options import (
     echo_structure,
     emit_json,
     executor_options,
+    joint_unit,
     load_robot,
     make_constraints,
     open_placement,
+    physical_text,
     robot_options,
 )
 from ftarm.defaults import MAP_OBJECTIVES, NOT_CHECKED
@@ -250,15 +253,23 @@ def map_cmd(
         csv_path.unlink(missing_ok=True)  # both files or neither
         raise
     payload = result.to_dict()
+    payload["best"]["worst_case_physical"] = arm.task.physical(payload["best"]["worst_case"])
     payload["csv"] = str(csv_path)
     payload["figure"] = str(png_path)
     if as_json:
         emit_json(payload)
         return
-    for line in summary_lines(payload):
+    for line in summary_lines(payload, [joint_unit(arm, j) for j in range(arm.n)]):
         click.echo(line)
     echo_structure(result.structure)
     click.echo(f"wrote {csv_path} and {png_path}")
+
+
+def _values(q: list[float], units: list[str]) -> str:
+    """``[0.1000, 0.2000] rad``, or each value with its unit when they differ."""
+    if len(set(units)) == 1:
+        return "[" + ", ".join(f"{v:.4f}" for v in q) + f"] {units[0]}"
+    return "[" + ", ".join(f"{v:.4f} {u}" for v, u in zip(q, units, strict=True)) + "]"
 
 
 def _region_text(region: list[list[float]]) -> str:
@@ -284,6 +295,7 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
         polish_cells,
     ) = args
     bars: dict[str, Any] = {}
+    began = {"samples": time.perf_counter()}
     labels = {
         "samples": f"{arm.name}: sampling poses",
         "climb": f"{arm.name}: climbing in every cell",
@@ -291,9 +303,17 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
         "restarts": f"{arm.name}: restarting cells from neighbours",
     }
 
+    def announce(cubes: int, samples: int) -> None:
+        click.echo(
+            f"{arm.name}: map of {cubes:,} cubes x {samples:,} samples, then a climb in every "
+            "reached cube; the bars estimate each stage from its first chunk",
+            err=True,
+        )
+        began["samples"] = time.perf_counter()
+
     def progress(stage: str, done: int, total: int) -> None:
         if stage not in bars:
-            bar = _progress(max(total, 1), labels[stage])
+            bar = _progress(max(total, 1), labels[stage], began.get(stage))
             bar.__enter__()
             bars[stage] = [bar, 0]
         bar, seen = bars[stage]
@@ -320,14 +340,16 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
             polish_cells=polish_cells,
             executor=executor,
             progress=progress,
+            announce=announce,
         )
     finally:
         for bar, _seen in bars.values():
             bar.__exit__(None, None, None)
 
 
-def summary_lines(payload: dict[str, Any]) -> list[str]:
-    """The text output of ``ftarm map`` from its JSON payload."""
+def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> list[str]:
+    """The text output of ``ftarm map`` from its JSON payload (``units``: each joint's, for
+    the best pose; default rad)."""
     p = payload
     held = (
         "any tool orientation"
@@ -349,7 +371,10 @@ def summary_lines(payload: dict[str, Any]) -> list[str]:
         f"(worst case {b['worst_case']:.4f}, index {b['index']:.4f}, efficiency "
         f"{b['efficiency']:.3f}), critical {b['critical_joint']}"
     )
-    lines.append("  its pose q = [" + ", ".join(f"{v:.4f}" for v in b["q"]) + "]")
+    if "worst_case_physical" in b:
+        phys = physical_text(b["worst_case_physical"], p["length"])
+        lines.append(f"  worst case {b['worst_case']:.4f} ({phys})")
+    lines.append("  its pose q = " + _values(b["q"], units or ["rad"] * len(b["q"])))
     v = p["value"]
     lines.append(
         "over the reachable cells: "

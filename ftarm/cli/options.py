@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import sys
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -54,6 +55,7 @@ class RobotRef:
         packages: ``--package`` values, each ``NAME=DIR``.
         package_dirs: ``--package-dir`` folders.
         tool: ``--tool`` text, ``x,y,z[,roll,pitch,yaw]``.
+        name: ``--name``: the arm's name in outputs and file names (default: the file stem).
     """
 
     robot: str | None
@@ -67,6 +69,7 @@ class RobotRef:
     packages: tuple[str, ...] = ()
     package_dirs: tuple[str, ...] = ()
     tool: str | None = None
+    name: str | None = None
 
 
 class AliasOption(click.Option):
@@ -99,6 +102,7 @@ def robot_options(func: Any) -> Any:
         packages: tuple[str, ...],
         package_dirs: tuple[str, ...],
         tool: str | None,
+        name: str | None,
         **kwargs: Any,
     ) -> Any:
         ref = RobotRef(
@@ -113,6 +117,7 @@ def robot_options(func: Any) -> Any:
             tuple(packages),
             tuple(package_dirs),
             tool,
+            name,
         )
         return func(*args, ref=ref, **kwargs)
 
@@ -152,6 +157,12 @@ def robot_options(func: Any) -> Any:
             help="A folder holding ROS packages, found by package.xml name or folder name "
             "(repeatable; searched before ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
         ),
+        click.option(
+            "--name",
+            metavar="NAME",
+            help="The arm's name in the outputs, their JSON and their file names (NAME_map.csv) "
+            "instead of the file stem; with --urdf or --mjcf.",
+        ),
         click.option("--tip", help="Tip frame (default: the registry's, or the end of the chain)."),
         click.option(
             "--tool",
@@ -183,10 +194,40 @@ def load_robot(ref: RobotRef) -> Any:
     """Load the arm named by ROBOT or --urdf (a usage error when neither or both are given)."""
     from ftarm.arm.arm import load_arm
 
+    name = check_name(ref)
     arm = load_arm(**robot_arguments(ref))
     for note in arm.notes:
         click.echo(f"ftarm: note: {note}", err=True)
+    if name is not None:
+        from dataclasses import replace
+
+        arm = type(arm)(replace(arm.kin, name=name), arm.task, arm.defaults)
     return arm
+
+
+def check_name(ref: RobotRef) -> str | None:
+    """The ``--name`` of ``ref``, checked: letters, digits, ``.``, ``_`` and ``-`` (it names
+    files), for a description file only (a registry arm keeps its name, which finds its
+    SRDF and cell)."""
+    import re
+
+    if ref.name is None:
+        return None
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}", ref.name):
+        raise click.BadParameter(
+            f"must be 1 to 100 letters, digits, '.', '_' or '-' (it names files), starting with a "
+            f"letter or digit, got {ref.name!r}",
+            param_hint="'--name'",
+        )
+    if ref.urdf is None and ref.mjcf is None and ref.robot is not None:
+        from ftarm.arm.registry import registry
+
+        if ref.robot in registry():
+            raise click.UsageError(
+                f"--name goes with a description file (--urdf, --mjcf or a path); the registry "
+                f"arm {ref.robot} keeps its name"
+            )
+    return ref.name
 
 
 def robot_arguments(ref: RobotRef) -> dict[str, Any]:
@@ -338,6 +379,63 @@ def joint_units(arm: Any) -> str:
     return units.pop() if len(units) == 1 else "rad or m"
 
 
+def q_line(arm: Any, q: Any, digits: int = 4) -> str:
+    """``q = [...]`` with its unit: ``rad`` (or ``m``) after the list when every joint has it,
+    else each value's own (``[0.1000 m, 0.2000 rad]``)."""
+    units = joint_units(arm)
+    if units != "rad or m":
+        return "q = [" + ", ".join(f"{v:.{digits}f}" for v in q) + f"] {units}"
+    values = ", ".join(f"{v:.{digits}f} {joint_unit(arm, i)}" for i, v in enumerate(q))
+    return f"q = [{values}]"
+
+
+def physical_line(arm: Any, value: float) -> str:
+    """The worst case ``value`` (unitless) in physical units, one line: the tip speed left in
+    its weakest direction per rad/s of joint speed (:meth:`ftarm.arm.tasks.TaskSpace.physical`)."""
+    text = physical_text(arm.task.physical(value), arm.length, bool(arm.kin.prismatic.any()))
+    return f"worst case {value:.4f} ({text})"
+
+
+def physical_text(phys: dict[str, Any], length: float, prismatic: bool = False) -> str:
+    """The words of a ``worst_case_physical`` JSON object: ``x L = 0.5 m: 0.126 m/s of tip
+    speed per rad/s of joint speed, in the weakest direction``."""
+    linear, angular = phys["linear"], phys["angular"]
+    scale = f"x L = {length:g} m"
+    if linear is not None and angular is None:
+        text = f"{scale}: {linear['value']:.4g} m/s of tip speed per rad/s of joint speed"
+    elif linear is None:
+        text = f"{angular['value']:.4g} rad/s of tip rotation per rad/s of joint speed"
+    else:
+        text = (
+            f"per rad/s of joint speed: {linear['value']:.4g} m/s of tip speed ({scale}) "
+            f"or {angular['value']:.4g} rad/s of tip rotation"
+        )
+    note = "; a prismatic joint's L m/s counts as 1 rad/s" if prismatic else ""
+    return f"{text}, in the weakest direction{note}"
+
+
+def offset_note(arm: Any, q: Any, failures: int, max_subsets: int) -> str | None:
+    """The note when the worst case at ``q`` is capped by the offset from the last axes to the
+    tip (:mod:`ftarm.audit.offset`), else ``None``."""
+    from ftarm.audit.offset import offset_cap
+
+    cap = offset_cap(arm, q, failures=failures, max_subsets=max_subsets)
+    if cap is None or not cap.active:
+        return None
+    locked = "+".join(arm.joint_names[j] for j in cap.subset)
+    wrist = ", ".join(arm.joint_names[j] for j in cap.wrist_joints)
+    one = len(cap.wrist_joints) == 1
+    where = f"the last axis ({wrist})" if one else f"the point where the last axes meet ({wrist})"
+    verb = "moves" if one else "move"
+    return (
+        f"note: the worst case is capped by the {cap.offset:.3g} m offset from {where} to the "
+        f"tip: with {locked} locked, only {wrist} {verb} the tip along "
+        f"[{_direction(cap.direction, arm.task.row_names)}], by turning about that point, at "
+        f"most {cap.cap:.4f} ({cap.cap * arm.length:.4g} m/s per rad/s) here; a longer tool "
+        "(--tool X,Y,Z) raises it"
+    )
+
+
 def next_step(task: str) -> str:
     """What to try at a dead end (no redundancy, a structural zero) in ``task``."""
     if task == "position":
@@ -379,9 +477,14 @@ def resolve_pose(
     compile_kernels_once()
     result = optimize_pose(arm, effort=effort, seed=seed, constraints=constraints)
     click.echo(
-        f"{arm.name}: best pose found with effort {effort:g} in {result.seconds:.1f} s", err=True
+        f"{arm.name}: --pose best is the search of 'ftarm optimize' (worst-case, 1 failure, "
+        f"seed {seed}, effort {effort:g}, the same cell): worst case "
+        f"{float(result.measures.worst_case):.6f} at {q_line(arm, result.q, 6)}, in "
+        f"{result.seconds:.1f} s; 'ftarm optimize --out DIR' then --q-from DIR/"
+        f"{arm.name}_best_pose.json reuses a search",
+        err=True,
     )
-    return result.q, "its best pose"
+    return result.q, f"its best pose (seed {seed}, effort {effort:g})"
 
 
 def _direction(u: Any, rows: Sequence[str]) -> str:
@@ -409,14 +512,44 @@ def compile_kernels_once() -> None:
     click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 
+def clock(seconds: float) -> str:
+    """``1:05`` or ``1:02:05`` (hours, minutes, seconds) of a duration [s]."""
+    t = max(round(seconds), 0)
+    hours, rest = divmod(t, 3600)
+    minutes, secs = divmod(rest, 60)
+    return f"{hours}:{minutes:02}:{secs:02}" if hours else f"{minutes}:{secs:02}"
+
+
 class _Bar:
-    """A progress bar on stderr whose every update first checks for a swallowed stop signal
+    """A progress bar on stderr with the time elapsed and left, and, once the first chunk is
+    done, the whole stage's estimate in its label (a line of its own when stderr is not a
+    terminal). Every update first checks for a swallowed stop signal
     (:func:`ftarm.cli.stops.raise_if_stopped`): a stopped run ends at its next chunk."""
 
-    def __init__(self, total: int, label: str) -> None:
-        self._bar = click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+    def __init__(self, total: int, label: str, started: float | None = None) -> None:
+        self._label = label
+        self._total = total
+        self._count = 0
+        self._given_start = started
+        self._started = 0.0
+        self._estimated = False
+        self._bar = click.progressbar(
+            length=total,
+            label=label,
+            file=sys.stderr,
+            show_pos=True,
+            show_eta=False,
+            item_show_func=self._times,
+        )
+
+    def _times(self, _item: Any) -> str:
+        text = f"elapsed {clock(time.perf_counter() - self._started)}"
+        if self._bar.eta_known and not self._bar.finished:
+            text += f", left ~{clock(self._bar.eta)}"
+        return text
 
     def __enter__(self) -> _Bar:
+        self._started = self._given_start or time.perf_counter()
         self._bar.__enter__()
         return self
 
@@ -425,11 +558,22 @@ class _Bar:
 
     def update(self, steps: int) -> None:
         raise_if_stopped()
+        self._count += steps
+        if not self._estimated and 0 < self._count < self._total:
+            self._estimated = True
+            spent = time.perf_counter() - self._started
+            whole = spent * self._total / self._count
+            self._bar.label = (
+                f"{self._label}: estimated ~{clock(whole)} in all (the first {self._count:,} of "
+                f"{self._total:,} took {spent:.1f} s)"
+            )
         self._bar.update(steps)
 
 
-def _progress(total: int, label: str) -> Any:
-    return _Bar(total, label)
+def _progress(total: int, label: str, started: float | None = None) -> Any:
+    """A progress bar of ``total`` steps (:class:`_Bar`); ``started``: when its stage began
+    (``time.perf_counter()``), for a bar made after its first chunk."""
+    return _Bar(total, label, started)
 
 
 def search_options(func: Any) -> Any:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -26,8 +27,11 @@ from ftarm.cli.options import (
     load_robot,
     make_constraints,
     next_step,
+    offset_note,
     open_placement,
+    physical_line,
     pose_options,
+    q_line,
     resolve_pose,
     robot_options,
     search_options,
@@ -59,18 +63,20 @@ def _search(
     )
     compile_kernels_once()
     bars: dict[str, Any] = {}
+    seen: dict[str, int] = {}
+    began = [time.perf_counter()]  # when the stage under way began
 
     def progress(stage: str, done: int, total: int) -> None:
         if stage not in bars:
             label = f"{arm.name}: {'global samples' if stage == 'global' else 'local searches'}"
-            bars[stage] = _progress(total, label)
+            bars[stage] = _progress(total, label, began[0])
             bars[stage].__enter__()
-            bars[stage]._done = 0
-        bar = bars[stage]
-        bar.update(done - bar._done)
-        bar._done = done
+            seen[stage] = 0
+        bars[stage].update(done - seen[stage])
+        seen[stage] = done
         if done >= total:
-            bar.__exit__(None, None, None)
+            bars[stage].__exit__(None, None, None)
+            began[0] = time.perf_counter()
 
     return optimize_pose(
         arm,
@@ -147,7 +153,7 @@ def optimize_cmd(
             f"(m = {arm.m}), n = {arm.n}: 0 at every pose, so no search was run"
         )
         click.echo(c.message.removeprefix("no search: "))
-        click.echo("q = [" + ", ".join(f"{v:.6f}" for v in result.q) + "] (any pose does as well)")
+        click.echo(q_line(arm, result.q, 6) + " (any pose does as well)")
         click.echo(next_step(arm.task.name))
         _echo_cell_and_tip(result, path, joint_units(arm))
         return
@@ -166,7 +172,7 @@ def optimize_cmd(
             digits=4,
         )
     )
-    click.echo("\nq = [" + ", ".join(f"{v:.6f}" for v in result.q) + "]")
+    click.echo("\n" + q_line(arm, result.q, 6))
     crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
     click.echo(
         f"\n{objective} {result.value:.6f}{_unit(result.unit)} (confirmed from scratch: "
@@ -174,6 +180,12 @@ def optimize_cmd(
         f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
         f"critical: {crit}"
     )
+    click.echo(physical_line(arm, float(ft.worst_case)))
+    capped = (
+        offset_note(arm, result.q, failures, max_subsets) if objective == "worst-case" else None
+    )
+    if capped is not None:
+        click.echo(capped)
     active = ", ".join("+".join(arm.joint_names[j] for j in a) for a in c.active)
     click.echo(
         f"converged: {c.message} (status {c.status}, {c.iterations} iterations); constraint "
