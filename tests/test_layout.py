@@ -30,6 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cell",),
     ("search",),
     ("synthesis", "audit", "workmap", "failure"),
+    ("integrations",),
     ("viewer",),
     ("cli",),
 )

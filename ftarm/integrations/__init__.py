@@ -1,0 +1,15 @@
+"""Fault tolerance inside the differential-IK libraries people already use.
+
+- :mod:`ftarm.integrations.pink`: a task and a barrier for pink (``pip install "ftarm[pink]"``),
+  on a Pinocchio model;
+- :mod:`ftarm.integrations.mink`: the same for mink (``pip install "ftarm[mink]"``), on a
+  MuJoCo model;
+- :mod:`ftarm.integrations.measure`: the measure both use (a smooth lower bound of the worst
+  case and its analytic gradient), on plain arrays.
+
+Neither pink nor mink is imported here, nor by ``import ftarm``: each loads with its module.
+"""
+
+from __future__ import annotations
+
+__all__: list[str] = []

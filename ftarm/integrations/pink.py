@@ -1,0 +1,221 @@
+r"""Fault tolerance as a pink task and a pink barrier (``pip install "ftarm[pink]"``).
+
+:class:`FaultToleranceTask` is a cost that raises the smoothed worst case :math:`s(q)` of
+:mod:`ftarm.integrations.measure` (a smooth lower bound of the worst case, in ftarm's task
+space); :class:`FaultToleranceBarrier` keeps :math:`s(q)` above a floor, so the worst case
+stays above it too. Both plug into ``pink.solve_ik(configuration, tasks, dt, solver=...,
+barriers=...)`` as pink's own tasks and barriers do. They work on the configuration's model:
+the arm's joints are found by name (default: every joint on the chain from the root to the
+tip), the other joints are left alone (their columns are zero). A wrong model (a tip or a
+joint that is not in it, a floating base with no joints named) raises an
+:class:`~ftarm.exceptions.ModelError` from the first solve, before the configuration changes.
+
+Example:
+    >>> import numpy as np, pinocchio as pin, pink
+    >>> from ftarm.arm.registry import get_spec
+    >>> from ftarm.integrations.pink import FaultToleranceTask
+    >>> model = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+    >>> q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5, 0.0, 0.0])
+    >>> configuration = pink.Configuration(model, model.createData(), q)
+    >>> hold = pink.FrameTask("panda_hand_tcp", position_cost=1.0, orientation_cost=1.0)
+    >>> hold.set_target_from_configuration(configuration)
+    >>> ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
+    >>> before = ft.measure(configuration).worst_case
+    >>> for _ in range(100):
+    ...     v = pink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
+    ...     configuration.integrate_inplace(v, 0.01)
+    >>> bool(ft.measure(configuration).worst_case > before)
+    True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftarm.arm.tasks import resolve_task
+from ftarm.exceptions import InvalidInputError, ModelError
+from ftarm.integrations.chain import ArmColumns, check_joint_names, pinocchio_columns
+from ftarm.integrations.extras import require
+from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
+from ftarm.measures.locked import ideal_worst_case
+
+require("pink", "pink")
+import pinocchio as pin  # noqa: E402  (pink brings it)
+from pink.barriers import Barrier  # noqa: E402
+from pink.tasks import Task  # noqa: E402
+
+__all__ = ["FaultToleranceBarrier", "FaultToleranceTask", "PinkMeasure"]
+
+
+class PinkMeasure:
+    """The smoothed worst case of the arm in a pink configuration's model.
+
+    Args:
+        tip: The tip frame's name.
+        joints: The arm's joint names (default: every joint on the chain to the tip).
+        task: ftarm's task space (``"pose"``, ``"position"``, ..., or a row list).
+        length: The task's characteristic length ``L`` [m].
+
+    Raises:
+        InvalidInputError: for a bad task, length or joint list.
+    """
+
+    def __init__(
+        self, tip: str, *, joints: Sequence[str] | None = None, task: str = "pose", length=0.5
+    ) -> None:
+        self.tip = tip
+        self.joints = check_joint_names(joints)
+        self.task = resolve_task(task, length)
+        self._arm: tuple[int, ArmColumns] | None = None
+        self._last: tuple[int, bytes, SmoothedWorstCase] | None = None
+
+    def columns(self, model: Any) -> ArmColumns:
+        """The arm in ``model`` (found once per model).
+
+        Raises:
+            FrameNotFoundError, JointNotFoundError, ModelError: for a model without the arm.
+        """
+        if self._arm is None or self._arm[0] != id(model):
+            arm = pinocchio_columns(model, self.tip, self.joints)
+            if len(arm.joints) <= self.task.m:
+                raise ModelError(
+                    f"{len(arm.joints)} joints move {self.tip!r}: a task of {self.task.m} rows "
+                    "needs more joints than rows to survive a failure",
+                    parameter="joints",
+                )
+            self._arm = (id(model), arm)
+        return self._arm[1]
+
+    def __call__(self, configuration: Any) -> SmoothedWorstCase:
+        """The smoothed worst case at the configuration (its kinematics as pink left them)."""
+        model = configuration.model
+        key = np.asarray(configuration.q, dtype=float).tobytes()
+        if self._last is not None and self._last[:2] == (id(model), key):
+            return self._last[2]
+        arm = self.columns(model)
+        J = pin.getFrameJacobian(model, configuration.data, arm.tip_id, pin.LOCAL_WORLD_ALIGNED)
+        value = smoothed_worst_case(np.asarray(J)[:, arm.columns], arm.prismatic, self.task)
+        self._last = (id(model), key, value)
+        return value
+
+    def ideal(self, model: Any) -> float:
+        """The largest worst case any arm with these joints and this task can have."""
+        return ideal_worst_case(self.task.m, len(self.columns(model).joints))
+
+    def gradient_row(self, configuration: Any) -> NDArray[np.float64]:
+        """``ds/dq`` as a row ``(1, nv)`` of the model's tangent space."""
+        return self.columns(configuration.model).embed(self(configuration).gradient)
+
+
+def _positive(value: float, name: str) -> float:
+    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+        raise InvalidInputError(f"{name} must be a positive number, got {value!r}", parameter=name)
+    return float(value)
+
+
+class FaultToleranceTask(Task):
+    r"""A pink task that raises the smoothed worst case :math:`s(q)` of the arm.
+
+    Its error is the gap to the ideal worst case :math:`w^*` of the arm's size
+    (:func:`~ftarm.measures.locked.ideal_worst_case`), :math:`e(q) = w^* - s(q) \ge 0`, and
+    its Jacobian :math:`-\partial s/\partial q`: pink's first-order task dynamics
+    :math:`J \Delta q = -\alpha e` ask each step to close the gap, and the cost says how much
+    that weighs against the other tasks. With a tracking task weighing more, the arm follows
+    the tip target and spends its redundancy on the worst case.
+
+    Args:
+        tip: The tip frame's name.
+        joints: The arm's joint names (default: the chain from the root to the tip).
+        task: ftarm's task space of the measure.
+        length: The task's characteristic length ``L`` [m].
+        cost: The task's weight [cost] per unit of worst case (unitless).
+
+    Raises:
+        InvalidInputError: for a bad task, length, joint list or cost.
+    """
+
+    def __init__(
+        self,
+        tip: str,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
+        cost: float = 1.0,
+    ) -> None:
+        super().__init__(cost=_positive(cost, "cost"))
+        self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
+
+    def compute_error(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`e = w^* - s(q)`, shape ``(1,)`` (unitless)."""
+        value = self.measure(configuration).value
+        return np.array([self.measure.ideal(configuration.model) - value])
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`-\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
+        return -self.measure.gradient_row(configuration)
+
+    def __repr__(self) -> str:
+        m = self.measure
+        return (
+            f"FaultToleranceTask(tip={m.tip!r}, joints={m.joints}, task={m.task.name!r}, "
+            f"length={m.task.length}, cost={self.cost})"
+        )
+
+
+class FaultToleranceBarrier(Barrier):
+    r"""A pink barrier that keeps the smoothed worst case above a floor.
+
+    The barrier is :math:`h(q) = s(q) - w_0` with :math:`w_0` the floor; pink keeps
+    :math:`\dot h + \gamma h \ge 0` (:math:`\gamma` the gain), so :math:`h` stays positive
+    when it starts positive. Since :math:`s \le w`, the worst case stays above the floor too
+    (up to pink's first-order steps).
+
+    Args:
+        tip: The tip frame's name.
+        floor: The worst case to stay above (unitless, the task's units).
+        joints: The arm's joint names (default: the chain from the root to the tip).
+        task: ftarm's task space of the measure.
+        length: The task's characteristic length ``L`` [m].
+        gain: :math:`\gamma` [1/s].
+
+    Raises:
+        InvalidInputError: for a bad floor, task, length, joint list or gain.
+    """
+
+    def __init__(
+        self,
+        tip: str,
+        floor: float,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
+        gain: float = 1.0,
+    ) -> None:
+        if not (isinstance(floor, int | float) and np.isfinite(floor) and floor >= 0):
+            raise InvalidInputError(
+                f"floor must be a worst case >= 0, got {floor!r}", parameter="floor"
+            )
+        super().__init__(dim=1, gain=_positive(gain, "gain"))
+        self.floor = float(floor)
+        self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
+
+    def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`h = s(q) - w_0`, shape ``(1,)`` (unitless)."""
+        return np.array([self.measure(configuration).value - self.floor])
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
+        return self.measure.gradient_row(configuration)
+
+    def __repr__(self) -> str:
+        m = self.measure
+        return (
+            f"FaultToleranceBarrier(tip={m.tip!r}, floor={self.floor}, joints={m.joints}, "
+            f"task={m.task.name!r}, length={m.task.length}, gain={float(self.gain[0])})"
+        )

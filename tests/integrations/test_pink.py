@@ -1,0 +1,189 @@
+"""ftarm's fault tolerance as a pink task and barrier: gradients against finite differences,
+wrong models, and real solves along the README's circle."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pink = pytest.importorskip("pink")
+pin = pytest.importorskip("pinocchio")
+pytest.importorskip("daqp")
+
+import ftarm  # noqa: E402
+from ftarm.arm.registry import get_spec  # noqa: E402
+from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
+from ftarm.integrations.pink import FaultToleranceBarrier, FaultToleranceTask  # noqa: E402
+from tests.integrations.circle import (  # noqa: E402
+    BEST,
+    DAMPING_COST,
+    FAULT_TOLERANCE_COST,
+    TRACK_COST,
+    circle,
+)
+
+TIP = "panda_hand_tcp"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return ftarm.load_arm("panda")
+
+
+def _configuration(model, q7, fingers=(0.01, 0.02)):
+    q = np.concatenate([q7, fingers])
+    return pink.Configuration(model, model.createData(), q)
+
+
+def _finite_difference(model, q, f, h=1e-6):
+    """d f / d q along each tangent direction, by central differences with pin.integrate."""
+    out = []
+    for j in range(model.nv):
+        dv = np.zeros(model.nv)
+        dv[j] = h
+        plus = f(pink.Configuration(model, model.createData(), pin.integrate(model, q, dv)))
+        minus = f(pink.Configuration(model, model.createData(), pin.integrate(model, q, -dv)))
+        out.append((plus - minus) / (2 * h))
+    return np.array(out).T
+
+
+def test_import_ftarm_loads_neither_pink_nor_mink() -> None:
+    code = (
+        "import sys, ftarm, ftarm.integrations; "
+        "assert 'pink' not in sys.modules and 'mink' not in sys.modules and "
+        "'mujoco' not in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("task", ["pose", "position"])
+def test_the_task_jacobian_is_the_finite_difference_of_its_error(model, arm, task) -> None:
+    rng = np.random.default_rng(3)
+    ft = FaultToleranceTask(TIP, task=task)
+    for q7 in arm.sample(3, seed=int(rng.integers(100))):
+        conf = _configuration(model, q7)
+        analytic = ft.compute_jacobian(conf)
+        numeric = _finite_difference(model, conf.q, ft.compute_error)
+        assert analytic.shape == (1, model.nv)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-6)
+        assert np.abs(analytic).max() > 1e-4  # something to compare
+        assert np.all(analytic[0, 7:] == 0.0)  # the fingers are left alone
+
+
+def test_the_barrier_gradient_is_the_finite_difference_of_the_smoothed_measure(
+    model,
+    arm,
+) -> None:
+    barrier = FaultToleranceBarrier(TIP, 0.01)
+    for q7 in arm.sample(3, seed=11):
+        conf = _configuration(model, q7)
+        numeric = _finite_difference(model, conf.q, lambda c: barrier.measure(c).value)
+        np.testing.assert_allclose(barrier.compute_jacobian(conf)[0], numeric, atol=1e-6)
+        value = barrier.measure(conf)
+        assert barrier.compute_barrier(conf)[0] == pytest.approx(value.value - 0.01)
+
+
+def test_the_smoothed_measure_is_a_close_lower_bound_of_the_worst_case(model, arm) -> None:
+    ft = FaultToleranceTask(TIP)
+    for q7 in arm.sample(5, seed=5):
+        measured = ft.measure(_configuration(model, q7))
+        exact = float(ftarm.fault_tolerance(arm.jacobian(q7)).worst_case)
+        assert measured.worst_case == pytest.approx(exact, rel=1e-9)
+        assert exact * 7 ** (-1 / 60) - 1e-12 <= measured.value <= exact + 1e-12
+
+
+def test_a_floating_base_needs_the_arm_joints_named(arm) -> None:
+    floating = pin.buildModelFromUrdf(str(get_spec("panda").urdf), pin.JointModelFreeFlyer())
+    q = pin.neutral(floating)
+    q[7:14] = BEST
+    conf = pink.Configuration(floating, floating.createData(), q)
+    with pytest.raises(ModelError, match="floating base"):
+        FaultToleranceTask(TIP).compute_error(conf)
+    named = FaultToleranceTask(TIP, joints=[f"panda_joint{i}" for i in range(1, 8)])
+    numeric = _finite_difference(floating, q, named.compute_error)
+    np.testing.assert_allclose(named.compute_jacobian(conf), numeric, atol=1e-6)
+    exact = float(ftarm.fault_tolerance(arm.jacobian(BEST)).worst_case)
+    assert named.measure(conf).worst_case == pytest.approx(exact, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "words"),
+    [
+        ({"tip": "panda_hand_tpc"}, FrameNotFoundError, "did you mean 'panda_hand_tcp'"),
+        ({"joints": ["panda_joint1", "panda_jiont2"]}, JointNotFoundError, "panda_jiont2"),
+        ({"joints": ["panda_finger_joint1"]}, JointNotFoundError, "not on the chain"),
+        ({"joints": ["panda_joint1", "panda_joint2"]}, ModelError, "more joints than rows"),
+    ],
+)
+def test_a_wrong_model_raises_one_line_and_leaves_the_configuration(
+    model,
+    kwargs,
+    error,
+    words,
+) -> None:
+    tip = kwargs.pop("tip", TIP)
+    conf = _configuration(model, BEST)
+    before = conf.q.copy()
+    hold = pink.FrameTask(TIP, position_cost=1.0, orientation_cost=1.0)
+    hold.set_target_from_configuration(conf)
+    with pytest.raises(error, match=words) as caught:
+        pink.solve_ik(conf, [hold, FaultToleranceTask(tip, **kwargs)], 0.01, solver="daqp")
+    assert "\n" not in str(caught.value)
+    np.testing.assert_array_equal(conf.q, before)
+
+
+def _follow(model, arm, path, extra, barriers=()):
+    """Follow the path with one pink step per waypoint; (worst cases, tracking errors [m])."""
+    dt = float(path.time[1] - path.time[0])
+    conf = _configuration(model, BEST, fingers=(0.0, 0.0))
+    track = pink.FrameTask(TIP, position_cost=TRACK_COST, orientation_cost=TRACK_COST)
+    tasks = [track, pink.tasks.DampingTask(cost=DAMPING_COST), *extra]
+    worst, error = [], []
+    for goal in path.goals.values[1:]:
+        track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*goal[3:]), goal[:3]))
+        v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
+        conf.integrate_inplace(v, dt)
+        _, p = arm.tip_pose(conf.q[:7])
+        error.append(float(np.linalg.norm(p - goal[:3])))
+        worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+    return np.array(worst), np.array(error)
+
+
+@pytest.mark.slow
+def test_the_task_keeps_the_circle_twice_as_fault_tolerant(model, arm) -> None:
+    path = circle(arm)
+    plain, plain_error = _follow(model, arm, path, [])
+    task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
+    kept, kept_error = _follow(model, arm, path, [task])
+    assert kept.min() >= 2 * plain.min()
+    assert kept_error.max() <= 1e-3
+    assert plain_error.max() <= 1e-3
+
+
+@pytest.mark.slow
+def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
+    """A slow posture task pulls the arm to the Panda's 'ready' pose, where the worst case is
+    0: alone it gets there; with the barrier the worst case stays above the floor."""
+    floor = 0.05
+    ready = np.concatenate([arm.pose("ready"), [0.0, 0.0]])
+    lows = {}
+    for label, barriers in (("alone", []), ("barrier", [FaultToleranceBarrier(TIP, floor)])):
+        conf = _configuration(model, BEST, fingers=(0.0, 0.0))
+        posture = pink.tasks.PostureTask(cost=1.0, gain=0.02)
+        posture.set_target(ready)
+        worst = []
+        for _ in range(400):
+            v = pink.solve_ik(conf, [posture], 0.01, solver="daqp", barriers=barriers)
+            conf.integrate_inplace(v, 0.01)
+            worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+        lows[label] = min(worst)
+    assert lows["alone"] < 0.2 * floor
+    assert lows["barrier"] >= floor
