@@ -47,3 +47,54 @@ def circle(arm):
         waypoints=WAYPOINTS,
         duration=10.0,
     )
+
+
+def follow_pink(model, arm, path, extra, barriers=()):
+    """Follow the path with pink, one step per waypoint, tracking the tip pose with a damping
+    task and ``extra`` tasks; returns (worst cases, tip position errors [m]) per waypoint."""
+    import pink
+    import pinocchio as pin
+
+    import ftarm
+
+    dt = float(path.time[1] - path.time[0])
+    q = np.concatenate([BEST, [0.0, 0.0]])
+    conf = pink.Configuration(model, model.createData(), q)
+    track = pink.FrameTask("panda_hand_tcp", position_cost=TRACK_COST, orientation_cost=TRACK_COST)
+    tasks = [track, pink.tasks.DampingTask(cost=DAMPING_COST), *extra]
+    worst, error = [], []
+    for goal in path.goals.values[1:]:
+        track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*goal[3:]), goal[:3]))
+        v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
+        conf.integrate_inplace(v, dt)
+        _, p = arm.tip_pose(conf.q[:7])
+        error.append(float(np.linalg.norm(p - goal[:3])))
+        worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+    return np.array(worst), np.array(error)
+
+
+def follow_mink(model, velocities, arm, path, extra):
+    """The same with mink on a MuJoCo model: its configuration and velocity limits (pink's
+    defaults), the same tasks and costs."""
+    import mink
+    import pinocchio as pin
+
+    import ftarm
+
+    dt = float(path.time[1] - path.time[0])
+    conf = mink.Configuration(model, np.concatenate([BEST, [0.0, 0.0]]))
+    track = mink.FrameTask(
+        "panda_hand_tcp", "body", position_cost=TRACK_COST, orientation_cost=TRACK_COST
+    )
+    tasks = [track, mink.DampingTask(model, cost=DAMPING_COST), *extra]
+    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocities)]
+    worst, error = [], []
+    for goal in path.goals.values[1:]:
+        rotation = mink.SO3.from_matrix(pin.rpy.rpyToMatrix(*goal[3:]))
+        track.set_target(mink.SE3.from_rotation_and_translation(rotation, goal[:3]))
+        v = mink.solve_ik(conf, tasks, dt, solver="daqp", limits=limits)
+        conf.integrate_inplace(v, dt)
+        _, p = arm.tip_pose(conf.q[:7])
+        error.append(float(np.linalg.norm(p - goal[:3])))
+        worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+    return np.array(worst), np.array(error)

@@ -17,13 +17,7 @@ import ftarm  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
 from ftarm.integrations.pink import FaultToleranceBarrier, FaultToleranceTask  # noqa: E402
-from tests.integrations.circle import (  # noqa: E402
-    BEST,
-    DAMPING_COST,
-    FAULT_TOLERANCE_COST,
-    TRACK_COST,
-    circle,
-)
+from tests.integrations.circle import BEST, FAULT_TOLERANCE_COST, circle, follow_pink  # noqa: E402
 
 TIP = "panda_hand_tcp"
 
@@ -140,29 +134,12 @@ def test_a_wrong_model_raises_one_line_and_leaves_the_configuration(
     np.testing.assert_array_equal(conf.q, before)
 
 
-def _follow(model, arm, path, extra, barriers=()):
-    """Follow the path with one pink step per waypoint; (worst cases, tracking errors [m])."""
-    dt = float(path.time[1] - path.time[0])
-    conf = _configuration(model, BEST, fingers=(0.0, 0.0))
-    track = pink.FrameTask(TIP, position_cost=TRACK_COST, orientation_cost=TRACK_COST)
-    tasks = [track, pink.tasks.DampingTask(cost=DAMPING_COST), *extra]
-    worst, error = [], []
-    for goal in path.goals.values[1:]:
-        track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*goal[3:]), goal[:3]))
-        v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
-        conf.integrate_inplace(v, dt)
-        _, p = arm.tip_pose(conf.q[:7])
-        error.append(float(np.linalg.norm(p - goal[:3])))
-        worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
-    return np.array(worst), np.array(error)
-
-
 @pytest.mark.slow
 def test_the_task_keeps_the_circle_twice_as_fault_tolerant(model, arm) -> None:
     path = circle(arm)
-    plain, plain_error = _follow(model, arm, path, [])
+    plain, plain_error = follow_pink(model, arm, path, [])
     task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
-    kept, kept_error = _follow(model, arm, path, [task])
+    kept, kept_error = follow_pink(model, arm, path, [task])
     assert kept.min() >= 2 * plain.min()
     assert kept_error.max() <= 1e-3
     assert plain_error.max() <= 1e-3

@@ -1,0 +1,325 @@
+r"""Fault tolerance as a mink task and a mink limit (``pip install "ftarm[mink]"``).
+
+The same measure as :mod:`ftarm.integrations.pink` (the smoothed worst case :math:`s(q)` of
+:mod:`ftarm.integrations.measure`) on a MuJoCo model: :class:`FaultToleranceTask` raises it,
+:class:`FaultToleranceBarrier` (a mink ``Limit``, given with ``limits=[...]``) keeps it above
+a floor. The arm's joints are found by name (default: every joint on the chain from the world
+to the tip), the tip is a site or a body, the other joints are left alone. MuJoCo's
+Jacobians (``mj_jacSite``, ``mj_jacBody``: world axes at the tip point) are Pinocchio's
+``LOCAL_WORLD_ALIGNED`` ones, so both integrations give the same numbers at the same pose.
+
+:func:`mujoco_model_from_urdf` loads a URDF in MuJoCo with its fixed links kept as bodies (so
+a tool frame such as the Panda's ``panda_hand_tcp`` is a body to name).
+
+Example:
+    >>> import numpy as np, mink
+    >>> from ftarm.arm.registry import get_spec
+    >>> from ftarm.integrations.mink import FaultToleranceTask, mujoco_model_from_urdf
+    >>> model = mujoco_model_from_urdf(get_spec("panda").urdf)
+    >>> q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5, 0.0, 0.0])
+    >>> configuration = mink.Configuration(model, q)
+    >>> hold = mink.FrameTask("panda_hand_tcp", "body", position_cost=1.0, orientation_cost=1.0)
+    >>> hold.set_target_from_configuration(configuration)
+    >>> ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
+    >>> before = ft.measure(configuration).worst_case
+    >>> for _ in range(100):
+    ...     v = mink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
+    ...     configuration.integrate_inplace(v, 0.01)
+    >>> bool(ft.measure(configuration).worst_case > before)
+    True
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftarm.arm.tasks import resolve_task
+from ftarm.exceptions import FrameNotFoundError, InvalidInputError, ModelError, suggest
+from ftarm.integrations.chain import ArmColumns, check_joint_names, pick_joints
+from ftarm.integrations.extras import require
+from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
+from ftarm.measures.locked import ideal_worst_case
+
+require("mink", "mink")
+import mujoco  # noqa: E402  (mink brings it)
+from mink.limits import Constraint, Limit  # noqa: E402
+from mink.tasks import Task  # noqa: E402
+
+__all__ = ["FaultToleranceBarrier", "FaultToleranceTask", "MinkMeasure", "mujoco_model_from_urdf"]
+
+#: Degrees of freedom of MuJoCo's joint types.
+_DOF = {
+    int(mujoco.mjtJoint.mjJNT_FREE): 6,
+    int(mujoco.mjtJoint.mjJNT_BALL): 3,
+    int(mujoco.mjtJoint.mjJNT_SLIDE): 1,
+    int(mujoco.mjtJoint.mjJNT_HINGE): 1,
+}
+
+
+def mujoco_model_from_urdf(path: str | Path) -> Any:
+    """A MuJoCo model of a URDF's kinematics: fixed links kept as bodies, no meshes.
+
+    The URDF's ``<visual>`` and ``<collision>`` elements are dropped (MuJoCo reads neither
+    ``package://`` paths nor COLLADA meshes), and MuJoCo is told not to merge links joined by
+    fixed joints, so every link of the URDF is a body of the same name.
+
+    Args:
+        path: The URDF file.
+
+    Returns:
+        The ``mujoco.MjModel``.
+
+    Raises:
+        ModelError: when MuJoCo cannot read it.
+    """
+    text = Path(path).read_text(encoding="utf-8")
+    text = re.sub(r"<(visual|collision)\b.*?</\1>", "", text, flags=re.S)
+    compiler = '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+    text = re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + compiler, text, count=1)
+    try:
+        return mujoco.MjModel.from_xml_string(text)
+    except ValueError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ModelError(f"MuJoCo cannot read {path}: {first}") from None
+
+
+def _names(model: Any, kind: Any, count: int) -> list[str]:
+    return [mujoco.mj_id2name(model, kind, i) or "" for i in range(count)]
+
+
+def _find_tip(model: Any, tip: str) -> tuple[str, int, int]:
+    """``(kind, id, body)`` of the tip: a site, else a body."""
+    if isinstance(tip, str):
+        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, tip)
+        if site >= 0:
+            return "site", site, int(model.site_bodyid[site])
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, tip)
+        if body >= 0:
+            return "body", body, body
+    choices = _names(model, mujoco.mjtObj.mjOBJ_SITE, model.nsite)
+    choices += _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)
+    raise FrameNotFoundError(
+        f"no site or body {tip!r} in the MuJoCo model; {suggest(str(tip), choices)}",
+        parameter="tip",
+    )
+
+
+def mujoco_columns(model: Any, tip: str, joints: tuple[str, ...] | None) -> tuple[str, ArmColumns]:
+    """The arm in a ``mujoco.MjModel``: ``(tip kind, columns)``.
+
+    Raises:
+        FrameNotFoundError: when the model has no site or body ``tip``.
+        JointNotFoundError, ModelError: as :func:`~ftarm.integrations.chain.pick_joints`.
+    """
+    kind, tip_id, body = _find_tip(model, tip)
+    chain: list[tuple[str, int]] = []
+    ids: dict[str, int] = {}
+    while body > 0:
+        start, count = int(model.body_jntadr[body]), int(model.body_jntnum[body])
+        for jid in reversed(range(start, start + count)):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, jid) or f"joint {jid}"
+            chain.append((name, _DOF[int(model.jnt_type[jid])]))
+            ids[name] = jid
+        body = int(model.body_parentid[body])
+    chain.reverse()
+    every = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    picked = pick_joints(chain, joints, every, tip, "the MuJoCo model")
+    jids = [ids[name] for name in picked]
+    slide = int(mujoco.mjtJoint.mjJNT_SLIDE)
+    columns = ArmColumns(
+        tip=tip,
+        tip_id=tip_id,
+        joints=tuple(picked),
+        columns=np.array([model.jnt_dofadr[j] for j in jids], dtype=np.intp),
+        prismatic=np.array([int(model.jnt_type[j]) == slide for j in jids]),
+        nv=int(model.nv),
+    )
+    return kind, columns
+
+
+class MinkMeasure:
+    """The smoothed worst case of the arm in a mink configuration's MuJoCo model.
+
+    Args:
+        tip: The tip site's or body's name.
+        joints: The arm's joint names (default: every joint on the chain to the tip).
+        task: ftarm's task space (``"pose"``, ``"position"``, ..., or a row list).
+        length: The task's characteristic length ``L`` [m].
+
+    Raises:
+        InvalidInputError: for a bad task, length or joint list.
+    """
+
+    def __init__(
+        self,
+        tip: str,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
+    ) -> None:
+        self.tip = tip
+        self.joints = check_joint_names(joints)
+        self.task = resolve_task(task, length)
+        self._arm: tuple[int, str, ArmColumns] | None = None
+        self._last: tuple[int, bytes, SmoothedWorstCase] | None = None
+
+    def columns(self, model: Any) -> ArmColumns:
+        """The arm in ``model`` (found once per model).
+
+        Raises:
+            FrameNotFoundError, JointNotFoundError, ModelError: for a model without the arm.
+        """
+        if self._arm is None or self._arm[0] != id(model):
+            kind, arm = mujoco_columns(model, self.tip, self.joints)
+            if len(arm.joints) <= self.task.m:
+                raise ModelError(
+                    f"{len(arm.joints)} joints move {self.tip!r}: a task of {self.task.m} rows "
+                    "needs more joints than rows to survive a failure",
+                    parameter="joints",
+                )
+            self._arm = (id(model), kind, arm)
+        return self._arm[2]
+
+    def __call__(self, configuration: Any) -> SmoothedWorstCase:
+        """The smoothed worst case at the configuration (its kinematics as mink left them)."""
+        model, data = configuration.model, configuration.data
+        key = np.asarray(data.qpos, dtype=float).tobytes()
+        if self._last is not None and self._last[:2] == (id(model), key):
+            return self._last[2]
+        arm = self.columns(model)
+        assert self._arm is not None
+        jac = np.zeros((6, model.nv))
+        function = mujoco.mj_jacSite if self._arm[1] == "site" else mujoco.mj_jacBody
+        function(model, data, jac[:3], jac[3:], arm.tip_id)
+        value = smoothed_worst_case(jac[:, arm.columns], arm.prismatic, self.task)
+        self._last = (id(model), key, value)
+        return value
+
+    def ideal(self, model: Any) -> float:
+        """The largest worst case any arm with these joints and this task can have."""
+        return ideal_worst_case(self.task.m, len(self.columns(model).joints))
+
+    def gradient_row(self, configuration: Any) -> NDArray[np.float64]:
+        """``ds/dq`` as a row ``(1, nv)`` of the model's tangent space."""
+        return self.columns(configuration.model).embed(self(configuration).gradient)
+
+
+def _positive(value: float, name: str) -> float:
+    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+        raise InvalidInputError(f"{name} must be a positive number, got {value!r}", parameter=name)
+    return float(value)
+
+
+class FaultToleranceTask(Task):
+    r"""A mink task that raises the smoothed worst case :math:`s(q)` of the arm.
+
+    As :class:`ftarm.integrations.pink.FaultToleranceTask`: error :math:`e = w^* - s(q)`
+    (:math:`w^*` the ideal worst case of the arm's size), Jacobian
+    :math:`-\partial s/\partial q`.
+
+    Args:
+        tip: The tip site's or body's name.
+        joints: The arm's joint names (default: the chain from the world to the tip).
+        task: ftarm's task space of the measure.
+        length: The task's characteristic length ``L`` [m].
+        cost: The task's weight [cost] per unit of worst case (unitless).
+
+    Raises:
+        InvalidInputError: for a bad task, length, joint list or cost.
+    """
+
+    def __init__(
+        self,
+        tip: str,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
+        cost: float = 1.0,
+    ) -> None:
+        super().__init__(cost=np.array([_positive(cost, "cost")]))
+        self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
+
+    def compute_error(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`e = w^* - s(q)`, shape ``(1,)`` (unitless)."""
+        value = self.measure(configuration).value
+        return np.array([self.measure.ideal(configuration.model) - value])
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`-\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
+        return -self.measure.gradient_row(configuration)
+
+    def __repr__(self) -> str:
+        m = self.measure
+        return (
+            f"FaultToleranceTask(tip={m.tip!r}, joints={m.joints}, task={m.task.name!r}, "
+            f"length={m.task.length}, cost={float(self.cost[0])})"
+        )
+
+
+class FaultToleranceBarrier(Limit):
+    r"""A mink limit that keeps the smoothed worst case above a floor (a barrier).
+
+    With :math:`h(q) = s(q) - w_0`, the step :math:`\Delta q` keeps
+    :math:`\partial h/\partial q\,\Delta q \ge -\gamma\,\Delta t\,h` (pink's barrier
+    condition), written as mink's :math:`G \Delta q \le h`. Give it with the model's own
+    limits: ``limits=[mink.ConfigurationLimit(model), barrier]``.
+
+    Args:
+        tip: The tip site's or body's name.
+        floor: The worst case to stay above (unitless, the task's units).
+        joints: The arm's joint names (default: the chain from the world to the tip).
+        task: ftarm's task space of the measure.
+        length: The task's characteristic length ``L`` [m].
+        gain: :math:`\gamma` [1/s].
+
+    Raises:
+        InvalidInputError: for a bad floor, task, length, joint list or gain.
+    """
+
+    def __init__(
+        self,
+        tip: str,
+        floor: float,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
+        gain: float = 1.0,
+    ) -> None:
+        if not (isinstance(floor, int | float) and np.isfinite(floor) and floor >= 0):
+            raise InvalidInputError(
+                f"floor must be a worst case >= 0, got {floor!r}", parameter="floor"
+            )
+        self.floor = float(floor)
+        self.gain = _positive(gain, "gain")
+        self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
+
+    def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`h = s(q) - w_0`, shape ``(1,)`` (unitless)."""
+        return np.array([self.measure(configuration).value - self.floor])
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
+        return self.measure.gradient_row(configuration)
+
+    def compute_qp_inequalities(self, configuration: Any, dt: float) -> Any:
+        """``Constraint(G, h)`` with :math:`G = -\\partial s/\\partial q`,
+        :math:`h = \\gamma\\,\\Delta t\\,(s - w_0)`."""
+        G = -self.compute_jacobian(configuration)
+        h = self.gain * dt * self.compute_barrier(configuration)
+        return Constraint(G=G, h=h)
+
+    def __repr__(self) -> str:
+        m = self.measure
+        return (
+            f"FaultToleranceBarrier(tip={m.tip!r}, floor={self.floor}, joints={m.joints}, "
+            f"task={m.task.name!r}, length={m.task.length}, gain={self.gain})"
+        )

@@ -1,0 +1,196 @@
+"""ftarm's fault tolerance as a mink task and limit: gradients against finite differences, the
+MuJoCo model against Pinocchio, wrong models, and real solves that agree with pink's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+mink = pytest.importorskip("mink")
+mujoco = pytest.importorskip("mujoco")
+pytest.importorskip("daqp")
+
+import ftarm  # noqa: E402
+from ftarm.arm.registry import get_spec  # noqa: E402
+from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
+from ftarm.integrations.mink import (  # noqa: E402
+    FaultToleranceBarrier,
+    FaultToleranceTask,
+    mujoco_model_from_urdf,
+)
+from tests.integrations.circle import (  # noqa: E402
+    BEST,
+    FAULT_TOLERANCE_COST,
+    circle,
+    follow_mink,
+    follow_pink,
+)
+
+TIP = "panda_hand_tcp"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return mujoco_model_from_urdf(get_spec("panda").urdf)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return ftarm.load_arm("panda")
+
+
+def _configuration(model, q7, fingers=(0.01, 0.02)):
+    return mink.Configuration(model, np.concatenate([q7, fingers]))
+
+
+def _finite_difference(model, q, f, h=1e-6):
+    """d f / d q along each tangent direction (all joints are hinges or slides: q + h e_j)."""
+    out = []
+    for j in range(model.nv):
+        dq = np.zeros(model.nq)
+        dq[j] = h
+        plus = f(mink.Configuration(model, q + dq))
+        minus = f(mink.Configuration(model, q - dq))
+        out.append((plus - minus) / (2 * h))
+    return np.array(out).T
+
+
+def test_the_mujoco_panda_is_pinocchios(model, arm) -> None:
+    """The URDF read by MuJoCo gives Pinocchio's worst case at the same pose."""
+    assert model.nq == model.nv == 9
+    ft = FaultToleranceTask(TIP)
+    for q7 in arm.sample(3, seed=2):
+        measured = ft.measure(_configuration(model, q7))
+        exact = float(ftarm.fault_tolerance(arm.jacobian(q7)).worst_case)
+        assert measured.worst_case == pytest.approx(exact, rel=1e-9)
+
+
+@pytest.mark.parametrize("task", ["pose", "position"])
+def test_the_task_jacobian_is_the_finite_difference_of_its_error(model, arm, task) -> None:
+    ft = FaultToleranceTask(TIP, task=task)
+    for q7 in arm.sample(3, seed=7):
+        conf = _configuration(model, q7)
+        analytic = ft.compute_jacobian(conf)
+        numeric = _finite_difference(model, conf.q, ft.compute_error)
+        assert analytic.shape == (1, model.nv)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-6)
+        assert np.abs(analytic).max() > 1e-4
+        assert np.all(analytic[0, 7:] == 0.0)  # the fingers are left alone
+
+
+def test_the_barrier_gradient_is_the_finite_difference_of_the_smoothed_measure(model, arm) -> None:
+    barrier = FaultToleranceBarrier(TIP, 0.01, gain=2.0)
+    for q7 in arm.sample(3, seed=13):
+        conf = _configuration(model, q7)
+        numeric = _finite_difference(model, conf.q, lambda c: barrier.measure(c).value)
+        np.testing.assert_allclose(barrier.compute_jacobian(conf)[0], numeric, atol=1e-6)
+        G, h = barrier.compute_qp_inequalities(conf, 0.05)
+        np.testing.assert_array_equal(G, -barrier.compute_jacobian(conf))
+        assert h[0] == pytest.approx(2.0 * 0.05 * (barrier.measure(conf).value - 0.01))
+
+
+#: A four-joint arm in MJCF: a site and a body at the same tip point.
+FOUR_JOINTS = """<mujoco><worldbody>{base}<body name="b1"><joint name="j1" axis="0 0 1"/>
+<geom size="0.05" mass="1"/><body name="b2" pos="0.1 0 0.3"><joint name="j2" axis="0 1 0"/>
+<geom size="0.05" mass="1"/><body name="b3" pos="0.3 0 0"><joint name="j3" axis="0 1 0"/>
+<geom size="0.05" mass="1"/><body name="b4" pos="0.3 0.1 0"><joint name="j4" axis="0 0 1"/>
+<geom size="0.05" mass="1"/><site name="tip" pos="0.2 0 0.1"/><body name="b5" pos="0.2 0 0.1"/>
+</body></body></body></body>{end}</worldbody></mujoco>"""
+
+
+def test_a_site_tip_gives_the_same_measure_as_a_body() -> None:
+    four = mujoco.MjModel.from_xml_string(FOUR_JOINTS.format(base="", end=""))
+    q = np.array([0.3, 0.4, -0.7, 0.5])
+    site = FaultToleranceTask("tip", task="position").measure(mink.Configuration(four, q))
+    body = FaultToleranceTask("b5", task="position").measure(mink.Configuration(four, q))
+    assert site.value > 0
+    assert site.value == pytest.approx(body.value, rel=1e-12)
+    with pytest.raises(ModelError, match="more joints than rows"):
+        FaultToleranceTask("tip").measure(mink.Configuration(four, q))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "words"),
+    [
+        ({"tip": "panda_hand_tpc"}, FrameNotFoundError, "did you mean 'panda_hand_tcp'"),
+        ({"joints": ["panda_joint1", "panda_jiont2"]}, JointNotFoundError, "panda_jiont2"),
+        ({"joints": ["panda_finger_joint1"]}, JointNotFoundError, "not on the chain"),
+    ],
+)
+def test_a_wrong_model_raises_one_line_and_leaves_the_configuration(
+    model, kwargs, error, words
+) -> None:
+    tip = kwargs.pop("tip", TIP)
+    conf = _configuration(model, BEST)
+    before = conf.q.copy()
+    hold = mink.FrameTask(TIP, "body", position_cost=1.0, orientation_cost=1.0)
+    hold.set_target_from_configuration(conf)
+    with pytest.raises(error, match=words) as caught:
+        mink.solve_ik(conf, [hold, FaultToleranceTask(tip, **kwargs)], 0.01, solver="daqp")
+    assert "\n" not in str(caught.value)
+    np.testing.assert_array_equal(conf.q, before)
+
+
+def test_a_free_joint_needs_the_arm_joints_named() -> None:
+    base = '<body name="base"><freejoint name="float"/><geom size="0.1" mass="1"/>'
+    floating = mujoco.MjModel.from_xml_string(FOUR_JOINTS.format(base=base, end="</body>"))
+    fixed = mujoco.MjModel.from_xml_string(FOUR_JOINTS.format(base="", end=""))
+    arm_q = np.array([0.3, 0.4, -0.7, 0.5])
+    conf = mink.Configuration(floating, np.concatenate([[0.1, 0.2, 0.3, 1, 0, 0, 0], arm_q]))
+    with pytest.raises(ModelError, match="floating base"):
+        FaultToleranceTask("tip", task="position").compute_error(conf)
+    named = FaultToleranceTask("tip", task="position", joints=["j1", "j2", "j3", "j4"])
+    row = named.compute_jacobian(conf)
+    assert row.shape == (1, floating.nv) and np.all(row[0, :6] == 0.0)
+    alone = FaultToleranceTask("tip", task="position").measure(mink.Configuration(fixed, arm_q))
+    assert named.measure(conf).value == pytest.approx(alone.value, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def velocities():
+    """The URDF's velocity limits, which pink applies by default."""
+    pin = pytest.importorskip("pinocchio")
+    urdf = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+    return {
+        str(urdf.names[i]): float(urdf.velocityLimit[urdf.joints[i].idx_v])
+        for i in range(1, urdf.njoints)
+    }
+
+
+@pytest.mark.slow
+def test_mink_keeps_the_circle_as_pink_does(model, velocities, arm) -> None:
+    pytest.importorskip("pink")
+    pin = pytest.importorskip("pinocchio")
+    path = circle(arm)
+    plain, _ = follow_mink(model, velocities, arm, path, [])
+    task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
+    kept, kept_error = follow_mink(model, velocities, arm, path, [task])
+    assert kept.min() >= 2 * plain.min()
+    assert kept_error.max() <= 1e-3
+    from ftarm.integrations.pink import FaultToleranceTask as PinkTask
+
+    urdf = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+    by_pink, _ = follow_pink(urdf, arm, path, [PinkTask(TIP, cost=FAULT_TOLERANCE_COST)])
+    assert kept.min() == pytest.approx(by_pink.min(), rel=0.05)
+    assert kept.mean() == pytest.approx(by_pink.mean(), rel=0.05)
+
+
+@pytest.mark.slow
+def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
+    """A slow posture task pulls the arm to the 'ready' pose, where the worst case is 0."""
+    floor = 0.05
+    ready = np.concatenate([arm.pose("ready"), [0.0, 0.0]])
+    lows = {}
+    for label, extra in (("alone", []), ("barrier", [FaultToleranceBarrier(TIP, floor)])):
+        conf = _configuration(model, BEST, fingers=(0.0, 0.0))
+        posture = mink.PostureTask(model, cost=1.0, gain=0.02)
+        posture.set_target(ready)
+        limits = [mink.ConfigurationLimit(model), *extra]
+        worst = []
+        for _ in range(400):
+            v = mink.solve_ik(conf, [posture], 0.01, solver="daqp", limits=limits)
+            conf.integrate_inplace(v, 0.01)
+            worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+        lows[label] = min(worst)
+    assert lows["alone"] < 0.2 * floor
+    assert lows["barrier"] >= floor
