@@ -132,6 +132,14 @@ def _point(text: str | None, option: str) -> Any:
     type=float,
     help="The same for the tip orientation [rad] (tasks with angular rows).",
 )
+@click.option(
+    "--ik",
+    default="ftarm",
+    show_default=True,
+    type=click.Choice(["ftarm", "pink"]),
+    help="Who moves the arm: ftarm (gradient projection and damped least squares) or pink "
+    '(ftarm.integrations.pink\'s fault-tolerance task, needs pip install "ftarm[pink]").',
+)
 @constraint_options
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
@@ -154,6 +162,7 @@ def plan_cmd(
     failure_times: int,
     recovery_tolerance: float,
     recovery_orientation_tolerance: float,
+    ik: str,
     cell_file: str | None,
     no_cell: bool,
     srdf: str | None,
@@ -216,7 +225,10 @@ def plan_cmd(
         settings,
     )
     compile_kernels_once()
-    result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
+    if ik == "pink":
+        result = _pink_plan(arm, path, q0, settings, constraints, label)
+    else:
+        result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
     payload = result.to_dict()
     if paths is not None:
         payload.update(_write(result, paths, force))
@@ -224,6 +236,20 @@ def plan_cmd(
         emit_json(payload)
         return
     _print(result, payload)
+
+
+def _pink_plan(arm: Any, path: Any, q0: Any, settings: Any, constraints: Any, label: str) -> Any:
+    """``--ik pink``: the same plan, its motions by pink (ftarm.integrations.plan)."""
+    from ftarm.integrations.extras import MissingExtraError
+
+    try:
+        from ftarm.integrations.plan import plan_with_pink
+
+        return plan_with_pink(
+            arm, path, q0, settings=settings, constraints=constraints, start=label
+        )
+    except MissingExtraError as exc:
+        raise click.UsageError(f"--ik pink: {exc}") from None
 
 
 def _file_task(arm: Any, ref: RobotRef, file_path: str) -> Any:

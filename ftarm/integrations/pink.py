@@ -30,14 +30,17 @@ Example:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from ftarm.arm.arm import Arm
 from ftarm.arm.tasks import resolve_task
 from ftarm.exceptions import InvalidInputError, ModelError
+from ftarm.failure.plan import TipPath
 from ftarm.integrations.chain import ArmColumns, check_joint_names, pinocchio_columns
 from ftarm.integrations.extras import require
 from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
@@ -45,10 +48,29 @@ from ftarm.measures.locked import ideal_worst_case
 
 require("pink", "pink")
 import pinocchio as pin  # noqa: E402  (pink brings it)
+from pink import Configuration, solve_ik  # noqa: E402
 from pink.barriers import Barrier  # noqa: E402
-from pink.tasks import Task  # noqa: E402
+from pink.tasks import DampingTask, FrameTask, Task  # noqa: E402
 
-__all__ = ["FaultToleranceBarrier", "FaultToleranceTask", "PinkMeasure"]
+__all__ = [
+    "DAMPING_COST",
+    "FAULT_TOLERANCE_COST",
+    "STEP",
+    "TRACKING_COST",
+    "FaultToleranceBarrier",
+    "FaultToleranceTask",
+    "PinkMeasure",
+    "follow_path",
+]
+
+#: What :func:`follow_path` (and ``ftarm plan --ik pink``) weighs: the tip tracking [cost per
+#: m or rad], pink's damping task [cost per rad or m] and the fault-tolerance task [cost].
+TRACKING_COST = 10.0
+DAMPING_COST = 0.1
+FAULT_TOLERANCE_COST = 0.01
+
+#: The longest pink step of :func:`follow_path` [s]: a waypoint further apart takes several.
+STEP = 0.06
 
 
 class PinkMeasure:
@@ -65,7 +87,12 @@ class PinkMeasure:
     """
 
     def __init__(
-        self, tip: str, *, joints: Sequence[str] | None = None, task: str = "pose", length=0.5
+        self,
+        tip: str,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
     ) -> None:
         self.tip = tip
         self.joints = check_joint_names(joints)
@@ -219,3 +246,79 @@ class FaultToleranceBarrier(Barrier):
             f"FaultToleranceBarrier(tip={m.tip!r}, floor={self.floor}, joints={m.joints}, "
             f"task={m.task.name!r}, length={m.task.length}, gain={float(self.gain[0])})"
         )
+
+
+def _tracking(arm: Arm) -> tuple[float, float]:
+    """Position and orientation costs of the tip task of an arm's task space."""
+    linear = sum(1 for i in arm.task.rows if i < 3)
+    angular = len(arm.task.rows) - linear
+    if linear != 3 or angular not in (0, 3):
+        raise InvalidInputError(
+            f"following a path with pink needs a position or pose task, not {arm.task.name!r}",
+            parameter="task",
+        )
+    return TRACKING_COST, TRACKING_COST if angular else 0.0
+
+
+def follow_path(
+    arm: Arm,
+    path: TipPath,
+    q0: ArrayLike,
+    *,
+    cost: float | None = FAULT_TOLERANCE_COST,
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    solver: str = "daqp",
+) -> NDArray[np.float64]:
+    """Follow a tip path with pink from ``q0``, with or without the fault-tolerance task.
+
+    At each waypoint pink takes steps of at most :data:`STEP` seconds towards the goal
+    (interpolated between waypoints), with a tip task (:data:`TRACKING_COST`), a damping task
+    (:data:`DAMPING_COST`, the minimum-norm motion alone) and, unless ``cost`` is ``None``, a
+    :class:`FaultToleranceTask` of that cost in the arm's task space. Pink keeps the joints
+    within ``bounds`` and the model's velocity limits.
+
+    Args:
+        arm: The arm (its Pinocchio model, tip and task space).
+        path: The tip path (:func:`ftarm.failure.plan.circle_path`, ...).
+        q0: The start [rad or m], one value per arm joint.
+        cost: The fault-tolerance task's cost, or ``None`` for none.
+        bounds: Joint bounds ``(lower, upper)`` [rad or m] (default: the joint limits).
+        solver: The QP solver pink calls (a name of ``qpsolvers.available_solvers``).
+
+    Returns:
+        The configurations at the waypoints ``(N, n)`` [rad or m], the first one ``q0``.
+
+    Raises:
+        InvalidInputError: for a task without three linear rows, or partial angular ones.
+    """
+    position_cost, orientation_cost = _tracking(arm)
+    model = pin.Model(arm.kin.model)
+    lower, upper = (arm.kin.lower, arm.kin.upper) if bounds is None else bounds
+    for value, low, high in zip(arm.joint_names, lower, upper, strict=True):
+        joint = model.joints[model.getJointId(value)]
+        if joint.nq == 1:
+            model.lowerPositionLimit[joint.idx_q] = low
+            model.upperPositionLimit[joint.idx_q] = high
+    configuration = Configuration(model, model.createData(), arm.to_pinocchio(arm.check_q(q0)))
+    track = FrameTask(arm.tip, position_cost=position_cost, orientation_cost=orientation_cost)
+    tasks: list[Task] = [track, DampingTask(cost=DAMPING_COST)]
+    if cost is not None:
+        tasks.append(
+            FaultToleranceTask(
+                arm.tip, joints=arm.joint_names, task=arm.task.name, length=arm.length, cost=cost
+            )
+        )
+    values, times = path.goals.values, path.time
+    Q = np.empty((len(times), arm.n))
+    Q[0] = arm.q_from_pinocchio(configuration.q)
+    for k in range(1, len(times)):
+        span = float(times[k] - times[k - 1])
+        steps = max(1, math.ceil(span / STEP - 1e-9))
+        for i in range(1, steps + 1):
+            goal = values[k - 1] + (values[k] - values[k - 1]) * (i / steps)
+            rotation = pin.rpy.rpyToMatrix(*goal[3:]) if len(goal) == 6 else np.eye(3)
+            track.set_target(pin.SE3(rotation, np.asarray(goal[:3], dtype=float)))
+            v = solve_ik(configuration, tasks, span / steps, solver=solver)
+            configuration.integrate_inplace(v, span / steps)
+        Q[k] = arm.q_from_pinocchio(configuration.q)
+    return Q

@@ -25,8 +25,8 @@ BEST = np.array(
 #: Waypoints of the circle (one IK step each: 20 Hz over 10 s).
 WAYPOINTS = 200
 
-#: Costs of the tracking task (position per m, orientation per rad), the damping task and
-#: the fault-tolerance task.
+#: The costs of :func:`ftarm.integrations.pink.follow_path`: the tip task (position per m,
+#: orientation per rad), the damping task, the fault-tolerance task.
 TRACK_COST = 10.0
 DAMPING_COST = 0.1
 FAULT_TOLERANCE_COST = 0.01

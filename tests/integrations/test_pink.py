@@ -14,10 +14,16 @@ pin = pytest.importorskip("pinocchio")
 pytest.importorskip("daqp")
 
 import ftarm  # noqa: E402
+from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
-from ftarm.integrations.pink import FaultToleranceBarrier, FaultToleranceTask  # noqa: E402
-from tests.integrations.circle import BEST, FAULT_TOLERANCE_COST, circle, follow_pink  # noqa: E402
+from ftarm.integrations.pink import (  # noqa: E402  # noqa: E402
+    FAULT_TOLERANCE_COST,
+    FaultToleranceBarrier,
+    FaultToleranceTask,
+    follow_path,
+)
+from tests.integrations.circle import BEST, circle, follow_pink  # noqa: E402
 
 TIP = "panda_hand_tcp"
 
@@ -134,15 +140,62 @@ def test_a_wrong_model_raises_one_line_and_leaves_the_configuration(
     np.testing.assert_array_equal(conf.q, before)
 
 
+def test_the_tests_follow_the_library_costs() -> None:
+    from ftarm.integrations import pink as integration
+    from tests.integrations import circle as costs
+
+    assert costs.TRACK_COST == integration.TRACKING_COST
+    assert costs.DAMPING_COST == integration.DAMPING_COST
+    assert costs.FAULT_TOLERANCE_COST == integration.FAULT_TOLERANCE_COST
+
+
 @pytest.mark.slow
-def test_the_task_keeps_the_circle_twice_as_fault_tolerant(model, arm) -> None:
+def test_the_task_keeps_the_circle_twice_as_fault_tolerant(arm) -> None:
+    """follow_path (what ``ftarm plan --ik pink`` runs) with and without the task, from the
+    same start at the same rate (one pink step per waypoint, 20 Hz)."""
     path = circle(arm)
-    plain, plain_error = follow_pink(model, arm, path, [])
-    task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
-    kept, kept_error = follow_pink(model, arm, path, [task])
-    assert kept.min() >= 2 * plain.min()
-    assert kept_error.max() <= 1e-3
-    assert plain_error.max() <= 1e-3
+    plain = follow_path(arm, path, BEST, cost=None)
+    kept = follow_path(arm, path, BEST)
+    worst = {}
+    for label, Q in (("plain", plain), ("kept", kept)):
+        _, error, _ = tip_errors(arm, path.goals, Q)
+        assert error.max() <= 1e-3, label
+        worst[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case
+    assert worst["kept"].min() >= 2 * worst["plain"].min()
+
+
+@pytest.mark.slow
+def test_the_task_on_the_whole_urdf_leaves_the_fingers_and_agrees(model, arm) -> None:
+    """The same circle on the URDF's own model (fingers included): the same motion."""
+    path = circle(arm)
+    on_urdf, _ = follow_pink(model, arm, path, [FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)])
+    Q = follow_path(arm, path, BEST)
+    by_library = ftarm.fault_tolerance(arm.jacobians(Q[1:], method="direct")).worst_case
+    np.testing.assert_allclose(on_urdf, by_library, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_plan_ik_pink_is_the_library(arm, capsys) -> None:
+    from cli_helpers import run_json
+
+    from ftarm.failure.plan import PlanSettings
+    from ftarm.integrations.plan import plan_with_pink
+
+    start = ",".join(repr(float(v)) for v in BEST)
+    args = ["plan", "panda", "--path", "circle", "--size", "0.05", "--waypoints", "200"]
+    args += ["--start", start, "--failure-times", "1", "--limit-margin", "0", "--ik", "pink"]
+    payload = run_json(capsys, *args, "--json")
+    from ftarm.cell.constraints import Constraints
+
+    result = plan_with_pink(
+        arm,
+        circle(arm),
+        BEST,
+        settings=PlanSettings(failure_times=1),
+        constraints=Constraints(limit_margin=0.0),
+    )
+    np.testing.assert_allclose(payload["planned"]["worst_case"], result.planned.worst_case)
+    assert payload["planned"]["worst_case_min"] >= 2 * payload["minimum_norm"]["worst_case_min"]
 
 
 @pytest.mark.slow
