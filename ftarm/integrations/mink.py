@@ -11,22 +11,23 @@ Jacobians (``mj_jacSite``, ``mj_jacBody``: world axes at the tip point) are Pino
 :func:`mujoco_model_from_urdf` loads a URDF in MuJoCo with its fixed links kept as bodies (so
 a tool frame such as the Panda's ``panda_hand_tcp`` is a body to name).
 
-Example:
-    >>> import numpy as np, mink
-    >>> from ftarm.arm.registry import get_spec
-    >>> from ftarm.integrations.mink import FaultToleranceTask, mujoco_model_from_urdf
-    >>> model = mujoco_model_from_urdf(get_spec("panda").urdf)
-    >>> q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5, 0.0, 0.0])
-    >>> configuration = mink.Configuration(model, q)
-    >>> hold = mink.FrameTask("panda_hand_tcp", "body", position_cost=1.0, orientation_cost=1.0)
-    >>> hold.set_target_from_configuration(configuration)
-    >>> ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
-    >>> before = ft.measure(configuration).worst_case
-    >>> for _ in range(100):
-    ...     v = mink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
-    ...     configuration.integrate_inplace(v, 0.01)
-    >>> bool(ft.measure(configuration).worst_case > before)
-    True
+Example (``tests/integrations/test_mink.py`` runs it; the module needs the extra, so it is
+not a doctest)::
+
+    import numpy as np, mink
+    from ftarm.arm.registry import get_spec
+    from ftarm.integrations.mink import FaultToleranceTask, mujoco_model_from_urdf
+    model = mujoco_model_from_urdf(get_spec("panda").urdf)
+    q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5, 0.0, 0.0])
+    configuration = mink.Configuration(model, q)
+    hold = mink.FrameTask("panda_hand_tcp", "body", position_cost=1.0, orientation_cost=1.0)
+    hold.set_target_from_configuration(configuration)
+    ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
+    before = ft.measure(configuration).worst_case
+    for _ in range(100):
+        v = mink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
+        configuration.integrate_inplace(v, 0.01)
+    assert ft.measure(configuration).worst_case > before
 """
 
 from __future__ import annotations

@@ -10,22 +10,23 @@ tip), the other joints are left alone (their columns are zero). A wrong model (a
 joint that is not in it, a floating base with no joints named) raises an
 :class:`~ftarm.exceptions.ModelError` from the first solve, before the configuration changes.
 
-Example:
-    >>> import numpy as np, pinocchio as pin, pink
-    >>> from ftarm.arm.registry import get_spec
-    >>> from ftarm.integrations.pink import FaultToleranceTask
-    >>> model = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
-    >>> q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5, 0.0, 0.0])
-    >>> configuration = pink.Configuration(model, model.createData(), q)
-    >>> hold = pink.FrameTask("panda_hand_tcp", position_cost=1.0, orientation_cost=1.0)
-    >>> hold.set_target_from_configuration(configuration)
-    >>> ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
-    >>> before = ft.measure(configuration).worst_case
-    >>> for _ in range(100):
-    ...     v = pink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
-    ...     configuration.integrate_inplace(v, 0.01)
-    >>> bool(ft.measure(configuration).worst_case > before)
-    True
+Example (``tests/integrations/test_pink.py`` runs it; the module needs the extra, so it is
+not a doctest)::
+
+    import numpy as np, pinocchio as pin, pink
+    from ftarm.arm.registry import get_spec
+    from ftarm.integrations.pink import FaultToleranceTask
+    model = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+    q = np.array([0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5, 0.0, 0.0])
+    configuration = pink.Configuration(model, model.createData(), q)
+    hold = pink.FrameTask("panda_hand_tcp", position_cost=1.0, orientation_cost=1.0)
+    hold.set_target_from_configuration(configuration)
+    ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
+    before = ft.measure(configuration).worst_case
+    for _ in range(100):
+        v = pink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
+        configuration.integrate_inplace(v, 0.01)
+    assert ft.measure(configuration).worst_case > before
 """
 
 from __future__ import annotations

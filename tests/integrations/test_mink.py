@@ -194,3 +194,13 @@ def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
         lows[label] = min(worst)
     assert lows["alone"] < 0.2 * floor
     assert lows["barrier"] >= floor
+
+
+@pytest.mark.slow
+def test_the_module_example_runs() -> None:
+    import textwrap
+
+    import ftarm.integrations.mink as module
+
+    code = textwrap.dedent(module.__doc__.split(")::\n\n", 1)[1])
+    exec(compile(code, "ftarm.integrations.mink", "exec"), {})

@@ -3,8 +3,11 @@ wrong models, and real solves along the README's circle."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -217,3 +220,26 @@ def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
         lows[label] = min(worst)
     assert lows["alone"] < 0.2 * floor
     assert lows["barrier"] >= floor
+
+
+def _example(module) -> str:
+    """The literal block after ``Example (...)::`` in a module's docstring."""
+    return textwrap.dedent(module.__doc__.split(")::\n\n", 1)[1])
+
+
+@pytest.mark.slow
+def test_the_module_example_runs() -> None:
+    import ftarm.integrations.pink as module
+
+    exec(compile(_example(module), "ftarm.integrations.pink", "exec"), {})
+
+
+@pytest.mark.slow
+def test_the_readme_example_runs_and_holds_the_tip(capsys) -> None:
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    code = re.search(r"## Inside pink and mink.*?```py\n(.*?)```", readme, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    numbers = re.search(r"worst case (\S+) -> (\S+), tip moved (\S+) mm", capsys.readouterr().out)
+    before, after, moved = (float(v) for v in numbers.groups())
+    assert after > 2 * before and after >= 0.002
+    assert moved < 1.0
