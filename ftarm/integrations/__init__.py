@@ -4,8 +4,11 @@
   on a Pinocchio model;
 - :mod:`ftarm.integrations.mink`: the same for mink (``pip install "ftarm[mink]"``), on a
   MuJoCo model;
+- :mod:`ftarm.integrations.plan`: ``ftarm plan --ik pink``, the plan's motions by pink;
 - :mod:`ftarm.integrations.measure`: the measure both use (a smooth lower bound of the worst
-  case and its analytic gradient), on plain arrays.
+  case and its analytic gradient), on plain arrays;
+- :mod:`ftarm.integrations.chain`: the arm inside a model, found by joint and tip names;
+- :mod:`ftarm.integrations.extras`: the optional packages, with the extra that installs them.
 
 Neither pink nor mink is imported here, nor by ``import ftarm``: each loads with its module.
 """

@@ -45,6 +45,32 @@ class ArmColumns:
         return row
 
 
+def positive(value: float, name: str) -> float:
+    """``value`` as a float, checked positive and finite.
+
+    Raises:
+        InvalidInputError: otherwise, naming the parameter.
+    """
+    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+        raise InvalidInputError(
+            f"`{name}` must be a positive number, got {value!r}", parameter=name
+        )
+    return float(value)
+
+
+def check_floor(value: float) -> float:
+    """A barrier's floor: a worst case, finite and not negative.
+
+    Raises:
+        InvalidInputError: otherwise.
+    """
+    if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+        raise InvalidInputError(
+            f"`floor` must be a worst case >= 0, got {value!r}", parameter="floor"
+        )
+    return float(value)
+
+
 def check_joint_names(joints: Sequence[str] | None) -> tuple[str, ...] | None:
     """The joint names a caller gave, as a tuple (``None`` stays ``None``).
 
@@ -55,12 +81,12 @@ def check_joint_names(joints: Sequence[str] | None) -> tuple[str, ...] | None:
         return None
     if isinstance(joints, str) or not all(isinstance(j, str) for j in joints):
         raise InvalidInputError(
-            f"joints must be a sequence of joint names, got {joints!r}", parameter="joints"
+            f"`joints` must be a sequence of joint names, got {joints!r}", parameter="joints"
         )
     names = tuple(joints)
     if len(set(names)) != len(names) or not names:
         raise InvalidInputError(
-            f"joints must name each arm joint once, got {list(names)}", parameter="joints"
+            f"`joints` must name each arm joint once, got {list(names)}", parameter="joints"
         )
     return names
 

@@ -41,8 +41,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm.tasks import resolve_task
-from ftarm.exceptions import FrameNotFoundError, InvalidInputError, ModelError, suggest
-from ftarm.integrations.chain import ArmColumns, check_joint_names, pick_joints
+from ftarm.exceptions import FrameNotFoundError, ModelError, suggest
+from ftarm.integrations.chain import (
+    ArmColumns,
+    check_floor,
+    check_joint_names,
+    pick_joints,
+    positive,
+)
 from ftarm.integrations.extras import require
 from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
 from ftarm.measures.locked import ideal_worst_case
@@ -212,12 +218,6 @@ class MinkMeasure:
         return self.columns(configuration.model).embed(self(configuration).gradient)
 
 
-def _positive(value: float, name: str) -> float:
-    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-        raise InvalidInputError(f"{name} must be a positive number, got {value!r}", parameter=name)
-    return float(value)
-
-
 class FaultToleranceTask(Task):
     r"""A mink task that raises the smoothed worst case :math:`s(q)` of the arm.
 
@@ -245,7 +245,7 @@ class FaultToleranceTask(Task):
         length: float = 0.5,
         cost: float = 1.0,
     ) -> None:
-        super().__init__(cost=np.array([_positive(cost, "cost")]))
+        super().__init__(cost=np.array([positive(cost, "cost")]))
         self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
 
     def compute_error(self, configuration: Any) -> NDArray[np.float64]:
@@ -295,12 +295,8 @@ class FaultToleranceBarrier(Limit):
         length: float = 0.5,
         gain: float = 1.0,
     ) -> None:
-        if not (isinstance(floor, int | float) and np.isfinite(floor) and floor >= 0):
-            raise InvalidInputError(
-                f"floor must be a worst case >= 0, got {floor!r}", parameter="floor"
-            )
-        self.floor = float(floor)
-        self.gain = _positive(gain, "gain")
+        self.floor = check_floor(floor)
+        self.gain = positive(gain, "gain")
         self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
 
     def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:

@@ -42,7 +42,13 @@ from ftarm.arm.arm import Arm
 from ftarm.arm.tasks import resolve_task
 from ftarm.exceptions import InvalidInputError, ModelError
 from ftarm.failure.plan import TipPath
-from ftarm.integrations.chain import ArmColumns, check_joint_names, pinocchio_columns
+from ftarm.integrations.chain import (
+    ArmColumns,
+    check_floor,
+    check_joint_names,
+    pinocchio_columns,
+    positive,
+)
 from ftarm.integrations.extras import require
 from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
 from ftarm.measures.locked import ideal_worst_case
@@ -139,12 +145,6 @@ class PinkMeasure:
         return self.columns(configuration.model).embed(self(configuration).gradient)
 
 
-def _positive(value: float, name: str) -> float:
-    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-        raise InvalidInputError(f"{name} must be a positive number, got {value!r}", parameter=name)
-    return float(value)
-
-
 class FaultToleranceTask(Task):
     r"""A pink task that raises the smoothed worst case :math:`s(q)` of the arm.
 
@@ -175,7 +175,7 @@ class FaultToleranceTask(Task):
         length: float = 0.5,
         cost: float = 1.0,
     ) -> None:
-        super().__init__(cost=_positive(cost, "cost"))
+        super().__init__(cost=positive(cost, "cost"))
         self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
 
     def compute_error(self, configuration: Any) -> NDArray[np.float64]:
@@ -225,12 +225,8 @@ class FaultToleranceBarrier(Barrier):
         length: float = 0.5,
         gain: float = 1.0,
     ) -> None:
-        if not (isinstance(floor, int | float) and np.isfinite(floor) and floor >= 0):
-            raise InvalidInputError(
-                f"floor must be a worst case >= 0, got {floor!r}", parameter="floor"
-            )
-        super().__init__(dim=1, gain=_positive(gain, "gain"))
-        self.floor = float(floor)
+        super().__init__(dim=1, gain=positive(gain, "gain"))
+        self.floor = check_floor(floor)
         self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
 
     def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:

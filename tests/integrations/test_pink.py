@@ -243,3 +243,24 @@ def test_the_readme_example_runs_and_holds_the_tip(capsys) -> None:
     before, after, moved = (float(v) for v in numbers.groups())
     assert after > 2 * before and after >= 0.002
     assert moved < 1.0
+
+
+@pytest.mark.parametrize(
+    ("make", "parameter"),
+    [
+        (lambda: FaultToleranceTask(TIP, cost=-1.0), "cost"),
+        (lambda: FaultToleranceTask(TIP, joints="panda_joint1"), "joints"),
+        (lambda: FaultToleranceTask(TIP, joints=["panda_joint1", "panda_joint1"]), "joints"),
+        (lambda: FaultToleranceTask(TIP, task="xyz"), None),
+        (lambda: FaultToleranceBarrier(TIP, -0.1), "floor"),
+        (lambda: FaultToleranceBarrier(TIP, float("nan")), "floor"),
+        (lambda: FaultToleranceBarrier(TIP, 0.01, gain=0.0), "gain"),
+    ],
+)
+def test_bad_settings_fail_at_construction(make, parameter) -> None:
+    from ftarm.exceptions import InvalidInputError
+
+    with pytest.raises(InvalidInputError) as caught:
+        make()
+    if parameter is not None:
+        assert caught.value.parameter == parameter
