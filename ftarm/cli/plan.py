@@ -179,6 +179,14 @@ def _point(text: str | None, option: str) -> Any:
     help="The same for the tip orientation [rad] (tasks with angular rows).",
 )
 @recoverability_options
+@click.option(
+    "--ik",
+    default="ftarm",
+    show_default=True,
+    type=click.Choice(["ftarm", "pink"]),
+    help="Who moves the arm: ftarm (gradient projection and damped least squares) or pink "
+    '(ftarm.integrations.pink\'s fault-tolerance task, needs pip install "ftarm[pink]").',
+)
 @constraint_options
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
@@ -204,6 +212,7 @@ def plan_cmd(
     recoverability: bool,
     lanes: int | None,
     lane_spacing: float | None,
+    ik: str,
     cell_file: str | None,
     no_cell: bool,
     srdf: str | None,
@@ -230,6 +239,8 @@ def plan_cmd(
 
     if force and out is None:
         raise click.UsageError("--force goes with --out")
+    if ik == "pink" and recoverability:
+        raise click.UsageError("--recoverability plans ftarm's own motions: not with --ik pink")
     lane_settings = _lane_settings(recoverability, lanes, lane_spacing)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     settings = PlanSettings(
@@ -269,15 +280,18 @@ def plan_cmd(
         settings,
     )
     compile_kernels_once()
-    result = plan_motion(
-        arm,
-        path,
-        q0,
-        settings=settings,
-        constraints=constraints,
-        start=label,
-        recoverability=recoverability,
-    )
+    if ik == "pink":
+        result = _pink_plan(arm, path, q0, settings, constraints, label)
+    else:
+        result = plan_motion(
+            arm,
+            path,
+            q0,
+            settings=settings,
+            constraints=constraints,
+            start=label,
+            recoverability=recoverability,
+        )
     payload = result.to_dict()
     if paths is not None:
         payload.update(_write(result, paths, force))
@@ -285,6 +299,20 @@ def plan_cmd(
         emit_json(payload)
         return
     _print(result, payload)
+
+
+def _pink_plan(arm: Any, path: Any, q0: Any, settings: Any, constraints: Any, label: str) -> Any:
+    """``--ik pink``: the same plan, its motions by pink (ftarm.integrations.plan)."""
+    from ftarm.integrations.extras import MissingExtraError
+
+    try:
+        from ftarm.integrations.plan import plan_with_pink
+
+        return plan_with_pink(
+            arm, path, q0, settings=settings, constraints=constraints, start=label
+        )
+    except MissingExtraError as exc:
+        raise click.UsageError(f"--ik pink: {exc}") from None
 
 
 def _file_task(arm: Any, ref: RobotRef, file_path: str) -> Any:

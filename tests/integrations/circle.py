@@ -1,0 +1,100 @@
+"""The README's circle for the IK integrations' tests: the Panda from its best pose.
+
+``ftarm plan panda --path circle --size 0.05`` starts at the best pose of
+``optimize_pose(panda, effort=1.0, seed=0)`` (below, so the tests need no search) and follows a
+5 cm circle in the xy plane that starts at its tip, the orientation held, over 10 s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: ``optimize_pose(load_arm("panda"), effort=1.0, seed=0).q`` (worst case 0.0939).
+BEST = np.array(
+    [
+        0.09481633546484411,
+        -0.9737820402344377,
+        1.1755666050035822,
+        -2.6534708904459867,
+        -2.1016615210974954,
+        3.0196273693641946,
+        0.6668073793057352,
+    ]
+)
+
+#: Waypoints of the circle (one IK step each: 20 Hz over 10 s).
+WAYPOINTS = 200
+
+#: The costs of :func:`ftarm.integrations.pink.follow_path`: the tip task (position per m,
+#: orientation per rad), the damping task, the fault-tolerance task.
+TRACK_COST = 10.0
+DAMPING_COST = 0.1
+FAULT_TOLERANCE_COST = 0.01
+
+
+def circle(arm):
+    """The circle: 5 cm radius, from the best pose's tip, its orientation held."""
+    import pinocchio as pin
+
+    from ftarm.failure.plan import circle_path
+
+    R, p = arm.tip_pose(BEST)
+    return circle_path(
+        arm,
+        p - np.array([0.05, 0.0, 0.0]),
+        0.05,
+        orientation=pin.rpy.matrixToRpy(R),
+        waypoints=WAYPOINTS,
+        duration=10.0,
+    )
+
+
+def follow_pink(model, arm, path, extra, barriers=()):
+    """Follow the path with pink, one step per waypoint, tracking the tip pose with a damping
+    task and ``extra`` tasks; returns (worst cases, tip position errors [m]) per waypoint."""
+    import pink
+    import pinocchio as pin
+
+    import ftarm
+
+    dt = float(path.time[1] - path.time[0])
+    q = np.concatenate([BEST, [0.0, 0.0]])
+    conf = pink.Configuration(model, model.createData(), q)
+    track = pink.FrameTask("panda_hand_tcp", position_cost=TRACK_COST, orientation_cost=TRACK_COST)
+    tasks = [track, pink.tasks.DampingTask(cost=DAMPING_COST), *extra]
+    worst, error = [], []
+    for goal in path.goals.values[1:]:
+        track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*goal[3:]), goal[:3]))
+        v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
+        conf.integrate_inplace(v, dt)
+        _, p = arm.tip_pose(conf.q[:7])
+        error.append(float(np.linalg.norm(p - goal[:3])))
+        worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+    return np.array(worst), np.array(error)
+
+
+def follow_mink(model, velocities, arm, path, extra):
+    """The same with mink on a MuJoCo model: its configuration and velocity limits (pink's
+    defaults), the same tasks and costs."""
+    import mink
+    import pinocchio as pin
+
+    import ftarm
+
+    dt = float(path.time[1] - path.time[0])
+    conf = mink.Configuration(model, np.concatenate([BEST, [0.0, 0.0]]))
+    track = mink.FrameTask(
+        "panda_hand_tcp", "body", position_cost=TRACK_COST, orientation_cost=TRACK_COST
+    )
+    tasks = [track, mink.DampingTask(model, cost=DAMPING_COST), *extra]
+    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocities)]
+    worst, error = [], []
+    for goal in path.goals.values[1:]:
+        rotation = mink.SO3.from_matrix(pin.rpy.rpyToMatrix(*goal[3:]))
+        track.set_target(mink.SE3.from_rotation_and_translation(rotation, goal[:3]))
+        v = mink.solve_ik(conf, tasks, dt, solver="daqp", limits=limits)
+        conf.integrate_inplace(v, dt)
+        _, p = arm.tip_pose(conf.q[:7])
+        error.append(float(np.linalg.norm(p - goal[:3])))
+        worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
+    return np.array(worst), np.array(error)
