@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.registry import RobotSpec
 from ftarm.description.packages import PackageSearch
@@ -468,6 +468,41 @@ def joint_limits(model: Any, length: float) -> tuple[NDArray[Any], ...]:
             f"{upper[i]:g} {unit} (or one that is not a number); fix the limits"
         )
     return prismatic, continuous, lower, upper
+
+
+def velocity_limits(kin: ArmModel, given: ArrayLike | None = None) -> NDArray[np.float64]:
+    """The arm's joint velocity limits [rad/s or m/s]: given ones, or the description's.
+
+    Args:
+        kin: The arm's kinematic model.
+        given: One positive finite limit per arm joint, or ``None`` for the description's.
+
+    Returns:
+        Shape ``(n,)``.
+
+    Raises:
+        InvalidInputError: for given limits of the wrong length, or not positive and finite.
+        ModelError: when the description gives a joint no (or no finite, positive) limit.
+    """
+    n = len(kin.joint_names)
+    if given is not None:
+        v = np.asarray(given, dtype=float).ravel()
+        if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+            raise InvalidInputError(
+                f"give {n} positive velocity limits, one per joint of {kin.name} "
+                f"({', '.join(kin.joint_names)}) [rad/s or m/s], got {np.asarray(given).tolist()}"
+            )
+        return v
+    model = kin.model
+    idx = [model.joints[i].idx_v for i in range(1, model.njoints)]
+    v = np.array(model.velocityLimit, dtype=float)[idx]
+    bad = [name for name, x in zip(kin.joint_names, v, strict=True) if not 0 < x < _NO_LIMIT]
+    if bad:
+        raise ModelError(
+            f"the description gives no velocity limit for {', '.join(bad)}; give "
+            f"--velocity-limits with {n} values [rad/s or m/s] (library: velocity_limits=)"
+        )
+    return v
 
 
 def named_poses(

@@ -32,6 +32,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.arm import Arm
+from ftarm.arm.model import velocity_limits as model_velocity_limits
 from ftarm.exceptions import InvalidInputError, ModelError
 from ftarm.measures.capacity import zonotope_inradius
 from ftarm.measures.locked import ZERO_RTOL, fault_tolerance
@@ -107,37 +108,9 @@ class FailureMode:
 
 
 def velocity_limits(arm: Arm, given: ArrayLike | None = None) -> NDArray[np.float64]:
-    """The arm's joint velocity limits [rad/s or m/s]: given ones, or the description's.
-
-    Args:
-        arm: The arm.
-        given: One positive finite limit per arm joint, or ``None`` for the description's.
-
-    Returns:
-        Shape ``(n,)``.
-
-    Raises:
-        InvalidInputError: for given limits of the wrong length, or not positive and finite.
-        ModelError: when the description gives a joint no (or no finite, positive) limit.
-    """
-    if given is not None:
-        v = np.asarray(given, dtype=float).ravel()
-        if v.shape != (arm.n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
-            raise InvalidInputError(
-                f"give {arm.n} positive velocity limits, one per joint of {arm.name} "
-                f"({', '.join(arm.joint_names)}) [rad/s or m/s], got {np.asarray(given).tolist()}"
-            )
-        return v
-    model = arm.kin.model
-    idx = [model.joints[i].idx_v for i in range(1, model.njoints)]
-    v = np.array(model.velocityLimit, dtype=float)[idx]
-    bad = [name for name, x in zip(arm.joint_names, v, strict=True) if not 0 < x < 1e6]
-    if bad:
-        raise ModelError(
-            f"the description gives no velocity limit for {', '.join(bad)}; give "
-            f"--velocity-limits with {arm.n} values [rad/s or m/s] (library: velocity_limits=)"
-        )
-    return v
+    """The arm's joint velocity limits [rad/s or m/s]: given ones, or the description's
+    (:func:`ftarm.arm.model.velocity_limits`)."""
+    return model_velocity_limits(arm.kin, given)
 
 
 _velocity_limits = velocity_limits  # the name the audit's keyword argument shadows

@@ -217,9 +217,9 @@ class VelocityCapacity(Objective):
     @classmethod
     def for_arm(cls, arm: Any, velocity_limits: Array | None = None) -> VelocityCapacity:
         """The objective for ``arm``, with its description's velocity limits or given ones."""
-        from ftarm.failure.modes import velocity_limits as arm_limits
+        from ftarm.arm.model import velocity_limits as arm_limits
 
-        limits = arm_limits(arm, velocity_limits)
+        limits = arm_limits(arm.kin, velocity_limits)
         task = arm.task
         linear = tuple(k for k, r in enumerate(task.rows) if r < 3)
         col = np.where(arm.kin.prismatic, task.length, 1.0)
