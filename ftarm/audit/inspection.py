@@ -216,7 +216,34 @@ def inspect_robot(
             raise
         arm = load_arm(key, tip=effectors[0], **options)
         tip_note = "the first frame that looks like a tool point (give --tip to change it)"
-    return _inspection(arm, spec.name if spec else key, spec is not None, tip_note, seed)
+    given = _given_options(joints, task, length, xacro_args, packages, package_dirs, tool)
+    return _inspection(arm, spec.name if spec else key, spec is not None, tip_note, seed, given)
+
+
+def _given_options(
+    joints: Sequence[str] | None,
+    task: str | None,
+    length: float | None,
+    xacro_args: Mapping[str, str] | None,
+    packages: Mapping[str, str | os.PathLike[str]] | None,
+    package_dirs: Sequence[str | os.PathLike[str]],
+    tool: Sequence[float] | None,
+) -> str:
+    """The command-line options that load the same arm again (the suggested commands' part)."""
+    from shlex import quote
+
+    parts = [f"--package {quote(f'{k}={os.fspath(v)}')}" for k, v in (packages or {}).items()]
+    parts += [f"--package-dir {quote(os.fspath(d))}" for d in package_dirs]
+    parts += [f"--xacro-arg {quote(f'{k}:={v}')}" for k, v in (xacro_args or {}).items()]
+    if joints:
+        parts.append(f"--joints {quote(','.join(joints))}")
+    if tool is not None:
+        parts.append("--tool " + ",".join(f"{float(v):g}" for v in tool))
+    if task is not None:
+        parts.append(f"--task {quote(task)}")
+    if length is not None:
+        parts.append(f"--length {float(length):g}")
+    return "".join(f" {p}" for p in parts)
 
 
 def _whole_robot(
@@ -233,7 +260,9 @@ def _whole_robot(
     return read_description(key, format=format, xacro_args=xacro_args, packages=search).full
 
 
-def _inspection(arm: Arm, source: str, registered: bool, tip_note: str, seed: int) -> Inspection:
+def _inspection(
+    arm: Arm, source: str, registered: bool, tip_note: str, seed: int, given: str = ""
+) -> Inspection:
     full = arm.kin.full_model
     structure = structural_check(arm, method="direct", samples=64)
     dead_end = _dead_end(arm, structure)
@@ -264,7 +293,7 @@ def _inspection(arm: Arm, source: str, registered: bool, tip_note: str, seed: in
         collision_geometry=has_geometry_source(arm.kin) and _has_collision(arm),
         srdf=None if spec is None or spec.srdf is None else str(spec.srdf),
         dead_end=dead_end,
-        commands=_commands(arm, source, registered, nominal, dead_end),
+        commands=_commands(arm, source, registered, nominal, dead_end, given),
         notes=tuple(arm.kin.notes),
     )
 
@@ -408,12 +437,22 @@ def _dead_end(arm: Arm, structure: Any) -> str | None:
 
 
 def _commands(
-    arm: Arm, source: str, registered: bool, q: NDArray[np.float64], dead_end: str | None
+    arm: Arm,
+    source: str,
+    registered: bool,
+    q: NDArray[np.float64],
+    dead_end: str | None,
+    given: str = "",
 ) -> tuple[str, ...]:
+    """The commands to audit, optimise and show the arm: loaded as it was (``given``: its
+    packages, tool, task ...), at the description's tip (a tool's frame is made again by
+    ``--tool``)."""
+    from shlex import quote
+
     flag = "--mjcf" if arm.kin.format == "mjcf" else "--urdf"
-    robot = source if registered else f"{flag} {source}"
-    tip = "" if registered else f" --tip {arm.tip}"
-    task = " --task position" if dead_end else ""
+    robot = (source if registered else f"{flag} {quote(source)}") + given
+    tip = "" if registered else f" --tip {arm.kin.description_tip}"
+    task = " --task position" if dead_end and " --task " not in given else ""
     q_text = ",".join(f"{v:.3f}" for v in q)
     return (
         f"ftarm audit {robot}{tip}{task} --q {q_text}",

@@ -131,3 +131,31 @@ def test_cli_text_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert json.dumps(payload)  # plain JSON
     code, out, err = run(capsys, "inspect")
     assert code == 2 and "give a ROBOT name" in err
+
+
+def test_the_commands_load_the_arm_as_it_was_inspected(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """A tool, packages and a task given to inspect reach its suggested commands, at the
+    description's tip (not the tool's frame, which --tool makes again)."""
+    import shlex
+    import shutil
+
+    spec = get_spec("panda")
+    copy = tmp_path / "my arm.urdf"  # a space: the commands quote the path
+    shutil.copy(spec.urdf, copy)
+    found = inspect_robot(
+        str(copy),
+        tip="panda_hand_tcp",
+        task="position",
+        tool=(0, 0, 0.1),
+        packages={"example-robot-data": Path(spec.package_dirs[0]) / "example-robot-data"},
+    )
+    audit = found.commands[0]
+    assert "--tool 0,0,0.1" in audit and "--task position" in audit
+    assert "--tip panda_hand_tcp" in audit and "ftarm_tool" not in audit
+    argv = shlex.split(audit)[1:]
+    assert argv[argv.index("--package") + 1].startswith("example-robot-data=")
+    result = run_json(capsys, *argv, "--json")
+    assert result["tip"] == "ftarm_tool"
+    assert result["worst_case"] == pytest.approx(found.nominal_worst_case, abs=1e-3)
