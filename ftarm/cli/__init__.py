@@ -21,6 +21,7 @@ import click
 from ftarm._version import __version__
 from ftarm.cli.arms import audit_cmd, lock_cmd, robots_cmd
 from ftarm.cli.inspect import inspect_cmd
+from ftarm.cli.limits import limits_cmd
 from ftarm.cli.map import map_cmd
 from ftarm.cli.options import (
     CONTEXT,
@@ -78,6 +79,7 @@ for _command in (
     atlas_cmd,
     map_cmd,
     reach_cmd,
+    limits_cmd,
     plan_cmd,
     show_cmd,
     synthesize_cmd,
@@ -91,6 +93,8 @@ PARAMETER_FLAGS = {
     "tool": "--tool",
     "cell": "--cell FILE or --no-cell",
     "effort": "--effort",
+    "failure_probability": "--failure-probability",
+    "fix": "--fix",
     "force": "--force",
     "max_joints": "--max-joints",
     "max_samples": "--max-samples",

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from ftarm.exceptions import InvalidInputError, LockRangeError
 from ftarm.failure.completion import completion_probability
-from ftarm.failure.tolerant_workspace import PlanarChain
+from ftarm.failure.tolerant_workspace import PlanarChain, ToleranceMap
 
 Objective = Literal["area", "probability"]
 
@@ -43,6 +43,7 @@ class LimitsDesign:
         cell: Area [m²] each target stands for (0 for a list of targets).
         probability: Mean ``P(complete | t)`` over the targets.
         probabilities: ``(N,)``: ``P(complete | t)`` per target.
+        verdicts: Healthy, shares and tolerant verdicts per target.
         objective: ``"area"`` or ``"probability"``.
         evaluations: Scores computed by the search.
         seconds: Wall time of the search [s].
@@ -57,6 +58,7 @@ class LimitsDesign:
     cell: float
     probability: float
     probabilities: NDArray[np.float64]
+    verdicts: ToleranceMap
     objective: str
     evaluations: int
     seconds: float
@@ -254,6 +256,7 @@ def design_limits(
         cell=float(cell),
         probability=float(np.mean(probability)),
         probabilities=probability,
+        verdicts=result,
         objective=objective,
         evaluations=score.calls,
         seconds=time.perf_counter() - start,

@@ -1,6 +1,6 @@
 """An independent, brute-force evaluation of a planar 3R arm's failure-tolerant workspace.
 
-Run: python scripts/verify/verify_limits.py RESULT.json [--cube-size 0.01] [--steps 1500]
+Run: python scripts/verify/verify_limits.py RESULT.json [--cube-size 0.01] [--steps 3000]
      [--lock-angles 241] [--urdf robots/planar_3r/planar_3r.urdf]
 
 RESULT.json is what ``ftarm limits planar_3r --json`` prints (its ``limits`` and ``area``). The
@@ -55,7 +55,7 @@ def healthy(p: np.ndarray, links: tuple[float, ...], lo: list[float], hi: list[f
     order = np.argsort(radius)
     radius, angle = radius[order], angle[order]
     h = max(hi[1] - lo[1], hi[2] - lo[2], 1e-9) / (steps - 1)
-    tol = (links[1] + links[2]) * h  # the radial step of the grid, at most
+    tol = (links[1] + 2 * links[2]) * h / 2  # the nearest grid point moves F at most this
     r, heading = np.abs(p[:, 0] + 1j * p[:, 1]), np.angle(p[:, 0] + 1j * p[:, 1])
     out = np.zeros(len(p), dtype=bool)
     a, b = np.searchsorted(radius, r - tol), np.searchsorted(radius, r + tol)
@@ -71,7 +71,7 @@ def healthy(p: np.ndarray, links: tuple[float, ...], lo: list[float], hi: list[f
 def survives(p: np.ndarray, links: tuple[float, ...], joint: int, angles: np.ndarray, steps: int):
     """Targets reachable with ``joint`` locked at every one of ``angles`` (the others free)."""
     elbow = np.linspace(-math.pi, math.pi, steps)
-    tol = max(links) * 2 * math.pi / (steps - 1)
+    tol = max(links) * math.pi / (steps - 1)  # half an elbow step moves the tip at most this
     out = np.ones(len(p), dtype=bool)
     z = p[:, 0] + 1j * p[:, 1]
     for theta in angles:
@@ -96,7 +96,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("result", help="ftarm limits --json output")
     parser.add_argument("--cube-size", type=float, default=0.01)
-    parser.add_argument("--steps", type=int, default=1500)
+    parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--lock-angles", type=int, default=241)
     parser.add_argument("--urdf", default=str(ROOT / "robots/planar_3r/planar_3r.urdf"))
     args = parser.parse_args()

@@ -1,0 +1,295 @@
+"""``ftarm limits``: artificial joint limits that keep the task reachable after a joint locks."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import click
+
+from ftarm.cli.options import CONTEXT, RobotRef, emit_json, load_robot, robot_options
+from ftarm.io.report import format_table
+
+
+def _pairs(values: tuple[str, ...], flag: str, form: str) -> dict[str, str]:
+    """``("J=V", ...)`` as ``{"J": "V"}`` (a usage error for a bad or repeated entry)."""
+    out: dict[str, str] = {}
+    for value in values:
+        name, sep, rest = value.partition("=")
+        if not sep or not name.strip() or not rest.strip():
+            raise click.BadParameter(f"expected {form}, got {value!r}", param_hint=f"'{flag}'")
+        if name.strip() in out:
+            raise click.BadParameter(f"{name.strip()} is given twice", param_hint=f"'{flag}'")
+        out[name.strip()] = rest.strip()
+    return out
+
+
+def parse_probabilities(values: tuple[str, ...]) -> dict[str, float]:
+    """``("joint2=0.1", ...)`` as ``{"joint2": 0.1}``."""
+    out = {}
+    for name, text in _pairs(values, "--failure-probability", "JOINT=P").items():
+        try:
+            out[name] = float(text)
+        except ValueError:
+            raise click.BadParameter(
+                f"expected JOINT=P with P a number, got {name}={text}",
+                param_hint="'--failure-probability'",
+            ) from None
+    return out
+
+
+def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
+    """``("joint1=-1:1", ...)`` as ``{"joint1": (-1.0, 1.0)}``."""
+    out = {}
+    for name, text in _pairs(values, "--fix", "JOINT=LO:HI").items():
+        lo, colon, hi = text.partition(":")
+        try:
+            if not colon:
+                raise ValueError
+            out[name] = (float(lo), float(hi))
+        except ValueError:
+            raise click.BadParameter(
+                f"expected JOINT=LO:HI (numbers in rad), got {name}={text}", param_hint="'--fix'"
+            ) from None
+    return out
+
+
+@click.command("limits", context_settings=CONTEXT)
+@robot_options
+@click.option("--region", help="Targets on a grid: x0:x1,y0:y1 [m], squares from its lower corner.")
+@click.option(
+    "--cube-size",
+    "cube_size",
+    default=0.01,
+    show_default=True,
+    type=float,
+    help="Side of a --region square [m]; the targets are their centres.",
+)
+@click.option(
+    "--targets",
+    "targets_path",
+    type=click.Path(dir_okay=False),
+    help="Targets CSV with x,y columns [m], one target a line (then sizes are counts).",
+)
+@click.option(
+    "--objective",
+    type=click.Choice(["area", "probability"]),
+    default="area",
+    show_default=True,
+    help="Maximise the failure-tolerant workspace, or the mean probability of completion.",
+)
+@click.option(
+    "--failure-probability",
+    "failure_probability",
+    multiple=True,
+    metavar="JOINT=P",
+    help="Probability that JOINT fails during the task (repeatable; default 0).",
+)
+@click.option(
+    "--failures",
+    type=click.IntRange(1, 2),
+    default=1,
+    show_default=True,
+    help="Failures counted as survivable (2 lets the probabilities sum past 1).",
+)
+@click.option(
+    "--fix",
+    multiple=True,
+    metavar="JOINT=LO:HI",
+    help="Keep JOINT's artificial range at LO:HI [rad] instead of searching it (repeatable).",
+)
+@click.option(
+    "--samples", default=400, show_default=True, type=click.IntRange(min=1), help="Random boxes."
+)
+@click.option(
+    "--polish",
+    default=6,
+    show_default=True,
+    type=click.IntRange(min=1),
+    help="Best random boxes polished by Nelder-Mead.",
+)
+@click.option(
+    "--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of the boxes."
+)
+@click.option(
+    "--max-cells",
+    default=200_000,
+    show_default=True,
+    type=int,
+    help="Refuse a region of more squares than this.",
+)
+@click.option("--out", type=click.Path(file_okay=False), help="Folder for the JSON and CSV.")
+@click.option("--force", is_flag=True, help="Replace existing output files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def limits_cmd(
+    ref: RobotRef,
+    region: str | None,
+    cube_size: float,
+    targets_path: str | None,
+    objective: str,
+    failure_probability: tuple[str, ...],
+    failures: int,
+    fix: tuple[str, ...],
+    samples: int,
+    polish: int,
+    seed: int,
+    max_cells: int,
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Artificial joint limits for ROBOT that keep its task reachable whichever joint locks.
+
+    Before a failure the arm works inside the artificial box; a joint may lock anywhere in its
+    artificial range, and the other joints then use their full limits. The failure-tolerant
+    workspace (FTW) is the set of targets reachable inside the box that stay reachable for every
+    joint locked at every angle of its range (docs/theory.md §10). With --objective probability
+    the box maximises the mean probability of finishing, each joint failing with its
+    --failure-probability and locking at an angle uniform over its range. Planar 3R arms only,
+    evaluated exactly (closed-form post-failure tests); the search is derivative-free (random
+    boxes, Nelder-Mead, a coordinate search).
+    """
+    if (region is None) == (targets_path is None):
+        raise click.UsageError("give the targets with one of --region or --targets")
+    if force and out is None:
+        raise click.UsageError("--force goes with --out")
+    probabilities = parse_probabilities(failure_probability)
+    fixed = parse_fixed(fix)
+    from ftarm.failure.completion import check_probabilities
+    from ftarm.failure.limits import check_fixed, design_limits
+    from ftarm.failure.tolerant_workspace import planar_chain
+
+    arm = load_robot(ref)
+    if tuple(arm.task.row_names) != ("x", "y"):
+        raise click.UsageError(
+            f"ftarm limits designs planar arms in the x,y task (task {arm.task.name} was given); "
+            "give --task planar"
+        )
+    chain = planar_chain(arm)
+    check_fixed(chain, fixed)
+    p = check_probabilities(probabilities, chain.names, failures=failures)
+    targets, cell = _targets(chain, region, cube_size, targets_path, max_cells)
+    paths = _output_paths(arm.name, out, force)
+    start = time.perf_counter()
+    design = design_limits(
+        chain,
+        targets,
+        cell=cell,
+        objective=objective,  # type: ignore[arg-type]
+        probabilities=p,
+        fixed=fixed,
+        samples=samples,
+        polish=polish,
+        seed=seed,
+    )
+    payload = _payload(arm, design, p, time.perf_counter() - start, failures)
+    if paths is not None:
+        payload.update(_write(targets, design, payload, paths, force))
+    if as_json:
+        emit_json(payload)
+        return
+    _print(payload)
+
+
+def _targets(
+    chain: Any, region: str | None, size: float, path: str | None, max_cells: int
+) -> tuple[Any, float]:
+    """The targets ``(N, 2)`` and the area [m²] each stands for (0 for a file)."""
+    import numpy as np
+
+    from ftarm.exceptions import InvalidInputError
+
+    if path is not None:
+        from ftarm.failure.targets import read_targets
+
+        values, _ = read_targets(path, ("x", "y"))
+        return values, 0.0
+    from ftarm.workmap.grid import Grid, parse_region
+
+    assert region is not None
+    grid = Grid.over(parse_region(region, dims=(2,)), size, max_cells=max_cells)
+    centres = grid.centres()
+    near = np.hypot(*(centres - np.asarray(chain.base)).T) <= chain.reach + size
+    if not near.any():
+        raise InvalidInputError(
+            f"the region {region} holds no target within the arm's reach ({chain.reach:.4g} m "
+            "from its base); give a region that meets it",
+            parameter="region",
+        )
+    return centres, size * size
+
+
+def _output_paths(name: str, out: str | None, force: bool) -> dict[str, Any] | None:
+    if out is None:
+        return None
+    from ftarm.io.files import output_paths
+
+    names = {"csv": f"{name}_limits.csv", "file": f"{name}_limits.json"}
+    return dict(output_paths(out, names, force=force))
+
+
+def _payload(arm: Any, d: Any, p: tuple[float, ...], seconds: float, failures: int) -> dict:
+    gridded = d.cell > 0
+    return {
+        **arm.info(),
+        "objective": d.objective,
+        "limits": {j: [lo, hi] for j, lo, hi in zip(d.joints, d.lower, d.upper, strict=True)},
+        "area": d.area if gridded else None,
+        "cubes": d.tolerant if gridded else None,
+        "targets": d.targets,
+        "tolerant_targets": d.tolerant,
+        "healthy": {
+            "area": d.healthy_area if gridded else None,
+            "cubes": d.healthy if gridded else None,
+            "targets": d.healthy,
+        },
+        "tolerant_share": d.tolerant_share,
+        "probability": d.probability,
+        "failure_probability": dict(zip(d.joints, p, strict=True)),
+        "failures": failures,
+        "cube_size": d.cell**0.5 if gridded else None,
+        "method": "random boxes, Nelder-Mead, coordinate search on the exact planar evaluator",
+        "evaluations": d.evaluations,
+        "seconds": seconds,
+    }
+
+
+def _write(targets: Any, d: Any, payload: dict, paths: dict[str, Any], force: bool) -> dict:
+    from ftarm.io.files import atomic_write, dumps
+
+    v = d.verdicts
+    lines = [",".join(["x", "y", "healthy", "tolerant", *(f"share_{j}" for j in d.joints)])]
+    lines[0] += ",probability"
+    for i, (x, y) in enumerate(targets):
+        shares = ",".join(f"{s:.6g}" for s in v.shares[i])
+        lines.append(
+            f"{x:.9g},{y:.9g},{int(v.healthy[i])},{int(v.tolerant[i])},{shares},"
+            f"{d.probabilities[i]:.9g}"
+        )
+    atomic_write(paths["csv"], "\n".join(lines) + "\n", force=force)
+    files = {k: str(v) for k, v in paths.items()}
+    atomic_write(paths["file"], dumps({**payload, **files}) + "\n", force=force)
+    return files
+
+
+def _print(payload: dict) -> None:
+    click.echo(
+        f"{payload['robot']}: {payload['targets']} targets, objective {payload['objective']}, "
+        f"{payload['evaluations']} evaluations in {payload['seconds']:.1f} s"
+    )
+    rows = [[j, f"{lo:.4f}", f"{hi:.4f}"] for j, (lo, hi) in payload["limits"].items()]
+    click.echo(format_table(["joint", "lower [rad]", "upper [rad]"], rows))
+    h = payload["healthy"]
+    if payload["area"] is not None:
+        click.echo(
+            f"failure-tolerant area {payload['area']:.4f} m^2 ({payload['cubes']} squares); "
+            f"healthy inside the box {h['area']:.4f} m^2 ({h['cubes']} squares)"
+        )
+    else:
+        click.echo(f"failure tolerant {payload['tolerant_targets']} of {h['targets']} reachable")
+    click.echo(
+        f"tolerant share {100 * payload['tolerant_share']:.1f} %; mean P(complete) "
+        f"{payload['probability']:.4f}"
+    )
+    if "file" in payload:
+        click.echo(f"wrote {payload['csv']}, {payload['file']}")

@@ -1,0 +1,124 @@
+"""Tests of ``ftarm limits`` on the command line: the JSON keys, the files, the reported area
+against an evaluation of the limits it returns, and bad input (one line, exit 2, nothing
+written)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_helpers import assert_one_line_error, run, run_json
+
+from ftarm.failure.tolerant_workspace import PlanarChain
+
+FAST = ("--samples", "10", "--polish", "1", "--cube-size", "0.1")
+REGION = "--region=-1:1,-1:1"
+CHAIN = PlanarChain((1 / 3,) * 3, (-math.pi,) * 3, (math.pi,) * 3)
+
+
+def run_error(capsys, *argv: str) -> str:
+    code, out, err = run(capsys, *argv)
+    assert code == 2, (code, out, err)
+    assert out == ""
+    assert_one_line_error(err)
+    return err
+
+
+@pytest.mark.slow
+def test_json_keys_files_and_area(capsys, tmp_path) -> None:
+    out = tmp_path / "out"
+    fast = ("--samples", "30", "--polish", "1", "--cube-size", "0.05")
+    d = run_json(capsys, "limits", "planar_3r", REGION, *fast, "--out", str(out), "--json")
+    for key in ("limits", "area", "cubes", "targets", "healthy", "tolerant_share"):
+        assert key in d
+    assert {"probability", "seconds", "failure_probability"} <= set(d)
+    assert set(d["limits"]) == {"joint1", "joint2", "joint3"}
+    assert d["targets"] == 40 * 40
+    assert d["area"] == pytest.approx(d["cubes"] * 0.05**2)
+    assert d["tolerant_share"] == pytest.approx(d["cubes"] / d["healthy"]["cubes"])
+    lo = [d["limits"][j][0] for j in ("joint1", "joint2", "joint3")]
+    hi = [d["limits"][j][1] for j in ("joint1", "joint2", "joint3")]
+    with open(out / "planar_3r_limits.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == d["targets"]
+    targets = np.array([[float(r["x"]), float(r["y"])] for r in rows])
+    again = CHAIN.evaluate(targets, lo, hi)
+    assert sum(int(r["tolerant"]) for r in rows) == d["cubes"] == int(again.tolerant.sum())
+    assert (out / "planar_3r_limits.json").is_file()
+    assert d["area"] > 0.15
+
+
+def test_fix_and_probability(capsys) -> None:
+    d = run_json(
+        capsys,
+        "limits",
+        "planar_3r",
+        REGION,
+        *FAST,
+        "--fix",
+        "joint1=-0.5:0.5",
+        "--failure-probability",
+        "joint2=0.2",
+        "--objective",
+        "probability",
+        "--json",
+    )
+    assert d["limits"]["joint1"] == [-0.5, 0.5]
+    assert d["failure_probability"] == {"joint1": 0.0, "joint2": 0.2, "joint3": 0.0}
+    assert 0.0 < d["probability"] <= 1.0
+
+
+def test_targets_file_counts(capsys, tmp_path) -> None:
+    path = tmp_path / "t.csv"
+    path.write_text("x,y\n0.4,0.1\n0.3,-0.2\n5,5\n")
+    d = run_json(capsys, "limits", "planar_3r", "--targets", str(path), "--samples", "20",
+                 "--polish", "1", "--json")  # fmt: skip
+    assert d["area"] is None and d["targets"] == 3
+    assert d["healthy"]["targets"] <= 2
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("--fix", "joint2=-4:0"), "limits"),
+        (("--fix", "joint2=1:0"), "range"),
+        (("--failure-probability", "joint2=1.5"), "[0, 1]"),
+        (("--failure-probability", "joint2=-0.1"), "[0, 1]"),
+        (("--failure-probability", "joint1=0.6", "--failure-probability", "joint2=0.6"), "sum"),
+        (("--failure-probability", "joint9=0.1"), "joint9"),
+        (("--fix", "joint2"), "JOINT=LO:HI"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
+    out = tmp_path / "out"
+    err = run_error(capsys, "limits", "planar_3r", REGION, *FAST, *args, "--out", str(out))
+    assert match in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("region", ["--region=1:0,-1:1", "--region=5:6,5:6"])
+def test_empty_region(capsys, tmp_path, region: str) -> None:
+    out = tmp_path / "out"
+    run_error(capsys, "limits", "planar_3r", region, *FAST, "--out", str(out))
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_two_failures_allow_a_sum_past_one(capsys) -> None:
+    d = run_json(capsys, "limits", "planar_3r", REGION, *FAST, "--failures", "2",
+                 "--failure-probability", "joint1=0.6", "--failure-probability", "joint2=0.6",
+                 "--json")  # fmt: skip
+    assert d["failures"] == 2
+
+
+def test_not_planar(capsys) -> None:
+    err = run_error(capsys, "limits", "panda", REGION, *FAST)
+    assert "planar" in err
+
+
+def test_written_files_are_not_overwritten(capsys, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    run_json(capsys, "limits", "planar_3r", REGION, *FAST, "--out", str(out), "--json")
+    run_error(capsys, "limits", "planar_3r", REGION, *FAST, "--out", str(out))
