@@ -24,6 +24,8 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "robot
 
 #: Commands shown in the docs that this test does not run, and why.
 NOT_RUN = {
+    "ftarm limits planar_3r --region -1:1,-1:1 --cube-size 0.01 --out limits/": "40000 squares "
+    "(a minute on a loaded machine); test_cli_limits runs the command on coarser grids",
     "ftarm atlas --force": "rewrites the committed docs/atlas.md; test_atlas checks it",
     "ftarm atlas --check": "all 15 arms in every task (minutes); test_atlas checks a subset",
     "ftarm show panda --lock 4 --open": "a live server until Ctrl-C; test_viewer covers it",

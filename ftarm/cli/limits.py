@@ -109,6 +109,13 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     help="Best random boxes polished by Nelder-Mead.",
 )
 @click.option(
+    "--method",
+    type=click.Choice(["hybrid", "nelder-mead", "coordinate", "random"]),
+    default="hybrid",
+    show_default=True,
+    help="The search (scripts/bench/bench_limits.py compares them).",
+)
+@click.option(
     "--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of the boxes."
 )
 @click.option(
@@ -132,6 +139,7 @@ def limits_cmd(
     fix: tuple[str, ...],
     samples: int,
     polish: int,
+    method: str,
     seed: int,
     max_cells: int,
     out: str | None,
@@ -181,8 +189,10 @@ def limits_cmd(
         samples=samples,
         polish=polish,
         seed=seed,
+        method=method,  # type: ignore[arg-type]
     )
     payload = _payload(arm, design, p, time.perf_counter() - start, failures)
+    payload["method"] = method
     if paths is not None:
         payload.update(_write(targets, design, payload, paths, force))
     if as_json:
@@ -248,7 +258,6 @@ def _payload(arm: Any, d: Any, p: tuple[float, ...], seconds: float, failures: i
         "failure_probability": dict(zip(d.joints, p, strict=True)),
         "failures": failures,
         "cube_size": d.cell**0.5 if gridded else None,
-        "method": "random boxes, Nelder-Mead, coordinate search on the exact planar evaluator",
         "evaluations": d.evaluations,
         "seconds": seconds,
     }

@@ -26,6 +26,12 @@ from ftarm.failure.tolerant_workspace import PlanarChain, ToleranceMap
 
 Objective = Literal["area", "probability"]
 
+#: The searches :func:`design_limits` can run (``scripts/bench/bench_limits.py`` compares them).
+Method = Literal["hybrid", "nelder-mead", "coordinate", "random"]
+
+#: The method names, for validation and listings.
+METHODS = ("hybrid", "nelder-mead", "coordinate", "random")
+
 #: Smallest half-width [rad] of a searched range.
 MIN_HALF_WIDTH = 1e-3
 
@@ -179,6 +185,39 @@ def _coordinate_search(
     return x, value
 
 
+def _search(
+    score: _Score, box: _Box, rng: np.random.Generator, samples: int, polish: int, method: str
+) -> NDArray[np.float64]:
+    """The best search variables found by ``method`` (see :func:`design_limits`)."""
+    from scipy.optimize import minimize
+
+    if not box.free:
+        return np.zeros(0)
+    candidates = [box.random(rng) for _ in range(samples)]
+    values = [score(*box.bounds(x)) for x in candidates]
+    order = np.argsort(values)[::-1][:polish]
+    if method == "random":
+        return candidates[int(order[0])]
+    best: list[tuple[float, NDArray[np.float64]]] = []
+    for i in order:
+        x, value = candidates[i], values[i]
+        if method in ("hybrid", "nelder-mead"):
+            res = minimize(
+                lambda v: -score(*box.bounds(v)),
+                x,
+                method="Nelder-Mead",
+                options={"maxfev": 300, "xatol": 1e-3, "fatol": 1e-9, "adaptive": True},
+            )
+            x, value = np.asarray(res.x), -float(res.fun)
+        if method == "coordinate":
+            x, value = _coordinate_search(score, box, x, value, 0.2)
+        best.append((value, x))
+    value, x = max(best, key=lambda item: item[0])
+    if method == "hybrid":
+        x, value = _coordinate_search(score, box, np.asarray(x), value, 0.05)
+    return np.asarray(x)
+
+
 def design_limits(
     chain: PlanarChain,
     targets: NDArray[np.float64],
@@ -191,6 +230,7 @@ def design_limits(
     polish: int = 6,
     search_targets: int = 6000,
     seed: int = 0,
+    method: Method = "hybrid",
 ) -> LimitsDesign:
     """Artificial limits of a planar 3R arm that maximise ``objective`` over ``targets``.
 
@@ -207,6 +247,10 @@ def design_limits(
         polish: The best boxes polished by Nelder-Mead.
         search_targets: The most targets the search scores a box on (an even subsample).
         seed: Seed of the random boxes.
+        method: ``"hybrid"``: Nelder-Mead polishes the best ``polish`` random boxes and a
+            coordinate search finishes the best; ``"nelder-mead"`` without that finish;
+            ``"coordinate"``: a coordinate search from each instead; ``"random"``: the best
+            random box.
 
     Returns:
         The :class:`LimitsDesign`, scored on every target.
@@ -214,35 +258,18 @@ def design_limits(
     Raises:
         InvalidInputError, LockRangeError: for bad ``fixed`` ranges, no targets or bad counts.
     """
-    from scipy.optimize import minimize
-
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
     if targets.size == 0:
         raise InvalidInputError("there are no targets to design the limits for", parameter="region")
     if objective not in ("area", "probability"):
         raise InvalidInputError(f"`objective` must be area or probability, got {objective!r}")
+    if method not in METHODS:
+        raise InvalidInputError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
     box = _Box(chain, check_fixed(chain, fixed or {}))
     start = time.perf_counter()
     stride = max(1, math.ceil(len(targets) / search_targets))
     score = _Score(chain, targets[::stride], objective, probabilities)
-    rng = np.random.default_rng(seed)
-    if box.free:
-        candidates = [box.random(rng) for _ in range(samples)]
-        values = [score(*box.bounds(x)) for x in candidates]
-        order = np.argsort(values)[::-1][:polish]
-        polished = []
-        for i in order:
-            res = minimize(
-                lambda x: -score(*box.bounds(x)),
-                candidates[i],
-                method="Nelder-Mead",
-                options={"maxfev": 300, "xatol": 1e-3, "fatol": 1e-9, "adaptive": True},
-            )
-            polished.append((-float(res.fun), res.x))
-        value, x = max(polished, key=lambda item: item[0])
-        x, value = _coordinate_search(score, box, np.asarray(x), value, 0.05)
-    else:
-        x = np.zeros(0)
+    x = _search(score, box, np.random.default_rng(seed), samples, polish, method)
     lower, upper = box.bounds(x)
     result = chain.evaluate(targets, lower, upper)
     probability = completion_probability(result.healthy, result.shares, probabilities)
