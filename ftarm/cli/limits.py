@@ -106,14 +106,15 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     default=6,
     show_default=True,
     type=click.IntRange(min=1),
-    help="Best random boxes polished by Nelder-Mead.",
+    help="Best random boxes the search improves.",
 )
 @click.option(
     "--method",
     type=click.Choice(["hybrid", "nelder-mead", "coordinate", "random"]),
-    default="hybrid",
+    default="coordinate",
     show_default=True,
-    help="The search (scripts/bench/bench_limits.py compares them).",
+    help="The search: a coordinate search, or Nelder-Mead then one (hybrid), Nelder-Mead "
+    "alone, or the best random box (scripts/bench/bench_limits.py compares them).",
 )
 @click.option(
     "--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of the boxes."
@@ -154,8 +155,8 @@ def limits_cmd(
     joint locked at every angle of its range (docs/theory.md §10). With --objective probability
     the box maximises the mean probability of finishing, each joint failing with its
     --failure-probability and locking at an angle uniform over its range. Planar 3R arms only,
-    evaluated exactly (closed-form post-failure tests); the search is derivative-free (random
-    boxes, Nelder-Mead, a coordinate search).
+    evaluated exactly (closed-form post-failure tests); the search is derivative-free (the best
+    random boxes, each improved by a coordinate search).
     """
     if (region is None) == (targets_path is None):
         raise click.UsageError("give the targets with one of --region or --targets")

@@ -174,6 +174,14 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
 )
 @constraint_options
 @click.option(
+    "--failure-probability",
+    "failure_probability",
+    multiple=True,
+    metavar="JOINT=P",
+    help="Probability that JOINT fails during the task (repeatable): reports P(complete) per "
+    "target, one failure survivable, the lock angle uniform over its lock range.",
+)
+@click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
 )
 @click.option("--force", is_flag=True, help="Replace existing output files.")
@@ -200,6 +208,7 @@ def reach_cmd(
     clearance: float,
     limit_margin: float | None,
     no_collisions: bool,
+    failure_probability: tuple[str, ...],
     out: str | None,
     force: bool,
     placement: Placement,
@@ -238,6 +247,7 @@ def reach_cmd(
 
     lock_ranges(arm, lock)  # refuse bad ranges, margins, cells before any output or work
     resolve(arm, constraints)
+    probabilities = _probabilities(arm, failure_probability)
     paths = _output_paths(arm, out, force)
     compile_kernels_once()
     with contextlib.ExitStack() as stack:
@@ -259,12 +269,35 @@ def reach_cmd(
     if note is not None:
         click.echo(note, err=True)
     payload = result.to_dict()
+    if probabilities is not None:
+        _add_probabilities(result, payload, probabilities)
     if paths is not None:
         payload.update(_write(result, paths, force))
     if as_json:
         emit_json(payload)
         return
     _print(result, payload)
+
+
+def _probabilities(arm: Any, values: tuple[str, ...]) -> tuple[float, ...] | None:
+    """Each joint's --failure-probability (checked before any work), or ``None``."""
+    if not values:
+        return None
+    from ftarm.cli.limits import parse_probabilities
+    from ftarm.failure.completion import check_probabilities
+
+    return check_probabilities(parse_probabilities(values), arm.joint_names)
+
+
+def _add_probabilities(result: Any, payload: dict[str, Any], p: tuple[float, ...]) -> None:
+    """``probability`` (the mean) and ``targets[].probability``: P(complete | target)."""
+    from ftarm.failure.completion import completion_probability, reach_shares
+
+    values = completion_probability(*reach_shares(result), p)
+    payload["failure_probability"] = dict(zip(result.info["joint_names"], p, strict=True))
+    payload["probability"] = float(values.mean()) if len(values) else None
+    for target, value in zip(payload["targets"], values, strict=True):
+        target["probability"] = float(value)
 
 
 def _ik_settings(tolerance: float, orientation_tolerance: float) -> Any:
@@ -425,6 +458,8 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         )
     )
     click.echo(f"\nstrands most: {payload['strands_most'] or 'none'}")
+    if "probability" in payload:
+        click.echo(f"mean P(complete): {payload['probability']:.4f} (one failure survivable)")
     if count <= 20:
         click.echo("")
         click.echo(_target_table(result))

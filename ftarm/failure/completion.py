@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -76,3 +77,20 @@ def completion_probability(
         [p[i] * np.prod(np.delete(survive, i)) for i in range(len(p))], dtype=float
     )  # P(only joint i fails)
     return np.where(np.asarray(healthy, dtype=bool), none + s @ only, 0.0)
+
+
+def reach_shares(result: Any) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """The healthy verdicts ``(N,)`` and shares ``(N, n)`` of a
+    :class:`~ftarm.failure.reach.ReachResult`: one minus the stranding intervals' width over
+    the lock range's (a zero-width range: 1 when nothing strands the target, else 0). The
+    healthy arm of ``reach`` uses the full limits, not the lock ranges."""
+    widths = np.array([r.upper - r.lower for r in result.ranges], dtype=float)
+    healthy = np.array([t.reachable for t in result.targets], dtype=bool)
+    shares = np.zeros((len(result.targets), len(widths)))
+    for i, t in enumerate(result.targets):
+        for j in t.joints:
+            if widths[j.joint] > 0:
+                shares[i, j.joint] = 1.0 - min(j.stranded_length / widths[j.joint], 1.0)
+            else:
+                shares[i, j.joint] = 0.0 if j.intervals else 1.0
+    return healthy, shares

@@ -3,10 +3,11 @@ finishing the task (docs/theory.md §10).
 
 The search is derivative-free on the exact planar evaluator
 (:mod:`ftarm.failure.tolerant_workspace`): each free joint's range is a centre and a half-width,
-clipped to the joint's limits; random boxes are scored, Nelder-Mead polishes the best few, and a
-coordinate search with shrinking steps finishes the best of those. The score is counted on a grid
-of targets, so it is piecewise constant: the polish works on a coarse grid of at most
-``search_targets`` targets, and the result is scored again on every target.
+clipped to the joint's limits; random boxes are scored and a coordinate search with shrinking
+steps improves the best few (measured against Nelder-Mead and random boxes alone by
+``scripts/bench/bench_limits.py``: the largest areas, for the fewest boxes). The score is
+counted on a grid of targets, so it is piecewise constant; the search scores boxes on an even
+subset of at most ``search_targets`` targets, and the result is scored again on every target.
 """
 
 from __future__ import annotations
@@ -230,7 +231,7 @@ def design_limits(
     polish: int = 6,
     search_targets: int = 6000,
     seed: int = 0,
-    method: Method = "hybrid",
+    method: Method = "coordinate",
 ) -> LimitsDesign:
     """Artificial limits of a planar 3R arm that maximise ``objective`` over ``targets``.
 
@@ -244,13 +245,13 @@ def design_limits(
             reported probabilities).
         fixed: Ranges [rad] that are not searched, by joint name.
         samples: Random boxes scored before the polish.
-        polish: The best boxes polished by Nelder-Mead.
+        polish: The best random boxes improved by the search.
         search_targets: The most targets the search scores a box on (an even subsample).
         seed: Seed of the random boxes.
-        method: ``"hybrid"``: Nelder-Mead polishes the best ``polish`` random boxes and a
-            coordinate search finishes the best; ``"nelder-mead"`` without that finish;
-            ``"coordinate"``: a coordinate search from each instead; ``"random"``: the best
-            random box.
+        method: ``"coordinate"``: a coordinate search (steps from 0.2 rad, halved down to
+            1e-3 rad) from each of the best ``polish`` random boxes; ``"hybrid"``: Nelder-Mead
+            from each, then a coordinate search from the best; ``"nelder-mead"`` without that
+            finish; ``"random"``: the best random box.
 
     Returns:
         The :class:`LimitsDesign`, scored on every target.

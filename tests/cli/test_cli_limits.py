@@ -122,3 +122,38 @@ def test_written_files_are_not_overwritten(capsys, tmp_path: Path) -> None:
     out = tmp_path / "out"
     run_json(capsys, "limits", "planar_3r", REGION, *FAST, "--out", str(out), "--json")
     run_error(capsys, "limits", "planar_3r", REGION, *FAST, "--out", str(out))
+
+
+@pytest.mark.slow
+def test_reach_failure_probability_matches_the_exact_planar_shares(capsys, tmp_path) -> None:
+    """``reach --failure-probability`` (batched IK, bisected lock angles) against the closed form
+    (arc shares of the exact evaluator), target by target."""
+    from ftarm.failure.completion import completion_probability
+
+    points = np.array([[0.3, 0.2], [-0.45, 0.1], [0.1, -0.6], [0.05, 0.02], [0.8, 0.3]])
+    path = tmp_path / "t.csv"
+    path.write_text("x,y\n" + "".join(f"{x},{y}\n" for x, y in points))
+    ranges = {"joint1": (-0.4, 0.4), "joint2": (-2.0, 1.5), "joint3": (-1.0, 2.0)}
+    p = (0.1, 0.2, 0.3)
+    args = [f"--lock-range={j}={lo}:{hi}" for j, (lo, hi) in ranges.items()]
+    args += [f"--failure-probability=joint{i + 1}={v}" for i, v in enumerate(p)]
+    d = run_json(capsys, "reach", "planar_3r", "--targets", str(path), "--no-collisions",
+                 "--limit-margin", "0", *args, "--json")  # fmt: skip
+    got = np.array([t["probability"] for t in d["targets"]])
+    lo = [r[0] for r in ranges.values()]
+    hi = [r[1] for r in ranges.values()]
+    healthy = CHAIN.box_reach(points, CHAIN.lower, CHAIN.upper)
+    expected = completion_probability(healthy, CHAIN.shares(points, lo, hi), p)
+    assert np.abs(got - expected).max() < 0.01
+    assert d["probability"] == pytest.approx(got.mean())
+    assert len(set(np.round(expected, 3))) >= 3  # targets that tell the joints apart
+
+
+def test_reach_refuses_bad_probabilities(capsys, tmp_path) -> None:
+    path = tmp_path / "t.csv"
+    path.write_text("x,y\n0.3,0.2\n")
+    out = tmp_path / "out"
+    err = run_error(capsys, "reach", "planar_3r", "--targets", str(path),
+                    "--failure-probability", "joint2=2", "--out", str(out))  # fmt: skip
+    assert "--failure-probability" in err
+    assert not out.exists() or not any(out.iterdir())
