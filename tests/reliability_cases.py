@@ -48,7 +48,7 @@ P3 = "planar_3r"
 
 #: Commands that take ROBOT but are not run by the robot-input matrix (see the cell-map-reach
 #: section for their own inputs).
-NOT_IN_MATRIX = ("map", "reach", "plan")
+NOT_IN_MATRIX = ("map", "reach", "plan", "limits")
 
 LOCK = ("lock", P3, "--joint", "joint1", "--at", "0", "--out")
 
@@ -2349,7 +2349,7 @@ def check_robot_commands_covered(fx: Fixtures, work: Path) -> None:
     takes_robot = {
         name for name, cmd in cli.commands.items() if any(p.name == "robot" for p in cmd.params)
     }
-    # map, reach and plan (merged from main) check their ROBOT through the same load_robot;
+    # map, reach, plan and limits check their ROBOT through the same load_robot;
     # their own inputs are rows of the cell-map-reach section, not yet of the robot matrix
     assert takes_robot == set(ROBOT_COMMANDS) | set(NOT_IN_MATRIX), takes_robot
     for case in ROBOT_INPUTS:
