@@ -15,7 +15,8 @@ The packages, named after the questions they answer (docs/development.md has the
 - ``ftarm.search``: the best nominal pose and its objectives;
 - ``ftarm.audit``: audits at a pose, along a trajectory, over the workspace; comparisons;
 - ``ftarm.workmap``: where to put the work, a map over the workspace;
-- ``ftarm.failure``: what is left after the failure (reach, plans, the locked URDF);
+- ``ftarm.failure``: what is left after the failure (reach, plans, the locked URDF, operating
+  limits and the probability of finishing);
 - ``ftarm.synthesis``: real arms built from ideal designs;
 - ``ftarm.viewer``: meshcat scenes (not imported here, so the maths loads without it);
 - ``ftarm.io``, ``ftarm.cli``: files in and out, and the command line;
@@ -76,8 +77,11 @@ if TYPE_CHECKING:
     from ftarm.designs.nearest import NearestDesign, nearest_ideal_design
     from ftarm.designs.two_failures import TwoFailureDesign, two_failure_design
     from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
+    from ftarm.failure.completion import completion_probability
+    from ftarm.failure.limits import LimitsDesign, design_limits
     from ftarm.failure.plan import PlanResult, circle_path, line_path, plan_motion
     from ftarm.failure.reach import ReachResult, reach_targets
+    from ftarm.failure.tolerant_workspace import PlanarChain, planar_chain
     from ftarm.measures.locked import FaultTolerance, fault_tolerance, ideal_worst_case
     from ftarm.search.optimize import PoseResult, optimize_pose
     from ftarm.synthesis.builder import SynthesizedArm, synthesize
@@ -132,6 +136,11 @@ _LAZY = {
     "plan_motion": "ftarm.failure.plan",
     "ReachResult": "ftarm.failure.reach",
     "reach_targets": "ftarm.failure.reach",
+    "completion_probability": "ftarm.failure.completion",
+    "LimitsDesign": "ftarm.failure.limits",
+    "design_limits": "ftarm.failure.limits",
+    "PlanarChain": "ftarm.failure.tolerant_workspace",
+    "planar_chain": "ftarm.failure.tolerant_workspace",
 }
 
 
@@ -170,6 +179,7 @@ __all__ = [
     "InvalidInputError",
     "JointNotFoundError",
     "LimitMarginError",
+    "LimitsDesign",
     "LockRangeError",
     "ModelError",
     "NearestDesign",
@@ -181,6 +191,7 @@ __all__ = [
     "PackageNotFoundError",
     "PathNotFollowedError",
     "PlanResult",
+    "PlanarChain",
     "PoseAudit",
     "PoseResult",
     "ReachResult",
@@ -200,6 +211,8 @@ __all__ = [
     "audit_workspace",
     "circle_path",
     "compare_with_ideal",
+    "completion_probability",
+    "design_limits",
     "fault_tolerance",
     "fault_tolerance_map",
     "givens_design",
@@ -211,6 +224,7 @@ __all__ = [
     "open_executor",
     "optimize_pose",
     "plan_motion",
+    "planar_chain",
     "reach_targets",
     "resolve_task",
     "robot_names",
