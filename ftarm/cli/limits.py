@@ -126,7 +126,9 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     type=int,
     help="Refuse a region of more squares than this.",
 )
-@click.option("--out", type=click.Path(file_okay=False), help="Folder for the JSON and CSV.")
+@click.option(
+    "--out", type=click.Path(file_okay=False), help="Folder for the JSON, the CSV and the figure."
+)
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def limits_cmd(
@@ -235,7 +237,11 @@ def _output_paths(name: str, out: str | None, force: bool) -> dict[str, Any] | N
         return None
     from ftarm.io.files import output_paths
 
-    names = {"csv": f"{name}_limits.csv", "file": f"{name}_limits.json"}
+    names = {
+        "csv": f"{name}_limits.csv",
+        "figure": f"{name}_limits.png",
+        "file": f"{name}_limits.json",
+    }
     return dict(output_paths(out, names, force=force))
 
 
@@ -277,6 +283,9 @@ def _write(targets: Any, d: Any, payload: dict, paths: dict[str, Any], force: bo
             f"{d.probabilities[i]:.9g}"
         )
     atomic_write(paths["csv"], "\n".join(lines) + "\n", force=force)
+    from ftarm.failure.limits_figure import limits_figure
+
+    limits_figure(d, targets, paths["figure"], force=force)
     files = {k: str(v) for k, v in paths.items()}
     atomic_write(paths["file"], dumps({**payload, **files}) + "\n", force=force)
     return files
@@ -302,4 +311,4 @@ def _print(payload: dict) -> None:
         f"{payload['probability']:.4f}"
     )
     if "file" in payload:
-        click.echo(f"wrote {payload['csv']}, {payload['file']}")
+        click.echo(f"wrote {payload['csv']}, {payload['figure']}, {payload['file']}")

@@ -48,6 +48,7 @@ def test_json_keys_files_and_area(capsys, tmp_path) -> None:
     again = CHAIN.evaluate(targets, lo, hi)
     assert sum(int(r["tolerant"]) for r in rows) == d["cubes"] == int(again.tolerant.sum())
     assert (out / "planar_3r_limits.json").is_file()
+    assert (out / "planar_3r_limits.png").stat().st_size > 1000
     assert d["area"] > 0.15
 
 
