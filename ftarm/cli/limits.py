@@ -90,7 +90,8 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     type=click.IntRange(1, 2),
     default=1,
     show_default=True,
-    help="Failures counted as survivable (2 lets the probabilities sum past 1).",
+    help="Failures at once counted as survivable; with 2 the probabilities may sum past 1 (two "
+    "locks leave a planar 3R one joint for two rows: they add nothing).",
 )
 @click.option(
     "--fix",
