@@ -16,7 +16,7 @@ import numpy as np
 
 from ftarm.audit.audit import TrajectoryAudit, WorkspaceAudit
 from ftarm.audit.compare import Comparison
-from ftarm.io.figures import finish_figure, new_figure
+from ftarm.io.figures import finish_figure, new_figure, wrap_title
 
 
 def _axes(ax: Any, count: int, figsize: tuple[float, float], **grid: Any) -> tuple[Any, list[Any]]:
@@ -29,6 +29,17 @@ def _axes(ax: Any, count: int, figsize: tuple[float, float], **grid: Any) -> tup
     if len(axes) != count:
         raise ValueError(f"this figure needs {count} axes, got {len(axes)}")
     return axes[0].figure, axes
+
+
+def _log_ticks(axis: Any, lo: float, hi: float) -> None:
+    """Labels of a log axis that never crowd: matplotlib labels the minor ticks of a range of
+    less than a decade or so, and those labels run into one another."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    axis.set_minor_formatter(NullFormatter())
+    if np.log10(hi / lo) < 2:
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.2g}"))
 
 
 def workspace_figure(
@@ -61,15 +72,9 @@ def workspace_figure(
     zeros = int(np.sum(wc < lo))
     ax.hist(np.clip(wc, lo, None), bins=np.geomspace(lo, hi, 80), color="#4c72b0", alpha=0.85)
     ax.set_xscale("log")
-    if zeros:
-        ax.text(
-            0.02,
-            0.95,
-            f"{zeros} poses at 0 (singular after a failure)",
-            transform=ax.transAxes,
-            fontsize=8,
-            va="top",
-        )
+    _log_ticks(ax.xaxis, lo, hi)
+    if zeros:  # a legend entry, so that the legend never covers it
+        ax.plot([], [], ls="none", label=f"{zeros} poses at 0 (singular after a failure)")
     ax.axvline(dist.median, color="k", lw=1.5, label=f"median {dist.median:.3f}")
     ax.axvline(dist.percentiles[5], color="k", lw=1, ls=":", label=f"5 % {dist.percentiles[5]:.3f}")
     ax.axvline(
@@ -94,15 +99,7 @@ def workspace_figure(
     if top >= 0.8:
         ax.axvline(1.0, color="#8172b2", lw=2, label="ideal design (Givens) = 1")
     else:
-        ax.text(
-            0.98,
-            0.5,
-            "ideal design (Givens) = 1\n(off the chart)",
-            ha="right",
-            transform=ax.transAxes,
-            fontsize=8,
-            color="#8172b2",
-        )
+        ax.plot([], [], color="#8172b2", lw=2, label="ideal design (Givens) = 1: off the chart")
     ax.set_xlabel("efficiency = (worst case / σ_1) / sqrt((n-m)/n)")
     ax.set_title("How close to an ideal fault-tolerant design")
     ax.legend(fontsize=8)
@@ -128,9 +125,14 @@ def workspace_figure(
     ax.set_title("Which joint's failure hurts most")
 
     fig.suptitle(
-        f"{info['robot']}: {audit.samples:,} Sobol poses, task {info['task']} "
-        f"(m = {len(info['task_rows'])}, n = {len(info['joint_names'])}, L = {info['length']} m), "
-        f"{audit.failures} locked joint{'s' if audit.failures > 1 else ''}",
+        wrap_title(
+            f"{info['robot']}: {audit.samples:,} Sobol poses, task {info['task']} "
+            f"(m = {len(info['task_rows'])}, n = {len(info['joint_names'])}, "
+            f"L = {info['length']} m), "
+            f"{audit.failures} locked joint{'s' if audit.failures > 1 else ''}",
+            fig.get_figwidth(),
+            11,
+        ),
         fontsize=11,
     )
     return finish_figure(fig, made, path, force)
@@ -216,13 +218,13 @@ def comparison_figure(
     ax = axes[0]
     ax.bar(x, c.locked_ratio, color="#4c72b0")
     ax.axhline(c.measures.ideal, color="#8172b2", lw=2, label=f"ideal {c.measures.ideal:.3f}")
-    ax.set_title("Dexterity left after each failure, fσ_m / σ_1")
+    ax.set_title("Dexterity left after each failure,\nfσ_m / σ_1")
     ax.legend(fontsize=8)
     ax = axes[1]
     ax.bar(x, c.measures.range_share, color="#dd8452")
     ax.axhline(c.target_share, color="#8172b2", lw=2, label=f"ideal m/n = {c.target_share:.3f}")
     ax.set_ylim(0, 1.05)
-    ax.set_title("Range share R_i (too high: the joint is indispensable)")
+    ax.set_title("Range share R_i\n(too high: the joint is indispensable)")
     ax.legend(fontsize=8)
     ax = axes[2]
     undefined = np.isnan(c.column_angle)
@@ -236,14 +238,19 @@ def comparison_figure(
             va="bottom",
             fontsize=8,
         )
+    ax.set_ylim(0, max(1.0, float(np.nanmax(ax.get_ylim()))) * 1.12)  # room for the labels
     ax.set_title(
-        f"Nearest ideal design (distance {c.distance:.3f}): column angle (deg), norm ratio"
+        f"Nearest ideal design (distance {c.distance:.3f}):\ncolumn angle (deg), norm ratio"
     )
     for ax in axes:
-        ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
+        ax.set_xticks(x, names, rotation=90, fontsize=8)
     fig.suptitle(
-        f"{c.info['robot']} vs the ideal fault-tolerant design, task {c.info['task']}: "
-        f"efficiency {float(c.measures.efficiency):.3f}",
+        wrap_title(
+            f"{c.info['robot']} vs the ideal fault-tolerant design, task {c.info['task']}: "
+            f"efficiency {float(c.measures.efficiency):.3f}",
+            fig.get_figwidth(),
+            11,
+        ),
         fontsize=11,
     )
     return finish_figure(fig, made, path, force)

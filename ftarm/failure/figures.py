@@ -13,7 +13,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.failure.reach import ReachResult, TargetReach
-from ftarm.io.figures import finish_figure, new_figure
+from ftarm.io.figures import (
+    colour_bar,
+    data_scale,
+    finish_figure,
+    new_figure,
+    panel_grid,
+    wrap_title,
+)
 
 if TYPE_CHECKING:
     from ftarm.failure.plan import PlanResult
@@ -90,9 +97,8 @@ def reach_figure(
     rgba = _rgba(cats, len(names))
     linear = [c for c in result.columns if c in ("x", "y", "z")]
     levels, panels = _panels(result, linear)
-    cols = min(panels, 4)
-    rows = -(-panels // cols)
-    fig = new_figure((3.7 * cols, 3.6 * rows + 0.5))
+    rows, cols = panel_grid(panels)
+    fig = new_figure((max(3.6 * cols, 7.5), 3.5 * rows + 1.5))
     axes = list(np.atleast_1d(fig.subplots(rows, cols)).ravel())
     for ax in axes[panels:]:
         ax.set_visible(False)
@@ -102,9 +108,9 @@ def reach_figure(
     else:
         pts = np.array([t.target for t in result.targets]).reshape(len(result.targets), -1)
         _draw_points(axes, pts, rgba, linear)
-    _legend(fig, axes[0], cats, names)
+    _legend(fig, cats, names)
     _stranding_bars(axes[-1], result)
-    fig.suptitle(_reach_title(result), fontsize=10)
+    fig.suptitle(wrap_title(_reach_title(result), fig.get_figwidth(), 10), fontsize=10)
     return finish_figure(fig, True, path, force)
 
 
@@ -174,7 +180,8 @@ def _slice(
     ax.set_ylabel(f"{axes[1]} (m)")
 
 
-def _legend(fig: Any, ax: Any, cats: NDArray[np.int64], names: list[str]) -> None:
+def _legend(fig: Any, cats: NDArray[np.int64], names: list[str]) -> None:
+    """The categories' legend, outside the panels (below them)."""
     from matplotlib.patches import Patch
 
     colors = joint_colors(len(names))
@@ -186,7 +193,8 @@ def _legend(fig: Any, ax: Any, cats: NDArray[np.int64], names: list[str]) -> Non
         count = int(np.sum(cats == j))
         if count:
             handles.append(Patch(color=colors[j], label=f"stranded most by {name} ({count})"))
-    ax.legend(handles=handles, fontsize=7, loc="upper left", framealpha=0.85)
+    across = max(1, min(len(handles), int(fig.get_figwidth() // 2.7)))  # ~2.7 in an entry
+    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncols=across)
 
 
 def _stranding_bars(ax: Any, result: ReachResult) -> None:
@@ -198,8 +206,8 @@ def _stranding_bars(ax: Any, result: ReachResult) -> None:
     ax.bar(x, 100 * counts / reach, color=joint_colors(len(names)), alpha=0.9)
     for xi, (c, s) in enumerate(zip(counts, shares, strict=True)):
         ax.text(xi, 100 * c / reach, f"{100 * s:.0f} %", ha="center", va="bottom", fontsize=7)
-    ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
-    ax.set_ylim(0, 110)
+    ax.set_xticks(x, names, rotation=90, fontsize=8)
+    ax.set_ylim(0, 112)
     ax.set_ylabel("reachable targets it strands (%)")
     ax.set_title("Which joint strands most\n(label: mean share of its lock range)", fontsize=9)
 
@@ -222,17 +230,14 @@ def recovery_figure(
     Returns:
         The matplotlib Figure.
     """
-    from matplotlib.colors import LogNorm
-
     names = result.info["joint_names"]
-    fig = new_figure((16, 4.8))
-    axes = list(fig.subplots(1, 5, gridspec_kw={"width_ratios": [1, 1, 0.05, 0.3, 1.25]}))
-    axes[3].set_visible(False)  # room for the colour bar's label
+    fig = new_figure((15, 5.4))
+    axes = list(fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 1.25]}))
     motions = (result.planned, result.minimum_norm)
-    top = max(float(np.max(m.recovery.error)) for m in motions)
     tol = result.recovery_tolerance
     floor = max(tol / 100, 1e-9)
-    norm = LogNorm(vmin=floor, vmax=max(top, tol * 10))
+    errors = np.concatenate([np.ravel(m.recovery.error) for m in motions])
+    scale = data_scale(errors, tol, marker_label="tolerance", floor=floor)
     image = None
     for ax, motion, label in zip(axes, motions, ("planned", "minimum-norm"), strict=False):
         rec = motion.recovery
@@ -244,13 +249,13 @@ def recovery_figure(
             aspect="auto",
             origin="upper",
             cmap="magma_r",
-            norm=norm,
+            norm=scale.norm(),
             extent=(t[0] - dt / 2, t[-1] + dt / 2, len(names) - 0.5, -0.5),
             interpolation="nearest",
         )
         bad = np.argwhere(~rec.recoverable)
         ax.scatter(t[bad[:, 1]], bad[:, 0], marker="x", s=14, color="#4c72b0", lw=0.8)
-        ax.set_yticks(range(len(names)), names, fontsize=8)
+        ax.set_yticks(range(len(names)), names if ax is axes[0] else [], fontsize=8)
         ax.set_xlabel("failure time (s)")
         ax.set_title(
             f"{label}: {100 * motion.recoverable_share:.0f} % recoverable\n"
@@ -258,9 +263,8 @@ def recovery_figure(
             fontsize=9,
         )
     if image is not None:
-        cbar = fig.colorbar(image, cax=axes[2])
-        cbar.set_label("largest tip error on the rest of the path (m)")
-    ax = axes[4]
+        colour_bar(fig, image, scale, "largest tip error on\nthe rest of the path (m)", ax=axes[:2])
+    ax = axes[2]
     for motion, label, color in zip(
         motions, ("planned", "minimum-norm"), ("#4c72b0", "#dd8452"), strict=True
     ):
@@ -281,4 +285,4 @@ def recovery_figure(
         "locks; the others finish the path",
         fontsize=10,
     )
-    return finish_figure(fig, False, path, force)
+    return finish_figure(fig, True, path, force)

@@ -13,7 +13,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.io.files import atomic_save
+from ftarm.io.figures import (
+    MAP_CMAP,
+    ColourScale,
+    colour_bar,
+    data_scale,
+    finish_figure,
+    new_figure,
+    panel_grid,
+    wrap_title,
+)
 from ftarm.workmap import WorkMap
 
 #: Horizontal slices drawn at most.
@@ -42,94 +51,102 @@ def base_row(workmap: WorkMap) -> int:
     return min(max(j, 0), g.shape[1] - 1)
 
 
+def map_scale(workmap: WorkMap) -> ColourScale:
+    """The colour scale of a map: from its smallest to its largest reachable value, the
+    ideal marked (the PNG and the 3-D page of :func:`ftarm.viewer.draw_map` share it)."""
+    return data_scale(workmap.value[workmap.reachable], workmap.ideal)
+
+
 def map_figure(
-    workmap: WorkMap, path: str | os.PathLike[str] | None = None, *, force: bool = False
+    workmap: WorkMap,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    force: bool = False,
+    slices: int = MAX_SLICES,
 ) -> Any:
     """Draw the map: horizontal slices at several heights and a vertical slice through the
-    base (x-z plane), one colour scale from 0 with the ideal marked, unreachable cells blank,
-    the best cell starred.
+    base (x-z plane), on one colour scale from the map's smallest to its largest value
+    (:func:`map_scale`) with the ideal marked on the bar, unreachable cells blank, the best
+    cell starred.
 
     Args:
         workmap: The map.
         path: Write the figure there as a PNG (130 dpi), atomically.
         force: Replace an existing file.
+        slices: Horizontal slices drawn at most (0: the vertical slice only).
 
     Returns:
         The :class:`matplotlib.figure.Figure`.
     """
     from matplotlib import colormaps
-    from matplotlib.figure import Figure
 
     g = workmap.grid
     nx, ny, nz = g.shape
     values = np.where(workmap.reachable, workmap.value, np.nan).reshape(nx, ny, nz)
-    layers = slice_heights(workmap)
-    top = float(np.nanmax(values)) if not workmap.empty else 1.0
-    vmax = max(top, workmap.ideal, 1e-12)
-    cmap = colormaps["viridis"].with_extremes(bad="white")
-    panels = len(layers) + 1
-    cols = min(4, panels)
-    rows = -(-panels // cols)
-    fig = Figure(figsize=(4.1 * cols + 1.2, 3.9 * rows + 0.6))
-    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    layers = slice_heights(workmap, slices) if slices > 0 else []
+    scale = map_scale(workmap)
+    cmap = colormaps[MAP_CMAP].with_extremes(bad="white")
     x0, y0, z0 = g.origin
     x1, y1, z1 = (g.origin[a] + g.size * g.shape[a] for a in range(3))
+    panels = len(layers) + 1
+    rows, cols = panel_grid(panels)
+    fig = new_figure(_figure_size(rows, cols, (x1 - x0, y1 - y0, z1 - z0)))
+    axes = list(np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel())
     best = workmap.best_cell
     bijk = None if best is None else [int(v) for v in g.ijk(best)]
-    image = None
+    style = {"origin": "lower", "cmap": cmap, "norm": scale.norm(), "interpolation": "nearest"}
     for ax, k in zip(axes, layers, strict=False):
-        image = ax.imshow(
-            values[:, :, k].T,
-            origin="lower",
-            extent=(x0, x1, y0, y1),
-            cmap=cmap,
-            vmin=0.0,
-            vmax=vmax,
-            interpolation="nearest",
-        )
+        ax.imshow(values[:, :, k].T, extent=(x0, x1, y0, y1), **style)
         ax.set_title(f"z = {z0 + g.size * (k + 0.5):.3f} m", fontsize=10)
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
+        _labels(ax, "x [m]", "y [m]")
         _base(ax, (x0, x1, y0, y1), "+")
         if best is not None and bijk is not None and bijk[2] == k:
             _star(ax, g.lower(best)[:2] + 0.5 * g.size)
-    ax = axes[len(layers)]
-    j = base_row(workmap)
-    image = ax.imshow(
-        values[:, j, :].T,
-        origin="lower",
-        extent=(x0, x1, z0, z1),
-        cmap=cmap,
-        vmin=0.0,
-        vmax=vmax,
-        interpolation="nearest",
-    )
-    ax.set_title(f"vertical slice y = {y0 + g.size * (j + 0.5):.3f} m (base)", fontsize=10)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("z [m]")
-    _base(ax, (x0, x1, z0, z1), "^")
-    if best is not None and bijk is not None and bijk[1] == j:
-        centre = g.lower(best) + 0.5 * g.size
-        _star(ax, np.array([centre[0], centre[2]]))
+    image = _vertical(axes[len(layers)], workmap, values, style)
     for extra in axes[panels:]:
         extra.set_visible(False)
-    bar = fig.colorbar(image, ax=list(axes[:panels]), shrink=0.9, pad=0.02)
     label = "worst case  min_f fσ_m" if workmap.objective == "worst-case" else "index"
-    bar.set_label(f"best {label} in the cell (unitless)")
-    bar.ax.axhline(workmap.ideal, color="#c44e52", lw=2)
-    bar.ax.text(
-        1.6,
-        workmap.ideal,
-        f"ideal {workmap.ideal:.3f}",
-        color="#c44e52",
-        fontsize=8,
-        va="center",
-        transform=bar.ax.get_yaxis_transform(),
+    colour_bar(
+        fig,
+        image,
+        scale,
+        f"best {label} in the cell (unitless)",
+        ax=axes[:panels],
+        shrink=0.9 if rows > 1 else 1.0,
+        aspect=25 if rows > 1 else 15,
     )
-    fig.suptitle(_title(workmap), fontsize=11)
-    if path is not None:
-        atomic_save(path, lambda h: fig.savefig(h, format="png", dpi=130), binary=True, force=force)
-    return fig
+    fig.suptitle(wrap_title(_title(workmap), fig.get_figwidth(), 11), fontsize=11)
+    return finish_figure(fig, True, path, force)
+
+
+def _vertical(ax: Any, workmap: WorkMap, values: NDArray[np.float64], style: dict) -> Any:
+    """The vertical slice (x-z) through the base's row of cells; its image."""
+    g = workmap.grid
+    x0, y0, z0 = g.origin
+    x1, z1 = (g.origin[a] + g.size * g.shape[a] for a in (0, 2))
+    j = base_row(workmap)
+    image = ax.imshow(values[:, j, :].T, extent=(x0, x1, z0, z1), **style)
+    ax.set_title(f"vertical slice y = {y0 + g.size * (j + 0.5):.3f} m (base)", fontsize=10)
+    _labels(ax, "x [m]", "z [m]")
+    _base(ax, (x0, x1, z0, z1), "^")
+    best = workmap.best_cell
+    if best is not None and int(g.ijk(best)[1]) == j:
+        centre = g.lower(best) + 0.5 * g.size
+        _star(ax, np.array([centre[0], centre[2]]))
+    return image
+
+
+def _figure_size(rows: int, cols: int, span: tuple[float, float, float]) -> tuple[float, float]:
+    """A figure size [in] that fits ``rows x cols`` panels of the slices' aspect (the
+    horizontal ones' ``y / x`` and the vertical one's ``z / x``), a colour bar and the title."""
+    width = 3.2
+    aspect = min(max(max(span[1], span[2]) / max(span[0], 1e-12), 0.45), 1.6)
+    return (cols * (width + 0.75) + 1.6, rows * (width * aspect + 0.8) + 0.9)
+
+
+def _labels(ax: Any, x: str, y: str) -> None:
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
 
 
 def _base(ax: Any, extent: tuple[float, float, float, float], marker: str) -> None:

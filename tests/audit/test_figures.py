@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cli_helpers import run
+from figure_checks import assert_filled, assert_no_overlapping_labels
 from matplotlib.figure import Figure
 from PIL import Image
 
@@ -87,3 +88,16 @@ def test_cli_figures_are_still_written(tmp_path: Path, capsys: pytest.CaptureFix
     with Image.open(tmp_path / "planar_4r_compare.png") as image:
         assert image.format == "PNG"
     assert np.isfinite(image.size).all()
+
+
+@pytest.mark.parametrize("name", ["planar_4r", "panda"])
+def test_no_two_labels_overlap_and_the_figures_are_filled(name: str) -> None:
+    arm = load_arm(name)
+    ws = audit_workspace(arm, 128, seed=3)
+    traj = audit_trajectory(arm, arm.sample(16, seed=4))
+    comp = compare_with_ideal(
+        arm, arm.pose("ready") if "ready" in arm.poses else arm.pose("middle")
+    )
+    for fig in (workspace_figure(ws), trajectory_figure(traj), comparison_figure(comp)):
+        assert_no_overlapping_labels(fig)
+        assert_filled(fig, 0.9)
