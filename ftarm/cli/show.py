@@ -136,28 +136,34 @@ def _clearance_lines(viz: Any, model: Any, q: Any) -> list[str]:
     ]
 
 
-def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
-    """Draw a map's reachable cells; the legend lines that say what was drawn."""
+def _map_lines(viz: Any, work: Any, path: Any, arm: Any) -> list[str]:
+    """Draw a map's reachable cells on the scale of its PNG (its smallest to its largest value,
+    the ideal marked); the legend lines that say what was drawn."""
     import numpy as np
 
     from ftarm import viewer
+    from ftarm.io.figures import data_scale
+    from ftarm.measures.locked import ideal_worst_case
 
     rows = np.flatnonzero(work.reachable)
     best = work.best_cell
-    kind = viewer.draw_map(
+    failures = max(len(c.split("+")) for c in work.critical if c)  # "a+b": two failures
+    ideal = ideal_worst_case(arm.m, arm.n, failures) if failures < arm.n else None
+    drawn = viewer.draw_map(
         viz,
         work.centres[rows],
         work.value[rows],
         work.cell_size,
+        scale=data_scale(work.value[rows], ideal),
         best=int(np.searchsorted(rows, best)),
+        label="best value in the cell (unitless)",
     )
     c = work.centres[best]
     return [
-        f"map {path}: {len(rows)} reachable cells of {work.cell_size:g} m drawn as {kind} "
-        f"(viridis, {np.min(work.value[rows]):.4f} to {np.max(work.value[rows]):.4f}); the best "
-        "cell (red outline) at "
-        f"({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, value {work.value[best]:.4f}, critical "
-        f"{work.critical[best]}"
+        f"map {path}: {len(rows)} reachable cells of {work.cell_size:g} m, {drawn.text} "
+        f"(viridis, {drawn.scale.vmin:.4f} to {drawn.scale.vmax:.4f}, as the map's PNG); the "
+        f"best cell (red outline) at ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, value "
+        f"{work.value[best]:.4f}, critical {work.critical[best]}"
     ]
 
 
@@ -209,7 +215,8 @@ def _map_lines(viz: Any, work: Any, path: Any) -> list[str]:
     "--map",
     "map_file",
     type=click.Path(dir_okay=False, exists=True),
-    help="A map's CSV (ftarm map): its cells as coloured cubes around the arm, drawn at the "
+    help="A map's CSV (ftarm map): its best cells as solid cubes and the others as points, "
+    "on the scale of the map's PNG (a colour bar in the page), around the arm drawn at the "
     "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
 )
 @click.option(
@@ -261,13 +268,13 @@ def show_cmd(
     """Show ROBOT in 3-D with a joint locked: the link, the ellipsoids, the worst direction.
 
     The arm is drawn from its URDF meshes at the pose, the locked joint's link in magenta. At
-    the tip: the healthy tip-velocity ellipsoid (green; position part, joint speeds of norm
-    1) and the one left after the failure (orange), at one scale, and an arrow (blue) along
-    the worst-case direction; a legend gives the numbers. --all steps through every joint;
-    --motion circle animates a small circle at the tip with the joint frozen. The cell's
-    obstacles are drawn in grey (the registry arm's mounting plane by default; --cell FILE,
-    --no-cell); --clearance draws the closest pair. --plan plays a plan of ftarm plan, and with
-    --fail JOINT --at-time T the recovery after that failure.
+    the tip: the healthy tip-velocity ellipsoid (green; position part, joint speeds of norm 1)
+    and the one left after the failure (outlined, in a colour far from the arm's own), at one
+    scale, and an arrow (blue) along the worst-case direction; a legend gives the numbers. --all
+    steps through every joint; --motion circle animates a small circle at the tip with the joint
+    frozen. The cell's obstacles are drawn in grey (the registry arm's mounting plane by
+    default; --cell FILE, --no-cell); --clearance draws the closest pair. --plan plays a plan of
+    ftarm plan, and with --fail JOINT --at-time T the recovery after that failure.
 
     Without --html, meshcat's server starts on 127.0.0.1 only and the command prints the URL
     and serves until Ctrl-C. With --html FILE it writes one page that opens offline.
@@ -383,7 +390,7 @@ def _overlays(
     if model is not None:
         viewer.draw_cell(viz, model.cell, extent=0.35 * viewer.reach(arm, q))
     if work is not None:
-        lines += _map_lines(viz, work, map_file)
+        lines += _map_lines(viz, work, map_file, arm)
     if show_clearance:
         lines += _clearance_lines(viz, model, q)
     return lines

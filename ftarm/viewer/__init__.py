@@ -28,16 +28,20 @@ The modules, one concept each:
   :mod:`~ftarm.viewer.browser`: where a scene goes (memory, an HTML file, a live server, a PNG);
 * :mod:`~ftarm.viewer.cell`: the cell's obstacles and the closest pair (:func:`draw_cell`,
   :func:`draw_closest_pair`);
-* :mod:`~ftarm.viewer.workmap`: a workspace map's cells around the arm (:func:`draw_map`);
+* :mod:`~ftarm.viewer.workmap`: a workspace map's cells around the arm and its colour bar
+  (:func:`draw_map`);
+* :mod:`~ftarm.viewer.colors`: colours chosen against the arm's own (:func:`contrasting_color`);
 * :mod:`~ftarm.viewer.constants`, :mod:`~ftarm.viewer.errors`: colours and the error type.
 """
 
 from ftarm.viewer.browser import CHROMIUM_FLAGS, chromium_binary, screenshot
 from ftarm.viewer.cell import draw_cell, draw_closest_pair
+from ftarm.viewer.colors import arm_colors, contrasting_color
 from ftarm.viewer.constants import (
     ARROW_COLOR,
     BACKGROUND_RGB,
     CLOSEST_COLOR,
+    FAILURE_COLORS,
     GHOST_COLOR,
     HEALTHY_COLOR,
     LOCKED_COLOR,
@@ -56,7 +60,7 @@ from ftarm.viewer.scenes import FPS, animate_all_failures, animate_circle, show_
 from ftarm.viewer.server import LOOPBACK, start_server, stop_server
 from ftarm.viewer.stage import ROBOT_NODE
 from ftarm.viewer.stage import _visual_geometry as _visual_geometry  # used by the tests
-from ftarm.viewer.workmap import draw_map
+from ftarm.viewer.workmap import MapDrawing, colour_bar_html, draw_map
 
 __all__ = [
     "ARROW_COLOR",
@@ -64,6 +68,7 @@ __all__ = [
     "CHROMIUM_FLAGS",
     "CLOSEST_COLOR",
     "ELLIPSOID_SHARE",
+    "FAILURE_COLORS",
     "FPS",
     "GHOST_COLOR",
     "HEALTHY_COLOR",
@@ -77,13 +82,17 @@ __all__ = [
     "TARGET_COLOR",
     "CircleInfo",
     "CircleTrack",
+    "MapDrawing",
     "SceneInfo",
     "SceneRecorder",
     "ViewerError",
     "animate_all_failures",
     "animate_circle",
+    "arm_colors",
     "chromium_binary",
     "circle_axes",
+    "colour_bar_html",
+    "contrasting_color",
     "decode_page_commands",
     "draw_cell",
     "draw_closest_pair",

@@ -14,12 +14,16 @@ LOCKED_LINK_RGBA = (1.0, 0.0, 1.0, 1.0)  # the same colour, RGBA in [0, 1]
 #: Colours (0xRRGGBB) of the scene's parts.
 LOCKED_LINK_COLOR = 0xFF00FF
 HEALTHY_COLOR = 0x2CA02C
-LOCKED_COLOR = 0xFF7F0E
+LOCKED_COLOR = 0x00B4D8  # the ellipsoid left after a failure, unless the arm is cyan
 ARROW_COLOR = 0x1F3FBF
 GHOST_COLOR = 0x5B8FD6
 TARGET_COLOR = 0x202020
 OBSTACLE_COLOR = 0xB4B4B4
 CLOSEST_COLOR = 0xD62728
+
+#: Colours the ellipsoid left after a failure may take, preferred first: the first far enough
+#: from the arm's own colours is used (:func:`ftarm.viewer.colors.contrasting_color`).
+FAILURE_COLORS = (LOCKED_COLOR, 0xFFD400, 0xFF7F0E, 0x7B2CBF)
 
 #: Background colour (RGB in [0, 1]), uniform so that screenshots are easy to check.
 BACKGROUND_RGB = (0.97, 0.97, 0.97)
@@ -28,3 +32,7 @@ BACKGROUND_RGB = (0.97, 0.97, 0.97)
 # The legend's entries are a property of this node; the page's script shows them.
 _LEGEND_NODE = "ftarm/legend"
 _LEGEND_PROPERTY = "ftarm_legend"
+
+# The colour bar of a map (an HTML fragment) is a property of this node; the page shows it.
+_COLORBAR_NODE = "ftarm/map/colorbar"
+_COLORBAR_PROPERTY = "ftarm_colorbar"

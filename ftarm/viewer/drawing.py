@@ -17,12 +17,12 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ftarm.viewer._meshcat import mg
+from ftarm.viewer.colors import arm_colors, contrasting_color, darker
 from ftarm.viewer.constants import (
     _LEGEND_NODE,
     _LEGEND_PROPERTY,
     ARROW_COLOR,
     BACKGROUND_RGB,
-    LOCKED_COLOR,
     LOCKED_LINK_COLOR,
 )
 from ftarm.viewer.failure import SceneInfo
@@ -67,13 +67,21 @@ def _draw_ellipsoid(
     scale: float,
     color: int,
     opacity: float,
+    outline: int | None = None,
 ) -> None:
+    """An ellipsoid [m]; with ``outline``, also its wireframe in that colour drawn over
+    everything (no depth test), so that it shows through the arm's meshes."""
     drawn = np.asarray(radii, dtype=float) * scale
     floor = max(1e-4, 0.02 * float(drawn.max(initial=0.0)))
     drawn = np.maximum(drawn, floor)
     material = mg.MeshLambertMaterial(color=color, opacity=opacity, depthWrite=False)
     viz[path].set_object(mg.Ellipsoid(drawn), material)
     viz[path].set_transform(_homogeneous(axes, centre))
+    if outline is not None:
+        lines = mg.MeshBasicMaterial(
+            color=outline, wireframe=True, opacity=0.55, depthTest=False, depthWrite=False
+        )
+        viz[f"{path}/outline"].set_object(mg.Ellipsoid(drawn), lines)
 
 
 def _draw_arrow(
@@ -119,12 +127,18 @@ def _draw_failure(stage: _Stage, info: SceneInfo, placements: list[NDArray[np.fl
         info.locked_axes,
         info.tip,
         info.scale,
-        LOCKED_COLOR,
+        info.locked_color,
         0.6,
+        outline=darker(info.locked_color),
     )
     length = 1.35 * float(info.healthy_radii[0]) * info.scale
     _draw_arrow(viz, f"{group}/arrow", info.tip, info.arrow, length, ARROW_COLOR)
     return group
+
+
+def _failure_color(stage: _Stage) -> int:
+    """The colour of the ellipsoid left after a failure, chosen against the arm's colours."""
+    return contrasting_color(arm_colors(stage.objects))
 
 
 def _highlighted(stage: _Stage, f: int) -> tuple[str, ...]:
@@ -139,7 +153,10 @@ def _legend_html(lines: Iterable[tuple[str, int | None]]) -> str:
     out = []
     for k, (text, color) in enumerate(lines):
         swatch = (
-            f'<span class="sw" style="background:#{color:06x}"></span>' if color is not None else ""
+            f'<span class="sw" style="background:#{color:06x};border-color:#{darker(color):06x}">'
+            "</span>"
+            if color is not None
+            else ""
         )
         tag = "b" if k == 0 else "span"
         out.append(f"<div>{swatch}<{tag}>{html.escape(text)}</{tag}></div>")

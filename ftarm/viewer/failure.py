@@ -59,6 +59,9 @@ class SceneInfo:
         scale: Drawing scale of both ellipsoids [m drawn per m/s].
         prismatic: Whether the locked joint is prismatic (its value is in m, not rad).
         highlighted: Names of the visual geometry objects drawn in the highlight colour.
+        locked_color: Colour (``0xRRGGBB``) of the ellipsoid left after the failure and of
+            its legend swatch: the scenes choose it against the arm's own colours
+            (:func:`ftarm.viewer.colors.contrasting_color`).
     """
 
     robot: str
@@ -83,6 +86,7 @@ class SceneInfo:
     scale: float
     prismatic: bool = False
     highlighted: tuple[str, ...] = ()
+    locked_color: int = LOCKED_COLOR
 
     @property
     def locked(self) -> float:
@@ -120,7 +124,7 @@ class SceneInfo:
         arrow = (
             "the arrow is its x, y, z part"
             if self.arrow_from == "task"
-            else "mostly rotation, so the arrow is the least axis of the orange ellipsoid"
+            else "mostly rotation, so the arrow is the least axis of the ellipsoid left"
         )
         return [
             (
@@ -149,7 +153,7 @@ class SceneInfo:
             ),
             (
                 f"left after the failure; both drawn at 1 m/s = {self.scale:.3g} m",
-                LOCKED_COLOR,
+                self.locked_color,
             ),
         ]
 

@@ -18,7 +18,12 @@ from typing import Any
 import umsgpack
 
 from ftarm.io.files import atomic_write
-from ftarm.viewer.constants import _LEGEND_NODE, _LEGEND_PROPERTY
+from ftarm.viewer.constants import (
+    _COLORBAR_NODE,
+    _COLORBAR_PROPERTY,
+    _LEGEND_NODE,
+    _LEGEND_PROPERTY,
+)
 
 _FETCH = re.compile(
     r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]*)"\)\s*'
@@ -36,20 +41,40 @@ function ftarmBytes(text) {
 
 _LEGEND_PAGE = """
 <div id="ftarm-legend"></div>
+<div id="ftarm-colorbar"></div>
 <style>
+#ftarm-colorbar { position: absolute; top: 10px; left: 10px; z-index: 10; display: none;
+  padding: 8px 12px 10px; border-radius: 6px; pointer-events: none;
+  background: rgba(255, 255, 255, 0.9); box-shadow: 0 1px 4px rgba(0, 0, 0, 0.25);
+  color: #111; font: 12px/1.3 "DejaVu Sans", Helvetica, Arial, sans-serif; }
+#ftarm-colorbar .cb-label { max-width: 16em; margin-bottom: 6px; }
+#ftarm-colorbar .cb-bar { position: relative; width: 16px; height: 220px; margin: 6px 0 6px;
+  border: 1px solid #333; }
+#ftarm-colorbar .cb-tick { position: absolute; left: 22px; transform: translateY(50%);
+  white-space: nowrap; }
+#ftarm-colorbar .cb-tick::before { content: ""; position: absolute; left: -7px; top: 50%;
+  width: 5px; border-top: 1px solid #333; }
+#ftarm-colorbar .cb-marker { font-weight: bold; }
+#ftarm-colorbar .cb-marker::before { left: -23px; width: 20px; border-top: 2px solid; }
+#ftarm-colorbar .cb-note { max-width: 16em; margin-top: 4px; }
 #ftarm-legend { position: absolute; bottom: 10px; left: 10px; z-index: 10; display: none;
   max-width: 64em; padding: 8px 12px; border-radius: 6px; pointer-events: none;
   background: rgba(255, 255, 255, 0.9); box-shadow: 0 1px 4px rgba(0, 0, 0, 0.25);
   color: #111; font: 13px/1.45 "DejaVu Sans", Helvetica, Arial, sans-serif; }
 #ftarm-legend .sw { display: inline-block; width: 0.9em; height: 0.9em; margin-right: 0.45em;
-  vertical-align: -0.1em; border-radius: 2px; }
+  vertical-align: -0.1em; border-radius: 2px; border: 1.5px solid #333; box-sizing: border-box; }
 </style>
 <script>
 (function () {
   var path = %PATH%, box = document.getElementById("ftarm-legend"), shown = null;
+  var barPath = %BARPATH%, bar = document.getElementById("ftarm-colorbar"), barShown = null;
   function entries() {
     try { return viewer.scene_tree.find(path).object.%PROPERTY% || []; }
     catch (e) { return []; }
+  }
+  function colorbar() {
+    try { return viewer.scene_tree.find(barPath).object.%BARPROPERTY% || ""; }
+    catch (e) { return ""; }
   }
   var match = /(?:^#|&)t=([0-9.]+)/.exec(location.hash);
   var pauseAt = match ? parseFloat(match[1]) : null;
@@ -73,6 +98,12 @@ _LEGEND_PAGE = """
       box.style.display = pick === null ? "none" : "block";
       shown = pick;
     }
+    var html = colorbar();
+    if (html !== barShown) {
+      bar.innerHTML = html;
+      bar.style.display = html ? "block" : "none";
+      barShown = html;
+    }
     requestAnimationFrame(update);
   }
   update();
@@ -87,7 +118,8 @@ def page_html(viz: Any, *, title: str = "ftarm") -> str:
     It is meshcat's static page (the viewer's JavaScript inlined, every command, meshes
     included, embedded as base64 msgpack) with three changes: the commands are decoded and
     run in order, synchronously, instead of through ``fetch`` of ``data:`` URLs; the
-    scene's legend is shown in a box at the bottom left; and ``#t=SECONDS`` in the address
+    scene's legend is shown in a box at the bottom left (and a map's colour bar, when the scene
+    has one, at the top left); and ``#t=SECONDS`` in the address
     pauses an animation at that time.
 
     Args:
@@ -102,8 +134,12 @@ def page_html(viz: Any, *, title: str = "ftarm") -> str:
             "var viewer = new MeshCat.Viewer(", _DECODER + "var viewer = new MeshCat.Viewer(", 1
         )
     path = [*viz.path.entries, *_LEGEND_NODE.split("/")]
-    legend = _LEGEND_PAGE.replace("%PATH%", json.dumps(path)).replace(
-        "%PROPERTY%", _LEGEND_PROPERTY
+    bar_path = [*viz.path.entries, *_COLORBAR_NODE.split("/")]
+    legend = (
+        _LEGEND_PAGE.replace("%PATH%", json.dumps(path))
+        .replace("%PROPERTY%", _LEGEND_PROPERTY)
+        .replace("%BARPATH%", json.dumps(bar_path))
+        .replace("%BARPROPERTY%", _COLORBAR_PROPERTY)
     )
     page = page.replace("<title>MeshCat</title>", f"<title>{html.escape(title)}</title>", 1)
     head, sep, tail = page.rpartition("</body>")

@@ -28,6 +28,7 @@ from ftarm.viewer.constants import (
 from ftarm.viewer.drawing import (
     _draw_ellipsoid,
     _draw_failure,
+    _failure_color,
     _highlighted,
     _homogeneous,
     _key_pose,
@@ -61,7 +62,8 @@ def show_locked_joint(
 
     The scene: the arm from its URDF meshes, the locked joint's link in magenta
     (:data:`LOCKED_LINK_RGBA`); at the tip the healthy position ellipsoid (green, translucent)
-    and the one left after the failure (orange), both at one scale; an arrow (blue) along the
+    and the one left after the failure (outlined, in a colour far from the arm's own:
+    :func:`~ftarm.viewer.colors.contrasting_color`), both at one scale; an arrow (blue) along the
     worst-case direction; and a legend (in pages written by :func:`export_html`).
 
     Args:
@@ -83,6 +85,7 @@ def show_locked_joint(
     stage = _Stage(viz, arm)
     stage.display(info.q)
     placements = stage.placements(info.q)
+    info = replace(info, locked_color=_failure_color(stage))
     _draw_ellipsoid(
         viz,
         "ftarm/healthy_ellipsoid",
@@ -149,6 +152,8 @@ def animate_all_failures(
         HEALTHY_COLOR,
         0.3,
     )
+    color = _failure_color(stage)
+    infos = [replace(info, locked_color=color) for info in infos]
     groups = []
     for k, info in enumerate(infos):
         groups.append(_draw_failure(stage, info, placements))

@@ -195,7 +195,9 @@ def test_show_locked_joint_colours_the_link_and_draws_the_tip() -> None:
         assert viewer.LOCKED_LINK_COLOR not in _colors(original)
         assert f"/meshcat/{viewer.ROBOT_NODE}/visuals/{name}" not in visible
     assert _colors(objects["/meshcat/ftarm/healthy_ellipsoid"]) == {viewer.HEALTHY_COLOR}
-    assert _colors(objects["/meshcat/ftarm/failure/joint2/ellipsoid"]) == {viewer.LOCKED_COLOR}
+    (locked,) = _colors(objects["/meshcat/ftarm/failure/joint2/ellipsoid"])
+    assert locked == info.locked_color and locked in viewer.FAILURE_COLORS
+    assert "/meshcat/ftarm/failure/joint2/ellipsoid/outline" in objects
     assert _colors(objects["/meshcat/ftarm/failure/joint2/arrow/head"]) == {viewer.ARROW_COLOR}
     ellipsoid = objects["/meshcat/ftarm/healthy_ellipsoid"]["object"]["object"]["matrix"]
     radii = np.diag(np.reshape(ellipsoid, (4, 4)))[:3]

@@ -276,10 +276,10 @@ def test_show_draws_the_map_around_the_arm_at_the_best_cell(
     best = payload["best"]
     assert f"locked: {best['critical_joint']}" in stdout
     assert "the best cell of the map" in stdout
-    assert f"{payload['reachable_cells']} reachable cells of 0.05 m drawn as cubes" in stdout
+    assert f"{payload['reachable_cells']} reachable cells of 0.05 m, the best " in stdout
     commands = viewer.decode_page_commands(page.read_text(encoding="utf-8"))
-    cubes = [c for c in commands if c["type"] == "set_object" and "/map/cells/" in c["path"]]
-    assert len(cubes) == payload["reachable_cells"]
+    drawn = {c["path"] for c in commands if c["type"] == "set_object"}
+    assert "/meshcat/ftarm/map/solid" in drawn  # the best tenth solid, the others points
     (outline,) = [c for c in commands if c["type"] == "set_transform" and "/map/best" in c["path"]]
     assert np.allclose(np.array(outline["matrix"]).reshape(4, 4).T[:3, 3], best["centre"])
 
