@@ -79,7 +79,7 @@ def _draw_ellipsoid(
     viz[path].set_transform(_homogeneous(axes, centre))
     if outline is not None:
         lines = mg.MeshBasicMaterial(
-            color=outline, wireframe=True, opacity=0.55, depthTest=False, depthWrite=False
+            color=outline, wireframe=True, opacity=0.4, depthTest=False, depthWrite=False
         )
         viz[f"{path}/outline"].set_object(mg.Ellipsoid(drawn), lines)
 
