@@ -172,9 +172,11 @@ def _reduced_geometry(kin: ArmModel) -> tuple[Any, Any]:
     return model, geom
 
 
-def _add_tool(model: Any, geom: Any, kin: ArmModel) -> int | None:
+def add_tool_geometry(model: Any, geom: Any, kin: ArmModel) -> int | None:
     """Add the tool as a capsule of :data:`TOOL_RADIUS` from the frame it is on to the tool
-    point (a sphere for a tool of no length); its object's index, or ``None`` without a tool."""
+    point (a sphere for a tool of no length) to ``geom``, a geometry of ``model`` (the whole
+    robot's or a reduced one, with the tool's frames); its object's index, or ``None``
+    without a tool. The collision model tests it; the scenes draw it."""
     import coal
 
     if kin.tool is None or kin.tool_on is None:
@@ -248,7 +250,7 @@ class CollisionModel:
         self.srdf = srdf
         adjacent = _adjacent(kin)
         model, geom = _reduced_geometry(kin)
-        self.tool = _add_tool(model, geom, kin)
+        self.tool = add_tool_geometry(model, geom, kin)
         self.model = model
         self.data = model.createData()
         joints = [model.joints[i] for i in range(1, model.njoints)]

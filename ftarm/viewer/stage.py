@@ -21,17 +21,34 @@ from ftarm.viewer.joints import full_configuration
 ROBOT_NODE = "robot"
 
 
-_GEOMETRY: dict[tuple[str, tuple[str, ...]], Any] = {}
+_GEOMETRY: dict[tuple[Any, ...], Any] = {}
+
+#: Colour (RGBA) of the tool's capsule in the scenes.
+TOOL_RGBA = (0.2, 0.2, 0.2, 1.0)
 _SOLIDS: dict[tuple[str, str], tuple[Any, bool]] = {}
 
 
 def _visual_geometry(kin: ArmModel) -> Any:
-    key = (str(kin.urdf), tuple(str(p) for p in kin.package_dirs))
+    """The arm's visual geometry, with its tool (``--tool``) drawn as the capsule the collision
+    model tests (:func:`ftarm.cell.collision.add_tool_geometry`)."""
+    key = (str(kin.urdf), tuple(str(p) for p in kin.package_dirs), kin.tool)
     if kin.urdf is None or kin.format != "urdf":
-        return kin.visual_geometry()  # given with the model, or from xacro/MJCF text
+        return _with_tool(kin, kin.visual_geometry())  # given, or from xacro/MJCF text
     if key not in _GEOMETRY:
-        _GEOMETRY[key] = kin.visual_geometry()
+        _GEOMETRY[key] = _with_tool(kin, kin.visual_geometry())
     return _GEOMETRY[key]
+
+
+def _with_tool(kin: ArmModel, geom: Any) -> Any:
+    from ftarm.cell.collision import add_tool_geometry
+
+    if kin.tool is None:
+        return geom
+    geom = geom.copy()
+    index = add_tool_geometry(kin.full_model, geom, kin)
+    if index is not None:
+        geom.geometryObjects[index].meshColor = np.array(TOOL_RGBA)
+    return geom
 
 
 def _solid_geometry(urdf: str, gobj: Any) -> tuple[Any, bool] | None:
