@@ -20,6 +20,7 @@ GHOST_COLOR = 0x5B8FD6
 TARGET_COLOR = 0x202020
 OBSTACLE_COLOR = 0xB4B4B4
 CLOSEST_COLOR = 0xD62728
+POLYTOPE_COLOR = 0x444444  # the velocity polytope left after a failure (a wireframe)
 
 #: Colours the ellipsoid left after a failure may take, preferred first: the first far enough
 #: from the arm's own colours is used (:func:`ftarm.viewer.colors.contrasting_color`).

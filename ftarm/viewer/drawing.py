@@ -24,6 +24,7 @@ from ftarm.viewer.constants import (
     ARROW_COLOR,
     BACKGROUND_RGB,
     LOCKED_LINK_COLOR,
+    POLYTOPE_COLOR,
 )
 from ftarm.viewer.failure import SceneInfo
 from ftarm.viewer.recorder import SceneRecorder
@@ -133,7 +134,24 @@ def _draw_failure(stage: _Stage, info: SceneInfo, placements: list[NDArray[np.fl
     )
     length = 1.35 * float(info.healthy_radii[0]) * info.scale
     _draw_arrow(viz, f"{group}/arrow", info.tip, info.arrow, length, ARROW_COLOR)
+    if info.polytope is not None and info.polytope_scale is not None:
+        _draw_polytope(viz, f"{group}/polytope", info.polytope, info.tip, info.polytope_scale)
     return group
+
+
+def _draw_polytope(
+    viz: Any, path: str, vertices: NDArray[np.float64], centre: NDArray[np.float64], scale: float
+) -> None:
+    """A velocity polytope [m/s] as a wireframe at ``centre``, ``scale`` m per m/s."""
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(vertices)
+    points = (vertices * scale + centre).astype(np.float32)
+    faces = hull.simplices.astype(np.uint32)
+    material = mg.MeshBasicMaterial(
+        color=POLYTOPE_COLOR, wireframe=True, opacity=0.5, transparent=True, depthWrite=False
+    )
+    viz[path].set_object(mg.TriangularMeshGeometry(points, faces), material)
 
 
 def _failure_color(stage: _Stage) -> int:

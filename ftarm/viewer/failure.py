@@ -23,11 +23,21 @@ from ftarm.arm.arm import Arm
 from ftarm.arm.tasks import ROW_NAMES
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures.locked import fault_tolerance
-from ftarm.viewer.constants import ARROW_COLOR, HEALTHY_COLOR, LOCKED_COLOR, LOCKED_LINK_COLOR
+from ftarm.viewer.constants import (
+    ARROW_COLOR,
+    HEALTHY_COLOR,
+    LOCKED_COLOR,
+    LOCKED_LINK_COLOR,
+    POLYTOPE_COLOR,
+)
 from ftarm.viewer.joints import joint_index, reach
 
 #: Default size of the healthy ellipsoid's largest semi-axis, as a share of the arm's reach.
 ELLIPSOID_SHARE = 0.15
+
+#: The velocity polytope's farthest vertex is drawn this many times the healthy ellipsoid's
+#: largest semi-axis from the tip.
+POLYTOPE_SHARE = 1.5
 
 
 @dataclass(frozen=True)
@@ -62,6 +72,12 @@ class SceneInfo:
         locked_color: Colour (``0xRRGGBB``) of the ellipsoid left after the failure and of
             its legend swatch: the scenes choose it against the arm's own colours
             (:func:`ftarm.viewer.colors.contrasting_color`).
+        polytope: Vertices of the tip-velocity polytope left after the failure at the
+            joints' velocity limits [m/s], ``(V, 3)`` (:mod:`ftarm.measures.capacity`), or
+            ``None`` when the description gives no velocity limits.
+        speed_left: Its inradius, the tool speed still guaranteed in every direction [m/s].
+        polytope_scale: Its drawing scale [m drawn per m/s]: its farthest vertex is drawn at
+            :data:`POLYTOPE_SHARE` times the healthy ellipsoid's largest semi-axis.
     """
 
     robot: str
@@ -87,6 +103,9 @@ class SceneInfo:
     prismatic: bool = False
     highlighted: tuple[str, ...] = ()
     locked_color: int = LOCKED_COLOR
+    polytope: NDArray[np.float64] | None = field(default=None, repr=False)
+    speed_left: float | None = None
+    polytope_scale: float | None = None
 
     @property
     def locked(self) -> float:
@@ -155,6 +174,19 @@ class SceneInfo:
                 f"left after the failure; both drawn at 1 m/s = {self.scale:.3g} m",
                 self.locked_color,
             ),
+            *self._polytope_legend(),
+        ]
+
+    def _polytope_legend(self) -> list[tuple[str, int | None]]:
+        if self.polytope is None or self.speed_left is None or self.polytope_scale is None:
+            return []
+        return [
+            (
+                "tip velocities left at the joint speed limits (wireframe, drawn at 1 m/s = "
+                f"{self.polytope_scale:.3g} m): {self.speed_left:.3g} m/s guaranteed in every "
+                "direction",
+                POLYTOPE_COLOR,
+            )
         ]
 
     def legend_text(self) -> list[str]:
@@ -235,7 +267,7 @@ def failure_summary(
         label = next(
             (f"pose {k!r}" for k, v in arm.poses.items() if np.allclose(v, qv)), "the given q"
         )
-    return SceneInfo(
+    info = SceneInfo(
         robot=arm.name,
         label=label,
         task=arm.task.name,
@@ -257,6 +289,34 @@ def failure_summary(
         locked_axes=locked_axes,
         scale=float(scale),
         prismatic=bool(arm.kin.prismatic[f]),
+    )
+    return _with_polytope(info, arm, J6, f)
+
+
+def _with_polytope(info: SceneInfo, arm: Arm, J6: NDArray[np.float64], f: int) -> SceneInfo:
+    """``info`` with the post-failure velocity polytope of the tip, its inradius and drawing
+    scale, when the description gives velocity limits (else as it is: no polytope drawn)."""
+    from dataclasses import replace
+
+    from ftarm.arm.model import velocity_limits
+    from ftarm.exceptions import ModelError
+    from ftarm.measures.capacity import velocity_zonotope
+
+    try:
+        v = velocity_limits(arm.kin).copy()
+    except ModelError:
+        return info
+    v[f] = 0.0
+    zonotope = velocity_zonotope(J6[:3], v)
+    far = float(np.linalg.norm(zonotope.vertices, axis=1).max(initial=0.0))
+    if zonotope.vertices.shape[0] < 4 or far <= 0:
+        return info
+    drawn = POLYTOPE_SHARE * float(info.healthy_radii[0]) * info.scale
+    return replace(
+        info,
+        polytope=zonotope.vertices,
+        speed_left=zonotope.inradius,
+        polytope_scale=drawn / far,
     )
 
 

@@ -168,5 +168,5 @@ def test_the_ellipsoid_left_is_far_from_the_arms_colours(name: str, tmp_path: Pa
     assert nearest >= MIN_DISTANCE, f"{drawn:06x} is {nearest:.1f} from the arm's colours"
     if name == "orange":  # not the orange it used to be
         assert distance(rgb(drawn), rgb(0xFF7F0E)) >= MIN_DISTANCE
-    swatch = info.legend()[-1]
+    swatch = next(entry for entry in info.legend() if entry[0].startswith("left after the failure"))
     assert swatch[1] == drawn  # the legend's swatch is the ellipsoid's colour
