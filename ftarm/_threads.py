@@ -1,4 +1,5 @@
-"""Run small linear algebra on the calling thread only.
+"""Run small linear algebra on the calling thread only, and size the kernels' threads to the
+cores that are actually free.
 
 ftarm's pose search and nearest-design solver work on matrices of a few dozen rows, one at a
 time. Waking a thread pool for each costs far more than the work, and on a loaded machine the
@@ -8,14 +9,22 @@ the search at n = 40). So those stages run with one numba thread (a thread-local
 one OpenBLAS thread (``openblas_set_num_threads_local``, thread local too, OpenBLAS 0.3.27 or
 newer: the builds that NumPy and SciPy wheels bundle). Where that function is not found (another
 BLAS, another platform) only the numba setting applies.
+
+Batch kernels run on :func:`kernel_threads` threads: the cores this process may run on
+(``os.sched_getaffinity``) less those other processes keep busy (the load average), never more
+than numba was started with (``NUMBA_NUM_THREADS``, which a Dask worker sets to its share). Two
+threads on a core that another process also wants make each parallel loop wait for the thread
+that was descheduled; one thread per free core does not (:func:`sized` applies it to a block).
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import math
 import os
 import sys
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -59,6 +68,99 @@ def _scan_openblas() -> list[Any]:
         if _LIBRARIES[path] is not None:
             setters.append(_LIBRARIES[path])
     return setters
+
+
+def cores_available() -> int:
+    """The cores this process may run on (its CPU affinity; ``os.cpu_count()`` elsewhere)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def load_average() -> float:
+    """The 1-minute load average (runnable processes), 0 where the system does not say."""
+    try:
+        return float(os.getloadavg()[0])
+    except (OSError, AttributeError):
+        return 0.0
+
+
+def free_threads(cores: int, load: float, cap: int | None = None, *, own: float = 0.0) -> int:
+    """Threads for a parallel kernel: one per core not kept busy by other processes.
+
+    Args:
+        cores: Cores this process may run on.
+        load: The load average, which counts this process's own runnable threads too.
+        cap: At most this many (numba's thread count; ``None``: no cap).
+        own: This process's share of ``load`` (its threads that were running), not counted as
+            other processes' work.
+
+    Returns:
+        ``round(cores - (load - own))`` clipped to ``[1, min(cores, cap)]``: 2 cores at load
+        0.4 give 2 threads, at load 1.0 one free core and 1 thread, at load 4 still 1.
+    """
+    busy = max(0.0, load - own)
+    free = math.floor(cores - busy + 0.5)
+    top = cores if cap is None else min(cores, cap)
+    return max(1, min(top, free))
+
+
+class OwnLoad:
+    """This process's share of the load average: its busy threads, averaged as the kernel
+    averages the load (exponentially, over a minute), from its CPU time.
+
+    Without it a process that keeps both cores busy would read its own load as other
+    processes' work and shrink to one thread on a quiet machine.
+    """
+
+    #: The time constant of the 1-minute load average [s].
+    WINDOW = 60.0
+
+    def __init__(self, wall: float, cpu: float) -> None:
+        self.wall = wall
+        self.cpu = cpu
+        self.value = 0.0
+
+    def update(self, wall: float, cpu: float) -> float:
+        """Fold in the CPU time [s] used since the last update, at wall time ``wall`` [s]."""
+        elapsed = wall - self.wall
+        if elapsed > 0:
+            busy = max(0.0, cpu - self.cpu) / elapsed
+            keep = math.exp(-elapsed / self.WINDOW)
+            self.value = self.value * keep + busy * (1.0 - keep)
+            self.wall, self.cpu = wall, cpu
+        return self.value
+
+
+_OWN = OwnLoad(time.monotonic(), time.process_time())
+
+
+def kernel_threads() -> int:
+    """:func:`free_threads` of this process now (affinity, load average less its own share,
+    numba's cap)."""
+    import numba
+
+    own = _OWN.update(time.monotonic(), time.process_time())
+    cap = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009 (untyped module)
+    return free_threads(cores_available(), load_average(), cap, own=own)
+
+
+@contextlib.contextmanager
+def sized(batch: int, small: int) -> Iterator[None]:
+    """Within the block numba's parallel loops use :func:`kernel_threads` threads, or one
+    (with OpenBLAS on one too: :func:`serial`) for a batch of fewer than ``small`` items."""
+    if batch < small:
+        with serial():
+            yield
+        return
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(before, kernel_threads()))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 @contextlib.contextmanager

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import time
+
 import numba
 import numpy as np
 import scipy.linalg  # noqa: F401  (loads SciPy's OpenBLAS, as the search does)
@@ -41,3 +44,56 @@ def test_the_library_scan_is_read_again_only_after_an_import(monkeypatch) -> Non
     monkeypatch.setitem(sys.modules, "ftarm_test_new_module", types.ModuleType("x"))
     _threads._openblas_setters()
     assert len(scans) == 2  # an import may have loaded another OpenBLAS: scanned again
+
+
+# --------------------------------------------------------------------------------------------
+# Threads sized to the free cores (deterministic: the load and the cores are given)
+# --------------------------------------------------------------------------------------------
+
+
+def test_one_thread_per_free_core() -> None:
+    free = _threads.free_threads
+    assert free(2, 0.0) == 2
+    assert free(2, 0.4) == 2  # a quiet machine
+    assert free(2, 1.0) == 1  # one core busy elsewhere
+    assert free(2, 4.0) == 1  # oversubscribed: never fewer than one
+    assert free(8, 3.2) == 5
+    assert free(8, 0.0, cap=3) == 3  # numba's (or a Dask worker's) thread count
+    assert free(2, 2.0, own=2.0) == 2  # this process's own threads are not others' work
+    assert free(2, 3.0, own=1.0) == 1
+
+
+def test_own_load_follows_the_cpu_time_like_the_load_average() -> None:
+    own = _threads.OwnLoad(wall=0.0, cpu=0.0)
+    assert own.update(0.0, 0.0) == 0.0  # no time has passed
+    # two busy threads for one window: 2 (1 - 1/e), as the kernel's load average would read
+    value = own.update(60.0, 120.0)
+    assert math.isclose(value, 2.0 * (1.0 - math.exp(-1.0)))
+    for t in range(1, 20):  # busy much longer: it approaches 2
+        value = own.update(60.0 + 60.0 * t, 120.0 + 120.0 * t)
+    assert math.isclose(value, 2.0, rel_tol=1e-6)
+    idle = own.update(60.0 * 20 + 600.0, 120.0 * 20)  # ten idle minutes
+    assert idle < 2.0 * math.exp(-9.0)
+
+
+def test_kernel_threads_reads_the_load_less_this_process(monkeypatch) -> None:
+    monkeypatch.setattr(_threads, "cores_available", lambda: 2)
+    monkeypatch.setattr(_threads, "load_average", lambda: 4.0)
+    monkeypatch.setattr(_threads, "_OWN", _threads.OwnLoad(time.monotonic(), time.process_time()))
+    assert _threads.kernel_threads() == 1
+    monkeypatch.setattr(_threads, "load_average", lambda: 0.2)
+    assert _threads.kernel_threads() == min(2, numba.config.NUMBA_NUM_THREADS)
+
+
+def test_sized_blocks_use_the_free_threads_and_restore_them(monkeypatch) -> None:
+    before = numba.get_num_threads()
+    monkeypatch.setattr(_threads, "kernel_threads", lambda: 1)
+    with _threads.sized(10_000, small=64):
+        assert numba.get_num_threads() == 1
+    assert numba.get_num_threads() == before
+    monkeypatch.setattr(_threads, "kernel_threads", lambda: 64)
+    with _threads.sized(10_000, small=64):
+        assert numba.get_num_threads() == before  # never more than numba has
+    with _threads.sized(10, small=64):
+        assert numba.get_num_threads() == 1  # a small batch: one thread
+    assert numba.get_num_threads() == before

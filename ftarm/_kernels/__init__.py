@@ -43,7 +43,7 @@ def use_compiled(method: str, batch: int) -> bool:
 
 
 _KERNELS = (
-    ("svd", "single_failure_measures"),
+    ("svd", "_single_failure_kernel"),
     ("chain", "chain_jacobians"),
     ("chain", "chain_kinematics"),
 )
@@ -77,9 +77,9 @@ def warm_up() -> float:
 
     start = time.perf_counter()
     from ftarm._kernels.chain import chain_jacobians, chain_kinematics
-    from ftarm._kernels.svd import single_failure_measures
+    from ftarm._kernels.svd import single_failure_batch
 
-    single_failure_measures(np.ones((1, 1, 2)))
+    single_failure_batch(np.ones((1, 1, 2)), 1e-12)
     eye = np.eye(3)
     chain = (
         np.zeros((1, 1)),

@@ -4,14 +4,25 @@ The m-th singular value of J without each column dominates every workspace audit
 atlas. NumPy pays its per-call LAPACK overhead on every small matrix, so it is compiled here
 and run over a batch in parallel (the mathematics is in ``docs/theory.md``, section 3):
 
+0. Each Jacobian is scaled by a power of two (exact) as it is copied into the work arrays, so
+   the measures are those of J at any scale, from denormals to 1e308, at no extra pass.
 1. Householder QR of :math:`J^T = Q R` (n x m). The last n - m columns of Q span the null
    space, so :math:`N_f = \|Q_2^T e_f\|^2` is accurate even when it is tiny.
 2. One-sided Jacobi on the columns of the m x m factor R: :math:`R G = P\Sigma` with G and
    P orthogonal. Then :math:`J = G \Sigma P^T Q_1^T`: U = G, :math:`V_1 = Q_1 P`. One-sided
-   Jacobi keeps high relative accuracy for small singular values; nothing is squared.
+   Jacobi keeps high relative accuracy for small singular values; nothing is squared. Eight
+   poses are swept in lockstep, the pose index last (structure of arrays).
 3. For each joint, the secular equation :math:`N_f/A(\lambda) = \lambda` by Newton's method
    from the right (monotone, no safeguard needed), and the direction
    :math:`U y,\ y_i \propto \sigma_i w_i / (\sigma_i^2 - \lambda)`.
+4. The reported measures (zero tolerance, clipped shares, worst case, index) and the scale
+   put back, so the caller makes no pass of its own over the batch.
+
+Why not the Gram matrix :math:`JJ^T` and its eigenvalues (what a NumPy user would write): it
+squares the condition number: the small locked values common on the Panda's 6-D task
+(median index 0.004) then carry errors up to about :math:`10^{-9}\sigma_1`
+(``scripts/bench/bench.py`` prints the largest), and an essential joint's zero about
+:math:`\sqrt{\epsilon}\,\sigma_1`; the measures promise :math:`10^{-12}\sigma_1`.
 
 Each step is a small helper compiled inline (``inline="always"``: no call cost in the
 kernel), so each can be tested alone (``tests/kernels/test_kernels.py``).
@@ -26,8 +37,17 @@ import numpy as np
 
 _EPS = float(np.finfo(np.float64).eps)
 
-#: Poses processed in lockstep by the Jacobi sweeps (one SIMD register of doubles and more).
+#: A Jacobi sweep whose largest cosine between two columns is below this is the last one:
+#: the next would start from cosines of about its square, below ``eps`` (tested against
+#: sweeps run until no pair moves, ``tests/kernels/test_kernels.py``).
+_LAST_SWEEP = 1e-10
+
+#: Poses processed in lockstep by the Jacobi sweeps.
 _LANES = 8
+
+#: Blocks of poses handed to the threads one at a time, so that a thread slowed by other
+#: processes takes fewer of them (dynamic scheduling; a static split waits for the slowest).
+_BLOCK = 256
 
 
 @nb.njit(cache=True, inline="always")
@@ -62,12 +82,10 @@ def _reflect_rows(Q, wv, vv, k):
 
 
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _qr_pose(J, Q, W, wv):
-    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors."""
-    m, n = J.shape
+def _householder(W, Q, wv):
+    """Householder QR of ``W`` (n x m) in place: R on top, ``Q`` the accumulated reflectors."""
+    n, m = W.shape
     for i in range(n):
-        for j in range(m):
-            W[i, j] = J[j, i]
         for j in range(n):
             Q[i, j] = 1.0 if i == j else 0.0
     for k in range(m):
@@ -78,7 +96,6 @@ def _qr_pose(J, Q, W, wv):
         if norm == 0.0:
             continue
         alpha = -_sign(W[k, k]) * norm
-        # v = x - alpha e_1, stored in wv[k:]
         vv = 0.0
         for i in range(k, n):
             wv[i] = W[i, k]
@@ -91,13 +108,37 @@ def _qr_pose(J, Q, W, wv):
         _reflect_rows(Q, wv, vv, k)
 
 
+@nb.njit(cache=True, inline="always")
+def _qr_pose(J, Q, W, wv):
+    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors."""
+    m, n = J.shape
+    for i in range(n):
+        for j in range(m):
+            W[i, j] = J[j, i]
+    _householder(W, Q, wv)
+
+
+@nb.njit(cache=True, inline="always")
+def _rotation(a, b, c):
+    """Cosine and sine of the Jacobi rotation that makes columns with Gram ``[[a, c], [c, b]]``
+    orthogonal (``c != 0``)."""
+    zeta = (b - a) / (2.0 * c)
+    tt = _sign(zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+    cs = 1.0 / math.sqrt(1.0 + tt * tt)
+    return cs, cs * tt
+
+
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
 def _jacobi_lanes(B, G, lanes):
     """One-sided Jacobi on the columns of ``lanes`` m x m matrices at once.
 
-    ``B`` and ``G`` have shape ``(m, m, L)``, the pose index last, so that every update is a
-    loop over poses the compiler can vectorise; a lane whose pair is already orthogonal gets
-    the identity rotation. On return ``B_in G = B_out`` with orthogonal columns.
+    ``B`` and ``G`` have shape ``(m, m, L)``, the pose index last (structure of arrays): the
+    poses' independent updates interleave (instruction-level parallelism the compiler can
+    vectorise); a lane whose pair is already orthogonal gets the identity rotation. On return
+    ``B_in G = B_out`` with orthogonal columns. A pair is rotated when its cosine exceeds
+    ``eps``; convergence is quadratic, so a sweep whose largest cosine was below
+    :data:`_LAST_SWEEP` leaves every cosine below about its square (under ``eps``), and the
+    sweep that would only confirm it is skipped.
     """
     m = B.shape[0]
     a = np.empty(lanes)
@@ -106,7 +147,7 @@ def _jacobi_lanes(B, G, lanes):
     cs = np.empty(lanes)
     sn = np.empty(lanes)
     for _sweep in range(60):
-        rotated = False
+        last = True
         for p in range(m - 1):
             for q in range(p + 1, m):
                 for lane in range(lanes):
@@ -122,15 +163,13 @@ def _jacobi_lanes(B, G, lanes):
                         c[lane] += bp * bq
                 for lane in range(lanes):
                     cl = c[lane]
-                    if cl == 0.0 or abs(cl) <= _EPS * math.sqrt(a[lane] * b[lane]):
+                    size = math.sqrt(a[lane] * b[lane])
+                    if cl == 0.0 or abs(cl) <= _EPS * size:
                         cs[lane] = 1.0
                         sn[lane] = 0.0
                     else:
-                        rotated = True
-                        zeta = (b[lane] - a[lane]) / (2.0 * cl)
-                        tt = _sign(zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                        cs[lane] = 1.0 / math.sqrt(1.0 + tt * tt)
-                        sn[lane] = cs[lane] * tt
+                        last = last and abs(cl) < _LAST_SWEEP * size
+                        cs[lane], sn[lane] = _rotation(a[lane], b[lane], cl)
                 for i in range(m):
                     for lane in range(lanes):
                         bp = B[i, p, lane]
@@ -141,7 +180,7 @@ def _jacobi_lanes(B, G, lanes):
                         gq = G[i, q, lane]
                         G[i, p, lane] = cs[lane] * gp - sn[lane] * gq
                         G[i, q, lane] = sn[lane] * gp + cs[lane] * gq
-        if not rotated:
+        if last:
             break
 
 
@@ -371,39 +410,158 @@ def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, orde
         _oriented_direction(G, order, ydir, nf, J[:, f], dirs[f])
 
 
-@nb.njit(cache=True, parallel=True)
-def single_failure_measures(J):
-    """Single-failure measures of a batch of Jacobians ``(B, m, n)`` with ``n > m``.
+@nb.njit(cache=True, inline="always")
+def _times_power_of_two(x, e):
+    """``x * 2**e``, exactly as ``np.ldexp`` rounds: one product, or two when ``2**e`` is not a
+    normal float (the first then is exact and only the second rounds)."""
+    if -1000 <= e <= 1000:
+        return x * math.ldexp(1.0, e)
+    half = e // 2
+    return x * math.ldexp(1.0, half) * math.ldexp(1.0, e - half)
+
+
+@nb.njit(cache=True, inline="always")
+def _load_scaled(J, Js, W):
+    """``Js = J 2^-e`` and ``W = Js^T``, ``2^(e-1) <= max |J| < 2^e`` (exact); returns ``e``
+    (0 for J = 0).
+
+    The measures of the scaled Jacobian are those of J over ``2^e``, from denormals to 1e308,
+    and no square in the kernel overflows or underflows.
+    """
+    m, n = J.shape
+    peak = 0.0
+    for j in range(m):
+        for i in range(n):
+            peak = max(peak, abs(J[j, i]))
+    e = math.frexp(peak)[1] if peak > 0.0 else 0
+    if -1000 <= e <= 1000:
+        scale = math.ldexp(1.0, -e)
+        for j in range(m):
+            for i in range(n):
+                v = J[j, i] * scale
+                Js[j, i] = v
+                W[i, j] = v
+    else:
+        for j in range(m):
+            for i in range(n):
+                v = _times_power_of_two(J[j, i], -e)
+                Js[j, i] = v
+                W[i, j] = v
+    return e
+
+
+@nb.njit(cache=True, inline="always")
+def _finish_outputs(sig, locked, rng, nul, rel, zero_rtol):
+    """The reported measures of one scaled pose, in place: values at most ``zero_rtol``
+    sigma_1 are 0, shares clipped to [0, 1], relative manipulability ``sqrt(N_f)`` where J
+    has full rank. Returns ``(full_rank, critical joint, worst case, index)``."""
+    m = sig.shape[0]
+    n = locked.shape[0]
+    tol = zero_rtol * sig[0]
+    full = sig[m - 1] > tol
+    crit = 0
+    for f in range(n):
+        if not locked[f] > tol:
+            locked[f] = 0.0
+        if locked[f] < locked[crit]:
+            crit = f
+        rng[f] = min(max(rng[f], 0.0), 1.0)
+        nul[f] = min(max(nul[f], 0.0), 1.0)
+        r = math.sqrt(nul[f]) if full else 0.0
+        rel[f] = r if r > zero_rtol else 0.0
+    for j in range(m):
+        if not sig[j] > tol:
+            sig[j] = 0.0
+    worst = locked[crit]
+    index = worst / sig[0] if sig[0] > 0.0 else 0.0
+    return full, crit, worst, index
+
+
+def single_failure_batch(J, zero_rtol):
+    """Every single-failure measure of a batch of Jacobians ``(B, m, n)`` with ``n > m``.
+
+    Each Jacobian is scaled by a power of two inside the kernel (:func:`_load_scaled`) and its
+    results scaled back, so they are those of J at any scale. Values at most ``zero_rtol``
+    times sigma_1 are reported as 0 (``ftarm.measures.locked.ZERO_RTOL``).
 
     Returns:
         ``(sigma (B, m), locked (B, n), directions (B, n, m), range_share (B, n),
-        null_share (B, n))``; directions are oriented along the locked column.
+        null_share (B, n), relative_manipulability (B, n), worst_case (B,),
+        critical (B,), index (B,), exponent (B,), share_redo (B,))``: directions are
+        oriented along the locked column; ``exponent`` is the power of two each Jacobian was
+        scaled by; ``share_redo`` marks the Jacobians rank deficient only at ``zero_rtol``,
+        whose shares the caller takes from an SVD of the numerical row space.
     """
+    with nb.parallel_chunksize(1):  # dynamic scheduling of the blocks (see _BLOCK)
+        return _single_failure_kernel(J, zero_rtol)
+
+
+@nb.njit(cache=True, inline="always")
+def _report(b, e, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo):
+    """Pose ``b``'s reported measures (:func:`_finish_outputs`), scaled back by ``2**e``."""
+    m = sig.shape[1]
+    n = locked.shape[1]
+    s0 = sig[b, 0]
+    last = sig[b, m - 1]
+    redo[b] = last <= zero_rtol * s0 and last > max(m, n) * _EPS * s0
+    _, crit[b], worst[b], index[b] = _finish_outputs(
+        sig[b], locked[b], rng[b], nul[b], rel[b], zero_rtol
+    )
+    expo[b] = e
+    if -1000 <= e <= 1000:
+        scale = math.ldexp(1.0, e)
+        for j in range(m):
+            sig[b, j] *= scale
+        for f in range(n):
+            locked[b, f] *= scale
+        worst[b] *= scale
+    else:
+        for j in range(m):
+            sig[b, j] = _times_power_of_two(sig[b, j], e)
+        for f in range(n):
+            locked[b, f] = _times_power_of_two(locked[b, f], e)
+        worst[b] = _times_power_of_two(worst[b], e)
+
+
+@nb.njit(cache=True, parallel=True)
+def _single_failure_kernel(J, zero_rtol):
+    """:func:`single_failure_batch`, compiled."""
     nb_, m, n = J.shape
     sig = np.empty((nb_, m))
     locked = np.empty((nb_, n))
     dirs = np.empty((nb_, n, m))
     rng = np.empty((nb_, n))
     nul = np.empty((nb_, n))
-    blocks = min(nb_, 64)
+    rel = np.empty((nb_, n))
+    worst = np.empty(nb_)
+    crit = np.empty(nb_, dtype=np.int64)
+    index = np.empty(nb_)
+    expo = np.empty(nb_, dtype=np.int64)
+    redo = np.zeros(nb_, dtype=np.bool_)
+    blocks = (nb_ + _BLOCK - 1) // _BLOCK
     for k in nb.prange(blocks):
-        # one set of work arrays per block, not per pose
+        # one set of work arrays per block of poses, none per pose
         Qs = np.empty((_LANES, n, n))
+        Js = np.empty((_LANES, m, n))
         W = np.empty((n, m))
         BL = np.empty((m, m, _LANES))
         GL = np.empty((m, m, _LANES))
+        B = np.empty((m, m))
+        G = np.empty((m, m))
+        V1 = np.empty((n, m))
         wv = np.empty(n)
         y = np.empty(m)
         dsq = np.empty(m)
         ydir = np.empty(m)
         order = np.empty(m, dtype=np.int64)
-        start = k * nb_ // blocks
-        stop = (k + 1) * nb_ // blocks
-        for first in range(start, stop, _LANES):
+        es = np.empty(_LANES, dtype=np.int64)
+        stop = min(nb_, (k + 1) * _BLOCK)
+        for first in range(k * _BLOCK, stop, _LANES):
             count = min(_LANES, stop - first)
             for lane in range(_LANES):
                 b = first + min(lane, count - 1)  # pad a short group with its last pose
-                _qr_pose(J[b], Qs[lane], W, wv)
+                es[lane] = _load_scaled(J[b], Js[lane], W)
+                _householder(W, Qs[lane], wv)
                 for i in range(m):
                     for j in range(m):
                         BL[i, j, lane] = W[i, j] if i <= j else 0.0
@@ -411,20 +569,34 @@ def single_failure_measures(J):
             _jacobi_lanes(BL, GL, _LANES)
             for lane in range(count):
                 b = first + lane
+                for i in range(m):
+                    for j in range(m):
+                        B[i, j] = BL[i, j, lane]
+                        G[i, j] = GL[i, j, lane]
                 _finish_pose(
-                    J[b],
-                    sig[b],
-                    locked[b],
-                    dirs[b],
-                    rng[b],
-                    nul[b],
-                    Qs[lane],
-                    BL[:, :, lane],
-                    GL[:, :, lane],
-                    W,
-                    dsq,
-                    ydir,
-                    y,
-                    order,
+                    Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
+                    Qs[lane], B, G, V1, dsq, ydir, y, order,
+                )  # fmt: skip
+                _report(
+                    b,
+                    es[lane],
+                    zero_rtol,
+                    sig,
+                    locked,
+                    rng,
+                    nul,
+                    rel,
+                    worst,
+                    crit,
+                    index,
+                    expo,
+                    redo,
                 )
-    return sig, locked, dirs, rng, nul
+    return sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo
+
+
+def single_failure_measures(J):
+    """``(sigma, locked, directions, range_share, null_share)`` of :func:`single_failure_batch`
+    at the default zero tolerance (1e-12 of sigma_1): the measures the tests and benchmarks
+    compare with one SVD per locked column."""
+    return single_failure_batch(J, 1e-12)[:5]

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm._kernels import Method, use_compiled
-from ftarm._threads import serial
+from ftarm._threads import sized
 from ftarm.checks import is_count, is_integer
 from ftarm.defaults import DEFAULT_MAX_SUBSETS
 from ftarm.exceptions import InvalidInputError, TooManySubsetsError
@@ -303,6 +303,73 @@ def _shares_svd(
     return sigma, range_share, null_share, tol, rank == m
 
 
+def _compiled_measures(J: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
+    """The measures of a batch ``(B, m, n)``, ``n > m``, by the compiled kernel.
+
+    The kernel scales each Jacobian by a power of two itself (exact: the measures of ``s J``
+    are ``s`` times those of J, from denormals to 1e308), reports values at most
+    :data:`ZERO_RTOL` sigma_1 as 0 and finds the worst case, so nothing else passes over the
+    batch; only Jacobians rank deficient at :data:`ZERO_RTOL` (not at the kernel's rank
+    tolerance) take their shares from one SVD here.
+    """
+    from ftarm._kernels.svd import single_failure_batch
+
+    with sized(J.shape[0], _PARALLEL_MIN):
+        out = single_failure_batch(J, ZERO_RTOL)
+    sigma, values, dirs, range_share, null_share, relative, worst, crit, index, expo, redo = out
+    if np.any(redo):
+        Jr = _times_power_of_two(J[redo], -expo[redo])
+        _, rs, ns, _, _ = _shares_svd(Jr)
+        range_share[redo] = np.clip(rs, 0.0, 1.0)
+        null_share[redo] = np.clip(ns, 0.0, 1.0)
+    if expo.size and np.max(expo) > 1000:  # only then can a scaled-back value overflow
+        _refuse_overflow(sigma, values)
+    return sigma, values, dirs, range_share, null_share, relative, worst, crit, index
+
+
+def _refuse_overflow(sigma: NDArray[np.float64], values: NDArray[np.float64]) -> None:
+    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
+        raise InvalidInputError(
+            "the Jacobian's singular values overflow floating point (entries near 1e308); "
+            "scale it down (change its units)"
+        )
+
+
+def _direct_measures(
+    Jraw: NDArray[np.float64], subsets: tuple[tuple[int, ...], ...]
+) -> tuple[NDArray[Any], ...]:
+    """The measures of a batch ``(B, m, n)`` by one SVD per locked subset (NumPy).
+
+    Each Jacobian is scaled by a power of two (exact) so that its largest entry is in
+    [0.5, 1): the measures are then the same for ``s J`` and J up to the factor ``s``, and
+    no square in the SVDs overflows or underflows.
+    """
+    B = Jraw.shape[0]
+    peak = np.max(np.abs(Jraw), axis=(1, 2))
+    exponent = np.frexp(peak)[1].astype(np.int64)  # 0 for a zero Jacobian
+    Jb = np.ascontiguousarray(_times_power_of_two(Jraw, -exponent))
+    sigma, range_share, null_share, tol, full_rank = _shares_svd(Jb)
+    values, dirs = locked_svd(Jb, subsets, tol)
+    cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
+    dirs = _orient(dirs, cols)
+    sigma = np.where(sigma > tol[:, None], sigma, 0.0)
+    # Shares are squared norms of rows of an orthogonal matrix: in [0, 1] up to rounding.
+    range_share = np.clip(range_share, 0.0, 1.0)
+    null_share = np.clip(null_share, 0.0, 1.0)
+    relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
+    relative = np.where(relative > ZERO_RTOL, relative, 0.0)
+    crit = np.argmin(values, axis=1)
+    worst = values[np.arange(B), crit]
+    s1 = sigma[:, 0]
+    index = np.where(s1 > 0, worst / np.where(s1 > 0, s1, 1.0), 0.0)
+    with np.errstate(over="ignore"):  # an overflow is refused just below
+        sigma = _times_power_of_two(sigma, exponent)
+        values = _times_power_of_two(values, exponent)
+        worst = _times_power_of_two(worst, exponent)
+    _refuse_overflow(sigma, values)
+    return sigma, values, dirs, range_share, null_share, relative, worst, crit, index
+
+
 def locked_subsets(
     m: int, n: int, failures: int, max_subsets: int = DEFAULT_MAX_SUBSETS
 ) -> tuple[tuple[int, ...], ...]:
@@ -370,61 +437,20 @@ def fault_tolerance(
     subsets = locked_subsets(m, n, failures, max_subsets)
     k = failures
 
-    # Scale each Jacobian by a power of two (exact) so that its largest entry is in [0.5, 1):
-    # the measures are then the same for s * J and J up to the factor s, from denormals to
-    # 1e300, and no square in the kernels overflows or underflows.
     Jraw = J.reshape(-1, m, n)
-    peak = np.max(np.abs(Jraw), axis=(1, 2))
-    exponent = np.frexp(peak)[1].astype(np.int64)  # 0 for a zero Jacobian
-    Jb = np.ascontiguousarray(_times_power_of_two(Jraw, -exponent))
-    B = Jb.shape[0]
+    B = Jraw.shape[0]
     try:
         compiled = use_compiled(method, B)
     except ValueError as exc:
         raise InvalidInputError(str(exc)) from None
     if k == 1 and n > m and compiled:
-        # Compiled kernel: one QR and one Jacobi SVD per pose, then the secular equation.
-        from ftarm._kernels.svd import single_failure_measures
-
-        with serial(B < _PARALLEL_MIN):
-            sigma, values, dirs, range_share, null_share = single_failure_measures(Jb)
-        tol = ZERO_RTOL * sigma[:, 0]
-        full_rank = sigma[:, m - 1] > tol
-        # The kernel decides the rank at max(m, n) eps; where J is rank deficient only at
-        # ZERO_RTOL, take the shares of its numerical row space from one SVD.
-        redo = ~full_rank & (sigma[:, m - 1] > max(m, n) * _EPS * sigma[:, 0])
-        if np.any(redo):
-            _, range_share[redo], null_share[redo], _, _ = _shares_svd(Jb[redo])
-        values = np.where(values > tol[:, None], values, 0.0)
+        measures = _compiled_measures(np.ascontiguousarray(Jraw))
     else:
-        sigma, range_share, null_share, tol, full_rank = _shares_svd(Jb)
-        values, dirs = locked_svd(Jb, subsets, tol)
-        cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
-        dirs = _orient(dirs, cols)
-    sigma = np.where(sigma > tol[:, None], sigma, 0.0)
-    # Shares are squared norms of rows of an orthogonal matrix: in [0, 1] up to rounding.
-    range_share = np.clip(range_share, 0.0, 1.0)
-    null_share = np.clip(null_share, 0.0, 1.0)
-    relative = np.where(full_rank[:, None], np.sqrt(null_share), 0.0)
-    relative = np.where(relative > ZERO_RTOL, relative, 0.0)
-
-    crit = np.argmin(values, axis=1)
-    worst = values[np.arange(B), crit]
+        measures = _direct_measures(Jraw, subsets)
+    sigma, values, dirs, range_share, null_share, relative, worst, crit, index = measures
     critical_subset = np.asarray(subsets, dtype=np.int64)[crit]
-    s1 = sigma[:, 0]
-    index = np.where(s1 > 0, worst / np.where(s1 > 0, s1, 1.0), 0.0)
     ideal = ideal_worst_case(m, n, k)
     efficiency = index / ideal if ideal > 0 else np.zeros_like(index)
-
-    with np.errstate(over="ignore"):  # an overflow is refused just below
-        sigma = _times_power_of_two(sigma, exponent)
-        values = _times_power_of_two(values, exponent)
-        worst = _times_power_of_two(worst, exponent)
-    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
-        raise InvalidInputError(
-            "the Jacobian's singular values overflow floating point (entries near 1e308); "
-            "scale it down (change its units)"
-        )
 
     shape = tuple(batch)
     return FaultTolerance(

@@ -1,9 +1,12 @@
 """Speed benchmark, side by side in one process on the same random Panda poses.
 
-Run: python scripts/bench/bench.py [--poses 200000] [--naive 2000] [--audit 1000000] [--skip-audit]
-                             [--against REV] [--skip-first-run]
+Run: python scripts/bench/bench.py [--poses 100000] [--naive 2000] [--audit 1000000] [--skip-audit]
+                             [--against REV] [--skip-first-run] [--only-measures]
 
-For the 6-D pose task and the 3-D position task it measures poses per second of:
+First, on the Panda's 6-D task (``--poses`` poses): the measures from given Jacobians
+(``fault_tolerance(J)``) against a plain vectorised NumPy baseline (``eigvalsh`` of each locked
+joint's downdated Gram matrix ``J J^T - j_f j_f^T``, all poses stacked), and ftarm's batched
+Jacobians alone. Then, for the 6-D pose task and the 3-D position task, poses per second of:
 - ftarm's batched path: compiled chain Jacobians + the compiled single-failure kernel,
   in chunks (``fault_tolerance(arm.jacobians(Q))``);
 - the naive loop: Pinocchio ``computeFrameJacobian`` and one ``numpy.linalg.svd`` per
@@ -80,6 +83,76 @@ def rtb_rate(arm: ftarm.Arm, Q: np.ndarray) -> tuple[float, np.ndarray] | None:
             for f in range(J.shape[1])
         )
     return len(Q) / (time.perf_counter() - t0), worst
+
+
+def numpy_worst_cases(J: np.ndarray, chunk: int = 8192) -> np.ndarray:
+    """The NumPy baseline: eigvalsh of every locked joint's Gram matrix, all poses stacked.
+
+    ``fJ fJ^T = J J^T - j_f j_f^T``, so the smallest locked singular value of joint f is the
+    square root of the smallest eigenvalue of that downdated m x m matrix. Chunks keep the
+    stacked (chunk, n, m, m) array in cache-sized memory; NumPy loops over it in C.
+    """
+    out = np.empty(len(J))
+    for start in range(0, len(J), chunk):
+        Jc = J[start : start + chunk]
+        cols = Jc.transpose(0, 2, 1)  # (b, n, m): the columns j_f
+        gram = Jc @ cols  # (b, m, m)
+        locked = gram[:, None] - cols[:, :, :, None] * cols[:, :, None, :]
+        low = np.linalg.eigvalsh(locked)[..., 0]
+        out[start : start + chunk] = np.sqrt(np.maximum(low, 0.0)).min(axis=1)
+    return out
+
+
+def load_average() -> str:
+    """The load average, 1 / 5 / 15 minutes, and the cores this process may use."""
+    one, five, fifteen = os.getloadavg()
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return f"load average {one:.1f} / {five:.1f} / {fifteen:.1f} on {cores} cores"
+
+
+def best_of(rounds: int, *calls: Callable[[], object]) -> list[float]:
+    """Best wall time [s] of each call over ``rounds`` interleaved rounds."""
+    best = [float("inf")] * len(calls)
+    for _ in range(rounds):
+        for i, call in enumerate(calls):
+            t0 = time.perf_counter()
+            call()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best
+
+
+def measures_section(poses: int) -> bool:
+    """Measures from given Jacobians vs the NumPy baseline, and the Jacobians alone."""
+    arm = ftarm.load_arm("panda")
+    Q = arm.sample(poses, seed=1)
+    J = np.ascontiguousarray(arm.jacobians(Q, method="compiled"))
+    ftarm.fault_tolerance(J[:64], method="compiled")  # load the kernels
+    print(f"\nmeasures from given Jacobians (panda, task pose, {poses:,} poses, best of 3):")
+    print(f"  {load_average()} (before)")
+    t_ft, t_np, t_jac = best_of(
+        3,
+        lambda: ftarm.fault_tolerance(J),
+        lambda: numpy_worst_cases(J),
+        lambda: arm.jacobians(Q, method="compiled"),
+    )
+    ft = ftarm.fault_tolerance(J)
+    err = np.max(np.abs(ft.worst_case - numpy_worst_cases(J)) / ft.sigma[:, 0])
+    print(f"  {'path':<52} {'poses/s':>12} {'ratio':>8}")
+    print(f"  {'ftarm fault_tolerance(J) (every measure)':<52} {poses / t_ft:>12,.0f}")
+    print(
+        f"  {'NumPy eigvalsh of J J^T - j_f j_f^T (worst case only)':<52} {poses / t_np:>12,.0f} "
+        f"{t_np / t_ft:>7.1f}x"
+    )
+    print(f"  {'ftarm batched Jacobians alone':<52} {poses / t_jac:>12,.0f}")
+    print(f"  the measures take {t_ft / t_jac:.2f} times as long as the Jacobians they consume")
+    print(
+        f"  max |worst case ftarm - NumPy| / sigma_1 = {err:.1e} (the Gram matrix squares "
+        "the condition number: NumPy's error, up to ~1e-8)"
+    )
+    print(f"  {load_average()} (after)")
+    good = t_np / t_ft >= 10
+    print(f"  bar: >= 10x the NumPy baseline: {'PASS' if good else 'FAIL'}")
+    return good
 
 
 def ftarm_rate(arm: ftarm.Arm, Q: np.ndarray, chunk: int = 16384) -> tuple[float, np.ndarray]:
@@ -214,18 +287,22 @@ def first_run() -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--poses", type=int, default=200_000, help="Poses for ftarm's path.")
+    parser.add_argument("--poses", type=int, default=100_000, help="Poses for ftarm's path.")
     parser.add_argument("--naive", type=int, default=2_000, help="Poses for the loops.")
     parser.add_argument("--audit", type=int, default=1_000_000, help="Workspace audit samples.")
     parser.add_argument("--skip-audit", action="store_true")
     parser.add_argument("--against", metavar="REV", help="Also time REV's compiled kernels.")
     parser.add_argument("--skip-first-run", action="store_true")
+    parser.add_argument(
+        "--only-measures", action="store_true", help="Only the measures and the naive loop."
+    )
     args = parser.parse_args()
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-        f"{platform.python_version()}, numpy {np.__version__}, pinocchio {pin.__version__}"
+        f"{platform.python_version()}, numpy {np.__version__}, pinocchio {pin.__version__}; "
+        f"{load_average()}"
     )
-    ok = True
+    ok = measures_section(args.poses)
     for task in ("pose", "position"):
         arm = ftarm.load_arm("panda", task=task)
         Q = arm.sample(args.poses, seed=1)
@@ -254,16 +331,20 @@ def main() -> int:
                 f"  {'roboticstoolbox-python (jacob0 + SVDs)':<44} {rtb[0]:>12,.0f} "
                 f"{fast / rtb[0]:>8.1f}"
             )
-        print(f"  max |worst case ftarm - naive| = {err:.1e}")
+        print(f"  max |worst case ftarm - naive| = {err:.1e}; {load_average()}")
         if task == "pose":
-            ok &= fast / slow >= 20
-            print(f"  bar: >= 20x the naive loop: {'PASS' if fast / slow >= 20 else 'FAIL'}")
+            ok &= fast / slow >= 50
+            print(f"  bar: >= 50x the naive loop: {'PASS' if fast / slow >= 50 else 'FAIL'}")
             if rtb is not None:
                 ok &= fast / rtb[0] >= 25
                 print(f"  bar: >= 25x roboticstoolbox: {'PASS' if fast / rtb[0] >= 25 else 'FAIL'}")
 
     if args.against:
         compare_kernels(args.against, args.poses)
+    if args.only_measures:
+        print(f"\n{load_average()}")
+        print("\nall bars met" if ok else "\nSOME BARS MISSED")
+        return 0 if ok else 1
 
     print("\nGivens designs:")
     for m, n, bar in ((6, 60, 1.0), (50, 100, None)):
@@ -297,6 +378,7 @@ def main() -> int:
         )
     if not args.skip_first_run:
         first_run()
+    print(f"\n{load_average()}")
     print("\nall bars met" if ok else "\nSOME BARS MISSED")
     return 0 if ok else 1
 

@@ -199,3 +199,83 @@ def test_small_batches_and_single_poses_match_the_compiled_kernel() -> None:
 def test_warm_up_leaves_the_kernels_cached() -> None:
     assert warm_up() >= 0.0
     assert kernels_cached()
+
+
+# --------------------------------------------------------------------------------------------
+# The batch kernel's own scaling, its early last sweep and its reported measures
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("exponent", [-1074, -1040, -1000, -300, 0, 300, 1000, 1015])
+def test_compiled_batch_scales_by_powers_of_two_exactly(exponent: int) -> None:
+    """The kernel scales each Jacobian itself: a power-of-two scale changes nothing but the
+    factor, down to denormals (whose results carry only the bits a denormal has)."""
+    rng = np.random.default_rng(12)
+    J = np.round(rng.standard_normal((40, 3, 5)) * 2**20) / 2**20  # exact as denormals too
+    if exponent == -1074:
+        J = np.tile(np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]), (40, 1, 1))
+    a = fault_tolerance(J, method="compiled")
+    b = fault_tolerance(np.ldexp(J, exponent), method="compiled")
+    tiny = 2.0**-1074
+    for name in ("sigma", "locked_sigma_min", "worst_case"):
+        np.testing.assert_allclose(
+            getattr(b, name), np.ldexp(getattr(a, name), exponent), rtol=1e-12, atol=tiny
+        )
+    np.testing.assert_array_equal(b.critical_joint, a.critical_joint)
+    np.testing.assert_array_equal(b.null_share, a.null_share)
+    np.testing.assert_array_equal(b.worst_direction, a.worst_direction)
+
+
+def test_last_sweep_leaves_orthogonal_columns_for_clusters_and_zeros() -> None:
+    """The sweep after one whose cosines were all below _LAST_SWEEP is skipped: the columns
+    are still orthogonal to rounding, also with equal and zero singular values."""
+    rng = np.random.default_rng(13)
+    m, lanes = 6, 4
+    B = np.empty((m, m, lanes))
+    spectra = ([3, 2, 1, 0.5, 0.1, 1e-9], [1, 1, 1, 1, 1, 1], [2, 2, 1, 1, 0, 0], [1] * 5 + [1e-14])
+    for lane, s in enumerate(spectra):
+        U, _ = np.linalg.qr(rng.standard_normal((m, m)))
+        V, _ = np.linalg.qr(rng.standard_normal((m, m)))
+        B[:, :, lane] = np.triu(np.linalg.qr((U * s) @ V, mode="r"))
+    B0 = B.copy()
+    G = np.tile(np.eye(m)[:, :, None], (1, 1, lanes))
+    svd_k._jacobi_lanes(B, G, lanes)
+    for lane, s in enumerate(spectra):
+        Bl, Gl = B[:, :, lane], G[:, :, lane]
+        np.testing.assert_allclose(B0[:, :, lane] @ Gl, Bl, atol=1e-14)
+        gram = Bl.T @ Bl
+        off = gram - np.diag(np.diag(gram))
+        assert np.max(np.abs(off)) <= 1e-15 * max(s) ** 2
+        np.testing.assert_allclose(
+            np.sort(np.linalg.norm(Bl, axis=0)), np.sort(s), rtol=0, atol=1e-14 * max(s)
+        )
+
+
+@pytest.mark.parametrize(("m", "n"), [(2, 3), (3, 7), (6, 7), (6, 9)])
+def test_near_singular_and_exactly_singular_locked_jacobians(m: int, n: int) -> None:
+    """fJ losing rank exactly (an essential joint, a joint duplicated, a rank-deficient J)
+    or nearly: the kernel's values agree with one SVD per locked column to 1e-12 of sigma_1."""
+    rng = np.random.default_rng(m * 10 + n)
+    J = rng.standard_normal((64, m, n))
+    J[0::8, :, 1] = 0.0  # a dead joint: fJ of every other joint keeps rank
+    J[1::8, :, n - 1] = J[1::8, :, n - 2]  # duplicated joints
+    base = rng.standard_normal((m, m - 1))
+    J[2::8] = base @ rng.standard_normal((8, m - 1, n))  # J itself rank deficient
+    J[3::8, :, 0] = rng.standard_normal((8, m)) * 1e3  # an essential, dominant joint
+    J[3::8, :, 1:] = np.einsum("bi,bj->bij", rng.standard_normal((8, m)), np.ones((8, n - 1)))
+    J[4::8, -1] *= 1e-10  # a nearly lost task direction
+    J[5::8] *= np.logspace(-6, 0, n)  # columns of very different sizes
+    ft = fault_tolerance(J, method="compiled")
+    ref = fault_tolerance(J, method="direct")
+    scale = ft.sigma[:, :1]
+    unit = np.where(scale > 0, scale, 1.0)
+    assert np.max(np.abs(ft.sigma - ref.sigma) / unit) <= 1e-12
+    assert np.max(np.abs(ft.locked_sigma_min - ref.locked_sigma_min) / unit) <= 1e-12
+    assert np.max(np.abs(ft.worst_case - ref.worst_case) / unit[:, 0]) <= 1e-12
+    # The shares are those of an ill-conditioned null space in rows 4::8 and 5::8 (any two
+    # backward-stable SVDs differ there by about eps * sigma_1 / sigma_m): compare the rest.
+    rows = np.arange(len(J)) % 8 < 4
+    np.testing.assert_allclose(ft.null_share[rows], ref.null_share[rows], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        ft.relative_manipulability[rows], ref.relative_manipulability[rows], atol=1e-12
+    )
