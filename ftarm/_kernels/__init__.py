@@ -14,6 +14,7 @@ not.
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -42,46 +43,65 @@ def use_compiled(method: str, batch: int) -> bool:
     return method == "compiled" or (method == "auto" and batch >= SMALL_BATCH)
 
 
-_KERNELS = (
-    ("svd", "_single_failure_kernel"),
-    ("chain", "chain_jacobians"),
-    ("chain", "chain_kinematics"),
-)
+#: The batch kernels by name: (module, function, seconds its compilation took on the
+#: project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py`` measures them).
+KERNELS: dict[str, tuple[str, str, float]] = {
+    "single_failure": ("svd", "_single_failure_kernel", 14.0),
+    "chain_jacobians": ("chain", "chain_jacobians", 7.0),
+    "chain_kinematics": ("chain", "chain_kinematics", 5.0),
+}
+
+#: What batch measures need (audit, optimize, map): Jacobians and their measures. Iterative
+#: solvers (reach, plan, a search with a target) use ``chain_kinematics`` too.
+BATCH: tuple[str, ...] = ("single_failure", "chain_jacobians")
 
 
-def kernels_cached() -> bool:
-    """Whether numba's on-disk cache holds every compiled kernel (a guess by its index files).
+def kernels_cached(names: tuple[str, ...] | None = None) -> bool:
+    """Whether numba's on-disk cache holds the kernels ``names`` (default: every one of
+    :data:`KERNELS`), a guess by their index files.
 
     Looks in the package's ``__pycache__``, or under ``NUMBA_CACHE_DIR`` when that is set.
     """
+    return not missing_kernels(names)
+
+
+def missing_kernels(names: tuple[str, ...] | None = None) -> tuple[str, ...]:
+    """The kernels of ``names`` (default: all) that numba's cache does not hold yet."""
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
     folder = os.environ.get("NUMBA_CACHE_DIR")
-    for module, name in _KERNELS:
-        pattern = f"{module}.{name}-*.{tag}.nbi"  # numba names it after the source line too
+    missing = []
+    for name in KERNELS if names is None else names:
+        module, function, _ = KERNELS[name]
+        pattern = f"{module}.{function}-*.{tag}.nbi"  # numba names it after the source line too
         if folder:
             found = any(Path(folder).rglob(pattern))  # numba mirrors the source folder there
         else:
             found = any((Path(__file__).parent / "__pycache__").glob(pattern))
         if not found:
-            return False
-    return True
+            missing.append(name)
+    return tuple(missing)
 
 
-def warm_up() -> float:
-    """Compile (or load from the cache) every kernel for the types ftarm passes them.
+def compile_estimate(names: tuple[str, ...]) -> float:
+    """Seconds [s] compiling ``names`` takes on a quiet 2-core machine, two at a time (this
+    process and one helper process, :func:`warm_up`)."""
+    times = sorted((KERNELS[name][2] for name in names), reverse=True)
+    return max(sum(times[0::2]), sum(times[1::2]), 0.0)
 
-    Returns:
-        The seconds it took [s].
-    """
+
+def _compile(name: str) -> None:
+    """Compile (or load from the cache) kernel ``name`` for the types ftarm passes it."""
     import numpy as np
 
-    start = time.perf_counter()
-    from ftarm._kernels.chain import chain_jacobians, chain_kinematics
-    from ftarm._kernels.svd import single_failure_batch
+    if name == "single_failure":
+        from ftarm._kernels.svd import single_failure_batch
 
-    single_failure_batch(np.ones((1, 1, 2)), 1e-12)
+        single_failure_batch(np.ones((1, 1, 2)), 1e-12)
+        return
+    from ftarm._kernels import chain
+
     eye = np.eye(3)
-    chain = (
+    args = (
         np.zeros((1, 1)),
         eye[None].copy(),
         np.zeros((1, 3)),
@@ -90,6 +110,52 @@ def warm_up() -> float:
         eye.copy(),
         np.zeros(3),
     )
-    chain_jacobians(*chain)
-    chain_kinematics(*chain)
+    getattr(chain, KERNELS[name][1])(*args)
+
+
+def _import_path() -> str:
+    """``PYTHONPATH`` for a helper process that imports this very ftarm."""
+    here = str(Path(__file__).resolve().parents[2])
+    rest = os.environ.get("PYTHONPATH")
+    return here if not rest else os.pathsep.join((here, rest))
+
+
+def warm_up(names: tuple[str, ...] | None = None, *, helper: bool = True) -> float:
+    """Compile (or load from the cache) the kernels ``names`` (default: all of
+    :data:`KERNELS`).
+
+    Numba compiles on one core, so with two or more kernels to compile a helper process
+    compiles half of them into the cache while this one compiles the rest; this process
+    then loads the helper's from the cache. Nothing changes in the compiled code.
+
+    Args:
+        names: Keys of :data:`KERNELS`.
+        helper: Whether a helper process may compile some of them.
+
+    Returns:
+        The seconds it took [s].
+    """
+    start = time.perf_counter()
+    names = tuple(KERNELS) if names is None else names
+    missing = missing_kernels(names)
+    child = None
+    if helper and len(missing) > 1 and (os.cpu_count() or 1) > 1:
+        order = sorted(missing, key=lambda name: -KERNELS[name][2])
+        mine, theirs = order[0::2], order[1::2]
+        code = "import sys, ftarm._kernels as k; [k._compile(n) for n in sys.argv[1:]]"
+        try:
+            child = subprocess.Popen(
+                [sys.executable, "-c", code, *theirs],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env={**os.environ, "PYTHONPATH": _import_path()},
+            )
+        except OSError:  # no helper: compile everything here
+            child = None
+        else:
+            for name in mine:
+                _compile(name)
+            child.wait()
+    for name in names:  # what the helper compiled loads from the cache
+        _compile(name)
     return time.perf_counter() - start

@@ -410,7 +410,7 @@ def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, orde
         _oriented_direction(G, order, ydir, nf, J[:, f], dirs[f])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _times_power_of_two(x, e):
     """``x * 2**e``, exactly as ``np.ldexp`` rounds: one product, or two when ``2**e`` is not a
     normal float (the first then is exact and only the second rounds)."""
@@ -420,7 +420,7 @@ def _times_power_of_two(x, e):
     return x * math.ldexp(1.0, half) * math.ldexp(1.0, e - half)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _load_scaled(J, Js, W):
     """``Js = J 2^-e`` and ``W = Js^T``, ``2^(e-1) <= max |J| < 2^e`` (exact); returns ``e``
     (0 for J = 0).
@@ -450,7 +450,7 @@ def _load_scaled(J, Js, W):
     return e
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _finish_outputs(sig, locked, rng, nul, rel, zero_rtol):
     """The reported measures of one scaled pose, in place: values at most ``zero_rtol``
     sigma_1 are 0, shares clipped to [0, 1], relative manipulability ``sqrt(N_f)`` where J
@@ -496,7 +496,7 @@ def single_failure_batch(J, zero_rtol):
         return _single_failure_kernel(J, zero_rtol)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _report(b, e, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo):
     """Pose ``b``'s reported measures (:func:`_finish_outputs`), scaled back by ``2**e``."""
     m = sig.shape[1]

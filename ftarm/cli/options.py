@@ -392,20 +392,24 @@ def _direction(u: Any, rows: Sequence[str]) -> str:
     return " ".join(parts)
 
 
-def compile_kernels_once() -> None:
-    """Before batch work: compile the numba kernels if their cache is empty, saying so.
+def compile_kernels_once(kernels: tuple[str, ...] | None = None) -> None:
+    """Before batch work: compile the numba kernels it uses (default: those of batch
+    measures, ``ftarm._kernels.BATCH``) if their cache is empty, saying so.
 
     Numba caches the compiled kernels, so only the first batch command after an install
     waits; the notes go to stderr, so ``--json`` output stays one object.
     """
-    from ftarm._kernels import kernels_cached, warm_up
+    from ftarm._kernels import BATCH, compile_estimate, missing_kernels, warm_up
 
-    if kernels_cached():
+    missing = missing_kernels(BATCH if kernels is None else kernels)
+    if not missing:
         return
     click.echo(
-        "ftarm: compiling the batch kernels (once after an install; about 15-40 s)...", err=True
+        f"ftarm: compiling kernels (once, ~{compile_estimate(missing):.0f} s on a quiet "
+        f"machine): {', '.join(missing)}...",
+        err=True,
     )
-    seconds = warm_up()
+    seconds = warm_up(missing)
     click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 

@@ -215,7 +215,7 @@ def plan_cmd(
         active,
         settings,
     )
-    compile_kernels_once()
+    compile_kernels_once(("single_failure", "chain_jacobians", "chain_kinematics"))
     result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
     payload = result.to_dict()
     if paths is not None:

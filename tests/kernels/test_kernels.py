@@ -9,7 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftarm._kernels import SMALL_BATCH, kernels_cached, warm_up
+from ftarm._kernels import (
+    BATCH,
+    KERNELS,
+    SMALL_BATCH,
+    compile_estimate,
+    kernels_cached,
+    missing_kernels,
+    warm_up,
+)
 from ftarm._kernels import chain as chain_k
 from ftarm._kernels import svd as svd_k
 from ftarm._kernels.svd import single_failure_measures
@@ -199,6 +207,25 @@ def test_small_batches_and_single_poses_match_the_compiled_kernel() -> None:
 def test_warm_up_leaves_the_kernels_cached() -> None:
     assert warm_up() >= 0.0
     assert kernels_cached()
+    assert missing_kernels(BATCH) == ()
+
+
+def test_warm_up_with_a_helper_process_fills_an_empty_cache(tmp_path, monkeypatch) -> None:
+    """Two kernels to compile: the helper process compiles one into the (empty) cache while
+    this process compiles the other, then loads the helper's."""
+    import ftarm._kernels as kernels
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    names = ("chain_jacobians", "chain_kinematics")
+    assert missing_kernels(names) == names
+    compiled: list[str] = []
+    real = kernels._compile
+    monkeypatch.setattr(kernels, "_compile", lambda name: (compiled.append(name), real(name)))
+    warm_up(names)
+    assert compiled[0] == "chain_jacobians"  # the longest here, the other in the helper
+    # the helper (a fresh process, which reads NUMBA_CACHE_DIR) wrote its kernel there
+    assert missing_kernels(("chain_kinematics",)) == ()
+    assert compile_estimate(names) == max(KERNELS[n][2] for n in names)
 
 
 # --------------------------------------------------------------------------------------------
