@@ -96,11 +96,12 @@ def free_threads(cores: int, load: float, cap: int | None = None, *, own: float 
             other processes' work.
 
     Returns:
-        ``round(cores - (load - own))`` clipped to ``[1, min(cores, cap)]``: 2 cores at load
-        0.4 give 2 threads, at load 1.0 one free core and 1 thread, at load 4 still 1.
+        ``cores - floor(load - own)`` clipped to ``[1, min(cores, cap)]``: a core counts as
+        busy only when a whole process keeps it so. 2 cores at load 0.6 give 2 threads, at
+        load 1.0 one free core and 1 thread, at load 4 still 1.
     """
     busy = max(0.0, load - own)
-    free = math.floor(cores - busy + 0.5)
+    free = cores - math.floor(busy)
     top = cores if cap is None else min(cores, cap)
     return max(1, min(top, free))
 

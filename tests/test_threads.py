@@ -55,6 +55,7 @@ def test_one_thread_per_free_core() -> None:
     free = _threads.free_threads
     assert free(2, 0.0) == 2
     assert free(2, 0.4) == 2  # a quiet machine
+    assert free(2, 0.9) == 2  # short jobs now and then: no core is taken
     assert free(2, 1.0) == 1  # one core busy elsewhere
     assert free(2, 4.0) == 1  # oversubscribed: never fewer than one
     assert free(8, 3.2) == 5
