@@ -24,8 +24,10 @@ squares the condition number: the small locked values common on the Panda's 6-D 
 (``scripts/bench/bench.py`` prints the largest), and an essential joint's zero about
 :math:`\sqrt{\epsilon}\,\sigma_1`; the measures promise :math:`10^{-12}\sigma_1`.
 
-Each step is a small helper compiled inline (``inline="always"``: no call cost in the
-kernel), so each can be tested alone (``tests/kernels/test_kernels.py``).
+Each step is a small helper, so each can be tested alone (``tests/kernels/test_kernels.py``):
+the innermost compiled inline (``inline="always"``: no call cost in the kernel), the scaling
+and the reporting on their own (numba's inlining costs compile time: 36 s instead of 55 s at
+load 8, ``scripts/bench/bench_first_run.py --kernels``).
 """
 
 from __future__ import annotations
