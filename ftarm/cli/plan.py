@@ -279,7 +279,7 @@ def plan_cmd(
         active,
         settings,
     )
-    compile_kernels_once()
+    compile_kernels_once(("single_failure", "chain_jacobians", "chain_kinematics"))
     if ik == "pink":
         result = _pink_plan(arm, path, q0, settings, constraints, label)
     else:
