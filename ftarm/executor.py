@@ -201,12 +201,30 @@ class EmbeddedExecutor(Executor):
                 with one_blas_thread():
                     result = func(shared, task)
             except Exception as exc:
+                stop = _stop_in(exc)
+                if stop is not None:  # a signal inside a numba call: SystemError from the stop
+                    raise stop from None
                 raise ChunkError(i, describe(task), exc) from exc
             if progress is not None:
                 progress(i)
             merge(i, result)
         seconds = time.perf_counter() - started
         self.last_run = RunStats(len(tasks), seconds, seconds, {"embedded": len(tasks)})
+
+
+def _stop_in(exc: BaseException) -> BaseException | None:
+    """A stop (``KeyboardInterrupt``, a SIGTERM's exception: not an ``Exception``) in the chain
+    of causes of ``exc``, or ``None``. A signal handler that raises inside a compiled call makes
+    the call fail with ``SystemError: ... returned a result with an exception set``, caused by
+    the stop; the sweep was stopped, not broken."""
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        if not isinstance(link, Exception) and not isinstance(link, GeneratorExit):
+            return link
+        seen.add(id(link))
+        link = link.__cause__ or link.__context__
+    return None
 
 
 _CONTROLLER: list[Any] = []

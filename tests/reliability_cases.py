@@ -35,6 +35,7 @@ from reliability_kit import (
     Outcome,
     Proc,
     Section,
+    Setup,
     assert_keywords,
     call_main,
     fixture_writer,
@@ -42,6 +43,7 @@ from reliability_kit import (
 )
 
 import ftarm
+from ftarm.cell.obstacles import load_cell
 from ftarm.description.urdf import MAX_TREE_DEPTH
 
 P3 = "planar_3r"
@@ -244,6 +246,18 @@ def _mesh_files(d: Path) -> dict[str, Path]:
     }.items():
         (d / name).mkdir()
         _put(d / name, fx, f"{name}.urdf.xacro", text)
+    cells = d / "cells"
+    cells.mkdir()
+    (cells / "jig.stl").write_text(STL.format(name="inside"))
+    (cells / "link_out.stl").symlink_to(secret_mesh)
+    for name, filename in {
+        "c_mesh_inside": "jig.stl",
+        "c_mesh_dotdot": "../secret_mesh.stl",
+        "c_mesh_absolute": str(secret_mesh),
+        "c_mesh_symlink": "link_out.stl",
+    }.items():
+        cell = f'[[obstacle]]\ntype = "mesh"\nfile = "{filename}"\nposition = [2, 2, 0]\n'
+        _put(cells, fx, f"{name}.toml", cell)
     return fx
 
 
@@ -1538,6 +1552,32 @@ OUTSIDE: list[Case] = [
         ("audit", "--urdf", "{x_yaml_out}"),
         ("secret.yaml", "outside", "--package"),
     ),
+    Line(
+        "cell-mesh-dotdot",
+        "a cell's mesh obstacle whose file climbs out of the cell file's folder (../)",
+        ("show", P3, "--cell", "{c_mesh_dotdot}", *SHOW_HTML),
+        ("secret_mesh.stl", "outside the cell file's folder", "move it inside"),
+    ),
+    Line(
+        "cell-mesh-absolute",
+        "a cell's mesh obstacle given as an absolute path outside the cell file's folder",
+        ("show", P3, "--cell", "{c_mesh_absolute}", *SHOW_HTML),
+        ("secret_mesh.stl", "outside the cell file's folder"),
+    ),
+    Line(
+        "cell-mesh-symlink",
+        "a cell's mesh obstacle in the folder that is a symbolic link to a file outside",
+        ("optimize", P3, "--effort", "0.05", "--cell", "{c_mesh_symlink}", "--out", "{out}"),
+        ("secret_mesh.stl", "outside the cell file's folder"),
+    ),
+    Lib(
+        "cell-mesh-load-cell",
+        "ftarm.cell.load_cell(<tmp>/cells/c_mesh_dotdot.toml)",
+        lambda fx: load_cell(fx["c_mesh_dotdot"]),
+        ftarm.CellError,
+        ("outside the cell file's folder",),
+        what="the same through the library",
+    ),
     Check(
         "mesh-inside",
         "A mesh inside the URDF's folder",
@@ -2042,7 +2082,121 @@ def signal_show(sig: int) -> Callable[[Fixtures, Path], Outcome]:
     return run
 
 
+def stop_in_kernel(signum: int, *, recorded_only: bool = False) -> Setup:
+    """A stop signal that lands inside a compiled call of the first chunk of a sweep.
+
+    The real handler runs (``signal.raise_signal``); what it raises comes out of the call as
+    numba's dispatcher gives it: ``SystemError: ... returned a result with an exception set``,
+    caused by the stop, or (``recorded_only``) with the stop lost, only recorded.
+    """
+
+    @contextlib.contextmanager
+    def broken() -> Iterator[None]:
+        if signal.getsignal(signum) in (signal.SIG_DFL, signal.SIG_IGN):
+            raise AssertionError("the run did not install its stop handler")
+        text = "CPUDispatcher(<function chain_tip_poses>) returned a result with an exception set"
+        try:
+            signal.raise_signal(signum)
+        except BaseException as stop:
+            if not recorded_only:
+                raise SystemError(text) from stop
+        raise SystemError(text)
+        yield  # pragma: no cover
+
+    def setup(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+        stack.enter_context(mock.patch("ftarm.executor.one_blas_thread", broken))
+
+    return setup
+
+
+# A real ftarm process that gets SIGTERM from itself right after main() returned: the files are
+# published, and the default action would kill it before it exits.
+_LATE_STOP = (
+    "import os, signal, sys\n"
+    "from ftarm.cli import main\n"
+    "status = main()\n"
+    "os.kill(os.getpid(), signal.SIGTERM)\n"
+    "sys.exit(status)\n"
+)
+
+
+def check_late_stop(fx: Fixtures, work: Path) -> None:
+    """SIGTERM after the run published its files: the process still exits 0, the files whole."""
+    dest = work / "out" / "locked.urdf"
+    argv = ["lock", P3, "--joint", "joint1", "--at", "0", "--out", str(dest)]
+    done = subprocess.run(
+        [sys.executable, "-c", _LATE_STOP, *argv],
+        capture_output=True,
+        text=True,
+        cwd=work,
+        timeout=300,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    assert done.returncode == 0, (done.returncode, done.stderr)
+    assert done.stderr == "", done.stderr
+    assert dest.read_text(encoding="utf-8").rstrip().endswith("</robot>")
+
+
+STOP_MAP = (
+    "map",
+    "panda",
+    "--task",
+    "position",
+    "--no-collisions",
+    "--region",
+    "0.3:0.5,-0.1:0.1,0.3:0.5",
+    "--cube-size",
+    "0.1",
+    "--samples",
+    "256",
+    "--out",
+    "{out}",
+)
+STOP_SYNTH = ("synthesize", "--task", "planar", "--joints", "4", "--out", "{out}/arm")
+
 SIGNALS: list[Case] = [
+    Line(
+        "sigterm-in-kernel-map",
+        "SIGTERM inside a compiled call of the map's sweep (SystemError from numba)",
+        STOP_MAP,
+        ("stopped by SIGTERM",),
+        status=143,
+        setup=stop_in_kernel(signal.SIGTERM),
+        progress=("panda: sampling poses", "panda: climbing in every cell"),
+    ),
+    Line(
+        "sigint-in-kernel-map",
+        "Ctrl-C inside a compiled call of the map's sweep",
+        STOP_MAP,
+        ("interrupted",),
+        status=130,
+        setup=stop_in_kernel(signal.SIGINT),
+        progress=("panda: sampling poses", "panda: climbing in every cell"),
+    ),
+    Line(
+        "sigterm-lost-in-kernel-reach",
+        "SIGTERM inside a compiled call of reach, the stop lost (only the handler's record)",
+        ("reach", "panda", "--targets", "{r_good}", "--out", "{out}"),
+        ("stopped by SIGTERM",),
+        status=143,
+        setup=stop_in_kernel(signal.SIGTERM, recorded_only=True),
+        progress=("panda: 1 targets",),
+    ),
+    Check(
+        "sigterm-after-publishing",
+        "SIGTERM to a real ftarm process right after its run published its files",
+        "does not kill it with the default action: the handler stays until the process exits "
+        "(it records the late stop), the exit status is 0 and the files are whole",
+        check_late_stop,
+    ),
+    Line(
+        "sighup-in-kernel-synthesize",
+        "SIGHUP inside a compiled call of synthesize",
+        STOP_SYNTH,
+        ("stopped by SIGHUP",),
+        status=129,
+        setup=stop_in_kernel(signal.SIGHUP),
+    ),
     *[
         Proc(
             f"{name.lower()}-workspace-audit",
@@ -2572,7 +2726,10 @@ CELL_INPUTS: list[Case] = [
         "cell-missing",
         "--cell that does not exist",
         (*OPT_PANDA, "--cell", "{c_missing}", "--out", "{out}"),
-        ("cannot read cell file",),
+        (
+            "cell file",
+            "does not exist",
+        ),
     ),
     Line(
         "cell-srdf-unknown-link",

@@ -40,7 +40,10 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ftarm.defaults import DEFAULT_FLOOR_SOURCE
+from ftarm.description.meshes import mesh_roots
+from ftarm.description.packages import inside
 from ftarm.exceptions import CellError, suggest
+from ftarm.io.files import read_input
 
 if TYPE_CHECKING:
     from ftarm.arm.registry import RobotSpec
@@ -49,6 +52,9 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+
+#: Largest cell file ftarm reads [bytes].
+MAX_CELL_BYTES = 16 * 2**20
 
 #: Obstacle types and the keys each takes besides ``name``, ``type``, ``position``, ``rpy``.
 SHAPE_KEYS: dict[str, tuple[str, ...]] = {
@@ -184,10 +190,9 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
             mesh that cannot be read.
     """
     file = Path(path)
+    data = read_input(file, "cell", max_bytes=MAX_CELL_BYTES, error=CellError)
     try:
-        raw = tomllib.loads(file.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CellError(f"cannot read cell file {file}: {exc.strerror}", source=str(file)) from None
+        raw = tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
         raise CellError(f"cell file {file} is not UTF-8 text", source=str(file)) from None
     except tomllib.TOMLDecodeError as exc:
@@ -269,7 +274,7 @@ def _check_keys(table: Mapping[str, Any], fail: Callable[[str], CellError]) -> s
         CellError: for an unknown type, an unknown or missing key, or a plane given ``rpy``.
     """
     kind = table.get("type")
-    if kind not in SHAPE_KEYS:
+    if not isinstance(kind, str) or kind not in SHAPE_KEYS:
         raise fail(f"type must be one of {', '.join(SHAPE_KEYS)}, got {kind!r}")
     allowed = (*_COMMON, *SHAPE_KEYS[kind])
     for key in table:
@@ -293,10 +298,11 @@ def _shape_values(
     """
     if kind == "plane":
         normal = np.array(_vector(table["normal"], "normal", fail))
-        norm = float(np.linalg.norm(normal))
-        if norm < 1e-12:
+        biggest = float(np.max(np.abs(normal)))
+        if biggest < 1e-12:
             raise fail("normal must not be zero")
-        return {"normal": tuple(float(v) for v in normal / norm)}
+        normal = normal / biggest  # scaled first: [0, 0, 1e200] has no finite norm
+        return {"normal": tuple(float(v) for v in normal / np.linalg.norm(normal))}
     if kind == "box":
         return {"size": _vector(table["size"], "size", fail, positive=True)}
     if kind == "sphere":
@@ -316,6 +322,13 @@ def _mesh_values(table: Mapping[str, Any], base_dir: Path, fail: Any) -> dict[st
     path = (base_dir / file).resolve()
     if path.suffix.lower() not in _MESH_SUFFIXES:
         raise fail(f"file {file!r} must be an STL, OBJ or DAE mesh")
+    roots = mesh_roots(base_dir, ())
+    if not inside(path, roots):
+        raise fail(
+            f"mesh file {file!r} ({path}) is outside the cell file's folder {roots[0]} (and the "
+            "package folders); ftarm reads cell meshes only there (the exported page would "
+            "embed it): move it inside"
+        )
     if not path.is_file():
         raise fail(f"mesh file {path} does not exist")
     scale = table.get("scale", 1.0)

@@ -36,7 +36,7 @@ from ftarm.cli.plan import plan_cmd
 from ftarm.cli.reach import reach_cmd
 from ftarm.cli.search import atlas_cmd, compare_cmd, optimize_cmd
 from ftarm.cli.show import show_cmd
-from ftarm.cli.stops import Terminated, raise_if_stopped, stopping_signals
+from ftarm.cli.stops import Terminated, raise_if_stopped, stop_behind, stopping_signals
 from ftarm.cli.synthesize import synthesize_cmd
 from ftarm.exceptions import FtarmError, OutsideLimitsError
 
@@ -158,6 +158,15 @@ def _failure(exc: Exception) -> tuple[str, int]:
     )
 
 
+def _stopped(stop: BaseException) -> int:
+    """Say how a stopped run ended (one line); its exit status (130, or 128 + N)."""
+    if isinstance(stop, Terminated):
+        click.echo(f"ftarm: error: stopped by {signal.Signals(stop.signum).name}", err=True)
+        return 128 + stop.signum
+    click.echo("ftarm: error: interrupted", err=True)
+    return 128 + signal.SIGINT
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status.
 
@@ -173,19 +182,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from ftarm.io.files import output_batch  # not at import: --help loads nothing heavy
 
-        with stopping_signals(), output_batch():
+        with stopping_signals(keep=argv is None), output_batch():
             result = cli.main(args=args, prog_name="ftarm", standalone_mode=False)
             if not isinstance(result, int) or result == 0:  # not a stop the command handled
                 raise_if_stopped()  # a stop that some code swallowed: publish nothing
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except (click.exceptions.Abort, KeyboardInterrupt):
-        click.echo("ftarm: error: interrupted", err=True)
-        return 128 + signal.SIGINT
-    except Terminated as exc:
-        click.echo(f"ftarm: error: stopped by {signal.Signals(exc.signum).name}", err=True)
-        return 128 + exc.signum
+    except (click.exceptions.Abort, KeyboardInterrupt, Terminated) as exc:
+        return _stopped(exc)
     except Exception as exc:  # the one place that turns an error, or a bug, into one line
+        stop = stop_behind(exc)  # a signal inside a numba call comes out as SystemError
+        if stop is not None:
+            return _stopped(stop)
         if debug:
             raise
         message, status = _failure(exc)

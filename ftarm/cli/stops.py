@@ -10,6 +10,13 @@ the error) may eat it. Seen on Python 3.10: a workspace audit that got SIGTERM w
 its CSV finished and exited 0, about one run in twelve. So the handler also records the
 signal; :func:`raise_if_stopped` raises it again, and the command line calls it at every
 progress update and before a run's files are published.
+
+A signal that lands inside a compiled (numba) call comes out of it as ``SystemError: ...
+returned a result with an exception set``, whose cause is the stop; :func:`stop_behind` finds
+the stop behind such an error (or recorded while it was raised), so the run reports the stop,
+not a failed chunk. The handlers stay until the process exits (``keep=True``): a stop that
+lands after the run's files are published is recorded and ignored, never the default action
+that would kill the process between publishing and exiting.
 """
 
 from __future__ import annotations
@@ -31,6 +38,10 @@ class Terminated(BaseException):
 #: The stop signals received during the run, in order.
 _RECEIVED: list[int] = []
 
+#: The stop signals of the last run once it ended (and any received after it), for the error
+#: handler that runs after the run (:func:`stop_behind`).
+_LAST: list[int] = []
+
 
 def _stop(signum: int) -> BaseException:
     return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
@@ -39,6 +50,26 @@ def _stop(signum: int) -> BaseException:
 def _terminate(signum: int, frame: object) -> None:
     _RECEIVED.append(signum)
     raise _stop(signum)
+
+
+def _late(signum: int, frame: object) -> None:
+    """After the run: the files are published and the process is exiting; record only."""
+    _LAST.append(signum)
+
+
+def stop_behind(exc: BaseException) -> BaseException | None:
+    """The stop behind an error: a ``KeyboardInterrupt`` or :class:`Terminated` in its chain of
+    causes (a signal inside a numba call surfaces as ``SystemError``), else the first stop
+    signal recorded during the run, else ``None``."""
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        if isinstance(link, (KeyboardInterrupt, Terminated)):
+            return link
+        seen.add(id(link))
+        link = link.__cause__ or link.__context__
+    recorded = _RECEIVED or _LAST
+    return _stop(recorded[0]) if recorded else None
 
 
 def raise_if_stopped() -> None:
@@ -53,17 +84,24 @@ def raise_if_stopped() -> None:
 
 
 @contextlib.contextmanager
-def stopping_signals() -> Iterator[None]:
+def stopping_signals(*, keep: bool = False) -> Iterator[None]:
     """Turn SIGTERM and SIGHUP into :class:`Terminated` for the run, and record them and
     SIGINT (main thread only).
 
-    A signal the caller set to be ignored (``nohup``) or handled its own way stays so.
+    A signal the caller set to be ignored (``nohup``) or handled its own way stays so. The
+    signals recorded stay readable by :func:`stop_behind` until the next run.
+
+    Args:
+        keep: Leave a recording handler in place after the run instead of the previous ones
+            (the process is about to exit: a late stop must not kill it with the default
+            action once its files are published).
     """
     names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     _RECEIVED.clear()
+    _LAST.clear()
     previous = {}
     for name in names:
         signum = getattr(signal, name)
@@ -74,5 +112,6 @@ def stopping_signals() -> Iterator[None]:
         yield
     finally:
         for signum, handler in previous.items():
-            signal.signal(signum, handler)
+            signal.signal(signum, _late if keep else handler)
+        _LAST[:] = _RECEIVED
         _RECEIVED.clear()

@@ -20,8 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from ftarm.defaults import DEFAULT_CLEARANCE
-from ftarm.description.urdf import _DOCTYPE
+from ftarm.description.urdf import _DOCTYPE, MAX_URDF_BYTES
 from ftarm.exceptions import CollisionModelError, suggest
+from ftarm.io.files import read_input
 
 #: Sampled poses of the rule used without an SRDF.
 INFERENCE_SAMPLES = 2048
@@ -54,12 +55,7 @@ def srdf_disabled_pairs(path: str | os.PathLike[str], links: Iterable[str]) -> s
             (with the valid names).
     """
     file = Path(path)
-    try:
-        data = file.read_bytes()
-    except OSError as exc:
-        raise CollisionModelError(
-            f"cannot read SRDF {file}: {exc.strerror}", source=str(file)
-        ) from None
+    data = read_input(file, "SRDF", max_bytes=MAX_URDF_BYTES, error=CollisionModelError)
     if _DOCTYPE.search(data):
         raise CollisionModelError(
             f"SRDF {file} declares a DOCTYPE or XML entities; ftarm refuses to read it",

@@ -143,7 +143,7 @@ def test_unreadable_mesh_is_one_line(tmp_path: Path) -> None:
 
 
 def test_missing_cell_file(tmp_path: Path) -> None:
-    with pytest.raises(CellError, match="cannot read cell file"):
+    with pytest.raises(CellError, match=r"cell file .* does not exist"):
         load_cell(tmp_path / "nope.toml")
 
 

@@ -124,7 +124,7 @@ BAD_CELL = '[[obstacle]]\ntype = "box"\nsize = [1, 1, 1]\ncolor = "red"\n'
         (["--limit-margin", "2"], "leaves no room for panda_joint2"),
         (["--limit-margin", "-1"], "--limit-margin"),
         (["--cell", "CELL"], "unknown key 'color'"),
-        (["--cell", "MISSING"], "cannot read cell file"),
+        (["--cell", "MISSING"], "does not exist"),
         (["--srdf", "SRDF"], "names link 'nope'"),
         (["--cell", "CELL", "--no-cell"], "not both"),
         (["--cell", "BALL"], "no sampled pose of panda"),
