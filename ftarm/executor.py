@@ -212,6 +212,15 @@ class EmbeddedExecutor(Executor):
         self.last_run = RunStats(len(tasks), seconds, seconds, {"embedded": len(tasks)})
 
 
+#: A local cluster gets at most this many worker processes per core (more only compete).
+WORKERS_PER_CORE = 4
+
+
+def max_local_workers() -> int:
+    """The most worker processes a local cluster starts: :data:`WORKERS_PER_CORE` per core."""
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
+
+
 def _stop_in(exc: BaseException) -> BaseException | None:
     """A stop (``KeyboardInterrupt``, a SIGTERM's exception: not an ``Exception``) in the chain
     of causes of ``exc``, or ``None``. A signal handler that raises inside a compiled call makes
@@ -333,6 +342,14 @@ class DaskExecutor(Executor):
         """
         if not is_count(workers, 1):
             raise InvalidInputError(f"the number of workers must be at least 1, got {workers!r}")
+        cap = max_local_workers()
+        if workers > cap:
+            if notes is not None:
+                notes(
+                    f"{workers} workers is over {cap} ({WORKERS_PER_CORE} per core on this "
+                    f"machine); starting {cap}"
+                )
+            workers = cap
         distributed = _import_distributed()
         import logging
 

@@ -1365,6 +1365,37 @@ def _xacro_arm(expression: str) -> str:
     return text.replace('xyz="0.3 0 0"', f'xyz="{expression} 0 0"', 1)
 
 
+def _macro_bomb(levels: int) -> str:
+    """A xacro whose macro m<i> calls m<i-1> twice: 2^levels links from a few hundred bytes."""
+    macros = '<xacro:macro name="m0"><link name="bomb"/></xacro:macro>\n' + "".join(
+        f'<xacro:macro name="m{i}"><xacro:m{i - 1}/><xacro:m{i - 1}/></xacro:macro>\n'
+        for i in range(1, levels + 1)
+    )
+    return _xacro_arm("0.3").replace("<link ", f"{macros}<xacro:m{levels}/><link ", 1)
+
+
+def _string_bomb(levels: int, lazy: bool = True) -> str:
+    """A xacro whose property p<i> is p<i-1> twice over: a string of 2^levels characters."""
+    attribute = "" if lazy else ' lazy_eval="false"'
+    props = '<xacro:property name="p0" value="ab"/>\n' + "".join(
+        f'<xacro:property name="p{i}" value="${{p{i - 1}}}${{p{i - 1}}}"{attribute}/>\n'
+        for i in range(1, levels + 1)
+    )
+    return _xacro_arm(f"${{p{levels}}}").replace("<link ", f"{props}<link ", 1)
+
+
+@fixture_writer
+def _bomb_files(d: Path) -> dict[str, Path]:
+    fx: dict[str, Path] = {}
+    _put(d, fx, "x_macro_bomb.urdf.xacro", _macro_bomb(24))
+    _put(d, fx, "x_string_bomb.urdf.xacro", _string_bomb(31))
+    _put(d, fx, "x_string_eager.urdf.xacro", _string_bomb(31, lazy=False))
+    name = _string_bomb(31).replace('xyz="${p31} 0 0"', 'xyz="0.3 0 0"', 1)
+    name = name.replace('<link name="tip"/>', '<link name="tip${p31}"/>')
+    _put(d, fx, "x_string_name.urdf.xacro", name)
+    return fx
+
+
 @fixture_writer
 def _code_files(d: Path) -> dict[str, Path]:
     fx: dict[str, Path] = {}
@@ -1393,6 +1424,40 @@ def check_no_code_ran(fx: Fixtures, work: Path) -> None:
 
 
 CODE: list[Case] = [
+    Line(
+        "xacro-macro-bomb",
+        "a xacro of 24 macros, each calling the previous one twice (2^24 links)",
+        ("audit", "--urdf", "{x_macro_bomb}"),
+        ("element expansions", "grow without bound"),
+    ),
+    Line(
+        "xacro-string-bomb",
+        "a xacro of 31 properties, each the previous one twice (a 2^32-character string)",
+        ("audit", "--urdf", "{x_string_bomb}"),
+        ("a text of more than", "grow without bound"),
+    ),
+    Line(
+        "xacro-string-bomb-eager",
+        'the same with every property evaluated at once (lazy_eval="false")',
+        (
+            "lock",
+            "--urdf",
+            "{x_string_eager}",
+            "--joint",
+            "j1",
+            "--at",
+            "0",
+            "--out",
+            "{out}/a.urdf",
+        ),
+        ("a text of more than",),
+    ),
+    Line(
+        "xacro-string-bomb-name",
+        "the same string used as a link's name",
+        ("inspect", "--urdf", "{x_string_name}"),
+        ("a text of more than",),
+    ),
     Bad(
         "xacro-escape",
         "a xacro expression that climbs from `python.type` and `python.vars` to `os.system`",
@@ -1903,7 +1968,38 @@ def without_distributed(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     stack.enter_context(mock.patch.dict(sys.modules, {"distributed": None}))
 
 
+def check_workers_capped(fx: Fixtures, work: Path) -> None:
+    """--workers 1000 on this machine starts WORKERS_PER_CORE per core at most, with a note."""
+    from ftarm.executor import WORKERS_PER_CORE, DaskExecutor, max_local_workers
+
+    cap = max_local_workers()
+    assert cap == WORKERS_PER_CORE * (os.cpu_count() or 1)
+    started: list[int] = []
+    notes: list[str] = []
+
+    class Cluster:
+        def __init__(self, *, n_workers: int, **kwargs: object) -> None:
+            started.append(n_workers)
+            raise RuntimeError("no cluster in this test")
+
+    fake = mock.Mock(LocalCluster=Cluster)
+    with (
+        mock.patch("ftarm.executor._import_distributed", return_value=fake),
+        contextlib.suppress(Exception),
+    ):
+        DaskExecutor.local(1000 * cap, notes=notes.append)
+    assert started == [cap], started
+    assert notes and notes[0].endswith(f"starting {cap}") and len(notes[0].splitlines()) == 1
+
+
 CLUSTER: list[Case] = [
+    Check(
+        "workers-capped",
+        "`--workers 1000` (more worker processes than the machine's cores can use)",
+        "starts at most 4 per core, with a one-line note (`N workers is over CAP (4 per core on "
+        "this machine); starting CAP`)",
+        check_workers_capped,
+    ),
     Line(
         "workers-and-scheduler",
         "--workers with --scheduler",
@@ -2689,6 +2785,11 @@ def _cell_map_reach_files(d: Path) -> dict[str, Path]:
     _put(d, fx, "p_q.csv", "x,y,q\n0.1,0.2,1\n0.1,0.3,1\n")
     _put(d, fx, "p_back.csv", "time,x,y\n0,0.1,0.2\n0,0.1,0.3\n")
     _put(d, fx, "p_one.csv", "x,y\n0.1,0.2\n")
+    _put(d, fx, "r_three.csv", "x,y,z\n0.4,0.0,0.4\n0.4,0.1,0.4\n0.4,0.2,0.4\n")
+    sparse = d / "c_sparse.srdf"
+    with sparse.open("wb") as handle:
+        handle.truncate(3 * 2**30)  # 3 GiB of nothing: no disk used
+    fx["c_sparse"] = sparse
     return fx
 
 
@@ -2730,6 +2831,24 @@ CELL_INPUTS: list[Case] = [
             "cell file",
             "does not exist",
         ),
+    ),
+    Line(
+        "cell-device",
+        "--cell /dev/zero (a device: endless)",
+        (*OPT_PANDA, "--cell", "/dev/zero", "--out", "{out}"),
+        ("/dev/zero is a device",),
+    ),
+    Line(
+        "cell-srdf-device",
+        "--srdf /dev/zero",
+        (*OPT_PANDA, "--srdf", "/dev/zero", "--out", "{out}"),
+        ("/dev/zero is a device",),
+    ),
+    Line(
+        "cell-srdf-sparse",
+        "a sparse 3 GiB --srdf (refused before a byte is read)",
+        (*OPT_PANDA, "--srdf", "{c_sparse}", "--out", "{out}"),
+        ("3.0 GiB", "over the"),
     ),
     Line(
         "cell-srdf-unknown-link",
@@ -2795,6 +2914,12 @@ MAP_INPUTS: list[Case] = [
         ("over the cap of 250000", "--max-cells"),
     ),
     Line(
+        "map-samples-over-cap",
+        "map --samples 1000000000",
+        (*MAP_PANDA, "--samples", "1000000000", "--out", "{out}"),
+        ("--samples 1000000000 is over the cap",),
+    ),
+    Line(
         "map-orientation-malformed",
         "map --orientation 1,2",
         (*MAP_PANDA, "--orientation", "1,2", "--out", "{out}"),
@@ -2814,6 +2939,64 @@ MAP_INPUTS: list[Case] = [
 ]
 
 REACH_PLAN_INPUTS: list[Case] = [
+    Line(
+        "reach-targets-device",
+        "reach --targets /dev/zero",
+        ("reach", "panda", "--targets", "/dev/zero", "--out", "{out}"),
+        ("/dev/zero is a device",),
+    ),
+    Line(
+        "reach-targets-over-cap",
+        "a targets file of more rows than --max-cells (3 rows, --max-cells 2)",
+        (*REACH_PANDA[:2], "--targets", "{r_three}", "--max-cells", "2", "--out", "{out}"),
+        ("3 targets, over the cap of 2", "raise --max-cells"),
+    ),
+    Line(
+        "reach-angles-over-cap",
+        "reach --angles 1000000",
+        (*REACH_PANDA, "--angles", "1000000", "--out", "{out}"),
+        ("--angles 1000000 is over the cap",),
+    ),
+    Line(
+        "reach-bisections-over-cap",
+        "reach --bisections 1000000",
+        (*REACH_PANDA, "--bisections", "1000000", "--out", "{out}"),
+        ("--bisections 1000000 is over the cap",),
+    ),
+    Line(
+        "reach-starts-over-cap",
+        "reach --starts 100000000",
+        (*REACH_PANDA, "--starts", "100000000", "--out", "{out}"),
+        ("--starts 100000000 is over the cap",),
+    ),
+    Line(
+        "plan-waypoints-over-cap",
+        "plan --waypoints 1000000000",
+        (*PLAN_P3, "--path", "circle", "--size", "0.2", "--waypoints", "1000000000"),
+        ("--waypoints 1000000000 is over the cap",),
+    ),
+    Line(
+        "plan-failure-times-over-cap",
+        "plan --failure-times 1000000000",
+        (*PLAN_P3, "--path", "circle", "--size", "0.2", "--failure-times", "1000000000"),
+        ("--failure-times 1000000000 is over the cap",),
+    ),
+    Line(
+        "plan-failure-times-truncated",
+        "plan --failure-times 20 on a path of 10 waypoints (only 9 would be used)",
+        (
+            *PLAN_P3,
+            "--path",
+            "circle",
+            "--size",
+            "0.2",
+            "--waypoints",
+            "10",
+            "--failure-times",
+            "20",
+        ),
+        ("more than the path's 9 intervals", "at most 9"),
+    ),
     Line(
         "reach-lock-range-outside",
         "reach --lock-range panda_joint4=-3.5:-1 (outside its limits)",

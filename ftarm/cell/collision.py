@@ -556,7 +556,7 @@ def collision_model(
     if key in _MODELS:
         _MODELS.move_to_end(key)
         return _MODELS[key]
-    if path is not None and not path.is_file():
+    if path is not None and not path.exists():  # a folder or device: refused when read
         raise CollisionModelError(f"SRDF file {path} does not exist", source=str(path))
     _MODELS[key] = CollisionModel(kin, cell, path)
     while len(_MODELS) > MAX_MODELS:

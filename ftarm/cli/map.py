@@ -14,6 +14,7 @@ from ftarm.cli.options import (
     RobotRef,
     _progress,
     cell_notes,
+    check_count_cap,
     compile_kernels_once,
     constraint_options,
     echo_structure,
@@ -26,6 +27,9 @@ from ftarm.cli.options import (
 )
 from ftarm.defaults import MAP_OBJECTIVES, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError
+
+#: Most poses of the map's sampling stage (each keeps a pose and its tip).
+MAX_MAP_SAMPLES = 16_000_000
 
 
 def parse_region(text: str | None) -> list[tuple[float, float]] | None:
@@ -200,6 +204,7 @@ def map_cmd(
     pairs = check_region(parse_region(region))
     rpy = check_orientation(parse_orientation(orientation))
     check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
+    check_count_cap(samples or 0, MAX_MAP_SAMPLES, "--samples", "samples")
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     from ftarm.cell.constraints import resolve

@@ -18,6 +18,19 @@ from ftarm.cli.stops import raise_if_stopped
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
+def check_count_cap(value: int, cap: int, option: str, what: str) -> None:
+    """Refuse a count over ftarm's cap for it (before any work or allocation).
+
+    Raises:
+        click.UsageError: ``--option N is over the cap of CAP WHAT``.
+    """
+    if value > cap:
+        raise click.UsageError(
+            f"{option} {value} is over the cap of {cap:,} {what}; ask for fewer (the run would "
+            "take too long or run out of memory)"
+        )
+
+
 def emit_json(payload: dict[str, Any]) -> None:
     """Print the one JSON object of a ``--json`` run."""
     from ftarm.io.files import dumps

@@ -11,6 +11,7 @@ from ftarm.cli.options import (
     RobotRef,
     _floats,
     cell_notes,
+    check_count_cap,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -23,6 +24,9 @@ from ftarm.io.report import format_table
 
 #: Effort of the pose search behind ``--start best``.
 BEST_START_EFFORT = 1.0
+
+#: Most waypoints of a path, and so failure times (each waypoint keeps a pose and a recovery).
+MAX_WAYPOINTS = 100_000
 
 
 def _point(text: str | None, option: str) -> Any:
@@ -179,6 +183,8 @@ def plan_cmd(
 
     if force and out is None:
         raise click.UsageError("--force goes with --out")
+    check_count_cap(waypoints, MAX_WAYPOINTS, "--waypoints", "waypoints")
+    check_count_cap(failure_times, MAX_WAYPOINTS, "--failure-times", "failure times")
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     settings = PlanSettings(
         step=step,
@@ -215,6 +221,12 @@ def plan_cmd(
         active,
         settings,
     )
+    if failure_times > len(path.time) - 1:
+        raise click.UsageError(
+            f"--failure-times {failure_times} is more than the path's {len(path.time) - 1} "
+            "intervals between waypoints (one failure time each at most); give at most "
+            f"{len(path.time) - 1}, or more --waypoints"
+        )
     compile_kernels_once()
     result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
     payload = result.to_dict()

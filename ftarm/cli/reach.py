@@ -15,6 +15,7 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     cell_notes,
+    check_count_cap,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -25,6 +26,11 @@ from ftarm.cli.options import (
     robot_options,
 )
 from ftarm.io.report import format_table
+
+#: Caps of the search's counts: lock angles per joint, bisections of each pair, IK starts.
+MAX_ANGLES = 1_000
+MAX_BISECTIONS = 20
+MAX_STARTS = 10_000
 
 #: Named tasks a targets header, a region or a map selects when --task is not given.
 _NAMED = {"x,y": "planar", "x,y,z": "position", "x,y,z,wx,wy,wz": "pose"}
@@ -170,7 +176,7 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
     default=20_000,
     show_default=True,
     type=int,
-    help="Refuse a region of more cells than this.",
+    help="Refuse a region of more cells, or a targets file of more rows, than this.",
 )
 @constraint_options
 @click.option(
@@ -225,6 +231,9 @@ def reach_cmd(
         raise click.UsageError("--orientation goes with --region or --map (a targets file has it)")
     if force and out is None:
         raise click.UsageError("--force goes with --out")
+    check_count_cap(angles, MAX_ANGLES, "--angles", "lock angles per joint")
+    check_count_cap(bisections, MAX_BISECTIONS, "--bisections", "bisections")
+    check_count_cap(starts, MAX_STARTS, "--starts", "starts")
     lock = parse_lock_ranges(lock_range)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
@@ -233,6 +242,11 @@ def reach_cmd(
     arm, targets, guesses, grid, source = _targets(
         arm, ref, targets_path, map_path, region, cell_size, orientation, max_cells
     )
+    if targets_path is not None and len(targets) > max_cells:
+        raise click.UsageError(
+            f"the targets file {targets_path} has {len(targets)} targets, over the cap of "
+            f"{max_cells}; raise --max-cells or give fewer targets"
+        )
     from ftarm.cell.constraints import resolve
     from ftarm.failure.reach import lock_ranges
 

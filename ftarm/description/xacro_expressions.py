@@ -433,7 +433,11 @@ def restricted_xacro(packages: PackageResolver | None = None) -> Iterator[list[F
     import xacro.substitution_args as substitution_args
 
     refusals: list[FtarmError] = []
-    with _LOCK, _packages_hooks(xacro, substitution_args, packages, refusals):
+    with (
+        _LOCK,
+        _packages_hooks(xacro, substitution_args, packages, refusals),
+        _size_hooks(xacro, refusals),
+    ):
         globals_allowed = _callables(xacro._global_symbols)
         original_safe_eval = xacro.safe_eval
         original_eval = substitution_args._eval
@@ -538,6 +542,51 @@ def _packages_hooks(
             xacro.get_include_files,
             substitution_args._eval_find,
         ) = originals
+
+
+#: Most element expansions of one xacro document (each macro call and each element it
+#: evaluates counts): a macro calling the previous one twice, 24 deep, would make 2^24.
+MAX_EXPANSIONS = 50_000
+
+#: Longest text one xacro property or attribute may evaluate to [characters] (31 properties
+#: each doubling a string would make 2^31).
+MAX_TEXT = MAX_ITEMS
+
+
+@contextlib.contextmanager
+def _size_hooks(xacro: Any, refusals: list[FtarmError]) -> Iterator[None]:
+    """Bound the expanded document: its element expansions and the length of each text."""
+    originals = (xacro.eval_all, xacro.eval_text)
+    eval_all, eval_text = originals
+    count = [0]
+
+    def refused(what: str) -> FtarmError:
+        exc = ModelError(
+            f"the xacro expands to {what}; ftarm refuses descriptions that grow without bound "
+            "(a macro that calls another twice, level after level, or properties that double "
+            "a string)"
+        )
+        refusals.append(exc)
+        return exc
+
+    def counted_eval_all(node: Any, macros: Any, symbols: Any) -> Any:
+        count[0] += 1
+        if count[0] > MAX_EXPANSIONS:
+            raise refused(f"more than {MAX_EXPANSIONS:,} element expansions")
+        return eval_all(node, macros, symbols)
+
+    def bounded_eval_text(text: Any, symbols: Any) -> Any:
+        value = eval_text(text, symbols)
+        if isinstance(value, str) and len(value) > MAX_TEXT:
+            raise refused(f"a text of more than {MAX_TEXT:,} characters")
+        return value
+
+    xacro.eval_all = counted_eval_all
+    xacro.eval_text = bounded_eval_text
+    try:
+        yield
+    finally:
+        xacro.eval_all, xacro.eval_text = originals
 
 
 class _Lookup(Mapping[str, Any]):
