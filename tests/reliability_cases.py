@@ -1664,6 +1664,29 @@ OUTSIDE: list[Case] = [
 # --------------------------------------------------------------------------------------------
 
 
+#: A small MJCF arm (three hinges, capsules).
+MJCF = """<mujoco model="arm3">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="link1" pos="0 0 0.1">
+      <joint name="j1" type="hinge" axis="0 0 1" range="-2.5 2.5" limited="true"/>
+      <geom type="capsule" size="0.02" fromto="0 0 0 0 0 0.3"/>
+      <body name="link2" pos="0 0 0.3" quat="0.7071067811865476 0.7071067811865476 0 0">
+        <joint name="j2" type="hinge" axis="0 0 1" range="-2 2" limited="true"/>
+        <geom type="capsule" size="0.02" fromto="0 0 0 0.25 0 0"/>
+        <body name="link3" pos="0.25 0 0">
+          <joint name="j3" type="hinge" axis="0 1 0" range="-1.5 1.5" limited="true"/>
+          <geom type="capsule" size="0.02" fromto="0 0 0 0.2 0 0"/>
+          <body name="tip" pos="0.2 0 0"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+_MJCF_GEOM2 = '<geom type="capsule" size="0.02" fromto="0 0 0 0.25 0 0"/>'
+
+
 @fixture_writer
 def _user_error_files(d: Path) -> dict[str, Path]:
     fx: dict[str, Path] = {}
@@ -1679,6 +1702,10 @@ def _user_error_files(d: Path) -> dict[str, Path]:
     (d / "a_latin1").mkdir()
     (d / "a_latin1" / "atlas.md").write_bytes("# Atlas, r\xe9sum\xe9\n".encode("latin-1"))
     fx["a_latin1"] = d / "a_latin1"
+    _put(d, fx, "c_type_list.toml", '[[obstacle]]\ntype = ["box"]\nsize = [1, 1, 1]\n')
+    _put(d, fx, "mj_undefined.xml", MJCF.replace(_MJCF_GEOM2, '<geom type="mesh" mesh="nothere"/>'))
+    part = '<include file="part.xml"/><body name="link3"'
+    _put(d, fx, "mj_include.xml", MJCF.replace('<body name="link3"', part))
     return fx
 
 
@@ -1733,6 +1760,60 @@ def file_size_limit(fx: Fixtures, work: Path) -> Outcome:
 LONG = "n" * 300
 
 USER_ERRORS: list[Case] = [
+    Line(
+        "cell-type-list",
+        'a cell obstacle of `type = ["box"]` (a list, not a name)',
+        ("optimize", "panda", "--effort", "0.02", "--cell", "{c_type_list}", "--out", "{out}"),
+        ("type must be one of", "['box']"),
+    ),
+    Line(
+        "limit-margin-exactly-half",
+        "--limit-margin exactly half the smallest joint range (no room at all)",
+        (
+            *("optimize", "--urdf", "{good}", "--effort", "0.05", "--no-collisions"),
+            "--limit-margin",
+            "2",
+            "--out",
+            "{out}",
+        ),
+        ("leaves no room for j1", "half of it: 2"),
+    ),
+    Line(
+        "synthesize-reach-huge",
+        "synthesize --reach 1e300",
+        ("synthesize", "--task", "planar", "--joints", "3", "--reach", "1e300", "--out", "{out}/a"),
+        ("the reach 1e+300 m is outside",),
+    ),
+    Line(
+        "synthesize-min-link-tiny",
+        "synthesize --min-link 1e-300",
+        (
+            "synthesize",
+            "--task",
+            "planar",
+            "--joints",
+            "3",
+            "--min-link",
+            "1e-300",
+            "--out",
+            "{out}/a",
+        ),
+        ("the min_link 1e-300 m is outside",),
+    ),
+    Line(
+        "mjcf-undefined-mesh",
+        "an MJCF geom naming a mesh its assets do not define, in `show`",
+        ("show", "--mjcf", "{mj_undefined}", *SHOW_HTML),
+        ("names mesh 'nothere'", "no <mesh>"),
+    ),
+    Lib(
+        "load-arm-int",
+        "ftarm.load_arm(123)",
+        lambda fx: ftarm.load_arm(123),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "int 123"),
+        what="a robot that is neither a name nor a path",
+    ),
     Line(
         "seed-negative-audit",
         "a negative seed (audit)",
@@ -3146,7 +3227,76 @@ def check_scale_invariance(fx: Fixtures, work: Path) -> None:
         assert abs(float(tiny.index) - index) < 1e-12, exponent
 
 
+def check_plane_normal_huge(fx: Fixtures, work: Path) -> None:
+    """Plane normals of any finite size are normalised exactly, without overflow warnings."""
+    import warnings
+
+    from ftarm.cell.obstacles import cell_from_mapping
+
+    cases = {
+        (0, 0, 1e200): (0.0, 0.0, 1.0),
+        (1e200, 1e200, 0): (np.sqrt(0.5), np.sqrt(0.5), 0.0),
+        (-1.7e308, 0, 1.7e308): (-np.sqrt(0.5), 0.0, np.sqrt(0.5)),
+        (0, 3e-9, 4e-9): (0.0, 0.6, 0.8),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for normal, unit in cases.items():
+            table = {"type": "plane", "normal": list(normal)}
+            cell = cell_from_mapping({"obstacle": [table]}, source="t", base_dir=work)
+            np.testing.assert_allclose(cell.obstacles[0].normal, unit, rtol=1e-15, atol=1e-300)
+
+
+def check_synthesize_force_over_broken(fx: Fixtures, work: Path) -> None:
+    """synthesize --force over an older, broken arm replaces it and measures the new files."""
+    folder = work / "out" / "arm"
+    assert (
+        call_main(["synthesize", "--task", "planar", "--joints", "3", "--out", str(folder)])[0] == 0
+    )
+    (folder / "arm.urdf").write_text("<robot name='broken'>", encoding="utf-8")  # unreadable
+    argv = ["synthesize", "--task", "planar", "--joints", "4", "--out", str(folder), "--force"]
+    status, out, err = call_main([*argv, "--json"])
+    assert status == 0, err
+    import json
+
+    payload = json.loads(out)
+    reloaded = ftarm.load_arm(str(folder / "arm.toml"))
+    assert reloaded.n == 4
+    J = reloaded.jacobian(reloaded.pose("nominal"))
+    expected = float(ftarm.fault_tolerance(J, 1).efficiency)
+    assert abs(payload["reloaded_efficiency"] - expected) < 1e-9, (payload, expected)
+
+
 NUMERIC: list[Case] = [
+    Check(
+        "plane-normal-huge",
+        "A cell plane's `normal` of any finite size (`[0, 0, 1e200]`, `[-1.7e308, 0, 1.7e308]`, "
+        "`[0, 3e-9, 4e-9]`)",
+        "is normalised exactly (scaled by its largest entry first), with no overflow warning",
+        check_plane_normal_huge,
+    ),
+    Check(
+        "synthesize-force-over-broken",
+        "`synthesize --force` over an older arm whose `arm.urdf` is broken",
+        "replaces the files, and `reloaded_efficiency` is that of the new files (the arm is "
+        "loaded back from a private copy of the new files before they are published, not "
+        "from the folder's old ones)",
+        check_synthesize_force_over_broken,
+    ),
+    Line(
+        "mjcf-include",
+        "an MJCF with an `<include>` (Pinocchio's parser would drop the part: n = 3, not 4)",
+        ("inspect", "--mjcf", "{mj_include}"),
+        ("includes 'part.xml'", "refuses MJCF <include>"),
+    ),
+    Lib(
+        "nearest-complex",
+        "ftarm.nearest_ideal_design(np.eye(2, 3) + 1e-3j)",
+        lambda fx: ftarm.nearest_ideal_design(np.eye(2, 3) + 1e-3j),
+        ftarm.InvalidInputError,
+        ("complex", "np.real"),
+        what="a complex Jacobian for the nearest ideal design",
+    ),
     Check(
         "scale-invariance",
         "`fault_tolerance(s * J)` for s = 1e-150, 1e-140, ..., 1e150 (eq. 18's J and 64 random "

@@ -596,6 +596,12 @@ def _load(
     package_dirs: Sequence[str | os.PathLike[str]] | None,
 ) -> Arm:
     """:func:`load_arm` without the tool."""
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise InvalidInputError(
+            "load_arm takes a registry name or the path of a description file, got "
+            f"{type(name_or_path).__name__} {name_or_path!r}"[:200],
+            parameter="name_or_path",
+        )
     key = os.fspath(name_or_path)
     spec: RobotSpec | None = registry().get(key) if format == "auto" else None
     if spec is None and format == "auto" and not _looks_like_path(key):

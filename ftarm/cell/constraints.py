@@ -93,7 +93,8 @@ def limit_margins(arm: Any, margin: float | None) -> NDArray[np.float64]:
     """Each joint's margin [rad or m]: ``margin``, or the default rule; 0 for continuous joints.
 
     Raises:
-        LimitMarginError: for a margin larger than half a joint's range.
+        LimitMarginError: for a margin of half a joint's range or more (exactly half would
+            leave it no room at all: the search's bounds would be empty).
     """
     span = arm.kin.upper - arm.kin.lower
     if margin is None:
@@ -101,7 +102,7 @@ def limit_margins(arm: Any, margin: float | None) -> NDArray[np.float64]:
     else:
         out = np.full(arm.n, float(margin))
     out = np.where(arm.kin.continuous, 0.0, out)
-    for i in np.flatnonzero(out > 0.5 * span):
+    for i in np.flatnonzero((out > 0.5 * span) | ((out > 0) & (out >= 0.5 * span))):
         raise LimitMarginError(
             f"a limit margin of {out[i]:g} leaves no room for {arm.joint_names[i]}, whose range "
             f"is [{arm.kin.lower[i]:.6g}, {arm.kin.upper[i]:.6g}] (half of it: {span[i] / 2:.6g})",

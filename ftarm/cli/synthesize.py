@@ -11,15 +11,6 @@ from ftarm.cli.options import CONTEXT, Placement, emit_json, executor_options, o
 from ftarm.io.report import format_table
 
 
-def reloaded_efficiency(toml: Any, failures: int) -> float:
-    """Efficiency of the written arm at its nominal pose, loaded back through its TOML."""
-    from ftarm.arm.arm import load_arm
-    from ftarm.measures.locked import fault_tolerance
-
-    arm = load_arm(str(toml))
-    return float(fault_tolerance(arm.jacobian(arm.pose("nominal")), failures).efficiency)
-
-
 @click.command("synthesize", context_settings=CONTEXT)
 @click.option(
     "--task",
@@ -98,7 +89,7 @@ def synthesize_cmd(
     nominal.
     """
     from ftarm.synthesis.builder import check_request, synthesize
-    from ftarm.synthesis.writer import check_output, write_arm
+    from ftarm.synthesis.writer import check_output, reloaded_efficiency, write_arm
 
     check_request(task, n, failures)
     for label, value in (("--reach", reach), ("--length", length), ("--min-link", min_link)):
@@ -125,8 +116,8 @@ def synthesize_cmd(
             command += f" --{label} {value:g}"
     if designs is not None:
         command += f" --designs {designs}"
+    reloaded = reloaded_efficiency(arm, failures, command=command)  # the new files, not the old
     paths = write_arm(arm, out, command=command, force=force)
-    reloaded = reloaded_efficiency(paths["toml"], failures)
     payload = {
         **arm.to_dict(),
         "files": {k: str(v) for k, v in paths.items()},

@@ -294,16 +294,45 @@ def build_geometry(
     raise ModelError(f"Pinocchio cannot load the meshes of {label}: {problem}")
 
 
-def check_mjcf_assets(file: Path, data: bytes) -> None:
-    """The mesh and texture files of an MJCF description stay inside its folder.
+def _check_mjcf_references(file: Path, root: ET.Element) -> None:
+    """No ``<include>`` (Pinocchio's parser drops it), and every geom's mesh defined.
 
     Raises:
-        ModelError: for an asset file outside the MJCF's folder (after its links).
+        ModelError: for an ``<include>`` or a geom naming a mesh no ``<asset>`` defines.
+    """
+    include = root.find(".//include")
+    if include is not None:
+        raise ModelError(
+            f"{file.name} includes {include.get('file')!r}; Pinocchio's MJCF parser would drop "
+            "the included part without a word (a wrong arm), so ftarm refuses MJCF <include>: "
+            "merge the file into the description"
+        )
+    meshes = {
+        m.get("name") or Path(str(m.get("file", ""))).stem for m in root.iter("mesh") if m.attrib
+    }
+    for body in root.iter("worldbody"):
+        for geom in body.iter("geom"):
+            name = geom.get("mesh")
+            if name is not None and name not in meshes:
+                raise ModelError(
+                    f"the geom {geom.get('name') or '(unnamed)'!r} of {file.name} names mesh "
+                    f"{name!r}, which no <mesh> of its <asset> defines; define it or fix the name"
+                )
+
+
+def check_mjcf_assets(file: Path, data: bytes) -> None:
+    """The mesh and texture files of an MJCF description stay inside its folder; every mesh
+    a geom names is defined, and nothing is included (:func:`_check_mjcf_references`).
+
+    Raises:
+        ModelError: for an asset file outside the MJCF's folder (after its links), an
+            ``<include>``, or a geom naming an undefined mesh.
     """
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:
         raise ModelError(f"{file} is not well-formed XML ({exc}); fix the file") from None
+    _check_mjcf_references(file, root)
     base = file.resolve().parent
     roots = mesh_roots(base, ())
     compiler = root.find("compiler")

@@ -384,8 +384,20 @@ def _check_input(jacobian: ArrayLike, random_starts: int) -> NDArray[np.float64]
     """The Jacobian as a finite ``(m, n)`` array with ``1 <= m < n``.
 
     Raises:
-        InvalidInputError: otherwise, or for ``random_starts < 0``.
+        InvalidInputError: otherwise, or for ``random_starts < 0``; for a complex Jacobian or
+            one of strings (NumPy would drop the imaginary parts, or parse the text).
     """
+    try:
+        kind = np.asarray(jacobian).dtype.kind
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"the Jacobian must be a numeric array: {exc}") from None
+    if kind == "c":
+        raise InvalidInputError(
+            "the Jacobian is complex; ftarm designs from real Jacobians: pass its real part "
+            "(np.real) if the imaginary parts are rounding noise"
+        )
+    if kind in "USV":
+        raise InvalidInputError("the Jacobian must be a numeric array, not text")
     try:
         J = np.array(jacobian, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -883,6 +883,10 @@ def synthesize(
     )
 
 
+#: Smallest and largest reach, L and shortest link piece of a synthesised arm [m].
+LENGTH_RANGE = (1e-6, 1e6)
+
+
 def _check_lengths(
     task: str,
     reach: float | None,
@@ -899,6 +903,11 @@ def _check_lengths(
     for label, value in (("reach", reach), ("length", length), ("min_link", min_link)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise InvalidInputError(f"the {label} must be a positive number of metres, got {value}")
+        if value is not None and not LENGTH_RANGE[0] <= value <= LENGTH_RANGE[1]:
+            raise InvalidInputError(
+                f"the {label} {value:g} m is outside {LENGTH_RANGE[0]:g} to {LENGTH_RANGE[1]:g} m, "
+                "the sizes ftarm builds arms of (their links and inertias would not be finite)"
+            )
     if not scale_free and reach is not None and length is not None:
         raise InvalidInputError(
             f"in the {task} task L is part of the design and sets the arm's size: give the "

@@ -260,6 +260,39 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def reloaded_efficiency(arm: SynthesizedArm, failures: int, *, command: str = "") -> float:
+    """Efficiency at the nominal pose of the files :func:`write_arm` writes for ``arm``, loaded
+    back through their TOML, from a private temporary folder.
+
+    The files of a run are published only when it ends, so reading them back from the output
+    folder would measure the files there before (an older arm, or a broken one); these are
+    the same texts, written where nothing else is.
+
+    Args:
+        arm: The synthesised arm.
+        failures: Joints locked at once.
+        command: The command line recorded in the TOML.
+
+    Returns:
+        The efficiency (unitless, 1 = ideal).
+    """
+    import tempfile
+
+    from ftarm.arm.arm import load_arm
+    from ftarm.measures.locked import fault_tolerance
+
+    texts = {
+        URDF_NAME: urdf_text(arm),
+        SRDF_NAME: srdf_text(arm),
+        TOML_NAME: toml_text(arm, command),
+    }
+    with tempfile.TemporaryDirectory(prefix="ftarm-reload-") as folder:
+        for name, text in texts.items():
+            Path(folder, name).write_text(text, encoding="utf-8")
+        loaded = load_arm(str(Path(folder, TOML_NAME)))
+        return float(fault_tolerance(loaded.jacobian(loaded.pose("nominal")), failures).efficiency)
+
+
 def write_arm(
     arm: SynthesizedArm, folder: str | os.PathLike[str], *, command: str, force: bool = False
 ) -> dict[str, Path]:
