@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import threading
 import time
 import uuid
@@ -221,6 +222,78 @@ def max_local_workers() -> int:
     return WORKERS_PER_CORE * (os.cpu_count() or 1)
 
 
+#: Address schemes ftarm connects over (Dask's others, such as ucx://, need extra setup).
+SCHEMES = ("tcp://", "tls://")
+
+
+def _check_scheme(address: str) -> None:
+    """A scheduler address ftarm can use: tcp://, or tls:// with Dask's TLS configuration.
+
+    Raises:
+        InvalidInputError: for another scheme, or tls:// without a certificate configured.
+    """
+    scheme = address.split("://", 1)[0] + "://" if "://" in address else ""
+    if scheme and scheme not in SCHEMES:
+        raise InvalidInputError(
+            f"the scheduler address {address} uses {scheme}; ftarm connects over "
+            f"{' or '.join(SCHEMES)} only: give tcp://HOST:PORT"
+        )
+    if scheme == "tls://":
+        import dask
+
+        tls = dask.config.get("distributed.comm.tls", {}) or {}
+        client = tls.get("client", {}) or {}
+        if not (tls.get("ca-file") and client.get("cert")):
+            raise InvalidInputError(
+                f"the scheduler address {address} is tls://, but Dask has no TLS configuration "
+                "(distributed.comm.tls.ca-file and .client.cert); set it up (docs/scaling.md) "
+                "or use tcp://"
+            )
+
+
+def _connect(distributed: Any, address: str, timeout: float) -> Any:
+    """A client of the scheduler at ``address``, or an error within about ``timeout`` seconds.
+
+    The connection is made in a daemon thread, so a server that accepts the connection but
+    never speaks Dask (an HTTP port) cannot hold the run; what a failed client prints when it
+    is collected (a traceback from ``Client.__del__``) goes nowhere.
+
+    Raises:
+        ExecutorError: if no scheduler answered in time, or the connection failed.
+    """
+    outcome: list[Any] = []
+
+    def attempt() -> None:
+        try:
+            outcome.append(distributed.Client(address, timeout=timeout, set_as_default=False))
+        except Exception as exc:
+            outcome.append(exc)
+
+    previous = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None  # the failed client's __del__ complains
+    try:
+        thread = threading.Thread(target=attempt, name="ftarm-connect", daemon=True)
+        thread.start()
+        thread.join(timeout + 1.0)
+        found = outcome[0] if outcome else None
+        if found is not None and not isinstance(found, Exception):
+            return found
+        detail = (
+            " ".join(str(found).split()) or type(found).__name__
+            if found is not None
+            else "no Dask handshake"
+        )
+        raise ExecutorError(
+            f"cannot reach the Dask scheduler at {address} within {timeout:g} s ({detail}); "
+            "check the address, and that 'dask scheduler' runs there"
+        )
+    finally:
+        import gc
+
+        gc.collect()
+        sys.unraisablehook = previous
+
+
 def _stop_in(exc: BaseException) -> BaseException | None:
     """A stop (``KeyboardInterrupt``, a SIGTERM's exception: not an ``Exception``) in the chain
     of causes of ``exc``, or ``None``. A signal handler that raises inside a compiled call makes
@@ -394,14 +467,8 @@ class DaskExecutor(Executor):
         address = address.strip()
         if not address:
             raise InvalidInputError("the scheduler address is empty; give tcp://HOST:PORT")
-        try:
-            client = distributed.Client(address, timeout=timeout, set_as_default=False)
-        except Exception as exc:
-            detail = " ".join(str(exc).split()) or type(exc).__name__
-            raise ExecutorError(
-                f"cannot reach the Dask scheduler at {address} within {timeout:g} s ({detail}); "
-                "check the address, and that 'dask scheduler' runs there"
-            ) from None
+        _check_scheme(address)
+        client = _connect(distributed, address, timeout)
         return cls(client, None, kind="dask", notes=notes)
 
     # -- information --------------------------------------------------------------------

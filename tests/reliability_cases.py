@@ -892,6 +892,18 @@ COMMAND_INPUTS: list[Case] = [
     ),
     Line("design-tol-zero", "design --tol 0", ("design", "2", "3", "--tol", "0"), ("tol",)),
     Line(
+        "design-two-failures-tol-nan",
+        "design 2 4 --failures 2 --tol nan (the two-failure search does not use it: still refused)",
+        ("design", "2", "4", "--failures", "2", "--tol", "nan"),
+        ("tol must be a positive number",),
+    ),
+    Line(
+        "design-two-failures-max-sweeps-zero",
+        "design 2 4 --failures 2 --max-sweeps 0",
+        ("design", "2", "4", "--failures", "2", "--max-sweeps", "0"),
+        ("max_sweeps must be at least 1",),
+    ),
+    Line(
         "design-max-sweeps-zero",
         "design --max-sweeps 0",
         ("design", "2", "3", "--max-sweeps", "0"),
@@ -910,6 +922,18 @@ COMMAND_INPUTS: list[Case] = [
         "atlas --robots bogus",
         ("atlas", "--robots", "bogus", "--out", "{out}"),
         ("unknown robot 'bogus'", "planar_3r"),
+    ),
+    Line(
+        "atlas-robots-empty",
+        "atlas --robots '' (an empty atlas is no atlas)",
+        ("atlas", "--robots", "", "--out", "{out}"),
+        ("--robots", "names no arm"),
+    ),
+    Line(
+        "atlas-check-robots-empty",
+        "atlas --check --robots ','",
+        ("atlas", "--check", "--robots", ",", "--out", "{out}"),
+        ("--robots", "names no arm"),
     ),
     Line(
         "atlas-close-robot-name",
@@ -2044,6 +2068,42 @@ NATIVE: list[Case] = [
 # --------------------------------------------------------------------------------------------
 
 
+def check_scheduler_silent(fx: Fixtures, work: Path) -> None:
+    """A port that never speaks Dask: one line, status 1."""
+    with silent_server() as port:
+        argv = ["audit", "panda", "--samples", "100", "--scheduler", f"tcp://127.0.0.1:{port}"]
+        status, out, err = call_main(argv)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert status == 1 and out == "", (status, out, err)
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert_keywords(lines[0], ("cannot reach the Dask scheduler", "no Dask handshake"))
+
+
+@contextlib.contextmanager
+def silent_server() -> Iterator[int]:
+    """A TCP server on a free loopback port that accepts connections and says nothing."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)
+    held: list[socket.socket] = []
+
+    def accept() -> None:
+        with contextlib.suppress(OSError):
+            while True:
+                held.append(server.accept()[0])
+
+    threading.Thread(target=accept, daemon=True).start()
+    try:
+        yield int(server.getsockname()[1])
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+
+
 def without_distributed(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     """Make ``import distributed`` fail, as without the ``distributed`` extra."""
     stack.enter_context(mock.patch.dict(sys.modules, {"distributed": None}))
@@ -2098,6 +2158,31 @@ CLUSTER: list[Case] = [
         "--workers 0",
         ("audit", "panda", "--samples", "10", "--workers", "0"),
         ("--workers",),
+    ),
+    Line(
+        "scheduler-ucx",
+        "--scheduler ucx://... (a scheme ftarm does not connect over)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "ucx://127.0.0.1:1"),
+        ("uses ucx://", "tcp:// or tls:// only"),
+    ),
+    Line(
+        "scheduler-tls-unconfigured",
+        "--scheduler tls://... without Dask's TLS configuration",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tls://127.0.0.1:1"),
+        ("no TLS configuration", "tcp://"),
+        setup=lambda fx, stack: stack.enter_context(
+            __import__("dask").config.set({"distributed.comm.tls.ca-file": None})
+        ),
+    ),
+    Check(
+        "scheduler-speaks-http",
+        "A `--scheduler` port that accepts connections but never speaks Dask (as an HTTP "
+        "server's port)",
+        "gives one line, `cannot reach the Dask scheduler at tcp://127.0.0.1:PORT within 10 s "
+        "(no Dask handshake)`, status 1, after the connection timeout plus one second at most "
+        "(the client connects in a daemon thread; the failed client's `__del__` traceback is "
+        "silenced)",
+        check_scheduler_silent,
     ),
     Line(
         "scheduler-unreachable",
@@ -2866,6 +2951,13 @@ def _cell_map_reach_files(d: Path) -> dict[str, Path]:
     _put(d, fx, "p_q.csv", "x,y,q\n0.1,0.2,1\n0.1,0.3,1\n")
     _put(d, fx, "p_back.csv", "time,x,y\n0,0.1,0.2\n0,0.1,0.3\n")
     _put(d, fx, "p_one.csv", "x,y\n0.1,0.2\n")
+    _put(
+        d,
+        fx,
+        "c_far.toml",
+        '[[obstacle]]\ntype = "sphere"\nradius = 0.1\nposition = [1e200, 0, 0]\n',
+    )
+    _put(d, fx, "c_huge.toml", '[[obstacle]]\ntype = "sphere"\nradius = 1e300\n')
     _put(d, fx, "r_three.csv", "x,y,z\n0.4,0.0,0.4\n0.4,0.1,0.4\n0.4,0.2,0.4\n")
     sparse = d / "c_sparse.srdf"
     with sparse.open("wb") as handle:
@@ -3049,6 +3141,48 @@ REACH_PLAN_INPUTS: list[Case] = [
         "reach --starts 100000000",
         (*REACH_PANDA, "--starts", "100000000", "--out", "{out}"),
         ("--starts 100000000 is over the cap",),
+    ),
+    Line(
+        "plan-size-inf",
+        "plan --path circle --size inf (refused before any NumPy warning)",
+        (*PLAN_P3, "--path", "circle", "--size", "inf"),
+        ("--size", "positive number of metres"),
+    ),
+    Line(
+        "plan-direction-nan",
+        "plan --path line --direction nan,0,0 (blames the direction, no NumPy repr)",
+        (*PLAN_P3, "--path", "line", "--direction", "nan,0,0"),
+        ("--direction", "three finite numbers", "'nan,0,0'"),
+    ),
+    Line(
+        "plan-direction-inf",
+        "plan --path line --direction 1,inf,0",
+        (*PLAN_P3, "--path", "line", "--direction", "1,inf,0"),
+        ("--direction", "three finite numbers"),
+    ),
+    Line(
+        "plan-centre-nan",
+        "plan --path circle --centre 0.3,nan,0",
+        (*PLAN_P3, "--path", "circle", "--centre", "0.3,nan,0"),
+        ("--centre", "three finite numbers"),
+    ),
+    Line(
+        "optimize-target-huge",
+        "optimize --target 1e308,0,0 (one line, no overflow warnings)",
+        ("optimize", P3, "--effort", "0.05", "--target", "1e308,0,0"),
+        ("over 1e6 m", "out of any arm's reach"),
+    ),
+    Line(
+        "cell-sphere-far",
+        "a cell sphere at 1e200 m (its distances would overflow)",
+        ("optimize", "panda", "--effort", "0.02", "--cell", "{c_far}", "--out", "{out}"),
+        ("position must be within 1e+06",),
+    ),
+    Line(
+        "cell-sphere-huge",
+        "a cell sphere of radius 1e300 m",
+        ("optimize", "panda", "--effort", "0.02", "--cell", "{c_huge}", "--out", "{out}"),
+        ("radius must be a positive number [m] of at most 1e+06",),
     ),
     Line(
         "plan-waypoints-over-cap",

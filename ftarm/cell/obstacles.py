@@ -53,6 +53,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+#: Largest coordinate, size or scale of an obstacle (a cell is metres around an arm; far
+#: beyond this its distances overflow) [m].
+MAX_EXTENT = 1e6
+
 #: Largest cell file ftarm reads [bytes].
 MAX_CELL_BYTES = 16 * 2**20
 
@@ -297,7 +301,7 @@ def _shape_values(
         CellError: for a value of the wrong type, size or sign, or an unusable mesh file.
     """
     if kind == "plane":
-        normal = np.array(_vector(table["normal"], "normal", fail))
+        normal = np.array(_vector(table["normal"], "normal", fail, bound=None))
         biggest = float(np.max(np.abs(normal)))
         if biggest < 1e-12:
             raise fail("normal must not be zero")
@@ -337,7 +341,9 @@ def _mesh_values(table: Mapping[str, Any], base_dir: Path, fail: Any) -> dict[st
     return {"file": path, "scale": _vector(scale, "scale", fail, positive=True)}
 
 
-def _vector(value: Any, key: str, fail: Any, *, positive: bool = False) -> tuple[float, ...]:
+def _vector(
+    value: Any, key: str, fail: Any, *, positive: bool = False, bound: float | None = MAX_EXTENT
+) -> tuple[float, ...]:
     ok = (
         isinstance(value, Sequence)
         and not isinstance(value, str)
@@ -349,6 +355,8 @@ def _vector(value: Any, key: str, fail: Any, *, positive: bool = False) -> tuple
         raise fail(f"{key} must be three finite numbers, got {value!r}")
     if positive and min(value) <= 0:
         raise fail(f"{key} must be positive, got {value!r}")
+    if bound is not None and max(abs(v) for v in value) > bound:
+        raise fail(f"{key} must be within {bound:g} (m, rad or a scale) of zero, got {value!r}")
     return tuple(float(v) for v in value)
 
 
@@ -358,8 +366,9 @@ def _positive(value: Any, key: str, fail: Any) -> float:
         or not isinstance(value, (int, float))
         or not math.isfinite(value)
         or value <= 0
+        or value > MAX_EXTENT
     ):
-        raise fail(f"{key} must be a positive number [m], got {value!r}")
+        raise fail(f"{key} must be a positive number [m] of at most {MAX_EXTENT:g}, got {value!r}")
     return float(value)
 
 

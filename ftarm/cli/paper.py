@@ -147,6 +147,12 @@ def design_cmd(
     from ftarm.designs.givens import givens_design
     from ftarm.measures.locked import fault_tolerance
 
+    if not (tol > 0 and np.isfinite(tol)):  # checked whatever --failures (never ignored)
+        raise click.BadParameter(f"tol must be a positive number, got {tol}", param_hint="--tol")
+    if max_sweeps < 1:
+        raise click.BadParameter(
+            f"max_sweeps must be at least 1, got {max_sweeps}", param_hint="--max-sweeps"
+        )
     if failures == 2:
         _two_failure_design(m, n, seed, starts, as_json)
         return

@@ -35,9 +35,9 @@ def _point(text: str | None, option: str) -> Any:
     if text is None:
         return None
     values = _floats(text, option)
-    if len(values) != 3:
+    if len(values) != 3 or not all(np.isfinite(values)):
         raise click.BadParameter(
-            f"give three numbers x,y,z, got {text!r}", param_hint=f"'{option}'"
+            f"give three finite numbers x,y,z, got {text!r}", param_hint=f"'{option}'"
         )
     return np.array(values)
 
@@ -195,6 +195,10 @@ def plan_cmd(
     )
     arm = load_robot(ref)
     kind = path_spec.strip().lower()
+    if kind in ("circle", "line") and not (size > 0 and size < float("inf")):
+        raise click.BadParameter(
+            f"must be a positive number of metres, got {size}", param_hint="--size"
+        )
     file_path = None
     if kind not in ("circle", "line"):
         file_path = path_spec

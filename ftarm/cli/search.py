@@ -385,6 +385,25 @@ def _committed_page(page: Any) -> str:
         ) from None
 
 
+def _chosen_robots(names: str | None) -> list[str] | None:
+    """The arms of ``--robots`` (``None``: all), each checked to be in the registry.
+
+    Raises:
+        click.BadParameter: for a list that names no arm ('' or ','): an empty atlas is none.
+    """
+    from ftarm.arm.registry import get_spec
+
+    chosen = _split(names)
+    if names is not None and not chosen:
+        raise click.BadParameter(
+            f"names no arm, got {names!r}; give registry arms, or leave --robots out for all",
+            param_hint="--robots",
+        )
+    for name in chosen or ():
+        get_spec(name)
+    return chosen
+
+
 @click.command("atlas", context_settings=CONTEXT)
 @click.option(
     "--out",
@@ -412,13 +431,10 @@ def atlas_cmd(
     """
     from pathlib import Path
 
-    from ftarm.arm.registry import get_spec
     from ftarm.audit import atlas
     from ftarm.io.files import atomic_write, check_writable, dumps, prepare_folder
 
-    chosen = _split(names)
-    for name in chosen or ():
-        get_spec(name)
+    chosen = _chosen_robots(names)
     folder = Path(out)
     page = folder / "atlas.md"
     committed = _committed_page(page) if check else ""  # a bad page is refused before work

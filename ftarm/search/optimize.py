@@ -322,6 +322,11 @@ def _parse_target(arm: Arm, target: ArrayLike | None) -> NDArray[np.float64] | N
             "`target` must be x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], finite numbers",
             parameter="target",
         )
+    if float(np.max(np.abs(t))) > 1e6:  # the residuals of such a target overflow
+        raise InvalidInputError(
+            f"`target` {t.tolist()} is over 1e6 m or rad from the base: out of any arm's reach",
+            parameter="target",
+        )
     return t
 
 
