@@ -5,15 +5,16 @@ The joint becomes ``fixed`` and its motion at the locked value is folded into it
 locked joint are frozen the same way (their value follows the mimic law). The file is read
 with the same safety checks as every URDF (:func:`ftarm.description.urdf.read_urdf`), its mesh
 files written as the absolute paths ftarm found (so it loads from any folder), and written
-atomically, pretty-printed, with yourdfpy.
+atomically, pretty-printed. Only the locked joints change: every other element (transmissions
+and their ``mechanicalReduction``, ``<gazebo>`` blocks, unknown elements) is kept as it was.
 """
 
 from __future__ import annotations
 
-import io
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,9 +63,6 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
         JointNotFoundError: if ``joint`` is not an arm joint.
         InvalidInputError: if ``value`` is outside the joint's limits or not finite.
     """
-    import yourdfpy
-    from lxml import etree
-
     if joint not in arm.joint_names:
         raise JointNotFoundError(
             f"{joint!r} is not a joint of {arm.name}; {suggest(joint, arm.joint_names)}"
@@ -87,36 +85,79 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
         package_dirs=kin.package_dirs,
         packages=kin.packages,
     )
-    urdf = yourdfpy.URDF.load(
-        io.BytesIO(xml.encode("utf-8")),
-        build_scene_graph=False,
-        load_meshes=False,
-        load_collision_meshes=False,
-        filename_handler=lambda name: name,
-    )
-    by_name = {j.name: j for j in urdf.robot.joints}
+    return _locked_xml(xml, joint, value)
+
+
+#: Children of a joint that a fixed joint does not have.
+_MOVING_ONLY = ("axis", "limit", "mimic", "dynamics", "safety_controller", "calibration")
+
+
+def _origin(element: Any) -> NDArray[np.float64]:
+    """The 4 x 4 transform of a joint's ``<origin>`` (identity when there is none)."""
+    import pinocchio as pin
+
+    T = np.eye(4)
+    origin = element.find("origin")
+    if origin is None:
+        return T
+    xyz = [float(v) for v in (origin.get("xyz") or "0 0 0").split()]
+    rpy = [float(v) for v in (origin.get("rpy") or "0 0 0").split()]
+    T[:3, :3] = pin.rpy.rpyToMatrix(*rpy)
+    T[:3, 3] = xyz
+    return T
+
+
+def _set_origin(element: Any, T: NDArray[np.float64]) -> None:
+    """Write ``T`` as the joint's ``<origin xyz rpy>`` (the first child, as URDFs have it)."""
+    import pinocchio as pin
+    from lxml import etree
+
+    origin = element.find("origin")
+    if origin is None:
+        origin = etree.Element("origin")
+        element.insert(0, origin)
+    rpy = pin.rpy.matrixToRpy(T[:3, :3])
+    origin.set("xyz", " ".join(f"{float(v):.17g}" for v in T[:3, 3]))
+    origin.set("rpy", " ".join(f"{float(v):.17g}" for v in rpy))
+
+
+def _frozen_values(joints: dict[str, Any], joint: str, value: float) -> dict[str, float]:
+    """The locked joint's value and that of every joint that mimics it (the mimic law,
+    ``multiplier * value + offset``, with URDF's defaults 1 and 0: a multiplier of 0
+    freezes the follower at its offset)."""
     frozen = {joint: value}
-    for other in urdf.robot.joints:
-        if other.mimic is not None and other.mimic.joint == joint:
-            frozen[other.name] = (other.mimic.multiplier or 1.0) * value + (
-                other.mimic.offset or 0.0
-            )
-    for name, v in frozen.items():
-        j = by_name[name]
-        origin = np.eye(4) if j.origin is None else np.asarray(j.origin)
-        axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis)
-        j.origin = origin @ joint_motion(j.type, axis, v)
-        j.type = "fixed"
-        j.axis = None
-        j.limit = None
-        j.mimic = None
-        j.dynamics = None
-        j.safety_controller = None
-        j.calibration = None
-    # yourdfpy's write_xml_string drops its keyword arguments, so lxml is called here.
-    out = etree.tostring(
-        urdf.write_xml(), xml_declaration=True, pretty_print=True, encoding="utf-8"
-    )
+    for name, element in joints.items():
+        mimic = element.find("mimic")
+        if mimic is not None and mimic.get("joint") == joint and name != joint:
+            multiplier = float(mimic.get("multiplier") or 1.0)
+            offset = float(mimic.get("offset") or 0.0)
+            frozen[name] = multiplier * value + offset
+    return frozen
+
+
+def _locked_xml(xml: str, joint: str, value: float) -> str:
+    """The URDF text with ``joint`` (and its mimic followers) fixed, everything else kept:
+    transmissions (with their ``mechanicalReduction``), ``<gazebo>`` blocks and elements
+    ftarm does not know are copied as they are."""
+    from lxml import etree
+
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, remove_blank_text=True)
+    root = etree.fromstring(xml.encode("utf-8"), parser=parser)
+    joints = {str(j.get("name")): j for j in root.findall("joint")}
+    for name, v in _frozen_values(joints, joint, value).items():
+        element = joints[name]
+        kind = str(element.get("type"))
+        axis_element = element.find("axis")
+        axis = [1.0, 0.0, 0.0]
+        if axis_element is not None and axis_element.get("xyz"):
+            axis = [float(a) for a in str(axis_element.get("xyz")).split()]
+        T = _origin(element) @ joint_motion(kind, np.asarray(axis), v)
+        _set_origin(element, T)
+        element.set("type", "fixed")
+        for tag in _MOVING_ONLY:
+            for child in element.findall(tag):
+                element.remove(child)
+    out = etree.tostring(root, xml_declaration=True, pretty_print=True, encoding="utf-8")
     return out.decode("utf-8") if isinstance(out, bytes) else str(out)
 
 

@@ -311,3 +311,62 @@ def test_locked_panda_elsewhere_loads_audits_and_shows(tmp_path, capsys):
     assert status == 0, err
     shown = load_arm(out, tip=arm.tip, package_dirs=get_spec("panda").package_dirs)
     assert shown.kin.geometry_model(pin.GeometryType.VISUAL).ngeoms == original.ngeoms
+
+
+def _mimic_urdf(multiplier: str, offset: str) -> str:
+    """A planar 3R whose third joint follows the second (``<mimic>``), with a transmission,
+    and a gazebo block that a locked file must keep."""
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+        f'<origin xyz="{0.3 if i > 1 else 0} 0 0"/><axis xyz="0 0 1"/>'
+        '<limit lower="-2" upper="2" effort="1" velocity="1"/>'
+        + (f'<mimic joint="j2" multiplier="{multiplier}" offset="{offset}"/>' if i == 3 else "")
+        + "</joint>"
+        for i in (1, 2, 3)
+    )
+    links = "".join(f'<link name="l{i}"/>' for i in range(4))
+    extra = (
+        '<transmission name="t2"><type>transmission_interface/SimpleTransmission</type>'
+        '<joint name="j2"><hardwareInterface>EffortJointInterface</hardwareInterface></joint>'
+        '<actuator name="m2"><mechanicalReduction>50</mechanicalReduction></actuator>'
+        "</transmission>"
+        '<gazebo reference="l2"><material>Gazebo/Grey</material></gazebo>'
+    )
+    return f'<?xml version="1.0"?><robot name="mim">{links}{joints}{extra}</robot>'
+
+
+@pytest.mark.parametrize(
+    ("multiplier", "offset", "follower"),
+    [("0", "0.5", 0.5), ("0.0", "-0.25", -0.25), ("2", "0.1", 2 * 0.3 + 0.1), ("-1", "0", -0.3)],
+)
+def test_mimic_follower_frozen_by_its_law(
+    tmp_path: Path, multiplier: str, offset: str, follower: float
+) -> None:
+    """j3 = multiplier * j2 + offset, with j2 locked at 0.3; a multiplier of 0 freezes j3 at
+    its offset (it used to be read as 1)."""
+    path = tmp_path / "mim.urdf"
+    path.write_text(_mimic_urdf(multiplier, offset))
+    arm = load_arm(path, joints=["j1", "j2"], task="planar")
+    root = ET.fromstring(locked_urdf(arm, "j2", 0.3))
+    j3 = root.find("joint[@name='j3']")
+    assert j3 is not None and j3.get("type") == "fixed" and j3.find("mimic") is None
+    origin = j3.find("origin")
+    assert origin is not None
+    yaw = float(str(origin.get("rpy")).split()[2])
+    assert math.isclose(yaw, follower, abs_tol=1e-12), (yaw, follower)
+
+
+def test_lock_keeps_transmissions_and_gazebo(tmp_path: Path) -> None:
+    path = tmp_path / "mim.urdf"
+    path.write_text(_mimic_urdf("1", "0"))
+    arm = load_arm(path, joints=["j1", "j2"], task="planar")
+    text = locked_urdf(arm, "j1", 0.2)
+    root = ET.fromstring(text)
+    reduction = root.find("transmission/actuator/mechanicalReduction")
+    assert reduction is not None and reduction.text == "50"
+    assert root.find("transmission/joint/hardwareInterface") is not None
+    material = root.find("gazebo[@reference='l2']/material")
+    assert material is not None and material.text == "Gazebo/Grey"
+    j1 = root.find("joint[@name='j1']")
+    assert j1 is not None and j1.get("type") == "fixed"
+    assert j1.find("axis") is None and j1.find("limit") is None
