@@ -181,12 +181,22 @@ def urdf_text(arm: SynthesizedArm, *, lower: float = -math.pi, upper: float = ma
     from lxml import etree
 
     text = etree.tostring(urdf.write_xml(), pretty_print=True, encoding="unicode")
+    rules = _rules_note(arm).replace("--", "- -")  # "--" may not appear in a comment
     header = (
         f"<!-- Synthesised by ftarm: {arm.n}-joint arm for the {arm.task} task, "
-        f"efficiency {arm.efficiency:.6f} at q = 0 (the nominal pose). "
+        f"efficiency {arm.efficiency:.6f} at q = 0 (the nominal pose); {rules}. "
         "Modified DH (Craig). Licence: BSD-3-Clause. -->\n"
     )
     return '<?xml version="1.0" encoding="utf-8"?>\n' + header + text
+
+
+def _rules_note(arm: SynthesizedArm) -> str:
+    """What the file headers say about the link rules: met, or each rule the arm breaks (an
+    ideal efficiency does not make a buildable arm)."""
+    if not arm.violations:
+        return "every link rule met"
+    rules = ["; ".join(arm.violations)]
+    return f"{len(arm.violations)} link rule(s) NOT met: " + " ".join(rules[0].split())
 
 
 def srdf_text(arm: SynthesizedArm) -> str:
@@ -211,7 +221,7 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
     lines = [
         f"# Synthesised by ftarm: {command}",
         f"# Efficiency {arm.efficiency:.6f} at the nominal pose (q = 0); attainable: "
-        f"{str(arm.attainable).lower()}.",
+        f"{str(arm.attainable).lower()}; {_rules_note(arm)}.",
         'name = "arm"',
         f'description = "ftarm synthesis: {arm.n}-joint arm for the {arm.task} task, optimally '
         f'fault tolerant at its nominal pose"',

@@ -541,3 +541,29 @@ def test_the_written_toml_brings_its_srdf_and_empty_cell(written: dict) -> None:
     model = arm_collision_model(load_arm(str(paths["toml"])))
     assert model.srdf == paths["srdf"].resolve() and model.pair_source == "srdf"
     assert model.cell.source == "arm.toml [cell]" and model.cell.obstacles == ()
+
+
+def test_headers_list_the_link_rules_an_arm_breaks(written: dict) -> None:
+    """A header that says 'attainable: true' also says which link rules the arm breaks."""
+    import dataclasses
+    import sys
+    import xml.etree.ElementTree as ET
+
+    from ftarm.synthesis.writer import toml_text, urdf_text
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+
+    arm, _ = written[("planar", 4)]
+    assert "every link rule met" in toml_text(arm, "cmd").splitlines()[1]
+    broken = ("link4 and link9 overlap by 7.8 mm", "piece 3 is 2 mm -- under the 5 mm minimum")
+    bad = dataclasses.replace(arm, violations=broken)
+    head = toml_text(bad, "cmd").splitlines()[1]
+    assert "attainable: true" in head and "2 link rule(s) NOT met" in head
+    assert all(v in head for v in broken)
+    tomllib.loads(toml_text(bad, "cmd"))  # still TOML
+    urdf = urdf_text(bad)
+    assert "NOT met: link4 and link9 overlap by 7.8 mm" in urdf
+    ET.fromstring(urdf.encode("utf-8"))  # still XML ("--" is not in the comment)
