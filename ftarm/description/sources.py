@@ -20,7 +20,7 @@ import dataclasses
 import io
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -30,7 +30,7 @@ import pinocchio as pin
 from ftarm.description.meshes import check_mjcf_assets
 from ftarm.description.packages import PackageResolver, PackageSearch
 from ftarm.description.urdf import _DOCTYPE, MAX_URDF_BYTES, parse_urdf, read_urdf
-from ftarm.description.xacro_expressions import restricted_xacro
+from ftarm.description.xacro_expressions import recording_environment, restricted_xacro
 from ftarm.exceptions import FtarmError, ModelError, PackageNotFoundError
 from ftarm.io.files import read_input
 from ftarm.native import captured_output, native_problem
@@ -120,8 +120,9 @@ def read_description(
         return RobotDescription(file.resolve(), "mjcf", _mjcf_model(file), None, ())
     search = dataclasses.replace(packages or PackageSearch(), near=file.absolute().parent)
     resolver = PackageResolver(search)
+    environment: list[str] = []
     if kind == "xacro":
-        text = parse_urdf(_expand_xacro(file, xacro_args or {}, resolver), file)
+        text = parse_urdf(_expand_xacro(file, xacro_args or {}, resolver, environment), file)
     else:
         text = read_urdf(file)
     full = build_model(text.xml, file)
@@ -134,7 +135,21 @@ def read_description(
         text.xml,
         text.mimic,
         dataclasses.replace(search, packages=found),
-        tuple(resolver.notes),
+        (*resolver.notes, *_environment_notes(file, environment)),
+    )
+
+
+#: How a description's note on the environment begins (``ftarm lock`` copies these notes).
+ENVIRONMENT_NOTE = "values of environment variables"
+
+
+def _environment_notes(file: Path, names: Sequence[str]) -> tuple[str, ...]:
+    """The note naming the environment variables whose values a xacro copied in, if any."""
+    if not names:
+        return ()
+    return (
+        f"{file.name}: its $(env)/$(optenv) copied the {ENVIRONMENT_NOTE} "
+        f"{', '.join(names)} into the description (and so into every file made from it)",
     )
 
 
@@ -183,7 +198,12 @@ def _check_file(file: Path, what: str) -> bytes:
     return data
 
 
-def _expand_xacro(file: Path, args: Mapping[str, str], packages: PackageResolver) -> bytes:
+def _expand_xacro(
+    file: Path,
+    args: Mapping[str, str],
+    packages: PackageResolver,
+    environment: list[str] | None = None,
+) -> bytes:
     """The URDF text of a xacro file, expanded with ``args`` (the ``xacro`` package), its
     ``$(find)`` from ``packages`` and its files inside that resolver's roots."""
     _check_file(file, "xacro")
@@ -196,10 +216,13 @@ def _expand_xacro(file: Path, args: Mapping[str, str], packages: PackageResolver
     try:
         with (
             restricted_xacro(packages) as refusals,
+            recording_environment() as names,
             contextlib.redirect_stderr(chatter),
             contextlib.redirect_stdout(chatter),
         ):
             doc = xacro.process_file(str(file), mappings=dict(args))
+        if environment is not None:
+            environment.extend(names)
     except Exception as exc:  # xacro raises XacroException, XML and OS errors
         if refusals:  # a package or a file ftarm refused, which xacro wrapped in its own
             raise refusals[0] from None

@@ -544,6 +544,40 @@ def _packages_hooks(
         ) = originals
 
 
+@contextlib.contextmanager
+def recording_environment() -> Iterator[list[str]]:
+    """Within this context, the names of the environment variables a xacro's ``$(env NAME)``
+    and ``$(optenv NAME ...)`` read are recorded (in order, once each), so that a description
+    whose text carries their values can say so. Use it inside :func:`restricted_xacro`.
+
+    Yields:
+        The list that receives the names.
+    """
+    import xacro.substitution_args as substitution_args
+
+    names: list[str] = []
+    originals = (substitution_args._eval_env, substitution_args._eval_optenv)
+    eval_env, eval_optenv = originals
+
+    def note(name: str) -> None:
+        if name not in names:
+            names.append(name)
+
+    def env(name: str) -> Any:
+        note(name)
+        return eval_env(name)
+
+    def optenv(name: str, default: str = "") -> Any:
+        note(name)
+        return eval_optenv(name, default)
+
+    substitution_args._eval_env, substitution_args._eval_optenv = env, optenv
+    try:
+        yield names
+    finally:
+        substitution_args._eval_env, substitution_args._eval_optenv = originals
+
+
 #: Most element expansions of one xacro document (each macro call and each element it
 #: evaluates counts): a macro calling the previous one twice, 24 deep, would make 2^24.
 MAX_EXPANSIONS = 50_000

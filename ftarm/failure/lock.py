@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm
 from ftarm.description.meshes import absolute_meshes
+from ftarm.description.sources import ENVIRONMENT_NOTE
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, ModelError, suggest
 from ftarm.io.files import atomic_write, check_writable
 
@@ -85,7 +86,13 @@ def locked_urdf(arm: Arm, joint: str, value: float, *, within_limits: bool = Tru
         package_dirs=kin.package_dirs,
         packages=kin.packages,
     )
-    return _locked_xml(xml, joint, value)
+    text = _locked_xml(xml, joint, value)
+    copied = [n for n in arm.notes if ENVIRONMENT_NOTE in n]
+    if copied:  # name what came from the environment, in the file that carries it
+        head, _, body = text.partition("\n")
+        notes = "".join(f"<!-- ftarm: {n.replace('--', '- -')} -->\n" for n in copied)
+        text = f"{head}\n{notes}{body}"
+    return text
 
 
 #: Children of a joint that a fixed joint does not have.

@@ -225,3 +225,30 @@ def test_mjcf_errors(tmp_path: Path) -> None:
         load_arm(tmp_path / "none.xml", format="mjcf")
     with pytest.raises(ModelError, match="unknown description format"):
         load_arm(tmp_path / "none.xml", format="sdf")
+
+
+@pytest.mark.parametrize("form", ["$(env FTARM_TEST_LINK)", "$(optenv FTARM_TEST_LINK other)"])
+def test_environment_values_are_named_where_they_are_copied(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    form: str,
+) -> None:
+    """A xacro that copies an environment variable's value into the description names the
+    variable: a note on stderr, and a comment in the locked URDF that carries the value."""
+    monkeypatch.setenv("FTARM_TEST_LINK", "envlink")
+    text = XACRO.replace('child="link3"', f'child="{form}"').replace(
+        '<parent link="link3"/>', f'<parent link="{form}"/>'
+    )
+    path = _write(tmp_path, f"env{len(form)}.urdf.xacro", text)
+    out = tmp_path / "locked.urdf"
+    status, _, err = run(
+        capsys, "lock", "--urdf", str(path), "--joint", "j1", "--at", "0", "--out", str(out)
+    )
+    assert status == 0, err
+    assert "environment variables FTARM_TEST_LINK" in err
+    locked = out.read_text()
+    assert 'name="envlink"' in locked
+    assert "<!-- ftarm: " in locked and "environment variables FTARM_TEST_LINK" in locked
+    plain = _write(tmp_path, "plain.urdf.xacro", XACRO)
+    assert not any("environment" in n for n in load_arm(plain).notes)
