@@ -3519,7 +3519,9 @@ SECTIONS: tuple[Section, ...] = (
         "comparisons, conditionals, indexing, xacro's math and an allow-list of conversions "
         "and string methods; attributes only of xacro's namespaces and of loaded YAML "
         "dictionaries; results of at most a million items. Anything else is refused with one "
-        "line naming the construct.",
+        "line naming the construct. The expansion is bounded too: at most 50,000 element "
+        "expansions (a macro that calls the previous one twice, level after level) and texts "
+        "of at most a million characters (properties that double a string).",
         tuple(CODE),
     ),
     Section(
@@ -3535,7 +3537,10 @@ SECTIONS: tuple[Section, ...] = (
         "`../`, `package://../`, a link, a texture). The same folders bound what a xacro reads: "
         "its `<xacro:include>` files and `xacro.load_yaml` files. Pinocchio then gets only the "
         "paths ftarm checked. Each case here has a file with the secret beside the URDF's "
-        "folder; the secret must appear in no output.",
+        "folder; the secret must appear in no output. A cell's `mesh` obstacle follows the same "
+        "rule, inside the cell file's folder (or a package folder); a xacro's `$(env)` and "
+        "`$(optenv)` values are named where they are copied (a note, and a comment in the "
+        "locked URDF).",
         tuple(OUTSIDE),
     ),
     Section(
@@ -3552,7 +3557,11 @@ SECTIONS: tuple[Section, ...] = (
         "`--limit-margin`), of `map`, `reach`, `plan` and `synthesize`: one line, status 2, "
         "nothing in `--out`. Every check but the empty map, the cell without a clear pose and "
         "the path the healthy arm cannot follow runs before any work; those are found by the "
-        "work itself, and nothing is written then either.",
+        "work itself, and nothing is written then either. Input files (`--cell`, `--srdf`, "
+        "`--targets`, `--path`) are read with a size cap, and devices are refused; counts have "
+        "caps (`--angles`, `--bisections`, `--starts`, `--waypoints`, `--failure-times`, `map "
+        "--samples`, a targets file's rows by `--max-cells`), and `--failure-times` beyond the "
+        "path's waypoints is refused, not truncated.",
         tuple(CELL_INPUTS + MAP_INPUTS + REACH_PLAN_INPUTS + SYNTHESIZE_INPUTS),
     ),
     Section(
@@ -3595,7 +3604,11 @@ SECTIONS: tuple[Section, ...] = (
         "`.part` file may stay), and the meshcat server ends by itself, because its stdin is a "
         "pipe from ftarm. Every process here is started from a parent that blocks the stop "
         "signals, as some CI runners do: a signal mask is inherited across exec, so the child "
-        "unblocks them (and resets their dispositions) before it becomes ftarm.",
+        "unblocks them (and resets their dispositions) before it becomes ftarm. A signal that "
+        "lands inside a compiled (numba) call comes out of it as `SystemError: ... returned a "
+        "result with an exception set`; the executor and the command line find the stop behind "
+        "it (or the handler's record of it) and report the stop. The process keeps its handler "
+        "until it exits, so a late SIGTERM cannot kill it after its files are published.",
         tuple(SIGNALS),
     ),
     Section(
