@@ -3152,19 +3152,19 @@ REACH_PLAN_INPUTS: list[Case] = [
         "plan-direction-nan",
         "plan --path line --direction nan,0,0 (blames the direction, no NumPy repr)",
         (*PLAN_P3, "--path", "line", "--direction", "nan,0,0"),
-        ("--direction", "three finite numbers", "'nan,0,0'"),
+        ("--direction", "three numbers x,y,z, all finite", "'nan,0,0'"),
     ),
     Line(
         "plan-direction-inf",
         "plan --path line --direction 1,inf,0",
         (*PLAN_P3, "--path", "line", "--direction", "1,inf,0"),
-        ("--direction", "three finite numbers"),
+        ("--direction", "all finite"),
     ),
     Line(
         "plan-centre-nan",
         "plan --path circle --centre 0.3,nan,0",
         (*PLAN_P3, "--path", "circle", "--centre", "0.3,nan,0"),
-        ("--centre", "three finite numbers"),
+        ("--centre", "all finite"),
     ),
     Line(
         "optimize-target-huge",

@@ -37,7 +37,7 @@ def _point(text: str | None, option: str) -> Any:
     values = _floats(text, option)
     if len(values) != 3 or not all(np.isfinite(values)):
         raise click.BadParameter(
-            f"give three finite numbers x,y,z, got {text!r}", param_hint=f"'{option}'"
+            f"give three numbers x,y,z, all finite, got {text!r}", param_hint=f"'{option}'"
         )
     return np.array(values)
 
@@ -225,7 +225,8 @@ def plan_cmd(
         active,
         settings,
     )
-    if failure_times > len(path.time) - 1:
+    given = click.get_current_context().get_parameter_source("failure_times")
+    if given != click.core.ParameterSource.DEFAULT and failure_times > len(path.time) - 1:
         raise click.UsageError(
             f"--failure-times {failure_times} is more than the path's {len(path.time) - 1} "
             "intervals between waypoints (one failure time each at most); give at most "
