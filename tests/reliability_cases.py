@@ -35,6 +35,7 @@ from reliability_kit import (
     Outcome,
     Proc,
     Section,
+    Setup,
     assert_keywords,
     call_main,
     fixture_writer,
@@ -42,6 +43,7 @@ from reliability_kit import (
 )
 
 import ftarm
+from ftarm.cell.obstacles import load_cell
 from ftarm.description.urdf import MAX_TREE_DEPTH
 
 P3 = "planar_3r"
@@ -244,6 +246,18 @@ def _mesh_files(d: Path) -> dict[str, Path]:
     }.items():
         (d / name).mkdir()
         _put(d / name, fx, f"{name}.urdf.xacro", text)
+    cells = d / "cells"
+    cells.mkdir()
+    (cells / "jig.stl").write_text(STL.format(name="inside"))
+    (cells / "link_out.stl").symlink_to(secret_mesh)
+    for name, filename in {
+        "c_mesh_inside": "jig.stl",
+        "c_mesh_dotdot": "../secret_mesh.stl",
+        "c_mesh_absolute": str(secret_mesh),
+        "c_mesh_symlink": "link_out.stl",
+    }.items():
+        cell = f'[[obstacle]]\ntype = "mesh"\nfile = "{filename}"\nposition = [2, 2, 0]\n'
+        _put(cells, fx, f"{name}.toml", cell)
     return fx
 
 
@@ -878,6 +892,18 @@ COMMAND_INPUTS: list[Case] = [
     ),
     Line("design-tol-zero", "design --tol 0", ("design", "2", "3", "--tol", "0"), ("tol",)),
     Line(
+        "design-two-failures-tol-nan",
+        "design 2 4 --failures 2 --tol nan (the two-failure search does not use it: still refused)",
+        ("design", "2", "4", "--failures", "2", "--tol", "nan"),
+        ("tol must be a positive number",),
+    ),
+    Line(
+        "design-two-failures-max-sweeps-zero",
+        "design 2 4 --failures 2 --max-sweeps 0",
+        ("design", "2", "4", "--failures", "2", "--max-sweeps", "0"),
+        ("max_sweeps must be at least 1",),
+    ),
+    Line(
         "design-max-sweeps-zero",
         "design --max-sweeps 0",
         ("design", "2", "3", "--max-sweeps", "0"),
@@ -896,6 +922,18 @@ COMMAND_INPUTS: list[Case] = [
         "atlas --robots bogus",
         ("atlas", "--robots", "bogus", "--out", "{out}"),
         ("unknown robot 'bogus'", "planar_3r"),
+    ),
+    Line(
+        "atlas-robots-empty",
+        "atlas --robots '' (an empty atlas is no atlas)",
+        ("atlas", "--robots", "", "--out", "{out}"),
+        ("--robots", "names no arm"),
+    ),
+    Line(
+        "atlas-check-robots-empty",
+        "atlas --check --robots ','",
+        ("atlas", "--check", "--robots", ",", "--out", "{out}"),
+        ("--robots", "names no arm"),
     ),
     Line(
         "atlas-close-robot-name",
@@ -1351,6 +1389,37 @@ def _xacro_arm(expression: str) -> str:
     return text.replace('xyz="0.3 0 0"', f'xyz="{expression} 0 0"', 1)
 
 
+def _macro_bomb(levels: int) -> str:
+    """A xacro whose macro m<i> calls m<i-1> twice: 2^levels links from a few hundred bytes."""
+    macros = '<xacro:macro name="m0"><link name="bomb"/></xacro:macro>\n' + "".join(
+        f'<xacro:macro name="m{i}"><xacro:m{i - 1}/><xacro:m{i - 1}/></xacro:macro>\n'
+        for i in range(1, levels + 1)
+    )
+    return _xacro_arm("0.3").replace("<link ", f"{macros}<xacro:m{levels}/><link ", 1)
+
+
+def _string_bomb(levels: int, lazy: bool = True) -> str:
+    """A xacro whose property p<i> is p<i-1> twice over: a string of 2^levels characters."""
+    attribute = "" if lazy else ' lazy_eval="false"'
+    props = '<xacro:property name="p0" value="ab"/>\n' + "".join(
+        f'<xacro:property name="p{i}" value="${{p{i - 1}}}${{p{i - 1}}}"{attribute}/>\n'
+        for i in range(1, levels + 1)
+    )
+    return _xacro_arm(f"${{p{levels}}}").replace("<link ", f"{props}<link ", 1)
+
+
+@fixture_writer
+def _bomb_files(d: Path) -> dict[str, Path]:
+    fx: dict[str, Path] = {}
+    _put(d, fx, "x_macro_bomb.urdf.xacro", _macro_bomb(24))
+    _put(d, fx, "x_string_bomb.urdf.xacro", _string_bomb(31))
+    _put(d, fx, "x_string_eager.urdf.xacro", _string_bomb(31, lazy=False))
+    name = _string_bomb(31).replace('xyz="${p31} 0 0"', 'xyz="0.3 0 0"', 1)
+    name = name.replace('<link name="tip"/>', '<link name="tip${p31}"/>')
+    _put(d, fx, "x_string_name.urdf.xacro", name)
+    return fx
+
+
 @fixture_writer
 def _code_files(d: Path) -> dict[str, Path]:
     fx: dict[str, Path] = {}
@@ -1379,6 +1448,40 @@ def check_no_code_ran(fx: Fixtures, work: Path) -> None:
 
 
 CODE: list[Case] = [
+    Line(
+        "xacro-macro-bomb",
+        "a xacro of 24 macros, each calling the previous one twice (2^24 links)",
+        ("audit", "--urdf", "{x_macro_bomb}"),
+        ("element expansions", "grow without bound"),
+    ),
+    Line(
+        "xacro-string-bomb",
+        "a xacro of 31 properties, each the previous one twice (a 2^32-character string)",
+        ("audit", "--urdf", "{x_string_bomb}"),
+        ("a text of more than", "grow without bound"),
+    ),
+    Line(
+        "xacro-string-bomb-eager",
+        'the same with every property evaluated at once (lazy_eval="false")',
+        (
+            "lock",
+            "--urdf",
+            "{x_string_eager}",
+            "--joint",
+            "j1",
+            "--at",
+            "0",
+            "--out",
+            "{out}/a.urdf",
+        ),
+        ("a text of more than",),
+    ),
+    Line(
+        "xacro-string-bomb-name",
+        "the same string used as a link's name",
+        ("inspect", "--urdf", "{x_string_name}"),
+        ("a text of more than",),
+    ),
     Bad(
         "xacro-escape",
         "a xacro expression that climbs from `python.type` and `python.vars` to `os.system`",
@@ -1538,6 +1641,32 @@ OUTSIDE: list[Case] = [
         ("audit", "--urdf", "{x_yaml_out}"),
         ("secret.yaml", "outside", "--package"),
     ),
+    Line(
+        "cell-mesh-dotdot",
+        "a cell's mesh obstacle whose file climbs out of the cell file's folder (../)",
+        ("show", P3, "--cell", "{c_mesh_dotdot}", *SHOW_HTML),
+        ("secret_mesh.stl", "outside the cell file's folder", "move it inside"),
+    ),
+    Line(
+        "cell-mesh-absolute",
+        "a cell's mesh obstacle given as an absolute path outside the cell file's folder",
+        ("show", P3, "--cell", "{c_mesh_absolute}", *SHOW_HTML),
+        ("secret_mesh.stl", "outside the cell file's folder"),
+    ),
+    Line(
+        "cell-mesh-symlink",
+        "a cell's mesh obstacle in the folder that is a symbolic link to a file outside",
+        ("optimize", P3, "--effort", "0.05", "--cell", "{c_mesh_symlink}", "--out", "{out}"),
+        ("secret_mesh.stl", "outside the cell file's folder"),
+    ),
+    Lib(
+        "cell-mesh-load-cell",
+        "ftarm.cell.load_cell(<tmp>/cells/c_mesh_dotdot.toml)",
+        lambda fx: load_cell(fx["c_mesh_dotdot"]),
+        ftarm.CellError,
+        ("outside the cell file's folder",),
+        what="the same through the library",
+    ),
     Check(
         "mesh-inside",
         "A mesh inside the URDF's folder",
@@ -1559,6 +1688,29 @@ OUTSIDE: list[Case] = [
 # --------------------------------------------------------------------------------------------
 
 
+#: A small MJCF arm (three hinges, capsules).
+MJCF = """<mujoco model="arm3">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="link1" pos="0 0 0.1">
+      <joint name="j1" type="hinge" axis="0 0 1" range="-2.5 2.5" limited="true"/>
+      <geom type="capsule" size="0.02" fromto="0 0 0 0 0 0.3"/>
+      <body name="link2" pos="0 0 0.3" quat="0.7071067811865476 0.7071067811865476 0 0">
+        <joint name="j2" type="hinge" axis="0 0 1" range="-2 2" limited="true"/>
+        <geom type="capsule" size="0.02" fromto="0 0 0 0.25 0 0"/>
+        <body name="link3" pos="0.25 0 0">
+          <joint name="j3" type="hinge" axis="0 1 0" range="-1.5 1.5" limited="true"/>
+          <geom type="capsule" size="0.02" fromto="0 0 0 0.2 0 0"/>
+          <body name="tip" pos="0.2 0 0"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+_MJCF_GEOM2 = '<geom type="capsule" size="0.02" fromto="0 0 0 0.25 0 0"/>'
+
+
 @fixture_writer
 def _user_error_files(d: Path) -> dict[str, Path]:
     fx: dict[str, Path] = {}
@@ -1574,6 +1726,10 @@ def _user_error_files(d: Path) -> dict[str, Path]:
     (d / "a_latin1").mkdir()
     (d / "a_latin1" / "atlas.md").write_bytes("# Atlas, r\xe9sum\xe9\n".encode("latin-1"))
     fx["a_latin1"] = d / "a_latin1"
+    _put(d, fx, "c_type_list.toml", '[[obstacle]]\ntype = ["box"]\nsize = [1, 1, 1]\n')
+    _put(d, fx, "mj_undefined.xml", MJCF.replace(_MJCF_GEOM2, '<geom type="mesh" mesh="nothere"/>'))
+    part = '<include file="part.xml"/><body name="link3"'
+    _put(d, fx, "mj_include.xml", MJCF.replace('<body name="link3"', part))
     return fx
 
 
@@ -1628,6 +1784,60 @@ def file_size_limit(fx: Fixtures, work: Path) -> Outcome:
 LONG = "n" * 300
 
 USER_ERRORS: list[Case] = [
+    Line(
+        "cell-type-list",
+        'a cell obstacle of `type = ["box"]` (a list, not a name)',
+        ("optimize", "panda", "--effort", "0.02", "--cell", "{c_type_list}", "--out", "{out}"),
+        ("type must be one of", "['box']"),
+    ),
+    Line(
+        "limit-margin-exactly-half",
+        "--limit-margin exactly half the smallest joint range (no room at all)",
+        (
+            *("optimize", "--urdf", "{good}", "--effort", "0.05", "--no-collisions"),
+            "--limit-margin",
+            "2",
+            "--out",
+            "{out}",
+        ),
+        ("leaves no room for j1", "half of it: 2"),
+    ),
+    Line(
+        "synthesize-reach-huge",
+        "synthesize --reach 1e300",
+        ("synthesize", "--task", "planar", "--joints", "3", "--reach", "1e300", "--out", "{out}/a"),
+        ("the reach 1e+300 m is outside",),
+    ),
+    Line(
+        "synthesize-min-link-tiny",
+        "synthesize --min-link 1e-300",
+        (
+            "synthesize",
+            "--task",
+            "planar",
+            "--joints",
+            "3",
+            "--min-link",
+            "1e-300",
+            "--out",
+            "{out}/a",
+        ),
+        ("the min_link 1e-300 m is outside",),
+    ),
+    Line(
+        "mjcf-undefined-mesh",
+        "an MJCF geom naming a mesh its assets do not define, in `show`",
+        ("show", "--mjcf", "{mj_undefined}", *SHOW_HTML),
+        ("names mesh 'nothere'", "no <mesh>"),
+    ),
+    Lib(
+        "load-arm-int",
+        "ftarm.load_arm(123)",
+        lambda fx: ftarm.load_arm(123),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "int 123"),
+        what="a robot that is neither a name nor a path",
+    ),
     Line(
         "seed-negative-audit",
         "a negative seed (audit)",
@@ -1858,12 +2068,79 @@ NATIVE: list[Case] = [
 # --------------------------------------------------------------------------------------------
 
 
+def check_scheduler_silent(fx: Fixtures, work: Path) -> None:
+    """A port that never speaks Dask: one line, status 1."""
+    with silent_server() as port:
+        argv = ["audit", "panda", "--samples", "100", "--scheduler", f"tcp://127.0.0.1:{port}"]
+        status, out, err = call_main(argv)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert status == 1 and out == "", (status, out, err)
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert_keywords(lines[0], ("cannot reach the Dask scheduler", "no Dask handshake"))
+
+
+@contextlib.contextmanager
+def silent_server() -> Iterator[int]:
+    """A TCP server on a free loopback port that accepts connections and says nothing."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)
+    held: list[socket.socket] = []
+
+    def accept() -> None:
+        with contextlib.suppress(OSError):
+            while True:
+                held.append(server.accept()[0])
+
+    threading.Thread(target=accept, daemon=True).start()
+    try:
+        yield int(server.getsockname()[1])
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+
+
 def without_distributed(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     """Make ``import distributed`` fail, as without the ``distributed`` extra."""
     stack.enter_context(mock.patch.dict(sys.modules, {"distributed": None}))
 
 
+def check_workers_capped(fx: Fixtures, work: Path) -> None:
+    """--workers 1000 on this machine starts WORKERS_PER_CORE per core at most, with a note."""
+    from ftarm.executor import WORKERS_PER_CORE, DaskExecutor, max_local_workers
+
+    cap = max_local_workers()
+    assert cap == WORKERS_PER_CORE * (os.cpu_count() or 1)
+    started: list[int] = []
+    notes: list[str] = []
+
+    class Cluster:
+        def __init__(self, *, n_workers: int, **kwargs: object) -> None:
+            started.append(n_workers)
+            raise RuntimeError("no cluster in this test")
+
+    fake = mock.Mock(LocalCluster=Cluster)
+    with (
+        mock.patch("ftarm.executor._import_distributed", return_value=fake),
+        contextlib.suppress(Exception),
+    ):
+        DaskExecutor.local(1000 * cap, notes=notes.append)
+    assert started == [cap], started
+    assert notes and notes[0].endswith(f"starting {cap}") and len(notes[0].splitlines()) == 1
+
+
 CLUSTER: list[Case] = [
+    Check(
+        "workers-capped",
+        "`--workers 1000` (more worker processes than the machine's cores can use)",
+        "starts at most 4 per core, with a one-line note (`N workers is over CAP (4 per core on "
+        "this machine); starting CAP`)",
+        check_workers_capped,
+    ),
     Line(
         "workers-and-scheduler",
         "--workers with --scheduler",
@@ -1881,6 +2158,31 @@ CLUSTER: list[Case] = [
         "--workers 0",
         ("audit", "panda", "--samples", "10", "--workers", "0"),
         ("--workers",),
+    ),
+    Line(
+        "scheduler-ucx",
+        "--scheduler ucx://... (a scheme ftarm does not connect over)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "ucx://127.0.0.1:1"),
+        ("uses ucx://", "tcp:// or tls:// only"),
+    ),
+    Line(
+        "scheduler-tls-unconfigured",
+        "--scheduler tls://... without Dask's TLS configuration",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tls://127.0.0.1:1"),
+        ("no TLS configuration", "tcp://"),
+        setup=lambda fx, stack: stack.enter_context(
+            __import__("dask").config.set({"distributed.comm.tls.ca-file": None})
+        ),
+    ),
+    Check(
+        "scheduler-speaks-http",
+        "A `--scheduler` port that accepts connections but never speaks Dask (as an HTTP "
+        "server's port)",
+        "gives one line, `cannot reach the Dask scheduler at tcp://127.0.0.1:PORT within 10 s "
+        "(no Dask handshake)`, status 1, after the connection timeout plus one second at most "
+        "(the client connects in a daemon thread; the failed client's `__del__` traceback is "
+        "silenced)",
+        check_scheduler_silent,
     ),
     Line(
         "scheduler-unreachable",
@@ -2042,7 +2344,121 @@ def signal_show(sig: int) -> Callable[[Fixtures, Path], Outcome]:
     return run
 
 
+def stop_in_kernel(signum: int, *, recorded_only: bool = False) -> Setup:
+    """A stop signal that lands inside a compiled call of the first chunk of a sweep.
+
+    The real handler runs (``signal.raise_signal``); what it raises comes out of the call as
+    numba's dispatcher gives it: ``SystemError: ... returned a result with an exception set``,
+    caused by the stop, or (``recorded_only``) with the stop lost, only recorded.
+    """
+
+    @contextlib.contextmanager
+    def broken() -> Iterator[None]:
+        if signal.getsignal(signum) in (signal.SIG_DFL, signal.SIG_IGN):
+            raise AssertionError("the run did not install its stop handler")
+        text = "CPUDispatcher(<function chain_tip_poses>) returned a result with an exception set"
+        try:
+            signal.raise_signal(signum)
+        except BaseException as stop:
+            if not recorded_only:
+                raise SystemError(text) from stop
+        raise SystemError(text)
+        yield  # pragma: no cover
+
+    def setup(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+        stack.enter_context(mock.patch("ftarm.executor.one_blas_thread", broken))
+
+    return setup
+
+
+# A real ftarm process that gets SIGTERM from itself right after main() returned: the files are
+# published, and the default action would kill it before it exits.
+_LATE_STOP = (
+    "import os, signal, sys\n"
+    "from ftarm.cli import main\n"
+    "status = main()\n"
+    "os.kill(os.getpid(), signal.SIGTERM)\n"
+    "sys.exit(status)\n"
+)
+
+
+def check_late_stop(fx: Fixtures, work: Path) -> None:
+    """SIGTERM after the run published its files: the process still exits 0, the files whole."""
+    dest = work / "out" / "locked.urdf"
+    argv = ["lock", P3, "--joint", "joint1", "--at", "0", "--out", str(dest)]
+    done = subprocess.run(
+        [sys.executable, "-c", _LATE_STOP, *argv],
+        capture_output=True,
+        text=True,
+        cwd=work,
+        timeout=300,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    assert done.returncode == 0, (done.returncode, done.stderr)
+    assert done.stderr == "", done.stderr
+    assert dest.read_text(encoding="utf-8").rstrip().endswith("</robot>")
+
+
+STOP_MAP = (
+    "map",
+    "panda",
+    "--task",
+    "position",
+    "--no-collisions",
+    "--region",
+    "0.3:0.5,-0.1:0.1,0.3:0.5",
+    "--cube-size",
+    "0.1",
+    "--samples",
+    "256",
+    "--out",
+    "{out}",
+)
+STOP_SYNTH = ("synthesize", "--task", "planar", "--joints", "4", "--out", "{out}/arm")
+
 SIGNALS: list[Case] = [
+    Line(
+        "sigterm-in-kernel-map",
+        "SIGTERM inside a compiled call of the map's sweep (SystemError from numba)",
+        STOP_MAP,
+        ("stopped by SIGTERM",),
+        status=143,
+        setup=stop_in_kernel(signal.SIGTERM),
+        progress=("panda: sampling poses", "panda: climbing in every cell"),
+    ),
+    Line(
+        "sigint-in-kernel-map",
+        "Ctrl-C inside a compiled call of the map's sweep",
+        STOP_MAP,
+        ("interrupted",),
+        status=130,
+        setup=stop_in_kernel(signal.SIGINT),
+        progress=("panda: sampling poses", "panda: climbing in every cell"),
+    ),
+    Line(
+        "sigterm-lost-in-kernel-reach",
+        "SIGTERM inside a compiled call of reach, the stop lost (only the handler's record)",
+        ("reach", "panda", "--targets", "{r_good}", "--out", "{out}"),
+        ("stopped by SIGTERM",),
+        status=143,
+        setup=stop_in_kernel(signal.SIGTERM, recorded_only=True),
+        progress=("panda: 1 targets",),
+    ),
+    Check(
+        "sigterm-after-publishing",
+        "SIGTERM to a real ftarm process right after its run published its files",
+        "does not kill it with the default action: the handler stays until the process exits "
+        "(it records the late stop), the exit status is 0 and the files are whole",
+        check_late_stop,
+    ),
+    Line(
+        "sighup-in-kernel-synthesize",
+        "SIGHUP inside a compiled call of synthesize",
+        STOP_SYNTH,
+        ("stopped by SIGHUP",),
+        status=129,
+        setup=stop_in_kernel(signal.SIGHUP),
+    ),
     *[
         Proc(
             f"{name.lower()}-workspace-audit",
@@ -2535,6 +2951,18 @@ def _cell_map_reach_files(d: Path) -> dict[str, Path]:
     _put(d, fx, "p_q.csv", "x,y,q\n0.1,0.2,1\n0.1,0.3,1\n")
     _put(d, fx, "p_back.csv", "time,x,y\n0,0.1,0.2\n0,0.1,0.3\n")
     _put(d, fx, "p_one.csv", "x,y\n0.1,0.2\n")
+    _put(
+        d,
+        fx,
+        "c_far.toml",
+        '[[obstacle]]\ntype = "sphere"\nradius = 0.1\nposition = [1e200, 0, 0]\n',
+    )
+    _put(d, fx, "c_huge.toml", '[[obstacle]]\ntype = "sphere"\nradius = 1e300\n')
+    _put(d, fx, "r_three.csv", "x,y,z\n0.4,0.0,0.4\n0.4,0.1,0.4\n0.4,0.2,0.4\n")
+    sparse = d / "c_sparse.srdf"
+    with sparse.open("wb") as handle:
+        handle.truncate(3 * 2**30)  # 3 GiB of nothing: no disk used
+    fx["c_sparse"] = sparse
     return fx
 
 
@@ -2572,7 +3000,28 @@ CELL_INPUTS: list[Case] = [
         "cell-missing",
         "--cell that does not exist",
         (*OPT_PANDA, "--cell", "{c_missing}", "--out", "{out}"),
-        ("cannot read cell file",),
+        (
+            "cell file",
+            "does not exist",
+        ),
+    ),
+    Line(
+        "cell-device",
+        "--cell /dev/zero (a device: endless)",
+        (*OPT_PANDA, "--cell", "/dev/zero", "--out", "{out}"),
+        ("/dev/zero is a device",),
+    ),
+    Line(
+        "cell-srdf-device",
+        "--srdf /dev/zero",
+        (*OPT_PANDA, "--srdf", "/dev/zero", "--out", "{out}"),
+        ("/dev/zero is a device",),
+    ),
+    Line(
+        "cell-srdf-sparse",
+        "a sparse 3 GiB --srdf (refused before a byte is read)",
+        (*OPT_PANDA, "--srdf", "{c_sparse}", "--out", "{out}"),
+        ("3.0 GiB", "over the"),
     ),
     Line(
         "cell-srdf-unknown-link",
@@ -2638,6 +3087,12 @@ MAP_INPUTS: list[Case] = [
         ("over the cap of 250000", "--max-cells"),
     ),
     Line(
+        "map-samples-over-cap",
+        "map --samples 1000000000",
+        (*MAP_PANDA, "--samples", "1000000000", "--out", "{out}"),
+        ("--samples 1000000000 is over the cap",),
+    ),
+    Line(
         "map-orientation-malformed",
         "map --orientation 1,2",
         (*MAP_PANDA, "--orientation", "1,2", "--out", "{out}"),
@@ -2657,6 +3112,106 @@ MAP_INPUTS: list[Case] = [
 ]
 
 REACH_PLAN_INPUTS: list[Case] = [
+    Line(
+        "reach-targets-device",
+        "reach --targets /dev/zero",
+        ("reach", "panda", "--targets", "/dev/zero", "--out", "{out}"),
+        ("/dev/zero is a device",),
+    ),
+    Line(
+        "reach-targets-over-cap",
+        "a targets file of more rows than --max-cells (3 rows, --max-cells 2)",
+        (*REACH_PANDA[:2], "--targets", "{r_three}", "--max-cells", "2", "--out", "{out}"),
+        ("3 targets, over the cap of 2", "raise --max-cells"),
+    ),
+    Line(
+        "reach-angles-over-cap",
+        "reach --angles 1000000",
+        (*REACH_PANDA, "--angles", "1000000", "--out", "{out}"),
+        ("--angles 1000000 is over the cap",),
+    ),
+    Line(
+        "reach-bisections-over-cap",
+        "reach --bisections 1000000",
+        (*REACH_PANDA, "--bisections", "1000000", "--out", "{out}"),
+        ("--bisections 1000000 is over the cap",),
+    ),
+    Line(
+        "reach-starts-over-cap",
+        "reach --starts 100000000",
+        (*REACH_PANDA, "--starts", "100000000", "--out", "{out}"),
+        ("--starts 100000000 is over the cap",),
+    ),
+    Line(
+        "plan-size-inf",
+        "plan --path circle --size inf (refused before any NumPy warning)",
+        (*PLAN_P3, "--path", "circle", "--size", "inf"),
+        ("--size", "positive number of metres"),
+    ),
+    Line(
+        "plan-direction-nan",
+        "plan --path line --direction nan,0,0 (blames the direction, no NumPy repr)",
+        (*PLAN_P3, "--path", "line", "--direction", "nan,0,0"),
+        ("--direction", "three numbers x,y,z, all finite", "'nan,0,0'"),
+    ),
+    Line(
+        "plan-direction-inf",
+        "plan --path line --direction 1,inf,0",
+        (*PLAN_P3, "--path", "line", "--direction", "1,inf,0"),
+        ("--direction", "all finite"),
+    ),
+    Line(
+        "plan-centre-nan",
+        "plan --path circle --centre 0.3,nan,0",
+        (*PLAN_P3, "--path", "circle", "--centre", "0.3,nan,0"),
+        ("--centre", "all finite"),
+    ),
+    Line(
+        "optimize-target-huge",
+        "optimize --target 1e308,0,0 (one line, no overflow warnings)",
+        ("optimize", P3, "--effort", "0.05", "--target", "1e308,0,0"),
+        ("over 1e6 m", "out of any arm's reach"),
+    ),
+    Line(
+        "cell-sphere-far",
+        "a cell sphere at 1e200 m (its distances would overflow)",
+        ("optimize", "panda", "--effort", "0.02", "--cell", "{c_far}", "--out", "{out}"),
+        ("position must be within 1e+06",),
+    ),
+    Line(
+        "cell-sphere-huge",
+        "a cell sphere of radius 1e300 m",
+        ("optimize", "panda", "--effort", "0.02", "--cell", "{c_huge}", "--out", "{out}"),
+        ("radius must be a positive number [m] of at most 1e+06",),
+    ),
+    Line(
+        "plan-waypoints-over-cap",
+        "plan --waypoints 1000000000",
+        (*PLAN_P3, "--path", "circle", "--size", "0.2", "--waypoints", "1000000000"),
+        ("--waypoints 1000000000 is over the cap",),
+    ),
+    Line(
+        "plan-failure-times-over-cap",
+        "plan --failure-times 1000000000",
+        (*PLAN_P3, "--path", "circle", "--size", "0.2", "--failure-times", "1000000000"),
+        ("--failure-times 1000000000 is over the cap",),
+    ),
+    Line(
+        "plan-failure-times-truncated",
+        "plan --failure-times 20 on a path of 10 waypoints (only 9 would be used)",
+        (
+            *PLAN_P3,
+            "--path",
+            "circle",
+            "--size",
+            "0.2",
+            "--waypoints",
+            "10",
+            "--failure-times",
+            "20",
+        ),
+        ("more than the path's 9 intervals", "at most 9"),
+    ),
     Line(
         "reach-lock-range-outside",
         "reach --lock-range panda_joint4=-3.5:-1 (outside its limits)",
@@ -2806,7 +3361,76 @@ def check_scale_invariance(fx: Fixtures, work: Path) -> None:
         assert abs(float(tiny.index) - index) < 1e-12, exponent
 
 
+def check_plane_normal_huge(fx: Fixtures, work: Path) -> None:
+    """Plane normals of any finite size are normalised exactly, without overflow warnings."""
+    import warnings
+
+    from ftarm.cell.obstacles import cell_from_mapping
+
+    cases = {
+        (0, 0, 1e200): (0.0, 0.0, 1.0),
+        (1e200, 1e200, 0): (np.sqrt(0.5), np.sqrt(0.5), 0.0),
+        (-1.7e308, 0, 1.7e308): (-np.sqrt(0.5), 0.0, np.sqrt(0.5)),
+        (0, 3e-9, 4e-9): (0.0, 0.6, 0.8),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for normal, unit in cases.items():
+            table = {"type": "plane", "normal": list(normal)}
+            cell = cell_from_mapping({"obstacle": [table]}, source="t", base_dir=work)
+            np.testing.assert_allclose(cell.obstacles[0].normal, unit, rtol=1e-15, atol=1e-300)
+
+
+def check_synthesize_force_over_broken(fx: Fixtures, work: Path) -> None:
+    """synthesize --force over an older, broken arm replaces it and measures the new files."""
+    folder = work / "out" / "arm"
+    assert (
+        call_main(["synthesize", "--task", "planar", "--joints", "3", "--out", str(folder)])[0] == 0
+    )
+    (folder / "arm.urdf").write_text("<robot name='broken'>", encoding="utf-8")  # unreadable
+    argv = ["synthesize", "--task", "planar", "--joints", "4", "--out", str(folder), "--force"]
+    status, out, err = call_main([*argv, "--json"])
+    assert status == 0, err
+    import json
+
+    payload = json.loads(out)
+    reloaded = ftarm.load_arm(str(folder / "arm.toml"))
+    assert reloaded.n == 4
+    J = reloaded.jacobian(reloaded.pose("nominal"))
+    expected = float(ftarm.fault_tolerance(J, 1).efficiency)
+    assert abs(payload["reloaded_efficiency"] - expected) < 1e-9, (payload, expected)
+
+
 NUMERIC: list[Case] = [
+    Check(
+        "plane-normal-huge",
+        "A cell plane's `normal` of any finite size (`[0, 0, 1e200]`, `[-1.7e308, 0, 1.7e308]`, "
+        "`[0, 3e-9, 4e-9]`)",
+        "is normalised exactly (scaled by its largest entry first), with no overflow warning",
+        check_plane_normal_huge,
+    ),
+    Check(
+        "synthesize-force-over-broken",
+        "`synthesize --force` over an older arm whose `arm.urdf` is broken",
+        "replaces the files, and `reloaded_efficiency` is that of the new files (the arm is "
+        "loaded back from a private copy of the new files before they are published, not "
+        "from the folder's old ones)",
+        check_synthesize_force_over_broken,
+    ),
+    Line(
+        "mjcf-include",
+        "an MJCF with an `<include>` (Pinocchio's parser would drop the part: n = 3, not 4)",
+        ("inspect", "--mjcf", "{mj_include}"),
+        ("includes 'part.xml'", "refuses MJCF <include>"),
+    ),
+    Lib(
+        "nearest-complex",
+        "ftarm.nearest_ideal_design(np.eye(2, 3) + 1e-3j)",
+        lambda fx: ftarm.nearest_ideal_design(np.eye(2, 3) + 1e-3j),
+        ftarm.InvalidInputError,
+        ("complex", "np.real"),
+        what="a complex Jacobian for the nearest ideal design",
+    ),
     Check(
         "scale-invariance",
         "`fault_tolerance(s * J)` for s = 1e-150, 1e-140, ..., 1e150 (eq. 18's J and 64 random "
@@ -2895,7 +3519,9 @@ SECTIONS: tuple[Section, ...] = (
         "comparisons, conditionals, indexing, xacro's math and an allow-list of conversions "
         "and string methods; attributes only of xacro's namespaces and of loaded YAML "
         "dictionaries; results of at most a million items. Anything else is refused with one "
-        "line naming the construct.",
+        "line naming the construct. The expansion is bounded too: at most 50,000 element "
+        "expansions (a macro that calls the previous one twice, level after level) and texts "
+        "of at most a million characters (properties that double a string).",
         tuple(CODE),
     ),
     Section(
@@ -2911,7 +3537,10 @@ SECTIONS: tuple[Section, ...] = (
         "`../`, `package://../`, a link, a texture). The same folders bound what a xacro reads: "
         "its `<xacro:include>` files and `xacro.load_yaml` files. Pinocchio then gets only the "
         "paths ftarm checked. Each case here has a file with the secret beside the URDF's "
-        "folder; the secret must appear in no output.",
+        "folder; the secret must appear in no output. A cell's `mesh` obstacle follows the same "
+        "rule, inside the cell file's folder (or a package folder); a xacro's `$(env)` and "
+        "`$(optenv)` values are named where they are copied (a note, and a comment in the "
+        "locked URDF).",
         tuple(OUTSIDE),
     ),
     Section(
@@ -2928,7 +3557,11 @@ SECTIONS: tuple[Section, ...] = (
         "`--limit-margin`), of `map`, `reach`, `plan` and `synthesize`: one line, status 2, "
         "nothing in `--out`. Every check but the empty map, the cell without a clear pose and "
         "the path the healthy arm cannot follow runs before any work; those are found by the "
-        "work itself, and nothing is written then either.",
+        "work itself, and nothing is written then either. Input files (`--cell`, `--srdf`, "
+        "`--targets`, `--path`) are read with a size cap, and devices are refused; counts have "
+        "caps (`--angles`, `--bisections`, `--starts`, `--waypoints`, `--failure-times`, `map "
+        "--samples`, a targets file's rows by `--max-cells`), and `--failure-times` beyond the "
+        "path's waypoints is refused, not truncated.",
         tuple(CELL_INPUTS + MAP_INPUTS + REACH_PLAN_INPUTS + SYNTHESIZE_INPUTS),
     ),
     Section(
@@ -2971,7 +3604,11 @@ SECTIONS: tuple[Section, ...] = (
         "`.part` file may stay), and the meshcat server ends by itself, because its stdin is a "
         "pipe from ftarm. Every process here is started from a parent that blocks the stop "
         "signals, as some CI runners do: a signal mask is inherited across exec, so the child "
-        "unblocks them (and resets their dispositions) before it becomes ftarm.",
+        "unblocks them (and resets their dispositions) before it becomes ftarm. A signal that "
+        "lands inside a compiled (numba) call comes out of it as `SystemError: ... returned a "
+        "result with an exception set`; the executor and the command line find the stop behind "
+        "it (or the handler's record of it) and report the stop. The process keeps its handler "
+        "until it exits, so a late SIGTERM cannot kill it after its files are published.",
         tuple(SIGNALS),
     ),
     Section(

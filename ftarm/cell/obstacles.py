@@ -40,7 +40,10 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ftarm.defaults import DEFAULT_FLOOR_SOURCE
+from ftarm.description.meshes import mesh_roots
+from ftarm.description.packages import inside
 from ftarm.exceptions import CellError, suggest
+from ftarm.io.files import read_input
 
 if TYPE_CHECKING:
     from ftarm.arm.registry import RobotSpec
@@ -49,6 +52,13 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+
+#: Largest coordinate, size or scale of an obstacle (a cell is metres around an arm; far
+#: beyond this its distances overflow) [m].
+MAX_EXTENT = 1e6
+
+#: Largest cell file ftarm reads [bytes].
+MAX_CELL_BYTES = 16 * 2**20
 
 #: Obstacle types and the keys each takes besides ``name``, ``type``, ``position``, ``rpy``.
 SHAPE_KEYS: dict[str, tuple[str, ...]] = {
@@ -184,10 +194,9 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
             mesh that cannot be read.
     """
     file = Path(path)
+    data = read_input(file, "cell", max_bytes=MAX_CELL_BYTES, error=CellError)
     try:
-        raw = tomllib.loads(file.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CellError(f"cannot read cell file {file}: {exc.strerror}", source=str(file)) from None
+        raw = tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
         raise CellError(f"cell file {file} is not UTF-8 text", source=str(file)) from None
     except tomllib.TOMLDecodeError as exc:
@@ -269,7 +278,7 @@ def _check_keys(table: Mapping[str, Any], fail: Callable[[str], CellError]) -> s
         CellError: for an unknown type, an unknown or missing key, or a plane given ``rpy``.
     """
     kind = table.get("type")
-    if kind not in SHAPE_KEYS:
+    if not isinstance(kind, str) or kind not in SHAPE_KEYS:
         raise fail(f"type must be one of {', '.join(SHAPE_KEYS)}, got {kind!r}")
     allowed = (*_COMMON, *SHAPE_KEYS[kind])
     for key in table:
@@ -292,11 +301,12 @@ def _shape_values(
         CellError: for a value of the wrong type, size or sign, or an unusable mesh file.
     """
     if kind == "plane":
-        normal = np.array(_vector(table["normal"], "normal", fail))
-        norm = float(np.linalg.norm(normal))
-        if norm < 1e-12:
+        normal = np.array(_vector(table["normal"], "normal", fail, bound=None))
+        biggest = float(np.max(np.abs(normal)))
+        if biggest < 1e-12:
             raise fail("normal must not be zero")
-        return {"normal": tuple(float(v) for v in normal / norm)}
+        normal = normal / biggest  # scaled first: [0, 0, 1e200] has no finite norm
+        return {"normal": tuple(float(v) for v in normal / np.linalg.norm(normal))}
     if kind == "box":
         return {"size": _vector(table["size"], "size", fail, positive=True)}
     if kind == "sphere":
@@ -316,6 +326,13 @@ def _mesh_values(table: Mapping[str, Any], base_dir: Path, fail: Any) -> dict[st
     path = (base_dir / file).resolve()
     if path.suffix.lower() not in _MESH_SUFFIXES:
         raise fail(f"file {file!r} must be an STL, OBJ or DAE mesh")
+    roots = mesh_roots(base_dir, ())
+    if not inside(path, roots):
+        raise fail(
+            f"mesh file {file!r} ({path}) is outside the cell file's folder {roots[0]} (and the "
+            "package folders); ftarm reads cell meshes only there (the exported page would "
+            "embed it): move it inside"
+        )
     if not path.is_file():
         raise fail(f"mesh file {path} does not exist")
     scale = table.get("scale", 1.0)
@@ -324,7 +341,9 @@ def _mesh_values(table: Mapping[str, Any], base_dir: Path, fail: Any) -> dict[st
     return {"file": path, "scale": _vector(scale, "scale", fail, positive=True)}
 
 
-def _vector(value: Any, key: str, fail: Any, *, positive: bool = False) -> tuple[float, ...]:
+def _vector(
+    value: Any, key: str, fail: Any, *, positive: bool = False, bound: float | None = MAX_EXTENT
+) -> tuple[float, ...]:
     ok = (
         isinstance(value, Sequence)
         and not isinstance(value, str)
@@ -336,6 +355,8 @@ def _vector(value: Any, key: str, fail: Any, *, positive: bool = False) -> tuple
         raise fail(f"{key} must be three finite numbers, got {value!r}")
     if positive and min(value) <= 0:
         raise fail(f"{key} must be positive, got {value!r}")
+    if bound is not None and max(abs(v) for v in value) > bound:
+        raise fail(f"{key} must be within {bound:g} (m, rad or a scale) of zero, got {value!r}")
     return tuple(float(v) for v in value)
 
 
@@ -345,8 +366,9 @@ def _positive(value: Any, key: str, fail: Any) -> float:
         or not isinstance(value, (int, float))
         or not math.isfinite(value)
         or value <= 0
+        or value > MAX_EXTENT
     ):
-        raise fail(f"{key} must be a positive number [m], got {value!r}")
+        raise fail(f"{key} must be a positive number [m] of at most {MAX_EXTENT:g}, got {value!r}")
     return float(value)
 
 

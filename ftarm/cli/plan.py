@@ -11,6 +11,7 @@ from ftarm.cli.options import (
     RobotRef,
     _floats,
     cell_notes,
+    check_count_cap,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -23,6 +24,9 @@ from ftarm.io.report import format_table
 
 #: Effort of the pose search behind ``--start best``.
 BEST_START_EFFORT = 1.0
+
+#: Most waypoints of a path, and so failure times (each waypoint keeps a pose and a recovery).
+MAX_WAYPOINTS = 100_000
 
 #: Defaults of the recoverability planner's options (ftarm.failure.plan.PlanSettings's).
 DEFAULT_LANES = 96
@@ -77,9 +81,9 @@ def _point(text: str | None, option: str) -> Any:
     if text is None:
         return None
     values = _floats(text, option)
-    if len(values) != 3:
+    if len(values) != 3 or not all(np.isfinite(values)):
         raise click.BadParameter(
-            f"give three numbers x,y,z, got {text!r}", param_hint=f"'{option}'"
+            f"give three numbers x,y,z, all finite, got {text!r}", param_hint=f"'{option}'"
         )
     return np.array(values)
 
@@ -239,6 +243,9 @@ def plan_cmd(
 
     if force and out is None:
         raise click.UsageError("--force goes with --out")
+    check_count_cap(waypoints, MAX_WAYPOINTS, "--waypoints", "waypoints")
+    check_count_cap(failure_times, MAX_WAYPOINTS, "--failure-times", "failure times")
+
     if ik == "pink" and recoverability:
         raise click.UsageError("--recoverability plans ftarm's own motions: not with --ik pink")
     lane_settings = _lane_settings(recoverability, lanes, lane_spacing)
@@ -253,6 +260,10 @@ def plan_cmd(
     )
     arm = load_robot(ref)
     kind = path_spec.strip().lower()
+    if kind in ("circle", "line") and not (size > 0 and size < float("inf")):
+        raise click.BadParameter(
+            f"must be a positive number of metres, got {size}", param_hint="--size"
+        )
     file_path = None
     if kind not in ("circle", "line"):
         file_path = path_spec
@@ -279,6 +290,16 @@ def plan_cmd(
         active,
         settings,
     )
+    given = click.get_current_context().get_parameter_source("failure_times")
+    if given != click.core.ParameterSource.DEFAULT and failure_times > len(path.time) - 1:
+        raise click.UsageError(
+            f"--failure-times {failure_times} is more than the path's {len(path.time) - 1} "
+            "intervals between waypoints (one failure time each at most); give at most "
+            f"{len(path.time) - 1}, or more --waypoints"
+        )
+    compile_kernels_once()
+    result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
+
     compile_kernels_once(("single_failure", "chain_jacobians", "chain_kinematics"))
     if ik == "pink":
         result = _pink_plan(arm, path, q0, settings, constraints, label)

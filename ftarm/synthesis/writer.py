@@ -181,12 +181,22 @@ def urdf_text(arm: SynthesizedArm, *, lower: float = -math.pi, upper: float = ma
     from lxml import etree
 
     text = etree.tostring(urdf.write_xml(), pretty_print=True, encoding="unicode")
+    rules = _rules_note(arm).replace("--", "- -")  # "--" may not appear in a comment
     header = (
         f"<!-- Synthesised by ftarm: {arm.n}-joint arm for the {arm.task} task, "
-        f"efficiency {arm.efficiency:.6f} at q = 0 (the nominal pose). "
+        f"efficiency {arm.efficiency:.6f} at q = 0 (the nominal pose); {rules}. "
         "Modified DH (Craig). Licence: BSD-3-Clause. -->\n"
     )
     return '<?xml version="1.0" encoding="utf-8"?>\n' + header + text
+
+
+def _rules_note(arm: SynthesizedArm) -> str:
+    """What the file headers say about the link rules: met, or each rule the arm breaks (an
+    ideal efficiency does not make a buildable arm)."""
+    if not arm.violations:
+        return "every link rule met"
+    rules = ["; ".join(arm.violations)]
+    return f"{len(arm.violations)} link rule(s) NOT met: " + " ".join(rules[0].split())
 
 
 def srdf_text(arm: SynthesizedArm) -> str:
@@ -211,7 +221,7 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
     lines = [
         f"# Synthesised by ftarm: {command}",
         f"# Efficiency {arm.efficiency:.6f} at the nominal pose (q = 0); attainable: "
-        f"{str(arm.attainable).lower()}.",
+        f"{str(arm.attainable).lower()}; {_rules_note(arm)}.",
         'name = "arm"',
         f'description = "ftarm synthesis: {arm.n}-joint arm for the {arm.task} task, optimally '
         f'fault tolerant at its nominal pose"',
@@ -258,6 +268,39 @@ def toml_text(arm: SynthesizedArm, command: str) -> str:
             f"theta = {_toml_float(row.theta)}",
         ]
     return "\n".join(lines) + "\n"
+
+
+def reloaded_efficiency(arm: SynthesizedArm, failures: int, *, command: str = "") -> float:
+    """Efficiency at the nominal pose of the files :func:`write_arm` writes for ``arm``, loaded
+    back through their TOML, from a private temporary folder.
+
+    The files of a run are published only when it ends, so reading them back from the output
+    folder would measure the files there before (an older arm, or a broken one); these are
+    the same texts, written where nothing else is.
+
+    Args:
+        arm: The synthesised arm.
+        failures: Joints locked at once.
+        command: The command line recorded in the TOML.
+
+    Returns:
+        The efficiency (unitless, 1 = ideal).
+    """
+    import tempfile
+
+    from ftarm.arm.arm import load_arm
+    from ftarm.measures.locked import fault_tolerance
+
+    texts = {
+        URDF_NAME: urdf_text(arm),
+        SRDF_NAME: srdf_text(arm),
+        TOML_NAME: toml_text(arm, command),
+    }
+    with tempfile.TemporaryDirectory(prefix="ftarm-reload-") as folder:
+        for name, text in texts.items():
+            Path(folder, name).write_text(text, encoding="utf-8")
+        loaded = load_arm(str(Path(folder, TOML_NAME)))
+        return float(fault_tolerance(loaded.jacobian(loaded.pose("nominal")), failures).efficiency)
 
 
 def write_arm(
