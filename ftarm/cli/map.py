@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import sys
 import time
 from typing import Any
 
@@ -309,11 +310,12 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
     }
 
     def announce(cubes: int, samples: int) -> None:
-        click.echo(
-            f"{arm.name}: map of {cubes:,} cubes x {samples:,} samples, then a climb in every "
-            "reached cube; the bars estimate each stage from its first chunk",
-            err=True,
-        )
+        if sys.stderr.isatty():  # off a terminal, stderr keeps to the one line of an error
+            click.echo(
+                f"{arm.name}: map of {cubes:,} cubes x {samples:,} samples, then a climb in "
+                "every reached cube; the bars estimate each stage from its first chunk",
+                err=True,
+            )
         began["samples"] = time.perf_counter()
 
     def progress(stage: str, done: int, total: int) -> None:

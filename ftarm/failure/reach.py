@@ -60,7 +60,7 @@ CHUNK_TARGETS = 32
 #: Default number of lock angles per joint, of bisections per change, of Sobol starts.
 DEFAULT_ANGLES = 12
 DEFAULT_BISECTIONS = 5
-DEFAULT_STARTS = 16
+DEFAULT_STARTS = 64
 
 #: The verdict of an unreachable target or stranding interval that no start of the search
 #: reached (within its effort: starts, angles, bisections); it may still be reachable.

@@ -46,8 +46,11 @@ def test_a_one_chunk_run_says_no_estimate(capsys: pytest.CaptureFixture) -> None
 
 @pytest.mark.slow  # a small map
 def test_map_announces_its_size_before_it_starts(
-    capsys: pytest.CaptureFixture, tmp_path: Path
+    capsys: pytest.CaptureFixture, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # on a terminal (off one: no line)
     urdf = str(get_spec("spatial_4r").urdf)
     status, out, err = run(
         capsys, "map", "--urdf", urdf, "--name", "small", "--task", "position",
@@ -55,9 +58,7 @@ def test_map_announces_its_size_before_it_starts(
         "--polish", "0", "--out", str(tmp_path),
     )  # fmt: skip
     assert status == 0, err
-    lines = err.splitlines()
-    announce = next(i for i, line in enumerate(lines) if "map of 8 cubes x 40,000 samples" in line)
-    sampling = next(i for i, line in enumerate(lines) if line.startswith("small: sampling"))
-    assert announce < sampling  # said before the work
+    announce = err.index("small: map of 8 cubes x 40,000 samples")
+    assert announce < err.index("small: sampling")  # said before the work
     assert sorted(p.name for p in tmp_path.iterdir()) == ["small_map.csv", "small_map.png"]
     assert out.startswith("small: worst-case map")
