@@ -74,3 +74,7 @@ DEFAULT_POLISH_CELLS = 512
 
 #: Default tolerance [rad] on a held tool orientation (maps, reach).
 DEFAULT_TOLERANCE = 0.1
+
+#: Sobol starts of ``reach``'s inverse kinematics before a (target, joint, angle) is called
+#: unreachable, besides the warm starts (an independent search overturned a verdict of 16).
+DEFAULT_REACH_STARTS = 64

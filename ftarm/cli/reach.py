@@ -26,6 +26,7 @@ from ftarm.cli.options import (
     open_placement,
     robot_options,
 )
+from ftarm.defaults import DEFAULT_REACH_STARTS
 from ftarm.io.report import format_table
 
 #: Caps of the search's counts: lock angles per joint, bisections of each pair, IK starts.
@@ -146,7 +147,7 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
 )
 @click.option(
     "--starts",
-    default=16,
+    default=DEFAULT_REACH_STARTS,
     show_default=True,
     type=int,
     help="Sobol starts of inverse kinematics before a target is called unreachable.",

@@ -46,6 +46,7 @@ from ftarm.arm.ik import Goals, IKSettings, goal_columns, placement_errors, solv
 from ftarm.arm.portable import PortableArm, as_arm, ship
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.checks import is_count
+from ftarm.defaults import DEFAULT_REACH_STARTS
 from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
@@ -60,7 +61,7 @@ CHUNK_TARGETS = 32
 #: Default number of lock angles per joint, of bisections per change, of Sobol starts.
 DEFAULT_ANGLES = 12
 DEFAULT_BISECTIONS = 5
-DEFAULT_STARTS = 64
+DEFAULT_STARTS = DEFAULT_REACH_STARTS
 
 #: The verdict of an unreachable target or stranding interval that no start of the search
 #: reached (within its effort: starts, angles, bisections); it may still be reachable.
