@@ -590,7 +590,7 @@ def _inject(
     )
 
 
-def _motion(
+def measure_motion(
     arm: Arm,
     name: str,
     path: TipPath,
@@ -598,6 +598,18 @@ def _motion(
     settings: PlanSettings,
     active: ActiveConstraints,
 ) -> Motion:
+    """Measure a motion along ``path`` as a plan reports it: its tracking errors, worst case
+    and critical joint, limit margins and clearance at every waypoint, and every joint locked
+    at every failure time with the others finishing the path (whoever computed ``Q``).
+
+    Args:
+        arm: The arm.
+        name: The motion's name in the report.
+        path: The tip path.
+        Q: The motion, one pose per waypoint, ``(N, n)`` [rad or m].
+        settings: The failure times and recovery tolerances.
+        active: The constraints a recovery keeps to and the clearance checked.
+    """
     _, ep, eo = tip_errors(arm, path.goals, Q)
     w, crit = _worst_cases(arm, Q)
     margins = np.array([smallest_margin(arm, q) or 0.0 for q in Q])
@@ -692,15 +704,17 @@ def plan_motion(
         search = plan_recoverability(
             arm, path, q_start, settings=cfg, active=active, motions=[motions["planned"]]
         )
-        best = _motion(arm, "recoverability", path, search.q, cfg, active)
+        best = measure_motion(arm, "recoverability", path, search.q, cfg, active)
 
     return PlanResult(
         info=arm.info(),
         path=path,
         start=start,
         settings=cfg,
-        planned=_motion(arm, "planned", path, motions["planned"], cfg, active),
-        minimum_norm=_motion(arm, "minimum_norm", path, motions["minimum_norm"], cfg, active),
+        planned=measure_motion(arm, "planned", path, motions["planned"], cfg, active),
+        minimum_norm=measure_motion(
+            arm, "minimum_norm", path, motions["minimum_norm"], cfg, active
+        ),
         constraints=active.describe(),
         recoverability=best,
         search=search,

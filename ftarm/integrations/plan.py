@@ -15,48 +15,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.arm import Arm
 from ftarm.arm.ik import tip_errors
-from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve, smallest_margin
+from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.exceptions import InvalidInputError, PathNotFollowedError
 from ftarm.failure.plan import (
     Motion,
     PlanResult,
     PlanSettings,
-    Recovery,
     TipPath,
-    recover,
+    measure_motion,
     start_on_path,
 )
-from ftarm.measures.locked import fault_tolerance
 
 __all__ = ["plan_with_pink"]
-
-
-def _recovery(
-    arm: Arm, path: TipPath, Q: NDArray[np.float64], cfg: PlanSettings, active: ActiveConstraints
-) -> Recovery:
-    """Every joint locked at every failure time, as the plan injects failures."""
-    N, n = Q.shape
-    grid = np.round(np.linspace(0, N - 2, min(cfg.failure_times, N - 1)))
-    index = np.unique(grid.astype(np.int64))
-    joints, at = np.repeat(np.arange(n), len(index)), np.tile(index, n)
-    motions = recover(arm, path, Q, joints, at, settings=cfg, bounds=(active.lower, active.upper))
-    err, rot = np.zeros(len(joints)), np.zeros(len(joints))
-    for p, k in enumerate(at):
-        _, ep, eo = tip_errors(arm, path.goals.take(np.arange(k + 1, N)), motions[p, k + 1 :])
-        err[p], rot[p] = float(ep.max()), float(eo.max())
-    ok = (err <= cfg.recovery_tolerance) & (rot <= cfg.recovery_orientation_tolerance)
-    if active.clearance is not None:
-        for i in np.flatnonzero(ok).tolist():
-            ok[i] = all(active.passes(q) for q in motions[i, int(at[i]) + 1 :])
-    shape = (n, len(index))
-    return Recovery(
-        index=index,
-        times=path.time[index],
-        locked_at=Q[index].T.copy(),
-        error=err.reshape(shape),
-        orientation_error=rot.reshape(shape),
-        recoverable=ok.reshape(shape),
-    )
 
 
 def _measured(
@@ -67,7 +37,8 @@ def _measured(
     cfg: PlanSettings,
     active: ActiveConstraints,
 ) -> Motion:
-    _, ep, eo = tip_errors(arm, path.goals, Q)
+    """A motion pink computed, refused where it leaves the path, measured as ftarm's own."""
+    _, ep, _ = tip_errors(arm, path.goals, Q)
     if float(ep.max()) > cfg.recovery_tolerance:
         k = int(np.argmax(ep))
         raise PathNotFollowedError(
@@ -77,19 +48,7 @@ def _measured(
             target=tuple(float(v) for v in path.goals.values[k]),
             error=float(ep[k]),
         )
-    ft = fault_tolerance(arm.jacobians(Q, method="direct"), method="direct")
-    clear = None if active.clearance is None else np.array([active.passes(q) for q in Q])
-    return Motion(
-        name,
-        Q,
-        ep,
-        eo,
-        np.asarray(ft.worst_case, dtype=float),
-        np.argmin(ft.locked_sigma_min, axis=-1),
-        np.array([smallest_margin(arm, q) or 0.0 for q in Q]),
-        clear,
-        _recovery(arm, path, Q, cfg, active),
-    )
+    return measure_motion(arm, name, path, Q, cfg, active)
 
 
 def plan_with_pink(
