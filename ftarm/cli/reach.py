@@ -150,7 +150,8 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
     default=DEFAULT_REACH_STARTS,
     show_default=True,
     type=int,
-    help="Sobol starts of inverse kinematics before a target is called unreachable.",
+    help="Sobol starts of inverse kinematics at a grid angle before a target is called "
+    "unreachable (at most 16 at a bisection midpoint).",
 )
 @click.option(
     "--tolerance",

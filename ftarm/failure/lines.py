@@ -49,6 +49,10 @@ Proof = Callable[[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]], ND
 #: Largest number of bisection rounds (a guard; the final width ends them long before).
 MAX_BISECTION_ROUNDS = 64
 
+#: Sobol starts at a bisection midpoint that its warm start (the reachable end's witness) did
+#: not reach (at most the search's own): the grid angles get all of them.
+BISECTION_STARTS = 16
+
 
 class Solver(Protocol):
     """What the lines need of the search: batched verdicts and the bounds of a witness."""
@@ -61,9 +65,11 @@ class Solver(Protocol):
         joint: NDArray[np.int64],
         angle: NDArray[np.float64],
         warm: NDArray[np.float64],
-        cold: bool,
+        cold: bool | int,
     ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-        """Verdicts and witnesses of queries; ``warm (Q, W, n)`` holds NaN rows for none."""
+        """Verdicts and witnesses of queries; ``warm (Q, W, n)`` holds NaN rows for none;
+        ``cold``: whether the Sobol starts follow (``True``: all of them; a number: at most
+        that many)."""
         ...
 
 
@@ -308,7 +314,7 @@ class LockLines:
                 self.joint[line[go]],
                 mid[go],
                 self.wit[good[go]][:, None, :],
-                True,
+                BISECTION_STARTS,
             )
             new = self.add(line, mid, s, w, cert)
             self.tried.update(zip(new.tolist(), good.tolist(), strict=True))

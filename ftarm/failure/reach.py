@@ -52,7 +52,7 @@ from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
 from ftarm.failure.bounds import DistanceBound
 from ftarm.failure.clearance import gain_clearance
-from ftarm.failure.lines import LockLines, Proof
+from ftarm.failure.lines import BISECTION_STARTS, LockLines, Proof
 from ftarm.workmap.grid import Grid
 
 #: Targets per chunk of a reach sweep (the plan depends on the number of targets only).
@@ -284,9 +284,10 @@ class _Search:
         joint: NDArray[np.int64],
         angle: NDArray[np.float64],
         warm: NDArray[np.float64],
-        cold: bool,
+        cold: bool | int,
     ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-        """Verdicts and witnesses of queries; ``warm (Q, W, n)`` holds NaN rows for none."""
+        """Verdicts and witnesses of queries; ``warm (Q, W, n)`` holds NaN rows for none;
+        ``cold``: the Sobol starts follow (``True``: all; a number: at most that many)."""
         count = len(goal)
         solved = np.zeros(count, dtype=bool)
         witness = np.full((count, self.arm.n), np.nan)
@@ -295,11 +296,13 @@ class _Search:
         self.unclear = {}
         qi, wi = np.nonzero(np.all(np.isfinite(warm), axis=2))
         self._try(goal, joint, angle, qi, warm[qi, wi], solved, witness)
-        if cold:
+        limit = self.settings.starts if cold is True else int(cold)
+        if limit > 0:
             for lo, hi in self.groups:
                 todo = np.flatnonzero(~solved)
-                if todo.size == 0:
+                if todo.size == 0 or lo >= limit:
                     break
+                hi = min(hi, limit)
                 k = hi - lo
                 self._try(
                     goal,
@@ -769,11 +772,13 @@ class ReachResult:
         return {r.name: (r.span / steps) / 2 ** (self.settings.bisections + 1) for r in self.ranges}
 
     def effort(self) -> dict[str, int]:
-        """The effort behind a search verdict: Sobol ``starts`` (besides the warm starts), lock
+        """The effort behind a search verdict: Sobol ``starts`` at every grid angle and
+        ``bisection_starts`` at a bisection's midpoints (besides the warm starts), lock
         ``angles`` per joint on the grid, ``bisections`` per change, ``iterations`` per run."""
         cfg = self.settings
         return {
             "starts": cfg.starts,
+            "bisection_starts": min(cfg.starts, BISECTION_STARTS),
             "angles": cfg.angles,
             "bisections": cfg.bisections,
             "iterations": cfg.ik.iterations,
@@ -814,6 +819,7 @@ class ReachResult:
             },
             "search": {
                 "starts": self.settings.starts,
+                "bisection_starts": min(self.settings.starts, BISECTION_STARTS),
                 "warm_starts": "the healthy witness (or the map's pose), then the witnesses of "
                 "the neighbouring lock angles; seeds: each joint's angle in the target's "
                 "witnesses and in the neighbouring targets' healthy witnesses",

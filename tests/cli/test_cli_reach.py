@@ -50,7 +50,13 @@ def test_panda_targets_json_has_the_documented_keys(capsys, tmp_path) -> None:
     # 2 m above the base is beyond the Panda's reach at all: a proof, not a search
     assert d["targets"][2]["verdict"] == {"verdict": "certified", "by": "distance bound"}
     assert d["targets"][0]["verdict"] is None
-    effort = {"starts": 4, "angles": d["angles"], "bisections": d["bisections"], "iterations": 100}
+    effort = {
+        "starts": 4,
+        "bisection_starts": 4,
+        "angles": d["angles"],
+        "bisections": d["bisections"],
+        "iterations": 100,
+    }
     for t in d["targets"]:
         for s in t["stranded_by"]:
             assert set(s) == {"joint", "intervals", "verdicts"} and s["joint"] in arm.joint_names

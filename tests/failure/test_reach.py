@@ -284,6 +284,7 @@ def test_unreachable_is_a_verdict_with_its_effort() -> None:
     assert listed["joint2"]["verdicts"][0] == {
         "verdict": "search",
         "starts": 8,
+        "bisection_starts": 8,
         "angles": 4,
         "bisections": 5,
         "iterations": 100,
@@ -352,6 +353,7 @@ def test_witnesses_are_clear_of_the_cell_and_the_table_is_not_reachable() -> Non
     assert cell.to_dict()["targets"][1]["verdict"] == {
         "verdict": "search",
         "starts": 8,
+        "bisection_starts": 8,
         "angles": 3,
         "bisections": 1,
         "iterations": 100,
