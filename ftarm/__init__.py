@@ -79,6 +79,7 @@ if TYPE_CHECKING:
     from ftarm.executor import DaskExecutor, EmbeddedExecutor, Executor, open_executor
     from ftarm.failure.completion import completion_probability
     from ftarm.failure.limits import LimitsDesign, design_limits
+    from ftarm.failure.modes import FailureMode, FailureModeAudit, audit_failure_mode
     from ftarm.failure.plan import PlanResult, circle_path, line_path, plan_motion
     from ftarm.failure.reach import ReachResult, reach_targets
     from ftarm.failure.tolerant_workspace import PlanarChain, planar_chain
@@ -139,6 +140,9 @@ _LAZY = {
     "completion_probability": "ftarm.failure.completion",
     "LimitsDesign": "ftarm.failure.limits",
     "design_limits": "ftarm.failure.limits",
+    "FailureMode": "ftarm.failure.modes",
+    "FailureModeAudit": "ftarm.failure.modes",
+    "audit_failure_mode": "ftarm.failure.modes",
     "PlanarChain": "ftarm.failure.tolerant_workspace",
     "planar_chain": "ftarm.failure.tolerant_workspace",
 }
@@ -172,6 +176,8 @@ __all__ = [
     "EmbeddedExecutor",
     "Executor",
     "ExecutorError",
+    "FailureMode",
+    "FailureModeAudit",
     "FaultTolerance",
     "FrameNotFoundError",
     "FtarmError",
@@ -206,6 +212,7 @@ __all__ = [
     "WorkMap",
     "WorkspaceAudit",
     "__version__",
+    "audit_failure_mode",
     "audit_pose",
     "audit_trajectory",
     "audit_workspace",
