@@ -50,7 +50,7 @@ def _search(
     max_subsets: int,
     constraints: Any = None,
 ) -> Any:
-    from ftarm.search.optimize import check_search, optimize_pose
+    from ftarm.search.optimize import check_search, optimize_pose, search_needed
 
     target_values = None if target is None else _floats(target, "--target")
     check_search(
@@ -61,7 +61,8 @@ def _search(
         target=target_values,
         max_subsets=max_subsets,
     )
-    compile_kernels_once()
+    if target_values is not None or search_needed(arm, objective, failures):
+        compile_kernels_once()  # an answer without a search needs no kernels
     bars: dict[str, Any] = {}
     seen: dict[str, int] = {}
     began = [time.perf_counter()]  # when the stage under way began

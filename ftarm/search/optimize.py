@@ -680,7 +680,7 @@ def optimize_pose(
     started = time.perf_counter()
     active = resolve(arm, constraints)
     problem = SearchProblem(arm, chosen, failures, target_arr, max_subsets, active)
-    structure = structural_check(arm)
+    structure = structural_check(arm, method="direct")  # an early answer needs no kernels
     hopeless = _hopeless(arm, structure, failures) if chosen.whole_task else None
     samples, starts = work_plan(effort, arm.n)
     points = SobolPoints(arm.n, seed)
@@ -820,6 +820,17 @@ def _idle_pose(problem: SearchProblem, seed: int) -> NDArray[np.float64]:
     return q0 if inside and problem.active.passes(q0) else _first_clear(problem, seed)
 
 
+def search_needed(arm: Arm, objective: str | Objective = "worst-case", failures: int = 1) -> bool:
+    """Whether :func:`optimize_pose` without a target will search (and so use the compiled
+    kernels): not when the objective is 0 at every pose (a structurally intolerant joint, no
+    redundancy, an arm that never spans the task), found by the same direct structural test.
+    """
+    chosen = get_objective(objective, failures, arm)
+    if not chosen.whole_task:
+        return True
+    return _hopeless(arm, structural_check(arm, method="direct"), failures) is None
+
+
 def _hopeless(arm: Arm, structure: Structure, failures: int) -> str | None:
     """Why the objective is 0 at every pose (so no search can help), or ``None``."""
     if structure.intolerant:
@@ -849,7 +860,7 @@ def _no_search(
     """The result when the objective is 0 at every pose: no search, value exactly 0."""
     arm = problem.arm
     J = Arm(arm.kin, arm.task).jacobian(q)
-    ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets, method="compiled")
+    ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets, method="direct")
     confirmed = float(np.min(problem.objective.confirm(J, ft)))
     tip_error = _tip_error(problem, q)
     residual = 0.0
