@@ -6,10 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from cli_helpers import IDENTITY_KEYS, assert_one_line_error, run, run_json
 
 import ftarm
 from ftarm.failure.modes import audit_failure_mode
-from tests.cli_helpers import IDENTITY_KEYS, assert_one_line_error, run, run_json
 
 
 @pytest.mark.parametrize("mode", ["free", "slow:0.5", "locked"])

@@ -10,6 +10,14 @@ mink = pytest.importorskip("mink")
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("daqp")
 
+from ik_circle import (  # noqa: E402
+    BEST,
+    FAULT_TOLERANCE_COST,
+    circle,
+    follow_mink,
+    follow_pink,
+)
+
 import ftarm  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
@@ -17,13 +25,6 @@ from ftarm.integrations.mink import (  # noqa: E402
     FaultToleranceBarrier,
     FaultToleranceTask,
     mujoco_model_from_urdf,
-)
-from tests.integrations.circle import (  # noqa: E402
-    BEST,
-    FAULT_TOLERANCE_COST,
-    circle,
-    follow_mink,
-    follow_pink,
 )
 
 TIP = "panda_hand_tcp"

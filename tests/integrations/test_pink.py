@@ -16,6 +16,8 @@ pink = pytest.importorskip("pink")
 pin = pytest.importorskip("pinocchio")
 pytest.importorskip("daqp")
 
+from ik_circle import BEST, circle, follow_pink  # noqa: E402
+
 import ftarm  # noqa: E402
 from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
@@ -26,7 +28,6 @@ from ftarm.integrations.pink import (  # noqa: E402  # noqa: E402
     FaultToleranceTask,
     follow_path,
 )
-from tests.integrations.circle import BEST, circle, follow_pink  # noqa: E402
 
 TIP = "panda_hand_tcp"
 
