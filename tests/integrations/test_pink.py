@@ -146,7 +146,7 @@ def test_a_wrong_model_raises_one_line_and_leaves_the_configuration(
 
 def test_the_tests_follow_the_library_costs() -> None:
     from ftarm.integrations import pink as integration
-    from tests.integrations import circle as costs
+    import ik_circle as costs
 
     assert costs.TRACK_COST == integration.TRACKING_COST
     assert costs.DAMPING_COST == integration.DAMPING_COST
