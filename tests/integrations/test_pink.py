@@ -145,8 +145,9 @@ def test_a_wrong_model_raises_one_line_and_leaves_the_configuration(
 
 
 def test_the_tests_follow_the_library_costs() -> None:
-    from ftarm.integrations import pink as integration
     import ik_circle as costs
+
+    from ftarm.integrations import pink as integration
 
     assert costs.TRACK_COST == integration.TRACKING_COST
     assert costs.DAMPING_COST == integration.DAMPING_COST
