@@ -269,6 +269,13 @@ def script() -> Any:
     return module
 
 
+#: The Python the stored outputs were made with (``scripts/docs/notebooks.py`` in the dev
+#: environment, CI's first job). Other Pythons resolve other NumPy and SciPy releases, whose
+#: searches may end at another pose of the same value: there each notebook must run without
+#: error, draw the same figures and print its expected text, not repeat every digit.
+STORED_WITH = (3, 11)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_notebook_runs_and_matches_its_outputs(name: str, script: Any) -> None:
@@ -276,6 +283,13 @@ def test_notebook_runs_and_matches_its_outputs(name: str, script: Any) -> None:
     fresh = script.execute(NOTEBOOKS / name)  # raises CellExecutionError on any cell error
     old, new = code_cells(stored), code_cells(fresh)
     assert [c.source for c in old] == [c.source for c in new]
+    if sys.version_info[:2] != STORED_WITH:
+        text, figures = notebook_text(fresh)
+        needles, count = EXPECTED[name]
+        assert all(needle in text for needle in needles), name
+        assert all(cell_outputs(c).errors == [] for c in new), name
+        assert figures == count, f"{name}: figures"
+        return
     hint = f"regenerate with: python scripts/docs/notebooks.py {name}"
     for k, (a, b) in enumerate(zip(old, new, strict=True)):
         was, now = cell_outputs(a), cell_outputs(b)
