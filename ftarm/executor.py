@@ -402,25 +402,36 @@ class DaskExecutor(Executor):
         self._warmed: set[str] = set()
 
     @classmethod
-    def local(cls, workers: int, *, notes: Callable[[str], None] | None = None) -> DaskExecutor:
+    def local(
+        cls,
+        workers: int,
+        *,
+        max_workers: int | None = None,
+        notes: Callable[[str], None] | None = None,
+    ) -> DaskExecutor:
         """Start a cluster of ``workers`` processes on this machine, listening on 127.0.0.1.
 
         Each worker has one thread; the compiled kernels in each use ``cores // workers``
         threads (``NUMBA_NUM_THREADS`` and ``OMP_NUM_THREADS``), so the machine is not
-        oversubscribed.
+        oversubscribed. More than ``max_workers`` (default :func:`max_local_workers`) start
+        ``max_workers``, with a note.
 
         Raises:
-            InvalidInputError: for fewer than one worker.
+            InvalidInputError: for fewer than one worker, or a ``max_workers`` below 1.
             ExecutorError: without the distributed extra, or if the cluster does not start.
         """
         if not is_count(workers, 1):
             raise InvalidInputError(f"the number of workers must be at least 1, got {workers!r}")
-        cap = max_local_workers()
+        if max_workers is not None and not is_count(max_workers, 1):
+            raise InvalidInputError(f"`max_workers` must be at least 1, got {max_workers!r}")
+        cap = max_local_workers() if max_workers is None else max_workers
         if workers > cap:
             if notes is not None:
                 notes(
                     f"{workers} workers is over {cap} ({WORKERS_PER_CORE} per core on this "
                     f"machine); starting {cap}"
+                    if max_workers is None
+                    else f"{workers} workers is over the cap of {cap}; starting {cap}"
                 )
             workers = cap
         distributed = _import_distributed()
@@ -642,6 +653,7 @@ def open_executor(
     scheduler: str | None = None,
     *,
     timeout: float = CONNECT_TIMEOUT,
+    max_workers: int | None = None,
     notes: Callable[[str], None] | None = None,
 ) -> Executor:
     """The executor a user asked for: embedded, a local cluster, or a running scheduler.
@@ -650,6 +662,8 @@ def open_executor(
         workers: Start a local cluster of this many worker processes (127.0.0.1 only).
         scheduler: Address of a running Dask scheduler.
         timeout: Seconds to wait for the scheduler to answer.
+        max_workers: Start at most this many local workers (default
+            :func:`max_local_workers`); more are cut to it, with a note.
         notes: Called with one-line notes about the cluster.
 
     Returns:
@@ -664,7 +678,7 @@ def open_executor(
     if scheduler is not None:
         dask = DaskExecutor.connect(scheduler, timeout=timeout, notes=notes)
     elif workers is not None:
-        dask = DaskExecutor.local(workers, notes=notes)
+        dask = DaskExecutor.local(workers, max_workers=max_workers, notes=notes)
     else:
         return EmbeddedExecutor()
     try:

@@ -2136,10 +2136,17 @@ def check_workers_capped(fx: Fixtures, work: Path) -> None:
 CLUSTER: list[Case] = [
     Check(
         "workers-capped",
-        "`--workers 1000` (more worker processes than the machine's cores can use)",
+        "`DaskExecutor.local(1000 * CAP)` (the library: more worker processes than the "
+        "machine's cores can use; the command line refuses them, see `workers-over-cap`)",
         "starts at most 4 per core, with a one-line note (`N workers is over CAP (4 per core on "
-        "this machine); starting CAP`)",
+        "this machine); starting CAP`), unless `max_workers` says more",
         check_workers_capped,
+    ),
+    Line(
+        "workers-over-cap",
+        "`audit --samples 10 --workers 100000` (more worker processes than 4 per core)",
+        ("audit", "panda", "--samples", "10", "--workers", "100000"),
+        ("--workers 100000 is over the cap", "worker processes", "raise --max-workers"),
     ),
     Line(
         "workers-and-scheduler",
@@ -3090,7 +3097,15 @@ MAP_INPUTS: list[Case] = [
         "map-samples-over-cap",
         "map --samples 1000000000",
         (*MAP_PANDA, "--samples", "1000000000", "--out", "{out}"),
-        ("--samples 1000000000 is over the cap",),
+        ("--samples 1000000000 is over the cap", "raise --max-samples"),
+    ),
+    Line(
+        "map-samples-cap-raised",
+        "map --samples 20000000 --max-samples 20000000 (the cap raised: the run gets past it, "
+        "to the existing output)",
+        (*MAP_PANDA, "--samples", "20000000", "--max-samples", "20000000", "--out", "{out}"),
+        ("panda_map.csv exists", "--force"),
+        existing=("panda_map.csv",),
     ),
     Line(
         "map-orientation-malformed",
@@ -3128,19 +3143,35 @@ REACH_PLAN_INPUTS: list[Case] = [
         "reach-angles-over-cap",
         "reach --angles 1000000",
         (*REACH_PANDA, "--angles", "1000000", "--out", "{out}"),
-        ("--angles 1000000 is over the cap",),
+        ("--angles 1000000 is over the cap", "raise --max-angles"),
     ),
     Line(
         "reach-bisections-over-cap",
         "reach --bisections 1000000",
         (*REACH_PANDA, "--bisections", "1000000", "--out", "{out}"),
-        ("--bisections 1000000 is over the cap",),
+        ("--bisections 1000000 is over the cap", "raise --max-bisections"),
     ),
     Line(
         "reach-starts-over-cap",
         "reach --starts 100000000",
         (*REACH_PANDA, "--starts", "100000000", "--out", "{out}"),
-        ("--starts 100000000 is over the cap",),
+        ("--starts 100000000 is over the cap", "raise --max-starts"),
+    ),
+    Line(
+        "reach-angles-cap-raised",
+        "reach --angles 2000 --max-angles 2000 (the cap raised: the run gets past it, to the "
+        "existing output)",
+        (*REACH_PANDA, "--angles", "2000", "--max-angles", "2000", "--out", "{out}"),
+        ("panda_reach.csv exists", "--force"),
+        existing=("panda_reach.csv",),
+    ),
+    Line(
+        "reach-targets-cap-raised",
+        "a targets file of 3 rows with --max-cells 3 (the cap raised: past it, to the existing "
+        "output)",
+        (*REACH_PANDA[:2], "--targets", "{r_three}", "--max-cells", "3", "--out", "{out}"),
+        ("panda_reach.csv exists", "--force"),
+        existing=("panda_reach.csv",),
     ),
     Line(
         "plan-size-inf",
@@ -3188,13 +3219,33 @@ REACH_PLAN_INPUTS: list[Case] = [
         "plan-waypoints-over-cap",
         "plan --waypoints 1000000000",
         (*PLAN_P3, "--path", "circle", "--size", "0.2", "--waypoints", "1000000000"),
-        ("--waypoints 1000000000 is over the cap",),
+        ("--waypoints 1000000000 is over the cap", "raise --max-waypoints"),
     ),
     Line(
         "plan-failure-times-over-cap",
         "plan --failure-times 1000000000",
         (*PLAN_P3, "--path", "circle", "--size", "0.2", "--failure-times", "1000000000"),
-        ("--failure-times 1000000000 is over the cap",),
+        ("--failure-times 1000000000 is over the cap", "raise --max-failure-times"),
+    ),
+    Line(
+        "plan-waypoints-cap-raised",
+        "plan --waypoints 200000 --max-waypoints 200000 (the cap raised: past it, to the "
+        "existing output)",
+        (
+            *PLAN_P3,
+            "--path",
+            "circle",
+            "--size",
+            "0.2",
+            "--waypoints",
+            "200000",
+            "--max-waypoints",
+            "200000",
+            "--out",
+            "{out}",
+        ),
+        ("planar_3r_plan.csv exists", "--force"),
+        existing=("planar_3r_plan.csv",),
     ),
     Line(
         "plan-failure-times-truncated",
@@ -3560,8 +3611,10 @@ SECTIONS: tuple[Section, ...] = (
         "work itself, and nothing is written then either. Input files (`--cell`, `--srdf`, "
         "`--targets`, `--path`) are read with a size cap, and devices are refused; counts have "
         "caps (`--angles`, `--bisections`, `--starts`, `--waypoints`, `--failure-times`, `map "
-        "--samples`, a targets file's rows by `--max-cells`), and `--failure-times` beyond the "
-        "path's waypoints is refused, not truncated.",
+        "--samples`, a targets file's rows by `--max-cells`, local `--workers`), each raised by "
+        "its `--max-...` option, which the refusal names (`--max-angles`, `--max-samples`, "
+        "`--max-workers`, ...), and `--failure-times` beyond the path's waypoints is refused, "
+        "not truncated.",
         tuple(CELL_INPUTS + MAP_INPUTS + REACH_PLAN_INPUTS + SYNTHESIZE_INPUTS),
     ),
     Section(

@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.caps import MAP_SAMPLES, capped
 from ftarm.cli.options import (
     CONTEXT,
     AliasOption,
@@ -16,7 +17,6 @@ from ftarm.cli.options import (
     RobotRef,
     _progress,
     cell_notes,
-    check_count_cap,
     compile_kernels_once,
     constraint_options,
     echo_structure,
@@ -31,9 +31,6 @@ from ftarm.cli.options import (
 )
 from ftarm.defaults import MAP_OBJECTIVES, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError
-
-#: Most poses of the map's sampling stage (each keeps a pose and its tip).
-MAX_MAP_SAMPLES = 16_000_000
 
 
 def parse_region(text: str | None) -> list[tuple[float, float]] | None:
@@ -157,6 +154,7 @@ def map_options(func: Any) -> Any:
 @click.command("map", context_settings=CONTEXT)
 @robot_options
 @map_options
+@capped(MAP_SAMPLES)
 @constraint_options
 @executor_options
 @click.option(
@@ -208,7 +206,6 @@ def map_cmd(
     pairs = check_region(parse_region(region))
     rpy = check_orientation(parse_orientation(orientation))
     check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
-    check_count_cap(samples or 0, MAX_MAP_SAMPLES, "--samples", "samples")
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     from ftarm.cell.constraints import resolve

@@ -19,19 +19,6 @@ from ftarm.cli.stops import raise_if_stopped
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
-def check_count_cap(value: int, cap: int, option: str, what: str) -> None:
-    """Refuse a count over ftarm's cap for it (before any work or allocation).
-
-    Raises:
-        click.UsageError: ``--option N is over the cap of CAP WHAT``.
-    """
-    if value > cap:
-        raise click.UsageError(
-            f"{option} {value} is over the cap of {cap:,} {what}; ask for fewer (the run would "
-            "take too long or run out of memory)"
-        )
-
-
 def emit_json(payload: dict[str, Any]) -> None:
     """Print the one JSON object of a ``--json`` run."""
     from ftarm.io.files import dumps
@@ -772,10 +759,13 @@ class Placement:
     Attributes:
         workers: ``--workers``: start a local Dask cluster of this many processes.
         scheduler: ``--scheduler``: address of a running Dask scheduler.
+        max_workers: ``--max-workers``: the most local workers (``None``: the machine's cap,
+            :func:`ftarm.executor.max_local_workers`).
     """
 
     workers: int | None
     scheduler: str | None
+    max_workers: int | None = None
 
     @property
     def given(self) -> bool:
@@ -789,20 +779,26 @@ class Placement:
         if self.given:
             return self
         env = os.environ.get("FTARM_SCHEDULER", "").strip()
-        return Placement(None, env or None)
+        return Placement(None, env or None, self.max_workers)
 
 
 def executor_options(func: Any) -> Any:
     """--workers / --scheduler, handed over as one ``placement``."""
+    from ftarm.cli.caps import WORKERS
     from ftarm.executor import CONNECT_TIMEOUT
 
     @functools.wraps(func)
     def with_placement(
-        *args: Any, workers: int | None, scheduler: str | None, **kwargs: Any
+        *args: Any,
+        workers: int | None,
+        scheduler: str | None,
+        max_workers: int | None,
+        **kwargs: Any,
     ) -> Any:
         if workers is not None and scheduler is not None:
             raise click.UsageError("give --workers or --scheduler, not both")
-        return func(*args, placement=Placement(workers, scheduler), **kwargs)
+        cap = WORKERS.check(workers, max_workers)
+        return func(*args, placement=Placement(workers, scheduler, cap), **kwargs)
 
     options = [
         click.option(
@@ -811,6 +807,7 @@ def executor_options(func: Any) -> Any:
             help="Run the chunks on a local Dask cluster of this many worker processes "
             "(listening on 127.0.0.1 only). Needs ftarm[distributed].",
         ),
+        WORKERS.click_option(),
         click.option(
             "--scheduler",
             metavar="ADDRESS",
@@ -831,5 +828,8 @@ def open_placement(placement: Placement) -> Any:
 
     where = placement.resolved()
     return open_executor(
-        where.workers, where.scheduler, notes=lambda text: click.echo(text, err=True)
+        where.workers,
+        where.scheduler,
+        max_workers=where.max_workers,
+        notes=lambda text: click.echo(text, err=True),
     )

@@ -6,12 +6,12 @@ from typing import Any
 
 import click
 
+from ftarm.cli.caps import FAILURE_TIMES, WAYPOINTS, capped
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
     _floats,
     cell_notes,
-    check_count_cap,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -24,9 +24,6 @@ from ftarm.io.report import format_table
 
 #: Effort of the pose search behind ``--start best``.
 BEST_START_EFFORT = 1.0
-
-#: Most waypoints of a path, and so failure times (each waypoint keeps a pose and a recovery).
-MAX_WAYPOINTS = 100_000
 
 #: Defaults of the recoverability planner's options (ftarm.failure.plan.PlanSettings's).
 DEFAULT_LANES = 96
@@ -182,6 +179,7 @@ def _point(text: str | None, option: str) -> Any:
     type=float,
     help="The same for the tip orientation [rad] (tasks with angular rows).",
 )
+@capped(WAYPOINTS, FAILURE_TIMES)
 @recoverability_options
 @click.option(
     "--ik",
@@ -243,8 +241,6 @@ def plan_cmd(
 
     if force and out is None:
         raise click.UsageError("--force goes with --out")
-    check_count_cap(waypoints, MAX_WAYPOINTS, "--waypoints", "waypoints")
-    check_count_cap(failure_times, MAX_WAYPOINTS, "--failure-times", "failure times")
 
     if ik == "pink" and recoverability:
         raise click.UsageError("--recoverability plans ftarm's own motions: not with --ik pink")

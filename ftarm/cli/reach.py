@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.caps import ANGLES, BISECTIONS, STARTS, capped
 from ftarm.cli.options import (
     CONTEXT,
     AliasOption,
@@ -15,7 +16,6 @@ from ftarm.cli.options import (
     _floats,
     _progress,
     cell_notes,
-    check_count_cap,
     compile_kernels_once,
     constraint_options,
     emit_json,
@@ -28,11 +28,6 @@ from ftarm.cli.options import (
 )
 from ftarm.defaults import DEFAULT_REACH_STARTS
 from ftarm.io.report import format_table
-
-#: Caps of the search's counts: lock angles per joint, bisections of each pair, IK starts.
-MAX_ANGLES = 1_000
-MAX_BISECTIONS = 20
-MAX_STARTS = 10_000
 
 #: Named tasks a targets header, a region or a map selects when --task is not given.
 _NAMED = {"x,y": "planar", "x,y,z": "position", "x,y,z,wx,wy,wz": "pose"}
@@ -153,6 +148,7 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
     help="Sobol starts of inverse kinematics at a grid angle before a target is called "
     "unreachable (at most 16 at a bisection midpoint).",
 )
+@capped(ANGLES, BISECTIONS, STARTS)
 @click.option(
     "--tolerance",
     default=1e-4,
@@ -243,9 +239,6 @@ def reach_cmd(
         raise click.UsageError("--orientation goes with --region or --map (a targets file has it)")
     if force and out is None:
         raise click.UsageError("--force goes with --out")
-    check_count_cap(angles, MAX_ANGLES, "--angles", "lock angles per joint")
-    check_count_cap(bisections, MAX_BISECTIONS, "--bisections", "bisections")
-    check_count_cap(starts, MAX_STARTS, "--starts", "starts")
     lock = parse_lock_ranges(lock_range)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
