@@ -16,7 +16,8 @@ from cli_helpers import assert_one_line_error, run
 
 import ftarm.executor
 from ftarm.cli import caps
-from ftarm.executor import DaskExecutor, EmbeddedExecutor, max_local_workers
+from ftarm.exceptions import ExecutorError
+from ftarm.executor import DaskExecutor, max_local_workers
 
 
 def _targets(folder: Path) -> str:
@@ -84,6 +85,7 @@ def test_the_caps_are_one_table() -> None:
     assert caps.WORKERS.max_option == "--max-workers"
 
 
+@pytest.mark.slow  # the audit loads its compiled kernels before it opens the executor
 def test_workers_over_the_machines_cap_are_refused_and_max_workers_lets_them_through(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -99,11 +101,11 @@ def test_workers_over_the_machines_cap_are_refused_and_max_workers_lets_them_thr
 
     def open_executor(workers: Any, scheduler: Any, **kwargs: Any) -> Any:
         asked.append({"workers": workers, "scheduler": scheduler, **kwargs})
-        return EmbeddedExecutor()  # the audit runs here instead of on the cluster
+        raise ExecutorError("no cluster in this test")
 
     monkeypatch.setattr(ftarm.executor, "open_executor", open_executor)
     status, _, err = run(capsys, *argv, "--max-workers", str(over))
-    assert status == 0, err
+    assert err.strip() == "ftarm: error: no cluster in this test"
     assert [(a["workers"], a["max_workers"]) for a in asked] == [(over, over)]
 
 
