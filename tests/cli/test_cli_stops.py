@@ -104,3 +104,86 @@ def test_the_record_lasts_one_run_only() -> None:
     raise_if_stopped()  # nothing recorded outside a run
     with stopping_signals():
         raise_if_stopped()  # a new run starts clean
+
+
+#: The map's sampling stage is chunks of 65,536 poses, each one compiled call of about a
+#: second that tips, Jacobians and measures every pose; the run is this many chunks long.
+_CHUNKS = 64
+
+
+def _map_in_kernels(work: Path, samples: int) -> Any:
+    """A real ``ftarm map`` whose sampling stage lasts ``samples / 65,536`` compiled calls."""
+    from reliability_cases import spawn
+
+    return spawn(
+        "map",
+        "panda",
+        "--task",
+        "position",
+        "--no-collisions",
+        "--cube-size",
+        "0.2",
+        "--samples",
+        str(samples),
+        "--out",
+        "out",
+        cwd=work,
+    )
+
+
+def _computing(work: Path, proc: Any) -> bool:
+    """Wait until the run has finished its first chunk of samples and is inside the next
+    ones (its progress line gives the estimate then); False if it ended first."""
+    import time
+
+    from reliability_cases import HANG
+
+    deadline = time.monotonic() + HANG  # a guard against a hang, not a timing assumption
+    while "sampling poses: estimated" not in (work / "stderr.txt").read_text():
+        if proc.poll() is not None:
+            return False
+        assert time.monotonic() < deadline, "the map never started sampling"
+        time.sleep(0.05)
+    return proc.poll() is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("signum", "line"),
+    [
+        (signal.SIGTERM, "ftarm: error: stopped by SIGTERM"),
+        (signal.SIGINT, "ftarm: error: interrupted"),
+    ],
+)
+def test_a_real_signal_inside_the_maps_compiled_calls_is_the_stop(
+    tmp_path: Path, signum: int, line: str
+) -> None:
+    """A real process, a real signal, while nearly all of the run's time is spent inside
+    numba calls: the stop comes out as the stop (130/143), in one line, and nothing is left
+    (numba's dispatcher had turned it into "chunk N failed: SystemError")."""
+    samples = _CHUNKS << 16
+    for _ in range(3):  # a run that ended before the signal is retried four times longer
+        work = tmp_path / f"samples-{samples}"
+        work.mkdir()
+        proc = _map_in_kernels(work, samples)
+        try:
+            ready = _computing(work, proc)
+            if ready:
+                proc.send_signal(signum)
+            proc.wait(600)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        if ready or proc.returncode != 0:
+            break
+        samples *= 4
+    else:
+        raise AssertionError("every map ended before the signal")
+    err = (work / "stderr.txt").read_text()
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert proc.returncode == 128 + signum, (proc.returncode, err)
+    assert lines[-1] == line, err
+    progress = ("panda: sampling poses", "ftarm: compiling kernels", "ftarm: compiled in")
+    assert all(x.startswith(progress) for x in lines[:-1]), err  # nothing else: one line
+    assert not (work / "out").exists()
