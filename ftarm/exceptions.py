@@ -8,9 +8,10 @@ problem and the way out, with the valid choices where there are some. The comman
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 
 def suggest(name: str, choices: Iterable[str], *, limit: int = 8) -> str:
@@ -81,6 +82,68 @@ class SizeLimitError(InvalidInputError):
         super().__init__(message, parameter=parameter)
         self.value = value
         self.limit = limit
+
+
+class OutOfMemoryError(FtarmError, MemoryError):
+    """An allocation whose size ftarm knows failed: the message names what was large, how
+    large, and the parameter that makes it smaller (:func:`allocating` raises it).
+
+    Attributes:
+        nbytes: The size of the allocation [bytes].
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        nbytes: float,
+        parameter: str | None = None,
+        related: tuple[str, ...] = (),
+    ) -> None:
+        super().__init__(message, parameter=parameter)
+        self.nbytes = nbytes
+        self.related_parameters = related
+
+
+def format_bytes(nbytes: float) -> str:
+    """``nbytes`` in the largest decimal unit below it, three digits: ``"180 GB"``."""
+    units = ("bytes", "kB", "MB", "GB", "TB", "PB", "EB")
+    value, unit = float(nbytes), 0
+    while value >= 1000 and unit < len(units) - 1:
+        value, unit = value / 1000, unit + 1
+    return f"{value:.3g} {units[unit]}"
+
+
+@contextlib.contextmanager
+def allocating(
+    what: str,
+    nbytes: float,
+    way_out: str,
+    *,
+    parameter: str | None = None,
+    related: tuple[str, ...] = (),
+) -> Iterator[None]:
+    """Turn a ``MemoryError`` of the block into :class:`OutOfMemoryError`, whose one line says
+    ``not enough memory for WHAT (about NBYTES); WAY_OUT``.
+
+    Args:
+        what: The quantity allocated, with its sizes (``"the map's 4e+09 cells x 7 joints"``).
+        nbytes: What it takes [bytes].
+        way_out: The parameter to lower, in backquotes (``"use fewer `samples`"``).
+        parameter: The parameter ``way_out`` names first.
+        related: Other parameters it names.
+    """
+    try:
+        yield
+    except MemoryError as exc:
+        if isinstance(exc, OutOfMemoryError):
+            raise
+        raise OutOfMemoryError(
+            f"not enough memory for {what} (about {format_bytes(nbytes)}); {way_out}",
+            nbytes=nbytes,
+            parameter=parameter,
+            related=related,
+        ) from exc
 
 
 class NotOrthogonalError(InvalidInputError):

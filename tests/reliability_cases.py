@@ -1752,6 +1752,32 @@ def run_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     stack.enter_context(mock.patch.object(ftarm.Arm, "jacobians", huge))
 
 
+def map_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """The map's per-cell arrays do not fit (the first of them fails as NumPy fails)."""
+    import ftarm.workmap.binning
+
+    def short(self: object, count: int, n: int) -> None:
+        raise MemoryError(f"Unable to allocate for an array with shape ({count}, 3, {n})")
+
+    stack.enter_context(mock.patch.object(ftarm.workmap.binning._Best, "__init__", short))
+
+
+def audit_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """A workspace audit's result arrays do not fit (``np.empty`` of the samples fails)."""
+    import ftarm.audit.audit
+
+    class Short:
+        def empty(self, shape: Any, *args: Any, **kwargs: Any) -> Any:
+            if shape == 40_000_000:
+                raise MemoryError(f"Unable to allocate for an array with shape ({shape},)")
+            return np.empty(shape, *args, **kwargs)
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(np, name)
+
+    stack.enter_context(mock.patch.object(ftarm.audit.audit, "np", Short()))
+
+
 # A real file-size limit (RLIMIT_FSIZE): writing beyond it fails with EFBIG, a real OS error
 # on the same path as a full disk. The child sets the limit, then becomes ftarm.
 _LIMITED = (
@@ -1989,6 +2015,35 @@ USER_ERRORS: list[Case] = [
         ("audit", P3, "--trajectory", "{t_good}"),
         ("not enough memory", "ask for less"),
         setup=run_out_of_memory,
+    ),
+    Line(
+        "out-of-memory-map",
+        "a map of 8e7 cubes (--max-cells raised) whose per-cell arrays do not fit (simulated "
+        "MemoryError where they are allocated)",
+        (
+            "map",
+            P3,
+            "--region",
+            "-1:1,-1:1,-0.01:0.01",
+            "--cube-size",
+            "0.001",
+            "--max-cells",
+            "100000000",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("the map's 8e+07 cells x 5 poses of 3 joints", "about 15.6 GB", "--cube-size"),
+        setup=map_out_of_memory,
+    ),
+    Line(
+        "out-of-memory-audit",
+        "a workspace audit of 4e7 poses whose result arrays do not fit (simulated MemoryError "
+        "where they are allocated)",
+        ("audit", P3, "--samples", "40000000"),
+        ("the workspace audit's results: 4e+07 poses x 25 bytes", "about 1 GB", "--samples"),
+        setup=audit_out_of_memory,
+        progress=("planar_3r: auditing 40000000 poses",),
     ),
     Line(
         "mesh-missing",

@@ -26,7 +26,7 @@ from ftarm.cell.collision import Clearance, CollisionModel
 from ftarm.cell.constraints import NOT_CHECKED
 from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_MAX_SAMPLES
-from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError
+from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError, allocating
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
 from ftarm.io.csv_table import read_csv_table
 from ftarm.io.files import human_size
@@ -431,10 +431,17 @@ def audit_workspace(
         raise InvalidInputError(f"the chunk size must be a positive integer, got {chunk!r}")
     shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
     plan = plan_chunks(samples, int(chunk))
-    worst = np.empty(samples)
-    index = np.empty(samples)
-    critical = np.empty(samples, dtype=np.int64)
-    keep = np.ones(samples, dtype=bool)
+    per_pose = _KEPT_PER_POSE + 1  # and the mask of clear poses
+    with allocating(
+        f"the workspace audit's results: {samples:.3g} poses x {per_pose} bytes",
+        float(samples) * per_pose,
+        "ask for fewer `samples`",
+        parameter="samples",
+    ):
+        worst = np.empty(samples)
+        index = np.empty(samples)
+        critical = np.empty(samples, dtype=np.int64)
+        keep = np.ones(samples, dtype=bool)
 
     def merge(i: int, part: WorkspaceChunk) -> None:
         c = plan[i]

@@ -90,6 +90,7 @@ for _command in (
 #: The flag of each library parameter that errors name (:attr:`FtarmError.parameter`).
 PARAMETER_FLAGS = {
     "region": "--region",
+    "cell_size": "--cube-size",
     "tool": "--tool",
     "cell": "--cell FILE or --no-cell",
     "effort": "--effort",

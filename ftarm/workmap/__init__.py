@@ -32,6 +32,7 @@ chunk is a pure function of its inputs and the results merge in chunk order, so 
 the same in this process or on a Dask cluster.
 """
 
+import contextlib
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -45,7 +46,7 @@ from ftarm.arm.structure import structural_check
 from ftarm.cell.constraints import Constraints, portable_constraints, resolve
 from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
-from ftarm.exceptions import InvalidInputError, TooManyCellsError
+from ftarm.exceptions import InvalidInputError, TooManyCellsError, allocating
 from ftarm.workmap.binning import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
 from ftarm.workmap.climb import CLIMB_CHUNK, ClimbTask, _Climbs, climb_chunk
 from ftarm.workmap.grid import (
@@ -139,6 +140,30 @@ def _run(
         merge,
         describe=lambda t: t.describe(),
         progress=progress,
+    )
+
+
+#: Poses the map keeps per cell while it runs: the KEEP best samples, the climb's, the result.
+POSES_PER_CELL = KEEP + 2
+
+
+def cell_memory(cells: int, n: int) -> contextlib.AbstractContextManager[None]:
+    """The map's per-cell arrays: an allocation of them that fails says so, with their size.
+
+    ``cells`` cells of an arm of ``n`` joints keep :data:`POSES_PER_CELL` poses each and their
+    scores (8 bytes a number).
+
+    Raises:
+        OutOfMemoryError: from the block, for a ``MemoryError`` (it names the cells, the bytes
+            and the way out, `cell_size` or `region`).
+    """
+    per_cell = 8 * (POSES_PER_CELL * (n + 1) + 4) + 3
+    return allocating(
+        f"the map's {cells:.3g} cells x {POSES_PER_CELL} poses of {n} joints",
+        float(cells) * per_cell,
+        "use larger cells (`cell_size`) or a smaller `region`",
+        parameter="cell_size",
+        related=("region",),
     )
 
 
@@ -253,7 +278,8 @@ def fault_tolerance_map(
         _ACTIVE[id(setup)] = (setup, arm, active)
 
     # Stage 1: sample, keep the best poses of each cell.
-    best = _Best(grid.count, arm.n)
+    with cell_memory(grid.count, arm.n):
+        best = _Best(grid.count, arm.n)
     plan = [
         SampleTask(i, a, min(a + SAMPLE_CHUNK, samples))
         for i, a in enumerate(range(0, samples, SAMPLE_CHUNK))
@@ -269,9 +295,11 @@ def fault_tolerance_map(
 
     # Stage 2: every sampled cell, and every empty cell next to one, climbs.
     cells = _cells_to_climb(grid, best)
-    climbs = _Climbs(grid.count, arm.n)
+    with cell_memory(grid.count, arm.n):
+        climbs = _Climbs(grid.count, arm.n)
     _climb(executor, setup, best, cells, climbs, progress)
-    result = _Cells(grid.count, arm.n)
+    with cell_memory(grid.count, arm.n):
+        result = _Cells(grid.count, arm.n)
     usable = np.flatnonzero(climbs.scores >= 0)
     result.merge(usable, measured(setup, arm, climbs.q[usable], climbs.converged[usable]))
     # Stage 3: the local search polishes the best cells (every cell of a small map).
@@ -482,6 +510,7 @@ __all__ = [
     "SampleTask",
     "TooManyCellsError",
     "WorkMap",
+    "cell_memory",
     "check_orientation",
     "check_region",
     "default_region",
