@@ -2369,6 +2369,69 @@ def signal_audit(sig: int) -> Callable[[Fixtures, Path], Outcome]:
     return run
 
 
+#: The map's sampling stage is chunks of 65,536 poses, each one compiled call of about a
+#: second that tips, Jacobians and measures every pose; the run below is this many chunks long.
+MAP_CHUNKS = 64
+
+
+def _sampling(work: Path, proc: subprocess.Popen[str]) -> bool:
+    """Wait until the map has finished its first chunk of samples and is inside the next ones
+    (its progress line gives the estimate then); False if it ended first."""
+    import time
+
+    deadline = time.monotonic() + HANG  # a guard against a hang, not a timing assumption
+    while "sampling poses: estimated" not in (work / "stderr.txt").read_text():
+        if proc.poll() is not None:
+            return False
+        assert time.monotonic() < deadline, "the map never started sampling"
+        time.sleep(0.05)
+    return proc.poll() is None
+
+
+def signal_map_in_kernels(sig: int) -> Callable[[Fixtures, Path], Outcome]:
+    """A real map whose time is nearly all inside numba calls, stopped by a real ``sig``.
+
+    numba's dispatcher turns the handler's exception into ``SystemError: ... returned a result
+    with an exception set`` (a chunk failure, status 1, before the fix). A run that ended
+    before the signal is retried four times longer, so the outcome never depends on timing.
+    """
+
+    def run(fx: Fixtures, work: Path) -> Outcome:
+        samples = MAP_CHUNKS << 16
+        for _ in range(3):
+            folder = work / f"samples-{samples}"
+            folder.mkdir()
+            argv = ("map", "panda", "--task", "position", "--no-collisions", "--cube-size")
+            proc = spawn(*argv, "0.2", "--samples", str(samples), "--out", "out", cwd=folder)
+            ready = False
+            try:
+                ready = _sampling(folder, proc)
+                if ready:
+                    os.kill(proc.pid, sig)
+            finally:
+                if ready or proc.poll() is None:
+                    outcome = _stopped(proc, folder, sig)
+            if ready:
+                break
+            assert proc.returncode == 0, (folder / "stderr.txt").read_text()
+            samples *= 4
+        else:
+            raise AssertionError("every map ended before the signal")
+        lines = [x for x in (folder / "stderr.txt").read_text().splitlines() if x.strip()]
+        progress = ("panda: sampling poses", "ftarm: compiling kernels", "ftarm: compiled in")
+        assert all(x.startswith(progress) for x in lines[:-1]), lines  # one line besides
+        name = signal.Signals(sig).name
+        assert lines[-1] == (
+            "ftarm: error: interrupted"
+            if sig == signal.SIGINT
+            else f"ftarm: error: stopped by {name}"
+        ), lines
+        assert not (folder / "out").exists()
+        return outcome
+
+    return run
+
+
 def _servers(pid: int) -> list[Any]:
     import psutil
 
@@ -2521,6 +2584,17 @@ SIGNALS: list[Case] = [
         status=129,
         setup=stop_in_kernel(signal.SIGHUP),
     ),
+    *[
+        Proc(
+            f"{name.lower()}-map-in-kernels",
+            f"a real {name} to a map whose time is nearly all inside compiled (numba) calls, "
+            "once its first chunk is done",
+            "python -m ftarm map panda --task position --no-collisions --cube-size 0.2 "
+            "--samples 4194304 --out out",
+            signal_map_in_kernels(getattr(signal, name)),
+        )
+        for name in ("SIGINT", "SIGTERM")
+    ],
     *[
         Proc(
             f"{name.lower()}-workspace-audit",
@@ -3715,7 +3789,10 @@ SECTIONS: tuple[Section, ...] = (
         "unblocks them (and resets their dispositions) before it becomes ftarm. A signal that "
         "lands inside a compiled (numba) call comes out of it as `SystemError: ... returned a "
         "result with an exception set`; the executor and the command line find the stop behind "
-        "it (or the handler's record of it) and report the stop. The process keeps its handler "
+        "it (or the handler's record of it) and report the stop: simulated in the first rows, "
+        "and real in `*-map-in-kernels`, a real signal to a map whose time is nearly all "
+        "inside numba calls (it failed with a chunk's SystemError in some runs before). The "
+        "process keeps its handler "
         "until it exits, so a late SIGTERM cannot kill it after its files are published.",
         tuple(SIGNALS),
     ),
