@@ -478,6 +478,7 @@ def read_input(
         error: for a missing, unreadable or oversized file, a folder or a device.
     """
     file = Path(path)
+    what = what.removesuffix(" file")  # "targets file" reads "targets file FILE", not "file file"
     try:
         info = os.stat(file)
     except FileNotFoundError:

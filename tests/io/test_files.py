@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftarm.exceptions import OutputError
+from ftarm.exceptions import InvalidInputError, OutputError
 from ftarm.io.files import (
     atomic_open,
     atomic_write,
@@ -22,6 +22,7 @@ from ftarm.io.files import (
     dumps,
     output_batch,
     prepare_folder,
+    read_input,
 )
 
 
@@ -193,3 +194,12 @@ def test_dumps_is_strict_json_with_numpy_values() -> None:
     assert json.loads(text) == {"a": 1.5, "b": [0, 1, 2], "c": True}
     with pytest.raises(ValueError):
         dumps({"nan": float("nan")})
+
+
+@pytest.mark.parametrize("what", ["targets", "targets file"])
+def test_read_input_names_the_file_once(tmp_path: Path, what: str) -> None:
+    """``what`` may end in "file" (``"targets file"``): the message never says "file file"."""
+    for path, text in ((tmp_path / "none.csv", "does not exist"), (tmp_path, "is a folder")):
+        with pytest.raises(InvalidInputError, match=text) as caught:
+            read_input(path, what, max_bytes=100, error=InvalidInputError)
+        assert "targets file" in str(caught.value) and "file file" not in str(caught.value)
