@@ -3095,6 +3095,7 @@ def _cell_map_reach_files(d: Path) -> dict[str, Path]:
     )
     _put(d, fx, "c_huge.toml", '[[obstacle]]\ntype = "sphere"\nradius = 1e300\n')
     _put(d, fx, "r_three.csv", "x,y,z\n0.4,0.0,0.4\n0.4,0.1,0.4\n0.4,0.2,0.4\n")
+    _put(d, fx, "l_three.csv", "x,y\n0.4,0.0\n0.4,0.1\n0.4,0.2\n")
     sparse = d / "c_sparse.srdf"
     with sparse.open("wb") as handle:
         handle.truncate(3 * 2**30)  # 3 GiB of nothing: no disk used
@@ -3293,6 +3294,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         (*REACH_PANDA, "--angles", "2000", "--max-angles", "2000", "--out", "{out}"),
         ("panda_reach.csv exists", "--force"),
         existing=("panda_reach.csv",),
+    ),
+    Line(
+        "limits-targets-over-cap",
+        "limits: a targets file of more rows than --max-cells (3 rows, --max-cells 2)",
+        ("limits", P3, "--targets", "{l_three}", "--max-cells", "2"),
+        ("3 targets, over the cap of 2", "raise --max-cells"),
     ),
     Line(
         "reach-targets-cap-raised",

@@ -125,7 +125,7 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     default=200_000,
     show_default=True,
     type=int,
-    help="Refuse a region of more squares than this.",
+    help="Refuse a region of more squares, or a targets file of more rows, than this.",
 )
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the JSON, the CSV and the figure."
@@ -217,6 +217,11 @@ def _targets(
         from ftarm.failure.targets import read_targets
 
         values, _ = read_targets(path, ("x", "y"))
+        if len(values) > max_cells:
+            raise click.UsageError(
+                f"the targets file {path} has {len(values)} targets, over the cap of "
+                f"{max_cells}; raise --max-cells or give fewer targets"
+            )
         return values, 0.0
     from ftarm.workmap.grid import Grid, parse_region
 
