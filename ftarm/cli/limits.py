@@ -7,41 +7,19 @@ from typing import Any
 
 import click
 
+from ftarm.cli.failure_probability import (
+    failure_probability_option,
+    parse_pairs,
+    parse_probabilities,
+)
 from ftarm.cli.options import CONTEXT, RobotRef, emit_json, load_robot, robot_options
 from ftarm.io.report import format_table
-
-
-def _pairs(values: tuple[str, ...], flag: str, form: str) -> dict[str, str]:
-    """``("J=V", ...)`` as ``{"J": "V"}`` (a usage error for a bad or repeated entry)."""
-    out: dict[str, str] = {}
-    for value in values:
-        name, sep, rest = value.partition("=")
-        if not sep or not name.strip() or not rest.strip():
-            raise click.BadParameter(f"expected {form}, got {value!r}", param_hint=f"'{flag}'")
-        if name.strip() in out:
-            raise click.BadParameter(f"{name.strip()} is given twice", param_hint=f"'{flag}'")
-        out[name.strip()] = rest.strip()
-    return out
-
-
-def parse_probabilities(values: tuple[str, ...]) -> dict[str, float]:
-    """``("joint2=0.1", ...)`` as ``{"joint2": 0.1}``."""
-    out = {}
-    for name, text in _pairs(values, "--failure-probability", "JOINT=P").items():
-        try:
-            out[name] = float(text)
-        except ValueError:
-            raise click.BadParameter(
-                f"expected JOINT=P with P a number, got {name}={text}",
-                param_hint="'--failure-probability'",
-            ) from None
-    return out
 
 
 def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     """``("joint1=-1:1", ...)`` as ``{"joint1": (-1.0, 1.0)}``."""
     out = {}
-    for name, text in _pairs(values, "--fix", "JOINT=LO:HI").items():
+    for name, text in parse_pairs(values, "--fix", "JOINT=LO:HI").items():
         lo, colon, hi = text.partition(":")
         try:
             if not colon:
@@ -78,13 +56,7 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     show_default=True,
     help="Maximise the failure-tolerant workspace, or the mean probability of completion.",
 )
-@click.option(
-    "--failure-probability",
-    "failure_probability",
-    multiple=True,
-    metavar="JOINT=P",
-    help="Probability that JOINT fails during the task (repeatable; default 0).",
-)
+@failure_probability_option("Probability that JOINT fails during the task (repeatable; default 0).")
 @click.option(
     "--failures",
     type=click.IntRange(1, 2),

@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.failure_probability import checked_probabilities, failure_probability_option
 from ftarm.cli.options import (
     CONTEXT,
     AliasOption,
@@ -165,6 +166,11 @@ def map_options(func: Any) -> Any:
     type=click.Path(file_okay=False),
     help="Folder for ROBOT_map.csv and ROBOT_map.png.",
 )
+@failure_probability_option(
+    "Probability that JOINT fails during the task (repeatable): then reach's sweep at the "
+    "centre of every reached cube adds P(complete) per cube (one failure survivable, the lock "
+    "angle uniform over the joint's limits; slower: a reach run over the map)."
+)
 @click.option("--force", is_flag=True, help="Replace existing output files.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def map_cmd(
@@ -189,6 +195,7 @@ def map_cmd(
     no_collisions: bool,
     placement: Placement,
     out: str,
+    failure_probability: tuple[str, ...],
     force: bool,
     as_json: bool,
 ) -> None:
@@ -216,6 +223,7 @@ def map_cmd(
     from ftarm.workmap import Grid, check_cube_count
 
     locked_subsets(arm.m, arm.n, failures, max_subsets)
+    probabilities = checked_probabilities(failure_probability, arm.joint_names)
     if pairs is not None:
         check_cube_count(Grid.over(pairs, cell_size), max_cells)
     resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
@@ -241,6 +249,9 @@ def map_cmd(
             max_subsets,
             polish_cells,
         )
+        completion = None
+        if probabilities is not None and not result.empty:
+            completion = _completion(executor, arm, result, probabilities, constraints)
     if result.empty:
         raise InvalidInputError(
             f"{arm.name} reaches none of the {result.grid.count} cells of the region "
@@ -249,8 +260,13 @@ def map_cmd(
         )
     with atomic_open(csv_path, "w", force=force) as handle:
         writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(result.csv_header())
-        writer.writerows(result.csv_rows())
+        header, rows = result.csv_header(), result.csv_rows()
+        if completion is not None:
+            header.append("probability")
+            for row, value in zip(rows, completion[0], strict=True):
+                row.append("" if value != value else repr(float(value)))  # NaN: not reached
+        writer.writerow(header)
+        writer.writerows(rows)
     from ftarm.workmap.figures import map_figure
 
     try:
@@ -262,6 +278,8 @@ def map_cmd(
     payload["best"]["worst_case_physical"] = arm.task.physical(payload["best"]["worst_case"])
     payload["csv"] = str(csv_path)
     payload["figure"] = str(png_path)
+    if completion is not None:
+        payload["completion"] = completion_summary(arm, completion[1], completion[2])
     if as_json:
         emit_json(payload)
         return
@@ -269,6 +287,42 @@ def map_cmd(
         click.echo(line)
     echo_structure(result.structure)
     click.echo(f"wrote {csv_path} and {png_path}")
+
+
+def _completion(
+    executor: Any, arm: Any, result: Any, p: tuple[float, ...], constraints: Any
+) -> Any:
+    """P(complete) per cube by reach's sweep over the reached cubes' centres."""
+    from ftarm.failure.completion import map_completion
+
+    count = result.reachable_count
+    with _progress(count, f"{arm.name}: reach after a lock at {count} cube centres") as bar:
+        return map_completion(
+            arm, result, p, constraints=constraints, executor=executor, progress=bar.update
+        )
+
+
+def completion_summary(arm: Any, done: Any, reach: Any) -> dict[str, Any]:
+    """``completion`` of ``map --json``: P(complete) over the reached cubes and the sweep behind
+    it (its effort, verdicts and witness check)."""
+    values = done.values
+    s = reach.to_dict()
+    return {
+        "failure_probability": dict(zip(arm.joint_names, done.failure_probability, strict=True)),
+        "target": "the centre of each cube the map reached",
+        "cubes": len(values),
+        "mean": done.mean,
+        "min": float(values.min()) if len(values) else None,
+        "reachable_cubes": s["reachable_count"],
+        "tolerant_cubes": s["tolerant_count"],
+        "search_cubes": done.search_targets,
+        "resolution": done.resolution,
+        "lock_ranges": "each joint's limits",
+        "search": s["search"],
+        "angles": s["angles"],
+        "bisections": s["bisections"],
+        "witness_check": s["witness_check"],
+    }
 
 
 def _values(q: list[float], units: list[str]) -> str:
@@ -403,4 +457,20 @@ def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> li
         lines.append("collisions were not constraints (--no-collisions)")
     lines.extend(cell_notes(c))
     lines.append(f"{p['samples']} samples, {p['seconds']:.1f} s")
+    if "completion" in p:
+        lines.extend(_completion_lines(p["completion"]))
     return lines
+
+
+def _completion_lines(c: dict[str, Any]) -> list[str]:
+    given = ", ".join(f"{j} {v:g}" for j, v in c["failure_probability"].items() if v > 0)
+    mean = "-" if c["mean"] is None else f"{c['mean']:.4f}"
+    return [
+        f"P(complete) at the centres of the {c['cubes']} reached cubes: mean {mean}, min "
+        f"{c['min']:.4f} (failure probabilities: {given or 'none'}; one failure survivable, "
+        "the lock angle uniform over the joint's limits)",
+        f"  by reach's sweep: {c['reachable_cubes']} centres reached, {c['tolerant_cubes']} "
+        f"failure tolerant; {c['search_cubes']} values count a search verdict (no start "
+        f"reached: {c['search']['starts']} starts, {c['angles']} angles, {c['bisections']} "
+        "bisections): lower bounds",
+    ]

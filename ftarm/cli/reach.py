@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.failure_probability import checked_probabilities, failure_probability_option
 from ftarm.cli.options import (
     CONTEXT,
     AliasOption,
@@ -182,13 +183,9 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
     help="Refuse a region of more cells, or a targets file of more rows, than this.",
 )
 @constraint_options
-@click.option(
-    "--failure-probability",
-    "failure_probability",
-    multiple=True,
-    metavar="JOINT=P",
-    help="Probability that JOINT fails during the task (repeatable): reports P(complete) per "
-    "target, one failure survivable, the lock angle uniform over its lock range.",
+@failure_probability_option(
+    "Probability that JOINT fails during the task (repeatable): reports P(complete) per "
+    "target, one failure survivable, the lock angle uniform over its lock range."
 )
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
@@ -264,7 +261,7 @@ def reach_cmd(
 
     lock_ranges(arm, lock)  # refuse bad ranges, margins, cells before any output or work
     resolve(arm, constraints)
-    probabilities = _probabilities(arm, failure_probability)
+    probabilities = checked_probabilities(failure_probability, arm.joint_names)
     paths = _output_paths(arm, out, force)
     compile_kernels_once()
     with contextlib.ExitStack() as stack:
@@ -286,35 +283,31 @@ def reach_cmd(
     if note is not None:
         click.echo(note, err=True)
     payload = result.to_dict()
-    if probabilities is not None:
-        _add_probabilities(result, payload, probabilities)
+    done = _add_probabilities(result, payload, probabilities)
     if paths is not None:
-        payload.update(_write(result, paths, force))
+        payload.update(_write(result, payload, None if done is None else done.values, paths, force))
     if as_json:
         emit_json(payload)
         return
     _print(result, payload, {n: joint_unit(arm, j) for j, n in enumerate(arm.joint_names)})
 
 
-def _probabilities(arm: Any, values: tuple[str, ...]) -> tuple[float, ...] | None:
-    """Each joint's --failure-probability (checked before any work), or ``None``."""
-    if not values:
+def _add_probabilities(result: Any, payload: dict[str, Any], p: tuple[float, ...] | None) -> Any:
+    """``failure_probability``, ``probability`` (the mean), ``probability_search_targets``,
+    ``probability_resolution`` and ``targets[].probability``: P(complete | target), and the
+    :class:`~ftarm.failure.completion.ReachCompletion` (``None`` without probabilities)."""
+    if p is None:
         return None
-    from ftarm.cli.limits import parse_probabilities
-    from ftarm.failure.completion import check_probabilities
+    from ftarm.failure.completion import reach_completion
 
-    return check_probabilities(parse_probabilities(values), arm.joint_names)
-
-
-def _add_probabilities(result: Any, payload: dict[str, Any], p: tuple[float, ...]) -> None:
-    """``probability`` (the mean) and ``targets[].probability``: P(complete | target)."""
-    from ftarm.failure.completion import completion_probability, reach_shares
-
-    values = completion_probability(*reach_shares(result), p)
+    done = reach_completion(result, p)
     payload["failure_probability"] = dict(zip(result.info["joint_names"], p, strict=True))
-    payload["probability"] = float(values.mean()) if len(values) else None
-    for target, value in zip(payload["targets"], values, strict=True):
+    payload["probability"] = done.mean
+    payload["probability_search_targets"] = done.search_targets
+    payload["probability_resolution"] = done.resolution
+    for target, value in zip(payload["targets"], done.values, strict=True):
         target["probability"] = float(value)
+    return done
 
 
 def _ik_settings(tolerance: float, orientation_tolerance: float) -> Any:
@@ -426,16 +419,18 @@ def _output_paths(arm: Any, out: str | None, force: bool) -> dict[str, Any] | No
     return dict(output_paths(out, names, force=force))
 
 
-def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
+def _write(
+    result: Any, payload: dict[str, Any], probability: Any, paths: dict[str, Any], force: bool
+) -> dict[str, str]:
     from ftarm.failure.figures import reach_figure
     from ftarm.failure.tables import reach_csv, witness_csv
     from ftarm.io.files import atomic_write, dumps
 
-    atomic_write(paths["csv"], reach_csv(result), force=force)
+    atomic_write(paths["csv"], reach_csv(result, probability), force=force)
     atomic_write(paths["witnesses"], witness_csv(result), force=force)
     reach_figure(result, paths["figure"], force=force)
     files = {k: str(v) for k, v in paths.items()}
-    atomic_write(paths["file"], dumps({**result.to_dict(), **files}) + "\n", force=force)
+    atomic_write(paths["file"], dumps({**payload, **files}) + "\n", force=force)
     return files
 
 
@@ -478,10 +473,11 @@ def _print(result: Any, payload: dict[str, Any], units: dict[str, str]) -> None:
     )
     click.echo(f"\nstrands most: {payload['strands_most'] or 'none'}")
     if "probability" in payload:
-        click.echo(f"mean P(complete): {payload['probability']:.4f} (one failure survivable)")
+        for line in probability_lines(payload):
+            click.echo(line)
     if count <= 20:
         click.echo("")
-        click.echo(_target_table(result, units))
+        click.echo(_target_table(result, payload, units))
     s, w = payload["search"], payload["witness_check"]
     click.echo(
         f"\nsearch: {s['starts']} Sobol starts after the warm starts, at most {s['iterations']} "
@@ -508,10 +504,24 @@ def _print(result: Any, payload: dict[str, Any], units: dict[str, str]) -> None:
         )
 
 
-def _target_table(result: Any, units: dict[str, str]) -> str:
+def probability_lines(payload: dict[str, Any]) -> list[str]:
+    """The text of P(complete) from a payload with ``probability``: the mean, the failure
+    probabilities, and how many values count a search verdict (lower bounds)."""
+    given = ", ".join(f"{j} {v:g}" for j, v in payload["failure_probability"].items() if v > 0)
+    mean = payload["probability"]
+    return [
+        f"mean P(complete): {'-' if mean is None else f'{mean:.4f}'} (one failure survivable, "
+        f"lock angle uniform over the lock range; failure probabilities: {given or 'none'})",
+        f"  {payload['probability_search_targets']} of the targets' P(complete) count a search "
+        "verdict (a stranding interval or an unreachable target no start reached): lower bounds; "
+        f"the interval ends move a value by at most {payload['probability_resolution']:.2g}",
+    ]
+
+
+def _target_table(result: Any, payload: dict[str, Any], units: dict[str, str]) -> str:
     names = result.info["joint_names"]
     rows = []
-    for t in result.targets:
+    for t, shown in zip(result.targets, payload["targets"], strict=True):
         stranded = "; ".join(
             f"{names[j.joint]} "
             + " ".join(
@@ -527,5 +537,7 @@ def _target_table(result: Any, units: dict[str, str]) -> str:
                 "yes" if t.tolerant else "no",
                 stranded or ("-" if t.reachable else f"(not reachable: {t.verdict})"),
             ]
+            + ([f"{shown['probability']:.4f}"] if "probability" in shown else [])
         )
-    return format_table(["target", "reachable", "tolerant", "stranded by (lock angles)"], rows)
+    header = ["target", "reachable", "tolerant", "stranded by (lock angles)"]
+    return format_table(header + (["P(complete)"] if "probability" in payload else []), rows)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -94,3 +95,123 @@ def reach_shares(result: Any) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
             else:
                 shares[i, j.joint] = 0.0 if j.intervals else 1.0
     return healthy, shares
+
+
+@dataclass(frozen=True)
+class ReachCompletion:
+    """``P(complete | t)`` of each target of a ``reach`` sweep (docs/theory.md §10).
+
+    The share of joint i is the measure of its lock range whose verdict is reachable over the
+    range's width, so a stranding interval found by the search (a ``search`` verdict: no start
+    reached the target there) lowers it: where a search verdict counts, the value is a lower
+    bound. Each interval's ends are known to the sweep's angle resolution.
+
+    Attributes:
+        values: ``(N,)`` probabilities in [0, 1] (0 for a target not reachable when healthy).
+        failure_probability: Each joint's probability of failing ``(n,)``.
+        search_targets: Targets whose value counts a search verdict: an unreachable target
+            of verdict ``search``, or a stranding interval of verdict ``search`` on a joint that
+            may fail.
+        resolution: The largest change of a value if every interval's ends moved by the angle
+            resolution (``Σ_i P(only i fails) · 2 · intervals_i · resolution_i / width_i``).
+    """
+
+    values: NDArray[np.float64] = field(repr=False)
+    failure_probability: tuple[float, ...]
+    search_targets: int
+    resolution: float
+
+    @property
+    def mean(self) -> float | None:
+        """The mean over the targets (``None`` for none)."""
+        return float(self.values.mean()) if len(self.values) else None
+
+
+def reach_completion(result: Any, probabilities: Sequence[float]) -> ReachCompletion:
+    """``P(complete | t)`` per target of a :class:`~ftarm.failure.reach.ReachResult`.
+
+    Args:
+        result: The reach sweep (its lock ranges play the artificial ranges).
+        probabilities: ``(n,)`` failure probabilities, checked by :func:`check_probabilities`.
+    """
+    from ftarm.failure.reach import SEARCH
+
+    p = tuple(float(v) for v in probabilities)
+    values = completion_probability(*reach_shares(result), p)
+    survive = 1.0 - np.asarray(p)
+    only = [p[i] * float(np.prod(np.delete(survive, i))) for i in range(len(p))]
+    widths = [r.upper - r.lower for r in result.ranges]
+    res = result.angle_resolution()
+    names = [r.name for r in result.ranges]
+    search, worst = 0, 0.0
+    for t in result.targets:
+        if not t.reachable:
+            search += t.verdict == SEARCH
+            continue
+        search += any(SEARCH in j.verdicts and p[j.joint] > 0 for j in t.joints)
+        spread = sum(
+            only[j.joint] * min(1.0, 2 * len(j.intervals) * res[names[j.joint]] / widths[j.joint])
+            for j in t.joints
+            if j.intervals and widths[j.joint] > 0
+        )
+        worst = max(worst, spread)
+    return ReachCompletion(values, p, int(search), float(worst))
+
+
+def map_completion(
+    arm: Any,
+    work_map: Any,
+    probabilities: Sequence[float],
+    *,
+    settings: Any = None,
+    constraints: Any = None,
+    executor: Any = None,
+    progress: Any = None,
+) -> tuple[NDArray[np.float64], ReachCompletion, Any]:
+    """``P(complete | cube)`` over a map's cubes, by ``reach``'s sweep at their centres.
+
+    A map measures dexterity after a lock, not reachability, so each cube the map reached is a
+    target of :func:`~ftarm.failure.reach.reach_targets` at its centre (the map's pose there the
+    first guess), every joint's lock range its limits, with the map's constraints and its held
+    orientation (within the map's tolerance) if it holds one.
+
+    Args:
+        arm: The arm of the map.
+        work_map: The :class:`~ftarm.workmap.result.WorkMap`.
+        probabilities: ``(n,)`` failure probabilities, checked by :func:`check_probabilities`.
+        settings: The sweep's :class:`~ftarm.failure.reach.ReachSettings` (default: reach's).
+        constraints: What a witness satisfies, as for ``reach_targets``.
+        executor: Where the chunks run.
+        progress: Called with the number of cubes done after each chunk.
+
+    Returns:
+        ``(cells,)`` probabilities (NaN for a cube the map did not reach), the completion of
+        the reached cubes, and the :class:`~ftarm.failure.reach.ReachResult` behind it.
+    """
+    from dataclasses import replace
+
+    from ftarm.failure.reach import ReachSettings, reach_targets
+
+    cfg = ReachSettings() if settings is None else settings
+    reached = np.flatnonzero(work_map.reachable)
+    targets = work_map.grid.centres()[reached]
+    if work_map.orientation is None:
+        task_arm = arm.with_task("position")
+    else:
+        task_arm = arm.with_task("pose")
+        targets = np.hstack([targets, np.tile(work_map.orientation, (len(targets), 1))])
+        cfg = replace(cfg, ik=replace(cfg.ik, orientation_tolerance=work_map.tolerance))
+    result = reach_targets(
+        task_arm,
+        targets,
+        settings=cfg,
+        guesses=work_map.q[reached],
+        constraints=constraints,
+        source="map",
+        executor=executor,
+        progress=progress,
+    )
+    done = reach_completion(result, probabilities)
+    values = np.full(work_map.grid.count, np.nan)
+    values[reached] = done.values
+    return values, done, result

@@ -130,6 +130,8 @@ class LockLines:
 
     def add_grid(self, grids: list[NDArray[np.float64]]) -> None:
         """The grid angles of every line (``grids[l]``), not tried yet."""
+        if not grids:  # a chunk whose targets the healthy arm reaches none of: no lines
+            return
         line = np.concatenate([np.full(len(g), i, dtype=np.int64) for i, g in enumerate(grids)])
         angle = np.concatenate(grids)
         cert = self._proof(line, angle)

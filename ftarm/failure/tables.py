@@ -31,12 +31,13 @@ def _text(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     return buffer.getvalue()
 
 
-def reach_csv(result: ReachResult) -> str:
+def reach_csv(result: ReachResult, probabilities: Sequence[float] | None = None) -> str:
     """One row per target: its coordinates, ``reachable``, ``tolerant``, ``verdict`` (of an
     unreachable target: ``search`` or ``certified``), ``stranded_by`` (the stranding joints,
     space-separated), one ``JOINT_stranded`` column per joint (its stranding intervals as
     ``lo:hi:verdict``, space-separated) and the healthy witness (one column per joint). The
-    effort of a ``search`` verdict is in the JSON (``search``)."""
+    effort of a ``search`` verdict is in the JSON (``search``). With ``probabilities`` (one
+    per target), a last column ``probability``: P(complete | target)."""
     names = list(result.info["joint_names"])
     header = [
         *result.columns,
@@ -46,6 +47,7 @@ def reach_csv(result: ReachResult) -> str:
         "stranded_by",
         *[f"{n}_stranded" for n in names],
         *names,
+        *(["probability"] if probabilities is not None else []),
     ]
     rows = []
     for t in result.targets:
@@ -64,6 +66,9 @@ def reach_csv(result: ReachResult) -> str:
                 *([_number(v) for v in t.witness] if t.witness is not None else [""] * len(names)),
             ]
         )
+    if probabilities is not None:
+        for row, value in zip(rows, probabilities, strict=True):
+            row.append(_number(float(value)))
     return _text(header, rows)
 
 
