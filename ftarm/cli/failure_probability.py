@@ -38,10 +38,11 @@ def parse_probabilities(values: tuple[str, ...]) -> dict[str, float]:
 
 
 def checked_probabilities(
-    values: tuple[str, ...], joints: Sequence[str], *, failures: int = 1
+    values: tuple[str, ...], joints: Sequence[str]
 ) -> tuple[float, ...] | None:
     """Each joint's ``--failure-probability`` (0 for a joint not named), checked before any
-    work, or ``None`` when none is given.
+    work, or ``None`` when none is given; one failure survivable (the commands that count two,
+    as ``limits --failures 2``, check with :func:`~ftarm.failure.completion.check_probabilities`).
 
     Raises:
         click.BadParameter: for an entry that is not ``JOINT=P``.
@@ -52,7 +53,7 @@ def checked_probabilities(
         return None
     from ftarm.failure.completion import check_probabilities
 
-    return check_probabilities(parse_probabilities(values), joints, failures=failures)
+    return check_probabilities(parse_probabilities(values), joints, two_failures=False)
 
 
 def failure_probability_option(text: str) -> Any:

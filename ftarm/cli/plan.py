@@ -6,6 +6,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.failure_probability import checked_probabilities, failure_probability_option
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
@@ -192,6 +193,10 @@ def _point(text: str | None, option: str) -> Any:
     '(ftarm.integrations.pink\'s fault-tolerance task, needs pip install "ftarm[pink]").',
 )
 @constraint_options
+@failure_probability_option(
+    "Probability that JOINT fails during the path (repeatable): reports each motion's "
+    "probability of finishing, the failure time uniform over the path, one failure survivable."
+)
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the CSVs, the figure and JSON."
 )
@@ -223,6 +228,7 @@ def plan_cmd(
     clearance: float,
     limit_margin: float | None,
     no_collisions: bool,
+    failure_probability: tuple[str, ...],
     out: str | None,
     force: bool,
     as_json: bool,
@@ -259,6 +265,7 @@ def plan_cmd(
         **lane_settings,
     )
     arm = load_robot(ref)
+    probabilities = checked_probabilities(failure_probability, arm.joint_names)
     kind = path_spec.strip().lower()
     if kind in ("circle", "line") and not (size > 0 and size < float("inf")):
         raise click.BadParameter(
@@ -297,9 +304,6 @@ def plan_cmd(
             "intervals between waypoints (one failure time each at most); give at most "
             f"{len(path.time) - 1}, or more --waypoints"
         )
-    compile_kernels_once()
-    result = plan_motion(arm, path, q0, settings=settings, constraints=constraints, start=label)
-
     compile_kernels_once(("single_failure", "chain_jacobians", "chain_kinematics"))
     if ik == "pink":
         result = _pink_plan(arm, path, q0, settings, constraints, label)
@@ -314,8 +318,9 @@ def plan_cmd(
             recoverability=recoverability,
         )
     payload = result.to_dict()
+    _add_finish(result, payload, probabilities)
     if paths is not None:
-        payload.update(_write(result, paths, force))
+        payload.update(_write(result, payload, paths, force))
     if as_json:
         emit_json(payload)
         return
@@ -488,7 +493,28 @@ def _output_paths(
     return dict(output_paths(out, names, force=force))
 
 
-def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
+def _add_finish(result: Any, payload: dict[str, Any], p: tuple[float, ...] | None) -> None:
+    """``failure_probability``, and per motion ``finish_probability`` and
+    ``recovered_time_share`` (per joint), with ``--failure-probability``."""
+    if p is None:
+        return
+    from ftarm.failure.completion import path_completion
+
+    names = result.info["joint_names"]
+    payload["failure_probability"] = dict(zip(names, p, strict=True))
+    start, end = float(result.time[0]), float(result.time[-1])
+    for key, motion in result.motions.items():
+        if payload.get(key) is None:
+            continue
+        rec = motion.recovery
+        done = path_completion(rec.recoverable, rec.times, start, end, p)
+        payload[key]["finish_probability"] = done.probability
+        payload[key]["recovered_time_share"] = dict(zip(names, done.shares, strict=True))
+
+
+def _write(
+    result: Any, payload: dict[str, Any], paths: dict[str, Any], force: bool
+) -> dict[str, str]:
     from ftarm.failure.figures import recovery_figure
     from ftarm.failure.tables import recovery_csv, trajectory_csv
     from ftarm.io.files import atomic_write, dumps
@@ -509,7 +535,7 @@ def _write(result: Any, paths: dict[str, Any], force: bool) -> dict[str, str]:
     atomic_write(paths["failures_csv"], recovery_csv(result), force=force)
     recovery_figure(result, paths["figure"], force=force)
     files = {k: str(v) for k, v in paths.items()}
-    atomic_write(paths["file"], dumps({**result.to_dict(), **files}) + "\n", force=force)
+    atomic_write(paths["file"], dumps({**payload, **files}) + "\n", force=force)
     return files
 
 
@@ -539,19 +565,25 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
                 f"{m['limit_margin']:.3f}",
                 f"{100 * m['recoverable_share']:.1f} %",
             ]
+            + ([f"{m['finish_probability']:.4f}"] if "finish_probability" in m else [])
         )
     click.echo("")
+    header = ["motion", "worst case min", "mean", "tracking error", "limit margin", "recoverable"]
     click.echo(
-        format_table(
-            ["motion", "worst case min", "mean", "tracking error", "limit margin", "recoverable"],
-            rows,
-        )
+        format_table(header + (["P(finish)"] if "failure_probability" in payload else []), rows)
     )
     tol = payload["recovery_tolerance"]["position"]
     click.echo(
         f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "
         f"finish the path within {1000 * tol:g} mm"
     )
+    if "failure_probability" in payload:
+        given = ", ".join(f"{j} {v:g}" for j, v in payload["failure_probability"].items() if v > 0)
+        click.echo(
+            f"P(finish): failure probabilities {given or 'none'}, one failure survivable, at a "
+            "time uniform over the path, the joint locked where it is then; each failure time "
+            "stands for the stretch of the path nearest it"
+        )
     if payload["recoverability"] is not None:
         click.echo(_search_line(payload["recoverability"]))
     for line in cell_notes(payload["constraints"]):

@@ -21,9 +21,16 @@ from ftarm.exceptions import InvalidInputError
 
 
 def check_probabilities(
-    probabilities: Mapping[str, float], joints: Sequence[str], *, failures: int = 1
+    probabilities: Mapping[str, float],
+    joints: Sequence[str],
+    *,
+    failures: int = 1,
+    two_failures: bool = True,
 ) -> tuple[float, ...]:
     """The failure probability of each of ``joints`` (0 for a joint not named).
+
+    ``two_failures``: whether the caller can count two failures (its message then names
+    ``failures`` 2 as a way out).
 
     Raises:
         InvalidInputError: for an unknown joint, a probability outside [0, 1], or probabilities
@@ -48,7 +55,9 @@ def check_probabilities(
     if failures == 1 and total > 1.0 + 1e-12:
         raise InvalidInputError(
             f"`failure_probability` values sum to {total:g} > 1 with at most one failure; give "
-            "smaller probabilities or `failures` 2",
+            + (
+                "smaller probabilities or `failures` 2" if two_failures else "smaller probabilities"
+            ),
             parameter="failure_probability",
         )
     return tuple(float(probabilities.get(name, 0.0)) for name in joints)
@@ -215,3 +224,54 @@ def map_completion(
     values = np.full(work_map.grid.count, np.nan)
     values[reached] = done.values
     return values, done, result
+
+
+@dataclass(frozen=True)
+class PathCompletion:
+    """The probability of finishing a path (docs/theory.md §10): joint i fails with probability
+    ``p_i`` at a time uniform over the path and locks at its angle then; the other joints
+    finish the path or not, as the failure injection of ``plan`` found.
+
+    Attributes:
+        probability: ``P(no failure) + Σ_i P(only i fails) · r_i``, in [0, 1].
+        shares: ``r_i`` per joint ``(n,)``: the share of the path's time from which a failure
+            of joint i is recovered, each injected failure time standing for the stretch of the
+            path nearest it.
+        weights: The share of the path's time each failure time stands for ``(T,)``.
+    """
+
+    probability: float
+    shares: tuple[float, ...]
+    weights: tuple[float, ...] = field(repr=False)
+
+
+def time_weights(times: ArrayLike, start: float, end: float) -> NDArray[np.float64]:
+    """The share of ``[start, end]`` [s] nearer each of the sorted ``times`` than any other
+    (the first from ``start``, the last to ``end``); equal shares for a path of no duration."""
+    t = np.asarray(times, dtype=float)
+    if end <= start or len(t) == 0:
+        return np.full(len(t), 1.0 / max(len(t), 1))
+    edges = np.concatenate(([start], 0.5 * (t[1:] + t[:-1]), [end]))
+    return np.diff(edges) / (end - start)
+
+
+def path_completion(
+    recoverable: ArrayLike,
+    times: ArrayLike,
+    start: float,
+    end: float,
+    probabilities: Sequence[float],
+) -> PathCompletion:
+    """``P(finish)`` of one motion from its failure injection.
+
+    Args:
+        recoverable: ``(n, T)``: joint i locked at failure time k is recovered.
+        times: The failure times ``(T,)`` [s], sorted.
+        start, end: The path's first and last waypoint times [s].
+        probabilities: ``(n,)`` failure probabilities, checked by :func:`check_probabilities`.
+    """
+    ok = np.asarray(recoverable, dtype=bool)
+    w = time_weights(times, start, end)
+    shares = ok.astype(float) @ w
+    value = completion_probability([True], shares[None, :], probabilities)[0]
+    return PathCompletion(float(value), tuple(float(s) for s in shares), tuple(float(v) for v in w))

@@ -122,3 +122,60 @@ def test_map_bad_probabilities(capsys, tmp_path, args, match) -> None:
                     "--out", str(out))  # fmt: skip
     assert match in err
     assert not out.exists() or not any(out.iterdir())
+
+
+PLAN = ("planar_3r", "--path", "circle", "--start", "0.3,0.5,0.5", "--failure-times", "10")
+
+
+def test_time_weights_are_the_nearest_stretches() -> None:
+    from ftarm.failure.completion import time_weights
+
+    np.testing.assert_allclose(time_weights([0.0, 1.0, 2.0], 0.0, 3.0), [0.5 / 3, 1 / 3, 1.5 / 3])
+    assert time_weights([0.0], 0.0, 0.0).tolist() == [1.0]
+
+
+def test_plan_finish_probability(capsys, tmp_path) -> None:
+    """Each motion's P(finish) against the closed form from its own failure injection: the
+    nearest-time share of the path recovered per joint."""
+    out = tmp_path / "out"
+    p = {"joint1": 0.1, "joint2": 0.0, "joint3": 0.3}
+    args = [f"--failure-probability={j}={v}" for j, v in p.items() if v > 0]
+    d = run_json(capsys, "plan", *PLAN, *args, "--out", str(out), "--json")
+    assert d["failure_probability"] == p
+    time = np.array(d["path"]["time"])
+    for key in ("planned", "minimum_norm"):
+        m = d[key]
+        rec = m["recovery"]
+        t = np.array(rec["times"])
+        edges = np.concatenate(([time[0]], (t[1:] + t[:-1]) / 2, [time[-1]]))
+        w = np.diff(edges) / (time[-1] - time[0])
+        shares = np.array(rec["recoverable"], dtype=float) @ w
+        assert list(m["recovered_time_share"].values()) == pytest.approx(shares)
+        q = np.array(list(p.values()))
+        none = np.prod(1 - q)
+        only = np.array([q[i] * np.prod(np.delete(1 - q, i)) for i in range(3)])
+        assert m["finish_probability"] == pytest.approx(none + only @ shares)
+        assert 0 < m["finish_probability"] < 1
+    written = json.loads((out / "planar_3r_plan.json").read_text())
+    assert written["planned"]["finish_probability"] == d["planned"]["finish_probability"]
+
+
+def test_plan_certain_failure_is_the_recovered_share(capsys) -> None:
+    d = run_json(capsys, "plan", *PLAN, "--failure-probability", "joint3=1", "--json")
+    m = d["planned"]
+    assert m["finish_probability"] == pytest.approx(m["recovered_time_share"]["joint3"])
+    code, out, err = run(capsys, "plan", *PLAN, "--failure-probability", "joint3=1")
+    assert code == 0 and "P(finish)" in out and "at a time uniform over the path" in out
+
+
+def test_plan_without_probabilities_has_no_finish_keys(capsys) -> None:
+    d = run_json(capsys, "plan", *PLAN, "--json")
+    assert "failure_probability" not in d and "finish_probability" not in d["planned"]
+
+
+@pytest.mark.parametrize(("args", "match"), BAD)
+def test_plan_bad_probabilities(capsys, tmp_path, args, match) -> None:
+    out = tmp_path / "out"
+    err = run_error(capsys, "plan", *PLAN, *args, "--out", str(out))
+    assert match in err
+    assert not out.exists() or not any(out.iterdir())
