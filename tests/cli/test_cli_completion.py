@@ -112,6 +112,9 @@ def test_map_probability_per_cube_matches_the_closed_form(capsys, tmp_path) -> N
     assert np.abs(got - expected).max() < 0.01
     assert c["mean"] == pytest.approx(got.mean())
     assert len(set(np.round(expected, 2))) >= 5  # cubes that tell the joints apart
+    again = run_json(capsys, "reach", "planar_3r", "--task", "position", "--map",
+                     str(out / "planar_3r_map.csv"), *FAST, "--json")  # fmt: skip
+    assert again["count"] == len(rows)  # the column after `converged` leaves the map readable
 
 
 @pytest.mark.parametrize(("args", "match"), BAD[:4])
