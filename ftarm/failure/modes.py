@@ -28,13 +28,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.arm import Arm
+from ftarm.arm.dynamics import check_inertias, column_scales, gravity_torques, inertia_matrix
 from ftarm.arm.model import velocity_limits as model_velocity_limits
-from ftarm.exceptions import InvalidInputError, ModelError
+from ftarm.exceptions import InvalidInputError
 from ftarm.measures.capacity import zonotope_inradius
+from ftarm.measures.free_swinging import free_swinging_jacobian, scaled_inertia
 from ftarm.measures.locked import ZERO_RTOL, fault_tolerance
 
 __all__ = [
@@ -114,44 +115,6 @@ def velocity_limits(arm: Arm, given: ArrayLike | None = None) -> NDArray[np.floa
 
 
 _velocity_limits = velocity_limits  # the name the audit's keyword argument shadows
-
-
-def inertia_matrix(arm: Arm, q: ArrayLike) -> NDArray[np.float64]:
-    """The joint-space inertia matrix over the arm's joints (CRBA), ``(n, n)`` [kg m², ...]."""
-    model = arm.kin.model
-    data = model.createData()
-    M = np.array(pin.crba(model, data, arm.to_pinocchio(arm.check_q(q, within_limits=False))))
-    return np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
-
-
-def gravity_torques(arm: Arm, q: ArrayLike) -> NDArray[np.float64]:
-    """The generalized gravity over the arm's joints (RNEA at rest), ``(n,)`` [N m or N]."""
-    model = arm.kin.model
-    qp = arm.to_pinocchio(arm.check_q(q, within_limits=False))
-    return np.array(pin.computeGeneralizedGravity(model, model.createData(), qp), dtype=float)
-
-
-def free_swinging_jacobian(
-    jacobian: ArrayLike, inertia: ArrayLike, joint: int
-) -> NDArray[np.float64]:
-    r"""The acceleration-level Jacobian left when joint ``f`` swings free.
-
-    :math:`\tilde J_f = J_a - J_f M_{ff}^{-1} M_{fa}`: the columns of the other joints, each
-    less what the free joint's reaction adds.
-
-    Args:
-        jacobian: J, shape ``(m, n)`` (any units).
-        inertia: M, shape ``(n, n)``, symmetric with ``M[f, f] > 0``.
-        joint: The free joint's index ``f``.
-
-    Returns:
-        Shape ``(m, n - 1)``, the columns in joint order without ``f``.
-    """
-    J = np.asarray(jacobian, dtype=float)
-    M = np.asarray(inertia, dtype=float)
-    others = [i for i in range(J.shape[1]) if i != joint]
-    coupling = M[joint, others] / M[joint, joint]
-    return J[:, others] - np.outer(J[:, joint], coupling)
 
 
 def _weight_scale(arm: Arm) -> float:
@@ -369,12 +332,6 @@ def _capacity(arm: Arm, J6: NDArray[np.float64], v: NDArray[np.float64]) -> Capa
 def _free(arm: Arm, q: NDArray[np.float64], f: int, context: dict[str, Any]) -> JointFailure:
     J, J6, M, g, v = (context[k] for k in ("J", "J6", "M", "g", "v"))
     name = arm.joint_names[f]
-    if not M[f, f] > 1e-12 * max(float(np.trace(M)), math.ulp(1.0)):
-        raise ModelError(
-            f"joint {name!r} moves no inertia in the description (its links have no "
-            "<inertial> mass): a free-swinging failure needs the URDF's inertias; use "
-            "--failure locked or slow:ALPHA"
-        )
     others = [i for i in range(arm.n) if i != f]
     accel = -g[f] / M[f, f]
     drift = J6[:, f] * accel
@@ -384,7 +341,7 @@ def _free(arm: Arm, q: NDArray[np.float64], f: int, context: dict[str, Any]) -> 
     measures = fault_tolerance(arm.jacobian(at_rest))
     return JointFailure(
         name=name,
-        sigma_min=_m_th(free_swinging_jacobian(J, M, f), arm.m, context["sigma_1"]),
+        sigma_min=_m_th(free_swinging_jacobian(J, context["Ms"], f), arm.m, context["sigma_1"]),
         capacity=_capacity(arm, free_swinging_jacobian(J6, M, f), v[others]),
         drift_linear=drift[:3],
         drift_angular=drift[3:],
@@ -443,7 +400,10 @@ def audit_failure_mode(
     joints: list[JointFailure] = []
     if mode.kind == "free":
         M, g = inertia_matrix(arm, qv), gravity_torques(arm, qv)
-        context = {"J": J, "J6": J6, "M": M, "g": g, "v": v, "sigma_1": sigma_1}
+        check_inertias(arm, M)
+        # J's columns are the physical ones times column_scale: M in the same coordinates
+        Ms = scaled_inertia(M, column_scales(arm))
+        context = {"J": J, "J6": J6, "M": M, "Ms": Ms, "g": g, "v": v, "sigma_1": sigma_1}
         joints = [_free(arm, qv, f, context) for f in range(arm.n)]
     else:
         locked = fault_tolerance(J).locked_sigma_min if mode.kind == "locked" else None

@@ -31,6 +31,7 @@ __all__ = [
     "MAX_GENERATORS",
     "Zonotope",
     "locked_inradii",
+    "slowed_inradii",
     "velocity_zonotope",
     "zonotope_inradius",
 ]
@@ -202,6 +203,26 @@ def locked_inradii(jacobians: ArrayLike, limits: ArrayLike) -> NDArray[np.float6
         Shape ``(..., n)``: entry ``f`` is the inradius with joint ``f`` locked [units of J
         times the limits]; 0 where that zonotope is flat.
     """
+    return slowed_inradii(jacobians, limits, 0.0)
+
+
+def slowed_inradii(jacobians: ArrayLike, limits: ArrayLike, alpha: float) -> NDArray[np.float64]:
+    r"""The inradius of :math:`\{J\dot q\}` with each joint slowed to ``alpha`` of its limit in
+    turn, for a batch (``alpha = 0``: :func:`locked_inradii`).
+
+    Slowing joint ``f`` scales its generator by ``alpha``: the facet normals keep their
+    directions (those it spans scale by ``alpha``, and vanish at 0), and its share of every
+    support sum :math:`\sum_i |c^T g_i|` scales by ``alpha``.
+
+    Args:
+        jacobians: Shape ``(..., r, n)`` with ``1 <= r <= 3``, finite.
+        limits: Joint velocity limits, shape ``(n,)``, at least 0.
+        alpha: The share of its limit the slowed joint keeps, in ``[0, 1]``.
+
+    Returns:
+        Shape ``(..., n)``: entry ``f`` is the inradius with joint ``f`` slowed [units of J
+        times the limits]; 0 where that zonotope is flat.
+    """
     J = np.asarray(jacobians, dtype=float)
     v = np.asarray(limits, dtype=float)
     if J.ndim < 2 or not 1 <= J.shape[-2] <= 3 or v.shape != (J.shape[-1],):
@@ -209,20 +230,24 @@ def locked_inradii(jacobians: ArrayLike, limits: ArrayLike) -> NDArray[np.float6
             f"give Jacobians of shape (..., r, n) with 1 <= r <= 3 and n limits, got "
             f"{J.shape} and {v.shape}"
         )
+    if not 0.0 <= alpha <= 1.0:
+        raise InvalidInputError(f"the speed share alpha must be in [0, 1], got {alpha!r}")
     G = J * v
     n = G.shape[-1]
     if G.shape[-2] == 1:
         a = np.abs(G[..., 0, :])
-        return a.sum(axis=-1)[..., None] - a
+        return a.sum(axis=-1)[..., None] - (1.0 - alpha) * a
     normals, subsets = _pair_normals(G)
     size = np.linalg.norm(normals, axis=-1)  # (..., P)
     scale = np.abs(G).max(axis=(-2, -1))[..., None] ** (G.shape[-2] - 1)
     A = np.abs(np.einsum("...pr,...rn->...pn", normals, G))  # (..., P, n)
-    support = A.sum(axis=-1, keepdims=True) - A  # without generator f: (..., P, n)
+    support = A.sum(axis=-1, keepdims=True) - (1.0 - alpha) * A  # generator f scaled
     spans = np.zeros((len(subsets), n), dtype=bool)
     for p, subset in enumerate(subsets):
         spans[p, list(subset)] = True
-    good = (size > _RANK_RTOL * np.maximum(scale, np.finfo(float).tiny))[..., None] & ~spans
+    kept = np.where(spans, alpha, 1.0)  # a facet that f spans scales by alpha
+    floor = _RANK_RTOL * np.maximum(scale, np.finfo(float).tiny)
+    good = size[..., None] * kept > floor[..., None]
     with np.errstate(invalid="ignore", divide="ignore"):
         h = np.where(good, support / np.where(size > 0, size, 1.0)[..., None], np.inf)
     out = h.min(axis=-2)
