@@ -9,7 +9,14 @@ from __future__ import annotations
 from typing import Literal
 
 #: Objectives of the pose search: the quantity whose minimum over locked joints is maximised.
-ObjectiveName = Literal["worst-case", "index", "relative-manipulability", "velocity-capacity"]
+ObjectiveName = Literal[
+    "worst-case",
+    "index",
+    "relative-manipulability",
+    "velocity-capacity",
+    "free-swinging",
+    "slowed",
+]
 
 #: The objectives, in one table: each name, and whether a workspace map can rank by it (a
 #: map's kernels compute the worst case and the index of single failures only).
@@ -18,6 +25,8 @@ OBJECTIVE_ON_MAPS: dict[str, bool] = {
     "index": True,
     "relative-manipulability": False,
     "velocity-capacity": False,
+    "free-swinging": False,
+    "slowed": False,
 }
 
 #: Every objective's name (the pose search's ``--objective`` choices).

@@ -699,6 +699,18 @@ COMMAND_INPUTS: list[Case] = [
         ("relative-manipulability", "single failures"),
     ),
     Line(
+        "optimize-objective-slowed-share",
+        "--objective slowed:2 (a speed share outside [0, 1])",
+        ("optimize", P3, "--effort", "0.05", "--objective", "slowed:2"),
+        ("slowed", "[0, 1]"),
+    ),
+    Line(
+        "optimize-objective-no-value",
+        "--objective worst-case:1 (a value for an objective that takes none)",
+        ("optimize", P3, "--effort", "0.05", "--objective", "worst-case:1"),
+        ("worst-case", "takes no value"),
+    ),
+    Line(
         "optimize-out-under-a-file",
         "--out FILE/sub",
         ("optimize", P3, "--effort", "0.05", "--out", "{afile}/sub"),

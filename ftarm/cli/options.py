@@ -593,6 +593,16 @@ def _progress(total: int, label: str, started: float | None = None) -> Any:
     return _Bar(total, label, started)
 
 
+class ObjectiveChoice(click.Choice):
+    """The objective names, each also with a value after a colon (``slowed:0.5``): the name is
+    checked here, the value by the objective (:func:`ftarm.search.objectives.get_objective`)."""
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        name, sep, rest = str(value).partition(":")
+        chosen = super().convert(name, param, ctx)
+        return f"{chosen}:{rest}" if sep else chosen
+
+
 def search_options(func: Any) -> Any:
     """Options of the pose search."""
     from ftarm.defaults import DEFAULT_EFFORT, DEFAULT_MAX_SUBSETS, OBJECTIVES
@@ -602,10 +612,13 @@ def search_options(func: Any) -> Any:
             "--objective",
             default="worst-case",
             show_default=True,
-            type=click.Choice(OBJECTIVES),
+            type=ObjectiveChoice(OBJECTIVES),
             help="Maximise the minimum over failures of: the locked dexterity (worst-case), the "
-            "same over sigma_1 (index), sqrt(N_f) (relative-manipulability), or the tool speed "
-            "left in every direction, m/s, from the velocity limits (velocity-capacity).",
+            "same over sigma_1 (index), sqrt(N_f) (relative-manipulability), the tool speed "
+            "left in every direction, m/s, from the velocity limits (velocity-capacity), the "
+            "dexterity left when the joint swings free, from the URDF's inertias "
+            "(free-swinging), or the tool speed left when it slows to ALPHA of its limit "
+            "(slowed:ALPHA; slowed alone is slowed:0.5).",
         ),
         click.option(
             "--failures", default=1, show_default=True, type=int, help="Joints locked at once (k)."

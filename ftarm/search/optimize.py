@@ -262,7 +262,7 @@ class SearchProblem:
             return hit
         J, dJ = self.arm.jacobian_derivatives(q)
         ft = fault_tolerance(J, self.failures, max_subsets=self.max_subsets, method="compiled")
-        vals, grad = self.objective.values_and_gradients(J, dJ, ft)
+        vals, grad = self.objective.values_and_gradients_at(q, J, dJ, ft)
         self._cache = {key: (vals, grad)}
         return vals, grad
 
@@ -557,7 +557,7 @@ def _global_stage(
         ft = fault_tolerance(
             J, problem.failures, max_subsets=problem.max_subsets, method="compiled"
         )
-        v = np.min(problem.objective.values_of(J, ft), axis=-1)
+        v = np.min(problem.objective.values_at(Q, J, ft), axis=-1)
         best_Q = np.concatenate((best_Q, Q))
         best_v = np.concatenate((best_v, v))
         if len(best_v) > pool:
@@ -726,7 +726,7 @@ def optimize_pose(
     # re-check the clearance on the exact meshes.
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
-    confirmed = float(np.min(chosen.confirm(J, ft)))
+    confirmed = float(np.min(chosen.confirm_at(q, J, ft)))
     return PoseResult(
         info=arm.info(),
         unit=chosen.unit,
@@ -861,12 +861,12 @@ def _no_search(
     arm = problem.arm
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, problem.failures, max_subsets=problem.max_subsets, method="direct")
-    confirmed = float(np.min(problem.objective.confirm(J, ft)))
+    confirmed = float(np.min(problem.objective.confirm_at(q, J, ft)))
     tip_error = _tip_error(problem, q)
     residual = 0.0
     if problem.target is not None:
         residual = float(np.max(np.abs(problem.tip_residual(q))))
-    zero = np.flatnonzero(np.asarray(problem.objective.values_of(J, ft)) <= 1e-6)
+    zero = np.flatnonzero(np.asarray(problem.objective.values_at(q, J, ft)) <= 1e-6)
     return PoseResult(
         info=arm.info(),
         unit=problem.objective.unit,

@@ -248,3 +248,43 @@ def test_no_velocity_limit(tmp_path: Path) -> None:
     audit_failure_mode(arm, [0.1, 0.2], "locked", velocity_limits=[1.0, 1.0])
     with pytest.raises(InvalidInputError, match="2 positive velocity limits"):
         audit_failure_mode(arm, [0.1, 0.2], "locked", velocity_limits=[1.0])
+
+
+def _slider(folder: Path) -> Path:
+    """A prismatic joint along x carrying a 2R planar arm (axes along y) with point masses:
+    the task Jacobian's prismatic column is scaled by L, so M must be too."""
+    limit = 'lower="-1" upper="1" effort="1" velocity="1"'
+    mass = '<inertial><origin xyz="{x} 0 0"/><mass value="{m}"/>' + INERTIA + "</inertial>"
+    text = f"""<robot name="slider">
+  <link name="base"/>
+  <link name="cart">{mass.format(x=0.0, m=3.0)}</link>
+  <link name="l1">{mass.format(x=0.6, m=2.0)}</link>
+  <link name="l2">{mass.format(x=0.4, m=1.0)}</link>
+  <link name="tip"/>
+  <joint name="s" type="prismatic"><parent link="base"/><child link="cart"/>
+    <axis xyz="1 0 0"/><limit {limit}/></joint>
+  <joint name="j1" type="revolute"><parent link="cart"/><child link="l1"/>
+    <axis xyz="0 1 0"/><limit {limit}/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.6 0 0"/>
+    <axis xyz="0 1 0"/><limit {limit}/></joint>
+  <joint name="t" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.4 0 0"/></joint>
+</robot>"""
+    path = folder / "slider.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_free_joint_of_a_prismatic_arm_in_the_task_jacobians_units(tmp_path: Path) -> None:
+    """J~ from the physical J and M, then normalised as ftarm normalises J: the audit's
+    sigma_min (it was off by L for the prismatic joint's coupling before M was scaled)."""
+    arm = ftarm.load_arm(str(_slider(tmp_path)), task="x,z", length=2.5)
+    q = np.array([0.2, 0.7, -0.9])
+    audit = audit_failure_mode(arm, q, "free")
+    J6, M = arm.spatial_jacobian(q), inertia_matrix(arm, q)
+    for f in range(arm.n):
+        others = [i for i in range(arm.n) if i != f]
+        tilde = np.zeros((6, arm.n))
+        tilde[:, others] = free_swinging_jacobian(J6, M, f)
+        J = arm.task.apply(tilde, arm.kin.prismatic)[:, others]
+        s = np.linalg.svd(J, compute_uv=False)[arm.m - 1]
+        assert audit.joints[f].sigma_min == pytest.approx(s, rel=1e-12)

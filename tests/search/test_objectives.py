@@ -4,6 +4,8 @@ new objective plugs into the search without touching it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -22,21 +24,22 @@ def test_values_gradients_and_confirmation_agree(name: str) -> None:
     q = rng.uniform(arm.lower, arm.upper)
     J, dJ = arm.jacobian_derivatives(q)
     ft = fault_tolerance(J)
-    vals, grad = objective.values_and_gradients(J, dJ, ft)
-    np.testing.assert_allclose(vals, objective.values_of(J, ft), rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(objective.confirm(J, ft), vals, rtol=1e-9, atol=1e-12)
+    vals, grad = objective.values_and_gradients_at(q, J, dJ, ft)
+    np.testing.assert_allclose(vals, objective.values_at(q, J, ft), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(objective.confirm_at(q, J, ft), vals, rtol=1e-9, atol=1e-12)
     # batched values: the same as one pose at a time
-    JJ = arm.jacobians(np.stack([q, q]))
+    Q = np.stack([q, q])
+    JJ = arm.jacobians(Q)
     batch = fault_tolerance(JJ)
-    np.testing.assert_allclose(objective.values_of(JJ, batch)[1], vals, rtol=1e-12, atol=1e-15)
-    # central differences of the values along each joint
+    np.testing.assert_allclose(objective.values_at(Q, JJ, batch)[1], vals, rtol=1e-12, atol=1e-15)
+    # central differences of the values along each joint (the pose moved, not J)
     h = 1e-6
     for j in range(arm.n):
         e = np.zeros(arm.n)
         e[j] = h
         Jp, Jm = arm.jacobian(q + e), arm.jacobian(q - e)
-        plus = objective.values_of(Jp, fault_tolerance(Jp))
-        minus = objective.values_of(Jm, fault_tolerance(Jm))
+        plus = objective.values_at(q + e, Jp, fault_tolerance(Jp))
+        minus = objective.values_at(q - e, Jm, fault_tolerance(Jm))
         np.testing.assert_allclose(grad[:, j], (plus - minus) / (2 * h), atol=1e-6)
 
 
@@ -126,3 +129,83 @@ def test_velocity_capacity_searches_past_a_structural_zero_of_the_pose() -> None
     assert result.convergence.local_runs > 0
     assert result.value > 0 and result.unit == "m/s"
     assert result.confirmed_value == pytest.approx(result.value, rel=1e-9)
+
+
+def test_slowed_to_zero_is_the_locked_velocity_capacity() -> None:
+    arm = load_arm("panda", task="position")
+    Q = arm.sample(64, seed=5)
+    J = arm.jacobians(Q)
+    ft = fault_tolerance(J)
+    locked = get_objective("velocity-capacity", arm=arm).values_at(Q, J, ft)
+    slowed = get_objective("slowed:0", arm=arm)
+    assert slowed.name == "slowed:0" and slowed.unit == "m/s"
+    np.testing.assert_array_equal(slowed.values_at(Q, J, ft), locked)
+    # and at full speed, every joint's value is the healthy arm's speed
+    from ftarm.measures.capacity import zonotope_inradius
+
+    full = get_objective("slowed:1", arm=arm).values_at(Q[:3], J[:3], ft)
+    v = get_objective("velocity-capacity", arm=arm)
+    for k in range(3):
+        healthy = zonotope_inradius(v.physical(J[k]), v.limits)
+        np.testing.assert_allclose(full[k], healthy, rtol=1e-10)
+
+
+def test_slowed_and_free_swinging_are_the_audits_values() -> None:
+    from ftarm.failure.modes import audit_failure_mode
+
+    arm = load_arm("panda")
+    Q = arm.sample(4, seed=6)
+    J = arm.jacobians(Q)
+    ft = fault_tolerance(J)
+    free = get_objective("free-swinging", arm=arm).values_at(Q, J, ft)
+    slowed = get_objective("slowed:0.25", arm=arm).values_at(Q, J, ft)
+    assert get_objective("slowed", arm=arm).name == "slowed"
+    assert get_objective("slowed", arm=arm).alpha == 0.5
+    for k, q in enumerate(Q):
+        audit = audit_failure_mode(arm, q, "free")
+        np.testing.assert_allclose(free[k], [j.sigma_min for j in audit.joints], atol=1e-14)
+        audit = audit_failure_mode(arm, q, "slow:0.25")
+        expected = [j.capacity.linear for j in audit.joints]
+        np.testing.assert_allclose(slowed[k], expected, rtol=1e-10)
+
+
+def test_objective_values_and_their_errors() -> None:
+    arm = load_arm("panda")
+    with pytest.raises(InvalidInputError, match=r"speed share must be in \[0, 1\]"):
+        get_objective("slowed:1.5", arm=arm)
+    with pytest.raises(InvalidInputError, match="must be a number"):
+        get_objective("slowed:fast", arm=arm)
+    with pytest.raises(InvalidInputError, match="takes no value"):
+        get_objective("index:1", arm=arm)
+    with pytest.raises(InvalidInputError, match="needs the arm's inertias"):
+        get_objective("free-swinging")
+    with pytest.raises(InvalidInputError, match="for single failures"):
+        get_objective("free-swinging", failures=2, arm=arm)
+
+
+def test_free_swinging_needs_inertias(tmp_path: Path) -> None:
+    from ftarm.exceptions import ModelError
+
+    limit = '<limit lower="-2" upper="2" effort="1" velocity="1"/>'
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+        f'<origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>{limit}</joint>'
+        for i in range(3)
+    )
+    links = "".join(f'<link name="l{i}"/>' for i in range(4))
+    path = tmp_path / "massless.urdf"
+    path.write_text(f'<robot name="massless">{links}{joints}</robot>')
+    arm = load_arm(str(path), task="x,y")
+    with pytest.raises(ModelError, match="moves no inertia"):
+        get_objective("free-swinging", arm=arm)
+
+
+def test_free_swinging_search_on_the_position_task() -> None:
+    arm = load_arm("panda", task="position")
+    result = optimize_pose(arm, objective="free-swinging", effort=0.05, seed=2)
+    assert result.objective == "free-swinging" and result.unit == "unitless"
+    assert result.value > 0
+    assert result.confirmed_value == pytest.approx(result.value, rel=1e-9)
+    slowed = optimize_pose(arm, objective="slowed:0.5", effort=0.05, seed=2)
+    assert slowed.objective == "slowed:0.5" and slowed.unit == "m/s"
+    assert slowed.confirmed_value == pytest.approx(slowed.value, rel=1e-9)

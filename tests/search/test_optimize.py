@@ -23,9 +23,10 @@ from ftarm.exceptions import InvalidInputError
 from ftarm.measures.locked import ideal_worst_case
 from ftarm.search.optimize import NO_SEARCH, Convergence, PoseResult, optimize_pose, work_plan
 
-#: The objectives of the locked dexterity (velocity-capacity, in m/s from the arm's velocity
-#: limits, is tested in test_objectives.py).
-DEXTERITY = tuple(name for name in OBJECTIVES if name != "velocity-capacity")
+#: The objectives of the locked dexterity (velocity-capacity and slowed, in m/s from the arm's
+#: velocity limits, and free-swinging, from its inertias, are tested in test_objectives.py).
+PHYSICAL = ("velocity-capacity", "slowed", "free-swinging")
+DEXTERITY = tuple(name for name in OBJECTIVES if name not in PHYSICAL)
 
 # --------------------------------------------------------------------------------------------
 # Independent references
