@@ -18,15 +18,16 @@ ObjectiveName = Literal[
     "slowed",
 ]
 
-#: The objectives, in one table: each name, and whether a workspace map can rank by it (a
-#: map's kernels compute the worst case and the index of single failures only).
+#: The objectives, in one table: each name, and whether a workspace map can rank by it (the
+#: map records the worst case and the index of each cell beside the objective's value; the
+#: relative manipulability is not offered there).
 OBJECTIVE_ON_MAPS: dict[str, bool] = {
     "worst-case": True,
     "index": True,
     "relative-manipulability": False,
-    "velocity-capacity": False,
-    "free-swinging": False,
-    "slowed": False,
+    "velocity-capacity": True,
+    "free-swinging": True,
+    "slowed": True,
 }
 
 #: Every objective's name (the pose search's ``--objective`` choices).

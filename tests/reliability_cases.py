@@ -705,6 +705,12 @@ COMMAND_INPUTS: list[Case] = [
         ("slowed", "[0, 1]"),
     ),
     Line(
+        "map-objective-slowed-share",
+        "map --objective slowed:-1 (a speed share outside [0, 1])",
+        ("map", P3, "--objective", "slowed:-1", "--out", "{out}"),
+        ("slowed", "[0, 1]"),
+    ),
+    Line(
         "optimize-objective-no-value",
         "--objective worst-case:1 (a value for an objective that takes none)",
         ("optimize", P3, "--effort", "0.05", "--objective", "worst-case:1"),

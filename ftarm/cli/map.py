@@ -12,6 +12,7 @@ import click
 from ftarm.cli.options import (
     CONTEXT,
     AliasOption,
+    ObjectiveChoice,
     Placement,
     RobotRef,
     _progress,
@@ -106,16 +107,20 @@ def map_options(func: Any) -> Any:
             "--objective",
             default="worst-case",
             show_default=True,
-            type=click.Choice(MAP_OBJECTIVES),
+            type=ObjectiveChoice(MAP_OBJECTIVES),
             help="Maximise, in each cell, the minimum over failures of the locked dexterity "
-            "(worst-case) or of the same over sigma_1 (index).",
+            "(worst-case), of the same over sigma_1 (index), of the tool speed left, m/s "
+            "(velocity-capacity), of the dexterity left by a free-swinging joint "
+            "(free-swinging), or of the tool speed left by a joint slowed to ALPHA of its "
+            "limit (slowed:ALPHA), as optimize --objective.",
         ),
         click.option(
             "--threshold",
             default=DEFAULT_THRESHOLD,
             show_default=True,
             type=float,
-            help="A cell whose value is above this counts as good (share reported).",
+            help="A cell whose value is above this counts as good (share reported), in the "
+            "objective's unit.",
         ),
         click.option(
             "--samples",
@@ -374,7 +379,8 @@ def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> li
     b = p["best"]
     x, y, z = b["centre"]
     lines.append(
-        f"best cell: centre ({x:.3f}, {y:.3f}, {z:.3f}) m, {p['objective']} {b['value']:.4f} "
+        f"best cell: centre ({x:.3f}, {y:.3f}, {z:.3f}) m, {p['objective']} {b['value']:.4f}"
+        f"{'' if p['unit'] == 'unitless' else ' ' + p['unit']} "
         f"(worst case {b['worst_case']:.4f}, index {b['index']:.4f}, efficiency "
         f"{b['efficiency']:.3f}), critical {b['critical_joint']}"
     )
@@ -386,7 +392,7 @@ def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> li
     lines.append(
         "over the reachable cells: "
         + ", ".join(f"{k} {v[k]:.4f}" for k in ("p0", "p5", "p25", "p50", "p75", "p95", "p100"))
-        + f"; ideal {p['ideal']:.4f}"
+        + (f"; ideal {p['ideal']:.4f}" if p["unit"] == "unitless" else f" {p['unit']}")
     )
     lines.append(
         f"{100 * p['above_threshold']:.1f} % of the reachable cells above {p['threshold']:g}"

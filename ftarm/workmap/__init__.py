@@ -91,7 +91,7 @@ def check_map_inputs(
     samples: int | None,
     polish_cells: int,
 ) -> None:
-    if objective not in OBJECTIVES:
+    if objective.partition(":")[0] not in OBJECTIVES:
         raise InvalidInputError(
             f"unknown map objective {objective!r}; choose one of {', '.join(OBJECTIVES)}"
         )
@@ -199,9 +199,11 @@ def fault_tolerance_map(
         TooManyCellsError: when the region holds more than ``max_cells`` cells.
     """
     from ftarm.measures.locked import ideal_worst_case, locked_subsets
+    from ftarm.search.objectives import get_objective
 
     started = time.perf_counter()
     check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
+    chosen = get_objective(objective, failures, arm)  # its value, limits and inertias
     pairs = check_region(region)
     rpy = check_orientation(orientation)
     subsets = locked_subsets(arm.m, arm.n, failures, max_subsets)
@@ -300,6 +302,7 @@ def fault_tolerance_map(
         seconds=time.perf_counter() - started,
         constraints=active.describe(),
         structure=structural_check(arm),
+        unit=chosen.unit,
     )
 
 

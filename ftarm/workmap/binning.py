@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm
-from ftarm.workmap.setup import KEEP, MapSetup, _prepared
+from ftarm.workmap.setup import KEEP, MapSetup, _prepared, map_objective
 
 
 def _tip_poses(arm: Arm, Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -81,15 +81,10 @@ def pose_scores(
     """Scores of poses ``Q (N, n)`` with tip rotations ``R``: the objective, or ``-1 - angle``
     where a held orientation is missed by more than its tolerance."""
     from ftarm.measures.locked import fault_tolerance
-    from ftarm.search.objectives import get_objective
 
-    ft = fault_tolerance(
-        arm.jacobians(Q, method="compiled"),
-        setup.failures,
-        max_subsets=setup.max_subsets,
-        method="compiled",
-    )
-    v = np.min(get_objective(setup.objective, setup.failures).values(ft), axis=-1)
+    J = arm.jacobians(Q, method="compiled")
+    ft = fault_tolerance(J, setup.failures, max_subsets=setup.max_subsets, method="compiled")
+    v = np.min(map_objective(setup, arm).values_at(Q, J, ft), axis=-1)
     if setup.rotation is not None:
         angle = _angles(setup.rotation, R)
         v = np.where(angle <= setup.tolerance, v, -1.0 - angle)

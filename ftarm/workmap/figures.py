@@ -54,7 +54,8 @@ def base_row(workmap: WorkMap) -> int:
 def map_scale(workmap: WorkMap) -> ColourScale:
     """The colour scale of a map: from its smallest to its largest reachable value, the
     ideal marked (the PNG and the 3-D page of :func:`ftarm.viewer.draw_map` share it)."""
-    return data_scale(workmap.value[workmap.reachable], workmap.ideal)
+    ideal = workmap.ideal if workmap.unit == "unitless" else None  # no bound in m/s
+    return data_scale(workmap.value[workmap.reachable], ideal)
 
 
 def map_figure(
@@ -105,12 +106,13 @@ def map_figure(
     image = _vertical(axes[len(layers)], workmap, values, style)
     for extra in axes[panels:]:
         extra.set_visible(False)
-    label = "worst case  min_f fσ_m" if workmap.objective == "worst-case" else "index"
+    labels = {"worst-case": "worst case  min_f fσ_m", "free-swinging": "free-swinging σ_m"}
+    label = labels.get(workmap.objective, workmap.objective)
     colour_bar(
         fig,
         image,
         scale,
-        f"best {label} in the cell (unitless)",
+        f"best {label} in the cell ({workmap.unit})",
         ax=axes[:panels],
         shrink=0.9 if rows > 1 else 1.0,
         aspect=25 if rows > 1 else 15,

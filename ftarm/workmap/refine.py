@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm
 from ftarm.cell.constraints import ActiveConstraints
-from ftarm.workmap.setup import BOX_SLACK, MapSetup, _prepared
+from ftarm.workmap.setup import BOX_SLACK, MapSetup, _prepared, map_objective
 
 if TYPE_CHECKING:
     from ftarm.search.objectives import Objective
@@ -91,10 +91,8 @@ def refine_chunk(setup: MapSetup, task: RefineTask) -> CellResults:
 
 def _refine_cells(setup: MapSetup, task: RefineTask) -> CellResults:
     """Refine the cells of one chunk: the best usable pose of each, and its measures."""
-    from ftarm.search.objectives import get_objective
-
     arm, active = _prepared(setup)
-    objective = get_objective(setup.objective, setup.failures)
+    objective = map_objective(setup, arm)
     out = _no_results(len(task.cells), arm.n)
     for r, cell in enumerate(task.cells):
         best = _refine_cell(setup, arm, active, objective, cell, task, r)
@@ -188,10 +186,9 @@ def _record(
     from ftarm.measures.locked import fault_tolerance
 
     q = best[0]
-    ft = fault_tolerance(
-        arm.jacobian(q), setup.failures, max_subsets=setup.max_subsets, method="direct"
-    )
-    values = objective.values(ft)
+    J = arm.jacobian(q)
+    ft = fault_tolerance(J, setup.failures, max_subsets=setup.max_subsets, method="direct")
+    values = objective.values_at(q, J, ft)
     out.reachable[r] = True
     out.q[r] = q
     out.value[r] = float(np.min(values))
@@ -207,18 +204,13 @@ def measured(
     """The results of usable poses ``Q (c, n)`` [rad or m] (one per cell), measured at once
     with the compiled kernels."""
     from ftarm.measures.locked import fault_tolerance
-    from ftarm.search.objectives import get_objective
 
     out = _no_results(len(Q), arm.n)
     if len(Q) == 0:
         return out
-    ft = fault_tolerance(
-        arm.jacobians(Q, method="compiled"),
-        setup.failures,
-        max_subsets=setup.max_subsets,
-        method="compiled",
-    )
-    values = get_objective(setup.objective, setup.failures).values(ft)
+    J = arm.jacobians(Q, method="compiled")
+    ft = fault_tolerance(J, setup.failures, max_subsets=setup.max_subsets, method="compiled")
+    values = map_objective(setup, arm).values_at(Q, J, ft)
     out.reachable[:] = True
     out.q[:] = Q
     out.value[:] = np.min(values, axis=-1)

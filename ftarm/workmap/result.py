@@ -28,17 +28,18 @@ class WorkMap:
     Attributes:
         info: Identity keys of the arm (robot, tip, task, length, joint_names).
         grid: The cells.
-        objective: ``"worst-case"`` or ``"index"``.
+        objective: A name of :data:`ftarm.defaults.MAP_OBJECTIVES` (``slowed:ALPHA``
+            with its share).
         failures: Joints locked at once.
         orientation: Held tool orientation (roll, pitch, yaw [rad]), or ``None`` (free).
         tolerance: Largest angle from the held orientation [rad] (unused when free).
-        threshold: Objective value (unitless) a cell must exceed to count as good.
+        threshold: Objective value [``unit``] a cell must exceed to count as good.
         ideal: ``ideal_worst_case(m, n, failures)``: the bound on the index, and on the worst
             case of an arm whose largest singular value is 1.
         subsets: Locked subsets (joint indices), the meaning of ``critical``.
         reachable: Whether a usable pose puts the tip in each cell ``(cells,)``.
         q: The best pose of each cell ``(cells, n)`` [rad or m].
-        value: The objective there (unitless).
+        value: The objective there [``unit``].
         worst_case: Its worst case (unitless).
         index: Its index (unitless).
         critical: Index into ``subsets`` of the critical subset.
@@ -50,6 +51,8 @@ class WorkMap:
         constraints: What the poses satisfy: ``collisions``, ``clearance`` [m] (or ``None``),
             ``limit_margins`` [rad or m] and the collision model's description.
         structure: The structural test of the arm in its task (:mod:`ftarm.arm.structure`).
+        unit: The unit of ``value`` and ``threshold``: ``unitless``, or ``m/s`` (``rad/s``)
+            for ``velocity-capacity`` and ``slowed``.
     """
 
     info: dict[str, Any]
@@ -73,6 +76,7 @@ class WorkMap:
     seconds: float
     constraints: dict[str, Any] = field(repr=False)
     structure: Structure | None = None
+    unit: str = "unitless"
 
     @property
     def reachable_count(self) -> int:
@@ -148,6 +152,7 @@ class WorkMap:
             "m": len(self.info["task_rows"]),
             "n": len(self.info["joint_names"]),
             "objective": self.objective,
+            "unit": self.unit,
             "failures": self.failures,
             "orientation": None if self.orientation is None else list(self.orientation),
             "orientation_tolerance": None if self.orientation is None else self.tolerance,

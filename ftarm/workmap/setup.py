@@ -113,3 +113,11 @@ def _constraints_here(arm: Arm, setup: MapSetup) -> ActiveConstraints:
         model=None,
         clearance=None,
     )
+
+
+def map_objective(setup: MapSetup, arm: Arm) -> Any:
+    """The :class:`ftarm.search.objectives.Objective` a map ranks by, for its arm (the
+    velocity limits and inertias are the arm's)."""
+    from ftarm.search.objectives import get_objective
+
+    return get_objective(setup.objective, setup.failures, arm)

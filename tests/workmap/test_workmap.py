@@ -166,7 +166,8 @@ def test_done_when_json_summary(done_when: tuple) -> None:
     documented |= {"cell_size", "shape", "cells", "reachable_cells", "reachable_share"}
     documented |= {"converged_cells", "empty", "threshold", "above_threshold", "ideal", "best"}
     documented |= {"value", "worst_case", "index", "samples", "seed", "seconds", "constraints"}
-    documented |= {"structurally_intolerant", "structural_explanation"}
+    documented |= {"structurally_intolerant", "structural_explanation", "unit"}
+    assert payload["unit"] == "unitless"
     assert set(payload) == documented | {"csv", "figure"}  # docs/cli.md, map --json
     assert payload["structurally_intolerant"] == [] and payload["structural_explanation"] is None
 
@@ -192,6 +193,36 @@ def test_a_held_orientation_stays_within_its_tolerance() -> None:
     d = result.to_dict()
     assert d["orientation"] == [np.pi, 0.0, 0.0]
     assert d["orientation_tolerance"] == 0.2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("objective", "unit"), [("slowed:0.5", "m/s"), ("free-swinging", "")])
+def test_a_map_ranks_by_the_failure_modes(objective: str, unit: str) -> None:
+    """Each reachable cell's value is the objective at its pose, in the objective's unit."""
+    from ftarm import fault_tolerance
+    from ftarm.search.objectives import get_objective
+
+    arm = load_arm("planar_3r")
+    result = fault_tolerance_map(
+        arm,
+        region=[(0.2, 0.8), (-0.3, 0.3), (-0.1, 0.1)],
+        cell_size=0.3,
+        objective=objective,
+        constraints=UNCONSTRAINED,
+        samples=4096,
+        polish_cells=2,
+    )
+    chosen = get_objective(objective, arm=arm)
+    assert result.unit == (unit or "unitless") and result.to_dict()["unit"] == result.unit
+    cells = np.flatnonzero(result.reachable)
+    assert cells.size > 0
+    for cell in cells:
+        q = result.q[cell]
+        J = arm.jacobian(q)
+        ft = fault_tolerance(J)
+        value = float(np.min(chosen.values_at(q, J, ft)))
+        assert result.value[cell] == pytest.approx(value, rel=1e-9, abs=1e-12)
+        assert result.worst_case[cell] == pytest.approx(float(ft.worst_case), abs=1e-9)
 
 
 def test_too_many_cells_names_the_cap() -> None:
