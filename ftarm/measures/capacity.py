@@ -32,6 +32,7 @@ __all__ = [
     "Zonotope",
     "locked_inradii",
     "slowed_inradii",
+    "slowed_inradii_gradients",
     "velocity_zonotope",
     "zonotope_inradius",
 ]
@@ -233,10 +234,21 @@ def slowed_inradii(jacobians: ArrayLike, limits: ArrayLike, alpha: float) -> NDA
     if not 0.0 <= alpha <= 1.0:
         raise InvalidInputError(f"the speed share alpha must be in [0, 1], got {alpha!r}")
     G = J * v
-    n = G.shape[-1]
     if G.shape[-2] == 1:
         a = np.abs(G[..., 0, :])
         return a.sum(axis=-1)[..., None] - (1.0 - alpha) * a
+    h, _ = _slowed_support(G, alpha)
+    out = h.min(axis=-2)
+    return np.where(np.isfinite(out), out, 0.0)
+
+
+def _slowed_support(
+    G: NDArray[np.float64], alpha: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per facet hyperplane ``p`` and slowed joint ``f``, the support value of the unit normal,
+    ``(..., P, n)`` (``inf`` where that hyperplane is no facet), and the unnormalised normals
+    ``(..., P, r)``, for generators ``G (..., r, n)`` with ``2 <= r <= 3``."""
+    n = G.shape[-1]
     normals, subsets = _pair_normals(G)
     size = np.linalg.norm(normals, axis=-1)  # (..., P)
     scale = np.abs(G).max(axis=(-2, -1))[..., None] ** (G.shape[-2] - 1)
@@ -250,5 +262,63 @@ def slowed_inradii(jacobians: ArrayLike, limits: ArrayLike, alpha: float) -> NDA
     good = size[..., None] * kept > floor[..., None]
     with np.errstate(invalid="ignore", divide="ignore"):
         h = np.where(good, support / np.where(size > 0, size, 1.0)[..., None], np.inf)
-    out = h.min(axis=-2)
-    return np.where(np.isfinite(out), out, 0.0)
+    return h, normals
+
+
+def slowed_inradii_gradients(
+    jacobian: ArrayLike, derivatives: ArrayLike, limits: ArrayLike, alpha: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    r""":func:`slowed_inradii` at one pose and its derivatives along given directions of J.
+
+    The inradius is the smallest support value :math:`h = \sum_i k_i |c^T g_i| / |c|` over
+    the facet normals (``k_i = alpha`` for the slowed joint, 1 for the others); where the
+    smallest is unique its derivative is the active facet's,
+
+    .. math:: \dot h = \frac{\sum_i k_i\,\mathrm{sign}(c^T g_i)\,(\dot c^T g_i + c^T
+        \dot g_i)}{|c|} - h\,\frac{c^T\dot c}{|c|^2},
+
+    with :math:`c = g_a \times g_b` (3 rows; :math:`\dot c = \dot g_a \times g_b + g_a
+    \times \dot g_b`) or :math:`c = (-g_{a,2}, g_{a,1})` (2 rows). At a tie of two facets
+    it is one of the one-sided derivatives (the pose search treats the minimum over joints
+    the same way).
+
+    Args:
+        jacobian: J, shape ``(r, n)`` with ``1 <= r <= 3``.
+        derivatives: Directions ``dJ``, shape ``(k, r, n)`` (``dJ/dq_j`` for the gradient).
+        limits: Joint velocity limits ``(n,)``.
+        alpha: The slowed joint's share of its limit, in ``[0, 1]`` (0: locked).
+
+    Returns:
+        ``(values (n,), derivatives (n, k))`` [units of J times the limits, per unit of the
+        direction]; the derivative is 0 where the value is 0 (a flat zonotope).
+    """
+    J = np.asarray(jacobian, dtype=float)
+    dJ = np.asarray(derivatives, dtype=float)
+    v = np.asarray(limits, dtype=float)
+    values = slowed_inradii(J, v, alpha)
+    G, dG = J * v, dJ * v
+    r, n = G.shape
+    weight = np.where(np.eye(n, dtype=bool), alpha, 1.0)  # (f, i)
+    if r == 1:
+        grad = weight @ (np.sign(G[0]) * dG[:, 0, :]).T
+        return values, np.where(values[:, None] > 0, grad, 0.0)
+    h, normals = _slowed_support(G, alpha)  # (P, n), (P, r)
+    active = np.argmin(h, axis=0)  # (n,): the facet of each slowed joint
+    if r == 2:
+        dnormals = np.stack([-dG[:, 1, :], dG[:, 0, :]], axis=-1)  # (k, n, 2)
+    else:
+        pairs = list(itertools.combinations(range(n), 2))
+        a = np.array([p[0] for p in pairs])
+        b = np.array([p[1] for p in pairs])
+        Gt, dGt = G.T, np.swapaxes(dG, -1, -2)
+        dnormals = np.cross(dGt[:, a], Gt[b]) + np.cross(Gt[a], dGt[:, b])  # (k, P, 3)
+    c = normals[active]  # (n, r)
+    dc = dnormals[:, active]  # (k, n, r)
+    size = np.linalg.norm(c, axis=-1)  # (n,)
+    dots = c @ G  # (f, i)
+    signs = np.sign(dots) * weight
+    dsupport = np.einsum("fi,kfr,ri->fk", signs, dc, G) + np.einsum("fi,fr,kri->fk", signs, c, dG)
+    dsize = np.einsum("fr,kfr->fk", c, dc) / np.where(size > 0, size, 1.0)[:, None]
+    safe = np.where(size > 0, size, 1.0)[:, None]
+    grad = dsupport / safe - values[:, None] * dsize / safe
+    return values, np.where(values[:, None] > 0, grad, 0.0)

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from ftarm.defaults import OBJECTIVES, ObjectiveName
 from ftarm.exceptions import InvalidInputError
-from ftarm.measures.capacity import slowed_inradii, zonotope_inradius
+from ftarm.measures.capacity import slowed_inradii, slowed_inradii_gradients, zonotope_inradius
 from ftarm.measures.free_swinging import free_swinging_sigma_min, scaled_inertia
 from ftarm.measures.gradients import (
     locked_sigma_gradients,
@@ -278,15 +278,13 @@ class VelocityCapacity(Objective):
         return slowed_inradii(self.physical(J), self.limits, self.alpha)
 
     def values_and_gradients(self, J: Array, dJ: Array, ft: FaultTolerance) -> tuple[Array, Array]:
-        """The values and their central differences along each joint's ``dJ`` (the inradius
-        is a minimum of smooth functions of J: the gradient of the active one)."""
-        h = 1e-6
-        vals = slowed_inradii(self.physical(J), self.limits, self.alpha)
-        steps = h * np.concatenate((dJ, -dJ))  # (2n, m, n): one batched evaluation
-        moved = slowed_inradii(self.physical(J[None] + steps), self.limits, self.alpha)
-        n = J.shape[1]
-        grad = ((moved[:n] - moved[n:]) / (2 * h)).T
-        return vals, grad
+        """The values and their analytic gradients: the inradius is a minimum of smooth
+        functions of J, each joint's the active facet's
+        (:func:`ftarm.measures.capacity.slowed_inradii_gradients`)."""
+        del ft
+        return slowed_inradii_gradients(
+            self.physical(J), self.physical(dJ), self.limits, self.alpha
+        )
 
     def confirm(self, J: Array, ft: FaultTolerance) -> Array:
         """Each locked joint's inradius by the general facet enumeration (not the batch)."""

@@ -104,3 +104,23 @@ def test_bad_input(J: np.ndarray, v: list[float]) -> None:
 def test_too_many_joints_for_vertices() -> None:
     with pytest.raises(InvalidInputError, match="at most 16"):
         velocity_zonotope(np.ones((2, 17)), np.ones(17))
+
+
+@pytest.mark.parametrize("rows", [1, 2, 3])
+@pytest.mark.parametrize("alpha", [0.0, 0.3, 1.0])
+def test_slowed_inradii_gradients_are_central_differences(rows: int, alpha: float) -> None:
+    from ftarm.measures.capacity import slowed_inradii, slowed_inradii_gradients
+
+    rng = np.random.default_rng(rows * 10 + int(10 * alpha))
+    n = 6
+    J = rng.normal(size=(rows, n))
+    v = rng.uniform(0.5, 2.0, size=n)
+    dJ = rng.normal(size=(4, rows, n))
+    values, grad = slowed_inradii_gradients(J, dJ, v, alpha)
+    np.testing.assert_allclose(values, slowed_inradii(J, v, alpha), rtol=1e-14)
+    assert grad.shape == (n, 4)
+    h = 1e-6
+    for k in range(4):
+        up = slowed_inradii(J + h * dJ[k], v, alpha)
+        down = slowed_inradii(J - h * dJ[k], v, alpha)
+        np.testing.assert_allclose(grad[:, k], (up - down) / (2 * h), atol=1e-7, rtol=1e-6)
