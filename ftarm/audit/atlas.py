@@ -1,11 +1,12 @@
 """The fault-tolerance atlas: every registry arm, in every task space that makes sense for it.
 
 For each arm and task: the ideal bound, the best worst case found by the pose search and the
-pose, the best index, the efficiency, the critical joint at the best pose, and the workspace
-median. Each row is one chunk of :mod:`ftarm.executor`, so the atlas can be computed on a
-Dask cluster with the same answer. ``ftarm atlas`` writes ``docs/atlas.md``;
-``ftarm atlas --check`` (and a test) fails when the committed file is stale. Everything is
-seeded, so the table is reproducible.
+pose, the best index, the efficiency, the critical joint at the best pose, the workspace
+median, and at the best pose the free-swinging worst case and the tool speed healthy and after
+the worst lock (:mod:`ftarm.failure.modes`). Each row is one chunk of :mod:`ftarm.executor`,
+so the atlas can be computed on a Dask cluster with the same answer. ``ftarm atlas`` writes
+``docs/atlas.md``; ``ftarm atlas --check`` (and a test) fails when the committed file is stale.
+Everything is seeded, so the table is reproducible.
 """
 
 from __future__ import annotations
@@ -57,6 +58,14 @@ class AtlasRow:
         structurally_intolerant: Joints whose failure leaves the task singular at every pose
             (:mod:`ftarm.arm.structure`).
         structural_explanation: Why the worst case is 0 at every pose, or ``None``.
+        free_worst_case: At the best pose, the smallest :math:`\\sigma_m(\\tilde J_f)` over the
+            joints when one swings free (unitless, :mod:`ftarm.failure.modes`); ``None``
+            without a best pose or without inertias (``modes_note`` says which).
+        speed_healthy: At the best pose, the tool speed the healthy arm guarantees in every
+            direction (the velocity zonotope's inradius of the linear rows) [m/s]; ``None``
+            without a best pose or without velocity limits.
+        speed_after_lock: The same after the worst single lock [m/s].
+        modes_note: Why a failure-mode cell is empty (``""``: none is).
     """
 
     robot: str
@@ -75,6 +84,10 @@ class AtlasRow:
     closest_pair: str = ""
     structurally_intolerant: tuple[str, ...] = ()
     structural_explanation: str | None = None
+    free_worst_case: float | None = None
+    speed_healthy: float | None = None
+    speed_after_lock: float | None = None
+    modes_note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -146,6 +159,7 @@ def row_of(arm: Arm, name: str, task: str) -> AtlasRow:
             workspace_median=ws.worst_case_distribution.median,
             structurally_intolerant=structure.structurally_intolerant,
             structural_explanation=structure.explanation if structure.intolerant else None,
+            modes_note="no best pose",
         )
     best = optimize_pose(arm, objective="worst-case", effort=ATLAS_EFFORT, seed=ATLAS_SEED)
     ft = best.measures
@@ -166,7 +180,40 @@ def row_of(arm: Arm, name: str, task: str) -> AtlasRow:
         workspace_median=ws.worst_case_distribution.median,
         min_distance=best.cell["min_distance"],
         closest_pair=" / ".join(best.cell["closest_pair"] or ()),
+        **failure_modes_at(arm, best.q),
     )
+
+
+def failure_modes_at(arm: Arm, q: Any) -> dict[str, Any]:
+    """The failure-mode fields of a row at ``q``: the free-swinging worst case and the tool
+    speed healthy and after the worst lock, each ``None`` with a reason in ``modes_note``
+    when the description lacks inertias or velocity limits (the values are
+    :func:`ftarm.failure.modes.audit_failure_mode`'s)."""
+    from ftarm.arm.dynamics import check_inertias, column_scales, inertia_matrix
+    from ftarm.arm.model import velocity_limits
+    from ftarm.exceptions import ModelError
+    from ftarm.failure.modes import audit_failure_mode
+    from ftarm.measures.free_swinging import free_swinging_sigma_min, scaled_inertia
+
+    out: dict[str, Any] = {}
+    notes = []
+    M = inertia_matrix(arm, q)
+    try:
+        check_inertias(arm, M)
+    except ModelError:
+        notes.append("no inertias")
+    else:
+        free = free_swinging_sigma_min(arm.jacobian(q), scaled_inertia(M, column_scales(arm)))
+        out["free_worst_case"] = float(np.min(free))
+    try:
+        velocity_limits(arm.kin)
+    except ModelError:
+        notes.append("no velocity limits")
+    else:
+        locked = audit_failure_mode(arm, q, "locked", within_limits=False)
+        out["speed_healthy"] = locked.healthy.linear
+        out["speed_after_lock"] = locked.worst_capacity().linear
+    return {**out, "modes_note": ", ".join(notes)}
 
 
 def atlas_rows(
@@ -322,6 +369,45 @@ def row_line(r: AtlasRow) -> str:
     )
 
 
+def _cell(value: float | None) -> str:
+    return "" if value is None else _g(value)
+
+
+def modes_line(r: AtlasRow) -> str:
+    """The row of the table of failure modes at the best pose."""
+    return (
+        f"| {r.robot} | {r.task} | {_cell(r.free_worst_case)} | {_cell(r.speed_healthy)} | "
+        f"{_cell(r.speed_after_lock)} | {r.modes_note} |"
+    )
+
+
+def _modes_section(rows: list[AtlasRow]) -> list[str]:
+    return [
+        "## Failure modes at the best pose",
+        "",
+        "At each row's best pose (above), what is left when a joint fails otherwise than by",
+        "locking, and the tool speed in physical units (`ftarm audit ROBOT --q ... --failure",
+        "MODE`; docs/theory.md section 11):",
+        "",
+        "- **free-swinging worst case**: the smallest `σ_m(J~_f)` over the joints when one",
+        "  loses its torque and swings (`J~_f = J_a - J_f M_ff^-1 M_fa`, M from the URDF's",
+        "  inertias; unitless, task rows divided by L as above). A free last joint whose link",
+        "  is balanced about its axis cannot turn the tool about that axis: 0 for a pose task;",
+        "- **tool speed**: the speed guaranteed in every direction, the inradius of the velocity",
+        "  zonotope `{J q̇ : |q̇_i| <= v_i}` of the linear rows with the URDF's velocity",
+        "  limits [m/s], healthy and after the worst single lock.",
+        "",
+        "An empty cell says why: the description has no inertias or no velocity limits, or the",
+        "row has no best pose.",
+        "",
+        "| robot | task | free-swinging worst case | tool speed, healthy [m/s] | "
+        "after the worst lock [m/s] | empty because |",
+        "| --- | --- | --- | --- | --- | --- |",
+        *[modes_line(r) for r in rows],
+        "",
+    ]
+
+
 def pose_line(r: AtlasRow) -> str:
     """The row of the table of best poses."""
     if r.structurally_intolerant:
@@ -388,6 +474,7 @@ def render(rows: list[AtlasRow], synthesized: list[SynthesizedRow] | None = None
         *_structural_lines(rows),
         "",
         *(_synthesized_section(synthesized) if synthesized else []),
+        *_modes_section(rows),
         "## Best poses",
         "",
         "One best pose per row: at a max-min optimum other poses often do as well (symmetries,",
@@ -438,6 +525,27 @@ def _committed_values(committed: str) -> dict[tuple[str, str], list[float]]:
     return out
 
 
+def _committed_modes(committed: str) -> dict[tuple[str, str], list[float | None]]:
+    out: dict[tuple[str, str], list[float | None]] = {}
+    for line in committed.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 6:
+            continue
+        try:
+            out[(cells[0], cells[1])] = [float(c) if c else None for c in cells[2:5]]
+        except ValueError:
+            continue
+    return out
+
+
+def _same(old: list[float | None], new: list[float | None], atol: float) -> bool:
+    return all(
+        (a is None and b is None)
+        or (a is not None and b is not None and bool(np.isclose(a, b, rtol=CHECK_RTOL, atol=atol)))
+        for a, b in zip(old, new, strict=True)
+    )
+
+
 def _committed_synthesized(committed: str) -> dict[tuple[str, str], list[float]]:
     out = {}
     for line in committed.splitlines():
@@ -465,6 +573,12 @@ def stale_lines(
         old = table.get((r.robot, r.task))
         if old is None or not np.allclose(old, new, rtol=CHECK_RTOL, atol=1e-4):
             missing.append(row_line(r))
+    modes = _committed_modes(committed)
+    for r in rows:
+        old_modes = modes.get((r.robot, r.task))
+        new_modes = [r.free_worst_case, r.speed_healthy, r.speed_after_lock]
+        if old_modes is None or not _same(old_modes, new_modes, 1e-4):
+            missing.append(modes_line(r))
     return missing
 
 
