@@ -186,7 +186,15 @@ def _pair_normals(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], list[tup
     a = np.array([p[0] for p in pairs])
     b = np.array([p[1] for p in pairs])
     Gt = np.swapaxes(G, -1, -2)  # (..., n, 3)
-    return np.cross(Gt[..., a, :], Gt[..., b, :]), subsets
+    return _cross(Gt[..., a, :], Gt[..., b, :]), subsets
+
+
+def _cross(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross products along the last axis (``np.cross`` without its axis handling, which
+    costs more than the products on these small arrays)."""
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    y0, y1, y2 = y[..., 0], y[..., 1], y[..., 2]
+    return np.stack([x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0], axis=-1)
 
 
 def locked_inradii(jacobians: ArrayLike, limits: ArrayLike) -> NDArray[np.float64]:
@@ -226,13 +234,7 @@ def slowed_inradii(jacobians: ArrayLike, limits: ArrayLike, alpha: float) -> NDA
     """
     J = np.asarray(jacobians, dtype=float)
     v = np.asarray(limits, dtype=float)
-    if J.ndim < 2 or not 1 <= J.shape[-2] <= 3 or v.shape != (J.shape[-1],):
-        raise InvalidInputError(
-            f"give Jacobians of shape (..., r, n) with 1 <= r <= 3 and n limits, got "
-            f"{J.shape} and {v.shape}"
-        )
-    if not 0.0 <= alpha <= 1.0:
-        raise InvalidInputError(f"the speed share alpha must be in [0, 1], got {alpha!r}")
+    _check_block(J, v, alpha)
     G = J * v
     if G.shape[-2] == 1:
         a = np.abs(G[..., 0, :])
@@ -240,6 +242,16 @@ def slowed_inradii(jacobians: ArrayLike, limits: ArrayLike, alpha: float) -> NDA
     h, _ = _slowed_support(G, alpha)
     out = h.min(axis=-2)
     return np.where(np.isfinite(out), out, 0.0)
+
+
+def _check_block(J: NDArray[np.float64], v: NDArray[np.float64], alpha: float) -> None:
+    if J.ndim < 2 or not 1 <= J.shape[-2] <= 3 or v.shape != (J.shape[-1],):
+        raise InvalidInputError(
+            f"give Jacobians of shape (..., r, n) with 1 <= r <= 3 and n limits, got "
+            f"{J.shape} and {v.shape}"
+        )
+    if not 0.0 <= alpha <= 1.0:
+        raise InvalidInputError(f"the speed share alpha must be in [0, 1], got {alpha!r}")
 
 
 def _slowed_support(
@@ -295,30 +307,35 @@ def slowed_inradii_gradients(
     J = np.asarray(jacobian, dtype=float)
     dJ = np.asarray(derivatives, dtype=float)
     v = np.asarray(limits, dtype=float)
-    values = slowed_inradii(J, v, alpha)
+    if J.ndim != 2 or dJ.ndim != 3 or dJ.shape[1:] != J.shape:
+        raise InvalidInputError(
+            f"give J of shape (r, n) and directions of shape (k, r, n), got {J.shape} and "
+            f"{dJ.shape}"
+        )
+    _check_block(J, v, alpha)
     G, dG = J * v, dJ * v
     r, n = G.shape
     weight = np.where(np.eye(n, dtype=bool), alpha, 1.0)  # (f, i)
     if r == 1:
+        values = slowed_inradii(J, v, alpha)
         grad = weight @ (np.sign(G[0]) * dG[:, 0, :]).T
         return values, np.where(values[:, None] > 0, grad, 0.0)
     h, normals = _slowed_support(G, alpha)  # (P, n), (P, r)
     active = np.argmin(h, axis=0)  # (n,): the facet of each slowed joint
-    if r == 2:
-        dnormals = np.stack([-dG[:, 1, :], dG[:, 0, :]], axis=-1)  # (k, n, 2)
+    least = h[active, np.arange(n)]
+    values = np.where(np.isfinite(least), least, 0.0)
+    c = normals[active]  # (f, r)
+    if r == 2:  # c = (-g_a2, g_a1), the facet's generator a = the active index
+        dc = np.stack([-dG[:, 1, active], dG[:, 0, active]], axis=-1)  # (k, f, 2)
     else:
-        pairs = list(itertools.combinations(range(n), 2))
-        a = np.array([p[0] for p in pairs])
-        b = np.array([p[1] for p in pairs])
+        first, second = np.triu_indices(n, 1)  # the pairs in _pair_normals' order
+        a, b = first[active], second[active]
         Gt, dGt = G.T, np.swapaxes(dG, -1, -2)
-        dnormals = np.cross(dGt[:, a], Gt[b]) + np.cross(Gt[a], dGt[:, b])  # (k, P, 3)
-    c = normals[active]  # (n, r)
-    dc = dnormals[:, active]  # (k, n, r)
-    size = np.linalg.norm(c, axis=-1)  # (n,)
-    dots = c @ G  # (f, i)
-    signs = np.sign(dots) * weight
-    dsupport = np.einsum("fi,kfr,ri->fk", signs, dc, G) + np.einsum("fi,fr,kri->fk", signs, c, dG)
-    dsize = np.einsum("fr,kfr->fk", c, dc) / np.where(size > 0, size, 1.0)[:, None]
+        dc = _cross(dGt[:, a], Gt[b]) + _cross(Gt[a], dGt[:, b])  # (k, f, 3)
+    size = np.linalg.norm(c, axis=-1)  # (f,)
+    signs = np.sign(c @ G) * weight  # (f, i)
+    dsupport = ((dc @ G + c @ dG) * signs).sum(axis=-1).T  # (f, k)
     safe = np.where(size > 0, size, 1.0)[:, None]
-    grad = dsupport / safe - values[:, None] * dsize / safe
+    dsize = (dc @ c.T).diagonal(axis1=-2, axis2=-1).T / safe  # c . dc per f: (f, k)
+    grad = (dsupport - values[:, None] * dsize) / safe
     return values, np.where(values[:, None] > 0, grad, 0.0)

@@ -7,7 +7,8 @@ by default): the Jacobians and locked measures every objective shares (compiled 
 each objective's ``values_at`` on them; and for the local stage, one ``values_and_gradients_at``
 at a pose with the Jacobian derivatives and measures it needs, as the search's local stage
 evaluates it (the mean of 20). Prints seconds and the ratios to the shared part (to the worst
-case's local step). The free-swinging objective adds one CRBA per pose, timed apart. Times are
+case's local step). The free-swinging objective adds one CRBA per pose, timed apart. Last,
+the velocity capacity's analytic gradient against the central differences it replaced. Times are
 of a shared machine: compare them with each other, not with another run.
 """
 
@@ -68,6 +69,30 @@ def main() -> None:
     free = FreeSwinging.for_arm(arm)
     crba = _best_of(lambda: free.inertias(Q))
     print(f"{'  of which CRBA':24s} global {crba:7.3f} s ({crba / base:5.2f} x shared)")
+    _gradients(arm, q)
+
+
+def _gradients(arm: object, q: np.ndarray) -> None:
+    """The velocity capacity's gradient at one pose: analytic (the active facet's) against
+    central differences along each dJ[j] (2n batched inradii), 200 times each."""
+    from ftarm.measures.capacity import slowed_inradii, slowed_inradii_gradients
+
+    capacity = get_objective("velocity-capacity", arm=arm)
+    J, dJ = arm.jacobian_derivatives(q)  # type: ignore[attr-defined]
+    block, dblock, v = capacity.physical(J), capacity.physical(dJ), capacity.limits
+    n, h = J.shape[1], 1e-6
+    steps = h * np.concatenate((dblock, -dblock))
+
+    def central() -> np.ndarray:
+        moved = slowed_inradii(block[None] + steps, v, 0.0)
+        return ((moved[:n] - moved[n:]) / (2 * h)).T
+
+    exact = _best_of(lambda: [slowed_inradii_gradients(block, dblock, v, 0.0) for _ in range(200)])
+    differences = _best_of(lambda: [central() for _ in range(200)])
+    error = np.max(np.abs(slowed_inradii_gradients(block, dblock, v, 0.0)[1] - central()))
+    print(f"velocity-capacity gradient: analytic {exact / 200 * 1e3:.3f} ms, central "
+          f"differences {differences / 200 * 1e3:.3f} ms ({differences / exact:.1f} x); "
+          f"largest difference {error:.1e} m/s per rad")  # fmt: skip
 
 
 if __name__ == "__main__":
