@@ -9,15 +9,25 @@ from __future__ import annotations
 from typing import Literal
 
 #: Objectives of the pose search: the quantity whose minimum over locked joints is maximised.
-ObjectiveName = Literal["worst-case", "index", "relative-manipulability", "velocity-capacity"]
+ObjectiveName = Literal[
+    "worst-case",
+    "index",
+    "relative-manipulability",
+    "velocity-capacity",
+    "free-swinging",
+    "slowed",
+]
 
-#: The objectives, in one table: each name, and whether a workspace map can rank by it (a
-#: map's kernels compute the worst case and the index of single failures only).
+#: The objectives, in one table: each name, and whether a workspace map can rank by it (the
+#: map records the worst case and the index of each cell beside the objective's value; the
+#: relative manipulability is not offered there).
 OBJECTIVE_ON_MAPS: dict[str, bool] = {
     "worst-case": True,
     "index": True,
     "relative-manipulability": False,
-    "velocity-capacity": False,
+    "velocity-capacity": True,
+    "free-swinging": True,
+    "slowed": True,
 }
 
 #: Every objective's name (the pose search's ``--objective`` choices).

@@ -31,6 +31,8 @@ __all__ = [
     "MAX_GENERATORS",
     "Zonotope",
     "locked_inradii",
+    "slowed_inradii",
+    "slowed_inradii_gradients",
     "velocity_zonotope",
     "zonotope_inradius",
 ]
@@ -184,7 +186,15 @@ def _pair_normals(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], list[tup
     a = np.array([p[0] for p in pairs])
     b = np.array([p[1] for p in pairs])
     Gt = np.swapaxes(G, -1, -2)  # (..., n, 3)
-    return np.cross(Gt[..., a, :], Gt[..., b, :]), subsets
+    return _cross(Gt[..., a, :], Gt[..., b, :]), subsets
+
+
+def _cross(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross products along the last axis (``np.cross`` without its axis handling, which
+    costs more than the products on these small arrays)."""
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    y0, y1, y2 = y[..., 0], y[..., 1], y[..., 2]
+    return np.stack([x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0], axis=-1)
 
 
 def locked_inradii(jacobians: ArrayLike, limits: ArrayLike) -> NDArray[np.float64]:
@@ -202,28 +212,130 @@ def locked_inradii(jacobians: ArrayLike, limits: ArrayLike) -> NDArray[np.float6
         Shape ``(..., n)``: entry ``f`` is the inradius with joint ``f`` locked [units of J
         times the limits]; 0 where that zonotope is flat.
     """
+    return slowed_inradii(jacobians, limits, 0.0)
+
+
+def slowed_inradii(jacobians: ArrayLike, limits: ArrayLike, alpha: float) -> NDArray[np.float64]:
+    r"""The inradius of :math:`\{J\dot q\}` with each joint slowed to ``alpha`` of its limit in
+    turn, for a batch (``alpha = 0``: :func:`locked_inradii`).
+
+    Slowing joint ``f`` scales its generator by ``alpha``: the facet normals keep their
+    directions (those it spans scale by ``alpha``, and vanish at 0), and its share of every
+    support sum :math:`\sum_i |c^T g_i|` scales by ``alpha``.
+
+    Args:
+        jacobians: Shape ``(..., r, n)`` with ``1 <= r <= 3``, finite.
+        limits: Joint velocity limits, shape ``(n,)``, at least 0.
+        alpha: The share of its limit the slowed joint keeps, in ``[0, 1]``.
+
+    Returns:
+        Shape ``(..., n)``: entry ``f`` is the inradius with joint ``f`` slowed [units of J
+        times the limits]; 0 where that zonotope is flat.
+    """
     J = np.asarray(jacobians, dtype=float)
     v = np.asarray(limits, dtype=float)
+    _check_block(J, v, alpha)
+    G = J * v
+    if G.shape[-2] == 1:
+        a = np.abs(G[..., 0, :])
+        return a.sum(axis=-1)[..., None] - (1.0 - alpha) * a
+    h, _ = _slowed_support(G, alpha)
+    out = h.min(axis=-2)
+    return np.where(np.isfinite(out), out, 0.0)
+
+
+def _check_block(J: NDArray[np.float64], v: NDArray[np.float64], alpha: float) -> None:
     if J.ndim < 2 or not 1 <= J.shape[-2] <= 3 or v.shape != (J.shape[-1],):
         raise InvalidInputError(
             f"give Jacobians of shape (..., r, n) with 1 <= r <= 3 and n limits, got "
             f"{J.shape} and {v.shape}"
         )
-    G = J * v
+    if not 0.0 <= alpha <= 1.0:
+        raise InvalidInputError(f"the speed share alpha must be in [0, 1], got {alpha!r}")
+
+
+def _slowed_support(
+    G: NDArray[np.float64], alpha: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per facet hyperplane ``p`` and slowed joint ``f``, the support value of the unit normal,
+    ``(..., P, n)`` (``inf`` where that hyperplane is no facet), and the unnormalised normals
+    ``(..., P, r)``, for generators ``G (..., r, n)`` with ``2 <= r <= 3``."""
     n = G.shape[-1]
-    if G.shape[-2] == 1:
-        a = np.abs(G[..., 0, :])
-        return a.sum(axis=-1)[..., None] - a
     normals, subsets = _pair_normals(G)
     size = np.linalg.norm(normals, axis=-1)  # (..., P)
     scale = np.abs(G).max(axis=(-2, -1))[..., None] ** (G.shape[-2] - 1)
     A = np.abs(np.einsum("...pr,...rn->...pn", normals, G))  # (..., P, n)
-    support = A.sum(axis=-1, keepdims=True) - A  # without generator f: (..., P, n)
+    support = A.sum(axis=-1, keepdims=True) - (1.0 - alpha) * A  # generator f scaled
     spans = np.zeros((len(subsets), n), dtype=bool)
     for p, subset in enumerate(subsets):
         spans[p, list(subset)] = True
-    good = (size > _RANK_RTOL * np.maximum(scale, np.finfo(float).tiny))[..., None] & ~spans
+    kept = np.where(spans, alpha, 1.0)  # a facet that f spans scales by alpha
+    floor = _RANK_RTOL * np.maximum(scale, np.finfo(float).tiny)
+    good = size[..., None] * kept > floor[..., None]
     with np.errstate(invalid="ignore", divide="ignore"):
         h = np.where(good, support / np.where(size > 0, size, 1.0)[..., None], np.inf)
-    out = h.min(axis=-2)
-    return np.where(np.isfinite(out), out, 0.0)
+    return h, normals
+
+
+def slowed_inradii_gradients(
+    jacobian: ArrayLike, derivatives: ArrayLike, limits: ArrayLike, alpha: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    r""":func:`slowed_inradii` at one pose and its derivatives along given directions of J.
+
+    The inradius is the smallest support value :math:`h = \sum_i k_i |c^T g_i| / |c|` over
+    the facet normals (``k_i = alpha`` for the slowed joint, 1 for the others); where the
+    smallest is unique its derivative is the active facet's,
+
+    .. math:: \dot h = \frac{\sum_i k_i\,\mathrm{sign}(c^T g_i)\,(\dot c^T g_i + c^T
+        \dot g_i)}{|c|} - h\,\frac{c^T\dot c}{|c|^2},
+
+    with :math:`c = g_a \times g_b` (3 rows; :math:`\dot c = \dot g_a \times g_b + g_a
+    \times \dot g_b`) or :math:`c = (-g_{a,2}, g_{a,1})` (2 rows). At a tie of two facets
+    it is one of the one-sided derivatives (the pose search treats the minimum over joints
+    the same way).
+
+    Args:
+        jacobian: J, shape ``(r, n)`` with ``1 <= r <= 3``.
+        derivatives: Directions ``dJ``, shape ``(k, r, n)`` (``dJ/dq_j`` for the gradient).
+        limits: Joint velocity limits ``(n,)``.
+        alpha: The slowed joint's share of its limit, in ``[0, 1]`` (0: locked).
+
+    Returns:
+        ``(values (n,), derivatives (n, k))`` [units of J times the limits, per unit of the
+        direction]; the derivative is 0 where the value is 0 (a flat zonotope).
+    """
+    J = np.asarray(jacobian, dtype=float)
+    dJ = np.asarray(derivatives, dtype=float)
+    v = np.asarray(limits, dtype=float)
+    if J.ndim != 2 or dJ.ndim != 3 or dJ.shape[1:] != J.shape:
+        raise InvalidInputError(
+            f"give J of shape (r, n) and directions of shape (k, r, n), got {J.shape} and "
+            f"{dJ.shape}"
+        )
+    _check_block(J, v, alpha)
+    G, dG = J * v, dJ * v
+    r, n = G.shape
+    weight = np.where(np.eye(n, dtype=bool), alpha, 1.0)  # (f, i)
+    if r == 1:
+        values = slowed_inradii(J, v, alpha)
+        grad = weight @ (np.sign(G[0]) * dG[:, 0, :]).T
+        return values, np.where(values[:, None] > 0, grad, 0.0)
+    h, normals = _slowed_support(G, alpha)  # (P, n), (P, r)
+    active = np.argmin(h, axis=0)  # (n,): the facet of each slowed joint
+    least = h[active, np.arange(n)]
+    values = np.where(np.isfinite(least), least, 0.0)
+    c = normals[active]  # (f, r)
+    if r == 2:  # c = (-g_a2, g_a1), the facet's generator a = the active index
+        dc = np.stack([-dG[:, 1, active], dG[:, 0, active]], axis=-1)  # (k, f, 2)
+    else:
+        first, second = np.triu_indices(n, 1)  # the pairs in _pair_normals' order
+        a, b = first[active], second[active]
+        Gt, dGt = G.T, np.swapaxes(dG, -1, -2)
+        dc = _cross(dGt[:, a], Gt[b]) + _cross(Gt[a], dGt[:, b])  # (k, f, 3)
+    size = np.linalg.norm(c, axis=-1)  # (f,)
+    signs = np.sign(c @ G) * weight  # (f, i)
+    dsupport = ((dc @ G + c @ dG) * signs).sum(axis=-1).T  # (f, k)
+    safe = np.where(size > 0, size, 1.0)[:, None]
+    dsize = (dc @ c.T).diagonal(axis1=-2, axis2=-1).T / safe  # c . dc per f: (f, k)
+    grad = (dsupport - values[:, None] * dsize) / safe
+    return values, np.where(values[:, None] > 0, grad, 0.0)
