@@ -21,15 +21,19 @@ is :math:`\partial s/\partial q = \sum_f (s / {}^f\sigma_m)^{2\beta+1}\,
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.arm.tasks import TaskSpace
+from ftarm.arm.tasks import TaskSpace, resolve_task
+from ftarm.exceptions import ModelError
+from ftarm.integrations.chain import ArmColumns, check_joint_names
 from ftarm.measures.gradients import locked_sigma_gradients
 from ftarm.measures.kinematics import spatial_jacobian_derivatives
-from ftarm.measures.locked import fault_tolerance
+from ftarm.measures.locked import fault_tolerance, ideal_worst_case
 from ftarm.measures.maxmin import BETAS
 
 #: The smoothing :math:`\beta` [1/log unit]: the first level of ftarm's continuation.
@@ -87,3 +91,121 @@ def smoothed_worst_case(
     log_s = -(amax + math.log(float(np.exp(a - amax).sum()))) / p
     weights = np.exp((p + 1.0) * (log_s - np.log(sigma)))
     return SmoothedWorstCase(math.exp(log_s), low, sigma, np.asarray(weights @ grads))
+
+
+class ArmMeasure:
+    """The smoothed worst case of an arm inside an IK library's model (pink's or mink's).
+
+    The settings are checked here, once for both libraries; a subclass says how to find the
+    arm in its model (:meth:`find`), which state keys a configuration (:meth:`key`) and how
+    to read the tip's Jacobian (:meth:`spatial`).
+
+    Args:
+        tip: The tip's name (a frame, a site or a body).
+        joints: The arm's joint names (default: every joint on the chain to the tip).
+        task: ftarm's task space (``"pose"``, ``"position"``, ..., or a row list).
+        length: The task's characteristic length ``L`` [m].
+
+    Raises:
+        InvalidInputError: for a bad task, length or joint list.
+    """
+
+    def __init__(
+        self,
+        tip: str,
+        *,
+        joints: Sequence[str] | None = None,
+        task: str = "pose",
+        length: float = 0.5,
+    ) -> None:
+        self.tip = tip
+        self.joints = check_joint_names(joints)
+        self.task = resolve_task(task, length)
+        self._arm: tuple[int, ArmColumns] | None = None
+        self._last: tuple[int, bytes, SmoothedWorstCase] | None = None
+
+    def find(self, model: Any) -> ArmColumns:
+        """The arm's columns in ``model`` (a subclass reads its library's model)."""
+        raise NotImplementedError
+
+    def key(self, configuration: Any) -> NDArray[np.float64]:
+        """The configuration's joint positions, which key the cached value."""
+        raise NotImplementedError
+
+    def spatial(self, configuration: Any, arm: ArmColumns) -> NDArray[np.float64]:
+        """The tip's ``(6, nv)`` Jacobian in world axes at the tip point."""
+        raise NotImplementedError
+
+    def columns(self, model: Any) -> ArmColumns:
+        """The arm in ``model`` (found once per model).
+
+        Raises:
+            FrameNotFoundError, JointNotFoundError, ModelError: for a model without the arm.
+        """
+        if self._arm is None or self._arm[0] != id(model):
+            arm = self.find(model)
+            if len(arm.joints) <= self.task.m:
+                raise ModelError(
+                    f"{len(arm.joints)} joints move {self.tip!r}: a task of {self.task.m} rows "
+                    "needs more joints than rows to survive a failure",
+                    parameter="joints",
+                )
+            self._arm = (id(model), arm)
+        return self._arm[1]
+
+    def __call__(self, configuration: Any) -> SmoothedWorstCase:
+        """The smoothed worst case at the configuration (its kinematics as the library left
+        them)."""
+        model = configuration.model
+        key = np.asarray(self.key(configuration), dtype=float).tobytes()
+        if self._last is not None and self._last[:2] == (id(model), key):
+            return self._last[2]
+        arm = self.columns(model)
+        J = np.asarray(self.spatial(configuration, arm))
+        value = smoothed_worst_case(J[:, arm.columns], arm.prismatic, self.task)
+        self._last = (id(model), key, value)
+        return value
+
+    def ideal(self, model: Any) -> float:
+        """The largest worst case any arm with these joints and this task can have."""
+        return ideal_worst_case(self.task.m, len(self.columns(model).joints))
+
+    def gradient_row(self, configuration: Any) -> NDArray[np.float64]:
+        """``ds/dq`` as a row ``(1, nv)`` of the model's tangent space."""
+        return self.columns(configuration.model).embed(self(configuration).gradient)
+
+
+class TaskTerms:
+    """The fault-tolerance task's error and Jacobian, for pink's and mink's ``Task``.
+
+    Mixed in before the library's base class (``class FaultToleranceTask(TaskTerms, Task)``),
+    on a class that sets ``self.measure``.
+    """
+
+    measure: ArmMeasure
+
+    def compute_error(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`e = w^* - s(q)`, shape ``(1,)`` (unitless)."""
+        value = self.measure(configuration).value
+        return np.array([self.measure.ideal(configuration.model) - value])
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`-\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
+        return -self.measure.gradient_row(configuration)
+
+
+class BarrierTerms:
+    """The fault-tolerance barrier's value and Jacobian, for pink's ``Barrier`` and mink's
+    ``Limit`` (mixed in as :class:`TaskTerms`, on a class that sets ``measure`` and
+    ``floor``)."""
+
+    measure: ArmMeasure
+    floor: float
+
+    def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`h = s(q) - w_0`, shape ``(1,)`` (unitless)."""
+        return np.array([self.measure(configuration).value - self.floor])
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        """:math:`\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
+        return self.measure.gradient_row(configuration)

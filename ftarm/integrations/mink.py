@@ -40,18 +40,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ftarm.arm.tasks import resolve_task
 from ftarm.exceptions import FrameNotFoundError, ModelError, suggest
-from ftarm.integrations.chain import (
-    ArmColumns,
-    check_floor,
-    check_joint_names,
-    pick_joints,
-    positive,
-)
+from ftarm.integrations.chain import ArmColumns, check_floor, pick_joints, positive
 from ftarm.integrations.extras import require
-from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
-from ftarm.measures.locked import ideal_worst_case
+from ftarm.integrations.measure import ArmMeasure, BarrierTerms, TaskTerms
 
 require("mink", "mink")
 import mujoco  # noqa: E402  (mink brings it)
@@ -150,75 +142,35 @@ def mujoco_columns(model: Any, tip: str, joints: tuple[str, ...] | None) -> tupl
     return kind, columns
 
 
-class MinkMeasure:
+class MinkMeasure(ArmMeasure):
     """The smoothed worst case of the arm in a mink configuration's MuJoCo model.
 
-    Args:
-        tip: The tip site's or body's name.
-        joints: The arm's joint names (default: every joint on the chain to the tip).
-        task: ftarm's task space (``"pose"``, ``"position"``, ..., or a row list).
-        length: The task's characteristic length ``L`` [m].
-
-    Raises:
-        InvalidInputError: for a bad task, length or joint list.
+    Constructed as :class:`~ftarm.integrations.measure.ArmMeasure` (the same arguments,
+    checked there).
     """
 
-    def __init__(
-        self,
-        tip: str,
-        *,
-        joints: Sequence[str] | None = None,
-        task: str = "pose",
-        length: float = 0.5,
-    ) -> None:
-        self.tip = tip
-        self.joints = check_joint_names(joints)
-        self.task = resolve_task(task, length)
-        self._arm: tuple[int, str, ArmColumns] | None = None
-        self._last: tuple[int, bytes, SmoothedWorstCase] | None = None
+    #: What the tip is in the model last found: ``"site"`` or ``"body"``.
+    _kind = "body"
 
-    def columns(self, model: Any) -> ArmColumns:
-        """The arm in ``model`` (found once per model).
+    def find(self, model: Any) -> ArmColumns:
+        """The arm in a ``mujoco.MjModel`` (:func:`mujoco_columns`); the tip's kind kept."""
+        self._kind, arm = mujoco_columns(model, self.tip, self.joints)
+        return arm
 
-        Raises:
-            FrameNotFoundError, JointNotFoundError, ModelError: for a model without the arm.
-        """
-        if self._arm is None or self._arm[0] != id(model):
-            kind, arm = mujoco_columns(model, self.tip, self.joints)
-            if len(arm.joints) <= self.task.m:
-                raise ModelError(
-                    f"{len(arm.joints)} joints move {self.tip!r}: a task of {self.task.m} rows "
-                    "needs more joints than rows to survive a failure",
-                    parameter="joints",
-                )
-            self._arm = (id(model), kind, arm)
-        return self._arm[2]
+    def key(self, configuration: Any) -> NDArray[np.float64]:
+        """``configuration.data.qpos``."""
+        return np.asarray(configuration.data.qpos)
 
-    def __call__(self, configuration: Any) -> SmoothedWorstCase:
-        """The smoothed worst case at the configuration (its kinematics as mink left them)."""
+    def spatial(self, configuration: Any, arm: ArmColumns) -> NDArray[np.float64]:
+        """MuJoCo's ``mj_jacSite`` or ``mj_jacBody`` of the tip (world axes, tip point)."""
         model, data = configuration.model, configuration.data
-        key = np.asarray(data.qpos, dtype=float).tobytes()
-        if self._last is not None and self._last[:2] == (id(model), key):
-            return self._last[2]
-        arm = self.columns(model)
-        assert self._arm is not None
         jac = np.zeros((6, model.nv))
-        function = mujoco.mj_jacSite if self._arm[1] == "site" else mujoco.mj_jacBody
+        function = mujoco.mj_jacSite if self._kind == "site" else mujoco.mj_jacBody
         function(model, data, jac[:3], jac[3:], arm.tip_id)
-        value = smoothed_worst_case(jac[:, arm.columns], arm.prismatic, self.task)
-        self._last = (id(model), key, value)
-        return value
-
-    def ideal(self, model: Any) -> float:
-        """The largest worst case any arm with these joints and this task can have."""
-        return ideal_worst_case(self.task.m, len(self.columns(model).joints))
-
-    def gradient_row(self, configuration: Any) -> NDArray[np.float64]:
-        """``ds/dq`` as a row ``(1, nv)`` of the model's tangent space."""
-        return self.columns(configuration.model).embed(self(configuration).gradient)
+        return jac
 
 
-class FaultToleranceTask(Task):
+class FaultToleranceTask(TaskTerms, Task):
     r"""A mink task that raises the smoothed worst case :math:`s(q)` of the arm.
 
     As :class:`ftarm.integrations.pink.FaultToleranceTask`: error :math:`e = w^* - s(q)`
@@ -248,15 +200,6 @@ class FaultToleranceTask(Task):
         super().__init__(cost=np.array([positive(cost, "cost")]))
         self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
 
-    def compute_error(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`e = w^* - s(q)`, shape ``(1,)`` (unitless)."""
-        value = self.measure(configuration).value
-        return np.array([self.measure.ideal(configuration.model) - value])
-
-    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`-\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
-        return -self.measure.gradient_row(configuration)
-
     def __repr__(self) -> str:
         m = self.measure
         return (
@@ -265,7 +208,7 @@ class FaultToleranceTask(Task):
         )
 
 
-class FaultToleranceBarrier(Limit):
+class FaultToleranceBarrier(BarrierTerms, Limit):
     r"""A mink limit that keeps the smoothed worst case above a floor (a barrier).
 
     With :math:`h(q) = s(q) - w_0`, the step :math:`\Delta q` keeps
@@ -298,14 +241,6 @@ class FaultToleranceBarrier(Limit):
         self.floor = check_floor(floor)
         self.gain = positive(gain, "gain")
         self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
-
-    def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`h = s(q) - w_0`, shape ``(1,)`` (unitless)."""
-        return np.array([self.measure(configuration).value - self.floor])
-
-    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
-        return self.measure.gradient_row(configuration)
 
     def compute_qp_inequalities(self, configuration: Any, dt: float) -> Any:
         """``Constraint(G, h)`` with :math:`G = -\\partial s/\\partial q`,

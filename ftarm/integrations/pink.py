@@ -39,19 +39,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.arm import Arm
-from ftarm.arm.tasks import resolve_task
-from ftarm.exceptions import InvalidInputError, ModelError
+from ftarm.exceptions import InvalidInputError
 from ftarm.failure.plan import TipPath
-from ftarm.integrations.chain import (
-    ArmColumns,
-    check_floor,
-    check_joint_names,
-    pinocchio_columns,
-    positive,
-)
+from ftarm.integrations.chain import ArmColumns, check_floor, pinocchio_columns, positive
 from ftarm.integrations.extras import require
-from ftarm.integrations.measure import SmoothedWorstCase, smoothed_worst_case
-from ftarm.measures.locked import ideal_worst_case
+from ftarm.integrations.measure import ArmMeasure, BarrierTerms, TaskTerms
 
 require("pink", "pink")
 import pinocchio as pin  # noqa: E402  (pink brings it)
@@ -80,72 +72,28 @@ FAULT_TOLERANCE_COST = 0.01
 STEP = 0.06
 
 
-class PinkMeasure:
+class PinkMeasure(ArmMeasure):
     """The smoothed worst case of the arm in a pink configuration's model.
 
-    Args:
-        tip: The tip frame's name.
-        joints: The arm's joint names (default: every joint on the chain to the tip).
-        task: ftarm's task space (``"pose"``, ``"position"``, ..., or a row list).
-        length: The task's characteristic length ``L`` [m].
-
-    Raises:
-        InvalidInputError: for a bad task, length or joint list.
+    Constructed as :class:`~ftarm.integrations.measure.ArmMeasure` (the same arguments,
+    checked there).
     """
 
-    def __init__(
-        self,
-        tip: str,
-        *,
-        joints: Sequence[str] | None = None,
-        task: str = "pose",
-        length: float = 0.5,
-    ) -> None:
-        self.tip = tip
-        self.joints = check_joint_names(joints)
-        self.task = resolve_task(task, length)
-        self._arm: tuple[int, ArmColumns] | None = None
-        self._last: tuple[int, bytes, SmoothedWorstCase] | None = None
+    def find(self, model: Any) -> ArmColumns:
+        """The arm in a ``pin.Model`` (:func:`~ftarm.integrations.chain.pinocchio_columns`)."""
+        return pinocchio_columns(model, self.tip, self.joints)
 
-    def columns(self, model: Any) -> ArmColumns:
-        """The arm in ``model`` (found once per model).
+    def key(self, configuration: Any) -> NDArray[np.float64]:
+        """``configuration.q``."""
+        return np.asarray(configuration.q)
 
-        Raises:
-            FrameNotFoundError, JointNotFoundError, ModelError: for a model without the arm.
-        """
-        if self._arm is None or self._arm[0] != id(model):
-            arm = pinocchio_columns(model, self.tip, self.joints)
-            if len(arm.joints) <= self.task.m:
-                raise ModelError(
-                    f"{len(arm.joints)} joints move {self.tip!r}: a task of {self.task.m} rows "
-                    "needs more joints than rows to survive a failure",
-                    parameter="joints",
-                )
-            self._arm = (id(model), arm)
-        return self._arm[1]
-
-    def __call__(self, configuration: Any) -> SmoothedWorstCase:
-        """The smoothed worst case at the configuration (its kinematics as pink left them)."""
-        model = configuration.model
-        key = np.asarray(configuration.q, dtype=float).tobytes()
-        if self._last is not None and self._last[:2] == (id(model), key):
-            return self._last[2]
-        arm = self.columns(model)
-        J = pin.getFrameJacobian(model, configuration.data, arm.tip_id, pin.LOCAL_WORLD_ALIGNED)
-        value = smoothed_worst_case(np.asarray(J)[:, arm.columns], arm.prismatic, self.task)
-        self._last = (id(model), key, value)
-        return value
-
-    def ideal(self, model: Any) -> float:
-        """The largest worst case any arm with these joints and this task can have."""
-        return ideal_worst_case(self.task.m, len(self.columns(model).joints))
-
-    def gradient_row(self, configuration: Any) -> NDArray[np.float64]:
-        """``ds/dq`` as a row ``(1, nv)`` of the model's tangent space."""
-        return self.columns(configuration.model).embed(self(configuration).gradient)
+    def spatial(self, configuration: Any, arm: ArmColumns) -> NDArray[np.float64]:
+        """Pinocchio's ``LOCAL_WORLD_ALIGNED`` frame Jacobian of the tip."""
+        model, data = configuration.model, configuration.data
+        return np.asarray(pin.getFrameJacobian(model, data, arm.tip_id, pin.LOCAL_WORLD_ALIGNED))
 
 
-class FaultToleranceTask(Task):
+class FaultToleranceTask(TaskTerms, Task):
     r"""A pink task that raises the smoothed worst case :math:`s(q)` of the arm.
 
     Its error is the gap to the ideal worst case :math:`w^*` of the arm's size
@@ -178,15 +126,6 @@ class FaultToleranceTask(Task):
         super().__init__(cost=positive(cost, "cost"))
         self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
 
-    def compute_error(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`e = w^* - s(q)`, shape ``(1,)`` (unitless)."""
-        value = self.measure(configuration).value
-        return np.array([self.measure.ideal(configuration.model) - value])
-
-    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`-\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
-        return -self.measure.gradient_row(configuration)
-
     def __repr__(self) -> str:
         m = self.measure
         return (
@@ -195,7 +134,7 @@ class FaultToleranceTask(Task):
         )
 
 
-class FaultToleranceBarrier(Barrier):
+class FaultToleranceBarrier(BarrierTerms, Barrier):
     r"""A pink barrier that keeps the smoothed worst case above a floor.
 
     The barrier is :math:`h(q) = s(q) - w_0` with :math:`w_0` the floor; pink keeps
@@ -228,14 +167,6 @@ class FaultToleranceBarrier(Barrier):
         super().__init__(dim=1, gain=positive(gain, "gain"))
         self.floor = check_floor(floor)
         self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
-
-    def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`h = s(q) - w_0`, shape ``(1,)`` (unitless)."""
-        return np.array([self.measure(configuration).value - self.floor])
-
-    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
-        return self.measure.gradient_row(configuration)
 
     def __repr__(self) -> str:
         m = self.measure
