@@ -194,6 +194,7 @@ def follow_path(
     q0: ArrayLike,
     *,
     cost: float | None = FAULT_TOLERANCE_COST,
+    floor: float | None = None,
     bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     solver: str = "daqp",
 ) -> NDArray[np.float64]:
@@ -203,13 +204,15 @@ def follow_path(
     (interpolated between waypoints), with a tip task (:data:`TRACKING_COST`), a damping task
     (:data:`DAMPING_COST`, the minimum-norm motion alone) and, unless ``cost`` is ``None``, a
     :class:`FaultToleranceTask` of that cost in the arm's task space. Pink keeps the joints
-    within ``bounds`` and the model's velocity limits.
+    within ``bounds`` and the model's velocity limits and, with ``floor``, the smoothed worst
+    case above that floor as far as its first-order steps can.
 
     Args:
         arm: The arm (its Pinocchio model, tip and task space).
         path: The tip path (:func:`ftarm.failure.plan.circle_path`, ...).
         q0: The start [rad or m], one value per arm joint.
         cost: The fault-tolerance task's cost, or ``None`` for none.
+        floor: The floor of a :class:`FaultToleranceBarrier` (gain 1), or ``None`` for none.
         bounds: Joint bounds ``(lower, upper)`` [rad or m] (default: the joint limits).
         solver: The QP solver pink calls (a name of ``qpsolvers.available_solvers``).
 
@@ -236,6 +239,13 @@ def follow_path(
                 arm.tip, joints=arm.joint_names, task=arm.task.name, length=arm.length, cost=cost
             )
         )
+    barriers: list[Barrier] = []
+    if floor is not None:
+        barriers.append(
+            FaultToleranceBarrier(
+                arm.tip, floor, joints=arm.joint_names, task=arm.task.name, length=arm.length
+            )
+        )
     values, times = path.goals.values, path.time
     Q = np.empty((len(times), arm.n))
     Q[0] = arm.q_from_pinocchio(configuration.q)
@@ -246,7 +256,7 @@ def follow_path(
             goal = values[k - 1] + (values[k] - values[k - 1]) * (i / steps)
             rotation = pin.rpy.rpyToMatrix(*goal[3:]) if len(goal) == 6 else np.eye(3)
             track.set_target(pin.SE3(rotation, np.asarray(goal[:3], dtype=float)))
-            v = solve_ik(configuration, tasks, span / steps, solver=solver)
+            v = solve_ik(configuration, tasks, span / steps, solver=solver, barriers=barriers)
             configuration.integrate_inplace(v, span / steps)
         Q[k] = arm.q_from_pinocchio(configuration.q)
     return Q

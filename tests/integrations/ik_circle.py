@@ -32,7 +32,7 @@ DAMPING_COST = 0.1
 FAULT_TOLERANCE_COST = 0.01
 
 
-def circle(arm):
+def circle(arm, waypoints=WAYPOINTS):
     """The circle: 5 cm radius, from the best pose's tip, its orientation held."""
     import pinocchio as pin
 
@@ -44,7 +44,7 @@ def circle(arm):
         p - np.array([0.05, 0.0, 0.0]),
         0.05,
         orientation=pin.rpy.matrixToRpy(R),
-        waypoints=WAYPOINTS,
+        waypoints=waypoints,
         duration=10.0,
     )
 

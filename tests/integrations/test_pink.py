@@ -157,7 +157,9 @@ def test_the_tests_follow_the_library_costs() -> None:
 @pytest.mark.slow
 def test_the_task_keeps_the_circle_twice_as_fault_tolerant(arm) -> None:
     """follow_path (what ``ftarm plan --ik pink`` runs) with and without the task, from the
-    same start at the same rate (one pink step per waypoint, 20 Hz)."""
+    same start at the same rate (one pink step per waypoint, 20 Hz). At this rate only: the
+    smallest worst case sits at a locked-joint crossing near t = 7.5 s and moves with the rate
+    (test_at_every_rate_the_task_tracks_and_raises_the_mean)."""
     path = circle(arm)
     plain = follow_path(arm, path, BEST, cost=None)
     kept = follow_path(arm, path, BEST)
@@ -167,6 +169,22 @@ def test_the_task_keeps_the_circle_twice_as_fault_tolerant(arm) -> None:
         assert error.max() <= 1e-3, label
         worst[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case
     assert worst["kept"].min() >= 2 * worst["plain"].min()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("waypoints", [100, 200, 201, 400])
+def test_at_every_rate_the_task_tracks_and_raises_the_mean(arm, waypoints) -> None:
+    """What holds at every rate (scripts/bench/bench_pink_circle.py gives the table): both
+    motions track within 1 mm and the task raises the mean worst case along the path. The
+    smallest worst case is not in this test: its ratio swings from 0.4 to 7.5 with the rate."""
+    path = circle(arm, waypoints)
+    mean = {}
+    for label, cost in (("plain", None), ("kept", FAULT_TOLERANCE_COST)):
+        Q = follow_path(arm, path, BEST, cost=cost)
+        _, error, _ = tip_errors(arm, path.goals, Q)
+        assert error.max() <= 1e-3, label
+        mean[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case.mean()
+    assert mean["kept"] >= 1.01 * mean["plain"]
 
 
 @pytest.mark.slow
