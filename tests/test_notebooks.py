@@ -64,6 +64,15 @@ EXPECTED: dict[str, tuple[tuple[str, ...], int]] = {
         ),
         1,
     ),
+    "06_pink_circle.ipynb": (
+        (
+            "start: worst case 0.0939",
+            "pink with the task  smallest worst case",
+            "ratio of the smallest worst cases",
+            "waypoints  alone",
+        ),
+        1,
+    ),
 }
 
 _NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?!\w)")
