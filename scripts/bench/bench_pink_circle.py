@@ -8,7 +8,8 @@ in the xy plane from its tip, the orientation held, over 10 s, with
 :func:`ftarm.integrations.pink.follow_path` (what ``ftarm plan --ik pink`` runs): plain (the
 minimum-norm motion), with the task (``task``), and with the task and a
 :class:`~ftarm.integrations.pink.FaultToleranceBarrier` at ``--floor`` (``task+barrier``), once
-within the bare joint limits and once within ftarm's default limit margins (5 % of each range).
+within the bare joint limits and once within ftarm's default limit margins (``ftarm plan``'s,
+0.1 rad from each Panda limit).
 Each row gives the smallest and the mean worst case over the waypoints, the largest tip
 position error [mm], and the ratio of the task's smallest worst case to the plain one's (the
 issue asks for at least 2 with errors of at most 1 mm). Needs ``ftarm[pink]``.
@@ -50,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
 
     arm = ftarm.load_arm("panda")
     R, p = arm.tip_pose(BEST)
-    margins = resolve(arm, Constraints(collisions=False))
+    margins = resolve(arm, Constraints())  # the default: what `ftarm plan` keeps
     limits = {"bare": None, "margins": (margins.lower, margins.upper)}
     kinds = {"plain": {"cost": None}, "task": {}, "task+barrier": {"floor": args.floor}}
     print("waypoints limits   motion        min worst  mean worst  max error [mm]  ratio")
