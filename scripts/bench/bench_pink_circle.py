@@ -18,6 +18,7 @@ issue asks for at least 2 with errors of at most 1 mm). Needs ``ftarm[pink]``.
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 
@@ -35,35 +36,37 @@ BEST = np.array(
 )
 
 
+def circle(arm: Any, waypoints: int) -> Any:
+    """The README's circle: 5 cm in the xy plane from the best pose's tip, its orientation held,
+    over 10 s."""
+    import pinocchio as pin
+
+    from ftarm.failure.plan import circle_path
+
+    R, p = arm.tip_pose(BEST)
+    centre = p - np.array([0.05, 0.0, 0.0])
+    rpy = pin.rpy.matrixToRpy(R)
+    return circle_path(arm, centre, 0.05, orientation=rpy, waypoints=waypoints, duration=10.0)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--waypoints", type=int, nargs="+", default=[100, 200, 201, 400])
     parser.add_argument("--floor", type=float, default=0.001)
     args = parser.parse_args(argv)
 
-    import pinocchio as pin
-
     import ftarm
     from ftarm.arm.ik import tip_errors
     from ftarm.cell.constraints import Constraints, resolve
-    from ftarm.failure.plan import circle_path
     from ftarm.integrations.pink import follow_path
 
     arm = ftarm.load_arm("panda")
-    R, p = arm.tip_pose(BEST)
     margins = resolve(arm, Constraints())  # the default: what `ftarm plan` keeps
     limits = {"bare": None, "margins": (margins.lower, margins.upper)}
     kinds = {"plain": {"cost": None}, "task": {}, "task+barrier": {"floor": args.floor}}
     print("waypoints limits   motion        min worst  mean worst  max error [mm]  ratio")
     for n in args.waypoints:
-        path = circle_path(
-            arm,
-            p - np.array([0.05, 0.0, 0.0]),
-            0.05,
-            orientation=pin.rpy.matrixToRpy(R),
-            waypoints=n,
-            duration=10.0,
-        )
+        path = circle(arm, n)
         for label, bounds in limits.items():
             plain = None
             for kind, options in kinds.items():

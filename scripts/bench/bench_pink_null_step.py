@@ -19,7 +19,7 @@ import argparse
 import math
 
 import numpy as np
-from bench_pink_circle import BEST
+from bench_pink_circle import BEST, circle
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,7 +34,6 @@ def main(argv: list[str] | None = None) -> int:
 
     import ftarm
     from ftarm.arm.ik import tip_errors
-    from ftarm.failure.plan import circle_path
     from ftarm.integrations import pink as integration
 
     arm = ftarm.load_arm("panda")
@@ -65,17 +64,9 @@ def main(argv: list[str] | None = None) -> int:
         def __repr__(self) -> str:
             return "NullStep"
 
-    R, p = arm.tip_pose(BEST)
     print("waypoints  min worst  mean worst  max error [mm]")
     for n in args.waypoints:
-        path = circle_path(
-            arm,
-            p - np.array([0.05, 0.0, 0.0]),
-            0.05,
-            orientation=pin.rpy.matrixToRpy(R),
-            waypoints=n,
-            duration=10.0,
-        )
+        path = circle(arm, n)
         model = pin.Model(arm.kin.model)
         conf = Configuration(model, model.createData(), arm.to_pinocchio(BEST))
         cost = integration.TRACKING_COST
