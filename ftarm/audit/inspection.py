@@ -37,7 +37,12 @@ POSE_SAMPLES = 256
 #: Share of each joint's range kept clear of its limits by the suggested pose.
 POSE_MARGIN = 0.1
 
-_XACRO_NS = "{http://www.ros.org/wiki/xacro}"
+#: The namespaces xacro accepts for its elements (files in the wild use all three).
+_XACRO_NAMESPACES = (
+    "http://www.ros.org/wiki/xacro",
+    "http://ros.org/wiki/xacro",
+    "http://wiki.ros.org/xacro",
+)
 
 
 @dataclass(frozen=True)
@@ -411,7 +416,8 @@ def _xacro_arguments(path: Path | None) -> dict[str, str | None]:
         return {}
     return {
         str(node.get("name")): node.get("default")
-        for node in root.iter(f"{_XACRO_NS}arg")
+        for namespace in _XACRO_NAMESPACES
+        for node in root.iter(f"{{{namespace}}}arg")
         if node.get("name")
     }
 
@@ -457,7 +463,7 @@ def _commands(
     return (
         f"ftarm audit {robot}{tip}{task} --q {q_text}",
         f"ftarm optimize {robot}{tip}{task}",
-        f"ftarm show {robot}{tip} --q {q_text} --lock 1 --html {arm.name}.html",
+        f"ftarm show {robot}{tip}{task} --q {q_text} --lock 1 --html {arm.name}.html",
     )
 
 

@@ -188,8 +188,9 @@ def optimize_cmd(
     if capped is not None:
         click.echo(capped)
     active = ", ".join("+".join(arm.joint_names[j] for j in a) for a in c.active)
+    verdict = "converged" if c.status == 0 else "did not converge"
     click.echo(
-        f"converged: {c.message} (status {c.status}, {c.iterations} iterations); constraint "
+        f"{verdict}: {c.message} (status {c.status}, {c.iterations} iterations); constraint "
         f"residual {c.constraint_residual:.1e}, optimality residual {c.optimality_residual:.1e}; "
         f"active: {active}"
     )

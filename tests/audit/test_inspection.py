@@ -117,6 +117,7 @@ def test_a_dead_end_suggests_the_position_task_and_its_commands_run(
     assert found.task == "position" and found.nominal_worst_case > 0
     audit = found.commands[0]
     assert audit.startswith("ftarm audit ur5 --task position --q ")
+    assert all("--task position" in command for command in found.commands)  # show too
     result = run_json(capsys, *audit.split()[1:], "--json")
     assert result["worst_case"] == pytest.approx(found.nominal_worst_case, abs=1e-3)
 
@@ -159,3 +160,16 @@ def test_the_commands_load_the_arm_as_it_was_inspected(
     result = run_json(capsys, *argv, "--json")
     assert result["tip"] == "ftarm_tool"
     assert result["worst_case"] == pytest.approx(found.nominal_worst_case, abs=1e-3)
+
+
+@pytest.mark.parametrize(
+    "namespace",
+    ["http://www.ros.org/wiki/xacro", "http://ros.org/wiki/xacro", "http://wiki.ros.org/xacro"],
+)
+def test_xacro_arguments_are_found_under_each_namespace_xacro_accepts(
+    tmp_path: Path, namespace: str
+) -> None:
+    """Files in the wild spell xacro's namespace three ways (rtb-data's vx300s, irb140, iiwa)."""
+    path = tmp_path / "branchy.urdf.xacro"
+    path.write_text(BRANCHED.replace("http://www.ros.org/wiki/xacro", namespace))
+    assert dict(inspect_robot(path).xacro_args) == {"side": "left", "reach": ""}
