@@ -537,16 +537,20 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
                 f"{m['worst_case_mean']:.4f}",
                 f"{1000 * m['tracking_error']:.3g} mm",
                 f"{m['limit_margin']:.3f}",
+                _clear_text(m["clear"]),
                 f"{100 * m['recoverable_share']:.1f} %",
             ]
         )
     click.echo("")
-    click.echo(
-        format_table(
-            ["motion", "worst case min", "mean", "tracking error", "limit margin", "recoverable"],
-            rows,
+    columns = ["motion", "worst case min", "mean", "tracking error", "limit margin", "clear"]
+    click.echo(format_table([*columns, "recoverable"], rows))
+    clearance = payload["constraints"].get("clearance")
+    if any(payload[key] is not None and payload[key]["clear"] is False for key in labels):
+        click.echo(
+            f"\nNOT clear: a motion comes closer than {1000 * float(clearance or 0):g} mm to "
+            "contact on the convex hulls at some waypoint (the exact meshes may be farther: "
+            "'ftarm audit --trajectory' on its CSV checks them)"
         )
-    )
     tol = payload["recovery_tolerance"]["position"]
     click.echo(
         f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "
@@ -563,6 +567,13 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
             + (f"{extra}, " if extra else "")
             + f"{payload['failures_csv']}, {payload['figure']}, {payload['file']}"
         )
+
+
+def _clear_text(clear: bool | None) -> str:
+    """A motion's clearance verdict for the table (``None``: collisions not checked)."""
+    if clear is None:
+        return "not checked"
+    return "yes (hulls)" if clear else "NO"
 
 
 def _search_line(motion: dict[str, Any]) -> str:

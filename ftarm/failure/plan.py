@@ -261,6 +261,8 @@ class Recovery:
         error: Largest tip position error on the rest of the path ``(n, T)`` [m].
         orientation_error: Largest tip orientation error there ``(n, T)`` [rad].
         recoverable: Within the recovery tolerances (and clear, with a cell) ``(n, T)``.
+        clear: With collisions: whether the recovery stays clear (checked only where it is
+            within the tolerances) ``(n, T)``; else ``None``.
     """
 
     index: NDArray[np.int64] = field(repr=False)
@@ -269,6 +271,26 @@ class Recovery:
     error: NDArray[np.float64] = field(repr=False)
     orientation_error: NDArray[np.float64] = field(repr=False)
     recoverable: NDArray[np.bool_] = field(repr=False)
+    clear: NDArray[np.bool_] | None = field(default=None, repr=False)
+
+    def reasons(self, tolerance: float, orientation_tolerance: float) -> list[list[str]]:
+        """Why each failure is not recoverable ``(n, T)``: ``""`` (it is), ``"tip error"``,
+        ``"orientation error"`` or ``"not clear"`` (within the tolerances, but the recovery
+        collides or leaves the clearance)."""
+        out = []
+        for f in range(self.error.shape[0]):
+            row = []
+            for k in range(self.error.shape[1]):
+                if self.recoverable[f, k]:
+                    row.append("")
+                elif self.error[f, k] > tolerance:
+                    row.append("tip error")
+                elif self.orientation_error[f, k] > orientation_tolerance:
+                    row.append("orientation error")
+                else:
+                    row.append("not clear")
+            out.append(row)
+        return out
 
 
 @dataclass(frozen=True)
@@ -338,6 +360,7 @@ class Motion:
                 "error": rec.error.tolist(),
                 "orientation_error": rec.orientation_error.tolist(),
                 "recoverable": rec.recoverable.tolist(),
+                "clear": None if rec.clear is None else rec.clear.tolist(),
             },
         }
 
@@ -570,6 +593,7 @@ def _inject(
     err = np.zeros(len(joints))
     rot = np.zeros(len(joints))
     ok = np.ones(len(joints), dtype=bool)
+    clear = np.ones(len(joints), dtype=bool)
     for p, k in enumerate(at):
         rest = motions[p, k + 1 :]
         _, ep, eo = tip_errors(arm, path.goals.take(np.arange(k + 1, N)), rest)
@@ -578,7 +602,7 @@ def _inject(
             rot[p] <= settings.recovery_orientation_tolerance
         )
         if ok[p] and active.clearance is not None:
-            ok[p] = all(active.passes(q) for q in rest)
+            clear[p] = ok[p] = all(active.passes(q) for q in rest)
     shape = (n, len(index))
     return Recovery(
         index=index,
@@ -587,6 +611,7 @@ def _inject(
         error=err.reshape(shape),
         orientation_error=rot.reshape(shape),
         recoverable=ok.reshape(shape),
+        clear=None if active.clearance is None else clear.reshape(shape),
     )
 
 

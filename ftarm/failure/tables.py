@@ -92,11 +92,14 @@ def trajectory_csv(time: np.ndarray, Q: np.ndarray, names: Sequence[str]) -> str
 def recovery_csv(result: PlanResult) -> str:
     """One row per injected failure: ``motion`` (``planned``, ``minimum_norm`` or, when
     planned, ``recoverability``), ``joint``, ``time`` [s], ``locked_at`` [rad or m], ``error``
-    (largest tip error on the rest of the path [m]), ``recoverable``."""
+    (largest tip error on the rest of the path [m]), ``recoverable``, ``reason`` (why not:
+    ``tip error``, ``orientation error`` or ``not clear``; empty when recoverable)."""
     names = result.info["joint_names"]
     rows = []
+    cfg = result.settings
     for label, motion in result.motions.items():
         rec = motion.recovery
+        reasons = rec.reasons(cfg.recovery_tolerance, cfg.recovery_orientation_tolerance)
         for f in range(len(names)):
             for k, t in enumerate(rec.times):
                 rows.append(
@@ -107,6 +110,8 @@ def recovery_csv(result: PlanResult) -> str:
                         _number(rec.locked_at[f, k]),
                         _number(rec.error[f, k]),
                         str(bool(rec.recoverable[f, k])).lower(),
+                        reasons[f][k],
                     ]
                 )
-    return _text(["motion", "joint", "time", "locked_at", "error", "recoverable"], rows)
+    columns = ["motion", "joint", "time", "locked_at", "error", "recoverable", "reason"]
+    return _text(columns, rows)

@@ -14,7 +14,14 @@ from ftarm.arm.arm import load_arm
 from ftarm.arm.ik import tip_errors
 from ftarm.cell.constraints import UNCONSTRAINED
 from ftarm.exceptions import InvalidInputError, PathNotFollowedError
-from ftarm.failure.plan import PlanSettings, circle_path, line_path, plan_motion, recover
+from ftarm.failure.plan import (
+    PlanSettings,
+    Recovery,
+    circle_path,
+    line_path,
+    plan_motion,
+    recover,
+)
 from ftarm.search.optimize import optimize_pose
 
 
@@ -140,6 +147,11 @@ def test_plan_panda_circle_json(capsys, tmp_path, panda_start) -> None:
         "panda_plan_failures.csv",
         "panda_plan_minimum_norm.csv",
     ]
+    header, *rows = (out / "panda_plan_failures.csv").read_text().splitlines()
+    assert header.endswith(",recoverable,reason")
+    for row in rows:  # a failure that is not recoverable says why; one that is, nothing
+        recoverable, reason = row.split(",")[-2:]
+        assert (recoverable == "true") == (reason == "")
     saved = json.loads((out / "panda_plan.json").read_text())
     assert saved["planned"] == d["planned"]
     code, text, err = run(capsys, "audit", "panda", "--trajectory", str(out / "panda_plan.csv"))
@@ -215,3 +227,18 @@ def test_bad_plan_options(capsys, tmp_path, args, message) -> None:
     assert_one_line_error(err)
     assert message in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_failure_that_is_not_recoverable_says_why() -> None:
+    """Tip error first, then orientation, then clearance: a reviewer found rows of 4e-10 m
+    error marked not recoverable with no reason (their recovery was not clear)."""
+    rec = Recovery(
+        index=np.array([0, 1]),
+        times=np.array([0.0, 1.0]),
+        locked_at=np.zeros((2, 2)),
+        error=np.array([[2e-3, 4e-10], [1e-4, 1e-4]]),
+        orientation_error=np.array([[0.0, 0.0], [0.5, 0.0]]),
+        recoverable=np.array([[False, False], [False, True]]),
+        clear=np.array([[True, False], [True, True]]),
+    )
+    assert rec.reasons(1e-3, 0.1) == [["tip error", "not clear"], ["orientation error", ""]]
