@@ -89,6 +89,11 @@ def test_check_overturns_the_false_verdicts_only(
         "4 stranded verdicts checked (2 search, 2 certified), 2 overturned (1 certified: bugs); "
         "effort: 16 random starts per angle"
     )
+    # a part of the check finds the same witness: each verdict's starts are its own
+    assert verify_reach.main([str(path), "--starts", "16", "--verdicts", "2:3"]) == 0
+    part = capsys.readouterr().out.splitlines()
+    assert part[0] == overturned[1]
+    assert part[1].startswith("verdicts 2:3 of the JSON: 1 stranded verdicts checked")
 
 
 @pytest.mark.slow
@@ -100,6 +105,13 @@ def test_witness_locks_the_joint_and_reaches_the_target() -> None:
     assert np.linalg.norm(scene.tip_position(found.q)[:2] - [0.9, 0.0]) < 1e-6
     stranded, best = search.witness(np.array([0.9, 0.0]), 1, 2.45, 16, np.random.default_rng(0))
     assert stranded is None and best > 0.28  # 0.9 - ((2/3) cos(1.225) + 1/3)
+
+
+def test_bad_verdict_range_is_status_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "reach.json"
+    path.write_text(json.dumps(_reach_json()))
+    assert verify_reach.main([str(path), "--verdicts", "one"]) == 2
+    assert "--verdicts must be A:B" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

@@ -626,16 +626,25 @@ def _work(index: int) -> tuple[int, str | None]:
 
 
 def check(
-    text: str, urdf: str | None, starts: int, seed: int, repairs: int, workers: int
+    text: str,
+    urdf: str | None,
+    starts: int,
+    seed: int,
+    repairs: int,
+    workers: int,
+    span: slice = slice(None),
 ) -> tuple[list[Verdict], Search, int, int, int]:
-    """Re-check every verdict; print a line per overturned one as it is found.
+    """Re-check every verdict (those of ``span``, in the JSON's order); print a line per
+    overturned one as it is found. A verdict's answer does not depend on the span.
 
     Returns:
-        The verdicts, the search (with its scene), the overturned count, the certified
-        among them (bugs) and the angles tried.
+        The verdicts checked, the search (with its scene), the overturned count, the
+        certified among them (bugs) and the angles tried.
     """
-    reach, scene, verdicts = load(text, urdf)
+    reach, scene, every = load(text, urdf)
     search = make_search(reach, scene, repairs)
+    indices = list(range(len(every)))[span]
+    verdicts = [every[i] for i in indices]
     overturned = bugs = tried = 0
     if workers > 1 and len(verdicts) > 1:
         import multiprocessing
@@ -644,10 +653,10 @@ def check(
             workers, _init_worker, (text, urdf, starts, seed, repairs)
         )
         with pool:
-            results = pool.imap(_work, range(len(verdicts)))
+            results = pool.imap(_work, indices)
             outcomes = list(_report(verdicts, results))
     else:
-        results = (check_one(search, reach, v, i, starts, seed) for i, v in enumerate(verdicts))
+        results = (check_one(search, reach, every[i], i, starts, seed) for i in indices)
         outcomes = list(_report(verdicts, results))
     for v, (angles, line) in zip(verdicts, outcomes, strict=True):
         tried += angles
@@ -668,6 +677,14 @@ def _report(verdicts: list[Verdict], results: Any) -> Any:
         yield angles, line
 
 
+def _span(text: str) -> slice:
+    try:
+        a, b = text.split(":")
+        return slice(int(a) if a else None, int(b) if b else None)
+    except ValueError:
+        raise BadInput(f"--verdicts must be A:B (verdict indices), got {text!r}") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("reach", help="JSON of 'ftarm reach ... --json' ('-': stdin)")
@@ -681,14 +698,21 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--urdf", help="The URDF, for an arm that is not in the registry.")
     parser.add_argument("--workers", type=int, default=1, help="Processes sharing the verdicts.")
+    parser.add_argument(
+        "--verdicts",
+        default=":",
+        metavar="A:B",
+        help="Check only the verdicts A to B-1 of the JSON's order (to share a long check).",
+    )
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     try:
         if args.starts < 1 or args.repairs < 0 or args.workers < 1:
             raise BadInput("--starts and --workers must be at least 1, --repairs at least 0")
+        span = _span(args.verdicts)
         text = sys.stdin.read() if args.reach == "-" else Path(args.reach).read_text()
         verdicts, search, overturned, bugs, tried = check(
-            text, args.urdf, args.starts, args.seed, args.repairs, args.workers
+            text, args.urdf, args.starts, args.seed, args.repairs, args.workers, span
         )
     except (BadInput, OSError) as exc:
         print(f"verify_reach: error: {exc}", file=sys.stderr)
@@ -696,8 +720,10 @@ def main(argv: list[str] | None = None) -> int:
     checked = len(verdicts)
     kinds = {k: sum(v.kind == k for v in verdicts) for k in ("search", "certified")}
     pairs = len(search.scene.pair_names)
+    part = "" if args.verdicts == ":" else f"verdicts {args.verdicts} of the JSON: "
     print(
-        f"{checked} stranded verdicts checked ({kinds['search']} search, {kinds['certified']} "
+        part
+        + f"{checked} stranded verdicts checked ({kinds['search']} search, {kinds['certified']} "
         f"certified), {overturned} overturned ({bugs} certified: bugs); effort: {args.starts} "
         f"random starts per angle at {tried} angles, up to {args.repairs} null-space repairs "
         f"per angle, tip error < {TIP_TOLERANCE:g} m, "
