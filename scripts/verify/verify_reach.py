@@ -1,6 +1,7 @@
 """Re-check the stranded verdicts of ``ftarm reach`` with an independent search.
 
 Run: python scripts/verify/verify_reach.py REACH.json [--starts 64] [--seed 0] [--repairs 3]
+            [--workers N] [--verdicts A:B]
      (REACH.json from ``ftarm reach ROBOT ... --json``; ``-`` reads stdin)
 
 For every stranded (target, joint, interval) of the JSON (``targets[].stranded_by``), the joint
@@ -10,16 +11,20 @@ the other joints look for the target by a search of their own: ``scipy.optimize.
 on the tip position error (the JSON's ``columns``: ``x, y, z`` or ``x, y``), with Pinocchio's
 forward kinematics and frame Jacobian of the *whole* URDF (no ftarm kinematics), from
 ``--starts`` random starts drawn uniformly inside the joint limits narrowed by the JSON's
-``constraints.limit_margins`` and bounded to them. A start is a witness when its tip error is
+``constraints.limit_margins`` and bounded to them (MINPACK's Levenberg-Marquardt on the free
+joints written as ``mid + half * sin(u)``, so that every iterate is inside those bounds; at
+most 60 evaluations a start). A start is a witness when its tip error is
 below 1e-6 m and, when the JSON says collisions were constraints, the pose is clear by
 ``constraints.clearance`` on the exact meshes: the URDF's collision meshes as BVH models (no
 convex hulls), every pair of objects on different joints minus the disabled pairs of the SRDF
 ftarm used (``constraints.srdf``) and the pairs no arm joint moves, and every moving object
 against the obstacles of ``constraints.cell`` (planes as coal half-spaces; boxes, spheres,
 cylinders, meshes), as scripts/verify/verify_clearance.py builds its scene (the cell here
-comes from the JSON, not from the registry). None of ftarm's kinematics, search or collision
-code runs; ftarm's registry is read only for the file locations (URDF, package folders, the
-values of the fixed joints).
+comes from the JSON, not from the registry). The meshes' convex hulls bound the work: a pair
+more than 2 cm beyond the clearance on the hulls is beyond it on the meshes (a hull contains
+its mesh), and only the other pairs' exact distances are computed. None of ftarm's
+kinematics, search or collision code runs; ftarm's registry is read only for the file
+locations (URDF, package folders, the values of the fixed joints).
 
 A solution that reaches the target but is not clear is not dropped at once: the ``--repairs``
 reaching solutions closest to clear at each angle are moved in the null space of the position
@@ -27,8 +32,12 @@ task (the locked joint fixed, the others within their bounds), down the finite-d
 gradient of the clearance shortfall, a few steps each, with the tip put back on the target by
 least squares after every step.
 
-Prints one line per overturned verdict (``OVERTURNED``; ``BUG`` for a ``certified`` verdict,
-which is a proof) and a summary line. Exits 0 when the check finished (the lines are the
+Each verdict draws its starts from a generator seeded by ``(--seed, its index)``, so
+``--workers`` (processes) and ``--verdicts A:B`` (a part of the JSON's verdicts, in order)
+give the same lines as one whole run. Prints one line per overturned verdict (``OVERTURNED``;
+``BUG`` for a ``certified`` verdict, which is a proof), with the witness's distance on the
+hulls too (below the clearance, ftarm's hull test could not accept it), a summary line, and
+the progress to stderr. Exits 0 when the check finished (the lines are the
 report), 2 with one line for a JSON it cannot use.
 """
 
