@@ -15,17 +15,26 @@ Batch kernels run on :func:`kernel_threads` threads: the cores this process may 
 than numba was started with (``NUMBA_NUM_THREADS``, which a Dask worker sets to its share). Two
 threads on a core that another process also wants make each parallel loop wait for the thread
 that was descheduled; one thread per free core does not (:func:`sized` applies it to a block).
+
+The batch kernels are plain compiled loops over a range of poses that release the GIL
+(``nogil``); :func:`run_blocks` hands their blocks to a small pool of Python threads. Numba's
+``parallel=True`` would do the same, but its parallel loops took about half as long again
+to compile as the whole kernel (``scripts/bench/bench_first_run.py --kernels``), which every
+new user waits for once.
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import itertools
 import math
 import os
 import sys
+import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 _LIBRARIES: dict[str, Any] = {}
@@ -186,3 +195,57 @@ def serial(active: bool = True) -> Iterator[None]:
         numba.set_num_threads(before)
         for setter, value in zip(setters, previous, strict=True):
             setter(value)
+
+
+#: The pool :func:`run_blocks` uses, created on first use (``[pool, its threads]``), and its
+#: lock.
+_POOL: list[Any] = []
+_POOL_LOCK = threading.Lock()
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """A pool of at least ``workers`` threads (a larger one replaces a smaller one)."""
+    with _POOL_LOCK:
+        if not _POOL or _POOL[1] < workers:
+            if _POOL:
+                _POOL[0].shutdown(wait=False)
+            _POOL[:] = [ThreadPoolExecutor(workers, thread_name_prefix="ftarm-kernel"), workers]
+        pool: ThreadPoolExecutor = _POOL[0]
+        return pool
+
+
+def run_blocks(work: Callable[[int], None], blocks: int, threads: int) -> None:
+    """Call ``work(k)`` for ``k`` in ``range(blocks)`` on up to ``threads`` threads.
+
+    Blocks are handed out one at a time (dynamic scheduling: a thread slowed by other
+    processes takes fewer of them); the calling thread takes part, so nothing waits for a
+    busy pool. ``work`` should release the GIL (a ``nogil`` kernel) and must write only its
+    own block's results. With one thread, or one block, everything runs on the calling
+    thread.
+
+    Args:
+        work: What to do for block ``k``.
+        blocks: How many blocks.
+        threads: At most this many threads (numba's thread count, see :func:`sized`).
+
+    Raises:
+        Whatever ``work`` raises (after every thread has stopped).
+    """
+    helpers = min(max(1, threads), blocks, cores_available()) - 1
+    if helpers <= 0:
+        for k in range(blocks):
+            work(k)
+        return
+    counter = itertools.count()  # next() on it is atomic under the GIL
+
+    def loop() -> None:
+        while (k := next(counter)) < blocks:
+            work(k)
+
+    pool = _pool(helpers)
+    futures = [pool.submit(loop) for _ in range(helpers)]
+    try:
+        loop()
+    finally:
+        for future in futures:
+            future.result()

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import numba
 import numpy as np
+import pytest
 import scipy.linalg  # noqa: F401  (loads SciPy's OpenBLAS, as the search does)
 
 from ftarm import _threads
@@ -98,3 +100,31 @@ def test_sized_blocks_use_the_free_threads_and_restore_them(monkeypatch) -> None
     with _threads.sized(10, small=64):
         assert numba.get_num_threads() == 1  # a small batch: one thread
     assert numba.get_num_threads() == before
+
+
+def test_run_blocks_calls_every_block_once_on_the_threads_asked_for(monkeypatch) -> None:
+    monkeypatch.setattr(_threads, "cores_available", lambda: 4)
+    for threads in (1, 2, 4):
+        seen: list[tuple[int, int]] = []
+        gate = threading.Barrier(min(threads, 4)) if threads > 1 else None
+
+        def work(k: int, seen=seen, gate=gate) -> None:
+            if gate is not None and k < gate.parties:
+                gate.wait(timeout=30)  # the first blocks meet: they run side by side
+            seen.append((k, threading.get_ident()))
+
+        _threads.run_blocks(work, 37, threads)
+        assert sorted(k for k, _ in seen) == list(range(37))
+        assert len({ident for _, ident in seen}) == threads
+    _threads.run_blocks(seen.append, 0, 2)  # no blocks: nothing to do
+    assert len(seen) == 37
+
+
+def test_run_blocks_raises_what_a_block_raised() -> None:
+    def work(k: int) -> None:
+        if k == 5:
+            raise ValueError("block 5")
+
+    for threads in (1, 2):
+        with pytest.raises(ValueError, match="block 5"):
+            _threads.run_blocks(work, 20, threads)

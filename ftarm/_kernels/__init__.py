@@ -43,8 +43,8 @@ def use_compiled(method: str, batch: int) -> bool:
     return method == "compiled" or (method == "auto" and batch >= SMALL_BATCH)
 
 
-#: The batch kernels by name: (module, function, seconds its compilation took on the
-#: project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py`` measures them).
+#: The batch kernels by name: (module, compiled function, seconds its compilation took on
+#: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py`` measures them).
 KERNELS: dict[str, tuple[str, str, float]] = {
     "single_failure": ("svd", "_single_failure_kernel", 14.0),
     "chain_jacobians": ("chain", "chain_jacobians", 7.0),

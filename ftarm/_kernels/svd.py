@@ -484,7 +484,9 @@ def single_failure_batch(J, zero_rtol):
 
     Each Jacobian is scaled by a power of two inside the kernel (:func:`_load_scaled`) and its
     results scaled back, so they are those of J at any scale. Values at most ``zero_rtol``
-    times sigma_1 are reported as 0 (``ftarm.measures.locked.ZERO_RTOL``).
+    times sigma_1 are reported as 0 (``ftarm.measures.locked.ZERO_RTOL``). Blocks of
+    :data:`_BLOCK` poses run on ``numba.get_num_threads()`` threads (:func:`ftarm._threads.sized`
+    sets it), handed out one at a time (:func:`ftarm._threads.run_blocks`).
 
     Returns:
         ``(sigma (B, m), locked (B, n), directions (B, n, m), range_share (B, n),
@@ -494,8 +496,30 @@ def single_failure_batch(J, zero_rtol):
         scaled by; ``share_redo`` marks the Jacobians rank deficient only at ``zero_rtol``,
         whose shares the caller takes from an SVD of the numerical row space.
     """
-    with nb.parallel_chunksize(1):  # dynamic scheduling of the blocks (see _BLOCK)
-        return _single_failure_kernel(J, zero_rtol)
+    from ftarm._threads import run_blocks
+
+    J = np.ascontiguousarray(J, dtype=np.float64)
+    nb_, m, n = J.shape
+    out = (
+        np.empty((nb_, m)),
+        np.empty((nb_, n)),
+        np.empty((nb_, n, m)),
+        np.empty((nb_, n)),
+        np.empty((nb_, n)),
+        np.empty((nb_, n)),
+        np.empty(nb_),
+        np.empty(nb_, dtype=np.int64),
+        np.empty(nb_),
+        np.empty(nb_, dtype=np.int64),
+        np.zeros(nb_, dtype=np.bool_),
+    )
+    rtol = float(zero_rtol)
+
+    def block(k: int) -> None:
+        _single_failure_kernel(J, rtol, k * _BLOCK, min(nb_, (k + 1) * _BLOCK), *out)
+
+    run_blocks(block, (nb_ + _BLOCK - 1) // _BLOCK, nb.get_num_threads())
+    return out
 
 
 @nb.njit(cache=True)
@@ -525,76 +549,53 @@ def _report(b, e, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, exp
         worst[b] = _times_power_of_two(worst[b], e)
 
 
-@nb.njit(cache=True, parallel=True)
-def _single_failure_kernel(J, zero_rtol):
-    """:func:`single_failure_batch`, compiled."""
-    nb_, m, n = J.shape
-    sig = np.empty((nb_, m))
-    locked = np.empty((nb_, n))
-    dirs = np.empty((nb_, n, m))
-    rng = np.empty((nb_, n))
-    nul = np.empty((nb_, n))
-    rel = np.empty((nb_, n))
-    worst = np.empty(nb_)
-    crit = np.empty(nb_, dtype=np.int64)
-    index = np.empty(nb_)
-    expo = np.empty(nb_, dtype=np.int64)
-    redo = np.zeros(nb_, dtype=np.bool_)
-    blocks = (nb_ + _BLOCK - 1) // _BLOCK
-    for k in nb.prange(blocks):
-        # one set of work arrays per block of poses, none per pose
-        Qs = np.empty((_LANES, n, n))
-        Js = np.empty((_LANES, m, n))
-        W = np.empty((n, m))
-        BL = np.empty((m, m, _LANES))
-        GL = np.empty((m, m, _LANES))
-        B = np.empty((m, m))
-        G = np.empty((m, m))
-        V1 = np.empty((n, m))
-        wv = np.empty(n)
-        y = np.empty(m)
-        dsq = np.empty(m)
-        ydir = np.empty(m)
-        order = np.empty(m, dtype=np.int64)
-        es = np.empty(_LANES, dtype=np.int64)
-        stop = min(nb_, (k + 1) * _BLOCK)
-        for first in range(k * _BLOCK, stop, _LANES):
-            count = min(_LANES, stop - first)
-            for lane in range(_LANES):
-                b = first + min(lane, count - 1)  # pad a short group with its last pose
-                es[lane] = _load_scaled(J[b], Js[lane], W)
-                _householder(W, Qs[lane], wv)
-                for i in range(m):
-                    for j in range(m):
-                        BL[i, j, lane] = W[i, j] if i <= j else 0.0
-                        GL[i, j, lane] = 1.0 if i == j else 0.0
-            _jacobi_lanes(BL, GL, _LANES)
-            for lane in range(count):
-                b = first + lane
-                for i in range(m):
-                    for j in range(m):
-                        B[i, j] = BL[i, j, lane]
-                        G[i, j] = GL[i, j, lane]
-                _finish_pose(
-                    Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
-                    Qs[lane], B, G, V1, dsq, ydir, y, order,
-                )  # fmt: skip
-                _report(
-                    b,
-                    es[lane],
-                    zero_rtol,
-                    sig,
-                    locked,
-                    rng,
-                    nul,
-                    rel,
-                    worst,
-                    crit,
-                    index,
-                    expo,
-                    redo,
-                )
-    return sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo
+@nb.njit(cache=True, nogil=True)
+def _single_failure_kernel(
+    J, zero_rtol, start, stop, sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo
+):
+    """Poses ``start`` to ``stop - 1`` of :func:`single_failure_batch`, compiled, into its
+    output arrays (it releases the GIL, so threads run blocks side by side). The caller passes
+    C-contiguous float64 arrays only: one specialisation to compile and cache."""
+    m, n = J.shape[1], J.shape[2]
+    # one set of work arrays per block of poses, none per pose
+    Qs = np.empty((_LANES, n, n))
+    Js = np.empty((_LANES, m, n))
+    W = np.empty((n, m))
+    BL = np.empty((m, m, _LANES))
+    GL = np.empty((m, m, _LANES))
+    B = np.empty((m, m))
+    G = np.empty((m, m))
+    V1 = np.empty((n, m))
+    wv = np.empty(n)
+    y = np.empty(m)
+    dsq = np.empty(m)
+    ydir = np.empty(m)
+    order = np.empty(m, dtype=np.int64)
+    es = np.empty(_LANES, dtype=np.int64)
+    for first in range(start, stop, _LANES):
+        count = min(_LANES, stop - first)
+        for lane in range(_LANES):
+            b = first + min(lane, count - 1)  # pad a short group with its last pose
+            es[lane] = _load_scaled(J[b], Js[lane], W)
+            _householder(W, Qs[lane], wv)
+            for i in range(m):
+                for j in range(m):
+                    BL[i, j, lane] = W[i, j] if i <= j else 0.0
+                    GL[i, j, lane] = 1.0 if i == j else 0.0
+        _jacobi_lanes(BL, GL, _LANES)
+        for lane in range(count):
+            b = first + lane
+            for i in range(m):
+                for j in range(m):
+                    B[i, j] = BL[i, j, lane]
+                    G[i, j] = GL[i, j, lane]
+            _finish_pose(
+                Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
+                Qs[lane], B, G, V1, dsq, ydir, y, order,
+            )  # fmt: skip
+            _report(
+                b, es[lane], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo
+            )
 
 
 def single_failure_measures(J):
