@@ -46,7 +46,7 @@ def use_compiled(method: str, batch: int) -> bool:
 #: The batch kernels by name: (module, compiled function, seconds its compilation took on
 #: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py`` measures them).
 KERNELS: dict[str, tuple[str, str, float]] = {
-    "single_failure": ("svd", "_single_failure_kernel", 14.0),
+    "single_failure": ("svd", "_single_failure_kernel", 9.0),  # 14 s with numba's parfors
     "chain_jacobians": ("chain", "chain_jacobians", 7.0),
     "chain_kinematics": ("chain", "chain_kinematics", 5.0),
 }

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shlex
 import subprocess
 import sys
@@ -27,11 +28,19 @@ def load_average() -> str:
     return f"load average {one:.1f} / {five:.1f} / {fifteen:.1f} on {cores} cores"
 
 
-def timed_run(argv: list[str], env: dict[str, str]) -> tuple[float, str]:
-    """Wall time [s] of one fresh process, and what it wrote to stderr."""
+def children_cpu() -> float:
+    """CPU time [s] (user and system) of the finished child processes so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed_run(argv: list[str], env: dict[str, str]) -> tuple[float, str, float]:
+    """Wall time [s] of one fresh process, what it wrote to stderr, and its CPU time [s]
+    with its own children's (the helper process): on a loaded machine the CPU time says more."""
     t0 = time.perf_counter()
+    c0 = children_cpu()
     out = subprocess.run(argv, capture_output=True, text=True, env=env, check=True)
-    return time.perf_counter() - t0, out.stderr
+    return time.perf_counter() - t0, out.stderr, children_cpu() - c0
 
 
 def kernel_times() -> None:
@@ -46,8 +55,8 @@ def kernel_times() -> None:
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache}
             code = f"import ftarm._kernels as k; {call}"
-            seconds, _ = timed_run([sys.executable, "-c", code], env)
-        print(f"  {label:<36} {seconds:>7.1f} s  ({load_average()})")
+            seconds, _, cpu = timed_run([sys.executable, "-c", code], env)
+        print(f"  {label:<36} {seconds:>7.1f} s  CPU {cpu:>6.1f} s  ({load_average()})")
 
 
 def main() -> int:
@@ -60,13 +69,13 @@ def main() -> int:
     print(f"  {load_average()} (before)")
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        first, notes = timed_run(argv, env)
-        second, _ = timed_run(argv, env)
+        first, notes, first_cpu = timed_run(argv, env)
+        second, _, second_cpu = timed_run(argv, env)
     for line in notes.splitlines():
         if "compil" in line:
             print(f"  stderr of the first run: {line}")
-    print(f"  first run  {first:>7.1f} s")
-    print(f"  second run {second:>7.1f} s")
+    print(f"  first run  {first:>7.1f} s  CPU {first_cpu:>6.1f} s (with the helper process)")
+    print(f"  second run {second:>7.1f} s  CPU {second_cpu:>6.1f} s")
     extra = first - second
     print(f"  the first waits {extra:.1f} s more; bar <= 10 s: {'PASS' if extra <= 10 else 'FAIL'}")
     print(f"  {load_average()} (after)")
