@@ -126,7 +126,9 @@ def test_panda_ready_position_task_against_slsqp() -> None:
     J = arm.jacobian(arm.pose("ready"))
     d = nearest_ideal_design(J)
     assert_ideal(d)
-    reference = slsqp_nearest(J, starts=5)
+    # Two starts: the first already ends at 0.897 (each start is seconds here, the zero column
+    # of panda_joint7 slows SLSQP), the second guards a SciPy whose first start ends elsewhere.
+    reference = slsqp_nearest(J, starts=2)
     assert reference == pytest.approx(0.897, abs=5e-4)
     assert d.distance <= reference + 1e-9  # as near as the independent search, or nearer
     assert d.distance >= 0.99 * reference
