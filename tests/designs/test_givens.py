@@ -14,11 +14,12 @@ from ftarm import ConvergenceError, FtarmError, InvalidInputError, NotOrthogonal
 from ftarm.designs.givens import GivensDesign, givens_design, haar_orthogonal, rotation_angle
 from ftarm.measures.locked import fault_tolerance, ideal_worst_case
 
+#: Every shape up to n = 12, and large ones: n = 100 takes seconds (slow tier).
 GRID = [(m, n) for n in range(2, 13) for m in range(1, n)] + [
     (6, 60),
-    (50, 100),
-    (1, 100),
-    (99, 100),
+    pytest.param(50, 100, marks=pytest.mark.slow),
+    pytest.param(1, 100, marks=pytest.mark.slow),
+    pytest.param(99, 100, marks=pytest.mark.slow),
 ]
 
 
