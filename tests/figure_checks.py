@@ -3,6 +3,7 @@ two labels overlapping, and the colour scale a figure's colour bar shows."""
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 from matplotlib.text import Text
@@ -25,13 +26,25 @@ def _hidden_tick_labels(fig: Any) -> set[int]:
     return hidden
 
 
+#: Canvases :func:`draw` has drawn (a figure is drawn again only once something in it changed).
+_DRAWN: weakref.WeakSet[Any] = weakref.WeakSet()
+
+
 def draw(fig: Any) -> Any:
     """Draw ``fig`` on an Agg canvas (a figure made without pyplot has none), laying it out;
-    the canvas."""
+    the canvas.
+
+    A figure this function drew and that nothing changed since (matplotlib marks a changed
+    figure ``stale``) is not drawn again: its boxes are those of that drawing. A figure test's
+    checks each need the drawn figure, and a drawing is most of such a test's time.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    if canvas in _DRAWN and not fig.stale:
+        return canvas
     canvas.draw()
+    _DRAWN.add(canvas)
     return canvas
 
 
