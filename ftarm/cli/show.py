@@ -421,11 +421,13 @@ def _publish(viz: Any, html_path: str | None, title: str, force: bool, open_brow
         click.echo(f"wrote {path} ({size:.1f} MB, self-contained: opens offline)")
         return
     url = viz.url()
-    click.echo(f"\nmeshcat is serving the scene at {url} (on {viewer.LOOPBACK} only)")
-    click.echo("press Ctrl-C to stop")
-    if open_browser:
-        webbrowser.open(url, new=2)
+    # A Ctrl-C as soon as the URL is out is a stop too (on a loaded machine it can land before
+    # the wait begins): the handler covers the lines printed.
     try:
+        click.echo(f"\nmeshcat is serving the scene at {url} (on {viewer.LOOPBACK} only)")
+        click.echo("press Ctrl-C to stop")
+        if open_browser:
+            webbrowser.open(url, new=2)
         _wait()
     except KeyboardInterrupt:
         click.echo("stopped", err=True)
