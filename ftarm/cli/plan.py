@@ -535,20 +535,18 @@ def _write(
     return files
 
 
-def _print(result: Any, payload: dict[str, Any]) -> None:
-    info, path = result.info, payload["path"]
-    size = "" if path["size"] is None else f" of {path['size']:g} m"
-    click.echo(
-        f"{info['robot']}: {path['kind']}{size}, {path['waypoints']} waypoints over "
-        f"{path['duration']:g} s, task {info['task']}; start: {result.start}"
-    )
+#: The motions of a plan's table, by JSON key.
+_MOTION_LABELS = {
+    "planned": "planned",
+    "minimum_norm": "minimum norm",
+    "recoverability": "recoverability",
+}
+
+
+def _print_motions(payload: dict[str, Any]) -> None:
+    """The table of the motions, and a line when one of them is not clear."""
     rows = []
-    labels = {
-        "planned": "planned",
-        "minimum_norm": "minimum norm",
-        "recoverability": "recoverability",
-    }
-    for key, label in labels.items():
+    for key, label in _MOTION_LABELS.items():
         m = payload[key]
         if m is None:
             continue
@@ -569,12 +567,22 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
     columns += ["recoverable", *(["P(finish)"] if "failure_probability" in payload else [])]
     click.echo(format_table(columns, rows))
     clearance = payload["constraints"].get("clearance")
-    if any(payload[key] is not None and payload[key]["clear"] is False for key in labels):
+    if any(payload[key] is not None and payload[key]["clear"] is False for key in _MOTION_LABELS):
         click.echo(
             f"\nNOT clear: a motion comes closer than {1000 * float(clearance or 0):g} mm to "
             "contact on the convex hulls at some waypoint (the exact meshes may be farther: "
             "'ftarm audit --trajectory' on its CSV checks them)"
         )
+
+
+def _print(result: Any, payload: dict[str, Any]) -> None:
+    info, path = result.info, payload["path"]
+    size = "" if path["size"] is None else f" of {path['size']:g} m"
+    click.echo(
+        f"{info['robot']}: {path['kind']}{size}, {path['waypoints']} waypoints over "
+        f"{path['duration']:g} s, task {info['task']}; start: {result.start}"
+    )
+    _print_motions(payload)
     tol = payload["recovery_tolerance"]["position"]
     click.echo(
         f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "
