@@ -162,7 +162,8 @@ class Arm:
     def with_tool(self, tool: Sequence[float]) -> Arm:
         """The same arm with a tool on its tip: ``(x, y, z[, roll, pitch, yaw])`` [m, rad], a
         fixed transform from the tip frame, in the tip frame. The tool point is the new tip
-        (:data:`~ftarm.arm.model.TOOL_FRAME`); the tool has no collision geometry.
+        (:data:`~ftarm.arm.model.TOOL_FRAME`); the collision model tests it as a 5 mm capsule
+        from the tip frame to the tool point (:func:`ftarm.cell.collision.add_tool_geometry`).
 
         Raises:
             InvalidInputError: for a bad ``tool``.

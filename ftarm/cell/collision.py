@@ -58,7 +58,7 @@ from ftarm.exceptions import CollisionModelError
 GJK_TOLERANCE = 1e-9
 
 #: Radius [m] of the capsule that stands for a tool (``--tool``): from the frame it is on to
-#: the tool point, tested against the cell and the links beyond the wrist.
+#: the tool point, tested against the cell and every link but the two it is mounted on.
 TOOL_RADIUS = 0.005
 
 #: The name of the tool's collision object.
@@ -559,7 +559,7 @@ class CollisionModel:
             "tool": None
             if self.tool is None
             else f"a {TOOL_RADIUS * 1e3:g} mm capsule from {self.kin.tool_on} to the tool point, "
-            "tested against the cell and the links beyond the wrist",
+            "tested against the cell and every link but the two it is mounted on",
         }
 
 
