@@ -814,6 +814,12 @@ def read_plan(path: str | Any, arm: Arm) -> PlanFile:
             f"the plan {where} is for {data['robot']} ({', '.join(data['joint_names'])}); this "
             f"arm is {arm.name} ({', '.join(arm.joint_names)})"
         )
+    if data.get("tip", arm.tip) != arm.tip:
+        raise InvalidInputError(
+            f"the plan {where} was made for the tip {data['tip']!r}; this arm's tip is "
+            f"{arm.tip!r}: load the arm as the plan did (the same --tip, and --tool when the tip "
+            "is ftarm_tool)"
+        )
     here = arm.with_task(data["task"], data["length"])
     try:
         p = data["path"]

@@ -116,6 +116,8 @@ def test_show_plan_bad_input(plan_json, tmp_path, capsys, args, message) -> None
 def test_a_plan_for_another_arm_or_not_a_plan_is_refused(plan_json, tmp_path) -> None:
     with pytest.raises(InvalidInputError, match="is for planar_4r"):
         read_plan(plan_json, load_arm("planar_3r"))
+    with pytest.raises(InvalidInputError, match=r"was made for the tip 'tip'.*--tool"):
+        read_plan(plan_json, load_arm("planar_4r", tool=(0.1, 0, 0)))  # made without the tool
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"robot": "planar_4r"}))
     with pytest.raises(InvalidInputError, match="is not a plan's JSON"):
