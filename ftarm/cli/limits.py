@@ -144,12 +144,12 @@ def limits_cmd(
     from ftarm.failure.tolerant_workspace import planar_chain
 
     arm = load_robot(ref)
+    chain = planar_chain(arm)  # first: a spatial arm hears that it is one, whatever its task
     if tuple(arm.task.row_names) != ("x", "y"):
         raise click.UsageError(
-            f"ftarm limits designs planar arms in the x,y task (task {arm.task.name} was given); "
+            f"ftarm limits designs planar arms in the x,y task (the task is {arm.task.name}); "
             "give --task planar"
         )
-    chain = planar_chain(arm)
     check_fixed(chain, fixed)
     p = check_probabilities(probabilities, chain.names, failures=failures)
     targets, cell = _targets(chain, region, cube_size, targets_path, max_cells)

@@ -294,7 +294,10 @@ def planar_chain(arm: object, *, samples: int = 24, seed: int = 0) -> PlanarChai
     """
     n = getattr(arm, "n", None)
     if n != 3:
-        raise InvalidInputError(f"the exact planar evaluator needs 3 joints, the arm has {n}")
+        raise InvalidInputError(
+            f"ftarm limits designs planar 3R arms (3 revolute joints about z); this arm has {n} "
+            "joints, and spatial arms are not supported yet"
+        )
     lower, upper = np.asarray(arm.lower), np.asarray(arm.upper)  # type: ignore[attr-defined]
     Q = np.random.default_rng(seed).uniform(lower, upper, size=(samples, 3))
     P = np.array([arm.tip_pose(q)[1] for q in Q])  # type: ignore[attr-defined]

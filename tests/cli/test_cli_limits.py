@@ -116,7 +116,11 @@ def test_two_failures_allow_a_sum_past_one(capsys) -> None:
 
 def test_not_planar(capsys) -> None:
     err = run_error(capsys, "limits", "panda", REGION, *FAST)
-    assert "planar" in err
+    assert "planar 3R arms" in err and "7 joints" in err  # not a task the user never gave
+    err = run_error(capsys, "limits", "panda", "--task", "planar", REGION, *FAST)
+    assert "planar 3R arms" in err  # the same answer whatever the task
+    err = run_error(capsys, "limits", "planar_3r", "--task", "position", REGION, *FAST)
+    assert "the task is position" in err and "--task planar" in err
 
 
 def test_written_files_are_not_overwritten(capsys, tmp_path: Path) -> None:

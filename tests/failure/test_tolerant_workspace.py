@@ -132,7 +132,7 @@ def test_planar_chain_reads_the_registry_arm() -> None:
     q = np.random.default_rng(0).uniform(-3, 3, size=(5, 3))
     for qi, tip in zip(q, chain.tip(q), strict=True):
         assert tip == pytest.approx(arm.tip_pose(qi)[1][:2], abs=1e-9)
-    with pytest.raises(InvalidInputError, match="3 joints"):
+    with pytest.raises(InvalidInputError, match="3 revolute joints"):
         planar_chain(load_arm("planar_4r"))
 
 
