@@ -17,8 +17,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
+
+# The sibling script's circle: its folder is not on sys.path under PYTHONSAFEPATH (as CI runs).
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 from bench_pink_circle import BEST, circle
 
 
