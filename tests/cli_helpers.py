@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import signal
+from collections.abc import Iterator
 
 import pytest
 
@@ -51,3 +54,22 @@ def assert_one_line_error(err: str) -> None:
     assert len(lines) == 1, err
     assert lines[0].startswith("ftarm: error:"), err
     assert "Traceback" not in err
+
+
+@contextlib.contextmanager
+def terminal_dispositions() -> Iterator[None]:
+    """SIGINT, SIGTERM and SIGHUP as a terminal gives them to a command, for a test that
+    raises one in this process. A suite started with ``nohup`` or as a background job
+    (``... &``) inherits SIGINT and SIGHUP ignored, and ftarm leaves an ignored signal
+    ignored on purpose (``ftarm.cli.stops``), so such a test would see no stop."""
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    before = {}
+    for name in names:
+        signum = getattr(signal, name)
+        default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+        before[signum] = signal.signal(signum, default)
+    try:
+        yield
+    finally:
+        for signum, handler in before.items():
+            signal.signal(signum, handler)

@@ -21,6 +21,7 @@ from typing import Any
 from unittest import mock
 
 import numpy as np
+from cli_helpers import terminal_dispositions
 from reliability_kit import (
     FAILURE_COMMANDS,
     POSE_COMMANDS,
@@ -2509,6 +2510,7 @@ def stop_in_kernel(signum: int, *, recorded_only: bool = False) -> Setup:
         yield  # pragma: no cover
 
     def setup(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+        stack.enter_context(terminal_dispositions())  # also under nohup, or run with '&'
         stack.enter_context(mock.patch("ftarm.executor.one_blas_thread", broken))
 
     return setup

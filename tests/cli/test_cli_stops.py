@@ -15,11 +15,19 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from cli_helpers import terminal_dispositions
 
 import ftarm.audit.figures
 import ftarm.io.tables
 from ftarm.cli import main
 from ftarm.cli.stops import _RECEIVED, Terminated, raise_if_stopped, stopping_signals
+
+
+@pytest.fixture(autouse=True)
+def _terminal() -> Iterator[None]:
+    """The signals as a terminal gives them, however the suite was started."""
+    with terminal_dispositions():
+        yield
 
 
 def _swallowed_sigterm() -> None:
