@@ -18,12 +18,49 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import coal
 import numpy as np
 import pinocchio as pin
+
+
+def select_pairs(
+    model: pin.Model, geom: pin.GeometryModel, arm_ids: set[int], srdf: str | None
+) -> Callable[[int], bool]:
+    """Give ``geom`` every pair of its objects an arm joint can move, minus the SRDF's.
+
+    Every pair of objects on different joints (``addAllCollisionPairs``), minus the SRDF's
+    disabled pairs, minus the pairs whose relative placement no arm joint changes (no pose can
+    fix those). Returns ``moves(joint_id)``: whether an arm joint lies on the joint's chain.
+    """
+
+    def moves(jid: int) -> bool:
+        while jid > 0:
+            if jid in arm_ids:
+                return True
+            jid = model.parents[jid]
+        return False
+
+    geom.addAllCollisionPairs()
+    if srdf is not None:
+        pin.removeCollisionPairs(model, geom, srdf)
+    for pair in list(geom.collisionPairs):
+        a, b = geom.geometryObjects[pair.first], geom.geometryObjects[pair.second]
+        if not moves(a.parentJoint) and not moves(b.parentJoint):
+            geom.removeCollisionPair(pair)
+    return moves
+
+
+def pair_with_moving(
+    geom: pin.GeometryModel, index: int, robot_objects: int, moves: Callable[[int], bool]
+) -> None:
+    """Pair the obstacle ``index`` with every robot object an arm joint moves."""
+    for i in range(robot_objects):
+        if moves(geom.geometryObjects[i].parentJoint):
+            geom.addCollisionPair(pin.CollisionPair(i, index))
 
 
 def verify(robot: str, joint_names: list[str], q: list[float]) -> dict[str, Any]:
@@ -44,25 +81,9 @@ def verify(robot: str, joint_names: list[str], q: list[float]) -> dict[str, Any]
             qf[joint.idx_q] = values[name]
         elif name in values and joint.nq == 2:
             qf[joint.idx_q : joint.idx_q + 2] = np.cos(values[name]), np.sin(values[name])
-    # links fixed to the base: the chain of parent joints holds no movable arm joint
     arm_ids = {model.getJointId(n) for n in joint_names}
-
-    def moves(jid: int) -> bool:
-        while jid > 0:
-            if jid in arm_ids:
-                return True
-            jid = model.parents[jid]
-        return False
-
     robot_objects = len(geom.geometryObjects)
-    geom.addAllCollisionPairs()
-    if spec.srdf is not None:
-        pin.removeCollisionPairs(model, geom, str(spec.srdf))
-    # pairs whose relative placement no arm joint changes cannot be fixed by any pose
-    for pair in list(geom.collisionPairs):
-        a, b = geom.geometryObjects[pair.first], geom.geometryObjects[pair.second]
-        if not moves(a.parentJoint) and not moves(b.parentJoint):
-            geom.removeCollisionPair(pair)
+    moves = select_pairs(model, geom, arm_ids, None if spec.srdf is None else str(spec.srdf))
     tables = [o for o in spec.cell.get("obstacle", []) if o["type"] == "plane"]
     for k, plane in enumerate(tables):
         n = np.asarray(plane["normal"], dtype=float)
@@ -72,9 +93,7 @@ def verify(robot: str, joint_names: list[str], q: list[float]) -> dict[str, Any]
         index = geom.addGeometryObject(
             pin.GeometryObject(f"plane{k}", 0, 0, pin.SE3.Identity(), hs)
         )
-        for i in range(robot_objects):
-            if moves(geom.geometryObjects[i].parentJoint):
-                geom.addCollisionPair(pin.CollisionPair(i, index))
+        pair_with_moving(geom, index, robot_objects, moves)
     data = model.createData()
     gdata = pin.GeometryData(geom)
     pin.computeDistances(model, data, geom, gdata, qf)

@@ -58,6 +58,11 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
+# The sibling checker's pair selection: its folder is not on sys.path under PYTHONSAFEPATH.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from verify_clearance import pair_with_moving, select_pairs
+
 #: A witness's largest tip position error [m].
 TIP_TOLERANCE = 1e-6
 
@@ -183,29 +188,14 @@ class Scene:
                 g.geometry.buildConvexHull(True, "Qt")
                 g.geometry = g.geometry.convex
 
-        def moves(jid: int) -> bool:
-            while jid > 0:
-                if jid in arm_ids:
-                    return True
-                jid = model.parents[jid]
-            return False
-
         robot_objects = len(geom.geometryObjects)
-        geom.addAllCollisionPairs()
-        if srdf is not None:
-            pin.removeCollisionPairs(model, geom, srdf)
-        for pair in list(geom.collisionPairs):
-            a, b = geom.geometryObjects[pair.first], geom.geometryObjects[pair.second]
-            if not moves(a.parentJoint) and not moves(b.parentJoint):
-                geom.removeCollisionPair(pair)
+        moves = select_pairs(model, geom, arm_ids, srdf)
         for k, obstacle in enumerate(obstacles):
             shape = _shape(obstacle)
             place = pin.SE3.Identity() if obstacle["type"] == "plane" else _placement(obstacle)
             name = str(obstacle.get("name", f"obstacle{k}"))
             index = geom.addGeometryObject(pin.GeometryObject(name, 0, 0, place, shape))
-            for i in range(robot_objects):
-                if moves(geom.geometryObjects[i].parentJoint):
-                    geom.addCollisionPair(pin.CollisionPair(i, index))
+            pair_with_moving(geom, index, robot_objects, moves)
         frames = model.frames
         for pair in geom.collisionPairs:
             names = []
