@@ -384,10 +384,12 @@ def _path_and_start(
     import pinocchio as pin
 
     from ftarm.arm.ik import Goals, goal_columns
-    from ftarm.failure.plan import TipPath, circle_path, line_path
+    from ftarm.failure.plan import TipPath, circle_path, line_direction, line_path
     from ftarm.failure.targets import read_targets
 
     dvec = _point(direction, "--direction")
+    if kind == "line" and file_path is None:
+        line_direction(dvec)  # refused before the start pose is searched for
     fixed: Any = None
     if file_path is not None:
         values, time = read_targets(file_path, goal_columns(arm.task), what="path file", time=True)

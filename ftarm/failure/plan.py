@@ -186,14 +186,24 @@ def line_path(
     if not (math.isfinite(length) and length > 0):
         raise InvalidInputError(f"the line's length must be a positive number of metres: {length}")
     c = _point(centre, "centre")
+    unit = line_direction(direction)
+    t = _times(waypoints, duration)
+    s = (t - t[0]) / (t[-1] - t[0]) - 0.5
+    points = c + np.outer(s * length, unit)
+    return TipPath(t, _with_orientation(arm, points, orientation), "line", length, tuple(c))
+
+
+def line_direction(direction: ArrayLike) -> NDArray[np.float64]:
+    """The unit vector of a line's direction of travel ``(3,)``.
+
+    Raises:
+        InvalidInputError: The direction is not three finite numbers, or is zero.
+    """
     d = _point(direction, "direction")
     norm = float(np.linalg.norm(d))
     if norm < 1e-12:
         raise InvalidInputError("the line's direction must not be zero")
-    t = _times(waypoints, duration)
-    s = (t - t[0]) / (t[-1] - t[0]) - 0.5
-    points = c + np.outer(s * length, d / norm)
-    return TipPath(t, _with_orientation(arm, points, orientation), "line", length, tuple(c))
+    return d / norm
 
 
 def _point(value: ArrayLike, what: str) -> NDArray[np.float64]:

@@ -218,15 +218,17 @@ def test_bad_path_files(capsys, tmp_path, text, message) -> None:
 )
 def test_bad_plan_options(capsys, tmp_path, args, message) -> None:
     out = tmp_path / "out"
-    code, stdout, err = run(capsys, "plan", "planar_3r", *args, "--out", str(out))
-    if "--start" not in args:
-        code, stdout, err = run(
-            capsys, "plan", "planar_3r", *args, "--start", "0.3,0.5,0.5", "--out", str(out)
-        )
-    assert code == 2 and stdout == "", err
-    assert_one_line_error(err)
-    assert message in err
-    assert not out.exists() or not any(out.iterdir())
+    runs = [args] if "--start" in args else [args, (*args, "--start", "0.3,0.5,0.5")]
+    for given in runs:  # refused with the default start and with a given one
+        code, stdout, err = run(capsys, "plan", "planar_3r", *given, "--out", str(out))
+        assert code == 2 and stdout == "", (given, err)
+        if "cannot follow" in message and "--start" not in given:
+            # known only once the best start is found: its progress line comes first
+            assert "start at its best pose" in err.splitlines()[0]
+            err = err.splitlines()[-1] + "\n"
+        assert_one_line_error(err)
+        assert message in err, given
+        assert not out.exists() or not any(out.iterdir())
 
 
 def test_a_failure_that_is_not_recoverable_says_why() -> None:
