@@ -174,12 +174,14 @@ def optimize_cmd(
         )
     )
     click.echo("\n" + q_line(arm, result.q, 6))
-    crit = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    crit = "+".join(arm.joint_names[j] for j in result.critical)
+    locked = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    own = "" if result.objective == "worst-case" else f" (critical for the worst case: {locked})"
     click.echo(
         f"\n{objective} {result.value:.6f}{_unit(result.unit)} (confirmed from scratch: "
         f"{result.confirmed_value:.6f}); worst case {float(ft.worst_case):.6f}, index "
         f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
-        f"critical: {crit}"
+        f"critical: {crit}{own}"
     )
     click.echo(physical_line(arm, float(ft.worst_case)))
     capped = (

@@ -165,6 +165,9 @@ class PoseResult:
         structure: The structural test run before the search (:mod:`ftarm.arm.structure`).
         unit: The unit of ``value``: ``"unitless"``, or ``"m/s"`` / ``"rad/s"`` for the
             velocity-capacity objective.
+        critical: The joints of the subset that minimises the objective at ``q`` (from the
+            confirmation); for an objective other than ``worst-case`` it may differ from the
+            measures' ``critical_subset``. Empty when no search was run.
     """
 
     info: dict[str, Any]
@@ -183,6 +186,7 @@ class PoseResult:
     cell: dict[str, Any]
     structure: Structure | None = None
     unit: str = "unitless"
+    critical: tuple[int, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form: identity keys, ``q``, ``objective``, ``value`` (in ``unit``), ``unit``,
@@ -208,6 +212,7 @@ class PoseResult:
                 "samples": c.samples,
             },
             "confirmed_value": self.confirmed_value,
+            "objective_critical": [self.info["joint_names"][j] for j in self.critical],
             "confirmation_error": abs(self.confirmed_value - self.value),
             "target": None if self.target is None else list(self.target),
             "tip_error": None if self.tip_error is None else list(self.tip_error),
@@ -726,7 +731,8 @@ def optimize_pose(
     # re-check the clearance on the exact meshes.
     J = Arm(arm.kin, arm.task).jacobian(q)
     ft = fault_tolerance(J, failures, max_subsets=max_subsets, method="compiled")
-    confirmed = float(np.min(chosen.confirm_at(q, J, ft)))
+    confirmed_values = chosen.confirm_at(q, J, ft)
+    confirmed = float(np.min(confirmed_values))
     return PoseResult(
         info=arm.info(),
         unit=chosen.unit,
@@ -753,6 +759,7 @@ def optimize_pose(
         start_values=tuple(sorted(reached, reverse=True)),
         cell=active.report(arm, q),
         structure=structure,
+        critical=tuple(int(j) for j in ft.subsets[int(np.argmin(confirmed_values))]),
     )
 
 

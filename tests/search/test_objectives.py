@@ -209,3 +209,19 @@ def test_free_swinging_search_on_the_position_task() -> None:
     slowed = optimize_pose(arm, objective="slowed:0.5", effort=0.05, seed=2)
     assert slowed.objective == "slowed:0.5" and slowed.unit == "m/s"
     assert slowed.confirmed_value == pytest.approx(slowed.value, rel=1e-9)
+
+
+def test_the_result_names_the_objectives_own_critical_joint() -> None:
+    """optimize's 'critical:' was the locked measure's joint whatever the objective; on the
+    planar 3R's free-swinging optimum the two differ."""
+    from ftarm.failure.modes import audit_failure_mode
+
+    arm = load_arm("planar_3r")
+    result = optimize_pose(arm, objective="free-swinging", effort=0.2, seed=0)
+    audit = audit_failure_mode(arm, result.q, "free")
+    values = [j.sigma_min for j in audit.joints]
+    assert result.critical == (int(np.argmin(values)),)
+    assert result.to_dict()["objective_critical"] == [arm.joint_names[int(np.argmin(values))]]
+    assert result.critical != tuple(int(j) for j in result.measures.critical_subset)
+    plain = optimize_pose(arm, effort=0.05, seed=0)
+    assert plain.critical == tuple(int(j) for j in plain.measures.critical_subset)
