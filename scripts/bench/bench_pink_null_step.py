@@ -10,22 +10,17 @@ along the unit self-motion direction that raises the smoothed worst case,
 for ``speed * dt`` [rad] along it each step (so its weight does not depend on the rate and,
 ``n`` being orthogonal to the tip task's rows, it does not fight the tracking to first order).
 It follows the README's circle as ``scripts/bench/bench_pink_circle.py`` does (same start, same
-steps, the same tip and damping tasks) and prints the same columns. Needs ``ftarm[pink]``.
+steps, the same tip and damping tasks) and prints the same columns (the dense minimum: 10
+poses per step between waypoints, :func:`ftarm.integrations.circle.dense_worst_case`).
+Needs ``ftarm[pink]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
-
-# The sibling script's circle: its folder is not on sys.path under PYTHONSAFEPATH (as CI runs).
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from bench_pink_circle import BEST, circle
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,6 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     import ftarm
     from ftarm.arm.ik import tip_errors
     from ftarm.integrations import pink as integration
+    from ftarm.integrations.circle import BEST_POSE as BEST
+    from ftarm.integrations.circle import dense_worst_case, readme_circle
 
     arm = ftarm.load_arm("panda")
 
@@ -70,9 +67,9 @@ def main(argv: list[str] | None = None) -> int:
         def __repr__(self) -> str:
             return "NullStep"
 
-    print("waypoints  min worst  mean worst  max error [mm]")
+    print("waypoints  min worst  dense min  mean worst  max error [mm]")
     for n in args.waypoints:
-        path = circle(arm, n)
+        path = readme_circle(arm, n)
         model = pin.Model(arm.kin.model)
         conf = Configuration(model, model.createData(), arm.to_pinocchio(BEST))
         cost = integration.TRACKING_COST
@@ -96,9 +93,10 @@ def main(argv: list[str] | None = None) -> int:
             Q[k] = arm.q_from_pinocchio(conf.q)
         _, error, _ = tip_errors(arm, path.goals, Q)
         worst = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case
+        dense = dense_worst_case(arm, Q)
         print(
-            f"{n:9d}  {float(worst.min()):9.5f}  {float(worst.mean()):10.4f}  "
-            f"{1000 * float(error.max()):14.3f}",
+            f"{n:9d}  {float(worst.min()):9.5f}  {float(dense.min()):9.6f}  "
+            f"{float(worst.mean()):10.4f}  {1000 * float(error.max()):14.3f}",
             flush=True,
         )
     return 0

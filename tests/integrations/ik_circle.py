@@ -1,26 +1,15 @@
 """The README's circle for the IK integrations' tests: the Panda from its best pose.
 
-``ftarm plan panda --path circle --size 0.05`` starts at the best pose of
-``optimize_pose(panda, effort=1.0, seed=0)`` (below, so the tests need no search) and follows a
-5 cm circle in the xy plane that starts at its tip, the orientation held, over 10 s.
+The circle and its start are :mod:`ftarm.integrations.circle`'s (one definition for the tests,
+the benchmarks and notebook 06); here, the tests' pink and mink loops around them.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-#: ``optimize_pose(load_arm("panda"), effort=1.0, seed=0).q`` (worst case 0.0939).
-BEST = np.array(
-    [
-        0.09481633546484411,
-        -0.9737820402344377,
-        1.1755666050035822,
-        -2.6534708904459867,
-        -2.1016615210974954,
-        3.0196273693641946,
-        0.6668073793057352,
-    ]
-)
+from ftarm.integrations.circle import BEST_POSE as BEST
+from ftarm.integrations.circle import readme_circle
 
 #: Waypoints of the circle (one IK step each: 20 Hz over 10 s).
 WAYPOINTS = 200
@@ -33,20 +22,8 @@ FAULT_TOLERANCE_COST = 0.01
 
 
 def circle(arm, waypoints=WAYPOINTS):
-    """The circle: 5 cm radius, from the best pose's tip, its orientation held."""
-    import pinocchio as pin
-
-    from ftarm.failure.plan import circle_path
-
-    R, p = arm.tip_pose(BEST)
-    return circle_path(
-        arm,
-        p - np.array([0.05, 0.0, 0.0]),
-        0.05,
-        orientation=pin.rpy.matrixToRpy(R),
-        waypoints=waypoints,
-        duration=10.0,
-    )
+    """The README's circle (:func:`ftarm.integrations.circle.readme_circle`)."""
+    return readme_circle(arm, waypoints)
 
 
 def follow_pink(model, arm, path, extra, barriers=()):

@@ -1,0 +1,93 @@
+"""The README's circle, on which the IK integrations are measured, and how they are measured.
+
+``ftarm plan panda --path circle --size 0.05`` starts at the best pose of
+``optimize_pose(panda, effort=1.0, seed=0)`` (:data:`BEST_POSE`, stored so that nothing here
+searches) and follows a 5 cm circle in the xy plane that starts at its tip, the orientation
+held, over 10 s (:func:`readme_circle`). The tests, ``scripts/bench/bench_pink_*.py`` and
+``notebooks/06_pink_circle.ipynb`` all take the circle from here.
+
+A motion is judged by its worst case measured densely (:func:`dense_worst_case`): a locked-joint
+singularity crossed between two waypoints does not show at the waypoints, so the smallest
+value at the waypoints alone depends on where they fall.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from ftarm.arm.arm import Arm
+    from ftarm.failure.plan import TipPath
+
+__all__ = ["BEST_POSE", "DURATION", "RADIUS", "dense_worst_case", "readme_circle"]
+
+#: ``optimize_pose(load_arm("panda"), effort=1.0, seed=0).q`` [rad] (worst case 0.0939).
+BEST_POSE = np.array(
+    [
+        0.09481633546484411,
+        -0.9737820402344377,
+        1.1755666050035822,
+        -2.6534708904459867,
+        -2.1016615210974954,
+        3.0196273693641946,
+        0.6668073793057352,
+    ]
+)
+BEST_POSE.setflags(write=False)
+
+#: The circle's radius [m] and duration [s].
+RADIUS = 0.05
+DURATION = 10.0
+
+
+def readme_circle(arm: Arm, waypoints: int = 200) -> TipPath:
+    """The README's circle: 5 cm in the xy plane from the best pose's tip, its orientation
+    held, over 10 s.
+
+    Args:
+        arm: The Panda (``ftarm.load_arm("panda")``, a pose task).
+        waypoints: How many waypoints, the first at the best pose's tip.
+
+    Returns:
+        The :class:`~ftarm.failure.plan.TipPath`.
+    """
+    import pinocchio as pin
+
+    from ftarm.failure.plan import circle_path
+
+    R, p = arm.tip_pose(BEST_POSE)
+    return circle_path(
+        arm,
+        p - np.array([RADIUS, 0.0, 0.0]),
+        RADIUS,
+        orientation=pin.rpy.matrixToRpy(R),
+        waypoints=waypoints,
+        duration=DURATION,
+    )
+
+
+def dense_worst_case(arm: Arm, Q: NDArray[np.float64], samples: int = 10) -> NDArray[np.float64]:
+    """The worst case along a motion, ``samples`` poses per step between waypoints.
+
+    The poses between two waypoints are interpolated linearly in joint space (what a pink step
+    of constant velocity moves through).
+
+    Args:
+        arm: The arm.
+        Q: The motion's configurations at the waypoints ``(N, n)`` [rad or m].
+        samples: Poses per step, the waypoint included (1: the waypoints only).
+
+    Returns:
+        The worst case at ``(N - 1) * samples + 1`` poses, the waypoints at every
+        ``samples``-th.
+    """
+    from ftarm.measures.locked import fault_tolerance
+
+    Q = np.asarray(Q, dtype=float)
+    share = np.arange(samples) / samples
+    between = Q[:-1, None, :] + (Q[1:] - Q[:-1])[:, None, :] * share[None, :, None]
+    poses = np.vstack([between.reshape(-1, Q.shape[1]), Q[-1:]])
+    return np.asarray(fault_tolerance(arm.jacobians(poses, method="direct")).worst_case)
