@@ -42,19 +42,22 @@ SMOOTHING = BETAS[0]
 
 @dataclass(frozen=True)
 class SmoothedWorstCase:
-    """The smoothed worst case at one pose, and its gradient.
+    r"""The smoothed worst case at one pose, and its gradient.
 
     Attributes:
         value: The smooth lower bound ``s`` of the worst case (the task's units, unitless).
         worst_case: The worst case ``w`` itself, ``s <= w``.
-        locked: Each joint's locked dexterity ``(n,)``.
+        locked: Each joint's locked dexterity :math:`{}^f\sigma_m` ``(n,)``.
         gradient: ``ds/dq`` per arm joint ``(n,)`` [per rad or m].
+        locked_gradients: Row f is :math:`\partial\,{}^f\sigma_m/\partial q` ``(n, n)``
+            [per rad or m] (0 where that locked Jacobian is singular).
     """
 
     value: float
     worst_case: float
     locked: NDArray[np.float64]
     gradient: NDArray[np.float64]
+    locked_gradients: NDArray[np.float64]
 
 
 def smoothed_worst_case(
@@ -82,15 +85,15 @@ def smoothed_worst_case(
     sigma = np.asarray(ft.locked_sigma_min, dtype=float)
     low = float(sigma.min())
     n = spatial.shape[1]
-    if not low > 0:
-        return SmoothedWorstCase(0.0, max(low, 0.0), sigma, np.zeros(n))
     grads = locked_sigma_gradients(J, dJ, ft)  # (n, n): row f is d sigma_f / dq
+    if not low > 0:
+        return SmoothedWorstCase(0.0, max(low, 0.0), sigma, np.zeros(n), grads)
     p = 2.0 * beta
     a = -p * np.log(sigma)
     amax = float(a.max())
     log_s = -(amax + math.log(float(np.exp(a - amax).sum()))) / p
     weights = np.exp((p + 1.0) * (log_s - np.log(sigma)))
-    return SmoothedWorstCase(math.exp(log_s), low, sigma, np.asarray(weights @ grads))
+    return SmoothedWorstCase(math.exp(log_s), low, sigma, np.asarray(weights @ grads), grads)
 
 
 class ArmMeasure:
@@ -195,17 +198,29 @@ class TaskTerms:
 
 
 class BarrierTerms:
-    """The fault-tolerance barrier's value and Jacobian, for pink's ``Barrier`` and mink's
+    r"""The fault-tolerance barrier's values and Jacobian, for pink's ``Barrier`` and mink's
     ``Limit`` (mixed in as :class:`TaskTerms`, on a class that sets ``measure`` and
-    ``floor``)."""
+    ``floor``).
+
+    One row per arm joint, :math:`h_f = {}^f\sigma_m(q) - w_0`: all of them non-negative is the
+    worst case itself at or above the floor (no smoothing). One row per joint rather than one
+    on the smoothed bound :math:`s`, because a step's linear prediction of :math:`s` blends the
+    near-critical joints' gradients: near a locked-joint singularity it is not the prediction
+    of the joint about to reach zero, and a first-order barrier on it steps over the floor
+    (on the README's circle it fell below a floor of 0.001 at 100 and 400 waypoints; with one
+    row per joint it holds at every rate, ``scripts/bench/bench_pink_circle.py``).
+    """
 
     measure: ArmMeasure
     floor: float
 
     def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`h = s(q) - w_0`, shape ``(1,)`` (unitless)."""
-        return np.array([self.measure(configuration).value - self.floor])
+        r""":math:`h_f = {}^f\sigma_m - w_0`, shape ``(n,)`` (unitless), ``n`` arm joints."""
+        return np.asarray(self.measure(configuration).locked - self.floor, dtype=float)
 
     def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
-        """:math:`\\partial s / \\partial q`, shape ``(1, nv)`` [per rad or m]."""
-        return self.measure.gradient_row(configuration)
+        r""":math:`\partial h_f / \partial q`, shape ``(n, nv)`` [per rad or m]."""
+        arm = self.measure.columns(configuration.model)
+        rows = np.zeros((len(arm.joints), arm.nv))
+        rows[:, arm.columns] = self.measure(configuration).locked_gradients
+        return rows

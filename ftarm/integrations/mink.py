@@ -2,9 +2,10 @@ r"""Fault tolerance as a mink task and a mink limit (``pip install "ftarm[mink]"
 
 The same measure as :mod:`ftarm.integrations.pink` (the smoothed worst case :math:`s(q)` of
 :mod:`ftarm.integrations.measure`) on a MuJoCo model: :class:`FaultToleranceTask` raises it,
-:class:`FaultToleranceBarrier` (a mink ``Limit``, given with ``limits=[...]``) keeps it above
-a floor. The arm's joints are found by name (default: every joint on the chain from the world
-to the tip), the tip is a site or a body, the other joints are left alone. MuJoCo's
+:class:`FaultToleranceBarrier` (a mink ``Limit``, given with ``limits=[...]``) keeps the worst
+case above a floor (one row per locked joint, as pink's). The arm's joints are found by name
+(default: every joint on the chain from the world to the tip), the tip is a site or a body,
+the other joints are left alone. MuJoCo's
 Jacobians (``mj_jacSite``, ``mj_jacBody``: world axes at the tip point) are Pinocchio's
 ``LOCAL_WORLD_ALIGNED`` ones, so both integrations give the same numbers at the same pose.
 
@@ -209,10 +210,11 @@ class FaultToleranceTask(TaskTerms, Task):
 
 
 class FaultToleranceBarrier(BarrierTerms, Limit):
-    r"""A mink limit that keeps the smoothed worst case above a floor (a barrier).
+    r"""A mink limit that keeps the worst case above a floor (a barrier).
 
-    With :math:`h(q) = s(q) - w_0`, the step :math:`\Delta q` keeps
-    :math:`\partial h/\partial q\,\Delta q \ge -\gamma\,\Delta t\,h` (pink's barrier
+    One row per arm joint f, :math:`h_f(q) = {}^f\sigma_m(q) - w_0`
+    (:class:`~ftarm.integrations.measure.BarrierTerms`); the step :math:`\Delta q` keeps
+    :math:`\partial h_f/\partial q\,\Delta q \ge -\gamma\,\Delta t\,h_f` (pink's barrier
     condition), written as mink's :math:`G \Delta q \le h`. Give it with the model's own
     limits: ``limits=[mink.ConfigurationLimit(model), barrier]``.
 
@@ -243,8 +245,8 @@ class FaultToleranceBarrier(BarrierTerms, Limit):
         self.measure = MinkMeasure(tip, joints=joints, task=task, length=length)
 
     def compute_qp_inequalities(self, configuration: Any, dt: float) -> Any:
-        """``Constraint(G, h)`` with :math:`G = -\\partial s/\\partial q`,
-        :math:`h = \\gamma\\,\\Delta t\\,(s - w_0)`."""
+        """``Constraint(G, h)`` with :math:`G = -\\partial h_f/\\partial q`,
+        :math:`h = \\gamma\\,\\Delta t\\,h_f` (one row per arm joint)."""
         G = -self.compute_jacobian(configuration)
         h = self.gain * dt * self.compute_barrier(configuration)
         return Constraint(G=G, h=h)

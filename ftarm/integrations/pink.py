@@ -2,8 +2,8 @@ r"""Fault tolerance as a pink task and a pink barrier (``pip install "ftarm[pink
 
 :class:`FaultToleranceTask` is a cost that raises the smoothed worst case :math:`s(q)` of
 :mod:`ftarm.integrations.measure` (a smooth lower bound of the worst case, in ftarm's task
-space); :class:`FaultToleranceBarrier` keeps :math:`s(q)` above a floor, so the worst case
-stays above it too. Both plug into ``pink.solve_ik(configuration, tasks, dt, solver=...,
+space); :class:`FaultToleranceBarrier` keeps the worst case itself above a floor (one row
+per locked joint). Both plug into ``pink.solve_ik(configuration, tasks, dt, solver=...,
 barriers=...)`` as pink's own tasks and barriers do. They work on the configuration's model:
 the arm's joints are found by name (default: every joint on the chain from the root to the
 tip), the other joints are left alone (their columns are zero). A wrong model (a tip or a
@@ -135,12 +135,14 @@ class FaultToleranceTask(TaskTerms, Task):
 
 
 class FaultToleranceBarrier(BarrierTerms, Barrier):
-    r"""A pink barrier that keeps the smoothed worst case above a floor.
+    r"""A pink barrier that keeps the worst case above a floor.
 
-    The barrier is :math:`h(q) = s(q) - w_0` with :math:`w_0` the floor; pink keeps
-    :math:`\dot h + \gamma h \ge 0` (:math:`\gamma` the gain), so :math:`h` stays positive
-    when it starts positive. Since :math:`s \le w`, the worst case stays above the floor too
-    (up to pink's first-order steps).
+    One row per arm joint f, :math:`h_f(q) = {}^f\sigma_m(q) - w_0` with :math:`w_0` the floor
+    (:class:`~ftarm.integrations.measure.BarrierTerms`); pink keeps
+    :math:`\dot h_f + \gamma h_f \ge 0` (:math:`\gamma` the gain), so every :math:`h_f`, and
+    so the worst case :math:`\min_f {}^f\sigma_m - w_0`, stays non-negative when it starts so
+    (up to pink's first-order steps). A barrier is a hard constraint and the tasks are costs:
+    where the path cannot be followed above the floor, pink keeps the floor and leaves the path.
 
     Args:
         tip: The tip frame's name.
@@ -164,9 +166,30 @@ class FaultToleranceBarrier(BarrierTerms, Barrier):
         length: float = 0.5,
         gain: float = 1.0,
     ) -> None:
-        super().__init__(dim=1, gain=positive(gain, "gain"))
+        rows = 1 if joints is None else max(1, len(joints))
+        super().__init__(dim=rows, gain=positive(gain, "gain"))
         self.floor = check_floor(floor)
         self.measure = PinkMeasure(tip, joints=joints, task=task, length=length)
+
+    def _fit(self, rows: int) -> None:
+        """One barrier row per arm joint: pink reads ``dim`` and ``gain`` per row, and the
+        joint count is known once the model is."""
+        if rows != self.dim:
+            self.gain: NDArray[np.float64] = np.full(rows, float(self.gain[0]))
+            self.safe_displacement = np.zeros(rows)
+            self.dim: int = rows
+
+    def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
+        r""":math:`h_f = {}^f\sigma_m - w_0`, shape ``(n,)``, ``n`` arm joints."""
+        h = BarrierTerms.compute_barrier(self, configuration)
+        self._fit(len(h))
+        return h
+
+    def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
+        r""":math:`\partial h_f / \partial q`, shape ``(n, nv)`` [per rad or m]."""
+        rows = BarrierTerms.compute_jacobian(self, configuration)
+        self._fit(len(rows))
+        return rows
 
     def __repr__(self) -> str:
         m = self.measure
@@ -204,8 +227,9 @@ def follow_path(
     (interpolated between waypoints), with a tip task (:data:`TRACKING_COST`), a damping task
     (:data:`DAMPING_COST`, the minimum-norm motion alone) and, unless ``cost`` is ``None``, a
     :class:`FaultToleranceTask` of that cost in the arm's task space. Pink keeps the joints
-    within ``bounds`` and the model's velocity limits and, with ``floor``, the smoothed worst
-    case above that floor as far as its first-order steps can.
+    within ``bounds`` and the model's velocity limits and, with ``floor``, the worst case above
+    that floor as far as its first-order steps can (a :class:`FaultToleranceBarrier`, which
+    leaves the path where the path cannot be followed above the floor).
 
     Args:
         arm: The arm (its Pinocchio model, tip and task space).

@@ -6,6 +6,8 @@ the benchmarks and notebook 06); here, the tests' pink and mink loops around the
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ftarm.integrations.circle import BEST_POSE as BEST
@@ -26,9 +28,18 @@ def circle(arm, waypoints=WAYPOINTS):
     return readme_circle(arm, waypoints)
 
 
+class Followed(NamedTuple):
+    """One motion along the path: the worst case and the tip position error [m] at each
+    waypoint after the start, and the arm's joints at every waypoint, the start included."""
+
+    worst: np.ndarray
+    error: np.ndarray
+    Q: np.ndarray
+
+
 def follow_pink(model, arm, path, extra, barriers=()):
     """Follow the path with pink, one step per waypoint, tracking the tip pose with a damping
-    task and ``extra`` tasks; returns (worst cases, tip position errors [m]) per waypoint."""
+    task and ``extra`` tasks and ``barriers``; returns the :class:`Followed` motion."""
     import pink
     import pinocchio as pin
 
@@ -39,7 +50,7 @@ def follow_pink(model, arm, path, extra, barriers=()):
     conf = pink.Configuration(model, model.createData(), q)
     track = pink.FrameTask("panda_hand_tcp", position_cost=TRACK_COST, orientation_cost=TRACK_COST)
     tasks = [track, pink.tasks.DampingTask(cost=DAMPING_COST), *extra]
-    worst, error = [], []
+    worst, error, Q = [], [], [BEST]
     for goal in path.goals.values[1:]:
         track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*goal[3:]), goal[:3]))
         v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
@@ -47,12 +58,13 @@ def follow_pink(model, arm, path, extra, barriers=()):
         _, p = arm.tip_pose(conf.q[:7])
         error.append(float(np.linalg.norm(p - goal[:3])))
         worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
-    return np.array(worst), np.array(error)
+        Q.append(np.array(conf.q[:7]))
+    return Followed(np.array(worst), np.array(error), np.array(Q))
 
 
-def follow_mink(model, velocities, arm, path, extra):
+def follow_mink(model, velocities, arm, path, extra, barriers=()):
     """The same with mink on a MuJoCo model: its configuration and velocity limits (pink's
-    defaults), the same tasks and costs."""
+    defaults) and ``barriers`` (mink limits), the same tasks and costs."""
     import mink
     import pinocchio as pin
 
@@ -64,8 +76,8 @@ def follow_mink(model, velocities, arm, path, extra):
         "panda_hand_tcp", "body", position_cost=TRACK_COST, orientation_cost=TRACK_COST
     )
     tasks = [track, mink.DampingTask(model, cost=DAMPING_COST), *extra]
-    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocities)]
-    worst, error = [], []
+    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocities), *barriers]
+    worst, error, Q = [], [], [BEST]
     for goal in path.goals.values[1:]:
         rotation = mink.SO3.from_matrix(pin.rpy.rpyToMatrix(*goal[3:]))
         track.set_target(mink.SE3.from_rotation_and_translation(rotation, goal[:3]))
@@ -74,4 +86,5 @@ def follow_mink(model, velocities, arm, path, extra):
         _, p = arm.tip_pose(conf.q[:7])
         error.append(float(np.linalg.norm(p - goal[:3])))
         worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
-    return np.array(worst), np.array(error)
+        Q.append(np.array(conf.q[:7]))
+    return Followed(np.array(worst), np.array(error), np.array(Q))

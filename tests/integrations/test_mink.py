@@ -79,15 +79,20 @@ def test_the_task_jacobian_is_the_finite_difference_of_its_error(model, arm, tas
         assert np.all(analytic[0, 7:] == 0.0)  # the fingers are left alone
 
 
-def test_the_barrier_gradient_is_the_finite_difference_of_the_smoothed_measure(model, arm) -> None:
+def test_the_barrier_jacobian_is_the_finite_difference_of_its_rows(model, arm) -> None:
+    """One row per locked joint: h_f = fsigma_m - floor, its Jacobian by finite differences."""
     barrier = FaultToleranceBarrier(TIP, 0.01, gain=2.0)
     for q7 in arm.sample(3, seed=13):
         conf = _configuration(model, q7)
-        numeric = _finite_difference(model, conf.q, lambda c: barrier.measure(c).value)
-        np.testing.assert_allclose(barrier.compute_jacobian(conf)[0], numeric, atol=1e-6)
-        G, h = barrier.compute_qp_inequalities(conf, 0.05)
+        h = barrier.compute_barrier(conf)
+        exact = float(ftarm.fault_tolerance(arm.jacobian(q7)).worst_case)
+        assert h.shape == (7,) and h.min() + 0.01 == pytest.approx(exact, rel=1e-9)
+        numeric = _finite_difference(model, conf.q, barrier.compute_barrier)
+        np.testing.assert_allclose(barrier.compute_jacobian(conf), numeric, atol=1e-6)
+        assert np.all(barrier.compute_jacobian(conf)[:, 7:] == 0.0)
+        G, bound = barrier.compute_qp_inequalities(conf, 0.05)
         np.testing.assert_array_equal(G, -barrier.compute_jacobian(conf))
-        assert h[0] == pytest.approx(2.0 * 0.05 * (barrier.measure(conf).value - 0.01))
+        np.testing.assert_allclose(bound, 2.0 * 0.05 * h)
 
 
 #: A four-joint arm in MJCF: a site and a body at the same tip point.
@@ -163,15 +168,15 @@ def test_mink_keeps_the_circle_as_pink_does(model, velocities, arm) -> None:
     pytest.importorskip("pink")
     pin = pytest.importorskip("pinocchio")
     path = circle(arm)
-    plain, _ = follow_mink(model, velocities, arm, path, [])
+    plain, _, _ = follow_mink(model, velocities, arm, path, [])
     task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
-    kept, kept_error = follow_mink(model, velocities, arm, path, [task])
+    kept, kept_error, _ = follow_mink(model, velocities, arm, path, [task])
     assert kept.min() >= 2 * plain.min()
     assert kept_error.max() <= 1e-3
     from ftarm.integrations.pink import FaultToleranceTask as PinkTask
 
     urdf = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
-    by_pink, _ = follow_pink(urdf, arm, path, [PinkTask(TIP, cost=FAULT_TOLERANCE_COST)])
+    by_pink, _, _ = follow_pink(urdf, arm, path, [PinkTask(TIP, cost=FAULT_TOLERANCE_COST)])
     assert kept.min() == pytest.approx(by_pink.min(), rel=0.05)
     assert kept.mean() == pytest.approx(by_pink.mean(), rel=0.05)
 
@@ -195,6 +200,25 @@ def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
         lows[label] = min(worst)
     assert lows["alone"] < 0.2 * floor
     assert lows["barrier"] >= floor
+
+
+@pytest.mark.slow
+def test_mink_and_pink_barriers_agree_along_the_circle(model, velocities, arm) -> None:
+    """The same barrier in both libraries at 200 waypoints: both hold the floor between the
+    waypoints and leave the path by the same amount, within 5 %."""
+    pin = pytest.importorskip("pinocchio")
+    from ftarm.integrations.circle import dense_worst_case
+    from ftarm.integrations.pink import FaultToleranceBarrier as PinkBarrier
+
+    path = circle(arm)
+    by_mink = follow_mink(model, velocities, arm, path, [], [FaultToleranceBarrier(TIP, 0.001)])
+    urdf = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
+    by_pink = follow_pink(urdf, arm, path, [], [PinkBarrier(TIP, 0.001)])
+    lows = [float(dense_worst_case(arm, run.Q).min()) for run in (by_mink, by_pink)]
+    assert min(lows) >= 0.001
+    assert lows[0] == pytest.approx(lows[1], rel=0.05)
+    assert by_mink.error.max() == pytest.approx(by_pink.error.max(), rel=0.05)
+    assert by_mink.worst.mean() == pytest.approx(by_pink.worst.mean(), rel=0.05)
 
 
 @pytest.mark.slow

@@ -22,7 +22,8 @@ import ftarm  # noqa: E402
 from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
-from ftarm.integrations.pink import (  # noqa: E402  # noqa: E402
+from ftarm.integrations.circle import dense_worst_case  # noqa: E402
+from ftarm.integrations.pink import (  # noqa: E402
     FAULT_TOLERANCE_COST,
     FaultToleranceBarrier,
     FaultToleranceTask,
@@ -82,17 +83,24 @@ def test_the_task_jacobian_is_the_finite_difference_of_its_error(model, arm, tas
         assert np.all(analytic[0, 7:] == 0.0)  # the fingers are left alone
 
 
-def test_the_barrier_gradient_is_the_finite_difference_of_the_smoothed_measure(
-    model,
-    arm,
-) -> None:
+def test_the_barrier_jacobian_is_the_finite_difference_of_its_rows(model, arm) -> None:
+    """One row per locked joint: h_f = fsigma_m - floor, its Jacobian by finite differences."""
     barrier = FaultToleranceBarrier(TIP, 0.01)
     for q7 in arm.sample(3, seed=11):
         conf = _configuration(model, q7)
-        numeric = _finite_difference(model, conf.q, lambda c: barrier.measure(c).value)
-        np.testing.assert_allclose(barrier.compute_jacobian(conf)[0], numeric, atol=1e-6)
-        value = barrier.measure(conf)
-        assert barrier.compute_barrier(conf)[0] == pytest.approx(value.value - 0.01)
+        h = barrier.compute_barrier(conf)
+        assert h.shape == (7,) and barrier.dim == 7 and barrier.gain.shape == (7,)
+        exact = float(ftarm.fault_tolerance(arm.jacobian(q7)).worst_case)
+        assert h.min() + 0.01 == pytest.approx(exact, rel=1e-9)
+        analytic = barrier.compute_jacobian(conf)
+        numeric = _finite_difference(model, conf.q, barrier.compute_barrier)
+        assert analytic.shape == (7, model.nv)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-6)
+        assert np.abs(analytic).max() > 1e-4
+        assert np.all(analytic[:, 7:] == 0.0)  # the fingers are left alone
+        G, bound = barrier.compute_qp_inequalities(conf, 0.05)
+        np.testing.assert_allclose(G, -analytic / 0.05)
+        np.testing.assert_allclose(bound, h)  # gain 1
 
 
 def test_the_smoothed_measure_is_a_close_lower_bound_of_the_worst_case(model, arm) -> None:
@@ -191,7 +199,8 @@ def test_at_every_rate_the_task_tracks_and_raises_the_mean(arm, waypoints) -> No
 def test_the_task_on_the_whole_urdf_leaves_the_fingers_and_agrees(model, arm) -> None:
     """The same circle on the URDF's own model (fingers included): the same motion."""
     path = circle(arm)
-    on_urdf, _ = follow_pink(model, arm, path, [FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)])
+    task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
+    on_urdf = follow_pink(model, arm, path, [task]).worst
     Q = follow_path(arm, path, BEST)
     by_library = ftarm.fault_tolerance(arm.jacobians(Q[1:], method="direct")).worst_case
     np.testing.assert_allclose(on_urdf, by_library, rtol=1e-6, atol=1e-9)
@@ -240,6 +249,23 @@ def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
         lows[label] = min(worst)
     assert lows["alone"] < 0.2 * floor
     assert lows["barrier"] >= floor
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("waypoints", [100, 200, 201, 400])
+def test_the_barrier_holds_its_floor_densely_along_the_circle(arm, waypoints) -> None:
+    """At every rate the worst case stays above the floor between the waypoints too. Near
+    t = 2.07 s the stretch of self-motion the arm is on closes (bench_pink_crossings.py): no
+    motion on it follows the circle above any floor, so pink keeps the floor and leaves the
+    path (the barrier is a constraint, the tracking a cost). One barrier row on the smoothed
+    bound stepped below the floor at 100 and 400 waypoints."""
+    path = circle(arm, waypoints)
+    Q = follow_path(arm, path, BEST, floor=0.001)
+    assert dense_worst_case(arm, Q).min() >= 0.001
+    _, error, _ = tip_errors(arm, path.goals, Q)
+    before = path.time < 1.7
+    assert error[before].max() <= 1e-3  # it follows the path while the path allows it
+    assert error.max() > 0.01
 
 
 def _example(module) -> str:
