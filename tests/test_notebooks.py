@@ -68,8 +68,8 @@ EXPECTED: dict[str, tuple[tuple[str, ...], int]] = {
         (
             "start: worst case 0.0939",
             "pink with the task  smallest worst case",
-            "ratio of the smallest worst cases",
-            "waypoints  alone",
+            "waypoints  alone: waypoints  densely",
+            "(floor 0.001)",
         ),
         1,
     ),
