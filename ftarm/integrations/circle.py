@@ -8,11 +8,15 @@ held, over 10 s (:func:`readme_circle`). The tests, ``scripts/bench/bench_pink_*
 
 A motion is judged by its worst case measured densely (:func:`dense_worst_case`): a locked-joint
 singularity crossed between two waypoints does not show at the waypoints, so the smallest
-value at the waypoints alone depends on where they fall.
+value at the waypoints alone depends on where they fall. Near :data:`CROSSINGS` no motion that
+follows the circle from this start keeps the worst case above 0
+(``scripts/bench/bench_pink_crossings.py``: the stretch of self-motion the arm is on closes
+there), so the smallest worst case a task can change is the one :func:`outside` them.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -22,7 +26,16 @@ if TYPE_CHECKING:
     from ftarm.arm.arm import Arm
     from ftarm.failure.plan import TipPath
 
-__all__ = ["BEST_POSE", "DURATION", "RADIUS", "dense_worst_case", "readme_circle"]
+__all__ = [
+    "BEST_POSE",
+    "CROSSINGS",
+    "CROSSING_WINDOW",
+    "DURATION",
+    "RADIUS",
+    "dense_worst_case",
+    "outside",
+    "readme_circle",
+]
 
 #: ``optimize_pose(load_arm("panda"), effort=1.0, seed=0).q`` [rad] (worst case 0.0939).
 BEST_POSE = np.array(
@@ -41,6 +54,12 @@ BEST_POSE.setflags(write=False)
 #: The circle's radius [m] and duration [s].
 RADIUS = 0.05
 DURATION = 10.0
+
+#: When the stretch of self-motion the arm is on closes [s] (``bench_pink_crossings.py``:
+#: 2.072 to 2.076 s and 7.492 to 7.496 s), and how far either side :func:`outside` leaves out
+#: [s]: the stretch's largest worst case is below 0.01 from 2.02 s and from 7.36 s.
+CROSSINGS = (2.07, 7.49)
+CROSSING_WINDOW = 0.2
 
 
 def readme_circle(arm: Arm, waypoints: int = 200) -> TipPath:
@@ -91,3 +110,27 @@ def dense_worst_case(arm: Arm, Q: NDArray[np.float64], samples: int = 10) -> NDA
     between = Q[:-1, None, :] + (Q[1:] - Q[:-1])[:, None, :] * share[None, :, None]
     poses = np.vstack([between.reshape(-1, Q.shape[1]), Q[-1:]])
     return np.asarray(fault_tolerance(arm.jacobians(poses, method="direct")).worst_case)
+
+
+def outside(
+    values: NDArray[np.float64],
+    path: TipPath,
+    crossings: Sequence[float] = CROSSINGS,
+    window: float = CROSSING_WINDOW,
+) -> NDArray[np.float64]:
+    """The dense values of :func:`dense_worst_case` more than ``window`` from every crossing.
+
+    Args:
+        values: The worst case at ``(N - 1) * samples + 1`` poses along the path.
+        path: The path (its first and last times).
+        crossings: The times to leave out [s].
+        window: How far either side of each [s].
+
+    Returns:
+        The values at the other poses.
+    """
+    t = np.linspace(float(path.time[0]), float(path.time[-1]), len(values))
+    keep = np.ones(len(values), dtype=bool)
+    for crossing in crossings:
+        keep &= np.abs(t - crossing) > window
+    return np.asarray(values)[keep]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import ftarm
-from ftarm.integrations.circle import BEST_POSE, dense_worst_case, readme_circle
+from ftarm.integrations.circle import BEST_POSE, dense_worst_case, outside, readme_circle
 
 
 @pytest.fixture(scope="module")
@@ -37,3 +37,12 @@ def test_the_dense_worst_case_keeps_the_waypoints_and_sees_between_them(arm) -> 
     middle = ftarm.fault_tolerance(arm.jacobian(q + 0.012)).worst_case
     assert dense[3] == pytest.approx(float(middle), rel=1e-12)
     np.testing.assert_array_equal(dense_worst_case(arm, Q, samples=1), at_waypoints)
+
+
+def test_outside_leaves_out_the_crossings(arm) -> None:
+    path = readme_circle(arm, 11)  # one pose per second, 10 per step: 101 values
+    values = np.arange(101.0)  # the value at t is 10 t
+    kept = outside(values, path, crossings=(2.0, 7.5), window=0.2)
+    assert 20.0 not in kept and 19.0 not in kept and 75.0 not in kept
+    assert {17.0, 23.0, 72.0, 78.0} <= set(kept)
+    assert len(outside(values, path, crossings=())) == 101

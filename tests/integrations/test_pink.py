@@ -22,7 +22,7 @@ import ftarm  # noqa: E402
 from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
-from ftarm.integrations.circle import dense_worst_case  # noqa: E402
+from ftarm.integrations.circle import dense_worst_case, outside  # noqa: E402
 from ftarm.integrations.pink import (  # noqa: E402
     FAULT_TOLERANCE_COST,
     FaultToleranceBarrier,
@@ -163,35 +163,24 @@ def test_the_tests_follow_the_library_costs() -> None:
 
 
 @pytest.mark.slow
-def test_the_task_keeps_the_circle_twice_as_fault_tolerant(arm) -> None:
-    """follow_path (what ``ftarm plan --ik pink`` runs) with and without the task, from the
-    same start at the same rate (one pink step per waypoint, 20 Hz). At this rate only: the
-    smallest worst case sits at a locked-joint crossing near t = 7.5 s and moves with the rate
-    (test_at_every_rate_the_task_tracks_and_raises_the_mean)."""
-    path = circle(arm)
-    plain = follow_path(arm, path, BEST, cost=None)
-    kept = follow_path(arm, path, BEST)
-    worst = {}
-    for label, Q in (("plain", plain), ("kept", kept)):
-        _, error, _ = tip_errors(arm, path.goals, Q)
-        assert error.max() <= 1e-3, label
-        worst[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case
-    assert worst["kept"].min() >= 2 * worst["plain"].min()
-
-
-@pytest.mark.slow
 @pytest.mark.parametrize("waypoints", [100, 200, 201, 400])
-def test_at_every_rate_the_task_tracks_and_raises_the_mean(arm, waypoints) -> None:
-    """What holds at every rate (scripts/bench/bench_pink_circle.py gives the table): both
-    motions track within 1 mm and the task raises the mean worst case along the path. The
-    smallest worst case is not in this test: its ratio swings from 0.4 to 7.5 with the rate."""
+def test_the_task_keeps_the_circle_twice_as_fault_tolerant_at_every_rate(arm, waypoints) -> None:
+    """follow_path (what ``ftarm plan --ik pink`` runs) with and without the task, from the
+    same start at the same rate, measured densely (10 poses per step): both track within 1 mm,
+    and away from the two crossings, where no motion on the arm's stretch of self-motion keeps
+    the worst case above 0 (bench_pink_crossings.py), the task's smallest worst case is at
+    least twice the plain motion's (2.3 to 2.4 times; bench_pink_circle.py) and its mean
+    higher."""
     path = circle(arm, waypoints)
-    mean = {}
+    away, mean = {}, {}
     for label, cost in (("plain", None), ("kept", FAULT_TOLERANCE_COST)):
         Q = follow_path(arm, path, BEST, cost=cost)
         _, error, _ = tip_errors(arm, path.goals, Q)
         assert error.max() <= 1e-3, label
-        mean[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case.mean()
+        dense = dense_worst_case(arm, Q)
+        away[label] = float(outside(dense, path).min())
+        mean[label] = float(dense.mean())
+    assert away["kept"] >= 2 * away["plain"]
     assert mean["kept"] >= 1.01 * mean["plain"]
 
 
