@@ -37,24 +37,44 @@ class Followed(NamedTuple):
     Q: np.ndarray
 
 
+def steps(path):
+    """Each waypoint's goal and the pink steps to it, as follow_path takes them: steps of at
+    most STEP seconds towards goals interpolated between waypoints; yields
+    ``(waypoint goal, [(step goal, dt), ...])``."""
+    import math
+
+    from ftarm.integrations.pink import STEP
+
+    values = path.goals.values
+    for k in range(1, len(path.time)):
+        span = float(path.time[k] - path.time[k - 1])
+        count = max(1, math.ceil(span / STEP - 1e-9))
+        sub = [
+            (values[k - 1] + (values[k] - values[k - 1]) * (i / count), span / count)
+            for i in range(1, count + 1)
+        ]
+        yield values[k], sub
+
+
 def follow_pink(model, arm, path, extra, barriers=()):
-    """Follow the path with pink, one step per waypoint, tracking the tip pose with a damping
-    task and ``extra`` tasks and ``barriers``; returns the :class:`Followed` motion."""
+    """Follow the path with pink in follow_path's steps (:func:`steps`), tracking the tip pose
+    with a damping task, ``extra`` tasks and ``barriers``; returns the :class:`Followed`
+    motion."""
     import pink
     import pinocchio as pin
 
     import ftarm
 
-    dt = float(path.time[1] - path.time[0])
     q = np.concatenate([BEST, [0.0, 0.0]])
     conf = pink.Configuration(model, model.createData(), q)
     track = pink.FrameTask("panda_hand_tcp", position_cost=TRACK_COST, orientation_cost=TRACK_COST)
     tasks = [track, pink.tasks.DampingTask(cost=DAMPING_COST), *extra]
     worst, error, Q = [], [], [BEST]
-    for goal in path.goals.values[1:]:
-        track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*goal[3:]), goal[:3]))
-        v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
-        conf.integrate_inplace(v, dt)
+    for goal, sub in steps(path):
+        for target, dt in sub:
+            track.set_target(pin.SE3(pin.rpy.rpyToMatrix(*target[3:]), target[:3]))
+            v = pink.solve_ik(conf, tasks, dt, solver="daqp", barriers=list(barriers))
+            conf.integrate_inplace(v, dt)
         _, p = arm.tip_pose(conf.q[:7])
         error.append(float(np.linalg.norm(p - goal[:3])))
         worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))
@@ -70,7 +90,6 @@ def follow_mink(model, velocities, arm, path, extra, barriers=()):
 
     import ftarm
 
-    dt = float(path.time[1] - path.time[0])
     conf = mink.Configuration(model, np.concatenate([BEST, [0.0, 0.0]]))
     track = mink.FrameTask(
         "panda_hand_tcp", "body", position_cost=TRACK_COST, orientation_cost=TRACK_COST
@@ -78,11 +97,12 @@ def follow_mink(model, velocities, arm, path, extra, barriers=()):
     tasks = [track, mink.DampingTask(model, cost=DAMPING_COST), *extra]
     limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocities), *barriers]
     worst, error, Q = [], [], [BEST]
-    for goal in path.goals.values[1:]:
-        rotation = mink.SO3.from_matrix(pin.rpy.rpyToMatrix(*goal[3:]))
-        track.set_target(mink.SE3.from_rotation_and_translation(rotation, goal[:3]))
-        v = mink.solve_ik(conf, tasks, dt, solver="daqp", limits=limits)
-        conf.integrate_inplace(v, dt)
+    for goal, sub in steps(path):
+        for target, dt in sub:
+            rotation = mink.SO3.from_matrix(pin.rpy.rpyToMatrix(*target[3:]))
+            track.set_target(mink.SE3.from_rotation_and_translation(rotation, target[:3]))
+            v = mink.solve_ik(conf, tasks, dt, solver="daqp", limits=limits)
+            conf.integrate_inplace(v, dt)
         _, p = arm.tip_pose(conf.q[:7])
         error.append(float(np.linalg.norm(p - goal[:3])))
         worst.append(float(ftarm.fault_tolerance(arm.jacobian(conf.q[:7])).worst_case))

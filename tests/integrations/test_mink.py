@@ -164,21 +164,30 @@ def velocities():
 
 
 @pytest.mark.slow
-def test_mink_keeps_the_circle_as_pink_does(model, velocities, arm) -> None:
+@pytest.mark.parametrize("waypoints", [100, 200, 201, 400])
+def test_mink_keeps_the_circle_as_pink_does(model, velocities, arm, waypoints) -> None:
+    """The same task in both libraries (follow_path's steps), measured densely: mink's task
+    tracks within 1 mm and doubles the plain motion's smallest worst case away from the
+    crossings, and mink and pink agree within 5 % on that minimum and on the mean."""
     pytest.importorskip("pink")
     pin = pytest.importorskip("pinocchio")
-    path = circle(arm)
-    plain, _, _ = follow_mink(model, velocities, arm, path, [])
-    task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
-    kept, kept_error, _ = follow_mink(model, velocities, arm, path, [task])
-    assert kept.min() >= 2 * plain.min()
-    assert kept_error.max() <= 1e-3
+    from ftarm.integrations.circle import dense_worst_case, outside
     from ftarm.integrations.pink import FaultToleranceTask as PinkTask
 
+    path = circle(arm, waypoints)
+    plain = follow_mink(model, velocities, arm, path, [])
+    kept = follow_mink(model, velocities, arm, path, [FaultToleranceTask(TIP, cost=0.01)])
     urdf = pin.buildModelFromUrdf(str(get_spec("panda").urdf))
-    by_pink, _, _ = follow_pink(urdf, arm, path, [PinkTask(TIP, cost=FAULT_TOLERANCE_COST)])
-    assert kept.min() == pytest.approx(by_pink.min(), rel=0.05)
-    assert kept.mean() == pytest.approx(by_pink.mean(), rel=0.05)
+    by_pink = follow_pink(urdf, arm, path, [PinkTask(TIP, cost=FAULT_TOLERANCE_COST)])
+    dense = {
+        k: dense_worst_case(arm, r.Q)
+        for k, r in (("plain", plain), ("kept", kept), ("pink", by_pink))
+    }
+    away = {k: float(outside(v, path).min()) for k, v in dense.items()}
+    assert kept.error.max() <= 1e-3
+    assert away["kept"] >= 2 * away["plain"]
+    assert away["kept"] == pytest.approx(away["pink"], rel=0.05)
+    assert dense["kept"].mean() == pytest.approx(dense["pink"].mean(), rel=0.05)
 
 
 @pytest.mark.slow
