@@ -8,6 +8,8 @@
 - :mod:`ftarm.integrations.measure`: the measure both use (a smooth lower bound of the worst
   case and its analytic gradient), on plain arrays;
 - :mod:`ftarm.integrations.chain`: the arm inside a model, found by joint and tip names;
+- :mod:`ftarm.integrations.circle`: the README's circle the integrations are measured on, and
+  the worst case measured densely along a motion;
 - :mod:`ftarm.integrations.extras`: the optional packages, with the extra that installs them.
 
 Neither pink nor mink is imported here, nor by ``import ftarm``: each loads with its module.
