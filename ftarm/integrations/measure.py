@@ -207,8 +207,9 @@ class BarrierTerms:
     on the smoothed bound :math:`s`, because a step's linear prediction of :math:`s` blends the
     near-critical joints' gradients: near a locked-joint singularity it is not the prediction
     of the joint about to reach zero, and a first-order barrier on it steps over the floor
-    (on the README's circle it fell below a floor of 0.001 at 100 and 400 waypoints; with one
-    row per joint it holds at every rate, ``scripts/bench/bench_pink_circle.py``).
+    (on the README's circle it fell below a floor of 0.001 at 100, 200, 201 and 400 waypoints,
+    measured densely: 0.000015 to 0.0004; with one row per joint it holds at every rate,
+    0.00117, ``scripts/bench/bench_pink_circle.py``).
     """
 
     measure: ArmMeasure
