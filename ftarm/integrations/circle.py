@@ -8,10 +8,10 @@ held, over 10 s (:func:`readme_circle`). The tests, ``scripts/bench/bench_pink_*
 
 A motion is judged by its worst case measured densely (:func:`dense_worst_case`): a locked-joint
 singularity crossed between two waypoints does not show at the waypoints, so the smallest
-value at the waypoints alone depends on where they fall. Near :data:`CROSSINGS` no motion that
-follows the circle from this start keeps the worst case above 0
-(``scripts/bench/bench_pink_crossings.py``: the stretch of self-motion the arm is on closes
-there), so the smallest worst case a task can change is the one :func:`outside` them.
+value at the waypoints alone depends on where they fall. Near :data:`CROSSINGS` the stretch of
+self-motion the arm is on closes (``scripts/bench/bench_pink_crossings.py``, from the plain
+motion's pose 0.1 s before), so no motion on it keeps the worst case above 0 there and the
+smallest worst case a task can change is the one :func:`outside` them.
 """
 
 from __future__ import annotations
