@@ -22,7 +22,8 @@ import ftarm  # noqa: E402
 from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
-from ftarm.integrations.pink import (  # noqa: E402  # noqa: E402
+from ftarm.integrations.circle import dense_worst_case, outside  # noqa: E402
+from ftarm.integrations.pink import (  # noqa: E402
     FAULT_TOLERANCE_COST,
     FaultToleranceBarrier,
     FaultToleranceTask,
@@ -82,17 +83,24 @@ def test_the_task_jacobian_is_the_finite_difference_of_its_error(model, arm, tas
         assert np.all(analytic[0, 7:] == 0.0)  # the fingers are left alone
 
 
-def test_the_barrier_gradient_is_the_finite_difference_of_the_smoothed_measure(
-    model,
-    arm,
-) -> None:
+def test_the_barrier_jacobian_is_the_finite_difference_of_its_rows(model, arm) -> None:
+    """One row per locked joint: h_f = fsigma_m - floor, its Jacobian by finite differences."""
     barrier = FaultToleranceBarrier(TIP, 0.01)
     for q7 in arm.sample(3, seed=11):
         conf = _configuration(model, q7)
-        numeric = _finite_difference(model, conf.q, lambda c: barrier.measure(c).value)
-        np.testing.assert_allclose(barrier.compute_jacobian(conf)[0], numeric, atol=1e-6)
-        value = barrier.measure(conf)
-        assert barrier.compute_barrier(conf)[0] == pytest.approx(value.value - 0.01)
+        h = barrier.compute_barrier(conf)
+        assert h.shape == (7,) and barrier.dim == 7 and barrier.gain.shape == (7,)
+        exact = float(ftarm.fault_tolerance(arm.jacobian(q7)).worst_case)
+        assert h.min() + 0.01 == pytest.approx(exact, rel=1e-9)
+        analytic = barrier.compute_jacobian(conf)
+        numeric = _finite_difference(model, conf.q, barrier.compute_barrier)
+        assert analytic.shape == (7, model.nv)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-6)
+        assert np.abs(analytic).max() > 1e-4
+        assert np.all(analytic[:, 7:] == 0.0)  # the fingers are left alone
+        G, bound = barrier.compute_qp_inequalities(conf, 0.05)
+        np.testing.assert_allclose(G, -analytic / 0.05)
+        np.testing.assert_allclose(bound, h)  # gain 1
 
 
 def test_the_smoothed_measure_is_a_close_lower_bound_of_the_worst_case(model, arm) -> None:
@@ -155,35 +163,24 @@ def test_the_tests_follow_the_library_costs() -> None:
 
 
 @pytest.mark.slow
-def test_the_task_keeps_the_circle_twice_as_fault_tolerant(arm) -> None:
-    """follow_path (what ``ftarm plan --ik pink`` runs) with and without the task, from the
-    same start at the same rate (one pink step per waypoint, 20 Hz). At this rate only: the
-    smallest worst case sits at a locked-joint crossing near t = 7.5 s and moves with the rate
-    (test_at_every_rate_the_task_tracks_and_raises_the_mean)."""
-    path = circle(arm)
-    plain = follow_path(arm, path, BEST, cost=None)
-    kept = follow_path(arm, path, BEST)
-    worst = {}
-    for label, Q in (("plain", plain), ("kept", kept)):
-        _, error, _ = tip_errors(arm, path.goals, Q)
-        assert error.max() <= 1e-3, label
-        worst[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case
-    assert worst["kept"].min() >= 2 * worst["plain"].min()
-
-
-@pytest.mark.slow
 @pytest.mark.parametrize("waypoints", [100, 200, 201, 400])
-def test_at_every_rate_the_task_tracks_and_raises_the_mean(arm, waypoints) -> None:
-    """What holds at every rate (scripts/bench/bench_pink_circle.py gives the table): both
-    motions track within 1 mm and the task raises the mean worst case along the path. The
-    smallest worst case is not in this test: its ratio swings from 0.4 to 7.5 with the rate."""
+def test_the_task_keeps_the_circle_twice_as_fault_tolerant_at_every_rate(arm, waypoints) -> None:
+    """follow_path (what ``ftarm plan --ik pink`` runs) with and without the task, from the
+    same start at the same rate, measured densely (10 poses per step): both track within 1 mm,
+    and away from the two crossings, where no motion on the arm's stretch of self-motion keeps
+    the worst case above 0 (bench_pink_crossings.py), the task's smallest worst case is at
+    least twice the plain motion's (2.3 to 2.4 times; bench_pink_circle.py) and its mean
+    higher."""
     path = circle(arm, waypoints)
-    mean = {}
+    away, mean = {}, {}
     for label, cost in (("plain", None), ("kept", FAULT_TOLERANCE_COST)):
         Q = follow_path(arm, path, BEST, cost=cost)
         _, error, _ = tip_errors(arm, path.goals, Q)
         assert error.max() <= 1e-3, label
-        mean[label] = ftarm.fault_tolerance(arm.jacobians(Q, method="direct")).worst_case.mean()
+        dense = dense_worst_case(arm, Q)
+        away[label] = float(outside(dense, path).min())
+        mean[label] = float(dense.mean())
+    assert away["kept"] >= 2 * away["plain"]
     assert mean["kept"] >= 1.01 * mean["plain"]
 
 
@@ -191,7 +188,8 @@ def test_at_every_rate_the_task_tracks_and_raises_the_mean(arm, waypoints) -> No
 def test_the_task_on_the_whole_urdf_leaves_the_fingers_and_agrees(model, arm) -> None:
     """The same circle on the URDF's own model (fingers included): the same motion."""
     path = circle(arm)
-    on_urdf, _ = follow_pink(model, arm, path, [FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)])
+    task = FaultToleranceTask(TIP, cost=FAULT_TOLERANCE_COST)
+    on_urdf = follow_pink(model, arm, path, [task]).worst
     Q = follow_path(arm, path, BEST)
     by_library = ftarm.fault_tolerance(arm.jacobians(Q[1:], method="direct")).worst_case
     np.testing.assert_allclose(on_urdf, by_library, rtol=1e-6, atol=1e-9)
@@ -240,6 +238,23 @@ def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
         lows[label] = min(worst)
     assert lows["alone"] < 0.2 * floor
     assert lows["barrier"] >= floor
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("waypoints", [100, 200, 201, 400])
+def test_the_barrier_holds_its_floor_densely_along_the_circle(arm, waypoints) -> None:
+    """At every rate the worst case stays above the floor between the waypoints too. Near
+    t = 2.07 s the stretch of self-motion the arm is on closes (bench_pink_crossings.py): no
+    motion on it follows the circle above any floor, so pink keeps the floor and leaves the
+    path (the barrier is a constraint, the tracking a cost). One barrier row on the smoothed
+    bound stepped below the floor at 100 and 400 waypoints."""
+    path = circle(arm, waypoints)
+    Q = follow_path(arm, path, BEST, floor=0.001)
+    assert dense_worst_case(arm, Q).min() >= 0.001
+    _, error, _ = tip_errors(arm, path.goals, Q)
+    before = path.time < 1.7
+    assert error[before].max() <= 1e-3  # it follows the path while the path allows it
+    assert error.max() > 0.01
 
 
 def _example(module) -> str:
