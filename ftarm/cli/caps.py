@@ -105,6 +105,20 @@ STARTS = CountCap(
     "--starts", 10_000, "starts", "each start is an inverse kinematics run per target and angle"
 )
 
+#: limits (spatial arms): the search's cheaper reach sweeps, and the boxes it scores.
+SEARCH_ANGLES = CountCap(
+    "--search-angles", 1_000, "lock angles per joint", "each is a batch of inverse kinematics"
+)
+SEARCH_BISECTIONS = CountCap(
+    "--search-bisections", 20, "bisections", "each halves an interval again, for every joint"
+)
+SEARCH_STARTS = CountCap(
+    "--search-starts", 10_000, "starts", "each start is an inverse kinematics run per target"
+)
+EVALUATIONS = CountCap(
+    "--evaluations", 100_000, "boxes per round", "each box may run inverse kinematics per target"
+)
+
 #: plan: waypoints of the path, failure times along it.
 WAYPOINTS = CountCap(
     "--waypoints", 100_000, "waypoints", "each keeps a pose and is planned and recovered"

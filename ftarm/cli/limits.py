@@ -7,19 +7,38 @@ from typing import Any
 
 import click
 
+from ftarm.cli.caps import (
+    ANGLES,
+    BISECTIONS,
+    EVALUATIONS,
+    SEARCH_ANGLES,
+    SEARCH_BISECTIONS,
+    SEARCH_STARTS,
+    STARTS,
+    capped,
+)
 from ftarm.cli.failure_probability import (
     failure_probability_option,
     parse_pairs,
     parse_probabilities,
 )
-from ftarm.cli.options import CONTEXT, RobotRef, emit_json, load_robot, robot_options
+from ftarm.cli.options import (
+    CONTEXT,
+    RobotRef,
+    constraint_options,
+    emit_json,
+    load_robot,
+    make_constraints,
+    robot_options,
+)
+from ftarm.defaults import DEFAULT_REACH_STARTS
 from ftarm.io.report import format_table
 
 
-def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
+def parse_fixed(values: tuple[str, ...], option: str = "--fix") -> dict[str, tuple[float, float]]:
     """``("joint1=-1:1", ...)`` as ``{"joint1": (-1.0, 1.0)}``."""
     out = {}
-    for name, text in parse_pairs(values, "--fix", "JOINT=LO:HI").items():
+    for name, text in parse_pairs(values, option, "JOINT=LO:HI").items():
         lo, colon, hi = text.partition(":")
         try:
             if not colon:
@@ -27,27 +46,32 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
             out[name] = (float(lo), float(hi))
         except ValueError:
             raise click.BadParameter(
-                f"expected JOINT=LO:HI (numbers in rad), got {name}={text}", param_hint="'--fix'"
+                f"expected JOINT=LO:HI (numbers in rad), got {name}={text}",
+                param_hint=f"'{option}'",
             ) from None
     return out
 
 
 @click.command("limits", context_settings=CONTEXT)
 @robot_options
-@click.option("--region", help="Targets on a grid: x0:x1,y0:y1 [m], squares from its lower corner.")
+@click.option(
+    "--region",
+    help="Targets on a grid: x0:x1,y0:y1 [m] (a spatial arm: x0:x1,y0:y1,z0:z1), cells from "
+    "its lower corner.",
+)
 @click.option(
     "--cube-size",
     "cube_size",
-    default=0.01,
-    show_default=True,
     type=float,
-    help="Side of a --region square [m]; the targets are their centres.",
+    help="Side of a --region square or cube [m]; the targets are their centres (default: "
+    "0.01 for a planar arm, 0.05 for a spatial one).",
 )
 @click.option(
     "--targets",
     "targets_path",
     type=click.Path(dir_okay=False),
-    help="Targets CSV with x,y columns [m], one target a line (then sizes are counts).",
+    help="Targets CSV with x,y columns [m] (a spatial arm: x,y,z), one target a line (then "
+    "sizes are counts).",
 )
 @click.option(
     "--objective",
@@ -72,6 +96,71 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     help="Keep JOINT's artificial range at LO:HI [rad] instead of searching it (repeatable).",
 )
 @click.option(
+    "--start",
+    "start",
+    multiple=True,
+    metavar="JOINT=LO:HI",
+    help="Spatial arms: a range [rad] of a box the search also starts from, the other joints "
+    "at their limits (repeatable; e.g. a narrowed elbow).",
+)
+@click.option(
+    "--angles",
+    default=12,
+    show_default=True,
+    type=int,
+    help="Spatial arms: lock angles per joint of the verdict's reach sweep (ftarm reach's).",
+)
+@click.option(
+    "--bisections",
+    default=5,
+    show_default=True,
+    type=int,
+    help="Spatial arms: bisections of the verdict's reach sweep.",
+)
+@click.option(
+    "--starts",
+    default=DEFAULT_REACH_STARTS,
+    show_default=True,
+    type=int,
+    help="Spatial arms: Sobol starts of the verdict's reach sweep.",
+)
+@click.option(
+    "--search-angles",
+    default=6,
+    show_default=True,
+    type=int,
+    help="Spatial arms: lock angles per joint of the search's cheaper sweeps.",
+)
+@click.option(
+    "--search-bisections",
+    default=3,
+    show_default=True,
+    type=int,
+    help="Spatial arms: bisections of the search's sweeps.",
+)
+@click.option(
+    "--search-starts",
+    default=8,
+    show_default=True,
+    type=int,
+    help="Spatial arms: Sobol starts of the search's sweeps and healthy tests.",
+)
+@click.option(
+    "--evaluations",
+    default=120,
+    show_default=True,
+    type=int,
+    help="Spatial arms: boxes the coordinate search scores in each round.",
+)
+@click.option(
+    "--rounds",
+    default=2,
+    show_default=True,
+    type=click.IntRange(1, 20),
+    help="Spatial arms: confirmation sweeps, each followed by a new search.",
+)
+@capped(ANGLES, BISECTIONS, STARTS, SEARCH_ANGLES, SEARCH_BISECTIONS, SEARCH_STARTS, EVALUATIONS)
+@click.option(
     "--samples", default=400, show_default=True, type=click.IntRange(min=1), help="Random boxes."
 )
 @click.option(
@@ -94,11 +183,11 @@ def parse_fixed(values: tuple[str, ...]) -> dict[str, tuple[float, float]]:
 )
 @click.option(
     "--max-cells",
-    default=200_000,
-    show_default=True,
     type=int,
-    help="Refuse a region of more squares, or a targets file of more rows, than this.",
+    help="Refuse a region of more cells, or a targets file of more rows, than this (default: "
+    "200,000 for a planar arm, 20,000 for a spatial one).",
 )
+@constraint_options
 @click.option(
     "--out", type=click.Path(file_okay=False), help="Folder for the JSON, the CSV and the figure."
 )
@@ -113,11 +202,26 @@ def limits_cmd(
     failure_probability: tuple[str, ...],
     failures: int,
     fix: tuple[str, ...],
+    start: tuple[str, ...],
+    angles: int,
+    bisections: int,
+    starts: int,
+    search_angles: int,
+    search_bisections: int,
+    search_starts: int,
+    evaluations: int,
+    rounds: int,
     samples: int,
     polish: int,
     method: str,
     seed: int,
-    max_cells: int,
+    max_cells: int | None,
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
     out: str | None,
     force: bool,
     as_json: bool,
@@ -129,9 +233,13 @@ def limits_cmd(
     workspace (FTW) is the set of targets reachable inside the box that stay reachable for every
     joint locked at every angle of its range (docs/theory.md §10). With --objective probability
     the box maximises the mean probability of finishing, each joint failing with its
-    --failure-probability and locking at an angle uniform over its range. Planar 3R arms only,
+    --failure-probability and locking at an angle uniform over its range. Planar 3R arms are
     evaluated exactly (closed-form post-failure tests); the search is derivative-free (the best
-    random boxes, each improved by a coordinate search).
+    random boxes, each improved by a coordinate search). Spatial arms are judged by reach
+    sweeps (the cell, clearance and margins as in ftarm reach): a survey at the --search-*
+    effort, a coordinate search over the bounds, confirmation sweeps, and a verdict that is a
+    reach sweep with the designed ranges at the full effort (--angles, --bisections, --starts),
+    the healthy arm inside them; the output gives the ftarm reach command that repeats it.
     """
     if (region is None) == (targets_path is None):
         raise click.UsageError("give the targets with one of --region or --targets")
@@ -141,10 +249,37 @@ def limits_cmd(
     fixed = parse_fixed(fix)
     from ftarm.failure.completion import check_probabilities
     from ftarm.failure.limits import check_fixed, design_limits
-    from ftarm.failure.tolerant_workspace import planar_chain
 
+    constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
-    chain = planar_chain(arm)  # first: a spatial arm hears that it is one, whatever its task
+    chain = _planar(arm)
+    if chain is None:
+        from ftarm.cli.limits_spatial import SpatialOptions
+
+        cell_argv = _cell_argv(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
+        options = SpatialOptions(
+            region,
+            0.05 if cube_size is None else cube_size,
+            targets_path,
+            20_000 if max_cells is None else max_cells,
+            fixed,
+            parse_fixed(start, "--start"),
+            angles,
+            bisections,
+            starts,
+            search_angles,
+            search_bisections,
+            search_starts,
+            rounds,
+            evaluations,
+            seed,
+            constraints,
+            cell_argv,
+        )
+        _spatial(arm, ref, options, objective, failure_probability, out, force, as_json)
+        return
+    cube_size = 0.01 if cube_size is None else cube_size
+    max_cells = 200_000 if max_cells is None else max_cells
     if tuple(arm.task.row_names) != ("x", "y"):
         raise click.UsageError(
             f"ftarm limits designs planar arms in the x,y task (the task is {arm.task.name}); "
@@ -154,7 +289,7 @@ def limits_cmd(
     p = check_probabilities(probabilities, chain.names, failures=failures)
     targets, cell = _targets(chain, region, cube_size, targets_path, max_cells)
     paths = _output_paths(arm.name, out, force)
-    start = time.perf_counter()
+    began = time.perf_counter()
     design = design_limits(
         chain,
         targets,
@@ -167,7 +302,7 @@ def limits_cmd(
         seed=seed,
         method=method,  # type: ignore[arg-type]
     )
-    payload = _payload(arm, design, p, time.perf_counter() - start, failures)
+    payload = _payload(arm, design, p, time.perf_counter() - began, failures)
     payload["method"] = method
     if paths is not None:
         payload.update(_write(targets, design, payload, paths, force))
@@ -175,6 +310,107 @@ def limits_cmd(
         emit_json(payload)
         return
     _print(payload)
+
+
+def _planar(arm: Any) -> Any:
+    """The arm's planar 3R chain, or ``None`` for a spatial arm."""
+    from ftarm.exceptions import InvalidInputError
+    from ftarm.failure.tolerant_workspace import planar_chain
+
+    try:
+        return planar_chain(arm)
+    except InvalidInputError:
+        return None
+
+
+def _cell_argv(
+    cell_file: str | None,
+    no_cell: bool,
+    srdf: str | None,
+    clearance: float,
+    limit_margin: float | None,
+    no_collisions: bool,
+) -> tuple[str, ...]:
+    """The cell options given, as ``ftarm reach`` takes them."""
+    argv: list[str] = []
+    if cell_file is not None:
+        argv += ["--cell", cell_file]
+    if no_cell:
+        argv.append("--no-cell")
+    if srdf is not None:
+        argv += ["--srdf", srdf]
+    from ftarm.defaults import DEFAULT_CLEARANCE
+
+    if clearance != DEFAULT_CLEARANCE:
+        argv += ["--clearance", repr(clearance)]
+    if limit_margin is not None:
+        argv += ["--limit-margin", repr(limit_margin)]
+    if no_collisions:
+        argv.append("--no-collisions")
+    return tuple(argv)
+
+
+def _spatial(
+    arm: Any,
+    ref: RobotRef,
+    o: Any,
+    objective: str,
+    failure_probability: tuple[str, ...],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """``ftarm limits`` for a spatial arm: checks before any work, the design, the outputs."""
+    from ftarm.cell.constraints import resolve
+    from ftarm.cli.failure_probability import checked_probabilities
+    from ftarm.cli.limits_spatial import (
+        print_spatial,
+        spatial_payload,
+        spatial_targets,
+        write_spatial,
+    )
+    from ftarm.cli.options import compile_kernels_once
+    from ftarm.failure.reach import ReachSettings, lock_ranges
+    from ftarm.failure.spatial_limits import design_spatial_limits
+
+    if objective == "probability":
+        raise click.UsageError(
+            f"--objective probability designs planar arms; {arm.name}'s limits maximise the "
+            "failure-tolerant workspace (--failure-probability still reports P(complete))"
+        )
+    arm, targets, grid = spatial_targets(arm, ref, o)
+    lock_ranges(arm, o.fixed)  # bad ranges, margins and cells are refused before any work
+    lock_ranges(arm, o.start)
+    resolve(arm, o.constraints)
+    p = checked_probabilities(failure_probability, arm.joint_names)
+    paths = _output_paths(arm.name, out, force)
+    from ftarm.cli.reach import _ik_settings
+
+    ik = _ik_settings(1e-4, 1e-3)  # ftarm reach's defaults, so its command repeats the verdict
+    search = ReachSettings(o.search_angles, o.search_bisections, o.search_starts, o.seed, ik)
+    final = ReachSettings(o.angles, o.bisections, o.starts, o.seed, ik)
+    compile_kernels_once()
+    design = design_spatial_limits(
+        arm,
+        targets,
+        grid=grid,
+        fixed=o.fixed,
+        start=o.start,
+        constraints=o.constraints,
+        search=search,
+        final=final,
+        rounds=o.rounds,
+        evaluations=o.evaluations,
+        progress=lambda line: click.echo(f"ftarm: {line}", err=True),
+    )
+    payload = spatial_payload(arm, design, o, p)
+    values = payload.pop("_probabilities", None)
+    if paths is not None:
+        payload.update(write_spatial(design, payload, values, paths, force))
+    if as_json:
+        emit_json(payload)
+        return
+    print_spatial(payload)
 
 
 def _targets(

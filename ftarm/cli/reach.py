@@ -128,6 +128,13 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
 )
 @lock_range_option
 @click.option(
+    "--healthy-in-lock-ranges",
+    "healthy_in_ranges",
+    is_flag=True,
+    help="Count a target reachable only when the healthy arm reaches it with every joint "
+    "inside its lock range (the artificial limits of ftarm limits).",
+)
+@click.option(
     "--angles",
     default=12,
     show_default=True,
@@ -197,6 +204,7 @@ def reach_cmd(
     cell_size: float,
     orientation: str | None,
     lock_range: tuple[str, ...],
+    healthy_in_ranges: bool,
     angles: int,
     bisections: int,
     starts: int,
@@ -271,6 +279,7 @@ def reach_cmd(
             source=source,
             executor=executor,
             progress=bar.update,
+            healthy_in_ranges=healthy_in_ranges,
         )
     note = executor.summary()
     if note is not None:
@@ -436,7 +445,8 @@ def _print(result: Any, payload: dict[str, Any], units: dict[str, str]) -> None:
         f"({', '.join(result.columns)}), n = {len(info['joint_names'])}"
     )
     share = payload["tolerant_share"]
-    line = f"reachable when healthy: {reach}; failure tolerant: {payload['tolerant_count']}"
+    inside = " (every joint inside its lock range)" if result.healthy_in_ranges else ""
+    line = f"reachable when healthy{inside}: {reach}; failure tolerant: {payload['tolerant_count']}"
     if share is not None:
         line += f" ({100 * share:.1f} % of the reachable)"
     click.echo(line)

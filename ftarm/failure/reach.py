@@ -263,12 +263,17 @@ class _Search:
     starts in growing groups; the first start (in order) that reaches the target wins."""
 
     def __init__(
-        self, arm: Arm, goals: Goals, settings: ReachSettings, active: ActiveConstraints
+        self,
+        arm: Arm,
+        goals: Goals,
+        settings: ReachSettings,
+        active: ActiveConstraints,
+        bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     ) -> None:
         self.arm = arm
         self.goals = goals
         self.settings = settings
-        self.bounds = (active.lower, active.upper)
+        self.bounds = (active.lower, active.upper) if bounds is None else bounds
         self.clear = None if active.clearance is None else active.clearance.passes
         self.active = active
         self.repaired = 0  # queries that gained clearance in the null space
@@ -410,6 +415,8 @@ class ReachProblem:
         settings: The grid and the search effort.
         constraints: What a witness satisfies, with the cell and SRDF made explicit.
         margins: Each joint's limit margin, resolved on the client [rad or m].
+        healthy_in_ranges: Whether the healthy arm must reach a target with every joint
+            inside its lock range (the artificial limits C_A of ``ftarm limits``).
     """
 
     arm: Arm | PortableArm
@@ -419,6 +426,7 @@ class ReachProblem:
     settings: ReachSettings
     constraints: Constraints
     margins: NDArray[np.float64] = field(repr=False)
+    healthy_in_ranges: bool = False
 
 
 _PREPARED: dict[int, tuple[ReachProblem, Arm, ActiveConstraints]] = {}
@@ -460,9 +468,15 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
     witness = np.full((T, arm.n), np.nan)
     ask = np.flatnonzero(~proven)  # a proven target needs no search
     guess = problem.guesses[chunk.start : chunk.stop][ask][:, None, :]
-    healthy[ask], witness[ask] = search.solve(
+    first = search
+    if problem.healthy_in_ranges:
+        first = _Search(arm, goals, settings, active, box_bounds(problem.ranges, active))
+        guess = np.clip(guess, *first.bounds)  # NaN rows stay NaN
+    healthy[ask], witness[ask] = first.solve(
         ask, np.full(ask.size, -1, dtype=np.int64), np.zeros(ask.size), guess, cold=True
     )
+    if first is not search:
+        search.runs += first.runs
     reach_idx = np.flatnonzero(healthy)
     lines = _lines(reach_idx, problem.ranges, settings, arm.n, _base_proof(bound, goals, tol))
     lines.search(search, witness)
@@ -490,6 +504,53 @@ def reach_chunk(problem: ReachProblem, chunk: Chunk) -> tuple[TargetReach, ...]:
             )
         )
     return tuple(out)
+
+
+def box_bounds(
+    ranges: Sequence[LockRange], active: ActiveConstraints
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The healthy arm's bounds inside the lock ranges: each joint's range within its limit
+    margins (a range wholly inside a margin keeps its middle angle) [rad or m]."""
+    lower = np.maximum(active.lower, [r.lower for r in ranges])
+    upper = np.minimum(active.upper, [r.upper for r in ranges])
+    middle = np.clip([0.5 * (r.lower + r.upper) for r in ranges], active.lower, active.upper)
+    empty = lower > upper
+    lower[empty], upper[empty] = middle[empty], middle[empty]
+    return lower, upper
+
+
+def healthy_reach(
+    arm: Arm,
+    targets: ArrayLike,
+    lower: ArrayLike,
+    upper: ArrayLike,
+    *,
+    settings: ReachSettings,
+    active: ActiveConstraints,
+    guesses: ArrayLike | None = None,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Which targets the healthy arm reaches with every joint inside ``[lower, upper]`` (and
+    clear of itself and its cell, as ``active`` says): the first stage of a reach sweep alone.
+
+    Args:
+        arm: The arm.
+        targets: Targets ``(T, d)`` in the task's goal columns [m, rad].
+        lower, upper: The bounds of every joint ``(n,)`` [rad or m], inside ``active``'s.
+        settings: The search effort (its ``starts``).
+        active: The resolved constraints.
+        guesses: Warm starts ``(T, n)`` (clipped into the bounds), NaN rows for none.
+
+    Returns:
+        The verdicts ``(T,)`` (``False``: a search verdict) and the witnesses ``(T, n)``.
+    """
+    goals = Goals.of(arm.task, np.atleast_2d(np.asarray(targets, dtype=float)))
+    T = len(goals)
+    bounds = (np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
+    search = _Search(arm, goals, settings, active, bounds)
+    warm = np.full((T, arm.n), np.nan) if guesses is None else np.asarray(guesses, dtype=float)
+    warm = np.clip(warm, *bounds)[:, None, :]
+    idx = np.arange(T, dtype=np.int64)
+    return search.solve(idx, np.full(T, -1, dtype=np.int64), np.zeros(T), warm, cold=True)
 
 
 def _base_proof(bound: DistanceBound | None, goals: Goals, tol: float) -> Proof | None:
@@ -691,6 +752,8 @@ class ReachResult:
             ``None``), ``limit_margins`` [rad or m], and the collision model's description.
         grid: The region's grid, for targets laid out over a region (else ``None``).
         source: Where the targets came from (``"file"``, ``"region"``, ``"map"``, ``"given"``).
+        healthy_in_ranges: Whether a target counts as reachable only when the healthy arm
+            reaches it with every joint inside its lock range.
     """
 
     info: dict[str, Any]
@@ -702,6 +765,7 @@ class ReachResult:
     constraints: dict[str, Any] = field(repr=False)
     grid: Grid | None = field(default=None, repr=False)
     source: str = "given"
+    healthy_in_ranges: bool = False
 
     @property
     def reachable_count(self) -> int:
@@ -810,6 +874,7 @@ class ReachResult:
             "source": self.source,
             "columns": list(self.columns),
             "lock_ranges": [r.to_dict() for r in self.ranges],
+            "healthy_in_lock_ranges": self.healthy_in_ranges,
             "angles": self.settings.angles,
             "bisections": self.settings.bisections,
             "angle_resolution": self.angle_resolution(),
@@ -893,6 +958,7 @@ def reach_targets(
     source: str = "given",
     executor: Executor | None = None,
     progress: ProgressCallback | None = None,
+    healthy_in_ranges: bool = False,
 ) -> ReachResult:
     """Which targets the arm still reaches with any one joint locked at any angle of its range.
 
@@ -911,6 +977,9 @@ def reach_targets(
         source: Where the targets came from, for the report.
         executor: Where the chunks run (:mod:`ftarm.executor`); default this process.
         progress: Called with the number of targets done after each chunk.
+        healthy_in_ranges: Count a target reachable only when the healthy arm reaches it with
+            every joint inside its lock range (before a failure the arm works inside the
+            artificial limits C_A; docs/theory.md §10).
 
     Returns:
         The :class:`ReachResult`.
@@ -947,6 +1016,7 @@ def reach_targets(
         cfg,
         portable_constraints(arm, active),
         active.margins,
+        healthy_in_ranges,
     )
     if run.in_process:  # the chunks reuse this process's collision model
         _PREPARED.clear()
@@ -970,4 +1040,5 @@ def reach_targets(
         constraints=active.describe(),
         grid=grid,
         source=source,
+        healthy_in_ranges=healthy_in_ranges,
     )

@@ -116,9 +116,9 @@ def test_two_failures_allow_a_sum_past_one(capsys) -> None:
 
 def test_not_planar(capsys) -> None:
     err = run_error(capsys, "limits", "panda", REGION, *FAST)
-    assert "planar 3R arms" in err and "7 joints" in err  # not a task the user never gave
+    assert "spatial arm" in err and "3-D region" in err  # not a task the user never gave
     err = run_error(capsys, "limits", "panda", "--task", "planar", REGION, *FAST)
-    assert "planar 3R arms" in err  # the same answer whatever the task
+    assert "spatial arm" in err  # the same answer whatever the task
     err = run_error(capsys, "limits", "planar_3r", "--task", "position", REGION, *FAST)
     assert "the task is position" in err and "--task planar" in err
 

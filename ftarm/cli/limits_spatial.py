@@ -1,0 +1,216 @@
+"""``ftarm limits`` for a spatial arm: artificial limits designed with batched reach sweeps
+(:mod:`ftarm.failure.spatial_limits`), judged by a reach sweep at the full effort."""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import dataclass
+from typing import Any
+
+import click
+
+from ftarm.io.report import format_table
+
+
+@dataclass(frozen=True)
+class SpatialOptions:
+    """What ``ftarm limits`` hands over for a spatial arm.
+
+    Attributes:
+        region, cube_size, targets_path, max_cells: The targets, as ``ftarm reach`` takes them.
+        fixed: Ranges kept as given [rad or m].
+        start: A box the search also starts from [rad or m].
+        angles, bisections, starts: The verdict's effort (``ftarm reach``'s options).
+        search_angles, search_bisections, search_starts: The search's cheaper effort.
+        rounds: Confirmation sweeps.
+        evaluations: Boxes the coordinate search scores per round.
+        seed: Seed of the Sobol starts.
+        constraints: The cell, clearance and margins.
+        argv: The reach command's options for the cell (to repeat the verdict).
+    """
+
+    region: str | None
+    cube_size: float
+    targets_path: str | None
+    max_cells: int
+    fixed: dict[str, tuple[float, float]]
+    start: dict[str, tuple[float, float]]
+    angles: int
+    bisections: int
+    starts: int
+    search_angles: int
+    search_bisections: int
+    search_starts: int
+    rounds: int
+    evaluations: int
+    seed: int
+    constraints: Any
+    argv: tuple[str, ...]
+
+
+def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, Any]:
+    """The arm in the targets' task, the targets and the grid (``None`` for a file)."""
+    import numpy as np
+
+    from ftarm.cli.reach import _targets
+    from ftarm.exceptions import InvalidInputError
+
+    if o.region is not None and o.region.count(":") != 3:
+        raise click.UsageError(
+            f"{arm.name} is a spatial arm: give a 3-D region x0:x1,y0:y1,z0:z1 (got {o.region})"
+        )
+    arm, targets, _, grid, _ = _targets(
+        arm, ref, o.targets_path, None, o.region, o.cube_size, None, o.max_cells
+    )
+    from ftarm.failure.bounds import DistanceBound
+
+    bound = DistanceBound.of(arm)
+    far = bound is not None and bool(np.all(bound.healthy_gap(targets[:, :3]) > o.cube_size))
+    if o.region is not None and far:
+        assert bound is not None
+        raise InvalidInputError(
+            f"the region {o.region} holds no target within {arm.name}'s reach "
+            f"({bound.reach:.4g} m from its base); give a region that meets it",
+            parameter="region",
+        )
+    if o.targets_path is not None and len(targets) > o.max_cells:
+        raise click.UsageError(
+            f"the targets file {o.targets_path} has {len(targets)} targets, over the cap of "
+            f"{o.max_cells}; raise --max-cells or give fewer targets"
+        )
+    return arm, targets, grid
+
+
+def reach_command(arm: Any, o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
+    """The ``ftarm reach`` command that gives the verdict again."""
+    where = (
+        ["--region", str(o.region), "--cube-size", f"{o.cube_size:g}"]
+        if o.region is not None
+        else ["--targets", str(o.targets_path)]
+    )
+    ranges = [a for j, (lo, hi) in limits.items() for a in ("--lock-range", f"{j}={lo!r}:{hi!r}")]
+    effort = ["--angles", str(o.angles), "--bisections", str(o.bisections)]
+    effort += ["--starts", str(o.starts), "--seed", str(o.seed)]
+    argv = ["ftarm", "reach", arm.name, *where, *ranges, "--healthy-in-lock-ranges", *effort]
+    return shlex.join([*argv, *o.argv])
+
+
+def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ...] | None) -> dict:
+    """The JSON of a spatial design (keys as the planar one's, ``volume`` for ``area``)."""
+    r = design.result
+    grid = r.grid
+    measure = None if grid is None else grid.cell_measure
+    reach = r.to_dict()
+    payload: dict[str, Any] = {
+        **arm.info(),
+        "objective": "area",
+        "method": "survey, coordinate search, confirmation sweeps (docs/theory.md §10)",
+        "limits": {j: [lo, hi] for j, (lo, hi) in design.limits.items()},
+        "volume": None if measure is None else r.tolerant_count * measure,
+        "cubes": r.tolerant_count if grid is not None else None,
+        "targets": len(r.targets),
+        "tolerant_targets": r.tolerant_count,
+        "healthy": {
+            "volume": None if measure is None else r.reachable_count * measure,
+            "cubes": r.reachable_count if grid is not None else None,
+            "targets": r.reachable_count,
+        },
+        "tolerant_share": r.tolerant_share,
+        "cube_size": None if grid is None else grid.size,
+        "verdict": {
+            "by": "reach sweep with the designed ranges, the healthy arm inside them",
+            "effort": r.effort(),
+            "verdicts": reach["search"]["verdicts"],
+            "note": "a stranding interval or unreachable target is a search verdict at this "
+            "effort (it may still be reachable); a tolerant target has a witness pose at "
+            "every lock angle tried",
+        },
+        "search": {
+            "effort": design.search_effort(),
+            "evaluations": design.evaluations,
+            "rounds": len(design.confirmed),
+            "confirmed": list(design.confirmed),
+            "predicted": design.predicted,
+            "note": "the search's verdicts are search verdicts at its cheaper effort; only the "
+            "final sweep, at the full effort, decides what is reported",
+        },
+        "witness_check": reach["witness_check"],
+        "constraints": reach["constraints"],
+        "reach_command": reach_command(arm, o, design.limits),
+        "seconds": design.seconds,
+    }
+    if p is not None:
+        from ftarm.failure.completion import reach_completion
+
+        done = reach_completion(r, p)
+        payload["failure_probability"] = dict(zip(arm.joint_names, p, strict=True))
+        payload["probability"] = done.mean
+        payload["probability_search_targets"] = done.search_targets
+        payload["_probabilities"] = done.values
+    return payload
+
+
+def spatial_csv(design: Any, values: Any) -> str:
+    """One row per target: its position, healthy, tolerant, the joints that strand it and
+    (with failure probabilities) P(complete)."""
+    r = design.result
+    names = r.info["joint_names"]
+    head = [*r.columns, "healthy", "tolerant", "stranded_by"]
+    lines = [",".join(head + ([] if values is None else ["probability"]))]
+    for i, t in enumerate(r.targets):
+        row = [f"{v:.9g}" for v in t.target]
+        row += [str(int(t.reachable)), str(int(t.tolerant))]
+        row.append(" ".join(names[j.joint] for j in t.stranded_by))
+        if values is not None:
+            row.append(f"{values[i]:.9g}")
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def write_spatial(
+    design: Any, payload: dict, values: Any, paths: dict[str, Any], force: bool
+) -> dict:
+    """The CSV, the figure (reach's, of the verdict) and the JSON; their paths."""
+    from ftarm.failure.figures import reach_figure
+    from ftarm.io.files import atomic_write, dumps
+
+    atomic_write(paths["csv"], spatial_csv(design, values), force=force)
+    reach_figure(design.result, paths["figure"], force=force)
+    files = {k: str(v) for k, v in paths.items()}
+    atomic_write(paths["file"], dumps({**payload, **files}) + "\n", force=force)
+    return files
+
+
+def print_spatial(payload: dict) -> None:
+    """The text of a spatial design."""
+    s, v = payload["search"], payload["verdict"]
+    click.echo(
+        f"{payload['robot']}: {payload['targets']} targets; {s['evaluations']} boxes scored in "
+        f"{s['rounds']} rounds, {payload['seconds']:.1f} s"
+    )
+    rows = [[j, f"{lo:.4f}", f"{hi:.4f}"] for j, (lo, hi) in payload["limits"].items()]
+    click.echo(format_table(["joint", "lower [rad]", "upper [rad]"], rows))
+    h = payload["healthy"]
+    size = ""
+    if payload["volume"] is not None:
+        size = f", {payload['volume']:.4g} m^3 of {h['volume']:.4g} m^3"
+    share = payload["tolerant_share"]
+    click.echo(
+        f"failure tolerant: {payload['tolerant_targets']} of {h['targets']} reachable inside the "
+        f"box{size} ({'-' if share is None else f'{100 * share:.1f} %'})"
+    )
+    e, se = v["effort"], s["effort"]
+    click.echo(
+        f"verdict: a reach sweep at the full effort ({e['starts']} starts, {e['angles']} angles, "
+        f"{e['bisections']} bisections); {v['verdicts']['search']} search verdicts, "
+        f"{v['verdicts']['certified']} certified"
+    )
+    click.echo(
+        f"search: cheaper effort ({se['starts']} starts, {se['angles']} angles, "
+        f"{se['bisections']} bisections), confirmed {s['confirmed']} (search verdicts)"
+    )
+    if "probability" in payload:
+        click.echo(f"mean P(complete): {payload['probability']:.4f}")
+    click.echo(f"repeat the verdict: {payload['reach_command']}")
+    if "file" in payload:
+        click.echo(f"wrote {payload['csv']}, {payload['figure']}, {payload['file']}")

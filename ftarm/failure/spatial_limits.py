@@ -1,0 +1,372 @@
+"""Artificial joint limits for a spatial arm, designed with batched reach sweeps
+(docs/theory.md §10).
+
+After joint j locks, the other joints use their full range, so the lock angles that strand a
+target are the same whatever the box C_A: a target is in FTW(C_A) when the healthy arm reaches
+it inside C_A and no joint's artificial range meets an interval of lock angles that strands it.
+The design uses that split:
+
+1. A *survey*: one reach sweep over the joints' whole ranges (at the search's effort) gives
+   every target's stranding intervals per joint and a pool of witness poses.
+2. A *coordinate search* over the box's bounds (each bound moved by shrinking steps, a move kept
+   when it raises the count, or widens the box at the same count): a box's score counts the
+   targets whose intervals miss it and that the healthy arm reaches inside it, known from a
+   pooled witness inside the box or else from batched inverse kinematics within the box
+   (:func:`ftarm.failure.reach.healthy_reach`, whose witnesses join the pool).
+3. *Confirmation rounds*: a reach sweep with the box's ranges and the healthy arm inside them
+   (:func:`ftarm.failure.reach.reach_targets` with ``healthy_in_ranges``) finds intervals the
+   survey's coarser grid missed; they join the survey and the search runs again. The box with
+   the most tolerant targets in a confirmation is kept.
+4. The *verdict*: a reach sweep with the kept box at the full effort. Its tolerant targets are
+   the ones reported: exactly what ``ftarm reach --lock-range J=LO:HI ...
+   --healthy-in-lock-ranges`` says with those ranges and that effort.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftarm.arm.arm import Arm
+from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.failure.reach import (
+    LockRange,
+    ReachResult,
+    ReachSettings,
+    healthy_reach,
+    lock_ranges,
+    reach_targets,
+)
+from ftarm.workmap.grid import Grid
+
+#: Steps [rad or m] of the coordinate search, largest first.
+STEPS = (0.4, 0.2, 0.1, 0.05)
+
+#: Smallest width of a searched range [rad or m].
+MIN_WIDTH = 0.05
+
+
+@dataclass(frozen=True)
+class SpatialDesign:
+    """Artificial limits of a spatial arm and the reach sweep that judged them.
+
+    Attributes:
+        joints: The joints' names.
+        lower, upper: Each joint's artificial range [rad or m].
+        result: The verdict: the reach sweep with these ranges at the full effort, the healthy
+            arm inside them.
+        search: The effort of the survey, the search and the confirmations.
+        evaluations: Boxes scored by the coordinate search.
+        confirmed: Tolerant targets of each confirmation sweep (search effort), in order.
+        predicted: The search's count for the kept box before its confirmation.
+        seconds: Wall time [s].
+    """
+
+    joints: tuple[str, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    result: ReachResult = field(repr=False)
+    search: ReachSettings
+    evaluations: int
+    confirmed: tuple[int, ...]
+    predicted: int
+    seconds: float
+
+    def search_effort(self) -> dict[str, int]:
+        """The search's effort: ``starts``, ``angles``, ``bisections``."""
+        cfg = self.search
+        return {"starts": cfg.starts, "angles": cfg.angles, "bisections": cfg.bisections}
+
+    @property
+    def limits(self) -> dict[str, tuple[float, float]]:
+        """``joint -> (lower, upper)`` [rad or m]."""
+        return {j: (lo, hi) for j, lo, hi in zip(self.joints, self.lower, self.upper, strict=True)}
+
+
+class _Knowledge:
+    """What the sweeps have shown: stranding intervals (target, joint, lowest, highest) and
+    witness poses per target, pooled over every sweep."""
+
+    def __init__(self, T: int, n: int) -> None:
+        self.T, self.n = T, n
+        self.never = np.zeros(T, dtype=bool)  # unreachable even with the whole ranges
+        self.it: list[int] = []
+        self.ij: list[int] = []
+        self.ia: list[float] = []
+        self.ib: list[float] = []
+        self.pool: list[list[NDArray[np.float64]]] = [[] for _ in range(T)]
+
+    def add(self, result: ReachResult, survey: bool) -> None:
+        for t, target in enumerate(result.targets):
+            if not target.reachable:
+                if survey:
+                    self.never[t] = True
+                continue
+            assert target.witness is not None
+            self.pool[t].append(target.witness)
+            for j in target.joints:
+                for a, b in j.intervals:
+                    self.it.append(t)
+                    self.ij.append(j.joint)
+                    self.ia.append(a)
+                    self.ib.append(b)
+                ok = np.flatnonzero(j.reachable)
+                self.pool[t].extend(j.witnesses[ok[:: max(1, len(ok) // 4)]])
+
+    def arrays(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
+        return (
+            np.asarray(self.it, dtype=np.int64),
+            np.asarray(self.ij, dtype=np.int64),
+            np.asarray(self.ia, dtype=float),
+            np.asarray(self.ib, dtype=float),
+        )
+
+    def pooled(self) -> list[NDArray[np.float64]]:
+        return [np.array(p) if p else np.empty((0, self.n)) for p in self.pool]
+
+
+class _Scorer:
+    """The search's count for a box: intervals missed, and the healthy arm inside the box."""
+
+    def __init__(
+        self,
+        arm: Arm,
+        targets: NDArray,
+        know: _Knowledge,
+        settings: ReachSettings,
+        active: ActiveConstraints,
+    ) -> None:
+        self.arm, self.targets, self.settings, self.active = arm, targets, settings, active
+        self.it, self.ij, self.ia, self.ib = know.arrays()
+        self.never = know.never
+        self.pool = know.pooled()
+        self.evaluations = 0
+
+    def clear(self, lo: NDArray, hi: NDArray) -> NDArray[np.bool_]:
+        """Targets whose stranding intervals all miss the box."""
+        bad = (self.ia < hi[self.ij]) & (self.ib > lo[self.ij])
+        out = ~self.never
+        out[self.it[bad]] = False
+        return out
+
+    def score(self, lo: NDArray, hi: NDArray) -> int:
+        self.evaluations += 1
+        want = np.flatnonzero(self.clear(lo, hi))
+        blo, bhi = np.maximum(lo, self.active.lower), np.minimum(hi, self.active.upper)
+        ok = np.zeros(len(want), dtype=bool)
+        ask = []
+        for k, t in enumerate(want.tolist()):
+            p = self.pool[t]
+            if len(p) and np.any(np.all((p >= blo - 1e-9) & (p <= bhi + 1e-9), axis=1)):
+                ok[k] = True
+            else:
+                ask.append(k)
+        if ask and np.all(blo <= bhi):
+            idx = want[ask]
+            guess = np.array(
+                [
+                    self.pool[t][0] if len(self.pool[t]) else [np.nan] * self.arm.n
+                    for t in idx.tolist()
+                ]
+            )
+            hit, wit = healthy_reach(
+                self.arm,
+                self.targets[idx],
+                blo,
+                bhi,
+                settings=self.settings,
+                active=self.active,
+                guesses=guess,
+            )
+            for k, t, h, w in zip(ask, idx.tolist(), hit, wit, strict=True):
+                if h:
+                    ok[k] = True
+                    self.pool[t] = np.vstack([self.pool[t], w[None]])
+        return int(ok.sum())
+
+
+def _coordinate(
+    scorer: _Scorer, lo: NDArray, hi: NDArray, free: NDArray[np.int64], limits: tuple, budget: int
+) -> tuple[NDArray, NDArray, int]:
+    """Move one bound at a time by each step, keeping a move that raises the score, or that
+    widens the box and keeps it (the arm gets more room before a failure)."""
+    best = scorer.score(lo, hi)
+    lim_lo, lim_hi = limits
+    for step in STEPS:
+        improved = True
+        while improved and scorer.evaluations < budget:
+            improved = False
+            for j in free.tolist():
+                for side, sign in ((0, -1), (0, 1), (1, -1), (1, 1)):
+                    if scorer.evaluations >= budget:
+                        break
+                    a, b = lo.copy(), hi.copy()
+                    if side == 0:
+                        a[j] = np.clip(a[j] + sign * step, lim_lo[j], b[j] - MIN_WIDTH)
+                    else:
+                        b[j] = np.clip(b[j] + sign * step, a[j] + MIN_WIDTH, lim_hi[j])
+                    if a[j] == lo[j] and b[j] == hi[j]:
+                        continue
+                    s = scorer.score(a, b)
+                    wider = b[j] - a[j] > hi[j] - lo[j]
+                    if s > best or (s == best and wider):  # on a tie, the roomier box
+                        lo, hi, best, improved = a, b, s, True
+    return lo, hi, best
+
+
+def _seed(know: _Knowledge, lower: NDArray, upper: NDArray, free: NDArray[np.int64]) -> tuple:
+    """Each free joint's range around the angle that strands the fewest targets (the nearer
+    to its median witness angle on a tie), 0.6 rad wide."""
+    it, ij, ia, ib = know.arrays()
+    lo, hi = lower.copy(), upper.copy()
+    pooled = [p for p in know.pooled() if len(p)]
+    median = np.median(np.vstack(pooled), axis=0) if pooled else 0.5 * (lower + upper)
+    for j in free.tolist():
+        grid = np.linspace(lower[j], upper[j], 121)
+        mine = ij == j
+        count = np.array(
+            [len(set(it[mine & (ia <= g) & (ib >= g)].tolist())) for g in grid.tolist()]
+        )
+        pick = np.flatnonzero(count == count.min())
+        c = grid[pick[np.argmin(np.abs(grid[pick] - median[j]))]]
+        lo[j], hi[j] = max(lower[j], c - 0.3), min(upper[j], c + 0.3)
+    return lo, hi
+
+
+def design_spatial_limits(
+    arm: Arm,
+    targets: NDArray[np.float64],
+    *,
+    grid: Grid | None = None,
+    fixed: Mapping[str, tuple[float, float]] | None = None,
+    start: Mapping[str, tuple[float, float]] | None = None,
+    constraints: Constraints | None = None,
+    search: ReachSettings | None = None,
+    final: ReachSettings | None = None,
+    rounds: int = 2,
+    evaluations: int = 120,
+    progress: Callable[[str], None] | None = None,
+) -> SpatialDesign:
+    """Artificial limits that maximise the failure-tolerant targets of a spatial arm.
+
+    Args:
+        arm: The arm in a position (or pose) task.
+        targets: Targets ``(T, d)`` in the task's goal columns [m, rad].
+        grid: The region's grid when the targets are its cell centres (for volumes).
+        fixed: Ranges kept as given, ``joint -> (lo, hi)`` [rad or m].
+        start: A box the search also starts from (e.g. a narrowed elbow), ``joint -> (lo, hi)``.
+        constraints: Limit margins and the cell, as for :func:`reach_targets`.
+        search: The cheaper effort of the survey, the search and the confirmations.
+        final: The effort of the verdict (default: reach's).
+        rounds: Confirmation sweeps, each followed by a new search.
+        evaluations: Boxes the coordinate search may score in each round.
+        progress: Called with a line about each stage.
+
+    Raises:
+        JointNotFoundError, LockRangeError: for a fixed range that is not a joint's or leaves
+            its limits.
+    """
+    t0 = time.perf_counter()
+    say = progress or (lambda _line: None)
+    fixed = dict(fixed or {})
+    ranges = lock_ranges(arm, fixed)  # refuses bad fixed ranges first
+    lock_ranges(arm, start)
+    cfg = search or ReachSettings(angles=6, bisections=3, starts=8)
+    last = final or ReachSettings()
+    active = resolve(arm, constraints)
+    lower = np.array([r.lower for r in ranges])
+    upper = np.array([r.upper for r in ranges])
+    free = np.array([i for i, r in enumerate(ranges) if r.name not in fixed], dtype=np.int64)
+    know = _Knowledge(len(targets), arm.n)
+    survey = reach_targets(arm, targets, lock=fixed, settings=cfg, constraints=constraints)
+    know.add(survey, survey=True)
+    say(f"survey: {survey.reachable_count} reachable, {survey.tolerant_count} tolerant")
+    seeds = [_seed(know, lower, upper, free)]
+    if start:
+        box = lock_ranges(arm, {**dict(start), **fixed})
+        seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))
+    rounds_of = _Rounds(arm, targets, ranges, constraints, cfg, active, (lower, upper), free)
+    lo, hi, predicted, confirmed, spent = rounds_of.run(know, seeds, rounds, evaluations, say)
+    result = reach_targets(
+        arm,
+        targets,
+        lock=_as_lock(ranges, lo, hi),
+        settings=last,
+        constraints=constraints,
+        grid=grid,
+        source="region" if grid is not None else "given",
+        healthy_in_ranges=True,
+    )
+    say(f"verdict: {result.tolerant_count} tolerant at the full effort")
+    return SpatialDesign(
+        joints=tuple(arm.joint_names),
+        lower=tuple(float(v) for v in lo),
+        upper=tuple(float(v) for v in hi),
+        result=result,
+        search=cfg,
+        evaluations=spent,
+        confirmed=tuple(confirmed),
+        predicted=predicted,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+@dataclass(frozen=True)
+class _Rounds:
+    """The search and its confirmation sweeps, round after round."""
+
+    arm: Arm
+    targets: NDArray[np.float64]
+    ranges: tuple[LockRange, ...]
+    constraints: Constraints | None
+    cfg: ReachSettings
+    active: ActiveConstraints
+    limits: tuple[NDArray, NDArray]
+    free: NDArray[np.int64]
+
+    def run(
+        self,
+        know: _Knowledge,
+        seeds: list[tuple[NDArray, NDArray]],
+        rounds: int,
+        evaluations: int,
+        say: Callable[[str], None],
+    ) -> tuple[NDArray, NDArray, int, list[int], int]:
+        """The box with the most tolerant targets in a confirmation, the search's count for
+        it, every confirmation's count and the boxes scored."""
+        best: tuple[int, NDArray, NDArray, int] | None = None
+        confirmed: list[int] = []
+        spent = 0
+        for _ in range(max(1, rounds)):
+            scorer = _Scorer(self.arm, self.targets, know, self.cfg, self.active)
+            found = [
+                _coordinate(scorer, a, b, self.free, self.limits, evaluations) for a, b in seeds
+            ]
+            spent += scorer.evaluations
+            lo, hi, predicted = max(found, key=lambda f: f[2])
+            check = reach_targets(
+                self.arm,
+                self.targets,
+                lock=_as_lock(self.ranges, lo, hi),
+                settings=self.cfg,
+                constraints=self.constraints,
+                healthy_in_ranges=True,
+            )
+            know.add(check, survey=False)
+            confirmed.append(check.tolerant_count)
+            say(f"search: {predicted} predicted, {check.tolerant_count} confirmed")
+            if best is None or check.tolerant_count > best[0]:
+                best = (check.tolerant_count, lo, hi, predicted)
+            seeds = [(best[1], best[2])]
+        assert best is not None
+        return best[1], best[2], best[3], confirmed, spent
+
+
+def _as_lock(
+    ranges: tuple[LockRange, ...], lo: NDArray, hi: NDArray
+) -> dict[str, tuple[float, float]]:
+    return {r.name: (float(a), float(b)) for r, a, b in zip(ranges, lo, hi, strict=True)}

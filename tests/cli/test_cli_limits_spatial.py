@@ -1,0 +1,97 @@
+"""Tests of ``ftarm limits`` for a spatial arm: the verdict is a reach sweep that an
+independent ``ftarm reach`` call repeats, the healthy arm stays inside the designed box, and
+bad input is one line, exit 2, nothing written."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shlex
+from pathlib import Path
+
+import pytest
+from cli_helpers import assert_one_line_error, run, run_json
+
+#: Eight cubes in front of the Panda, searched and judged at a low effort.
+SMALL = ("limits", "panda", "--region", "0.4:0.5,-0.05:0.05,0.3:0.4", "--cube-size", "0.05")
+LOW = ("--search-starts", "4", "--search-angles", "3", "--search-bisections", "1",
+       "--angles", "4", "--bisections", "2", "--starts", "8", "--evaluations", "30",
+       "--rounds", "1")  # fmt: skip
+
+
+def run_error(capsys, *argv: str) -> str:
+    code, out, err = run(capsys, *argv)
+    assert code == 2, (code, out, err)
+    assert out == ""
+    assert_one_line_error(err)
+    return err
+
+
+@pytest.mark.slow
+def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    d = run_json(capsys, *SMALL, *LOW, "--start", "panda_joint4=-2.5:-1.5", "--out", str(out),
+                 "--json")  # fmt: skip
+    for key in ("limits", "volume", "cubes", "targets", "healthy", "tolerant_share", "seconds"):
+        assert key in d
+    assert d["targets"] == 8 and d["healthy"]["targets"] <= 8
+    assert d["volume"] == pytest.approx(d["cubes"] * 0.05**3)
+    assert d["verdict"]["effort"]["starts"] == 8 and d["search"]["effort"]["starts"] == 4
+    with open(d["csv"], newline="") as f:
+        rows = list(csv.DictReader(f))
+    mine = {(r["x"], r["y"], r["z"]) for r in rows if r["tolerant"] == "1"}
+    assert len(mine) == d["cubes"] > 0
+    # the command the output gives, run independently, says the same of every cube
+    argv = shlex.split(d["reach_command"])[1:]
+    assert "--healthy-in-lock-ranges" in argv
+    again = run_json(capsys, *argv, "--json")
+    theirs = {tuple(f"{v:.9g}" for v in t["target"]) for t in again["targets"] if t["tolerant"]}
+    assert theirs == mine
+    # before a failure the arm works inside the box: every healthy witness lies in it
+    lo = [d["limits"][j][0] for j in again["joint_names"]]
+    hi = [d["limits"][j][1] for j in again["joint_names"]]
+    for t in again["targets"]:
+        if t["reachable"]:
+            assert all(
+                a - 1e-9 <= q <= b + 1e-9 for q, a, b in zip(t["witness"], lo, hi, strict=True)
+            )
+    # and plain reach with those lock ranges (the healthy arm free) calls them tolerant too
+    plain = [a for a in argv if a != "--healthy-in-lock-ranges"]
+    free = run_json(capsys, *plain, "--json")
+    assert {
+        tuple(f"{v:.9g}" for v in t["target"]) for t in free["targets"] if t["tolerant"]
+    } >= mine
+    assert json.loads(Path(d["file"]).read_text())["cubes"] == d["cubes"]
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("--fix", "panda_joint4=-4:0"), "leaves the joint's limits"),
+        (("--start", "panda_joint4=-2:-3"), "lowest above its highest"),
+        (("--failure-probability", "panda_joint2=1.5"), "[0, 1]"),
+        (("--failure-probability", "panda_joint2=-0.1"), "[0, 1]"),
+        (("--search-starts", "100000000"), "--max-search-starts"),
+        (("--objective", "probability"), "planar arms"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
+    out = tmp_path / "out"
+    err = run_error(capsys, *SMALL, *args, "--out", str(out))
+    assert match in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("region", "match"),
+    [
+        ("5:6,5:6,5:6", "no target within panda's reach"),
+        ("0.6:0.3,0:0.1,0:0.1", "empty"),
+        ("0:1,0:1", "3-D region"),
+    ],
+)
+def test_empty_or_flat_region(capsys, tmp_path, region: str, match: str) -> None:
+    out = tmp_path / "out"
+    err = run_error(capsys, "limits", "panda", "--region", region, "--out", str(out))
+    assert match in err
+    assert not out.exists() or not any(out.iterdir())
