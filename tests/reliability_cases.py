@@ -3322,6 +3322,42 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("3 targets, over the cap of 2", "raise --max-cells"),
     ),
     Line(
+        "limits-spatial-fix-outside",
+        "limits on a spatial arm: a --fix range outside the joint's limits",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--fix",
+            "panda_joint4=-4:0",
+            "--out",
+            "{out}",
+        ),
+        ("leaves the joint's limits", "within its limits"),
+    ),
+    Line(
+        "limits-spatial-empty-region",
+        "limits on a spatial arm: a region out of the arm's reach",
+        ("limits", "panda", "--region", "5:6,5:6,5:6", "--out", "{out}"),
+        ("no target within", "give a region that meets it"),
+    ),
+    Line(
+        "limits-spatial-probability",
+        "limits on a spatial arm: a failure probability outside [0, 1]",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--failure-probability",
+            "panda_joint2=1.5",
+            "--out",
+            "{out}",
+        ),
+        ("panda_joint2", "[0, 1]"),
+    ),
+    Line(
         "reach-targets-cap-raised",
         "a targets file of 3 rows with --max-cells 3 (the cap raised: past it, to the existing "
         "output)",

@@ -151,16 +151,19 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
 
 
 def spatial_csv(design: Any, values: Any) -> str:
-    """One row per target: its position, healthy, tolerant, the joints that strand it and
-    (with failure probabilities) P(complete)."""
+    """One row per target: its position, healthy, tolerant, the joints that strand it, its
+    healthy witness inside the box (``q_JOINT`` [rad or m], ``nan`` for none) and (with failure
+    probabilities) P(complete)."""
     r = design.result
     names = r.info["joint_names"]
-    head = [*r.columns, "healthy", "tolerant", "stranded_by"]
+    head = [*r.columns, "healthy", "tolerant", "stranded_by", *(f"q_{j}" for j in names)]
     lines = [",".join(head + ([] if values is None else ["probability"]))]
     for i, t in enumerate(r.targets):
         row = [f"{v:.9g}" for v in t.target]
         row += [str(int(t.reachable)), str(int(t.tolerant))]
         row.append(" ".join(names[j.joint] for j in t.stranded_by))
+        q = [float("nan")] * len(names) if t.witness is None else t.witness
+        row += [f"{v:.12g}" for v in q]
         if values is not None:
             row.append(f"{values[i]:.9g}")
         lines.append(",".join(row))

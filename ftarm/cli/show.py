@@ -232,6 +232,15 @@ def _map_lines(viz: Any, work: Any, path: Any, arm: Any) -> list[str]:
     "best cell's pose with that cell's critical joint locked (unless --pose/--q/--lock).",
 )
 @click.option(
+    "--limits",
+    "limits_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="A limits JSON (ftarm limits --out): the failure-tolerant cells as green cubes, the "
+    "stranded ones as orange points, and the artificial ranges as bars inside the joint "
+    "limits, around the arm at a tolerant cell's healthy pose with the most narrowed joint "
+    "locked (unless --pose/--q/--lock).",
+)
+@click.option(
     "--plan",
     "plan_file",
     type=click.Path(dir_okay=False, exists=True),
@@ -273,6 +282,7 @@ def show_cmd(
     srdf: str | None,
     show_clearance: bool,
     map_file: str | None,
+    limits_file: str | None,
     plan_file: str | None,
     fail: str | None,
     at_time: float | None,
@@ -295,7 +305,17 @@ def show_cmd(
     """
     from ftarm import viewer
 
-    _check_options(lock, all_joints, motion, html_path, force, map_file, (plan_file, fail, at_time))
+    if map_file is not None and limits_file is not None:
+        raise click.UsageError("give --map or --limits, not both")
+    _check_options(
+        lock,
+        all_joints,
+        motion,
+        html_path,
+        force,
+        map_file or limits_file,
+        (plan_file, fail, at_time),
+    )
     if plan_file is not None:
         _show_plan(ref, plan_file, fail, at_time, html_path, force, open_browser)
         return
@@ -306,6 +326,9 @@ def show_cmd(
     cell = load_cell_choice(cell_file, no_cell)
     arm = load_robot(ref)
     start = _map_start(map_file, arm, lock, all_joints, pose_name, q_text)
+    design = None
+    if limits_file is not None:
+        design, start = _limits_start(limits_file, arm, lock, all_joints, pose_name, q_text)
     joint = None if start.lock is None else viewer.joint_by_number(arm, start.lock)
     model = _collision_model(arm, cell, srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
@@ -319,12 +342,14 @@ def show_cmd(
         constraints=constraints,
     )
     if start.at_best:
-        label = "the best cell of the map"
+        label = "the best cell of the map" if design is None else "a failure-tolerant cell's pose"
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
         lines, title = _draw(viz, arm, q, joint, motion, radius, scale, label)
         lines += _overlays(viz, arm, q, model, start.work, map_file, show_clearance)
+        if design is not None:
+            lines += _limits_lines(viz, arm, design)
         for line in lines:
             click.echo(line)
         _publish(viz, html_path, title, force, open_browser)
@@ -377,6 +402,54 @@ def _map_start(
     if lock is None and not all_joints:
         lock = work.critical[best]
     return _MapStart(work, at_best, q_text, lock)
+
+
+def _limits_start(
+    limits_file: str,
+    arm: Any,
+    lock: str | None,
+    all_joints: bool,
+    pose_name: str | None,
+    q_text: str | None,
+) -> tuple[Any, _MapStart]:
+    """Read ``--limits``: the design, and a tolerant cell's pose and the most narrowed joint,
+    unless given otherwise."""
+    from ftarm.failure.limits_file import read_limits_file
+
+    design = read_limits_file(limits_file, tuple(arm.joint_names))
+    at_best = pose_name is None and q_text is None
+    if at_best:
+        q_text = ",".join(repr(float(v)) for v in design.pose())
+    if lock is None and not all_joints:
+        share = [
+            (hi - lo) / max(float(top - bottom), 1e-12)
+            for (lo, hi), bottom, top in zip(
+                design.limits.values(), arm.kin.lower, arm.kin.upper, strict=True
+            )
+        ]
+        lock = arm.joint_names[int(min(range(len(share)), key=share.__getitem__))]
+    return design, _MapStart(None, at_best, q_text, lock)
+
+
+def _limits_lines(viz: Any, arm: Any, design: Any) -> list[str]:
+    """Draw a limits design; the legend lines that say what was drawn."""
+    from ftarm import viewer
+
+    boxes = [
+        viewer.JointBox(j, lo, hi, float(bottom), float(top))
+        for (j, (lo, hi)), bottom, top in zip(
+            design.limits.items(), arm.kin.lower, arm.kin.upper, strict=True
+        )
+    ]
+    drawn = viewer.draw_limits(
+        viz, design.centres, design.tolerant, design.healthy, design.cube_size, boxes
+    )
+    narrowed = ", ".join(f"{b.name} {b.lower:.3f}:{b.upper:.3f}" for b in boxes if b.narrowed)
+    return [
+        f"limits {design.path}: {drawn.tolerant} failure-tolerant cells (green cubes), "
+        f"{drawn.stranded} reachable inside the box but stranded (orange points); narrowed: "
+        f"{narrowed or 'none'} (rad; the panel shows every range inside its limits)"
+    ]
 
 
 def _collision_model(arm: Any, cell: Any, srdf: str | None) -> Any:

@@ -30,6 +30,8 @@ The modules, one concept each:
   :func:`draw_closest_pair`);
 * :mod:`~ftarm.viewer.workmap`: a workspace map's cells around the arm and its colour bar
   (:func:`draw_map`);
+* :mod:`~ftarm.viewer.limits`: a limits design: the failure-tolerant cells and the artificial
+  ranges (:func:`draw_limits`);
 * :mod:`~ftarm.viewer.colors`: colours chosen against the arm's own (:func:`contrasting_color`);
 * :mod:`~ftarm.viewer.constants`, :mod:`~ftarm.viewer.errors`: colours and the error type.
 """
@@ -53,6 +55,7 @@ from ftarm.viewer.constants import (
 from ftarm.viewer.errors import ViewerError
 from ftarm.viewer.failure import ELLIPSOID_SHARE, SceneInfo, failure_summary, position_ellipsoid
 from ftarm.viewer.joints import full_configuration, joint_by_number, joint_index, reach
+from ftarm.viewer.limits import JointBox, LimitsDrawing, draw_limits, ranges_html
 from ftarm.viewer.motion import PINV_RCOND, CircleInfo, CircleTrack, circle_axes, track_circle
 from ftarm.viewer.page import decode_page_commands, export_html, page_html
 from ftarm.viewer.recorder import SceneRecorder, offline_visualizer
@@ -82,6 +85,8 @@ __all__ = [
     "TARGET_COLOR",
     "CircleInfo",
     "CircleTrack",
+    "JointBox",
+    "LimitsDrawing",
     "MapDrawing",
     "SceneInfo",
     "SceneRecorder",
@@ -96,6 +101,7 @@ __all__ = [
     "decode_page_commands",
     "draw_cell",
     "draw_closest_pair",
+    "draw_limits",
     "draw_map",
     "export_html",
     "failure_summary",
@@ -105,6 +111,7 @@ __all__ = [
     "offline_visualizer",
     "page_html",
     "position_ellipsoid",
+    "ranges_html",
     "reach",
     "screenshot",
     "show_locked_joint",

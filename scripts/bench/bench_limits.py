@@ -1,6 +1,16 @@
 """Measure and choose the search of ``ftarm limits``: four searches side by side in one run.
 
 Run: python scripts/bench/bench_limits.py [--seeds 3] [--cube-size 0.01]
+     python scripts/bench/bench_limits.py --panda [--out DIR]
+
+``--panda``: the Panda in its default cell over 0.3:0.6,-0.15:0.15,0.2:0.5 at 5 cm (216
+cubes), through the command line as a user runs it: ``ftarm limits`` (seeded with the
+narrowed elbow), then ``ftarm reach`` with the elbow alone narrowed to -2.5:-1.5 (the healthy
+arm free, as the README's reach section, and inside the box), the command the limits output
+gives to repeat its verdict (the tolerant cubes must be the same), and plain ``reach`` with
+the designed lock ranges (the healthy arm free: every designed tolerant cube must be tolerant
+there too). Prints the counts and the designed ranges; ``--out`` keeps the limits outputs
+(for ``ftarm show panda --limits DIR/panda_limits.json``).
 
 On ``planar_3r`` (links 1/3 m, limits ±π) over -1:1,-1:1 at ``--cube-size``, the objective
 ``area``, for each seed: ``design_limits`` with method ``hybrid`` (the default: Nelder-Mead
@@ -14,7 +24,13 @@ a shared machine: compare them with each other, not with another run.
 from __future__ import annotations
 
 import argparse
+import csv
+import json
 import math
+import shlex
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -22,12 +38,64 @@ import numpy as np
 from ftarm.failure.limits import design_limits
 from ftarm.failure.tolerant_workspace import PlanarChain
 
+PANDA_REGION = ("--region", "0.3:0.6,-0.15:0.15,0.2:0.5", "--cube-size", "0.05")
+ELBOW = ("--lock-range", "panda_joint4=-2.5:-1.5")
+
+
+def _ftarm(*argv: str) -> dict:
+    """Run ``ftarm ARGV --json`` as a user does; its JSON and the seconds it took."""
+    start = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "ftarm", *argv, "--json"], check=True, capture_output=True, text=True
+    )
+    payload = json.loads(out.stdout)
+    payload["_seconds"] = time.perf_counter() - start
+    return payload
+
+
+def _tolerant(reach: dict) -> set[tuple[str, ...]]:
+    return {tuple(f"{v:.9g}" for v in t["target"]) for t in reach["targets"] if t["tolerant"]}
+
+
+def panda(out: str | None) -> None:
+    """The Panda's designed limits against the elbow alone, each confirmed by reach."""
+    folder = out or tempfile.mkdtemp(prefix="ftarm-limits-")
+    d = _ftarm("limits", "panda", *PANDA_REGION, "--start", ELBOW[1], "--out", folder, "--force")
+    with open(d["csv"], newline="") as f:
+        mine = {(r["x"], r["y"], r["z"]) for r in csv.DictReader(f) if r["tolerant"] == "1"}
+    elbow = _ftarm("reach", "panda", *PANDA_REGION, *ELBOW)
+    strict = _ftarm("reach", "panda", *PANDA_REGION, *ELBOW, "--healthy-in-lock-ranges")
+    argv = shlex.split(d["reach_command"])[1:]
+    again = _ftarm(*argv)
+    plain = _ftarm(*[a for a in argv if a != "--healthy-in-lock-ranges"])
+    print(f"designed limits (ftarm limits, {d['_seconds']:.0f} s wall):")
+    for j, (lo, hi) in d["limits"].items():
+        print(f"  {j}: {lo:.3f}:{hi:.3f} rad")
+    h = d["healthy"]["cubes"]
+    print(f"  failure tolerant: {d['cubes']} of 216 cubes ({h} reachable inside the box); "
+          f"search: {d['search']['effort']}, confirmed {d['search']['confirmed']}; verdict "
+          f"effort {d['verdict']['effort']}")  # fmt: skip
+    print(f"elbow alone (-2.5:-1.5), healthy arm free: {elbow['tolerant_count']} of 216 "
+          f"tolerant; healthy arm inside the box: {strict['tolerant_count']} "
+          f"({strict['reachable_count']} reachable)")  # fmt: skip
+    same = _tolerant(again) == mine
+    print(f"reach_command repeated: {again['tolerant_count']} tolerant, the same cubes: {same}")
+    covered = mine <= _tolerant(plain)
+    print(f"plain reach with the designed lock ranges: {plain['tolerant_count']} tolerant; "
+          f"every designed tolerant cube among them: {covered}")  # fmt: skip
+    print(f"outputs in {folder}")
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--cube-size", type=float, default=0.01)
+    parser.add_argument("--panda", action="store_true", help="the Panda's design (see above)")
+    parser.add_argument("--out", help="with --panda: keep the limits outputs in this folder")
     args = parser.parse_args()
+    if args.panda:
+        panda(args.out)
+        return
     chain = PlanarChain((1 / 3,) * 3, (-math.pi,) * 3, (math.pi,) * 3)
     s = args.cube_size
     xs = np.arange(-1 + s / 2, 1, s)
