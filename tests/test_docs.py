@@ -24,6 +24,11 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "robot
 
 #: Commands shown in the docs that this test does not run, and why.
 NOT_RUN = {
+    "ftarm limits panda --region 0.3:0.6,-0.15:0.15,0.2:0.5 --start panda_joint4=-2.5:-1.5 "
+    "--out limits/": "216 cubes, five reach sweeps (minutes); scripts/bench/bench_limits.py "
+    "--panda runs it, test_cli_limits_spatial runs a small region",
+    "ftarm show panda --limits limits/panda_limits.json --html limits.html": "needs the limits "
+    "run above; test_viewer_limits runs show --limits on a design it writes",
     "ftarm limits planar_3r --region -1:1,-1:1 --cube-size 0.01 --out limits/": "40000 squares "
     "(a minute on a loaded machine); test_cli_limits runs the command on coarser grids",
     "ftarm atlas --force": "rewrites the committed docs/atlas.md; test_atlas checks it",

@@ -12,6 +12,10 @@ Each scene is exported as a self-contained page and rendered in headless Chromiu
 * ``synth_pose7.png``: the 7-joint arm of ``ftarm synthesize --task pose --joints 7`` at its
   nominal pose with ``joint4`` locked (``ftarm show DIR/arm.urdf --lock joint4 --scale 0.4``).
 
+* ``show_limits_panda.png`` (only with ``--limits FILE``, a limits JSON of
+  ``python scripts/bench/bench_limits.py --panda --out DIR``): the Panda's designed limits
+  (``ftarm show panda --limits DIR/panda_limits.json``).
+
 ``--only NAME`` renders one of them.
 """
 
@@ -56,14 +60,43 @@ def _scenes(folder: Path) -> dict[str, tuple[Callable[[Any], object], str]]:
     }
 
 
+def _limits_scene(path: Path) -> Callable[[Any], object]:
+    """The scene of ``ftarm show panda --limits PATH``: the arm at a tolerant cell's pose with
+    the most narrowed joint locked, the tolerant cells and the ranges."""
+    from ftarm.failure.limits_file import read_limits_file
+
+    arm = load_arm("panda")
+    design = read_limits_file(path, tuple(arm.joint_names))
+    boxes = [
+        viewer.JointBox(j, lo, hi, float(a), float(b))
+        for (j, (lo, hi)), a, b in zip(
+            design.limits.items(), arm.kin.lower, arm.kin.upper, strict=True
+        )
+    ]
+    joint = min(boxes, key=lambda b: (b.upper - b.lower) / (b.limit_upper - b.limit_lower)).name
+
+    def build(viz: Any) -> object:
+        info = viewer.show_locked_joint(viz, arm, design.pose(), joint)
+        viewer.draw_limits(
+            viz, design.centres, design.tolerant, design.healthy, design.cube_size, boxes
+        )
+        return info
+
+    return build
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "img")
     parser.add_argument("--only", help="render this scene only (e.g. synth_pose7)")
+    parser.add_argument("--limits", type=Path, help="a limits JSON: adds show_limits_panda")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="ftarm-screenshots-") as tmp:
-        for name, (build, fragment) in _scenes(Path(tmp)).items():
+        scenes = _scenes(Path(tmp))
+        if args.limits is not None:
+            scenes["show_limits_panda"] = (_limits_scene(args.limits), "")
+        for name, (build, fragment) in scenes.items():
             if args.only is not None and name != args.only:
                 continue
             viz = viewer.offline_visualizer()
