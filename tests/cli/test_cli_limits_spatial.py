@@ -31,7 +31,7 @@ def run_error(capsys, *argv: str) -> str:
 def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
     out = tmp_path / "out"
     d = run_json(capsys, *SMALL, *LOW, "--start", "panda_joint4=-2.5:-1.5", "--out", str(out),
-                 "--json")  # fmt: skip
+                 "--failure-probability", "panda_joint4=0.1", "--json")  # fmt: skip
     for key in ("limits", "volume", "cubes", "targets", "healthy", "tolerant_share", "seconds"):
         assert key in d
     assert d["targets"] == 8 and d["healthy"]["targets"] <= 8
@@ -40,6 +40,9 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
     with open(d["csv"], newline="") as f:
         rows = list(csv.DictReader(f))
     mine = {(r["x"], r["y"], r["z"]) for r in rows if r["tolerant"] == "1"}
+    # a tolerant target finishes whatever joint 4 does: P(complete) is 1 there
+    assert all(float(r["probability"]) == pytest.approx(1.0) for r in rows if r["tolerant"] == "1")
+    assert 0.0 <= d["probability"] <= 1.0 and d["failure_probability"]["panda_joint4"] == 0.1
     assert len(mine) == d["cubes"] > 0
     # the command the output gives, run independently, says the same of every cube
     argv = shlex.split(d["reach_command"])[1:]

@@ -594,3 +594,27 @@ def test_the_kr6_base_window_its_healthy_witness_shows_is_reported(tmp_path) -> 
     assert (lo0, hi1) == (arm.kin.lower[0], arm.kin.upper[0])
     assert -0.17 <= hi0 <= -0.15 and 0.15 <= lo1 <= 0.17 and res < 0.01
     assert a1.verdicts == ("search", "search")  # 0.5 m is well within the bound's reach
+
+
+@pytest.mark.slow
+def test_healthy_in_ranges_keeps_the_healthy_arm_inside_the_lock_ranges() -> None:
+    """With ``healthy_in_ranges`` the healthy witness lies in the box C_A (the arm works inside
+    the artificial limits before a failure); without it, it need not."""
+    arm = load_arm("planar_3r")
+    angles = np.random.default_rng(3).uniform([0.0, 0.5, -1.0], [0.6, 1.5, 0.0], size=(12, 3))
+    targets = np.array([arm.tip_pose(q)[1][:2] for q in angles])  # reachable inside the box
+    lock = {"joint1": (0.0, 0.6), "joint2": (0.5, 1.5), "joint3": (-1.0, 0.0)}
+    cfg = ReachSettings(angles=3, bisections=1, starts=16)
+    free = reach_targets(arm, targets, lock=lock, settings=cfg, constraints=UNCONSTRAINED)
+    inside = reach_targets(
+        arm, targets, lock=lock, settings=cfg, constraints=UNCONSTRAINED, healthy_in_ranges=True
+    )
+    lo, hi = np.array([v[0] for v in lock.values()]), np.array([v[1] for v in lock.values()])
+
+    def in_box(t) -> bool:
+        return bool(np.all((t.witness >= lo - 1e-9) & (t.witness <= hi + 1e-9)))
+
+    assert inside.to_dict()["healthy_in_lock_ranges"] and not free.healthy_in_ranges
+    assert inside.reachable_count == len(targets)  # each has a pose in the box
+    assert all(in_box(t) for t in inside.targets)
+    assert not all(in_box(t) for t in free.targets if t.reachable)
