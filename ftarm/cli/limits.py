@@ -278,6 +278,11 @@ def limits_cmd(
         )
         _spatial(arm, ref, options, objective, failure_probability, out, force, as_json)
         return
+    if start:
+        raise click.UsageError(
+            "--start seeds the search of a spatial arm; a planar arm's search starts from "
+            "--samples random boxes"
+        )
     cube_size = 0.01 if cube_size is None else cube_size
     max_cells = 200_000 if max_cells is None else max_cells
     if tuple(arm.task.row_names) != ("x", "y"):

@@ -24,6 +24,7 @@ The design uses that split:
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -33,6 +34,7 @@ from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
+from ftarm.exceptions import allocating
 from ftarm.failure.reach import (
     LockRange,
     ReachResult,
@@ -237,6 +239,28 @@ def _seed(know: _Knowledge, lower: NDArray, upper: NDArray, free: NDArray[np.int
     return lo, hi
 
 
+def design_memory(
+    targets: int, n: int, settings: ReachSettings
+) -> contextlib.AbstractContextManager[None]:
+    """The sweeps' verdicts and witnesses, and the pool of poses: an allocation of them that
+    fails says so, with their size (each target keeps, per joint, the lock angles of the grid
+    and the bisections with a witness pose each: 8 bytes a number).
+
+    Raises:
+        OutOfMemoryError: from the block, for a ``MemoryError`` (naming the targets, the bytes
+            and the way out, `cell_size` or `region`).
+    """
+    points = settings.angles * (1 + settings.bisections)
+    nbytes = float(targets) * n * points * (n + 2) * 8 * 2  # a sweep, and the pool
+    return allocating(
+        f"the design's {targets:.3g} targets x {n} joints x {points} lock angles",
+        nbytes,
+        "use larger cubes (`cell_size`) or a smaller `region`",
+        parameter="cell_size",
+        related=("region",),
+    )
+
+
 def design_spatial_limits(
     arm: Arm,
     targets: NDArray[np.float64],
@@ -282,25 +306,26 @@ def design_spatial_limits(
     upper = np.array([r.upper for r in ranges])
     free = np.array([i for i, r in enumerate(ranges) if r.name not in fixed], dtype=np.int64)
     know = _Knowledge(len(targets), arm.n)
-    survey = reach_targets(arm, targets, lock=fixed, settings=cfg, constraints=constraints)
-    know.add(survey, survey=True)
-    say(f"survey: {survey.reachable_count} reachable, {survey.tolerant_count} tolerant")
-    seeds = [_seed(know, lower, upper, free)]
-    if start:
-        box = lock_ranges(arm, {**dict(start), **fixed})
-        seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))
-    rounds_of = _Rounds(arm, targets, ranges, constraints, cfg, active, (lower, upper), free)
-    lo, hi, predicted, confirmed, spent = rounds_of.run(know, seeds, rounds, evaluations, say)
-    result = reach_targets(
-        arm,
-        targets,
-        lock=_as_lock(ranges, lo, hi),
-        settings=last,
-        constraints=constraints,
-        grid=grid,
-        source="region" if grid is not None else "given",
-        healthy_in_ranges=True,
-    )
+    with design_memory(len(targets), arm.n, max(cfg, last, key=lambda c: c.angles)):
+        survey = reach_targets(arm, targets, lock=fixed, settings=cfg, constraints=constraints)
+        know.add(survey, survey=True)
+        say(f"survey: {survey.reachable_count} reachable, {survey.tolerant_count} tolerant")
+        seeds = [_seed(know, lower, upper, free)]
+        if start:
+            box = lock_ranges(arm, {**dict(start), **fixed})
+            seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))
+        rounds_of = _Rounds(arm, targets, ranges, constraints, cfg, active, (lower, upper), free)
+        lo, hi, predicted, confirmed, spent = rounds_of.run(know, seeds, rounds, evaluations, say)
+        result = reach_targets(
+            arm,
+            targets,
+            lock=_as_lock(ranges, lo, hi),
+            settings=last,
+            constraints=constraints,
+            grid=grid,
+            source="region" if grid is not None else "given",
+            healthy_in_ranges=True,
+        )
     say(f"verdict: {result.tolerant_count} tolerant at the full effort")
     return SpatialDesign(
         joints=tuple(arm.joint_names),

@@ -91,6 +91,7 @@ def test_targets_file_counts(capsys, tmp_path) -> None:
         (("--failure-probability", "joint1=0.6", "--failure-probability", "joint2=0.6"), "sum"),
         (("--failure-probability", "joint9=0.1"), "joint9"),
         (("--fix", "joint2"), "JOINT=LO:HI"),
+        (("--start", "joint2=0:1"), "spatial arm"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:

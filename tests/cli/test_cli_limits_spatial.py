@@ -98,3 +98,16 @@ def test_empty_or_flat_region(capsys, tmp_path, region: str, match: str) -> None
     err = run_error(capsys, "limits", "panda", "--region", region, "--out", str(out))
     assert match in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_out_of_memory_is_one_line(capsys, tmp_path, monkeypatch) -> None:
+    from ftarm.failure import spatial_limits
+
+    def short(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(spatial_limits, "reach_targets", short)
+    out = tmp_path / "out"
+    err = run_error(capsys, *SMALL, *LOW, "--out", str(out))
+    assert "not enough memory for the design's 8 targets" in err and "--cube-size" in err
+    assert not out.exists() or not any(out.iterdir())
