@@ -84,7 +84,7 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
 def reach_command(arm: Any, o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
     """The ``ftarm reach`` command that gives the verdict again."""
     where = (
-        ["--region", str(o.region), "--cube-size", f"{o.cube_size:g}"]
+        ["--region", str(o.region), "--cube-size", repr(o.cube_size)]
         if o.region is not None
         else ["--targets", str(o.targets_path)]
     )
