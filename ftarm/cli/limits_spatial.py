@@ -151,23 +151,37 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
 
 
 def spatial_csv(design: Any, values: Any) -> str:
-    """One row per target: its position, healthy, tolerant, the joints that strand it, its
-    healthy witness inside the box (``q_JOINT`` [rad or m], ``nan`` for none) and (with failure
+    """One row per target: its position, healthy, tolerant, the joints that strand it, how a
+    "no" is known (``search`` at the verdict's effort, or ``certified``), its healthy witness
+    inside the box (``q_JOINT`` [rad or m], ``nan`` for none) and (with failure
     probabilities) P(complete)."""
     r = design.result
     names = r.info["joint_names"]
-    head = [*r.columns, "healthy", "tolerant", "stranded_by", *(f"q_{j}" for j in names)]
+    head = [*r.columns, "healthy", "tolerant", "stranded_by", "verdict"]
+    head += [f"q_{j}" for j in names]
     lines = [",".join(head + ([] if values is None else ["probability"]))]
     for i, t in enumerate(r.targets):
         row = [f"{v:.9g}" for v in t.target]
         row += [str(int(t.reachable)), str(int(t.tolerant))]
         row.append(" ".join(names[j.joint] for j in t.stranded_by))
+        row.append(_verdict(t))
         q = [float("nan")] * len(names) if t.witness is None else t.witness
         row += [f"{v:.12g}" for v in q]
         if values is not None:
             row.append(f"{values[i]:.9g}")
         lines.append(",".join(row))
     return "\n".join(lines) + "\n"
+
+
+def _verdict(target: Any) -> str:
+    """How a target's "no" is known: ``search`` or ``certified`` (empty for a tolerant one);
+    a stranded target is ``certified`` only when every stranding interval is."""
+    if not target.reachable:
+        return str(target.verdict)
+    kinds = {v for j in target.stranded_by for v in j.verdicts}
+    if not kinds:
+        return ""
+    return "certified" if kinds == {"certified"} else "search"
 
 
 def write_spatial(

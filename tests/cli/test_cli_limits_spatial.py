@@ -40,6 +40,9 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
     with open(d["csv"], newline="") as f:
         rows = list(csv.DictReader(f))
     mine = {(r["x"], r["y"], r["z"]) for r in rows if r["tolerant"] == "1"}
+    # every "no" says how it is known; a tolerant target has none
+    assert all((r["verdict"] == "") == (r["tolerant"] == "1") for r in rows)
+    assert {r["verdict"] for r in rows} <= {"", "search", "certified"}
     # a tolerant target finishes whatever joint 4 does: P(complete) is 1 there
     assert all(float(r["probability"]) == pytest.approx(1.0) for r in rows if r["tolerant"] == "1")
     assert 0.0 <= d["probability"] <= 1.0 and d["failure_probability"]["panda_joint4"] == 0.1
