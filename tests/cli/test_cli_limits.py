@@ -91,6 +91,7 @@ def test_targets_file_counts(capsys, tmp_path) -> None:
         (("--failure-probability", "joint1=0.6", "--failure-probability", "joint2=0.6"), "sum"),
         (("--failure-probability", "joint9=0.1"), "joint9"),
         (("--fix", "joint2"), "JOINT=LO:HI"),
+        (("--start", "joint2=0:1"), "spatial arm"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
@@ -116,9 +117,9 @@ def test_two_failures_allow_a_sum_past_one(capsys) -> None:
 
 def test_not_planar(capsys) -> None:
     err = run_error(capsys, "limits", "panda", REGION, *FAST)
-    assert "planar 3R arms" in err and "7 joints" in err  # not a task the user never gave
+    assert "spatial arm" in err and "3-D region" in err  # not a task the user never gave
     err = run_error(capsys, "limits", "panda", "--task", "planar", REGION, *FAST)
-    assert "planar 3R arms" in err  # the same answer whatever the task
+    assert "spatial arm" in err  # the same answer whatever the task
     err = run_error(capsys, "limits", "planar_3r", "--task", "position", REGION, *FAST)
     assert "the task is position" in err and "--task planar" in err
 
