@@ -253,6 +253,7 @@ def limits_cmd(
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     chain = _planar(arm)
+    _refuse_the_other_kinds_options(chain is None, arm.n)
     if chain is None:
         from ftarm.cli.limits_spatial import SpatialOptions
 
@@ -278,11 +279,6 @@ def limits_cmd(
         )
         _spatial(arm, ref, options, objective, failure_probability, out, force, as_json)
         return
-    if start:
-        raise click.UsageError(
-            "--start seeds the search of a spatial arm; a planar arm's search starts from "
-            "--samples random boxes"
-        )
     cube_size = 0.01 if cube_size is None else cube_size
     max_cells = 200_000 if max_cells is None else max_cells
     if tuple(arm.task.row_names) != ("x", "y"):
@@ -315,6 +311,51 @@ def limits_cmd(
         emit_json(payload)
         return
     _print(payload)
+
+
+#: Options only one kind of arm's design uses (the parameter names, then the option).
+SPATIAL_ONLY = {
+    "start": "--start",
+    "angles": "--angles",
+    "bisections": "--bisections",
+    "starts": "--starts",
+    "search_angles": "--search-angles",
+    "search_bisections": "--search-bisections",
+    "search_starts": "--search-starts",
+    "evaluations": "--evaluations",
+    "rounds": "--rounds",
+}
+PLANAR_ONLY = {
+    "samples": "--samples",
+    "polish": "--polish",
+    "method": "--method",
+    "failures": "--failures",
+}
+
+
+def _refuse_the_other_kinds_options(spatial: bool, n: int) -> None:
+    """A usage error for an option given on the command line that this kind of arm's design
+    would ignore (a planar 3R's random boxes, a spatial arm's reach sweeps)."""
+    from click.core import ParameterSource
+
+    ctx = click.get_current_context()
+    given = [
+        option
+        for name, option in (PLANAR_ONLY if spatial else SPATIAL_ONLY).items()
+        if ctx.get_parameter_source(name)
+        in (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
+    ]
+    if not given:
+        return
+    if spatial:
+        raise click.UsageError(
+            f"{', '.join(given)} set the exact search of a planar 3R arm; this arm has {n} "
+            "joints and its design is judged by reach sweeps (see --search-starts, --starts)"
+        )
+    raise click.UsageError(
+        f"{', '.join(given)} set the reach sweeps of a spatial arm's design; a planar 3R's "
+        "search is exact and starts from --samples random boxes"
+    )
 
 
 def _planar(arm: Any) -> Any:

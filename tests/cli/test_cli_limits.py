@@ -91,7 +91,6 @@ def test_targets_file_counts(capsys, tmp_path) -> None:
         (("--failure-probability", "joint1=0.6", "--failure-probability", "joint2=0.6"), "sum"),
         (("--failure-probability", "joint9=0.1"), "joint9"),
         (("--fix", "joint2"), "JOINT=LO:HI"),
-        (("--start", "joint2=0:1"), "spatial arm"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
@@ -116,10 +115,30 @@ def test_two_failures_allow_a_sum_past_one(capsys) -> None:
 
 
 def test_not_planar(capsys) -> None:
-    err = run_error(capsys, "limits", "panda", REGION, *FAST)
+    err = run_error(capsys, "limits", "panda", REGION, "--cube-size", "0.1")
     assert "spatial arm" in err and "3-D region" in err  # not a task the user never gave
-    err = run_error(capsys, "limits", "panda", "--task", "planar", REGION, *FAST)
+    err = run_error(capsys, "limits", "panda", "--task", "planar", REGION, "--cube-size", "0.1")
     assert "spatial arm" in err  # the same answer whatever the task
+
+
+@pytest.mark.parametrize(
+    ("robot", "args", "match"),
+    [
+        ("planar_3r", ("--start", "joint2=0:1"), "--start set the reach sweeps of a spatial"),
+        ("planar_3r", ("--angles", "3", "--rounds", "1"), "--angles, --rounds set the reach"),
+        ("planar_3r", ("--search-starts", "4"), "--search-starts set the reach sweeps"),
+        ("panda", ("--samples", "10", "--polish", "1"), "--samples, --polish set the exact"),
+        ("panda", ("--failures", "2"), "--failures set the exact search of a planar 3R"),
+        ("panda", ("--method", "random"), "this arm has 7 joints"),
+    ],
+)
+def test_the_other_kinds_options_are_refused(capsys, tmp_path, robot, args, match) -> None:
+    """An option the design of this kind of arm would ignore is refused, not ignored."""
+    out = tmp_path / "out"
+    region = REGION if robot == "planar_3r" else "--region=0.4:0.5,-0.05:0.05,0.3:0.4"
+    err = run_error(capsys, "limits", robot, region, "--cube-size", "0.1", *args, "--out", str(out))
+    assert match in err
+    assert not out.exists() or not any(out.iterdir())
     err = run_error(capsys, "limits", "planar_3r", "--task", "position", REGION, *FAST)
     assert "the task is position" in err and "--task planar" in err
 
