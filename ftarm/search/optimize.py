@@ -759,8 +759,13 @@ def optimize_pose(
         start_values=tuple(sorted(reached, reverse=True)),
         cell=active.report(arm, q),
         structure=structure,
-        critical=tuple(int(j) for j in ft.subsets[int(np.argmin(confirmed_values))]),
+        critical=_critical(ft, confirmed_values),
     )
+
+
+def _critical(ft: FaultTolerance, values: NDArray[np.float64]) -> tuple[int, ...]:
+    """The joints of the subset whose value is the smallest of ``values`` (one per subset)."""
+    return tuple(int(j) for j in ft.subsets[int(np.argmin(values))])
 
 
 def _target_seeds(
