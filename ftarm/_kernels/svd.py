@@ -43,6 +43,8 @@ _EPS = float(np.finfo(np.float64).eps)
 #: the next would start from cosines of about its square, below ``eps`` (tested against
 #: sweeps run until no pair moves, ``tests/kernels/test_kernels.py``).
 _LAST_SWEEP = 1e-10
+_LAST2 = _LAST_SWEEP * _LAST_SWEEP
+_EPS2 = _EPS * _EPS
 
 #: Poses processed in lockstep by the Jacobi sweeps.
 _LANES = 8
@@ -131,49 +133,51 @@ def _rotation(a, b, c):
 
 
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _jacobi_lanes(B, G, lanes):
-    """One-sided Jacobi on the columns of ``lanes`` m x m matrices at once.
+def _jacobi_lanes(B, G, work):
+    """One-sided Jacobi on the columns of :data:`_LANES` m x m matrices at once.
 
-    ``B`` and ``G`` have shape ``(m, m, L)``, the pose index last (structure of arrays): the
-    poses' independent updates interleave (instruction-level parallelism the compiler can
-    vectorise); a lane whose pair is already orthogonal gets the identity rotation. On return
-    ``B_in G = B_out`` with orthogonal columns. A pair is rotated when its cosine exceeds
-    ``eps``; convergence is quadratic, so a sweep whose largest cosine was below
-    :data:`_LAST_SWEEP` leaves every cosine below about its square (under ``eps``), and the
-    sweep that would only confirm it is skipped.
+    ``B`` and ``G`` have shape ``(m, m, _LANES)``, the pose index last (structure of arrays):
+    the poses' independent updates interleave (instruction-level parallelism), and the lane
+    loops have a trip count known to the compiler; a lane whose pair is already orthogonal
+    gets the identity rotation, and a pair orthogonal in every lane is not rotated at all (most
+    pairs of the last sweeps). On return ``B_in G = B_out`` with orthogonal columns. A pair is
+    rotated when its cosine exceeds ``eps``; convergence is quadratic, so a sweep whose
+    largest cosine was below :data:`_LAST_SWEEP` leaves every cosine below about its square
+    (under ``eps``), and the sweep that would only confirm it is skipped. ``work`` is a
+    ``(5, _LANES)`` work array (no allocation here).
     """
     m = B.shape[0]
-    a = np.empty(lanes)
-    b = np.empty(lanes)
-    c = np.empty(lanes)
-    cs = np.empty(lanes)
-    sn = np.empty(lanes)
+    a, b, c, cs, sn = work[0], work[1], work[2], work[3], work[4]
     for _sweep in range(60):
         last = True
         for p in range(m - 1):
             for q in range(p + 1, m):
-                for lane in range(lanes):
+                for lane in range(_LANES):
                     a[lane] = 0.0
                     b[lane] = 0.0
                     c[lane] = 0.0
                 for i in range(m):
-                    for lane in range(lanes):
+                    for lane in range(_LANES):
                         bp = B[i, p, lane]
                         bq = B[i, q, lane]
                         a[lane] += bp * bp
                         b[lane] += bq * bq
                         c[lane] += bp * bq
-                for lane in range(lanes):
+                turns = 0
+                for lane in range(_LANES):
+                    # cosine |c| / sqrt(a b) against eps and _LAST_SWEEP, squared (no root)
                     cl = c[lane]
-                    size = math.sqrt(a[lane] * b[lane])
-                    if cl == 0.0 or abs(cl) <= _EPS * size:
-                        cs[lane] = 1.0
-                        sn[lane] = 0.0
-                    else:
-                        last = last and abs(cl) < _LAST_SWEEP * size
-                        cs[lane], sn[lane] = _rotation(a[lane], b[lane], cl)
+                    ab = a[lane] * b[lane]
+                    turn = cl * cl > _EPS2 * ab
+                    last = last and not (turn and cl * cl >= _LAST2 * ab)
+                    co, si = _rotation(a[lane], b[lane], cl if turn else 1.0)
+                    cs[lane] = co if turn else 1.0
+                    sn[lane] = si if turn else 0.0
+                    turns += 1 if turn else 0
+                if turns == 0:
+                    continue
                 for i in range(m):
-                    for lane in range(lanes):
+                    for lane in range(_LANES):
                         bp = B[i, p, lane]
                         bq = B[i, q, lane]
                         B[i, p, lane] = cs[lane] * bp - sn[lane] * bq
@@ -260,63 +264,82 @@ def _shares(Q, V1, rank, rng, nul):
 
 
 @nb.njit(cache=True, inline="always")
-def _secular_start(N, w, dsq):
-    """An upper bound on the root: min over i of ``dsq_i N / (N + w_i^2)``."""
-    lam0 = 1e300
-    for jj in range(dsq.shape[0]):
-        w2 = w[jj] * w[jj]
-        den = N + w2
-        cand = dsq[jj] * N / den if den > 0.0 else 0.0
-        if cand < lam0:
-            lam0 = cand
-    return lam0
+def _secular_start(nul, V1, dsq, W2, lam0):
+    """Every joint's upper bound on its root, ``lam0_f = min_i dsq_i N_f / (N_f + w_fi^2)``,
+    and ``W2[i, f] = w_fi^2`` (the joint index last: the joints' updates vectorise)."""
+    n, m = V1.shape
+    for f in range(n):
+        lam0[f] = 1e300
+    for jj in range(m):
+        d = dsq[jj]
+        for f in range(n):
+            w2 = V1[f, jj] * V1[f, jj]
+            W2[jj, f] = w2
+            den = nul[f] + w2
+            cand = d * nul[f] / den if den > 0.0 else 0.0
+            lam0[f] = min(lam0[f], cand)
 
 
 @nb.njit(cache=True, inline="always")
-def _secular_terms(lam, w, dsq):
-    """``A(lam) = sum w_i^2 / (dsq_i - lam)`` and its derivative, over the poles above lam."""
-    A = 0.0
-    A1 = 0.0
-    for jj in range(dsq.shape[0]):
-        w2 = w[jj] * w[jj]
-        den = dsq[jj] - lam
-        if w2 > 0.0 and den > 0.0:
-            inv = 1.0 / den
-            tt = w2 * inv
-            A += tt
-            A1 += tt * inv
-    return A, A1
+def _secular_terms(lam, W2, dsq, A, A1):
+    """``A_f(lam_f) = sum_i w_fi^2 / (dsq_i - lam_f)`` and its derivative for every joint,
+    over the poles above ``lam_f`` (branch-free: the joints' divisions overlap)."""
+    m, n = W2.shape
+    for f in range(n):
+        A[f] = 0.0
+        A1[f] = 0.0
+    for jj in range(m):
+        d = dsq[jj]
+        for f in range(n):
+            w2 = W2[jj, f]
+            den = d - lam[f]
+            use = w2 > 0.0 and den > 0.0
+            inv = 1.0 / (den if use else 1.0)
+            tt = w2 * inv if use else 0.0
+            A[f] += tt
+            A1[f] += tt * inv
 
 
 @nb.njit(cache=True, inline="always")
-def _secular_root(N, w, dsq):
-    """Smallest root of ``N / A(lam) = lam`` by Newton's method from the right.
+def _secular_roots(nul, V1, dsq, W2, work, lam):
+    """Every joint's smallest root of ``N_f / A_f(lam) = lam``, by Newton's method from the
+    right, the joints in lockstep.
+
+    One joint alone is a chain of dependent divisions (latency bound); the ``n`` joints'
+    iterations interleave instead, each stopping as it would alone.
 
     Args:
-        N: Null share of the locked joint.
-        w: Row f of V1 (the joint's components along the right singular vectors).
-        dsq: Squared singular values of J, largest first.
-
-    Returns:
-        ``lam = (f sigma_m)^2``.
+        nul: Null shares N_f (n,).
+        V1: Right singular vectors (n, m): row f holds the joint's components w_f.
+        dsq: Squared singular values of J, largest first (m,).
+        W2: Work array (m, n).
+        work: Work array (4, n).
+        lam: Output (n,): ``lam_f = (f sigma_m)^2``.
     """
-    lam0 = _secular_start(N, w, dsq)
-    lam = lam0
+    n = lam.shape[0]
+    lam0, A, A1, live = work[0], work[1], work[2], work[3]
+    _secular_start(nul, V1, dsq, W2, lam0)
+    for f in range(n):
+        lam[f] = lam0[f]
+        live[f] = 1.0
     d0 = dsq[0]
     for _it in range(60):
-        A, A1 = _secular_terms(lam, w, dsq)
-        if A <= 0.0:
+        _secular_terms(lam, W2, dsq, A, A1)
+        going = 0.0
+        for f in range(n):
+            a = A[f]
+            ok = live[f] > 0.0 and a > 0.0
+            invA = 1.0 / (a if ok else 1.0)
+            H = nul[f] * invA - lam[f]
+            dH = -nul[f] * A1[f] * invA * invA - 1.0
+            step = max(H / dH, 0.0)
+            new = min(max(lam[f] - step, 0.0), lam0[f])
+            done = abs(new - lam[f]) <= 2.0 * _EPS * max(new, _EPS * d0)
+            lam[f] = new if ok else lam[f]
+            live[f] = 1.0 if ok and not done else 0.0
+            going += live[f]
+        if going == 0.0:
             break
-        invA = 1.0 / A
-        H = N * invA - lam
-        dH = -N * A1 * invA * invA - 1.0
-        step = max(H / dH, 0.0)
-        new = min(max(lam - step, 0.0), lam0)
-        done = abs(new - lam) <= 2.0 * _EPS * max(new, _EPS * d0)
-        lam = new
-        if done:
-            break
-    return lam
 
 
 @nb.njit(cache=True, inline="always")
@@ -385,7 +408,7 @@ def _oriented_direction(G, order, ydir, nf, col, out):
 
 
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order):
+def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order, W2, work, lam):
     """Singular values, shares, secular solves and directions of one pose.
 
     ``B`` (m x m) has orthogonal columns ``R G``, ``G`` is the accumulated rotation and ``Q``
@@ -404,11 +427,11 @@ def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, orde
             for i in range(m):
                 dirs[f, i] = G[i, last]
         return
+    _secular_roots(nul, V1, dsq, W2, work, lam)
     for f in range(n):
-        lam = _secular_root(nul[f], V1[f], dsq)
-        val = math.sqrt(lam)
+        val = math.sqrt(lam[f])
         locked[f] = val if val > tol else 0.0
-        nf = _direction_coefficients(lam, sig, dsq, V1[f], ydir)
+        nf = _direction_coefficients(lam[f], sig, dsq, V1[f], ydir)
         _oriented_direction(G, order, ydir, nf, J[:, f], dirs[f])
 
 
@@ -572,6 +595,10 @@ def _single_failure_kernel(
     ydir = np.empty(m)
     order = np.empty(m, dtype=np.int64)
     es = np.empty(_LANES, dtype=np.int64)
+    W2 = np.empty((m, n))
+    work = np.empty((4, n))
+    lam = np.empty(n)
+    jwork = np.empty((5, _LANES))
     for first in range(start, stop, _LANES):
         count = min(_LANES, stop - first)
         for lane in range(_LANES):
@@ -582,7 +609,7 @@ def _single_failure_kernel(
                 for j in range(m):
                     BL[i, j, lane] = W[i, j] if i <= j else 0.0
                     GL[i, j, lane] = 1.0 if i == j else 0.0
-        _jacobi_lanes(BL, GL, _LANES)
+        _jacobi_lanes(BL, GL, jwork)
         for lane in range(count):
             b = first + lane
             for i in range(m):
@@ -591,7 +618,7 @@ def _single_failure_kernel(
                     G[i, j] = GL[i, j, lane]
             _finish_pose(
                 Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
-                Qs[lane], B, G, V1, dsq, ydir, y, order,
+                Qs[lane], B, G, V1, dsq, ydir, y, order, W2, work, lam,
             )  # fmt: skip
             _report(
                 b, es[lane], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo

@@ -86,9 +86,9 @@ def _factors(J: np.ndarray) -> tuple[np.ndarray, ...]:
     m, n = J.shape
     Q, W, wv = np.empty((n, n)), np.empty((n, m)), np.empty(n)
     svd_k._qr_pose(J, Q, W, wv)
-    B = np.triu(W[:m, :m])[:, :, None].copy()
-    G = np.eye(m)[:, :, None].copy()
-    svd_k._jacobi_lanes(B, G, 1)
+    B = np.repeat(np.triu(W[:m, :m])[:, :, None], svd_k._LANES, axis=2)
+    G = np.repeat(np.eye(m)[:, :, None], svd_k._LANES, axis=2)
+    svd_k._jacobi_lanes(B, G, np.empty((5, svd_k._LANES)))
     return Q, B[:, :, 0].copy(), G[:, :, 0].copy()
 
 
@@ -124,35 +124,47 @@ def test_right_vectors_and_shares_match_numpy_svd() -> None:
     np.testing.assert_allclose(rng_share + nul, 1.0, atol=1e-13)
 
 
-def test_secular_root_is_the_locked_sigma_squared() -> None:
+def _secular(J: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Every joint's root of the secular equation, from NumPy's SVD of J."""
+    m, n = J.shape
+    U, s, Vt = np.linalg.svd(J)
+    V1 = np.ascontiguousarray(Vt[:m].T)
+    N = np.sum(Vt[m:] ** 2, axis=0)
+    lam, work = np.empty(n), np.empty((4, n))
+    svd_k._secular_roots(N, V1, s**2, np.empty((m, n)), work, lam)
+    return U, s, V1, N, lam
+
+
+def test_secular_roots_are_the_locked_sigma_squared() -> None:
+    """All joints in lockstep: each root is the squared smallest singular value of its fJ,
+    below its start, and the secular equation holds."""
     rng = np.random.default_rng(9)
     m, n = 4, 7
     J = rng.standard_normal((m, n))
-    U, s, Vt = np.linalg.svd(J)
-    dsq = s**2
+    J[:, 1] *= 1e-6  # a joint that barely moves: a root right below a pole
+    _, s, V1, N, lam = _secular(J)
+    lam0, W2 = np.empty(n), np.empty((m, n))
+    svd_k._secular_start(N, V1, s**2, W2, lam0)
+    np.testing.assert_array_equal(W2, V1.T**2)
+    A, A1 = np.empty(n), np.empty(n)
+    svd_k._secular_terms(lam, W2, s**2, A, A1)
     for f in range(n):
-        w = Vt[:m, f].copy()
-        N = float(np.sum(Vt[m:, f] ** 2))
-        lam = svd_k._secular_root(N, w, dsq)
         fs = np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[-1]
-        assert np.sqrt(lam) == pytest.approx(fs, rel=1e-12)
-        assert lam <= svd_k._secular_start(N, w, dsq) * (1 + 1e-15)
-        A, _ = svd_k._secular_terms(lam, w, dsq)
-        assert lam == pytest.approx(N / A, rel=1e-10)  # the secular equation holds
+        assert np.sqrt(lam[f]) == pytest.approx(fs, rel=1e-12)
+        assert lam[f] <= lam0[f] * (1 + 1e-15)
+        if f != 1:  # (next to a pole, N / A is too sensitive to lambda to check this way)
+            assert lam[f] == pytest.approx(N[f] / A[f], rel=1e-10)  # the equation holds
 
 
 def test_direction_is_the_left_singular_vector_oriented_along_the_column() -> None:
     rng = np.random.default_rng(10)
     m, n = 3, 5
     J = rng.standard_normal((m, n))
-    U, s, Vt = np.linalg.svd(J)
+    U, s, V1, _, lam = _secular(J)
     order = np.arange(m, dtype=np.int64)
     for f in range(n):
-        N = float(np.sum(Vt[m:, f] ** 2))
-        w = Vt[:m, f].copy()
-        lam = svd_k._secular_root(N, w, s**2)
         ydir = np.empty(m)
-        nf = svd_k._direction_coefficients(lam, s, s**2, w, ydir)
+        nf = svd_k._direction_coefficients(lam[f], s, s**2, V1[f].copy(), ydir)
         out = np.empty(m)
         svd_k._oriented_direction(U, order, ydir, nf, J[:, f].copy(), out)
         fU = np.linalg.svd(np.delete(J, f, axis=1))[0][:, -1]
@@ -264,9 +276,10 @@ def test_last_sweep_leaves_orthogonal_columns_for_clusters_and_zeros() -> None:
         U, _ = np.linalg.qr(rng.standard_normal((m, m)))
         V, _ = np.linalg.qr(rng.standard_normal((m, m)))
         B[:, :, lane] = np.triu(np.linalg.qr((U * s) @ V, mode="r"))
+    B = np.concatenate([B, np.repeat(B[:, :, :1], svd_k._LANES - lanes, axis=2)], axis=2)
     B0 = B.copy()
-    G = np.tile(np.eye(m)[:, :, None], (1, 1, lanes))
-    svd_k._jacobi_lanes(B, G, lanes)
+    G = np.tile(np.eye(m)[:, :, None], (1, 1, svd_k._LANES))
+    svd_k._jacobi_lanes(B, G, np.empty((5, svd_k._LANES)))
     for lane, s in enumerate(spectra):
         Bl, Gl = B[:, :, lane], G[:, :, lane]
         np.testing.assert_allclose(B0[:, :, lane] @ Gl, Bl, atol=1e-14)
