@@ -103,6 +103,142 @@ def numpy_worst_cases(J: np.ndarray, chunk: int = 8192) -> np.ndarray:
     return out
 
 
+def jacobi_sweeps(J: np.ndarray, lanes: int = 8) -> tuple[float, float]:
+    """Sweeps of the kernel's one-sided Jacobi on R (``J^T = Q R``), per pose and in lockstep
+    groups of ``lanes`` (the slowest pose of each group), replayed in NumPy across poses."""
+    eps2, last2 = np.finfo(float).eps ** 2, 1e-20
+    B = np.triu(np.linalg.qr(J.transpose(0, 2, 1), mode="r"))
+    count, m = len(B), B.shape[1]
+    done = np.zeros(count, dtype=np.int64)
+    for sweep in range(1, 61):
+        quiet = np.ones(count, dtype=bool)
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                bp, bq = B[:, :, p].copy(), B[:, :, q].copy()
+                a, b, c = (bp * bp).sum(1), (bq * bq).sum(1), (bp * bq).sum(1)
+                turn = c * c > eps2 * a * b
+                quiet &= ~(turn & (c * c >= last2 * a * b))
+                zeta = (b - a) / (2.0 * np.where(turn, c, 1.0))
+                t = np.where(zeta < 0, -1.0, 1.0) / (np.abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+                cs = np.where(turn, 1.0 / np.sqrt(1.0 + t * t), 1.0)[:, None]
+                sn = np.where(turn, cs[:, 0] * t, 0.0)[:, None]
+                B[:, :, p], B[:, :, q] = cs * bp - sn * bq, sn * bp + cs * bq
+        done[quiet & (done == 0)] = sweep
+        if np.all(done > 0):
+            break
+    groups = done[: count // lanes * lanes].reshape(-1, lanes).max(axis=1)
+    return float(done.mean()), float(groups.mean())
+
+
+def newton_steps(J: np.ndarray) -> float:
+    """Mean Newton steps of the kernel's secular solve per joint (NumPy replay, from NumPy's
+    SVD of J): from the right, stopping when a step moves lambda by 2 eps of itself."""
+    eps = np.finfo(float).eps
+    m = J.shape[1]
+    _, s, Vt = np.linalg.svd(J)
+    dsq = (s**2)[:, None, :]  # (B, 1, m)
+    w2 = (Vt[:, :m].transpose(0, 2, 1)) ** 2  # (B, n, m)
+    N = np.sum(Vt[:, m:] ** 2, axis=1)  # (B, n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        start = np.where(N[..., None] + w2 > 0, dsq * N[..., None] / (N[..., None] + w2), 0)
+    lam0 = np.min(start, axis=-1)
+    lam, live, steps = lam0.copy(), np.ones(N.shape, dtype=bool), np.zeros(N.shape)
+    for _ in range(60):
+        den = dsq - lam[..., None]
+        use = (w2 > 0) & (den > 0)
+        inv = np.where(use, 1.0 / np.where(use, den, 1.0), 0.0)
+        A, A1 = np.sum(w2 * inv, -1), np.sum(w2 * inv * inv, -1)
+        ok = live & (A > 0)
+        invA = 1.0 / np.where(ok, A, 1.0)
+        step = np.maximum((N * invA - lam) / (-N * A1 * invA * invA - 1.0), 0.0)
+        new = np.minimum(np.maximum(lam - step, 0.0), lam0)
+        steps += ok
+        done = np.abs(new - lam) <= 2 * eps * np.maximum(new, eps * dsq[..., 0])
+        lam = np.where(ok, new, lam)
+        live = ok & ~done
+        if not live.any():
+            break
+    return float(steps.mean())
+
+
+def kernel_model(m: int, n: int, sweeps: float, steps: float) -> tuple[float, float]:
+    """Flops (a multiply-add counted as two) and divisions or square roots per pose of the
+    single-failure kernel: QR with Q accumulated, ``sweeps`` Jacobi sweeps, ``steps`` Newton
+    steps per joint, right vectors, shares and directions."""
+    cols = range(m)
+    qr = sum(2 * (n - k) + 4 * (m - k) * (n - k) + 4 * n * (n - k) for k in cols)
+    pairs = m * (m - 1) / 2
+    jacobi = sweeps * pairs * (6 * m + 8 * m + 12)
+    finish = 2 * n * m * m + 4 * n * m + n * (steps * (5 * m + 10) + 4 * m + 2 * m * m + 6 * m)
+    roots = sweeps * pairs * 4 + n * (steps * (m + 2) + m + 2)
+    return m * n + qr + jacobi + finish, roots
+
+
+def cpu_mhz() -> float | None:
+    """The first core's clock [MHz] as /proc/cpuinfo reports it, if it does."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                if line.lower().startswith("cpu mhz"):
+                    return float(line.split(":")[1])
+    except (OSError, ValueError):
+        return None
+    return None
+
+
+def limit_lines(J: np.ndarray) -> None:
+    """The kernel's CPU time per pose on one thread against the NumPy baseline's, and against
+    the flops it has to do (the physical limit)."""
+    import numba
+
+    from ftarm._kernels.svd import single_failure_batch
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        kernel, base = [], []
+        for _ in range(3):  # CPU time: what the load takes from wall time does not count
+            t0 = time.process_time()
+            single_failure_batch(J, 1e-12)
+            kernel.append(time.process_time() - t0)
+            t0 = time.process_time()
+            numpy_worst_cases(J)
+            base.append(time.process_time() - t0)
+    finally:
+        numba.set_num_threads(threads)
+    us = min(kernel) / len(J) * 1e6
+    sample = J[:2048]
+    per_pose, lockstep = jacobi_sweeps(sample)
+    steps = newton_steps(sample)
+    flops, roots = kernel_model(J.shape[1], J.shape[2], lockstep, steps)
+    print(
+        f"  CPU time, one thread: kernel {us:.2f} us/pose, NumPy baseline "
+        f"{min(base) / len(J) * 1e6:.2f} us/pose: {min(base) / min(kernel):.1f}x"
+    )
+    print(
+        f"  kernel work per pose: {per_pose:.2f} Jacobi sweeps ({lockstep:.2f} in lockstep "
+        f"groups of 8), {steps:.2f} Newton steps per joint; about {flops:,.0f} flops and "
+        f"{roots:,.0f} divisions or square roots"
+    )
+    mhz = cpu_mhz()
+    rate = flops / us / 1e3  # GFlop/s
+    if mhz:
+        peak_scalar, peak_vector = 4 * mhz / 1e3, 16 * mhz / 1e3
+        floor = (flops / 4 + roots * 4) / mhz  # us: scalar FMA issue plus ~4 cycles a root
+        print(
+            f"  that is {rate:.2f} GFlop/s on one core of {mhz:.0f} MHz: {rate / peak_scalar:.0%} "
+            f"of its scalar peak ({peak_scalar:.1f}), {rate / peak_vector:.0%} of its AVX2 peak "
+            f"({peak_vector:.1f}); scalar floor about {floor:.2f} us/pose, "
+            f"{us / floor:.1f}x away"
+        )
+    out_bytes = 8 * (J.shape[1] + 4 * J.shape[2] + J.shape[1] * J.shape[2] + 5)
+    print(
+        f"  memory per pose: reads {8 * J.shape[1] * J.shape[2]} B, writes {out_bytes} B: "
+        f"{(8 * J.shape[1] * J.shape[2] + out_bytes) / us / 1e3:.2f} GB/s at this rate "
+        "(no limit: a core streams about 10 GB/s)"
+    )
+
+
 def load_average() -> str:
     """The load average, 1 / 5 / 15 minutes, and the cores this process may use."""
     one, five, fifteen = os.getloadavg()
@@ -149,6 +285,7 @@ def measures_section(poses: int) -> bool:
         f"  max |worst case ftarm - NumPy| / sigma_1 = {err:.1e} (the Gram matrix squares "
         "the condition number: NumPy's error, up to ~1e-8)"
     )
+    limit_lines(J[:20_000])
     print(f"  {load_average()} (after)")
     good = t_np / t_ft >= 10
     print(f"  bar: >= 10x the NumPy baseline: {'PASS' if good else 'FAIL'}")
@@ -206,6 +343,22 @@ def timed(func: Callable[..., object], *args: object) -> float:
     return time.perf_counter() - t0
 
 
+def _difference(a: object, b: object) -> str:
+    """How far two kernels' outputs are apart: identical, or the largest difference (relative
+    to sigma_1 for the measures' first two outputs, sigma and the locked values)."""
+    xs = a if isinstance(a, tuple) else (a,)
+    ys = b if isinstance(b, tuple) else (b,)
+    if all(np.array_equal(x, y) for x, y in zip(xs, ys, strict=True)):
+        return "identical results"
+    if len(xs) == 5:  # single_failure_measures: sigma, locked, directions, shares
+        s1 = np.where(xs[0][:, :1] > 0, xs[0][:, :1], 1.0)
+        values = max(float(np.max(np.abs(x - y) / s1)) for x, y in zip(xs[:2], ys[:2], strict=True))
+        rest = max(float(np.max(np.abs(x - y))) for x, y in zip(xs[2:], ys[2:], strict=True))
+        return f"max difference {values:.1e} sigma_1 (values), {rest:.1e} (directions, shares)"
+    most = max(float(np.max(np.abs(x - y))) for x, y in zip(xs, ys, strict=True))
+    return f"max difference {most:.1e}"
+
+
 def compare_kernels(rev: str, poses: int) -> None:
     """Today's compiled kernels against revision ``rev``'s, same inputs, interleaved."""
     from ftarm._kernels.chain import chain_jacobians
@@ -240,17 +393,9 @@ def compare_kernels(rev: str, poses: int) -> None:
                 now.append(timed(new, *args))
                 then.append(timed(old, *args))
             a, b = new(*args), old(*args)
-            same = all(
-                np.array_equal(u, v)
-                for u, v in zip(
-                    a if isinstance(a, tuple) else (a,),
-                    b if isinstance(b, tuple) else (b,),
-                    strict=True,
-                )
-            )
             print(
                 f"  {label:<28} {min(now):>9.3f} {min(then):>12.3f} {min(now) / min(then):>11.2f}"
-                f"  {'identical results' if same else 'results differ'}"
+                f"  {_difference(a, b)}"
             )
 
 

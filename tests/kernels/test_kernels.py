@@ -319,3 +319,46 @@ def test_near_singular_and_exactly_singular_locked_jacobians(m: int, n: int) -> 
     np.testing.assert_allclose(
         ft.relative_manipulability[rows], ref.relative_manipulability[rows], atol=1e-12
     )
+
+
+def _svd_per_column(J: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Independent reference: NumPy's SVD of J and of each fJ (J without column f)."""
+    B, m, n = J.shape
+    _, s, Vt = np.linalg.svd(J)
+    locked = np.empty((B, n))
+    dirs = np.empty((B, n, m))
+    gaps = np.empty((B, n))
+    for f in range(n):
+        fU, fs, _ = np.linalg.svd(np.delete(J, f, axis=2))
+        locked[:, f] = fs[:, m - 1]
+        dirs[:, f] = fU[:, :, m - 1]
+        gaps[:, f] = fs[:, m - 2] - fs[:, m - 1] if m > 1 else np.inf
+    return s, locked, dirs, gaps, np.sum(Vt[:, m:] ** 2, axis=1)
+
+
+@pytest.mark.parametrize("task", ["position", "pose"])
+@pytest.mark.parametrize("scale", [1e-300, 1.0, 1e300])
+def test_kernel_matches_numpy_svd_per_column_on_panda_at_any_scale(task: str, scale: float) -> None:
+    """Every output of the kernel against NumPy's SVD of J and of each fJ, on the Panda's 3-D
+    and 6-D Jacobians (near-singular poses included) scaled by 1e-300, 1 and 1e300: values
+    to 1e-12 of sigma_1, the critical joint, shares and directions (where their gap leaves
+    them defined)."""
+    arm = load_arm("panda", task=task)
+    Q = arm.sample(200, seed=14)
+    Q[:8, 3] = 0.0  # elbow stretched out: near-singular
+    Q[8:16, 5] = 0.0  # wrist singular
+    J = np.ascontiguousarray(arm.jacobians(Q, method="compiled")) * scale
+    ft = fault_tolerance(J, method="compiled")
+    s, locked, dirs, gaps, null = _svd_per_column(J / scale)
+    s1 = s[:, :1]
+    assert np.max(np.abs(ft.sigma / scale - s) / s1) <= 1e-12
+    assert np.max(np.abs(ft.locked_sigma_min / scale - locked) / s1) <= 1e-12
+    assert np.max(np.abs(ft.worst_case / scale - locked.min(axis=1)) / s1[:, 0]) <= 1e-12
+    srt = np.sort(locked, axis=1)
+    clear = srt[:, 1] - srt[:, 0] > 1e-9 * s1[:, 0]
+    np.testing.assert_array_equal(ft.critical_joint[clear], np.argmin(locked, axis=1)[clear])
+    np.testing.assert_allclose(ft.null_share, null, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ft.range_share, 1.0 - null, rtol=0, atol=1e-12)
+    defined = gaps > 1e-6 * s1
+    dots = np.abs(np.einsum("bfi,bfi->bf", ft.worst_direction, dirs))
+    assert np.all(np.abs(dots[defined] - 1.0) < 1e-9)
