@@ -5,7 +5,8 @@ atlas. NumPy pays its per-call LAPACK overhead on every small matrix, so it is c
 and run over a batch in parallel (the mathematics is in ``docs/theory.md``, section 3):
 
 0. Each Jacobian is scaled by a power of two (exact) as it is copied into the work arrays, so
-   the measures are those of J at any scale, from denormals to 1e308, at no extra pass.
+   the measures are those of J at any scale, from denormals to 1e308, at no extra pass (the
+   scaling costs about 70 ns of a pose's 5 to 6 µs, so it is not skipped in a "safe" range).
 1. Householder QR of :math:`J^T = Q R` (n x m). The last n - m columns of Q span the null
    space, so :math:`N_f = \|Q_2^T e_f\|^2` is accurate even when it is tiny.
 2. One-sided Jacobi on the columns of the m x m factor R: :math:`R G = P\Sigma` with G and
@@ -13,7 +14,8 @@ and run over a batch in parallel (the mathematics is in ``docs/theory.md``, sect
    Jacobi keeps high relative accuracy for small singular values; nothing is squared. Eight
    poses are swept in lockstep, the pose index last (structure of arrays).
 3. For each joint, the secular equation :math:`N_f/A(\lambda) = \lambda` by Newton's method
-   from the right (monotone, no safeguard needed), and the direction
+   from the right (monotone, no safeguard needed; the joints in lockstep, so their chains of
+   divisions overlap), and the direction
    :math:`U y,\ y_i \propto \sigma_i w_i / (\sigma_i^2 - \lambda)`.
 4. The reported measures (zero tolerance, clipped shares, worst case, index) and the scale
    put back, so the caller makes no pass of its own over the batch.

@@ -397,6 +397,31 @@ def compare_kernels(rev: str, poses: int) -> None:
                 f"  {label:<28} {min(now):>9.3f} {min(then):>12.3f} {min(now) / min(then):>11.2f}"
                 f"  {_difference(a, b)}"
             )
+            now_cpu, then_cpu = _cpu_one_thread(new, old, args)
+            print(
+                f"  {'  one thread, CPU time':<28} {now_cpu:>9.3f} {then_cpu:>12.3f} "
+                f"{now_cpu / then_cpu:>11.2f}  (best of 5: the load does not move it)"
+            )
+
+
+def _cpu_one_thread(
+    new: Callable[..., object], old: Callable[..., object], args: tuple[object, ...]
+) -> tuple[float, float]:
+    """Best CPU seconds [s] of ``new(*args)`` and ``old(*args)`` on one numba thread, in turn."""
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    best = [float("inf"), float("inf")]
+    try:
+        for _ in range(5):
+            for i, func in enumerate((new, old)):
+                t0 = time.process_time()
+                func(*args)
+                best[i] = min(best[i], time.process_time() - t0)
+    finally:
+        numba.set_num_threads(threads)
+    return best[0], best[1]
 
 
 def _seconds(argv: list[str], env: dict[str, str]) -> float:
