@@ -134,6 +134,25 @@ def _rotation(a, b, c):
     return cs, cs * tt
 
 
+@nb.njit(cache=True, inline="always")
+def _lane_rotations(a, b, c, cs, sn):
+    """Each lane's rotation of the pair (the identity where the cosine ``|c| / sqrt(a b)`` is
+    at most eps, tested squared: no root). Returns ``(lanes rotated, lanes whose cosine is
+    at least _LAST_SWEEP)``."""
+    turns = 0
+    loud = 0
+    for lane in range(_LANES):
+        cl = c[lane]
+        ab = a[lane] * b[lane]
+        turn = cl * cl > _EPS2 * ab
+        loud += 1 if turn and cl * cl >= _LAST2 * ab else 0
+        co, si = _rotation(a[lane], b[lane], cl if turn else 1.0)
+        cs[lane] = co if turn else 1.0
+        sn[lane] = si if turn else 0.0
+        turns += 1 if turn else 0
+    return turns, loud
+
+
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
 def _jacobi_lanes(B, G, work):
     """One-sided Jacobi on the columns of :data:`_LANES` m x m matrices at once.
@@ -165,17 +184,8 @@ def _jacobi_lanes(B, G, work):
                         a[lane] += bp * bp
                         b[lane] += bq * bq
                         c[lane] += bp * bq
-                turns = 0
-                for lane in range(_LANES):
-                    # cosine |c| / sqrt(a b) against eps and _LAST_SWEEP, squared (no root)
-                    cl = c[lane]
-                    ab = a[lane] * b[lane]
-                    turn = cl * cl > _EPS2 * ab
-                    last = last and not (turn and cl * cl >= _LAST2 * ab)
-                    co, si = _rotation(a[lane], b[lane], cl if turn else 1.0)
-                    cs[lane] = co if turn else 1.0
-                    sn[lane] = si if turn else 0.0
-                    turns += 1 if turn else 0
+                turns, loud = _lane_rotations(a, b, c, cs, sn)
+                last = last and loud == 0
                 if turns == 0:
                     continue
                 for i in range(m):
