@@ -186,6 +186,45 @@ def cpu_mhz() -> float | None:
     return None
 
 
+def scale_pass_ns(J: np.ndarray) -> tuple[float, float]:
+    """CPU ns per pose [ns] of the kernel's scaled load (``_load_scaled``: the power-of-two
+    scale and the transposed copy) and of the plain transposed copy alone, compiled alike."""
+    import numba
+
+    from ftarm._kernels.svd import _load_scaled
+
+    @numba.njit
+    def scaled(J: np.ndarray) -> float:
+        m, n = J.shape[1], J.shape[2]
+        Js, W = np.empty((m, n)), np.empty((n, m))
+        acc = 0.0
+        for b in range(J.shape[0]):
+            acc += _load_scaled(J[b], Js, W) + W[0, 0]
+        return acc
+
+    @numba.njit
+    def plain(J: np.ndarray) -> float:
+        m, n = J.shape[1], J.shape[2]
+        Js, W = np.empty((m, n)), np.empty((n, m))
+        acc = 0.0
+        for b in range(J.shape[0]):
+            for j in range(m):
+                for i in range(n):
+                    Js[j, i] = W[i, j] = J[b, j, i]
+            acc += W[0, 0]
+        return acc
+
+    scaled(J[:2])
+    plain(J[:2])
+    best = [float("inf"), float("inf")]
+    for _ in range(3):
+        for i, func in enumerate((scaled, plain)):
+            t0 = time.process_time()
+            func(J)
+            best[i] = min(best[i], time.process_time() - t0)
+    return best[0] / len(J) * 1e9, best[1] / len(J) * 1e9
+
+
 def limit_lines(J: np.ndarray) -> None:
     """The kernel's CPU time per pose on one thread against the NumPy baseline's, and against
     the flops it has to do (the physical limit)."""
@@ -231,6 +270,11 @@ def limit_lines(J: np.ndarray) -> None:
             f"({peak_vector:.1f}); scalar floor about {floor:.2f} us/pose, "
             f"{us / floor:.1f}x away"
         )
+    loaded, copied = scale_pass_ns(J)
+    print(
+        f"  the scale pass: loading with it {loaded:.0f} ns/pose, the plain copy {copied:.0f} "
+        f"ns/pose: {(loaded - copied) / (us * 1e3):.1%} of the kernel's time"
+    )
     out_bytes = 8 * (J.shape[1] + 4 * J.shape[2] + J.shape[1] * J.shape[2] + 5)
     print(
         f"  memory per pose: reads {8 * J.shape[1] * J.shape[2]} B, writes {out_bytes} B: "
