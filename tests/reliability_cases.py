@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import json
 import os
 import signal
 import subprocess
@@ -1000,6 +1001,12 @@ LINES_SHOW = [
         ("joints 1 to 3",),
     ),
     Line(
+        "show-map-other-tool",
+        "--map: a map made with --tool, replayed without it",
+        ("show", P3, "--map", "{tool_map}", "--html", "{out}/show.html"),
+        ("made for another arm", "tool 0.1,0,0 (here none)", "--tool 0.1,0,0"),
+    ),
+    Line(
         "show-lock-missing",
         "no --lock and no --all",
         ("show", P3, "--html", "{out}/show.html"),
@@ -1425,6 +1432,28 @@ def _string_bomb(levels: int, lazy: bool = True) -> str:
         for i in range(1, levels + 1)
     )
     return _xacro_arm(f"${{p{levels}}}").replace("<link ", f"{props}<link ", 1)
+
+
+@fixture_writer
+def _map_files(d: Path) -> dict[str, Path]:
+    """A map of planar_3r made with a 0.1 m tool, with its identity beside it."""
+    from ftarm.arm.arm import load_arm
+    from ftarm.workmap.identity import identity_path, map_identity
+
+    arm = load_arm(P3, tool=(0.1, 0, 0))
+    q = arm.pose("ready")
+    tip = arm.tip_pose(q)[1]
+    rows = ["x,y,z,reachable,worst_case,index,critical_joint,joint1,joint2,joint3,value,converged"]
+    for dx in (0.0, 0.1):
+        centre = ",".join(f"{v:.6f}" for v in tip + np.array([dx, 0.0, 0.0]))
+        pose = ",".join(repr(float(v)) for v in q)
+        rows.append(f"{centre},1,0.2,0.2,joint2,{pose},0.2,1")
+    text = "\n".join(rows) + "\n"
+    fx: dict[str, Path] = {}
+    _put(d, fx, "tool_map.csv", text)
+    identity = map_identity(arm, None, 0.1, text)
+    identity_path(fx["tool_map"]).write_text(json.dumps(identity), encoding="utf-8")
+    return fx
 
 
 @fixture_writer

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import sys
 import time
 from typing import Any
@@ -167,7 +168,8 @@ def map_options(func: Any) -> Any:
     "--out",
     required=True,
     type=click.Path(file_okay=False),
-    help="Folder for ROBOT_map.csv and ROBOT_map.png.",
+    help="Folder for ROBOT_map.csv, ROBOT_map.png and ROBOT_map.json (the arm's identity: tip, "
+    "tool, task, length, cell file; show --map checks it).",
 )
 @failure_probability_option(
     "Probability that JOINT fails during the task (repeatable): then reach's sweep at the "
@@ -210,7 +212,9 @@ def map_cmd(
     self-motion, every tool orientation unless --orientation holds one), with that pose and
     its critical joint. Sampled poses binned by cell; every cell's best pose climbs by
     batched random steps; then the pose search's local stage polishes the --polish best
-    cells with the tip kept inside the cube. Writes ROBOT_map.csv and ROBOT_map.png.
+    cells with the tip kept inside the cube. Writes ROBOT_map.csv, ROBOT_map.png and
+    ROBOT_map.json, the arm's identity (tip, tool, task, length, cell file) that show --map
+    checks.
     """
     from ftarm.io.files import atomic_open, check_writable, prepare_folder
     from ftarm.workmap import check_map_inputs, check_orientation, check_region
@@ -232,6 +236,7 @@ def map_cmd(
     folder = prepare_folder(out)
     csv_path = check_writable(folder / f"{arm.name}_map.csv", force=force)
     png_path = check_writable(folder / f"{arm.name}_map.png", force=force)
+    json_path = check_writable(folder / f"{arm.name}_map.json", force=force)
     compile_kernels_once()
     with open_placement(placement) as executor:
         result = _run_map(
@@ -260,26 +265,28 @@ def map_cmd(
             f"{_region_text(result.grid.region())} with usable poses (tried {result.samples} "
             "samples); the map is empty and nothing was written: give a region within reach"
         )
+    text = _csv_text(result, completion)
     with atomic_open(csv_path, "w", force=force) as handle:
-        writer = csv.writer(handle, lineterminator="\n")
-        header, rows = result.csv_header(), result.csv_rows()
-        if completion is not None:
-            header.append("probability")
-            for row, value in zip(rows, completion[0], strict=True):
-                row.append("" if value != value else repr(float(value)))  # NaN: not reached
-        writer.writerow(header)
-        writer.writerows(rows)
+        handle.write(text)
+    from ftarm.workmap.identity import map_identity
+
+    identity = map_identity(arm, cell_file, result.grid.size, text)
+    with atomic_open(json_path, "w", force=force) as handle:
+        json.dump(identity, handle, indent=1)
+        handle.write("\n")
     from ftarm.workmap.figures import map_figure
 
     try:
         map_figure(result, png_path, force=force)
     except BaseException:
-        csv_path.unlink(missing_ok=True)  # both files or neither
+        csv_path.unlink(missing_ok=True)  # all the files or none
+        json_path.unlink(missing_ok=True)
         raise
     payload = result.to_dict()
     payload["best"]["worst_case_physical"] = arm.task.physical(payload["best"]["worst_case"])
     payload["csv"] = str(csv_path)
     payload["figure"] = str(png_path)
+    payload["identity"] = str(json_path)
     if completion is not None:
         payload["completion"] = completion_summary(arm, completion[1], completion[2])
     if as_json:
@@ -288,7 +295,23 @@ def map_cmd(
     for line in summary_lines(payload, [joint_unit(arm, j) for j in range(arm.n)]):
         click.echo(line)
     echo_structure(result.structure)
-    click.echo(f"wrote {csv_path} and {png_path}")
+    click.echo(f"wrote {csv_path}, {png_path} and {json_path} (the arm's identity)")
+
+
+def _csv_text(result: Any, completion: Any) -> str:
+    """The map's CSV: its header and rows, with ``probability`` when ``completion``."""
+    import io
+
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    header, rows = result.csv_header(), result.csv_rows()
+    if completion is not None:
+        header.append("probability")
+        for row, value in zip(rows, completion[0], strict=True):
+            row.append("" if value != value else repr(float(value)))  # NaN: not reached
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buffer.getvalue()
 
 
 def _completion(

@@ -347,6 +347,7 @@ def _targets(
         from ftarm.workmap.grid import Grid
 
         cells = read_map_csv(map_path, arm.joint_names)
+        _note_map_arm(map_path, arm)
         grid = Grid.of_centres(cells.centres, cells.cell_size)  # the map's cubes: volumes
         if grid.count != len(cells.centres) or not np.allclose(grid.centres(), cells.centres):
             grid = None  # rows that are not a whole grid in order: no volumes
@@ -359,6 +360,21 @@ def _targets(
         )
     values = centres if rpy is None else np.hstack([centres, np.tile(rpy, (len(centres), 1))])
     return arm, values, guesses, grid, source
+
+
+def _note_map_arm(map_path: str, arm: Any) -> None:
+    """A note when the map was made for another tip, tool, task or length: reach takes only
+    its cubes as targets (and its poses as starts), so the map stays legal input."""
+    from ftarm.workmap.identity import identity_mismatch, read_identity
+
+    identity, _ = read_identity(map_path)
+    differs = None if identity is None else identity_mismatch(identity, arm)
+    if differs is not None:
+        click.echo(
+            f"ftarm: note: the map {map_path} was made for another arm ({differs}); reach takes "
+            "only its cubes as targets, for this arm",
+            err=True,
+        )
 
 
 def _orientation(orientation: str | None) -> Any:

@@ -366,11 +366,18 @@ def _map_start(
     if map_file is None:
         return _MapStart(None, False, q_text, lock)
     from ftarm.workmap import read_map_csv
+    from ftarm.workmap.identity import check_map_arm, check_pose_in_cell
 
     work = read_map_csv(map_file, arm.joint_names)
     best = work.best_cell
     if best is None:
         raise click.BadParameter(f"{map_file} has no reachable cell", param_hint="--map")
+    identity, note = check_map_arm(map_file, arm)
+    size = work.cell_size if identity is None else float(identity["cell_size"])
+    if identity is not None or len(work.centres) > 1:  # one cube alone: its side is unknown
+        check_pose_in_cell(map_file, arm, work.q[best], work.centres[best], size)
+    if note is not None:
+        click.echo(f"ftarm: note: {note}", err=True)
     at_best = pose_name is None and q_text is None
     if at_best:
         q_text = ",".join(repr(float(v)) for v in work.q[best])

@@ -60,5 +60,9 @@ def test_map_announces_its_size_before_it_starts(
     assert status == 0, err
     announce = err.index("small: map of 8 cubes x 40,000 samples")
     assert announce < err.index("small: sampling")  # said before the work
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["small_map.csv", "small_map.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "small_map.csv",
+        "small_map.json",
+        "small_map.png",
+    ]
     assert out.startswith("small: worst-case map")

@@ -27,16 +27,24 @@ from ftarm.workmap.grid import Grid
 
 
 def _planar_map() -> WorkMap:
-    """A map of planar_3r's joints over 5 x 4 x 3 cells, values in [0.106, 0.159]."""
+    """A map of planar_3r's joints over 8 x 6 x 1 cells, values in [0.106, 0.159]: each
+    reachable cell's pose puts the tip in it (sampled poses binned by cell, as a map does)."""
     arm = load_arm("planar_3r")
     rng = np.random.default_rng(7)
-    origin, size, shape = (0.1, -0.2, 0.0), 0.1, (5, 4, 3)
+    origin, size, shape = (-0.4, 0.1, -0.05), 0.1, (8, 6, 1)
     upper = tuple(o + size * c for o, c in zip(origin, shape, strict=True))
     grid = Grid(origin, size, shape, upper)
     cells = grid.count
-    reachable = rng.uniform(size=cells) > 0.2
+    Q = arm.sample(4000, seed=7)
+    where = grid.locate(np.array([arm.tip_pose(q)[1] for q in Q]))
+    q = np.full((cells, arm.n), np.nan)
+    for cell in range(cells):
+        hits = np.flatnonzero(where == cell)
+        if hits.size:
+            q[cell] = Q[hits[0]]
+    reachable = np.all(np.isfinite(q), axis=1) & (rng.uniform(size=cells) > 0.2)
+    q[~reachable] = np.nan
     value = np.where(reachable, rng.uniform(0.106, 0.159, cells), np.nan)
-    q = np.where(reachable[:, None], arm.pose("ready")[None, :], np.nan)
     return WorkMap(
         info={"robot": "planar_3r", "task": arm.task.name, "joint_names": list(arm.joint_names)},
         grid=grid,

@@ -168,7 +168,7 @@ def test_done_when_json_summary(done_when: tuple) -> None:
     documented |= {"value", "worst_case", "index", "samples", "seed", "seconds", "constraints"}
     documented |= {"structurally_intolerant", "structural_explanation", "unit"}
     assert payload["unit"] == "unitless"
-    assert set(payload) == documented | {"csv", "figure"}  # docs/cli.md, map --json
+    assert set(payload) == documented | {"csv", "figure", "identity"}  # docs/cli.md, map --json
     assert payload["structurally_intolerant"] == [] and payload["structural_explanation"] is None
 
 
@@ -332,6 +332,64 @@ def test_show_refuses_a_map_of_other_joints(
     assert_one_line_error(err)
     assert "is for other joints" in err
     assert not (tmp_path / "x.html").exists()
+
+
+def test_show_refuses_a_map_replayed_without_its_tool_task_or_length(
+    capsys: pytest.CaptureFixture[str], done_when: tuple, tmp_path: Path
+) -> None:
+    """The map keeps the arm's identity beside its CSV; show refuses an arm loaded otherwise
+    (rtb-data's IRB140 printed 0.1610 for a map cell of 0.4583 made with a 0.15 m tool)."""
+    _, _, out = done_when
+    identity = json.loads((out / "panda_map.json").read_text(encoding="utf-8"))
+    assert (identity["tip"], identity["tool"], identity["task"]) == (
+        "panda_hand_tcp",
+        None,
+        "position",
+    )
+    for extra, words in (
+        (("--task", "position", "--tool", "0,0,0.1"), "tool none (here 0,0,0.1)"),
+        ((), "task position (here pose)"),
+        (("--task", "position", "--length", "0.7"), "length 0.5 m (here 0.7 m)"),
+    ):
+        page = tmp_path / "x.html"
+        status, _, err = run(
+            capsys,
+            "show",
+            "panda",
+            *extra,
+            "--map",
+            str(out / "panda_map.csv"),
+            "--html",
+            str(page),
+        )
+        assert status == 2, err
+        assert_one_line_error(err)
+        assert (
+            words in err
+            and "load the arm as the map did (--tip panda_hand_tcp --task position --length 0.5)"
+            in err
+        )
+        assert not page.exists()
+    lone = tmp_path / "lone.csv"  # a map without its identity: accepted, with a note
+    lone.write_bytes((out / "panda_map.csv").read_bytes())
+    status, _, err = run(
+        capsys,
+        "show",
+        "panda",
+        "--task",
+        "position",
+        "--map",
+        str(lone),
+        "--html",
+        str(tmp_path / "y.html"),
+    )
+    assert status == 0, err
+    assert "has no identity file" in err and "cannot be checked" in err
+    status, _, err = run(  # and without its tool, the best pose puts the tip outside its cube
+        capsys, "show", "panda", "--task", "position", "--tool", "0,0,0.2", "--map", str(lone),
+        "--html", str(tmp_path / "z.html"),
+    )  # fmt: skip
+    assert status == 2 and "outside its cube" in err, err
 
 
 @pytest.mark.cluster
