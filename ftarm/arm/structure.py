@@ -25,6 +25,16 @@ Jacobian: a revolute column ``(v, ω)`` is the line through ``tip - (v × ω)/|�
 ``ω``), it is given: in the pose task, all other axes meeting in one or two points, or all
 parallel; in the position task, all other axes meeting in one point or all parallel.
 Otherwise the explanation gives the numerical rank that is left.
+
+**Nearly intolerant.** A description that puts an axis a fraction of a millimetre off the
+point the others meet in (rtb-data's KUKA iiwa 14: joints a2 and a4 0.436 mm off the axis)
+passes the exact test, yet every pose search on it finds only what that offset allows
+(``f_sigma_m / sigma_1`` at most 2.4e-4 for the iiwa's elbow, where the smallest maximum of a
+healthy registry arm is 0.03). A joint whose largest value over the samples is above
+:data:`STRUCTURE_RTOL` but at most :data:`NEAR_STRUCTURE_RTOL` is called *nearly
+structurally intolerant*: a warning, not a verdict (the search still runs), with the pattern
+the axes follow to within the offset, found by the same geometry at a loose tolerance, and the
+offset's size.
 """
 
 from __future__ import annotations
@@ -46,6 +56,12 @@ STRUCTURE_SAMPLES = 2048
 #: A joint is structurally intolerant when its f_sigma_m / sigma_1 stays at most this at every
 #: sampled pose; the healthy arm "never spans the task" when sigma_m / sigma_1 does.
 STRUCTURE_RTOL = 1e-6
+
+#: A joint is nearly structurally intolerant when its largest f_sigma_m / sigma_1 lies above
+#: STRUCTURE_RTOL and at most this: 15 times below the smallest maximum of a healthy redundant
+#: registry arm (0.031, baxter_left_arm in the pose task), 8 times above rtb-data's iiwa elbow
+#: (2.4e-4, axes 0.44 mm off).
+NEAR_STRUCTURE_RTOL = 2e-3
 
 #: Seed of the structural test's samples (fixed: the finding belongs to the arm).
 STRUCTURE_SEED = 0
@@ -73,6 +89,9 @@ class Structure:
         intolerant: Joints whose failure leaves the task singular at every sampled pose (only
             for a redundant arm that spans the task).
         reasons: One sentence per intolerant joint: why, where it can be derived.
+        nearly: Joints whose largest ratio is above ``rtol`` but at most
+            :data:`NEAR_STRUCTURE_RTOL` (only for a redundant arm that spans the task).
+        near_reasons: One sentence per nearly intolerant joint.
     """
 
     joint_names: tuple[str, ...]
@@ -85,6 +104,8 @@ class Structure:
     max_locked_ratio: NDArray[np.float64]
     intolerant: tuple[int, ...]
     reasons: tuple[str, ...]
+    nearly: tuple[int, ...] = ()
+    near_reasons: tuple[str, ...] = ()
 
     @property
     def redundant(self) -> bool:
@@ -95,6 +116,16 @@ class Structure:
     def structurally_intolerant(self) -> tuple[str, ...]:
         """Names of the intolerant joints."""
         return tuple(self.joint_names[i] for i in self.intolerant)
+
+    @property
+    def nearly_intolerant(self) -> tuple[str, ...]:
+        """Names of the nearly intolerant joints."""
+        return tuple(self.joint_names[i] for i in self.nearly)
+
+    @property
+    def near_warning(self) -> str | None:
+        """One line on the nearly intolerant joints, or ``None``."""
+        return "; ".join(self.near_reasons) if self.nearly else None
 
     @property
     def fatal(self) -> bool:
@@ -119,10 +150,13 @@ class Structure:
         return None
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON keys ``structurally_intolerant`` and ``structural_explanation``."""
+        """The JSON keys ``structurally_intolerant``, ``structural_explanation``,
+        ``nearly_intolerant`` and ``near_structural_warning``."""
         return {
             "structurally_intolerant": list(self.structurally_intolerant),
             "structural_explanation": self.explanation,
+            "nearly_intolerant": list(self.nearly_intolerant),
+            "near_structural_warning": self.near_warning,
         }
 
 
@@ -372,10 +406,26 @@ def _check(arm: Arm, samples: int, seed: int, rtol: float, method: Method) -> St
     m, n = arm.m, arm.n
 
     def result(
-        count: int, spans: bool, ratio: NDArray[np.float64], bad: tuple[int, ...], why: list[str]
+        count: int,
+        spans: bool,
+        ratio: NDArray[np.float64],
+        bad: tuple[int, ...],
+        why: list[str],
+        near: tuple[tuple[int, ...], list[str]] = ((), []),
     ) -> Structure:
         return Structure(
-            arm.joint_names, arm.task.name, m, n, count, rtol, spans, ratio, bad, tuple(why)
+            arm.joint_names,
+            arm.task.name,
+            m,
+            n,
+            count,
+            rtol,
+            spans,
+            ratio,
+            bad,
+            tuple(why),
+            near[0],
+            tuple(near[1]),
         )
 
     if n <= m:
@@ -412,4 +462,44 @@ def _check(arm: Arm, samples: int, seed: int, rtol: float, method: Method) -> St
                     J[:64], f, arm.joint_names[f], arm.task.name, rtol, float(ratio[f]), samples
                 )
             reasons.append(reason)
-    return result(samples, spans, ratio, intolerant, reasons)
+    near = _nearly(arm, Q, ratio, rtol, method) if spans else ((), [])
+    return result(samples, spans, ratio, intolerant, reasons, near)
+
+
+def _nearly(
+    arm: Arm, Q: NDArray[np.float64], ratio: NDArray[np.float64], rtol: float, method: Method
+) -> tuple[tuple[int, ...], list[str]]:
+    """The nearly intolerant joints and one sentence for each (see the module's docstring)."""
+    near = tuple(int(f) for f in np.flatnonzero((ratio > rtol) & (ratio <= NEAR_STRUCTURE_RTOL)))
+    if not near:
+        return (), []
+    spatial = arm.spatial_jacobians(Q[:_GEOMETRY_POSES], method=method)
+    reasons = []
+    for f in near:
+        name, count = arm.joint_names[f], len(Q)
+        head = (
+            f"locking {name} leaves the {arm.task.name} task nearly singular at every pose "
+            f"(f_sigma_m / sigma_1 <= {_short(float(f'{ratio[f]:.1e}'))} at all {count} sampled "
+            "poses)"
+        )
+        geometry = _near_geometry(arm, spatial, f)
+        reasons.append(f"{head}: {geometry}" if geometry else head)
+    return near, reasons
+
+
+def _near_geometry(arm: Arm, spatial: NDArray[np.float64], f: int) -> str | None:
+    """The pattern the other axes follow to within a small offset, and the offset [mm]."""
+    args = (spatial, arm.kin.prismatic, arm.task.rows, f, arm.joint_names, arm.length)
+    loose = explain(*args, arm.task.name, NEAR_STRUCTURE_RTOL)
+    if loose is None:
+        return None
+    lo, hi = STRUCTURE_RTOL, NEAR_STRUCTURE_RTOL  # the tightest tolerance that still holds
+    for _ in range(20):
+        mid = float(np.sqrt(lo * hi))
+        if explain(*args, arm.task.name, mid) is None:
+            lo = mid
+        else:
+            hi = mid
+    tail = loose.split(": ", 1)[1]
+    miss = 10 * hi * arm.length  # an axis belongs to a point when it passes within 10 tol
+    return f"{tail}, but for axes that miss by up to {miss * 1e3:.2g} mm"

@@ -439,6 +439,13 @@ def _dead_end(arm: Arm, structure: Any) -> str | None:
             f"structurally intolerant in the {arm.task.name} task (locking {names} leaves it "
             "singular at every pose); try --task position"
         )
+    if structure.nearly:
+        names = ", ".join(arm.joint_names[f] for f in structure.nearly)
+        return (
+            f"nearly structurally intolerant in the {arm.task.name} task (locking {names} leaves "
+            "it nearly singular at every pose: axes that miss a common point by small offsets); "
+            "try --task position"
+        )
     return None
 
 

@@ -452,6 +452,21 @@ def echo_structure(structure: Any, *, blank_line: bool = False) -> None:
         names = ", ".join(structure.structurally_intolerant)
         click.echo(f"structurally intolerant: {names}: {structure.explanation}")
         click.echo(next_step(structure.task))
+    elif structure is not None and structure.nearly:
+        if blank_line:
+            click.echo("")
+        echo_near_structure(structure)
+
+
+def echo_near_structure(structure: Any) -> None:
+    """Print the warning on nearly intolerant joints: a search finds only what the small
+    offsets of the description allow."""
+    names = ", ".join(structure.nearly_intolerant)
+    click.echo(
+        f"warning: nearly structurally intolerant: {names}: {structure.near_warning}; every pose "
+        "is nearly as bad, and a pose search finds only what those offsets allow"
+    )
+    click.echo(next_step(structure.task))
 
 
 def resolve_pose(

@@ -19,6 +19,7 @@ from ftarm.cli.options import (
     cell_notes,
     compile_kernels_once,
     constraint_options,
+    echo_near_structure,
     echo_structure,
     emit_json,
     executor_options,
@@ -195,6 +196,8 @@ def optimize_cmd(
         f"active: {active}"
     )
     click.echo(f"{c.samples} samples, {c.local_runs} local searches, {result.seconds:.2f} s")
+    if result.structure is not None and result.structure.nearly and failures == 1:
+        echo_near_structure(result.structure)
     _echo_cell_and_tip(result, path, joint_units(arm))
 
 

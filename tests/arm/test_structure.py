@@ -39,9 +39,9 @@ FRAMES = [
 ]
 
 
-def iiwa_style(tmp_path: Path) -> Path:
+def iiwa_style(tmp_path: Path, frames: list[tuple[str, str]] = FRAMES) -> Path:
     parts = []
-    for i, (xyz, rpy) in enumerate(FRAMES, start=1):
+    for i, (xyz, rpy) in enumerate(frames, start=1):
         parent = "base" if i == 1 else f"l{i - 1}"
         parts.append(
             f'<joint name="a{i}" type="revolute"><parent link="{parent}"/><child link="l{i}"/>'
@@ -65,7 +65,12 @@ def test_srs_elbow_is_intolerant_in_the_pose_task() -> None:
     assert "joint1, joint2 and joint3 meet in one point" in text
     assert "joint5, joint6 and joint7 in another" in text
     assert "distance between the two points cannot change" in text
-    assert s.to_dict() == {"structurally_intolerant": ["joint4"], "structural_explanation": text}
+    assert s.to_dict() == {
+        "structurally_intolerant": ["joint4"],
+        "structural_explanation": text,
+        "nearly_intolerant": [],
+        "near_structural_warning": None,
+    }
 
 
 def test_srs_elbow_is_tolerant_in_the_position_task() -> None:
@@ -85,6 +90,7 @@ def test_registry_arms(name: str, task: str) -> None:
     s = structural_check(arm)
     expected = ("joint4",) if (name, task) == ("srs_7r", "pose") else ()
     assert s.structurally_intolerant == expected
+    assert s.nearly == ()  # no healthy registry arm is near the verdict
     if arm.n <= arm.m:
         # Not redundant: every failure is fatal by counting, no joint is singled out.
         assert s.fatal and not s.redundant and s.samples == 0
@@ -101,6 +107,27 @@ def test_imprecise_urdf_is_caught(tmp_path: Path) -> None:
     assert 0.0 <= s.max_locked_ratio[3] <= 1e-9  # rounding of the 11-digit angles
     assert "a1, a2 and a3 meet in one point" in (s.explanation or "")
     assert structural_check(arm.with_task("position")).structurally_intolerant == ()
+
+
+#: rtb-data's KUKA iiwa 14 puts joint a2 0.436 mm off the axis (xyz="-0.00043624 0 0.36").
+OFF_AXIS = [FRAMES[0], ("-0.00043624 0 0.2025", FRAMES[1][1]), *FRAMES[2:]]
+
+
+@pytest.mark.parametrize("method", ["auto", "direct"])
+def test_axes_a_fraction_of_a_millimetre_off_are_nearly_intolerant(
+    tmp_path: Path, method: str
+) -> None:
+    arm = load_arm(iiwa_style(tmp_path, OFF_AXIS), tip="ee", task="pose")
+    s = structural_check(arm, method=method)
+    assert s.structurally_intolerant == () and not s.fatal  # the exact verdict as it was
+    assert s.nearly_intolerant == ("a4",)
+    text = s.near_warning
+    assert text is not None and text.startswith("locking a4 leaves the pose task nearly singular")
+    assert "a1, a2 and a3 meet in one point" in text
+    assert "miss by up to 0.4" in text  # mm
+    assert s.to_dict()["nearly_intolerant"] == ["a4"]
+    healthy = structural_check(load_arm(iiwa_style(tmp_path), tip="ee", task="position"))
+    assert healthy.nearly == () and healthy.near_warning is None
 
 
 def test_arm_that_never_spans_its_task() -> None:
@@ -250,3 +277,21 @@ def test_numeric_reason_when_no_pattern_is_derived(tmp_path: Path) -> None:
     assert "span at most 2 of the 3 task directions" in text
     both = structural_check(load_arm(path, tip="tip", task="y,z,wz"))
     assert both.structurally_intolerant == () and not both.fatal
+
+
+def test_audit_and_inspect_warn_of_a_nearly_intolerant_joint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from cli_helpers import run
+
+    urdf = str(iiwa_style(tmp_path, OFF_AXIS))
+    status, out, err = run(
+        capsys, "audit", "--urdf", urdf, "--tip", "ee", "--q", "0.3,0.5,0.2,-1,0.4,0.6,0.1"
+    )
+    assert status == 0, err
+    assert "warning: nearly structurally intolerant: a4: locking a4" in out
+    assert "next: the same command with --task position" in out
+    status, out, err = run(capsys, "inspect", "--urdf", urdf, "--tip", "ee")
+    assert status == 0, err
+    assert "dead end: nearly structurally intolerant in the pose task (locking a4" in out
+    assert "--task position --q" in out  # the suggested lines run in the position task

@@ -167,6 +167,7 @@ def test_done_when_json_summary(done_when: tuple) -> None:
     documented |= {"converged_cells", "empty", "threshold", "above_threshold", "ideal", "best"}
     documented |= {"value", "worst_case", "index", "samples", "seed", "seconds", "constraints"}
     documented |= {"structurally_intolerant", "structural_explanation", "unit"}
+    documented |= {"nearly_intolerant", "near_structural_warning"}
     assert payload["unit"] == "unitless"
     assert set(payload) == documented | {"csv", "figure", "identity"}  # docs/cli.md, map --json
     assert payload["structurally_intolerant"] == [] and payload["structural_explanation"] is None
