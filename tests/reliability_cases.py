@@ -1001,6 +1001,12 @@ LINES_SHOW = [
         ("joints 1 to 3",),
     ),
     Line(
+        "show-visual-mesh-missing",
+        "a visual mesh that does not exist (audit and the other commands run without it)",
+        ("show", "--urdf", "{v_no_visual}", "--lock", "1", "--html", "{out}/show.html"),
+        ("does not exist", "--package or --package-dir", "only drawing"),
+    ),
+    Line(
         "show-map-other-tool",
         "--map: a map made with --tool, replayed without it",
         ("show", P3, "--map", "{tool_map}", "--html", "{out}/show.html"),
@@ -1432,6 +1438,16 @@ def _string_bomb(levels: int, lazy: bool = True) -> str:
         for i in range(1, levels + 1)
     )
     return _xacro_arm(f"${{p{levels}}}").replace("<link ", f"{props}<link ", 1)
+
+
+@fixture_writer
+def _visual_files(d: Path) -> dict[str, Path]:
+    """A planar arm whose visual mesh is missing (a collision-only package)."""
+    visual = '<visual><geometry><mesh filename="meshes/visual/l1.stl"/></geometry></visual>'
+    body = _planar3().replace('  <link name="l1"/>\n', _link("l1", visual), 1)
+    fx: dict[str, Path] = {}
+    _put(d, fx, "v_no_visual.urdf", _robot(body, "novisual"))
+    return fx
 
 
 @fixture_writer

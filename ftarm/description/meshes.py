@@ -99,12 +99,23 @@ def _package_path(
             "a folder that holds it in `package_dirs`",
             parameter="package_dirs",
         )
+    name = rest.partition("/")[0]
     raise PackageNotFoundError(
         f"the mesh {uri!r} of {owner} is in no package folder ({_where(roots)}); "
-        "check the package name and the path, or give the package's folder in "
-        "`packages` (or a folder holding it in `package_dirs`, ROS_PACKAGE_PATH or "
-        "AMENT_PREFIX_PATH)",
+        f"check the package name and the path, or give the folder of package {name!r} as "
+        f"`packages` {name}=DIR (or a folder holding it in `package_dirs`, ROS_PACKAGE_PATH or "
+        f"AMENT_PREFIX_PATH){_visual_hint(owner)}",
         parameter="packages",
+    )
+
+
+def _visual_hint(owner: str) -> str:
+    """What a missing visual mesh blocks: only the commands that draw."""
+    if not owner.startswith("the visual"):
+        return ""
+    return (
+        "; only drawing (ftarm show, the 3-D scenes) reads visual meshes, the other commands "
+        "load the collision meshes alone"
     )
 
 
@@ -155,7 +166,13 @@ def resolve_mesh(
             parameter="package_dirs",
         )
     if not real.exists():
-        raise ModelError(f"the mesh {uri!r} of {owner} does not exist ({real}); check the path")
+        missing = ModelError(
+            f"the mesh {uri!r} of {owner} does not exist ({real}); check the path, or give the "
+            f"folder that holds it in `packages` or `package_dirs`{_visual_hint(owner)}",
+            parameter="packages",
+        )
+        missing.related_parameters = ("package_dirs",)
+        raise missing
     if not real.is_file():
         raise ModelError(f"the mesh {uri!r} of {owner} is not a regular file ({real})")
     return real
@@ -192,8 +209,19 @@ def checked_urdf(
     base: Path,
     package_dirs: Sequence[Path],
     packages: PackageResolver | None = None,
+    kind: str | None = None,
 ) -> str:
     """URDF text with every visual and collision mesh resolved and checked.
+
+    Args:
+        xml: The URDF text.
+        base: The URDF's folder.
+        package_dirs: Folders of ``package://`` URIs.
+        packages: Where the packages of ``package://`` URIs are.
+        kind: ``"visual"`` or ``"collision"``: only those meshes are checked, and the other
+            kind's elements are dropped (a collision model needs no visual mesh, so a
+            description shipped without its visual meshes still loads its collisions);
+            ``None``: both.
 
     Returns:
         The same robot, each ``<mesh filename>`` replaced by the absolute path ftarm checked.
@@ -202,6 +230,11 @@ def checked_urdf(
         ModelError: see :func:`resolve_mesh`; also for a Collada texture outside the folders.
     """
     root = ET.fromstring(xml)
+    if kind is not None:
+        other = "collision" if kind == "visual" else "visual"
+        for link in root.findall("link"):
+            for element in link.findall(other):
+                link.remove(element)
     for owner, mesh in _meshes(root):
         uri = mesh.get("filename")
         if not uri:
@@ -281,7 +314,8 @@ def build_geometry(
     import pinocchio as pin
 
     resolver = PackageResolver(packages) if packages is not None else None
-    checked = checked_urdf(xml, base=base, package_dirs=package_dirs, packages=resolver)
+    which = "collision" if kind == pin.GeometryType.COLLISION else "visual"
+    checked = checked_urdf(xml, base=base, package_dirs=package_dirs, packages=resolver, kind=which)
     failure: Exception | None = None
     with captured_output() as captured:
         try:
