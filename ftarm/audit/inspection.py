@@ -101,6 +101,8 @@ class Inspection:
             task.
         commands: Command lines to audit and optimise the arm.
         notes: What the loading found worth telling (a renamed package folder).
+        geometry_warning: One line on collision meshes far from their links
+            (:mod:`ftarm.cell.misplaced`), or ``None``.
     """
 
     robot: str
@@ -124,6 +126,7 @@ class Inspection:
     dead_end: str | None
     commands: tuple[str, ...]
     notes: tuple[str, ...] = ()
+    geometry_warning: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary (units in the key names' documentation above)."""
@@ -160,6 +163,7 @@ class Inspection:
             "dead_end": self.dead_end,
             "commands": list(self.commands),
             "notes": list(self.notes),
+            "geometry_warning": self.geometry_warning,
         }
 
 
@@ -278,6 +282,7 @@ def _inspection(
     spec = registry().get(arm.name) if registered else None
     kind = "registry" if registered else arm.kin.format
     xacro = _xacro_arguments(arm.kin.urdf) if arm.kin.format == "xacro" else {}
+    collisions = has_geometry_source(arm.kin) and _has_collision(arm)
     return Inspection(
         robot=arm.name,
         source=source,
@@ -295,7 +300,8 @@ def _inspection(
         nominal_worst_case=worst,
         nominal_sigma_min=sigma_min,
         length=arm.length,
-        collision_geometry=has_geometry_source(arm.kin) and _has_collision(arm),
+        collision_geometry=collisions,
+        geometry_warning=_misplaced(arm) if collisions else None,
         srdf=None if spec is None or spec.srdf is None else str(spec.srdf),
         dead_end=dead_end,
         commands=_commands(arm, source, registered, nominal, dead_end, given),
@@ -425,6 +431,21 @@ def _xacro_arguments(path: Path | None) -> dict[str, str | None]:
 def _has_collision(arm: Arm) -> bool:
     xml = arm.kin.xml
     return xml is not None and "<collision" in xml
+
+
+def _misplaced(arm: Arm) -> str | None:
+    """The warning on collision meshes far from their links; ``None`` also when the meshes
+    cannot be loaded (the commands that use them say why)."""
+    import pinocchio as pin
+
+    from ftarm.cell.misplaced import misplaced_meshes
+    from ftarm.exceptions import ModelError
+
+    try:
+        geom = arm.kin.geometry_model(pin.GeometryType.COLLISION)
+    except ModelError:
+        return None
+    return misplaced_meshes(arm.kin.full_model, geom)
 
 
 def _dead_end(arm: Arm, structure: Any) -> str | None:

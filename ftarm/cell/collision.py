@@ -157,19 +157,22 @@ def _urdf_xml(kin: ArmModel) -> str:
     return xml
 
 
-def _reduced_geometry(kin: ArmModel) -> tuple[Any, Any]:
+def _reduced_geometry(kin: ArmModel) -> tuple[Any, Any, str | None]:
     """The reduced model and its collision geometry: the URDF's ``<collision>`` elements (or
     the geometry given with the model), each locked joint's links riding on the link they are
-    locked to."""
+    locked to; and the warning on meshes far from their links (:mod:`ftarm.cell.misplaced`)."""
+    from ftarm.cell.misplaced import misplaced_meshes
+
     full = kin.full_model
     geom = kin.geometry_model(
         pin.GeometryType.COLLISION
     )  # meshes checked (ftarm.description.meshes)
+    warning = misplaced_meshes(full, geom)
     locked = [full.getJointId(name) for name in kin.fixed]
     if not locked:
-        return full.copy(), geom
+        return full.copy(), geom, warning
     model, (geom,) = pin.buildReducedModel(full, [geom], locked, kin.full_q)
-    return model, geom
+    return model, geom, warning
 
 
 def add_tool_geometry(model: Any, geom: Any, kin: ArmModel) -> int | None:
@@ -242,6 +245,8 @@ class CollisionModel:
         pair_source: Where the self pairs came from: ``"srdf"``, ``"inferred"`` or ``"none"``.
         srdf: The SRDF file, or ``None``.
         disabled: How many self pairs of moving bodies were disabled.
+        misplaced: One line on collision meshes that lie far from their links
+            (:func:`ftarm.cell.misplaced.misplaced_meshes`), or ``None``.
     """
 
     def __init__(self, kin: ArmModel, cell: Cell, srdf: Path | None, infer: bool = True) -> None:
@@ -249,7 +254,7 @@ class CollisionModel:
         self.cell = cell
         self.srdf = srdf
         adjacent = _adjacent(kin)
-        model, geom = _reduced_geometry(kin)
+        model, geom, self.misplaced = _reduced_geometry(kin)
         self.tool = add_tool_geometry(model, geom, kin)
         self.model = model
         self.data = model.createData()
@@ -560,6 +565,7 @@ class CollisionModel:
             if self.tool is None
             else f"a {TOOL_RADIUS * 1e3:g} mm capsule from {self.kin.tool_on} to the tool point, "
             "tested against the cell and every link but the two it is mounted on",
+            "geometry_warning": self.misplaced,
         }
 
 

@@ -404,10 +404,11 @@ def _clearance_line(clearance: Any, model: Any) -> str:
         else " (no SRDF: adjacent links and pairs touching at every sampled pose are not tested;"
         " pass --srdf FILE)"
     )
-    return (
+    line = (
         f"clearance {clearance.min_distance * 1e3:.1f} mm between {a} and {b} (exact meshes, "
         f"cell: {model.cell.source}): {state}{rule}"
     )
+    return line if model.misplaced is None else f"{line}\nwarning: {model.misplaced}"
 
 
 def _audit_workspace(

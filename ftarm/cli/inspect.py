@@ -101,6 +101,8 @@ def inspection_lines(found: Any) -> list[str]:
     geometry = "found" if found.collision_geometry else "none (collisions: not checked)"
     srdf = found.srdf or "none (self-collision pairs by MoveIt's rule)"
     lines.append(f"collision geometry: {geometry}; SRDF: {srdf}")
+    if found.geometry_warning:
+        lines.append(f"warning: {found.geometry_warning}")
     if found.dead_end:
         lines.append(f"dead end: {found.dead_end}")
     lines += ["", "next:", *(f"  {command}" for command in found.commands)]

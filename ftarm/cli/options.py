@@ -732,13 +732,16 @@ FLOOR_NOTE = (
 def cell_notes(constraints: dict[str, Any]) -> list[str]:
     """What a text output says about the collision checks of a result's ``constraints`` key:
     ``collisions: not checked`` for an arm without collision geometry, the default floor when
-    it is the cell, else nothing."""
+    it is the cell, and a warning on collision meshes far from their links."""
     from ftarm.defaults import DEFAULT_FLOOR_SOURCE, NOT_CHECKED
 
     if constraints.get("collisions") == NOT_CHECKED:
         return ["collisions: not checked (this arm has no collision geometry)"]
     cell = constraints.get("cell") or {}
-    return [FLOOR_NOTE] if cell.get("source") == DEFAULT_FLOOR_SOURCE else []
+    lines = [FLOOR_NOTE] if cell.get("source") == DEFAULT_FLOOR_SOURCE else []
+    if constraints.get("geometry_warning"):
+        lines.append(f"warning: {constraints['geometry_warning']}")
+    return lines
 
 
 def load_cell_choice(cell_file: str | None, no_cell: bool) -> Any:
