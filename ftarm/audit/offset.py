@@ -61,6 +61,10 @@ class OffsetCap:
         wrist_joints: The joints whose axes pass through ``w`` (indices).
         direction: The unit task direction only the wrist joints move the tip in, ``(m,)``.
         worst_case: The worst case at the pose (unitless).
+        critical: The critical subset at the pose (indices): ``subset`` itself, or another one
+            near-tied with it (the cap is met within :data:`ACTIVE_SHARE`).
+        subset_value: The worst case with ``subset`` locked (unitless, at least
+            ``worst_case``).
     """
 
     offset: float
@@ -70,6 +74,8 @@ class OffsetCap:
     wrist_joints: tuple[int, ...]
     direction: NDArray[np.float64]
     worst_case: float
+    critical: tuple[int, ...] = ()
+    subset_value: float = float("nan")
 
     @property
     def active(self) -> bool:
@@ -132,15 +138,17 @@ def offset_cap(
     wrist = _wrist_joints(spatial, w, prismatic)
     J = task.apply(spatial, prismatic)
     best: tuple[float, tuple[int, ...], NDArray[np.float64]] | None = None
-    worst = np.inf
+    values: dict[tuple[int, ...], float] = {}
     for subset in locked_subsets(arm.m, arm.n, failures, max_subsets):
         keep = [j for j in range(arm.n) if j not in subset]
-        worst = min(worst, float(np.linalg.svd(J[:, keep], compute_uv=False)[-1]))
+        values[subset] = float(np.linalg.svd(J[:, keep], compute_uv=False)[-1])
         found = _subset_cap(J, [j for j in keep if j not in wrist], [j for j in keep if j in wrist])
         if found is not None and (best is None or found[0] < best[0]):
             best = (found[0], subset, found[1])
     if best is None:
         return None
+    critical = min(values, key=values.__getitem__)
+    worst = values[critical]
     return OffsetCap(
         offset=float(np.linalg.norm(w)),
         wrist=arm.tip_pose(qv)[1] + w,
@@ -149,6 +157,8 @@ def offset_cap(
         wrist_joints=wrist,
         direction=best[2],
         worst_case=worst,
+        critical=critical,
+        subset_value=values[best[1]],
     )
 
 

@@ -427,9 +427,16 @@ def offset_note(arm: Any, q: Any, failures: int, max_subsets: int) -> str | None
     one = len(cap.wrist_joints) == 1
     where = f"the last axis ({wrist})" if one else f"the point where the last axes meet ({wrist})"
     verb = "moves" if one else "move"
+    tie = ""
+    if cap.critical and tuple(cap.critical) != tuple(cap.subset):
+        critical = "+".join(arm.joint_names[j] for j in cap.critical)
+        tie = (
+            f" (near-tied with the critical {critical}: {cap.subset_value:.4f} against "
+            f"{cap.worst_case:.4f})"
+        )
     return (
         f"note: the worst case is capped by the {cap.offset:.3g} m offset from {where} to the "
-        f"tip: with {locked} locked, only {wrist} {verb} the tip along "
+        f"tip: with {locked} locked{tie}, only {wrist} {verb} the tip along "
         f"[{_direction(cap.direction, arm.task.row_names)}], by turning about that point, at "
         f"most {cap.cap:.4f} ({cap.cap * arm.length:.4g} m/s per rad/s) here; a longer tool "
         "(--tool X,Y,Z) raises it"

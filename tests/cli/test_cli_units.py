@@ -234,3 +234,21 @@ def test_workspace_and_trajectory_give_physical_units(
     phys = payload["weakest_worst_case_physical"]
     assert phys["value"] == pytest.approx(payload["weakest_worst_case"] * 0.5)
     assert phys["unit"] == "m/s per rad/s"
+
+
+def test_the_note_says_when_its_joint_is_near_tied_with_the_critical_one(
+    capsys: pytest.CaptureFixture,
+) -> None:
+    """ur5 at a pose where locking shoulder_pan is capped (0.1473) and the critical joint is
+    elbow (0.1464): the note said 'with shoulder_pan locked' beside 'critical: elbow'."""
+    q = "3.9035,3.7783,-0.618,-4.4852,5.172,6.2108"
+    status, out, err = run(capsys, "audit", "ur5", "--task", "position", "--q", q)
+    assert status == 0, err
+    arm = load_arm("ur5", task="position")
+    cap = offset_cap(arm, np.array([float(v) for v in q.split(",")]))
+    assert cap is not None and cap.active and cap.critical != cap.subset
+    locked, critical = arm.joint_names[cap.subset[0]], arm.joint_names[cap.critical[0]]
+    assert (
+        f"with {locked} locked (near-tied with the critical {critical}: 0.1473 against 0.1464)"
+        in out
+    )
