@@ -277,6 +277,8 @@ class LockRangeError(InvalidInputError):
         joint: The joint's name.
         lower, upper: The range asked for [rad or m].
         limits: The joint's limits ``(lower, upper)`` [rad or m].
+
+    A revolute joint's range beyond 2 pi gets the hint that it may be in degrees.
     """
 
     def __init__(
@@ -287,10 +289,16 @@ class LockRangeError(InvalidInputError):
         limit_lower: float,
         limit_upper: float,
         problem: str,
+        unit: str = "rad",
     ) -> None:
+        degrees = (
+            "; is it in degrees? ftarm takes radians (degrees x pi/180)"
+            if unit == "rad" and max(abs(lower), abs(upper)) > 2 * math.pi
+            else ""
+        )
         super().__init__(
             f"the lock range {lower:g}:{upper:g} of {joint} {problem}; give LO:HI with LO <= HI "
-            f"within its limits [{limit_lower:.6g}, {limit_upper:.6g}]"
+            f"within its limits [{limit_lower:.6g}, {limit_upper:.6g}]{degrees}"
         )
         self.joint = joint
         self.lower = lower

@@ -3471,6 +3471,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("leaves the joint's limits",),
     ),
     Line(
+        "reach-lock-range-degrees",
+        "reach --lock-range panda_joint4=-90:-10 (degrees where radians are meant)",
+        (*REACH_PANDA, "--lock-range", "panda_joint4=-90:-10", "--out", "{out}"),
+        ("leaves the joint's limits", "is it in degrees", "radians"),
+    ),
+    Line(
         "reach-lock-range-inverted",
         "reach --lock-range panda_joint4=-1:-2",
         (*REACH_PANDA, "--lock-range", "panda_joint4=-1:-2", "--out", "{out}"),

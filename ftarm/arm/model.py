@@ -588,8 +588,33 @@ def attach_tool(kin: ArmModel, tool: Sequence[float]) -> ArmModel:
         model.addFrame(frame)
         models.append(model)
     values = tuple(float(v) for v in tool)
+    warning = _long_tool(kin, values)
     return replace(
-        kin, model=models[0], full_model=models[1], tip=TOOL_FRAME, tool=values, tool_on=kin.tip
+        kin,
+        model=models[0],
+        full_model=models[1],
+        tip=TOOL_FRAME,
+        tool=values,
+        tool_on=kin.tip,
+        notes=kin.notes if warning is None else (*kin.notes, warning),
+    )
+
+
+def _long_tool(kin: ArmModel, tool: tuple[float, ...]) -> str | None:
+    """A note when the tool is longer than the arm (a tool given in millimetres is 1000 times
+    too long): the arm's length is the sum of the offsets from its first joint to its tip."""
+    model = kin.model
+    frame = model.frames[frame_id(model, kin.tip)]
+    arm = sum(
+        float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(2, model.njoints)
+    )
+    arm += float(np.linalg.norm(frame.placement.translation))
+    length = float(np.linalg.norm(tool[:3]))
+    if arm <= 0 or length <= arm:
+        return None
+    return (
+        f"the tool is {length:.4g} m long, longer than the arm ({arm:.3g} m from its first joint "
+        f"to {kin.tip}): is it in millimetres? the tool is x,y,z in metres"
     )
 
 

@@ -148,7 +148,8 @@ def lock_ranges(
         if lo > hi:
             raise LockRangeError(name, lo, hi, lo_lim, hi_lim, "has its lowest above its highest")
         if lo < lo_lim - LIMIT_TOL or hi > hi_lim + LIMIT_TOL:
-            raise LockRangeError(name, lo, hi, lo_lim, hi_lim, "leaves the joint's limits")
+            unit = "m" if arm.kin.prismatic[i] else "rad"
+            raise LockRangeError(name, lo, hi, lo_lim, hi_lim, "leaves the joint's limits", unit)
         lo, hi = max(lo, lo_lim), min(hi, hi_lim)
         out.append(LockRange(i, name, lo, hi, lo > lo_lim or hi < hi_lim))
     return tuple(out)

@@ -89,3 +89,13 @@ def test_cli_tool(capsys: pytest.CaptureFixture[str]) -> None:
     )
     code, out, err = run(capsys, "audit", "panda", "--tool", "0,0")
     assert code == 2 and "--tool is x,y,z" in err and err.count("\n") == 1
+
+
+def test_a_tool_longer_than_the_arm_gets_a_note(capsys: pytest.CaptureFixture[str]) -> None:
+    """A tool in millimetres (0,0,100 for 10 cm) ran as a 100 m tool without a word."""
+    assert ftarm.load_arm("panda", tool=(0, 0, 0.1)).notes == ()
+    (note,) = ftarm.load_arm("panda", tool=(0, 0, 100)).notes
+    assert note.startswith("the tool is 100 m long, longer than the arm (1.09 m")
+    assert "millimetres" in note and "metres" in note
+    code, _, err = run(capsys, "audit", "panda", "--task", "position", "--tool", "0,0,100")
+    assert code == 0 and "ftarm: note: the tool is 100 m long" in err

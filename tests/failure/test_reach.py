@@ -396,8 +396,11 @@ def test_bad_lock_ranges_carry_their_data() -> None:
     with pytest.raises(LockRangeError, match="lowest above its highest") as err:
         lock_ranges(arm, {"panda_joint4": (-1.0, -2.0)})
     assert err.value.joint == "panda_joint4" and err.value.limits[0] == arm.kin.lower[3]
-    with pytest.raises(LockRangeError, match="leaves the joint's limits"):
+    with pytest.raises(LockRangeError, match="leaves the joint's limits") as err:
         lock_ranges(arm, {"panda_joint4": (-1.0, 0.5)})
+    assert "degrees" not in str(err.value)  # 0.5 rad is plausibly meant
+    with pytest.raises(LockRangeError, match=r"limits.*is it in degrees\? ftarm takes radians"):
+        lock_ranges(arm, {"panda_joint4": (-90.0, -10.0)})
     with pytest.raises(LockRangeError, match="finite"):
         lock_ranges(arm, {"panda_joint4": (math.nan, 0.5)})
     assert "--" not in str(err.value)  # a library message names no command-line flag
