@@ -447,9 +447,17 @@ def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> li
         f"{p['failures']} failure(s), {held}",
         f"region {_region_text(p['region'])} m in {p['cells']} cubes of {p['cell_size']:g} m "
         f"({' x '.join(str(s) for s in p['shape'])})",
-        f"reachable: {p['reachable_cells']} cells ({100 * p['reachable_share']:.1f} %); the "
+        f"reachable: {_cubes(p['reachable_cells'])} ({100 * p['reachable_share']:.1f} %); the "
         f"search (SLSQP or the climb) converged in {p['converged_cells']}",
     ]
+    unreached = p["unreached"]["cells"]
+    if unreached:
+        lines.append(
+            f"not reached: {_cubes(unreached)}, a search verdict (no usable pose among "
+            f"{p['samples']} samples, the climb and the polish): "
+            f"{'it' if unreached == 1 else 'they'} may still be reachable; more --samples search "
+            "harder, and reach --region tests the centres"
+        )
     b = p["best"]
     x, y, z = b["centre"]
     lines.append(
@@ -486,6 +494,11 @@ def summary_lines(payload: dict[str, Any], units: list[str] | None = None) -> li
     if "completion" in p:
         lines.extend(_completion_lines(p["completion"]))
     return lines
+
+
+def _cubes(count: int) -> str:
+    """``1 cube``, ``2 cubes``."""
+    return f"{count} cube" if count == 1 else f"{count} cubes"
 
 
 def _completion_lines(c: dict[str, Any]) -> list[str]:

@@ -163,6 +163,11 @@ class WorkMap:
             "reachable_cells": reach,
             "reachable_share": reach / self.grid.count,
             "converged_cells": int(np.sum(self.converged & self.reachable)),
+            "unreached": {
+                "cells": self.grid.count - reach,
+                "verdict": "search",
+                "samples": self.samples,
+            },
             "empty": self.empty,
             "threshold": self.threshold,
             "above_threshold": self.above_threshold,
@@ -178,7 +183,8 @@ class WorkMap:
 
     def csv_header(self) -> list[str]:
         """``x, y, z, reachable, worst_case, index, critical_joint``, the joints, ``value``,
-        ``converged``."""
+        ``converged``, ``verdict`` (``reached``, or ``search`` for a cube no usable pose was
+        found in: a search verdict, not a proof it cannot be reached)."""
         return [
             "x",
             "y",
@@ -190,6 +196,7 @@ class WorkMap:
             *self.info["joint_names"],
             "value",
             "converged",
+            "verdict",
         ]
 
     def csv_rows(self) -> list[list[str]]:
@@ -208,9 +215,10 @@ class WorkMap:
                     *(repr(float(v)) for v in self.q[cell]),
                     repr(float(self.value[cell])),
                     "1" if self.converged[cell] else "0",
+                    "reached",
                 ]
             else:
-                row += ["0", "", "", "", *([""] * n), "", ""]
+                row += ["0", "", "", "", *([""] * n), "", "", "search"]
             rows.append(row)
         return rows
 

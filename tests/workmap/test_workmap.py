@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from cli_helpers import assert_one_line_error, run
+from cli_helpers import assert_one_line_error, run, run_json
 
 from ftarm.arm.arm import load_arm
 from ftarm.cell.constraints import UNCONSTRAINED
@@ -167,7 +167,7 @@ def test_done_when_json_summary(done_when: tuple) -> None:
     documented |= {"converged_cells", "empty", "threshold", "above_threshold", "ideal", "best"}
     documented |= {"value", "worst_case", "index", "samples", "seed", "seconds", "constraints"}
     documented |= {"structurally_intolerant", "structural_explanation", "unit"}
-    documented |= {"nearly_intolerant", "near_structural_warning"}
+    documented |= {"nearly_intolerant", "near_structural_warning", "unreached"}
     assert payload["unit"] == "unitless"
     assert set(payload) == documented | {"csv", "figure", "identity"}  # docs/cli.md, map --json
     assert payload["structurally_intolerant"] == [] and payload["structural_explanation"] is None
@@ -333,6 +333,26 @@ def test_show_refuses_a_map_of_other_joints(
     assert_one_line_error(err)
     assert "is for other joints" in err
     assert not (tmp_path / "x.html").exists()
+
+
+@pytest.mark.slow
+def test_unreached_cubes_are_search_verdicts_with_the_effort(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """The cubes no usable pose was found in are a sampler's verdict, said so in the text, the
+    JSON and the CSV (the map used to print only 'reachable: 1 cells (50.0 %)')."""
+    args = ("map", "planar_3r", "--region", "0.6:1.4,-0.2:0.2,-0.1:0.1", "--cube-size", "0.2")
+    args += ("--samples", "2000", "--no-collisions", "--polish", "2", "--out", str(tmp_path))
+    status, out, err = run(capsys, *args)
+    assert status == 0, err
+    assert "reachable: 4 cubes (50.0 %)" in out
+    assert "not reached: 4 cubes, a search verdict (no usable pose among 2000 samples" in out
+    assert "may still be reachable" in out
+    with (tmp_path / "planar_3r_map.csv").open(encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {(r["reachable"], r["verdict"]) for r in rows} == {("1", "reached"), ("0", "search")}
+    payload = run_json(capsys, *args, "--force", "--json")
+    assert payload["unreached"] == {"cells": 4, "verdict": "search", "samples": 2000}
 
 
 def test_show_refuses_a_map_replayed_without_its_tool_task_or_length(
