@@ -427,9 +427,16 @@ def offset_note(arm: Any, q: Any, failures: int, max_subsets: int) -> str | None
     one = len(cap.wrist_joints) == 1
     where = f"the last axis ({wrist})" if one else f"the point where the last axes meet ({wrist})"
     verb = "moves" if one else "move"
+    tie = ""
+    if cap.critical and tuple(cap.critical) != tuple(cap.subset):
+        critical = "+".join(arm.joint_names[j] for j in cap.critical)
+        tie = (
+            f" (near-tied with the critical {critical}: {cap.subset_value:.4f} against "
+            f"{cap.worst_case:.4f})"
+        )
     return (
         f"note: the worst case is capped by the {cap.offset:.3g} m offset from {where} to the "
-        f"tip: with {locked} locked, only {wrist} {verb} the tip along "
+        f"tip: with {locked} locked{tie}, only {wrist} {verb} the tip along "
         f"[{_direction(cap.direction, arm.task.row_names)}], by turning about that point, at "
         f"most {cap.cap:.4f} ({cap.cap * arm.length:.4g} m/s per rad/s) here; a longer tool "
         "(--tool X,Y,Z) raises it"
@@ -452,6 +459,21 @@ def echo_structure(structure: Any, *, blank_line: bool = False) -> None:
         names = ", ".join(structure.structurally_intolerant)
         click.echo(f"structurally intolerant: {names}: {structure.explanation}")
         click.echo(next_step(structure.task))
+    elif structure is not None and structure.nearly:
+        if blank_line:
+            click.echo("")
+        echo_near_structure(structure)
+
+
+def echo_near_structure(structure: Any) -> None:
+    """Print the warning on nearly intolerant joints: a search finds only what the small
+    offsets of the description allow."""
+    names = ", ".join(structure.nearly_intolerant)
+    click.echo(
+        f"warning: nearly structurally intolerant: {names}: {structure.near_warning}; every pose "
+        "is nearly as bad, and a pose search finds only what those offsets allow"
+    )
+    click.echo(next_step(structure.task))
 
 
 def resolve_pose(
@@ -717,13 +739,16 @@ FLOOR_NOTE = (
 def cell_notes(constraints: dict[str, Any]) -> list[str]:
     """What a text output says about the collision checks of a result's ``constraints`` key:
     ``collisions: not checked`` for an arm without collision geometry, the default floor when
-    it is the cell, else nothing."""
+    it is the cell, and a warning on collision meshes far from their links."""
     from ftarm.defaults import DEFAULT_FLOOR_SOURCE, NOT_CHECKED
 
     if constraints.get("collisions") == NOT_CHECKED:
         return ["collisions: not checked (this arm has no collision geometry)"]
     cell = constraints.get("cell") or {}
-    return [FLOOR_NOTE] if cell.get("source") == DEFAULT_FLOOR_SOURCE else []
+    lines = [FLOOR_NOTE] if cell.get("source") == DEFAULT_FLOOR_SOURCE else []
+    if constraints.get("geometry_warning"):
+        lines.append(f"warning: {constraints['geometry_warning']}")
+    return lines
 
 
 def load_cell_choice(cell_file: str | None, no_cell: bool) -> Any:
