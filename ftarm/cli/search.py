@@ -175,15 +175,7 @@ def optimize_cmd(
         )
     )
     click.echo("\n" + q_line(arm, result.q, 6))
-    crit = "+".join(arm.joint_names[j] for j in result.critical)
-    locked = "+".join(arm.joint_names[j] for j in ft.critical_subset)
-    own = "" if result.objective == "worst-case" else f" (critical for the worst case: {locked})"
-    click.echo(
-        f"\n{objective} {result.value:.6f}{_unit(result.unit)} (confirmed from scratch: "
-        f"{result.confirmed_value:.6f}); worst case {float(ft.worst_case):.6f}, index "
-        f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
-        f"critical: {crit}{own}"
-    )
+    click.echo("\n" + _value_line(arm, objective, result))
     click.echo(physical_line(arm, float(ft.worst_case)))
     capped = (
         offset_note(arm, result.q, failures, max_subsets) if objective == "worst-case" else None
@@ -201,6 +193,20 @@ def optimize_cmd(
     if result.structure is not None and result.structure.nearly and failures == 1:
         echo_near_structure(result.structure)
     _echo_cell_and_tip(result, path, joint_units(arm))
+
+
+def _value_line(arm: Any, objective: str, result: Any) -> str:
+    """The objective's value, its confirmation, the measures and the critical joints."""
+    ft = result.measures
+    crit = "+".join(arm.joint_names[j] for j in result.critical)
+    locked = "+".join(arm.joint_names[j] for j in ft.critical_subset)
+    own = "" if result.objective == "worst-case" else f" (critical for the worst case: {locked})"
+    return (
+        f"{objective} {result.value:.6f}{_unit(result.unit)} (confirmed from scratch: "
+        f"{result.confirmed_value:.6f}); worst case {float(ft.worst_case):.6f}, index "
+        f"{float(ft.index):.6f}, ideal {ft.ideal:.6f}, efficiency {float(ft.efficiency):.4f}; "
+        f"critical: {crit}{own}"
+    )
 
 
 def _unit(unit: str) -> str:
