@@ -12,6 +12,7 @@ import contextlib
 import difflib
 import math
 from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 
 
 def suggest(name: str, choices: Iterable[str], *, limit: int = 8) -> str:
@@ -89,7 +90,7 @@ class OutOfMemoryError(FtarmError, MemoryError):
     large, and the parameter that makes it smaller (:func:`allocating` raises it).
 
     Attributes:
-        nbytes: The size of the allocation [bytes].
+        nbytes: The size of the allocation [bytes] (NaN when ftarm does not know it).
     """
 
     def __init__(
@@ -144,6 +145,69 @@ def allocating(
             parameter=parameter,
             related=related,
         ) from exc
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """A large allocation whose size ftarm knows: what it is, how large, and the way out.
+
+    :meth:`guard` turns a ``MemoryError`` while it is made into :class:`OutOfMemoryError`; a
+    sweep whose chunks run beside it (:meth:`ftarm.executor.Executor.run`) names it when a
+    chunk runs out of memory (:meth:`beside`), since it is what the way out makes smaller.
+
+    Attributes:
+        what: The quantity, with its sizes (``"the map's 4e+09 cells x 5 poses of 7 joints"``).
+        nbytes: What it takes [bytes].
+        way_out: The parameter to lower, in backquotes (``"use fewer `samples`"``).
+        parameter: The parameter ``way_out`` names first.
+        related: Other parameters it names.
+    """
+
+    what: str
+    nbytes: float
+    way_out: str
+    parameter: str | None = None
+    related: tuple[str, ...] = ()
+
+    def guard(self) -> contextlib.AbstractContextManager[None]:
+        """:func:`allocating` of this allocation."""
+        return allocating(
+            self.what, self.nbytes, self.way_out, parameter=self.parameter, related=self.related
+        )
+
+    def beside(self, chunk: str, cause: BaseException) -> OutOfMemoryError:
+        """The error of a chunk (``"chunk 3 (poses 196608-262143)"``) that ran out of memory
+        while this allocation was held: ``not enough memory for CHUNK beside WHAT (about
+        NBYTES); WAY_OUT``."""
+        if isinstance(cause, OutOfMemoryError):  # the chunk already named what was large
+            return cause
+        return OutOfMemoryError(
+            f"not enough memory for {chunk} beside {self.what} (about "
+            f"{format_bytes(self.nbytes)}); {self.way_out}",
+            nbytes=self.nbytes,
+            parameter=self.parameter,
+            related=self.related,
+        )
+
+
+def chunk_out_of_memory(
+    chunk: str, cause: BaseException, held: Allocation | None = None
+) -> OutOfMemoryError:
+    """The one-line error of a sweep's chunk that raised ``MemoryError``.
+
+    Args:
+        chunk: The chunk, for the message (``"chunk 3 (poses 196608-262143)"``).
+        cause: The ``MemoryError`` (an :class:`OutOfMemoryError` is returned as it is).
+        held: The large allocation the chunks ran beside, named with its way out (``None``:
+            the sweep holds none ftarm knows of; its ``nbytes`` is then NaN).
+    """
+    if held is not None or isinstance(cause, OutOfMemoryError):
+        return (held or Allocation("", math.nan, "")).beside(chunk, cause)
+    detail = " ".join(str(cause).split()) or "the allocation failed"
+    return OutOfMemoryError(
+        f"not enough memory for {chunk} ({detail}); ask for a smaller run, or free memory",
+        nbytes=math.nan,
+    )
 
 
 class NotOrthogonalError(InvalidInputError):

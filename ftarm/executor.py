@@ -12,8 +12,10 @@ does not depend on where, or in which order, the chunks ran.
   (:meth:`DaskExecutor.local`, workers listening on 127.0.0.1 only) or a running one
   (:meth:`DaskExecutor.connect`, e.g. started with ``dask scheduler`` and ``dask worker``).
   A worker that dies costs only time: the scheduler reruns its chunks elsewhere. A chunk that
-  raises stops the sweep with :class:`~ftarm.exceptions.ChunkError` naming the chunk; the
-  other chunks are cancelled. So are they on Ctrl-C.
+  raises stops the sweep with :class:`~ftarm.exceptions.ChunkError` naming the chunk (one that
+  runs out of memory with :class:`~ftarm.exceptions.OutOfMemoryError`, naming the large
+  allocation the sweep holds and its way out); the other chunks are cancelled. So are they
+  on Ctrl-C.
 
 Dask is optional (``pip install "ftarm[distributed]"``); it is imported only when a cluster is
 asked for.
@@ -35,7 +37,13 @@ from types import TracebackType
 from typing import Any, TypeVar
 
 from ftarm.checks import is_count
-from ftarm.exceptions import ChunkError, ExecutorError, InvalidInputError
+from ftarm.exceptions import (
+    Allocation,
+    ChunkError,
+    ExecutorError,
+    InvalidInputError,
+    chunk_out_of_memory,
+)
 
 #: Seconds to wait for a scheduler to answer before giving up.
 CONNECT_TIMEOUT = 10.0
@@ -133,6 +141,7 @@ class Executor(ABC):
         *,
         describe: Callable[[T], str] = str,
         progress: Callable[[int], None] | None = None,
+        held: Allocation | None = None,
     ) -> None:
         """Compute ``func(shared, task)`` for every task; ``merge(i, result)`` in task order.
 
@@ -145,9 +154,12 @@ class Executor(ABC):
             merge: Called with each task's index and result, in task order, in this process.
             describe: What a task covers, for the error that names a failed chunk.
             progress: Called with a task's index as soon as it completes (in any order).
+            held: The large allocation the sweep holds while its chunks run (the map's
+                per-cell arrays...): a chunk that runs out of memory names it and its way out.
 
         Raises:
-            ChunkError: if a task raised (the other tasks are cancelled).
+            OutOfMemoryError: if a task ran out of memory (naming ``held``).
+            ChunkError: if a task raised anything else (the other tasks are cancelled).
             ExecutorError: if the cluster lost the work.
         """
 
@@ -194,6 +206,7 @@ class EmbeddedExecutor(Executor):
         *,
         describe: Callable[[T], str] = str,
         progress: Callable[[int], None] | None = None,
+        held: Allocation | None = None,
     ) -> None:
         """See :meth:`Executor.run`."""
         started = time.perf_counter()
@@ -201,6 +214,8 @@ class EmbeddedExecutor(Executor):
             try:
                 with one_blas_thread():
                     result = func(shared, task)
+            except MemoryError as exc:
+                raise chunk_out_of_memory(f"chunk {i} ({describe(task)})", exc, held) from exc
             except Exception as exc:
                 stop = _stop_in(exc)
                 if stop is not None:  # a signal inside a numba call: SystemError from the stop
@@ -549,6 +564,7 @@ class DaskExecutor(Executor):
         *,
         describe: Callable[[T], str] = str,
         progress: Callable[[int], None] | None = None,
+        held: Allocation | None = None,
     ) -> None:
         """See :meth:`Executor.run`.
 
@@ -592,6 +608,9 @@ class DaskExecutor(Executor):
                 i = index[future.key]
                 if future.status == "error":
                     cause = value if isinstance(value, BaseException) else _remote_error(future)
+                    if isinstance(cause, MemoryError):
+                        where = f"chunk {i} ({describe(tasks[i])}) on a worker"
+                        raise chunk_out_of_memory(where, cause) from cause  # not this process
                     raise ChunkError(i, describe(tasks[i]), cause)
                 if future.status != "finished":
                     raise ExecutorError(

@@ -1797,6 +1797,34 @@ def audit_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     stack.enter_context(mock.patch.object(ftarm.audit.audit, "np", Short()))
 
 
+def chunk_out_of_memory(module: str, name: str) -> Setup:
+    """A sweep's chunk function (``module.name``) runs out of memory as NumPy does."""
+
+    def setup(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+        import importlib
+
+        def short(*args: Any) -> Any:
+            raise MemoryError("Unable to allocate 1.50 MiB for an array with shape (65537, 3)")
+
+        stack.enter_context(mock.patch.object(importlib.import_module(module), name, short))
+
+    return setup
+
+
+def centres_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """The cell centres of a region do not fit (``np.arange`` of the cells fails)."""
+    import ftarm.workmap.grid
+
+    class Short:
+        def arange(self, *args: Any, **kwargs: Any) -> Any:
+            raise MemoryError("Unable to allocate 7.45 GiB for an array")
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(np, name)
+
+    stack.enter_context(mock.patch.object(ftarm.workmap.grid, "np", Short()))
+
+
 # A real file-size limit (RLIMIT_FSIZE): writing beyond it fails with EFBIG, a real OS error
 # on the same path as a full disk. The child sets the limit, then becomes ftarm.
 _LIMITED = (
@@ -2063,6 +2091,83 @@ USER_ERRORS: list[Case] = [
         ("the workspace audit's results: 4e+07 poses x 25 bytes", "about 1 GB", "--samples"),
         setup=audit_out_of_memory,
         progress=("planar_3r: auditing 40000000 poses",),
+    ),
+    Line(
+        "out-of-memory-map-chunk",
+        "a map whose first sampling chunk runs out of memory beside its per-cell arrays "
+        "(simulated MemoryError in the chunk)",
+        (
+            "map",
+            P3,
+            "--region",
+            "-1:1,-1:1,-0.01:0.01",
+            "--cube-size",
+            "0.01",
+            "--samples",
+            "1000",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        (
+            "not enough memory for chunk 0 (poses 0-999) beside the map's 8e+04 cells",
+            "about 15.6 MB",
+            "--cube-size",
+        ),
+        setup=chunk_out_of_memory("ftarm.workmap", "sample_chunk"),
+    ),
+    Line(
+        "out-of-memory-audit-chunk",
+        "a workspace audit whose first chunk runs out of memory beside its results "
+        "(simulated MemoryError in the chunk)",
+        ("audit", P3, "--samples", "1000"),
+        (
+            "not enough memory for chunk 0 (poses 0-999) beside the workspace audit's results",
+            "--samples",
+        ),
+        setup=chunk_out_of_memory("ftarm.audit.audit", "workspace_chunk"),
+        progress=("planar_3r: auditing 1000 poses",),
+    ),
+    Line(
+        "out-of-memory-reach-grids",
+        "reach whose chunk's lock-angle grids do not fit (simulated MemoryError where they "
+        "are laid out)",
+        (
+            "reach",
+            P3,
+            "--region",
+            "0.5:0.7,0:0.2",
+            "--cube-size",
+            "0.1",
+            "--angles",
+            "900",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("a chunk's lock-angle grids: 4 targets x 3 joints x 900 lock angles", "--angles"),
+        setup=chunk_out_of_memory("ftarm.failure.reach", "_grid_lines"),
+        progress=("planar_3r: 4 targets",),
+    ),
+    Line(
+        "out-of-memory-reach-centres",
+        "reach --region of 4e6 cubes (--max-cells raised) whose centres do not fit "
+        "(simulated MemoryError where they are laid out)",
+        (
+            "reach",
+            P3,
+            "--region",
+            "-1:1,-1:1",
+            "--cube-size",
+            "0.001",
+            "--max-cells",
+            "10000000",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("the 4e+06 cell centres of the region", "about 224 MB", "--cube-size", "--region"),
+        setup=centres_out_of_memory,
     ),
     Line(
         "mesh-missing",
@@ -3242,6 +3347,51 @@ MAP_INPUTS: list[Case] = [
         "map --region -1:1,-1:1,0:1 --cube-size 0.005 (16 million cells)",
         (*MAP_PANDA, "--region", "-1:1,-1:1,0:1", "--cube-size", "0.005", "--out", "{out}"),
         ("over the cap of 250000", "--max-cells"),
+    ),
+    Line(
+        "map-cell-size-tiny",
+        "map --cube-size 1e-300 (counts past 2^63 would wrap in an int64 cast)",
+        ("map", P3, "--cube-size", "1e-300", "--no-collisions", "--out", "{out}"),
+        ("more than 2^62 cells", "over the cap of 250000", "--max-cells"),
+    ),
+    Line(
+        "map-region-2e32",
+        "map of 2^32 x 2^32 cubes (a product that wraps in int64)",
+        (
+            "map",
+            P3,
+            "--region",
+            "0:4294967296,0:4294967296,0:1",
+            "--cube-size",
+            "1",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("18446744073709551616 cells", "over the cap of 250000", "--max-cells"),
+    ),
+    Line(
+        "reach-cell-size-tiny",
+        "reach --region with --cube-size 1e-300 (once a silently empty answer)",
+        ("reach", P3, "--region", "-1:1,-1:1", "--cube-size", "1e-300", "--out", "{out}"),
+        ("more than 2^62 cells", "over the cap of 20000", "--max-cells"),
+    ),
+    Line(
+        "reach-region-2e32",
+        "reach --region of 2^32 x 2^32 squares, --max-cells raised to 2^62",
+        (
+            "reach",
+            P3,
+            "--region",
+            "0:4294967296,0:4294967296",
+            "--cube-size",
+            "1",
+            "--max-cells",
+            "4611686018427387904",
+            "--out",
+            "{out}",
+        ),
+        ("18446744073709551616 cells", "over the cap of 4611686018427387904"),
     ),
     Line(
         "map-samples-over-cap",

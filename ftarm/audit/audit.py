@@ -26,7 +26,7 @@ from ftarm.cell.collision import Clearance, CollisionModel
 from ftarm.cell.constraints import NOT_CHECKED
 from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_MAX_SAMPLES
-from ftarm.exceptions import InvalidInputError, NoFeasiblePoseError, SizeLimitError, allocating
+from ftarm.exceptions import Allocation, InvalidInputError, NoFeasiblePoseError, SizeLimitError
 from ftarm.executor import Chunk, Executor, plan_chunks, resolve
 from ftarm.io.csv_table import read_csv_table
 from ftarm.io.files import human_size
@@ -432,12 +432,13 @@ def audit_workspace(
     shape = fault_tolerance(np.zeros((arm.m, arm.n)), failures, max_subsets=max_subsets)
     plan = plan_chunks(samples, int(chunk))
     per_pose = _KEPT_PER_POSE + 1  # and the mask of clear poses
-    with allocating(
+    results = Allocation(
         f"the workspace audit's results: {samples:.3g} poses x {per_pose} bytes",
         float(samples) * per_pose,
         "ask for fewer `samples`",
         parameter="samples",
-    ):
+    )
+    with results.guard():
         worst = np.empty(samples)
         index = np.empty(samples)
         critical = np.empty(samples, dtype=np.int64)
@@ -467,6 +468,7 @@ def audit_workspace(
         merge,
         describe=WorkspaceTask.describe,
         progress=None if progress is None else (lambda i: progress(plan[i].size)),
+        held=results,
     )
     if not keep.any():
         raise NoFeasiblePoseError(

@@ -91,6 +91,7 @@ for _command in (
 PARAMETER_FLAGS = {
     "region": "--region",
     "cell_size": "--cube-size",
+    "angles": "--angles",
     "tool": "--tool",
     "cell": "--cell FILE or --no-cell",
     "effort": "--effort",

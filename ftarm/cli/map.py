@@ -222,12 +222,12 @@ def map_cmd(
     arm = load_robot(ref)
     from ftarm.cell.constraints import resolve
     from ftarm.measures.locked import locked_subsets
-    from ftarm.workmap import Grid, check_cube_count
+    from ftarm.workmap import Grid
 
     locked_subsets(arm.m, arm.n, failures, max_subsets)
     probabilities = checked_probabilities(failure_probability, arm.joint_names)
     if pairs is not None:
-        check_cube_count(Grid.over(pairs, cell_size), max_cells)
+        Grid.over(pairs, cell_size, max_cells=max_cells)
     resolve(arm, constraints)  # a bad SRDF, cell or margin fails before anything is written
     folder = prepare_folder(out)
     csv_path = check_writable(folder / f"{arm.name}_map.csv", force=force)

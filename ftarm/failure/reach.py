@@ -47,7 +47,13 @@ from ftarm.arm.portable import PortableArm, as_arm, ship
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_REACH_STARTS
-from ftarm.exceptions import InvalidInputError, JointNotFoundError, LockRangeError, suggest
+from ftarm.exceptions import (
+    Allocation,
+    InvalidInputError,
+    JointNotFoundError,
+    LockRangeError,
+    suggest,
+)
 from ftarm.executor import Chunk, Executor, plan_chunks
 from ftarm.executor import resolve as resolve_executor
 from ftarm.failure.bounds import DistanceBound
@@ -510,6 +516,28 @@ def _base_proof(bound: DistanceBound | None, goals: Goals, tol: float) -> Proof 
     return proven
 
 
+def lock_grids(targets: int, joints: int, angles: int, n: int, of: str = "") -> Allocation:
+    """The lock-angle grids of ``targets`` targets: ``angles`` angles of each of ``joints``
+    joints, each angle with a verdict and a witness pose of ``n`` joints (8 bytes a number;
+    bisections add to them). Counted in Python numbers, so that no count wraps around.
+
+    Args:
+        targets: Targets.
+        joints: Joints that may lock.
+        angles: Lock angles per joint on the grid.
+        n: Joints of the arm.
+        of: What holds them, for the message (``"the reach's results"``, ``"a chunk"``).
+    """
+    count = int(targets) * int(joints) * int(angles)
+    return Allocation(
+        f"{of or 'the lock-angle grids'}: {float(targets):.3g} targets x {joints} joints x "
+        f"{angles} lock angles",
+        float(count) * (8 * (n + 2) + 1),
+        "use fewer lock angles (`angles`) or fewer targets",
+        parameter="angles",
+    )
+
+
 def _lines(
     targets: NDArray[np.int64],
     ranges: Sequence[LockRange],
@@ -517,7 +545,24 @@ def _lines(
     n: int,
     proven: Proof | None = None,
 ) -> LockLines:
-    """The lines (target, joint) of the reachable targets of a chunk, with their grids."""
+    """The lines (target, joint) of the reachable targets of a chunk, with their grids.
+
+    Raises:
+        OutOfMemoryError: if the grids do not fit (naming them and `angles`).
+    """
+    with lock_grids(
+        len(targets), len(ranges), settings.angles, n, "a chunk's lock-angle grids"
+    ).guard():
+        return _grid_lines(targets, ranges, settings, n, proven)
+
+
+def _grid_lines(
+    targets: NDArray[np.int64],
+    ranges: Sequence[LockRange],
+    settings: ReachSettings,
+    n: int,
+    proven: Proof | None,
+) -> LockLines:
     F = len(ranges)
     steps = np.array([r.span / max(1, settings.angles - 1) for r in ranges])
     lines = LockLines(
@@ -951,14 +996,17 @@ def reach_targets(
     if run.in_process:  # the chunks reuse this process's collision model
         _PREPARED.clear()
         _PREPARED[id(problem)] = (problem, arm, active)
-    run.run(
-        reach_chunk,
-        problem,
-        list(plan),
-        merge,
-        describe=lambda c: c.describe("targets"),
-        progress=None if progress is None else (lambda i: progress(plan[i].size)),
-    )
+    results = lock_grids(T, len(ranges), cfg.angles, arm.n, "the reach's results")
+    with results.guard():  # the verdicts merged so far, and the next chunk's
+        run.run(
+            reach_chunk,
+            problem,
+            list(plan),
+            merge,
+            describe=lambda c: c.describe("targets"),
+            progress=None if progress is None else (lambda i: progress(plan[i].size)),
+            held=results,
+        )
     done = tuple(found)
     return ReachResult(
         info=arm.info(),

@@ -46,12 +46,11 @@ from ftarm.arm.structure import structural_check
 from ftarm.cell.constraints import Constraints, portable_constraints, resolve
 from ftarm.checks import is_count
 from ftarm.defaults import DEFAULT_MAX_SUBSETS, DEFAULT_THRESHOLD
-from ftarm.exceptions import InvalidInputError, TooManyCellsError, allocating
+from ftarm.exceptions import Allocation, InvalidInputError, TooManyCellsError
 from ftarm.workmap.binning import CellSamples, SampleTask, _Best, _sobol, _tip_poses, sample_chunk
 from ftarm.workmap.climb import CLIMB_CHUNK, ClimbTask, _Climbs, climb_chunk
 from ftarm.workmap.grid import (
     Grid,
-    check_cube_count,
     check_orientation,
     check_region,
     default_region,
@@ -129,8 +128,10 @@ def _run(
     tasks: Sequence[Any],
     merge: Callable[[int, Any], None],
     progress: Callable[[int], None] | None,
+    n: int,
 ) -> None:
-    """Run the chunks through the executor (the embedded one by default)."""
+    """Run the chunks through the executor (the embedded one by default), beside the map's
+    per-cell arrays for an arm of ``n`` joints (a chunk out of memory names them)."""
     from ftarm.executor import resolve as resolve_executor
 
     resolve_executor(executor).run(
@@ -140,6 +141,7 @@ def _run(
         merge,
         describe=lambda t: t.describe(),
         progress=progress,
+        held=cell_arrays(setup.grid.count, n),
     )
 
 
@@ -147,24 +149,32 @@ def _run(
 POSES_PER_CELL = KEEP + 2
 
 
-def cell_memory(cells: int, n: int) -> contextlib.AbstractContextManager[None]:
-    """The map's per-cell arrays: an allocation of them that fails says so, with their size.
+def cell_arrays(cells: int, n: int) -> Allocation:
+    """The map's per-cell arrays, the large allocation of a map.
 
     ``cells`` cells of an arm of ``n`` joints keep :data:`POSES_PER_CELL` poses each and their
-    scores (8 bytes a number).
-
-    Raises:
-        OutOfMemoryError: from the block, for a ``MemoryError`` (it names the cells, the bytes
-            and the way out, `cell_size` or `region`).
+    scores (8 bytes a number). Its :meth:`~ftarm.exceptions.Allocation.guard` turns a
+    ``MemoryError`` into :class:`~ftarm.exceptions.OutOfMemoryError` naming the cells, the
+    bytes and the way out (`cell_size` or `region`); a chunk that runs out of memory beside
+    them names them too.
     """
     per_cell = 8 * (POSES_PER_CELL * (n + 1) + 4) + 3
-    return allocating(
+    return Allocation(
         f"the map's {cells:.3g} cells x {POSES_PER_CELL} poses of {n} joints",
         float(cells) * per_cell,
         "use larger cells (`cell_size`) or a smaller `region`",
         parameter="cell_size",
         related=("region",),
     )
+
+
+def cell_memory(cells: int, n: int) -> contextlib.AbstractContextManager[None]:
+    """Guard an allocation of the map's per-cell arrays (:func:`cell_arrays`).
+
+    Raises:
+        OutOfMemoryError: from the block, for a ``MemoryError``.
+    """
+    return cell_arrays(cells, n).guard()
 
 
 def fault_tolerance_map(
@@ -233,7 +243,7 @@ def fault_tolerance_map(
     rpy = check_orientation(orientation)
     subsets = locked_subsets(arm.m, arm.n, failures, max_subsets)
     if pairs is not None:
-        check_cube_count(Grid.over(pairs, cell_size), max_cells)
+        Grid.over(pairs, cell_size, max_cells=max_cells)
     active = resolve(arm, constraints)
     options = portable_constraints(arm, active)
     rotation = None
@@ -255,8 +265,7 @@ def fault_tolerance_map(
     tips, _ = _tip_poses(arm, _sobol(pilot_setup, active.lower, active.upper, 0, PILOT))
     if pairs is None:
         pairs = default_region(tips, cell_size)
-    grid = Grid.over(pairs, cell_size)
-    check_cube_count(grid, max_cells)
+    grid = Grid.over(pairs, cell_size, max_cells=max_cells)
     if samples is None:
         share = max(float(np.mean(grid.locate(tips) >= 0)), 1.0 / PILOT)
         samples = int(np.clip(SAMPLES_PER_CELL * grid.count / share, MIN_SAMPLES, MAX_SAMPLES))
@@ -293,7 +302,7 @@ def fault_tolerance_map(
         if progress is not None:
             progress("samples", done[0], samples)
 
-    _run(executor, sample_chunk, setup, plan, lambda i, part: best.merge(part), sampled)
+    _run(executor, sample_chunk, setup, plan, lambda i, part: best.merge(part), sampled, arm.n)
 
     # Stage 2: every sampled cell, and every empty cell next to one, climbs.
     cells = _cells_to_climb(grid, best)
@@ -430,7 +439,15 @@ def _climb(
 
     if progress is not None:
         progress("climb", 0, len(cells))
-    _run(executor, climb_chunk, setup, tasks, lambda i, part: climbs.merge(part), climbed)
+    _run(
+        executor,
+        climb_chunk,
+        setup,
+        tasks,
+        lambda i, part: climbs.merge(part),
+        climbed,
+        best.q.shape[2],
+    )
 
 
 def _polish_cells(cells: list[int], scores: NDArray[np.float64], count: int) -> list[int]:
@@ -487,6 +504,7 @@ def _refine(
         tasks,
         lambda i, part: result.merge(tasks[i].cells, part),
         refined,
+        n,
     )
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftarm.exceptions import InvalidInputError, TooManyCellsError
+from ftarm.exceptions import InvalidInputError, TooManyCellsError, allocating
 
 
 @dataclass(frozen=True)
@@ -102,8 +102,20 @@ class Grid:
         return np.asarray(self.origin) + self.size * self.ijk(flat)
 
     def centres(self) -> NDArray[np.float64]:
-        """Centres ``(count, k)`` [m] of every cell, in flat order."""
-        return self.lower(np.arange(self.count)) + 0.5 * self.size
+        """Centres ``(count, k)`` [m] of every cell, in flat order.
+
+        Raises:
+            OutOfMemoryError: if they do not fit (naming the cells, `cell_size` and `region`).
+        """
+        k = len(self.shape)
+        with allocating(
+            f"the {float(self.count):.3g} cell centres of the region",
+            8.0 * self.count * (3 * k + 1),  # the indices, their coordinates, the centres
+            "use larger cells (`cell_size`) or a smaller `region`",
+            parameter="cell_size",
+            related=("region",),
+        ):
+            return self.lower(np.arange(self.count)) + 0.5 * self.size
 
     def locate(self, P: NDArray[np.float64]) -> NDArray[np.int64]:
         """Flat index of the cell holding each point ``(N, k)`` [m], ``-1`` outside."""

@@ -15,8 +15,13 @@ import pytest
 from cli_helpers import run
 
 import ftarm.audit.audit
+import ftarm.failure.reach
+import ftarm.workmap
 import ftarm.workmap.binning
-from ftarm.exceptions import FtarmError, OutOfMemoryError, allocating, format_bytes
+import ftarm.workmap.grid
+from ftarm.exceptions import Allocation, FtarmError, OutOfMemoryError, allocating, format_bytes
+from ftarm.executor import EmbeddedExecutor
+from ftarm.workmap.grid import Grid
 
 
 def test_allocating_turns_a_memory_error_into_one_that_names_the_quantity() -> None:
@@ -128,3 +133,152 @@ def test_a_real_map_too_large_for_the_memory_says_how_large(tmp_path: Path) -> N
         "(about 178 GB); use larger cells (--cube-size) or a smaller --region"
     ), done.stderr
     assert not (tmp_path / "out").exists()
+
+
+def _short_chunk(setup: Any, task: Any) -> Any:
+    raise MemoryError("Unable to allocate 1.5 MiB for an array with shape (65537, 3)")
+
+
+def test_a_chunk_without_memory_names_what_the_sweep_holds_beside_it() -> None:
+    held = Allocation("the things: 3e+09 x 8 bytes", 2.4e10, "ask for fewer `things`")
+    with pytest.raises(OutOfMemoryError) as caught:
+        EmbeddedExecutor().run(
+            _short_chunk, None, [1, 2], lambda i, r: None, describe=str, held=held
+        )
+    assert str(caught.value) == (
+        "not enough memory for chunk 0 (1) beside the things: 3e+09 x 8 bytes (about 24 GB); "
+        "ask for fewer `things`"
+    )
+    assert caught.value.exit_status == 2 and caught.value.nbytes == 2.4e10
+    with pytest.raises(OutOfMemoryError) as bare:  # a sweep that holds nothing ftarm knows
+        EmbeddedExecutor().run(_short_chunk, None, [7], lambda i, r: None, describe=str)
+    assert str(bare.value) == (
+        "not enough memory for chunk 0 (7) (Unable to allocate 1.5 MiB for an array with "
+        "shape (65537, 3)); ask for a smaller run, or free memory"
+    )
+
+
+def test_a_chunk_that_named_its_own_allocation_keeps_its_message() -> None:
+    def own(setup: Any, task: Any) -> Any:
+        with allocating("the chunk's grid of 1e+09 angles", 8e9, "use fewer `angles`"):
+            raise MemoryError
+
+    held = Allocation("the results", 1e6, "ask for less")
+    with pytest.raises(OutOfMemoryError, match=r"^not enough memory for the chunk's grid"):
+        EmbeddedExecutor().run(own, None, [0], lambda i, r: None, held=held)
+
+
+def test_a_map_chunk_without_memory_is_one_line_naming_the_cells(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(ftarm.workmap, "sample_chunk", _short_chunk)
+    argv = ["map", "planar_3r", "--no-collisions", "--region", "-1:1,-1:1,-0.01:0.01"]
+    argv += ["--cube-size", "0.01", "--samples", "1000", "--out", str(tmp_path / "out")]
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert [x for x in err.splitlines() if x.startswith("ftarm: error")] == [
+        "ftarm: error: not enough memory for chunk 0 (poses 0-999) beside the map's 8e+04 "
+        "cells x 5 poses of 3 joints (about 15.6 MB); use larger cells (--cube-size) or a "
+        "smaller --region"
+    ]
+    assert not (tmp_path / "out").exists()
+
+
+def test_reach_without_memory_names_its_lock_angle_grids(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def short(*args: Any) -> Any:
+        raise MemoryError("Unable to allocate 7.5 GiB")
+
+    argv = ["reach", "planar_3r", "--region", "0.5:0.7,0:0.2", "--cube-size", "0.1"]
+    argv += ["--angles", "900", "--no-collisions", "--out", str(tmp_path / "out")]
+    monkeypatch.setattr(ftarm.failure.reach, "_grid_lines", short)
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert err.splitlines()[-1] == (
+        "ftarm: error: not enough memory for a chunk's lock-angle grids: 4 targets x 3 joints "
+        "x 900 lock angles (about 443 kB); use fewer lock angles (--angles) or fewer targets"
+    )
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_cell_centres_of_a_region_too_large_for_the_memory_name_the_cube_size(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    grid = Grid.over([(0, 1), (0, 1), (0, 1)], 0.001)
+    monkeypatch.setattr(ftarm.workmap.grid, "np", _NumpyArangeShort())
+    with pytest.raises(OutOfMemoryError) as caught:
+        grid.centres()
+    assert str(caught.value) == (
+        "not enough memory for the 1e+09 cell centres of the region (about 80 GB); use "
+        "larger cells (`cell_size`) or a smaller `region`"
+    )
+
+
+class _NumpyArangeShort:
+    """NumPy, except that ``arange`` fails as NumPy does without memory."""
+
+    def arange(self, *args: Any, **kwargs: Any) -> Any:
+        raise MemoryError("Unable to allocate 7.45 GiB for an array with shape (1000000000,)")
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(np, name)
+
+
+# The child lets the process grow by ARGV[1] bytes from the map's first chunk on, then runs
+# ftarm: the chunk's own arrays fail to allocate for real.
+_LIMITED_CHUNK = """\
+import resource, sys
+import ftarm.workmap as workmap
+from ftarm.cli import main
+
+original = workmap.sample_chunk
+
+
+def vm_size():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmSize:"):
+            return int(line.split()[1]) * 1024
+    raise RuntimeError("no VmSize in /proc/self/status")
+
+
+def limited(setup, task):
+    room = vm_size() + int(sys.argv[1])
+    resource.setrlimit(resource.RLIMIT_AS, (room, resource.getrlimit(resource.RLIMIT_AS)[1]))
+    return original(setup, task)
+
+
+workmap.sample_chunk = limited
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not (hasattr(resource, "RLIMIT_AS") and Path("/proc/self/status").exists()),
+    reason="no address-space limit or /proc here",
+)
+@pytest.mark.parametrize("room", [0, 10**6, 10**7])
+def test_a_real_map_chunk_out_of_memory_is_the_one_line_naming_the_cells(
+    tmp_path: Path, room: int
+) -> None:
+    """The address space is limited inside the first chunk of the sampling stage: its arrays
+    (65536 poses) do not fit in ``room`` more bytes."""
+    argv = ["map", "planar_3r", "--no-collisions", "--region=-1:1,-1:1,-0.01:0.01"]
+    argv += ["--cube-size", "0.01", "--samples", "100000", "--out", "out"]
+    done = subprocess.run(
+        [sys.executable, "-c", _LIMITED_CHUNK, str(room), *argv],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=900,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    lines = [x for x in done.stderr.splitlines() if x.startswith("ftarm: error")]
+    assert done.returncode == 2, done.stderr
+    assert lines == [
+        "ftarm: error: not enough memory for chunk 0 (poses 0-65535) beside the map's 8e+04 "
+        "cells x 5 poses of 3 joints (about 15.6 MB); use larger cells (--cube-size) or a "
+        "smaller --region"
+    ], done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
