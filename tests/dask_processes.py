@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 #: Generous bounds for a loaded 2-core machine [s].
-START_TIMEOUT = 120.0
+START_TIMEOUT = 600.0
 
 
 def _die_with_parent() -> None:

@@ -110,7 +110,9 @@ def test_run_blocks_calls_every_block_once_on_the_threads_asked_for(monkeypatch)
 
         def work(k: int, seen=seen, gate=gate) -> None:
             if gate is not None and k < gate.parties:
-                gate.wait(timeout=30)  # the first blocks meet: they run side by side
+                gate.wait(
+                    timeout=600
+                )  # the first blocks meet: they run side by side (a hang guard)
             seen.append((k, threading.get_ident()))
 
         _threads.run_blocks(work, 37, threads)

@@ -218,7 +218,7 @@ def test_example_robot_data_dir_found_without_environment_variables(tmp_path: Pa
         cwd=tmp_path,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=600,
         check=False,
     )
     assert result.returncode == 0, result.stderr

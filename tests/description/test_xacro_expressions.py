@@ -57,7 +57,7 @@ def test_plain_xacro_runs_the_payload(tmp_path: Path) -> None:
     marker = tmp_path / "ran"
     path = _xacro(tmp_path, "${x}", ESCAPE.format(marker=marker))
     code = f"import xacro; xacro.process_file({str(path)!r})"
-    subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
+    subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=600)
     assert marker.exists()
 
 

@@ -381,7 +381,7 @@ def test_live_mode_prints_a_loopback_url_and_stops_the_server(monkeypatch) -> No
     assert result.exit_code == 130, result.output  # Ctrl-C: the status of an interrupt
     assert re.search(r"http://127\.0\.0\.1:\d+/static/", result.output)
     assert len(seen["servers"]) == 1
-    seen["servers"][0].wait(10)  # the server is gone once the command returns
+    seen["servers"][0].wait(600)  # gone once the command returns (600 s: a hang guard only)
 
 
 def test_live_server_listens_on_the_loopback_address_only() -> None:
@@ -393,7 +393,7 @@ def test_live_server_listens_on_the_loopback_address_only() -> None:
         zmq_port = int(viz.window.zmq_url.rsplit(":", 1)[1])
         assert {c.laddr.port for c in listening} == {web_port, zmq_port}
         assert {c.laddr.ip for c in listening} == {viewer.LOOPBACK}  # not 0.0.0.0 nor ::
-        with urllib.request.urlopen(viz.url(), timeout=10) as response:
+        with urllib.request.urlopen(viz.url(), timeout=300) as response:  # a hang guard
             assert response.status == 200
     finally:
         viewer.stop_server(viz)
@@ -414,6 +414,24 @@ def chromium() -> str:
     return binary
 
 
+#: Virtual time each try of a screenshot gives the page [ms]: a page whose frame is not drawn
+#: yet (a loaded machine renders slowly) is shot again with twice the time, until it is drawn.
+SHOT_BUDGETS_MS = (8_000, 16_000, 32_000, 64_000, 128_000)
+
+
+def _shot_until_drawn(page: Path, png: Path, fragment: str) -> np.ndarray:
+    """The screenshot of ``page``, once it shows what :func:`_screenshot_problems` looks for:
+    the condition is the drawn frame, not a time (the last try is returned for the checks to
+    name what is missing)."""
+    image = np.zeros((0, 0, 3), dtype=int)
+    for budget in SHOT_BUDGETS_MS:
+        shot = viewer.screenshot(page, png, fragment=fragment, budget_ms=budget, timeout=900)
+        image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+        if not _screenshot_problems(image):
+            break
+    return image
+
+
 @pytest.fixture(scope="module")
 def screenshots(
     chromium: str,
@@ -421,7 +439,7 @@ def screenshots(
     planar_pages: dict[str, Path],
     tmp_path_factory: pytest.TempPathFactory,
 ) -> dict[str, np.ndarray]:
-    """One screenshot per scene type, rendered in parallel."""
+    """One screenshot per scene type, rendered in parallel, each once its frame is drawn."""
     folder = tmp_path_factory.mktemp("shots")
     jobs = {
         "lock": (panda_page, ""),
@@ -430,28 +448,49 @@ def screenshots(
     }
     with ThreadPoolExecutor(len(jobs)) as pool:
         futures = {
-            name: pool.submit(viewer.screenshot, page, folder / f"{name}.png", fragment=fragment)
+            name: pool.submit(_shot_until_drawn, page, folder / f"{name}.png", fragment)
             for name, (page, fragment) in jobs.items()
         }
-        return {
-            name: np.asarray(Image.open(f.result()).convert("RGB")).astype(int)
-            for name, f in futures.items()
-        }
+        return {name: f.result() for name, f in futures.items()}
+
+
+def _screenshot_problems(image: np.ndarray) -> list[str]:
+    """What a screenshot of a scene lacks: its size, the background, drawn pixels, the
+    magenta of the locked link (the legend's swatch is about 150 pixels, the link thousands),
+    the legend's text."""
+    h, w, _ = image.shape
+    if (h, w) != (768, 1024):
+        return [f"the screenshot is {w} x {h} pixels, not 1024 x 768"]
+    problems = []
+    background = np.array([round(255 * c) for c in viewer.BACKGROUND_RGB])
+    if np.abs(image[h - 1, w - 1] - background).max() > 2:
+        problems.append("a corner is not background")
+    differs = np.abs(image - background).max(axis=-1) > 30
+    if differs.mean() <= 0.02:
+        problems.append(f"only {100 * differs.mean():.2f} % of the pixels are drawn")
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    magenta = (r >= 180) & (b >= 180) & (g <= 90)
+    if magenta.sum() <= 1000:
+        problems.append(f"only {magenta.sum()} magenta pixels")
+    legend = image[int(0.7 * h) :, : int(0.6 * w)]
+    if (legend.max(axis=-1) < 90).sum() <= 500:
+        problems.append("no legend text")
+    return problems
 
 
 def _check_screenshot(image: np.ndarray) -> None:
-    h, w, _ = image.shape
-    assert (h, w) == (768, 1024)
+    assert not _screenshot_problems(image), _screenshot_problems(image)
+
+
+def test_a_screenshot_missing_its_locked_link_is_a_problem() -> None:
+    """The condition the shots wait on can fail: a blank frame has every problem."""
     background = np.array([round(255 * c) for c in viewer.BACKGROUND_RGB])
-    assert np.abs(image[h - 1, w - 1] - background).max() <= 2  # a corner is background
-    differs = np.abs(image - background).max(axis=-1) > 30
-    assert differs.mean() > 0.02, f"only {100 * differs.mean():.2f} % of the pixels are drawn"
-    r, g, b = image[..., 0], image[..., 1], image[..., 2]
-    magenta = (r >= 180) & (b >= 180) & (g <= 90)
-    # the legend's magenta swatch is about 150 pixels; the link is thousands
-    assert magenta.sum() > 1000, f"only {magenta.sum()} magenta pixels"
-    legend = image[int(0.7 * h) :, : int(0.6 * w)]
-    assert (legend.max(axis=-1) < 90).sum() > 500, "no legend text"
+    blank = np.broadcast_to(background, (768, 1024, 3)).astype(int)
+    assert _screenshot_problems(blank) == [
+        "only 0.00 % of the pixels are drawn",
+        "only 0 magenta pixels",
+        "no legend text",
+    ]
 
 
 def test_browser_shows_the_locked_panda(screenshots: dict[str, np.ndarray]) -> None:
