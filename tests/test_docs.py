@@ -166,3 +166,14 @@ def test_command_example_runs(
     assert status == 0, f"{doc}: {command!r} exited {status}: {err}"
     assert out.strip() or err.strip()
     assert np.isfinite(status)
+
+
+def test_every_exit_status_of_a_stop_in_the_cli_docs_is_130_or_143() -> None:
+    """A table row or sentence on Ctrl-C that gives a status gives 130 (SIGTERM: 143)."""
+    text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    for line in text.splitlines():
+        parts = [line] if line.startswith("|") else re.split(r"(?<=[.;])\s", line)
+        for part in (p for p in parts if "Ctrl-C" in p):
+            given = re.findall(r"status (\d+)|(\d+) on Ctrl-C", part)
+            statuses = {a or b for a, b in given}
+            assert statuses <= {"130", "143"}, part
