@@ -3795,7 +3795,29 @@ def check_synthesize_force_over_broken(fx: Fixtures, work: Path) -> None:
     assert abs(payload["reloaded_efficiency"] - expected) < 1e-9, (payload, expected)
 
 
+def check_design_2_5_optimum(fx: Fixtures, work: Path) -> None:
+    """``design 2 5 --failures 2`` (and 2 6, 3 7) reaches the exact max-min, not the smoothed
+    one: 2 5 is sqrt(2/7) to 1e-9, and no pair is below the reported value."""
+    from ftarm.designs.two_failures import two_failure_design
+    from ftarm.measures.maxmin import exact_index
+
+    design = two_failure_design(2, 5, starts=4)
+    assert abs(design.value - np.sqrt(2 / 7)) < 1e-9, design.value
+    for m, n in ((2, 6), (3, 7)):
+        d = two_failure_design(m, n, starts=4)
+        assert d.value == exact_index(d.jacobian, 2) <= d.bound + 1e-12
+        assert np.allclose(d.jacobian @ d.jacobian.T, np.eye(m), atol=1e-12)
+
+
 NUMERIC: list[Case] = [
+    Check(
+        "design-2-5-optimum",
+        "`design 2 5 --failures 2`, whose smoothed search stopped 3e-6 short of sqrt(2/7) "
+        "(and `design 2 6`, `3 7`)",
+        "polishes every start on the exact max-min (SLSQP on min_s sigma_m(J_s) with "
+        "J J^T = I): 2 5 reaches sqrt(2/7) = 0.5345225 to 1e-9",
+        check_design_2_5_optimum,
+    ),
     Check(
         "plane-normal-huge",
         "A cell plane's `normal` of any finite size (`[0, 0, 1e200]`, `[-1.7e308, 0, 1.7e308]`, "

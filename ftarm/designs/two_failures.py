@@ -33,7 +33,7 @@ from ftarm.checks import is_count
 from ftarm.designs.givens import givens_design, haar_orthogonal
 from ftarm.exceptions import InvalidInputError
 from ftarm.measures.locked import ideal_worst_case
-from ftarm.measures.maxmin import exact_index, maximise_index
+from ftarm.measures.maxmin import exact_index, maximise_index, polish_exact_index
 
 #: Starts of the max-min search by default.
 DEFAULT_STARTS = 24
@@ -157,8 +157,9 @@ def search_two_failures(
     """Maximise the two-failure index over m x n matrices from ``starts`` seeded starts.
 
     The starts alternate between Haar-random orthonormal rows and single-failure Givens
-    designs. Returns the best design's normalised form and the value from each start,
-    best first.
+    designs; each search on the smoothed objective is polished on the exact max-min
+    (:func:`~ftarm.measures.maxmin.polish_exact_index`). Returns the best design's
+    normalised form and the value from each start, best first.
     """
     rng = np.random.default_rng(seed)
     results = []
@@ -168,7 +169,7 @@ def search_two_failures(
         else:
             x0 = haar_orthogonal(n, rng)[:m]
         x = maximise_index(x0.ravel(), lambda y: y.reshape(m, n), lambda y, G: G.ravel(), n, 2)
-        J = orthonormal_rows(x.reshape(m, n))
+        J = polish_exact_index(orthonormal_rows(x.reshape(m, n)), 2)
         results.append((exact_index(J, 2), J))
     results.sort(key=lambda item: -item[0])
     return results[0][1], tuple(v for v, _ in results)

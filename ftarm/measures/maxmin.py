@@ -150,3 +150,78 @@ def exact_index(J: NDArray[np.float64], failures: int = 1) -> float:
     if s.shape[-1] < m or s1 == 0:
         return 0.0
     return float(s[:, m - 1].min() / s1)
+
+
+def polish_exact_index(
+    J: NDArray[np.float64], failures: int = 1, *, maxiter: int = 200
+) -> NDArray[np.float64]:
+    """Polish a design on the exact max-min: the smoothed search stops within the smoothing's
+    bias of the optimum (about 5e-6 for ``design 2 5 --failures 2``); this step closes it.
+
+    SLSQP maximises ``t`` subject to :math:`\\sigma_m(J_s) \\ge t` for every locked subset
+    ``s`` and :math:`JJ^T = I` (so :math:`\\sigma_1(J) = 1`), with the analytic gradients of
+    the module's docstring. The result is kept only if its exact index is higher.
+
+    Args:
+        J: A design ``(m, n)`` with orthonormal rows (the smoothed search's result).
+        failures: Joints locked at once.
+        maxiter: SLSQP iterations.
+
+    Returns:
+        The polished design, orthonormal rows (``J`` itself when nothing was gained).
+    """
+    m, n = J.shape
+    keep = kept_columns(n, locked_subsets(n, failures))
+    pairs = [(a, b) for a in range(m) for b in range(a, m)]
+
+    def unpack(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        return z[:-1].reshape(m, n)
+
+    def margins(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        s = np.linalg.svd(unpack(z)[:, keep].transpose(1, 0, 2), compute_uv=False)
+        return np.asarray(s[:, m - 1] - z[-1])
+
+    def margins_grad(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        U, _, Vt = np.linalg.svd(unpack(z)[:, keep].transpose(1, 0, 2), full_matrices=False)
+        out = np.zeros((len(keep), m * n + 1))
+        for i, cols in enumerate(keep):
+            grad = np.zeros((m, n))
+            grad[:, cols] = np.outer(U[i, :, m - 1], Vt[i, m - 1, :])
+            out[i, :-1] = grad.ravel()
+        out[:, -1] = -1.0
+        return out
+
+    def rows(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        G = unpack(z) @ unpack(z).T - np.eye(m)
+        return np.array([G[a, b] for a, b in pairs])
+
+    def rows_grad(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        A = unpack(z)
+        out = np.zeros((len(pairs), m * n + 1))
+        for i, (a, b) in enumerate(pairs):
+            grad = np.zeros((m, n))
+            grad[a] += A[b]
+            grad[b] += A[a]
+            out[i, :-1] = grad.ravel()
+        return out
+
+    start = exact_index(J, failures)
+    z0 = np.append(J.ravel(), start)
+    result = minimize(
+        lambda z: -z[-1],
+        z0,
+        jac=lambda z: np.append(np.zeros(m * n), -1.0),
+        method="SLSQP",
+        constraints=(
+            {"type": "ineq", "fun": margins, "jac": margins_grad},
+            {"type": "eq", "fun": rows, "jac": rows_grad},
+        ),
+        options={"maxiter": maxiter, "ftol": 1e-15},
+    )
+    A = unpack(result.x)
+    if not np.all(np.isfinite(A)) or np.linalg.matrix_rank(A) < m:
+        return J
+    U, _, Vt = np.linalg.svd(A, full_matrices=False)
+    polished = U @ Vt  # the nearest matrix with orthonormal rows (SLSQP meets J J^T = I
+    # only to its tolerance)
+    return polished if exact_index(polished, failures) > start else J

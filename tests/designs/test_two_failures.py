@@ -153,3 +153,27 @@ def test_smoothed_objective_gradient(rng: np.random.Generator) -> None:
     # and the smoothed value is close to 2 log(index) for a large beta
     big, _ = smoothed_log_index(J, keep, 1e6)
     assert big == pytest.approx(2 * math.log(exact_index(J, 2)), abs=1e-4)
+
+
+def test_design_2_5_reaches_the_max_min_optimum_sqrt_2_7(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The smoothed search stops about 3e-6 short of sqrt(2/7); the exact polish reaches it."""
+    payload = run_json(capsys, "design", "2", "5", "--failures", "2", "--starts", "4", "--json")
+    J = np.array(payload["jacobian"])
+    assert brute_force_pairs(J) == pytest.approx(np.sqrt(2 / 7), abs=1e-9)
+    assert payload["value"] == pytest.approx(np.sqrt(2 / 7), abs=1e-9)
+    assert np.allclose(J @ J.T, np.eye(2), atol=1e-12)
+
+
+def test_the_exact_polish_never_makes_a_design_worse() -> None:
+    from ftarm.measures.maxmin import exact_index, polish_exact_index
+
+    frame = equiangular_frame(3, 6)  # already optimal: nothing to gain
+    assert frame is not None
+    assert exact_index(polish_exact_index(frame, 2), 2) >= exact_index(frame, 2) - 1e-15
+    rng = np.random.default_rng(3)
+    start = np.linalg.qr(rng.normal(size=(5, 2)))[0].T  # a random design
+    polished = polish_exact_index(start, 2)
+    assert exact_index(polished, 2) > exact_index(start, 2)
+    assert np.allclose(polished @ polished.T, np.eye(2), atol=1e-12)
