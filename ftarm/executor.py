@@ -452,20 +452,12 @@ class DaskExecutor(Executor):
         distributed = _import_distributed()
         import logging
 
+        import dask
+
         threads = max(1, (os.cpu_count() or 1) // workers)
         try:
-            cluster = distributed.LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                # no dashboard; the scheduler's small HTTP server on a free loopback port
-                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-                silence_logs=logging.ERROR,
-                # Dask's nanny sets OMP_NUM_THREADS=1; numba's OpenMP layer follows it
-                env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)},
-            )
+            with dask.config.set(LOCAL_HTTP_ROUTES):  # read as the scheduler and workers start
+                cluster = _local_cluster(distributed, workers, threads, logging.ERROR)
             client = distributed.Client(cluster, set_as_default=False)
         except Exception as exc:
             raise ExecutorError(
@@ -657,6 +649,37 @@ class DaskExecutor(Executor):
         finally:
             if self.cluster is not None:
                 self.cluster.close()
+
+
+#: The HTTP pages of a local cluster: health and metrics only. Dask's defaults add the
+#: scheduler's /info and /json pages (its workers, their logs, the tasks) and the static
+#: files, served on a loopback port to any user of the machine.
+LOCAL_HTTP_ROUTES = {
+    "distributed.scheduler.http.routes": [
+        "distributed.http.scheduler.prometheus",
+        "distributed.http.health",
+    ],
+    "distributed.worker.http.routes": [
+        "distributed.http.worker.prometheus",
+        "distributed.http.health",
+    ],
+}
+
+
+def _local_cluster(distributed: Any, workers: int, threads: int, log_level: int) -> Any:
+    """A ``LocalCluster`` of ``workers`` one-thread processes on 127.0.0.1, no dashboard."""
+    return distributed.LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        # no dashboard; the scheduler's small HTTP server on a free loopback port
+        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+        silence_logs=log_level,
+        # Dask's nanny sets OMP_NUM_THREADS=1; numba's OpenMP layer follows it
+        env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)},
+    )
 
 
 def _remote_error(future: Any) -> BaseException:

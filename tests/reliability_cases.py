@@ -2312,7 +2312,38 @@ def check_workers_capped(fx: Fixtures, work: Path) -> None:
     assert notes and notes[0].endswith(f"starting {cap}") and len(notes[0].splitlines()) == 1
 
 
+def check_local_cluster_http_pages(fx: Fixtures, work: Path) -> None:
+    """A local cluster's scheduler serves /health and /metrics, and no /info, /json or static
+    page (Dask's defaults show the workers, their logs and the tasks to any local user)."""
+    import urllib.error
+    import urllib.request
+
+    from ftarm.executor import DaskExecutor
+
+    def status(url: str) -> int:
+        try:
+            with urllib.request.urlopen(url, timeout=300) as response:  # a hang guard
+                return int(response.status)
+        except urllib.error.HTTPError as err:
+            return int(err.code)
+
+    with DaskExecutor.local(1) as ex:
+        base = f"http://127.0.0.1:{ex.cluster.scheduler.http_server.port}"
+        assert status(base + "/health") == 200 and status(base + "/metrics") == 200
+        for page in ("/info/main/workers.html", "/info/main/logs.html", "/json/identity.json"):
+            assert status(base + page) == 404, page
+        assert status(base + "/statics/") == 404
+
+
 CLUSTER: list[Case] = [
+    Check(
+        "local-cluster-http-pages",
+        "the pages of a local cluster's scheduler (`--workers N`), which any user of the "
+        "machine can open on its loopback port",
+        "serves `/health` and `/metrics` only: Dask's `/info` pages (workers, logs, tasks), "
+        "`/json` and static files are not served (404), as docs/scaling.md says",
+        check_local_cluster_http_pages,
+    ),
     Check(
         "workers-capped",
         "`DaskExecutor.local(1000 * CAP)` (the library: more worker processes than the "

@@ -200,6 +200,31 @@ def test_local_cluster_listens_on_loopback_only(cluster: DaskExecutor) -> None:
     assert all(w.startswith("tcp://127.0.0.1:") for w in workers)
 
 
+def _http_status(url: str) -> int:
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(url, timeout=300) as response:  # a hang guard
+            return int(response.status)
+    except urllib.error.HTTPError as err:
+        return int(err.code)
+
+
+@pytest.mark.cluster
+@pytest.mark.slow
+def test_local_cluster_serves_health_and_metrics_only(cluster: DaskExecutor) -> None:
+    """No dashboard, and none of the scheduler's /info or /json pages (its workers, their
+    logs, the tasks), which Dask serves by default to any user of the machine."""
+    server = cluster.cluster.scheduler.http_server
+    base = f"http://127.0.0.1:{server.port}"
+    assert _http_status(base + "/health") == 200
+    assert _http_status(base + "/metrics") == 200
+    for page in ("/info/main/workers.html", "/info/main/logs.html", "/json/identity.json"):
+        assert _http_status(base + page) == 404, page
+    assert _http_status(base + "/statics/") == 404
+
+
 def _assert_same_audit(a, b) -> None:
     np.testing.assert_array_equal(a.worst_case, b.worst_case)
     np.testing.assert_array_equal(a.index, b.index)
