@@ -1746,6 +1746,17 @@ def _user_error_files(d: Path) -> dict[str, Path]:
     (d / "a_latin1" / "atlas.md").write_bytes("# Atlas, r\xe9sum\xe9\n".encode("latin-1"))
     fx["a_latin1"] = d / "a_latin1"
     _put(d, fx, "c_type_list.toml", '[[obstacle]]\ntype = ["box"]\nsize = [1, 1, 1]\n')
+    _put(d, fx, "c_type_number.toml", "[[obstacle]]\ntype = 3\nsize = [1, 1, 1]\n")
+    _put(d, fx, "c_type_table.toml", "[[obstacle]]\ntype = { box = 1 }\nsize = [1, 1, 1]\n")
+    _put(d, fx, "c_type_empty.toml", '[[obstacle]]\ntype = ""\nsize = [1, 1, 1]\n')
+    bom_cell = '[[obstacle]]\ntype = "sphere"\nposition = [5, 0, 0]\nradius = -1\n'
+    _put(d, fx, "c_bom.toml", b"\xef\xbb\xbf" + bom_cell.encode())
+    _put(d, fx, "t_bom.csv", b"\xef\xbb\xbfx,y\n0.4,0.1\n0.5,nope\n")
+    _put(d, fx, "p_bom.csv", b"\xef\xbb\xbft,x,y\n0,0.4,0.1\n1,0.4,nope\n")
+    _put(d, fx, "t_underscore.csv", "x,y\n0.4,1_5\n")
+    _put(d, fx, "t_indic.csv", "x,y\n0.4,\u0661\n")
+    _put(d, fx, "p_underscore.csv", "t,x,y\n0,0.4,0.1\n1_0,0.4,0.1\n")
+    _put(d, fx, "tr_underscore.csv", "joint1,joint2,joint3\n0,1_5,0\n")
     _put(d, fx, "mj_undefined.xml", MJCF.replace(_MJCF_GEOM2, '<geom type="mesh" mesh="nothere"/>'))
     part = '<include file="part.xml"/><body name="link3"'
     _put(d, fx, "mj_include.xml", MJCF.replace('<body name="link3"', part))
@@ -1864,6 +1875,24 @@ USER_ERRORS: list[Case] = [
         ("type must be one of", "['box']"),
     ),
     Line(
+        "cell-type-number",
+        "a cell obstacle of `type = 3`",
+        ("audit", "panda", "--cell", "{c_type_number}"),
+        ("type must be one of", "got 3"),
+    ),
+    Line(
+        "cell-type-table",
+        "a cell obstacle of `type = { box = 1 }` (a table)",
+        ("audit", "panda", "--cell", "{c_type_table}"),
+        ("type must be one of", "{'box': 1}"),
+    ),
+    Line(
+        "cell-type-empty",
+        'a cell obstacle of `type = ""`',
+        ("audit", "panda", "--cell", "{c_type_empty}"),
+        ("type must be one of", "got ''"),
+    ),
+    Line(
         "limit-margin-exactly-half",
         "--limit-margin exactly half the smallest joint range (no room at all)",
         (
@@ -1910,6 +1939,30 @@ USER_ERRORS: list[Case] = [
         ftarm.InvalidInputError,
         ("registry name or the path", "int 123"),
         what="a robot that is neither a name nor a path",
+    ),
+    Lib(
+        "load-arm-none",
+        "ftarm.load_arm(None)",
+        lambda fx: ftarm.load_arm(None),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "NoneType None"),
+        what="no robot at all",
+    ),
+    Lib(
+        "load-arm-bytes",
+        "ftarm.load_arm(b'panda')",
+        lambda fx: ftarm.load_arm(b"panda"),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "bytes b'panda'"),
+        what="a robot name as bytes",
+    ),
+    Lib(
+        "load-arm-list",
+        "ftarm.load_arm(['panda'])",
+        lambda fx: ftarm.load_arm(["panda"]),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "list ['panda']"),
+        what="a list of robot names",
     ),
     Line(
         "seed-negative-audit",
@@ -3458,6 +3511,49 @@ MAP_INPUTS: list[Case] = [
 ]
 
 REACH_PLAN_INPUTS: list[Case] = [
+    Line(
+        "targets-bom",
+        "reach --targets of a CSV that starts with a UTF-8 BOM (its error is about its data, "
+        "not a column named '\\ufeffx')",
+        ("reach", P3, "--targets", "{t_bom}", "--no-collisions", "--out", "{out}"),
+        ("line 3, column 'y'", "'nope' is not a number"),
+    ),
+    Line(
+        "path-bom",
+        "plan --path of a CSV that starts with a UTF-8 BOM",
+        (*PLAN_P3, "--path", "{p_bom}", "--no-collisions", "--out", "{out}"),
+        ("line 3, column 'y'", "'nope' is not a number"),
+    ),
+    Line(
+        "cell-bom",
+        "--cell of a TOML file that starts with a UTF-8 BOM (once 'not valid TOML' at line 1)",
+        ("audit", "panda", "--cell", "{c_bom}"),
+        ("radius",),
+    ),
+    Line(
+        "targets-underscore",
+        "reach --targets with `1_5` in a cell (Python's float() reads 15)",
+        ("reach", P3, "--targets", "{t_underscore}", "--no-collisions", "--out", "{out}"),
+        ("'1_5' is not a number",),
+    ),
+    Line(
+        "targets-indic-digit",
+        "reach --targets with an Arabic-Indic 1 in a cell (Python's float() reads 1)",
+        ("reach", P3, "--targets", "{t_indic}", "--no-collisions", "--out", "{out}"),
+        ("'\u0661' is not a number",),
+    ),
+    Line(
+        "path-underscore",
+        "plan --path with `1_0` in its time column",
+        (*PLAN_P3, "--path", "{p_underscore}", "--no-collisions", "--out", "{out}"),
+        ("'1_0' is not a number",),
+    ),
+    Line(
+        "trajectory-underscore",
+        "audit --trajectory with `1_5` in a joint column",
+        ("audit", P3, "--trajectory", "{tr_underscore}"),
+        ("'1_5' is not a number",),
+    ),
     Line(
         "reach-targets-device",
         "reach --targets /dev/zero",

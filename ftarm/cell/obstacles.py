@@ -196,7 +196,7 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
     file = Path(path)
     data = read_input(file, "cell", max_bytes=MAX_CELL_BYTES, error=CellError)
     try:
-        raw = tomllib.loads(data.decode("utf-8"))
+        raw = tomllib.loads(data.decode("utf-8-sig"))  # a BOM, as a CSV input may have
     except UnicodeDecodeError:
         raise CellError(f"cell file {file} is not UTF-8 text", source=str(file)) from None
     except tomllib.TOMLDecodeError as exc:

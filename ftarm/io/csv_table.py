@@ -58,7 +58,8 @@ class CsvTable:
         """The named columns as finite floats, ``(rows, len(columns))``.
 
         Raises:
-            InvalidInputError: for a cell that is not a number (``1_5`` included) or is NaN
+            InvalidInputError: for a cell that is not a number (``1_5`` and digits other than
+                ASCII's, such as ``'١'``, included) or is NaN
                 or inf, naming its line and column.
         """
         out = np.empty((len(self.rows), len(columns)))
@@ -70,7 +71,7 @@ class CsvTable:
 
     def _number(self, r: int, name: str, cell: str) -> float:
         try:
-            if _SEPARATOR.search(cell):
+            if not cell.isascii() or _SEPARATOR.search(cell):  # float() takes '١' and '1_5'
                 raise ValueError
             value = float(cell)
         except ValueError:
