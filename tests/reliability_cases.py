@@ -3613,6 +3613,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("--size", "positive number of metres"),
     ),
     Line(
+        "plan-direction-zero",
+        "plan --path line --direction 0,0,0 (refused before the start pose is searched)",
+        (*PLAN_P3, "--path", "line", "--direction", "0,0,0", "--out", "{out}"),
+        ("direction must not be zero",),
+    ),
+    Line(
         "plan-direction-nan",
         "plan --path line --direction nan,0,0 (blames the direction, no NumPy repr)",
         (*PLAN_P3, "--path", "line", "--direction", "nan,0,0"),
@@ -3902,6 +3908,27 @@ def check_plane_normal_huge(fx: Fixtures, work: Path) -> None:
             np.testing.assert_allclose(cell.obstacles[0].normal, unit, rtol=1e-15, atol=1e-300)
 
 
+def check_line_direction_any_size(fx: Fixtures, work: Path) -> None:
+    """A line's direction of any finite size is a unit vector, without overflow warnings."""
+    import warnings
+
+    from ftarm.failure.plan import line_path
+
+    arm = ftarm.load_arm("panda", task="position")
+    cases = {
+        (1e308, 1e308, 0): (np.sqrt(0.5), np.sqrt(0.5), 0.0),
+        (-1.7e308, 0, 1.7e308): (-np.sqrt(0.5), 0.0, np.sqrt(0.5)),
+        (1e-320, 0, 0): (1.0, 0.0, 0.0),
+        (0, 3e-9, 4e-9): (0.0, 0.6, 0.8),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for direction, unit in cases.items():
+            path = line_path(arm, (0.4, 0.1, 0.5), 0.2, direction=direction, waypoints=3)
+            step = np.diff(np.asarray(path.goals.values), axis=0)[0]
+            np.testing.assert_allclose(step / 0.1, unit, atol=1e-15)
+
+
 def check_synthesize_force_over_broken(fx: Fixtures, work: Path) -> None:
     """synthesize --force over an older, broken arm replaces it and measures the new files."""
     folder = work / "out" / "arm"
@@ -3937,6 +3964,13 @@ def check_design_2_5_optimum(fx: Fixtures, work: Path) -> None:
 
 
 NUMERIC: list[Case] = [
+    Check(
+        "line-direction-any-size",
+        "a line's direction of any finite size (`1e308,1e308,0`: its norm overflowed, with a "
+        "NumPy warning; `1e-320,0,0`: refused as zero)",
+        "is scaled by its largest entry, then normalised: a unit vector, no warning",
+        check_line_direction_any_size,
+    ),
     Check(
         "design-2-5-optimum",
         "`design 2 5 --failures 2`, whose smoothed search stopped 3e-6 short of sqrt(2/7) "

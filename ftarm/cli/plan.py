@@ -384,10 +384,10 @@ def _path_and_start(
     import pinocchio as pin
 
     from ftarm.arm.ik import Goals, goal_columns
-    from ftarm.failure.plan import TipPath, circle_path, line_path
+    from ftarm.failure.plan import TipPath, circle_path, line_path, unit_direction
     from ftarm.failure.targets import read_targets
 
-    dvec = _point(direction, "--direction")
+    dvec = unit_direction(_point(direction, "--direction"))  # a zero one: refused before work
     fixed: Any = None
     if file_path is not None:
         values, time = read_targets(file_path, goal_columns(arm.task), what="path file", time=True)
@@ -408,8 +408,7 @@ def _path_and_start(
     rpy = pin.rpy.matrixToRpy(R)
     if centre is None:
         axis = np.eye(3)[{"xy": 0, "xz": 0, "yz": 1}[plane]]
-        unit = dvec / max(float(np.linalg.norm(dvec)), 1e-300)
-        centre = p - size * axis if kind == "circle" else p + 0.5 * size * unit
+        centre = p - size * axis if kind == "circle" else p + 0.5 * size * dvec
     common = {"orientation": rpy, "waypoints": waypoints, "duration": duration}
     if kind == "circle":
         return circle_path(arm, centre, size, plane=plane, **common), q0, label
@@ -423,8 +422,7 @@ def _first_point(kind: str, centre: Any, size: float, plane: str, dvec: Any) -> 
     if kind == "circle":
         a = {"xy": 0, "xz": 0, "yz": 1}[plane]
         return centre + size * np.eye(3)[a]
-    unit = dvec / max(float(np.linalg.norm(dvec)), 1e-300)
-    return centre - 0.5 * size * unit
+    return centre - 0.5 * size * dvec  # dvec: a unit vector
 
 
 def _start(

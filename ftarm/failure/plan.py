@@ -186,14 +186,26 @@ def line_path(
     if not (math.isfinite(length) and length > 0):
         raise InvalidInputError(f"the line's length must be a positive number of metres: {length}")
     c = _point(centre, "centre")
-    d = _point(direction, "direction")
-    norm = float(np.linalg.norm(d))
-    if norm < 1e-12:
-        raise InvalidInputError("the line's direction must not be zero")
+    unit = unit_direction(direction)
     t = _times(waypoints, duration)
     s = (t - t[0]) / (t[-1] - t[0]) - 0.5
-    points = c + np.outer(s * length, d / norm)
+    points = c + np.outer(s * length, unit)
     return TipPath(t, _with_orientation(arm, points, orientation), "line", length, tuple(c))
+
+
+def unit_direction(direction: ArrayLike) -> NDArray[np.float64]:
+    """``direction`` ``(3,)`` scaled to length 1, by its largest entry first (so that
+    ``1e308,1e308,0`` has no overflowing norm, and ``1e-320,0,0`` is not zero).
+
+    Raises:
+        InvalidInputError: for a direction that is zero, not finite or not three numbers.
+    """
+    d = _point(direction, "direction")
+    big = float(np.max(np.abs(d)))
+    if big == 0:
+        raise InvalidInputError("the line's direction must not be zero; give x,y,z")
+    d = d / big
+    return np.asarray(d / float(np.linalg.norm(d)))
 
 
 def _point(value: ArrayLike, what: str) -> NDArray[np.float64]:
