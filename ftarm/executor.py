@@ -253,6 +253,7 @@ def _check_scheme(address: str) -> None:
             f"the scheduler address {address} uses {scheme}; ftarm connects over "
             f"{' or '.join(SCHEMES)} only: give tcp://HOST:PORT"
         )
+    _check_host_port(address)
     if scheme == "tls://":
         import dask
 
@@ -264,6 +265,35 @@ def _check_scheme(address: str) -> None:
                 "(distributed.comm.tls.ca-file and .client.cert); set it up (docs/scaling.md) "
                 "or use tcp://"
             )
+
+
+def _check_host_port(address: str) -> None:
+    """A scheduler address of the form ``[SCHEME://]HOST[:PORT]``: a host, a port 1-65535,
+    an IPv6 host in brackets, nothing after the port.
+
+    Checked before connecting: Dask's client fails on a malformed address only after its
+    timeout, and the failed client then prints a traceback as the program exits.
+
+    Raises:
+        InvalidInputError: naming the address and the form to give.
+    """
+    import urllib.parse
+
+    try:
+        parts = urllib.parse.urlsplit(address if "://" in address else "tcp://" + address)
+        host, port = parts.hostname, parts.port
+    except ValueError:  # an unclosed IPv6 bracket, a port that is not a number or too large
+        host = None
+    else:
+        if port == 0 or (port is None and parts.netloc.endswith(":")):
+            host = None
+        if parts.path or parts.query or parts.fragment:
+            host = None
+    if not host:
+        raise InvalidInputError(
+            f"the scheduler address {address} is not HOST:PORT; give tcp://HOST:PORT, with a "
+            "port from 1 to 65535 (an IPv6 host in brackets: tcp://[::1]:8786)"
+        )
 
 
 def _connect(distributed: Any, address: str, timeout: float) -> Any:

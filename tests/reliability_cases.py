@@ -2436,6 +2436,36 @@ CLUSTER: list[Case] = [
         ("uses ucx://", "tcp:// or tls:// only"),
     ),
     Line(
+        "scheduler-no-host",
+        "--scheduler tcp:// (no host: Dask timed out after 20 s, then printed a traceback)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-port-not-a-number",
+        "--scheduler tcp://127.0.0.1:notaport",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:notaport"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-ipv6-unclosed",
+        "--scheduler tcp://[::1 (an unclosed IPv6 bracket)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://[::1"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-port-out-of-range",
+        "--scheduler tcp://127.0.0.1:70000",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:70000"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-path",
+        "--scheduler tcp://127.0.0.1:8786/status (a path after the port)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:8786/status"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
         "scheduler-tls-unconfigured",
         "--scheduler tls://... without Dask's TLS configuration",
         ("audit", "panda", "--samples", "100", "--scheduler", "tls://127.0.0.1:1"),
