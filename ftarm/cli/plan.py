@@ -384,10 +384,12 @@ def _path_and_start(
     import pinocchio as pin
 
     from ftarm.arm.ik import Goals, goal_columns
-    from ftarm.failure.plan import TipPath, circle_path, line_path, unit_direction
+    from ftarm.failure.plan import TipPath, circle_path, line_direction, line_path
     from ftarm.failure.targets import read_targets
 
-    dvec = unit_direction(_point(direction, "--direction"))  # a zero one: refused before work
+    dvec = _point(direction, "--direction")
+    if kind == "line" and file_path is None:
+        line_direction(dvec)  # refused before the start pose is searched for
     fixed: Any = None
     if file_path is not None:
         values, time = read_targets(file_path, goal_columns(arm.task), what="path file", time=True)
@@ -408,7 +410,7 @@ def _path_and_start(
     rpy = pin.rpy.matrixToRpy(R)
     if centre is None:
         axis = np.eye(3)[{"xy": 0, "xz": 0, "yz": 1}[plane]]
-        centre = p - size * axis if kind == "circle" else p + 0.5 * size * dvec
+        centre = p - size * axis if kind == "circle" else p + 0.5 * size * line_direction(dvec)
     common = {"orientation": rpy, "waypoints": waypoints, "duration": duration}
     if kind == "circle":
         return circle_path(arm, centre, size, plane=plane, **common), q0, label
@@ -422,7 +424,9 @@ def _first_point(kind: str, centre: Any, size: float, plane: str, dvec: Any) -> 
     if kind == "circle":
         a = {"xy": 0, "xz": 0, "yz": 1}[plane]
         return centre + size * np.eye(3)[a]
-    return centre - 0.5 * size * dvec  # dvec: a unit vector
+    from ftarm.failure.plan import line_direction
+
+    return centre - 0.5 * size * line_direction(dvec)
 
 
 def _start(
