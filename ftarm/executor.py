@@ -12,8 +12,10 @@ does not depend on where, or in which order, the chunks ran.
   (:meth:`DaskExecutor.local`, workers listening on 127.0.0.1 only) or a running one
   (:meth:`DaskExecutor.connect`, e.g. started with ``dask scheduler`` and ``dask worker``).
   A worker that dies costs only time: the scheduler reruns its chunks elsewhere. A chunk that
-  raises stops the sweep with :class:`~ftarm.exceptions.ChunkError` naming the chunk; the
-  other chunks are cancelled. So are they on Ctrl-C.
+  raises stops the sweep with :class:`~ftarm.exceptions.ChunkError` naming the chunk (one that
+  runs out of memory with :class:`~ftarm.exceptions.OutOfMemoryError`, naming the large
+  allocation the sweep holds and its way out); the other chunks are cancelled. So are they
+  on Ctrl-C.
 
 Dask is optional (``pip install "ftarm[distributed]"``); it is imported only when a cluster is
 asked for.
@@ -35,7 +37,13 @@ from types import TracebackType
 from typing import Any, TypeVar
 
 from ftarm.checks import is_count
-from ftarm.exceptions import ChunkError, ExecutorError, InvalidInputError
+from ftarm.exceptions import (
+    Allocation,
+    ChunkError,
+    ExecutorError,
+    InvalidInputError,
+    chunk_out_of_memory,
+)
 
 #: Seconds to wait for a scheduler to answer before giving up.
 CONNECT_TIMEOUT = 10.0
@@ -133,6 +141,7 @@ class Executor(ABC):
         *,
         describe: Callable[[T], str] = str,
         progress: Callable[[int], None] | None = None,
+        held: Allocation | None = None,
     ) -> None:
         """Compute ``func(shared, task)`` for every task; ``merge(i, result)`` in task order.
 
@@ -145,9 +154,12 @@ class Executor(ABC):
             merge: Called with each task's index and result, in task order, in this process.
             describe: What a task covers, for the error that names a failed chunk.
             progress: Called with a task's index as soon as it completes (in any order).
+            held: The large allocation the sweep holds while its chunks run (the map's
+                per-cell arrays...): a chunk that runs out of memory names it and its way out.
 
         Raises:
-            ChunkError: if a task raised (the other tasks are cancelled).
+            OutOfMemoryError: if a task ran out of memory (naming ``held``).
+            ChunkError: if a task raised anything else (the other tasks are cancelled).
             ExecutorError: if the cluster lost the work.
         """
 
@@ -194,6 +206,7 @@ class EmbeddedExecutor(Executor):
         *,
         describe: Callable[[T], str] = str,
         progress: Callable[[int], None] | None = None,
+        held: Allocation | None = None,
     ) -> None:
         """See :meth:`Executor.run`."""
         started = time.perf_counter()
@@ -201,6 +214,8 @@ class EmbeddedExecutor(Executor):
             try:
                 with one_blas_thread():
                     result = func(shared, task)
+            except MemoryError as exc:
+                raise chunk_out_of_memory(f"chunk {i} ({describe(task)})", exc, held) from exc
             except Exception as exc:
                 stop = _stop_in(exc)
                 if stop is not None:  # a signal inside a numba call: SystemError from the stop
@@ -238,6 +253,7 @@ def _check_scheme(address: str) -> None:
             f"the scheduler address {address} uses {scheme}; ftarm connects over "
             f"{' or '.join(SCHEMES)} only: give tcp://HOST:PORT"
         )
+    _check_host_port(address)
     if scheme == "tls://":
         import dask
 
@@ -249,6 +265,35 @@ def _check_scheme(address: str) -> None:
                 "(distributed.comm.tls.ca-file and .client.cert); set it up (docs/scaling.md) "
                 "or use tcp://"
             )
+
+
+def _check_host_port(address: str) -> None:
+    """A scheduler address of the form ``[SCHEME://]HOST[:PORT]``: a host, a port 1-65535,
+    an IPv6 host in brackets, nothing after the port.
+
+    Checked before connecting: Dask's client fails on a malformed address only after its
+    timeout, and the failed client then prints a traceback as the program exits.
+
+    Raises:
+        InvalidInputError: naming the address and the form to give.
+    """
+    import urllib.parse
+
+    try:
+        parts = urllib.parse.urlsplit(address if "://" in address else "tcp://" + address)
+        host, port = parts.hostname, parts.port
+    except ValueError:  # an unclosed IPv6 bracket, a port that is not a number or too large
+        host = None
+    else:
+        if port == 0 or (port is None and parts.netloc.endswith(":")):
+            host = None
+        if parts.path or parts.query or parts.fragment:
+            host = None
+    if not host:
+        raise InvalidInputError(
+            f"the scheduler address {address} is not HOST:PORT; give tcp://HOST:PORT, with a "
+            "port from 1 to 65535 (an IPv6 host in brackets: tcp://[::1]:8786)"
+        )
 
 
 def _connect(distributed: Any, address: str, timeout: float) -> Any:
@@ -437,20 +482,12 @@ class DaskExecutor(Executor):
         distributed = _import_distributed()
         import logging
 
+        import dask
+
         threads = max(1, (os.cpu_count() or 1) // workers)
         try:
-            cluster = distributed.LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                # no dashboard; the scheduler's small HTTP server on a free loopback port
-                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-                silence_logs=logging.ERROR,
-                # Dask's nanny sets OMP_NUM_THREADS=1; numba's OpenMP layer follows it
-                env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)},
-            )
+            with dask.config.set(LOCAL_HTTP_ROUTES):  # read as the scheduler and workers start
+                cluster = _local_cluster(distributed, workers, threads, logging.ERROR)
             client = distributed.Client(cluster, set_as_default=False)
         except Exception as exc:
             raise ExecutorError(
@@ -549,6 +586,7 @@ class DaskExecutor(Executor):
         *,
         describe: Callable[[T], str] = str,
         progress: Callable[[int], None] | None = None,
+        held: Allocation | None = None,
     ) -> None:
         """See :meth:`Executor.run`.
 
@@ -592,6 +630,9 @@ class DaskExecutor(Executor):
                 i = index[future.key]
                 if future.status == "error":
                     cause = value if isinstance(value, BaseException) else _remote_error(future)
+                    if isinstance(cause, MemoryError):
+                        where = f"chunk {i} ({describe(tasks[i])}) on a worker"
+                        raise chunk_out_of_memory(where, cause) from cause  # not this process
                     raise ChunkError(i, describe(tasks[i]), cause)
                 if future.status != "finished":
                     raise ExecutorError(
@@ -638,6 +679,37 @@ class DaskExecutor(Executor):
         finally:
             if self.cluster is not None:
                 self.cluster.close()
+
+
+#: The HTTP pages of a local cluster: health and metrics only. Dask's defaults add the
+#: scheduler's /info and /json pages (its workers, their logs, the tasks) and the static
+#: files, served on a loopback port to any user of the machine.
+LOCAL_HTTP_ROUTES = {
+    "distributed.scheduler.http.routes": [
+        "distributed.http.scheduler.prometheus",
+        "distributed.http.health",
+    ],
+    "distributed.worker.http.routes": [
+        "distributed.http.worker.prometheus",
+        "distributed.http.health",
+    ],
+}
+
+
+def _local_cluster(distributed: Any, workers: int, threads: int, log_level: int) -> Any:
+    """A ``LocalCluster`` of ``workers`` one-thread processes on 127.0.0.1, no dashboard."""
+    return distributed.LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        # no dashboard; the scheduler's small HTTP server on a free loopback port
+        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+        silence_logs=log_level,
+        # Dask's nanny sets OMP_NUM_THREADS=1; numba's OpenMP layer follows it
+        env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)},
+    )
 
 
 def _remote_error(future: Any) -> BaseException:

@@ -1791,6 +1791,17 @@ def _user_error_files(d: Path) -> dict[str, Path]:
     (d / "a_latin1" / "atlas.md").write_bytes("# Atlas, r\xe9sum\xe9\n".encode("latin-1"))
     fx["a_latin1"] = d / "a_latin1"
     _put(d, fx, "c_type_list.toml", '[[obstacle]]\ntype = ["box"]\nsize = [1, 1, 1]\n')
+    _put(d, fx, "c_type_number.toml", "[[obstacle]]\ntype = 3\nsize = [1, 1, 1]\n")
+    _put(d, fx, "c_type_table.toml", "[[obstacle]]\ntype = { box = 1 }\nsize = [1, 1, 1]\n")
+    _put(d, fx, "c_type_empty.toml", '[[obstacle]]\ntype = ""\nsize = [1, 1, 1]\n')
+    bom_cell = '[[obstacle]]\ntype = "sphere"\nposition = [5, 0, 0]\nradius = -1\n'
+    _put(d, fx, "c_bom.toml", b"\xef\xbb\xbf" + bom_cell.encode())
+    _put(d, fx, "t_bom.csv", b"\xef\xbb\xbfx,y\n0.4,0.1\n0.5,nope\n")
+    _put(d, fx, "p_bom.csv", b"\xef\xbb\xbft,x,y\n0,0.4,0.1\n1,0.4,nope\n")
+    _put(d, fx, "t_underscore.csv", "x,y\n0.4,1_5\n")
+    _put(d, fx, "t_indic.csv", "x,y\n0.4,\u0661\n")
+    _put(d, fx, "p_underscore.csv", "t,x,y\n0,0.4,0.1\n1_0,0.4,0.1\n")
+    _put(d, fx, "tr_underscore.csv", "joint1,joint2,joint3\n0,1_5,0\n")
     _put(d, fx, "mj_undefined.xml", MJCF.replace(_MJCF_GEOM2, '<geom type="mesh" mesh="nothere"/>'))
     part = '<include file="part.xml"/><body name="link3"'
     _put(d, fx, "mj_include.xml", MJCF.replace('<body name="link3"', part))
@@ -1842,6 +1853,34 @@ def audit_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
     stack.enter_context(mock.patch.object(ftarm.audit.audit, "np", Short()))
 
 
+def chunk_out_of_memory(module: str, name: str) -> Setup:
+    """A sweep's chunk function (``module.name``) runs out of memory as NumPy does."""
+
+    def setup(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+        import importlib
+
+        def short(*args: Any) -> Any:
+            raise MemoryError("Unable to allocate 1.50 MiB for an array with shape (65537, 3)")
+
+        stack.enter_context(mock.patch.object(importlib.import_module(module), name, short))
+
+    return setup
+
+
+def centres_out_of_memory(fx: Fixtures, stack: contextlib.ExitStack) -> None:
+    """The cell centres of a region do not fit (``np.arange`` of the cells fails)."""
+    import ftarm.workmap.grid
+
+    class Short:
+        def arange(self, *args: Any, **kwargs: Any) -> Any:
+            raise MemoryError("Unable to allocate 7.45 GiB for an array")
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(np, name)
+
+    stack.enter_context(mock.patch.object(ftarm.workmap.grid, "np", Short()))
+
+
 # A real file-size limit (RLIMIT_FSIZE): writing beyond it fails with EFBIG, a real OS error
 # on the same path as a full disk. The child sets the limit, then becomes ftarm.
 _LIMITED = (
@@ -1879,6 +1918,24 @@ USER_ERRORS: list[Case] = [
         'a cell obstacle of `type = ["box"]` (a list, not a name)',
         ("optimize", "panda", "--effort", "0.02", "--cell", "{c_type_list}", "--out", "{out}"),
         ("type must be one of", "['box']"),
+    ),
+    Line(
+        "cell-type-number",
+        "a cell obstacle of `type = 3`",
+        ("audit", "panda", "--cell", "{c_type_number}"),
+        ("type must be one of", "got 3"),
+    ),
+    Line(
+        "cell-type-table",
+        "a cell obstacle of `type = { box = 1 }` (a table)",
+        ("audit", "panda", "--cell", "{c_type_table}"),
+        ("type must be one of", "{'box': 1}"),
+    ),
+    Line(
+        "cell-type-empty",
+        'a cell obstacle of `type = ""`',
+        ("audit", "panda", "--cell", "{c_type_empty}"),
+        ("type must be one of", "got ''"),
     ),
     Line(
         "limit-margin-exactly-half",
@@ -1927,6 +1984,30 @@ USER_ERRORS: list[Case] = [
         ftarm.InvalidInputError,
         ("registry name or the path", "int 123"),
         what="a robot that is neither a name nor a path",
+    ),
+    Lib(
+        "load-arm-none",
+        "ftarm.load_arm(None)",
+        lambda fx: ftarm.load_arm(None),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "NoneType None"),
+        what="no robot at all",
+    ),
+    Lib(
+        "load-arm-bytes",
+        "ftarm.load_arm(b'panda')",
+        lambda fx: ftarm.load_arm(b"panda"),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "bytes b'panda'"),
+        what="a robot name as bytes",
+    ),
+    Lib(
+        "load-arm-list",
+        "ftarm.load_arm(['panda'])",
+        lambda fx: ftarm.load_arm(["panda"]),  # type: ignore[arg-type]
+        ftarm.InvalidInputError,
+        ("registry name or the path", "list ['panda']"),
+        what="a list of robot names",
     ),
     Line(
         "seed-negative-audit",
@@ -2110,6 +2191,83 @@ USER_ERRORS: list[Case] = [
         progress=("planar_3r: auditing 40000000 poses",),
     ),
     Line(
+        "out-of-memory-map-chunk",
+        "a map whose first sampling chunk runs out of memory beside its per-cell arrays "
+        "(simulated MemoryError in the chunk)",
+        (
+            "map",
+            P3,
+            "--region",
+            "-1:1,-1:1,-0.01:0.01",
+            "--cube-size",
+            "0.01",
+            "--samples",
+            "1000",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        (
+            "not enough memory for chunk 0 (poses 0-999) beside the map's 8e+04 cells",
+            "about 15.6 MB",
+            "--cube-size",
+        ),
+        setup=chunk_out_of_memory("ftarm.workmap", "sample_chunk"),
+    ),
+    Line(
+        "out-of-memory-audit-chunk",
+        "a workspace audit whose first chunk runs out of memory beside its results "
+        "(simulated MemoryError in the chunk)",
+        ("audit", P3, "--samples", "1000"),
+        (
+            "not enough memory for chunk 0 (poses 0-999) beside the workspace audit's results",
+            "--samples",
+        ),
+        setup=chunk_out_of_memory("ftarm.audit.audit", "workspace_chunk"),
+        progress=("planar_3r: auditing 1000 poses",),
+    ),
+    Line(
+        "out-of-memory-reach-grids",
+        "reach whose chunk's lock-angle grids do not fit (simulated MemoryError where they "
+        "are laid out)",
+        (
+            "reach",
+            P3,
+            "--region",
+            "0.5:0.7,0:0.2",
+            "--cube-size",
+            "0.1",
+            "--angles",
+            "900",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("a chunk's lock-angle grids: 4 targets x 3 joints x 900 lock angles", "--angles"),
+        setup=chunk_out_of_memory("ftarm.failure.reach", "_grid_lines"),
+        progress=("planar_3r: 4 targets",),
+    ),
+    Line(
+        "out-of-memory-reach-centres",
+        "reach --region of 4e6 cubes (--max-cells raised) whose centres do not fit "
+        "(simulated MemoryError where they are laid out)",
+        (
+            "reach",
+            P3,
+            "--region",
+            "-1:1,-1:1",
+            "--cube-size",
+            "0.001",
+            "--max-cells",
+            "10000000",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("the 4e+06 cell centres of the region", "about 224 MB", "--cube-size", "--region"),
+        setup=centres_out_of_memory,
+    ),
+    Line(
         "mesh-missing",
         "a mesh that does not exist (in the URDF's folder)",
         _show("m_missing"),
@@ -2252,7 +2410,38 @@ def check_workers_capped(fx: Fixtures, work: Path) -> None:
     assert notes and notes[0].endswith(f"starting {cap}") and len(notes[0].splitlines()) == 1
 
 
+def check_local_cluster_http_pages(fx: Fixtures, work: Path) -> None:
+    """A local cluster's scheduler serves /health and /metrics, and no /info, /json or static
+    page (Dask's defaults show the workers, their logs and the tasks to any local user)."""
+    import urllib.error
+    import urllib.request
+
+    from ftarm.executor import DaskExecutor
+
+    def status(url: str) -> int:
+        try:
+            with urllib.request.urlopen(url, timeout=300) as response:  # a hang guard
+                return int(response.status)
+        except urllib.error.HTTPError as err:
+            return int(err.code)
+
+    with DaskExecutor.local(1) as ex:
+        base = f"http://127.0.0.1:{ex.cluster.scheduler.http_server.port}"
+        assert status(base + "/health") == 200 and status(base + "/metrics") == 200
+        for page in ("/info/main/workers.html", "/info/main/logs.html", "/json/identity.json"):
+            assert status(base + page) == 404, page
+        assert status(base + "/statics/") == 404
+
+
 CLUSTER: list[Case] = [
+    Check(
+        "local-cluster-http-pages",
+        "the pages of a local cluster's scheduler (`--workers N`), which any user of the "
+        "machine can open on its loopback port",
+        "serves `/health` and `/metrics` only: Dask's `/info` pages (workers, logs, tasks), "
+        "`/json` and static files are not served (404), as docs/scaling.md says",
+        check_local_cluster_http_pages,
+    ),
     Check(
         "workers-capped",
         "`DaskExecutor.local(1000 * CAP)` (the library: more worker processes than the "
@@ -2290,6 +2479,36 @@ CLUSTER: list[Case] = [
         "--scheduler ucx://... (a scheme ftarm does not connect over)",
         ("audit", "panda", "--samples", "100", "--scheduler", "ucx://127.0.0.1:1"),
         ("uses ucx://", "tcp:// or tls:// only"),
+    ),
+    Line(
+        "scheduler-no-host",
+        "--scheduler tcp:// (no host: Dask timed out after 20 s, then printed a traceback)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-port-not-a-number",
+        "--scheduler tcp://127.0.0.1:notaport",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:notaport"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-ipv6-unclosed",
+        "--scheduler tcp://[::1 (an unclosed IPv6 bracket)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://[::1"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-port-out-of-range",
+        "--scheduler tcp://127.0.0.1:70000",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:70000"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
+    ),
+    Line(
+        "scheduler-path",
+        "--scheduler tcp://127.0.0.1:8786/status (a path after the port)",
+        ("audit", "panda", "--samples", "100", "--scheduler", "tcp://127.0.0.1:8786/status"),
+        ("is not HOST:PORT", "tcp://HOST:PORT", "1 to 65535"),
     ),
     Line(
         "scheduler-tls-unconfigured",
@@ -3289,6 +3508,51 @@ MAP_INPUTS: list[Case] = [
         ("over the cap of 250000", "--max-cells"),
     ),
     Line(
+        "map-cell-size-tiny",
+        "map --cube-size 1e-300 (counts past 2^63 would wrap in an int64 cast)",
+        ("map", P3, "--cube-size", "1e-300", "--no-collisions", "--out", "{out}"),
+        ("more than 2^62 cells", "over the cap of 250000", "--max-cells"),
+    ),
+    Line(
+        "map-region-2e32",
+        "map of 2^32 x 2^32 cubes (a product that wraps in int64)",
+        (
+            "map",
+            P3,
+            "--region",
+            "0:4294967296,0:4294967296,0:1",
+            "--cube-size",
+            "1",
+            "--no-collisions",
+            "--out",
+            "{out}",
+        ),
+        ("18446744073709551616 cells", "over the cap of 250000", "--max-cells"),
+    ),
+    Line(
+        "reach-cell-size-tiny",
+        "reach --region with --cube-size 1e-300 (once a silently empty answer)",
+        ("reach", P3, "--region", "-1:1,-1:1", "--cube-size", "1e-300", "--out", "{out}"),
+        ("more than 2^62 cells", "over the cap of 20000", "--max-cells"),
+    ),
+    Line(
+        "reach-region-2e32",
+        "reach --region of 2^32 x 2^32 squares, --max-cells raised to 2^62",
+        (
+            "reach",
+            P3,
+            "--region",
+            "0:4294967296,0:4294967296",
+            "--cube-size",
+            "1",
+            "--max-cells",
+            "4611686018427387904",
+            "--out",
+            "{out}",
+        ),
+        ("18446744073709551616 cells", "over the cap of 4611686018427387904"),
+    ),
+    Line(
         "map-samples-over-cap",
         "map --samples 1000000000",
         (*MAP_PANDA, "--samples", "1000000000", "--out", "{out}"),
@@ -3322,6 +3586,49 @@ MAP_INPUTS: list[Case] = [
 ]
 
 REACH_PLAN_INPUTS: list[Case] = [
+    Line(
+        "targets-bom",
+        "reach --targets of a CSV that starts with a UTF-8 BOM (its error is about its data, "
+        "not a column named '\\ufeffx')",
+        ("reach", P3, "--targets", "{t_bom}", "--no-collisions", "--out", "{out}"),
+        ("line 3, column 'y'", "'nope' is not a number"),
+    ),
+    Line(
+        "path-bom",
+        "plan --path of a CSV that starts with a UTF-8 BOM",
+        (*PLAN_P3, "--path", "{p_bom}", "--no-collisions", "--out", "{out}"),
+        ("line 3, column 'y'", "'nope' is not a number"),
+    ),
+    Line(
+        "cell-bom",
+        "--cell of a TOML file that starts with a UTF-8 BOM (once 'not valid TOML' at line 1)",
+        ("audit", "panda", "--cell", "{c_bom}"),
+        ("radius",),
+    ),
+    Line(
+        "targets-underscore",
+        "reach --targets with `1_5` in a cell (Python's float() reads 15)",
+        ("reach", P3, "--targets", "{t_underscore}", "--no-collisions", "--out", "{out}"),
+        ("'1_5' is not a number",),
+    ),
+    Line(
+        "targets-indic-digit",
+        "reach --targets with an Arabic-Indic 1 in a cell (Python's float() reads 1)",
+        ("reach", P3, "--targets", "{t_indic}", "--no-collisions", "--out", "{out}"),
+        ("'\u0661' is not a number",),
+    ),
+    Line(
+        "path-underscore",
+        "plan --path with `1_0` in its time column",
+        (*PLAN_P3, "--path", "{p_underscore}", "--no-collisions", "--out", "{out}"),
+        ("'1_0' is not a number",),
+    ),
+    Line(
+        "trajectory-underscore",
+        "audit --trajectory with `1_5` in a joint column",
+        ("audit", P3, "--trajectory", "{tr_underscore}"),
+        ("'1_5' is not a number",),
+    ),
     Line(
         "reach-targets-device",
         "reach --targets /dev/zero",
@@ -3415,6 +3722,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         "plan --path circle --size inf (refused before any NumPy warning)",
         (*PLAN_P3, "--path", "circle", "--size", "inf"),
         ("--size", "positive number of metres"),
+    ),
+    Line(
+        "plan-direction-zero",
+        "plan --path line --direction 0,0,0 (refused before the start pose is searched)",
+        (*PLAN_P3, "--path", "line", "--direction", "0,0,0", "--out", "{out}"),
+        ("direction must not be zero",),
     ),
     Line(
         "plan-direction-nan",
@@ -3712,6 +4025,27 @@ def check_plane_normal_huge(fx: Fixtures, work: Path) -> None:
             np.testing.assert_allclose(cell.obstacles[0].normal, unit, rtol=1e-15, atol=1e-300)
 
 
+def check_line_direction_any_size(fx: Fixtures, work: Path) -> None:
+    """A line's direction of any finite size is a unit vector, without overflow warnings."""
+    import warnings
+
+    from ftarm.failure.plan import line_path
+
+    arm = ftarm.load_arm("panda", task="position")
+    cases = {
+        (1e308, 1e308, 0): (np.sqrt(0.5), np.sqrt(0.5), 0.0),
+        (-1.7e308, 0, 1.7e308): (-np.sqrt(0.5), 0.0, np.sqrt(0.5)),
+        (1e-320, 0, 0): (1.0, 0.0, 0.0),
+        (0, 3e-9, 4e-9): (0.0, 0.6, 0.8),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for direction, unit in cases.items():
+            path = line_path(arm, (0.4, 0.1, 0.5), 0.2, direction=direction, waypoints=3)
+            step = np.diff(np.asarray(path.goals.values), axis=0)[0]
+            np.testing.assert_allclose(step / 0.1, unit, atol=1e-15)
+
+
 def check_synthesize_force_over_broken(fx: Fixtures, work: Path) -> None:
     """synthesize --force over an older, broken arm replaces it and measures the new files."""
     folder = work / "out" / "arm"
@@ -3732,7 +4066,36 @@ def check_synthesize_force_over_broken(fx: Fixtures, work: Path) -> None:
     assert abs(payload["reloaded_efficiency"] - expected) < 1e-9, (payload, expected)
 
 
+def check_design_2_5_optimum(fx: Fixtures, work: Path) -> None:
+    """``design 2 5 --failures 2`` (and 2 6, 3 7) reaches the exact max-min, not the smoothed
+    one: 2 5 is sqrt(2/7) to 1e-9, and no pair is below the reported value."""
+    from ftarm.designs.two_failures import two_failure_design
+    from ftarm.measures.maxmin import exact_index
+
+    design = two_failure_design(2, 5, starts=4)
+    assert abs(design.value - np.sqrt(2 / 7)) < 1e-9, design.value
+    for m, n in ((2, 6), (3, 7)):
+        d = two_failure_design(m, n, starts=4)
+        assert d.value == exact_index(d.jacobian, 2) <= d.bound + 1e-12
+        assert np.allclose(d.jacobian @ d.jacobian.T, np.eye(m), atol=1e-12)
+
+
 NUMERIC: list[Case] = [
+    Check(
+        "line-direction-any-size",
+        "a line's direction of any finite size (`1e308,1e308,0`: its norm overflowed, with a "
+        "NumPy warning; `1e-320,0,0`: refused as zero)",
+        "is scaled by its largest entry, then normalised: a unit vector, no warning",
+        check_line_direction_any_size,
+    ),
+    Check(
+        "design-2-5-optimum",
+        "`design 2 5 --failures 2`, whose smoothed search stopped 3e-6 short of sqrt(2/7) "
+        "(and `design 2 6`, `3 7`)",
+        "polishes every start on the exact max-min (SLSQP on min_s sigma_m(J_s) with "
+        "J J^T = I): 2 5 reaches sqrt(2/7) = 0.5345225 to 1e-9",
+        check_design_2_5_optimum,
+    ),
     Check(
         "plane-normal-huge",
         "A cell plane's `normal` of any finite size (`[0, 0, 1e200]`, `[-1.7e308, 0, 1.7e308]`, "

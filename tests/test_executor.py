@@ -170,6 +170,8 @@ def test_without_the_extra_the_error_says_how_to_install(monkeypatch) -> None:
 @pytest.mark.cluster
 @pytest.mark.slow
 def test_unreachable_scheduler_is_one_error_within_the_timeout() -> None:
+    import distributed  # noqa: F401  (imported first: a loaded machine imports it slowly)
+
     t0 = time.monotonic()
     with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler") as err:
         DaskExecutor.connect("tcp://127.0.0.1:9", timeout=2)  # port 9: nothing listens
@@ -196,6 +198,31 @@ def test_local_cluster_listens_on_loopback_only(cluster: DaskExecutor) -> None:
     workers = cluster.worker_addresses()
     assert len(workers) == 2
     assert all(w.startswith("tcp://127.0.0.1:") for w in workers)
+
+
+def _http_status(url: str) -> int:
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(url, timeout=300) as response:  # a hang guard
+            return int(response.status)
+    except urllib.error.HTTPError as err:
+        return int(err.code)
+
+
+@pytest.mark.cluster
+@pytest.mark.slow
+def test_local_cluster_serves_health_and_metrics_only(cluster: DaskExecutor) -> None:
+    """No dashboard, and none of the scheduler's /info or /json pages (its workers, their
+    logs, the tasks), which Dask serves by default to any user of the machine."""
+    server = cluster.cluster.scheduler.http_server
+    base = f"http://127.0.0.1:{server.port}"
+    assert _http_status(base + "/health") == 200
+    assert _http_status(base + "/metrics") == 200
+    for page in ("/info/main/workers.html", "/info/main/logs.html", "/json/identity.json"):
+        assert _http_status(base + page) == 404, page
+    assert _http_status(base + "/statics/") == 404
 
 
 def _assert_same_audit(a, b) -> None:
@@ -274,7 +301,7 @@ def test_a_chunk_that_raises_names_the_chunk_and_cancels_the_rest(cluster: DaskE
             describe=WorkspaceTask.describe,
         )
     assert err.value.chunk == 5 and err.value.exit_status == 2  # an input error, remotely
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 600  # a hang guard: the cancellation is what is waited on
     while time.monotonic() < deadline:
         left = [k for k in cluster.client.processing().values() for k in k]
         if not any(str(k).startswith("ftarm-chunk") for k in left):

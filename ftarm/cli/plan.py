@@ -410,8 +410,7 @@ def _path_and_start(
     rpy = pin.rpy.matrixToRpy(R)
     if centre is None:
         axis = np.eye(3)[{"xy": 0, "xz": 0, "yz": 1}[plane]]
-        unit = dvec / max(float(np.linalg.norm(dvec)), 1e-300)
-        centre = p - size * axis if kind == "circle" else p + 0.5 * size * unit
+        centre = p - size * axis if kind == "circle" else p + 0.5 * size * line_direction(dvec)
     common = {"orientation": rpy, "waypoints": waypoints, "duration": duration}
     if kind == "circle":
         return circle_path(arm, centre, size, plane=plane, **common), q0, label
@@ -425,8 +424,9 @@ def _first_point(kind: str, centre: Any, size: float, plane: str, dvec: Any) -> 
     if kind == "circle":
         a = {"xy": 0, "xz": 0, "yz": 1}[plane]
         return centre + size * np.eye(3)[a]
-    unit = dvec / max(float(np.linalg.norm(dvec)), 1e-300)
-    return centre - 0.5 * size * unit
+    from ftarm.failure.plan import line_direction
+
+    return centre - 0.5 * size * line_direction(dvec)
 
 
 def _start(

@@ -194,16 +194,18 @@ def line_path(
 
 
 def line_direction(direction: ArrayLike) -> NDArray[np.float64]:
-    """The unit vector of a line's direction of travel ``(3,)``.
+    """The unit vector of a line's direction of travel ``(3,)``, scaled by its largest entry
+    first (so that ``1e308,1e308,0`` has no overflowing norm, and ``1e-320,0,0`` is not zero).
 
     Raises:
         InvalidInputError: The direction is not three finite numbers, or is zero.
     """
     d = _point(direction, "direction")
-    norm = float(np.linalg.norm(d))
-    if norm < 1e-12:
+    big = float(np.max(np.abs(d)))
+    if big == 0:
         raise InvalidInputError("the line's direction must not be zero")
-    return d / norm
+    d = d / big
+    return np.asarray(d / float(np.linalg.norm(d)))
 
 
 def _point(value: ArrayLike, what: str) -> NDArray[np.float64]:
