@@ -374,7 +374,8 @@ def _targets(
 def _note_map_arm(map_path: str, arm: Any) -> None:
     """A note when the map was made for another tip, tool, task or length: reach takes only
     its cubes as targets (and its poses as starts), so the map stays legal input."""
-    from ftarm.workmap.identity import identity_mismatch, read_identity
+    from ftarm.arm.identity import identity_mismatch
+    from ftarm.workmap.identity import read_identity
 
     identity, _ = read_identity(map_path)
     differs = None if identity is None else identity_mismatch(identity, arm)

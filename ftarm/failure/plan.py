@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.arm import Arm
+from ftarm.arm.identity import arm_identity, identity_mismatch, load_line
 from ftarm.arm.ik import Goals, IKSettings, goal_columns, solve_ik, tip_errors
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve, smallest_margin
 from ftarm.checks import is_count
@@ -743,8 +744,9 @@ def plan_motion(
         )
         best = measure_motion(arm, "recoverability", path, search.q, cfg, active)
 
+    identity = arm_identity(arm)
     return PlanResult(
-        info=arm.info(),
+        info={**arm.info(), "tool": identity["tool"], "tool_on": identity["tool_on"]},
         path=path,
         start=start,
         settings=cfg,
@@ -826,7 +828,14 @@ def read_plan(path: str | Any, arm: Arm) -> PlanFile:
             f"the plan {where} is for {data['robot']} ({', '.join(data['joint_names'])}); this "
             f"arm is {arm.name} ({', '.join(arm.joint_names)})"
         )
-    if data.get("tip", arm.tip) != arm.tip:
+    if "tool_on" in data:  # a plan that records its tool (the tip name alone does not tell)
+        differs = identity_mismatch(data, arm)
+        if differs is not None:
+            raise InvalidInputError(
+                f"the plan {where} was made for another arm: {differs}; load the arm as the "
+                f"plan did ({load_line(data)})"
+            )
+    elif data.get("tip", arm.tip) != arm.tip:
         raise InvalidInputError(
             f"the plan {where} was made for the tip {data['tip']!r}; this arm's tip is "
             f"{arm.tip!r}: load the arm as the plan did (the same --tip, and --tool when the tip "

@@ -13,20 +13,17 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ftarm.arm.arm import Arm
+from ftarm.arm.identity import arm_identity, identity_mismatch, load_line
 from ftarm.exceptions import InvalidInputError
 
 #: The version of the identity's layout.
 IDENTITY_FORMAT = 1
-
-#: Relative tolerance on the task length and absolute one on the tool's values [m, rad].
-_TOLERANCE = 1e-9
 
 
 def identity_path(csv_path: str | Path) -> Path:
@@ -56,18 +53,13 @@ def map_identity(
         ``joint_names``, ``cell`` (``None`` or the file's name and SHA-256), ``cell_size`` [m]
         and ``csv_sha256``.
     """
-    kin = arm.kin
     cell = None
     if cell_file is not None:
         cell = {"file": Path(cell_file).name, "sha256": file_digest(cell_file)}
     return {
         "format": IDENTITY_FORMAT,
         "robot": arm.name,
-        "tip": arm.tip,
-        "tool": None if kin.tool is None else list(kin.tool),
-        "tool_on": kin.tool_on,
-        "task": arm.task.name,
-        "length": arm.task.length,
+        **arm_identity(arm),
         "joint_names": list(arm.joint_names),
         "cell": cell,
         "cell_size": float(cell_size),
@@ -102,39 +94,6 @@ def read_identity(csv_path: str | Path) -> tuple[dict[str, Any] | None, str | No
             "changed since); the map cannot be checked"
         )
     return data, None
-
-
-def load_line(identity: dict[str, Any]) -> str:
-    """The options that load the arm as the map did: ``--tip T [--tool X,Y,Z] --task K
-    --length L``."""
-    tool = identity.get("tool")
-    tip = identity.get("tool_on") if tool is not None else identity.get("tip")
-    parts = [f"--tip {tip}"]
-    if tool is not None:
-        parts.append("--tool " + ",".join(f"{float(v):g}" for v in tool))
-    parts += [f"--task {identity.get('task')}", f"--length {float(identity['length']):g}"]
-    return " ".join(parts)
-
-
-def identity_mismatch(identity: dict[str, Any], arm: Arm) -> str | None:
-    """What differs between the map's arm and ``arm`` (tip, tool, task, length), or ``None``."""
-    kin = arm.kin
-    here_tool = None if kin.tool is None else list(kin.tool)
-    there_tool = identity.get("tool")
-    differs = []
-    there_tip = identity.get("tool_on") or identity.get("tip")  # the description's frame
-    if there_tip != kin.description_tip:
-        differs.append(f"tip {there_tip!r} (here {kin.description_tip!r})")
-    if not _same_tool(there_tool, here_tool):
-        differs.append(f"tool {_tool_text(there_tool)} (here {_tool_text(here_tool)})")
-    if identity.get("task") != arm.task.name:
-        differs.append(f"task {identity.get('task')} (here {arm.task.name})")
-    length = identity.get("length")
-    if not isinstance(length, (int, float)) or not math.isclose(
-        float(length), arm.task.length, rel_tol=_TOLERANCE
-    ):
-        differs.append(f"length {length} m (here {arm.task.length:g} m)")
-    return "; ".join(differs) if differs else None
 
 
 def check_map_arm(csv_path: str | Path, arm: Arm) -> tuple[dict[str, Any] | None, str | None]:
@@ -184,16 +143,3 @@ def check_pose_in_cell(
             "its cube: the map was made for another tip or tool; load the arm as the map did "
             "(the same --tip, --tool, --task and --length)"
         )
-
-
-def _same_tool(a: list[float] | None, b: list[float] | None) -> bool:
-    """Whether two tools are the same (``None``: no tool; a missing rotation is zero)."""
-    if a is None or b is None:
-        return a is None and b is None
-    pa, pb = list(a) + [0.0] * (6 - len(a)), list(b) + [0.0] * (6 - len(b))
-    return all(abs(float(x) - float(y)) <= _TOLERANCE for x, y in zip(pa, pb, strict=True))
-
-
-def _tool_text(tool: list[float] | None) -> str:
-    """``none`` or ``x,y,z[,...]``."""
-    return "none" if tool is None else ",".join(f"{float(v):g}" for v in tool)

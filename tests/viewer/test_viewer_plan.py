@@ -116,8 +116,22 @@ def test_show_plan_bad_input(plan_json, tmp_path, capsys, args, message) -> None
 def test_a_plan_for_another_arm_or_not_a_plan_is_refused(plan_json, tmp_path) -> None:
     with pytest.raises(InvalidInputError, match="is for planar_4r"):
         read_plan(plan_json, load_arm("planar_3r"))
-    with pytest.raises(InvalidInputError, match=r"was made for the tip 'tip'.*--tool"):
+    with pytest.raises(InvalidInputError, match=r"another arm: tool none \(here 0.1,0,0\)"):
         read_plan(plan_json, load_arm("planar_4r", tool=(0.1, 0, 0)))  # made without the tool
+    data = json.loads(plan_json.read_text())
+    assert data["tool"] is None and "tool_on" in data  # None: no tool
+    # a plan made with one tool, replayed with another: the tip frame is ftarm_tool in both
+    tooled = tmp_path / "tooled.json"
+    tool = {"tip": "ftarm_tool", "tool": [0.2, 0, 0], "tool_on": "tip"}
+    tooled.write_text(json.dumps({**data, **tool}))
+    with pytest.raises(InvalidInputError, match=r"tool 0.2,0,0 \(here 0.1,0,0\).*--tool 0.2,0,0"):
+        read_plan(tooled, load_arm("planar_4r", tool=(0.1, 0, 0)))
+    read_plan(tooled, load_arm("planar_4r", tool=(0.2, 0, 0)))
+    # a plan written before plans recorded their tool: the tip frame is all it can check
+    old = {k: v for k, v in data.items() if k not in ("tool", "tool_on")}
+    tooled.write_text(json.dumps(old))
+    with pytest.raises(InvalidInputError, match=r"was made for the tip 'tip'.*--tool"):
+        read_plan(tooled, load_arm("planar_4r", tool=(0.1, 0, 0)))
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"robot": "planar_4r"}))
     with pytest.raises(InvalidInputError, match="is not a plan's JSON"):
