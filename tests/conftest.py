@@ -55,7 +55,13 @@ def pytest_terminal_summary(terminalreporter: Any) -> None:
         for name in ("fast", "slow", "cluster")
         if name in _TIERS
     ]
-    terminalreporter.write_line("tiers: " + "; ".join(parts) + " (cluster tests are slow too)")
+    workers = getattr(terminalreporter.config.option, "numprocesses", None) or 0
+    # Under pytest-xdist each test's seconds are its worker's: the tiers add up to about
+    # the workers' count times the wall time.
+    where = f"; seconds summed over {workers} workers" if workers > 1 else ""
+    terminalreporter.write_line(
+        "tiers: " + "; ".join(parts) + f" (cluster tests are slow too{where})"
+    )
 
 
 @pytest.fixture
