@@ -106,9 +106,33 @@ def _forward(R, p, T, place_R, place_p, axis, q, prismatic, origins, axes):
         _move_joint(R, p, T, axes, axis, i, q[i], prismatic[i])
 
 
-@nb.njit(cache=True, parallel=True)
+#: Poses per block of the batch kernels (:func:`ftarm._threads.run_blocks` hands them out).
+BLOCK = 1024
+
+
+@nb.njit(cache=True, nogil=True)
+def _jacobians_kernel(Q, place_R, place_p, axis, prismatic, tip_p, start, stop, out):
+    """Poses ``start`` to ``stop - 1`` of :func:`chain_jacobians` into ``out``, compiled (it
+    releases the GIL, so threads run blocks side by side). C-contiguous float64 arrays and a
+    boolean ``prismatic`` only: one specialisation to compile and cache."""
+    n = Q.shape[1]
+    R = np.empty((3, 3))
+    T = np.empty((3, 3))
+    p = np.empty(3)
+    origins = np.empty((n, 3))
+    axes = np.empty((n, 3))
+    for b in range(start, stop):
+        _forward(R, p, T, place_R, place_p, axis, Q[b], prismatic, origins, axes)
+        _columns(out[b], R, p, tip_p, origins, axes, prismatic)
+
+
 def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
     """Spatial Jacobians ``(B, 6, n)`` of a serial chain in ``LOCAL_WORLD_ALIGNED``.
+
+    Blocks of :data:`BLOCK` poses run on ``numba.get_num_threads()`` threads
+    (:func:`ftarm._threads.sized` sets it), handed out one at a time
+    (:func:`ftarm._threads.run_blocks`); each pose's arithmetic is its own, so the result does
+    not depend on the blocks or threads.
 
     Args:
         Q: Joint values ``(B, n)`` [rad or m].
@@ -118,19 +142,24 @@ def chain_jacobians(Q, place_R, place_p, axis, prismatic, tip_R, tip_p):
         tip_R, tip_p: The tip frame's placement in the last joint's frame (the rotation
             does not move the tip point, so only ``tip_p`` enters the columns).
     """
+    from ftarm._threads import run_blocks
+
+    Q, place_R, place_p, axis, tip_p = _plain(Q, place_R, place_p, axis, tip_p)
+    prismatic = np.ascontiguousarray(prismatic, dtype=np.bool_)
     nb_, n = Q.shape
     out = np.zeros((nb_, 6, n))
-    blocks = min(nb_, 64)
-    for blk in nb.prange(blocks):
-        R = np.empty((3, 3))
-        T = np.empty((3, 3))
-        p = np.empty(3)
-        origins = np.empty((n, 3))
-        axes = np.empty((n, 3))
-        for b in range(blk * nb_ // blocks, (blk + 1) * nb_ // blocks):
-            _forward(R, p, T, place_R, place_p, axis, Q[b], prismatic, origins, axes)
-            _columns(out[b], R, p, tip_p, origins, axes, prismatic)
+
+    def block(k):
+        stop = min(nb_, (k + 1) * BLOCK)
+        _jacobians_kernel(Q, place_R, place_p, axis, prismatic, tip_p, k * BLOCK, stop, out)
+
+    run_blocks(block, (nb_ + BLOCK - 1) // BLOCK, nb.get_num_threads())
     return out
+
+
+def _plain(*arrays):
+    """Each array as C-contiguous float64 (a copy only where it is not already)."""
+    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
 
 
 @nb.njit(cache=True)
