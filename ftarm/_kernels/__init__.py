@@ -18,7 +18,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 #: Below this many poses, the measures and Jacobians are computed without compiled kernels.
 SMALL_BATCH = 32
@@ -43,17 +43,27 @@ def use_compiled(method: str, batch: int) -> bool:
     return method == "compiled" or (method == "auto" and batch >= SMALL_BATCH)
 
 
-#: The batch kernels by name: (module, compiled function, seconds its compilation took on
-#: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py`` measures them).
+#: The compiled kernels by name: (module, compiled function, seconds its compilation took on
+#: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py --kernels`` measures
+#: them). Every kernel ftarm calls is here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
     "single_failure": ("svd", "_single_failure_kernel", 9.0),  # 14 s with numba's parfors
-    "chain_jacobians": ("chain", "chain_jacobians", 7.0),
-    "chain_kinematics": ("chain", "chain_kinematics", 5.0),
+    "chain_jacobians": ("chain", "_jacobians_kernel", 3.0),  # 7 s with numba's parfors
+    "chain_kinematics": ("chain", "chain_kinematics", 4.0),
+    "chain_tip_poses": ("tips", "_tip_poses_kernel", 3.5),
+    "task_errors": ("dls", "task_errors", 3.0),
+    "dls_steps": ("dls", "dls_steps", 4.0),
 }
 
-#: What batch measures need (audit, optimize, map): Jacobians and their measures. Iterative
-#: solvers (reach, plan, a search with a target) use ``chain_kinematics`` too.
+#: What batch measures need (audit, optimize): Jacobians and their measures.
 BATCH: tuple[str, ...] = ("single_failure", "chain_jacobians")
+
+#: What the workspace map needs: batch measures and the tip poses it bins by.
+MAP: tuple[str, ...] = (*BATCH, "chain_tip_poses")
+
+#: What the damped least-squares inverse kinematics needs (reach, and plan's motions): tip
+#: placements with Jacobians, task errors and steps; ``reach`` needs nothing else.
+IK: tuple[str, ...] = ("chain_kinematics", "task_errors", "dls_steps")
 
 
 def kernels_cached(names: tuple[str, ...] | None = None) -> bool:
@@ -98,7 +108,10 @@ def _compile(name: str) -> None:
 
         single_failure_batch(np.ones((1, 1, 2)), 1e-12)
         return
-    from ftarm._kernels import chain
+    if name in ("task_errors", "dls_steps"):
+        _compile_dls(name)
+        return
+    from ftarm._kernels import chain, tips
 
     eye = np.eye(3)
     args = (
@@ -110,7 +123,28 @@ def _compile(name: str) -> None:
         eye.copy(),
         np.zeros(3),
     )
-    getattr(chain, KERNELS[name][1])(*args)
+    call: Any = {
+        "chain_jacobians": chain.chain_jacobians,
+        "chain_kinematics": chain.chain_kinematics,
+        "chain_tip_poses": tips.chain_tip_poses,
+    }[name]
+    call(*args)
+
+
+def _compile_dls(name: str) -> None:
+    """Compile (or load) one of the inverse-kinematics kernels of :mod:`ftarm._kernels.dls`."""
+    import numpy as np
+
+    from ftarm._kernels import dls
+
+    if name == "task_errors":
+        rot = np.eye(3)[None].copy()
+        dls.task_errors(rot, np.zeros((1, 3)), np.zeros((1, 3)), rot.copy(),
+                        np.arange(3, dtype=np.int64), 1.0, True)  # fmt: skip
+        return
+    dls.dls_steps(np.ones((1, 1, 2)), np.ones((1, 1)), np.full(1, -1, dtype=np.int64),
+                  np.zeros((1, 2)), np.full(2, -1.0), np.ones(2), np.ones(2, dtype=np.bool_),
+                  np.ones(2), 0.5)  # fmt: skip
 
 
 def _import_path() -> str:
@@ -120,42 +154,140 @@ def _import_path() -> str:
     return here if not rest else os.pathsep.join((here, rest))
 
 
+#: What a helper process runs: compile the kernels named in its arguments, and stop as soon
+#: as the process that started it is gone (its parent's pid is the first argument), so that no
+#: helper outlives a crashed or killed command.
+_HELPER = """
+import os, sys, threading, time
+parent = int(sys.argv[1])
+def watch():
+    while os.getppid() == parent:
+        time.sleep(0.2)
+    os._exit(0)
+threading.Thread(target=watch, daemon=True).start()
+import ftarm._kernels as k
+for name in sys.argv[2:]:
+    k._compile(name)
+"""
+
+
+def _shares(names: tuple[str, ...], ways: int) -> list[list[str]]:
+    """``names`` split into ``ways`` lists of about equal compile time (longest first, each to
+    the least loaded list)."""
+    shares: list[list[str]] = [[] for _ in range(max(1, ways))]
+    loads = [0.0] * len(shares)
+    for name in sorted(names, key=lambda name: -KERNELS[name][2]):
+        k = loads.index(min(loads))
+        shares[k].append(name)
+        loads[k] += KERNELS[name][2]
+    return [share for share in shares if share]
+
+
+def _helper(names: list[str]) -> subprocess.Popen[bytes] | None:
+    """A helper process compiling ``names`` into the cache (``None`` if none could start)."""
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-c", _HELPER, str(os.getpid()), *names],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env={**os.environ, "PYTHONPATH": _import_path()},
+        )
+    except OSError:
+        return None
+
+
+class WarmUp:
+    """Kernels compiling into the cache in helper processes while this one does other work.
+
+    :func:`start_warm_up` starts one; :meth:`finish` waits for it and loads the kernels,
+    :meth:`stop` ends the helpers that still run (when the command ends without needing the
+    kernels). The compiled code is numba's either way: nothing changes in the results.
+    """
+
+    def __init__(
+        self,
+        names: tuple[str, ...],
+        helpers: list[subprocess.Popen[bytes]],
+        compiling: tuple[str, ...] = (),
+    ) -> None:
+        #: The kernels :meth:`finish` makes ready.
+        self.names = names
+        #: Those the cache lacked at the start (what the helpers compile).
+        self.compiling = compiling
+        self.started = time.perf_counter()
+        self._helpers = helpers
+
+    def running(self) -> bool:
+        """Whether a helper process still runs."""
+        return any(helper.poll() is None for helper in self._helpers)
+
+    def finish(self) -> float:
+        """Wait for the helpers, then load (or compile here, what a helper did not) every
+        kernel; return the seconds since the warm-up started [s]."""
+        for helper in self._helpers:
+            helper.wait()
+        self._helpers = []
+        for name in self.names:
+            _compile(name)
+        return time.perf_counter() - self.started
+
+    def stop(self) -> None:
+        """End the helpers that still run and wait for them (no process is left behind).
+
+        Numba writes each cache file under a temporary name and renames it, so a helper ended
+        mid-compilation leaves no half-written kernel: the next run compiles that one again.
+        """
+        for helper in self._helpers:
+            if helper.poll() is None:
+                helper.terminate()
+        for helper in self._helpers:
+            helper.wait()
+        self._helpers = []
+
+
+def start_warm_up(names: tuple[str, ...], *, workers: int | None = None) -> WarmUp | None:
+    """Start compiling the kernels of ``names`` that the cache lacks, in helper processes
+    (up to one per core, ``workers`` if given), and return at once.
+
+    Returns:
+        The :class:`WarmUp`, or ``None`` when the cache holds every one of them already.
+    """
+    from ftarm._threads import cores_available
+
+    missing = missing_kernels(names)
+    if not missing:
+        return None
+    ways = workers if workers is not None else cores_available()
+    helpers = [h for h in (_helper(share) for share in _shares(missing, ways)) if h is not None]
+    return WarmUp(names, helpers, missing)
+
+
 def warm_up(names: tuple[str, ...] | None = None, *, helper: bool = True) -> float:
     """Compile (or load from the cache) the kernels ``names`` (default: all of
-    :data:`KERNELS`).
+    :data:`KERNELS`), and wait for them.
 
-    Numba compiles on one core, so with two or more kernels to compile a helper process
-    compiles half of them into the cache while this one compiles the rest; this process
-    then loads the helper's from the cache. Nothing changes in the compiled code.
+    Numba compiles on one core, so with two or more kernels to compile helper processes (one
+    per further core) compile shares of them into the cache while this one compiles its own;
+    this process then loads theirs from the cache. Nothing changes in the compiled code.
 
     Args:
         names: Keys of :data:`KERNELS`.
-        helper: Whether a helper process may compile some of them.
+        helper: Whether helper processes may compile some of them.
 
     Returns:
         The seconds it took [s].
     """
-    start = time.perf_counter()
+    from ftarm._threads import cores_available
+
     names = tuple(KERNELS) if names is None else names
-    missing = missing_kernels(names)
-    child = None
-    if helper and len(missing) > 1 and (os.cpu_count() or 1) > 1:
-        order = sorted(missing, key=lambda name: -KERNELS[name][2])
-        mine, theirs = order[0::2], order[1::2]
-        code = "import sys, ftarm._kernels as k; [k._compile(n) for n in sys.argv[1:]]"
-        try:
-            child = subprocess.Popen(
-                [sys.executable, "-c", code, *theirs],
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-                env={**os.environ, "PYTHONPATH": _import_path()},
-            )
-        except OSError:  # no helper: compile everything here
-            child = None
-        else:
-            for name in mine:
-                _compile(name)
-            child.wait()
-    for name in names:  # what the helper compiled loads from the cache
-        _compile(name)
-    return time.perf_counter() - start
+    shares = _shares(missing_kernels(names), cores_available() if helper else 1)
+    helpers = [h for h in (_helper(share) for share in shares[1:]) if h is not None]
+    warm = WarmUp(names, helpers, tuple(n for share in shares for n in share))
+    try:
+        for name in shares[0] if shares else ():
+            _compile(name)
+    except BaseException:
+        warm.stop()
+        raise
+    return warm.finish()  # a share whose helper did not start compiles here

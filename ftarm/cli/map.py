@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ftarm._kernels import MAP
 from ftarm.cli.caps import MAP_SAMPLES, capped
 from ftarm.cli.failure_probability import checked_probabilities, failure_probability_option
 from ftarm.cli.options import (
@@ -30,6 +31,7 @@ from ftarm.cli.options import (
     open_placement,
     physical_text,
     robot_options,
+    start_compiling,
 )
 from ftarm.defaults import MAP_OBJECTIVES, NOT_CHECKED
 from ftarm.exceptions import InvalidInputError
@@ -218,6 +220,7 @@ def map_cmd(
     pairs = check_region(parse_region(region))
     rpy = check_orientation(parse_orientation(orientation))
     check_map_inputs(objective, cell_size, tolerance, threshold, samples, polish_cells)
+    start_compiling(MAP)  # while the arm and its cell load
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     from ftarm.cell.constraints import resolve
@@ -232,7 +235,7 @@ def map_cmd(
     folder = prepare_folder(out)
     csv_path = check_writable(folder / f"{arm.name}_map.csv", force=force)
     png_path = check_writable(folder / f"{arm.name}_map.png", force=force)
-    compile_kernels_once()
+    compile_kernels_once(MAP)
     with open_placement(placement) as executor:
         result = _run_map(
             executor,

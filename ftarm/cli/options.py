@@ -495,25 +495,66 @@ def _direction(u: Any, rows: Sequence[str]) -> str:
     return " ".join(parts)
 
 
+def start_compiling(kernels: tuple[str, ...] | None = None) -> None:
+    """At a command's start: compile the kernels it will use (default: those of batch
+    measures, ``ftarm._kernels.BATCH``) in helper processes if their cache is empty, while the
+    command loads its arm and cell; :func:`compile_kernels_once` then waits for them.
+
+    Silent (an input error still prints one line); the helpers end with the command, needed
+    or not (``optimize`` on an arm that needs no search).
+    """
+    from ftarm._kernels import BATCH, start_warm_up
+
+    ctx = click.get_current_context(silent=True)
+    if ctx is None or "ftarm_warm_up" in ctx.meta:
+        return
+    warm = start_warm_up(BATCH if kernels is None else kernels)
+    if warm is not None:
+        ctx.meta["ftarm_warm_up"] = warm
+        ctx.call_on_close(warm.stop)
+
+
 def compile_kernels_once(kernels: tuple[str, ...] | None = None) -> None:
     """Before batch work: compile the numba kernels it uses (default: those of batch
-    measures, ``ftarm._kernels.BATCH``) if their cache is empty, saying so.
+    measures, ``ftarm._kernels.BATCH``) if their cache is empty, saying so, or wait for the
+    compilation :func:`start_compiling` began.
 
     Numba caches the compiled kernels, so only the first batch command after an install
     waits; the notes go to stderr, so ``--json`` output stays one object.
     """
-    from ftarm._kernels import BATCH, compile_estimate, missing_kernels, warm_up
+    from ftarm._kernels import BATCH, missing_kernels, warm_up
 
-    missing = missing_kernels(BATCH if kernels is None else kernels)
-    if not missing:
+    names = BATCH if kernels is None else kernels
+    ctx = click.get_current_context(silent=True)
+    warm = None if ctx is None else ctx.meta.pop("ftarm_warm_up", None)
+    missing = missing_kernels(names)
+    if warm is None:
+        if missing:
+            _say_compiling(missing, "")
+            seconds = warm_up(missing)
+            click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
         return
+    if missing:
+        _say_compiling(missing, f", begun {time.perf_counter() - warm.started:.0f} s ago")
+    seconds = warm.finish()
+    rest = tuple(name for name in names if name not in warm.names)
+    seconds += warm_up(rest) if rest else 0.0
+    how = (
+        ""
+        if missing
+        else f" in the background while the command set up: {', '.join(warm.compiling)}"
+    )
+    click.echo(f"ftarm: compiled in {seconds:.1f} s{how}; later runs reuse them", err=True)
+
+
+def _say_compiling(names: tuple[str, ...], begun: str) -> None:
+    from ftarm._kernels import compile_estimate
+
     click.echo(
-        f"ftarm: compiling kernels (once, ~{compile_estimate(missing):.0f} s on a quiet "
-        f"machine): {', '.join(missing)}...",
+        f"ftarm: compiling kernels (once, ~{compile_estimate(names):.0f} s on a quiet "
+        f"machine{begun}): {', '.join(names)}...",
         err=True,
     )
-    seconds = warm_up(missing)
-    click.echo(f"ftarm: compiled in {seconds:.1f} s; later runs reuse them", err=True)
 
 
 def clock(seconds: float) -> str:

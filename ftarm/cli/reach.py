@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+from ftarm._kernels import IK
 from ftarm.cli.caps import ANGLES, BISECTIONS, STARTS, capped
 from ftarm.cli.failure_probability import checked_probabilities, failure_probability_option
 from ftarm.cli.options import (
@@ -26,6 +27,7 @@ from ftarm.cli.options import (
     make_constraints,
     open_placement,
     robot_options,
+    start_compiling,
 )
 from ftarm.defaults import DEFAULT_REACH_STARTS
 from ftarm.io.report import format_table
@@ -237,6 +239,7 @@ def reach_cmd(
     if force and out is None:
         raise click.UsageError("--force goes with --out")
     lock = parse_lock_ranges(lock_range)
+    start_compiling(IK)  # while the arm, its cell and the targets load
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     ik = _ik_settings(tolerance, orientation_tolerance)
@@ -256,7 +259,7 @@ def reach_cmd(
     resolve(arm, constraints)
     probabilities = checked_probabilities(failure_probability, arm.joint_names)
     paths = _output_paths(arm, out, force)
-    compile_kernels_once()
+    compile_kernels_once(IK)
     with contextlib.ExitStack() as stack:
         executor = stack.enter_context(open_placement(placement))
         bar = stack.enter_context(_progress(len(targets), f"{arm.name}: {len(targets)} targets"))

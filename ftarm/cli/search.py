@@ -35,6 +35,7 @@ from ftarm.cli.options import (
     resolve_pose,
     robot_options,
     search_options,
+    start_compiling,
 )
 from ftarm.defaults import DEFAULT_EFFORT, NOT_CHECKED
 from ftarm.io.report import format_table
@@ -130,6 +131,7 @@ def optimize_cmd(
     from ftarm.io.files import atomic_write, check_writable, dumps, prepare_folder
     from ftarm.search.optimize import NO_SEARCH
 
+    start_compiling()  # while the arm and its cell load (ended unused if no search is needed)
     constraints = make_constraints(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
     arm = load_robot(ref)
     from ftarm.cell.constraints import resolve

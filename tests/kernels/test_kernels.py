@@ -211,8 +211,8 @@ def test_warm_up_leaves_the_kernels_cached() -> None:
 
 
 def test_warm_up_with_a_helper_process_fills_an_empty_cache(tmp_path, monkeypatch) -> None:
-    """Two kernels to compile: the helper process compiles one into the (empty) cache while
-    this process compiles the other, then loads the helper's."""
+    """Two kernels to compile: a helper process compiles one into the (empty) cache while
+    this process compiles the other (the longer), then loads the helper's."""
     import ftarm._kernels as kernels
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
@@ -222,9 +222,9 @@ def test_warm_up_with_a_helper_process_fills_an_empty_cache(tmp_path, monkeypatc
     real = kernels._compile
     monkeypatch.setattr(kernels, "_compile", lambda name: (compiled.append(name), real(name)))
     warm_up(names)
-    assert compiled[0] == "chain_jacobians"  # the longest here, the other in the helper
+    assert compiled[0] == "chain_kinematics"  # the longer here, the other in the helper
     # the helper (a fresh process, which reads NUMBA_CACHE_DIR) wrote its kernel there
-    assert missing_kernels(("chain_kinematics",)) == ()
+    assert missing_kernels(("chain_jacobians",)) == ()
     assert compile_estimate(names) == max(KERNELS[n][2] for n in names)
 
 
