@@ -20,7 +20,7 @@ The batch kernels are plain compiled loops over a range of poses that release th
 (``nogil``); :func:`run_blocks` hands their blocks to a small pool of Python threads. Numba's
 ``parallel=True`` would do the same, but its parallel loops took about half as long again
 to compile as the whole kernel (``scripts/bench/bench_first_run.py --kernels``), which every
-new user waits for once.
+new user waits for once. The chain kernels (Jacobians, tip poses) run the same way.
 """
 
 from __future__ import annotations

@@ -2,13 +2,17 @@
 
 - :mod:`ftarm._kernels.svd`: the single-failure measures of a batch of Jacobians;
 - :mod:`ftarm._kernels.chain`: the Jacobians of a batch of poses of a serial chain;
+- :mod:`ftarm._kernels.tips`: their tip poses alone (the workspace map);
+- :mod:`ftarm._kernels.dls`: task errors and damped least-squares steps (inverse kinematics);
 - :mod:`ftarm._kernels.direct`: the same measures by direct NumPy SVDs, for single poses and
   small batches, which then never wait for a compiler.
 
 Numba compiles a kernel on its first call and caches the machine code beside the module
 (``__pycache__``), so only the first batch run after an install pays for it. This package
 imports numba only when a compiled kernel is used: ``import ftarm`` and single-pose work do
-not.
+not. A command compiles only the kernels it calls (:data:`BATCH`, :data:`MAP`, :data:`IK`),
+in helper processes that start with it (:func:`start_warm_up`) and compile while it loads its
+arm and cell.
 """
 
 from __future__ import annotations
@@ -93,10 +97,11 @@ def missing_kernels(names: tuple[str, ...] | None = None) -> tuple[str, ...]:
 
 
 def compile_estimate(names: tuple[str, ...]) -> float:
-    """Seconds [s] compiling ``names`` takes on a quiet 2-core machine, two at a time (this
-    process and one helper process, :func:`warm_up`)."""
-    times = sorted((KERNELS[name][2] for name in names), reverse=True)
-    return max(sum(times[0::2]), sum(times[1::2]), 0.0)
+    """Seconds [s] compiling ``names`` takes on a quiet 2-core machine, two at a time (shared
+    as :func:`start_warm_up` and :func:`warm_up` share them between two processes)."""
+    return max(
+        (sum(KERNELS[name][2] for name in share) for share in _shares(names, 2)), default=0.0
+    )
 
 
 def _compile(name: str) -> None:

@@ -8,9 +8,19 @@ Forward kinematics from Pinocchio's joint placements and axes, columns
 from __future__ import annotations
 
 import math
+import warnings
 
 import numba as nb
 import numpy as np
+from numba.core.errors import NumbaPerformanceWarning
+
+# The block kernels ask for numba's parallel pipeline without a parallel loop on purpose (see
+# _jacobians_kernel); numba's note that it made none would be a stray line on the first run.
+warnings.filterwarnings(
+    "ignore",
+    message=r"(?s).*'parallel=True' was specified but no transformation",
+    category=NumbaPerformanceWarning,
+)
 
 
 @nb.njit(cache=True, inline="always")
@@ -110,11 +120,16 @@ def _forward(R, p, T, place_R, place_p, axis, q, prismatic, origins, axes):
 BLOCK = 1024
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, parallel=True)  # no prange: see the docstring
 def _jacobians_kernel(Q, place_R, place_p, axis, prismatic, tip_p, start, stop, out):
     """Poses ``start`` to ``stop - 1`` of :func:`chain_jacobians` into ``out``, compiled (it
     releases the GIL, so threads run blocks side by side). C-contiguous float64 arrays and a
-    boolean ``prismatic`` only: one specialisation to compile and cache."""
+    boolean ``prismatic`` only: one specialisation to compile and cache.
+
+    ``parallel=True`` without a ``prange``: no parallel loop is made (nothing to compile for
+    it), but numba's parallel pipeline gives this loop the speed of main's parfor kernel
+    (1.4x to 1.5x a plain ``njit`` of the same loop, the same bits), and the whole compiles
+    in 2.8 s of CPU against 5.9 s with the parfor."""
     n = Q.shape[1]
     R = np.empty((3, 3))
     T = np.empty((3, 3))

@@ -14,10 +14,11 @@ import numpy as np
 from ftarm._kernels.chain import BLOCK, _forward, _plain
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, parallel=True)  # no prange: see the docstring
 def _tip_poses_kernel(Q, place_R, place_p, axis, prismatic, tip_R, tip_p, start, stop, pos, rot):
     """Poses ``start`` to ``stop - 1`` of :func:`chain_tip_poses` into ``pos`` and ``rot``,
-    compiled (it releases the GIL, so threads run blocks side by side)."""
+    compiled (it releases the GIL, so threads run blocks side by side; ``parallel=True``
+    without a ``prange`` as :func:`ftarm._kernels.chain._jacobians_kernel`)."""
     n = Q.shape[1]
     R = np.empty((3, 3))
     T = np.empty((3, 3))

@@ -57,6 +57,7 @@ def kernel_times(path: str) -> None:
         capture_output=True,
         text=True,
         env={**os.environ, "PYTHONPATH": path},
+        cwd=tempfile.gettempdir(),  # not this checkout's folder, which -c would import first
         check=True,
     ).stdout.split()
     print(f"\ncompiling in a fresh process with an empty cache (numba's import included), {path}:")
@@ -67,7 +68,7 @@ def kernel_times(path: str) -> None:
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": path}
             code = f"import ftarm._kernels as k; {call}"
-            seconds, _, cpu = timed_run([sys.executable, "-c", code], env)
+            seconds, _, cpu = timed_run([sys.executable, "-c", code], env, cache)
         print(f"  {label:<36} {seconds:>7.1f} s  CPU {cpu:>6.1f} s  ({load_average()})")
 
 

@@ -203,3 +203,46 @@ def test_block_kernels_match_the_serial_kernel_bit_for_bit(
         assert chain_k.chain_jacobians(Q[:0], *chain).shape == (0, 6, arm.n)
     finally:
         numba.set_num_threads(before)
+
+
+@pytest.mark.slow
+def test_an_early_answer_waits_for_no_compiler_and_leaves_no_helper(tmp_path: Path) -> None:
+    """``optimize srs_7r`` needs no search (its worst case is structurally zero): with an
+    empty cache it says nothing about compiling, and the helpers its start began are gone
+    when it exits."""
+    mark = f"FTARM_TEST_{uuid.uuid4().hex}"
+    env = {
+        **os.environ,
+        mark: "1",
+        "NUMBA_CACHE_DIR": str(tmp_path),
+        "PYTHONPATH": str(Path(kernels.__file__).resolve().parents[2]),
+    }
+    out = subprocess.run(
+        [sys.executable, "-m", "ftarm", "optimize", "srs_7r"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        check=True,
+    )
+    assert "compil" not in out.stderr, out.stderr
+    assert _marked(mark) == []
+
+
+@pytest.mark.slow
+def test_compiling_the_block_kernels_prints_nothing(tmp_path: Path) -> None:
+    """The block kernels use numba's parallel pipeline without a parallel loop; numba's
+    warning that it made none must not reach a first run's stderr."""
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": str(tmp_path),
+        "PYTHONPATH": str(Path(kernels.__file__).resolve().parents[2]),
+    }
+    code = (
+        "import ftarm._kernels as k; k._compile('chain_jacobians'); k._compile('chain_tip_poses')"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert out.returncode == 0 and out.stderr == "", out.stderr
+    assert len(list(tmp_path.rglob("*_kernel-*.nbi"))) == 2  # compiled there, not loaded
