@@ -215,11 +215,14 @@ class WarmUp:
         names: tuple[str, ...],
         helpers: list[subprocess.Popen[bytes]],
         compiling: tuple[str, ...] = (),
+        mine: tuple[str, ...] = (),
     ) -> None:
         #: The kernels :meth:`finish` makes ready.
         self.names = names
-        #: Those the cache lacked at the start (what the helpers compile).
+        #: Those the cache lacked at the start (what the helpers and this process compile).
         self.compiling = compiling
+        #: This process's share, compiled in :meth:`finish` before it waits for the helpers.
+        self.mine = mine
         self.started = time.perf_counter()
         self._helpers = helpers
 
@@ -228,8 +231,14 @@ class WarmUp:
         return any(helper.poll() is None for helper in self._helpers)
 
     def finish(self) -> float:
-        """Wait for the helpers, then load (or compile here, what a helper did not) every
-        kernel; return the seconds since the warm-up started [s]."""
+        """Compile this process's share, wait for the helpers, then load (or compile here,
+        what a helper did not) every kernel; return the seconds since the warm-up started [s]."""
+        try:
+            for name in self.mine:
+                _compile(name)
+        except BaseException:
+            self.stop()
+            raise
         for helper in self._helpers:
             helper.wait()
         self._helpers = []
@@ -252,8 +261,13 @@ class WarmUp:
 
 
 def start_warm_up(names: tuple[str, ...], *, workers: int | None = None) -> WarmUp | None:
-    """Start compiling the kernels of ``names`` that the cache lacks, in helper processes
-    (up to one per core, ``workers`` if given), and return at once.
+    """Start compiling the kernels of ``names`` that the cache lacks, in helper processes,
+    and return at once.
+
+    The kernels are shared between ``workers`` processes (default: one per core): helpers
+    compile all shares but the lightest, which this process compiles in :meth:`WarmUp.finish`
+    once its own setup is done (it imports numba then anyway; a helper more would cost its
+    own import).
 
     Returns:
         The :class:`WarmUp`, or ``None`` when the cache holds every one of them already.
@@ -264,8 +278,11 @@ def start_warm_up(names: tuple[str, ...], *, workers: int | None = None) -> Warm
     if not missing:
         return None
     ways = workers if workers is not None else cores_available()
-    helpers = [h for h in (_helper(share) for share in _shares(missing, ways)) if h is not None]
-    return WarmUp(names, helpers, missing)
+    shares = _shares(missing, ways)
+    mine = min(shares, key=lambda share: sum(KERNELS[name][2] for name in share))
+    others = [share for share in shares if share is not mine]
+    helpers = [h for h in (_helper(share) for share in others) if h is not None]
+    return WarmUp(names, helpers, missing, tuple(mine))
 
 
 def warm_up(names: tuple[str, ...] | None = None, *, helper: bool = True) -> float:

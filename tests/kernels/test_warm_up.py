@@ -143,10 +143,14 @@ def test_stop_ends_the_helpers_and_the_cache_is_still_usable(
     warm.stop()
     assert not warm.running()
     assert _marked(mark) == []
-    again = start_warm_up(("chain_jacobians", "chain_tip_poses"))  # fresh helper processes
+    again = start_warm_up(("chain_jacobians", "chain_tip_poses"))
     assert again is not None
+    assert len(again.mine) == 1  # the lighter share here, the other in a helper
     again.finish()
-    assert missing_kernels(("chain_jacobians", "chain_tip_poses")) == ()
+    # the helper (a fresh process, which reads NUMBA_CACHE_DIR) wrote its kernel there; this
+    # process had its own share in memory already (the suite's cache), so wrote none
+    theirs = tuple(name for name in again.compiling if name not in again.mine)
+    assert theirs and missing_kernels(theirs) == ()
 
 
 def test_a_helper_ends_when_its_command_is_killed(tmp_path: Path) -> None:
