@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import json
 import os
 import signal
 import subprocess
@@ -1000,6 +1001,18 @@ LINES_SHOW = [
         ("joints 1 to 3",),
     ),
     Line(
+        "show-visual-mesh-missing",
+        "a visual mesh that does not exist (audit and the other commands run without it)",
+        ("show", "--urdf", "{v_no_visual}", "--lock", "1", "--html", "{out}/show.html"),
+        ("does not exist", "--package or --package-dir", "only drawing"),
+    ),
+    Line(
+        "show-map-other-tool",
+        "--map: a map made with --tool, replayed without it",
+        ("show", P3, "--map", "{tool_map}", "--html", "{out}/show.html"),
+        ("made for another arm", "tool 0.1,0,0 (here none)", "--tool 0.1,0,0"),
+    ),
+    Line(
         "show-lock-missing",
         "no --lock and no --all",
         ("show", P3, "--html", "{out}/show.html"),
@@ -1425,6 +1438,38 @@ def _string_bomb(levels: int, lazy: bool = True) -> str:
         for i in range(1, levels + 1)
     )
     return _xacro_arm(f"${{p{levels}}}").replace("<link ", f"{props}<link ", 1)
+
+
+@fixture_writer
+def _visual_files(d: Path) -> dict[str, Path]:
+    """A planar arm whose visual mesh is missing (a collision-only package)."""
+    visual = '<visual><geometry><mesh filename="meshes/visual/l1.stl"/></geometry></visual>'
+    body = _planar3().replace('  <link name="l1"/>\n', _link("l1", visual), 1)
+    fx: dict[str, Path] = {}
+    _put(d, fx, "v_no_visual.urdf", _robot(body, "novisual"))
+    return fx
+
+
+@fixture_writer
+def _map_files(d: Path) -> dict[str, Path]:
+    """A map of planar_3r made with a 0.1 m tool, with its identity beside it."""
+    from ftarm.arm.arm import load_arm
+    from ftarm.workmap.identity import identity_path, map_identity
+
+    arm = load_arm(P3, tool=(0.1, 0, 0))
+    q = arm.pose("ready")
+    tip = arm.tip_pose(q)[1]
+    rows = ["x,y,z,reachable,worst_case,index,critical_joint,joint1,joint2,joint3,value,converged"]
+    for dx in (0.0, 0.1):
+        centre = ",".join(f"{v:.6f}" for v in tip + np.array([dx, 0.0, 0.0]))
+        pose = ",".join(repr(float(v)) for v in q)
+        rows.append(f"{centre},1,0.2,0.2,joint2,{pose},0.2,1")
+    text = "\n".join(rows) + "\n"
+    fx: dict[str, Path] = {}
+    _put(d, fx, "tool_map.csv", text)
+    identity = map_identity(arm, None, 0.1, text)
+    identity_path(fx["tool_map"]).write_text(json.dumps(identity), encoding="utf-8")
+    return fx
 
 
 @fixture_writer
@@ -3322,6 +3367,42 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("3 targets, over the cap of 2", "raise --max-cells"),
     ),
     Line(
+        "limits-spatial-fix-outside",
+        "limits on a spatial arm: a --fix range outside the joint's limits",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--fix",
+            "panda_joint4=-4:0",
+            "--out",
+            "{out}",
+        ),
+        ("leaves the joint's limits", "within its limits"),
+    ),
+    Line(
+        "limits-spatial-empty-region",
+        "limits on a spatial arm: a region out of the arm's reach",
+        ("limits", "panda", "--region", "5:6,5:6,5:6", "--out", "{out}"),
+        ("no target within", "give a region that meets it"),
+    ),
+    Line(
+        "limits-spatial-probability",
+        "limits on a spatial arm: a failure probability outside [0, 1]",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--failure-probability",
+            "panda_joint2=1.5",
+            "--out",
+            "{out}",
+        ),
+        ("panda_joint2", "[0, 1]"),
+    ),
+    Line(
         "reach-targets-cap-raised",
         "a targets file of 3 rows with --max-cells 3 (the cap raised: past it, to the existing "
         "output)",
@@ -3424,6 +3505,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         "reach --lock-range panda_joint4=-3.5:-1 (outside its limits)",
         (*REACH_PANDA, "--lock-range", "panda_joint4=-3.5:-1", "--out", "{out}"),
         ("leaves the joint's limits",),
+    ),
+    Line(
+        "reach-lock-range-degrees",
+        "reach --lock-range panda_joint4=-90:-10 (degrees where radians are meant)",
+        (*REACH_PANDA, "--lock-range", "panda_joint4=-90:-10", "--out", "{out}"),
+        ("leaves the joint's limits", "is it in degrees", "radians"),
     ),
     Line(
         "reach-lock-range-inverted",

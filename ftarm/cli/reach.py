@@ -130,6 +130,13 @@ def _check_columns(arm: Any, header_rows: str | None, path: str) -> None:
 )
 @lock_range_option
 @click.option(
+    "--healthy-in-lock-ranges",
+    "healthy_in_ranges",
+    is_flag=True,
+    help="Count a target reachable only when the healthy arm reaches it with every joint "
+    "inside its lock range (the artificial limits of ftarm limits).",
+)
+@click.option(
     "--angles",
     default=12,
     show_default=True,
@@ -199,6 +206,7 @@ def reach_cmd(
     cell_size: float,
     orientation: str | None,
     lock_range: tuple[str, ...],
+    healthy_in_ranges: bool,
     angles: int,
     bisections: int,
     starts: int,
@@ -274,6 +282,7 @@ def reach_cmd(
             source=source,
             executor=executor,
             progress=bar.update,
+            healthy_in_ranges=healthy_in_ranges,
         )
     note = executor.summary()
     if note is not None:
@@ -350,6 +359,7 @@ def _targets(
         from ftarm.workmap.grid import Grid
 
         cells = read_map_csv(map_path, arm.joint_names)
+        _note_map_arm(map_path, arm)
         grid = Grid.of_centres(cells.centres, cells.cell_size)  # the map's cubes: volumes
         if grid.count != len(cells.centres) or not np.allclose(grid.centres(), cells.centres):
             grid = None  # rows that are not a whole grid in order: no volumes
@@ -362,6 +372,21 @@ def _targets(
         )
     values = centres if rpy is None else np.hstack([centres, np.tile(rpy, (len(centres), 1))])
     return arm, values, guesses, grid, source
+
+
+def _note_map_arm(map_path: str, arm: Any) -> None:
+    """A note when the map was made for another tip, tool, task or length: reach takes only
+    its cubes as targets (and its poses as starts), so the map stays legal input."""
+    from ftarm.workmap.identity import identity_mismatch, read_identity
+
+    identity, _ = read_identity(map_path)
+    differs = None if identity is None else identity_mismatch(identity, arm)
+    if differs is not None:
+        click.echo(
+            f"ftarm: note: the map {map_path} was made for another arm ({differs}); reach takes "
+            "only its cubes as targets, for this arm",
+            err=True,
+        )
 
 
 def _orientation(orientation: str | None) -> Any:
@@ -439,7 +464,8 @@ def _print(result: Any, payload: dict[str, Any], units: dict[str, str]) -> None:
         f"({', '.join(result.columns)}), n = {len(info['joint_names'])}"
     )
     share = payload["tolerant_share"]
-    line = f"reachable when healthy: {reach}; failure tolerant: {payload['tolerant_count']}"
+    inside = " (every joint inside its lock range)" if result.healthy_in_ranges else ""
+    line = f"reachable when healthy{inside}: {reach}; failure tolerant: {payload['tolerant_count']}"
     if share is not None:
         line += f" ({100 * share:.1f} % of the reachable)"
     click.echo(line)
