@@ -6,6 +6,7 @@ from typing import Any
 
 import click
 
+from ftarm._kernels import BATCH, IK
 from ftarm.cli.caps import FAILURE_TIMES, WAYPOINTS, capped
 from ftarm.cli.failure_probability import checked_probabilities, failure_probability_option
 from ftarm.cli.options import (
@@ -300,7 +301,7 @@ def plan_cmd(
             "intervals between waypoints (one failure time each at most); give at most "
             f"{len(path.time) - 1}, or more --waypoints"
         )
-    compile_kernels_once(("single_failure", "chain_jacobians", "chain_kinematics"))
+    compile_kernels_once((*BATCH, *IK))  # the measures, and the motions' inverse kinematics
     if ik == "pink":
         result = _pink_plan(arm, path, q0, settings, constraints, label)
     else:
