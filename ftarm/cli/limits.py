@@ -233,7 +233,9 @@ def limits_cmd(
     workspace (FTW) is the set of targets reachable inside the box that stay reachable for every
     joint locked at every angle of its range (docs/theory.md §10). With --objective probability
     the box maximises the mean probability of finishing, each joint failing with its
-    --failure-probability and locking at an angle uniform over its range. Planar 3R arms are
+    --failure-probability and locking at an angle uniform over its range (for a spatial arm
+    the search scores it from the stranding intervals its sweeps found, and the verdict's sweep
+    gives the values reported, as ftarm reach --failure-probability would). Planar 3R arms are
     evaluated exactly (closed-form post-failure tests); the search is derivative-free (the best
     random boxes, each improved by a coordinate search). Spatial arms are judged by reach
     sweeps (the cell, clearance and margins as in ftarm reach): a survey at the --search-*
@@ -419,16 +421,13 @@ def _spatial(
     from ftarm.failure.reach import ReachSettings, lock_ranges
     from ftarm.failure.spatial_limits import design_spatial_limits
 
-    if objective == "probability":
-        raise click.UsageError(
-            f"--objective probability designs planar arms; {arm.name}'s limits maximise the "
-            "failure-tolerant workspace (--failure-probability still reports P(complete))"
-        )
     arm, targets, grid = spatial_targets(arm, ref, o)
     lock_ranges(arm, o.fixed)  # bad ranges, margins and cells are refused before any work
     lock_ranges(arm, o.start)
     resolve(arm, o.constraints)
     p = checked_probabilities(failure_probability, arm.joint_names)
+    if objective == "probability" and p is None:  # as for a planar arm: every joint 0
+        p = (0.0,) * arm.n
     paths = _output_paths(arm.name, out, force)
     from ftarm.cli.reach import _ik_settings
 
@@ -447,6 +446,8 @@ def _spatial(
         final=final,
         rounds=o.rounds,
         evaluations=o.evaluations,
+        objective=objective,  # type: ignore[arg-type]
+        probabilities=p,
         progress=lambda line: click.echo(f"ftarm: {line}", err=True),
     )
     payload = spatial_payload(arm, design, o, p)

@@ -103,7 +103,7 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
     reach = r.to_dict()
     payload: dict[str, Any] = {
         **arm.info(),
-        "objective": "area",
+        "objective": design.objective,
         "method": "survey, coordinate search, confirmation sweeps (docs/theory.md §10)",
         "limits": {j: [lo, hi] for j, (lo, hi) in design.limits.items()},
         "volume": None if measure is None else r.tolerant_count * measure,
@@ -132,7 +132,9 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
             "confirmed": list(design.confirmed),
             "predicted": design.predicted,
             "note": "the search's verdicts are search verdicts at its cheaper effort; only the "
-            "final sweep, at the full effort, decides what is reported",
+            "final sweep, at the full effort, decides what is reported; `confirmed` and "
+            "`predicted` are tolerant targets (objective area) or mean P(complete) (objective "
+            "probability)",
         },
         "witness_check": reach["witness_check"],
         "constraints": reach["constraints"],
@@ -146,6 +148,7 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
         payload["failure_probability"] = dict(zip(arm.joint_names, p, strict=True))
         payload["probability"] = done.mean
         payload["probability_search_targets"] = done.search_targets
+        payload["probability_resolution"] = done.resolution
         payload["_probabilities"] = done.values
     return payload
 
@@ -202,8 +205,8 @@ def print_spatial(payload: dict) -> None:
     """The text of a spatial design."""
     s, v = payload["search"], payload["verdict"]
     click.echo(
-        f"{payload['robot']}: {payload['targets']} targets; {s['evaluations']} boxes scored in "
-        f"{s['rounds']} rounds, {payload['seconds']:.1f} s"
+        f"{payload['robot']}: {payload['targets']} targets, objective {payload['objective']}; "
+        f"{s['evaluations']} boxes scored in {s['rounds']} rounds, {payload['seconds']:.1f} s"
     )
     rows = [[j, f"{lo:.4f}", f"{hi:.4f}"] for j, (lo, hi) in payload["limits"].items()]
     click.echo(format_table(["joint", "lower [rad]", "upper [rad]"], rows))
@@ -222,12 +225,17 @@ def print_spatial(payload: dict) -> None:
         f"{e['bisections']} bisections); {v['verdicts']['search']} search verdicts, "
         f"{v['verdicts']['certified']} certified"
     )
+    confirmed = ", ".join(f"{v:.4g}" for v in s["confirmed"])
+    what = "tolerant targets" if payload["objective"] == "area" else "mean P(complete)"
     click.echo(
         f"search: cheaper effort ({se['starts']} starts, {se['angles']} angles, "
-        f"{se['bisections']} bisections), confirmed {s['confirmed']} (search verdicts)"
+        f"{se['bisections']} bisections), confirmed {what} [{confirmed}] (search verdicts)"
     )
     if "probability" in payload:
-        click.echo(f"mean P(complete): {payload['probability']:.4f}")
+        click.echo(
+            f"mean P(complete): {payload['probability']:.4f} (the verdict's sweep; "
+            f"{payload['probability_search_targets']} targets count a search verdict)"
+        )
     click.echo(f"repeat the verdict: {payload['reach_command']}")
     if "file" in payload:
         click.echo(f"wrote {payload['csv']}, {payload['figure']}, {payload['file']}")

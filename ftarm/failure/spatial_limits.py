@@ -9,32 +9,39 @@ The design uses that split:
 1. A *survey*: one reach sweep over the joints' whole ranges (at the search's effort) gives
    every target's stranding intervals per joint and a pool of witness poses.
 2. A *coordinate search* over the box's bounds (each bound moved by shrinking steps, a move kept
-   when it raises the count, or widens the box at the same count): a box's score counts the
-   targets whose intervals miss it and that the healthy arm reaches inside it, known from a
-   pooled witness inside the box or else from batched inverse kinematics within the box
-   (:func:`ftarm.failure.reach.healthy_reach`, whose witnesses join the pool).
+   when it raises the score, or widens the box at the same score). With the ``area`` objective
+   a box's score counts the targets whose intervals miss it and that the healthy arm reaches
+   inside it, known from a pooled witness inside the box or else from batched inverse
+   kinematics within the box (:func:`ftarm.failure.reach.healthy_reach`, whose witnesses join
+   the pool). With the ``probability`` objective it is the mean ``P(complete | t)`` over the
+   targets (:func:`ftarm.failure.completion.completion_probability`), each joint's share the
+   part of its range that the union of the target's intervals leaves free
+   (:meth:`Strandings.shares`), 0 for a target the healthy arm does not reach inside the box.
 3. *Confirmation rounds*: a reach sweep with the box's ranges and the healthy arm inside them
    (:func:`ftarm.failure.reach.reach_targets` with ``healthy_in_ranges``) finds intervals the
    survey's coarser grid missed; they join the survey and the search runs again. The box with
-   the most tolerant targets in a confirmation is kept.
+   the most tolerant targets (the highest mean P(complete)) in a confirmation is kept.
 4. The *verdict*: a reach sweep with the kept box at the full effort. Its tolerant targets are
    the ones reported: exactly what ``ftarm reach --lock-range J=LO:HI ...
-   --healthy-in-lock-ranges`` says with those ranges and that effort.
+   --healthy-in-lock-ranges`` says with those ranges and that effort, and so are its
+   P(complete) per target (:func:`ftarm.failure.completion.reach_completion`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm.arm import Arm
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
-from ftarm.exceptions import allocating
+from ftarm.exceptions import InvalidInputError, allocating
+from ftarm.failure.completion import completion_probability, reach_completion
 from ftarm.failure.reach import (
     LockRange,
     ReachResult,
@@ -51,6 +58,8 @@ STEPS = (0.4, 0.2, 0.1, 0.05)
 #: Smallest width of a searched range [rad or m].
 MIN_WIDTH = 0.05
 
+Objective = Literal["area", "probability"]
+
 
 @dataclass(frozen=True)
 class SpatialDesign:
@@ -63,9 +72,14 @@ class SpatialDesign:
             arm inside them.
         search: The effort of the survey, the search and the confirmations.
         evaluations: Boxes scored by the coordinate search.
-        confirmed: Tolerant targets of each confirmation sweep (search effort), in order.
-        predicted: The search's count for the kept box before its confirmation.
+        confirmed: The objective in each confirmation sweep (search effort), in order: its
+            tolerant targets (``area``) or its mean P(complete) (``probability``).
+        predicted: The search's score for the kept box before its confirmation (a count of
+            targets, or a mean P(complete)).
         seconds: Wall time [s].
+        objective: ``"area"`` or ``"probability"``.
+        probabilities: Each joint's failure probability the ``probability`` objective used
+            (``None`` for ``area``).
     """
 
     joints: tuple[str, ...]
@@ -74,9 +88,11 @@ class SpatialDesign:
     result: ReachResult = field(repr=False)
     search: ReachSettings
     evaluations: int
-    confirmed: tuple[int, ...]
-    predicted: int
+    confirmed: tuple[float, ...]
+    predicted: float
     seconds: float
+    objective: Objective = "area"
+    probabilities: tuple[float, ...] | None = None
 
     def search_effort(self) -> dict[str, int]:
         """The search's effort: ``starts``, ``angles``, ``bisections``."""
@@ -87,6 +103,93 @@ class SpatialDesign:
     def limits(self) -> dict[str, tuple[float, float]]:
         """``joint -> (lower, upper)`` [rad or m]."""
         return {j: (lo, hi) for j, lo, hi in zip(self.joints, self.lower, self.upper, strict=True)}
+
+
+@dataclass(frozen=True)
+class Strandings:
+    """Lock-angle intervals that strand targets, pooled over sweeps (they may overlap), sorted
+    by target, joint and lowest angle.
+
+    Attributes:
+        targets, joints: How many targets and joints there are.
+        target, joint: The target and the locked joint of each interval ``(K,)``.
+        lowest, highest: Each interval's ends ``(K,)`` [rad or m].
+    """
+
+    targets: int
+    joints: int
+    target: NDArray[np.int64] = field(repr=False)
+    joint: NDArray[np.int64] = field(repr=False)
+    lowest: NDArray[np.float64] = field(repr=False)
+    highest: NDArray[np.float64] = field(repr=False)
+
+    @classmethod
+    def of(
+        cls,
+        targets: int,
+        joints: int,
+        target: Sequence[int] | NDArray,
+        joint: Sequence[int] | NDArray,
+        lowest: Sequence[float] | NDArray,
+        highest: Sequence[float] | NDArray,
+    ) -> Strandings:
+        """The intervals in any order, sorted."""
+        t = np.asarray(target, dtype=np.int64)
+        j = np.asarray(joint, dtype=np.int64)
+        a, b = np.asarray(lowest, dtype=float), np.asarray(highest, dtype=float)
+        order = np.lexsort((a, j, t))
+        return cls(targets, joints, t[order], j[order], a[order], b[order])
+
+    def clear(self, lo: NDArray, hi: NDArray) -> NDArray[np.bool_]:
+        """``(T,)``: no interval meets the box's open ranges ``(lo_j, hi_j)`` [rad or m]."""
+        bad = (self.lowest < hi[self.joint]) & (self.highest > lo[self.joint])
+        out = np.ones(self.targets, dtype=bool)
+        out[self.target[bad]] = False
+        return out
+
+    def shares(self, lo: NDArray, hi: NDArray) -> NDArray[np.float64]:
+        """``(T, n)``: the share of each joint's range ``[lo_j, hi_j]`` that the union of a
+        target's intervals for that joint leaves free (docs/theory.md §10); for a range of
+        width 0, 1 unless an interval holds its angle, then 0."""
+        width = np.broadcast_to(hi - lo, (self.targets, self.joints))
+        if not len(self.target):
+            return np.ones(width.shape)
+        a = np.clip(self.lowest, lo[self.joint], hi[self.joint])
+        b = np.clip(self.highest, lo[self.joint], hi[self.joint])
+        key = self.target * self.joints + self.joint
+        # the union's length per (target, joint): each interval adds what lies past the
+        # highest end of the ones before it in its group (sorted by their lowest ends)
+        span = float(np.max(hi) - np.min(lo)) + 1.0
+        reach = np.maximum.accumulate(b + key * span) - key * span
+        before = np.concatenate(([-np.inf], reach[:-1]))
+        first = np.concatenate(([True], key[1:] != key[:-1]))
+        before[first] = -np.inf
+        added = np.maximum(0.0, b - np.maximum(a, before))
+        covered = np.bincount(key, weights=added, minlength=self.targets * self.joints)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = 1.0 - np.minimum(covered.reshape(width.shape) / width, 1.0)
+        point = (self.lowest <= lo[self.joint]) & (self.highest >= hi[self.joint])
+        held = np.bincount(key[point], minlength=self.targets * self.joints) > 0
+        return np.where(width > 0, out, np.where(held.reshape(width.shape), 0.0, 1.0))
+
+
+def box_completion(
+    strandings: Strandings,
+    healthy: NDArray[np.bool_],
+    lo: NDArray,
+    hi: NDArray,
+    probabilities: Sequence[float],
+) -> NDArray[np.float64]:
+    """``(T,)``: P(complete | t) for the box ``[lo, hi]`` [rad or m] (docs/theory.md §10),
+    each joint's share from the intervals (:meth:`Strandings.shares`).
+
+    Args:
+        strandings: The intervals that strand each target, per joint.
+        healthy: ``(T,)``: the healthy arm reaches the target inside the box.
+        lo, hi: The box ``(n,)``.
+        probabilities: ``(n,)`` failure probabilities.
+    """
+    return completion_probability(healthy, strandings.shares(lo, hi), probabilities)
 
 
 class _Knowledge:
@@ -119,20 +222,17 @@ class _Knowledge:
                 ok = np.flatnonzero(j.reachable)
                 self.pool[t].extend(j.witnesses[ok[:: max(1, len(ok) // 4)]])
 
-    def arrays(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
-        return (
-            np.asarray(self.it, dtype=np.int64),
-            np.asarray(self.ij, dtype=np.int64),
-            np.asarray(self.ia, dtype=float),
-            np.asarray(self.ib, dtype=float),
-        )
+    def strandings(self) -> Strandings:
+        return Strandings.of(self.T, self.n, self.it, self.ij, self.ia, self.ib)
 
     def pooled(self) -> list[NDArray[np.float64]]:
         return [np.array(p) if p else np.empty((0, self.n)) for p in self.pool]
 
 
 class _Scorer:
-    """The search's count for a box: intervals missed, and the healthy arm inside the box."""
+    """The search's score for a box: with ``area``, the targets whose intervals all miss it and
+    that the healthy arm reaches inside it; with failure probabilities, the mean
+    P(complete | t) over the targets (0 for one not reached inside the box)."""
 
     def __init__(
         self,
@@ -141,23 +241,35 @@ class _Scorer:
         know: _Knowledge,
         settings: ReachSettings,
         active: ActiveConstraints,
+        probabilities: tuple[float, ...] | None = None,
     ) -> None:
         self.arm, self.targets, self.settings, self.active = arm, targets, settings, active
-        self.it, self.ij, self.ia, self.ib = know.arrays()
+        self.strandings = know.strandings()
         self.never = know.never
         self.pool = know.pooled()
+        self.probabilities = probabilities
         self.evaluations = 0
 
     def clear(self, lo: NDArray, hi: NDArray) -> NDArray[np.bool_]:
         """Targets whose stranding intervals all miss the box."""
-        bad = (self.ia < hi[self.ij]) & (self.ib > lo[self.ij])
-        out = ~self.never
-        out[self.it[bad]] = False
-        return out
+        return self.strandings.clear(lo, hi) & ~self.never
 
-    def score(self, lo: NDArray, hi: NDArray) -> int:
+    def score(self, lo: NDArray, hi: NDArray) -> float:
         self.evaluations += 1
-        want = np.flatnonzero(self.clear(lo, hi))
+        if self.probabilities is None:
+            return int(self.inside(np.flatnonzero(self.clear(lo, hi)), lo, hi).sum())
+        return float(np.mean(self.completion(lo, hi)))
+
+    def completion(self, lo: NDArray, hi: NDArray) -> NDArray[np.float64]:
+        """``(T,)``: P(complete | t) in the box, from the intervals known."""
+        assert self.probabilities is not None
+        want = np.flatnonzero(~self.never)
+        healthy = np.zeros(len(self.targets), dtype=bool)
+        healthy[want[self.inside(want, lo, hi)]] = True
+        return box_completion(self.strandings, healthy, lo, hi, self.probabilities)
+
+    def inside(self, want: NDArray[np.int64], lo: NDArray, hi: NDArray) -> NDArray[np.bool_]:
+        """Which of the targets ``want`` the healthy arm reaches inside the box."""
         blo, bhi = np.maximum(lo, self.active.lower), np.minimum(hi, self.active.upper)
         ok = np.zeros(len(want), dtype=bool)
         ask = []
@@ -188,12 +300,12 @@ class _Scorer:
                 if h:
                     ok[k] = True
                     self.pool[t] = np.vstack([self.pool[t], w[None]])
-        return int(ok.sum())
+        return ok
 
 
 def _coordinate(
     scorer: _Scorer, lo: NDArray, hi: NDArray, free: NDArray[np.int64], limits: tuple, budget: int
-) -> tuple[NDArray, NDArray, int]:
+) -> tuple[NDArray, NDArray, float]:
     """Move one bound at a time by each step, keeping a move that raises the score, or that
     widens the box and keeps it (the arm gets more room before a failure)."""
     best = scorer.score(lo, hi)
@@ -223,7 +335,8 @@ def _coordinate(
 def _seed(know: _Knowledge, lower: NDArray, upper: NDArray, free: NDArray[np.int64]) -> tuple:
     """Each free joint's range around the angle that strands the fewest targets (the nearer
     to its median witness angle on a tie), 0.6 rad wide."""
-    it, ij, ia, ib = know.arrays()
+    st = know.strandings()
+    it, ij, ia, ib = st.target, st.joint, st.lowest, st.highest
     lo, hi = lower.copy(), upper.copy()
     pooled = [p for p in know.pooled() if len(p)]
     median = np.median(np.vstack(pooled), axis=0) if pooled else 0.5 * (lower + upper)
@@ -273,9 +386,12 @@ def design_spatial_limits(
     final: ReachSettings | None = None,
     rounds: int = 2,
     evaluations: int = 120,
+    objective: Objective = "area",
+    probabilities: Sequence[float] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> SpatialDesign:
-    """Artificial limits that maximise the failure-tolerant targets of a spatial arm.
+    """Artificial limits that maximise the failure-tolerant targets of a spatial arm, or the
+    mean probability of completing the task over them.
 
     Args:
         arm: The arm in a position (or pose) task.
@@ -288,15 +404,22 @@ def design_spatial_limits(
         final: The effort of the verdict (default: reach's).
         rounds: Confirmation sweeps, each followed by a new search.
         evaluations: Boxes the coordinate search may score in each round.
+        objective: ``"area"``: the failure-tolerant targets; ``"probability"``: the mean
+            P(complete | t) over the targets (docs/theory.md §10), each joint failing with its
+            probability and locking at an angle uniform over its range.
+        probabilities: ``(n,)`` failure probabilities (the ``probability`` objective; default
+            0), checked by :func:`ftarm.failure.completion.check_probabilities`.
         progress: Called with a line about each stage.
 
     Raises:
         JointNotFoundError, LockRangeError: for a fixed range that is not a joint's or leaves
             its limits.
+        InvalidInputError: for an unknown objective or probabilities not one per joint.
     """
     t0 = time.perf_counter()
     say = progress or (lambda _line: None)
     fixed = dict(fixed or {})
+    p = _probabilities(arm, objective, probabilities)
     ranges = lock_ranges(arm, fixed)  # refuses bad fixed ranges first
     lock_ranges(arm, start)
     cfg = search or ReachSettings(angles=6, bisections=3, starts=8)
@@ -311,10 +434,12 @@ def design_spatial_limits(
         know.add(survey, survey=True)
         say(f"survey: {survey.reachable_count} reachable, {survey.tolerant_count} tolerant")
         seeds = [_seed(know, lower, upper, free)]
+        if p is not None:  # the whole ranges: the healthy arm's widest box
+            seeds.insert(0, (lower.copy(), upper.copy()))
         if start:
             box = lock_ranges(arm, {**dict(start), **fixed})
             seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))
-        rounds_of = _Rounds(arm, targets, ranges, constraints, cfg, active, (lower, upper), free)
+        rounds_of = _Rounds(arm, targets, ranges, constraints, cfg, active, (lower, upper), free, p)
         lo, hi, predicted, confirmed, spent = rounds_of.run(know, seeds, rounds, evaluations, say)
         result = reach_targets(
             arm,
@@ -337,7 +462,29 @@ def design_spatial_limits(
         confirmed=tuple(confirmed),
         predicted=predicted,
         seconds=time.perf_counter() - t0,
+        objective=objective,
+        probabilities=p,
     )
+
+
+def _probabilities(
+    arm: Arm, objective: str, probabilities: Sequence[float] | None
+) -> tuple[float, ...] | None:
+    """The probabilities the search weighs (``None`` for the ``area`` objective)."""
+    if objective not in ("area", "probability"):
+        raise InvalidInputError(
+            f"`objective` must be area or probability, got {objective!r}", parameter="objective"
+        )
+    if objective == "area":
+        return None
+    p = tuple(float(v) for v in (probabilities or [0.0] * arm.n))
+    if len(p) != arm.n:
+        raise InvalidInputError(
+            f"`probabilities` has {len(p)} values for {arm.name}'s {arm.n} joints; give one "
+            "per joint",
+            parameter="probabilities",
+        )
+    return p
 
 
 @dataclass(frozen=True)
@@ -352,6 +499,7 @@ class _Rounds:
     active: ActiveConstraints
     limits: tuple[NDArray, NDArray]
     free: NDArray[np.int64]
+    probabilities: tuple[float, ...] | None = None
 
     def run(
         self,
@@ -360,17 +508,25 @@ class _Rounds:
         rounds: int,
         evaluations: int,
         say: Callable[[str], None],
-    ) -> tuple[NDArray, NDArray, int, list[int], int]:
-        """The box with the most tolerant targets in a confirmation, the search's count for
-        it, every confirmation's count and the boxes scored."""
-        best: tuple[int, NDArray, NDArray, int] | None = None
-        confirmed: list[int] = []
+    ) -> tuple[NDArray, NDArray, float, list[float], int]:
+        """The box with the best objective in a confirmation (the most tolerant targets, or
+        the highest mean P(complete)), the search's score for it, every confirmation's value
+        and the boxes scored."""
+        best: tuple[float, NDArray, NDArray, float] | None = None
+        confirmed: list[float] = []
         spent = 0
         for _ in range(max(1, rounds)):
-            scorer = _Scorer(self.arm, self.targets, know, self.cfg, self.active)
-            found = [
-                _coordinate(scorer, a, b, self.free, self.limits, evaluations) for a, b in seeds
-            ]
+            scorer = _Scorer(
+                self.arm, self.targets, know, self.cfg, self.active, self.probabilities
+            )
+            found = []
+            for k, (a, b) in enumerate(seeds):
+                # the budget is the round's; with the probability objective each seed but the
+                # last stops at its share of it, so that every seed is searched
+                budget = evaluations
+                if self.probabilities is not None and k < len(seeds) - 1:
+                    budget = min(evaluations, scorer.evaluations + evaluations // len(seeds))
+                found.append(_coordinate(scorer, a, b, self.free, self.limits, budget))
             spent += scorer.evaluations
             lo, hi, predicted = max(found, key=lambda f: f[2])
             check = reach_targets(
@@ -382,13 +538,21 @@ class _Rounds:
                 healthy_in_ranges=True,
             )
             know.add(check, survey=False)
-            confirmed.append(check.tolerant_count)
-            say(f"search: {predicted} predicted, {check.tolerant_count} confirmed")
-            if best is None or check.tolerant_count > best[0]:
-                best = (check.tolerant_count, lo, hi, predicted)
+            value = self._value(check)
+            confirmed.append(value)
+            say(f"search: {predicted:g} predicted, {value:g} confirmed")
+            if best is None or value > best[0]:
+                best = (value, lo, hi, predicted)
             seeds = [(best[1], best[2])]
         assert best is not None
         return best[1], best[2], best[3], confirmed, spent
+
+    def _value(self, check: ReachResult) -> float:
+        """A confirmation's objective: tolerant targets, or mean P(complete)."""
+        if self.probabilities is None:
+            return check.tolerant_count
+        mean = reach_completion(check, self.probabilities).mean
+        return 0.0 if mean is None else mean
 
 
 def _as_lock(

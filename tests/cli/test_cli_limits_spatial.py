@@ -78,7 +78,12 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
         (("--failure-probability", "panda_joint2=1.5"), "[0, 1]"),
         (("--failure-probability", "panda_joint2=-0.1"), "[0, 1]"),
         (("--search-starts", "100000000"), "--max-search-starts"),
-        (("--objective", "probability"), "planar arms"),
+        (
+            ("--objective", "probability", "--failure-probability", "panda_joint2=0.6",
+             "--failure-probability", "panda_joint4=0.6"),
+            "sum to 1.2 > 1",
+        ),  # fmt: skip
+        (("--objective", "volume"), "'volume' is not one of"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
