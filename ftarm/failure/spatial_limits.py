@@ -352,6 +352,24 @@ def _seed(know: _Knowledge, lower: NDArray, upper: NDArray, free: NDArray[np.int
     return lo, hi
 
 
+def _likely_seed(
+    seed: tuple[NDArray, NDArray],
+    limits: tuple[NDArray, NDArray],
+    free: NDArray[np.int64],
+    p: tuple[float, ...],
+) -> list[tuple[NDArray, NDArray]]:
+    """For the probability objective: the seed's ranges for the joints likeliest to fail
+    (within a tenth of the likeliest), the whole ranges for the others, whose failures weigh
+    little and whose room helps the healthy arm (none when that is the seed itself)."""
+    lo, hi = seed[0].copy(), seed[1].copy()
+    top = max(p) if p else 0.0
+    for j in free.tolist():
+        if p[j] < 0.1 * top or top == 0.0:
+            lo[j], hi[j] = limits[0][j], limits[1][j]
+    same = np.array_equal(lo, seed[0]) and np.array_equal(hi, seed[1])
+    return [] if same else [(lo, hi)]
+
+
 def design_memory(
     targets: int, n: int, settings: ReachSettings
 ) -> contextlib.AbstractContextManager[None]:
@@ -428,14 +446,16 @@ def design_spatial_limits(
     lower = np.array([r.lower for r in ranges])
     upper = np.array([r.upper for r in ranges])
     free = np.array([i for i, r in enumerate(ranges) if r.name not in fixed], dtype=np.int64)
+    if p is not None:  # the likeliest failures' bounds are moved first
+        free = free[np.argsort([-p[i] for i in free.tolist()], kind="stable")]
     know = _Knowledge(len(targets), arm.n)
     with design_memory(len(targets), arm.n, max(cfg, last, key=lambda c: c.angles)):
         survey = reach_targets(arm, targets, lock=fixed, settings=cfg, constraints=constraints)
         know.add(survey, survey=True)
         say(f"survey: {survey.reachable_count} reachable, {survey.tolerant_count} tolerant")
         seeds = [_seed(know, lower, upper, free)]
-        if p is not None:  # the whole ranges: the healthy arm's widest box
-            seeds.insert(0, (lower.copy(), upper.copy()))
+        if p is not None:
+            seeds += _likely_seed(seeds[0], (lower, upper), free, p)
         if start:
             box = lock_ranges(arm, {**dict(start), **fixed})
             seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))

@@ -79,10 +79,16 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
         (("--failure-probability", "panda_joint2=-0.1"), "[0, 1]"),
         (("--search-starts", "100000000"), "--max-search-starts"),
         (
-            ("--objective", "probability", "--failure-probability", "panda_joint2=0.6",
-             "--failure-probability", "panda_joint4=0.6"),
+            (
+                "--objective",
+                "probability",
+                "--failure-probability",
+                "panda_joint2=0.6",
+                "--failure-probability",
+                "panda_joint4=0.6",
+            ),
             "sum to 1.2 > 1",
-        ),  # fmt: skip
+        ),
         (("--objective", "volume"), "'volume' is not one of"),
     ],
 )
@@ -119,3 +125,54 @@ def test_out_of_memory_is_one_line(capsys, tmp_path, monkeypatch) -> None:
     err = run_error(capsys, *SMALL, *LOW, "--out", str(out))
     assert "not enough memory for the design's 8 targets" in err and "--cube-size" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+#: The elbow far likelier to fail than any other joint.
+ELBOW = tuple(
+    a
+    for j, p in [(1, 0.001), (2, 0.001), (3, 0.001), (4, 0.5), (5, 0.001), (6, 0.001), (7, 0.001)]
+    for a in ("--failure-probability", f"panda_joint{j}={p}")
+)
+
+
+@pytest.mark.slow
+def test_probability_design_pays_for_the_likely_failure(capsys) -> None:
+    area = run_json(capsys, *SMALL, *LOW, *ELBOW, "--json")
+    prob = run_json(capsys, *SMALL, *LOW, *ELBOW, "--objective", "probability", "--json")
+    assert area["objective"] == "area" and prob["objective"] == "probability"
+    assert prob["limits"] != area["limits"]
+    # both means come from the verdict's sweep at the same effort: the design for probability
+    # finishes at least as often
+    assert prob["probability"] >= area["probability"] - 1e-12
+
+    # it narrows the elbow and leaves the joints unlikely to fail more room than the area
+    # design does (their failures weigh a thousandth)
+    def room(d: dict) -> float:
+        return sum(hi - lo for j, (lo, hi) in d["limits"].items() if j != "panda_joint4")
+
+    assert room(prob) > room(area)
+    width = prob["limits"]["panda_joint4"][1] - prob["limits"]["panda_joint4"][0]
+    assert width < 3.0 - 0.5  # narrower than the elbow's limits
+
+
+@pytest.mark.slow
+def test_reported_probability_is_the_verdicts(capsys, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    d = run_json(capsys, *SMALL, *LOW, *ELBOW, "--objective", "probability", "--out", str(out),
+                 "--json")  # fmt: skip
+    with open(d["csv"], newline="") as f:
+        rows = list(csv.DictReader(f))
+    values = [float(r["probability"]) for r in rows]
+    assert len(values) == d["targets"] == 8
+    assert d["probability"] == pytest.approx(sum(values) / len(values), abs=1e-9)
+    assert all(0.0 <= v <= 1.0 for v in values)
+    assert all(v == 0.0 for v, r in zip(values, rows, strict=True) if r["healthy"] == "0")
+    # ftarm reach with the printed command and the same probabilities says the same
+    argv = shlex.split(d["reach_command"])[1:]
+    again = run_json(capsys, *argv, *ELBOW, "--json")
+    assert again["probability"] == pytest.approx(d["probability"], abs=1e-12)
+    theirs = {tuple(f"{v:.9g}" for v in t["target"]): t["probability"] for t in again["targets"]}
+    for r, v in zip(rows, values, strict=True):
+        assert theirs[(r["x"], r["y"], r["z"])] == pytest.approx(v, abs=1e-8)
+    assert d["failure_probability"]["panda_joint4"] == 0.5
+    assert json.loads(Path(d["file"]).read_text())["probability"] == d["probability"]
