@@ -3710,6 +3710,25 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("panda_joint2", "[0, 1]"),
     ),
     Line(
+        "limits-spatial-probability-sum",
+        "limits --objective probability on a spatial arm: failure probabilities summing past 1",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--objective",
+            "probability",
+            "--failure-probability",
+            "panda_joint2=0.6",
+            "--failure-probability",
+            "panda_joint4=0.6",
+            "--out",
+            "{out}",
+        ),
+        ("sum to 1.2 > 1", "smaller probabilities"),
+    ),
+    Line(
         "reach-targets-cap-raised",
         "a targets file of 3 rows with --max-cells 3 (the cap raised: past it, to the existing "
         "output)",
