@@ -352,6 +352,36 @@ def _seed(know: _Knowledge, lower: NDArray, upper: NDArray, free: NDArray[np.int
     return lo, hi
 
 
+def _free(
+    ranges: tuple[LockRange, ...], fixed: Mapping[str, object], p: tuple[float, ...] | None
+) -> NDArray[np.int64]:
+    """The searched joints, the likeliest to fail first when probabilities weigh them."""
+    free = np.array([i for i, r in enumerate(ranges) if r.name not in fixed], dtype=np.int64)
+    if p is not None:
+        free = free[np.argsort([-p[i] for i in free.tolist()], kind="stable")]
+    return free
+
+
+def _seeds(
+    arm: Arm,
+    know: _Knowledge,
+    limits: tuple[NDArray, NDArray],
+    free: NDArray[np.int64],
+    p: tuple[float, ...] | None,
+    start: Mapping[str, tuple[float, float]] | None,
+    fixed: Mapping[str, tuple[float, float]],
+) -> list[tuple[NDArray, NDArray]]:
+    """The boxes the first round's search starts from: the survey's (:func:`_seed`), with
+    probabilities the one that narrows only the likeliest joints, and the given ``start``."""
+    seeds = [_seed(know, *limits, free)]
+    if p is not None:
+        seeds += _likely_seed(seeds[0], limits, free, p)
+    if start:
+        box = lock_ranges(arm, {**dict(start), **fixed})
+        seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))
+    return seeds
+
+
 def _likely_seed(
     seed: tuple[NDArray, NDArray],
     limits: tuple[NDArray, NDArray],
@@ -445,20 +475,13 @@ def design_spatial_limits(
     active = resolve(arm, constraints)
     lower = np.array([r.lower for r in ranges])
     upper = np.array([r.upper for r in ranges])
-    free = np.array([i for i, r in enumerate(ranges) if r.name not in fixed], dtype=np.int64)
-    if p is not None:  # the likeliest failures' bounds are moved first
-        free = free[np.argsort([-p[i] for i in free.tolist()], kind="stable")]
+    free = _free(ranges, fixed, p)
     know = _Knowledge(len(targets), arm.n)
     with design_memory(len(targets), arm.n, max(cfg, last, key=lambda c: c.angles)):
         survey = reach_targets(arm, targets, lock=fixed, settings=cfg, constraints=constraints)
         know.add(survey, survey=True)
         say(f"survey: {survey.reachable_count} reachable, {survey.tolerant_count} tolerant")
-        seeds = [_seed(know, lower, upper, free)]
-        if p is not None:
-            seeds += _likely_seed(seeds[0], (lower, upper), free, p)
-        if start:
-            box = lock_ranges(arm, {**dict(start), **fixed})
-            seeds.append((np.array([r.lower for r in box]), np.array([r.upper for r in box])))
+        seeds = _seeds(arm, know, (lower, upper), free, p, start, fixed)
         rounds_of = _Rounds(arm, targets, ranges, constraints, cfg, active, (lower, upper), free, p)
         lo, hi, predicted, confirmed, spent = rounds_of.run(know, seeds, rounds, evaluations, say)
         result = reach_targets(
