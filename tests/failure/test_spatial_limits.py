@@ -89,3 +89,31 @@ def test_a_range_of_width_zero_is_held_or_free() -> None:
     assert Strandings.of(1, 2, [], [], [], []).shares(np.zeros(2), np.ones(2)) == pytest.approx(
         np.ones((1, 2))
     )
+
+
+@pytest.mark.slow
+def test_the_score_of_a_real_survey_matches_sampled_lock_angles() -> None:
+    """The intervals of a reach sweep of the Panda, a box inside its limits: the shares, and
+    P(complete) with the elbow likeliest to fail, against lock angles drawn in the box."""
+    from ftarm.arm.arm import load_arm
+    from ftarm.failure.reach import ReachSettings, reach_targets
+
+    arm = load_arm("panda").with_task("position")
+    targets = np.array([[0.45, 0.0, 0.35], [0.7, 0.1, 0.3], [0.3, -0.2, 0.6]])
+    result = reach_targets(arm, targets, settings=ReachSettings(angles=6, bisections=2, starts=8))
+    intervals = [
+        (t, j.joint, a, b)
+        for t, target in enumerate(result.targets)
+        for j in target.joints
+        for a, b in j.intervals
+    ]
+    assert intervals  # the sweep strands something, so the box's shares are not all 1
+    st = Strandings.of(len(targets), arm.n, *zip(*intervals, strict=True))
+    lo = np.array([r.lower for r in result.ranges]) * 0.6 + 0.1
+    hi = np.array([r.upper for r in result.ranges]) * 0.6 + 0.1
+    want = brute_force(intervals, len(targets), arm.n, lo, hi)
+    assert st.shares(lo, hi) == pytest.approx(want, abs=0.02)
+    p = [0.01, 0.01, 0.01, 0.5, 0.01, 0.01, 0.01]
+    healthy = np.array([t.reachable for t in result.targets])
+    got = box_completion(st, healthy, lo, hi, p)
+    assert got == pytest.approx(formula(healthy, want, p), abs=0.01)
