@@ -247,6 +247,7 @@ class _Scorer:
         self.strandings = know.strandings()
         self.never = know.never
         self.pool = know.pooled()
+        self.stacked: tuple[NDArray, NDArray[np.int64]] | None = None  # the pool, row by row
         self.probabilities = probabilities
         self.evaluations = 0
 
@@ -271,14 +272,8 @@ class _Scorer:
     def inside(self, want: NDArray[np.int64], lo: NDArray, hi: NDArray) -> NDArray[np.bool_]:
         """Which of the targets ``want`` the healthy arm reaches inside the box."""
         blo, bhi = np.maximum(lo, self.active.lower), np.minimum(hi, self.active.upper)
-        ok = np.zeros(len(want), dtype=bool)
-        ask = []
-        for k, t in enumerate(want.tolist()):
-            p = self.pool[t]
-            if len(p) and np.any(np.all((p >= blo - 1e-9) & (p <= bhi + 1e-9), axis=1)):
-                ok[k] = True
-            else:
-                ask.append(k)
+        ok = self.pooled_inside(blo, bhi)[want]
+        ask = np.flatnonzero(~ok).tolist()
         if ask and np.all(blo <= bhi):
             idx = want[ask]
             guess = np.array(
@@ -300,7 +295,20 @@ class _Scorer:
                 if h:
                     ok[k] = True
                     self.pool[t] = np.vstack([self.pool[t], w[None]])
+                    self.stacked = None
         return ok
+
+    def pooled_inside(self, blo: NDArray, bhi: NDArray) -> NDArray[np.bool_]:
+        """``(T,)``: a pooled witness of the target lies in the box (to 1e-9)."""
+        if self.stacked is None:
+            owner = np.repeat(np.arange(len(self.pool)), [len(p) for p in self.pool])
+            rows = np.vstack(self.pool) if len(owner) else np.empty((0, self.arm.n))
+            self.stacked = (rows, owner)
+        rows, owner = self.stacked
+        hit = np.all((rows >= blo - 1e-9) & (rows <= bhi + 1e-9), axis=1)
+        out = np.zeros(len(self.pool), dtype=bool)
+        out[owner[hit]] = True
+        return out
 
 
 def _coordinate(
