@@ -2,6 +2,7 @@
 
 Run: python scripts/bench/bench_limits.py [--seeds 3] [--cube-size 0.01]
      python scripts/bench/bench_limits.py --panda [--out DIR]
+     python scripts/bench/bench_limits.py --panda-probability [--panda-cube-size 0.05]
 
 ``--panda``: the Panda in its default cell over 0.3:0.6,-0.15:0.15,0.2:0.5 at 5 cm (216
 cubes), through the command line as a user runs it: ``ftarm limits`` (seeded with the
@@ -11,6 +12,13 @@ gives to repeat its verdict (the tolerant cubes must be the same), and plain ``r
 the designed lock ranges (the healthy arm free: every designed tolerant cube must be tolerant
 there too). Prints the counts and the designed ranges; ``--out`` keeps the limits outputs
 (for ``ftarm show panda --limits DIR/panda_limits.json``).
+
+``--panda-probability``: the same region (cubes of ``--panda-cube-size``), ``panda_joint4``
+failing with probability 0.5 and every other joint 0.001: ``ftarm limits`` with ``--objective
+area`` and with ``--objective probability`` (both reporting the mean P(complete) of their
+verdict at the same effort), then ``ftarm reach`` with the probability design's
+``reach_command`` and the same probabilities (its mean must be the design's). Prints each box,
+its tolerant cubes, its mean P and the seconds.
 
 On ``planar_3r`` (links 1/3 m, limits ±π) over -1:1,-1:1 at ``--cube-size``, the objective
 ``area``, for each seed: ``design_limits`` with method ``hybrid`` (the default: Nelder-Mead
@@ -86,13 +94,51 @@ def panda(out: str | None) -> None:
     print(f"outputs in {folder}")
 
 
+#: panda_joint4 far likelier to fail than the other joints.
+LIKELY = tuple(
+    a
+    for j in range(1, 8)
+    for a in ("--failure-probability", f"panda_joint{j}={0.5 if j == 4 else 0.001}")
+)
+
+
+def panda_probability(size: float) -> None:
+    """The Panda's limits designed for area and for probability, the elbow likeliest to fail."""
+    region = (PANDA_REGION[0], PANDA_REGION[1], "--cube-size", repr(size))
+    runs = {o: _ftarm("limits", "panda", *region, *LIKELY, "--objective", o) for o in
+            ("area", "probability")}  # fmt: skip
+    for objective, d in runs.items():
+        print(f"--objective {objective} ({d['_seconds']:.0f} s wall, {d['targets']} cubes):")
+        for j, (lo, hi) in d["limits"].items():
+            print(f"  {j}: {lo:.3f}:{hi:.3f} rad ({hi - lo:.3f} wide)")
+        search = d["probability_search_targets"]
+        print(
+            f"  failure tolerant {d['cubes']} ({d['healthy']['cubes']} reachable inside the box);"
+            f" mean P(complete) {d['probability']:.6f} (search verdicts in {search} cubes);"
+            f" confirmed {d['search']['confirmed']}"
+        )
+    again = _ftarm(*shlex.split(runs["probability"]["reach_command"])[1:], *LIKELY)
+    mine = runs["probability"]["probability"]
+    print(
+        "reach_command of the probability design with the same probabilities: mean "
+        f"{again['probability']:.6f} (the design's: {mine:.6f})"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--cube-size", type=float, default=0.01)
     parser.add_argument("--panda", action="store_true", help="the Panda's design (see above)")
     parser.add_argument("--out", help="with --panda: keep the limits outputs in this folder")
+    parser.add_argument(
+        "--panda-probability", action="store_true", help="area against probability (see above)"
+    )
+    parser.add_argument("--panda-cube-size", type=float, default=0.05)
     args = parser.parse_args()
+    if args.panda_probability:
+        panda_probability(args.panda_cube_size)
+        return
     if args.panda:
         panda(args.out)
         return
