@@ -1,5 +1,6 @@
 """Tests of ``ftarm limits`` for a spatial arm: the verdict is a reach sweep that an
-independent ``ftarm reach`` call repeats, the healthy arm stays inside the designed box, and
+independent ``ftarm reach`` call repeats, the healthy arm stays inside the designed box, the
+probability objective pays for the likely failure and reports its verdict's P(complete), and
 bad input is one line, exit 2, nothing written."""
 
 from __future__ import annotations
