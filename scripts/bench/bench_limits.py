@@ -2,7 +2,8 @@
 
 Run: python scripts/bench/bench_limits.py [--seeds 3] [--cube-size 0.01]
      python scripts/bench/bench_limits.py --panda [--out DIR]
-     python scripts/bench/bench_limits.py --panda-probability [--panda-cube-size 0.05]
+     python scripts/bench/bench_limits.py --panda-probability [--panda-region R]
+         [--panda-cube-size 0.05]
 
 ``--panda``: the Panda in its default cell over 0.3:0.6,-0.15:0.15,0.2:0.5 at 5 cm (216
 cubes), through the command line as a user runs it: ``ftarm limits`` (seeded with the
@@ -13,10 +14,10 @@ the designed lock ranges (the healthy arm free: every designed tolerant cube mus
 there too). Prints the counts and the designed ranges; ``--out`` keeps the limits outputs
 (for ``ftarm show panda --limits DIR/panda_limits.json``).
 
-``--panda-probability``: the same region (cubes of ``--panda-cube-size``), ``panda_joint4``
-failing with probability 0.5 and every other joint 0.001: ``ftarm limits`` with ``--objective
-area`` and with ``--objective probability`` (both reporting the mean P(complete) of their
-verdict at the same effort), then ``ftarm reach`` with the probability design's
+``--panda-probability``: the same region (or ``--panda-region``; cubes of ``--panda-cube-size``),
+``panda_joint4`` failing with probability 0.5 and every other joint 0.001: ``ftarm limits`` with
+``--objective area`` and with ``--objective probability`` (both reporting the mean P(complete)
+of their verdict at the same effort), then ``ftarm reach`` with the probability design's
 ``reach_command`` and the same probabilities (its mean must be the design's). Prints each box,
 its tolerant cubes, its mean P and the seconds.
 
@@ -102,9 +103,9 @@ LIKELY = tuple(
 )
 
 
-def panda_probability(size: float) -> None:
+def panda_probability(where: str, size: float) -> None:
     """The Panda's limits designed for area and for probability, the elbow likeliest to fail."""
-    region = (PANDA_REGION[0], PANDA_REGION[1], "--cube-size", repr(size))
+    region = ("--region", where, "--cube-size", repr(size))
     runs = {o: _ftarm("limits", "panda", *region, *LIKELY, "--objective", o) for o in
             ("area", "probability")}  # fmt: skip
     for objective, d in runs.items():
@@ -134,10 +135,11 @@ def main() -> None:
     parser.add_argument(
         "--panda-probability", action="store_true", help="area against probability (see above)"
     )
+    parser.add_argument("--panda-region", default=PANDA_REGION[1])
     parser.add_argument("--panda-cube-size", type=float, default=0.05)
     args = parser.parse_args()
     if args.panda_probability:
-        panda_probability(args.panda_cube_size)
+        panda_probability(args.panda_region, args.panda_cube_size)
         return
     if args.panda:
         panda(args.out)

@@ -177,3 +177,16 @@ def test_reported_probability_is_the_verdicts(capsys, tmp_path: Path) -> None:
         assert theirs[(r["x"], r["y"], r["z"])] == pytest.approx(v, abs=1e-8)
     assert d["failure_probability"]["panda_joint4"] == 0.5
     assert json.loads(Path(d["file"]).read_text())["probability"] == d["probability"]
+
+
+@pytest.mark.slow
+def test_probability_and_area_part_where_full_tolerance_is_out_of_reach(capsys) -> None:
+    # 96 cubes near the edge of the Panda's reach, where the area design does not make them
+    # all tolerant: it counts only the ones it does, while the probability design weighs every
+    # target's chance of finishing (a stranding by a joint unlikely to fail costs little)
+    edge = ("limits", "panda", "--region", "0.6:0.8,-0.1:0.1,0.2:0.5", "--cube-size", "0.05")
+    area = run_json(capsys, *edge, *LOW, *ELBOW, "--json")
+    prob = run_json(capsys, *edge, *LOW, *ELBOW, "--objective", "probability", "--json")
+    assert area["tolerant_targets"] < area["targets"] == 96
+    assert prob["probability"] > area["probability"] + 0.01
+    assert prob["healthy"]["targets"] >= area["healthy"]["targets"]
