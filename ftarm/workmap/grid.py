@@ -250,23 +250,6 @@ def check_orientation(orientation: ArrayLike | None) -> tuple[float, float, floa
     return (float(rpy[0]), float(rpy[1]), float(rpy[2]))
 
 
-def check_cube_count(grid: Grid, max_cells: int) -> None:
-    """Refuse a grid of more than ``max_cells`` cells.
-
-    Raises:
-        TooManyCellsError: naming the count, the shape and the cap.
-    """
-    if grid.count > max_cells:
-        shape = " x ".join(str(c) for c in grid.shape)
-        raise TooManyCellsError(
-            f"the region holds {grid.count} cells of {grid.size:g} m ({shape}), over "
-            f"the cap of {max_cells}; raise max_cells (--max-cells), use larger cells or a "
-            "smaller region",
-            cells=grid.count,
-            cap=max_cells,
-        )
-
-
 def default_region(tips: NDArray[np.float64], cell_size: float) -> list[tuple[float, float]]:
     """The box around sampled tip positions ``(N, 3)`` [m], padded by half a cell and
     aligned so that the base's axes run through cell centres."""
