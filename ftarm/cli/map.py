@@ -245,19 +245,19 @@ def map_cmd(
         result = _run_map(
             executor,
             arm,
-            pairs,
-            cell_size,
-            rpy,
-            tolerance,
-            failures,
-            objective,
-            constraints,
-            samples,
-            seed,
-            threshold,
-            max_cells,
-            max_subsets,
-            polish_cells,
+            region=pairs,
+            cell_size=cell_size,
+            orientation=rpy,
+            tolerance=tolerance,
+            failures=failures,
+            objective=objective,
+            constraints=constraints,
+            samples=samples,
+            seed=seed,
+            threshold=threshold,
+            max_cells=max_cells,
+            max_subsets=max_subsets,
+            polish_cells=polish_cells,
         )
         completion = None
         if probabilities is not None and not result.empty:
@@ -364,24 +364,10 @@ def _region_text(region: list[list[float]]) -> str:
     return ",".join(f"{lo:g}:{hi:g}" for lo, hi in region)
 
 
-def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
+def _run_map(executor: Any, arm: Any, **options: Any) -> Any:
+    """``fault_tolerance_map(arm, **options)`` on ``executor``, with a progress bar a stage."""
     from ftarm.workmap import fault_tolerance_map
 
-    (
-        pairs,
-        cell_size,
-        rpy,
-        tolerance,
-        failures,
-        objective,
-        constraints,
-        samples,
-        seed,
-        threshold,
-        max_cells,
-        max_subsets,
-        polish_cells,
-    ) = args
     bars: dict[str, Any] = {}
     began = {"samples": time.perf_counter()}
     labels = {
@@ -414,19 +400,7 @@ def _run_map(executor: Any, arm: Any, *args: Any) -> Any:
     try:
         return fault_tolerance_map(
             arm,
-            region=pairs,
-            cell_size=cell_size,
-            orientation=rpy,
-            tolerance=tolerance,
-            failures=failures,
-            objective=objective,
-            constraints=constraints,
-            samples=samples,
-            seed=seed,
-            threshold=threshold,
-            max_cells=max_cells,
-            max_subsets=max_subsets,
-            polish_cells=polish_cells,
+            **options,
             executor=executor,
             progress=progress,
             announce=announce,
