@@ -14,7 +14,7 @@ import itertools
 import math
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -92,6 +92,10 @@ class Inspection:
             the limits by :data:`POSE_MARGIN` of their range, the best worst case (or, where
             every worst case is 0, the best smallest singular value).
         nominal_worst_case: The worst case at ``nominal`` (unitless, with L = ``length``).
+        nominal_clearance: Whether ``nominal`` was checked clear of the arm's links and its
+            cell, in one line: ``"clear of ... by 10 mm (...)"``, ``"not clear: ..."`` (none of
+            the poses drawn was), or ``"not checked: ..."`` (no collision geometry, or meshes
+            that cannot be read).
         nominal_sigma_min: The smallest singular value of the healthy J there (unitless).
         length: The L of those two numbers [m].
         collision_geometry: Whether the description has collision elements ftarm can check.
@@ -127,6 +131,7 @@ class Inspection:
     commands: tuple[str, ...]
     notes: tuple[str, ...] = ()
     geometry_warning: str | None = None
+    nominal_clearance: str = "not checked"
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary (units in the key names' documentation above)."""
@@ -157,6 +162,7 @@ class Inspection:
             "nominal": self.nominal.tolist(),
             "nominal_worst_case": self.nominal_worst_case,
             "nominal_sigma_min": self.nominal_sigma_min,
+            "nominal_clearance": self.nominal_clearance,
             "length": self.length,
             "collision_geometry": self.collision_geometry,
             "srdf": self.srdf,
@@ -277,12 +283,19 @@ def _inspection(
     dead_end = _dead_end(arm, structure)
     if dead_end is not None and arm.task.name != "position":
         arm = arm.with_task("position", arm.length)  # the task the dead end suggests
-    nominal, worst, sigma_min = suggest_pose(arm, seed=seed)
+    collisions = has_geometry_source(arm.kin) and _has_collision(arm)
+    clear, checked = _clearance_test(arm) if collisions else (None, "no collision geometry")
+    nominal, worst, sigma_min = suggest_pose(arm, seed=seed, clear=clear)
+    if clear is None:
+        clearance = f"not checked: {checked}"
+    elif clear(nominal):
+        clearance = f"clear of {checked}"
+    else:
+        clearance = f"not clear: none of {POSE_SAMPLES} poses drawn is clear of {checked}"
     reach = chain_reach(arm, nominal)
     spec = registry().get(arm.name) if registered else None
     kind = "registry" if registered else arm.kin.format
     xacro = _xacro_arguments(arm.kin.urdf) if arm.kin.format == "xacro" else {}
-    collisions = has_geometry_source(arm.kin) and _has_collision(arm)
     return Inspection(
         robot=arm.name,
         source=source,
@@ -299,6 +312,7 @@ def _inspection(
         nominal=nominal,
         nominal_worst_case=worst,
         nominal_sigma_min=sigma_min,
+        nominal_clearance=clearance,
         length=arm.length,
         collision_geometry=collisions,
         geometry_warning=_misplaced(arm) if collisions else None,
@@ -310,13 +324,24 @@ def _inspection(
 
 
 def suggest_pose(
-    arm: Arm, *, samples: int = POSE_SAMPLES, seed: int = 0
+    arm: Arm,
+    *,
+    samples: int = POSE_SAMPLES,
+    seed: int = 0,
+    clear: Callable[[NDArray[np.float64]], bool] | None = None,
 ) -> tuple[NDArray[np.float64], float, float]:
     """A non-singular pose clear of the limits: ``(q, worst case, smallest singular value)``.
 
     Of ``samples`` poses drawn in the limits shrunk by :data:`POSE_MARGIN` of each range, the
     one with the best worst case; where every worst case is 0 (no redundancy, or a joint whose
     failure is always singular), the one with the best smallest singular value of J.
+
+    Args:
+        arm: The arm.
+        samples: Poses drawn.
+        seed: Their seed.
+        clear: Whether a pose is clear of collisions: the best pose for which it is true,
+            else (none is) the best of all; ``None``: collisions are not looked at.
     """
     rng = np.random.default_rng(seed)
     lo, hi = np.asarray(arm.lower, dtype=float), np.asarray(arm.upper, dtype=float)
@@ -324,16 +349,38 @@ def suggest_pose(
     hi = np.where(np.isfinite(hi), hi, math.pi)
     span = hi - lo
     Q = lo + POSE_MARGIN * span + (1 - 2 * POSE_MARGIN) * span * rng.random((samples, arm.n))
-    best: tuple[float, float, int] = (-1.0, -1.0, 0)
+    keys: list[tuple[float, float, int]] = []
     for k, q in enumerate(Q):
         J = arm.jacobian(q)
         ft = fault_tolerance(J)
         singular = np.linalg.svd(J, compute_uv=False)
         sigma_min = float(singular[-1]) if J.shape[0] <= J.shape[1] else 0.0
-        key = (float(ft.worst_case), sigma_min, k)
-        if key[:2] > best[:2]:
-            best = key
-    return Q[best[2]].copy(), best[0], best[1]
+        keys.append((float(ft.worst_case), sigma_min, -k))  # ties: the first drawn
+    keys.sort(reverse=True)
+    best = next((key for key in keys if clear is None or clear(Q[-key[2]])), keys[0])
+    return Q[-best[2]].copy(), best[0], best[1]
+
+
+def _clearance_test(arm: Arm) -> tuple[Callable[[NDArray[np.float64]], bool] | None, str]:
+    """The test :func:`suggest_pose` uses, ``(is clear, what it checks)``: the arm's links and
+    its default cell (a registry arm's, else a floor) kept :data:`DEFAULT_CLEARANCE` apart on
+    the convex hulls of the collision meshes (which contain the meshes); ``(None, why not)``
+    when the meshes cannot be read."""
+    from ftarm.cell.collision import arm_collision_model
+    from ftarm.defaults import DEFAULT_CLEARANCE
+
+    try:
+        model = arm_collision_model(arm)
+    except (ModelError, OSError) as exc:
+        return None, f"the collision model could not be built ({exc})"
+    pairs = model.describe()
+    names = ", ".join(o.name for o in model.cell.obstacles) or "no obstacles"
+    what = (
+        f"the arm's links and its cell ({model.cell.source}: {names}) by "
+        f"{DEFAULT_CLEARANCE * 1e3:g} mm ({pairs['self_pairs']} self pairs, "
+        f"{pairs['cell_pairs']} with the cell, on the convex hulls of the collision meshes)"
+    )
+    return (lambda q: model.is_clear(q, DEFAULT_CLEARANCE)), what
 
 
 def chain_reach(arm: Arm, q: NDArray[np.float64]) -> float:

@@ -98,6 +98,7 @@ def inspection_lines(found: Any) -> list[str]:
         f"suggested nominal pose ({found.task} task): q = [{q}: worst case "
         f"{found.nominal_worst_case:.4g}, smallest singular value {found.nominal_sigma_min:.4g}"
     )
+    lines.append(f"  {found.nominal_clearance}")
     geometry = "found" if found.collision_geometry else "none (collisions: not checked)"
     srdf = found.srdf or "none (self-collision pairs by MoveIt's rule)"
     lines.append(f"collision geometry: {geometry}; SRDF: {srdf}")

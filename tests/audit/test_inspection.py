@@ -18,7 +18,8 @@ from cli_helpers import run, run_json
 
 from ftarm import load_arm
 from ftarm.arm.registry import get_spec
-from ftarm.audit.inspection import POSE_MARGIN, inspect_robot
+from ftarm.audit.inspection import POSE_MARGIN, inspect_robot, suggest_pose
+from ftarm.cell.collision import arm_collision_model
 from ftarm.viewer.joints import full_configuration
 
 BRANCHED = """<?xml version="1.0"?>
@@ -107,6 +108,31 @@ def test_a_branched_xacro_gets_a_tool_like_tip_and_its_arguments(tmp_path: Path)
     kinds = {j.name: (j.kind, j.unit) for j in found.joints}
     assert kinds["fa"] == ("prismatic", "m") and kinds["j1"] == ("revolute", "rad")
     assert not found.collision_geometry  # no <collision> elements: collisions not checked
+
+
+@pytest.mark.parametrize("name", ["tiago_torso_arm", "ur10"])
+def test_the_suggested_pose_is_clear_where_the_best_drawn_one_is_not(name: str) -> None:
+    # The best of the poses drawn puts TIAGo's first arm link into its torso column and the
+    # UR10's upper arm through its table; the suggestion is the best pose clear of both.
+    found = inspect_robot(name)
+    arm = load_arm(name, task=found.task)
+    model = arm_collision_model(arm)
+    unchecked = suggest_pose(arm)[0]
+    assert model.check(unchecked).min_distance < 0.01  # what the old suggestion was
+    exact = model.check(found.nominal)  # the exact meshes, not the hulls the choice used
+    assert exact.min_distance >= 0.01 and not exact.in_collision
+    assert found.nominal_clearance.startswith("clear of the arm's links and its cell")
+    assert f"{name} default cell" in found.nominal_clearance
+
+
+def test_without_collision_geometry_the_suggested_pose_is_not_called_clear(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "branchy.urdf.xacro"
+    path.write_text(BRANCHED)
+    assert inspect_robot(path).nominal_clearance == "not checked: no collision geometry"
+    status, out, _ = run(capsys, "inspect", "--urdf", str(path))
+    assert status == 0 and "\n  not checked: no collision geometry\n" in out
 
 
 def test_a_dead_end_suggests_the_position_task_and_its_commands_run(
