@@ -35,6 +35,7 @@ __all__ = [
     "dense_worst_case",
     "outside",
     "readme_circle",
+    "start_circle",
 ]
 
 #: ``optimize_pose(load_arm("panda"), effort=1.0, seed=0).q`` [rad] (worst case 0.0939).
@@ -73,15 +74,34 @@ def readme_circle(arm: Arm, waypoints: int = 200) -> TipPath:
     Returns:
         The :class:`~ftarm.failure.plan.TipPath`.
     """
+    return start_circle(arm, "xy", waypoints)
+
+
+def start_circle(arm: Arm, plane: str, waypoints: int = 200) -> TipPath:
+    """The README's circle turned into another plane: 5 cm from the best pose's tip, its
+    orientation held, over 10 s, starting along the plane's first axis
+    (:func:`~ftarm.failure.plan.circle_path`).
+
+    Args:
+        arm: The Panda (``ftarm.load_arm("panda")``, a pose task).
+        plane: ``"xy"`` (:func:`readme_circle`), ``"xz"`` or ``"yz"``.
+        waypoints: How many waypoints, the first at the best pose's tip.
+
+    Returns:
+        The :class:`~ftarm.failure.plan.TipPath`.
+    """
     import pinocchio as pin
 
-    from ftarm.failure.plan import circle_path
+    from ftarm.failure.plan import PLANES, circle_path
 
     R, p = arm.tip_pose(BEST_POSE)
+    first = np.zeros(3)
+    first[PLANES[plane][0]] = RADIUS
     return circle_path(
         arm,
-        p - np.array([RADIUS, 0.0, 0.0]),
+        p - first,
         RADIUS,
+        plane=plane,
         orientation=pin.rpy.matrixToRpy(R),
         waypoints=waypoints,
         duration=DURATION,

@@ -2,12 +2,15 @@
 several rates and limit margins: the smallest worst case along the path and the tracking.
 
 Run: python scripts/bench/bench_pink_circle.py [--waypoints 100 200 201 400] [--floor 0.001]
-[--crossings 2.07 7.49] [--window 0.2]
+[--crossings 2.07 7.49] [--window 0.2] [--plane xy] [--cost 0.01]
 
 The Panda from ``optimize_pose(panda, effort=1.0, seed=0)``'s best pose follows a 5 cm circle
-in the xy plane from its tip, the orientation held, over 10 s
-(:mod:`ftarm.integrations.circle`), with :func:`ftarm.integrations.pink.follow_path` (what
-``ftarm plan --ik pink`` runs): plain (the minimum-norm motion), with the task (``task``), and
+in the xy plane from its tip, the orientation held, over 10 s (:mod:`ftarm.integrations.circle`;
+``--plane xz`` or ``yz`` turns it into another plane,
+:func:`~ftarm.integrations.circle.start_circle`), with
+:func:`ftarm.integrations.pink.follow_path` (what ``ftarm plan --ik pink`` runs): plain (the
+minimum-norm motion), with the task (``task``, of cost ``--cost``, by default
+:data:`~ftarm.integrations.pink.FAULT_TOLERANCE_COST`), and
 with the task and a :class:`~ftarm.integrations.pink.FaultToleranceBarrier` at ``--floor``
 (``task+barrier``), once within the bare joint limits and once within ftarm's default limit
 margins (``ftarm plan``'s, 0.1 rad from each Panda limit).
@@ -33,24 +36,31 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--floor", type=float, default=0.001)
     parser.add_argument("--crossings", type=float, nargs="*", default=[2.07, 7.49])
     parser.add_argument("--window", type=float, default=0.2, help="[s] either side")
+    parser.add_argument("--plane", default="xy", help="the circle's plane (xy: the README's)")
+    parser.add_argument("--cost", type=float, default=None, help="the task's cost")
     args = parser.parse_args(argv)
 
     import ftarm
     from ftarm.arm.ik import tip_errors
     from ftarm.cell.constraints import Constraints, resolve
-    from ftarm.integrations.circle import BEST_POSE, dense_worst_case, outside, readme_circle
-    from ftarm.integrations.pink import follow_path
+    from ftarm.integrations.circle import BEST_POSE, dense_worst_case, outside, start_circle
+    from ftarm.integrations.pink import FAULT_TOLERANCE_COST, follow_path
 
     arm = ftarm.load_arm("panda")
     margins = resolve(arm, Constraints())  # the default: what `ftarm plan` keeps
     limits = {"bare": None, "margins": (margins.lower, margins.upper)}
-    kinds = {"plain": {"cost": None}, "task": {}, "task+barrier": {"floor": args.floor}}
+    cost = FAULT_TOLERANCE_COST if args.cost is None else args.cost
+    kinds = {
+        "plain": {"cost": None},
+        "task": {"cost": cost},
+        "task+barrier": {"cost": cost, "floor": args.floor},
+    }
     print(
         "waypoints limits   motion        min worst  dense min  mean worst  max error [mm]  "
         "dense ratio  outside  ratio  floor"
     )
     for n in args.waypoints:
-        path = readme_circle(arm, n)
+        path = start_circle(arm, args.plane, n)
         for label, bounds in limits.items():
             plain: tuple[float, float] | None = None
             for kind, options in kinds.items():

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 import ftarm
-from ftarm.integrations.circle import BEST_POSE, dense_worst_case, outside, readme_circle
+from ftarm.integrations.circle import (
+    BEST_POSE,
+    dense_worst_case,
+    outside,
+    readme_circle,
+    start_circle,
+)
 
 
 @pytest.fixture(scope="module")
@@ -46,3 +52,20 @@ def test_outside_leaves_out_the_crossings(arm) -> None:
     assert 20.0 not in kept and 19.0 not in kept and 75.0 not in kept
     assert {17.0, 23.0, 72.0, 78.0} <= set(kept)
     assert len(outside(values, path, crossings=())) == 101
+
+
+@pytest.mark.parametrize(("plane", "normal"), [("xz", 1), ("yz", 0)])
+def test_the_circle_in_another_plane_starts_at_the_same_tip(arm, plane, normal) -> None:
+    """The same 5 cm circle from the same tip and orientation, in another plane; in the xy
+    plane it is the README's circle itself."""
+    path = start_circle(arm, plane, 101)
+    R, tip = arm.tip_pose(BEST_POSE)
+    points = path.goals.values[:, :3]
+    np.testing.assert_allclose(points[0], tip, atol=1e-12)
+    np.testing.assert_allclose(points[:, normal], tip[normal], atol=1e-12)  # in the plane
+    centre = np.asarray(path.centre)
+    np.testing.assert_allclose(np.linalg.norm(points - centre, axis=1), 0.05, atol=1e-12)
+    rpy = path.goals.values[:, 3:]
+    np.testing.assert_allclose(rpy, np.broadcast_to(rpy[0], rpy.shape), atol=1e-12)
+    xy = start_circle(arm, "xy", 101)
+    np.testing.assert_array_equal(xy.goals.values, readme_circle(arm, 101).goals.values)
