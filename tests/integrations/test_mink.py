@@ -191,6 +191,39 @@ def test_mink_keeps_the_circle_as_pink_does(model, velocities, arm, waypoints) -
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("margins", [False, True])
+def test_mink_keeps_what_the_yz_circle_allows_as_pink_does(model, velocities, arm, margins) -> None:
+    """The README's circle in the yz plane, where no crossing is forced (test_pink.py), at
+    cost 0.1, bare and within ftarm's default limit margins (the arm joints' ranges narrowed in
+    a copy of the MuJoCo model): mink tracks within 1 mm and keeps pink's smallest worst case
+    and mean within 5 %."""
+    import copy
+
+    from ftarm.cell.constraints import Constraints, resolve
+    from ftarm.integrations.circle import dense_worst_case, start_circle
+    from ftarm.integrations.pink import follow_path
+
+    bounds, narrowed = None, model
+    if margins:
+        resolved = resolve(arm, Constraints())
+        bounds = (resolved.lower, resolved.upper)
+        narrowed = copy.deepcopy(model)
+        for name, low, high in zip(arm.joint_names, *bounds, strict=True):
+            narrowed.jnt_range[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)] = (
+                low,
+                high,
+            )
+    path = start_circle(arm, "yz", 200)
+    kept = follow_mink(narrowed, velocities, arm, path, [FaultToleranceTask(TIP, cost=0.1)])
+    by_pink = dense_worst_case(arm, follow_path(arm, path, BEST, cost=0.1, bounds=bounds))
+    by_mink = dense_worst_case(arm, kept.Q)
+    assert kept.error.max() <= 1e-3
+    assert by_mink.min() == pytest.approx(by_pink.min(), rel=0.05)
+    assert by_mink.mean() == pytest.approx(by_pink.mean(), rel=0.05)
+    assert by_mink.min() >= 1.8 * 0.0319  # the plain motion's smallest worst case
+
+
+@pytest.mark.slow
 def test_the_barrier_keeps_the_worst_case_above_its_floor(model, arm) -> None:
     """A slow posture task pulls the arm to the 'ready' pose, where the worst case is 0."""
     floor = 0.05

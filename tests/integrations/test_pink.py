@@ -22,7 +22,7 @@ import ftarm  # noqa: E402
 from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
 from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
-from ftarm.integrations.circle import dense_worst_case, outside  # noqa: E402
+from ftarm.integrations.circle import dense_worst_case, outside, start_circle  # noqa: E402
 from ftarm.integrations.pink import (  # noqa: E402
     FAULT_TOLERANCE_COST,
     FaultToleranceBarrier,
@@ -182,6 +182,41 @@ def test_the_task_keeps_the_circle_twice_as_fault_tolerant_at_every_rate(arm, wa
         mean[label] = float(dense.mean())
     assert away["kept"] >= 2 * away["plain"]
     assert mean["kept"] >= 1.01 * mean["plain"]
+
+
+#: The largest worst case on the yz circle's stretch of self-motion at its lowest, near 4.1 s
+#: (``bench_pink_crossings.py --plane yz --window 0 10 --dt 0.25 --arc 0.005``, with and
+#: without ``--margins``): no motion that stays on the stretch keeps more.
+YZ_STRETCH_LOWEST = 0.0583
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("margins", [False, True])
+def test_where_no_crossing_is_forced_a_stronger_task_keeps_what_the_path_allows(
+    arm, margins
+) -> None:
+    """The README's circle turned into the yz plane (the same start): the stretch of
+    self-motion never closes, and the plain motion itself stays fault tolerant (0.0319 at its
+    lowest, so no crossing is forced). No motion on the stretch keeps more than 0.0583, 1.83
+    times the plain motion's, so the issue's 2x cannot be shown on this circle; at cost 0.1 the
+    task keeps 0.0580, within 1 % of that, tracking within 0.11 mm (at the default cost 0.01
+    it keeps 0.0324; ``bench_pink_circle.py --plane yz --crossings [--cost 0.1]``)."""
+    from ftarm.cell.constraints import Constraints, resolve
+
+    bounds = None
+    if margins:
+        resolved = resolve(arm, Constraints())
+        bounds = (resolved.lower, resolved.upper)
+    path = start_circle(arm, "yz", 200)
+    low = {}
+    for label, cost in (("plain", None), ("kept", 0.1)):
+        Q = follow_path(arm, path, BEST, cost=cost, bounds=bounds)
+        _, error, _ = tip_errors(arm, path.goals, Q)
+        assert error.max() <= 1e-3, label
+        low[label] = float(dense_worst_case(arm, Q).min())
+    assert low["plain"] > 0.03
+    assert 0.99 * YZ_STRETCH_LOWEST <= low["kept"] <= YZ_STRETCH_LOWEST
+    assert low["kept"] >= 1.8 * low["plain"]
 
 
 @pytest.mark.slow
