@@ -4,7 +4,8 @@
 ``optimize_pose(panda, effort=1.0, seed=0)`` (:data:`BEST_POSE`, stored so that nothing here
 searches) and follows a 5 cm circle in the xy plane that starts at its tip, the orientation
 held, over 10 s (:func:`readme_circle`). The tests, ``scripts/bench/bench_pink_*.py`` and
-``notebooks/06_pink_circle.ipynb`` all take the circle from here.
+``notebooks/06_pink_circle.ipynb`` all take the circle from here; :func:`start_circle` turns
+it into another plane (the yz one has no forced crossing, docs/theory.md §12).
 
 A motion is judged by its worst case measured densely (:func:`dense_worst_case`): a locked-joint
 singularity crossed between two waypoints does not show at the waypoints, so the smallest
@@ -57,7 +58,8 @@ RADIUS = 0.05
 DURATION = 10.0
 
 #: When the stretch of self-motion the arm is on closes [s] (``bench_pink_crossings.py``:
-#: 2.072 to 2.076 s and 7.492 to 7.496 s), and how far either side :func:`outside` leaves out
+#: 2.072 to 2.076 s and 7.492 to 7.496 s; within ftarm's default limit margins, ``--margins``,
+#: 2.072 to 2.076 s and 7.46 to 7.48 s), and how far either side :func:`outside` leaves out
 #: [s]: the stretch's largest worst case is below 0.01 from 2.02 s and from 7.36 s.
 CROSSINGS = (2.07, 7.49)
 CROSSING_WINDOW = 0.2
