@@ -14,12 +14,14 @@ minimum-norm motion), with the task (``task``, of cost ``--cost``, by default
 with the task and a :class:`~ftarm.integrations.pink.FaultToleranceBarrier` at ``--floor``
 (``task+barrier``), once within the bare joint limits and once within ftarm's default limit
 margins (``ftarm plan``'s, 0.1 rad from each Panda limit).
-Each row gives the smallest worst case at the waypoints and measured densely (10 poses per
-step, :func:`ftarm.integrations.circle.dense_worst_case`), the mean, the largest tip position
-error [mm], the ratio of the dense minimum to the plain motion's, the dense minimum outside
-the two crossings (``--crossings``, each ``--window`` seconds either side) and its ratio (the
-issue asks for at least 2 with errors of at most 1 mm), and whether the dense minimum is at or
-above the barrier's floor. ``scripts/bench/bench_pink_crossings.py`` says why no motion that
+Each row gives the smallest worst case at the waypoints and measured densely (10 poses per step,
+:func:`ftarm.integrations.circle.dense_worst_case`), the mean, the largest tip position error
+[mm], the ratio of the dense minimum to the plain motion's, the dense minimum outside the two
+crossings (``--crossings``, each ``--window`` seconds either side) and its ratio (the issue asks
+for at least 2 with errors of at most 1 mm), whether the dense minimum is at or above the
+barrier's floor, when the minimum outside the crossings falls, how far the motion is from the
+plain one there (joint space, at the nearest waypoint) and which joints sit on a bound (within
+1e-4 rad), first and last. ``scripts/bench/bench_pink_crossings.py`` says why no motion that
 follows the circle keeps the dense minimum away from 0 at the crossings: the stretch of
 self-motion the arm is on closes at 2.07 s and 7.49 s, and its largest worst case is below 0.01
 from 2.02 s and from 7.36 s. Needs ``ftarm[pink]``.
@@ -28,6 +30,30 @@ from 2.02 s and from 7.36 s. Needs ``ftarm[pink]``.
 from __future__ import annotations
 
 import argparse
+from typing import Any
+
+import numpy as np
+
+
+def where(values: Any, path: Any, value: float) -> float:
+    """The time [s] of the first dense sample equal to ``value`` (the dense values of
+    ``dense_worst_case``, evenly spread over the path's time)."""
+    t = np.linspace(float(path.time[0]), float(path.time[-1]), len(values))
+    return float(t[int(np.flatnonzero(values == value)[0])])
+
+
+def on_bound(Q: Any, path: Any, bounds: Any) -> str:
+    """Each joint that sits within 1e-4 rad of one of ``bounds`` at some waypoint, with the
+    first and the last such time [s]."""
+    lower, upper = bounds
+    near = (Q - lower < 1e-4) | (upper - Q < 1e-4)
+    spans = [
+        f"j{j + 1} {path.time[np.flatnonzero(near[:, j])[0]]:.2f}-"
+        f"{path.time[np.flatnonzero(near[:, j])[-1]]:.2f}"
+        for j in range(Q.shape[1])
+        if near[:, j].any()
+    ]
+    return ", ".join(spans) or "-"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     from ftarm.integrations.pink import FAULT_TOLERANCE_COST, follow_path
 
     arm = ftarm.load_arm("panda")
+    default = (arm.kin.lower, arm.kin.upper)
     margins = resolve(arm, Constraints())  # the default: what `ftarm plan` keeps
     limits = {"bare": None, "margins": (margins.lower, margins.upper)}
     cost = FAULT_TOLERANCE_COST if args.cost is None else args.cost
@@ -57,12 +84,13 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(
         "waypoints limits   motion        min worst  dense min  mean worst  max error [mm]  "
-        "dense ratio  outside  ratio  floor"
+        "dense ratio  outside  ratio  floor  at [s]  off plain [rad]  on a bound [s]"
     )
     for n in args.waypoints:
         path = start_circle(arm, args.plane, n)
         for label, bounds in limits.items():
             plain: tuple[float, float] | None = None
+            plain_Q = None
             for kind, options in kinds.items():
                 Q = follow_path(arm, path, BEST_POSE, bounds=bounds, **options)  # type: ignore[arg-type]
                 _, error, _ = tip_errors(arm, path.goals, Q)
@@ -71,11 +99,16 @@ def main(argv: list[str] | None = None) -> int:
                 dense = float(values.min())
                 away = float(outside(values, path, args.crossings, args.window).min())
                 plain = (dense, away) if plain is None else plain
+                plain_Q = Q if plain_Q is None else plain_Q
                 held = "held" if dense >= args.floor else "below"
+                at = where(values, path, away)
+                k = int(np.argmin(np.abs(path.time - at)))
+                off = float(np.linalg.norm(Q[k] - plain_Q[k]))
                 print(
                     f"{n:9d} {label:8s} {kind:13s} {float(worst.min()):9.5f}  {dense:9.6f}  "
                     f"{float(worst.mean()):10.4f}  {1000 * float(error.max()):14.3f}  "
-                    f"{dense / plain[0]:11.1f}  {away:7.5f}  {away / plain[1]:5.1f}  {held}",
+                    f"{dense / plain[0]:11.1f}  {away:7.5f}  {away / plain[1]:5.1f}  {held:5s}  "
+                    f"{at:6.2f}  {off:15.4f}  {on_bound(Q, path, bounds or default)}",
                     flush=True,
                 )
     return 0
