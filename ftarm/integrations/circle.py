@@ -60,8 +60,8 @@ DURATION = 10.0
 #: When the stretch of self-motion the arm is on closes [s] (``bench_pink_crossings.py``:
 #: 2.072 to 2.076 s and 7.492 to 7.496 s; within ftarm's default limit margins, ``--margins``,
 #: 2.072 to 2.076 s, and 7.46 to 7.48 s with ``--window 6.9 7.7 --dt 0.02``), and how far
-#: either side :func:`outside` leaves out
-#: [s]: the stretch's largest worst case is below 0.01 from 2.02 s and from 7.36 s.
+#: either side :func:`outside` leaves out [s]: the stretch's largest worst case is below 0.01
+#: from 2.02 s and from 7.36 s.
 CROSSINGS = (2.07, 7.49)
 CROSSING_WINDOW = 0.2
 
