@@ -54,7 +54,7 @@ def use_compiled(method: str, batch: int) -> bool:
 #: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py --kernels`` measures
 #: them). Every kernel ftarm calls is here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
-    "single_failure": ("svd", "_single_failure_kernel", 9.0),  # 14 s with numba's parfors
+    "single_failure": ("svd", "_single_failure_kernel", 12.0),  # 13.5 s CPU at load 5
     "chain_jacobians": ("chain", "_jacobians_kernel", 3.0),  # 7 s with numba's parfors
     "chain_kinematics": ("chain", "chain_kinematics", 4.0),
     "chain_tip_poses": ("tips", "_tip_poses_kernel", 3.5),
@@ -107,7 +107,7 @@ def missing_kernels(names: tuple[str, ...] | None = None) -> tuple[str, ...]:
 #: The seconds [s] of ``NAME:parts`` on the project's 2-core machine, quiet
 #: (``scripts/bench/bench_first_run.py --kernels`` times it); ``NAME`` takes the rest of the
 #: kernel's :data:`KERNELS` seconds.
-SPLIT: dict[str, float] = {"single_failure": 3.5}
+SPLIT: dict[str, float] = {"single_failure": 4.5}  # 5.3 s CPU at load 4
 
 #: The suffix of a split kernel's job that compiles its other parts (:data:`SPLIT`).
 PARTS = ":parts"

@@ -11,8 +11,9 @@ and the second loads them. The bar: the first run at most 10 s more than the sec
 of main), alternating with this one for ``--rounds`` rounds, so that both see the same load.
 ``--kernels`` also times compiling each kernel alone, each in a fresh process with its own
 empty cache (the seconds ``ftarm._kernels.KERNELS`` quotes), a split kernel's other parts alone
-(``ftarm._kernels.SPLIT``) and the kernel once all its parts are in the cache (compiled first by
-another process, untimed), and all of them with and without the helper processes of
+(``ftarm._kernels.SPLIT``), the kernel once all its parts are in the cache and its own job (its
+largest part, then the kernel) once the other parts are (compiled first by another process,
+untimed), and all of them with and without the helper processes of
 ``ftarm._kernels.warm_up``.
 """
 
@@ -73,6 +74,8 @@ def kernel_times(path: str) -> None:
         runs.append((f"{name}:parts (its other parts)", "", f"k._compile_job('{name}:parts')"))
         parts = f"[d.compile(s) for d, s in k._split_parts({name!r})]"
         runs.append((f"{name}, its parts in the cache", parts, f"k._compile({name!r})"))
+        others = f"k._compile_job('{name}:parts')"
+        runs.append((f"{name}, its other parts cached", others, f"k._compile_job({name!r})"))
     runs.append(("all, with the helper processes", "", "k.warm_up()"))
     runs.append(("all, in this process only", "", "k.warm_up(helper=False)"))
     for label, first, call in runs:
