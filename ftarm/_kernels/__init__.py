@@ -155,14 +155,21 @@ def _compile_job(job: str) -> None:
     """Compile (or load from the cache) one job of :func:`_jobs`: a kernel's other parts
     (``NAME:parts``), or a kernel, a split one after its largest part."""
     name = job.removesuffix(PARTS)
-    if job != name:
-        for dispatcher, signature in _split_parts(name)[1:]:
-            dispatcher.compile(signature)
-        return
-    if name in SPLIT and missing_kernels((name,)):
-        for dispatcher, signature in _split_parts(name)[:1]:
-            dispatcher.compile(signature)
-    _compile(name)
+    found = _traced_parts(name) if name in SPLIT and missing_kernels((name,)) else []
+    for dispatcher, signature in found[1:] if job != name else found[:1]:
+        dispatcher.compile(signature)
+    if job == name:
+        _compile(name)
+
+
+def _traced_parts(name: str) -> list[Any]:
+    """:func:`_split_parts`, or none if its trace fails: the kernel then compiles its parts
+    itself, as it would alone (slower, the same code; ``tests/kernels/test_warm_up.py`` runs
+    the trace itself, so a module it cannot run fails there, not here)."""
+    try:
+        return _split_parts(name)
+    except Exception:  # the trace is a shortcut, never a reason for a command to fail
+        return []
 
 
 def _compile(name: str) -> None:

@@ -10,9 +10,11 @@ time, and the kernel's own compilation then only loads them (and links itself).
 A part must be compiled for the very types the kernel passes it (an array in layout ``'A'``,
 say a column ``J[:, f]``, is another specialisation than the ``'C'`` one, compiled again). They
 are found without a compiler: the kernel's Python source runs on a small batch, each part
-replaced by a recorder of ``numba.typeof`` of its arguments (a few milliseconds), so the list
-follows the module's code; nothing is written by hand. ``tests/kernels/test_warm_up.py``
-checks that a real call then adds no specialisation.
+replaced by a recorder of ``numba.typeof`` of its arguments (0.07 s for the measures kernel),
+so the list follows the module's code; nothing is written by hand. The one way NumPy and numba
+can disagree is a slice NumPy finds contiguous by chance of the sample's shape (numba types a
+slice by its form, not its shape): the sample batches avoid sizes of one, and
+``tests/kernels/test_warm_up.py`` checks that a real call then adds no specialisation.
 """
 
 from __future__ import annotations

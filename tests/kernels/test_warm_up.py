@@ -149,6 +149,25 @@ def test_the_parts_are_every_separately_compiled_callee_of_the_measures_kernel()
                for d, _ in found)  # fmt: skip
 
 
+def test_a_failed_trace_leaves_the_kernel_to_compile_its_parts_itself(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """If the kernel's module cannot run as plain Python, the parts' job compiles nothing and
+    the kernel's job compiles the kernel alone (its parts with it): slower, never an error."""
+
+    def fails(name: str) -> list:
+        raise TypeError("not plain Python")
+
+    compiled: list[str] = []
+    monkeypatch.setattr(kernels, "_split_parts", fails)
+    monkeypatch.setattr(kernels, "missing_kernels", lambda names=None: tuple(names or ()))
+    monkeypatch.setattr(kernels, "_compile", compiled.append)
+    kernels._compile_job("single_failure" + kernels.PARTS)
+    assert compiled == []
+    kernels._compile_job("single_failure")
+    assert compiled == ["single_failure"]
+
+
 #: In a fresh process on a cache holding the measures kernel's parts but not the kernel:
 #: a real call (Panda Jacobians, 6-D and 3-D tasks) compiles the kernel; prints, for each
 #: separately compiled dispatcher of the svd module, its signatures and cache misses.
