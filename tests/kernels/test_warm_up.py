@@ -191,28 +191,35 @@ print(json.dumps(out))
 
 @pytest.mark.slow
 def test_the_split_warm_up_leaves_a_real_call_only_the_kernel_to_compile(tmp_path: Path) -> None:
-    """After the parts' jobs (the largest part, the other parts: what the two helpers compile
-    in parallel), each part has its cache file, and a real call of the kernel compiles the
-    kernel alone: every part it calls is loaded from the cache, in the very specialisation
-    the warm-up compiled, and none is added."""
+    """After the parts' jobs, in parallel as the two helpers run them (the largest part in one
+    process, the other parts in another, one cache folder), each part has its cache file, and
+    a real call of the kernel compiles the kernel alone: every part it calls is loaded from
+    the cache, in the very specialisation the warm-up compiled, and none is added."""
     env = {
         **os.environ,
         "NUMBA_CACHE_DIR": str(tmp_path),
         "PYTHONPATH": str(Path(kernels.__file__).resolve().parents[2]),
     }
-    code = (
+    others = "import ftarm._kernels as k; k._compile_job('single_failure' + k.PARTS)"
+    largest = (
         "import json, ftarm._kernels as k\n"
-        "k._compile_job('single_failure' + k.PARTS)\n"
         "found = k._split_parts('single_failure')\n"
         "found[0][0].compile(found[0][1])\n"
-        "print(json.dumps({d.py_func.__name__: [str(x) for x in d.signatures] for d, _ in found}))"
+        "warmed = {}\n"
+        "for d, sig in found:\n"
+        "    warmed.setdefault(d.py_func.__name__, []).append(str(sig))\n"
+        "print(json.dumps(warmed))"
     )
-    run = {"capture_output": True, "text": True, "env": env, "cwd": tmp_path, "check": True}
-    warmed = json.loads(subprocess.run([sys.executable, "-c", code], **run).stdout)
+    run = {"capture_output": True, "text": True, "env": env, "cwd": tmp_path}
+    beside = subprocess.Popen(
+        [sys.executable, "-c", others], env=env, cwd=tmp_path, stdout=subprocess.DEVNULL
+    )
+    warmed = json.loads(subprocess.run([sys.executable, "-c", largest], check=True, **run).stdout)
+    assert beside.wait() == 0
     for name in warmed:
         assert list(tmp_path.rglob(f"svd.{name}-*.nbi")), name
     assert not list(tmp_path.rglob("svd._single_failure_kernel-*.nbi"))
-    seen = json.loads(subprocess.run([sys.executable, "-c", _REAL_CALL], **run).stdout)
+    seen = json.loads(subprocess.run([sys.executable, "-c", _REAL_CALL], check=True, **run).stdout)
     kernel = seen.pop("_single_failure_kernel")
     assert kernel[1] == 1  # compiled here, the one specialisation
     assert seen  # the parts the kernel calls (theirs, inside their cached code, stay unloaded)
