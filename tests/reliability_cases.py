@@ -3695,6 +3695,21 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("no target within", "give a region that meets it"),
     ),
     Line(
+        "limits-spatial-cube-size-zero",
+        "limits on a spatial arm: --cube-size 0 (the message names the flag)",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--cube-size",
+            "0",
+            "--out",
+            "{out}",
+        ),
+        ("positive number of metres", "--cube-size"),
+    ),
+    Line(
         "limits-spatial-probability",
         "limits on a spatial arm: a failure probability outside [0, 1]",
         (

@@ -29,6 +29,7 @@ from ftarm.cli.options import (
     emit_json,
     load_robot,
     make_constraints,
+    robot_argv,
     robot_options,
 )
 from ftarm.defaults import DEFAULT_REACH_STARTS
@@ -260,6 +261,7 @@ def limits_cmd(
         from ftarm.cli.limits_spatial import SpatialOptions
 
         cell_argv = _cell_argv(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
+        cell_argv += tuple(a for v in failure_probability for a in ("--failure-probability", v))
         options = SpatialOptions(
             region,
             0.05 if cube_size is None else cube_size,
@@ -278,6 +280,7 @@ def limits_cmd(
             seed,
             constraints,
             cell_argv,
+            tuple(robot_argv(ref)),
         )
         _spatial(arm, ref, options, objective, failure_probability, out, force, as_json)
         return

@@ -26,7 +26,10 @@ class SpatialOptions:
         evaluations: Boxes the coordinate search scores per round.
         seed: Seed of the Sobol starts.
         constraints: The cell, clearance and margins.
-        argv: The reach command's options for the cell (to repeat the verdict).
+        argv: The reach command's options for the cell and the failure probabilities (to
+            repeat the verdict).
+        robot_argv: The options that load the arm again (ROBOT or ``--urdf FILE``, its
+            packages, tip, tool, joints, task and length; :func:`ftarm.cli.options.robot_argv`).
     """
 
     region: str | None
@@ -46,6 +49,7 @@ class SpatialOptions:
     seed: int
     constraints: Any
     argv: tuple[str, ...]
+    robot_argv: tuple[str, ...]
 
 
 def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, Any]:
@@ -81,8 +85,10 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
     return arm, targets, grid
 
 
-def reach_command(arm: Any, o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
-    """The ``ftarm reach`` command that gives the verdict again."""
+def reach_command(o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
+    """The ``ftarm reach`` command that gives the verdict again: the arm loaded as this run
+    loaded it (a URDF's path and packages, the tip, the tool ...), the targets, the box as lock
+    ranges, the verdict's effort, the cell and the failure probabilities."""
     where = (
         ["--region", str(o.region), "--cube-size", repr(o.cube_size)]
         if o.region is not None
@@ -91,7 +97,7 @@ def reach_command(arm: Any, o: SpatialOptions, limits: dict[str, tuple[float, fl
     ranges = [a for j, (lo, hi) in limits.items() for a in ("--lock-range", f"{j}={lo!r}:{hi!r}")]
     effort = ["--angles", str(o.angles), "--bisections", str(o.bisections)]
     effort += ["--starts", str(o.starts), "--seed", str(o.seed)]
-    argv = ["ftarm", "reach", arm.name, *where, *ranges, "--healthy-in-lock-ranges", *effort]
+    argv = ["ftarm", "reach", *o.robot_argv, *where, *ranges, "--healthy-in-lock-ranges", *effort]
     return shlex.join([*argv, *o.argv])
 
 
@@ -138,7 +144,7 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
         },
         "witness_check": reach["witness_check"],
         "constraints": reach["constraints"],
-        "reach_command": reach_command(arm, o, design.limits),
+        "reach_command": reach_command(o, design.limits),
         "seconds": design.seconds,
     }
     if p is not None:

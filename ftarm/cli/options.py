@@ -72,6 +72,33 @@ class RobotRef:
     name: str | None = None
 
 
+def robot_argv(ref: RobotRef) -> list[str]:
+    """The options that load the arm ``ref`` names again, in the order ``--help`` gives them
+    (for a command a run prints for the user to repeat, such as ``limits``' ``reach_command``).
+    """
+    argv = [] if ref.robot is None else [ref.robot]
+    for flag, value in (("--urdf", ref.urdf), ("--mjcf", ref.mjcf)):
+        if value is not None:
+            argv += [flag, value]
+    for flag, values in (
+        ("--xacro-arg", ref.xacro_args),
+        ("--package", ref.packages),
+        ("--package-dir", ref.package_dirs),
+    ):
+        argv += [a for v in values for a in (flag, v)]
+    for flag, value in (
+        ("--name", ref.name),
+        ("--tip", ref.tip),
+        ("--tool", ref.tool),
+        ("--joints", ref.joints),
+        ("--task", ref.task),
+        ("--length", None if ref.length is None else repr(ref.length)),
+    ):
+        if value is not None:
+            argv += [flag, value]
+    return argv
+
+
 class AliasOption(click.Option):
     """An option whose names after the first are old spellings, accepted for one release and
     not shown in ``--help`` (``--cube-size`` was ``--cell-size``)."""

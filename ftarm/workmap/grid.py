@@ -152,7 +152,10 @@ def _checked_pairs(region: Sequence[Sequence[float]], size: float) -> list[tuple
         InvalidInputError: naming the axis at fault, or the size.
     """
     if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
-        raise InvalidInputError(f"the cell size must be a positive number of metres: {size}")
+        raise InvalidInputError(
+            f"the cell size must be a positive number of metres (`cell_size`), got {size}",
+            parameter="cell_size",
+        )
     pairs = [(float(lo), float(hi)) for lo, hi in region]
     for axis, (lo, hi) in zip("xyz", pairs, strict=False):
         if not (math.isfinite(lo) and math.isfinite(hi)):

@@ -118,7 +118,7 @@ def panda_probability(where: str, size: float) -> None:
             f" mean P(complete) {d['probability']:.6f} (search verdicts in {search} cubes);"
             f" confirmed {d['search']['confirmed']}"
         )
-    again = _ftarm(*shlex.split(runs["probability"]["reach_command"])[1:], *LIKELY)
+    again = _ftarm(*shlex.split(runs["probability"]["reach_command"])[1:])  # with LIKELY
     mine = runs["probability"]["probability"]
     print(
         "reach_command of the probability design with the same probabilities: mean "

@@ -91,6 +91,7 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
             "sum to 1.2 > 1",
         ),
         (("--objective", "volume"), "'volume' is not one of"),
+        (("--cube-size", "0"), "positive number of metres (--cube-size)"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
@@ -168,9 +169,10 @@ def test_reported_probability_is_the_verdicts(capsys, tmp_path: Path) -> None:
     assert d["probability"] == pytest.approx(sum(values) / len(values), abs=1e-9)
     assert all(0.0 <= v <= 1.0 for v in values)
     assert all(v == 0.0 for v, r in zip(values, rows, strict=True) if r["healthy"] == "0")
-    # ftarm reach with the printed command and the same probabilities says the same
+    # ftarm reach with the printed command (the same probabilities in it) says the same
     argv = shlex.split(d["reach_command"])[1:]
-    again = run_json(capsys, *argv, *ELBOW, "--json")
+    assert all(a in argv for a in ELBOW)
+    again = run_json(capsys, *argv, "--json")
     assert again["probability"] == pytest.approx(d["probability"], abs=1e-12)
     theirs = {tuple(f"{v:.9g}" for v in t["target"]): t["probability"] for t in again["targets"]}
     for r, v in zip(rows, values, strict=True):
@@ -190,3 +192,27 @@ def test_probability_and_area_part_where_full_tolerance_is_out_of_reach(capsys) 
     assert area["tolerant_targets"] < area["targets"] == 96
     assert prob["probability"] > area["probability"] + 0.01
     assert prob["healthy"]["targets"] >= area["healthy"]["targets"]
+
+
+@pytest.mark.slow
+def test_reach_command_loads_the_arm_as_the_design_did(capsys, tmp_path: Path) -> None:
+    # a user's own URDF (a name no registry knows) with a tool and failure probabilities:
+    # the printed command must load the same file with the same tool, or it repeats nothing
+    import shutil
+
+    from ftarm.arm.registry import get_spec
+
+    urdf = tmp_path / "my_srs.urdf"
+    shutil.copy(get_spec("srs_7r").urdf, urdf)
+    d = run_json(capsys, "limits", "--urdf", str(urdf), "--tool", "0,0,0.05", "--region",
+                 "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW, "--start",
+                 "joint4=1.2:1.6", "--failure-probability", "joint4=0.2", "--json")  # fmt: skip
+    argv = shlex.split(d["reach_command"])[1:]
+    assert argv[:3] == ["reach", "--urdf", str(urdf)]
+    assert argv[argv.index("--tool") + 1] == "0,0,0.05"
+    again = run_json(capsys, *argv, "--json")
+    assert again["tip"] == d["tip"] == "ftarm_tool"
+    tolerant = {tuple(t["target"]) for t in again["targets"] if t["tolerant"]}
+    assert len(tolerant) == d["tolerant_targets"] > 0
+    # the probabilities ride along: reach reports the design's mean P(complete)
+    assert again["probability"] == pytest.approx(d["probability"], abs=1e-12)
