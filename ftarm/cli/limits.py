@@ -22,6 +22,7 @@ from ftarm.cli.failure_probability import (
     parse_pairs,
     parse_probabilities,
 )
+from ftarm.cli.limits_spatial import tool_identity
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
@@ -513,6 +514,7 @@ def _payload(arm: Any, d: Any, p: tuple[float, ...], seconds: float, failures: i
     gridded = d.cell > 0
     return {
         **arm.info(),
+        **tool_identity(arm),
         "objective": d.objective,
         "limits": {j: [lo, hi] for j, lo, hi in zip(d.joints, d.lower, d.upper, strict=True)},
         "area": d.area if gridded else None,

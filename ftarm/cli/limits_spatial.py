@@ -109,6 +109,7 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
     reach = r.to_dict()
     payload: dict[str, Any] = {
         **arm.info(),
+        **tool_identity(arm),
         "objective": design.objective,
         "method": "survey, coordinate search, confirmation sweeps (docs/theory.md §10)",
         "limits": {j: [lo, hi] for j, (lo, hi) in design.limits.items()},
@@ -157,6 +158,14 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
         payload["probability_resolution"] = done.resolution
         payload["_probabilities"] = done.values
     return payload
+
+
+def tool_identity(arm: Any) -> dict[str, Any]:
+    """``tool`` and ``tool_on``: what ``ftarm show --limits`` checks besides the tip."""
+    from ftarm.arm.identity import arm_identity
+
+    identity = arm_identity(arm)
+    return {"tool": identity["tool"], "tool_on": identity["tool_on"]}
 
 
 def spatial_csv(design: Any, values: Any) -> str:

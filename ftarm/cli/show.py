@@ -342,7 +342,7 @@ def show_cmd(
         constraints=constraints,
     )
     if start.at_best:
-        label = "the best cell of the map" if design is None else "a failure-tolerant cell's pose"
+        label = "the best cell of the map" if design is None else design.pose_label()
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
@@ -424,6 +424,7 @@ def _limits_start(
     from ftarm.failure.limits_file import read_limits_file
 
     design = read_limits_file(limits_file, tuple(arm.joint_names))
+    design.check_arm(arm)
     at_best = pose_name is None and q_text is None
     if at_best:
         q_text = ",".join(repr(float(v)) for v in design.pose())

@@ -6,10 +6,13 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ftarm.arm.arm import Arm
+from ftarm.arm.identity import identity_mismatch
 from ftarm.exceptions import InvalidInputError
 
 
@@ -27,6 +30,9 @@ class LimitsFile:
         witnesses: A healthy pose inside the box per target ``(N, n)`` [rad or m] (NaN rows
             for none; all NaN for a planar design, whose CSV has none).
         cube_size: Side of a cell [m] (0 for a targets file).
+        identity: The arm's ``tip``, ``tool`` and ``tool_on`` as the design loaded it
+            (:func:`ftarm.arm.identity.arm_identity`; ``tool_on`` is missing from designs
+            written before it was recorded).
     """
 
     path: Path
@@ -37,6 +43,7 @@ class LimitsFile:
     tolerant: NDArray[np.bool_] = field(repr=False)
     witnesses: NDArray[np.float64] = field(repr=False)
     cube_size: float
+    identity: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
     def tolerant_count(self) -> int:
@@ -45,13 +52,52 @@ class LimitsFile:
 
     def pose(self) -> NDArray[np.float64]:
         """A pose to draw the arm at: the witness of the tolerant target nearest the tolerant
-        targets' centroid, else the middle of the box [rad or m]."""
-        rows = np.flatnonzero(self.tolerant & np.all(np.isfinite(self.witnesses), axis=1))
-        if rows.size:
-            mid = self.centres[self.tolerant].mean(axis=0)
-            best = rows[np.argmin(np.linalg.norm(self.centres[rows] - mid, axis=1))]
-            return np.asarray(self.witnesses[best], dtype=float)
+        targets' centroid, else of the target reachable inside the box nearest theirs, else the
+        middle of the box [rad or m] (:meth:`pose_label` says which)."""
+        for chosen in (self.tolerant, self.healthy):
+            rows = np.flatnonzero(chosen & np.all(np.isfinite(self.witnesses), axis=1))
+            if rows.size:
+                mid = self.centres[chosen].mean(axis=0)
+                best = rows[np.argmin(np.linalg.norm(self.centres[rows] - mid, axis=1))]
+                return np.asarray(self.witnesses[best], dtype=float)
         return np.array([0.5 * (lo + hi) for lo, hi in self.limits.values()])
+
+    def pose_label(self) -> str:
+        """What :meth:`pose` is, for the legend's first line."""
+        witnessed = np.all(np.isfinite(self.witnesses), axis=1)
+        if np.any(self.tolerant & witnessed):
+            return "a failure-tolerant cell's pose"
+        if np.any(self.healthy & witnessed):
+            return "a stranded cell's pose (no cell is failure tolerant)"
+        return "the middle of the designed box (no cell has a pose inside it)"
+
+    def check_arm(self, arm: Arm) -> None:
+        """Check that ``arm`` is loaded with the design's tip and tool: its witnesses put that
+        tip point on the cells (the task and the length change only the legend's measures).
+
+        Raises:
+            InvalidInputError: naming what differs and the options that load the arm as the
+                design did.
+        """
+        data = self.identity
+        if "tool_on" in data:
+            # the task and length are the arm's own: only the tip and the tool are compared
+            mine = {**data, "task": arm.task.name, "length": arm.task.length}
+            differs = identity_mismatch(mine, arm)
+        else:  # a design that does not record its tool: the tip's name is all there is
+            tip = data.get("tip", arm.tip)
+            differs = None if tip == arm.tip else f"tip {tip!r} (here {arm.tip!r})"
+        if differs is not None:
+            tool = data.get("tool")
+            way = f"--tip {data.get('tool_on') if tool is not None else data.get('tip')}"
+            if tool is not None:
+                way += " --tool " + ",".join(f"{float(v):g}" for v in tool)
+            elif data.get("tip") == "ftarm_tool":
+                way = "the same --tip and --tool"
+            raise InvalidInputError(
+                f"the limits design {self.path} was made for another tip or tool: {differs}; "
+                f"load the arm as the design did ({way})"
+            )
 
 
 def read_limits_file(path: str | Path, joints: tuple[str, ...]) -> LimitsFile:
@@ -92,6 +138,7 @@ def read_limits_file(path: str | Path, joints: tuple[str, ...]) -> LimitsFile:
         tolerant=np.array([r["tolerant"] == "1" for r in rows], dtype=bool),
         witnesses=q.reshape(len(rows), len(joints)),
         cube_size=float(data.get("cube_size") or 0.0),
+        identity={k: data[k] for k in ("tip", "tool", "tool_on") if k in data},
     )
 
 

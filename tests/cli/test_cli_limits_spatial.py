@@ -206,7 +206,9 @@ def test_reach_command_loads_the_arm_as_the_design_did(capsys, tmp_path: Path) -
     shutil.copy(get_spec("srs_7r").urdf, urdf)
     d = run_json(capsys, "limits", "--urdf", str(urdf), "--tool", "0,0,0.05", "--region",
                  "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW, "--start",
-                 "joint4=1.2:1.6", "--failure-probability", "joint4=0.2", "--json")  # fmt: skip
+                 "joint4=1.2:1.6", "--failure-probability", "joint4=0.2", "--out",
+                 str(tmp_path / "out"), "--json")  # fmt: skip
+    assert (d["tip"], d["tool"], d["tool_on"]) == ("ftarm_tool", [0.0, 0.0, 0.05], "flange")
     argv = shlex.split(d["reach_command"])[1:]
     assert argv[:3] == ["reach", "--urdf", str(urdf)]
     assert argv[argv.index("--tool") + 1] == "0,0,0.05"
@@ -216,3 +218,11 @@ def test_reach_command_loads_the_arm_as_the_design_did(capsys, tmp_path: Path) -
     assert len(tolerant) == d["tolerant_targets"] > 0
     # the probabilities ride along: reach reports the design's mean P(complete)
     assert again["probability"] == pytest.approx(d["probability"], abs=1e-12)
+    # show --limits draws the design only on the arm with the same tool
+    page = tmp_path / "design.html"
+    code, out, err = run(capsys, "show", "--urdf", str(urdf), "--limits", d["file"], "--html",
+                         str(page))  # fmt: skip
+    assert code == 2 and "--tip flange --tool 0,0,0.05" in err and not page.exists()
+    code, out, err = run(capsys, "show", "--urdf", str(urdf), "--tool", "0,0,0.05", "--limits",
+                         d["file"], "--html", str(page))  # fmt: skip
+    assert code == 0, err

@@ -16,15 +16,16 @@ from ftarm import viewer
 from ftarm.arm.arm import load_arm
 
 
-def _design(folder: Path) -> Path:
-    """A limits JSON and CSV of the Panda's form: three cells, two tolerant, one stranded."""
+def _design(folder: Path, tolerant: int = 1, **identity: object) -> Path:
+    """A limits JSON and CSV of the Panda's form: three cells, two tolerant (none with
+    ``tolerant=0``), one stranded; ``identity`` adds keys such as ``tip`` and ``tool``."""
     arm = load_arm("panda")
     q = arm.pose("ready")
     names = arm.joint_names
     limits = {j: [float(a) - 0.1, float(a) + 0.1] for j, a in zip(names, q, strict=True)}
     limits["panda_joint4"] = [-2.5, -1.5]
     limits["panda_joint3"] = [float(q[2]) - 0.01, float(q[2]) + 0.01]  # the most narrowed
-    rows = [(0.4, 0.0, 0.4, 1, 1), (0.45, 0.0, 0.4, 1, 1), (0.5, 0.0, 0.4, 1, 0)]
+    rows = [(0.4, 0.0, 0.4, 1, tolerant), (0.45, 0.0, 0.4, 1, tolerant), (0.5, 0.0, 0.4, 1, 0)]
     lines = [",".join(["x", "y", "z", "healthy", "tolerant", "stranded_by"]
                       + [f"q_{j}" for j in names])]  # fmt: skip
     for x, y, z, h, t in rows:
@@ -34,7 +35,7 @@ def _design(folder: Path) -> Path:
     csv_path.write_text("\n".join(lines) + "\n")
     path = folder / "panda_limits.json"
     path.write_text(json.dumps({"robot": "panda", "limits": limits, "csv": str(csv_path),
-                                "cube_size": 0.05}))  # fmt: skip
+                                "cube_size": 0.05, **identity}))  # fmt: skip
     return path
 
 
@@ -82,3 +83,37 @@ def test_map_and_limits_together_are_refused(tmp_path: Path, capsys, extra) -> N
     code, out, err = run(capsys, "show", "panda", "--limits", path,
                          *[a.format(json=path) for a in extra])  # fmt: skip
     assert code == 2 and "--map or --limits" in err
+
+
+#: The identity keys of a design made with ``--tool 0,0,0.1`` on the Panda.
+TOOLED = {"tip": "ftarm_tool", "tool": [0.0, 0.0, 0.1], "tool_on": "panda_hand_tcp"}
+
+
+def test_a_design_made_with_a_tool_needs_the_tool(tmp_path: Path, capsys) -> None:
+    # its witnesses put the tool point on the cells: drawn without the tool, the arm's tip
+    # would not be on them (the output said nothing)
+    path = str(_design(tmp_path, **TOOLED))
+    page = tmp_path / "x.html"
+    code, out, err = run(capsys, "show", "panda", "--limits", path, "--html", str(page))
+    assert code == 2 and out == ""
+    assert_one_line_error(err)
+    assert "another tip or tool" in err and "--tip panda_hand_tcp --tool 0,0,0.1" in err
+    assert not page.exists()
+    code, out, err = run(capsys, "show", "panda", "--tool", "0,0,0.1", "--limits", path,
+                         "--html", str(page))  # fmt: skip
+    assert code == 0, err
+    # and a design without a tool is refused on the arm with one
+    (tmp_path / "plain").mkdir()
+    plain = _design(tmp_path / "plain", tip="panda_hand_tcp", tool=None, tool_on=None)
+    code, out, err = run(capsys, "show", "panda", "--tool", "0,0,0.1", "--limits", str(plain),
+                         "--html", str(tmp_path / "y.html"))  # fmt: skip
+    assert code == 2 and "tool none (here 0,0,0.1)" in err
+
+
+def test_a_design_without_tolerant_cells_says_where_the_arm_stands(tmp_path: Path, capsys) -> None:
+    code, out, err = run(capsys, "show", "panda", "--limits", str(_design(tmp_path, tolerant=0)),
+                         "--html", str(tmp_path / "x.html"))  # fmt: skip
+    assert code == 0, err
+    assert "a failure-tolerant cell's pose" not in out
+    assert "a stranded cell's pose (no cell is failure tolerant)" in out
+    assert "0 failure-tolerant cells (green cubes), 3 reachable inside the box" in out
