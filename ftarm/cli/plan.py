@@ -314,7 +314,7 @@ def plan_cmd(
             start=label,
             recoverability=recoverability,
         )
-    payload = result.to_dict()
+    payload = {**result.to_dict(), "ik": ik}
     _add_finish(result, payload, probabilities)
     if paths is not None:
         payload.update(_write(result, payload, paths, force))
@@ -586,6 +586,12 @@ def _print(result: Any, payload: dict[str, Any]) -> None:
         f"{path['duration']:g} s, task {info['task']}; start: {result.start}"
     )
     _print_motions(payload)
+    if payload.get("ik") == "pink":
+        click.echo(
+            "motions by pink: planned with ftarm's fault-tolerance task, minimum norm without it "
+            "(ftarm.integrations.pink.follow_path); both measured, and their failures "
+            "recovered, by ftarm"
+        )
     tol = payload["recovery_tolerance"]["position"]
     click.echo(
         f"\nrecoverable: a joint locks at one of {payload['failure_times']} times and the others "

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftarm.arm.arm import Arm
+from ftarm.arm.identity import arm_identity
 from ftarm.arm.ik import tip_errors
 from ftarm.cell.constraints import ActiveConstraints, Constraints, resolve
 from ftarm.exceptions import InvalidInputError, PathNotFollowedError
@@ -92,8 +93,9 @@ def plan_with_pink(
     bounds = (active.lower, active.upper)
     planned = follow_path(arm, path, q_start, bounds=bounds)
     plain = follow_path(arm, path, q_start, cost=None, bounds=bounds)
+    identity = arm_identity(arm)  # show --plan checks the tool, as for ftarm's own plans
     return PlanResult(
-        info=arm.info(),
+        info={**arm.info(), "tool": identity["tool"], "tool_on": identity["tool_on"]},
         path=path,
         start=start,
         settings=cfg,
