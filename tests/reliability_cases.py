@@ -3957,6 +3957,18 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("at least 2 waypoints",),
     ),
     Line(
+        "plan-ik-pink-planar-task",
+        "plan --ik pink in the planar task (refused before the start pose is searched)",
+        ("plan", P3, "--path", "circle", "--ik", "pink", "--out", "{out}"),
+        ("--ik pink", "position or pose task", "--task position"),
+    ),
+    Line(
+        "plan-task-part-orientation",
+        "plan --task x,y,wz (part of an orientation: refused before the start pose is searched)",
+        ("plan", P3, "--task", "x,y,wz", "--path", "circle", "--out", "{out}"),
+        ("holds part of the orientation", "all three angular rows"),
+    ),
+    Line(
         "plan-circle-out-of-reach",
         "plan --path circle --size 2.5 (out of reach)",
         (*PLAN_P3, "--path", "circle", "--size", "2.5", "--out", "{out}"),

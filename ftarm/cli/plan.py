@@ -275,6 +275,7 @@ def plan_cmd(
     from ftarm.cell.constraints import resolve
 
     active = resolve(arm, constraints)  # bad margins or cells fail before any work
+    _check_task(arm, ik)  # and a task the motions cannot follow, before the start's search
     centre_point = _point(centre, "--centre")
     paths = _output_paths(arm, out, force, recoverability)
     path, q0, label = _path_and_start(
@@ -322,6 +323,20 @@ def plan_cmd(
         emit_json(payload)
         return
     _print(result, payload)
+
+
+def _check_task(arm: Any, ik: str) -> None:
+    """A task whose goals a tip path cannot give (part of an orientation), or that pink's
+    tracking cannot follow (not position or pose), refused before any work."""
+    from ftarm.arm.ik import goal_columns
+
+    goal_columns(arm.task)
+    linear = sum(1 for i in arm.task.rows if i < 3)
+    if ik == "pink" and (linear, len(arm.task.rows) - linear) not in ((3, 0), (3, 3)):
+        raise click.UsageError(
+            f"--ik pink follows a path in the position or pose task, not {arm.task.name!r}; "
+            "give --task position or --task pose, or --ik ftarm"
+        )
 
 
 def _pink_plan(arm: Any, path: Any, q0: Any, settings: Any, constraints: Any, label: str) -> Any:

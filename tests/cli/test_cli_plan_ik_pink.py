@@ -37,3 +37,19 @@ def test_a_pink_plan_records_its_tool_and_its_ik(capsys, tmp_path: Path) -> None
     assert code == 2 and text == ""
     assert_one_line_error(err)
     assert "tool 0,0,0.1 (here 0,0,0.2)" in err and not page.exists()
+
+
+@pytest.mark.parametrize(
+    ("task", "match"),
+    [("planar", "--ik pink follows a path in the position or pose task"),
+     ("x,y,z,wz", "holds part of the orientation")],
+)  # fmt: skip
+def test_a_task_pink_cannot_follow_is_refused_before_any_work(capsys, tmp_path, task, match):
+    from ftarm.arm.registry import get_spec
+
+    out = tmp_path / "plan"
+    code, text, err = run(capsys, "plan", "--urdf", str(get_spec("srs_7r").urdf), "--task", task,
+                          "--path", "circle", "--ik", "pink", "--out", str(out))  # fmt: skip
+    assert code == 2 and text == ""  # no "start at its best pose" line: nothing was searched
+    assert_one_line_error(err)
+    assert match in err and not out.exists()
