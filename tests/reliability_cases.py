@@ -3674,6 +3674,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("3 targets, over the cap of 2", "raise --max-cells"),
     ),
     Line(
+        "limits-planar-clearance",
+        "limits on a planar 3R with --clearance (its exact design has no collision model)",
+        ("limits", P3, "--region", "-1:1,-1:1", "--cube-size", "0.2", "--clearance", "0.02"),
+        ("--clearance", "no collision model"),
+    ),
+    Line(
         "limits-spatial-fix-outside",
         "limits on a spatial arm: a --fix range outside the joint's limits",
         (

@@ -331,6 +331,14 @@ SPATIAL_ONLY = {
     "evaluations": "--evaluations",
     "rounds": "--rounds",
 }
+#: The collision checks a spatial arm's reach sweeps make and a planar 3R's exact design does
+#: not (--no-cell and --no-collisions ask for nothing it does, so they pass).
+COLLISION_OPTIONS = {
+    "cell_file": "--cell",
+    "srdf": "--srdf",
+    "clearance": "--clearance",
+    "limit_margin": "--limit-margin",
+}
 PLANAR_ONLY = {
     "samples": "--samples",
     "polish": "--polish",
@@ -351,6 +359,18 @@ def _refuse_the_other_kinds_options(spatial: bool, n: int) -> None:
         if ctx.get_parameter_source(name)
         in (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
     ]
+    checks = [
+        option
+        for name, option in COLLISION_OPTIONS.items()
+        if not spatial
+        and ctx.get_parameter_source(name)
+        in (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
+    ]
+    if checks:
+        raise click.UsageError(
+            f"{', '.join(checks)} set the collision checks of a spatial arm's design; a planar "
+            "3R's design is exact and uses no collision model, the joint limits as they are"
+        )
     if not given:
         return
     if spatial:

@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.options import cell_notes
 from ftarm.io.report import format_table
 
 
@@ -251,6 +252,8 @@ def print_spatial(payload: dict) -> None:
             f"mean P(complete): {payload['probability']:.4f} (the verdict's sweep; "
             f"{payload['probability_search_targets']} targets count a search verdict)"
         )
+    for line in cell_notes(payload["constraints"]):  # "collisions: not checked", the floor
+        click.echo(line)
     click.echo(f"repeat the verdict: {payload['reach_command']}")
     if "file" in payload:
         click.echo(f"wrote {payload['csv']}, {payload['figure']}, {payload['file']}")

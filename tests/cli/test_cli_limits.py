@@ -130,12 +130,18 @@ def test_not_planar(capsys) -> None:
         ("panda", ("--samples", "10", "--polish", "1"), "--samples, --polish set the exact"),
         ("panda", ("--failures", "2"), "--failures set the exact search of a planar 3R"),
         ("panda", ("--method", "random"), "this arm has 7 joints"),
+        # a planar design has no collision model: a cell it would not test is refused
+        ("planar_3r", ("--cell", "{cell}"), "--cell set the collision checks of a spatial"),
+        ("planar_3r", ("--clearance", "0.02", "--limit-margin", "0.1"), "--clearance, --limit"),
     ],
 )
 def test_the_other_kinds_options_are_refused(capsys, tmp_path, robot, args, match) -> None:
     """An option the design of this kind of arm would ignore is refused, not ignored."""
     out = tmp_path / "out"
     region = REGION if robot == "planar_3r" else "--region=0.4:0.5,-0.05:0.05,0.3:0.4"
+    cell = tmp_path / "cell.toml"
+    cell.write_text('[[obstacle]]\ntype = "sphere"\nradius = 0.1\nposition = [0.5, 0, 0]\n')
+    args = tuple(a.format(cell=cell) for a in args)
     err = run_error(capsys, "limits", robot, region, "--cube-size", "0.1", *args, "--out", str(out))
     assert match in err
     assert not out.exists() or not any(out.iterdir())

@@ -226,3 +226,15 @@ def test_reach_command_loads_the_arm_as_the_design_did(capsys, tmp_path: Path) -
     code, out, err = run(capsys, "show", "--urdf", str(urdf), "--tool", "0,0,0.05", "--limits",
                          d["file"], "--html", str(page))  # fmt: skip
     assert code == 0, err
+
+
+@pytest.mark.slow
+def test_text_says_collisions_are_not_checked(capsys, tmp_path: Path) -> None:
+    # srs_7r has no collision geometry: the design never tested a collision, and the text,
+    # as reach's, says so (it said nothing of the cell at all)
+    from ftarm.arm.registry import get_spec
+
+    code, out, err = run(capsys, "limits", "--urdf", str(get_spec("srs_7r").urdf), "--region",
+                         "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW)  # fmt: skip
+    assert code == 0, err
+    assert "collisions: not checked (this arm has no collision geometry)" in out
