@@ -481,7 +481,7 @@ def _spatial(
     if as_json:
         emit_json(payload)
         return
-    print_spatial(payload)
+    print_spatial(payload, design.result.strands_most)
 
 
 def _targets(

@@ -217,8 +217,30 @@ def write_spatial(
     return files
 
 
-def print_spatial(payload: dict) -> None:
-    """The text of a spatial design."""
+def stalled_hint(payload: dict, strands_most: str | None) -> str | None:
+    """What to try when the area search found no box with a tolerant target: it counts
+    tolerant targets, so where every box it scores counts 0 it has nothing to climb, while the
+    probability objective scores each joint's free share of its range (on rtb-data's iiwa
+    over 8 cubes of 0.1 m at a low effort: 0 tolerant after 240 boxes for the area, 2 after 30
+    for the probability with every joint at 0.1)."""
+    if (
+        payload["objective"] != "area"
+        or payload["tolerant_targets"]
+        or not payload["healthy"]["targets"]
+    ):
+        return None
+    narrow = "" if strands_most is None else f", or a --start box that narrows {strands_most}"
+    return (
+        "no box made a target failure tolerant: every box the search scored counts 0, so it "
+        "had nothing to climb; try --objective probability with a --failure-probability for "
+        f"every joint (it scores each joint's free share of its range){narrow}, or a smaller "
+        "region"
+    )
+
+
+def print_spatial(payload: dict, strands_most: str | None = None) -> None:
+    """The text of a spatial design (``strands_most``: the joint whose lock strands the most
+    targets in the verdict, named by the hint of a search that found nothing)."""
     s, v = payload["search"], payload["verdict"]
     click.echo(
         f"{payload['robot']}: {payload['targets']} targets, objective {payload['objective']}; "
@@ -252,6 +274,9 @@ def print_spatial(payload: dict) -> None:
             f"mean P(complete): {payload['probability']:.4f} (the verdict's sweep; "
             f"{payload['probability_search_targets']} targets count a search verdict)"
         )
+    hint = stalled_hint(payload, strands_most)
+    if hint is not None:
+        click.echo(hint)
     for line in cell_notes(payload["constraints"]):  # "collisions: not checked", the floor
         click.echo(line)
     click.echo(f"repeat the verdict: {payload['reach_command']}")

@@ -238,3 +238,18 @@ def test_text_says_collisions_are_not_checked(capsys, tmp_path: Path) -> None:
                          "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW)  # fmt: skip
     assert code == 0, err
     assert "collisions: not checked (this arm has no collision geometry)" in out
+
+
+@pytest.mark.slow
+def test_a_search_that_found_nothing_says_what_to_try(capsys) -> None:
+    # spatial_4r has one joint to spare for position: no box the area search scores makes a
+    # cube tolerant, and the box it returns means nothing; the text says so and what to try
+    from ftarm.arm.registry import get_spec
+
+    code, out, err = run(capsys, "limits", "--urdf", str(get_spec("spatial_4r").urdf),
+                         "--region", "0.2:0.3,-0.05:0.05,0.1:0.2", "--cube-size", "0.05",
+                         *LOW)  # fmt: skip
+    assert code == 0, err
+    assert "failure tolerant: 0 of 8" in out
+    assert "no box made a target failure tolerant" in out and "--objective probability" in out
+    assert "a --start box that narrows joint" in out
