@@ -3716,6 +3716,22 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("positive number of metres", "--cube-size"),
     ),
     Line(
+        "limits-spatial-region-pose-task",
+        "limits --task pose with a --region (cube centres have no orientation; limits has no "
+        "--orientation)",
+        (
+            "limits",
+            "panda",
+            "--task",
+            "pose",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--out",
+            "{out}",
+        ),
+        ("--task position", "roll,pitch,yaw"),
+    ),
+    Line(
         "limits-spatial-probability",
         "limits on a spatial arm: a failure probability outside [0, 1]",
         (

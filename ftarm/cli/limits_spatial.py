@@ -64,6 +64,15 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
         raise click.UsageError(
             f"{arm.name} is a spatial arm: give a 3-D region x0:x1,y0:y1,z0:z1 (got {o.region})"
         )
+    if o.region is not None and ref.task is not None:
+        from ftarm.arm.tasks import resolve_task
+
+        if any(i >= 3 for i in resolve_task(ref.task, arm.task.length).rows):
+            raise click.UsageError(  # reach would name its --orientation, which limits lacks
+                f"a --region's targets are cube centres, with no orientation for task "
+                f"{ref.task}; give --task position, or a --targets file with x,y,z,roll,pitch,"
+                "yaw columns for poses"
+            )
     arm, targets, _, grid, _ = _targets(
         arm, ref, o.targets_path, None, o.region, o.cube_size, None, o.max_cells
     )

@@ -92,6 +92,8 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
         ),
         (("--objective", "volume"), "'volume' is not one of"),
         (("--cube-size", "0"), "positive number of metres (--cube-size)"),
+        # reach's message named --orientation, which limits does not have
+        (("--task", "pose"), "give --task position, or a --targets file with x,y,z,roll"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
