@@ -3716,6 +3716,21 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("positive number of metres", "--cube-size"),
     ),
     Line(
+        "limits-lock-range",
+        "limits --lock-range (reach's option: limits designs the lock ranges)",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--lock-range",
+            "panda_joint4=-2:-1",
+            "--out",
+            "{out}",
+        ),
+        ("--fix JOINT=LO:HI", "--start JOINT=LO:HI"),
+    ),
+    Line(
         "limits-spatial-region-pose-task",
         "limits --task pose with a --region (cube centres have no orientation; limits has no "
         "--orientation)",

@@ -98,6 +98,13 @@ def parse_fixed(values: tuple[str, ...], option: str = "--fix") -> dict[str, tup
     help="Keep JOINT's artificial range at LO:HI [rad] instead of searching it (repeatable).",
 )
 @click.option(
+    "--lock-range",
+    "lock_range",
+    multiple=True,
+    hidden=True,
+    help="reach's option: refused with the options that do its work here (--fix, --start).",
+)
+@click.option(
     "--start",
     "start",
     multiple=True,
@@ -204,6 +211,7 @@ def limits_cmd(
     failure_probability: tuple[str, ...],
     failures: int,
     fix: tuple[str, ...],
+    lock_range: tuple[str, ...],
     start: tuple[str, ...],
     angles: int,
     bisections: int,
@@ -245,6 +253,12 @@ def limits_cmd(
     reach sweep with the designed ranges at the full effort (--angles, --bisections, --starts),
     the healthy arm inside them; the output gives the ftarm reach command that repeats it.
     """
+    if lock_range:
+        raise click.UsageError(
+            "limits designs the lock ranges (the artificial limits) that reach's --lock-range "
+            "gives: keep one as given with --fix JOINT=LO:HI, or start the search from one "
+            "with --start JOINT=LO:HI"
+        )
     if (region is None) == (targets_path is None):
         raise click.UsageError("give the targets with one of --region or --targets")
     if force and out is None:

@@ -52,10 +52,11 @@ def _help(param: click.Parameter) -> str:
 
 
 def command_table(name: str, command: click.Command) -> str:
-    """The Markdown table of one command's arguments and options (``--help`` left out)."""
+    """The Markdown table of one command's arguments and options (``--help`` and hidden
+    options, which only explain a refusal, left out)."""
     rows = ["| option | value | default | meaning |", "| --- | --- | --- | --- |"]
     for param in command.params:
-        if param.name == "help":
+        if param.name == "help" or getattr(param, "hidden", False):
             continue
         rows.append(f"| {_names(param)} | {_value(param)} | {_default(param)} | {_help(param)} |")
     return f"### `ftarm {name}`\n\n" + "\n".join(rows) + "\n"

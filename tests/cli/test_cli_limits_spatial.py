@@ -92,6 +92,7 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
         ),
         (("--objective", "volume"), "'volume' is not one of"),
         (("--cube-size", "0"), "positive number of metres (--cube-size)"),
+        (("--lock-range", "panda_joint4=-2:-1"), "keep one as given with --fix JOINT=LO:HI"),
         # reach's message named --orientation, which limits does not have
         (("--task", "pose"), "give --task position, or a --targets file with x,y,z,roll"),
     ],
