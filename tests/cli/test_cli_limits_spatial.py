@@ -256,3 +256,33 @@ def test_a_search_that_found_nothing_says_what_to_try(capsys) -> None:
     assert "failure tolerant: 0 of 8" in out
     assert "no box made a target failure tolerant" in out and "--objective probability" in out
     assert "a --start box that narrows joint" in out
+
+
+@pytest.mark.slow
+def test_an_outside_xacro_with_a_tool_in_a_cell(capsys, tmp_path: Path) -> None:
+    # rtb-data's KUKA iiwa (a xacro with package:// meshes, found with --package-dir), a tool
+    # and a cell with a table and a fixture: the design, its printed reach command run again,
+    # and show --limits on the arm loaded as the design was
+    rtbdata = pytest.importorskip("rtbdata")
+    root = Path(rtbdata.__file__).parent / "xacro"
+    xacro = root / "kuka_description/kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.xacro"
+    cell = tmp_path / "cell.toml"
+    cell.write_text('[[obstacle]]\nname = "table"\ntype = "plane"\nnormal = [0, 0, 1]\n\n'
+                    '[[obstacle]]\nname = "fixture"\ntype = "box"\nsize = [0.2, 0.3, 0.3]\n'
+                    "position = [0.6, 0, 0.15]\n")  # fmt: skip
+    arm = ("--urdf", str(xacro), "--package-dir", str(root), "--tool", "0,0,0.15")
+    out = tmp_path / "out"
+    d = run_json(capsys, "limits", *arm, "--cell", str(cell), "--region",
+                 "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW, "--out", str(out),
+                 "--json")  # fmt: skip
+    assert d["robot"] == "lbr_iiwa_14_r820" and d["constraints"]["collisions"] is True
+    assert [o["name"] for o in d["constraints"]["cell"]["obstacles"]] == ["table", "fixture"]
+    argv = shlex.split(d["reach_command"])[1:]
+    assert argv[:5] == ["reach", *arm[:4]] and "--cell" in argv
+    again = run_json(capsys, *argv, "--json")
+    assert again["tolerant_count"] == d["tolerant_targets"]
+    page = tmp_path / "design.html"
+    code, text, err = run(capsys, "show", *arm, "--cell", str(cell), "--limits", d["file"],
+                          "--html", str(page))  # fmt: skip
+    assert code == 0, err
+    assert f"{d['tolerant_targets']} failure-tolerant cells" in text and page.exists()
