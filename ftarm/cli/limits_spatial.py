@@ -60,22 +60,15 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
     from ftarm.cli.reach import _targets
     from ftarm.exceptions import InvalidInputError
 
-    if o.region is not None and o.region.count(":") != 3:
-        raise click.UsageError(
-            f"{arm.name} is a spatial arm: give a 3-D region x0:x1,y0:y1,z0:z1 (got {o.region})"
-        )
-    if o.region is not None and ref.task is not None:
-        from ftarm.arm.tasks import resolve_task
-
-        if any(i >= 3 for i in resolve_task(ref.task, arm.task.length).rows):
-            raise click.UsageError(  # reach would name its --orientation, which limits lacks
-                f"a --region's targets are cube centres, with no orientation for task "
-                f"{ref.task}; give --task position, or a --targets file with x,y,z,roll,pitch,"
-                "yaw columns for poses"
-            )
+    planar = _check_region(arm, ref, o)
     arm, targets, _, grid, _ = _targets(
         arm, ref, o.targets_path, None, o.region, o.cube_size, None, o.max_cells
     )
+    if not planar and not {0, 1, 2} <= set(arm.task.rows):  # as a flat region, above
+        raise click.UsageError(
+            f"{arm.name} is a spatial arm: its targets file needs x, y and z columns (got "
+            f"{', '.join(arm.task.row_names)})"
+        )
     from ftarm.failure.bounds import DistanceBound
 
     bound = DistanceBound.of(arm)
@@ -95,6 +88,39 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
     return arm, targets, grid
 
 
+def _check_region(arm: Any, ref: Any, o: SpatialOptions) -> bool:
+    """Refuse a region the design cannot take; whether the arm's tip moves in a plane."""
+    # a flat region or targets file is for an arm whose tip moves in a plane (planar_4r): for
+    # any other the tip's height would be left free, whatever --task says
+    planar = _flat(arm)
+    if o.region is not None and o.region.count(":") != 3 and not planar:
+        raise click.UsageError(
+            f"{arm.name} is a spatial arm: give a 3-D region x0:x1,y0:y1,z0:z1 (got {o.region})"
+        )
+    if o.region is not None and ref.task is not None:
+        from ftarm.arm.tasks import resolve_task
+
+        if any(i >= 3 for i in resolve_task(ref.task, arm.task.length).rows):
+            raise click.UsageError(  # reach would name its --orientation, which limits lacks
+                f"a --region's targets are cube centres, with no orientation for task "
+                f"{ref.task}; give --task position, or a --targets file with x,y,z,roll,pitch,"
+                "yaw columns for poses"
+            )
+    return planar
+
+
+def _flat(arm: Any, samples: int = 24) -> bool:
+    """Whether the arm's tip moves in a plane of constant z (within 1e-9 m at ``samples``
+    seeded poses within its limits), as a planar arm that is not a 3R (``planar_4r``)."""
+    import numpy as np
+
+    lower = np.where(np.isfinite(arm.kin.lower), arm.kin.lower, -np.pi)  # continuous joints
+    upper = np.where(np.isfinite(arm.kin.upper), arm.kin.upper, np.pi)
+    q = np.random.default_rng(0).uniform(lower, upper, (samples, arm.n))
+    z = [float(arm.tip_pose(row)[1][2]) for row in q]
+    return max(z) - min(z) < 1e-9
+
+
 def reach_command(o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
     """The ``ftarm reach`` command that gives the verdict again: the arm loaded as this run
     loaded it (a URDF's path and packages, the tip, the tool ...), the targets, the box as lock
@@ -112,10 +138,12 @@ def reach_command(o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> 
 
 
 def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ...] | None) -> dict:
-    """The JSON of a spatial design (keys as the planar one's, ``volume`` for ``area``)."""
+    """The JSON of a spatial design (keys as the planar one's, ``volume`` for ``area``; a flat
+    grid, of an arm in a planar task, keeps ``area``)."""
     r = design.result
     grid = r.grid
     measure = None if grid is None else grid.cell_measure
+    size_key = "area" if grid is not None and len(grid.shape) == 2 else "volume"
     reach = r.to_dict()
     payload: dict[str, Any] = {
         **arm.info(),
@@ -123,12 +151,12 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
         "objective": design.objective,
         "method": "survey, coordinate search, confirmation sweeps (docs/theory.md §10)",
         "limits": {j: [lo, hi] for j, (lo, hi) in design.limits.items()},
-        "volume": None if measure is None else r.tolerant_count * measure,
+        size_key: None if measure is None else r.tolerant_count * measure,
         "cubes": r.tolerant_count if grid is not None else None,
         "targets": len(r.targets),
         "tolerant_targets": r.tolerant_count,
         "healthy": {
-            "volume": None if measure is None else r.reachable_count * measure,
+            size_key: None if measure is None else r.reachable_count * measure,
             "cubes": r.reachable_count if grid is not None else None,
             "targets": r.reachable_count,
         },
@@ -259,8 +287,9 @@ def print_spatial(payload: dict, strands_most: str | None = None) -> None:
     click.echo(format_table(["joint", "lower [rad]", "upper [rad]"], rows))
     h = payload["healthy"]
     size = ""
-    if payload["volume"] is not None:
-        size = f", {payload['volume']:.4g} m^3 of {h['volume']:.4g} m^3"
+    key, unit = ("area", "m^2") if "area" in payload else ("volume", "m^3")
+    if payload[key] is not None:
+        size = f", {payload[key]:.4g} {unit} of {h[key]:.4g} {unit}"
     share = payload["tolerant_share"]
     click.echo(
         f"failure tolerant: {payload['tolerant_targets']} of {h['targets']} reachable inside the "

@@ -119,6 +119,27 @@ def test_empty_or_flat_region(capsys, tmp_path, region: str, match: str) -> None
     assert not out.exists() or not any(out.iterdir())
 
 
+def test_a_flat_targets_file_is_refused(capsys, tmp_path) -> None:
+    # as a 2-D region is: the header x,y chose the planar task, the tip's z left free
+    flat = tmp_path / "flat.csv"
+    flat.write_text("x,y\n0.45,0.0\n")
+    err = run_error(capsys, "limits", "panda", "--targets", str(flat))
+    assert "needs x, y and z columns (got x, y)" in err
+
+
+@pytest.mark.slow
+def test_a_planar_arm_that_is_not_a_3r_takes_a_flat_region(capsys) -> None:
+    # planar_4r is judged by reach sweeps in its planar task: a 2-D region (refused before as
+    # "a spatial arm"), its squares an area (it said m^3)
+    d = run_json(capsys, "limits", "planar_4r", "--region", "0.2:0.6,0:0.4", "--cube-size",
+                 "0.1", *LOW, "--json")  # fmt: skip
+    assert d["task"] == "planar" and d["targets"] == 16 and "volume" not in d
+    assert d["area"] == pytest.approx(d["cubes"] * 0.01) and d["healthy"]["area"] > 0
+    code, out, err = run(capsys, "limits", "planar_4r", "--region", "0.2:0.6,0:0.4",
+                         "--cube-size", "0.1", *LOW)  # fmt: skip
+    assert code == 0 and " m^2 of " in out and "m^3" not in out
+
+
 def test_out_of_memory_is_one_line(capsys, tmp_path, monkeypatch) -> None:
     from ftarm.failure import spatial_limits
 
