@@ -69,6 +69,8 @@ class LimitsFile:
             return "a failure-tolerant cell's pose"
         if np.any(self.healthy & witnessed):
             return "a stranded cell's pose (no cell is failure tolerant)"
+        if not witnessed.any():  # a planar design's CSV has no poses
+            return "the middle of the designed box (the design records no poses)"
         return "the middle of the designed box (no cell has a pose inside it)"
 
     def check_arm(self, arm: Arm) -> None:

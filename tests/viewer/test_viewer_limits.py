@@ -117,3 +117,16 @@ def test_a_design_without_tolerant_cells_says_where_the_arm_stands(tmp_path: Pat
     assert "a failure-tolerant cell's pose" not in out
     assert "a stranded cell's pose (no cell is failure tolerant)" in out
     assert "0 failure-tolerant cells (green cubes), 3 reachable inside the box" in out
+
+
+def test_a_design_without_poses_is_drawn_at_the_middle_of_its_box(tmp_path: Path, capsys) -> None:
+    # a planar 3R's design: its CSV has no poses, whatever it makes tolerant
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "limits", "planar_3r", "--region", "-1:1,-1:1", "--cube-size",
+                       "0.2", "--samples", "10", "--polish", "1", "--out", str(out))  # fmt: skip
+    assert code == 0, err
+    design = str(out / "planar_3r_limits.json")
+    code, text, err = run(capsys, "show", "planar_3r", "--limits", design, "--html",
+                          str(tmp_path / "x.html"))  # fmt: skip
+    assert code == 0, err
+    assert "at the middle of the designed box (the design records no poses)" in text
