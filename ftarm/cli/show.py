@@ -329,6 +329,8 @@ def show_cmd(
     design = None
     if limits_file is not None:
         design, start = _limits_start(limits_file, arm, lock, all_joints, pose_name, q_text)
+        if ref.task is None and ref.length is None:  # the legend in the design's task
+            arm = arm.with_task(design.identity.get("task"), design.identity.get("length"))
     joint = None if start.lock is None else viewer.joint_by_number(arm, start.lock)
     model = _collision_model(arm, cell, srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))

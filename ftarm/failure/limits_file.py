@@ -30,9 +30,9 @@ class LimitsFile:
         witnesses: A healthy pose inside the box per target ``(N, n)`` [rad or m] (NaN rows
             for none; all NaN for a planar design, whose CSV has none).
         cube_size: Side of a cell [m] (0 for a targets file).
-        identity: The arm's ``tip``, ``tool`` and ``tool_on`` as the design loaded it
-            (:func:`ftarm.arm.identity.arm_identity`; ``tool_on`` is missing from designs
-            written before it was recorded).
+        identity: The arm's ``tip``, ``tool``, ``tool_on``, ``task`` and ``length`` [m] as the
+            design loaded it (:func:`ftarm.arm.identity.arm_identity`; ``tool_on`` is missing
+            from designs written before it was recorded).
     """
 
     path: Path
@@ -140,7 +140,7 @@ def read_limits_file(path: str | Path, joints: tuple[str, ...]) -> LimitsFile:
         tolerant=np.array([r["tolerant"] == "1" for r in rows], dtype=bool),
         witnesses=q.reshape(len(rows), len(joints)),
         cube_size=float(data.get("cube_size") or 0.0),
-        identity={k: data[k] for k in ("tip", "tool", "tool_on") if k in data},
+        identity={k: data[k] for k in ("tip", "tool", "tool_on", "task", "length") if k in data},
     )
 
 

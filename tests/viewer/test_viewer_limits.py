@@ -130,3 +130,16 @@ def test_a_design_without_poses_is_drawn_at_the_middle_of_its_box(tmp_path: Path
                           str(tmp_path / "x.html"))  # fmt: skip
     assert code == 0, err
     assert "at the middle of the designed box (the design records no poses)" in text
+
+
+def test_the_legend_is_in_the_designs_task_unless_given(tmp_path: Path, capsys) -> None:
+    # a spatial design is in the position task; the Panda loads in the pose task
+    path = str(_design(tmp_path, task="position", length=0.5))
+    page = str(tmp_path / "x.html")
+    code, out, err = run(capsys, "show", "panda", "--limits", path, "--html", page)
+    assert code == 0, err
+    assert "task position (m = 3), L = 0.5 m" in out.splitlines()[0]
+    code, out, err = run(capsys, "show", "panda", "--task", "pose", "--limits", path, "--html",
+                         page, "--force")  # fmt: skip
+    assert code == 0, err
+    assert "task pose (m = 6)" in out.splitlines()[0]
