@@ -28,7 +28,9 @@ def test_every_command_and_option_is_in_the_tables() -> None:
         assert f"### `ftarm {name}`" in text
         for param in command.params:
             if isinstance(param, click.Option) and param.name != "help":
-                assert f"`{param.opts[0]}`" in command_table(name, command)
+                # a hidden option only explains a refusal (limits --lock-range): not listed
+                listed = f"`{param.opts[0]}`" in command_table(name, command)
+                assert listed != param.hidden, (name, param.opts[0])
 
 
 def test_a_stale_page_is_caught(tmp_path: Path) -> None:
