@@ -3674,6 +3674,12 @@ REACH_PLAN_INPUTS: list[Case] = [
         ("3 targets, over the cap of 2", "raise --max-cells"),
     ),
     Line(
+        "limits-planar-clearance",
+        "limits on a planar 3R with --clearance (its exact design has no collision model)",
+        ("limits", P3, "--region", "-1:1,-1:1", "--cube-size", "0.2", "--clearance", "0.02"),
+        ("--clearance", "no collision model"),
+    ),
+    Line(
         "limits-spatial-fix-outside",
         "limits on a spatial arm: a --fix range outside the joint's limits",
         (
@@ -3693,6 +3699,52 @@ REACH_PLAN_INPUTS: list[Case] = [
         "limits on a spatial arm: a region out of the arm's reach",
         ("limits", "panda", "--region", "5:6,5:6,5:6", "--out", "{out}"),
         ("no target within", "give a region that meets it"),
+    ),
+    Line(
+        "limits-spatial-cube-size-zero",
+        "limits on a spatial arm: --cube-size 0 (the message names the flag)",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--cube-size",
+            "0",
+            "--out",
+            "{out}",
+        ),
+        ("positive number of metres", "--cube-size"),
+    ),
+    Line(
+        "limits-lock-range",
+        "limits --lock-range (reach's option: limits designs the lock ranges)",
+        (
+            "limits",
+            "panda",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--lock-range",
+            "panda_joint4=-2:-1",
+            "--out",
+            "{out}",
+        ),
+        ("--fix JOINT=LO:HI", "--start JOINT=LO:HI"),
+    ),
+    Line(
+        "limits-spatial-region-pose-task",
+        "limits --task pose with a --region (cube centres have no orientation; limits has no "
+        "--orientation)",
+        (
+            "limits",
+            "panda",
+            "--task",
+            "pose",
+            "--region",
+            "0.4:0.5,-0.05:0.05,0.3:0.4",
+            "--out",
+            "{out}",
+        ),
+        ("--task position", "roll,pitch,yaw"),
     ),
     Line(
         "limits-spatial-probability",
@@ -3940,6 +3992,18 @@ REACH_PLAN_INPUTS: list[Case] = [
         "a path file of one waypoint",
         (*PLAN_P3, "--path", "{p_one}", "--out", "{out}"),
         ("at least 2 waypoints",),
+    ),
+    Line(
+        "plan-ik-pink-planar-task",
+        "plan --ik pink in the planar task (refused before the start pose is searched)",
+        ("plan", P3, "--path", "circle", "--ik", "pink", "--out", "{out}"),
+        ("--ik pink", "position or pose task", "--task position"),
+    ),
+    Line(
+        "plan-task-part-orientation",
+        "plan --task x,y,wz (part of an orientation: refused before the start pose is searched)",
+        ("plan", P3, "--task", "x,y,wz", "--path", "circle", "--out", "{out}"),
+        ("holds part of the orientation", "all three angular rows"),
     ),
     Line(
         "plan-circle-out-of-reach",

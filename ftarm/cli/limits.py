@@ -22,6 +22,7 @@ from ftarm.cli.failure_probability import (
     parse_pairs,
     parse_probabilities,
 )
+from ftarm.cli.limits_spatial import tool_identity
 from ftarm.cli.options import (
     CONTEXT,
     RobotRef,
@@ -29,6 +30,7 @@ from ftarm.cli.options import (
     emit_json,
     load_robot,
     make_constraints,
+    robot_argv,
     robot_options,
 )
 from ftarm.defaults import DEFAULT_REACH_STARTS
@@ -94,6 +96,13 @@ def parse_fixed(values: tuple[str, ...], option: str = "--fix") -> dict[str, tup
     multiple=True,
     metavar="JOINT=LO:HI",
     help="Keep JOINT's artificial range at LO:HI [rad] instead of searching it (repeatable).",
+)
+@click.option(
+    "--lock-range",
+    "lock_range",
+    multiple=True,
+    hidden=True,
+    help="reach's option: refused with the options that do its work here (--fix, --start).",
 )
 @click.option(
     "--start",
@@ -202,6 +211,7 @@ def limits_cmd(
     failure_probability: tuple[str, ...],
     failures: int,
     fix: tuple[str, ...],
+    lock_range: tuple[str, ...],
     start: tuple[str, ...],
     angles: int,
     bisections: int,
@@ -243,6 +253,12 @@ def limits_cmd(
     reach sweep with the designed ranges at the full effort (--angles, --bisections, --starts),
     the healthy arm inside them; the output gives the ftarm reach command that repeats it.
     """
+    if lock_range:
+        raise click.UsageError(
+            "limits designs the lock ranges (the artificial limits) that reach's --lock-range "
+            "gives: keep one as given with --fix JOINT=LO:HI, or start the search from one "
+            "with --start JOINT=LO:HI"
+        )
     if (region is None) == (targets_path is None):
         raise click.UsageError("give the targets with one of --region or --targets")
     if force and out is None:
@@ -260,6 +276,7 @@ def limits_cmd(
         from ftarm.cli.limits_spatial import SpatialOptions
 
         cell_argv = _cell_argv(cell_file, no_cell, srdf, clearance, limit_margin, no_collisions)
+        cell_argv += tuple(a for v in failure_probability for a in ("--failure-probability", v))
         options = SpatialOptions(
             region,
             0.05 if cube_size is None else cube_size,
@@ -278,6 +295,7 @@ def limits_cmd(
             seed,
             constraints,
             cell_argv,
+            tuple(robot_argv(ref)),
         )
         _spatial(arm, ref, options, objective, failure_probability, out, force, as_json)
         return
@@ -327,6 +345,14 @@ SPATIAL_ONLY = {
     "evaluations": "--evaluations",
     "rounds": "--rounds",
 }
+#: The collision checks a spatial arm's reach sweeps make and a planar 3R's exact design does
+#: not (--no-cell and --no-collisions ask for nothing it does, so they pass).
+COLLISION_OPTIONS = {
+    "cell_file": "--cell",
+    "srdf": "--srdf",
+    "clearance": "--clearance",
+    "limit_margin": "--limit-margin",
+}
 PLANAR_ONLY = {
     "samples": "--samples",
     "polish": "--polish",
@@ -347,6 +373,18 @@ def _refuse_the_other_kinds_options(spatial: bool, n: int) -> None:
         if ctx.get_parameter_source(name)
         in (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
     ]
+    checks = [
+        option
+        for name, option in COLLISION_OPTIONS.items()
+        if not spatial
+        and ctx.get_parameter_source(name)
+        in (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
+    ]
+    if checks:
+        raise click.UsageError(
+            f"{', '.join(checks)} set the collision checks of a spatial arm's design; a planar "
+            "3R's design is exact and uses no collision model, the joint limits as they are"
+        )
     if not given:
         return
     if spatial:
@@ -457,7 +495,7 @@ def _spatial(
     if as_json:
         emit_json(payload)
         return
-    print_spatial(payload)
+    print_spatial(payload, design.result.strands_most)
 
 
 def _targets(
@@ -510,6 +548,7 @@ def _payload(arm: Any, d: Any, p: tuple[float, ...], seconds: float, failures: i
     gridded = d.cell > 0
     return {
         **arm.info(),
+        **tool_identity(arm),
         "objective": d.objective,
         "limits": {j: [lo, hi] for j, lo, hi in zip(d.joints, d.lower, d.upper, strict=True)},
         "area": d.area if gridded else None,

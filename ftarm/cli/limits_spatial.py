@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ftarm.cli.options import cell_notes
 from ftarm.io.report import format_table
 
 
@@ -26,7 +27,10 @@ class SpatialOptions:
         evaluations: Boxes the coordinate search scores per round.
         seed: Seed of the Sobol starts.
         constraints: The cell, clearance and margins.
-        argv: The reach command's options for the cell (to repeat the verdict).
+        argv: The reach command's options for the cell and the failure probabilities (to
+            repeat the verdict).
+        robot_argv: The options that load the arm again (ROBOT or ``--urdf FILE``, its
+            packages, tip, tool, joints, task and length; :func:`ftarm.cli.options.robot_argv`).
     """
 
     region: str | None
@@ -46,6 +50,7 @@ class SpatialOptions:
     seed: int
     constraints: Any
     argv: tuple[str, ...]
+    robot_argv: tuple[str, ...]
 
 
 def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, Any]:
@@ -55,13 +60,15 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
     from ftarm.cli.reach import _targets
     from ftarm.exceptions import InvalidInputError
 
-    if o.region is not None and o.region.count(":") != 3:
-        raise click.UsageError(
-            f"{arm.name} is a spatial arm: give a 3-D region x0:x1,y0:y1,z0:z1 (got {o.region})"
-        )
+    planar = _check_region(arm, ref, o)
     arm, targets, _, grid, _ = _targets(
         arm, ref, o.targets_path, None, o.region, o.cube_size, None, o.max_cells
     )
+    if not planar and not {0, 1, 2} <= set(arm.task.rows):  # as a flat region, above
+        raise click.UsageError(
+            f"{arm.name} is a spatial arm: its targets file needs x, y and z columns (got "
+            f"{', '.join(arm.task.row_names)})"
+        )
     from ftarm.failure.bounds import DistanceBound
 
     bound = DistanceBound.of(arm)
@@ -81,8 +88,43 @@ def spatial_targets(arm: Any, ref: Any, o: SpatialOptions) -> tuple[Any, Any, An
     return arm, targets, grid
 
 
-def reach_command(arm: Any, o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
-    """The ``ftarm reach`` command that gives the verdict again."""
+def _check_region(arm: Any, ref: Any, o: SpatialOptions) -> bool:
+    """Refuse a region the design cannot take; whether the arm's tip moves in a plane."""
+    # a flat region or targets file is for an arm whose tip moves in a plane (planar_4r): for
+    # any other the tip's height would be left free, whatever --task says
+    planar = _flat(arm)
+    if o.region is not None and o.region.count(":") != 3 and not planar:
+        raise click.UsageError(
+            f"{arm.name} is a spatial arm: give a 3-D region x0:x1,y0:y1,z0:z1 (got {o.region})"
+        )
+    if o.region is not None and ref.task is not None:
+        from ftarm.arm.tasks import resolve_task
+
+        if any(i >= 3 for i in resolve_task(ref.task, arm.task.length).rows):
+            raise click.UsageError(  # reach would name its --orientation, which limits lacks
+                f"a --region's targets are cube centres, with no orientation for task "
+                f"{ref.task}; give --task position, or a --targets file with x,y,z,roll,pitch,"
+                "yaw columns for poses"
+            )
+    return planar
+
+
+def _flat(arm: Any, samples: int = 24) -> bool:
+    """Whether the arm's tip moves in a plane of constant z (within 1e-9 m at ``samples``
+    seeded poses within its limits), as a planar arm that is not a 3R (``planar_4r``)."""
+    import numpy as np
+
+    lower = np.where(np.isfinite(arm.kin.lower), arm.kin.lower, -np.pi)  # continuous joints
+    upper = np.where(np.isfinite(arm.kin.upper), arm.kin.upper, np.pi)
+    q = np.random.default_rng(0).uniform(lower, upper, (samples, arm.n))
+    z = [float(arm.tip_pose(row)[1][2]) for row in q]
+    return max(z) - min(z) < 1e-9
+
+
+def reach_command(o: SpatialOptions, limits: dict[str, tuple[float, float]]) -> str:
+    """The ``ftarm reach`` command that gives the verdict again: the arm loaded as this run
+    loaded it (a URDF's path and packages, the tip, the tool ...), the targets, the box as lock
+    ranges, the verdict's effort, the cell and the failure probabilities."""
     where = (
         ["--region", str(o.region), "--cube-size", repr(o.cube_size)]
         if o.region is not None
@@ -91,27 +133,30 @@ def reach_command(arm: Any, o: SpatialOptions, limits: dict[str, tuple[float, fl
     ranges = [a for j, (lo, hi) in limits.items() for a in ("--lock-range", f"{j}={lo!r}:{hi!r}")]
     effort = ["--angles", str(o.angles), "--bisections", str(o.bisections)]
     effort += ["--starts", str(o.starts), "--seed", str(o.seed)]
-    argv = ["ftarm", "reach", arm.name, *where, *ranges, "--healthy-in-lock-ranges", *effort]
+    argv = ["ftarm", "reach", *o.robot_argv, *where, *ranges, "--healthy-in-lock-ranges", *effort]
     return shlex.join([*argv, *o.argv])
 
 
 def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ...] | None) -> dict:
-    """The JSON of a spatial design (keys as the planar one's, ``volume`` for ``area``)."""
+    """The JSON of a spatial design (keys as the planar one's, ``volume`` for ``area``; a flat
+    grid, of an arm in a planar task, keeps ``area``)."""
     r = design.result
     grid = r.grid
     measure = None if grid is None else grid.cell_measure
+    size_key = "area" if grid is not None and len(grid.shape) == 2 else "volume"
     reach = r.to_dict()
     payload: dict[str, Any] = {
         **arm.info(),
+        **tool_identity(arm),
         "objective": design.objective,
         "method": "survey, coordinate search, confirmation sweeps (docs/theory.md §10)",
         "limits": {j: [lo, hi] for j, (lo, hi) in design.limits.items()},
-        "volume": None if measure is None else r.tolerant_count * measure,
+        size_key: None if measure is None else r.tolerant_count * measure,
         "cubes": r.tolerant_count if grid is not None else None,
         "targets": len(r.targets),
         "tolerant_targets": r.tolerant_count,
         "healthy": {
-            "volume": None if measure is None else r.reachable_count * measure,
+            size_key: None if measure is None else r.reachable_count * measure,
             "cubes": r.reachable_count if grid is not None else None,
             "targets": r.reachable_count,
         },
@@ -138,7 +183,7 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
         },
         "witness_check": reach["witness_check"],
         "constraints": reach["constraints"],
-        "reach_command": reach_command(arm, o, design.limits),
+        "reach_command": reach_command(o, design.limits),
         "seconds": design.seconds,
     }
     if p is not None:
@@ -151,6 +196,14 @@ def spatial_payload(arm: Any, design: Any, o: SpatialOptions, p: tuple[float, ..
         payload["probability_resolution"] = done.resolution
         payload["_probabilities"] = done.values
     return payload
+
+
+def tool_identity(arm: Any) -> dict[str, Any]:
+    """``tool`` and ``tool_on``: what ``ftarm show --limits`` checks besides the tip."""
+    from ftarm.arm.identity import arm_identity
+
+    identity = arm_identity(arm)
+    return {"tool": identity["tool"], "tool_on": identity["tool_on"]}
 
 
 def spatial_csv(design: Any, values: Any) -> str:
@@ -201,8 +254,30 @@ def write_spatial(
     return files
 
 
-def print_spatial(payload: dict) -> None:
-    """The text of a spatial design."""
+def stalled_hint(payload: dict, strands_most: str | None) -> str | None:
+    """What to try when the area search found no box with a tolerant target: it counts
+    tolerant targets, so where every box it scores counts 0 it has nothing to climb, while the
+    probability objective scores each joint's free share of its range (on rtb-data's iiwa
+    over 8 cubes of 0.1 m at a low effort: 0 tolerant after 240 boxes for the area, 2 after 30
+    for the probability with every joint at 0.1)."""
+    if (
+        payload["objective"] != "area"
+        or payload["tolerant_targets"]
+        or not payload["healthy"]["targets"]
+    ):
+        return None
+    narrow = "" if strands_most is None else f", or a --start box that narrows {strands_most}"
+    return (
+        "no box made a target failure tolerant: every box the search scored counts 0, so it "
+        "had nothing to climb; try --objective probability with a --failure-probability for "
+        f"every joint (it scores each joint's free share of its range){narrow}, or a smaller "
+        "region"
+    )
+
+
+def print_spatial(payload: dict, strands_most: str | None = None) -> None:
+    """The text of a spatial design (``strands_most``: the joint whose lock strands the most
+    targets in the verdict, named by the hint of a search that found nothing)."""
     s, v = payload["search"], payload["verdict"]
     click.echo(
         f"{payload['robot']}: {payload['targets']} targets, objective {payload['objective']}; "
@@ -212,8 +287,9 @@ def print_spatial(payload: dict) -> None:
     click.echo(format_table(["joint", "lower [rad]", "upper [rad]"], rows))
     h = payload["healthy"]
     size = ""
-    if payload["volume"] is not None:
-        size = f", {payload['volume']:.4g} m^3 of {h['volume']:.4g} m^3"
+    key, unit = ("area", "m^2") if "area" in payload else ("volume", "m^3")
+    if payload[key] is not None:
+        size = f", {payload[key]:.4g} {unit} of {h[key]:.4g} {unit}"
     share = payload["tolerant_share"]
     click.echo(
         f"failure tolerant: {payload['tolerant_targets']} of {h['targets']} reachable inside the "
@@ -236,6 +312,11 @@ def print_spatial(payload: dict) -> None:
             f"mean P(complete): {payload['probability']:.4f} (the verdict's sweep; "
             f"{payload['probability_search_targets']} targets count a search verdict)"
         )
+    hint = stalled_hint(payload, strands_most)
+    if hint is not None:
+        click.echo(hint)
+    for line in cell_notes(payload["constraints"]):  # "collisions: not checked", the floor
+        click.echo(line)
     click.echo(f"repeat the verdict: {payload['reach_command']}")
     if "file" in payload:
         click.echo(f"wrote {payload['csv']}, {payload['figure']}, {payload['file']}")

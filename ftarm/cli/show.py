@@ -329,6 +329,8 @@ def show_cmd(
     design = None
     if limits_file is not None:
         design, start = _limits_start(limits_file, arm, lock, all_joints, pose_name, q_text)
+        if ref.task is None and ref.length is None:  # the legend in the design's task
+            arm = arm.with_task(design.identity.get("task"), design.identity.get("length"))
     joint = None if start.lock is None else viewer.joint_by_number(arm, start.lock)
     model = _collision_model(arm, cell, srdf)
     constraints = Constraints(cell=cell, srdf=None if srdf is None else Path(srdf))
@@ -342,7 +344,7 @@ def show_cmd(
         constraints=constraints,
     )
     if start.at_best:
-        label = "the best cell of the map" if design is None else "a failure-tolerant cell's pose"
+        label = "the best cell of the map" if design is None else design.pose_label()
 
     viz = viewer.offline_visualizer() if html_path is not None else viewer.start_server()
     try:
@@ -424,6 +426,7 @@ def _limits_start(
     from ftarm.failure.limits_file import read_limits_file
 
     design = read_limits_file(limits_file, tuple(arm.joint_names))
+    design.check_arm(arm)
     at_best = pose_name is None and q_text is None
     if at_best:
         q_text = ",".join(repr(float(v)) for v in design.pose())

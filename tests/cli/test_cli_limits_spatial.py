@@ -91,6 +91,10 @@ def test_tolerant_cubes_are_confirmed_by_reach(capsys, tmp_path: Path) -> None:
             "sum to 1.2 > 1",
         ),
         (("--objective", "volume"), "'volume' is not one of"),
+        (("--cube-size", "0"), "positive number of metres (--cube-size)"),
+        (("--lock-range", "panda_joint4=-2:-1"), "keep one as given with --fix JOINT=LO:HI"),
+        # reach's message named --orientation, which limits does not have
+        (("--task", "pose"), "give --task position, or a --targets file with x,y,z,roll"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, args, match) -> None:
@@ -113,6 +117,27 @@ def test_empty_or_flat_region(capsys, tmp_path, region: str, match: str) -> None
     err = run_error(capsys, "limits", "panda", "--region", region, "--out", str(out))
     assert match in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_flat_targets_file_is_refused(capsys, tmp_path) -> None:
+    # as a 2-D region is: the header x,y chose the planar task, the tip's z left free
+    flat = tmp_path / "flat.csv"
+    flat.write_text("x,y\n0.45,0.0\n")
+    err = run_error(capsys, "limits", "panda", "--targets", str(flat))
+    assert "needs x, y and z columns (got x, y)" in err
+
+
+@pytest.mark.slow
+def test_a_planar_arm_that_is_not_a_3r_takes_a_flat_region(capsys) -> None:
+    # planar_4r is judged by reach sweeps in its planar task: a 2-D region (refused before as
+    # "a spatial arm"), its squares an area (it said m^3)
+    d = run_json(capsys, "limits", "planar_4r", "--region", "0.2:0.6,0:0.4", "--cube-size",
+                 "0.1", *LOW, "--json")  # fmt: skip
+    assert d["task"] == "planar" and d["targets"] == 16 and "volume" not in d
+    assert d["area"] == pytest.approx(d["cubes"] * 0.01) and d["healthy"]["area"] > 0
+    code, out, err = run(capsys, "limits", "planar_4r", "--region", "0.2:0.6,0:0.4",
+                         "--cube-size", "0.1", *LOW)  # fmt: skip
+    assert code == 0 and " m^2 of " in out and "m^3" not in out
 
 
 def test_out_of_memory_is_one_line(capsys, tmp_path, monkeypatch) -> None:
@@ -168,9 +193,10 @@ def test_reported_probability_is_the_verdicts(capsys, tmp_path: Path) -> None:
     assert d["probability"] == pytest.approx(sum(values) / len(values), abs=1e-9)
     assert all(0.0 <= v <= 1.0 for v in values)
     assert all(v == 0.0 for v, r in zip(values, rows, strict=True) if r["healthy"] == "0")
-    # ftarm reach with the printed command and the same probabilities says the same
+    # ftarm reach with the printed command (the same probabilities in it) says the same
     argv = shlex.split(d["reach_command"])[1:]
-    again = run_json(capsys, *argv, *ELBOW, "--json")
+    assert all(a in argv for a in ELBOW)
+    again = run_json(capsys, *argv, "--json")
     assert again["probability"] == pytest.approx(d["probability"], abs=1e-12)
     theirs = {tuple(f"{v:.9g}" for v in t["target"]): t["probability"] for t in again["targets"]}
     for r, v in zip(rows, values, strict=True):
@@ -190,3 +216,94 @@ def test_probability_and_area_part_where_full_tolerance_is_out_of_reach(capsys) 
     assert area["tolerant_targets"] < area["targets"] == 96
     assert prob["probability"] > area["probability"] + 0.01
     assert prob["healthy"]["targets"] >= area["healthy"]["targets"]
+
+
+@pytest.mark.slow
+def test_reach_command_loads_the_arm_as_the_design_did(capsys, tmp_path: Path) -> None:
+    # a user's own URDF (a name no registry knows) with a tool and failure probabilities:
+    # the printed command must load the same file with the same tool, or it repeats nothing
+    import shutil
+
+    from ftarm.arm.registry import get_spec
+
+    urdf = tmp_path / "my_srs.urdf"
+    shutil.copy(get_spec("srs_7r").urdf, urdf)
+    d = run_json(capsys, "limits", "--urdf", str(urdf), "--tool", "0,0,0.05", "--region",
+                 "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW, "--start",
+                 "joint4=1.2:1.6", "--failure-probability", "joint4=0.2", "--out",
+                 str(tmp_path / "out"), "--json")  # fmt: skip
+    assert (d["tip"], d["tool"], d["tool_on"]) == ("ftarm_tool", [0.0, 0.0, 0.05], "flange")
+    argv = shlex.split(d["reach_command"])[1:]
+    assert argv[:3] == ["reach", "--urdf", str(urdf)]
+    assert argv[argv.index("--tool") + 1] == "0,0,0.05"
+    again = run_json(capsys, *argv, "--json")
+    assert again["tip"] == d["tip"] == "ftarm_tool"
+    tolerant = {tuple(t["target"]) for t in again["targets"] if t["tolerant"]}
+    assert len(tolerant) == d["tolerant_targets"] > 0
+    # the probabilities ride along: reach reports the design's mean P(complete)
+    assert again["probability"] == pytest.approx(d["probability"], abs=1e-12)
+    # show --limits draws the design only on the arm with the same tool
+    page = tmp_path / "design.html"
+    code, out, err = run(capsys, "show", "--urdf", str(urdf), "--limits", d["file"], "--html",
+                         str(page))  # fmt: skip
+    assert code == 2 and "--tip flange --tool 0,0,0.05" in err and not page.exists()
+    code, out, err = run(capsys, "show", "--urdf", str(urdf), "--tool", "0,0,0.05", "--limits",
+                         d["file"], "--html", str(page))  # fmt: skip
+    assert code == 0, err
+
+
+@pytest.mark.slow
+def test_text_says_collisions_are_not_checked(capsys, tmp_path: Path) -> None:
+    # srs_7r has no collision geometry: the design never tested a collision, and the text,
+    # as reach's, says so (it said nothing of the cell at all)
+    from ftarm.arm.registry import get_spec
+
+    code, out, err = run(capsys, "limits", "--urdf", str(get_spec("srs_7r").urdf), "--region",
+                         "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW)  # fmt: skip
+    assert code == 0, err
+    assert "collisions: not checked (this arm has no collision geometry)" in out
+
+
+@pytest.mark.slow
+def test_a_search_that_found_nothing_says_what_to_try(capsys) -> None:
+    # spatial_4r has one joint to spare for position: no box the area search scores makes a
+    # cube tolerant, and the box it returns means nothing; the text says so and what to try
+    from ftarm.arm.registry import get_spec
+
+    code, out, err = run(capsys, "limits", "--urdf", str(get_spec("spatial_4r").urdf),
+                         "--region", "0.2:0.3,-0.05:0.05,0.1:0.2", "--cube-size", "0.05",
+                         *LOW)  # fmt: skip
+    assert code == 0, err
+    assert "failure tolerant: 0 of 8" in out
+    assert "no box made a target failure tolerant" in out and "--objective probability" in out
+    assert "a --start box that narrows joint" in out
+
+
+@pytest.mark.slow
+def test_an_outside_xacro_with_a_tool_in_a_cell(capsys, tmp_path: Path) -> None:
+    # rtb-data's KUKA iiwa (a xacro with package:// meshes, found with --package-dir), a tool
+    # and a cell with a table and a fixture: the design, its printed reach command run again,
+    # and show --limits on the arm loaded as the design was
+    rtbdata = pytest.importorskip("rtbdata")
+    root = Path(rtbdata.__file__).parent / "xacro"
+    xacro = root / "kuka_description/kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.xacro"
+    cell = tmp_path / "cell.toml"
+    cell.write_text('[[obstacle]]\nname = "table"\ntype = "plane"\nnormal = [0, 0, 1]\n\n'
+                    '[[obstacle]]\nname = "fixture"\ntype = "box"\nsize = [0.2, 0.3, 0.3]\n'
+                    "position = [0.6, 0, 0.15]\n")  # fmt: skip
+    arm = ("--urdf", str(xacro), "--package-dir", str(root), "--tool", "0,0,0.15")
+    out = tmp_path / "out"
+    d = run_json(capsys, "limits", *arm, "--cell", str(cell), "--region",
+                 "0.4:0.6,-0.1:0.1,0.4:0.6", "--cube-size", "0.1", *LOW, "--out", str(out),
+                 "--json")  # fmt: skip
+    assert d["robot"] == "lbr_iiwa_14_r820" and d["constraints"]["collisions"] is True
+    assert [o["name"] for o in d["constraints"]["cell"]["obstacles"]] == ["table", "fixture"]
+    argv = shlex.split(d["reach_command"])[1:]
+    assert argv[:5] == ["reach", *arm[:4]] and "--cell" in argv
+    again = run_json(capsys, *argv, "--json")
+    assert again["tolerant_count"] == d["tolerant_targets"]
+    page = tmp_path / "design.html"
+    code, text, err = run(capsys, "show", *arm, "--cell", str(cell), "--limits", d["file"],
+                          "--html", str(page))  # fmt: skip
+    assert code == 0, err
+    assert f"{d['tolerant_targets']} failure-tolerant cells" in text and page.exists()
