@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ftarm.arm.tasks import TaskSpace, resolve_task
-from ftarm.exceptions import ModelError
+from ftarm.exceptions import InvalidInputError, ModelError
 from ftarm.integrations.chain import ArmColumns, check_joint_names
 from ftarm.measures.gradients import locked_sigma_gradients
 from ftarm.measures.kinematics import spatial_jacobian_derivatives
@@ -218,6 +218,26 @@ class BarrierTerms:
     def compute_barrier(self, configuration: Any) -> NDArray[np.float64]:
         r""":math:`h_f = {}^f\sigma_m - w_0`, shape ``(n,)`` (unitless), ``n`` arm joints."""
         return np.asarray(self.measure(configuration).locked - self.floor, dtype=float)
+
+    def check_start(self, configuration: Any) -> None:
+        """Refuse a first QP whose configuration is below the floor (the QP cannot keep what
+        does not hold at the start: pink raised its generic ``NoSolutionFound`` and mink went
+        on below the floor); later ones are not checked (a first-order step may end a little
+        below, and the barrier then pushes back).
+
+        Raises:
+            InvalidInputError: naming the start's worst case and the floor.
+        """
+        if getattr(self, "_started", False):
+            return
+        h = self.compute_barrier(configuration)
+        if h.size and float(h.min()) < 0.0:
+            raise InvalidInputError(
+                f"the worst case at the start, {float(h.min()) + self.floor:.4g}, is below the "
+                f"barrier's floor {self.floor:g}: start from a pose above the floor or lower it",
+                parameter="floor",
+            )
+        self._started = True
 
     def compute_jacobian(self, configuration: Any) -> NDArray[np.float64]:
         r""":math:`\partial h_f / \partial q`, shape ``(n, nv)`` [per rad or m]."""

@@ -12,6 +12,14 @@ Jacobians (``mj_jacSite``, ``mj_jacBody``: world axes at the tip point) are Pino
 :func:`mujoco_model_from_urdf` loads a URDF in MuJoCo with its fixed links kept as bodies (so
 a tool frame such as the Panda's ``panda_hand_tcp`` is a body to name).
 
+The task's error is the whole gap to the ideal worst case (about 0.5 on a 7-joint arm), so the
+QP must price joint speed, or each step leaps along the self-motion: give mink a
+``DampingTask`` or a ``VelocityLimit`` beside it (pink's ``Configuration`` bounds the speed
+from the URDF's velocity limits). On rtb-data's iiwa, holding the tip with the task at cost 0.1
+and only a ``ConfigurationLimit``, one 10 ms step moved a joint 5.8 rad and the tip drifted
+612 mm; with a ``DampingTask`` of cost 0.1 the worst case rose from 0.131 to 0.200 and the tip
+stayed within 0.01 mm.
+
 Example (``tests/integrations/test_mink.py`` runs it; the module needs the extra, so it is
 not a doctest)::
 
@@ -24,9 +32,10 @@ not a doctest)::
     hold = mink.FrameTask("panda_hand_tcp", "body", position_cost=1.0, orientation_cost=1.0)
     hold.set_target_from_configuration(configuration)
     ft = FaultToleranceTask("panda_hand_tcp", cost=0.01)
+    damping = mink.DampingTask(model, cost=0.1)  # prices joint speed (see above)
     before = ft.measure(configuration).worst_case
     for _ in range(100):
-        v = mink.solve_ik(configuration, [hold, ft], 0.01, solver="daqp")
+        v = mink.solve_ik(configuration, [hold, ft, damping], 0.01, solver="daqp")
         configuration.integrate_inplace(v, 0.01)
     assert ft.measure(configuration).worst_case > before
 """
@@ -34,7 +43,7 @@ not a doctest)::
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -62,25 +71,51 @@ _DOF = {
 }
 
 
-def mujoco_model_from_urdf(path: str | Path) -> Any:
+def mujoco_model_from_urdf(
+    path: str | Path,
+    *,
+    xacro_args: Mapping[str, str] | None = None,
+    packages: Mapping[str, str | Path] | None = None,
+    package_dirs: Sequence[str | Path] = (),
+) -> Any:
     """A MuJoCo model of a URDF's kinematics: fixed links kept as bodies, no meshes.
 
-    The URDF's ``<visual>`` and ``<collision>`` elements are dropped (MuJoCo reads neither
-    ``package://`` paths nor COLLADA meshes), and MuJoCo is told not to merge links joined by
-    fixed joints, so every link of the URDF is a body of the same name.
+    The file is read as ftarm reads it (a ``.xacro`` or ``.urdf.xacro`` file expanded by
+    ftarm's xacro, which runs no code). The URDF's ``<visual>`` and ``<collision>`` elements
+    are dropped (MuJoCo reads neither ``package://`` paths nor COLLADA meshes), MuJoCo is told
+    not to merge links joined by fixed joints, so every link of the URDF is a body of the same
+    name, and a link without ``<inertial>`` gets MuJoCo's bounds of 1 mg and 1e-9 kg m^2
+    (``boundmass``, ``boundinertia``): MuJoCo refuses a moving body without mass, and mink
+    uses only the kinematics.
 
     Args:
-        path: The URDF file.
+        path: The URDF or xacro file.
+        xacro_args: Arguments of a xacro file (its ``<xacro:arg>``).
+        packages: ``NAME -> folder`` of ROS packages for ``$(find NAME)``.
+        package_dirs: Folders holding ROS packages.
 
     Returns:
         The ``mujoco.MjModel``.
 
     Raises:
-        ModelError: when MuJoCo cannot read it.
+        ModelError: for a missing file, an MJCF file (load it with
+            ``mujoco.MjModel.from_xml_path``), or a file MuJoCo cannot read.
     """
-    text = Path(path).read_text(encoding="utf-8")
-    text = re.sub(r"<(visual|collision)\b.*?</\1>", "", text, flags=re.S)
-    compiler = '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+    from ftarm.description.packages import PackageSearch
+    from ftarm.description.sources import read_description
+
+    search = PackageSearch.of(packages, package_dirs)
+    description = read_description(path, xacro_args=xacro_args, packages=search)
+    if description.xml is None:
+        raise ModelError(
+            f"{path} is an MJCF file: load it with mujoco.MjModel.from_xml_path",
+            parameter="path",
+        )
+    text = re.sub(r"<(visual|collision)\b.*?</\1>", "", description.xml, flags=re.S)
+    compiler = (
+        '<mujoco><compiler fusestatic="false" discardvisual="true" boundmass="1e-6" '
+        'boundinertia="1e-9"/></mujoco>'
+    )
     text = re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + compiler, text, count=1)
     try:
         return mujoco.MjModel.from_xml_string(text)
@@ -176,7 +211,8 @@ class FaultToleranceTask(TaskTerms, Task):
 
     As :class:`ftarm.integrations.pink.FaultToleranceTask`: error :math:`e = w^* - s(q)`
     (:math:`w^*` the ideal worst case of the arm's size), Jacobian
-    :math:`-\partial s/\partial q`.
+    :math:`-\partial s/\partial q`. Solve it beside a ``mink.DampingTask`` or a
+    ``mink.VelocityLimit``: the error is the whole gap to :math:`w^*` (see the module).
 
     Args:
         tip: The tip site's or body's name.
@@ -246,7 +282,13 @@ class FaultToleranceBarrier(BarrierTerms, Limit):
 
     def compute_qp_inequalities(self, configuration: Any, dt: float) -> Any:
         """``Constraint(G, h)`` with :math:`G = -\\partial h_f/\\partial q`,
-        :math:`h = \\gamma\\,\\Delta t\\,h_f` (one row per arm joint)."""
+        :math:`h = \\gamma\\,\\Delta t\\,h_f` (one row per arm joint).
+
+        Raises:
+            InvalidInputError: at the first solve, from a configuration below the floor
+                (:meth:`~ftarm.integrations.measure.BarrierTerms.check_start`).
+        """
+        self.check_start(configuration)
         G = -self.compute_jacobian(configuration)
         h = self.gain * dt * self.compute_barrier(configuration)
         return Constraint(G=G, h=h)

@@ -191,6 +191,18 @@ class FaultToleranceBarrier(BarrierTerms, Barrier):
         self._fit(len(rows))
         return rows
 
+    def compute_qp_inequalities(
+        self, configuration: Any, dt: float = 1e-3
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """pink's barrier inequalities, after the first solve's check of the start.
+
+        Raises:
+            InvalidInputError: at the first solve, from a configuration below the floor
+                (:meth:`~ftarm.integrations.measure.BarrierTerms.check_start`).
+        """
+        self.check_start(configuration)
+        return super().compute_qp_inequalities(configuration, dt)
+
     def __repr__(self) -> str:
         m = self.measure
         return (

@@ -20,7 +20,12 @@ from ik_circle import (  # noqa: E402
 
 import ftarm  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
-from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
+from ftarm.exceptions import (  # noqa: E402
+    FrameNotFoundError,
+    InvalidInputError,
+    JointNotFoundError,
+    ModelError,
+)
 from ftarm.integrations.mink import (  # noqa: E402
     FaultToleranceBarrier,
     FaultToleranceTask,
@@ -271,3 +276,43 @@ def test_the_module_example_runs() -> None:
 
     code = textwrap.dedent(module.__doc__.split(")::\n\n", 1)[1])
     exec(compile(code, "ftarm.integrations.mink", "exec"), {})
+
+
+def test_a_barrier_whose_floor_is_above_the_start_says_so_in_one_line(model) -> None:
+    """mink went on below the floor without a word; the barrier names the start's worst case
+    and the floor, and leaves the configuration as it was."""
+    conf = _configuration(model, BEST, fingers=(0.0, 0.0))
+    hold = mink.FrameTask(TIP, "body", position_cost=10.0, orientation_cost=10.0)
+    hold.set_target_from_configuration(conf)
+    before = conf.q.copy()
+    limits = [mink.ConfigurationLimit(model), FaultToleranceBarrier(TIP, 0.5)]
+    with pytest.raises(InvalidInputError, match=r"worst case at the start, 0\.09\d+, is below"):
+        mink.solve_ik(conf, [hold], 0.01, solver="daqp", limits=limits)
+    np.testing.assert_array_equal(conf.q, before)
+
+
+def test_an_outside_xacro_loads_in_mujoco_with_its_packages(tmp_path) -> None:
+    """rtb-data's iiwa xacro (no <inertial> anywhere, package:// meshes): it was read as plain
+    URDF (one body, no joints) and its URDF was refused for massless bodies."""
+    rtbdata = pytest.importorskip("rtbdata")
+    from pathlib import Path
+
+    root = Path(rtbdata.__file__).parent / "xacro"
+    folder = root / "kuka_description" / "kuka_lbr_iiwa" / "urdf"
+    for name in ("lbr_iiwa_14_r820.xacro", "lbr_iiwa_14_r820.urdf"):
+        loaded = mujoco_model_from_urdf(folder / name, package_dirs=[root])
+        hinges = [
+            j for j in range(loaded.njnt) if loaded.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+        ]
+        assert len(hinges) == 7, name
+        ft = FaultToleranceTask("tool0", task="position")
+        assert ft.measure(mink.Configuration(loaded, np.full(7, 0.3))).worst_case > 0.01
+    with pytest.raises(ModelError, match="does not exist"):
+        mujoco_model_from_urdf(tmp_path / "nothere.urdf")
+    mjcf = tmp_path / "arm.xml"
+    mjcf.write_text(
+        '<mujoco><worldbody><body name="a"><joint name="j" type="hinge"/><geom size="0.1"/>'
+        "</body></worldbody></mujoco>"
+    )
+    with pytest.raises(ModelError, match="is not a URDF: its root element is <mujoco>"):
+        mujoco_model_from_urdf(mjcf)

@@ -21,7 +21,12 @@ from ik_circle import BEST, circle, follow_pink  # noqa: E402
 import ftarm  # noqa: E402
 from ftarm.arm.ik import tip_errors  # noqa: E402
 from ftarm.arm.registry import get_spec  # noqa: E402
-from ftarm.exceptions import FrameNotFoundError, JointNotFoundError, ModelError  # noqa: E402
+from ftarm.exceptions import (  # noqa: E402
+    FrameNotFoundError,
+    InvalidInputError,
+    JointNotFoundError,
+    ModelError,
+)
 from ftarm.integrations.circle import dense_worst_case, outside, start_circle  # noqa: E402
 from ftarm.integrations.pink import (  # noqa: E402
     FAULT_TOLERANCE_COST,
@@ -98,9 +103,10 @@ def test_the_barrier_jacobian_is_the_finite_difference_of_its_rows(model, arm) -
         np.testing.assert_allclose(analytic, numeric, atol=1e-6)
         assert np.abs(analytic).max() > 1e-4
         assert np.all(analytic[:, 7:] == 0.0)  # the fingers are left alone
-        G, bound = barrier.compute_qp_inequalities(conf, 0.05)
+        # (a floor of 0 for the QP's rows: a first solve below the floor is refused)
+        G, bound = FaultToleranceBarrier(TIP, 0.0).compute_qp_inequalities(conf, 0.05)
         np.testing.assert_allclose(G, -analytic / 0.05)
-        np.testing.assert_allclose(bound, h)  # gain 1
+        np.testing.assert_allclose(bound, h + 0.01)  # gain 1
 
 
 def test_the_smoothed_measure_is_a_close_lower_bound_of_the_worst_case(model, arm) -> None:
@@ -334,3 +340,24 @@ def test_bad_settings_fail_at_construction(make, parameter) -> None:
         make()
     if parameter is not None:
         assert caught.value.parameter == parameter
+
+
+def test_a_barrier_whose_floor_is_above_the_start_says_so_in_one_line(model) -> None:
+    """pink raised its generic NoSolutionFound; the barrier names the start's worst case and
+    the floor, and leaves the configuration as it was."""
+    conf = _configuration(model, BEST, fingers=(0.0, 0.0))
+    hold = pink.FrameTask(TIP, position_cost=10.0, orientation_cost=10.0)
+    hold.set_target_from_configuration(conf)
+    before = conf.q.copy()
+    high = FaultToleranceBarrier(TIP, 0.5)
+    with pytest.raises(
+        InvalidInputError, match=r"worst case at the start, 0\.09\d+, is below"
+    ) as info:
+        pink.solve_ik(conf, [hold], 0.01, solver="daqp", barriers=[high])
+    assert info.value.parameter == "floor" and "\n" not in str(info.value)
+    np.testing.assert_array_equal(conf.q, before)
+    low = FaultToleranceBarrier(TIP, 0.05)  # below the start's 0.094: solves, and keeps solving
+    for _ in range(3):
+        conf.integrate_inplace(
+            pink.solve_ik(conf, [hold], 0.01, solver="daqp", barriers=[low]), 0.01
+        )
