@@ -49,8 +49,12 @@ _LAST_SWEEP = 1e-10
 _LAST2 = _LAST_SWEEP * _LAST_SWEEP
 _EPS2 = _EPS * _EPS
 
-#: Poses processed in lockstep by the Jacobi sweeps.
-_LANES = 8
+#: Poses processed in lockstep by the Jacobi sweeps (lanes): a run-time trip count of the
+#: vectorised lane loops (see :func:`_jacobi_lanes`).
+_LANES = 32
+
+#: Rows of R whose dot products a Jacobi pair sums in registers (the 6-D task's m).
+_ROWS = 6
 
 #: Blocks of poses handed to the threads one at a time, so that a thread slowed by other
 #: processes takes fewer of them (dynamic scheduling; a static split waits for the slowest).
@@ -136,69 +140,133 @@ def _rotation(a, b, c):
 
 
 @nb.njit(cache=True, inline="always")
-def _lane_rotations(a, b, c, cs, sn):
-    """Each lane's rotation of the pair (the identity where the cosine ``|c| / sqrt(a b)`` is
-    at most eps, tested squared: no root). Returns ``(lanes rotated, lanes whose cosine is
-    at least _LAST_SWEEP)``."""
+def _lane_rotation(a, b, c):
+    """One lane's rotation of a pair with Gram ``[[a, c], [c, b]]``: ``(cos, sin, turn,
+    loud)``, the identity where the cosine ``|c| / sqrt(a b)`` is at most eps (tested
+    squared: no root; branch-free, so that the lanes vectorise), ``loud`` where it is at least
+    :data:`_LAST_SWEEP`."""
+    ab = a * b
+    turn = c * c > _EPS2 * ab
+    loud = turn and c * c >= _LAST2 * ab
+    co, si = _rotation(a, b, c if turn else 1.0)
+    return (co if turn else 1.0), (si if turn else 0.0), turn, loud
+
+
+@nb.njit(cache=True, inline="always")
+def _pair_rotations(B, p, q, work, fixed):
+    """Every lane's rotation of columns ``p`` and ``q`` of ``B`` into ``work[3]`` (cosines)
+    and ``work[4]`` (sines). Returns ``(lanes rotated, lanes whose cosine is at least
+    _LAST_SWEEP)``.
+
+    With ``fixed`` (:data:`_ROWS` rows) the three dot products of a lane stay in registers:
+    the row loop has a constant trip count (unrolled) and the lane loop is innermost
+    (vectorised). Any other row count sums row by row into ``work[0:3]``.
+    """
+    lanes = B.shape[2]
+    a, b, c, cs, sn = work[0], work[1], work[2], work[3], work[4]
     turns = 0
     loud = 0
-    for lane in range(_LANES):
-        cl = c[lane]
-        ab = a[lane] * b[lane]
-        turn = cl * cl > _EPS2 * ab
-        loud += 1 if turn and cl * cl >= _LAST2 * ab else 0
-        co, si = _rotation(a[lane], b[lane], cl if turn else 1.0)
-        cs[lane] = co if turn else 1.0
-        sn[lane] = si if turn else 0.0
+    if fixed:
+        for lane in range(lanes):
+            al = 0.0
+            bl = 0.0
+            cl = 0.0
+            for i in range(_ROWS):
+                bp = B[i, p, lane]
+                bq = B[i, q, lane]
+                al += bp * bp
+                bl += bq * bq
+                cl += bp * bq
+            co, si, turn, big = _lane_rotation(al, bl, cl)
+            cs[lane] = co
+            sn[lane] = si
+            turns += 1 if turn else 0
+            loud += 1 if big else 0
+        return turns, loud
+    for lane in range(lanes):
+        a[lane] = 0.0
+        b[lane] = 0.0
+        c[lane] = 0.0
+    for i in range(B.shape[0]):
+        for lane in range(lanes):
+            bp = B[i, p, lane]
+            bq = B[i, q, lane]
+            a[lane] += bp * bp
+            b[lane] += bq * bq
+            c[lane] += bp * bq
+    for lane in range(lanes):
+        co, si, turn, big = _lane_rotation(a[lane], b[lane], c[lane])
+        cs[lane] = co
+        sn[lane] = si
         turns += 1 if turn else 0
+        loud += 1 if big else 0
     return turns, loud
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _jacobi_lanes(B, G, work):
-    """One-sided Jacobi on the columns of :data:`_LANES` m x m matrices at once.
+@nb.njit(cache=True, inline="always")
+def _rotate_rows(X, i, p, q, cs, sn):
+    """Row ``i`` of columns ``p`` and ``q`` of every lane of ``X`` times that lane's rotation
+    (the lane loop vectorises)."""
+    for lane in range(X.shape[2]):
+        xp = X[i, p, lane]
+        xq = X[i, q, lane]
+        X[i, p, lane] = cs[lane] * xp - sn[lane] * xq
+        X[i, q, lane] = sn[lane] * xp + cs[lane] * xq
 
-    ``B`` and ``G`` have shape ``(m, m, _LANES)``, the pose index last (structure of arrays):
-    the poses' independent updates interleave (instruction-level parallelism), and the lane
-    loops have a trip count known to the compiler; a lane whose pair is already orthogonal
-    gets the identity rotation, and a pair orthogonal in every lane is not rotated at all (most
-    pairs of the last sweeps). On return ``B_in G = B_out`` with orthogonal columns. A pair is
-    rotated when its cosine exceeds ``eps``; convergence is quadratic, so a sweep whose
-    largest cosine was below :data:`_LAST_SWEEP` leaves every cosine below about its square
-    (under ``eps``), and the sweep that would only confirm it is skipped. ``work`` is a
-    ``(5, _LANES)`` work array (no allocation here).
+
+@nb.njit(cache=True, inline="always")
+def _rotate_pair(B, G, p, q, cs, sn, fixed):
+    """Columns ``p`` and ``q`` of every lane of ``B`` and ``G`` times that lane's rotation,
+    row by row; with ``fixed`` (:data:`_ROWS` rows each) the row loop is unrolled, B's and G's
+    rows in one lane loop (half the loops, and their alias checks, per pair)."""
+    if fixed:
+        for i in range(_ROWS):
+            for lane in range(B.shape[2]):
+                bp = B[i, p, lane]
+                bq = B[i, q, lane]
+                B[i, p, lane] = cs[lane] * bp - sn[lane] * bq
+                B[i, q, lane] = sn[lane] * bp + cs[lane] * bq
+                gp = G[i, p, lane]
+                gq = G[i, q, lane]
+                G[i, p, lane] = cs[lane] * gp - sn[lane] * gq
+                G[i, q, lane] = sn[lane] * gp + cs[lane] * gq
+        return
+    for i in range(B.shape[0]):
+        _rotate_rows(B, i, p, q, cs, sn)
+    for i in range(G.shape[0]):
+        _rotate_rows(G, i, p, q, cs, sn)
+
+
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+def _jacobi_lanes(B, G, work):
+    """One-sided Jacobi on the columns of a group of m x m matrices at once (the lanes).
+
+    ``B`` and ``G`` have shape ``(rows, m, lanes)``, the pose index last (structure of
+    arrays); rows below m are zero and stay zero, and :data:`_ROWS` rows take the fast path
+    (:func:`_pair_rotations`). The lane count is read from the shape: LLVM vectorises the lane
+    loops (AVX2, four lanes an instruction) only when it does not know their trip count (a
+    constant one it unrolls into scalar code), and :data:`_LANES` lanes fill its vector body.
+    A lane whose pair is already orthogonal gets the identity rotation (branch-free), and a
+    pair orthogonal in every lane is not rotated at all (most pairs of the last sweeps). On
+    return ``B_in G = B_out`` with orthogonal columns. A pair is rotated when its cosine
+    exceeds ``eps``; convergence is quadratic, so a sweep whose largest cosine was below
+    :data:`_LAST_SWEEP` leaves every cosine below about its square (under ``eps``), and the
+    sweep that would only confirm it is skipped. ``work`` is a ``(5, lanes)`` work array (no
+    allocation here). ``error_model="numpy"``: no zero test before each division (none
+    divides by zero), which would keep the loops scalar.
     """
-    m = B.shape[0]
-    a, b, c, cs, sn = work[0], work[1], work[2], work[3], work[4]
+    m = B.shape[1]
+    cs, sn = work[3], work[4]
+    fixed = B.shape[0] == _ROWS and G.shape[0] == _ROWS
     for _sweep in range(60):
         last = True
         for p in range(m - 1):
             for q in range(p + 1, m):
-                for lane in range(_LANES):
-                    a[lane] = 0.0
-                    b[lane] = 0.0
-                    c[lane] = 0.0
-                for i in range(m):
-                    for lane in range(_LANES):
-                        bp = B[i, p, lane]
-                        bq = B[i, q, lane]
-                        a[lane] += bp * bp
-                        b[lane] += bq * bq
-                        c[lane] += bp * bq
-                turns, loud = _lane_rotations(a, b, c, cs, sn)
+                turns, loud = _pair_rotations(B, p, q, work, fixed)
                 last = last and loud == 0
                 if turns == 0:
                     continue
-                for i in range(m):
-                    for lane in range(_LANES):
-                        bp = B[i, p, lane]
-                        bq = B[i, q, lane]
-                        B[i, p, lane] = cs[lane] * bp - sn[lane] * bq
-                        B[i, q, lane] = sn[lane] * bp + cs[lane] * bq
-                        gp = G[i, p, lane]
-                        gq = G[i, q, lane]
-                        G[i, p, lane] = cs[lane] * gp - sn[lane] * gq
-                        G[i, q, lane] = sn[lane] * gp + cs[lane] * gq
+                _rotate_pair(B, G, p, q, cs, sn, fixed)
         if last:
             break
 
@@ -597,8 +665,9 @@ def _single_failure_kernel(
     Qs = np.empty((_LANES, n, n))
     Js = np.empty((_LANES, m, n))
     W = np.empty((n, m))
-    BL = np.empty((m, m, _LANES))
-    GL = np.empty((m, m, _LANES))
+    rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
+    BL = np.empty((rows, m, _LANES))
+    GL = np.empty((rows, m, _LANES))
     B = np.empty((m, m))
     G = np.empty((m, m))
     V1 = np.empty((n, m))
@@ -618,7 +687,7 @@ def _single_failure_kernel(
             b = first + min(lane, count - 1)  # pad a short group with its last pose
             es[lane] = _load_scaled(J[b], Js[lane], W)
             _householder(W, Qs[lane], wv)
-            for i in range(m):
+            for i in range(rows):
                 for j in range(m):
                     BL[i, j, lane] = W[i, j] if i <= j else 0.0
                     GL[i, j, lane] = 1.0 if i == j else 0.0
