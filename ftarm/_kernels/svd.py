@@ -67,66 +67,78 @@ def _sign(x: float) -> float:
 
 
 @nb.njit(cache=True, inline="always")
-def _reflect_columns(W, wv, vv, k):
-    """Columns ``k:`` of ``W`` times the reflector ``I - 2 v v^T / (v^T v)``, ``v = wv[k:]``."""
-    n, m = W.shape
-    for j in range(k, m):
-        s = 0.0
-        for i in range(k, n):
-            s += wv[i] * W[i, j]
-        s *= 2.0 / vv
-        for i in range(k, n):
-            W[i, j] -= s * wv[i]
+def _reflect_lanes(X, j, wv, f, s, k):
+    """Rows ``k:`` of column ``j`` of every lane of ``X`` times that lane's reflector
+    ``I - f v v^T`` (``v = wv[k:]``; ``f = 2 / v^T v``, or 0: no reflection); ``s`` is work."""
+    n = X.shape[0]
+    lanes = X.shape[2]
+    for lane in range(lanes):
+        s[lane] = 0.0
+    for i in range(k, n):
+        for lane in range(lanes):
+            s[lane] += wv[i, lane] * X[i, j, lane]
+    for lane in range(lanes):
+        s[lane] *= f[lane]
+    for i in range(k, n):
+        for lane in range(lanes):
+            X[i, j, lane] -= s[lane] * wv[i, lane]
 
 
-@nb.njit(cache=True, inline="always")
-def _reflect_rows(Q, wv, vv, k):
-    """Every row of ``Q`` times the same reflector (accumulates the orthogonal factor)."""
-    n = Q.shape[0]
-    for row in range(n):
-        s = 0.0
-        for i in range(k, n):
-            s += Q[row, i] * wv[i]
-        s *= 2.0 / vv
-        for i in range(k, n):
-            Q[row, i] -= s * wv[i]
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+def _householder_lanes(W, Qt, wv, work):
+    """Householder QR of every lane's ``W`` (n x m) in place: R on top, ``Qt`` the transpose
+    of the accumulated reflectors (``Qt[i, f] = Q[f, i]``).
 
-
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _householder(W, Q, wv):
-    """Householder QR of ``W`` (n x m) in place: R on top, ``Q`` the accumulated reflectors."""
-    n, m = W.shape
+    ``W`` is ``(n, m, lanes)``, ``Qt`` ``(n, n, lanes)``, ``wv`` ``(n, lanes)`` and ``work``
+    ``(3, lanes)``, the pose index last (structure of arrays, the lane count read from the
+    shape: the lane loops vectorise, see :func:`_jacobi_lanes`). A lane whose column is zero
+    gets no reflection (a factor 0, branch-free).
+    """
+    n, m, lanes = W.shape
+    nrm, f, s = work[0], work[1], work[2]
     for i in range(n):
         for j in range(n):
-            Q[i, j] = 1.0 if i == j else 0.0
+            for lane in range(lanes):
+                Qt[i, j, lane] = 1.0 if i == j else 0.0
     for k in range(m):
-        norm = 0.0
+        for lane in range(lanes):
+            nrm[lane] = 0.0
         for i in range(k, n):
-            norm += W[i, k] * W[i, k]
-        norm = math.sqrt(norm)
-        if norm == 0.0:
-            continue
-        alpha = -_sign(W[k, k]) * norm
-        vv = 0.0
+            for lane in range(lanes):
+                nrm[lane] += W[i, k, lane] * W[i, k, lane]
+                wv[i, lane] = W[i, k, lane]
+        for lane in range(lanes):
+            wv[k, lane] += _sign(W[k, k, lane]) * math.sqrt(nrm[lane])  # v = w - alpha e_k
+            f[lane] = 0.0
         for i in range(k, n):
-            wv[i] = W[i, k]
-        wv[k] -= alpha
-        for i in range(k, n):
-            vv += wv[i] * wv[i]
-        if vv == 0.0:
-            continue
-        _reflect_columns(W, wv, vv, k)
-        _reflect_rows(Q, wv, vv, k)
+            for lane in range(lanes):
+                f[lane] += wv[i, lane] * wv[i, lane]
+        for lane in range(lanes):
+            vv = f[lane]
+            ok = vv > 0.0 and nrm[lane] > 0.0
+            f[lane] = 2.0 / (vv if ok else 1.0) if ok else 0.0
+        for j in range(k, m):
+            _reflect_lanes(W, j, wv, f, s, k)
+        for row in range(n):
+            _reflect_lanes(Qt, row, wv, f, s, k)
 
 
 @nb.njit(cache=True, inline="always")
 def _qr_pose(J, Q, W, wv):
-    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors."""
+    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors
+    (:func:`_householder_lanes` on one lane, for the tests; ``wv`` is not used)."""
     m, n = J.shape
+    W1 = np.empty((n, m, 1))
+    Qt = np.empty((n, n, 1))
     for i in range(n):
         for j in range(m):
-            W[i, j] = J[j, i]
-    _householder(W, Q, wv)
+            W1[i, j, 0] = J[j, i]
+    _householder_lanes(W1, Qt, np.empty((n, 1)), np.empty((3, 1)))
+    for i in range(n):
+        for j in range(m):
+            W[i, j] = W1[i, j, 0]
+        for j in range(n):
+            Q[i, j] = Qt[j, i, 0]
 
 
 @nb.njit(cache=True, inline="always")
@@ -662,16 +674,19 @@ def _single_failure_kernel(
     C-contiguous float64 arrays only: one specialisation to compile and cache."""
     m, n = J.shape[1], J.shape[2]
     # one set of work arrays per block of poses, none per pose
-    Qs = np.empty((_LANES, n, n))
     Js = np.empty((_LANES, m, n))
     W = np.empty((n, m))
+    WL = np.empty((n, m, _LANES))
+    QL = np.empty((n, n, _LANES))
+    wv = np.empty((n, _LANES))
+    hwork = np.empty((3, _LANES))
+    Q = np.empty((n, n))
     rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
     BL = np.empty((rows, m, _LANES))
     GL = np.empty((rows, m, _LANES))
     B = np.empty((m, m))
     G = np.empty((m, m))
     V1 = np.empty((n, m))
-    wv = np.empty(n)
     y = np.empty(m)
     dsq = np.empty(m)
     ydir = np.empty(m)
@@ -686,10 +701,14 @@ def _single_failure_kernel(
         for lane in range(_LANES):
             b = first + min(lane, count - 1)  # pad a short group with its last pose
             es[lane] = _load_scaled(J[b], Js[lane], W)
-            _householder(W, Qs[lane], wv)
-            for i in range(rows):
+            for i in range(n):
                 for j in range(m):
-                    BL[i, j, lane] = W[i, j] if i <= j else 0.0
+                    WL[i, j, lane] = W[i, j]
+        _householder_lanes(WL, QL, wv, hwork)
+        for i in range(rows):
+            for j in range(m):
+                for lane in range(_LANES):
+                    BL[i, j, lane] = WL[i, j, lane] if i <= j else 0.0
                     GL[i, j, lane] = 1.0 if i == j else 0.0
         _jacobi_lanes(BL, GL, jwork)
         for lane in range(count):
@@ -698,9 +717,12 @@ def _single_failure_kernel(
                 for j in range(m):
                     B[i, j] = BL[i, j, lane]
                     G[i, j] = GL[i, j, lane]
+            for i in range(n):
+                for j in range(n):
+                    Q[i, j] = QL[j, i, lane]
             _finish_pose(
                 Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
-                Qs[lane], B, G, V1, dsq, ydir, y, order, W2, work, lam,
+                Q, B, G, V1, dsq, ydir, y, order, W2, work, lam,
             )  # fmt: skip
             _report(
                 b, es[lane], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo
