@@ -500,12 +500,14 @@ def _oriented_direction(G, order, ydir, nf, col, out):
             out[i] = -out[i]
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
 def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order, W2, work, lam):
     """Singular values, shares, secular solves and directions of one pose.
 
     ``B`` (m x m) has orthogonal columns ``R G``, ``G`` is the accumulated rotation and ``Q``
-    the QR factor of J^T (see the module docstring).
+    the QR factor of J^T (see the module docstring). ``error_model="numpy"``: every division
+    is guarded, and the zero test numba would add before each keeps the joints' lockstep
+    loops scalar.
     """
     m, n = J.shape
     _sorted_singular_values(B, y, order, sig)
