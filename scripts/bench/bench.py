@@ -230,7 +230,7 @@ def limit_lines(J: np.ndarray) -> None:
     the flops it has to do (the physical limit)."""
     import numba
 
-    from ftarm._kernels.svd import single_failure_batch
+    from ftarm._kernels.svd import _LANES, single_failure_batch
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
@@ -247,7 +247,7 @@ def limit_lines(J: np.ndarray) -> None:
         numba.set_num_threads(threads)
     us = min(kernel) / len(J) * 1e6
     sample = J[:2048]
-    per_pose, lockstep = jacobi_sweeps(sample)
+    per_pose, lockstep = jacobi_sweeps(sample, _LANES)
     steps = newton_steps(sample)
     flops, roots = kernel_model(J.shape[1], J.shape[2], lockstep, steps)
     print(
@@ -256,7 +256,7 @@ def limit_lines(J: np.ndarray) -> None:
     )
     print(
         f"  kernel work per pose: {per_pose:.2f} Jacobi sweeps ({lockstep:.2f} in lockstep "
-        f"groups of 8), {steps:.2f} Newton steps per joint; about {flops:,.0f} flops and "
+        f"groups of {_LANES}), {steps:.2f} Newton steps per joint; about {flops:,.0f} flops and "
         f"{roots:,.0f} divisions or square roots"
     )
     mhz = cpu_mhz()
