@@ -12,8 +12,17 @@ and run over a batch in parallel (the mathematics is in ``docs/theory.md``, sect
    space, so :math:`N_f = \|Q_2^T e_f\|^2` is accurate even when it is tiny.
 2. One-sided Jacobi on the columns of the m x m factor R: :math:`R G = P\Sigma` with G and
    P orthogonal. Then :math:`J = G \Sigma P^T Q_1^T`: U = G, :math:`V_1 = Q_1 P`. One-sided
-   Jacobi keeps high relative accuracy for small singular values; nothing is squared. Eight
-   poses are swept in lockstep, the pose index last (structure of arrays).
+   Jacobi keeps high relative accuracy for small singular values; nothing is squared.
+
+   Steps 1 and 2 run on :data:`_LANES` (32) poses at once, the pose index last (structure of
+   arrays), so that LLVM vectorises them across poses (AVX2, four poses an instruction). It
+   does so only when a lane loop's trip count is a run-time value (here read from the
+   arrays' shape): with a compile-time constant it unrolls the loop into scalar code. The
+   sweeps' dot products stay in registers for 6 rows (:data:`_ROWS`; R is padded with zero
+   rows below it), and the lane loops carry no branch (no zero test before a division:
+   ``error_model="numpy"``, every division being guarded; the identity rotation where a
+   lane's pair is orthogonal). ``scripts/bench/bench_vectorised.py`` checks the compiled
+   code for packed instructions.
 3. For each joint, the secular equation :math:`N_f/A(\lambda) = \lambda` by Newton's method
    from the right (monotone, no safeguard needed; the joints in lockstep, so their chains of
    divisions overlap), and the direction

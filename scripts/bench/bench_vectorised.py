@@ -1,0 +1,64 @@
+"""Whether LLVM vectorised the single-failure kernel's lane loops across poses.
+
+Run: python scripts/bench/bench_vectorised.py
+
+Compiles ``_jacobi_lanes`` (the Jacobi sweeps) and ``_householder_lanes`` (the QR) of
+``ftarm/_kernels/svd.py`` in an empty temporary ``NUMBA_CACHE_DIR`` (numba shows no machine
+code for a cached function) for the kernel's arrays (6-D task, 7 joints, ``_LANES`` poses),
+and counts in their machine code the packed (vector, ``ymm``: four doubles) and scalar
+divisions, square roots and multiply-adds. Vectorised lane loops show packed divisions and
+roots (the Jacobi rotation) and packed multiply-adds; the scalar ones left are the loops'
+remainders (a lane count not a multiple of the vector width) and the row-by-row path for
+other row counts. On a CPU without AVX2 there is no ``ymm`` code at all. This is a check to
+run by hand, not a test: the instructions depend on the CPU and the LLVM version.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import tempfile
+
+PATTERNS = {
+    "packed div/sqrt": r"\bv(?:div|sqrt)pd\s+[^\n]*%ymm",
+    "scalar div/sqrt": r"\bv(?:div|sqrt)sd\b",
+    "packed fma": r"\bvfn?m(?:add|sub)\d+pd\s+[^\n]*%ymm",
+    "scalar fma": r"\bvfn?m(?:add|sub)\d+sd\b",
+}
+
+
+def counts(asm: str) -> dict[str, int]:
+    """How often each instruction kind of :data:`PATTERNS` occurs in ``asm``."""
+    return {name: len(re.findall(pattern, asm)) for name, pattern in PATTERNS.items()}
+
+
+def main() -> int:
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["NUMBA_CACHE_DIR"] = tmp  # before numba is imported
+        import numpy as np
+
+        from ftarm._kernels import svd
+
+        m, n, lanes = 6, 7, svd._LANES
+        B = np.zeros((svd._ROWS, m, lanes))
+        G = np.zeros((svd._ROWS, m, lanes))
+        svd._jacobi_lanes(B, G, np.zeros((5, lanes)))
+        svd._householder_lanes(
+            np.zeros((n, m, lanes)), np.zeros((n, n, lanes)), np.zeros((n, lanes)),
+            np.zeros((3, lanes)),
+        )  # fmt: skip
+        vectorised = True
+        for func in (svd._jacobi_lanes, svd._householder_lanes):
+            for asm in func.inspect_asm().values():
+                found = counts(asm)
+                print(f"{func.__name__:<20} " + ", ".join(f"{k} {v}" for k, v in found.items()))
+                vectorised &= found["packed fma"] > 0
+                if func is svd._jacobi_lanes:
+                    vectorised &= found["packed div/sqrt"] > 0
+    print("lane loops vectorised" if vectorised else "lane loops NOT vectorised (scalar code)")
+    return 0 if vectorised else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
