@@ -15,6 +15,7 @@ run by hand, not a test: the instructions depend on the CPU and the LLVM version
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import sys
@@ -34,6 +35,7 @@ def counts(asm: str) -> dict[str, int]:
 
 
 def main() -> int:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["NUMBA_CACHE_DIR"] = tmp  # before numba is imported
         import numpy as np
