@@ -6,7 +6,7 @@ and run over a batch in parallel (the mathematics is in ``docs/theory.md``, sect
 
 0. Each Jacobian is scaled by a power of two (exact) as it is copied into the work arrays, so
    the measures are those of J at any scale, from denormals to 1e308, at no extra pass (the
-   scaling costs 1.3 to 1.7 % of the kernel's time, ``scripts/bench/bench.py``'s "scale pass"
+   scaling costs 3.2 to 3.9 % of the kernel's time, ``scripts/bench/bench.py``'s "scale pass"
    line, so it is not skipped in a "safe" range).
 1. Householder QR of :math:`J^T = Q R` (n x m). The last n - m columns of Q span the null
    space, so :math:`N_f = \|Q_2^T e_f\|^2` is accurate even when it is tiny.

@@ -1,13 +1,14 @@
 """Where the single-failure kernel's time goes: its phases, one thread, CPU time per pose.
 
-Run: python scripts/bench/bench_kernel_phases.py [--against REV] [--poses N]
+Run: python scripts/bench/bench_kernel_phases.py [--against REV] [--lanes L] [--poses N]
 
 Loads three copies of ``ftarm/_kernels/svd.py`` (or of git revision REV's with
 ``--against``) whose kernel stops after (1) loading, scaling and the Householder QR, (2) the
 Jacobi sweeps, (3) everything (the finish: singular values, shares, secular solves,
 directions, and the reported measures), and times each on the same Panda 6-D Jacobians on
 one numba thread in CPU time, interleaved, best of 5. The differences are the phases' costs.
-The copies are patched by text: a kernel whose loop no longer reads as expected stops the
+``--lanes L`` sets the poses swept in lockstep (``_LANES``) in the copies. The copies are
+patched by text: a kernel whose loop no longer reads as expected stops the
 script with an error rather than timing the wrong thing.
 """
 
@@ -53,6 +54,7 @@ def phase_copies(text: str, folder: Path) -> list[ModuleType]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", metavar="REV", help="Time git revision REV's kernel.")
+    parser.add_argument("--lanes", type=int, help="Poses in lockstep (_LANES) in the copies.")
     parser.add_argument("--poses", type=int, default=20_000)
     args = parser.parse_args()
     import numba
@@ -64,6 +66,11 @@ def main() -> int:
         ).stdout  # fmt: skip
     else:
         text = (ROOT / "ftarm" / "_kernels" / "svd.py").read_text(encoding="utf-8")
+    if args.lanes:
+        if text.count("\n_LANES = ") != 1:
+            raise SystemExit("bench_kernel_phases: no _LANES constant to set")
+        start = text.index("\n_LANES = ") + len("\n_LANES = ")
+        text = text[:start] + str(args.lanes) + text[text.index("\n", start) :]
     arm = ftarm.load_arm("panda")
     J = np.ascontiguousarray(arm.jacobians(arm.sample(args.poses, seed=1), method="compiled"))
     with tempfile.TemporaryDirectory() as tmp:
@@ -78,8 +85,9 @@ def main() -> int:
                 module.single_failure_measures(J)
                 best[i] = min(best[i], time.process_time() - t0)
     us = [b / len(J) * 1e6 for b in best]
+    what = (args.against or "this checkout") + (f" at {args.lanes} lanes" if args.lanes else "")
     print(
-        f"{args.against or 'this checkout'}: load, scale and QR {us[0]:.2f}, Jacobi sweeps "
+        f"{what}: load, scale and QR {us[0]:.2f}, Jacobi sweeps "
         f"{us[1] - us[0]:.2f}, finish and report {us[2] - us[1]:.2f}, total {us[2]:.2f} us/pose "
         f"(one thread, CPU time, {len(J):,} Panda 6-D poses; load average "
         f"{os.getloadavg()[0]:.1f})"
