@@ -93,6 +93,32 @@ def _reflect_lanes(X, j, wv, f, s, k):
             X[i, j, lane] -= s[lane] * wv[i, lane]
 
 
+@nb.njit(cache=True, inline="always")
+def _reflector_lanes(W, k, wv, work):
+    """Every lane's Householder vector of column ``k`` of ``W`` (rows ``k:``) into ``wv``,
+    ``v = w - alpha e_k`` with ``alpha = -sign(w_k) |w|``, and its factor ``2 / v^T v`` into
+    ``work[1]`` (0 for a zero column: no reflection); ``work[0]`` gets ``|w|^2``."""
+    n = W.shape[0]
+    lanes = W.shape[2]
+    nrm, f = work[0], work[1]
+    for lane in range(lanes):
+        nrm[lane] = 0.0
+    for i in range(k, n):
+        for lane in range(lanes):
+            nrm[lane] += W[i, k, lane] * W[i, k, lane]
+            wv[i, lane] = W[i, k, lane]
+    for lane in range(lanes):
+        wv[k, lane] += _sign(W[k, k, lane]) * math.sqrt(nrm[lane])
+        f[lane] = 0.0
+    for i in range(k, n):
+        for lane in range(lanes):
+            f[lane] += wv[i, lane] * wv[i, lane]
+    for lane in range(lanes):
+        vv = f[lane]
+        ok = vv > 0.0 and nrm[lane] > 0.0
+        f[lane] = 2.0 / (vv if ok else 1.0) if ok else 0.0
+
+
 @nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
 def _householder_lanes(W, Qt, wv, work):
     """Householder QR of every lane's ``W`` (n x m) in place: R on top, ``Qt`` the transpose
@@ -104,28 +130,13 @@ def _householder_lanes(W, Qt, wv, work):
     gets no reflection (a factor 0, branch-free).
     """
     n, m, lanes = W.shape
-    nrm, f, s = work[0], work[1], work[2]
+    f, s = work[1], work[2]
     for i in range(n):
         for j in range(n):
             for lane in range(lanes):
                 Qt[i, j, lane] = 1.0 if i == j else 0.0
     for k in range(m):
-        for lane in range(lanes):
-            nrm[lane] = 0.0
-        for i in range(k, n):
-            for lane in range(lanes):
-                nrm[lane] += W[i, k, lane] * W[i, k, lane]
-                wv[i, lane] = W[i, k, lane]
-        for lane in range(lanes):
-            wv[k, lane] += _sign(W[k, k, lane]) * math.sqrt(nrm[lane])  # v = w - alpha e_k
-            f[lane] = 0.0
-        for i in range(k, n):
-            for lane in range(lanes):
-                f[lane] += wv[i, lane] * wv[i, lane]
-        for lane in range(lanes):
-            vv = f[lane]
-            ok = vv > 0.0 and nrm[lane] > 0.0
-            f[lane] = 2.0 / (vv if ok else 1.0) if ok else 0.0
+        _reflector_lanes(W, k, wv, work)
         for j in range(k, m):
             _reflect_lanes(W, j, wv, f, s, k)
         for row in range(n):
