@@ -4,7 +4,8 @@
 ``optimize_pose(panda, effort=1.0, seed=0)`` (:data:`BEST_POSE`, stored so that nothing here
 searches) and follows a 5 cm circle in the xy plane that starts at its tip, the orientation
 held, over 10 s (:func:`readme_circle`). The tests, ``scripts/bench/bench_pink_*.py`` and
-``notebooks/06_pink_circle.ipynb`` all take the circle from here.
+``notebooks/06_pink_circle.ipynb`` all take the circle from here; :func:`start_circle` turns
+it into another plane (the yz one has no forced crossing, docs/theory.md §12).
 
 A motion is judged by its worst case measured densely (:func:`dense_worst_case`): a locked-joint
 singularity crossed between two waypoints does not show at the waypoints, so the smallest
@@ -35,6 +36,7 @@ __all__ = [
     "dense_worst_case",
     "outside",
     "readme_circle",
+    "start_circle",
 ]
 
 #: ``optimize_pose(load_arm("panda"), effort=1.0, seed=0).q`` [rad] (worst case 0.0939).
@@ -56,8 +58,10 @@ RADIUS = 0.05
 DURATION = 10.0
 
 #: When the stretch of self-motion the arm is on closes [s] (``bench_pink_crossings.py``:
-#: 2.072 to 2.076 s and 7.492 to 7.496 s), and how far either side :func:`outside` leaves out
-#: [s]: the stretch's largest worst case is below 0.01 from 2.02 s and from 7.36 s.
+#: 2.072 to 2.076 s and 7.492 to 7.496 s; within ftarm's default limit margins, ``--margins``,
+#: 2.072 to 2.076 s, and 7.46 to 7.48 s with ``--window 6.9 7.7 --dt 0.02``), and how far
+#: either side :func:`outside` leaves out [s]: the stretch's largest worst case is below 0.01
+#: from 2.02 s and from 7.36 s.
 CROSSINGS = (2.07, 7.49)
 CROSSING_WINDOW = 0.2
 
@@ -73,15 +77,34 @@ def readme_circle(arm: Arm, waypoints: int = 200) -> TipPath:
     Returns:
         The :class:`~ftarm.failure.plan.TipPath`.
     """
+    return start_circle(arm, "xy", waypoints)
+
+
+def start_circle(arm: Arm, plane: str, waypoints: int = 200) -> TipPath:
+    """The README's circle turned into another plane: 5 cm from the best pose's tip, its
+    orientation held, over 10 s, starting along the plane's first axis
+    (:func:`~ftarm.failure.plan.circle_path`).
+
+    Args:
+        arm: The Panda (``ftarm.load_arm("panda")``, a pose task).
+        plane: ``"xy"`` (:func:`readme_circle`), ``"xz"`` or ``"yz"``.
+        waypoints: How many waypoints, the first at the best pose's tip.
+
+    Returns:
+        The :class:`~ftarm.failure.plan.TipPath`.
+    """
     import pinocchio as pin
 
-    from ftarm.failure.plan import circle_path
+    from ftarm.failure.plan import PLANES, circle_path
 
     R, p = arm.tip_pose(BEST_POSE)
+    first = np.zeros(3)
+    first[PLANES[plane][0]] = RADIUS
     return circle_path(
         arm,
-        p - np.array([RADIUS, 0.0, 0.0]),
+        p - first,
         RADIUS,
+        plane=plane,
         orientation=pin.rpy.matrixToRpy(R),
         waypoints=waypoints,
         duration=DURATION,
