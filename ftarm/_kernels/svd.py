@@ -6,14 +6,23 @@ and run over a batch in parallel (the mathematics is in ``docs/theory.md``, sect
 
 0. Each Jacobian is scaled by a power of two (exact) as it is copied into the work arrays, so
    the measures are those of J at any scale, from denormals to 1e308, at no extra pass (the
-   scaling costs 1.3 to 1.7 % of the kernel's time, ``scripts/bench/bench.py``'s "scale pass"
+   scaling costs 3.2 to 3.9 % of the kernel's time, ``scripts/bench/bench.py``'s "scale pass"
    line, so it is not skipped in a "safe" range).
 1. Householder QR of :math:`J^T = Q R` (n x m). The last n - m columns of Q span the null
    space, so :math:`N_f = \|Q_2^T e_f\|^2` is accurate even when it is tiny.
 2. One-sided Jacobi on the columns of the m x m factor R: :math:`R G = P\Sigma` with G and
    P orthogonal. Then :math:`J = G \Sigma P^T Q_1^T`: U = G, :math:`V_1 = Q_1 P`. One-sided
-   Jacobi keeps high relative accuracy for small singular values; nothing is squared. Eight
-   poses are swept in lockstep, the pose index last (structure of arrays).
+   Jacobi keeps high relative accuracy for small singular values; nothing is squared.
+
+   Steps 1 and 2 run on :data:`_LANES` (32) poses at once, the pose index last (structure of
+   arrays), so that LLVM vectorises them across poses (AVX2, four poses an instruction). It
+   does so only when a lane loop's trip count is a run-time value (here read from the
+   arrays' shape): with a compile-time constant it unrolls the loop into scalar code. The
+   sweeps' dot products stay in registers for 6 rows (:data:`_ROWS`; R is padded with zero
+   rows below it), and the lane loops carry no branch (no zero test before a division:
+   ``error_model="numpy"``, every division being guarded; the identity rotation where a
+   lane's pair is orthogonal). ``scripts/bench/bench_vectorised.py`` checks the compiled
+   code for packed instructions.
 3. For each joint, the secular equation :math:`N_f/A(\lambda) = \lambda` by Newton's method
    from the right (monotone, no safeguard needed; the joints in lockstep, so their chains of
    divisions overlap), and the direction
@@ -49,8 +58,12 @@ _LAST_SWEEP = 1e-10
 _LAST2 = _LAST_SWEEP * _LAST_SWEEP
 _EPS2 = _EPS * _EPS
 
-#: Poses processed in lockstep by the Jacobi sweeps.
-_LANES = 8
+#: Poses processed in lockstep by the Jacobi sweeps (lanes): a run-time trip count of the
+#: vectorised lane loops (see :func:`_jacobi_lanes`).
+_LANES = 32
+
+#: Rows of R whose dot products a Jacobi pair sums in registers (the 6-D task's m).
+_ROWS = 6
 
 #: Blocks of poses handed to the threads one at a time, so that a thread slowed by other
 #: processes takes fewer of them (dynamic scheduling; a static split waits for the slowest).
@@ -63,66 +76,89 @@ def _sign(x: float) -> float:
 
 
 @nb.njit(cache=True, inline="always")
-def _reflect_columns(W, wv, vv, k):
-    """Columns ``k:`` of ``W`` times the reflector ``I - 2 v v^T / (v^T v)``, ``v = wv[k:]``."""
-    n, m = W.shape
-    for j in range(k, m):
-        s = 0.0
-        for i in range(k, n):
-            s += wv[i] * W[i, j]
-        s *= 2.0 / vv
-        for i in range(k, n):
-            W[i, j] -= s * wv[i]
+def _reflect_lanes(X, j, wv, f, s, k):
+    """Rows ``k:`` of column ``j`` of every lane of ``X`` times that lane's reflector
+    ``I - f v v^T`` (``v = wv[k:]``; ``f = 2 / v^T v``, or 0: no reflection); ``s`` is work."""
+    n = X.shape[0]
+    lanes = X.shape[2]
+    for lane in range(lanes):
+        s[lane] = 0.0
+    for i in range(k, n):
+        for lane in range(lanes):
+            s[lane] += wv[i, lane] * X[i, j, lane]
+    for lane in range(lanes):
+        s[lane] *= f[lane]
+    for i in range(k, n):
+        for lane in range(lanes):
+            X[i, j, lane] -= s[lane] * wv[i, lane]
 
 
 @nb.njit(cache=True, inline="always")
-def _reflect_rows(Q, wv, vv, k):
-    """Every row of ``Q`` times the same reflector (accumulates the orthogonal factor)."""
-    n = Q.shape[0]
-    for row in range(n):
-        s = 0.0
-        for i in range(k, n):
-            s += Q[row, i] * wv[i]
-        s *= 2.0 / vv
-        for i in range(k, n):
-            Q[row, i] -= s * wv[i]
+def _reflector_lanes(W, k, wv, work):
+    """Every lane's Householder vector of column ``k`` of ``W`` (rows ``k:``) into ``wv``,
+    ``v = w - alpha e_k`` with ``alpha = -sign(w_k) |w|``, and its factor ``2 / v^T v`` into
+    ``work[1]`` (0 for a zero column: no reflection); ``work[0]`` gets ``|w|^2``."""
+    n = W.shape[0]
+    lanes = W.shape[2]
+    nrm, f = work[0], work[1]
+    for lane in range(lanes):
+        nrm[lane] = 0.0
+    for i in range(k, n):
+        for lane in range(lanes):
+            nrm[lane] += W[i, k, lane] * W[i, k, lane]
+            wv[i, lane] = W[i, k, lane]
+    for lane in range(lanes):
+        wv[k, lane] += _sign(W[k, k, lane]) * math.sqrt(nrm[lane])
+        f[lane] = 0.0
+    for i in range(k, n):
+        for lane in range(lanes):
+            f[lane] += wv[i, lane] * wv[i, lane]
+    for lane in range(lanes):
+        vv = f[lane]
+        ok = vv > 0.0 and nrm[lane] > 0.0
+        f[lane] = 2.0 / (vv if ok else 1.0) if ok else 0.0
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _householder(W, Q, wv):
-    """Householder QR of ``W`` (n x m) in place: R on top, ``Q`` the accumulated reflectors."""
-    n, m = W.shape
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+def _householder_lanes(W, Qt, wv, work):
+    """Householder QR of every lane's ``W`` (n x m) in place: R on top, ``Qt`` the transpose
+    of the accumulated reflectors (``Qt[i, f] = Q[f, i]``).
+
+    ``W`` is ``(n, m, lanes)``, ``Qt`` ``(n, n, lanes)``, ``wv`` ``(n, lanes)`` and ``work``
+    ``(3, lanes)``, the pose index last (structure of arrays, the lane count read from the
+    shape: the lane loops vectorise, see :func:`_jacobi_lanes`). A lane whose column is zero
+    gets no reflection (a factor 0, branch-free).
+    """
+    n, m, lanes = W.shape
+    f, s = work[1], work[2]
     for i in range(n):
         for j in range(n):
-            Q[i, j] = 1.0 if i == j else 0.0
+            for lane in range(lanes):
+                Qt[i, j, lane] = 1.0 if i == j else 0.0
     for k in range(m):
-        norm = 0.0
-        for i in range(k, n):
-            norm += W[i, k] * W[i, k]
-        norm = math.sqrt(norm)
-        if norm == 0.0:
-            continue
-        alpha = -_sign(W[k, k]) * norm
-        vv = 0.0
-        for i in range(k, n):
-            wv[i] = W[i, k]
-        wv[k] -= alpha
-        for i in range(k, n):
-            vv += wv[i] * wv[i]
-        if vv == 0.0:
-            continue
-        _reflect_columns(W, wv, vv, k)
-        _reflect_rows(Q, wv, vv, k)
+        _reflector_lanes(W, k, wv, work)
+        for j in range(k, m):
+            _reflect_lanes(W, j, wv, f, s, k)
+        for row in range(n):
+            _reflect_lanes(Qt, row, wv, f, s, k)
 
 
 @nb.njit(cache=True, inline="always")
 def _qr_pose(J, Q, W, wv):
-    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors."""
+    """Householder QR of J^T (n x m): W ends with R on top, Q accumulates the reflectors
+    (:func:`_householder_lanes` on one lane, for the tests; ``wv`` is not used)."""
     m, n = J.shape
+    W1 = np.empty((n, m, 1))
+    Qt = np.empty((n, n, 1))
     for i in range(n):
         for j in range(m):
-            W[i, j] = J[j, i]
-    _householder(W, Q, wv)
+            W1[i, j, 0] = J[j, i]
+    _householder_lanes(W1, Qt, np.empty((n, 1)), np.empty((3, 1)))
+    for i in range(n):
+        for j in range(m):
+            W[i, j] = W1[i, j, 0]
+        for j in range(n):
+            Q[i, j] = Qt[j, i, 0]
 
 
 @nb.njit(cache=True, inline="always")
@@ -136,69 +172,133 @@ def _rotation(a, b, c):
 
 
 @nb.njit(cache=True, inline="always")
-def _lane_rotations(a, b, c, cs, sn):
-    """Each lane's rotation of the pair (the identity where the cosine ``|c| / sqrt(a b)`` is
-    at most eps, tested squared: no root). Returns ``(lanes rotated, lanes whose cosine is
-    at least _LAST_SWEEP)``."""
+def _lane_rotation(a, b, c):
+    """One lane's rotation of a pair with Gram ``[[a, c], [c, b]]``: ``(cos, sin, turn,
+    loud)``, the identity where the cosine ``|c| / sqrt(a b)`` is at most eps (tested
+    squared: no root; branch-free, so that the lanes vectorise), ``loud`` where it is at least
+    :data:`_LAST_SWEEP`."""
+    ab = a * b
+    turn = c * c > _EPS2 * ab
+    loud = turn and c * c >= _LAST2 * ab
+    co, si = _rotation(a, b, c if turn else 1.0)
+    return (co if turn else 1.0), (si if turn else 0.0), turn, loud
+
+
+@nb.njit(cache=True, inline="always")
+def _pair_rotations(B, p, q, work, fixed):
+    """Every lane's rotation of columns ``p`` and ``q`` of ``B`` into ``work[3]`` (cosines)
+    and ``work[4]`` (sines). Returns ``(lanes rotated, lanes whose cosine is at least
+    _LAST_SWEEP)``.
+
+    With ``fixed`` (:data:`_ROWS` rows) the three dot products of a lane stay in registers:
+    the row loop has a constant trip count (unrolled) and the lane loop is innermost
+    (vectorised). Any other row count sums row by row into ``work[0:3]``.
+    """
+    lanes = B.shape[2]
+    a, b, c, cs, sn = work[0], work[1], work[2], work[3], work[4]
     turns = 0
     loud = 0
-    for lane in range(_LANES):
-        cl = c[lane]
-        ab = a[lane] * b[lane]
-        turn = cl * cl > _EPS2 * ab
-        loud += 1 if turn and cl * cl >= _LAST2 * ab else 0
-        co, si = _rotation(a[lane], b[lane], cl if turn else 1.0)
-        cs[lane] = co if turn else 1.0
-        sn[lane] = si if turn else 0.0
+    if fixed:
+        for lane in range(lanes):
+            al = 0.0
+            bl = 0.0
+            cl = 0.0
+            for i in range(_ROWS):
+                bp = B[i, p, lane]
+                bq = B[i, q, lane]
+                al += bp * bp
+                bl += bq * bq
+                cl += bp * bq
+            co, si, turn, big = _lane_rotation(al, bl, cl)
+            cs[lane] = co
+            sn[lane] = si
+            turns += 1 if turn else 0
+            loud += 1 if big else 0
+        return turns, loud
+    for lane in range(lanes):
+        a[lane] = 0.0
+        b[lane] = 0.0
+        c[lane] = 0.0
+    for i in range(B.shape[0]):
+        for lane in range(lanes):
+            bp = B[i, p, lane]
+            bq = B[i, q, lane]
+            a[lane] += bp * bp
+            b[lane] += bq * bq
+            c[lane] += bp * bq
+    for lane in range(lanes):
+        co, si, turn, big = _lane_rotation(a[lane], b[lane], c[lane])
+        cs[lane] = co
+        sn[lane] = si
         turns += 1 if turn else 0
+        loud += 1 if big else 0
     return turns, loud
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
-def _jacobi_lanes(B, G, work):
-    """One-sided Jacobi on the columns of :data:`_LANES` m x m matrices at once.
+@nb.njit(cache=True, inline="always")
+def _rotate_rows(X, i, p, q, cs, sn):
+    """Row ``i`` of columns ``p`` and ``q`` of every lane of ``X`` times that lane's rotation
+    (the lane loop vectorises)."""
+    for lane in range(X.shape[2]):
+        xp = X[i, p, lane]
+        xq = X[i, q, lane]
+        X[i, p, lane] = cs[lane] * xp - sn[lane] * xq
+        X[i, q, lane] = sn[lane] * xp + cs[lane] * xq
 
-    ``B`` and ``G`` have shape ``(m, m, _LANES)``, the pose index last (structure of arrays):
-    the poses' independent updates interleave (instruction-level parallelism), and the lane
-    loops have a trip count known to the compiler; a lane whose pair is already orthogonal
-    gets the identity rotation, and a pair orthogonal in every lane is not rotated at all (most
-    pairs of the last sweeps). On return ``B_in G = B_out`` with orthogonal columns. A pair is
-    rotated when its cosine exceeds ``eps``; convergence is quadratic, so a sweep whose
-    largest cosine was below :data:`_LAST_SWEEP` leaves every cosine below about its square
-    (under ``eps``), and the sweep that would only confirm it is skipped. ``work`` is a
-    ``(5, _LANES)`` work array (no allocation here).
+
+@nb.njit(cache=True, inline="always")
+def _rotate_pair(B, G, p, q, cs, sn, fixed):
+    """Columns ``p`` and ``q`` of every lane of ``B`` and ``G`` times that lane's rotation,
+    row by row; with ``fixed`` (:data:`_ROWS` rows each) the row loop is unrolled, B's and G's
+    rows in one lane loop (half the loops, and their alias checks, per pair)."""
+    if fixed:
+        for i in range(_ROWS):
+            for lane in range(B.shape[2]):
+                bp = B[i, p, lane]
+                bq = B[i, q, lane]
+                B[i, p, lane] = cs[lane] * bp - sn[lane] * bq
+                B[i, q, lane] = sn[lane] * bp + cs[lane] * bq
+                gp = G[i, p, lane]
+                gq = G[i, q, lane]
+                G[i, p, lane] = cs[lane] * gp - sn[lane] * gq
+                G[i, q, lane] = sn[lane] * gp + cs[lane] * gq
+        return
+    for i in range(B.shape[0]):
+        _rotate_rows(B, i, p, q, cs, sn)
+    for i in range(G.shape[0]):
+        _rotate_rows(G, i, p, q, cs, sn)
+
+
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+def _jacobi_lanes(B, G, work):
+    """One-sided Jacobi on the columns of a group of m x m matrices at once (the lanes).
+
+    ``B`` and ``G`` have shape ``(rows, m, lanes)``, the pose index last (structure of
+    arrays); rows below m are zero and stay zero, and :data:`_ROWS` rows take the fast path
+    (:func:`_pair_rotations`). The lane count is read from the shape: LLVM vectorises the lane
+    loops (AVX2, four lanes an instruction) only when it does not know their trip count (a
+    constant one it unrolls into scalar code), and :data:`_LANES` lanes fill its vector body.
+    A lane whose pair is already orthogonal gets the identity rotation (branch-free), and a
+    pair orthogonal in every lane is not rotated at all (most pairs of the last sweeps). On
+    return ``B_in G = B_out`` with orthogonal columns. A pair is rotated when its cosine
+    exceeds ``eps``; convergence is quadratic, so a sweep whose largest cosine was below
+    :data:`_LAST_SWEEP` leaves every cosine below about its square (under ``eps``), and the
+    sweep that would only confirm it is skipped. ``work`` is a ``(5, lanes)`` work array (no
+    allocation here). ``error_model="numpy"``: no zero test before each division (none
+    divides by zero), which would keep the loops scalar.
     """
-    m = B.shape[0]
-    a, b, c, cs, sn = work[0], work[1], work[2], work[3], work[4]
+    m = B.shape[1]
+    cs, sn = work[3], work[4]
+    fixed = B.shape[0] == _ROWS and G.shape[0] == _ROWS
     for _sweep in range(60):
         last = True
         for p in range(m - 1):
             for q in range(p + 1, m):
-                for lane in range(_LANES):
-                    a[lane] = 0.0
-                    b[lane] = 0.0
-                    c[lane] = 0.0
-                for i in range(m):
-                    for lane in range(_LANES):
-                        bp = B[i, p, lane]
-                        bq = B[i, q, lane]
-                        a[lane] += bp * bp
-                        b[lane] += bq * bq
-                        c[lane] += bp * bq
-                turns, loud = _lane_rotations(a, b, c, cs, sn)
+                turns, loud = _pair_rotations(B, p, q, work, fixed)
                 last = last and loud == 0
                 if turns == 0:
                     continue
-                for i in range(m):
-                    for lane in range(_LANES):
-                        bp = B[i, p, lane]
-                        bq = B[i, q, lane]
-                        B[i, p, lane] = cs[lane] * bp - sn[lane] * bq
-                        B[i, q, lane] = sn[lane] * bp + cs[lane] * bq
-                        gp = G[i, p, lane]
-                        gq = G[i, q, lane]
-                        G[i, p, lane] = cs[lane] * gp - sn[lane] * gq
-                        G[i, q, lane] = sn[lane] * gp + cs[lane] * gq
+                _rotate_pair(B, G, p, q, cs, sn, fixed)
         if last:
             break
 
@@ -420,12 +520,14 @@ def _oriented_direction(G, order, ydir, nf, col, out):
             out[i] = -out[i]
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"})
+@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
 def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order, W2, work, lam):
     """Singular values, shares, secular solves and directions of one pose.
 
     ``B`` (m x m) has orthogonal columns ``R G``, ``G`` is the accumulated rotation and ``Q``
-    the QR factor of J^T (see the module docstring).
+    the QR factor of J^T (see the module docstring). ``error_model="numpy"``: every division
+    is guarded, and the zero test numba would add before each keeps the joints' lockstep
+    loops scalar.
     """
     m, n = J.shape
     _sorted_singular_values(B, y, order, sig)
@@ -594,15 +696,19 @@ def _single_failure_kernel(
     C-contiguous float64 arrays only: one specialisation to compile and cache."""
     m, n = J.shape[1], J.shape[2]
     # one set of work arrays per block of poses, none per pose
-    Qs = np.empty((_LANES, n, n))
     Js = np.empty((_LANES, m, n))
     W = np.empty((n, m))
-    BL = np.empty((m, m, _LANES))
-    GL = np.empty((m, m, _LANES))
+    WL = np.empty((n, m, _LANES))
+    QL = np.empty((n, n, _LANES))
+    wv = np.empty((n, _LANES))
+    hwork = np.empty((3, _LANES))
+    Q = np.empty((n, n))
+    rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
+    BL = np.empty((rows, m, _LANES))
+    GL = np.empty((rows, m, _LANES))
     B = np.empty((m, m))
     G = np.empty((m, m))
     V1 = np.empty((n, m))
-    wv = np.empty(n)
     y = np.empty(m)
     dsq = np.empty(m)
     ydir = np.empty(m)
@@ -617,10 +723,14 @@ def _single_failure_kernel(
         for lane in range(_LANES):
             b = first + min(lane, count - 1)  # pad a short group with its last pose
             es[lane] = _load_scaled(J[b], Js[lane], W)
-            _householder(W, Qs[lane], wv)
-            for i in range(m):
+            for i in range(n):
                 for j in range(m):
-                    BL[i, j, lane] = W[i, j] if i <= j else 0.0
+                    WL[i, j, lane] = W[i, j]
+        _householder_lanes(WL, QL, wv, hwork)
+        for i in range(rows):
+            for j in range(m):
+                for lane in range(_LANES):
+                    BL[i, j, lane] = WL[i, j, lane] if i <= j else 0.0
                     GL[i, j, lane] = 1.0 if i == j else 0.0
         _jacobi_lanes(BL, GL, jwork)
         for lane in range(count):
@@ -629,9 +739,12 @@ def _single_failure_kernel(
                 for j in range(m):
                     B[i, j] = BL[i, j, lane]
                     G[i, j] = GL[i, j, lane]
+            for i in range(n):
+                for j in range(n):
+                    Q[i, j] = QL[j, i, lane]
             _finish_pose(
                 Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
-                Qs[lane], B, G, V1, dsq, ydir, y, order, W2, work, lam,
+                Q, B, G, V1, dsq, ydir, y, order, W2, work, lam,
             )  # fmt: skip
             _report(
                 b, es[lane], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo
