@@ -4,18 +4,15 @@
 - :mod:`ftarm._kernels.chain`: the Jacobians of a batch of poses of a serial chain;
 - :mod:`ftarm._kernels.tips`: their tip poses alone (the workspace map);
 - :mod:`ftarm._kernels.dls`: task errors and damped least-squares steps (inverse kinematics);
-- :mod:`ftarm._kernels.parts`: a kernel's separately compiled callees and their signatures.
-
-Single poses and small batches (below :data:`SMALL_BATCH`) take NumPy's SVDs and Pinocchio
-instead (``method="direct"``), which never wait for a compiler.
+- :mod:`ftarm._kernels.direct`: the same measures by direct NumPy SVDs, for single poses and
+  small batches, which then never wait for a compiler.
 
 Numba compiles a kernel on its first call and caches the machine code beside the module
 (``__pycache__``), so only the first batch run after an install pays for it. This package
 imports numba only when a compiled kernel is used: ``import ftarm`` and single-pose work do
 not. A command compiles only the kernels it calls (:data:`BATCH`, :data:`MAP`, :data:`IK`),
 in helper processes that start with it (:func:`start_warm_up`) and compile while it loads its
-arm and cell; the measures kernel's separately compiled parts compile in one helper while
-another compiles its largest part (:data:`SPLIT`).
+arm and cell.
 """
 
 from __future__ import annotations
@@ -54,7 +51,7 @@ def use_compiled(method: str, batch: int) -> bool:
 #: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py --kernels`` measures
 #: them). Every kernel ftarm calls is here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
-    "single_failure": ("svd", "_single_failure_kernel", 12.0),  # 13.5 s CPU at load 5
+    "single_failure": ("svd", "_single_failure_kernel", 9.0),  # 14 s with numba's parfors
     "chain_jacobians": ("chain", "_jacobians_kernel", 3.0),  # 7 s with numba's parfors
     "chain_kinematics": ("chain", "chain_kinematics", 4.0),
     "chain_tip_poses": ("tips", "_tip_poses_kernel", 3.5),
@@ -99,77 +96,12 @@ def missing_kernels(names: tuple[str, ...] | None = None) -> tuple[str, ...]:
     return tuple(missing)
 
 
-#: Kernels compiled as two jobs when two processes share the work: ``NAME`` (its largest
-#: part, then the kernel itself, which loads the other parts from the cache) and
-#: ``NAME:parts`` (those other parts, compiled at the same time in another process). The
-#: parts are the kernel's separately compiled callees with the signatures it calls them with,
-#: found from its module's code (:func:`ftarm._kernels.parts.parts`, nothing listed by hand).
-#: The seconds [s] of ``NAME:parts`` on the project's 2-core machine, quiet
-#: (``scripts/bench/bench_first_run.py --kernels`` times it); ``NAME`` takes the rest of the
-#: kernel's :data:`KERNELS` seconds.
-SPLIT: dict[str, float] = {"single_failure": 4.5}  # 5.3 s CPU at load 4
-
-#: The suffix of a split kernel's job that compiles its other parts (:data:`SPLIT`).
-PARTS = ":parts"
-
-
-def _jobs(names: tuple[str, ...], ways: int) -> dict[str, float]:
-    """The compile jobs of ``names`` and their seconds [s]: each kernel, and, shared among
-    two or more processes, the split kernels' parts as jobs of their own (:data:`SPLIT`)."""
-    jobs: dict[str, float] = {}
-    for name in names:
-        seconds = KERNELS[name][2]
-        if ways > 1 and name in SPLIT:
-            jobs[name + PARTS] = SPLIT[name]
-            seconds -= SPLIT[name]
-        jobs[name] = seconds
-    return jobs
-
-
 def compile_estimate(names: tuple[str, ...]) -> float:
     """Seconds [s] compiling ``names`` takes on a quiet 2-core machine, two at a time (shared
     as :func:`start_warm_up` and :func:`warm_up` share them between two processes)."""
-    jobs = _jobs(names, 2)
-    return max((sum(jobs[job] for job in share) for share in _shares(names, 2)), default=0.0)
-
-
-def _split_parts(name: str) -> list[Any]:
-    """The parts of the split kernel ``name`` (:data:`SPLIT`), largest first, as
-    ``(dispatcher, signature)`` pairs: traced on a batch that takes each of the kernel's
-    branches (two rows, so that a column is strided as numba sees it; a rank-deficient, a zero
-    and a denormal Jacobian)."""
-    import numpy as np
-
-    from ftarm._kernels import parts, svd
-
-    if name != "single_failure":
-        raise ValueError(f"no parts known for kernel {name!r}; split: {', '.join(SPLIT)}")
-    J = np.random.default_rng(0).standard_normal((4, 2, 3))
-    J[1, 1] = 0.0
-    J[2] = 0.0
-    J[3] *= 1e-310
-    return parts.parts(svd, KERNELS[name][1], "single_failure_batch", (J, 1e-12))
-
-
-def _compile_job(job: str) -> None:
-    """Compile (or load from the cache) one job of :func:`_jobs`: a kernel's other parts
-    (``NAME:parts``), or a kernel, a split one after its largest part."""
-    name = job.removesuffix(PARTS)
-    found = _traced_parts(name) if name in SPLIT and missing_kernels((name,)) else []
-    for dispatcher, signature in found[1:] if job != name else found[:1]:
-        dispatcher.compile(signature)
-    if job == name:
-        _compile(name)
-
-
-def _traced_parts(name: str) -> list[Any]:
-    """:func:`_split_parts`, or none if its trace fails: the kernel then compiles its parts
-    itself, as it would alone (slower, the same code; ``tests/kernels/test_warm_up.py`` runs
-    the trace itself, so a module it cannot run fails there, not here)."""
-    try:
-        return _split_parts(name)
-    except Exception:  # the trace is a shortcut, never a reason for a command to fail
-        return []
+    return max(
+        (sum(KERNELS[name][2] for name in share) for share in _shares(names, 2)), default=0.0
+    )
 
 
 def _compile(name: str) -> None:
@@ -227,9 +159,9 @@ def _import_path() -> str:
     return here if not rest else os.pathsep.join((here, rest))
 
 
-#: What a helper process runs: compile the jobs (:func:`_jobs`) named in its arguments, and
-#: stop as soon as the process that started it is gone (its parent's pid is the first
-#: argument), so that no helper outlives a crashed or killed command.
+#: What a helper process runs: compile the kernels named in its arguments, and stop as soon
+#: as the process that started it is gone (its parent's pid is the first argument), so that no
+#: helper outlives a crashed or killed command.
 _HELPER = """
 import os, sys, threading, time
 parent = int(sys.argv[1])
@@ -239,21 +171,20 @@ def watch():
     os._exit(0)
 threading.Thread(target=watch, daemon=True).start()
 import ftarm._kernels as k
-for job in sys.argv[2:]:
-    k._compile_job(job)
+for name in sys.argv[2:]:
+    k._compile(name)
 """
 
 
 def _shares(names: tuple[str, ...], ways: int) -> list[list[str]]:
-    """The compile jobs of ``names`` (:func:`_jobs`) split into ``ways`` lists of about equal
-    compile time (longest first, each to the least loaded list)."""
-    jobs = _jobs(names, ways)
+    """``names`` split into ``ways`` lists of about equal compile time (longest first, each to
+    the least loaded list)."""
     shares: list[list[str]] = [[] for _ in range(max(1, ways))]
     loads = [0.0] * len(shares)
-    for job in sorted(jobs, key=lambda job: -jobs[job]):
+    for name in sorted(names, key=lambda name: -KERNELS[name][2]):
         k = loads.index(min(loads))
-        shares[k].append(job)
-        loads[k] += jobs[job]
+        shares[k].append(name)
+        loads[k] += KERNELS[name][2]
     return [share for share in shares if share]
 
 
@@ -290,8 +221,7 @@ class WarmUp:
         self.names = names
         #: Those the cache lacked at the start (what the helpers and this process compile).
         self.compiling = compiling
-        #: This process's share of the jobs (:func:`_jobs`), compiled in :meth:`finish` before
-        #: it waits for the helpers.
+        #: This process's share, compiled in :meth:`finish` before it waits for the helpers.
         self.mine = mine
         self.started = time.perf_counter()
         self._helpers = helpers
@@ -304,8 +234,8 @@ class WarmUp:
         """Compile this process's share, wait for the helpers, then load (or compile here,
         what a helper did not) every kernel; return the seconds since the warm-up started [s]."""
         try:
-            for job in self.mine:
-                _compile_job(job)
+            for name in self.mine:
+                _compile(name)
         except BaseException:
             self.stop()
             raise
@@ -330,23 +260,14 @@ class WarmUp:
         self._helpers = []
 
 
-def _lightest_free(shares: list[list[str]], jobs: dict[str, float]) -> list[str]:
-    """The lightest of ``shares`` that holds no job of a split kernel (:data:`SPLIT`: those
-    start in helpers at once), or an empty list if there is none."""
-    free = [s for s in shares if not any(job.removesuffix(PARTS) in SPLIT for job in s)]
-    return min(free, key=lambda share: sum(jobs[job] for job in share)) if free else []
-
-
 def start_warm_up(names: tuple[str, ...], *, workers: int | None = None) -> WarmUp | None:
     """Start compiling the kernels of ``names`` that the cache lacks, in helper processes,
     and return at once.
 
-    The compile jobs (:func:`_jobs`) are shared between ``workers`` processes (default: one per
-    core): helpers compile all shares but the lightest, which this process compiles in
-    :meth:`WarmUp.finish` once its own setup is done (it imports numba then anyway; a helper
-    more would cost its own import). With a split kernel to compile (:data:`SPLIT`), its
-    largest part and its other parts start at once in helpers of their own, one per core, and
-    this process takes the lightest of the other shares, if any is left.
+    The kernels are shared between ``workers`` processes (default: one per core): helpers
+    compile all shares but the lightest, which this process compiles in :meth:`WarmUp.finish`
+    once its own setup is done (it imports numba then anyway; a helper more would cost its
+    own import).
 
     Returns:
         The :class:`WarmUp`, or ``None`` when the cache holds every one of them already.
@@ -357,9 +278,8 @@ def start_warm_up(names: tuple[str, ...], *, workers: int | None = None) -> Warm
     if not missing:
         return None
     ways = workers if workers is not None else cores_available()
-    split = ways > 1 and any(name in SPLIT for name in missing)
-    shares = _shares(missing, ways + 1 if split else ways)
-    mine = _lightest_free(shares, _jobs(missing, ways))
+    shares = _shares(missing, ways)
+    mine = min(shares, key=lambda share: sum(KERNELS[name][2] for name in share))
     others = [share for share in shares if share is not mine]
     helpers = [h for h in (_helper(share) for share in others) if h is not None]
     return WarmUp(names, helpers, missing, tuple(mine))
@@ -383,13 +303,12 @@ def warm_up(names: tuple[str, ...] | None = None, *, helper: bool = True) -> flo
     from ftarm._threads import cores_available
 
     names = tuple(KERNELS) if names is None else names
-    missing = missing_kernels(names)
-    shares = _shares(missing, cores_available() if helper else 1)
+    shares = _shares(missing_kernels(names), cores_available() if helper else 1)
     helpers = [h for h in (_helper(share) for share in shares[1:]) if h is not None]
-    warm = WarmUp(names, helpers, missing)
+    warm = WarmUp(names, helpers, tuple(n for share in shares for n in share))
     try:
-        for job in shares[0] if shares else ():
-            _compile_job(job)
+        for name in shares[0] if shares else ():
+            _compile(name)
     except BaseException:
         warm.stop()
         raise

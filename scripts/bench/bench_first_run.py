@@ -10,11 +10,8 @@ and the second loads them. The bar: the first run at most 10 s more than the sec
 ``--against PATH`` runs the same with ``PYTHONPATH=PATH`` (another checkout, e.g. a worktree
 of main), alternating with this one for ``--rounds`` rounds, so that both see the same load.
 ``--kernels`` also times compiling each kernel alone, each in a fresh process with its own
-empty cache (the seconds ``ftarm._kernels.KERNELS`` quotes), a split kernel's other parts alone
-(``ftarm._kernels.SPLIT``), the kernel once all its parts are in the cache and its own job (its
-largest part, then the kernel) once the other parts are (compiled first by another process,
-untimed), and all of them with and without the helper processes of
-``ftarm._kernels.warm_up``.
+empty cache (the seconds ``ftarm._kernels.KERNELS`` quotes), and all of them with and without
+the helper processes of ``ftarm._kernels.warm_up``.
 """
 
 from __future__ import annotations
@@ -54,36 +51,22 @@ def timed_run(
 
 
 def kernel_times(path: str) -> None:
-    """Compile each kernel alone, a split kernel's parts alone and the kernel on its cached
-    parts, then all of them with and without the helper processes."""
-    names, split = subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            "import ftarm._kernels as k; print(*k.KERNELS); print(*getattr(k, 'SPLIT', ()))",
-        ],
+    """Compile each kernel alone, then all of them with and without the helper processes."""
+    names = subprocess.run(
+        [sys.executable, "-c", "import ftarm._kernels as k; print(*k.KERNELS)"],
         capture_output=True,
         text=True,
         env={**os.environ, "PYTHONPATH": path},
         cwd=tempfile.gettempdir(),  # not this checkout's folder, which -c would import first
         check=True,
-    ).stdout.splitlines()
+    ).stdout.split()
     print(f"\ncompiling in a fresh process with an empty cache (numba's import included), {path}:")
-    runs = [(name, "", f"k._compile({name!r})") for name in names.split()]
-    for name in split.split():
-        runs.append((f"{name}:parts (its other parts)", "", f"k._compile_job('{name}:parts')"))
-        parts = f"[d.compile(s) for d, s in k._split_parts({name!r})]"
-        runs.append((f"{name}, its parts in the cache", parts, f"k._compile({name!r})"))
-        others = f"k._compile_job('{name}:parts')"
-        runs.append((f"{name}, its other parts cached", others, f"k._compile_job({name!r})"))
-    runs.append(("all, with the helper processes", "", "k.warm_up()"))
-    runs.append(("all, in this process only", "", "k.warm_up(helper=False)"))
-    for label, first, call in runs:
+    runs = [(name, f"k._compile({name!r})") for name in names]
+    runs.append(("all, with the helper processes", "k.warm_up()"))
+    runs.append(("all, in this process only", "k.warm_up(helper=False)"))
+    for label, call in runs:
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": path}
-            if first:  # untimed: another process fills the cache first
-                code = f"import ftarm._kernels as k; {first}"
-                subprocess.run([sys.executable, "-c", code], env=env, cwd=cache, check=True)
             code = f"import ftarm._kernels as k; {call}"
             seconds, _, cpu = timed_run([sys.executable, "-c", code], env, cache)
         print(f"  {label:<36} {seconds:>7.1f} s  CPU {cpu:>6.1f} s  ({load_average()})")

@@ -23,9 +23,8 @@ import numpy as np
 import pytest
 
 import ftarm._kernels as kernels
-from ftarm._kernels import BATCH, IK, KERNELS, MAP, SPLIT, missing_kernels, parts, start_warm_up
+from ftarm._kernels import BATCH, IK, KERNELS, MAP, missing_kernels, start_warm_up
 from ftarm._kernels import chain as chain_k
-from ftarm._kernels import svd as svd_k
 from ftarm._kernels import tips as tips_k
 from ftarm.arm.arm import load_arm
 
@@ -100,131 +99,13 @@ def test_every_kernel_list_names_known_kernels() -> None:
 
 def test_shares_balance_the_estimates_longest_first() -> None:
     names = (*MAP, *IK)
-    jobs = kernels._jobs(names, 2)
-    assert set(jobs) == {*names, *(name + kernels.PARTS for name in SPLIT)}
-    assert sum(jobs.values()) == pytest.approx(sum(KERNELS[n][2] for n in names))
     shares = kernels._shares(names, 2)
-    assert sorted(job for share in shares for job in share) == sorted(jobs)
-    assert shares[0][0] == max(jobs, key=lambda job: jobs[job])
-    loads = [sum(jobs[job] for job in share) for share in shares]
-    assert max(loads) - min(loads) <= max(jobs.values())
+    assert sorted(n for share in shares for n in share) == sorted(names)
+    assert shares[0][0] == max(names, key=lambda n: KERNELS[n][2])
+    loads = [sum(KERNELS[n][2] for n in share) for share in shares]
+    assert max(loads) - min(loads) <= max(KERNELS[n][2] for n in names)
     assert kernels._shares(("chain_jacobians",), 4) == [["chain_jacobians"]]
     assert kernels._shares((), 2) == []
-    assert kernels._jobs(names, 1) == {name: KERNELS[name][2] for name in names}  # one process
-
-
-@pytest.mark.parametrize("names", [BATCH, MAP])
-def test_a_split_kernel_starts_in_helpers_and_this_process_takes_the_rest(
-    names: tuple[str, ...], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """The measures kernel's largest part and its other parts start at once, each in a
-    helper of its own; this process (busy loading the arm first) takes the other kernels."""
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    started: list[list[str]] = []
-    monkeypatch.setattr(kernels, "_helper", lambda share: started.append(share))
-    warm = start_warm_up(names, workers=2)
-    assert warm is not None
-    assert sorted([*warm.mine, *(job for share in started for job in share)]) == sorted(
-        kernels._jobs(names, 2)
-    )
-    assert ["single_failure"] in started
-    assert any(share[0] == "single_failure" + kernels.PARTS for share in started)
-    assert warm.mine and not any(job.startswith("single_failure") for job in warm.mine)
-
-
-def test_the_parts_are_every_separately_compiled_callee_of_the_measures_kernel() -> None:
-    """The traced parts (with their signatures) are the svd module's dispatchers that are
-    not inlined, but the kernel: none is missed by a branch the trace did not take."""
-    found = kernels._split_parts("single_failure")
-    own = [
-        obj
-        for obj in vars(svd_k).values()
-        if isinstance(obj, numba.core.registry.CPUDispatcher)
-        and obj.targetoptions.get("inline") != "always"
-        and obj is not svd_k._single_failure_kernel
-    ]
-    assert {id(d) for d, _ in found} == {id(d) for d in own}
-    largest = found[0][0].py_func.__name__
-    assert all(parts.weight(svd_k, largest) >= parts.weight(svd_k, d.py_func.__name__)
-               for d, _ in found)  # fmt: skip
-
-
-def test_a_failed_trace_leaves_the_kernel_to_compile_its_parts_itself(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """If the kernel's module cannot run as plain Python, the parts' job compiles nothing and
-    the kernel's job compiles the kernel alone (its parts with it): slower, never an error."""
-
-    def fails(name: str) -> list:
-        raise TypeError("not plain Python")
-
-    compiled: list[str] = []
-    monkeypatch.setattr(kernels, "_split_parts", fails)
-    monkeypatch.setattr(kernels, "missing_kernels", lambda names=None: tuple(names or ()))
-    monkeypatch.setattr(kernels, "_compile", compiled.append)
-    kernels._compile_job("single_failure" + kernels.PARTS)
-    assert compiled == []
-    kernels._compile_job("single_failure")
-    assert compiled == ["single_failure"]
-
-
-#: In a fresh process on a cache holding the measures kernel's parts but not the kernel:
-#: a real call (Panda Jacobians, 6-D and 3-D tasks) compiles the kernel; prints, for each
-#: separately compiled dispatcher of the svd module, its signatures and cache misses.
-_REAL_CALL = """
-import json, numba
-import numpy as np
-from ftarm._kernels import svd
-from ftarm.arm.arm import load_arm
-from ftarm.measures.locked import fault_tolerance
-arm = load_arm("panda")
-J = arm.jacobians(arm.sample(300, seed=1))
-fault_tolerance(J, method="compiled")
-fault_tolerance(np.ascontiguousarray(J[:, :3]), method="compiled")
-out = {}
-for name, obj in vars(svd).items():
-    if isinstance(obj, numba.core.registry.CPUDispatcher) and obj.signatures:
-        out[name] = [[str(s) for s in obj.signatures], sum(obj.stats.cache_misses.values())]
-print(json.dumps(out))
-"""
-
-
-@pytest.mark.slow
-def test_the_split_warm_up_leaves_a_real_call_only_the_kernel_to_compile(tmp_path: Path) -> None:
-    """After the parts' jobs, in parallel as the two helpers run them (the largest part in one
-    process, the other parts in another, one cache folder), each part has its cache file, and
-    a real call of the kernel compiles the kernel alone: every part it calls is loaded from
-    the cache, in the very specialisation the warm-up compiled, and none is added."""
-    env = {
-        **os.environ,
-        "NUMBA_CACHE_DIR": str(tmp_path),
-        "PYTHONPATH": str(Path(kernels.__file__).resolve().parents[2]),
-    }
-    others = "import ftarm._kernels as k; k._compile_job('single_failure' + k.PARTS)"
-    largest = (
-        "import json, ftarm._kernels as k\n"
-        "found = k._split_parts('single_failure')\n"
-        "found[0][0].compile(found[0][1])\n"
-        "warmed = {}\n"
-        "for d, sig in found:\n"
-        "    warmed.setdefault(d.py_func.__name__, []).append(str(sig))\n"
-        "print(json.dumps(warmed))"
-    )
-    run = {"capture_output": True, "text": True, "env": env, "cwd": tmp_path}
-    beside = subprocess.Popen(
-        [sys.executable, "-c", others], env=env, cwd=tmp_path, stdout=subprocess.DEVNULL
-    )
-    warmed = json.loads(subprocess.run([sys.executable, "-c", largest], check=True, **run).stdout)
-    assert beside.wait() == 0
-    for name in warmed:
-        assert list(tmp_path.rglob(f"svd.{name}-*.nbi")), name
-    assert not list(tmp_path.rglob("svd._single_failure_kernel-*.nbi"))
-    seen = json.loads(subprocess.run([sys.executable, "-c", _REAL_CALL], check=True, **run).stdout)
-    kernel = seen.pop("_single_failure_kernel")
-    assert kernel[1] == 1  # compiled here, the one specialisation
-    assert seen  # the parts the kernel calls (theirs, inside their cached code, stay unloaded)
-    for name, (sigs, misses) in seen.items():
-        assert sigs == warmed[name] and misses == 0, (name, sigs, warmed.get(name))
 
 
 def test_no_warm_up_when_the_cache_holds_the_kernels() -> None:
