@@ -4,8 +4,8 @@
 - :mod:`ftarm._kernels.chain`: the Jacobians of a batch of poses of a serial chain;
 - :mod:`ftarm._kernels.tips`: their tip poses alone (the workspace map);
 - :mod:`ftarm._kernels.dls`: task errors and damped least-squares steps (inverse kinematics);
-- :mod:`ftarm._kernels.direct`: the same measures by direct NumPy SVDs, for single poses and
-  small batches, which then never wait for a compiler.
+(single poses and batches under :data:`SMALL_BATCH` take the same measures by direct NumPy SVDs
+in :mod:`ftarm.measures.locked`, and never wait for a compiler).
 
 Numba compiles a kernel on its first call and caches the machine code beside the module
 (``__pycache__``), so only the first batch run after an install pays for it. This package
@@ -51,7 +51,9 @@ def use_compiled(method: str, batch: int) -> bool:
 #: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py --kernels`` measures
 #: them). Every kernel ftarm calls is here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
-    "single_failure": ("svd", "_single_failure_kernel", 9.0),  # 14 s with numba's parfors
+    # 15.9 s CPU alone at load 1.0 (bench_first_run.py --no-commands); 11.3 s before the
+    # sweeps and the QR were vectorised across poses
+    "single_failure": ("svd", "_single_failure_kernel", 16.0),
     "chain_jacobians": ("chain", "_jacobians_kernel", 3.0),  # 7 s with numba's parfors
     "chain_kinematics": ("chain", "chain_kinematics", 4.0),
     "chain_tip_poses": ("tips", "_tip_poses_kernel", 3.5),
