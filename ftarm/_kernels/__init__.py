@@ -47,22 +47,36 @@ def use_compiled(method: str, batch: int) -> bool:
     return method == "compiled" or (method == "auto" and batch >= SMALL_BATCH)
 
 
-#: The compiled kernels by name: (module, compiled function, seconds its compilation took on
-#: the project's 2-core machine, quiet; ``scripts/bench/bench_first_run.py --kernels`` measures
-#: them). Every kernel ftarm calls is here, so that what a command compiles is said and warmed.
+#: The compiled kernels by name: (module, compiled function, seconds its compilation takes on
+#: the project's 2-core machine, quiet, besides :data:`FIRST_COMPILE`;
+#: ``scripts/bench/bench_first_run.py --kernels`` measures them). Every kernel ftarm calls is
+#: here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
-    # 15.9 s CPU alone at load 1.0 (bench_first_run.py --no-commands); 11.3 s before the
-    # sweeps and the QR were vectorised across poses
-    "single_failure": ("svd", "_single_failure_kernel", 16.0),
-    "chain_jacobians": ("chain", "_jacobians_kernel", 3.0),  # 7 s with numba's parfors
-    "chain_kinematics": ("chain", "chain_kinematics", 4.0),
-    "chain_tip_poses": ("tips", "_tip_poses_kernel", 3.5),
-    "task_errors": ("dls", "task_errors", 3.0),
-    "dls_steps": ("dls", "dls_steps", 4.0),
+    # The measures' four steps (ftarm._kernels.svd.STEPS), each compiled on its own (as one
+    # kernel: 16 s). Each figure is the CPU time compiling it alone in a fresh process took
+    # (bench_first_run.py --no-commands, load 0.6), less the 2 s any first compilation in a
+    # process costs (numba's import and set-up: the process's first kernel pays it).
+    "measures_load": ("svd", "_load_kernel", 1.1),
+    "measures_qr": ("svd", "_qr_kernel", 1.4),
+    "measures_sweeps": ("svd", "_sweeps_kernel", 2.8),
+    "measures_finish": ("svd", "_finish_kernel", 6.8),
+    "chain_jacobians": ("chain", "_jacobians_kernel", 1.5),  # 5 s more with numba's parfors
+    "chain_kinematics": ("chain", "chain_kinematics", 1.8),
+    "chain_tip_poses": ("tips", "_tip_poses_kernel", 1.3),
+    "task_errors": ("dls", "task_errors", 1.0),
+    "dls_steps": ("dls", "dls_steps", 2.2),
 }
 
+#: What the first compilation in a process costs on top of the kernel's own figure in
+#: :data:`KERNELS` [s]: numba's import and set-up.
+FIRST_COMPILE = 2.0
+
+#: The single-failure measures of a batch of Jacobians
+#: (:func:`ftarm._kernels.svd.single_failure_batch`): its four steps.
+MEASURES: tuple[str, ...] = ("measures_load", "measures_qr", "measures_sweeps", "measures_finish")
+
 #: What batch measures need (audit, optimize): Jacobians and their measures.
-BATCH: tuple[str, ...] = ("single_failure", "chain_jacobians")
+BATCH: tuple[str, ...] = (*MEASURES, "chain_jacobians")
 
 #: What the workspace map needs: batch measures and the tip poses it bins by.
 MAP: tuple[str, ...] = (*BATCH, "chain_tip_poses")
@@ -102,7 +116,8 @@ def compile_estimate(names: tuple[str, ...]) -> float:
     """Seconds [s] compiling ``names`` takes on a quiet 2-core machine, two at a time (shared
     as :func:`start_warm_up` and :func:`warm_up` share them between two processes)."""
     return max(
-        (sum(KERNELS[name][2] for name in share) for share in _shares(names, 2)), default=0.0
+        (FIRST_COMPILE + sum(KERNELS[name][2] for name in share) for share in _shares(names, 2)),
+        default=0.0,
     )
 
 
@@ -110,10 +125,10 @@ def _compile(name: str) -> None:
     """Compile (or load from the cache) kernel ``name`` for the types ftarm passes it."""
     import numpy as np
 
-    if name == "single_failure":
-        from ftarm._kernels.svd import single_failure_batch
+    if name in MEASURES:
+        from ftarm._kernels.svd import compile_step
 
-        single_failure_batch(np.ones((1, 1, 2)), 1e-12)
+        compile_step(name.removeprefix("measures_"))
         return
     if name in ("task_errors", "dls_steps"):
         _compile_dls(name)

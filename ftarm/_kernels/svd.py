@@ -36,10 +36,16 @@ squares the condition number: the small locked values common on the Panda's 6-D 
 (``scripts/bench/bench.py`` prints the largest), and an essential joint's zero about
 :math:`\sqrt{\epsilon}\,\sigma_1`; the measures promise :math:`10^{-12}\sigma_1`.
 
-Each step is a small helper, so each can be tested alone (``tests/kernels/test_kernels.py``):
-the innermost compiled inline (``inline="always"``: no call cost in the kernel), the scaling
-and the reporting on their own (numba's inlining costs compile time: 36 s instead of 55 s at
-load 8, ``scripts/bench/bench_first_run.py --kernels``).
+Steps 0, 1, 2 and 3-4 are four kernels (:data:`STEPS`) that Python calls one after the other
+on each block of poses (:func:`_run_steps`), and that no compiled function calls: each is
+compiled and cached on its own, so a command's helper processes compile them side by side
+(``ftarm._kernels.MEASURES``), and a kernel loaded from the cache runs the very code it ran
+when compiled (numba links a compiled callee into its caller and LLVM re-optimises it there,
+so a cached caller's fast-math code differed from the in-process one by rounding:
+``tests/kernels/test_warm_up.py``). Within a step the helpers are compiled inline
+(``inline="always"``), and each can be called alone for the tests
+(``tests/kernels/test_kernels.py``); only the scaling and the reporting, whose arithmetic is
+exact or not fast-math, are compiled on their own.
 """
 
 from __future__ import annotations
@@ -68,6 +74,11 @@ _ROWS = 6
 #: Blocks of poses handed to the threads one at a time, so that a thread slowed by other
 #: processes takes fewer of them (dynamic scheduling; a static split waits for the slowest).
 _BLOCK = 256
+
+#: The floating-point liberties of the kernels' arithmetic (numba's ``fastmath`` flags): fused
+#: multiply-adds, reassociated sums (so that LLVM vectorises the lane loops) and reciprocals;
+#: no assumption that values are finite.
+_FAST = {"contract", "reassoc", "arcp"}
 
 
 @nb.njit(cache=True, inline="always")
@@ -119,7 +130,7 @@ def _reflector_lanes(W, k, wv, work):
         f[lane] = 2.0 / (vv if ok else 1.0) if ok else 0.0
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+@nb.njit(cache=True, inline="always", fastmath=_FAST, error_model="numpy")
 def _householder_lanes(W, Qt, wv, work):
     """Householder QR of every lane's ``W`` (n x m) in place: R on top, ``Qt`` the transpose
     of the accumulated reflectors (``Qt[i, f] = Q[f, i]``).
@@ -269,7 +280,7 @@ def _rotate_pair(B, G, p, q, cs, sn, fixed):
         _rotate_rows(G, i, p, q, cs, sn)
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+@nb.njit(cache=True, inline="always", fastmath=_FAST, error_model="numpy")
 def _jacobi_lanes(B, G, work):
     """One-sided Jacobi on the columns of a group of m x m matrices at once (the lanes).
 
@@ -520,7 +531,7 @@ def _oriented_direction(G, order, ydir, nf, col, out):
             out[i] = -out[i]
 
 
-@nb.njit(cache=True, fastmath={"contract", "reassoc", "arcp"}, error_model="numpy")
+@nb.njit(cache=True, inline="always", fastmath=_FAST, error_model="numpy")
 def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order, W2, work, lam):
     """Singular values, shares, secular solves and directions of one pose.
 
@@ -638,23 +649,11 @@ def single_failure_batch(J, zero_rtol):
 
     J = np.ascontiguousarray(J, dtype=np.float64)
     nb_, m, n = J.shape
-    out = (
-        np.empty((nb_, m)),
-        np.empty((nb_, n)),
-        np.empty((nb_, n, m)),
-        np.empty((nb_, n)),
-        np.empty((nb_, n)),
-        np.empty((nb_, n)),
-        np.empty(nb_),
-        np.empty(nb_, dtype=np.int64),
-        np.empty(nb_),
-        np.empty(nb_, dtype=np.int64),
-        np.zeros(nb_, dtype=np.bool_),
-    )
+    out = _outputs(nb_, m, n)
     rtol = float(zero_rtol)
 
     def block(k: int) -> None:
-        _single_failure_kernel(J, rtol, k * _BLOCK, min(nb_, (k + 1) * _BLOCK), *out)
+        _run_steps(J, rtol, k * _BLOCK, min(nb_, (k + 1) * _BLOCK), out)
 
     run_blocks(block, (nb_ + _BLOCK - 1) // _BLOCK, nb.get_num_threads())
     return out
@@ -688,24 +687,58 @@ def _report(b, e, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, exp
 
 
 @nb.njit(cache=True, nogil=True)
-def _single_failure_kernel(
-    J, zero_rtol, start, stop, sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo
-):
-    """Poses ``start`` to ``stop - 1`` of :func:`single_failure_batch`, compiled, into its
-    output arrays (it releases the GIL, so threads run blocks side by side). The caller passes
-    C-contiguous float64 arrays only: one specialisation to compile and cache."""
+def _load_kernel(J, start, stop, Js, es, WL):
+    """Step 0 of poses ``start`` to ``stop - 1``: pose ``b``'s scaled copy into ``Js[b -
+    start]`` and its exponent into ``es``, and its transpose into the lane layout ``WL``
+    (groups, n, m, lanes), a group's missing lanes padded with its last pose."""
     m, n = J.shape[1], J.shape[2]
-    # one set of work arrays per block of poses, none per pose
-    Js = np.empty((_LANES, m, n))
+    lanes = WL.shape[3]
     W = np.empty((n, m))
-    WL = np.empty((n, m, _LANES))
-    QL = np.empty((n, n, _LANES))
-    wv = np.empty((n, _LANES))
-    hwork = np.empty((3, _LANES))
+    for g in range(WL.shape[0]):
+        first = start + g * lanes
+        count = min(lanes, stop - first)
+        for lane in range(lanes):
+            k = first + min(lane, count - 1) - start
+            es[k] = _load_scaled(J[start + k], Js[k], W)
+            for i in range(n):
+                for j in range(m):
+                    WL[g, i, j, lane] = W[i, j]
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
+def _qr_kernel(WL, QL, wv, work):
+    """Step 1 on every group of lanes: ``WL[g]`` gets R on top, ``QL[g]`` the transposed
+    Q (:func:`_householder_lanes`)."""
+    for g in range(WL.shape[0]):
+        _householder_lanes(WL[g], QL[g], wv, work)
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
+def _sweeps_kernel(WL, BL, GL, work):
+    """Step 2 on every group of lanes: ``BL[g]`` starts as the m x m factor R of ``WL[g]``
+    (zero rows below it), ``GL[g]`` as the identity, and ends as ``R G`` and ``G``
+    (:func:`_jacobi_lanes`)."""
+    groups, rows, m, lanes = BL.shape
+    for g in range(groups):
+        for i in range(rows):
+            for j in range(m):
+                for lane in range(lanes):
+                    BL[g, i, j, lane] = WL[g, i, j, lane] if i <= j else 0.0
+                    GL[g, i, j, lane] = 1.0 if i == j else 0.0
+        _jacobi_lanes(BL[g], GL[g], work)
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
+def _finish_kernel(
+    Js, es, QL, BL, GL, zero_rtol, start, stop,
+    sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo,
+):  # fmt: skip
+    """Steps 3 and 4 of poses ``start`` to ``stop - 1`` (:func:`_finish_pose`, then
+    :func:`_report`) from the arrays of :func:`_load_kernel`, :func:`_qr_kernel` and
+    :func:`_sweeps_kernel`, into the output arrays."""
+    m, n = Js.shape[1], Js.shape[2]
+    lanes = QL.shape[3]
     Q = np.empty((n, n))
-    rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
-    BL = np.empty((rows, m, _LANES))
-    GL = np.empty((rows, m, _LANES))
     B = np.empty((m, m))
     G = np.empty((m, m))
     V1 = np.empty((n, m))
@@ -713,42 +746,88 @@ def _single_failure_kernel(
     dsq = np.empty(m)
     ydir = np.empty(m)
     order = np.empty(m, dtype=np.int64)
-    es = np.empty(_LANES, dtype=np.int64)
     W2 = np.empty((m, n))
     work = np.empty((4, n))
     lam = np.empty(n)
-    jwork = np.empty((5, _LANES))
-    for first in range(start, stop, _LANES):
-        count = min(_LANES, stop - first)
-        for lane in range(_LANES):
-            b = first + min(lane, count - 1)  # pad a short group with its last pose
-            es[lane] = _load_scaled(J[b], Js[lane], W)
-            for i in range(n):
-                for j in range(m):
-                    WL[i, j, lane] = W[i, j]
-        _householder_lanes(WL, QL, wv, hwork)
-        for i in range(rows):
+    for b in range(start, stop):
+        k = b - start
+        g = k // lanes
+        lane = k - g * lanes
+        for i in range(m):
             for j in range(m):
-                for lane in range(_LANES):
-                    BL[i, j, lane] = WL[i, j, lane] if i <= j else 0.0
-                    GL[i, j, lane] = 1.0 if i == j else 0.0
-        _jacobi_lanes(BL, GL, jwork)
-        for lane in range(count):
-            b = first + lane
-            for i in range(m):
-                for j in range(m):
-                    B[i, j] = BL[i, j, lane]
-                    G[i, j] = GL[i, j, lane]
-            for i in range(n):
-                for j in range(n):
-                    Q[i, j] = QL[j, i, lane]
-            _finish_pose(
-                Js[lane], sig[b], locked[b], dirs[b], rng[b], nul[b],
-                Q, B, G, V1, dsq, ydir, y, order, W2, work, lam,
-            )  # fmt: skip
-            _report(
-                b, es[lane], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo
-            )
+                B[i, j] = BL[g, i, j, lane]
+                G[i, j] = GL[g, i, j, lane]
+        for i in range(n):
+            for j in range(n):
+                Q[i, j] = QL[g, j, i, lane]
+        _finish_pose(
+            Js[k], sig[b], locked[b], dirs[b], rng[b], nul[b],
+            Q, B, G, V1, dsq, ydir, y, order, W2, work, lam,
+        )  # fmt: skip
+        _report(b, es[k], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo)
+
+
+#: The steps of the kernel in the order they run, each compiled and cached on its own (a
+#: warm-up can compile them in different processes at once: :func:`compile_step`).
+STEPS = ("load", "qr", "sweeps", "finish")
+
+
+def _outputs(count, m, n):
+    """The output arrays of :func:`single_failure_batch` for ``count`` poses."""
+    return (
+        np.empty((count, m)),
+        np.empty((count, n)),
+        np.empty((count, n, m)),
+        np.empty((count, n)),
+        np.empty((count, n)),
+        np.empty((count, n)),
+        np.empty(count),
+        np.empty(count, dtype=np.int64),
+        np.empty(count),
+        np.empty(count, dtype=np.int64),
+        np.zeros(count, dtype=np.bool_),
+    )
+
+
+def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS):
+    """Poses ``start`` to ``stop - 1`` of :func:`single_failure_batch` into its output arrays
+    ``out``: the compiled ``steps`` one after the other, each over the whole block (they
+    release the GIL, so threads run blocks side by side).
+
+    Each step is a kernel that no other compiled function calls: numba links a compiled
+    callee's code into its caller and LLVM optimises it there once more, and the machine code
+    of a caller loaded from the cache then differs from that of the same caller compiled in
+    the process (rounding differences of 1e-15 sigma_1 between a first run and the next, or
+    between a process and a Dask worker). The fast-math helpers are inlined into their step
+    instead, so every process runs the same code.
+    """
+    _, m, n = J.shape
+    size = stop - start
+    groups = (size + _LANES - 1) // _LANES
+    rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
+    Js = np.zeros((size, m, n))
+    es = np.zeros(size, dtype=np.int64)
+    WL = np.zeros((groups, n, m, _LANES))
+    QL = np.zeros((groups, n, n, _LANES))
+    BL = np.zeros((groups, rows, m, _LANES))
+    GL = np.zeros((groups, rows, m, _LANES))
+    if "load" in steps:
+        _load_kernel(J, start, stop, Js, es, WL)
+    if "qr" in steps:
+        _qr_kernel(WL, QL, np.zeros((n, _LANES)), np.zeros((3, _LANES)))
+    if "sweeps" in steps:
+        _sweeps_kernel(WL, BL, GL, np.zeros((5, _LANES)))
+    if "finish" in steps:
+        _finish_kernel(Js, es, QL, BL, GL, zero_rtol, start, stop, *out)
+
+
+def compile_step(step):
+    """Compile (or load from the cache) step ``step`` of :data:`STEPS` for the very types
+    :func:`single_failure_batch` passes it, on one pose of zeros."""
+    if step not in STEPS:
+        raise ValueError(f"unknown step {step!r}; valid: {', '.join(STEPS)}")
+    J = np.zeros((1, 1, 2))
+    _run_steps(J, 1e-12, 0, 1, _outputs(1, 1, 2), (step,))
 
 
 def single_failure_measures(J):

@@ -1,15 +1,14 @@
-"""Where the single-failure kernel's time goes: its phases, one thread, CPU time per pose.
+"""Where the single-failure kernel's time goes: its steps, one thread, CPU time per pose.
 
-Run: python scripts/bench/bench_kernel_phases.py [--against REV] [--lanes L] [--poses N]
+Run: python scripts/bench/bench_kernel_phases.py [--lanes L] [--poses N]
 
-Loads three copies of ``ftarm/_kernels/svd.py`` (or of git revision REV's with
-``--against``) whose kernel stops after (1) loading, scaling and the Householder QR, (2) the
-Jacobi sweeps, (3) everything (the finish: singular values, shares, secular solves,
-directions, and the reported measures), and times each on the same Panda 6-D Jacobians on
-one numba thread in CPU time, interleaved, best of 5. The differences are the phases' costs.
-``--lanes L`` sets the poses swept in lockstep (``_LANES``) in the copies. The copies are
-patched by text: a kernel whose loop no longer reads as expected stops the
-script with an error rather than timing the wrong thing.
+The measures kernel is four compiled steps that Python calls on each block of poses
+(``ftarm._kernels.svd.STEPS``: loading and scaling, the Householder QR, the Jacobi sweeps, the
+finish: singular values, shares, secular solves, directions and the reported measures). This
+times each step alone on the same Panda 6-D Jacobians, block by block as the kernel runs them,
+on one numba thread in CPU time, best of 5, and the whole kernel (whose time over the steps' sum
+is the blocks' Python calls and work arrays). ``--lanes L`` sets the poses swept in lockstep
+(``_LANES``) in a copy of the module, compiled in a temporary cache.
 """
 
 from __future__ import annotations
@@ -17,7 +16,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -29,68 +27,101 @@ import numpy as np
 import ftarm
 
 ROOT = Path(__file__).resolve().parents[2]
-JACOBI = "        _jacobi_lanes(BL, GL, jwork)\n"
-FINISH = "        for lane in range(count):\n            b = first + lane\n"
 
 
-def phase_copies(text: str, folder: Path) -> list[ModuleType]:
-    """Three copies of the kernel module ``text``, stopping after phase 1, 2 and 3."""
-    if text.count(JACOBI) != 1 or text.count(FINISH) != 1:
-        raise SystemExit("bench_kernel_phases: the kernel's loop changed; update the patches")
-    modules = []
-    for phase in (1, 2, 3):
-        patched = text.replace(JACOBI, f"        if {phase} >= 2:\n    {JACOBI}")
-        patched = patched.replace(FINISH, FINISH.replace("count", f"count if {phase} >= 3 else 0"))
-        path = folder / f"phase{phase}.py"
-        path.write_text(patched.replace("cache=True", "cache=False"), encoding="utf-8")
-        spec = importlib.util.spec_from_file_location(f"phase{phase}", path)
-        assert spec is not None and spec.loader is not None
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        modules.append(module)
-    return modules
+def module_with_lanes(lanes: int, folder: Path) -> ModuleType:
+    """A copy of ``ftarm/_kernels/svd.py`` with ``_LANES = lanes``, compiled without a cache."""
+    text = (ROOT / "ftarm" / "_kernels" / "svd.py").read_text(encoding="utf-8")
+    if text.count("\n_LANES = ") != 1:
+        raise SystemExit("bench_kernel_phases: no _LANES constant to set")
+    start = text.index("\n_LANES = ") + len("\n_LANES = ")
+    text = text[:start] + str(lanes) + text[text.index("\n", start) :]
+    path = folder / "svd_lanes.py"
+    path.write_text(text.replace("cache=True", "cache=False"), encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("svd_lanes", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def step_times(svd: ModuleType, J: np.ndarray, rounds: int = 5) -> dict[str, float]:
+    """CPU seconds of each step over all of ``J``'s blocks, and of the whole kernel."""
+    nb_, m, n = J.shape
+    blocks = [(lo, min(nb_, lo + svd._BLOCK)) for lo in range(0, nb_, svd._BLOCK)]
+    best = dict.fromkeys((*svd.STEPS, "whole kernel"), float("inf"))
+    out = svd._outputs(nb_, m, n)
+    for _ in range(rounds):
+        for step in svd.STEPS:
+            # the inputs of each step are its predecessors' outputs: run those first, untimed
+            arrays = [_block_arrays(svd, J, lo, hi) for lo, hi in blocks]
+            for (lo, hi), arr in zip(blocks, arrays, strict=True):
+                _run(svd, J, lo, hi, arr, out, svd.STEPS[: svd.STEPS.index(step)])
+            t0 = time.process_time()
+            for (lo, hi), arr in zip(blocks, arrays, strict=True):
+                _run(svd, J, lo, hi, arr, out, (step,))
+            best[step] = min(best[step], time.process_time() - t0)
+        t0 = time.process_time()
+        svd.single_failure_batch(J, 1e-12)
+        best["whole kernel"] = min(best["whole kernel"], time.process_time() - t0)
+    return best
+
+
+def _block_arrays(svd: ModuleType, J: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, ...]:
+    _, m, n = J.shape
+    groups = (hi - lo + svd._LANES - 1) // svd._LANES
+    rows = max(m, svd._ROWS)
+    return (
+        np.zeros((hi - lo, m, n)),
+        np.zeros(hi - lo, dtype=np.int64),
+        np.zeros((groups, n, m, svd._LANES)),
+        np.zeros((groups, n, n, svd._LANES)),
+        np.zeros((groups, rows, m, svd._LANES)),
+        np.zeros((groups, rows, m, svd._LANES)),
+    )
+
+
+def _run(svd: ModuleType, J: np.ndarray, lo: int, hi: int, arrays: tuple, out: tuple,
+         steps: tuple[str, ...]) -> None:  # fmt: skip
+    """``steps`` of one block on ``arrays`` (as ``svd._run_steps`` runs them)."""
+    Js, es, WL, QL, BL, GL = arrays
+    n = J.shape[2]
+    lanes = svd._LANES
+    if "load" in steps:
+        svd._load_kernel(J, lo, hi, Js, es, WL)
+    if "qr" in steps:
+        svd._qr_kernel(WL, QL, np.zeros((n, lanes)), np.zeros((3, lanes)))
+    if "sweeps" in steps:
+        svd._sweeps_kernel(WL, BL, GL, np.zeros((5, lanes)))
+    if "finish" in steps:
+        svd._finish_kernel(Js, es, QL, BL, GL, 1e-12, lo, hi, *out)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", metavar="REV", help="Time git revision REV's kernel.")
-    parser.add_argument("--lanes", type=int, help="Poses in lockstep (_LANES) in the copies.")
+    parser.add_argument("--lanes", type=int, help="Poses in lockstep (_LANES) in a copy.")
     parser.add_argument("--poses", type=int, default=20_000)
     args = parser.parse_args()
     import numba
 
-    if args.against:
-        text = subprocess.run(
-            ["git", "-C", str(ROOT), "show", f"{args.against}:ftarm/_kernels/svd.py"],
-            capture_output=True, text=True, check=True,
-        ).stdout  # fmt: skip
-    else:
-        text = (ROOT / "ftarm" / "_kernels" / "svd.py").read_text(encoding="utf-8")
-    if args.lanes:
-        if text.count("\n_LANES = ") != 1:
-            raise SystemExit("bench_kernel_phases: no _LANES constant to set")
-        start = text.index("\n_LANES = ") + len("\n_LANES = ")
-        text = text[:start] + str(args.lanes) + text[text.index("\n", start) :]
     arm = ftarm.load_arm("panda")
     J = np.ascontiguousarray(arm.jacobians(arm.sample(args.poses, seed=1), method="compiled"))
     with tempfile.TemporaryDirectory() as tmp:
-        modules = phase_copies(text, Path(tmp))
-        for module in modules:
-            module.single_failure_measures(J[:8])  # compile
+        if args.lanes:
+            svd = module_with_lanes(args.lanes, Path(tmp))
+        else:
+            from ftarm._kernels import svd
+        svd.single_failure_batch(J[:8], 1e-12)  # compile (or load)
         numba.set_num_threads(1)
-        best = [float("inf")] * 3
-        for _ in range(5):
-            for i, module in enumerate(modules):
-                t0 = time.process_time()
-                module.single_failure_measures(J)
-                best[i] = min(best[i], time.process_time() - t0)
-    us = [b / len(J) * 1e6 for b in best]
-    what = (args.against or "this checkout") + (f" at {args.lanes} lanes" if args.lanes else "")
+        best = step_times(svd, J)
+    us = {name: seconds / len(J) * 1e6 for name, seconds in best.items()}
+    steps = ", ".join(f"{name} {us[name]:.2f}" for name in svd.STEPS)
+    overhead = us["whole kernel"] - sum(us[name] for name in svd.STEPS)
+    what = "this checkout" + (f" at {args.lanes} lanes" if args.lanes else "")
     print(
-        f"{what}: load, scale and QR {us[0]:.2f}, Jacobi sweeps "
-        f"{us[1] - us[0]:.2f}, finish and report {us[2] - us[1]:.2f}, total {us[2]:.2f} us/pose "
-        f"(one thread, CPU time, {len(J):,} Panda 6-D poses; load average "
-        f"{os.getloadavg()[0]:.1f})"
+        f"{what}: {steps}; whole kernel {us['whole kernel']:.2f} us/pose ({overhead:+.2f} "
+        f"over the steps' sum: blocks, calls, work arrays; one thread, CPU time, {len(J):,} "
+        f"Panda 6-D poses; load average {os.getloadavg()[0]:.1f})"
     )
     return 0
 

@@ -237,7 +237,7 @@ def test_warm_up_with_a_helper_process_fills_an_empty_cache(tmp_path, monkeypatc
     assert compiled[0] == "chain_kinematics"  # the longer here, the other in the helper
     # the helper (a fresh process, which reads NUMBA_CACHE_DIR) wrote its kernel there
     assert missing_kernels(("chain_jacobians",)) == ()
-    assert compile_estimate(names) == max(KERNELS[n][2] for n in names)
+    assert compile_estimate(names) == kernels.FIRST_COMPILE + max(KERNELS[n][2] for n in names)
 
 
 # --------------------------------------------------------------------------------------------

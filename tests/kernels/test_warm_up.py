@@ -165,7 +165,7 @@ def test_a_helper_ends_when_its_command_is_killed(tmp_path: Path) -> None:
     }
     code = (
         "import os, sys, ftarm._kernels as k\n"
-        "w = k.start_warm_up(('single_failure', 'chain_kinematics'))\n"
+        "w = k.start_warm_up(('measures_finish', 'chain_kinematics'))\n"
         "print(len(w._helpers), flush=True)\n"
         "sys.stdin.readline()\n"
         "os._exit(1)\n"
@@ -250,3 +250,53 @@ def test_compiling_the_block_kernels_prints_nothing(tmp_path: Path) -> None:
     )
     assert out.returncode == 0 and out.stderr == "", out.stderr
     assert len(list(tmp_path.rglob("*_kernel-*.nbi"))) == 2  # compiled there, not loaded
+
+
+#: Computes the batch measures and Jacobians of fixed Panda poses (near-singular and scaled
+#: ones among them) and writes every output array to the .npz file argv[1].
+_BATCH_BITS = """
+import sys
+import numpy as np
+from ftarm._kernels import svd
+from ftarm.arm.arm import load_arm
+arm = load_arm("panda")
+Q = arm.sample(600, seed=11)
+Q[:50, 3] = 0.0  # the elbow stretched out: near-singular poses
+J = np.ascontiguousarray(arm.jacobians(Q, method="compiled"))
+J[50:100] *= 1e-300
+J[100:150] *= 1e300
+out = svd.single_failure_batch(J, 1e-12)
+np.savez(sys.argv[1], J, *out)
+"""
+
+
+@pytest.mark.slow
+def test_a_kernel_compiled_in_the_process_and_loaded_from_the_cache_agree_bit_for_bit(
+    tmp_path: Path,
+) -> None:
+    """The first run (kernels compiled in the process) and every later one (loaded from the
+    cache) compute the same bits: a Dask worker, a helper process or a second run agrees with
+    the process that compiled. (Numba re-optimises a compiled callee linked into its caller, so
+    the cached caller's code differed from the one compiled in the process: the measures'
+    fast-math steps are kernels no compiled function calls.)"""
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+        "PYTHONPATH": str(Path(kernels.__file__).resolve().parents[2]),
+    }
+    for run in ("compiled", "loaded"):
+        subprocess.run(
+            [sys.executable, "-c", _BATCH_BITS, str(tmp_path / f"{run}.npz")],
+            env=env,
+            cwd=tmp_path,
+            check=True,
+        )
+        # the first run compiled every step and wrote it to the empty cache
+        for name in BATCH:
+            module, function, _ = KERNELS[name]
+            assert list((tmp_path / "cache").rglob(f"{module}.{function}-*.nbi")), name
+    compiled = np.load(tmp_path / "compiled.npz")
+    loaded = np.load(tmp_path / "loaded.npz")
+    assert compiled.files == loaded.files
+    for name in compiled.files:
+        assert compiled[name].tobytes() == loaded[name].tobytes(), name
