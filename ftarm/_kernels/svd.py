@@ -298,9 +298,15 @@ def _jacobi_lanes(B, G, work):
     allocation here). ``error_model="numpy"``: no zero test before each division (none
     divides by zero), which would keep the loops scalar.
     """
+    _jacobi_sweeps(B, G, work, B.shape[0] == _ROWS and G.shape[0] == _ROWS)
+
+
+@nb.njit(cache=True, inline="always", fastmath=_FAST, error_model="numpy")
+def _jacobi_sweeps(B, G, work, fixed):
+    """:func:`_jacobi_lanes`, with ``fixed`` saying whether B and G have :data:`_ROWS` rows: a
+    constant ``True`` compiles the fast path alone (:func:`_sweeps_kernel`)."""
     m = B.shape[1]
     cs, sn = work[3], work[4]
-    fixed = B.shape[0] == _ROWS and G.shape[0] == _ROWS
     for _sweep in range(60):
         last = True
         for p in range(m - 1):
@@ -718,14 +724,30 @@ def _sweeps_kernel(WL, BL, GL, work):
     """Step 2 on every group of lanes: ``BL[g]`` starts as the m x m factor R of ``WL[g]``
     (zero rows below it), ``GL[g]`` as the identity, and ends as ``R G`` and ``G``
     (:func:`_jacobi_lanes`)."""
-    groups, rows, m, lanes = BL.shape
-    for g in range(groups):
-        for i in range(rows):
-            for j in range(m):
-                for lane in range(lanes):
-                    BL[g, i, j, lane] = WL[g, i, j, lane] if i <= j else 0.0
-                    GL[g, i, j, lane] = 1.0 if i == j else 0.0
+    for g in range(BL.shape[0]):
+        _start_sweeps(WL[g], BL[g], GL[g])
+        _jacobi_sweeps(BL[g], GL[g], work, True)
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
+def _sweeps_rows_kernel(WL, BL, GL, work):
+    """:func:`_sweeps_kernel` for m > :data:`_ROWS` rows (no task space has them: compiled
+    only if a caller's Jacobians do, not by a command's warm-up)."""
+    for g in range(BL.shape[0]):
+        _start_sweeps(WL[g], BL[g], GL[g])
         _jacobi_lanes(BL[g], GL[g], work)
+
+
+@nb.njit(cache=True, inline="always")
+def _start_sweeps(W, B, G):
+    """``B`` (rows, m, lanes) set to the m x m factor R on top of ``W`` (zero rows below it),
+    ``G`` to the identity."""
+    rows, m, lanes = B.shape
+    for i in range(rows):
+        for j in range(m):
+            for lane in range(lanes):
+                B[i, j, lane] = W[i, j, lane] if i <= j else 0.0
+                G[i, j, lane] = 1.0 if i == j else 0.0
 
 
 @nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
@@ -816,7 +838,8 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS):
     if "qr" in steps:
         _qr_kernel(WL, QL, np.zeros((n, _LANES)), np.zeros((3, _LANES)))
     if "sweeps" in steps:
-        _sweeps_kernel(WL, BL, GL, np.zeros((5, _LANES)))
+        sweeps = _sweeps_kernel if rows == _ROWS else _sweeps_rows_kernel
+        sweeps(WL, BL, GL, np.zeros((5, _LANES)))
     if "finish" in steps:
         _finish_kernel(Js, es, QL, BL, GL, zero_rtol, start, stop, *out)
 

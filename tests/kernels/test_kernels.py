@@ -38,7 +38,9 @@ def test_compiled_chain_jacobians_match_pinocchio(name: str) -> None:
     )
 
 
-@pytest.mark.parametrize(("m", "n"), [(1, 2), (2, 3), (3, 7), (6, 7), (6, 8), (5, 30)])
+@pytest.mark.parametrize(
+    ("m", "n"), [(1, 2), (2, 3), (3, 7), (6, 7), (6, 8), (5, 30), (7, 9), (9, 12)]
+)  # more than 6 rows: the sweeps' general path (_sweeps_rows_kernel)
 def test_kernel_matches_one_svd_per_locked_column(m: int, n: int) -> None:
     rng = np.random.default_rng(m * 100 + n)
     J = rng.standard_normal((40, m, n)) * rng.uniform(1e-3, 1e3, size=(40, 1, 1))
