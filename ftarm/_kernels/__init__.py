@@ -54,11 +54,11 @@ def use_compiled(method: str, batch: int) -> bool:
 KERNELS: dict[str, tuple[str, str, float]] = {
     # The measures' four steps (ftarm._kernels.svd.STEPS), each compiled on its own (as one
     # kernel: 16 s). Each figure is the CPU time compiling it alone in a fresh process took
-    # (bench_first_run.py --no-commands, load 0.6), less the 2 s any first compilation in a
+    # (bench_first_run.py --no-commands, load 0.2 to 0.6), less the 2 s any first compilation in a
     # process costs (numba's import and set-up: the process's first kernel pays it).
     "measures_load": ("svd", "_load_kernel", 1.1),
     "measures_qr": ("svd", "_qr_kernel", 1.4),
-    "measures_sweeps": ("svd", "_sweeps_kernel", 2.8),
+    "measures_sweeps": ("svd", "_sweeps_kernel", 2.3),
     "measures_finish": ("svd", "_finish_kernel", 6.8),
     "chain_jacobians": ("chain", "_jacobians_kernel", 1.5),  # 5 s more with numba's parfors
     "chain_kinematics": ("chain", "chain_kinematics", 1.8),

@@ -5,10 +5,11 @@ Run: python scripts/bench/bench_kernel_phases.py [--lanes L] [--poses N]
 The measures kernel is four compiled steps that Python calls on each block of poses
 (``ftarm._kernels.svd.STEPS``: loading and scaling, the Householder QR, the Jacobi sweeps, the
 finish: singular values, shares, secular solves, directions and the reported measures). This
-times each step alone on the same Panda 6-D Jacobians, block by block as the kernel runs them,
-on one numba thread in CPU time, best of 5, and the whole kernel (whose time over the steps' sum
-is the blocks' Python calls and work arrays). ``--lanes L`` sets the poses swept in lockstep
-(``_LANES``) in a copy of the module, compiled in a temporary cache.
+times each step on the same Panda 6-D Jacobians, block by block as the kernel runs them (a
+block's arrays stay in the cache from step to step), on one numba thread in CPU time, best of
+5, and the whole kernel (whose time over the steps' sum is the blocks' work arrays and
+threads). ``--lanes L`` sets the poses swept in lockstep (``_LANES``) in a copy of the module,
+compiled in a temporary cache.
 """
 
 from __future__ import annotations
@@ -46,21 +47,25 @@ def module_with_lanes(lanes: int, folder: Path) -> ModuleType:
 
 
 def step_times(svd: ModuleType, J: np.ndarray, rounds: int = 5) -> dict[str, float]:
-    """CPU seconds of each step over all of ``J``'s blocks, and of the whole kernel."""
+    """CPU seconds of each step over all of ``J``'s blocks, and of the whole kernel.
+
+    Each block runs its steps in order as the kernel does (its arrays stay in the cache from one
+    step to the next), each step timed on its own.
+    """
     nb_, m, n = J.shape
     blocks = [(lo, min(nb_, lo + svd._BLOCK)) for lo in range(0, nb_, svd._BLOCK)]
     best = dict.fromkeys((*svd.STEPS, "whole kernel"), float("inf"))
     out = svd._outputs(nb_, m, n)
     for _ in range(rounds):
+        spent = dict.fromkeys(svd.STEPS, 0.0)
+        for lo, hi in blocks:
+            arrays = _block_arrays(svd, J, lo, hi)
+            for step in svd.STEPS:
+                t0 = time.process_time()
+                _run(svd, J, lo, hi, arrays, out, (step,))
+                spent[step] += time.process_time() - t0
         for step in svd.STEPS:
-            # the inputs of each step are its predecessors' outputs: run those first, untimed
-            arrays = [_block_arrays(svd, J, lo, hi) for lo, hi in blocks]
-            for (lo, hi), arr in zip(blocks, arrays, strict=True):
-                _run(svd, J, lo, hi, arr, out, svd.STEPS[: svd.STEPS.index(step)])
-            t0 = time.process_time()
-            for (lo, hi), arr in zip(blocks, arrays, strict=True):
-                _run(svd, J, lo, hi, arr, out, (step,))
-            best[step] = min(best[step], time.process_time() - t0)
+            best[step] = min(best[step], spent[step])
         t0 = time.process_time()
         svd.single_failure_batch(J, 1e-12)
         best["whole kernel"] = min(best["whole kernel"], time.process_time() - t0)
