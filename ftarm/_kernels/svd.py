@@ -811,10 +811,28 @@ def _outputs(count, m, n):
     )
 
 
-def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS):
+def _block_arrays(J, start, stop):
+    """The arrays the steps pass on for poses ``start`` to ``stop - 1`` of ``J``: scaled
+    copies, exponents, and the lane layouts of W (then R), Q, B and G."""
+    _, m, n = J.shape
+    size = stop - start
+    groups = (size + _LANES - 1) // _LANES
+    rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
+    return (
+        np.zeros((size, m, n)),
+        np.zeros(size, dtype=np.int64),
+        np.zeros((groups, n, m, _LANES)),
+        np.zeros((groups, n, n, _LANES)),
+        np.zeros((groups, rows, m, _LANES)),
+        np.zeros((groups, rows, m, _LANES)),
+    )
+
+
+def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS, arrays=None):
     """Poses ``start`` to ``stop - 1`` of :func:`single_failure_batch` into its output arrays
     ``out``: the compiled ``steps`` one after the other, each over the whole block (they
-    release the GIL, so threads run blocks side by side).
+    release the GIL, so threads run blocks side by side), on ``arrays`` (default: new
+    :func:`_block_arrays`).
 
     Each step is a kernel that no other compiled function calls: numba links a compiled
     callee's code into its caller and LLVM optimises it there once more, and the machine code
@@ -823,22 +841,14 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS):
     between a process and a Dask worker). The fast-math helpers are inlined into their step
     instead, so every process runs the same code.
     """
-    _, m, n = J.shape
-    size = stop - start
-    groups = (size + _LANES - 1) // _LANES
-    rows = max(m, _ROWS)  # rows of R below m are zero: the sweeps' fast path
-    Js = np.zeros((size, m, n))
-    es = np.zeros(size, dtype=np.int64)
-    WL = np.zeros((groups, n, m, _LANES))
-    QL = np.zeros((groups, n, n, _LANES))
-    BL = np.zeros((groups, rows, m, _LANES))
-    GL = np.zeros((groups, rows, m, _LANES))
+    n = J.shape[2]
+    Js, es, WL, QL, BL, GL = _block_arrays(J, start, stop) if arrays is None else arrays
     if "load" in steps:
         _load_kernel(J, start, stop, Js, es, WL)
     if "qr" in steps:
         _qr_kernel(WL, QL, np.zeros((n, _LANES)), np.zeros((3, _LANES)))
     if "sweeps" in steps:
-        sweeps = _sweeps_kernel if rows == _ROWS else _sweeps_rows_kernel
+        sweeps = _sweeps_kernel if BL.shape[1] == _ROWS else _sweeps_rows_kernel
         sweeps(WL, BL, GL, np.zeros((5, _LANES)))
     if "finish" in steps:
         _finish_kernel(Js, es, QL, BL, GL, zero_rtol, start, stop, *out)

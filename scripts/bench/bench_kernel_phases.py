@@ -59,10 +59,10 @@ def step_times(svd: ModuleType, J: np.ndarray, rounds: int = 5) -> dict[str, flo
     for _ in range(rounds):
         spent = dict.fromkeys(svd.STEPS, 0.0)
         for lo, hi in blocks:
-            arrays = _block_arrays(svd, J, lo, hi)
+            arrays = svd._block_arrays(J, lo, hi)
             for step in svd.STEPS:
                 t0 = time.process_time()
-                _run(svd, J, lo, hi, arrays, out, (step,))
+                svd._run_steps(J, 1e-12, lo, hi, out, (step,), arrays)
                 spent[step] += time.process_time() - t0
         for step in svd.STEPS:
             best[step] = min(best[step], spent[step])
@@ -70,36 +70,6 @@ def step_times(svd: ModuleType, J: np.ndarray, rounds: int = 5) -> dict[str, flo
         svd.single_failure_batch(J, 1e-12)
         best["whole kernel"] = min(best["whole kernel"], time.process_time() - t0)
     return best
-
-
-def _block_arrays(svd: ModuleType, J: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, ...]:
-    _, m, n = J.shape
-    groups = (hi - lo + svd._LANES - 1) // svd._LANES
-    rows = max(m, svd._ROWS)
-    return (
-        np.zeros((hi - lo, m, n)),
-        np.zeros(hi - lo, dtype=np.int64),
-        np.zeros((groups, n, m, svd._LANES)),
-        np.zeros((groups, n, n, svd._LANES)),
-        np.zeros((groups, rows, m, svd._LANES)),
-        np.zeros((groups, rows, m, svd._LANES)),
-    )
-
-
-def _run(svd: ModuleType, J: np.ndarray, lo: int, hi: int, arrays: tuple, out: tuple,
-         steps: tuple[str, ...]) -> None:  # fmt: skip
-    """``steps`` of one block on ``arrays`` (as ``svd._run_steps`` runs them)."""
-    Js, es, WL, QL, BL, GL = arrays
-    n = J.shape[2]
-    lanes = svd._LANES
-    if "load" in steps:
-        svd._load_kernel(J, lo, hi, Js, es, WL)
-    if "qr" in steps:
-        svd._qr_kernel(WL, QL, np.zeros((n, lanes)), np.zeros((3, lanes)))
-    if "sweeps" in steps:
-        svd._sweeps_kernel(WL, BL, GL, np.zeros((5, lanes)))
-    if "finish" in steps:
-        svd._finish_kernel(Js, es, QL, BL, GL, 1e-12, lo, hi, *out)
 
 
 def main() -> int:
