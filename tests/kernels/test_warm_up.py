@@ -127,6 +127,19 @@ def _marked(mark: str) -> list[int]:
     return found
 
 
+def _seen(mark: str, count: int) -> list[int]:
+    """The pids of :func:`_marked`, once at least ``count`` are: a process that ``Popen`` has
+    just started can still show an empty environment (the kernel closes the exec pipe, which
+    ``Popen`` waits for, before it writes the new program's environment; seen on a loaded
+    machine, 6 times in 300), so this looks again for up to a minute, a bound and not a timing."""
+    deadline = time.monotonic() + 60
+    found = _marked(mark)
+    while len(found) < count and time.monotonic() < deadline:
+        time.sleep(0.05)
+        found = _marked(mark)
+    return found
+
+
 @pytest.mark.slow
 def test_stop_ends_the_helpers_and_the_cache_is_still_usable(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -139,7 +152,7 @@ def test_stop_ends_the_helpers_and_the_cache_is_still_usable(
     warm = start_warm_up(("chain_jacobians", "chain_tip_poses"))
     assert warm is not None and warm.running()
     assert set(warm.compiling) == {"chain_jacobians", "chain_tip_poses"}
-    assert _marked(mark)
+    assert _seen(mark, 1)
     warm.stop()
     assert not warm.running()
     assert _marked(mark) == []
@@ -175,7 +188,7 @@ def test_a_helper_ends_when_its_command_is_killed(tmp_path: Path) -> None:
     )
     assert proc.stdout is not None and proc.stdin is not None
     assert int(proc.stdout.readline()) >= 1
-    assert len(_marked(mark)) >= 2  # the command and its helpers
+    assert len(_seen(mark, 2)) >= 2  # the command and its helpers
     proc.kill()
     proc.wait()
     deadline = time.monotonic() + 120  # a bound, not a timing: the helpers notice in 0.2 s
