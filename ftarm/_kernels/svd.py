@@ -24,9 +24,11 @@ and run over a batch in parallel (the mathematics is in ``docs/theory.md``, sect
    lane's pair is orthogonal). ``scripts/bench/bench_vectorised.py`` checks the compiled
    code for packed instructions.
 3. For each joint, the secular equation :math:`N_f/A(\lambda) = \lambda` by Newton's method
-   from the right (monotone, no safeguard needed; the joints in lockstep, so their chains of
-   divisions overlap), and the direction
-   :math:`U y,\ y_i \propto \sigma_i w_i / (\sigma_i^2 - \lambda)`.
+   from the right (monotone, no safeguard needed), and the direction
+   :math:`U y,\ y_i \propto \sigma_i w_i / (\sigma_i^2 - \lambda)`. These too run on a
+   group's lanes at once, every joint of every lane in lockstep, each stopping as it would
+   alone, and in the singular values' unsorted order (sorted only for the report). A J that
+   is rank deficient has every locked value 0 and its lost direction for every joint.
 4. The reported measures (zero tolerance, clipped shares, worst case, index) and the scale
    put back, so the caller makes no pass of its own over the batch.
 
@@ -36,8 +38,10 @@ squares the condition number: the small locked values common on the Panda's 6-D 
 (``scripts/bench/bench.py`` prints the largest), and an essential joint's zero about
 :math:`\sqrt{\epsilon}\,\sigma_1`; the measures promise :math:`10^{-12}\sigma_1`.
 
-Steps 0, 1, 2 and 3-4 are four kernels (:data:`STEPS`) that Python calls one after the other
-on each block of poses (:func:`_run_steps`), and that no compiled function calls: each is
+Steps 0, 1 and 2, step 3's roots (singular values, shares, secular solves), and step 3's
+directions with step 4 are five kernels (:data:`STEPS`: load, qr, sweeps, roots, finish) that
+Python calls one after the other on each block of poses (:func:`_run_steps`), and that no
+compiled function calls: each is
 compiled and cached on its own, so a command's helper processes compile them side by side
 (``ftarm._kernels.MEASURES``), and a kernel loaded from the cache runs the very code it ran
 when compiled (numba links a compiled callee into its caller and LLVM re-optimises it there,
@@ -321,18 +325,10 @@ def _jacobi_sweeps(B, G, work, fixed):
 
 
 @nb.njit(cache=True, inline="always")
-def _sorted_singular_values(B, y, order, sig):
-    """Singular values of ``B`` (orthogonal columns): column norms, largest first.
-
-    ``y`` gets the unsorted norms, ``order`` the indices sorting them (insertion sort; m is
-    small), ``sig`` the sorted values.
-    """
-    m = B.shape[0]
-    for j in range(m):
-        s = 0.0
-        for i in range(m):
-            s += B[i, j] * B[i, j]
-        y[j] = math.sqrt(s)
+def _sort_values(y, order, sig):
+    """``sig`` gets ``y`` largest first, ``order`` the indices sorting it (insertion sort; m is
+    small)."""
+    m = y.shape[0]
     for j in range(m):
         order[j] = j
     for j in range(1, m):
@@ -347,224 +343,232 @@ def _sorted_singular_values(B, y, order, sig):
 
 
 @nb.njit(cache=True, inline="always")
-def _rank(sig, tol):
-    """Number of singular values above ``tol``."""
-    rank = 0
-    for j in range(sig.shape[0]):
-        if sig[j] > tol:
-            rank += 1
-    return rank
-
-
-@nb.njit(cache=True, inline="always")
-def _right_vectors(Q, B, sig, order, dsq, ydir, V1):
-    """``V1 = Q_1 P`` with ``P[:, jj] = B[:, order[jj]] / sigma_jj``; ``dsq = sigma**2``."""
-    m = B.shape[0]
-    n = Q.shape[0]
-    for jj in range(m):
-        dsq[jj] = sig[jj] * sig[jj]
-        inv = 1.0 / sig[jj] if sig[jj] > 0.0 else 0.0
-        j = order[jj]
+def _lane_values(B, s, top, low):
+    """Every lane's singular values ``s[j] = |B[:, j]|`` (``B``'s columns are orthogonal;
+    unsorted), their largest ``top`` and smallest ``low``."""
+    m, lanes = s.shape
+    for lane in range(lanes):
+        top[lane] = 0.0
+        low[lane] = 1e300
+    for j in range(m):
+        for lane in range(lanes):
+            s[j, lane] = 0.0
         for i in range(m):
-            ydir[i] = B[i, j] * inv
-        for f in range(n):
-            v = 0.0
-            for i in range(m):
-                v += Q[f, i] * ydir[i]
-            V1[f, jj] = v
+            for lane in range(lanes):
+                s[j, lane] += B[i, j, lane] * B[i, j, lane]
+        for lane in range(lanes):
+            v = math.sqrt(s[j, lane])
+            s[j, lane] = v
+            top[lane] = max(top[lane], v)
+            low[lane] = min(low[lane], v)
 
 
 @nb.njit(cache=True, inline="always")
-def _shares(Q, V1, rank, rng, nul):
-    """Range shares R_f from the first ``rank`` columns of V1; null shares N_f from the
-    null-space columns of Q (accurate when tiny), or ``1 - R_f`` when J is rank deficient."""
-    n, m = V1.shape
+def _lane_vectors(Qt, B, s, dsq, V1, rng, nul, ydir, iv, top, full):
+    """Every lane's ``V1 = Q_1 P`` (``P[:, j] = B[:, j] / s_j``, in the unsorted order of
+    ``s``), ``dsq = s**2``, range shares ``R_f`` and null shares ``N_f``.
+
+    ``Qt[i, f] = Q[f, i]``. In a lane of full rank (``full[lane] > 0``) ``N_f`` comes from
+    Q's null-space columns (accurate when tiny); in one of lower rank ``R_f`` sums over the
+    singular values above the rank tolerance ``max(m, n) eps top`` only and ``N_f = 1 -
+    R_f`` (the numerical row space). ``ydir`` and ``iv`` are work.
+    """
+    m, lanes = s.shape
+    n = Qt.shape[0]
+    for j in range(m):
+        for lane in range(lanes):
+            d = s[j, lane]
+            dsq[j, lane] = d * d
+            inv = 1.0 / (d if d > 0.0 else 1.0)
+            iv[lane] = inv if d > 0.0 else 0.0
+        for i in range(m):
+            for lane in range(lanes):
+                ydir[i, lane] = B[i, j, lane] * iv[lane]
+        for f in range(n):
+            for lane in range(lanes):
+                V1[f, j, lane] = 0.0
+            for i in range(m):
+                for lane in range(lanes):
+                    V1[f, j, lane] += Qt[i, f, lane] * ydir[i, lane]
     for f in range(n):
-        r = 0.0
-        for jj in range(rank):
-            r += V1[f, jj] * V1[f, jj]
-        rng[f] = r
-        if rank == m:
-            s = 0.0
-            for i in range(m, n):
-                s += Q[f, i] * Q[f, i]
-            nul[f] = s
-        else:
-            nul[f] = 1.0 - r
+        for lane in range(lanes):
+            rng[f, lane] = 0.0
+            nul[f, lane] = 0.0
+        for j in range(m):
+            for lane in range(lanes):
+                kept = s[j, lane] > max(m, n) * _EPS * top[lane]
+                rng[f, lane] += V1[f, j, lane] * V1[f, j, lane] if kept else 0.0
+        for i in range(m, n):
+            for lane in range(lanes):
+                nul[f, lane] += Qt[i, f, lane] * Qt[i, f, lane]
+        for lane in range(lanes):
+            nul[f, lane] = nul[f, lane] if full[lane] > 0.0 else 1.0 - rng[f, lane]
 
 
 @nb.njit(cache=True, inline="always")
 def _secular_start(nul, V1, dsq, W2, lam0):
-    """Every joint's upper bound on its root, ``lam0_f = min_i dsq_i N_f / (N_f + w_fi^2)``,
-    and ``W2[i, f] = w_fi^2`` (the joint index last: the joints' updates vectorise)."""
-    n, m = V1.shape
+    """Every joint's upper bound on its root in every lane, ``lam0_f = min_i dsq_i N_f /
+    (N_f + w_fi^2)``, and ``W2[i, f] = w_fi^2``; arrays ``(..., lanes)``."""
+    n, m, lanes = V1.shape
     for f in range(n):
-        lam0[f] = 1e300
-    for jj in range(m):
-        d = dsq[jj]
+        for lane in range(lanes):
+            lam0[f, lane] = 1e300
+    for j in range(m):
         for f in range(n):
-            w2 = V1[f, jj] * V1[f, jj]
-            W2[jj, f] = w2
-            den = nul[f] + w2
-            cand = d * nul[f] / den if den > 0.0 else 0.0
-            lam0[f] = min(lam0[f], cand)
+            for lane in range(lanes):
+                w2 = V1[f, j, lane] * V1[f, j, lane]
+                W2[j, f, lane] = w2
+                den = nul[f, lane] + w2
+                cand = dsq[j, lane] * nul[f, lane] / (den if den > 0.0 else 1.0)
+                lam0[f, lane] = min(lam0[f, lane], cand if den > 0.0 else 0.0)
 
 
 @nb.njit(cache=True, inline="always")
 def _secular_terms(lam, W2, dsq, A, A1):
-    """``A_f(lam_f) = sum_i w_fi^2 / (dsq_i - lam_f)`` and its derivative for every joint,
-    over the poles above ``lam_f`` (branch-free: the joints' divisions overlap)."""
-    m, n = W2.shape
+    """``A_f(lam_f) = sum_i w_fi^2 / (dsq_i - lam_f)`` and its derivative for every joint of
+    every lane, over the poles above ``lam_f`` (branch-free, so that the lanes vectorise)."""
+    m, n, lanes = W2.shape
     for f in range(n):
-        A[f] = 0.0
-        A1[f] = 0.0
-    for jj in range(m):
-        d = dsq[jj]
+        for lane in range(lanes):
+            A[f, lane] = 0.0
+            A1[f, lane] = 0.0
+    for j in range(m):
         for f in range(n):
-            w2 = W2[jj, f]
-            den = d - lam[f]
-            use = w2 > 0.0 and den > 0.0
-            inv = 1.0 / (den if use else 1.0)
-            tt = w2 * inv if use else 0.0
-            A[f] += tt
-            A1[f] += tt * inv
+            for lane in range(lanes):
+                w2 = W2[j, f, lane]
+                den = dsq[j, lane] - lam[f, lane]
+                use = w2 > 0.0 and den > 0.0
+                inv = 1.0 / (den if use else 1.0)
+                tt = w2 * inv if use else 0.0
+                A[f, lane] += tt
+                A1[f, lane] += tt * inv
 
 
 @nb.njit(cache=True, inline="always")
-def _secular_roots(nul, V1, dsq, W2, work, lam):
-    """Every joint's smallest root of ``N_f / A_f(lam) = lam``, by Newton's method from the
-    right, the joints in lockstep.
+def _newton_step(nul, A, A1, lam, lam0, live, top):
+    """One Newton step of ``N_f / A_f(lam) = lam`` for every live joint of every lane, from
+    the right and clipped to ``[0, lam0_f]``; a joint whose step moved ``lam`` by at most
+    ``2 eps`` of itself is no longer live. Returns how many still are."""
+    n, lanes = lam.shape
+    going = 0.0
+    for f in range(n):
+        for lane in range(lanes):
+            a = A[f, lane]
+            ok = live[f, lane] > 0.0 and a > 0.0
+            invA = 1.0 / (a if ok else 1.0)
+            old = lam[f, lane]
+            H = nul[f, lane] * invA - old
+            dH = -nul[f, lane] * A1[f, lane] * invA * invA - 1.0
+            step = max(H / dH, 0.0)
+            new = min(max(old - step, 0.0), lam0[f, lane])
+            d0 = top[lane] * top[lane]
+            done = abs(new - old) <= 2.0 * _EPS * max(new, _EPS * d0)
+            lam[f, lane] = new if ok else old
+            live[f, lane] = 1.0 if ok and not done else 0.0
+            going += live[f, lane]
+    return going
 
-    One joint alone is a chain of dependent divisions (latency bound); the ``n`` joints'
-    iterations interleave instead, each stopping as it would alone.
+
+@nb.njit(cache=True, inline="always")
+def _secular_roots(nul, V1, dsq, W2, work, lam, full, top):
+    """Every joint's smallest root of ``N_f / A_f(lam) = lam`` in every lane of full rank, by
+    Newton's method from the right (monotone, no safeguard needed).
+
+    One joint alone is a chain of dependent divisions (latency bound); every joint of every
+    lane steps in lockstep instead (the lane loops vectorise), each stopping as it would
+    alone.
 
     Args:
-        nul: Null shares N_f (n,).
-        V1: Right singular vectors (n, m): row f holds the joint's components w_f.
-        dsq: Squared singular values of J, largest first (m,).
-        W2: Work array (m, n).
-        work: Work array (4, n).
-        lam: Output (n,): ``lam_f = (f sigma_m)^2``.
+        nul: Null shares N_f (n, lanes).
+        V1: Right singular vectors (n, m, lanes): row f holds the joint's components w_f.
+        dsq: Squared singular values of J (m, lanes), in any order.
+        W2: Work array (m, n, lanes).
+        work: Work array (4, n, lanes).
+        lam: Output (n, lanes): ``lam_f = (f sigma_m)^2``.
+        full: 1.0 for a lane of full rank, 0.0 for one whose roots are not wanted (lanes).
+        top: The largest singular value of each lane (lanes).
     """
-    n = lam.shape[0]
+    n, lanes = lam.shape
     lam0, A, A1, live = work[0], work[1], work[2], work[3]
     _secular_start(nul, V1, dsq, W2, lam0)
     for f in range(n):
-        lam[f] = lam0[f]
-        live[f] = 1.0
-    d0 = dsq[0]
+        for lane in range(lanes):
+            lam[f, lane] = lam0[f, lane]
+            live[f, lane] = full[lane]
     for _it in range(60):
         _secular_terms(lam, W2, dsq, A, A1)
-        going = 0.0
-        for f in range(n):
-            a = A[f]
-            ok = live[f] > 0.0 and a > 0.0
-            invA = 1.0 / (a if ok else 1.0)
-            H = nul[f] * invA - lam[f]
-            dH = -nul[f] * A1[f] * invA * invA - 1.0
-            step = max(H / dH, 0.0)
-            new = min(max(lam[f] - step, 0.0), lam0[f])
-            done = abs(new - lam[f]) <= 2.0 * _EPS * max(new, _EPS * d0)
-            lam[f] = new if ok else lam[f]
-            live[f] = 1.0 if ok and not done else 0.0
-            going += live[f]
-        if going == 0.0:
+        if _newton_step(nul, A, A1, lam, lam0, live, top) == 0.0:
             break
 
 
 @nb.njit(cache=True, inline="always")
-def _nearest_pole(lam, dsq):
-    """Index of the pole closest above ``lam``, and whether any pole is within rounding."""
-    near = False
-    best = 0
-    best_den = 1e300
-    for jj in range(dsq.shape[0]):
-        d = dsq[jj]
-        den = d - lam
-        if den < best_den:
-            best_den = den
-            best = jj
-        if den <= 4.0 * _EPS * d:
-            near = True
-    return best, near
+def _direction_coefficients(f, lam, s, dsq, V1, ydir, work):
+    """Joint ``f``'s ``y_i = sigma_i w_i / (sigma_i^2 - lam)`` in every lane; where a pole is
+    within rounding of ``lam``, the poles' own directions (the nearest pole's if they give
+    none). ``ydir`` (m, lanes) gets ``y``, ``work[0]`` its norm; ``work[1:4]`` are work."""
+    m, lanes = s.shape
+    nf, best, bestden, near = work[0], work[1], work[2], work[3]
+    for lane in range(lanes):
+        best[lane] = 0.0
+        bestden[lane] = 1e300
+        near[lane] = 0.0
+    for j in range(m):
+        for lane in range(lanes):
+            den = dsq[j, lane] - lam[f, lane]
+            closer = den < bestden[lane]
+            bestden[lane] = den if closer else bestden[lane]
+            best[lane] = float(j) if closer else best[lane]
+            near[lane] = 1.0 if den <= 4.0 * _EPS * dsq[j, lane] else near[lane]
+    for lane in range(lanes):
+        nf[lane] = 0.0
+    for j in range(m):
+        for lane in range(lanes):
+            den = dsq[j, lane] - lam[f, lane]
+            sw = s[j, lane] * V1[f, j, lane]
+            at = sw if den <= 4.0 * _EPS * dsq[j, lane] else 0.0
+            y = at if near[lane] > 0.0 else sw / den
+            ydir[j, lane] = y
+            nf[lane] += y * y
+    for j in range(m):
+        for lane in range(lanes):
+            pole = 1.0 if best[lane] == float(j) else 0.0
+            ydir[j, lane] = pole if nf[lane] == 0.0 else ydir[j, lane]
+    for lane in range(lanes):
+        nf[lane] = 1.0 if nf[lane] == 0.0 else math.sqrt(nf[lane])
 
 
 @nb.njit(cache=True, inline="always")
-def _direction_coefficients(lam, sig, dsq, w, ydir):
-    """``y_i = sigma_i w_i / (sigma_i^2 - lam)``; at a pole, the pole's own direction.
-
-    Writes ``ydir`` and returns its norm (the caller divides by it).
-    """
-    m = dsq.shape[0]
-    best, any_near = _nearest_pole(lam, dsq)
-    nf = 0.0
-    for jj in range(m):
-        den = dsq[jj] - lam
-        if any_near:
-            ydir[jj] = sig[jj] * w[jj] if den <= 4.0 * _EPS * dsq[jj] else 0.0
-        else:
-            ydir[jj] = sig[jj] * w[jj] / den
-        nf += ydir[jj] * ydir[jj]
-    if nf == 0.0:
-        for jj in range(m):
-            ydir[jj] = 1.0 if jj == best else 0.0
-        nf = 1.0
-    return math.sqrt(nf)
-
-
-@nb.njit(cache=True, inline="always")
-def _oriented_direction(G, order, ydir, nf, col, out):
-    """``out = U y / nf`` (``U = G`` in sorted order), its sign along the locked column
-    ``col`` where that is defined, else with its largest entry positive."""
-    m = out.shape[0]
-    dot = 0.0
-    big = 0.0
-    colnorm = 0.0
+def _oriented_direction(f, G, JL, ydir, u, work):
+    """Joint ``f``'s direction in every lane, ``u = G y / |y|`` (``|y|`` in ``work[0]``; the
+    columns of ``G`` in the order of ``y``), its sign along the locked column ``JL[:, f]``
+    where that is defined, else with its largest entry positive (``work[1:4]`` are work)."""
+    m, lanes = u.shape
+    nf, dot, big, cn = work[0], work[1], work[2], work[3]
+    for lane in range(lanes):
+        dot[lane] = 0.0
+        big[lane] = 0.0
+        cn[lane] = 0.0
     for i in range(m):
-        u = 0.0
-        for jj in range(m):
-            u += G[i, order[jj]] * ydir[jj]
-        u /= nf
-        out[i] = u
-        dot += u * col[i]
-        colnorm += col[i] * col[i]
-        if abs(u) > abs(big):
-            big = u
-    colnorm = max(math.sqrt(colnorm), 1.0)
-    flip = dot < 0.0 if abs(dot) > 1e-9 * colnorm else big < 0.0
-    if flip:
-        for i in range(m):
-            out[i] = -out[i]
-
-
-@nb.njit(cache=True, inline="always", fastmath=_FAST, error_model="numpy")
-def _finish_pose(J, sig, locked, dirs, rng, nul, Q, B, G, V1, dsq, ydir, y, order, W2, work, lam):
-    """Singular values, shares, secular solves and directions of one pose.
-
-    ``B`` (m x m) has orthogonal columns ``R G``, ``G`` is the accumulated rotation and ``Q``
-    the QR factor of J^T (see the module docstring). ``error_model="numpy"``: every division
-    is guarded, and the zero test numba would add before each keeps the joints' lockstep
-    loops scalar.
-    """
-    m, n = J.shape
-    _sorted_singular_values(B, y, order, sig)
-    tol = max(m, n) * _EPS * sig[0]
-    rank = _rank(sig, tol)
-    _right_vectors(Q, B, sig, order, dsq, ydir, V1)
-    _shares(Q, V1, rank, rng, nul)
-    if rank < m:
-        last = order[m - 1]
-        for f in range(n):
-            locked[f] = 0.0
-            for i in range(m):
-                dirs[f, i] = G[i, last]
-        return
-    _secular_roots(nul, V1, dsq, W2, work, lam)
-    for f in range(n):
-        val = math.sqrt(lam[f])
-        locked[f] = val if val > tol else 0.0
-        nf = _direction_coefficients(lam[f], sig, dsq, V1[f], ydir)
-        _oriented_direction(G, order, ydir, nf, J[:, f], dirs[f])
+        for lane in range(lanes):
+            u[i, lane] = 0.0
+        for j in range(m):
+            for lane in range(lanes):
+                u[i, lane] += G[i, j, lane] * ydir[j, lane]
+        for lane in range(lanes):
+            v = u[i, lane] / nf[lane]
+            u[i, lane] = v
+            col = JL[i, f, lane]
+            dot[lane] += v * col
+            cn[lane] += col * col
+            big[lane] = v if abs(v) > abs(big[lane]) else big[lane]
+    for lane in range(lanes):
+        colnorm = max(math.sqrt(cn[lane]), 1.0)
+        d = dot[lane]
+        flip = d < 0.0 if abs(d) > 1e-9 * colnorm else big[lane] < 0.0
+        dot[lane] = -1.0 if flip else 1.0
+    for i in range(m):
+        for lane in range(lanes):
+            u[i, lane] *= dot[lane]
 
 
 @nb.njit(cache=True)
@@ -607,7 +611,7 @@ def _load_scaled(J, Js, W):
     return e
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _finish_outputs(sig, locked, rng, nul, rel, zero_rtol):
     """The reported measures of one scaled pose, in place: values at most ``zero_rtol``
     sigma_1 are 0, shares clipped to [0, 1], relative manipulability ``sqrt(N_f)`` where J
@@ -665,7 +669,7 @@ def single_failure_batch(J, zero_rtol):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _report(b, e, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo):
     """Pose ``b``'s reported measures (:func:`_finish_outputs`), scaled back by ``2**e``."""
     m = sig.shape[1]
@@ -690,6 +694,19 @@ def _report(b, e, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, exp
         for f in range(n):
             locked[b, f] = _times_power_of_two(locked[b, f], e)
         worst[b] = _times_power_of_two(worst[b], e)
+
+
+@nb.njit(cache=True, nogil=True)
+def _report_poses(
+    lo, hi, start, es, zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo
+):  # fmt: skip
+    """:func:`_report` of poses ``lo`` to ``hi - 1`` (``es`` holds the exponents from pose
+    ``start`` on): compiled on its own, without fast-math (its scaling is exact, its
+    comparisons and one division IEEE's), and called once per group of lanes."""
+    for b in range(lo, hi):
+        _report(
+            b, es[b - start], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo
+        )
 
 
 @nb.njit(cache=True, nogil=True)
@@ -751,47 +768,106 @@ def _start_sweeps(W, B, G):
 
 
 @nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
+def _roots_kernel(QL, BL, S, V, R, T):
+    """Step 3 on every group of lanes at once (the results of its full-rank lanes
+    meaningful): the singular values into ``S[g]`` (m, lanes; unsorted), the right singular
+    vectors into ``V[g]`` (n, m, lanes), the range and null shares and the squared locked
+    values into ``R[g]`` (3, n, lanes), and the largest and smallest singular value and
+    whether the lane has full rank (1.0 or 0.0) into ``T[g]`` (3, lanes)."""
+    n, m, lanes = V.shape[1], V.shape[2], V.shape[3]
+    dsq = np.empty((m, lanes))
+    ydir = np.empty((m, lanes))
+    W2 = np.empty((m, n, lanes))
+    work = np.empty((4, n, lanes))
+    iv = np.empty(lanes)
+    for g in range(V.shape[0]):
+        top, low, full = T[g, 0], T[g, 1], T[g, 2]
+        _lane_values(BL[g], S[g], top, low)
+        for lane in range(lanes):
+            full[lane] = 1.0 if low[lane] > max(m, n) * _EPS * top[lane] else 0.0
+        _lane_vectors(QL[g], BL[g], S[g], dsq, V[g], R[g, 0], R[g, 1], ydir, iv, top, full)
+        _secular_roots(R[g, 1], V[g], dsq, W2, work, R[g, 2], full, top)
+
+
+@nb.njit(cache=True, inline="always")
+def _lane_directions(G, JL, s, V1, lam, D, LS, work):
+    """Every joint's direction in every lane of a group into ``D`` (joint, row, lane), from
+    :func:`_roots_kernel`'s ``s``, ``V1`` and ``lam``; ``LS`` (3, m, lanes) and ``work`` (4,
+    lanes) are work."""
+    m, lanes = s.shape
+    dsq, ydir, u = LS[0], LS[1], LS[2]
+    for j in range(m):
+        for lane in range(lanes):
+            dsq[j, lane] = s[j, lane] * s[j, lane]
+    for f in range(V1.shape[0]):
+        _direction_coefficients(f, lam, s, dsq, V1, ydir, work)
+        _oriented_direction(f, G, JL, ydir, u, work)
+        for i in range(m):
+            for lane in range(lanes):
+                D[f, i, lane] = u[i, lane]
+
+
+@nb.njit(cache=True, inline="always")
+def _lane_pose(lane, b, s, R, T, D, G, y, order, sig, locked, dirs, rng, nul):
+    """One lane's results of :func:`_roots_kernel` and :func:`_lane_directions` into pose
+    ``b``'s output rows: singular values sorted, locked values at most the rank tolerance 0;
+    where J is rank deficient, every locked value 0 and every direction the lost one (the
+    left singular vector of the smallest singular value, ``G``'s column)."""
+    m = s.shape[0]
+    n = R.shape[1]
+    for j in range(m):
+        y[j] = s[j, lane]
+    _sort_values(y, order, sig[b])
+    lost = order[m - 1]
+    full = T[2, lane] > 0.0
+    tol = max(m, n) * _EPS * T[0, lane]
+    for f in range(n):
+        val = math.sqrt(R[2, f, lane])
+        locked[b, f] = val if full and val > tol else 0.0
+        rng[b, f] = R[0, f, lane]
+        nul[b, f] = R[1, f, lane]
+        for i in range(m):
+            dirs[b, f, i] = D[f, i, lane] if full else G[i, lost, lane]
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
 def _finish_kernel(
-    Js, es, QL, BL, GL, zero_rtol, start, stop,
+    Js, es, QL, BL, GL, S, V, R, T, zero_rtol, start, stop,
     sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo,
 ):  # fmt: skip
-    """Steps 3 and 4 of poses ``start`` to ``stop - 1`` (:func:`_finish_pose`, then
-    :func:`_report`) from the arrays of :func:`_load_kernel`, :func:`_qr_kernel` and
-    :func:`_sweeps_kernel`, into the output arrays."""
+    """Step 4 of poses ``start`` to ``stop - 1`` from the arrays of the steps before it,
+    into the output arrays: a group's directions at once (:func:`_lane_directions`,
+    vectorised across poses), each pose's results (:func:`_lane_pose`), and the group's
+    reported measures (:func:`_report_poses`)."""
     m, n = Js.shape[1], Js.shape[2]
     lanes = QL.shape[3]
-    Q = np.empty((n, n))
-    B = np.empty((m, m))
-    G = np.empty((m, m))
-    V1 = np.empty((n, m))
+    D = np.empty((n, m, lanes))
+    JL = np.empty((m, n, lanes))
+    LS = np.empty((3, m, lanes))
+    work = np.empty((4, lanes))
     y = np.empty(m)
-    dsq = np.empty(m)
-    ydir = np.empty(m)
     order = np.empty(m, dtype=np.int64)
-    W2 = np.empty((m, n))
-    work = np.empty((4, n))
-    lam = np.empty(n)
-    for b in range(start, stop):
-        k = b - start
-        g = k // lanes
-        lane = k - g * lanes
-        for i in range(m):
-            for j in range(m):
-                B[i, j] = BL[g, i, j, lane]
-                G[i, j] = GL[g, i, j, lane]
-        for i in range(n):
-            for j in range(n):
-                Q[i, j] = QL[g, j, i, lane]
-        _finish_pose(
-            Js[k], sig[b], locked[b], dirs[b], rng[b], nul[b],
-            Q, B, G, V1, dsq, ydir, y, order, W2, work, lam,
+    for g in range(QL.shape[0]):
+        first = g * lanes
+        count = min(lanes, stop - start - first)
+        for lane in range(lanes):
+            k = first + min(lane, count - 1)
+            for i in range(m):
+                for f in range(n):
+                    JL[i, f, lane] = Js[k, i, f]
+        _lane_directions(GL[g], JL, S[g], V[g], R[g, 2], D, LS, work)
+        for lane in range(count):
+            b = start + first + lane
+            _lane_pose(lane, b, S[g], R[g], T[g], D, GL[g], y, order, sig, locked, dirs, rng, nul)
+        _report_poses(
+            start + first, start + first + count, start, es, zero_rtol,
+            sig, locked, rng, nul, rel, worst, crit, index, expo, redo,
         )  # fmt: skip
-        _report(b, es[k], zero_rtol, sig, locked, rng, nul, rel, worst, crit, index, expo, redo)
 
 
 #: The steps of the kernel in the order they run, each compiled and cached on its own (a
 #: warm-up can compile them in different processes at once: :func:`compile_step`).
-STEPS = ("load", "qr", "sweeps", "finish")
+STEPS = ("load", "qr", "sweeps", "roots", "finish")
 
 
 def _outputs(count, m, n):
@@ -813,7 +889,8 @@ def _outputs(count, m, n):
 
 def _block_arrays(J, start, stop):
     """The arrays the steps pass on for poses ``start`` to ``stop - 1`` of ``J``: scaled
-    copies, exponents, and the lane layouts of W (then R), Q, B and G."""
+    copies, exponents, the lane layouts of W (then R), Q, B and G, and those of
+    :func:`_roots_kernel`'s results (S, V, R, T)."""
     _, m, n = J.shape
     size = stop - start
     groups = (size + _LANES - 1) // _LANES
@@ -825,6 +902,10 @@ def _block_arrays(J, start, stop):
         np.zeros((groups, n, n, _LANES)),
         np.zeros((groups, rows, m, _LANES)),
         np.zeros((groups, rows, m, _LANES)),
+        np.zeros((groups, m, _LANES)),
+        np.zeros((groups, n, m, _LANES)),
+        np.zeros((groups, 3, n, _LANES)),
+        np.zeros((groups, 3, _LANES)),
     )
 
 
@@ -842,7 +923,7 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS, arrays=None):
     instead, so every process runs the same code.
     """
     n = J.shape[2]
-    Js, es, WL, QL, BL, GL = _block_arrays(J, start, stop) if arrays is None else arrays
+    Js, es, WL, QL, BL, GL, S, V, R, T = _block_arrays(J, start, stop) if arrays is None else arrays
     if "load" in steps:
         _load_kernel(J, start, stop, Js, es, WL)
     if "qr" in steps:
@@ -850,8 +931,10 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS, arrays=None):
     if "sweeps" in steps:
         sweeps = _sweeps_kernel if BL.shape[1] == _ROWS else _sweeps_rows_kernel
         sweeps(WL, BL, GL, np.zeros((5, _LANES)))
+    if "roots" in steps:
+        _roots_kernel(QL, BL, S, V, R, T)
     if "finish" in steps:
-        _finish_kernel(Js, es, QL, BL, GL, zero_rtol, start, stop, *out)
+        _finish_kernel(Js, es, QL, BL, GL, S, V, R, T, zero_rtol, start, stop, *out)
 
 
 def compile_step(step):

@@ -2,14 +2,16 @@
 
 Run: python scripts/bench/bench_vectorised.py
 
-Compiles the kernel's steps ``_sweeps_kernel`` (the Jacobi sweeps, ``_jacobi_lanes`` inlined)
-and ``_qr_kernel`` (the QR, ``_householder_lanes`` inlined) of ``ftarm/_kernels/svd.py`` in an
-empty temporary ``NUMBA_CACHE_DIR`` (numba shows no machine code for a cached function) for the
+Compiles the kernel's steps ``_sweeps_kernel`` (the Jacobi sweeps, ``_jacobi_lanes`` inlined),
+``_qr_kernel`` (the QR, ``_householder_lanes`` inlined), ``_roots_kernel`` (shares and secular
+solves) and ``_finish_kernel`` (directions and report) of ``ftarm/_kernels/svd.py`` in an empty
+temporary ``NUMBA_CACHE_DIR`` (numba shows no machine code for a cached function) for the
 kernel's arrays (6-D task, 7 joints, ``_LANES`` poses), and counts in their machine code the
 packed (vector, ``ymm``: four doubles) and scalar divisions, square roots and multiply-adds.
-Vectorised lane loops show packed divisions and roots (the Jacobi rotation) and packed
-multiply-adds; the scalar ones left are the loops' remainders (a lane count not a multiple of
-the vector width) and the row-by-row path for other row counts. On a CPU without AVX2 there is
+Vectorised lane loops show packed divisions and roots (the Jacobi rotation, the Newton steps,
+the directions) and packed multiply-adds; the scalar ones left are the loops' remainders (a
+lane count not a multiple of the vector width), the row-by-row path for other row counts and
+the per-pose reporting. On a CPU without AVX2 there is
 no ``ymm`` code at all. This is a check to run by hand, not a test: the instructions depend on
 the CPU and the LLVM version.
 """
@@ -44,21 +46,14 @@ def main() -> int:
         from ftarm._kernels import svd
 
         m, n, lanes = 6, 7, svd._LANES
-        svd._sweeps_kernel(
-            np.zeros((1, n, m, lanes)),
-            np.zeros((1, svd._ROWS, m, lanes)),
-            np.zeros((1, svd._ROWS, m, lanes)),
-            np.zeros((5, lanes)),
-        )
-        svd._qr_kernel(np.zeros((1, n, m, lanes)), np.zeros((1, n, n, lanes)),
-                       np.zeros((n, lanes)), np.zeros((3, lanes)))  # fmt: skip
+        svd.single_failure_batch(np.zeros((lanes, m, n)), 1e-12)  # every step, its real types
         vectorised = True
-        for func in (svd._sweeps_kernel, svd._qr_kernel):
+        for func in (svd._sweeps_kernel, svd._qr_kernel, svd._roots_kernel, svd._finish_kernel):
             for asm in func.inspect_asm().values():
                 found = counts(asm)
                 print(f"{func.__name__:<20} " + ", ".join(f"{k} {v}" for k, v in found.items()))
                 vectorised &= found["packed fma"] > 0
-                if func is svd._sweeps_kernel:
+                if func is not svd._qr_kernel:
                     vectorised &= found["packed div/sqrt"] > 0
     print("lane loops vectorised" if vectorised else "lane loops NOT vectorised (scalar code)")
     return 0 if vectorised else 1

@@ -73,14 +73,22 @@ def _orthogonal_columns(rng: np.random.Generator, m: int) -> tuple[np.ndarray, n
 
 
 @pytest.mark.parametrize("m", [1, 2, 3, 6])
-def test_sorted_singular_values(m: int) -> None:
+def test_lane_values_are_the_column_norms_and_sort_largest_first(m: int) -> None:
     rng = np.random.default_rng(m)
     B, s = _orthogonal_columns(rng, m)
-    y, order, sig = np.empty(m), np.empty(m, dtype=np.int64), np.empty(m)
-    svd_k._sorted_singular_values(B, y, order, sig)
-    np.testing.assert_allclose(sig, np.sort(s)[::-1], rtol=1e-14)
-    np.testing.assert_allclose(y[order], sig, rtol=0)
-    assert svd_k._rank(sig, 0.5) == int(np.sum(s > 0.5))
+    lanes = np.stack([B, 2.0 * B], axis=-1)
+    norms, top, low = np.empty((m, 2)), np.empty(2), np.empty(2)
+    svd_k._lane_values(lanes, norms, top, low)
+    np.testing.assert_allclose(norms[:, 0], s, rtol=1e-14)
+    np.testing.assert_array_equal(norms[:, 1], 2.0 * norms[:, 0])  # a power of two: exact
+    np.testing.assert_array_equal(top, norms.max(axis=0))
+    np.testing.assert_array_equal(low, norms.min(axis=0))
+    y = np.append(norms[:-1, 0], norms[0, 0]) if m > 1 else norms[:, 0]  # a tie
+    order, sig = np.empty(m, dtype=np.int64), np.empty(m)
+    svd_k._sort_values(y.copy(), order, sig)
+    np.testing.assert_array_equal(sig, np.sort(y)[::-1])
+    np.testing.assert_array_equal(y[order], sig)
+    assert list(order) == sorted(range(m), key=lambda j: -y[j])  # stable: ties keep order
 
 
 def _factors(J: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -106,80 +114,124 @@ def test_qr_and_jacobi_factor_the_jacobian() -> None:
     np.testing.assert_allclose(gram - np.diag(np.diag(gram)), 0, atol=1e-13)
 
 
-def test_right_vectors_and_shares_match_numpy_svd() -> None:
-    rng = np.random.default_rng(8)
+def test_lane_values_vectors_and_shares_match_numpy_svd() -> None:
+    """The finish step's lane versions, three Jacobians side by side (unsorted order)."""
+    rng = np.random.default_rng(18)
     m, n = 3, 6
-    J = rng.standard_normal((m, n))
-    Q, B, _ = _factors(J)
-    y, order, sig = np.empty(m), np.empty(m, dtype=np.int64), np.empty(m)
-    svd_k._sorted_singular_values(B, y, order, sig)
-    dsq, ydir, V1 = np.empty(m), np.empty(m), np.empty((n, m))
-    svd_k._right_vectors(Q, B, sig, order, dsq, ydir, V1)
-    _, s, Vt = np.linalg.svd(J)
-    np.testing.assert_allclose(sig, s, rtol=1e-13)
-    np.testing.assert_allclose(dsq, s**2, rtol=1e-13)
-    np.testing.assert_allclose(np.abs(V1), np.abs(Vt[:m].T), atol=1e-12)  # up to sign
-    rng_share, nul = np.empty(n), np.empty(n)
-    svd_k._shares(Q, V1, m, rng_share, nul)
-    np.testing.assert_allclose(rng_share, np.sum(Vt[:m] ** 2, axis=0), atol=1e-13)
-    np.testing.assert_allclose(nul, np.sum(Vt[m:] ** 2, axis=0), atol=1e-13)
-    np.testing.assert_allclose(rng_share + nul, 1.0, atol=1e-13)
+    Js = [rng.standard_normal((m, n)) for _ in range(3)]
+    factors = [_factors(J) for J in Js]
+    Qt = np.stack([Q.T for Q, _, _ in factors], axis=-1)
+    B = np.stack([B for _, B, _ in factors], axis=-1)
+    lanes = len(Js)
+    s, top, low = np.empty((m, lanes)), np.empty(lanes), np.empty(lanes)
+    svd_k._lane_values(B, s, top, low)
+    dsq, V1 = np.empty((m, lanes)), np.empty((n, m, lanes))
+    rng_share, nul = np.empty((n, lanes)), np.empty((n, lanes))
+    full = np.ones(lanes)
+    svd_k._lane_vectors(
+        Qt, B, s, dsq, V1, rng_share, nul, np.empty((m, lanes)), np.empty(lanes), top, full
+    )
+    for lane, J in enumerate(Js):
+        _, ref, Vt = np.linalg.svd(J)
+        order = np.argsort(-s[:, lane])
+        np.testing.assert_allclose(s[order, lane], ref, rtol=1e-13)
+        assert top[lane] == s[order[0], lane] and low[lane] == s[order[-1], lane]
+        np.testing.assert_allclose(dsq[:, lane], s[:, lane] ** 2, rtol=1e-15)
+        np.testing.assert_allclose(np.abs(V1[:, order, lane]), np.abs(Vt[:m].T), atol=1e-12)
+        np.testing.assert_allclose(rng_share[:, lane], np.sum(Vt[:m] ** 2, axis=0), atol=1e-13)
+        np.testing.assert_allclose(nul[:, lane], np.sum(Vt[m:] ** 2, axis=0), atol=1e-13)
 
 
-def _secular(J: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Every joint's root of the secular equation, from NumPy's SVD of J."""
-    m, n = J.shape
-    U, s, Vt = np.linalg.svd(J)
-    V1 = np.ascontiguousarray(Vt[:m].T)
-    N = np.sum(Vt[m:] ** 2, axis=0)
-    lam, work = np.empty(n), np.empty((4, n))
-    svd_k._secular_roots(N, V1, s**2, np.empty((m, n)), work, lam)
-    return U, s, V1, N, lam
+def test_lane_shares_of_a_rank_deficient_jacobian_are_those_of_its_row_space() -> None:
+    """A lane whose J has rank m - 1: range shares over the singular values above the rank
+    tolerance only, null shares their complement, beside a lane of full rank."""
+    rng = np.random.default_rng(19)
+    m, n = 3, 6
+    low_rank = rng.standard_normal((m, m - 1)) @ rng.standard_normal((m - 1, n))
+    Js = [low_rank, rng.standard_normal((m, n))]
+    factors = [_factors(J) for J in Js]
+    Qt = np.stack([Q.T for Q, _, _ in factors], axis=-1)
+    B = np.stack([B for _, B, _ in factors], axis=-1)
+    s, top, low = np.empty((m, 2)), np.empty(2), np.empty(2)
+    svd_k._lane_values(B, s, top, low)
+    full = (low > max(m, n) * np.finfo(float).eps * top).astype(float)
+    assert list(full) == [0.0, 1.0]
+    V1, rng_share, nul = np.empty((n, m, 2)), np.empty((n, 2)), np.empty((n, 2))
+    svd_k._lane_vectors(
+        Qt, B, s, np.empty((m, 2)), V1, rng_share, nul, np.empty((m, 2)), np.empty(2), top, full
+    )
+    for lane, rank in ((0, m - 1), (1, m)):
+        Vt = np.linalg.svd(Js[lane])[2]
+        row_space = np.sum(Vt[:rank] ** 2, axis=0)
+        np.testing.assert_allclose(rng_share[:, lane], row_space, atol=1e-12)
+        np.testing.assert_allclose(nul[:, lane], 1.0 - row_space, atol=1e-12)
+
+
+def _secular(Js: list[np.ndarray], full: list[float] | None = None) -> tuple[np.ndarray, ...]:
+    """Every joint's root of the secular equation in lanes (one per Jacobian of ``Js``), from
+    NumPy's SVD of each J: ``(U, s, V1, N, lam, lam0, W2)``, lanes last."""
+    m, n = Js[0].shape
+    lanes = len(Js)
+    svds = [np.linalg.svd(J) for J in Js]
+    U = np.stack([u for u, _, _ in svds], axis=-1)
+    s = np.stack([v for _, v, _ in svds], axis=-1)
+    V1 = np.stack([Vt[:m].T for _, _, Vt in svds], axis=-1)
+    N = np.stack([np.sum(Vt[m:] ** 2, axis=0) for _, _, Vt in svds], axis=-1)
+    lam, work, W2 = np.empty((n, lanes)), np.empty((4, n, lanes)), np.empty((m, n, lanes))
+    live = np.array(full if full is not None else [1.0] * lanes)
+    svd_k._secular_roots(N, V1, s**2, W2, work, lam, live, s[0].copy())
+    return U, s, V1, N, lam, work[0].copy(), W2
 
 
 def test_secular_roots_are_the_locked_sigma_squared() -> None:
-    """All joints in lockstep: each root is the squared smallest singular value of its fJ,
-    below its start, and the secular equation holds."""
+    """Every joint of every lane in lockstep: each root is the squared smallest singular value
+    of its fJ, below its start, and the secular equation holds; a lane not of full rank is
+    not stepped (its roots stay at their starts)."""
     rng = np.random.default_rng(9)
     m, n = 4, 7
-    J = rng.standard_normal((m, n))
-    J[:, 1] *= 1e-6  # a joint that barely moves: a root right below a pole
-    _, s, V1, N, lam = _secular(J)
-    lam0, W2 = np.empty(n), np.empty((m, n))
-    svd_k._secular_start(N, V1, s**2, W2, lam0)
-    np.testing.assert_array_equal(W2, V1.T**2)
-    A, A1 = np.empty(n), np.empty(n)
+    Js = [rng.standard_normal((m, n)) for _ in range(3)]
+    Js[0][:, 1] *= 1e-6  # a joint that barely moves: a root right below a pole
+    _, s, V1, N, lam, lam0, W2 = _secular(Js, [1.0, 1.0, 0.0])
+    np.testing.assert_array_equal(W2, V1.transpose(1, 0, 2) ** 2)
+    A, A1 = np.empty((n, 3)), np.empty((n, 3))
     svd_k._secular_terms(lam, W2, s**2, A, A1)
-    for f in range(n):
-        fs = np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[-1]
-        assert np.sqrt(lam[f]) == pytest.approx(fs, rel=1e-12)
-        assert lam[f] <= lam0[f] * (1 + 1e-15)
-        if f != 1:  # (next to a pole, N / A is too sensitive to lambda to check this way)
-            assert lam[f] == pytest.approx(N[f] / A[f], rel=1e-10)  # the equation holds
+    for lane in (0, 1):
+        J = Js[lane]
+        for f in range(n):
+            fs = np.linalg.svd(np.delete(J, f, axis=1), compute_uv=False)[-1]
+            assert np.sqrt(lam[f, lane]) == pytest.approx(fs, rel=1e-12)
+            assert lam[f, lane] <= lam0[f, lane] * (1 + 1e-15)
+            if (lane, f) != (0, 1):  # (next to a pole, N / A is too sensitive to check so)
+                assert lam[f, lane] == pytest.approx(N[f, lane] / A[f, lane], rel=1e-10)
+    np.testing.assert_array_equal(lam[:, 2], lam0[:, 2])
 
 
 def test_direction_is_the_left_singular_vector_oriented_along_the_column() -> None:
     rng = np.random.default_rng(10)
     m, n = 3, 5
-    J = rng.standard_normal((m, n))
-    U, s, V1, _, lam = _secular(J)
-    order = np.arange(m, dtype=np.int64)
+    Js = [rng.standard_normal((m, n)) for _ in range(2)]
+    U, s, V1, _, lam, _, _ = _secular(Js)
+    JL = np.stack(Js, axis=-1)
     for f in range(n):
-        ydir = np.empty(m)
-        nf = svd_k._direction_coefficients(lam[f], s, s**2, V1[f].copy(), ydir)
-        out = np.empty(m)
-        svd_k._oriented_direction(U, order, ydir, nf, J[:, f].copy(), out)
-        fU = np.linalg.svd(np.delete(J, f, axis=1))[0][:, -1]
-        assert abs(abs(out @ fU) - 1) < 1e-10
-        assert out @ J[:, f] >= 0 or abs(out @ J[:, f]) < 1e-9
+        ydir, out, work = np.empty((m, 2)), np.empty((m, 2)), np.empty((4, 2))
+        svd_k._direction_coefficients(f, lam, s, s**2, V1, ydir, work)
+        svd_k._oriented_direction(f, U, JL, ydir, out, work)
+        for lane, J in enumerate(Js):
+            fU = np.linalg.svd(np.delete(J, f, axis=1))[0][:, -1]
+            assert abs(abs(out[:, lane] @ fU) - 1) < 1e-10
+            assert out[:, lane] @ J[:, f] >= 0 or abs(out[:, lane] @ J[:, f]) < 1e-9
 
 
 def test_pole_gives_its_own_direction() -> None:
-    sig = np.array([2.0, 1.0])
-    ydir = np.empty(2)
-    nf = svd_k._direction_coefficients(1.0, sig, sig**2, np.array([0.0, 0.5]), ydir)
-    np.testing.assert_allclose(ydir / nf, [0.0, 1.0])
-    assert svd_k._nearest_pole(1.0, sig**2) == (1, True)
+    """lam on a pole (sigma_2^2 = 1): that pole's direction; where the poles near lam give no
+    direction (a zero component), the nearest pole's axis."""
+    s = np.array([[2.0, 2.0], [1.0, 1.0]])
+    V1 = np.array([[[0.0, 0.0], [0.5, 0.0]]])  # one joint, two lanes
+    ydir, work = np.empty((2, 2)), np.empty((4, 2))
+    svd_k._direction_coefficients(0, np.array([[1.0, 1.0]]), s, s**2, V1, ydir, work)
+    np.testing.assert_allclose(ydir[:, 0] / work[0, 0], [0.0, 1.0])
+    np.testing.assert_array_equal(ydir[:, 1], [0.0, 1.0])
+    assert work[0, 1] == 1.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -321,6 +373,25 @@ def test_near_singular_and_exactly_singular_locked_jacobians(m: int, n: int) -> 
     np.testing.assert_allclose(
         ft.relative_manipulability[rows], ref.relative_manipulability[rows], atol=1e-12
     )
+
+
+def test_a_pose_gets_the_same_bits_alone_and_in_any_lane_of_any_group() -> None:
+    """The kernel works on groups of lanes (poses in lockstep, each stopping as it would
+    alone; rank-deficient poses redone one by one): a pose's measures do not depend on the
+    poses beside it, its lane, or how many there are, to the bit."""
+    rng = np.random.default_rng(7)
+    J = rng.standard_normal((70, 6, 7))
+    J[5::9] = rng.standard_normal((8, 6, 5)) @ rng.standard_normal((8, 5, 7))  # rank 5
+    J[7::11, :, 2] = 0.0  # a dead joint
+    batch = svd_k.single_failure_batch(J, 1e-12)
+    order = rng.permutation(len(J))
+    shuffled = svd_k.single_failure_batch(J[order], 1e-12)
+    for got, want in zip(shuffled, batch, strict=True):
+        np.testing.assert_array_equal(got, want[order])
+    for b in (0, 5, 7, 31, 32, 69):
+        alone = svd_k.single_failure_batch(J[b : b + 1], 1e-12)
+        for got, want in zip(alone, batch, strict=True):
+            np.testing.assert_array_equal(got[0], want[b])
 
 
 def _svd_per_column(J: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -97,6 +97,16 @@ def test_every_kernel_list_names_known_kernels() -> None:
     assert not set(BATCH) & set(IK)  # reach measures nothing: no measures kernel to wait for
 
 
+def test_the_measures_kernels_are_the_steps_of_the_measures() -> None:
+    """What a warm-up compiles for the measures is every step the kernel runs, in order."""
+    from ftarm._kernels import svd
+
+    assert tuple(f"measures_{step}" for step in svd.STEPS) == kernels.MEASURES
+    for name in kernels.MEASURES:
+        module, function, _ = KERNELS[name]
+        assert module == "svd" and hasattr(svd, function)
+
+
 def test_shares_balance_the_estimates_longest_first() -> None:
     names = (*MAP, *IK)
     shares = kernels._shares(names, 2)
