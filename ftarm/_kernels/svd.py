@@ -366,13 +366,8 @@ def _lane_values(B, s, top, low):
 @nb.njit(cache=True, inline="always")
 def _lane_vectors(Qt, B, s, dsq, V1, rng, nul, ydir, iv, top, full):
     """Every lane's ``V1 = Q_1 P`` (``P[:, j] = B[:, j] / s_j``, in the unsorted order of
-    ``s``), ``dsq = s**2``, range shares ``R_f`` and null shares ``N_f``.
-
-    ``Qt[i, f] = Q[f, i]``. In a lane of full rank (``full[lane] > 0``) ``N_f`` comes from
-    Q's null-space columns (accurate when tiny); in one of lower rank ``R_f`` sums over the
-    singular values above the rank tolerance ``max(m, n) eps top`` only and ``N_f = 1 -
-    R_f`` (the numerical row space). ``ydir`` and ``iv`` are work.
-    """
+    ``s``), ``dsq = s**2``, range shares ``R_f`` and null shares ``N_f``
+    (:func:`_lane_shares`); ``Qt[i, f] = Q[f, i]``, ``ydir`` and ``iv`` are work."""
     m, lanes = s.shape
     n = Qt.shape[0]
     for j in range(m):
@@ -390,6 +385,16 @@ def _lane_vectors(Qt, B, s, dsq, V1, rng, nul, ydir, iv, top, full):
             for i in range(m):
                 for lane in range(lanes):
                     V1[f, j, lane] += Qt[i, f, lane] * ydir[i, lane]
+    _lane_shares(Qt, s, V1, rng, nul, top, full)
+
+
+@nb.njit(cache=True, inline="always")
+def _lane_shares(Qt, s, V1, rng, nul, top, full):
+    """Every lane's range shares ``R_f`` and null shares ``N_f``. In a lane of full rank
+    (``full[lane] > 0``) ``N_f`` comes from Q's null-space columns (accurate when tiny); in
+    one of lower rank ``R_f`` sums over the singular values above the rank tolerance
+    ``max(m, n) eps top`` only and ``N_f = 1 - R_f`` (the numerical row space)."""
+    n, m, lanes = V1.shape
     for f in range(n):
         for lane in range(lanes):
             rng[f, lane] = 0.0
@@ -502,12 +507,11 @@ def _secular_roots(nul, V1, dsq, W2, work, lam, full, top):
 
 
 @nb.njit(cache=True, inline="always")
-def _direction_coefficients(f, lam, s, dsq, V1, ydir, work):
-    """Joint ``f``'s ``y_i = sigma_i w_i / (sigma_i^2 - lam)`` in every lane; where a pole is
-    within rounding of ``lam``, the poles' own directions (the nearest pole's if they give
-    none). ``ydir`` (m, lanes) gets ``y``, ``work[0]`` its norm; ``work[1:4]`` are work."""
-    m, lanes = s.shape
-    nf, best, bestden, near = work[0], work[1], work[2], work[3]
+def _nearest_poles(f, lam, dsq, best, bestden, near):
+    """For joint ``f`` in every lane: the index of the pole closest above ``lam`` into
+    ``best`` (as a float; ``bestden`` its distance), and 1.0 into ``near`` where a pole is
+    within rounding of ``lam``."""
+    m, lanes = dsq.shape
     for lane in range(lanes):
         best[lane] = 0.0
         bestden[lane] = 1e300
@@ -519,6 +523,17 @@ def _direction_coefficients(f, lam, s, dsq, V1, ydir, work):
             bestden[lane] = den if closer else bestden[lane]
             best[lane] = float(j) if closer else best[lane]
             near[lane] = 1.0 if den <= 4.0 * _EPS * dsq[j, lane] else near[lane]
+
+
+@nb.njit(cache=True, inline="always")
+def _direction_coefficients(f, lam, s, dsq, V1, ydir, work):
+    """Joint ``f``'s ``y_i = sigma_i w_i / (sigma_i^2 - lam)`` in every lane; where a pole is
+    within rounding of ``lam``, the poles' own directions (the nearest pole's if they give
+    none, :func:`_nearest_poles`). ``ydir`` (m, lanes) gets ``y``, ``work[0]`` its norm;
+    ``work[1:4]`` are work."""
+    m, lanes = s.shape
+    nf, best, near = work[0], work[1], work[3]
+    _nearest_poles(f, lam, dsq, best, work[2], near)
     for lane in range(lanes):
         nf[lane] = 0.0
     for j in range(m):
