@@ -847,7 +847,7 @@ def _lane_pose(lane, b, s, R, T, D, G, y, order, sig, locked, dirs, rng, nul):
 
 @nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
 def _finish_kernel(
-    Js, es, QL, BL, GL, S, V, R, T, zero_rtol, start, stop,
+    Js, es, QL, GL, S, V, R, T, zero_rtol, start, stop,
     sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo,
 ):  # fmt: skip
     """Step 4 of poses ``start`` to ``stop - 1`` from the arrays of the steps before it,
@@ -949,7 +949,7 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS, arrays=None):
     if "roots" in steps:
         _roots_kernel(QL, BL, S, V, R, T)
     if "finish" in steps:
-        _finish_kernel(Js, es, QL, BL, GL, S, V, R, T, zero_rtol, start, stop, *out)
+        _finish_kernel(Js, es, QL, GL, S, V, R, T, zero_rtol, start, stop, *out)
 
 
 def compile_step(step):
