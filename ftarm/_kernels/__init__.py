@@ -52,17 +52,19 @@ def use_compiled(method: str, batch: int) -> bool:
 #: ``scripts/bench/bench_first_run.py --kernels`` measures them). Every kernel ftarm calls is
 #: here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
-    # The measures' five steps (ftarm._kernels.svd.STEPS), each compiled on its own (as one
+    # The measures' six steps (ftarm._kernels.svd.STEPS), each compiled on its own (as one
     # kernel: 16 s). Each figure is the CPU time compiling it alone in a fresh process took
     # (bench_first_run.py --no-commands, load 0.2 to 0.6), less the 2 s any first compilation in a
     # process costs (numba's import and set-up: the process's first kernel pays it). The roots
-    # and finish steps were measured in a later run (load 1.7) in which every other kernel took
-    # 1/1.46 of its figure's time, 2 s included: theirs are scaled by 1.46 (4.0 and 5.1 s).
+    # step was measured in a later run (load 1.7) in which every other kernel took 1/1.46 of
+    # its figure's time, 2 s included: its figure is scaled by 1.46 (4.0 s); the directions
+    # and finish steps after the load step in one fresh process each (load 0.2 to 0.6).
     "measures_load": ("svd", "_load_kernel", 1.1),
     "measures_qr": ("svd", "_qr_kernel", 1.4),
     "measures_sweeps": ("svd", "_sweeps_kernel", 2.3),
     "measures_roots": ("svd", "_roots_kernel", 3.8),
-    "measures_finish": ("svd", "_finish_kernel", 5.4),
+    "measures_directions": ("svd", "_directions_kernel", 2.7),
+    "measures_finish": ("svd", "_finish_kernel", 2.2),
     "chain_jacobians": ("chain", "_jacobians_kernel", 1.5),  # 5 s more with numba's parfors
     "chain_kinematics": ("chain", "chain_kinematics", 1.8),
     "chain_tip_poses": ("tips", "_tip_poses_kernel", 1.3),
@@ -75,19 +77,29 @@ KERNELS: dict[str, tuple[str, str, float]] = {
 FIRST_COMPILE = 2.0
 
 #: The single-failure measures of a batch of Jacobians
-#: (:func:`ftarm._kernels.svd.single_failure_batch`): its five steps.
+#: (:func:`ftarm._kernels.svd.single_failure_batch`): its six steps.
 MEASURES: tuple[str, ...] = (
     "measures_load",
     "measures_qr",
     "measures_sweeps",
     "measures_roots",
+    "measures_directions",
     "measures_finish",
 )
 
-#: What batch measures need (audit, optimize): Jacobians and their measures.
+#: The measures without the worst directions (``fault_tolerance(..., directions=False)``):
+#: every step but theirs.
+VALUES: tuple[str, ...] = tuple(name for name in MEASURES if name != "measures_directions")
+
+#: What batch measures need (optimize, whose local search follows the worst directions
+#: in its gradients; a trajectory audit): Jacobians and every measure.
 BATCH: tuple[str, ...] = (*MEASURES, "chain_jacobians")
 
-#: What the workspace map needs: batch measures and the tip poses it bins by.
+#: What a workspace audit needs: Jacobians and the measures without directions.
+WORKSPACE: tuple[str, ...] = (*VALUES, "chain_jacobians")
+
+#: What the workspace map needs: batch measures (its cells' searches follow gradients too)
+#: and the tip poses it bins by.
 MAP: tuple[str, ...] = (*BATCH, "chain_tip_poses")
 
 #: What the damped least-squares inverse kinematics needs (reach, and plan's motions): tip

@@ -38,12 +38,14 @@ squares the condition number: the small locked values common on the Panda's 6-D 
 (``scripts/bench/bench.py`` prints the largest), and an essential joint's zero about
 :math:`\sqrt{\epsilon}\,\sigma_1`; the measures promise :math:`10^{-12}\sigma_1`.
 
-Steps 0, 1 and 2, step 3's roots (singular values, shares, secular solves), and step 3's
-directions with step 4 are five kernels (:data:`STEPS`: load, qr, sweeps, roots, finish) that
-Python calls one after the other on each block of poses (:func:`_run_steps`), and that no
-compiled function calls: each is
-compiled and cached on its own, so a command's helper processes compile them side by side
-(``ftarm._kernels.MEASURES``), and a kernel loaded from the cache runs the very code it ran
+Steps 0, 1 and 2, step 3's roots (singular values, shares, secular solves), step 3's
+directions and step 4 are six kernels (:data:`STEPS`: load, qr, sweeps, roots, directions,
+finish) that Python calls one after the other on each block of poses (:func:`_run_steps`),
+and that no compiled function calls: each is compiled and cached on its own, so a command's
+helper processes compile them side by side (``ftarm._kernels.MEASURES``), a caller that
+needs no directions skips (and never compiles) their step (``directions=False``: the
+searches, maps and workspace audits, ``ftarm._kernels.VALUES``), and a kernel loaded from
+the cache runs the very code it ran
 when compiled (numba links a compiled callee into its caller and LLVM re-optimises it there,
 so a cached caller's fast-math code differed from the in-process one by rounding:
 ``tests/kernels/test_warm_up.py``). Within a step the helpers are compiled inline
@@ -653,8 +655,9 @@ def _finish_outputs(sig, locked, rng, nul, rel, zero_rtol):
     return full, crit, worst, index
 
 
-def single_failure_batch(J, zero_rtol):
-    """Every single-failure measure of a batch of Jacobians ``(B, m, n)`` with ``n > m``.
+def single_failure_batch(J, zero_rtol, directions=True):
+    """Every single-failure measure of a batch of Jacobians ``(B, m, n)`` with ``n > m``
+    (the worst directions only if ``directions``: their step is skipped otherwise).
 
     Each Jacobian is scaled by a power of two inside the kernel (:func:`_load_scaled`) and its
     results scaled back, so they are those of J at any scale. Values at most ``zero_rtol``
@@ -663,7 +666,8 @@ def single_failure_batch(J, zero_rtol):
     sets it), handed out one at a time (:func:`ftarm._threads.run_blocks`).
 
     Returns:
-        ``(sigma (B, m), locked (B, n), directions (B, n, m), range_share (B, n),
+        ``(sigma (B, m), locked (B, n), directions (B, n, m) or (0, n, m) without
+        ``directions``, range_share (B, n),
         null_share (B, n), relative_manipulability (B, n), worst_case (B,),
         critical (B,), index (B,), exponent (B,), share_redo (B,))``: directions are
         oriented along the locked column; ``exponent`` is the power of two each Jacobian was
@@ -674,11 +678,12 @@ def single_failure_batch(J, zero_rtol):
 
     J = np.ascontiguousarray(J, dtype=np.float64)
     nb_, m, n = J.shape
-    out = _outputs(nb_, m, n)
+    out = _outputs(nb_, m, n, directions)
     rtol = float(zero_rtol)
+    steps = STEPS if directions else VALUE_STEPS
 
     def block(k: int) -> None:
-        _run_steps(J, rtol, k * _BLOCK, min(nb_, (k + 1) * _BLOCK), out)
+        _run_steps(J, rtol, k * _BLOCK, min(nb_, (k + 1) * _BLOCK), out, steps)
 
     run_blocks(block, (nb_ + _BLOCK - 1) // _BLOCK, nb.get_num_threads())
     return out
@@ -824,10 +829,11 @@ def _lane_directions(G, JL, s, V1, lam, D, LS, work):
 
 @nb.njit(cache=True, inline="always")
 def _lane_pose(lane, b, s, R, T, D, G, y, order, sig, locked, dirs, rng, nul):
-    """One lane's results of :func:`_roots_kernel` and :func:`_lane_directions` into pose
+    """One lane's results of :func:`_roots_kernel` and :func:`_directions_kernel` into pose
     ``b``'s output rows: singular values sorted, locked values at most the rank tolerance 0;
     where J is rank deficient, every locked value 0 and every direction the lost one (the
-    left singular vector of the smallest singular value, ``G``'s column)."""
+    left singular vector of the smallest singular value, ``G``'s column). No direction is
+    written where ``dirs`` holds none (its step was skipped)."""
     m = s.shape[0]
     n = R.shape[1]
     for j in range(m):
@@ -841,39 +847,56 @@ def _lane_pose(lane, b, s, R, T, D, G, y, order, sig, locked, dirs, rng, nul):
         locked[b, f] = val if full and val > tol else 0.0
         rng[b, f] = R[0, f, lane]
         nul[b, f] = R[1, f, lane]
+    if dirs.shape[0] == 0:
+        return
+    for f in range(n):
         for i in range(m):
             dirs[b, f, i] = D[f, i, lane] if full else G[i, lost, lane]
 
 
 @nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
-def _finish_kernel(
-    Js, es, QL, GL, S, V, R, T, zero_rtol, start, stop,
-    sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo,
-):  # fmt: skip
-    """Step 4 of poses ``start`` to ``stop - 1`` from the arrays of the steps before it,
-    into the output arrays: a group's directions at once (:func:`_lane_directions`,
-    vectorised across poses), each pose's results (:func:`_lane_pose`), and the group's
-    reported measures (:func:`_report_poses`)."""
+def _directions_kernel(Js, GL, S, V, R, DL):
+    """Step 3's directions on every group of lanes at once: every joint's worst direction
+    in every lane into ``DL[g]`` (joint, row, lane; :func:`_lane_directions`), from the
+    scaled Jacobians ``Js`` of the block and :func:`_roots_kernel`'s results (a group's
+    missing lanes are its last pose again)."""
     m, n = Js.shape[1], Js.shape[2]
-    lanes = QL.shape[3]
-    D = np.empty((n, m, lanes))
+    lanes = GL.shape[3]
     JL = np.empty((m, n, lanes))
     LS = np.empty((3, m, lanes))
     work = np.empty((4, lanes))
-    y = np.empty(m)
-    order = np.empty(m, dtype=np.int64)
-    for g in range(QL.shape[0]):
+    for g in range(GL.shape[0]):
         first = g * lanes
-        count = min(lanes, stop - start - first)
+        count = min(lanes, Js.shape[0] - first)
         for lane in range(lanes):
             k = first + min(lane, count - 1)
             for i in range(m):
                 for f in range(n):
                     JL[i, f, lane] = Js[k, i, f]
-        _lane_directions(GL[g], JL, S[g], V[g], R[g, 2], D, LS, work)
+        _lane_directions(GL[g], JL, S[g], V[g], R[g, 2], DL[g], LS, work)
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
+def _finish_kernel(
+    es, GL, S, R, T, DL, zero_rtol, start, stop,
+    sig, locked, dirs, rng, nul, rel, worst, crit, index, expo, redo,
+):  # fmt: skip
+    """Step 4 of poses ``start`` to ``stop - 1`` from the arrays of the steps before it,
+    into the output arrays: each pose's results (:func:`_lane_pose`; the directions of
+    :func:`_directions_kernel` only if ``dirs`` has rows), and each group's reported
+    measures (:func:`_report_poses`)."""
+    m = S.shape[1]
+    lanes = S.shape[2]
+    y = np.empty(m)
+    order = np.empty(m, dtype=np.int64)
+    for g in range(S.shape[0]):
+        first = g * lanes
+        count = min(lanes, stop - start - first)
         for lane in range(count):
             b = start + first + lane
-            _lane_pose(lane, b, S[g], R[g], T[g], D, GL[g], y, order, sig, locked, dirs, rng, nul)
+            _lane_pose(
+                lane, b, S[g], R[g], T[g], DL[g], GL[g], y, order, sig, locked, dirs, rng, nul
+            )
         _report_poses(
             start + first, start + first + count, start, es, zero_rtol,
             sig, locked, rng, nul, rel, worst, crit, index, expo, redo,
@@ -882,15 +905,19 @@ def _finish_kernel(
 
 #: The steps of the kernel in the order they run, each compiled and cached on its own (a
 #: warm-up can compile them in different processes at once: :func:`compile_step`).
-STEPS = ("load", "qr", "sweeps", "roots", "finish")
+STEPS = ("load", "qr", "sweeps", "roots", "directions", "finish")
+
+#: The steps of the measures without the worst directions (``directions=False``).
+VALUE_STEPS = tuple(step for step in STEPS if step != "directions")
 
 
-def _outputs(count, m, n):
-    """The output arrays of :func:`single_failure_batch` for ``count`` poses."""
+def _outputs(count, m, n, directions=True):
+    """The output arrays of :func:`single_failure_batch` for ``count`` poses (no rows of
+    directions without ``directions``)."""
     return (
         np.empty((count, m)),
         np.empty((count, n)),
-        np.empty((count, n, m)),
+        np.empty((count if directions else 0, n, m)),
         np.empty((count, n)),
         np.empty((count, n)),
         np.empty((count, n)),
@@ -904,8 +931,8 @@ def _outputs(count, m, n):
 
 def _block_arrays(J, start, stop):
     """The arrays the steps pass on for poses ``start`` to ``stop - 1`` of ``J``: scaled
-    copies, exponents, the lane layouts of W (then R), Q, B and G, and those of
-    :func:`_roots_kernel`'s results (S, V, R, T)."""
+    copies, exponents, the lane layouts of W (then R), Q, B and G, those of
+    :func:`_roots_kernel`'s results (S, V, R, T) and of the directions (D)."""
     _, m, n = J.shape
     size = stop - start
     groups = (size + _LANES - 1) // _LANES
@@ -921,6 +948,7 @@ def _block_arrays(J, start, stop):
         np.zeros((groups, n, m, _LANES)),
         np.zeros((groups, 3, n, _LANES)),
         np.zeros((groups, 3, _LANES)),
+        np.zeros((groups, n, m, _LANES)),
     )
 
 
@@ -938,7 +966,8 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS, arrays=None):
     instead, so every process runs the same code.
     """
     n = J.shape[2]
-    Js, es, WL, QL, BL, GL, S, V, R, T = _block_arrays(J, start, stop) if arrays is None else arrays
+    arrays = _block_arrays(J, start, stop) if arrays is None else arrays
+    Js, es, WL, QL, BL, GL, S, V, R, T, DL = arrays
     if "load" in steps:
         _load_kernel(J, start, stop, Js, es, WL)
     if "qr" in steps:
@@ -948,8 +977,10 @@ def _run_steps(J, zero_rtol, start, stop, out, steps=STEPS, arrays=None):
         sweeps(WL, BL, GL, np.zeros((5, _LANES)))
     if "roots" in steps:
         _roots_kernel(QL, BL, S, V, R, T)
+    if "directions" in steps:
+        _directions_kernel(Js, GL, S, V, R, DL)
     if "finish" in steps:
-        _finish_kernel(Js, es, QL, GL, S, V, R, T, zero_rtol, start, stop, *out)
+        _finish_kernel(es, GL, S, R, T, DL, zero_rtol, start, stop, *out)
 
 
 def compile_step(step):

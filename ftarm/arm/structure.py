@@ -436,7 +436,7 @@ def _check(arm: Arm, samples: int, seed: int, rtol: float, method: Method) -> St
     else:
         Q = arm.sample(samples, seed)
     J = arm.jacobians(Q, method=method)
-    ft = fault_tolerance(J, method=method)
+    ft = fault_tolerance(J, method=method, directions=False)
     s1 = ft.sigma[:, :1]
     safe = np.where(s1 > 0, s1, 1.0)
     ratio = np.where(s1 > 0, ft.locked_sigma_min / safe, 0.0).max(axis=0)

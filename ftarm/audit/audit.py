@@ -312,6 +312,7 @@ def workspace_chunk(arm: Arm | PortableArm, task: WorkspaceTask) -> WorkspaceChu
         task.failures,
         max_subsets=task.max_subsets,
         method="compiled",
+        directions=False,
     )
     codes = np.argmin(ft.locked_sigma_min, axis=-1)
     return WorkspaceChunk(

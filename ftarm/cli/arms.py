@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from ftarm._kernels import SMALL_BATCH
+from ftarm._kernels import SMALL_BATCH, WORKSPACE
 from ftarm.cli.options import (
     CONTEXT,
     Placement,
@@ -370,7 +370,7 @@ def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
                 ft.range_share[i],
                 ft.null_share[i],
                 ft.relative_manipulability[i],
-                _direction(ft.worst_direction[i], rows_names),
+                _direction(ft.directions[i], rows_names),
             ]
             for i, name in enumerate(arm.joint_names)
         ]
@@ -384,7 +384,7 @@ def _pose_rows(arm: Any, ft: Any) -> tuple[list[str], list[list[Any]]]:
                 "+".join(arm.joint_names[j] for j in ft.subsets[i]),
                 ft.locked_sigma_min[i],
                 f"{100 * share[i]:.1f} %",
-                _direction(ft.worst_direction[i], rows_names),
+                _direction(ft.directions[i], rows_names),
             ]
             for i in order
         ]
@@ -437,7 +437,7 @@ def _audit_workspace(
         from ftarm.io.tables import pyarrow_modules
 
         pyarrow_modules()  # refuse before any work when pyarrow is missing
-    compile_kernels_once()
+    compile_kernels_once(WORKSPACE)
     table_path, png_path = _workspace_paths(arm.name, out, suffix, force)
     with contextlib.ExitStack() as stack:
         sink = None

@@ -176,7 +176,7 @@ def examples() -> list[Example]:
             _R(1 / 3),
             null_space_ok=bool(np.allclose(J16 @ null16, 0.0, atol=CHECK_TOL)),
             null_share=ft16.null_share.tolist(),
-            eq19_direction_ok=bool(np.allclose(ft16.worst_direction, columns.T, atol=1e-10)),
+            eq19_direction_ok=bool(np.allclose(ft16.directions, columns.T, atol=1e-10)),
         ),
         _example(
             "20-21", "planar 4-joint arm, joints in duplicated pairs", eq20_vt(), 2, _R(1 / 2)

@@ -24,13 +24,16 @@ def locked_sigma_gradients(
     Args:
         J: Task Jacobian ``(m, n)``.
         dJ: Its derivatives, ``dJ[j] = dJ/dq_j``, shape ``(n, m, n)``.
-        ft: ``fault_tolerance(J, k)`` (unbatched).
+        ft: ``fault_tolerance(J, k)`` (unbatched, with its directions).
 
     Returns:
         ``G[s, j] = d locked_sigma_min[s] / d q_j``.
+
+    Raises:
+        InvalidInputError: when ``ft`` was measured with ``directions=False``.
     """
     n = J.shape[1]
-    U = ft.worst_direction  # (S, m), unit
+    U = ft.directions  # (S, m), unit
     mask = np.ones((len(ft.subsets), n))
     for s, sub in enumerate(ft.subsets):
         mask[s, list(sub)] = 0.0

@@ -92,6 +92,7 @@ class FaultTolerance:
         worst_direction: For each subset, the unit task-space direction that loses most
             (the output singular vector of :math:`{}^f\sigma_m`), shape ``(..., S, m)``. Its
             sign makes it point along the locked joint's own column where that is defined.
+            ``None`` when measured with ``directions=False`` (not computed).
         worst_case: Minimum of ``locked_sigma_min`` over subsets, shape ``(...)``.
         critical_subset: The joints of the minimising subset, shape ``(..., k)``.
         range_share: :math:`R_i` (eq. 7), diagonal of the projector onto the row space of J,
@@ -114,7 +115,7 @@ class FaultTolerance:
     subsets: tuple[tuple[int, ...], ...]
     sigma: NDArray[np.float64]
     locked_sigma_min: NDArray[np.float64]
-    worst_direction: NDArray[np.float64]
+    worst_direction: NDArray[np.float64] | None
     worst_case: NDArray[np.float64]
     critical_subset: NDArray[np.int64]
     range_share: NDArray[np.float64]
@@ -141,6 +142,20 @@ class FaultTolerance:
                 "critical_joint is defined for single failures; use critical_subset"
             )
         return np.asarray(self.critical_subset[..., 0])
+
+    @property
+    def directions(self) -> NDArray[np.float64]:
+        """:attr:`worst_direction`, which these measures must hold.
+
+        Raises:
+            InvalidInputError: when they were measured with ``directions=False``.
+        """
+        if self.worst_direction is None:
+            raise InvalidInputError(
+                "these measures hold no worst directions (measured with directions=False); "
+                "measure with fault_tolerance(J) to have them"
+            )
+        return self.worst_direction
 
     @property
     def locked_share(self) -> NDArray[np.float64]:
@@ -185,7 +200,9 @@ class FaultTolerance:
             "sigma": self.sigma.tolist(),
             "locked_sigma_min": self.locked_sigma_min.tolist(),
             "locked_share": self.locked_share.tolist(),
-            "worst_direction": self.worst_direction.tolist(),
+            "worst_direction": None
+            if self.worst_direction is None
+            else self.worst_direction.tolist(),
             "worst_case": self.worst_case.tolist(),
             "critical_joint": critical.tolist() if isinstance(critical, np.ndarray) else critical,
             "critical_index": index,
@@ -303,8 +320,9 @@ def _shares_svd(
     return sigma, range_share, null_share, tol, rank == m
 
 
-def _compiled_measures(J: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
-    """The measures of a batch ``(B, m, n)``, ``n > m``, by the compiled kernel.
+def _compiled_measures(J: NDArray[np.float64], directions: bool) -> tuple[Any, ...]:
+    """The measures of a batch ``(B, m, n)``, ``n > m``, by the compiled kernel (the worst
+    directions ``None`` unless ``directions``).
 
     The kernel scales each Jacobian by a power of two itself (exact: the measures of ``s J``
     are ``s`` times those of J, from denormals to 1e308), reports values at most
@@ -315,7 +333,7 @@ def _compiled_measures(J: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
     from ftarm._kernels.svd import single_failure_batch
 
     with sized(J.shape[0], _PARALLEL_MIN):
-        out = single_failure_batch(J, ZERO_RTOL)
+        out = single_failure_batch(J, ZERO_RTOL, directions)
     sigma, values, dirs, range_share, null_share, relative, worst, crit, index, expo, redo = out
     if np.any(redo):
         Jr = _times_power_of_two(J[redo], -expo[redo])
@@ -324,6 +342,7 @@ def _compiled_measures(J: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
         null_share[redo] = np.clip(ns, 0.0, 1.0)
     if expo.size and np.max(expo) > 1000:  # only then can a scaled-back value overflow
         _refuse_overflow(sigma, values)
+    dirs = dirs if directions else None
     return sigma, values, dirs, range_share, null_share, relative, worst, crit, index
 
 
@@ -403,6 +422,7 @@ def fault_tolerance(
     *,
     max_subsets: int = DEFAULT_MAX_SUBSETS,
     method: Method = "auto",
+    directions: bool = True,
 ) -> FaultTolerance:
     r"""Measure how much dexterity is left when joints lock, for one Jacobian or a batch.
 
@@ -417,6 +437,9 @@ def fault_tolerance(
         max_subsets: Refuse to evaluate more than this many subsets ``C(n, k)`` per pose.
         method: ``"auto"``, ``"compiled"`` or ``"direct"`` for single failures (see
             :data:`ftarm._kernels.Method`); multiple failures are always direct.
+        directions: Also find each subset's worst direction (``worst_direction``; ``None``
+            without). A batch measured without them takes less time, and its first compiled
+            run compiles one kernel less; every other measure is the same to the bit.
 
     Returns:
         The :class:`FaultTolerance` measures.
@@ -444,7 +467,7 @@ def fault_tolerance(
     except ValueError as exc:
         raise InvalidInputError(str(exc)) from None
     if k == 1 and n > m and compiled:
-        measures = _compiled_measures(np.ascontiguousarray(Jraw))
+        measures = _compiled_measures(np.ascontiguousarray(Jraw), directions)
     else:
         measures = _direct_measures(Jraw, subsets)
     sigma, values, dirs, range_share, null_share, relative, worst, crit, index = measures
@@ -460,7 +483,7 @@ def fault_tolerance(
         subsets=subsets,
         sigma=sigma.reshape(*shape, m),
         locked_sigma_min=values.reshape(*shape, len(subsets)),
-        worst_direction=dirs.reshape(*shape, len(subsets), m),
+        worst_direction=dirs.reshape(*shape, len(subsets), m) if directions else None,
         worst_case=worst.reshape(shape),
         critical_subset=critical_subset.reshape(*shape, k),
         range_share=range_share.reshape(*shape, n),

@@ -560,7 +560,11 @@ def _global_stage(
         Q = points.draw(min(chunk, samples - i), problem.lower, problem.upper)
         J = arm.jacobians(Q, method="compiled")
         ft = fault_tolerance(
-            J, problem.failures, max_subsets=problem.max_subsets, method="compiled"
+            J,
+            problem.failures,
+            max_subsets=problem.max_subsets,
+            method="compiled",
+            directions=False,
         )
         v = np.min(problem.objective.values_at(Q, J, ft), axis=-1)
         best_Q = np.concatenate((best_Q, Q))

@@ -438,7 +438,7 @@ def batch_measures(J: NDArray[np.float64], failures: int) -> BatchMeasures:
     ``tests/synthesis/test_synthesis.py`` checks it against :func:`ftarm.fault_tolerance`.
     """
     if failures == 1:  # the compiled kernel (docs/theory.md, section 3)
-        ft = fault_tolerance(J, 1, method="compiled")
+        ft = fault_tolerance(J, 1, method="compiled", directions=False)
         return BatchMeasures(ft.worst_case, ft.index)
     n = J.shape[2]
     gram = J @ J.transpose(0, 2, 1)

@@ -254,7 +254,7 @@ def failure_summary(
         scale = ELLIPSOID_SHARE * reach(arm, qv) / top if top > 0 else 1.0
     elif not (math.isfinite(scale) and scale > 0):
         raise InvalidInputError(f"the ellipsoid scale must be a positive number, got {scale}")
-    direction = np.asarray(ft.worst_direction[f], dtype=float)
+    direction = np.asarray(ft.directions[f], dtype=float)
     linear = np.zeros(3)
     for value, row in zip(direction, arm.task.row_names, strict=True):
         if row in ROW_NAMES[:3]:

@@ -83,7 +83,9 @@ def pose_scores(
     from ftarm.measures.locked import fault_tolerance
 
     J = arm.jacobians(Q, method="compiled")
-    ft = fault_tolerance(J, setup.failures, max_subsets=setup.max_subsets, method="compiled")
+    ft = fault_tolerance(
+        J, setup.failures, max_subsets=setup.max_subsets, method="compiled", directions=False
+    )
     v = np.min(map_objective(setup, arm).values_at(Q, J, ft), axis=-1)
     if setup.rotation is not None:
         angle = _angles(setup.rotation, R)

@@ -209,7 +209,9 @@ def measured(
     if len(Q) == 0:
         return out
     J = arm.jacobians(Q, method="compiled")
-    ft = fault_tolerance(J, setup.failures, max_subsets=setup.max_subsets, method="compiled")
+    ft = fault_tolerance(
+        J, setup.failures, max_subsets=setup.max_subsets, method="compiled", directions=False
+    )
     values = map_objective(setup, arm).values_at(Q, J, ft)
     out.reachable[:] = True
     out.q[:] = Q

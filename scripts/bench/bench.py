@@ -307,13 +307,15 @@ def measures_section(poses: int) -> bool:
     Q = arm.sample(poses, seed=1)
     J = np.ascontiguousarray(arm.jacobians(Q, method="compiled"))
     ftarm.fault_tolerance(J[:64], method="compiled")  # load the kernels
+    ftarm.fault_tolerance(J[:64], method="compiled", directions=False)
     print(f"\nmeasures from given Jacobians (panda, task pose, {poses:,} poses, best of 3):")
     print(f"  {load_average()} (before)")
-    t_ft, t_np, t_jac = best_of(
+    t_ft, t_np, t_jac, t_values = best_of(
         3,
         lambda: ftarm.fault_tolerance(J),
         lambda: numpy_worst_cases(J),
         lambda: arm.jacobians(Q, method="compiled"),
+        lambda: ftarm.fault_tolerance(J, directions=False),
     )
     ft = ftarm.fault_tolerance(J)
     err = np.max(np.abs(ft.worst_case - numpy_worst_cases(J)) / ft.sigma[:, 0])
@@ -322,6 +324,10 @@ def measures_section(poses: int) -> bool:
     print(
         f"  {'NumPy eigvalsh of J J^T - j_f j_f^T (worst case only)':<52} {poses / t_np:>12,.0f} "
         f"{t_np / t_ft:>7.1f}x"
+    )
+    print(
+        f"  {'ftarm fault_tolerance(J, directions=False)':<52} {poses / t_values:>12,.0f} "
+        f"{t_np / t_values:>7.1f}x (every measure but the worst directions)"
     )
     print(f"  {'ftarm batched Jacobians alone':<52} {poses / t_jac:>12,.0f}")
     print(f"  the measures take {t_ft / t_jac:.2f} times as long as the Jacobians they consume")
@@ -332,7 +338,12 @@ def measures_section(poses: int) -> bool:
     limit_lines(J[:20_000])
     print(f"  {load_average()} (after)")
     good = t_np / t_ft >= 10
-    print(f"  bar: >= 10x the NumPy baseline: {'PASS' if good else 'FAIL'}")
+    from ftarm._threads import kernel_threads
+
+    print(
+        f"  bar: >= 10x the NumPy baseline in wall time (ftarm's kernel on {kernel_threads()} "
+        f"thread(s) at this load, NumPy's LAPACK calls on one): {'PASS' if good else 'FAIL'}"
+    )
     return good
 
 

@@ -23,7 +23,16 @@ import numpy as np
 import pytest
 
 import ftarm._kernels as kernels
-from ftarm._kernels import BATCH, IK, KERNELS, MAP, missing_kernels, start_warm_up
+from ftarm._kernels import (
+    BATCH,
+    IK,
+    KERNELS,
+    MAP,
+    VALUES,
+    WORKSPACE,
+    missing_kernels,
+    start_warm_up,
+)
 from ftarm._kernels import chain as chain_k
 from ftarm._kernels import tips as tips_k
 from ftarm.arm.arm import load_arm
@@ -34,8 +43,8 @@ from ftarm.arm.arm import load_arm
 _SIGNATURES = """
 import json, sys
 import ftarm._kernels as k
-import ftarm.cli.map, ftarm.cli.reach, ftarm.cli.search
-for module in (ftarm.cli.map, ftarm.cli.reach, ftarm.cli.search):  # nothing warmed first
+import ftarm.cli.arms, ftarm.cli.map, ftarm.cli.reach, ftarm.cli.search
+for module in (ftarm.cli.arms, ftarm.cli.map, ftarm.cli.reach, ftarm.cli.search):  # no warm-up
     module.compile_kernels_once = module.start_compiling = lambda *args: None
 exec(sys.argv[1])
 for name in sys.argv[2:]:
@@ -68,6 +77,9 @@ _MAP_CODE = (
     "main(['map', 'panda', '--task', 'position', '--no-collisions', '--region',"
     " '0.3:0.5,-0.1:0.1,0.3:0.5', '--cube-size', '0.1', '--samples', '4096', '--out', 'out'])"
 )
+_AUDIT_CODE = (
+    "from ftarm.cli import main\nmain(['audit', 'panda', '--samples', '4096', '--out', 'out'])"
+)
 _REACH_CODE = (
     "from ftarm.cli import main\n"
     "main(['reach', 'panda', '--region', '0.4:0.5,-0.05:0.05,0.3:0.4', '--cube-size', '0.1',"
@@ -76,14 +88,17 @@ _REACH_CODE = (
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("code", "names"), [(_MAP_CODE, MAP), (_REACH_CODE, IK)])
+@pytest.mark.parametrize(
+    ("code", "names"), [(_MAP_CODE, MAP), (_AUDIT_CODE, WORKSPACE), (_REACH_CODE, IK)]
+)
 def test_a_command_compiles_what_it_warms_one_specialisation_each(
     code: str, names: tuple[str, ...], tmp_path: Path
 ) -> None:
-    """The kernels a command's code path calls are those it warms (``MAP``, ``IK``), no
-    fewer and no more, and warming them afterwards adds no second specialisation: the
-    warm-up compiles the very code the command runs, so a warm cache leaves nothing to
-    compile."""
+    """The kernels a command's code path calls are those it warms (``MAP``, ``WORKSPACE``,
+    ``IK``), no fewer and no more (a workspace audit needs no worst directions, so it never
+    compiles their step), and warming them afterwards adds no second
+    specialisation: the warm-up compiles the very code the command runs, so a warm cache
+    leaves nothing to compile."""
     seen = _signatures(code, names, tmp_path)
     used = {name for name, sigs in seen.items() if sigs}
     assert used == set(names), seen
@@ -91,9 +106,10 @@ def test_a_command_compiles_what_it_warms_one_specialisation_each(
 
 
 def test_every_kernel_list_names_known_kernels() -> None:
-    for names in (BATCH, MAP, IK):
+    for names in (BATCH, WORKSPACE, MAP, IK):
         assert set(names) <= set(KERNELS)
-    assert set(BATCH) <= set(MAP)
+    assert set(BATCH) <= set(MAP) and set(WORKSPACE) <= set(BATCH)
+    assert set(kernels.MEASURES) - set(VALUES) == {"measures_directions"}
     assert not set(BATCH) & set(IK)  # reach measures nothing: no measures kernel to wait for
 
 
@@ -102,6 +118,7 @@ def test_the_measures_kernels_are_the_steps_of_the_measures() -> None:
     from ftarm._kernels import svd
 
     assert tuple(f"measures_{step}" for step in svd.STEPS) == kernels.MEASURES
+    assert tuple(f"measures_{step}" for step in svd.VALUE_STEPS) == VALUES
     for name in kernels.MEASURES:
         module, function, _ = KERNELS[name]
         assert module == "svd" and hasattr(svd, function)

@@ -268,3 +268,14 @@ def test_locked_sigma_gradients_zero_where_too_few_columns_are_left() -> None:
     G = locked_sigma_gradients(J, dJ, ft)
     assert G.shape == (21, 7)
     np.testing.assert_array_equal(G, 0.0)
+
+
+def test_locked_sigma_gradients_refuse_measures_without_directions() -> None:
+    """The gradients follow the worst directions: measures taken without them are refused
+    in one line naming the way out, not a failure inside NumPy."""
+    from ftarm.exceptions import InvalidInputError
+
+    arm = load_arm("panda")
+    J, dJ = arm.jacobian_derivatives(arm.pose("ready") + 0.1)
+    with pytest.raises(InvalidInputError, match=r"directions=False.*fault_tolerance\(J\)"):
+        locked_sigma_gradients(J, dJ, fault_tolerance(J, directions=False))

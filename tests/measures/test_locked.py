@@ -286,6 +286,29 @@ def test_batched_matches_loop(rng):
             assert ft.critical_joint[i, j] == one.critical_joint
 
 
+@pytest.mark.parametrize("method", ["compiled", "direct"])
+def test_without_directions_every_other_measure_is_the_same_to_the_bit(rng, method):
+    """``directions=False`` leaves the worst directions out (``None``, their step skipped)
+    and changes no other measure by a bit, rank-deficient poses included."""
+    from dataclasses import fields
+
+    J = rng.standard_normal((300, 6, 7))
+    J[::9, 2] = 0.0  # rank deficient
+    J[::11, :, 3] = J[::11, :, 4]  # two equal columns
+    full = fault_tolerance(J, method=method)
+    values = fault_tolerance(J, method=method, directions=False)
+    assert values.worst_direction is None
+    assert full.worst_direction is not None and full.worst_direction.shape == (300, 7, 6)
+    for field in fields(FaultTolerance):
+        if field.name != "worst_direction":
+            a, b = getattr(full, field.name), getattr(values, field.name)
+            assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, field.name
+    assert values.to_dict()["worst_direction"] is None
+    with pytest.raises(InvalidInputError, match="directions=False"):
+        _ = values.directions
+    np.testing.assert_array_equal(full.directions, full.worst_direction)
+
+
 def test_batched_multiple_failures_matches_loop(rng):
     J = rng.standard_normal((4, 2, 6))
     ft = fault_tolerance(J, 2)
