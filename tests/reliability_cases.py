@@ -1266,6 +1266,13 @@ LIBRARY: list[Case] = [
         ("between 1 and n - 1",),
     ),
     Lib(
+        "fault-tolerance-no-directions",
+        "ftarm.fault_tolerance(np.eye(2, 3), directions=False).directions",
+        lambda fx: ftarm.fault_tolerance(np.eye(2, 3), directions=False).directions,
+        ftarm.InvalidInputError,
+        ("directions=False", "fault_tolerance(J)"),
+    ),
+    Lib(
         "too-many-subsets",
         "ftarm.fault_tolerance(np.ones((2, 30)), 15)",
         lambda fx: ftarm.fault_tolerance(np.ones((2, 30)), 15),
