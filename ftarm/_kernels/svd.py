@@ -43,13 +43,12 @@ directions and step 4 are six kernels (:data:`STEPS`: load, qr, sweeps, roots, d
 finish) that Python calls one after the other on each block of poses (:func:`_run_steps`),
 and that no compiled function calls: each is compiled and cached on its own, so a command's
 helper processes compile them side by side (``ftarm._kernels.MEASURES``), a caller that
-needs no directions skips (and never compiles) their step (``directions=False``: the
-searches, maps and workspace audits, ``ftarm._kernels.VALUES``), and a kernel loaded from
-the cache runs the very code it ran
-when compiled (numba links a compiled callee into its caller and LLVM re-optimises it there,
-so a cached caller's fast-math code differed from the in-process one by rounding:
-``tests/kernels/test_warm_up.py``). Within a step the helpers are compiled inline
-(``inline="always"``), and each can be called alone for the tests
+needs no directions skips their step (``directions=False``: the sampling stages of the
+searches and maps, workspace audits; ``ftarm._kernels.VALUES``), and a kernel loaded from
+the cache runs the very code it ran when compiled (numba links a compiled callee into its
+caller and LLVM re-optimises it there, so a cached caller's fast-math code differed from the
+in-process one by rounding: ``tests/kernels/test_warm_up.py``). Within a step the helpers are
+compiled inline (``inline="always"``), and each can be called alone for the tests
 (``tests/kernels/test_kernels.py``); only the scaling and the reporting, whose arithmetic is
 exact or not fast-math, are compiled on their own.
 """
