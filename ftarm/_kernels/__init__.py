@@ -4,6 +4,7 @@
 - :mod:`ftarm._kernels.chain`: the Jacobians of a batch of poses of a serial chain;
 - :mod:`ftarm._kernels.tips`: their tip poses alone (the workspace map);
 - :mod:`ftarm._kernels.dls`: task errors and damped least-squares steps (inverse kinematics);
+- :mod:`ftarm._kernels.inlining`: numba's inliner without its quadratic copy, while they compile
 (single poses and batches under :data:`SMALL_BATCH` take the same measures by direct NumPy SVDs
 in :mod:`ftarm.measures.locked`, and never wait for a compiler).
 
@@ -47,34 +48,31 @@ def use_compiled(method: str, batch: int) -> bool:
     return method == "compiled" or (method == "auto" and batch >= SMALL_BATCH)
 
 
-#: The compiled kernels by name: (module, compiled function, seconds its compilation takes on
-#: the project's 2-core machine, quiet, besides :data:`FIRST_COMPILE`;
-#: ``scripts/bench/bench_first_run.py --kernels`` measures them). Every kernel ftarm calls is
-#: here, so that what a command compiles is said and warmed.
+#: The compiled kernels by name: (module, compiled function, CPU seconds compiling it takes on
+#: the project's 2-core machine, quiet, besides :data:`FIRST_COMPILE`). Every kernel ftarm
+#: calls is here, so that what a command compiles is said and warmed.
 KERNELS: dict[str, tuple[str, str, float]] = {
     # The measures' six steps (ftarm._kernels.svd.STEPS), each compiled on its own (as one
-    # kernel: 16 s). Each figure is the CPU time compiling it alone in a fresh process took
-    # (bench_first_run.py --no-commands, load 0.2 to 0.6), less the 2 s any first compilation in a
-    # process costs (numba's import and set-up: the process's first kernel pays it). The roots
-    # step was measured in a later run (load 1.7) in which every other kernel took 1/1.46 of
-    # its figure's time, 2 s included: its figure is scaled by 1.46 (4.0 s); the directions
-    # and finish steps after the load step in one fresh process each (load 0.2 to 0.6).
-    "measures_load": ("svd", "_load_kernel", 1.1),
-    "measures_qr": ("svd", "_qr_kernel", 1.4),
-    "measures_sweeps": ("svd", "_sweeps_kernel", 2.3),
-    "measures_roots": ("svd", "_roots_kernel", 3.8),
-    "measures_directions": ("svd", "_directions_kernel", 2.7),
-    "measures_finish": ("svd", "_finish_kernel", 2.2),
+    # kernel: 16 s). Each figure is the CPU time compiling it took in one fresh process that
+    # compiled every kernel in this order, with numba's inliner copying each scope once
+    # (ftarm._kernels.inlining): `scripts/bench/bench_first_run.py --kernels --no-commands`,
+    # its last rows, load 1.0 (the first kernel's figure less FIRST_COMPILE).
+    "measures_load": ("svd", "_load_kernel", 0.6),
+    "measures_qr": ("svd", "_qr_kernel", 1.1),
+    "measures_sweeps": ("svd", "_sweeps_kernel", 1.3),
+    "measures_roots": ("svd", "_roots_kernel", 2.6),
+    "measures_directions": ("svd", "_directions_kernel", 1.8),
+    "measures_finish": ("svd", "_finish_kernel", 1.8),
     "chain_jacobians": ("chain", "_jacobians_kernel", 1.5),  # 5 s more with numba's parfors
-    "chain_kinematics": ("chain", "chain_kinematics", 1.8),
-    "chain_tip_poses": ("tips", "_tip_poses_kernel", 1.3),
-    "task_errors": ("dls", "task_errors", 1.0),
-    "dls_steps": ("dls", "dls_steps", 2.2),
+    "chain_kinematics": ("chain", "chain_kinematics", 1.5),
+    "chain_tip_poses": ("tips", "_tip_poses_kernel", 1.2),
+    "task_errors": ("dls", "task_errors", 1.1),
+    "dls_steps": ("dls", "dls_steps", 1.8),
 }
 
 #: What the first compilation in a process costs on top of the kernel's own figure in
 #: :data:`KERNELS` [s]: numba's import and set-up.
-FIRST_COMPILE = 2.0
+FIRST_COMPILE = 1.0
 
 #: The single-failure measures of a batch of Jacobians
 #: (:func:`ftarm._kernels.svd.single_failure_batch`): its six steps.
@@ -143,7 +141,15 @@ def compile_estimate(names: tuple[str, ...]) -> float:
 
 
 def _compile(name: str) -> None:
-    """Compile (or load from the cache) kernel ``name`` for the types ftarm passes it."""
+    """Compile (or load from the cache) kernel ``name`` for the types ftarm passes it, with
+    numba's inliner copying each callee's scope once (:mod:`ftarm._kernels.inlining`)."""
+    from ftarm._kernels.inlining import one_copy_of_each_scope
+
+    with one_copy_of_each_scope():
+        _compile_kernel(name)
+
+
+def _compile_kernel(name: str) -> None:
     import numpy as np
 
     if name in MEASURES:

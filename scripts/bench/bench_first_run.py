@@ -10,8 +10,9 @@ and the second loads them. The bar: the first run at most 10 s more than the sec
 ``--against PATH`` runs the same with ``PYTHONPATH=PATH`` (another checkout, e.g. a worktree
 of main), alternating with this one for ``--rounds`` rounds, so that both see the same load.
 ``--kernels`` also times compiling each kernel alone, each in a fresh process with its own
-empty cache (the seconds ``ftarm._kernels.KERNELS`` quotes), and all of them with and without
-the helper processes of ``ftarm._kernels.warm_up``.
+empty cache, all of them with and without the helper processes of ``ftarm._kernels.warm_up``,
+and each one after the other in one process (the CPU seconds ``ftarm._kernels.KERNELS`` quotes:
+after the first, none pays numba's set-up).
 """
 
 from __future__ import annotations
@@ -70,6 +71,33 @@ def kernel_times(path: str) -> None:
             code = f"import ftarm._kernels as k; {call}"
             seconds, _, cpu = timed_run([sys.executable, "-c", code], env, cache)
         print(f"  {label:<36} {seconds:>7.1f} s  CPU {cpu:>6.1f} s  ({load_average()})")
+    in_order(path)
+
+
+#: Compiles every kernel in the order of KERNELS in one process and prints each one's CPU
+#: time: after the first, none pays numba's set-up (the figures KERNELS quotes).
+_IN_ORDER = """
+import time
+import ftarm._kernels as k
+for name in k.KERNELS:
+    start = time.process_time()
+    k._compile(name)
+    print(name, time.process_time() - start)
+"""
+
+
+def in_order(path: str) -> None:
+    """Compile every kernel one after the other in one fresh process; print each one's CPU."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": path}
+        out = subprocess.run(
+            [sys.executable, "-c", _IN_ORDER], capture_output=True, text=True, env=env,
+            cwd=cache, check=True,
+        ).stdout  # fmt: skip
+    print(f"\none after the other in one fresh process, CPU ({load_average()}):")
+    for line in out.splitlines():
+        name, cpu = line.split()
+        print(f"  {name:<36} CPU {float(cpu):>6.1f} s")
 
 
 def first_and_second(command: str, path: str) -> float:

@@ -282,15 +282,16 @@ def test_warm_up_with_a_helper_process_fills_an_empty_cache(tmp_path, monkeypatc
     import ftarm._kernels as kernels
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    names = ("chain_jacobians", "chain_kinematics")
+    names = ("chain_tip_poses", "chain_jacobians")
+    assert KERNELS[names[0]][2] < KERNELS[names[1]][2]
     assert missing_kernels(names) == names
     compiled: list[str] = []
     real = kernels._compile
     monkeypatch.setattr(kernels, "_compile", lambda name: (compiled.append(name), real(name)))
     warm_up(names)
-    assert compiled[0] == "chain_kinematics"  # the longer here, the other in the helper
+    assert compiled[0] == "chain_jacobians"  # the longer here, the other in the helper
     # the helper (a fresh process, which reads NUMBA_CACHE_DIR) wrote its kernel there
-    assert missing_kernels(("chain_jacobians",)) == ()
+    assert missing_kernels(("chain_tip_poses",)) == ()
     assert compile_estimate(names) == kernels.FIRST_COMPILE + max(KERNELS[n][2] for n in names)
 
 
