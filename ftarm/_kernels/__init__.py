@@ -3,10 +3,11 @@
 - :mod:`ftarm._kernels.svd`: the single-failure measures of a batch of Jacobians;
 - :mod:`ftarm._kernels.chain`: the Jacobians of a batch of poses of a serial chain;
 - :mod:`ftarm._kernels.tips`: their tip poses alone (the workspace map);
-- :mod:`ftarm._kernels.dls`: task errors and damped least-squares steps (inverse kinematics);
-- :mod:`ftarm._kernels.inlining`: numba's inliner without its quadratic copy, while they compile
+- :mod:`ftarm._kernels.dls`: task errors and damped least-squares steps (inverse kinematics)
 (single poses and batches under :data:`SMALL_BATCH` take the same measures by direct NumPy SVDs
-in :mod:`ftarm.measures.locked`, and never wait for a compiler).
+in :mod:`ftarm.measures.locked`, and never wait for a compiler);
+- :mod:`ftarm._kernels.inlining`: numba's inliner without its quadratic copy, while ftarm
+  compiles them.
 
 Numba compiles a kernel on its first call and caches the machine code beside the module
 (``__pycache__``), so only the first batch run after an install pays for it. This package
