@@ -346,6 +346,61 @@ def _compiled_measures(J: NDArray[np.float64], directions: bool) -> tuple[Any, .
     return sigma, values, dirs, range_share, null_share, relative, worst, crit, index
 
 
+#: Entries of the stacked Jacobians per call of the compiled kernel in
+#: :func:`_compiled_pair_measures` (each pose is ``n - 1`` Jacobians of ``m x (n - 1)``
+#: there): 16 MB of them, and as much again of directions.
+_PAIR_ENTRIES = 2_000_000
+
+
+def _compiled_pair_measures(
+    J: NDArray[np.float64], subsets: tuple[tuple[int, ...], ...], directions: bool
+) -> tuple[Any, ...]:
+    """The measures of a batch ``(B, m, n)``, ``n >= m + 2``, for two joints locked at once, by
+    the compiled single-failure kernel: joints ``f`` and ``g > f`` locked leave ``fJ`` (J
+    without column ``f``) with its column of joint ``g`` locked, so the kernel on every ``fJ``
+    (``f < n - 1``) gives every pair's value and worst direction; the singular values and
+    shares are J's own, from the kernel on J.
+
+    The kernel reports the values of ``fJ`` at most :data:`ZERO_RTOL` of its own sigma_1 as 0;
+    a pair's value is then also 0 at most :data:`ZERO_RTOL` of J's sigma_1 (as in
+    :func:`_direct_measures`), and its direction is oriented along the sum of the two locked
+    columns (:func:`_orient`, on J scaled as there).
+    """
+    from ftarm._kernels.svd import single_failure_batch
+
+    B, m, n = J.shape
+    sigma, _, _, range_share, null_share, relative, _, _, _ = _compiled_measures(J, False)
+    first = np.array([s[0] for s in subsets], dtype=np.intp)
+    column = np.array([s[1] - 1 for s in subsets], dtype=np.intp)  # g's column in fJ
+    keep = np.array([[j for j in range(n) if j != f] for f in range(n - 1)], dtype=np.intp)
+    values = np.empty((B, len(subsets)))
+    dirs = np.empty((B, len(subsets), m)) if directions else None
+    chunk = max(1, _PAIR_ENTRIES // ((n - 1) * m * (n - 1)))
+    for start in range(0, B, chunk):
+        stop = min(B, start + chunk)
+        fJ = np.ascontiguousarray(J[start:stop][:, :, keep].transpose(0, 2, 1, 3))
+        with sized(fJ.shape[0] * fJ.shape[1], _PARALLEL_MIN):
+            out = single_failure_batch(fJ.reshape(-1, m, n - 1), ZERO_RTOL, directions)
+        locked = out[1].reshape(stop - start, n - 1, n - 1)
+        values[start:stop] = locked[:, first, column]
+        if dirs is not None:
+            dirs[start:stop] = out[2].reshape(stop - start, n - 1, n - 1, m)[:, first, column]
+    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
+        _refuse_overflow(sigma, values)
+    tol = ZERO_RTOL * sigma[:, 0]
+    values = np.where(values > tol[:, None], values, 0.0)
+    if dirs is not None:
+        exponent = np.frexp(np.max(np.abs(J), axis=(1, 2)))[1].astype(np.int64)
+        Jb = _times_power_of_two(J, -exponent)
+        cols = np.stack([Jb[:, :, list(sub)].sum(axis=2) for sub in subsets], axis=1)
+        dirs = _orient(dirs, cols)
+    crit = np.argmin(values, axis=1)
+    worst = values[np.arange(B), crit]
+    s1 = sigma[:, 0]
+    index = np.where(s1 > 0, worst / np.where(s1 > 0, s1, 1.0), 0.0)
+    return sigma, values, dirs, range_share, null_share, relative, worst, crit, index
+
+
 def _refuse_overflow(sigma: NDArray[np.float64], values: NDArray[np.float64]) -> None:
     if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
         raise InvalidInputError(
@@ -428,15 +483,19 @@ def fault_tolerance(
 
     Single failures use one QR and one Jacobi SVD of J per pose and solve, for every joint at
     once, the secular equation of the rank-one downdate :math:`{}^fJ\,{}^fJ^T = JJ^T - j_f j_f^T`
-    (compiled, :mod:`ftarm._kernels.svd`); single poses, small batches and multiple failures
-    take one SVD per locked subset. The two agree to rounding (``tests/kernels/test_kernels.py``).
+    (compiled, :mod:`ftarm._kernels.svd`). Two failures in a batch run the same kernel on J
+    without each joint ``f`` (its locked columns are the pairs ``(f, g)``, ``g > f``) when that
+    is still redundant (``n >= m + 2``); single poses, small batches and three or more failures
+    take one SVD per locked subset. The two agree to rounding (``tests/kernels/test_kernels.py``,
+    ``tests/measures/test_locked.py``).
 
     Args:
         jacobian: Jacobian(s), shape ``(..., m, n)``, finite.
         failures: Number of joints locked at once, ``1 <= k < n``.
         max_subsets: Refuse to evaluate more than this many subsets ``C(n, k)`` per pose.
         method: ``"auto"``, ``"compiled"`` or ``"direct"`` for single failures (see
-            :data:`ftarm._kernels.Method`); multiple failures are always direct.
+            :data:`ftarm._kernels.Method`) and two with ``n >= m + 2``; more are always
+            direct.
         directions: Also find each subset's worst direction (``worst_direction``; ``None``
             without). A batch measured without them takes less time, and its first compiled
             run compiles one kernel less; every other measure is the same to the bit.
@@ -468,6 +527,8 @@ def fault_tolerance(
         raise InvalidInputError(str(exc)) from None
     if k == 1 and n > m and compiled:
         measures = _compiled_measures(np.ascontiguousarray(Jraw), directions)
+    elif k == 2 and n >= m + 2 and compiled:
+        measures = _compiled_pair_measures(np.ascontiguousarray(Jraw), subsets, directions)
     else:
         measures = _direct_measures(Jraw, subsets)
     sigma, values, dirs, range_share, null_share, relative, worst, crit, index = measures

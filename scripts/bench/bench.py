@@ -6,7 +6,9 @@ Run: python scripts/bench/bench.py [--poses 100000] [--naive 2000] [--audit 1000
 First, on the Panda's 6-D task (``--poses`` poses): the measures from given Jacobians
 (``fault_tolerance(J)``) against a plain vectorised NumPy baseline (``eigvalsh`` of each locked
 joint's downdated Gram matrix ``J J^T - j_f j_f^T``, all poses stacked), and ftarm's batched
-Jacobians alone. Then, for the 6-D pose task and the 3-D position task, poses per second of:
+Jacobians alone, and two joints locked at once on the position task (the compiled kernel on J
+without each joint against one SVD per pair). Then, for the 6-D pose task and the 3-D position
+task, poses per second of:
 - ftarm's batched path: compiled chain Jacobians + the compiled single-failure kernel,
   in chunks (``fault_tolerance(arm.jacobians(Q))``);
 - the naive loop: Pinocchio ``computeFrameJacobian`` and one ``numpy.linalg.svd`` per
@@ -336,6 +338,7 @@ def measures_section(poses: int) -> bool:
         "the condition number: NumPy's error, up to ~1e-8)"
     )
     limit_lines(J[:20_000])
+    two_failures(Q[:20_000])
     print(f"  {load_average()} (after)")
     good = t_np / t_ft >= 10
     from ftarm._threads import kernel_threads
@@ -345,6 +348,30 @@ def measures_section(poses: int) -> bool:
         f"thread(s) at this load, NumPy's LAPACK calls on one): {'PASS' if good else 'FAIL'}"
     )
     return good
+
+
+def two_failures(Q: np.ndarray) -> None:
+    """Two joints locked at once on the Panda's position task (3 x 7, 21 pairs): the compiled
+    kernel on J without each joint against one SVD per pair, and their largest difference."""
+    arm = ftarm.load_arm("panda", task="position")
+    J = np.ascontiguousarray(arm.jacobians(Q, method="compiled"))
+    assert J.shape[1:] == (3, 7)
+    ftarm.fault_tolerance(J[:64], 2, method="compiled")  # load the kernels
+    t_fast, t_direct = best_of(
+        3,
+        lambda: ftarm.fault_tolerance(J, 2, method="compiled"),
+        lambda: ftarm.fault_tolerance(J, 2, method="direct"),
+    )
+    fast = ftarm.fault_tolerance(J, 2, method="compiled")
+    direct = ftarm.fault_tolerance(J, 2, method="direct")
+    err = np.max(np.abs(fast.locked_sigma_min - direct.locked_sigma_min) / direct.sigma[:, :1])
+    poses = len(J)
+    print(f"  two failures, task position (3 x 7, 21 pairs), {poses:,} poses:")
+    print(f"  {'  direct: one SVD per pair':<52} {poses / t_direct:>12,.0f}")
+    print(
+        f"  {'  compiled: the kernel on J without each joint':<52} {poses / t_fast:>12,.0f} "
+        f"{t_direct / t_fast:>7.1f}x (max difference {err:.1e} of sigma_1)"
+    )
 
 
 def ftarm_rate(arm: ftarm.Arm, Q: np.ndarray, chunk: int = 16384) -> tuple[float, np.ndarray]:

@@ -320,6 +320,80 @@ def test_batched_multiple_failures_matches_loop(rng):
         assert tuple(ft.critical_subset[i]) == tuple(one.critical_subset)
 
 
+def _hard_batch(rng, m: int, n: int, count: int) -> np.ndarray:
+    """Random Jacobians with rank-deficient, zero, tiny, huge and repeated-column poses."""
+    J = rng.standard_normal((count, m, n))
+    J[::5, :, 2] = J[::5, :, 1]  # two equal columns: the pair (1, 2) loses both
+    J[1::7] *= 1e-300
+    J[2::7] *= 1e300
+    J[3::11] = 0.0
+    J[4::13, :, 0] = 0.0
+    J[6::17, :, n - 3 :] = 0.0  # three zero columns: J rank deficient when n - 3 < m
+    J[8::19, m - 1] = 0.0  # a zero row: J rank deficient
+    return J
+
+
+@pytest.mark.parametrize("m,n", [(1, 3), (2, 5), (3, 5), (3, 7), (6, 8), (6, 9)])
+@pytest.mark.parametrize("directions", [True, False])
+def test_two_failures_compiled_match_one_svd_per_pair(rng, m, n, directions):
+    """Two joints locked on the compiled kernel (J without joint f, its joint g locked)
+    against one SVD per pair, values to 1e-13 of sigma_1 on hard batches, and the same zeros;
+    the directions where the pair's smallest singular value is separated from the next."""
+    J = _hard_batch(rng, m, n, 400)
+    fast = fault_tolerance(J, 2, method="compiled", directions=directions)
+    direct = fault_tolerance(J, 2, method="direct")
+    s1 = direct.sigma[:, :1]
+    scale = np.where(s1 > 0, s1, 1.0)
+    assert fast.subsets == direct.subsets
+    for name in ("sigma", "locked_sigma_min", "range_share", "null_share",
+                 "relative_manipulability"):  # fmt: skip
+        a, b = getattr(fast, name), getattr(direct, name)
+        assert np.max(np.abs(a - b) / (1.0 if "share" in name or "rel" in name else scale)) < 1e-13
+    np.testing.assert_array_equal(fast.locked_sigma_min == 0, direct.locked_sigma_min == 0)
+    assert np.all(np.abs(fast.worst_case - direct.worst_case) <= 1e-13 * scale[:, 0])
+    assert np.all(np.abs(fast.index - direct.index) <= 1e-13)
+    # the critical pair: the direct one's, or one of the same value to rounding
+    picked = fast.locked_sigma_min[np.arange(len(J)), [fast.subsets.index(tuple(c))
+                                                     for c in fast.critical_subset]]  # fmt: skip
+    np.testing.assert_allclose(picked, direct.worst_case, rtol=0, atol=1e-13 * np.max(s1))
+    if not directions:
+        assert fast.worst_direction is None
+        return
+    for b in range(0, len(J), 7):
+        for i, sub in enumerate(direct.subsets):
+            kept = np.delete(J[b], list(sub), axis=1)
+            if kept.shape[1] < m or s1[b, 0] == 0:
+                continue
+            sv = np.linalg.svd(kept, compute_uv=False)
+            gap = (sv[-2] - sv[-1]) / s1[b, 0] if m > 1 else 1.0
+            if gap > 1e-6 and sv[-1] > 1e-6 * s1[b, 0]:
+                u = fast.worst_direction[b, i]
+                np.testing.assert_allclose(u, direct.worst_direction[b, i], atol=1e-14 / gap)
+                assert np.linalg.norm(kept.T @ u) == pytest.approx(sv[-1], rel=1e-10)
+
+
+def test_two_failures_compiled_give_the_same_bits_in_any_chunks(rng, monkeypatch):
+    import ftarm.measures.locked as locked
+
+    J = _hard_batch(rng, 3, 7, 300)
+    whole = fault_tolerance(J, 2, method="compiled")
+    monkeypatch.setattr(locked, "_PAIR_ENTRIES", 7 * 6 * 3 * 6)  # 7 poses a chunk
+    chunked = fault_tolerance(J, 2, method="compiled")
+    for name in ("locked_sigma_min", "worst_direction", "worst_case", "critical_subset"):
+        assert getattr(whole, name).tobytes() == getattr(chunked, name).tobytes(), name
+
+
+def test_two_failures_compiled_only_where_a_joint_is_left_over(rng):
+    """The compiled path needs n >= m + 2 (J without one joint still redundant); a 6 x 7 arm's
+    pairs leave 6 x 5 (every value 0) and take the direct path, whatever the method."""
+    J = rng.standard_normal((64, 6, 7))
+    fast = fault_tolerance(J, 2, method="compiled")
+    direct = fault_tolerance(J, 2, method="direct")
+    for name in ("locked_sigma_min", "worst_direction", "sigma", "range_share"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(direct, name))
+    assert np.all(fast.locked_sigma_min == 0)
+
+
 # --------------------------------------------------------------------------------------------
 # worst_direction
 # --------------------------------------------------------------------------------------------
