@@ -24,7 +24,7 @@ import threading
 from collections.abc import Callable, Iterator
 from typing import Any
 
-#: The line of numba's ``InlineWorker.inline_ir`` that copies one block (numba 0.59 to 0.68).
+#: The line of numba's ``InlineWorker.inline_ir`` that copies one block (as in numba 0.68).
 _BLOCK_COPY = "new_block = copy.deepcopy(the_ir.blocks[block_label])"
 
 #: The line before the loop, after which the shared memo is made.

@@ -385,8 +385,7 @@ def _compiled_pair_measures(
         values[start:stop] = locked[:, first, column]
         if dirs is not None:
             dirs[start:stop] = out[2].reshape(stop - start, n - 1, n - 1, m)[:, first, column]
-    if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(values))):
-        _refuse_overflow(sigma, values)
+    _refuse_overflow(sigma, values)
     tol = ZERO_RTOL * sigma[:, 0]
     values = np.where(values > tol[:, None], values, 0.0)
     if dirs is not None:
