@@ -42,6 +42,29 @@ def _log_ticks(axis: Any, lo: float, hi: float) -> None:
         axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.2g}"))
 
 
+def _failure_text(failures: int) -> dict[str, str]:
+    """The workspace figure's labels for ``failures`` joints locked at once: for more than one,
+    the efficiency is relative to an upper bound that no design may reach (not a Givens
+    design's value)."""
+    if failures == 1:
+        return {
+            "worst": "worst-case locked dexterity  min_f  fσ_m  (unitless)",
+            "left": "What is left after the worst single failure",
+            "ideal": "ideal design (Givens)",
+            "efficiency": "efficiency = (worst case / σ_1) / sqrt((n-m)/n)",
+            "which": "Which joint's failure hurts most",
+            "close": "How close to an ideal fault-tolerant design",
+        }
+    return {
+        "worst": f"worst-case dexterity, {failures} joints locked: min over the sets of σ_m",
+        "left": f"What is left after the worst failure of {failures} joints",
+        "ideal": "upper bound (not always reachable)",
+        "efficiency": f"efficiency = (worst case / σ_1) / sqrt((n'-m)/n'), n' = n - {failures - 1}",
+        "which": "Which joints' failure hurts most",
+        "close": f"How close to the bound for {failures} failures",
+    }
+
+
 def workspace_figure(
     audit: WorkspaceAudit,
     path: str | os.PathLike[str] | None = None,
@@ -84,9 +107,10 @@ def workspace_figure(
         ls="--",
         label=f"threshold {audit.threshold:g} ({100 * audit.above_threshold:.0f} % above)",
     )
-    ax.set_xlabel("worst-case locked dexterity  min_f  fσ_m  (unitless)")
+    text = _failure_text(audit.failures)
+    ax.set_xlabel(text["worst"])
     ax.set_ylabel("poses")
-    ax.set_title("What is left after the worst single failure")
+    ax.set_title(text["left"])
     ax.legend(fontsize=8)
 
     ax = axes[1]
@@ -97,11 +121,11 @@ def workspace_figure(
     ax.axvline(med, color="k", lw=1.5, label=f"median {med:.3f}")
     ax.axvline(top, color="#55a868", lw=1, ls=":", label=f"best sample {top:.3f}")
     if top >= 0.8:
-        ax.axvline(1.0, color="#8172b2", lw=2, label="ideal design (Givens) = 1")
+        ax.axvline(1.0, color="#8172b2", lw=2, label=f"{text['ideal']} = 1")
     else:
-        ax.plot([], [], color="#8172b2", lw=2, label="ideal design (Givens) = 1: off the chart")
-    ax.set_xlabel("efficiency = (worst case / σ_1) / sqrt((n-m)/n)")
-    ax.set_title("How close to an ideal fault-tolerant design")
+        ax.plot([], [], color="#8172b2", lw=2, label=f"{text['ideal']} = 1: off the chart")
+    ax.set_xlabel(text["efficiency"])
+    ax.set_title(text["close"])
     ax.legend(fontsize=8)
 
     ax = axes[2]
@@ -122,7 +146,7 @@ def workspace_figure(
         )
     ax.set_xlim(0, max(10.0, float(share.max()) * 1.18))
     ax.set_xlabel("share of poses where this failure is the worst (%)")
-    ax.set_title("Which joint's failure hurts most")
+    ax.set_title(text["which"])
 
     fig.suptitle(
         wrap_title(

@@ -57,6 +57,23 @@ def test_figures_are_returned_and_drawn_into_given_axes(planar: object, tmp_path
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("failures", [1, 2])
+def test_the_workspace_figure_says_how_many_joints_are_locked(planar: object, failures) -> None:
+    """Two locked joints: no title or label speaks of a single failure, a joint's failure or
+    a Givens design (the efficiency's reference is then only an upper bound)."""
+    ws = audit_workspace(planar, 64, failures=failures, seed=1)  # type: ignore[arg-type]
+    fig = workspace_figure(ws)
+    texts = [a.get_title() for a in fig.axes] + [a.get_xlabel() for a in fig.axes]
+    texts += [t.get_text() for a in fig.axes if a.get_legend() for t in a.get_legend().texts]
+    single = ("single failure", "Which joint's", "Givens", "min_f", "ideal")
+    if failures == 1:
+        assert all(any(word in t for t in texts) for word in single)
+    else:
+        assert not any(word in t for t in texts for word in single), texts
+        assert "What is left after the worst failure of 2 joints" in texts
+        assert any("upper bound" in t for t in texts)
+
+
 def test_importing_ftarm_picks_no_backend_and_commands_keep_print_options(tmp_path: Path) -> None:
     code = (
         "import sys, matplotlib, ftarm, ftarm.audit.figures, ftarm.cli\n"
