@@ -44,8 +44,8 @@ def _log_ticks(axis: Any, lo: float, hi: float) -> None:
 
 def _failure_text(failures: int) -> dict[str, str]:
     """The workspace figure's labels for ``failures`` joints locked at once: for more than one,
-    the efficiency is relative to an upper bound that no design may reach (not a Givens
-    design's value)."""
+    the efficiency is relative to a proven upper bound that a design may not reach (not a
+    Givens design's value)."""
     if failures == 1:
         return {
             "worst": "worst-case locked dexterity  min_f  fσ_m  (unitless)",
